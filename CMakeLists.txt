@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.24)
+
+include(cmake/SrmpcVersion.cmake)
+srmpc_read_version(SRMPC_VERSION)
+project(srmpc VERSION ${SRMPC_VERSION} LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(SRMPC_BUILD_TESTS "Build the GoogleTest suite" ON)
+option(SRMPC_BUILD_BENCHMARKS "Build the Google Benchmark executables in bench/" ON)
+set(SRMPC_SANITIZE "" CACHE STRING "Sanitizers to enable: empty, or 'address,undefined'")
+
+# Every executable lands in <build>/bin.
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
+
+include(cmake/SrmpcHelpers.cmake)
+include(cmake/SrmpcDependencies.cmake)
+
+# Libraries, in dependency order. A folder joins the build once it has a CMakeLists.txt.
+foreach(module common esp_model qp sr_engine narx rnmpc)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
+    add_subdirectory(${module})
+  endif()
+endforeach()
+
+add_subdirectory(apps)
+
+if(SRMPC_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(SRMPC_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,12 @@
+# The `srmpc` command-line program: one file per subcommand (cmd_<name>.cpp), each registering
+# itself with the command table in command.h. It links every library that exists; it holds no
+# algorithm of its own.
+file(GLOB SRMPC_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/srmpc/*.cpp)
+add_executable(srmpc ${SRMPC_CLI_SOURCES})
+target_link_libraries(srmpc PRIVATE Boost::program_options nlohmann_json::nlohmann_json)
+foreach(module common esp_model qp sr_engine narx rnmpc)
+  if(TARGET srmpc::${module})
+    target_link_libraries(srmpc PRIVATE srmpc::${module})
+  endif()
+endforeach()
+srmpc_target_defaults(srmpc)

@@ -1,0 +1,55 @@
+#include "command.h"
+
+#include <iostream>
+
+#include "srmpc/common/error.h"
+
+namespace srmpc::cli {
+
+namespace po = boost::program_options;
+
+std::map<std::string, Command>& Commands() {
+  static std::map<std::string, Command> table;
+  return table;
+}
+
+bool ParseFlags(const std::string& command, const std::string& usage,
+                const po::options_description& flags, int argc, char** argv,
+                po::variables_map* vm, int* exit_code,
+                const po::positional_options_description* positional) {
+  po::options_description all(flags);
+  all.add_options()("help,h", "print this help and exit");
+  try {
+    auto parser = po::command_line_parser(argc, argv).options(all);
+    if (positional) parser.positional(*positional);
+    po::store(parser.run(), *vm);
+    if (vm->count("help")) {
+      std::cout << "usage: " << command << " " << usage << "\n\n" << all << "\n";
+      *exit_code = kExitOk;
+      return false;
+    }
+    po::notify(*vm);
+  } catch (const po::error& e) {
+    std::cerr << command << ": " << e.what() << "\n\nusage: " << command << " " << usage
+              << "\n\n"
+              << all << "\n";
+    *exit_code = kExitUsage;
+    return false;
+  }
+  return true;
+}
+
+int RunGuarded(const std::string& command, const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const srmpc::Error& e) {
+    std::cerr << command << ": error: " << e.what() << "\n";
+  } catch (const std::exception& e) {
+    std::cerr << command << ": internal error: " << e.what() << "\n";
+  }
+  return kExitError;
+}
+
+void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
+
+}  // namespace srmpc::cli

@@ -1,0 +1,17 @@
+# All third-party dependencies come from Debian packages (see third_party_notes/).
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(TBB REQUIRED)
+find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(SUNDIALS 6.4 REQUIRED)
+find_package(Threads REQUIRED)
+if(SRMPC_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+endif()
+if(SRMPC_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+endif()
+# IPOPT (the NLP peer) ships only a pkg-config file on Debian.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)

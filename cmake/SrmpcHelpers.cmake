@@ -1,0 +1,46 @@
+# Small helpers so that every module, test and benchmark is declared the same way.
+
+set(SRMPC_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+
+# Compile and link flags shared by every srmpc target (warnings and sanitizers).
+function(srmpc_target_defaults target)
+  target_compile_options(${target} PRIVATE ${SRMPC_WARNINGS})
+  if(SRMPC_SANITIZE)
+    target_compile_options(${target} PRIVATE -fsanitize=${SRMPC_SANITIZE} -fno-omit-frame-pointer
+                                             -fno-sanitize-recover=all)
+    target_link_options(${target} PRIVATE -fsanitize=${SRMPC_SANITIZE})
+  endif()
+endfunction()
+
+# srmpc_add_library(<module> SOURCES ... DEPS ...) defines srmpc_<module> with alias
+# srmpc::<module>; public headers live in <module>/include/srmpc/<module>/.
+function(srmpc_add_library module)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
+  add_library(srmpc_${module} STATIC ${ARG_SOURCES})
+  add_library(srmpc::${module} ALIAS srmpc_${module})
+  target_include_directories(srmpc_${module} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+                                             PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+  target_link_libraries(srmpc_${module} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
+  srmpc_target_defaults(srmpc_${module})
+endfunction()
+
+# srmpc_add_test(<name> SOURCES ... DEPS ... [LABELS ...]) builds one GoogleTest binary and
+# registers each TEST with ctest. SRMPC_SOURCE_DIR, SRMPC_SHARED_DIR and SRMPC_BIN_DIR are passed
+# in as compile definitions so tests can find the CLI and ../shared without guessing.
+function(srmpc_add_test name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} srmpc::test_util GTest::gtest GTest::gtest_main)
+  srmpc_target_defaults(${name})
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/tests)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${ARG_LABELS}"
+                       WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
+endfunction()
+
+# srmpc_add_benchmark(<name> SOURCES ... DEPS ...) builds one Google Benchmark executable.
+function(srmpc_add_benchmark name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;DEPS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE ${ARG_DEPS} benchmark::benchmark)
+  srmpc_target_defaults(${name})
+endfunction()

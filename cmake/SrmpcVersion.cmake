@@ -1,0 +1,12 @@
+# Reads the version from common/include/srmpc/common/version.h so that it lives in one place.
+set(SRMPC_VERSION_HEADER ${CMAKE_CURRENT_LIST_DIR}/../common/include/srmpc/common/version.h)
+function(srmpc_read_version out_var)
+  file(READ ${SRMPC_VERSION_HEADER} header)
+  string(REGEX MATCH "SRMPC_VERSION_MAJOR ([0-9]+)" _ ${header})
+  set(major ${CMAKE_MATCH_1})
+  string(REGEX MATCH "SRMPC_VERSION_MINOR ([0-9]+)" _ ${header})
+  set(minor ${CMAKE_MATCH_1})
+  string(REGEX MATCH "SRMPC_VERSION_PATCH ([0-9]+)" _ ${header})
+  set(patch ${CMAKE_MATCH_1})
+  set(${out_var} "${major}.${minor}.${patch}" PARENT_SCOPE)
+endfunction()

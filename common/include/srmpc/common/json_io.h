@@ -1,0 +1,25 @@
+// Reading and writing srmpc's JSON files. Each format we define carries a schema name and an
+// integer version; ReadJsonFile checks both so that a wrong or newer file fails clearly.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+namespace srmpc {
+
+// Parses a JSON file; throws srmpc::Error with the file name, line and column on a syntax error.
+nlohmann::json ReadJsonFile(const std::filesystem::path& path);
+
+// Writes JSON atomically (2-space indent, doubles with round-trip precision).
+void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value);
+
+// Throws srmpc::Error unless j["schema"] == schema and 1 <= j["schema_version"] <= max_version.
+void CheckSchema(const nlohmann::json& j, const std::string& schema, int max_version,
+                 const std::string& source);
+
+// Typed field access with errors that name the file and the field path.
+double RequireNumber(const nlohmann::json& j, const std::string& key, const std::string& where);
+
+}  // namespace srmpc

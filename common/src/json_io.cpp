@@ -1,0 +1,73 @@
+#include "srmpc/common/json_io.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/error.h"
+
+namespace srmpc {
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in || std::filesystem::is_directory(path)) {
+    throw Error("cannot read '" + path.string() + "': " +
+                (in ? std::string("it is a directory") : std::string(std::strerror(errno))));
+  }
+  std::ostringstream buffer;
+  buffer << in.rdbuf();
+  const std::string text = buffer.str();
+  try {
+    return nlohmann::json::parse(text);
+  } catch (const nlohmann::json::parse_error& e) {
+    // Turn the byte offset into line:column for the user.
+    const size_t offset = e.byte == 0 ? 0 : std::min<size_t>(e.byte - 1, text.size());
+    int line = 1, col = 1;
+    for (size_t i = 0; i < offset; ++i) {
+      if (text[i] == '\n') {
+        ++line;
+        col = 1;
+      } else {
+        ++col;
+      }
+    }
+    throw Error(path.string() + ":" + std::to_string(line) + ":" + std::to_string(col) +
+                ": invalid JSON (" + e.what() + ")");
+  }
+}
+
+void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value) {
+  WriteFileAtomically(path, value.dump(2) + "\n");
+}
+
+void CheckSchema(const nlohmann::json& j, const std::string& schema, int max_version,
+                 const std::string& source) {
+  if (!j.is_object() || !j.contains("schema") || !j["schema"].is_string()) {
+    throw Error(source + ": field 'schema' is missing (expected \"" + schema + "\")");
+  }
+  if (j["schema"].get<std::string>() != schema) {
+    throw Error(source + ": field 'schema' is \"" + j["schema"].get<std::string>() +
+                "\", expected \"" + schema + "\"");
+  }
+  if (!j.contains("schema_version") || !j["schema_version"].is_number_integer()) {
+    throw Error(source + ": field 'schema_version' is missing or not an integer");
+  }
+  const int v = j["schema_version"].get<int>();
+  if (v < 1 || v > max_version) {
+    throw Error(source + ": schema_version " + std::to_string(v) + " is not supported (this is " +
+                "srmpc reading versions 1.." + std::to_string(max_version) + ")");
+  }
+}
+
+double RequireNumber(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  if (!j.contains(key)) throw Error(where + ": field '" + key + "' is missing");
+  if (!j[key].is_number()) throw Error(where + ": field '" + key + "' is not a number");
+  const double v = j[key].get<double>();
+  if (!std::isfinite(v)) throw Error(where + ": field '" + key + "' is not finite");
+  return v;
+}
+
+}  // namespace srmpc

@@ -1,0 +1,14 @@
+# srmpc::esp_model — the mechanistic ESP plant of ../shared/esp/SPEC.md: parameters, dynamics
+# and Jacobian, CVODES integration, steady state and inverse, envelope, zones, plant wrapper.
+srmpc_add_library(esp_model
+  SOURCES
+    src/parameters.cpp
+    src/model.cpp
+    src/steady_state.cpp
+    src/envelope.cpp
+    src/zones.cpp
+    src/simulator.cpp
+    src/plant.cpp
+  DEPS srmpc::common Eigen3::Eigen
+  PRIVATE_DEPS SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
+               SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

@@ -1,0 +1,101 @@
+// The mechanistic ESP model of ../shared/esp/SPEC.md, sections 1 and 3: three states
+// x = [h, p_c, q_m], inputs u = [f, Zc], disturbances d = [p_m, p_r], outputs H and q_c.
+// Everything here is algebraic (no integration); see simulator.h for the time stepping.
+#pragma once
+
+#include <string>
+
+#include <Eigen/Core>
+
+#include "srmpc/esp_model/parameters.h"
+
+namespace srmpc::esp {
+
+inline constexpr int kNumStates = 3;
+// [h [m], p_c [Pa], q_m [m3/s]]
+using State = Eigen::Matrix<double, kNumStates, 1>;
+using StateJacobian = Eigen::Matrix<double, kNumStates, kNumStates>;
+// d(dx/dt)/d[f, Zc]
+using InputJacobian = Eigen::Matrix<double, kNumStates, 2>;
+
+// Nominal disturbances (SPEC section 6): the first sample of the recorded LEA run.
+inline constexpr double kNominalPm = 1.3394e4;  // manifold pressure [Pa g]
+inline constexpr double kNominalPr = 2.1788e5;  // reservoir pressure [Pa g]
+
+struct Inputs {
+  double f_Hz = 30.0;  // pump frequency [Hz], > 0 (operating range 30..60)
+  double zc = 0.3;     // choke opening as a fraction, (0, 1] (operating range 0.10..0.58)
+};
+
+struct Disturbances {
+  double pm_Pa = kNominalPm;  // manifold pressure downstream of the choke [Pa g]
+  double pr_Pa = kNominalPr;  // reservoir pressure [Pa g]
+};
+
+struct Outputs {
+  double H_m = 0;       // pump head (output 1) [m]
+  double qc_m3h = 0;    // production flow through the choke (output 2) [m3/h]
+  double p_in_Pa = 0;   // pump intake pressure rho g h [Pa g]
+  double p_c_Pa = 0;    // choke (wellhead) pressure [Pa g]
+  double h_m = 0;       // annulus level above the intake [m]
+  double q_m_m3s = 0;   // pump flow [m3/s]
+  double p_bh_Pa = 0;   // bottom-hole pressure [Pa g]
+};
+
+// Checks f > 0, 0 < Zc <= 1 and finite disturbances; fills *error with the offending field.
+bool ValidateInputs(const Inputs& u, const Disturbances& d, std::string* error);
+
+class Model {
+ public:
+  // Throws srmpc::Error if the parameters are invalid.
+  explicit Model(const Parameters& params = Parameters());
+
+  const Parameters& params() const { return p_; }
+  const DerivedConstants& derived() const { return c_; }
+
+  // --- pump (affinity laws with the viscosity correction) ---
+  // Water-equivalent flow at f0: q0 = (q_m / Cq) (f0 / f) [m3/s].
+  double WaterEquivalentFlow(double q_m, double f_Hz) const;
+  // Water head polynomial at f0, H0(q0) [m], and its derivative [m/(m3/s)].
+  double HeadWater(double q0) const;
+  double HeadWaterSlope(double q0) const;
+  // Pump head H(f, q_m) = CH H0(q0) (f/f0)^2 [m] and dH/dq_m [m/(m3/s)].
+  double Head(double f_Hz, double q_m) const;
+  double HeadSlope(double f_Hz, double q_m) const;
+  // dH/df at fixed q_m [m/Hz].
+  double HeadFrequencySlope(double f_Hz, double q_m) const;
+  // The viscous pump curve at f0: H60(q) = CH H0(q / Cq) [m], q in m3/s.
+  double HeadAtReferenceFrequency(double q) const { return Head(p_.f0, q); }
+
+  // --- hydraulics ---
+  // Friction loss F(q_m) = F1 + F2 [Pa] (Hagen-Poiseuille below Re 2300, Blasius above) and
+  // dF/dq_m.
+  double Friction(double q_m) const;
+  double FrictionSlope(double q_m) const;
+  // Choke flow k_c Zc sqrt(max(p_c - p_m, 0)) [m3/s].
+  double ChokeFlow(double p_c, double zc, double pm) const;
+  // Reservoir inflow IP (p_r - p_bh) [m3/s], with p_bh from the level h.
+  double ReservoirInflow(double h, double pr) const;
+  double BottomHolePressure(double h) const;
+  // rho g (h_r - h_c): the hydrostatic head of the whole column [Pa].
+  double HydrostaticPressure() const { return rho_g_ * (p_.h_r - p_.h_c); }
+  double rho_g() const { return rho_g_; }
+
+  // --- dynamics ---
+  // dx/dt = f(x, u, d).
+  State Rhs(const State& x, const Inputs& u, const Disturbances& d) const;
+  // Analytic Jacobian d f / d x (SPEC section 5).
+  StateJacobian Jacobian(const State& x, const Inputs& u, const Disturbances& d) const;
+  // Analytic d f / d u, columns [f, Zc]; used by sensitivity analysis and the NMPC.
+  InputJacobian InputSensitivity(const State& x, const Inputs& u, const Disturbances& d) const;
+
+  // Outputs and auxiliary variables at a state with input u held.
+  Outputs Evaluate(const State& x, const Inputs& u, const Disturbances& d) const;
+
+ private:
+  Parameters p_;
+  DerivedConstants c_;
+  double rho_g_ = 0;
+};
+
+}  // namespace srmpc::esp

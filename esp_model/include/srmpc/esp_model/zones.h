@@ -1,0 +1,32 @@
+// The four operating zones of the paper (Table tab:zones, SPEC section 6) and the input box.
+#pragma once
+
+#include "srmpc/esp_model/model.h"
+
+namespace srmpc::esp {
+
+// The admissible input box (SPEC section 6).
+inline constexpr double kFMin = 30.0, kFMax = 60.0;  // [Hz]
+inline constexpr double kZcMin = 0.10, kZcMax = 0.58;
+// Zone boundaries: f = 45 Hz and Zc = 0.30.
+inline constexpr double kZoneFSplit = 45.0;
+inline constexpr double kZoneZcSplit = 0.30;
+
+struct InputBox {
+  double f_min_Hz = kFMin, f_max_Hz = kFMax;
+  double zc_min = kZcMin, zc_max = kZcMax;
+  bool Contains(const Inputs& u) const {
+    return u.f_Hz >= f_min_Hz && u.f_Hz <= f_max_Hz && u.zc >= zc_min && u.zc <= zc_max;
+  }
+};
+
+// Zones: 1 = f 45-60, Zc 0.10-0.30; 2 = f 45-60, Zc 0.30-0.58; 3 = f 30-45, Zc 0.30-0.58;
+// 4 = f 30-45, Zc 0.10-0.30. On a boundary the higher f and the larger Zc win (f = 45 is in
+// zones 1/2, Zc = 0.30 in zones 2/3). Inputs outside the box are classified after clamping
+// them to it, i.e. to the nearest zone; use InputBox::Contains to tell them apart.
+int ClassifyZone(const Inputs& u);
+
+// The input box of zone 1..4 (throws srmpc::Error for another number).
+InputBox ZoneBox(int zone);
+
+}  // namespace srmpc::esp

@@ -1,0 +1,115 @@
+#include "srmpc/esp_model/plant.h"
+
+#include <cmath>
+
+#include "srmpc/common/error.h"
+#include "srmpc/esp_model/steady_state.h"
+
+namespace srmpc::esp {
+
+MeasurementNoise::MeasurementNoise(double sigma_H_m, double sigma_qc_m3h, std::uint64_t seed)
+    : sigma_H_(sigma_H_m), sigma_qc_(sigma_qc_m3h), rng_(seed) {}
+
+double MeasurementNoise::Normal() {
+  if (have_spare_) {
+    have_spare_ = false;
+    return spare_;
+  }
+  // Marsaglia's polar method on uniforms built from the top 53 bits of the generator.
+  double u, v, s;
+  do {
+    u = 2.0 * (static_cast<double>(rng_() >> 11) * 0x1.0p-53) - 1.0;
+    v = 2.0 * (static_cast<double>(rng_() >> 11) * 0x1.0p-53) - 1.0;
+    s = u * u + v * v;
+  } while (s >= 1.0 || s == 0.0);
+  const double m = std::sqrt(-2.0 * std::log(s) / s);
+  spare_ = v * m;
+  have_spare_ = true;
+  return u * m;
+}
+
+void MeasurementNoise::Apply(Outputs* y) {
+  if (sigma_H_ == 0 && sigma_qc_ == 0) return;
+  y->H_m += sigma_H_ * Normal();
+  y->qc_m3h += sigma_qc_ * Normal();
+}
+
+bool PlantOptions::IsValid(std::string* error) const {
+  const auto fail = [&](const std::string& m) {
+    if (error) *error = "plant options: " + m;
+    return false;
+  };
+  if (!(std::isfinite(sample_time_s) && sample_time_s > 0)) return fail("sample_time_s must be > 0");
+  if (!std::isfinite(nominal.pm_Pa) || !std::isfinite(nominal.pr_Pa)) {
+    return fail("nominal disturbances must be finite");
+  }
+  if (!(noise_sigma_H_m >= 0 && noise_sigma_qc_m3h >= 0 && std::isfinite(noise_sigma_H_m) &&
+        std::isfinite(noise_sigma_qc_m3h))) {
+    return fail("noise sigmas must be finite and >= 0");
+  }
+  for (const auto& s : disturbance_steps) {
+    if (s.k < 0 || !std::isfinite(s.dpm_Pa) || !std::isfinite(s.dpr_Pa)) {
+      return fail("disturbance step at k = " + std::to_string(s.k) + " is invalid");
+    }
+  }
+  for (const auto& s : bias_steps) {
+    if (s.k < 0 || !std::isfinite(s.df_Hz) || !std::isfinite(s.dzc)) {
+      return fail("input bias step at k = " + std::to_string(s.k) + " is invalid");
+    }
+  }
+  return simulator.IsValid(error);
+}
+
+Plant::Plant(const Model& model, const PlantOptions& options, const Inputs& u0)
+    : sim_(model, options.simulator),
+      options_(options),
+      noise_(options.noise_sigma_H_m, options.noise_sigma_qc_m3h, options.noise_seed) {
+  std::string error;
+  if (!options_.IsValid(&error)) throw Error(error);
+  const SteadyState ss = SolveSteadyState(model, u0, DisturbancesAt(0));
+  if (!ss.ok()) throw Error("plant start: no steady state at the initial inputs: " + ss.message);
+  x_ = ss.x;
+  y_ = ss.y;
+}
+
+Disturbances Plant::DisturbancesAt(int k) const {
+  Disturbances d = options_.nominal;
+  for (const auto& s : options_.disturbance_steps) {
+    if (k >= s.k) {
+      d.pm_Pa += s.dpm_Pa;
+      d.pr_Pa += s.dpr_Pa;
+    }
+  }
+  return d;
+}
+
+Inputs Plant::Applied(const Inputs& commanded, int k) const {
+  Inputs u = commanded;
+  for (const auto& s : options_.bias_steps) {
+    if (k >= s.k) {
+      u.f_Hz += s.df_Hz;
+      u.zc += s.dzc;
+    }
+  }
+  return u;
+}
+
+PlantSample Plant::Step(const Inputs& commanded) {
+  PlantSample s;
+  s.k = k_;
+  s.commanded = commanded;
+  s.applied = Applied(commanded, k_);
+  s.disturbances = DisturbancesAt(k_);
+  State x = x_;
+  if (sim_.Advance(&x, s.applied, s.disturbances, options_.sample_time_s, &s.integration)) {
+    x_ = x;
+  }
+  y_ = sim_.model().Evaluate(x_, s.applied, s.disturbances);
+  s.true_outputs = y_;
+  s.measured = y_;
+  noise_.Apply(&s.measured);
+  ++k_;
+  return s;
+}
+
+}  // namespace srmpc::esp

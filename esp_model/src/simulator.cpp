@@ -1,0 +1,197 @@
+#include "srmpc/esp_model/simulator.h"
+
+#include <cvodes/cvodes.h>
+#include <nvector/nvector_serial.h>
+#include <sundials/sundials_context.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
+
+#include <cmath>
+#include <sstream>
+
+#include "srmpc/common/error.h"
+
+namespace srmpc::esp {
+
+bool SimulatorOptions::IsValid(std::string* error) const {
+  std::ostringstream s;
+  if (!(std::isfinite(rtol) && rtol > 0 && rtol <= 1e-2)) {
+    s << "rtol = " << rtol << " must be in (0, 1e-2]";
+  } else if (!(atol[0] > 0 && atol[1] > 0 && atol[2] > 0 && std::isfinite(atol[0]) &&
+               std::isfinite(atol[1]) && std::isfinite(atol[2]))) {
+    s << "atol must be finite and > 0 for every state";
+  } else if (max_steps <= 0) {
+    s << "max_steps must be > 0";
+  } else if (!(std::isfinite(max_step_s) && max_step_s >= 0)) {
+    s << "max_step_s must be >= 0";
+  } else {
+    return true;
+  }
+  if (error) *error = "simulator options: " + s.str();
+  return false;
+}
+
+const char* ToString(StepStatus status) {
+  switch (status) {
+    case StepStatus::kNotRun: return "not_run";
+    case StepStatus::kSuccess: return "success";
+    case StepStatus::kInvalidInput: return "invalid_input";
+    case StepStatus::kIntegratorFailure: return "integrator_failure";
+  }
+  return "unknown";
+}
+
+// The CVODES objects live for the whole life of the Simulator; every interval only re-seeds
+// them (CVodeReInit), so Advance allocates nothing.
+struct Simulator::Impl {
+  Model model;
+  SimulatorOptions options;
+  Inputs u;
+  Disturbances d;
+  std::string last_error;
+
+  SUNContext ctx = nullptr;
+  N_Vector y = nullptr;
+  N_Vector abstol = nullptr;
+  SUNMatrix A = nullptr;
+  SUNLinearSolver LS = nullptr;
+  void* cvode = nullptr;
+
+  Impl(const Model& m, const SimulatorOptions& o) : model(m), options(o) {}
+  ~Impl() {
+    if (cvode) CVodeFree(&cvode);
+    if (LS) SUNLinSolFree(LS);
+    if (A) SUNMatDestroy(A);
+    if (abstol) N_VDestroy(abstol);
+    if (y) N_VDestroy(y);
+    if (ctx) SUNContext_Free(&ctx);
+  }
+
+  static int Rhs(realtype, N_Vector yv, N_Vector ydot, void* data) {
+    auto* self = static_cast<Impl*>(data);
+    const double* yd = N_VGetArrayPointer(yv);
+    const State x(yd[0], yd[1], yd[2]);
+    const State dx = self->model.Rhs(x, self->u, self->d);
+    double* out = N_VGetArrayPointer(ydot);
+    for (int i = 0; i < kNumStates; ++i) {
+      if (!std::isfinite(dx[i])) return 1;  // recoverable: CVODES retries with a smaller step
+      out[i] = dx[i];
+    }
+    return 0;
+  }
+
+  static int Jac(realtype, N_Vector yv, N_Vector, SUNMatrix J, void* data, N_Vector, N_Vector,
+                 N_Vector) {
+    auto* self = static_cast<Impl*>(data);
+    const double* yd = N_VGetArrayPointer(yv);
+    const StateJacobian jac = self->model.Jacobian(State(yd[0], yd[1], yd[2]), self->u, self->d);
+    for (int i = 0; i < kNumStates; ++i) {
+      for (int j = 0; j < kNumStates; ++j) SM_ELEMENT_D(J, i, j) = jac(i, j);
+    }
+    return 0;
+  }
+
+  static void ErrHandler(int, const char* module, const char* function, char* msg, void* data) {
+    auto* self = static_cast<Impl*>(data);
+    self->last_error = std::string(module) + "/" + function + ": " + msg;
+  }
+
+  void Check(int flag, const char* what) {
+    if (flag < 0) throw Error(std::string("CVODES setup failed in ") + what);
+  }
+
+  void Setup() {
+    if (SUNContext_Create(nullptr, &ctx) != 0) throw Error("SUNContext_Create failed");
+    y = N_VNew_Serial(kNumStates, ctx);
+    abstol = N_VNew_Serial(kNumStates, ctx);
+    for (int i = 0; i < kNumStates; ++i) {
+      NV_Ith_S(y, i) = 1.0;
+      NV_Ith_S(abstol, i) = options.atol[i];
+    }
+    cvode = CVodeCreate(CV_BDF, ctx);
+    if (!cvode) throw Error("CVodeCreate failed");
+    Check(CVodeInit(cvode, &Impl::Rhs, 0.0, y), "CVodeInit");
+    Check(CVodeSetUserData(cvode, this), "CVodeSetUserData");
+    Check(CVodeSetErrHandlerFn(cvode, &Impl::ErrHandler, this), "CVodeSetErrHandlerFn");
+    Check(CVodeSVtolerances(cvode, options.rtol, abstol), "CVodeSVtolerances");
+    A = SUNDenseMatrix(kNumStates, kNumStates, ctx);
+    LS = SUNLinSol_Dense(y, A, ctx);
+    Check(CVodeSetLinearSolver(cvode, LS, A), "CVodeSetLinearSolver");
+    Check(CVodeSetJacFn(cvode, &Impl::Jac), "CVodeSetJacFn");
+    Check(CVodeSetMaxNumSteps(cvode, options.max_steps), "CVodeSetMaxNumSteps");
+    if (options.max_step_s > 0) Check(CVodeSetMaxStep(cvode, options.max_step_s), "MaxStep");
+  }
+
+  bool Run(State* x, const Inputs& uu, const Disturbances& dd, double dt, int n_points,
+           const std::function<void(double, const State&)>* observer, StepSummary* summary) {
+    StepSummary local;
+    StepSummary& s = summary ? *summary : local;
+    s = StepSummary();
+    std::string error;
+    if (!ValidateInputs(uu, dd, &error)) {
+      s.status = StepStatus::kInvalidInput;
+      s.message = error;
+      return false;
+    }
+    if (!(std::isfinite(dt) && dt > 0) || !x->allFinite() || n_points < 1) {
+      s.status = StepStatus::kInvalidInput;
+      s.message = "the interval must be > 0 and the state finite";
+      return false;
+    }
+    u = uu;
+    d = dd;
+    last_error.clear();
+    for (int i = 0; i < kNumStates; ++i) NV_Ith_S(y, i) = (*x)[i];
+    int flag = CVodeReInit(cvode, 0.0, y);
+    if (flag >= 0) flag = CVodeSetStopTime(cvode, dt);
+    realtype t = 0;
+    for (int k = 1; k <= n_points && flag >= 0; ++k) {
+      const double tout = k == n_points ? dt : dt * k / n_points;
+      flag = CVode(cvode, tout, y, &t, CV_NORMAL);
+      if (flag >= 0 && observer) {
+        (*observer)(tout, State(NV_Ith_S(y, 0), NV_Ith_S(y, 1), NV_Ith_S(y, 2)));
+      }
+    }
+    CVodeGetNumSteps(cvode, &s.steps);
+    CVodeGetNumRhsEvals(cvode, &s.rhs_evaluations);
+    CVodeGetNumJacEvals(cvode, &s.jacobian_evaluations);
+    if (flag < 0) {
+      s.status = StepStatus::kIntegratorFailure;
+      s.message = "CVODES flag " + std::to_string(flag) + " (" + CVodeGetReturnFlagName(flag) +
+                  ")" + (last_error.empty() ? "" : ": " + last_error);
+      return false;
+    }
+    *x = State(NV_Ith_S(y, 0), NV_Ith_S(y, 1), NV_Ith_S(y, 2));
+    s.status = StepStatus::kSuccess;
+    s.message = "success";
+    return true;
+  }
+};
+
+Simulator::Simulator(const Model& model, const SimulatorOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+  impl_ = std::make_unique<Impl>(model, options);
+  impl_->Setup();
+}
+
+Simulator::~Simulator() = default;
+Simulator::Simulator(Simulator&&) noexcept = default;
+Simulator& Simulator::operator=(Simulator&&) noexcept = default;
+
+const Model& Simulator::model() const { return impl_->model; }
+const SimulatorOptions& Simulator::options() const { return impl_->options; }
+
+bool Simulator::Advance(State* x, const Inputs& u, const Disturbances& d, double dt_s,
+                        StepSummary* summary) {
+  return impl_->Run(x, u, d, dt_s, 1, nullptr, summary);
+}
+
+bool Simulator::AdvanceObserved(State* x, const Inputs& u, const Disturbances& d, double dt_s,
+                                int n_points,
+                                const std::function<void(double, const State&)>& observer,
+                                StepSummary* summary) {
+  return impl_->Run(x, u, d, dt_s, n_points, &observer, summary);
+}
+
+}  // namespace srmpc::esp
