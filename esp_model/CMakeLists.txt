@@ -9,6 +9,8 @@ srmpc_add_library(esp_model
     src/zones.cpp
     src/simulator.cpp
     src/plant.cpp
+    src/series.cpp
+    src/step_response.cpp
   DEPS srmpc::common Eigen3::Eigen
   PRIVATE_DEPS SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
                SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

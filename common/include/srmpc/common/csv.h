@@ -35,4 +35,8 @@ CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& option
 CsvTable ParseCsv(const std::string& text, const std::string& source,
                   const CsvReadOptions& options = {});
 
+// The shortest decimal text that reads back as exactly `v` ("nan"/"inf"/"-inf" for
+// non-finite values). Used by every CSV writer so that files round-trip without noise digits.
+std::string FormatNumber(double v);
+
 }  // namespace srmpc
