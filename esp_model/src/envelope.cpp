@@ -73,24 +73,33 @@ double Envelope::RegionMargin(double q_m3h, double H_m) const {
 
 std::vector<EnvelopePoint> Envelope::Corners() const {
   const double lo = spec_.f_min_Hz / f0_, hi = spec_.f_max_Hz / f0_;
-  std::vector<EnvelopePoint> c = {
-      {"downthrust_fmin", spec_.q0_min_m3h * lo, H_q0min_ * lo * lo},
-      {"downthrust_fmax", spec_.q0_min_m3h * hi, H_q0min_ * hi * hi},
-      {"upthrust_fmax", spec_.q0_max_m3h * hi, H_q0max_ * hi * hi},
-      {"upthrust_fmin", spec_.q0_max_m3h * lo, H_q0max_ * lo * lo},
+  const EnvelopePoint dt_min{"downthrust_fmin", spec_.q0_min_m3h * lo, H_q0min_ * lo * lo};
+  const EnvelopePoint dt_max{"downthrust_fmax", spec_.q0_min_m3h * hi, H_q0min_ * hi * hi};
+  const EnvelopePoint ut_max{"upthrust_fmax", spec_.q0_max_m3h * hi, H_q0max_ * hi * hi};
+  const EnvelopePoint ut_min{"upthrust_fmin", spec_.q0_max_m3h * lo, H_q0max_ * lo * lo};
+  // Vertices in order around the region: up the downthrust parabola, along the f_max curve,
+  // down the upthrust parabola, back along the f_min curve. A head cap cuts off the vertices
+  // above it and adds the two points where it meets the upper boundary.
+  std::vector<EnvelopePoint> c;
+  const double H = spec_.H_max_m;
+  const auto keep = [&](const EnvelopePoint& p) {
+    if (p.H_m <= H) c.push_back(p);
   };
-  if (std::isfinite(spec_.H_max_m)) {
-    // Where the head cap cuts the downthrust parabola and the f_max curve (if it does).
-    const double H = spec_.H_max_m;
-    const double q_dt = std::sqrt(H / k_dt_);
-    if (q_dt >= c[0].qc_m3h && q_dt <= c[1].qc_m3h) c.push_back({"hmax_downthrust", q_dt, H});
+  keep(dt_min);
+  if (dt_max.H_m > H && dt_min.H_m < H) {
+    c.push_back({"hmax_downthrust", std::sqrt(H / k_dt_), H});
+  }
+  keep(dt_max);
+  if (std::isfinite(H)) {
+    // where the cap meets the f_max curve between the two thrust limits
     const auto g = [&](double q) { return IsoFrequencyHead(spec_.f_max_Hz, q) - H; };
-    const double a = c[1].qc_m3h, b = c[2].qc_m3h;
-    const double ga = g(a), gb = g(b);
+    const double ga = g(dt_max.qc_m3h), gb = g(ut_max.qc_m3h);
     if ((ga > 0) != (gb > 0)) {
-      c.push_back({"hmax_fmax", internal::BrentRoot(g, a, b, ga, gb).x, H});
+      c.push_back({"hmax_fmax", internal::BrentRoot(g, dt_max.qc_m3h, ut_max.qc_m3h, ga, gb).x, H});
     }
   }
+  keep(ut_max);
+  keep(ut_min);
   return c;
 }
 

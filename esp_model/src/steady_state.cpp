@@ -125,7 +125,7 @@ InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h,
     b *= 2;
     gb = g(b);
   }
-  if (!(ga < 0 && gb > 0)) {
+  if (!(ga < 0 && gb >= 0)) {
     inv.status = SteadyStateStatus::kNoRoot;
     inv.message = "no frequency gives H = " + Fmt(H_m) + " m at q = " + Fmt(qc_m3h) + " m3/h";
     return inv;
@@ -146,7 +146,7 @@ InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h,
   inv.x[1] = p_c;
   inv.x[2] = q;
   inv.zone = ClassifyZone(inv.u);
-  inv.reachable = InputBox().Contains(inv.u);
+  inv.reachable = InputBox().Contains(inv.u, 1e-9);
   if (inv.u.zc > 1) {
     inv.status = SteadyStateStatus::kNoRoot;
     inv.message = "set-point needs a choke opening Zc = " + Fmt(inv.u.zc) + " > 1";

@@ -67,8 +67,9 @@ class Envelope {
   double RegionUpper(double q_m3h) const;
   double RegionMargin(double q_m3h, double H_m) const;
 
-  // Corner points: the thrust limits meeting f_min and f_max, and (for a head cap) where
-  // H = H_max cuts the upper boundary.
+  // The vertices of the admissible region, in order around it: the thrust limits meeting
+  // f_min and f_max; with a head cap, the vertices above it are replaced by the points where
+  // H = H_max cuts the downthrust parabola and the f_max curve.
   std::vector<EnvelopePoint> Corners() const;
 
  private:

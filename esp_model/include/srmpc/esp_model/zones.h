@@ -15,8 +15,11 @@ inline constexpr double kZoneZcSplit = 0.30;
 struct InputBox {
   double f_min_Hz = kFMin, f_max_Hz = kFMax;
   double zc_min = kZcMin, zc_max = kZcMax;
-  bool Contains(const Inputs& u) const {
-    return u.f_Hz >= f_min_Hz && u.f_Hz <= f_max_Hz && u.zc >= zc_min && u.zc <= zc_max;
+  // True when u lies in the box, allowing a relative slack `rel_tol` on every bound (used for
+  // inputs computed by root finding, which land on a bound only to within rounding).
+  bool Contains(const Inputs& u, double rel_tol = 0.0) const {
+    return u.f_Hz >= f_min_Hz * (1 - rel_tol) && u.f_Hz <= f_max_Hz * (1 + rel_tol) &&
+           u.zc >= zc_min * (1 - rel_tol) && u.zc <= zc_max * (1 + rel_tol);
   }
 };
 
