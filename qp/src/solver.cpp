@@ -1,0 +1,505 @@
+#include "srmpc/qp/solver.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <string>
+
+#include <Eigen/Eigenvalues>
+
+#include "dual_active_set.h"
+#include "scaling.h"
+#include "srmpc/common/error.h"
+
+namespace srmpc::qp {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using internal::KernelStatus;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+double Seconds(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+void Require(bool ok, const std::string& what) {
+  if (!ok) throw srmpc::Error("qp::Solver: " + what);
+}
+
+}  // namespace
+
+// Internally the solver works on an "internal" problem: the user's problem, plus (elastic
+// mode) one slack column per soft row, with soft row i split into
+//   a_i'x + s_k >= l_i   (row i),   a_i'x - s_k <= u_i   (row m + 2k),   s_k >= 0 (row m + 2k + 1)
+// and cost elastic_weight * s_k. That problem is equilibrated (scaling.h) and handed to the
+// dual active-set kernel, directly when P is positive definite, else inside a proximal loop.
+struct Solver::Impl {
+  Settings settings;
+  bool is_setup = false;
+  int n = 0, m = 0, ns = 0, ni = 0, mi = 0;
+  std::vector<int> soft_of_row;  // per user row: slack index k or -1
+  std::vector<int> soft_rows;
+
+  // Internal problem, user units.
+  Eigen::MatrixXd Pi, Ai;
+  Eigen::VectorXd qi, li, ui;
+  // Scaled internal problem.
+  internal::Scaling sc;
+  Eigen::MatrixXd Ps, As, Ats, H;
+  Eigen::VectorXd qs, ls, us, row_norm;
+  bool nonconvex = false, factor_ok = false, prox = false;
+  double rho = 0.0;
+  internal::DualActiveSet kernel;
+
+  // Warm-start state.
+  std::vector<std::int8_t> pending_states;
+  bool pending_ws = false;
+  bool has_center = false;
+  // Workspaces (sized in Setup).
+  Eigen::VectorXd xc, qlin, dx, ybar, ybar_best, tn, tn2, tm, xi, yi;
+
+  Solution sol;
+  Info info;
+
+  void BuildMatrices(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A) {
+    Pi.setZero(ni, ni);
+    for (int j = 0; j < n; ++j) {
+      for (int i = 0; i <= j; ++i) {
+        Pi(i, j) = P(i, j);
+        Pi(j, i) = P(i, j);
+      }
+    }
+    Ai.setZero(mi, ni);
+    Ai.topLeftCorner(m, n) = A;
+    for (int k = 0; k < ns; ++k) {
+      const int i = soft_rows[k];
+      Ai(i, n + k) = 1.0;
+      Ai.row(m + 2 * k).head(n) = A.row(i);
+      Ai(m + 2 * k, n + k) = -1.0;
+      Ai(m + 2 * k + 1, n + k) = 1.0;
+    }
+  }
+
+  void BuildVectors(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
+                    const Eigen::VectorXd& u) {
+    qi.head(n) = q;
+    qi.tail(ns).setConstant(settings.elastic_weight);
+    auto clean = [&](double v) {
+      if (v >= settings.infinity) return kInf;
+      if (v <= -settings.infinity) return -kInf;
+      return v;
+    };
+    for (int i = 0; i < m; ++i) {
+      li[i] = clean(l[i]);
+      ui[i] = clean(u[i]);
+    }
+    for (int k = 0; k < ns; ++k) {
+      const int i = soft_rows[k];
+      li[m + 2 * k] = -kInf;
+      ui[m + 2 * k] = ui[i];
+      ui[i] = kInf;
+      li[m + 2 * k + 1] = 0.0;
+      ui[m + 2 * k + 1] = kInf;
+    }
+  }
+
+  void PrepareMatrices() {
+    internal::ComputeScaling(Pi, Ai, qi, settings.scaling_iters, &sc, &Ps, &As);
+    Ats = As.transpose();
+    row_norm.resize(mi);
+    for (int i = 0; i < mi; ++i) row_norm[i] = As.row(i).norm();
+    // Convexity: the spectrum of the scaled P decides between a direct solve, the proximal
+    // loop and kNonConvex.
+    double lmin = 0.0, lmax = 0.0;
+    if (ni > 0) {
+      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Ps, Eigen::EigenvaluesOnly);
+      lmin = eig.eigenvalues().minCoeff();
+      lmax = eig.eigenvalues().maxCoeff();
+    }
+    const double ref = std::max(1.0, std::abs(lmax));
+    nonconvex = lmin < -settings.nonconvex_tol * ref;
+    prox = !(lmin > settings.strict_convexity_tol * ref);
+    rho = prox ? std::max(settings.proximal_rho, -2.0 * lmin) : 0.0;
+    H = Ps;
+    if (prox) H.diagonal().array() += rho;
+    factor_ok = nonconvex ? false : kernel.Factorize(H);
+  }
+
+  void PrepareVectors() {
+    qs = sc.c * (sc.D.array() * qi.array()).matrix();
+    ls = (sc.E.array() * li.array()).matrix();
+    us = (sc.E.array() * ui.array()).matrix();
+  }
+
+  void CheckVectors(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
+                    const Eigen::VectorXd& u) const {
+    Require(q.size() == n, "q has size " + std::to_string(q.size()) + ", expected " +
+                               std::to_string(n));
+    Require(l.size() == m, "l has size " + std::to_string(l.size()) + ", expected " +
+                               std::to_string(m));
+    Require(u.size() == m, "u has size " + std::to_string(u.size()) + ", expected " +
+                               std::to_string(m));
+    Require(q.allFinite(), "q is not finite");
+    for (int i = 0; i < m; ++i) {
+      Require(!std::isnan(l[i]) && !std::isnan(u[i]), "bound of row " + std::to_string(i) +
+                                                          " is NaN");
+      Require(l[i] <= u[i], "l > u in row " + std::to_string(i));
+      Require(l[i] < kInf && u[i] > -kInf,
+              "row " + std::to_string(i) + " has l = +inf or u = -inf");
+    }
+  }
+
+  void CheckMatrices(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A) const {
+    Require(P.rows() == n && P.cols() == n, "P is " + std::to_string(P.rows()) + "x" +
+                                                std::to_string(P.cols()) + ", expected " +
+                                                std::to_string(n) + "x" + std::to_string(n));
+    Require(A.rows() == m && A.cols() == n, "A is " + std::to_string(A.rows()) + "x" +
+                                                std::to_string(A.cols()) + ", expected " +
+                                                std::to_string(m) + "x" + std::to_string(n));
+    Require(P.allFinite(), "P is not finite");
+    Require(A.allFinite(), "A is not finite");
+  }
+
+  // States of the user's working set mapped to the internal rows.
+  void MapWorkingSet(const std::vector<RowState>& ws) {
+    std::fill(pending_states.begin(), pending_states.end(), internal::kSideNone);
+    for (int i = 0; i < m; ++i) {
+      const RowState st = ws[i];
+      const int k = soft_of_row[i];
+      switch (st) {
+        case RowState::kInactive: break;
+        case RowState::kLower: pending_states[i] = internal::kSideLower; break;
+        case RowState::kUpper:
+          if (k >= 0) {
+            pending_states[m + 2 * k] = internal::kSideUpper;
+          } else {
+            pending_states[i] = internal::kSideUpper;
+          }
+          break;
+        case RowState::kEquality: pending_states[i] = internal::kSideEquality; break;
+      }
+    }
+  }
+
+  // Whether the scaled direction dx (nonzero) is, within eps_unbounded, a ray along which the
+  // objective decreases without bound: P d = 0, q'd < 0, A d in the recession cone.
+  bool IsUnboundedRay(const Eigen::VectorXd& d_raw, double norm) {
+    const double eps = settings.eps_unbounded;
+    tn2.noalias() = Ps * d_raw;
+    if (tn2.lpNorm<Eigen::Infinity>() > eps * norm) return false;
+    if (qs.dot(d_raw) > -eps * norm) return false;
+    tm.noalias() = Ats.transpose() * d_raw;
+    for (int i = 0; i < mi; ++i) {
+      const double tol = eps * norm * std::max(1.0, row_norm[i]);
+      if (std::isfinite(us[i]) && tm[i] > tol) return false;
+      if (std::isfinite(ls[i]) && tm[i] < -tol) return false;
+    }
+    return true;
+  }
+
+  Status Solve();
+  void Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in);
+};
+
+Status Solver::Impl::Solve() {
+  const Clock::time_point t0 = Clock::now();
+  info.iterations = 0;
+  info.prox_iterations = 0;
+  info.proximal = prox;
+  info.primal_certificate.setZero();
+  info.dual_certificate.setZero();
+  auto finish = [&](Status st, const char* message) {
+    info.status = st;
+    info.message = message;
+    info.solve_time_s = Seconds(t0, Clock::now());
+    return st;
+  };
+  if (!is_setup) return finish(Status::kNotRun, "Setup() was not called");
+  if (nonconvex) {
+    sol.x.setZero();
+    sol.y.setZero();
+    return finish(Status::kNonConvex, "P has a negative eigenvalue");
+  }
+  if (!factor_ok) return finish(Status::kNumericalError, "factorization of P failed");
+
+  internal::KernelOptions opt;
+  opt.eps_primal = settings.eps_primal;
+  opt.eps_zero = settings.eps_zero;
+  opt.max_iter = settings.max_iter;
+  if (settings.time_limit_s > 0) {
+    opt.has_deadline = true;
+    opt.deadline = t0 + std::chrono::duration_cast<Clock::duration>(
+                            std::chrono::duration<double>(settings.time_limit_s));
+  }
+  if (pending_ws) {
+    kernel.LoadWorkingSet(pending_states.data(), Ats, row_norm, ls, us, settings.eps_zero);
+    pending_ws = false;
+  } else if (!settings.warm_start) {
+    kernel.ClearActiveSet();
+  }
+
+  auto kernel_failure = [&](KernelStatus ks, const Eigen::VectorXd& xbar,
+                            const Eigen::VectorXd& ybar_in) -> Status {
+    switch (ks) {
+      case KernelStatus::kInfeasible: {
+        tm = (sc.E.array() * kernel.certificate().array()).matrix();
+        const double norm = tm.lpNorm<Eigen::Infinity>();
+        if (norm > 0) tm /= norm;
+        for (int i = 0; i < m; ++i) {
+          const int k = soft_of_row[i];
+          info.primal_certificate[i] = tm[i] + (k >= 0 ? tm[m + 2 * k] : 0.0);
+        }
+        Finalize(xbar, ybar_in);
+        return finish(Status::kPrimalInfeasible, "primal infeasible (certificate in Info)");
+      }
+      case KernelStatus::kIterationLimit:
+        Finalize(xbar, ybar_in);
+        return finish(Status::kIterationLimit, "iteration limit reached");
+      case KernelStatus::kTimeLimit:
+        Finalize(xbar, ybar_in);
+        return finish(Status::kTimeLimit, "time limit reached");
+      default:
+        Finalize(xbar, ybar_in);
+        return finish(Status::kNumericalError, "numerical error in the active-set kernel");
+    }
+  };
+
+  if (!prox) {
+    const KernelStatus ks = kernel.Solve(qs, Ats, row_norm, ls, us, opt, &info.iterations);
+    kernel.Duals(&ybar);
+    if (ks != KernelStatus::kOptimal) return kernel_failure(ks, kernel.x(), ybar);
+    Finalize(kernel.x(), ybar);
+    has_center = true;
+    xc = kernel.x();
+  } else {
+    // Proximal point loop: each inner QP min f(x) + rho/2 |x - xc|^2 is strictly convex and
+    // hot starts from the previous working set and factorization (H does not change).
+    if (!has_center || !settings.warm_start) xc.setZero();
+    const double qs_norm = qs.lpNorm<Eigen::Infinity>();
+    bool converged = false, unbounded = false, have_best = false;
+    KernelStatus ks = KernelStatus::kOptimal;
+    for (int outer = 0; outer < settings.max_prox_iter; ++outer) {
+      qlin = qs - rho * xc;
+      ks = kernel.Solve(qlin, Ats, row_norm, ls, us, opt, &info.iterations);
+      ++info.prox_iterations;
+      if (ks != KernelStatus::kOptimal) break;
+      kernel.Duals(&ybar_best);
+      have_best = true;
+      dx = kernel.x() - xc;
+      const double dxn = dx.lpNorm<Eigen::Infinity>();
+      const double xn = kernel.x().lpNorm<Eigen::Infinity>();
+      if (!std::isfinite(dxn) || !std::isfinite(xn)) {
+        ks = KernelStatus::kNumericalError;
+        break;
+      }
+      if (dxn > 0 && IsUnboundedRay(dx, dxn)) {
+        unbounded = true;
+        break;
+      }
+      xc = kernel.x();
+      if (dxn <= settings.eps_prox * std::max(1.0, xn)) {
+        converged = true;
+        break;
+      }
+      // Dual residual of the original scaled problem is rho * dx.
+      tn.noalias() = Ps * xc;
+      const double scale = std::max({1.0, qs_norm, tn.lpNorm<Eigen::Infinity>()});
+      if (rho * dxn <= 1e-3 * settings.eps_dual * scale) {
+        converged = true;
+        break;
+      }
+    }
+    has_center = true;
+    if (unbounded) {
+      tn.head(ni) = (sc.D.array() * dx.array()).matrix();
+      const double norm = tn.head(n).lpNorm<Eigen::Infinity>();
+      info.dual_certificate = tn.head(n) / (norm > 0 ? norm : 1.0);
+      Finalize(kernel.x(), ybar_best);
+      return finish(Status::kDualInfeasible, "dual infeasible: unbounded (certificate in Info)");
+    }
+    if (ks != KernelStatus::kOptimal) {
+      // Best iterate: the last completed proximal step (feasible) if there is one.
+      if (have_best && ks != KernelStatus::kInfeasible) return kernel_failure(ks, xc, ybar_best);
+      kernel.Duals(&ybar);
+      return kernel_failure(ks, kernel.x(), ybar);
+    }
+    Finalize(xc, ybar_best);
+    if (!converged) return finish(Status::kIterationLimit, "proximal iteration limit reached");
+  }
+  // Accuracy check in user units.
+  const double p_scale = std::max(1.0, std::max(qi.lpNorm<Eigen::Infinity>(),
+                                                xi.lpNorm<Eigen::Infinity>()));
+  if (!std::isfinite(info.primal_residual) || !std::isfinite(info.dual_residual)) {
+    return finish(Status::kNumericalError, "non-finite residual");
+  }
+  if (info.primal_residual > 1e3 * settings.eps_primal * p_scale * std::max(1.0, sc.E.maxCoeff()))
+    return finish(Status::kSolvedInaccurate, "solved, primal residual above tolerance");
+  return finish(Status::kSolved, "solved");
+}
+
+void Solver::Impl::Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in) {
+  xi = (sc.D.array() * xbar.array()).matrix();
+  yi = (sc.E.array() * ybar_in.array()).matrix() / sc.c;
+  // Residuals of the internal problem in user units.
+  tm.noalias() = Ai * xi;
+  double pres = 0.0;
+  for (int i = 0; i < mi; ++i) {
+    pres = std::max(pres, std::max(li[i] - tm[i], tm[i] - ui[i]));
+  }
+  info.primal_residual = pres;
+  tn.noalias() = Pi * xi;
+  tn += qi;
+  tn.noalias() += Ai.transpose() * yi;
+  info.dual_residual = tn.lpNorm<Eigen::Infinity>();
+  // User-facing solution.
+  sol.x = xi.head(n);
+  tn.head(n).noalias() = Pi.topLeftCorner(n, n) * sol.x;
+  info.objective = 0.5 * sol.x.dot(tn.head(n)) + qi.head(n).dot(sol.x);
+  const auto& states = kernel.row_state();
+  double penalty = 0.0;
+  for (int i = 0; i < m; ++i) {
+    const int k = soft_of_row[i];
+    sol.y[i] = yi[i] + (k >= 0 ? yi[m + 2 * k] : 0.0);
+    std::int8_t st = states[i];
+    if (k >= 0 && st == internal::kSideNone) st = states[m + 2 * k];
+    sol.working_set[i] = static_cast<RowState>(st);
+    const double slack = k >= 0 ? std::max(0.0, xi[n + k]) : 0.0;
+    sol.elastic_slack[i] = slack;
+    penalty += settings.elastic_weight * slack;
+  }
+  info.elastic_penalty = penalty;
+}
+
+Solver::Solver() : impl_(std::make_unique<Impl>()) {}
+Solver::~Solver() = default;
+Solver::Solver(Solver&&) noexcept = default;
+Solver& Solver::operator=(Solver&&) noexcept = default;
+
+void Solver::Setup(const Eigen::MatrixXd& P, const Eigen::VectorXd& q, const Eigen::MatrixXd& A,
+                   const Eigen::VectorXd& l, const Eigen::VectorXd& u, const Settings& settings,
+                   std::span<const int> soft_rows) {
+  const Clock::time_point t0 = Clock::now();
+  std::string error;
+  Require(settings.IsValid(&error), "invalid settings: " + error);
+  Impl& s = *impl_;
+  s.is_setup = false;
+  s.settings = settings;
+  s.n = static_cast<int>(q.size());
+  s.m = static_cast<int>(A.rows());
+  s.CheckMatrices(P, A);
+  s.CheckVectors(q, l, u);
+  s.soft_of_row.assign(s.m, -1);
+  s.soft_rows.clear();
+  for (int i : soft_rows) {
+    Require(i >= 0 && i < s.m, "soft row " + std::to_string(i) + " is out of range");
+    Require(s.soft_of_row[i] < 0, "soft row " + std::to_string(i) + " is listed twice");
+    s.soft_of_row[i] = static_cast<int>(s.soft_rows.size());
+    s.soft_rows.push_back(i);
+  }
+  s.ns = static_cast<int>(s.soft_rows.size());
+  s.ni = s.n + s.ns;
+  s.mi = s.m + 2 * s.ns;
+  s.qi.resize(s.ni);
+  s.li.resize(s.mi);
+  s.ui.resize(s.mi);
+  s.kernel.Allocate(s.ni, s.mi);
+  s.BuildMatrices(P, A);
+  s.BuildVectors(q, l, u);
+  s.PrepareMatrices();
+  s.PrepareVectors();
+  s.pending_states.assign(s.mi, internal::kSideNone);
+  s.pending_ws = false;
+  s.has_center = false;
+  for (Eigen::VectorXd* v : {&s.xc, &s.qlin, &s.dx, &s.tn, &s.tn2, &s.xi}) v->setZero(s.ni);
+  for (Eigen::VectorXd* v : {&s.ybar, &s.ybar_best, &s.tm, &s.yi}) v->setZero(s.mi);
+  s.sol.x.setZero(s.n);
+  s.sol.y.setZero(s.m);
+  s.sol.working_set.assign(s.m, RowState::kInactive);
+  s.sol.elastic_slack.setZero(s.m);
+  s.info = Info{};
+  s.info.primal_certificate.setZero(s.m);
+  s.info.dual_certificate.setZero(s.n);
+  s.info.proximal = s.prox;
+  s.info.setup_time_s = Seconds(t0, Clock::now());
+  s.is_setup = true;
+}
+
+Status Solver::Solve() { return impl_->Solve(); }
+
+void Solver::Update(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
+                    const Eigen::VectorXd& u) {
+  Impl& s = *impl_;
+  Require(s.is_setup, "Update() before Setup()");
+  s.CheckVectors(q, l, u);
+  s.BuildVectors(q, l, u);
+  s.PrepareVectors();
+  s.info.status = Status::kNotRun;
+  s.info.message = "Solve() was not called since Update()";
+}
+
+void Solver::Update(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A) {
+  const Clock::time_point t0 = Clock::now();
+  Impl& s = *impl_;
+  Require(s.is_setup, "Update() before Setup()");
+  s.CheckMatrices(P, A);
+  // Keep the working set across the refactorization.
+  if (!s.pending_ws) {
+    const auto& states = s.kernel.row_state();
+    std::copy(states.begin(), states.end(), s.pending_states.begin());
+  }
+  // The proximal centre is kept in user units.
+  s.xi = (s.sc.D.array() * s.xc.array()).matrix();
+  s.BuildMatrices(P, A);
+  s.PrepareMatrices();
+  s.PrepareVectors();
+  s.xc = (s.xi.array() / s.sc.D.array()).matrix();
+  s.pending_ws = s.settings.warm_start;
+  if (!s.pending_ws) s.kernel.ClearActiveSet();
+  s.info.status = Status::kNotRun;
+  s.info.message = "Solve() was not called since Update()";
+  s.info.setup_time_s = Seconds(t0, Clock::now());
+}
+
+void Solver::WarmStart(const Eigen::VectorXd& x, const Eigen::VectorXd& y) {
+  Impl& s = *impl_;
+  Require(s.is_setup, "WarmStart() before Setup()");
+  Require(y.size() == s.m, "WarmStart: y has the wrong size");
+  std::vector<RowState> ws(s.m, RowState::kInactive);
+  for (int i = 0; i < s.m; ++i) {
+    if (y[i] == 0.0) continue;
+    const bool eq = s.li[i] == s.ui[i] && s.soft_of_row[i] < 0;
+    ws[i] = eq ? RowState::kEquality : (y[i] > 0 ? RowState::kUpper : RowState::kLower);
+  }
+  WarmStart(x, y, ws);
+}
+
+void Solver::WarmStart(const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                       const std::vector<RowState>& working_set) {
+  Impl& s = *impl_;
+  Require(s.is_setup, "WarmStart() before Setup()");
+  Require(x.size() == s.n, "WarmStart: x has the wrong size");
+  Require(y.size() == s.m, "WarmStart: y has the wrong size");
+  Require(static_cast<int>(working_set.size()) == s.m, "WarmStart: working set has the wrong size");
+  Require(x.allFinite(), "WarmStart: x is not finite");
+  s.MapWorkingSet(working_set);
+  s.pending_ws = true;
+  s.xc.head(s.n) = (x.array() / s.sc.D.head(s.n).array()).matrix();
+  s.xc.tail(s.ns).setZero();
+  s.has_center = true;
+}
+
+void Solver::ColdStart() {
+  Impl& s = *impl_;
+  std::fill(s.pending_states.begin(), s.pending_states.end(), internal::kSideNone);
+  s.pending_ws = s.is_setup;
+  s.has_center = false;
+}
+
+const Solution& Solver::solution() const { return impl_->sol; }
+const Info& Solver::info() const { return impl_->info; }
+const Settings& Solver::settings() const { return impl_->settings; }
+int Solver::num_variables() const { return impl_->n; }
+int Solver::num_constraints() const { return impl_->m; }
+
+}  // namespace srmpc::qp

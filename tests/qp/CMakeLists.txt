@@ -1,0 +1,5 @@
+srmpc_add_test(qp_solver_test SOURCES solver_test.cpp DEPS srmpc::qp LABELS qp)
+srmpc_add_test(qp_maros_meszaros_test SOURCES maros_meszaros_test.cpp DEPS srmpc::qp LABELS qp)
+srmpc_add_test(qp_no_alloc_test SOURCES no_alloc_test.cpp DEPS srmpc::qp LABELS qp)
+srmpc_add_test(qp_problem_io_test SOURCES problem_io_test.cpp DEPS srmpc::qp LABELS qp)
+srmpc_add_test(qp_cli_test SOURCES cli_test.cpp DEPS srmpc::qp nlohmann_json::nlohmann_json LABELS qp)
