@@ -1,6 +1,8 @@
 # Small helpers so that every module, test and benchmark is declared the same way.
 
-set(SRMPC_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+# -Wno-restrict: GCC 12 reports false positives inside std::string's operator+ at -O2
+# (GCC bug 105651); everything else stays on.
+set(SRMPC_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter -Wno-restrict)
 
 # Compile and link flags shared by every srmpc target (warnings and sanitizers).
 function(srmpc_target_defaults target)
