@@ -56,6 +56,7 @@ struct Solver::Impl {
   std::vector<std::int8_t> pending_states;
   bool pending_ws = false;
   bool has_center = false;
+  double ax_norm = 0.0;  // |A x|_inf of the last Finalize (user units)
   // Workspaces (sized in Setup).
   Eigen::VectorXd xc, qlin, dx, ybar, ybar_best, tn, tn2, tm, xi, yi;
 
@@ -327,14 +328,14 @@ Status Solver::Impl::Solve() {
     Finalize(xc, ybar_best);
     if (!converged) return finish(Status::kIterationLimit, "proximal iteration limit reached");
   }
-  // Accuracy check in user units.
-  const double p_scale = std::max(1.0, std::max(qi.lpNorm<Eigen::Infinity>(),
-                                                xi.lpNorm<Eigen::Infinity>()));
+  // Accuracy check in user units: the active-set solution is exact up to rounding, so a
+  // residual above 1e-6 relative to |Ax| signals trouble rather than a loose tolerance.
   if (!std::isfinite(info.primal_residual) || !std::isfinite(info.dual_residual)) {
     return finish(Status::kNumericalError, "non-finite residual");
   }
-  if (info.primal_residual > 1e3 * settings.eps_primal * p_scale * std::max(1.0, sc.E.maxCoeff()))
+  if (info.primal_residual > 1e-6 * std::max(1.0, ax_norm)) {
     return finish(Status::kSolvedInaccurate, "solved, primal residual above tolerance");
+  }
   return finish(Status::kSolved, "solved");
 }
 
@@ -348,6 +349,7 @@ void Solver::Impl::Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& 
     pres = std::max(pres, std::max(li[i] - tm[i], tm[i] - ui[i]));
   }
   info.primal_residual = pres;
+  ax_norm = tm.lpNorm<Eigen::Infinity>();
   tn.noalias() = Pi * xi;
   tn += qi;
   tn.noalias() += Ai.transpose() * yi;
