@@ -1,0 +1,137 @@
+// `srmpc fit`: symbolic regression of one target column. Loads a dataset folder (--dataset) or
+// CSV files (--train/--valid), runs srmpc::sr::RunSearch and writes the Pareto front as JSON
+// plus a CSV hall-of-fame table. Progress goes to stderr (live on a terminal).
+#include <unistd.h>
+
+#include <atomic>
+#include <csignal>
+#include <filesystem>
+#include <iostream>
+#include <sstream>
+
+#include "command.h"
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+#include "srmpc/sr_engine/dataset.h"
+#include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/progress.h"
+#include "srmpc/sr_engine/search.h"
+
+namespace srmpc::cli {
+namespace {
+
+namespace po = boost::program_options;
+namespace fs = std::filesystem;
+
+std::atomic<bool> g_stop{false};
+extern "C" void OnSignal(int) { g_stop.store(true); }
+
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::stringstream in(s);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+int RunFit(int argc, char** argv) {
+  po::options_description flags("srmpc fit flags");
+  flags.add_options()
+      ("dataset", po::value<std::string>(), "dataset folder with dataset.json (narx layout)")
+      ("train", po::value<std::string>(), "training CSV (header row, numeric columns)")
+      ("valid", po::value<std::string>(), "validation CSV (same columns as --train)")
+      ("target", po::value<std::string>()->required(), "target column, e.g. H_t0 or y")
+      ("features", po::value<std::string>(), "comma-separated feature columns (CSV form; default: all others)")
+      ("options", po::value<std::string>(), "search options JSON (PySR option names)")
+      ("seed", po::value<unsigned long long>(), "random seed (overrides options)")
+      ("threads", po::value<int>()->default_value(0), "worker threads (0 = all cores)")
+      ("timeout", po::value<double>(), "wall-clock limit in seconds (timeout_in_seconds)")
+      ("niterations", po::value<int>(), "number of iterations (overrides options)")
+      ("out", po::value<std::string>()->required(), "output Pareto-front JSON")
+      ("csv", po::value<std::string>(), "output hall-of-fame CSV (default: <out without .json>.csv)")
+      ("checkpoint", po::value<std::string>(), "checkpoint file (default: <out>.checkpoint.json)")
+      ("checkpoint-interval", po::value<double>()->default_value(60.0), "seconds between checkpoints")
+      ("no-checkpoint", "write no checkpoint")
+      ("resume", "continue the run saved in the checkpoint file")
+      ("progress-interval", po::value<double>()->default_value(1.0), "seconds between progress reports")
+      ("quiet", "no progress output");
+  po::variables_map vm;
+  int exit_code = kExitOk;
+  if (!ParseFlags(argv[0], "(--dataset DIR | --train A.csv [--valid B.csv]) --target T --out front.json [flags]",
+                  flags, argc, argv, &vm, &exit_code)) {
+    return exit_code;
+  }
+  return RunGuarded(argv[0], [&]() -> int {
+    const bool from_dir = vm.count("dataset") > 0;
+    if (from_dir == (vm.count("train") > 0)) throw srmpc::Error("give exactly one of --dataset or --train");
+    if (from_dir && (vm.count("valid") || vm.count("features"))) {
+      throw srmpc::Error("--valid and --features apply to the --train form only");
+    }
+    const std::string out = vm["out"].as<std::string>();
+    std::string csv = vm.count("csv") ? vm["csv"].as<std::string>() : out;
+    if (!vm.count("csv")) {
+      if (csv.size() > 5 && csv.compare(csv.size() - 5, 5, ".json") == 0) csv.resize(csv.size() - 5);
+      csv += ".csv";
+    }
+    const std::string checkpoint =
+        vm.count("no-checkpoint") ? "" : (vm.count("checkpoint") ? vm["checkpoint"].as<std::string>() : out + ".checkpoint.json");
+    if (vm.count("resume") && checkpoint.empty()) throw srmpc::Error("--resume needs a checkpoint file");
+
+    sr::SearchOptions options;
+    sr::SearchState resume_state;
+    if (vm.count("resume")) {
+      if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
+      resume_state = sr::ReadCheckpoint(checkpoint, &options);
+    }
+    if (vm.count("options")) {
+      const std::string path = vm["options"].as<std::string>();
+      sr::MergeOptionsJson(ReadJsonFile(path), path, &options);
+    }
+    if (vm.count("seed")) options.seed = vm["seed"].as<unsigned long long>();
+    if (vm.count("timeout")) options.timeout_in_seconds = vm["timeout"].as<double>();
+    if (vm.count("niterations")) options.niterations = vm["niterations"].as<int>();
+    std::string error;
+    if (!options.IsValid(&error)) {
+      throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);
+    }
+
+    const std::string target = vm["target"].as<std::string>();
+    sr::DatasetBundle data =
+        from_dir ? sr::LoadDatasetDir(vm["dataset"].as<std::string>(), target)
+                 : sr::LoadCsvSplits(vm["train"].as<std::string>(),
+                                     vm.count("valid") ? std::optional<fs::path>(vm["valid"].as<std::string>()) : std::nullopt,
+                                     target, vm.count("features") ? SplitList(vm["features"].as<std::string>()) : std::vector<std::string>{});
+
+    sr::RunControl control;
+    control.threads = vm["threads"].as<int>();
+    control.checkpoint_path = checkpoint;
+    control.checkpoint_interval_seconds = vm["checkpoint-interval"].as<double>();
+    control.resume = vm.count("resume") ? &resume_state : nullptr;
+    control.progress_interval_seconds = vm["progress-interval"].as<double>();
+    control.stop = &g_stop;
+    sr::ProgressPrinter printer(std::cerr, ::isatty(STDERR_FILENO) == 1);
+    if (!vm.count("quiet")) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    std::signal(SIGINT, OnSignal);
+    std::signal(SIGTERM, OnSignal);
+
+    const sr::SearchResult result = sr::RunSearch(data.train, options, control);
+    const sr::ParetoFront front = sr::MakeFront(result, options, data);
+    sr::WriteFront(out, front);
+    WriteFileAtomically(csv, sr::FrontCsv(front));
+    const auto& s = result.summary;
+    std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), " << s.iterations
+              << " iterations, " << s.evaluations << " evaluations, " << s.seconds << " s, "
+              << s.evaluations_per_second << " evals/s\n";
+    std::cout << sr::FrontTable(front, options.model_selection);
+    std::cerr << "srmpc fit: wrote " << out << " and " << csv << "\n";
+    return kExitOk;
+  });
+}
+
+SRMPC_REGISTER_COMMAND("fit", "symbolic regression of one target (Pareto front JSON)", RunFit);
+
+}  // namespace
+}  // namespace srmpc::cli

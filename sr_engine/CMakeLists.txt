@@ -1,0 +1,20 @@
+# srmpc::sr_engine — multi-population evolutionary symbolic regression in the style of PySR:
+# postfix expressions and their interpreter, mutations, Ceres constant fitting, TBB islands,
+# Pareto-front JSON, checkpoints. A general tool for any CSV; it depends on no other srmpc
+# module but common.
+srmpc_add_library(sr_engine
+  SOURCES
+    src/operators.cpp
+    src/expression.cpp
+    src/interpreter.cpp
+    src/simplify.cpp
+    src/options.cpp
+    src/dataset.cpp
+    src/constant_fitter.cpp
+    src/mutation.cpp
+    src/search.cpp
+    src/checkpoint.cpp
+    src/pareto.cpp
+    src/progress.cpp
+  DEPS srmpc::common Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
+  PRIVATE_DEPS TBB::tbb)

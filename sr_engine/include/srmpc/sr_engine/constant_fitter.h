@@ -1,0 +1,51 @@
+// Constant fitting: Levenberg-Marquardt on the residuals prediction - y, with the Jacobian
+// with respect to the constants computed by forward-mode Jets through the batched interpreter.
+//
+// * FitConstants: ceres::TinySolver (small dense problem, no ceres::Problem) — used on
+//   individuals during the search (optimize_probability) with a few iterations and restarts.
+// * RefitConstants: a full ceres::Problem with many iterations — used on the final front.
+// Non-finite predictions are a failed evaluation (the step is rejected), never a number.
+#pragma once
+
+#include <string>
+
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/interpreter.h"
+#include "srmpc/sr_engine/random.h"
+
+namespace srmpc::sr {
+
+struct ConstantFitOptions {
+  int max_iterations = 8;    // LM iterations per start (PySR optimizer_iterations), >= 1
+  int restarts = 2;          // extra starts from constants * (1 + 0.5 N(0,1)) (optimizer_nrestarts)
+  // Stop when the relative step is below this (TinySolver parameter_tolerance).
+  double parameter_tolerance = 1e-12;
+
+  bool IsValid(std::string* error) const;
+};
+
+enum class FitStatus {
+  kNotRun,        // the fitter was not called
+  kNoConstants,   // nothing to fit; constants unchanged
+  kImproved,      // constants replaced by better ones
+  kNotImproved,   // no start improved the loss; constants unchanged
+  kFailed,        // the initial constants give a non-finite prediction and no start recovered
+};
+
+struct FitSummary {
+  FitStatus status = FitStatus::kNotRun;
+  std::string message = "FitConstants was not called.";
+  int iterations = 0;            // LM iterations over all starts
+  int evaluations = 0;           // residual/Jacobian evaluations over all starts
+  double initial_loss = -1;      // mean squared error before
+  double final_loss = -1;        // mean squared error after (of the returned constants)
+};
+
+// Fits e->constants on (x, y). `rng` drives the restarts (may be null when restarts == 0).
+FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
+                        const ConstantFitOptions& options, Rng* rng);
+
+// Full ceres::Problem refit (LM, dense QR) of e->constants on (x, y).
+FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations);
+
+}  // namespace srmpc::sr

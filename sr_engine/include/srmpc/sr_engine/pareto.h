@@ -1,0 +1,66 @@
+// Pareto fronts: model selection (PySR's score, best / accuracy / score rules) and the
+// versioned JSON file "srmpc.pareto_front" v1 (schema: sr_engine/schema/pareto_front.v1.schema.json),
+// plus a CSV table like PySR's hall_of_fame.csv.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/sr_engine/dataset.h"
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/options.h"
+#include "srmpc/sr_engine/search.h"
+
+namespace srmpc::sr {
+
+inline constexpr const char* kParetoSchema = "srmpc.pareto_front";
+inline constexpr int kParetoSchemaVersion = 1;
+
+struct FrontMember {
+  int complexity = 0;
+  double loss = 0;              // training mean squared error
+  double validation_loss = 0;   // NaN when there is no validation split
+  double score = 0;             // -d log(loss) / d complexity against the previous member
+  Expression expr;
+};
+
+struct ParetoFront {
+  std::string producer;
+  std::string target;
+  std::vector<std::string> features;
+  unsigned long long seed = 0;
+  nlohmann::json options = nlohmann::json::object();
+  nlohmann::json dataset = nlohmann::json::object();   // pass-through metadata (incl. scaler)
+  nlohmann::json search = nlohmann::json::object();    // status, iterations, evaluations
+  std::string model_selection = "best";
+  std::vector<FrontMember> members;                    // increasing complexity, decreasing loss
+};
+
+// PySR's score: member 0 gets 0; member i gets -log(loss_i / loss_{i-1}) / (c_i - c_{i-1}).
+// Losses are floored at the smallest normal double so an exact fit scores high but finite.
+void ComputeScores(std::vector<FrontMember>* members);
+
+// Index of the selected member: "accuracy" = lowest loss; "score" = highest score; "best" =
+// highest score among members with loss <= 1.5 x the lowest loss. -1 when empty. Throws
+// srmpc::Error for an unknown rule.
+int SelectMember(const ParetoFront& front, const std::string& rule);
+
+// Builds the front from a search result (validation losses computed when `validation`).
+ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
+                      const DatasetBundle& data);
+
+nlohmann::json FrontToJson(const ParetoFront& front);
+// Throws srmpc::Error naming `source` and the field for anything malformed or a newer version.
+ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source);
+void WriteFront(const std::filesystem::path& path, const ParetoFront& front);
+ParetoFront ReadFront(const std::filesystem::path& path);
+
+// CSV: complexity,loss,validation_loss,score,equation (one row per member).
+std::string FrontCsv(const ParetoFront& front);
+// A plain-text table for terminals; the selected member is marked with ">>".
+std::string FrontTable(const ParetoFront& front, const std::string& rule);
+
+}  // namespace srmpc::sr

@@ -1,0 +1,135 @@
+// The evolutionary search (PySR / SymbolicRegression.jl style).
+//
+// `populations` islands evolve independently with regularized evolution: each step picks a
+// parent by tournament (adaptive-parsimony adjusted cost), mutates it (or crosses two parents)
+// and replaces the oldest member. After `ncycles_per_iteration` cycles each island simplifies
+// its members and fits constants of a random 14 % with Levenberg-Marquardt. Then, at one
+// synchronisation point per iteration, the hall of fame (best expression per complexity) and
+// the complexity frequencies are updated, and members migrate between islands and from the
+// hall of fame.
+//
+// Determinism: island p draws from its own random stream Rng(seed, p); islands read only state
+// frozen at the last synchronisation point, and everything shared is merged in island order.
+// The result therefore depends on the seed but not on the thread count or scheduling — unless
+// the run stops on `timeout_in_seconds` (wall-clock) before `niterations`.
+#pragma once
+
+#include <atomic>
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/sr_engine/dataset.h"
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/options.h"
+#include "srmpc/sr_engine/random.h"
+
+namespace srmpc::sr {
+
+struct Member {
+  Expression expr;
+  double loss = 0;          // mean squared error on the training data (or batch)
+  double cost = 0;          // loss / baseline + parsimony * complexity (selection objective)
+  int complexity = 0;
+  long long birth = 0;      // per-island counter; the oldest member is replaced
+};
+
+// Best member per complexity. Consider() keeps a member if it is strictly better than the
+// incumbent of its complexity.
+class HallOfFame {
+ public:
+  explicit HallOfFame(int maxsize = 30) : slots_(maxsize + 1) {}
+  bool Consider(const Member& m);
+  // Members whose loss is strictly lower than that of every simpler member, by complexity.
+  std::vector<Member> ParetoFront() const;
+  const std::vector<std::optional<Member>>& slots() const { return slots_; }
+  std::vector<std::optional<Member>>& mutable_slots() { return slots_; }
+
+ private:
+  std::vector<std::optional<Member>> slots_;
+};
+
+struct Island {
+  std::vector<Member> members;
+  Rng rng;
+  long long next_birth = 0;
+};
+
+// Everything needed to continue a run (checkpoints).
+struct SearchState {
+  int iteration = 0;                 // completed iterations
+  long long evaluations = 0;
+  double elapsed_seconds = 0;        // wall time of all previous sessions
+  std::vector<Island> islands;
+  HallOfFame hall_of_fame;
+  std::vector<double> frequencies;   // complexity histogram (adaptive parsimony), index = complexity
+};
+
+enum class SearchStatus {
+  kNotRun,
+  kCompleted,     // niterations done
+  kTimeout,       // timeout_in_seconds reached
+  kMaxEvals,      // max_evals reached
+  kEarlyStop,     // early_stop_condition met
+  kInterrupted,   // RunControl::stop was set
+};
+const char* ToString(SearchStatus s);
+
+struct SearchSummary {
+  SearchStatus status = SearchStatus::kNotRun;
+  std::string message = "RunSearch was not called.";
+  int iterations = 0;                // completed iterations (including resumed ones)
+  long long evaluations = 0;         // expression evaluations (search + constant fitting)
+  double seconds = 0;                // wall time of this session
+  double evaluations_per_second = 0; // this session
+  double baseline_loss = 0;          // loss of the best constant (the mean of y)
+  bool resumed = false;
+};
+
+struct ProgressInfo {
+  int iteration = 0;
+  int niterations = 0;
+  long long evaluations = 0;
+  double seconds = 0;                // this session
+  double evaluations_per_second = 0;
+  std::vector<Member> front;
+  const std::vector<std::string>* feature_names = nullptr;
+  bool final = false;
+};
+
+struct RunControl {
+  int threads = 0;                        // 0 = all hardware threads
+  std::string checkpoint_path;            // empty = no checkpoints
+  double checkpoint_interval_seconds = 60;  // at the first synchronisation point after this
+  const SearchState* resume = nullptr;    // continue from this state
+  std::function<void(const ProgressInfo&)> progress;  // called at synchronisation points
+  double progress_interval_seconds = 1.0;
+  const std::atomic<bool>* stop = nullptr;  // set to end the run at the next opportunity
+};
+
+struct SearchResult {
+  std::vector<Member> front;   // Pareto front by complexity (after the final constant refit)
+  SearchSummary summary;
+  SearchState state;           // final state (for a later resume)
+};
+
+// Runs the search. Throws srmpc::Error for invalid options, an empty dataset, or a resume
+// state that does not match the options.
+SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
+                       const RunControl& control = {});
+
+// Checkpoint files: {"schema": "srmpc.sr_checkpoint", "schema_version": 1, "options", "state"}.
+void WriteCheckpoint(const std::string& path, const SearchOptions& options, const SearchState& s);
+// Returns the options stored in the checkpoint in *options (if not null).
+SearchState ReadCheckpoint(const std::string& path, SearchOptions* options);
+
+// Expression (de)serialisation used by checkpoints and the Pareto JSON: nodes as
+// [op, arity, length, index] arrays, constants with non-finite values as null.
+nlohmann::json ExpressionToJson(const Expression& e);
+Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json& constants,
+                              int num_features, const std::string& where);
+
+}  // namespace srmpc::sr

@@ -1,0 +1,247 @@
+#include "srmpc/sr_engine/constant_fitter.h"
+
+#include <cmath>
+#include <limits>
+#include <memory>
+
+#include <ceres/ceres.h>
+#include <ceres/tiny_solver.h>
+
+namespace srmpc::sr {
+
+bool ConstantFitOptions::IsValid(std::string* error) const {
+  if (max_iterations < 1) {
+    if (error) *error = "max_iterations must be >= 1";
+    return false;
+  }
+  if (restarts < 0) {
+    if (error) *error = "restarts must be >= 0";
+    return false;
+  }
+  if (!(parameter_tolerance >= 0)) {
+    if (error) *error = "parameter_tolerance must be >= 0";
+    return false;
+  }
+  return true;
+}
+
+namespace {
+
+constexpr double kFailedResidual = 1e300;
+
+// The residual function TinySolver calls: r_i = f(x_i; c) - y_i, J column-major (rows x k).
+class Residuals {
+ public:
+  using Scalar = double;
+  enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = Eigen::Dynamic };
+
+  Residuals(const Expression& e, const DataView& x, const double* y)
+      : e_(e), x_(x), y_(y), k_(static_cast<int>(e.constants.size())) {}
+
+  int NumResiduals() const { return static_cast<int>(x_.rows); }
+  int NumParameters() const { return k_; }
+
+  bool operator()(const double* c, double* r, double* jac) const {
+    ++evaluations_;
+    if (jac == nullptr) {
+      if (!EvaluateBatch<double>(e_, x_, c, r, &scratch_)) return Fail(r);
+      for (std::int64_t i = 0; i < x_.rows; ++i) r[i] -= y_[i];
+      return true;
+    }
+    if (k_ <= 1) return WithJets<1>(c, r, jac);
+    if (k_ <= 2) return WithJets<2>(c, r, jac);
+    if (k_ <= 4) return WithJets<4>(c, r, jac);
+    return WithJets<8>(c, r, jac);
+  }
+
+  int evaluations() const { return evaluations_; }
+
+ private:
+  bool Fail(double* r) const {
+    for (std::int64_t i = 0; i < x_.rows; ++i) r[i] = kFailedResidual;
+    return false;
+  }
+
+  // Derivatives for constants [start, start + N) per pass; more than 8 constants take
+  // several passes.
+  template <int N>
+  bool WithJets(const double* c, double* r, double* jac) const {
+    using J = ceres::Jet<double, N>;
+    std::vector<J> cj(k_);
+    BatchScratch<J> scratch;
+    std::vector<J> out(x_.rows);
+    for (int start = 0; start < k_; start += N) {
+      for (int k = 0; k < k_; ++k) {
+        cj[k] = J(c[k]);
+        if (k >= start && k < start + N) cj[k].v[k - start] = 1.0;
+      }
+      if (!EvaluateBatch<J>(e_, x_, cj.data(), out.data(), &scratch)) return Fail(r);
+      for (std::int64_t i = 0; i < x_.rows; ++i) {
+        r[i] = out[i].a - y_[i];
+        for (int k = start; k < std::min(k_, start + N); ++k) {
+          const double d = out[i].v[k - start];
+          if (!std::isfinite(d)) return Fail(r);
+          jac[i + x_.rows * k] = d;
+        }
+      }
+    }
+    return true;
+  }
+
+  const Expression& e_;
+  DataView x_;
+  const double* y_;
+  int k_;
+  mutable BatchScratch<double> scratch_;
+  mutable int evaluations_ = 0;
+};
+
+double Mse(const Expression& e, const double* c, const DataView& x, const double* y,
+           std::vector<double>* buf) {
+  BatchScratch<double> s;
+  buf->resize(x.rows);
+  if (!EvaluateBatch<double>(e, x, c, buf->data(), &s)) return std::numeric_limits<double>::infinity();
+  double sum = 0;
+  for (std::int64_t i = 0; i < x.rows; ++i) {
+    const double d = (*buf)[i] - y[i];
+    sum += d * d;
+  }
+  const double m = sum / static_cast<double>(x.rows);
+  return std::isfinite(m) ? m : std::numeric_limits<double>::infinity();
+}
+
+}  // namespace
+
+FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
+                        const ConstantFitOptions& options, Rng* rng) {
+  FitSummary s;
+  const int k = static_cast<int>(e->constants.size());
+  std::vector<double> buf;
+  s.initial_loss = Mse(*e, e->constants.data(), x, y, &buf);
+  s.final_loss = s.initial_loss;
+  if (k == 0) {
+    s.status = FitStatus::kNoConstants;
+    s.message = "no constants";
+    return s;
+  }
+  Residuals fn(*e, x, y);
+  using Solver = ceres::TinySolver<Residuals>;
+  Solver solver;
+  solver.options.max_num_iterations = options.max_iterations + 1;  // TinySolver counts from 1
+  solver.options.gradient_tolerance = 1e-14;
+  solver.options.parameter_tolerance = options.parameter_tolerance;
+  solver.options.function_tolerance = 0.0;
+  solver.options.cost_threshold = 0.0;
+
+  const Eigen::Map<const Eigen::VectorXd> c0(e->constants.data(), k);
+  Eigen::VectorXd best = c0;
+  double best_loss = s.initial_loss;
+  for (int start = 0; start <= options.restarts; ++start) {
+    Eigen::VectorXd c = c0;
+    if (start > 0) {
+      if (rng == nullptr) break;
+      for (int i = 0; i < k; ++i) c[i] *= 1.0 + 0.5 * rng->Normal();
+    }
+    // TinySolver does not handle a failing first evaluation; skip such starts.
+    if (!std::isfinite(Mse(*e, c.data(), x, y, &buf))) continue;
+    const auto& summary = solver.Solve(fn, &c);
+    s.iterations += std::max(0, summary.iterations);
+    const double loss = Mse(*e, c.data(), x, y, &buf);
+    if (loss < best_loss) {
+      best_loss = loss;
+      best = c;
+    }
+  }
+  s.evaluations = fn.evaluations();
+  if (best_loss < s.initial_loss) {
+    for (int i = 0; i < k; ++i) e->constants[i] = best[i];
+    s.final_loss = best_loss;
+    s.status = FitStatus::kImproved;
+    s.message = "constants improved";
+  } else if (!std::isfinite(s.initial_loss)) {
+    s.status = FitStatus::kFailed;
+    s.message = "non-finite predictions at every start";
+  } else {
+    s.status = FitStatus::kNotImproved;
+    s.message = "no start improved the loss";
+  }
+  return s;
+}
+
+namespace {
+
+// ceres::CostFunction over all rows; residuals and the Jacobian come from the batched Jet
+// interpreter (Residuals), transposed to the row-major layout ceres expects.
+class BatchedCost : public ceres::CostFunction {
+ public:
+  BatchedCost(const Expression& e, const DataView& x, const double* y) : fn_(e, x, y) {
+    set_num_residuals(fn_.NumResiduals());
+    mutable_parameter_block_sizes()->push_back(fn_.NumParameters());
+  }
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    if (jacobians == nullptr || jacobians[0] == nullptr) {
+      return fn_(parameters[0], residuals, nullptr);
+    }
+    const int m = fn_.NumResiduals(), k = fn_.NumParameters();
+    col_major_.resize(static_cast<std::size_t>(m) * k);
+    if (!fn_(parameters[0], residuals, col_major_.data())) return false;
+    for (int i = 0; i < m; ++i) {
+      for (int j = 0; j < k; ++j) jacobians[0][i * k + j] = col_major_[i + static_cast<std::size_t>(m) * j];
+    }
+    return true;
+  }
+
+ private:
+  Residuals fn_;
+  mutable std::vector<double> col_major_;
+};
+
+}  // namespace
+
+FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations) {
+  FitSummary s;
+  std::vector<double> buf;
+  const int k = static_cast<int>(e->constants.size());
+  s.initial_loss = Mse(*e, e->constants.data(), x, y, &buf);
+  s.final_loss = s.initial_loss;
+  if (k == 0) {
+    s.status = FitStatus::kNoConstants;
+    s.message = "no constants";
+    return s;
+  }
+  if (!std::isfinite(s.initial_loss)) {
+    s.status = FitStatus::kFailed;
+    s.message = "non-finite predictions at the initial constants";
+    return s;
+  }
+  std::vector<double> c = e->constants;
+  auto* cost = new BatchedCost(*e, x, y);
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, c.data());
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_QR;
+  o.max_num_iterations = max_iterations;
+  o.function_tolerance = 1e-16;
+  o.gradient_tolerance = 1e-16;
+  o.parameter_tolerance = 1e-14;
+  o.logging_type = ceres::SILENT;
+  o.minimizer_progress_to_stdout = false;
+  o.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, &problem, &summary);
+  s.iterations = static_cast<int>(summary.iterations.size());
+  const double loss = Mse(*e, c.data(), x, y, &buf);
+  if (loss < s.initial_loss) {
+    e->constants = c;
+    s.final_loss = loss;
+    s.status = FitStatus::kImproved;
+    s.message = "constants improved";
+  } else {
+    s.status = FitStatus::kNotImproved;
+    s.message = "refit did not improve the loss";
+  }
+  return s;
+}
+
+}  // namespace srmpc::sr

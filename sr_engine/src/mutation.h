@@ -1,0 +1,59 @@
+// Internal: the search context (read-only during a cycle) and the mutation operators.
+#pragma once
+
+#include <vector>
+
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/options.h"
+#include "srmpc/sr_engine/random.h"
+
+namespace srmpc::sr::internal {
+
+// Everything the variation operators need, derived once from the options.
+struct Grammar {
+  std::vector<Op> binary;
+  std::vector<Op> unary;
+  int num_features = 0;
+  ComplexityWeights weights;
+  int maxdepth = 0;  // 0 = none
+  // Argument complexity limits (-1 = none): unary_limit[op], binary_limit[op][side].
+  int unary_limit[kNumOps];
+  int binary_limit[kNumOps][2];
+  bool has_arg_limits = false;
+  struct Nested {
+    Op outer, inner;
+    int max;
+  };
+  std::vector<Nested> nested;
+
+  explicit Grammar(const SearchOptions& o, int num_features);
+  // Checks complexity <= maxsize, depth and constraints.
+  bool Valid(const Expression& e, int maxsize) const;
+
+  Op RandomOp(Rng& rng) const;           // binary with probability nbin / (nbin + nuna)
+  void RandomLeaf(Rng& rng, ExpressionBuilder* b) const;
+  Expression RandomTree(Rng& rng, int n_ops) const;
+  // Random tree with complexity close to `target` (PySR's randomize mutation).
+  Expression RandomTreeOfSize(Rng& rng, int target) const;
+};
+
+enum class MutationKind {
+  kAddNode, kInsertNode, kDeleteNode, kDoNothing, kMutateConstant, kMutateOperator,
+  kMutateFeature, kSwapOperands, kRotateTree, kRandomize, kSimplify, kOptimize, kCount
+};
+
+// Samples a mutation kind after zeroing the weights of the ones that cannot apply (PySR's
+// condition_mutation_weights).
+MutationKind SampleMutation(const MutationWeights& w, const Expression& e, int complexity,
+                            int maxsize, const Grammar& g, Rng& rng);
+
+// Applies one structural mutation (everything except kOptimize/kSimplify/kDoNothing, which
+// the caller handles). Returns false when it does not apply.
+bool Mutate(MutationKind kind, const Expression& e, const Grammar& g, const SearchOptions& o,
+            double temperature, int maxsize, Rng& rng, Expression* out);
+
+// Subtree crossover: swaps a random subtree of a with one of b.
+void Crossover(const Expression& a, const Expression& b, Rng& rng, Expression* out_a,
+               Expression* out_b);
+
+}  // namespace srmpc::sr::internal

@@ -1,0 +1,211 @@
+#include "srmpc/sr_engine/pareto.h"
+
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+#include "srmpc/common/version.h"
+#include "srmpc/sr_engine/interpreter.h"
+
+namespace srmpc::sr {
+
+namespace {
+
+nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+double NumOrNan(const nlohmann::json& j, const std::string& key, const std::string& where) {
+  if (!j.contains(key)) throw srmpc::Error(where + ": missing field '" + key + "'");
+  const auto& v = j.at(key);
+  if (v.is_null()) return std::numeric_limits<double>::quiet_NaN();
+  if (!v.is_number()) throw srmpc::Error(where + "." + key + ": expected a number or null");
+  return v.get<double>();
+}
+
+}  // namespace
+
+void ComputeScores(std::vector<FrontMember>* members) {
+  const double floor = std::numeric_limits<double>::min();
+  for (std::size_t i = 0; i < members->size(); ++i) {
+    FrontMember& m = (*members)[i];
+    if (i == 0) {
+      m.score = 0;
+      continue;
+    }
+    const FrontMember& prev = (*members)[i - 1];
+    const double dc = m.complexity - prev.complexity;
+    const double l = std::max(m.loss, floor), lp = std::max(prev.loss, floor);
+    m.score = dc > 0 ? -std::log(l / lp) / dc : 0.0;
+  }
+}
+
+int SelectMember(const ParetoFront& front, const std::string& rule) {
+  const auto& ms = front.members;
+  if (rule != "best" && rule != "accuracy" && rule != "score") {
+    throw srmpc::Error("unknown selection rule '" + rule + "' (use best, accuracy or score)");
+  }
+  if (ms.empty()) return -1;
+  int best_loss = 0;
+  for (int i = 1; i < static_cast<int>(ms.size()); ++i) {
+    if (ms[i].loss < ms[best_loss].loss) best_loss = i;
+  }
+  if (rule == "accuracy") return best_loss;
+  const double limit = 1.5 * ms[best_loss].loss;
+  int pick = -1;
+  for (int i = 0; i < static_cast<int>(ms.size()); ++i) {
+    if (rule == "best" && !(ms[i].loss <= limit)) continue;
+    if (pick < 0 || ms[i].score > ms[pick].score) pick = i;
+  }
+  return pick < 0 ? best_loss : pick;
+}
+
+ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
+                      const DatasetBundle& data) {
+  ParetoFront f;
+  f.producer = kProducer;
+  f.target = data.train.target_name;
+  f.features = data.train.feature_names;
+  f.seed = options.seed;
+  f.options = ToJson(options);
+  f.dataset = data.metadata;
+  f.model_selection = options.model_selection;
+  f.search = {{"status", ToString(result.summary.status)},
+              {"message", result.summary.message},
+              {"iterations", result.summary.iterations},
+              {"evaluations", result.summary.evaluations},
+              {"baseline_loss", Num(result.summary.baseline_loss)},
+              {"loss", "mse"}};
+  BatchScratch<double> scratch;
+  std::vector<double> buf;
+  for (const Member& m : result.front) {
+    FrontMember fm;
+    fm.complexity = m.complexity;
+    fm.loss = m.loss;
+    fm.expr = m.expr;
+    fm.validation_loss = std::numeric_limits<double>::quiet_NaN();
+    if (data.validation) {
+      fm.validation_loss = MeanSquaredError(m.expr, data.validation->view(), data.validation->y.data(),
+                                            &scratch, &buf);
+    }
+    f.members.push_back(std::move(fm));
+  }
+  ComputeScores(&f.members);
+  return f;
+}
+
+nlohmann::json FrontToJson(const ParetoFront& front) {
+  nlohmann::json members = nlohmann::json::array();
+  for (const FrontMember& m : front.members) {
+    nlohmann::json e = ExpressionToJson(m.expr);
+    members.push_back({{"complexity", m.complexity},
+                       {"loss", Num(m.loss)},
+                       {"validation_loss", Num(m.validation_loss)},
+                       {"score", Num(m.score)},
+                       {"infix", ToInfix(m.expr, front.features)},
+                       {"latex", ToLatex(m.expr, front.features)},
+                       {"nodes", e["nodes"]},
+                       {"constants", e["constants"]}});
+  }
+  nlohmann::json selection = nlohmann::json::object();
+  for (const char* rule : {"best", "accuracy", "score"}) selection[rule] = SelectMember(front, rule);
+  return {{"schema", kParetoSchema},
+          {"schema_version", kParetoSchemaVersion},
+          {"producer", front.producer},
+          {"target", front.target},
+          {"features", front.features},
+          {"seed", front.seed},
+          {"model_selection", front.model_selection},
+          {"selection", selection},
+          {"options", front.options},
+          {"dataset", front.dataset},
+          {"search", front.search},
+          {"front", members}};
+}
+
+ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
+  CheckSchema(j, kParetoSchema, kParetoSchemaVersion, source);
+  ParetoFront f;
+  try {
+    f.producer = j.value("producer", "");
+    f.target = j.at("target").get<std::string>();
+    f.features = j.at("features").get<std::vector<std::string>>();
+    f.seed = j.value("seed", 0ULL);
+    f.options = j.value("options", nlohmann::json::object());
+    f.dataset = j.value("dataset", nlohmann::json::object());
+    f.search = j.value("search", nlohmann::json::object());
+    f.model_selection = j.value("model_selection", std::string("best"));
+  } catch (const nlohmann::json::exception& e) {
+    throw srmpc::Error(source + ": malformed header field: " + e.what());
+  }
+  if (!j.contains("front") || !j["front"].is_array()) throw srmpc::Error(source + ": missing array 'front'");
+  const auto& arr = j["front"];
+  for (std::size_t i = 0; i < arr.size(); ++i) {
+    const std::string where = source + ": front[" + std::to_string(i) + "]";
+    const auto& m = arr[i];
+    if (!m.is_object()) throw srmpc::Error(where + ": expected an object");
+    FrontMember fm;
+    if (!m.contains("complexity") || !m["complexity"].is_number_integer()) {
+      throw srmpc::Error(where + ": 'complexity' must be an integer");
+    }
+    fm.complexity = m["complexity"].get<int>();
+    fm.loss = NumOrNan(m, "loss", where);
+    fm.validation_loss = NumOrNan(m, "validation_loss", where);
+    fm.score = NumOrNan(m, "score", where);
+    if (!m.contains("nodes") || !m.contains("constants")) {
+      throw srmpc::Error(where + ": missing 'nodes' or 'constants'");
+    }
+    fm.expr = ExpressionFromJson(m["nodes"], m["constants"], static_cast<int>(f.features.size()), where);
+    f.members.push_back(std::move(fm));
+  }
+  return f;
+}
+
+void WriteFront(const std::filesystem::path& path, const ParetoFront& front) {
+  WriteJsonFile(path, FrontToJson(front));
+}
+
+ParetoFront ReadFront(const std::filesystem::path& path) {
+  return FrontFromJson(ReadJsonFile(path), path.string());
+}
+
+std::string FrontCsv(const ParetoFront& front) {
+  std::ostringstream out;
+  out << "complexity,loss,validation_loss,score,equation\n";
+  auto num = [](double v) { return std::isfinite(v) ? FormatNumber(v) : std::string(); };
+  for (const FrontMember& m : front.members) {
+    std::string eq = ToInfix(m.expr, front.features);
+    std::string quoted = "\"";
+    for (char ch : eq) quoted += ch == '"' ? std::string("\"\"") : std::string(1, ch);
+    quoted += "\"";
+    out << m.complexity << "," << num(m.loss) << "," << num(m.validation_loss) << ","
+        << num(m.score) << "," << quoted << "\n";
+  }
+  return out.str();
+}
+
+std::string FrontTable(const ParetoFront& front, const std::string& rule) {
+  const int pick = SelectMember(front, rule);
+  std::ostringstream out;
+  char line[256];
+  std::snprintf(line, sizeof line, "   %-10s %-13s %-13s %-10s %s\n", "complexity", "loss", "valid_loss",
+                "score", "equation");
+  out << line;
+  for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
+    const FrontMember& m = front.members[i];
+    char vl[32];
+    if (std::isfinite(m.validation_loss)) std::snprintf(vl, sizeof vl, "%.6g", m.validation_loss);
+    else std::snprintf(vl, sizeof vl, "-");
+    std::snprintf(line, sizeof line, "%-2s %-10d %-13.6g %-13s %-10.4g ", i == pick ? ">>" : "",
+                  m.complexity, m.loss, vl, m.score);
+    out << line << ToInfix(m.expr, front.features) << "\n";
+  }
+  out << "target: " << front.target << "; selection rule: " << rule;
+  if (pick >= 0) out << " -> complexity " << front.members[pick].complexity;
+  out << "\n";
+  return out.str();
+}
+
+}  // namespace srmpc::sr

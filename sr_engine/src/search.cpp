@@ -1,0 +1,591 @@
+#include "srmpc/sr_engine/search.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <numeric>
+
+#include <tbb/global_control.h>
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "mutation.h"
+#include "srmpc/common/error.h"
+#include "srmpc/sr_engine/constant_fitter.h"
+#include "srmpc/sr_engine/interpreter.h"
+#include "srmpc/sr_engine/simplify.h"
+
+namespace srmpc::sr {
+
+using Clock = std::chrono::steady_clock;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+const char* ToString(SearchStatus s) {
+  switch (s) {
+    case SearchStatus::kNotRun: return "not_run";
+    case SearchStatus::kCompleted: return "completed";
+    case SearchStatus::kTimeout: return "timeout";
+    case SearchStatus::kMaxEvals: return "max_evals";
+    case SearchStatus::kEarlyStop: return "early_stop";
+    case SearchStatus::kInterrupted: return "interrupted";
+  }
+  return "unknown";
+}
+
+// ---------------------------------------------------------------------------------------------
+// Hall of fame
+
+bool HallOfFame::Consider(const Member& m) {
+  if (m.complexity < 1 || m.complexity >= static_cast<int>(slots_.size())) return false;
+  if (!std::isfinite(m.loss)) return false;
+  auto& slot = slots_[m.complexity];
+  if (slot && !(m.loss < slot->loss)) return false;
+  slot = m;
+  return true;
+}
+
+std::vector<Member> HallOfFame::ParetoFront() const {
+  std::vector<Member> out;
+  double best = kInf;
+  for (const auto& slot : slots_) {
+    if (slot && slot->loss < best) {
+      out.push_back(*slot);
+      best = slot->loss;
+    }
+  }
+  return out;
+}
+
+namespace {
+
+// ---------------------------------------------------------------------------------------------
+// Context shared (read-only) by the islands during an iteration.
+
+struct Context {
+  const SearchOptions& o;
+  internal::Grammar grammar;
+  DataView x;
+  const double* y;
+  DataView fit_x;           // rows used by per-member constant fits (subsampled when large)
+  const double* fit_y;
+  double baseline_norm = 1;
+  std::vector<double> freq;  // normalized complexity frequencies (snapshot), index = complexity
+  int curmaxsize = 30;
+  ConstantFitOptions fit_options;
+  Clock::time_point deadline;
+  bool has_deadline = false;
+  const std::atomic<bool>* user_stop = nullptr;
+  mutable std::atomic<bool> timed_out{false};
+
+  Context(const SearchOptions& opts, int nf) : o(opts), grammar(opts, nf) {}
+
+  bool ShouldStop() const {
+    if (user_stop && user_stop->load(std::memory_order_relaxed)) return true;
+    if (timed_out.load(std::memory_order_relaxed)) return true;
+    if (has_deadline && Clock::now() >= deadline) {
+      timed_out.store(true);
+      return true;
+    }
+    return false;
+  }
+  double Freq(int c) const { return c >= 0 && c < static_cast<int>(freq.size()) ? freq[c] : 0.0; }
+};
+
+// Per-island scratch state.
+struct Worker {
+  BatchScratch<double> scratch;
+  std::vector<double> pred;
+  std::vector<double> batch_x, batch_y;
+  long long evaluations = 0;
+  HallOfFame best_seen;
+  std::vector<int> tournament_idx;
+};
+
+double Loss(const Context& c, Worker& w, Island& isl, const Expression& e, bool full) {
+  ++w.evaluations;
+  if (!c.o.batching || full || c.x.rows <= c.o.batch_size) {
+    return MeanSquaredError(e, c.x, c.y, &w.scratch, &w.pred);
+  }
+  const int b = c.o.batch_size;
+  w.batch_x.resize(static_cast<std::size_t>(b) * c.x.features);
+  w.batch_y.resize(b);
+  for (int i = 0; i < b; ++i) {
+    const std::int64_t r = static_cast<std::int64_t>(isl.rng.Uniform() * static_cast<double>(c.x.rows));
+    for (int f = 0; f < c.x.features; ++f) w.batch_x[f * b + i] = c.x.column(f)[r];
+    w.batch_y[i] = c.y[r];
+  }
+  const DataView v{w.batch_x.data(), b, c.x.features, b};
+  return MeanSquaredError(e, v, w.batch_y.data(), &w.scratch, &w.pred);
+}
+
+double Cost(const Context& c, double loss, int complexity) {
+  return loss / c.baseline_norm + c.o.parsimony * complexity;
+}
+
+Member MakeMember(const Context& c, Worker& w, Island& isl, Expression e, bool full = false) {
+  Member m;
+  m.complexity = Complexity(e, c.grammar.weights);
+  m.loss = Loss(c, w, isl, e, full);
+  m.cost = Cost(c, m.loss, m.complexity);
+  m.expr = std::move(e);
+  m.birth = isl.next_birth++;
+  return m;
+}
+
+double Adjusted(const Context& c, const Member& m) {
+  if (!c.o.use_frequency_in_tournament) return m.cost;
+  return m.cost * std::exp(c.o.adaptive_parsimony_scaling * c.Freq(m.complexity));
+}
+
+int Tournament(const Context& c, Worker& w, Island& isl) {
+  const int n = static_cast<int>(isl.members.size());
+  const int k = std::min(c.o.tournament_selection_n, n);
+  auto& idx = w.tournament_idx;
+  idx.resize(n);
+  std::iota(idx.begin(), idx.end(), 0);
+  for (int i = 0; i < k; ++i) std::swap(idx[i], idx[i + isl.rng.Int(n - i)]);
+  std::vector<std::pair<double, int>> pool(k);
+  for (int i = 0; i < k; ++i) {
+    double a = Adjusted(c, isl.members[idx[i]]);
+    if (std::isnan(a)) a = kInf;
+    pool[i] = {a, idx[i]};
+  }
+  std::sort(pool.begin(), pool.end());
+  for (int i = 0; i < k - 1; ++i) {
+    if (isl.rng.Uniform() < c.o.tournament_selection_p) return pool[i].second;
+  }
+  return pool[k - 1].second;
+}
+
+int Oldest(const Island& isl, int exclude = -1) {
+  int best = -1;
+  for (int i = 0; i < static_cast<int>(isl.members.size()); ++i) {
+    if (i == exclude) continue;
+    if (best < 0 || isl.members[i].birth < isl.members[best].birth) best = i;
+  }
+  return best;
+}
+
+void Seen(Worker& w, const Member& m) { w.best_seen.Consider(m); }
+
+// One mutation step (PySR's next_generation). Returns false when the step produced nothing.
+bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& parent,
+                    double temperature, Member* baby) {
+  using internal::MutationKind;
+  const auto kind = internal::SampleMutation(c.o.mutation_weights, parent.expr, parent.complexity,
+                                             c.curmaxsize, c.grammar, isl.rng);
+  Expression e;
+  bool ok = false;
+  switch (kind) {
+    case MutationKind::kDoNothing:
+      *baby = parent;
+      baby->birth = isl.next_birth++;
+      return true;
+    case MutationKind::kSimplify:
+      e = Simplify(parent.expr);
+      ok = c.grammar.Valid(e, c.curmaxsize);
+      break;
+    case MutationKind::kOptimize: {
+      e = parent.expr;
+      ConstantFitOptions fo = c.fit_options;
+      const FitSummary s = FitConstants(&e, c.fit_x, c.fit_y, fo, &isl.rng);
+      w.evaluations += s.evaluations;
+      ok = true;
+      break;
+    }
+    default:
+      for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
+        ok = internal::Mutate(kind, parent.expr, c.grammar, c.o, temperature, c.curmaxsize, isl.rng, &e) &&
+             c.grammar.Valid(e, c.curmaxsize);
+      }
+      break;
+  }
+  if (!ok) {
+    if (c.o.skip_mutation_failures) return false;
+    *baby = parent;
+    baby->birth = isl.next_birth++;
+    return true;
+  }
+  Member m = MakeMember(c, w, isl, std::move(e));
+  if (!c.o.batching) Seen(w, m);
+  double accept = 1.0;
+  if (c.o.annealing) {
+    const double delta = m.cost - parent.cost;
+    accept *= std::exp(-delta / (temperature * c.o.alpha));
+  }
+  if (c.o.use_frequency) {
+    const double old_f = c.Freq(parent.complexity), new_f = c.Freq(m.complexity);
+    if (new_f > 0) accept *= old_f / new_f;
+  }
+  if (accept < isl.rng.Uniform()) return false;  // rejected (PySR skips such steps)
+  *baby = std::move(m);
+  return true;
+}
+
+// ncycles_per_iteration cycles of regularized evolution on one island.
+void EvolveIsland(const Context& c, Worker& w, Island& isl) {
+  const int ncycles = c.o.ncycles_per_iteration;
+  const int n = static_cast<int>(isl.members.size());
+  const int steps = (n + c.o.tournament_selection_n - 1) / c.o.tournament_selection_n;
+  for (int cycle = 0; cycle < ncycles; ++cycle) {
+    if (c.ShouldStop()) return;
+    const double temperature =
+        c.o.annealing ? std::max(0.0, 1.0 - static_cast<double>(cycle) / std::max(1, ncycles - 1)) : 1.0;
+    const double t = std::max(temperature, 1e-12);
+    for (int s = 0; s < steps; ++s) {
+      if (isl.rng.Uniform() >= c.o.crossover_probability) {
+        const int pi = Tournament(c, w, isl);
+        const Member parent = isl.members[pi];
+        Member baby;
+        if (!NextGeneration(c, w, isl, parent, t, &baby)) continue;
+        isl.members[Oldest(isl)] = std::move(baby);
+      } else {
+        const int a = Tournament(c, w, isl), b = Tournament(c, w, isl);
+        Expression ea, eb;
+        bool ok = false;
+        for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
+          internal::Crossover(isl.members[a].expr, isl.members[b].expr, isl.rng, &ea, &eb);
+          ok = c.grammar.Valid(ea, c.curmaxsize) && c.grammar.Valid(eb, c.curmaxsize);
+        }
+        if (!ok) continue;
+        Member ma = MakeMember(c, w, isl, std::move(ea));
+        Member mb = MakeMember(c, w, isl, std::move(eb));
+        if (!c.o.batching) {
+          Seen(w, ma);
+          Seen(w, mb);
+        }
+        const int o1 = Oldest(isl);
+        isl.members[o1] = std::move(ma);
+        const int o2 = Oldest(isl, o1);
+        isl.members[o2] = std::move(mb);
+      }
+    }
+  }
+}
+
+// PySR's optimize_and_simplify_population, plus full-data losses when batching.
+void OptimizeAndSimplify(const Context& c, Worker& w, Island& isl) {
+  for (Member& m : isl.members) {
+    bool changed = false;
+    if (c.o.should_simplify) {
+      Expression s = Simplify(m.expr);
+      if (!(s == m.expr) && c.grammar.Valid(s, std::max(c.curmaxsize, m.complexity))) {
+        m.expr = std::move(s);
+        changed = true;
+      }
+    }
+    if (c.o.should_optimize_constants && isl.rng.Uniform() < c.o.optimize_probability &&
+        !m.expr.constants.empty()) {
+      const FitSummary s = FitConstants(&m.expr, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+      w.evaluations += s.evaluations;
+      changed |= s.status == FitStatus::kImproved;
+    }
+    if (changed || c.o.batching) {
+      m.complexity = Complexity(m.expr, c.grammar.weights);
+      m.loss = Loss(c, w, isl, m.expr, /*full=*/true);
+      m.cost = Cost(c, m.loss, m.complexity);
+    }
+    Seen(w, m);
+  }
+}
+
+// Replaces members with probability `fraction` each by copies of random `donors`.
+void Migrate(const std::vector<Member>& donors, double fraction, Island& isl) {
+  if (donors.empty() || fraction <= 0) return;
+  for (Member& m : isl.members) {
+    if (isl.rng.Uniform() < fraction) {
+      m = donors[isl.rng.Int(static_cast<int>(donors.size()))];
+      m.birth = isl.next_birth++;
+    }
+  }
+}
+
+std::vector<Member> BestOf(const Island& isl, int topn) {
+  std::vector<int> idx(isl.members.size());
+  std::iota(idx.begin(), idx.end(), 0);
+  std::stable_sort(idx.begin(), idx.end(), [&](int a, int b) {
+    const double ca = std::isnan(isl.members[a].cost) ? kInf : isl.members[a].cost;
+    const double cb = std::isnan(isl.members[b].cost) ? kInf : isl.members[b].cost;
+    return ca < cb;
+  });
+  std::vector<Member> out;
+  for (int i = 0; i < std::min<int>(topn, static_cast<int>(idx.size())); ++i) {
+    if (std::isfinite(isl.members[idx[i]].loss)) out.push_back(isl.members[idx[i]]);
+  }
+  return out;
+}
+
+void NormalizeFrequencies(const std::vector<double>& raw, std::vector<double>* out) {
+  double total = 0;
+  for (std::size_t i = 1; i < raw.size(); ++i) total += raw[i];
+  out->assign(raw.size(), 0.0);
+  for (std::size_t i = 1; i < raw.size(); ++i) (*out)[i] = total > 0 ? raw[i] / total : 0.0;
+}
+
+constexpr double kFrequencyWindow = 100000.0;  // PySR's RunningSearchStatistics window
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
+                       const RunControl& control) {
+  std::string error;
+  if (!options.IsValid(&error)) throw srmpc::Error("invalid search options: " + error);
+  if (train.rows < 1) throw srmpc::Error("training data has no rows");
+  if (train.features() < 1) throw srmpc::Error("training data has no features");
+  for (double v : train.y) {
+    if (!std::isfinite(v)) throw srmpc::Error(train.source + ": non-finite target value");
+  }
+  for (double v : train.x) {
+    if (!std::isfinite(v)) throw srmpc::Error(train.source + ": non-finite feature value");
+  }
+  const auto t0 = Clock::now();
+  const SearchOptions& o = options;
+
+  Context c(o, train.features());
+  c.x = train.view();
+  c.y = train.y.data();
+  c.curmaxsize = o.maxsize;
+  c.fit_options.max_iterations = o.optimizer_iterations;
+  c.fit_options.restarts = o.optimizer_nrestarts;
+  c.user_stop = control.stop;
+  // Rows for per-member constant fits: every k-th row when the data is large.
+  std::vector<double> fit_x, fit_y;
+  if (train.rows > o.optimizer_max_rows) {
+    const std::int64_t m = o.optimizer_max_rows;
+    fit_x.resize(static_cast<std::size_t>(m) * train.features());
+    fit_y.resize(m);
+    for (std::int64_t i = 0; i < m; ++i) {
+      const std::int64_t r = i * train.rows / m;
+      for (int f = 0; f < train.features(); ++f) fit_x[f * m + i] = c.x.column(f)[r];
+      fit_y[i] = train.y[r];
+    }
+    c.fit_x = DataView{fit_x.data(), m, train.features(), m};
+    c.fit_y = fit_y.data();
+  } else {
+    c.fit_x = c.x;
+    c.fit_y = c.y;
+  }
+  // Baseline: the best constant predictor (mean), PySR's loss normalisation.
+  double mean = 0;
+  for (double v : train.y) mean += v;
+  mean /= static_cast<double>(train.rows);
+  double baseline = 0;
+  for (double v : train.y) baseline += (v - mean) * (v - mean);
+  baseline /= static_cast<double>(train.rows);
+  c.baseline_norm = baseline < 0.01 ? 0.01 : baseline;
+
+  SearchResult result;
+  SearchState& st = result.state;
+  const int nislands = o.populations;
+  if (control.resume) {
+    st = *control.resume;
+    if (static_cast<int>(st.islands.size()) != nislands) {
+      throw srmpc::Error("resume: checkpoint has " + std::to_string(st.islands.size()) +
+                         " populations, options say " + std::to_string(nislands));
+    }
+    if (static_cast<int>(st.hall_of_fame.slots().size()) != o.maxsize + 1 ||
+        static_cast<int>(st.frequencies.size()) != o.maxsize + 1) {
+      throw srmpc::Error("resume: checkpoint maxsize does not match the options");
+    }
+    for (const Island& isl : st.islands) {
+      for (const Member& m : isl.members) {
+        std::string err;
+        if (!IsWellFormed(m.expr, train.features(), &err)) {
+          throw srmpc::Error("resume: checkpoint expression does not fit the data: " + err);
+        }
+      }
+    }
+    result.summary.resumed = true;
+  } else {
+    st.hall_of_fame = HallOfFame(o.maxsize);
+    st.frequencies.assign(o.maxsize + 1, 1.0);
+    st.frequencies[0] = 0;
+    st.islands.resize(nislands);
+    std::vector<Worker> init_workers(nislands);
+    for (int p = 0; p < nislands; ++p) {
+      Island& isl = st.islands[p];
+      isl.rng.Seed(o.seed, static_cast<std::uint64_t>(p));
+      for (int k = 0; k < o.population_size; ++k) {
+        Expression e = c.grammar.RandomTree(isl.rng, 3);
+        for (int tries = 0; tries < 10 && !c.grammar.Valid(e, o.maxsize); ++tries) {
+          e = c.grammar.RandomTree(isl.rng, 3);
+        }
+        if (!c.grammar.Valid(e, o.maxsize)) e = MakeVariable(isl.rng.Int(train.features()));
+        isl.members.push_back(MakeMember(c, init_workers[p], isl, std::move(e), true));
+      }
+      st.evaluations += init_workers[p].evaluations;
+    }
+  }
+  const long long evals_at_start = st.evaluations;
+  result.summary.baseline_loss = baseline;
+
+  if (o.timeout_in_seconds > 0) {
+    const double remaining = std::max(0.0, o.timeout_in_seconds - st.elapsed_seconds);
+    c.deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(remaining));
+    c.has_deadline = true;
+  }
+
+  std::vector<Worker> workers(nislands);
+  const int threads = control.threads > 0 ? control.threads : tbb::this_task_arena::max_concurrency();
+  tbb::task_arena arena(threads);
+  auto last_checkpoint = Clock::now();
+  auto last_progress = Clock::now();
+  SearchStatus status = SearchStatus::kCompleted;
+
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  auto report = [&](bool final) {
+    if (!control.progress) return;
+    ProgressInfo info;
+    info.iteration = st.iteration;
+    info.niterations = o.niterations;
+    info.evaluations = st.evaluations;
+    info.seconds = seconds_since(t0);
+    info.evaluations_per_second =
+        info.seconds > 0 ? static_cast<double>(st.evaluations - evals_at_start) / info.seconds : 0;
+    info.front = st.hall_of_fame.ParetoFront();
+    info.feature_names = &train.feature_names;
+    info.final = final;
+    control.progress(info);
+  };
+  auto early_stop_met = [&]() {
+    if (o.early_stop_condition < 0) return false;
+    for (const auto& slot : st.hall_of_fame.slots()) {
+      if (slot && slot->loss <= o.early_stop_condition &&
+          (o.early_stop_max_complexity <= 0 || slot->complexity <= o.early_stop_max_complexity)) {
+        return true;
+      }
+    }
+    return false;
+  };
+
+  while (true) {
+    if (st.iteration >= o.niterations) {
+      status = SearchStatus::kCompleted;
+      break;
+    }
+    if (early_stop_met()) {
+      status = SearchStatus::kEarlyStop;
+      break;
+    }
+    if (o.max_evals > 0 && st.evaluations >= o.max_evals) {
+      status = SearchStatus::kMaxEvals;
+      break;
+    }
+    if (c.ShouldStop()) {
+      status = c.timed_out ? SearchStatus::kTimeout : SearchStatus::kInterrupted;
+      break;
+    }
+    // Frozen shared state for this iteration.
+    NormalizeFrequencies(st.frequencies, &c.freq);
+    if (o.warmup_maxsize_by > 0) {
+      const double frac = static_cast<double>(st.iteration) / (o.niterations * o.warmup_maxsize_by);
+      c.curmaxsize = std::min(o.maxsize, 3 + static_cast<int>((o.maxsize - 3) * frac));
+    }
+    for (Worker& w : workers) {
+      w.evaluations = 0;
+      w.best_seen = HallOfFame(o.maxsize);
+    }
+    arena.execute([&] {
+      tbb::parallel_for(0, nislands, 1, [&](int p) {
+        EvolveIsland(c, workers[p], st.islands[p]);
+        OptimizeAndSimplify(c, workers[p], st.islands[p]);
+      });
+    });
+    // Synchronisation point: merge in island order.
+    for (int p = 0; p < nislands; ++p) {
+      st.evaluations += workers[p].evaluations;
+      for (const auto& slot : workers[p].best_seen.slots()) {
+        if (slot) st.hall_of_fame.Consider(*slot);
+      }
+      for (const Member& m : st.islands[p].members) {
+        if (m.complexity >= 1 && m.complexity <= o.maxsize) st.frequencies[m.complexity] += 1.0;
+      }
+    }
+    double total = 0;
+    for (double f : st.frequencies) total += f;
+    if (total > kFrequencyWindow) {
+      for (double& f : st.frequencies) f *= kFrequencyWindow / total;
+    }
+    if (o.migration || o.hof_migration) {
+      std::vector<Member> donors;
+      if (o.migration) {
+        for (const Island& isl : st.islands) {
+          auto best = BestOf(isl, o.topn);
+          donors.insert(donors.end(), best.begin(), best.end());
+        }
+      }
+      std::vector<Member> front = st.hall_of_fame.ParetoFront();
+      for (Member& m : front) m.cost = Cost(c, m.loss, m.complexity);
+      for (Island& isl : st.islands) {
+        if (o.migration) Migrate(donors, o.fraction_replaced, isl);
+        if (o.hof_migration) Migrate(front, o.fraction_replaced_hof, isl);
+      }
+    }
+    if (c.timed_out || (control.stop && control.stop->load())) {
+      // The iteration was cut short; its partial results are merged but it does not count.
+      status = c.timed_out ? SearchStatus::kTimeout : SearchStatus::kInterrupted;
+      break;
+    }
+    ++st.iteration;
+    if (!control.checkpoint_path.empty() &&
+        seconds_since(last_checkpoint) >= control.checkpoint_interval_seconds) {
+      SearchState snapshot = st;
+      snapshot.elapsed_seconds = st.elapsed_seconds + seconds_since(t0);
+      WriteCheckpoint(control.checkpoint_path, o, snapshot);
+      last_checkpoint = Clock::now();
+    }
+    if (seconds_since(last_progress) >= control.progress_interval_seconds) {
+      report(false);
+      last_progress = Clock::now();
+    }
+  }
+
+  // The state is saved before the final refit, so that resuming it continues exactly the run
+  // an uninterrupted search would have made.
+  st.elapsed_seconds += seconds_since(t0);
+  if (!control.checkpoint_path.empty()) WriteCheckpoint(control.checkpoint_path, o, st);
+
+  // Final refit of the constants of every hall-of-fame entry on all training rows.
+  HallOfFame final_hof = st.hall_of_fame;
+  if (o.final_refit_iterations > 0 && o.should_optimize_constants) {
+    auto& slots = final_hof.mutable_slots();
+    std::vector<int> todo;
+    for (int k = 0; k < static_cast<int>(slots.size()); ++k) {
+      if (slots[k] && !slots[k]->expr.constants.empty()) todo.push_back(k);
+    }
+    arena.execute([&] {
+      tbb::parallel_for(0, static_cast<int>(todo.size()), 1, [&](int t) {
+        Member& m = *slots[todo[t]];
+        const FitSummary s = RefitConstants(&m.expr, c.x, c.y, o.final_refit_iterations);
+        if (s.status == FitStatus::kImproved) {
+          m.loss = s.final_loss;
+          m.cost = Cost(c, m.loss, m.complexity);
+        }
+      });
+    });
+  }
+  result.front = final_hof.ParetoFront();
+  SearchSummary& s = result.summary;
+  s.status = status;
+  s.iterations = st.iteration;
+  s.evaluations = st.evaluations;
+  s.seconds = seconds_since(t0);
+  s.evaluations_per_second = s.seconds > 0 ? static_cast<double>(st.evaluations - evals_at_start) / s.seconds : 0;
+  switch (status) {
+    case SearchStatus::kCompleted: s.message = "completed " + std::to_string(o.niterations) + " iterations"; break;
+    case SearchStatus::kTimeout: s.message = "stopped at timeout_in_seconds"; break;
+    case SearchStatus::kMaxEvals: s.message = "stopped at max_evals"; break;
+    case SearchStatus::kEarlyStop: s.message = "early_stop_condition met"; break;
+    case SearchStatus::kInterrupted: s.message = "interrupted"; break;
+    default: break;
+  }
+  report(true);
+  return result;
+}
+
+}  // namespace srmpc::sr

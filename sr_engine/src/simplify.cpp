@@ -1,0 +1,175 @@
+#include "srmpc/sr_engine/simplify.h"
+
+#include <cmath>
+#include <vector>
+
+namespace srmpc::sr {
+
+namespace {
+
+struct TNode {
+  Op op;
+  int index = -1;      // feature for kVariable
+  double value = 0.0;  // kConstant
+  int kid[2] = {-1, -1};
+};
+
+class Simplifier {
+ public:
+  explicit Simplifier(const Expression& e) {
+    std::vector<int> stack;
+    for (const Node& n : e.nodes) {
+      TNode t{n.op};
+      if (n.op == Op::kConstant) t.value = e.constants[n.index];
+      if (n.op == Op::kVariable) t.index = n.index;
+      for (int k = n.arity - 1; k >= 0; --k) {
+        t.kid[k] = stack.back();
+        stack.pop_back();
+      }
+      nodes_.push_back(t);
+      stack.push_back(static_cast<int>(nodes_.size()) - 1);
+    }
+    root_ = stack.back();
+  }
+
+  Expression Run() {
+    const int r = Simp(root_);
+    ExpressionBuilder b;
+    Emit(r, &b);
+    return b.Build();
+  }
+
+ private:
+  bool IsConst(int i) const { return nodes_[i].op == Op::kConstant; }
+  bool IsConstValue(int i, double v) const { return IsConst(i) && nodes_[i].value == v; }
+  int NewConst(double v) {
+    TNode t{Op::kConstant};
+    t.value = v;
+    nodes_.push_back(t);
+    return static_cast<int>(nodes_.size()) - 1;
+  }
+  int NewOp(Op op, int a, int b) {
+    TNode t{op};
+    t.kid[0] = a;
+    t.kid[1] = b;
+    nodes_.push_back(t);
+    return static_cast<int>(nodes_.size()) - 1;
+  }
+  bool Same(int a, int b) const {
+    const TNode &x = nodes_[a], &y = nodes_[b];
+    if (x.op != y.op) return false;
+    if (x.op == Op::kConstant) return x.value == y.value;
+    if (x.op == Op::kVariable) return x.index == y.index;
+    for (int k = 0; k < Arity(x.op); ++k) {
+      if (!Same(x.kid[k], y.kid[k])) return false;
+    }
+    return true;
+  }
+
+  int Simp(int i) {
+    const int arity = Arity(nodes_[i].op);
+    if (arity == 0) return i;
+    int a = Simp(nodes_[i].kid[0]);
+    int b = arity == 2 ? Simp(nodes_[i].kid[1]) : -1;
+    nodes_[i].kid[0] = a;
+    nodes_[i].kid[1] = b;
+    const Op op = nodes_[i].op;
+    // Constant folding.
+    if (IsConst(a) && (arity == 1 || IsConst(b))) {
+      const double v = arity == 1 ? ApplyUnary(op, nodes_[a].value)
+                                  : ApplyBinary(op, nodes_[a].value, nodes_[b].value);
+      if (std::isfinite(v)) return NewConst(v);
+      return i;
+    }
+    if (arity == 1) {
+      if (op == Op::kNeg && nodes_[a].op == Op::kNeg) return nodes_[a].kid[0];
+      return i;
+    }
+    switch (op) {
+      case Op::kAdd:
+        if (IsConstValue(a, 0)) return b;
+        if (IsConstValue(b, 0)) return a;
+        return CombineAssociative(i, Op::kAdd);
+      case Op::kSub:
+        if (IsConstValue(b, 0)) return a;
+        if (Same(a, b)) return NewConst(0.0);
+        // (x + c1) - c2 -> x + (c1 - c2); (x - c1) - c2 -> x - (c1 + c2)
+        if (IsConst(b) && (nodes_[a].op == Op::kAdd || nodes_[a].op == Op::kSub)) {
+          const TNode& in = nodes_[a];
+          const int ci = IsConst(in.kid[1]) ? 1 : (in.op == Op::kAdd && IsConst(in.kid[0]) ? 0 : -1);
+          if (ci >= 0) {
+            const double c1 = nodes_[in.kid[ci]].value, c2 = nodes_[b].value;
+            const int x = in.kid[1 - ci];
+            const Op inner = in.op;
+            const int cv = NewConst(inner == Op::kAdd ? c1 - c2 : c1 + c2);
+            return NewOp(inner, x, cv);
+          }
+        }
+        return i;
+      case Op::kMul:
+        if (IsConstValue(a, 1)) return b;
+        if (IsConstValue(b, 1)) return a;
+        if (IsConstValue(a, 0) || IsConstValue(b, 0)) return NewConst(0.0);
+        return CombineAssociative(i, Op::kMul);
+      case Op::kDiv:
+        if (IsConstValue(b, 1)) return a;
+        if (Same(a, b)) return NewConst(1.0);
+        // (c1 * x) / c2 -> (c1 / c2) * x
+        if (IsConst(b) && nodes_[a].op == Op::kMul) {
+          const TNode& in = nodes_[a];
+          const int ci = IsConst(in.kid[0]) ? 0 : (IsConst(in.kid[1]) ? 1 : -1);
+          if (ci >= 0) {
+            const double v = nodes_[in.kid[ci]].value / nodes_[b].value;
+            const int x = in.kid[1 - ci];
+            if (std::isfinite(v)) {
+              const int cv = NewConst(v);
+              return NewOp(Op::kMul, cv, x);
+            }
+          }
+        }
+        return i;
+      case Op::kPow:
+        if (IsConstValue(b, 1)) return a;
+        return i;
+      default:
+        return i;
+    }
+  }
+
+  // op(c1, op(c2, x)) or any child order -> op(c1 op c2, x), for + and *.
+  int CombineAssociative(int i, Op op) {
+    const int a = nodes_[i].kid[0], b = nodes_[i].kid[1];
+    int c = -1, other = -1;
+    if (IsConst(a)) c = a, other = b;
+    else if (IsConst(b)) c = b, other = a;
+    if (c < 0 || nodes_[other].op != op) return i;
+    const TNode& in = nodes_[other];
+    const int ci = IsConst(in.kid[0]) ? 0 : (IsConst(in.kid[1]) ? 1 : -1);
+    if (ci < 0) return i;
+    const double v = ApplyBinary(op, nodes_[c].value, nodes_[in.kid[ci]].value);
+    if (!std::isfinite(v)) return i;
+    const int x = in.kid[1 - ci];
+    const int cv = NewConst(v);
+    return NewOp(op, x, cv);
+  }
+
+  void Emit(int i, ExpressionBuilder* b) const {
+    const TNode& t = nodes_[i];
+    if (t.op == Op::kConstant) return b->Constant(t.value);
+    if (t.op == Op::kVariable) return b->Variable(t.index);
+    for (int k = 0; k < Arity(t.op); ++k) Emit(t.kid[k], b);
+    b->Operator(t.op);
+  }
+
+  std::vector<TNode> nodes_;
+  int root_ = 0;
+};
+
+}  // namespace
+
+Expression Simplify(const Expression& e) {
+  if (e.nodes.size() <= 1) return e;
+  return Simplifier(e).Run();
+}
+
+}  // namespace srmpc::sr
