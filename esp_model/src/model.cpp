@@ -4,6 +4,7 @@
 #include <numbers>
 #include <sstream>
 
+#include "brent.h"
 #include "srmpc/common/error.h"
 
 namespace srmpc::esp {
@@ -34,6 +35,10 @@ Model::Model(const Parameters& params) : p_(params) {
   if (!p_.IsValid(&error)) throw Error("invalid ESP parameters: " + error);
   c_ = Derive(p_);
   rho_g_ = p_.rho * p_.g;
+  const auto slope = [&](double q0) { return HeadWaterSlope(q0); };
+  const double q_hi = 0.05;  // 180 m3/h, far beyond any pump of this size
+  const auto br = internal::FirstSignChange(slope, 0.0, q_hi, 20000);
+  q0_turning_ = br.found ? internal::BrentRoot(slope, br.a, br.b, br.fa, br.fb).x : q_hi;
 }
 
 double Model::WaterEquivalentFlow(double q_m, double f_Hz) const {

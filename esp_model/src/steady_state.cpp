@@ -9,20 +9,10 @@
 namespace srmpc::esp {
 namespace {
 
-// Grid used to find the first sign change of R(q) on (0, IP p_r]. R is smooth and, on the
-// physical branch, strictly decreasing; the grid only has to be finer than the distance to the
-// spurious second root where the quartic head curve turns up (beyond about 5.7 m3/h at 60 Hz).
-constexpr int kScanIntervals = 2000;
-
-// The first positive zero of dH0/dq0: where the quartic water curve stops falling. Beyond it
-// the polynomial is outside its fitted range and not physical.
-double HeadCurveTurningPoint(const Model& model) {
-  const auto slope = [&](double q0) { return model.HeadWaterSlope(q0); };
-  const double q_hi = 0.05;  // 180 m3/h, far beyond any pump of this size
-  const auto br = internal::FirstSignChange(slope, 0.0, q_hi, 20000);
-  if (!br.found) return q_hi;
-  return internal::BrentRoot(slope, br.a, br.b, br.fa, br.fb).x;
-}
+// R(q) is strictly decreasing on the physical branch of the pump curve (p_bh falls, p_c and F
+// rise, H falls while q0 is left of the curve's turning point), so the first sign change on
+// (0, q_hi] is the only one there. A short scan still guards the bracket against rounding.
+constexpr int kScanIntervals = 16;
 
 std::string Fmt(double v) {
   std::ostringstream s;
@@ -74,7 +64,7 @@ SteadyState SolveSteadyState(const Model& model, const Inputs& u, const Disturba
     return ss;
   }
   // The flow must stay on the physical part of the pump curve: q0 below the turning point.
-  const double q_physical = HeadCurveTurningPoint(model) * model.derived().Cq * u.f_Hz / p.f0;
+  const double q_physical = model.HeadCurveTurningPoint() * model.derived().Cq * u.f_Hz / p.f0;
   const double q_hi = std::min(q_max, q_physical);
   const auto br = internal::FirstSignChange(R, 0.0, q_hi, kScanIntervals);
   if (!br.found) {
@@ -115,7 +105,7 @@ InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h,
   const double q = qc_m3h / 3600.0;
   // H(f, q) - H* is increasing in f wherever q0 is left of the turning point of the curve, so
   // the root is unique on (f_lo, inf).
-  const double f_lo = p.f0 * q / (model.derived().Cq * HeadCurveTurningPoint(model));
+  const double f_lo = p.f0 * q / (model.derived().Cq * model.HeadCurveTurningPoint());
   const auto g = [&](double f) { return model.Head(f, q) - H_m; };
   double a = f_lo * (1 + 1e-9), ga = g(a);
   double b = std::max(2 * a, p.f0), gb = g(b);

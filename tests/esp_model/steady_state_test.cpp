@@ -73,7 +73,10 @@ TEST(EspSteadyState, InverseOfSteadyIsIdentity) {
       EXPECT_NEAR(inv.u.f_Hz, f, 1e-9 * f);
       EXPECT_NEAR(inv.u.zc, zc, 1e-9 * zc);
       EXPECT_TRUE(inv.reachable);
-      EXPECT_EQ(inv.zone, ClassifyZone({f, zc}));
+      // (on a zone boundary the recovered inputs may fall either side by rounding)
+      if (std::abs(f - kZoneFSplit) > 1e-6 && std::abs(zc - kZoneZcSplit) > 1e-6) {
+        EXPECT_EQ(inv.zone, ClassifyZone({f, zc}));
+      }
       // and the inverse's own steady state reproduces the set-point
       EXPECT_NEAR(inv.y.H_m, ss.y.H_m, 1e-9 * ss.y.H_m);
       EXPECT_NEAR(inv.y.qc_m3h, ss.y.qc_m3h, 1e-9 * ss.y.qc_m3h);

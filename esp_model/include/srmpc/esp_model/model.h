@@ -64,6 +64,9 @@ class Model {
   double HeadSlope(double f_Hz, double q_m) const;
   // dH/df at fixed q_m [m/Hz].
   double HeadFrequencySlope(double f_Hz, double q_m) const;
+  // The first positive zero of dH0/dq0 [m3/s]: where the quartic water curve stops falling
+  // (about 5.7 m3/h). Beyond it the polynomial leaves its fitted range and is not physical.
+  double HeadCurveTurningPoint() const { return q0_turning_; }
   // The viscous pump curve at f0: H60(q) = CH H0(q / Cq) [m], q in m3/s.
   double HeadAtReferenceFrequency(double q) const { return Head(p_.f0, q); }
 
@@ -96,6 +99,7 @@ class Model {
   Parameters p_;
   DerivedConstants c_;
   double rho_g_ = 0;
+  double q0_turning_ = 0;
 };
 
 }  // namespace srmpc::esp
