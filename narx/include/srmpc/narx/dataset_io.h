@@ -1,0 +1,46 @@
+// Files of a data set, in a folder per output (e.g. OUT/H/):
+//   train.csv, validation.csv, test.csv  header = column names (target first), one row per
+//                                        target sample, values scaled (or raw, see "values")
+//   dataset.json                         schema "srmpc.dataset" v1, see docs/narx.md
+// The SR engine reads dataset.json: "splits" (file names relative to the folder), "target"
+// ("H_t0"), "outputs" (short names; every "<output>_t0" column is a target, never a feature),
+// "features", "scaler" and "values".
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/common/csv.h"
+#include "srmpc/narx/dataset.h"
+#include "srmpc/narx/output_set.h"
+#include "srmpc/narx/scaler.h"
+
+namespace srmpc::narx {
+
+inline constexpr const char* kDatasetSchema = "srmpc.dataset";
+inline constexpr int kDatasetSchemaVersion = 1;
+
+// The CSV text of the rows `rows` of the data set (scaled or raw as options.store_scaled says).
+std::string SplitCsv(const Dataset& dataset, const std::vector<int>& rows);
+// dataset.json.
+nlohmann::json DatasetJson(const Dataset& dataset);
+// Adds "<prefix>/<target>/{train,validation,test}.csv" and ".../dataset.json" to `out`
+// (prefix may be empty).
+void AddDatasetFiles(const Dataset& dataset, const std::filesystem::path& prefix, OutputSet* out);
+
+// A data set read back from its folder.
+struct LoadedDataset {
+  std::filesystem::path dir;
+  nlohmann::json meta;  // dataset.json, schema checked
+  Scaler scaler;
+  bool scaled = true;   // values in the CSVs are scaled
+  CsvTable train, validation, test;
+};
+
+// Throws srmpc::Error (file and field) for a missing or malformed data set.
+LoadedDataset ReadDataset(const std::filesystem::path& dir);
+
+}  // namespace srmpc::narx

@@ -1,0 +1,169 @@
+#include "srmpc/narx/dataset_io.h"
+
+#include <algorithm>
+
+#include "format.h"
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+#include "srmpc/common/version.h"
+
+namespace srmpc::narx {
+namespace fs = std::filesystem;
+
+std::string SplitCsv(const Dataset& d, const std::vector<int>& rows) {
+  const auto& cols = d.table.columns;
+  std::string s;
+  s.reserve(rows.size() * cols.size() * 22 + 64);
+  for (size_t j = 0; j < cols.size(); ++j) {
+    if (j) s += ',';
+    s += cols[j].name;
+  }
+  s += '\n';
+  // Per column affine map (identity when raw values are stored).
+  std::vector<double> offset(cols.size(), 0.0), scale(cols.size(), 1.0);
+  if (d.options.store_scaled) {
+    for (size_t j = 0; j < cols.size(); ++j) {
+      const auto& v = d.scaler.Get(cols[j].variable);
+      offset[j] = v.offset;
+      scale[j] = v.scale;
+    }
+  }
+  for (const int r : rows) {
+    for (size_t j = 0; j < cols.size(); ++j) {
+      if (j) s += ',';
+      internal::AppendNumber(&s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) /
+                                     scale[j]);
+    }
+    s += '\n';
+  }
+  return s;
+}
+
+nlohmann::json DatasetJson(const Dataset& d) {
+  const auto& t = d.table;
+  nlohmann::json columns = nlohmann::json::array(), features = nlohmann::json::array();
+  const auto unit_of = [&](const std::string& var) {
+    for (const auto& v : d.variables) {
+      if (v.name == var) return v.unit;
+    }
+    return std::string();
+  };
+  for (const auto& c : t.columns) {
+    std::string role = c.is_target ? "target" : "feature";
+    // "t" or "t-2" (built by appending: GCC 12 warns falsely on "-" + std::string).
+    std::string at = "t";
+    if (c.lag) {
+      at += '-';
+      at += std::to_string(c.lag);
+    }
+    std::string meaning = c.variable;
+    meaning += c.is_output ? "(" + at + ")" : " in force over the interval ending at " + at;
+    columns.push_back({{"name", c.name}, {"variable", c.variable}, {"lag", c.lag},
+                       {"role", role}, {"unit", unit_of(c.variable)}, {"meaning", meaning}});
+    if (!c.is_target) features.push_back(c.name);
+  }
+  // The outputs whose lags appear in this file (target first).
+  nlohmann::json outputs = nlohmann::json::array({t.target});
+  if (d.options.narx.cross_output_lags) {
+    for (const auto& o : d.output_names) {
+      if (o != t.target) outputs.push_back(o);
+    }
+  }
+  nlohmann::json variables = nlohmann::json::array();
+  for (const auto& v : d.variables) {
+    const bool is_output =
+        std::find(d.output_names.begin(), d.output_names.end(), v.name) != d.output_names.end();
+    variables.push_back({{"name", v.name},
+                         {"kind", is_output ? "output" : "input"},
+                         {"source_column", v.source_column},
+                         {"unit", v.unit}});
+  }
+  const auto& so = d.options.split;
+  nlohmann::json split = {
+      {"method", ToString(so.method)},
+      {"fractions", {{"train", so.train}, {"validation", so.validation}, {"test", so.test}}},
+      {"sizes",
+       {{"train", d.split.train.size()},
+        {"validation", d.split.validation.size()},
+        {"test", d.split.test.size()}}},
+      {"rows_in_time_order", true}};
+  if (so.method == SplitMethod::kStratified) {
+    std::vector<std::string> strata = d.options.strata_columns;
+    if (strata.empty()) {
+      for (const auto& v : d.variables) {
+        if (std::find(d.output_names.begin(), d.output_names.end(), v.name) ==
+            d.output_names.end()) {
+          strata.push_back(v.name + "_t0");
+        }
+      }
+    }
+    split["seed"] = so.seed;
+    split["bins_per_column"] = so.bins;
+    split["strata_columns"] = strata;
+    split["strata"] = d.split.num_strata;
+  }
+  const int first_index = t.sample_index.empty() ? 0 : t.sample_index.front();
+  return {
+      {"schema", kDatasetSchema},
+      {"schema_version", kDatasetSchemaVersion},
+      {"producer", kProducer},
+      {"target", t.target + "_t0"},
+      {"target_output", t.target},
+      {"outputs", outputs},
+      {"features", features},
+      {"columns", columns},
+      {"values", d.options.store_scaled ? "scaled" : "raw"},
+      {"splits", {{"train", "train.csv"}, {"validation", "validation.csv"}, {"test", "test.csv"}}},
+      {"split", split},
+      {"scaler", d.scaler.ToJson()},
+      {"variables", variables},
+      {"lags",
+       {{"ny", d.options.narx.ny},
+        {"nu", d.options.narx.nu},
+        {"cross_output_lags", d.options.narx.cross_output_lags},
+        {"input_timing", ToString(d.input_timing)},
+        {"first_target_sample", first_index},
+        {"definition",
+         "<y>_t<j> = y(t-j); <u>_t<j> = the input in force over the interval ending at t-j "
+         "(u_t0 produced y(t)). Row r of the table predicts series sample first_target_sample + r "
+         "(chronological split: train rows first)."}}},
+      {"sample_time_s", d.sample_time_s},
+      {"rows", t.values.rows()},
+      {"source", d.source},
+  };
+}
+
+void AddDatasetFiles(const Dataset& d, const fs::path& prefix, OutputSet* out) {
+  const fs::path dir = prefix / d.table.target;
+  out->Add(dir / "train.csv", SplitCsv(d, d.split.train));
+  out->Add(dir / "validation.csv", SplitCsv(d, d.split.validation));
+  out->Add(dir / "test.csv", SplitCsv(d, d.split.test));
+  out->Add(dir / "dataset.json", DatasetJson(d).dump(2) + "\n");
+}
+
+LoadedDataset ReadDataset(const fs::path& dir) {
+  LoadedDataset ld;
+  ld.dir = dir;
+  const fs::path meta_path = dir / "dataset.json";
+  ld.meta = ReadJsonFile(meta_path);
+  CheckSchema(ld.meta, kDatasetSchema, kDatasetSchemaVersion, meta_path.string());
+  if (!ld.meta.contains("scaler")) throw Error(meta_path.string() + ": field 'scaler' is missing");
+  ld.scaler = Scaler::FromJson(ld.meta["scaler"], meta_path.string());
+  ld.scaled = ld.meta.value("values", "scaled") == "scaled";
+  if (!ld.meta.contains("splits") || !ld.meta["splits"].is_object()) {
+    throw Error(meta_path.string() + ": field 'splits' is missing");
+  }
+  const auto read = [&](const char* key) {
+    const auto& s = ld.meta["splits"];
+    if (!s.contains(key) || !s[key].is_string()) {
+      throw Error(meta_path.string() + ": field 'splits." + key + "' is missing");
+    }
+    return ReadCsv(dir / s[key].get<std::string>());
+  };
+  ld.train = read("train");
+  ld.validation = read("validation");
+  ld.test = read("test");
+  return ld;
+}
+
+}  // namespace srmpc::narx

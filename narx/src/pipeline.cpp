@@ -1,0 +1,163 @@
+#include "srmpc/narx/pipeline.h"
+
+#include <algorithm>
+
+#include <tbb/parallel_for.h>
+#include <tbb/task_arena.h>
+
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+#include "srmpc/narx/dataset_io.h"
+
+namespace srmpc::narx {
+namespace fs = std::filesystem;
+namespace {
+
+double CampaignColumn(const CampaignSample& s, const std::string& column) {
+  if (column == "t_s") return s.t_s;
+  if (column == "f_Hz") return s.u.f_Hz;
+  if (column == "zc") return s.u.zc;
+  if (column == "pm_Pa") return s.d.pm_Pa;
+  if (column == "pr_Pa") return s.d.pr_Pa;
+  if (column == "H_m") return s.y.H_m;
+  if (column == "qc_m3h") return s.y.qc_m3h;
+  if (column == "p_in_Pa") return s.y.p_in_Pa;
+  if (column == "p_c_Pa") return s.y.p_c_Pa;
+  if (column == "h_m") return s.y.h_m;
+  if (column == "q_m_m3s") return s.y.q_m_m3s;
+  if (column == "p_bh_Pa") return s.y.p_bh_Pa;
+  if (column == "H_true_m") return s.y_true.H_m;
+  if (column == "qc_true_m3h") return s.y_true.qc_m3h;
+  throw Error("campaign: no column '" + column + "'");
+}
+
+nlohmann::json SizesJson(const std::vector<Dataset>& sets) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& d : sets) {
+    j[d.table.target] = {{"rows", d.table.values.rows()},
+                         {"train", d.split.train.size()},
+                         {"validation", d.split.validation.size()},
+                         {"test", d.split.test.size()}};
+  }
+  return j;
+}
+
+}  // namespace
+
+OutputSet CampaignFiles(const std::vector<Campaign>& campaigns) {
+  OutputSet out;
+  for (const auto& c : campaigns) {
+    if (!c.summary.ok()) throw Error(c.summary.message);
+    out.Add(fs::path(c.options.name) / "campaign.csv", CampaignCsv(c));
+    out.Add(fs::path(c.options.name) / "campaign.json", CampaignJson(c).dump(2) + "\n");
+  }
+  return out;
+}
+
+TimeSeries CampaignSeries(const Campaign& c, const std::vector<std::string>& inputs,
+                          const std::vector<std::string>& outputs) {
+  TimeSeries ts;
+  ts.sample_time_s = c.options.sample_time_s;
+  ts.input_timing = InputTiming::kFromSample;
+  const auto load = [&](const std::string& column) {
+    SeriesVariable v;
+    v.source_column = column;
+    std::tie(v.name, v.unit) = ShortNameAndUnit(column);
+    v.values.reserve(c.samples.size());
+    for (const auto& s : c.samples) v.values.push_back(CampaignColumn(s, column));
+    return v;
+  };
+  for (const auto& o : outputs) ts.outputs.push_back(load(o));
+  for (const auto& i : inputs) ts.inputs.push_back(load(i));
+  return ts;
+}
+
+std::vector<fs::path> FindCampaignDirs(const fs::path& dir) {
+  std::error_code ec;
+  if (!fs::is_directory(dir, ec)) throw Error("campaign directory '" + dir.string() + "' does not exist");
+  if (fs::exists(dir / "campaign.json")) return {dir};
+  std::vector<fs::path> dirs;
+  for (const auto& e : fs::directory_iterator(dir, ec)) {
+    if (e.is_directory() && fs::exists(e.path() / "campaign.json")) dirs.push_back(e.path());
+  }
+  std::sort(dirs.begin(), dirs.end());
+  if (dirs.empty()) {
+    throw Error("'" + dir.string() +
+                "' holds no campaign (no campaign.json in it or in its subfolders); run srmpc "
+                "datagen first");
+  }
+  return dirs;
+}
+
+OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& options,
+                                   nlohmann::json* summary) {
+  const std::vector<fs::path> dirs = FindCampaignDirs(dir);
+  const bool nested = !(dirs.size() == 1 && dirs.front() == dir);
+  std::vector<std::vector<Dataset>> sets(dirs.size());
+  std::vector<std::string> names(dirs.size());
+  std::vector<std::string> errors(dirs.size());
+  const auto body = [&] {
+    tbb::parallel_for(size_t{0}, dirs.size(), [&](size_t i) {
+      try {
+        const fs::path meta_path = dirs[i] / "campaign.json";
+        const nlohmann::json meta = ReadJsonFile(meta_path);
+        CheckSchema(meta, kCampaignSchema, kCampaignSchemaVersion, meta_path.string());
+        names[i] = meta.value("campaign", dirs[i].filename().string());
+        SeriesCsvOptions csv;
+        csv.inputs = options.inputs;
+        csv.outputs = options.outputs;
+        csv.time_column = meta.value("time_column", "t_s");
+        csv.sample_time_s = RequireNumber(meta, "sample_time_s", meta_path.string());
+        csv.input_timing = meta.value("input_timing", "from_sample") == "until_sample"
+                               ? InputTiming::kUntilSample
+                               : InputTiming::kFromSample;
+        const TimeSeries ts = ReadSeriesCsv(dirs[i] / meta.value("file", "campaign.csv"), csv);
+        nlohmann::json source = {{"kind", "campaign"},
+                                 {"campaign", names[i]},
+                                 {"campaign_dir", dirs[i].filename().string()},
+                                 {"seed", meta.value("seed", 0ull)},
+                                 {"box", meta.value("box", nlohmann::json::object())},
+                                 {"num_samples", meta.value("num_samples", 0)},
+                                 {"generator", meta.value("generator", nlohmann::json::object())},
+                                 {"campaign_producer", meta.value("producer", "")}};
+        sets[i] = BuildDatasets(ts, options.dataset, source);
+      } catch (const std::exception& e) {
+        errors[i] = e.what();
+      }
+    });
+  };
+  if (options.threads > 0) {
+    tbb::task_arena arena(options.threads);
+    arena.execute(body);
+  } else {
+    body();
+  }
+  for (const auto& e : errors) {
+    if (!e.empty()) throw Error(e);  // the first failing folder, in name order
+  }
+  OutputSet out;
+  nlohmann::json sum = nlohmann::json::object();
+  for (size_t i = 0; i < dirs.size(); ++i) {
+    const fs::path prefix = nested ? fs::path(dirs[i].filename()) : fs::path();
+    for (const auto& d : sets[i]) AddDatasetFiles(d, prefix, &out);
+    sum[names[i]] = SizesJson(sets[i]);
+  }
+  if (summary) *summary = sum;
+  return out;
+}
+
+OutputSet DatasetsFromCsv(const fs::path& csv, const SeriesCsvOptions& csv_options,
+                          const DatasetOptions& options, nlohmann::json* summary) {
+  const TimeSeries ts = ReadSeriesCsv(csv, csv_options);
+  const nlohmann::json source = {{"kind", "csv"},
+                                 {"file", csv.filename().string()},
+                                 {"time_column", csv_options.time_column},
+                                 {"rows", ts.size()}};
+  const std::vector<Dataset> sets = BuildDatasets(ts, options, source);
+  OutputSet out;
+  for (const auto& d : sets) AddDatasetFiles(d, fs::path(), &out);
+  if (summary) *summary = SizesJson(sets);
+  return out;
+}
+
+}  // namespace srmpc::narx
