@@ -1,1 +1,166 @@
+// Solve() must not touch the heap after Setup(): this binary replaces malloc with a counting
+// one and checks that the count does not move across Solve() calls, for every path through the
+// solver (cold, hot, warm-started, proximal, infeasible, unbounded, elastic, after
+// Update(P, A), time limit).
+#include <atomic>
+#include <cstdlib>
+#include <vector>
+
 #include <gtest/gtest.h>
+
+#include "qp_test_util.h"
+#include "srmpc/qp/solver.h"
+
+// Counting happens at the malloc level (glibc's __libc_* entry points), so Eigen's aligned
+// allocations, operator new and std containers are all seen. Sanitizer runtimes own malloc
+// themselves, so under ASan the override is compiled out and the tests skip.
+#if defined(__SANITIZE_ADDRESS__)
+#define SRMPC_QP_COUNT_MALLOC 0
+#else
+#define SRMPC_QP_COUNT_MALLOC 1
+#endif
+
+namespace {
+std::atomic<long> g_allocations{0};
+}  // namespace
+
+#if SRMPC_QP_COUNT_MALLOC
+extern "C" {
+void* __libc_malloc(std::size_t);
+void* __libc_calloc(std::size_t, std::size_t);
+void* __libc_realloc(void*, std::size_t);
+void* __libc_memalign(std::size_t, std::size_t);
+void __libc_free(void*);
+
+void* malloc(std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_malloc(size);
+}
+void* calloc(std::size_t n, std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_calloc(n, size);
+}
+void* realloc(void* p, std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_realloc(p, size);
+}
+void* memalign(std::size_t align, std::size_t size) {
+  g_allocations.fetch_add(1, std::memory_order_relaxed);
+  return __libc_memalign(align, size);
+}
+void* aligned_alloc(std::size_t align, std::size_t size) { return memalign(align, size); }
+int posix_memalign(void** out, std::size_t align, std::size_t size) {
+  *out = memalign(align, size);
+  return *out ? 0 : 12;  // ENOMEM
+}
+void free(void* p) { __libc_free(p); }
+}  // extern "C"
+#define SRMPC_QP_REQUIRE_COUNTER() \
+  do {                             \
+  } while (0)
+#else
+#define SRMPC_QP_REQUIRE_COUNTER() GTEST_SKIP() << "malloc counting is disabled under sanitizers"
+#endif
+
+namespace srmpc::qp {
+namespace {
+
+using test::Inf;
+using test::QpData;
+
+// Allocations made by one Solve().
+long AllocationsInSolve(Solver* s) {
+  const long before = g_allocations.load();
+  s->Solve();
+  return g_allocations.load() - before;
+}
+
+TEST(QpNoAlloc, CounterSeesAllocations) {
+  SRMPC_QP_REQUIRE_COUNTER();
+  // The counter works (otherwise the other tests prove nothing): Setup() allocates its Eigen
+  // workspaces, and so does a plain heap vector.
+  const QpData d = test::RandomFeasibleQp(12, 60, 12, 3);
+  long before = g_allocations.load();
+  Solver s;
+  s.Setup(d.P, d.q, d.A, d.l, d.u);
+  EXPECT_GT(g_allocations.load() - before, 10);
+  before = g_allocations.load();
+  std::vector<double> v(1000, 1.0);
+  EXPECT_GE(g_allocations.load() - before, 1);
+  EXPECT_EQ(v[999], 1.0);
+}
+
+TEST(QpNoAlloc, StrictlyConvexColdHotAndWarm) {
+  SRMPC_QP_REQUIRE_COUNTER();
+  const QpData d = test::RandomFeasibleQp(12, 60, 12, 3);
+  Solver s;
+  Settings st;
+  st.warm_start = false;
+  s.Setup(d.P, d.q, d.A, d.l, d.u, st);
+  EXPECT_EQ(AllocationsInSolve(&s), 0);
+  EXPECT_EQ(s.info().status, Status::kSolved);
+  EXPECT_GT(s.info().iterations, 0);
+
+  Solver h;
+  h.Setup(d.P, d.q, d.A, d.l, d.u);
+  EXPECT_EQ(AllocationsInSolve(&h), 0);
+  const Eigen::VectorXd q2 = d.q * 1.01, l2 = d.l.array() - 0.01, u2 = d.u.array() + 0.01;
+  h.Update(q2, l2, u2);
+  EXPECT_EQ(AllocationsInSolve(&h), 0);
+  EXPECT_EQ(h.info().status, Status::kSolved);
+  const Eigen::VectorXd x = h.solution().x, y = h.solution().y;
+  const std::vector<RowState> ws = h.solution().working_set;
+  h.WarmStart(x, y, ws);
+  EXPECT_EQ(AllocationsInSolve(&h), 0);
+  h.Update(Eigen::MatrixXd(d.P * 1.1), Eigen::MatrixXd(d.A));
+  EXPECT_EQ(AllocationsInSolve(&h), 0);
+  EXPECT_EQ(h.info().status, Status::kSolved);
+  h.ColdStart();
+  EXPECT_EQ(AllocationsInSolve(&h), 0);
+}
+
+TEST(QpNoAlloc, ProximalInfeasibleUnboundedElasticAndTimeLimit) {
+  SRMPC_QP_REQUIRE_COUNTER();
+  const QpData singular = test::RandomFeasibleQp(10, 20, 2, 4);
+  Solver s;
+  s.Setup(singular.P, singular.q, singular.A, singular.l, singular.u);
+  EXPECT_EQ(AllocationsInSolve(&s), 0);
+  EXPECT_EQ(s.info().status, Status::kSolved);
+  EXPECT_TRUE(s.info().proximal);
+
+  QpData inf;
+  inf.P = Eigen::MatrixXd::Identity(2, 2);
+  inf.q = Eigen::Vector2d::Zero();
+  inf.A.resize(3, 2);
+  inf.A << 1, 1, 1, 0, 0, 1;
+  inf.l = Eigen::Vector3d(2.0, -Inf(), -Inf());
+  inf.u = Eigen::Vector3d(Inf(), 0.5, 0.5);
+  s.Setup(inf.P, inf.q, inf.A, inf.l, inf.u);
+  EXPECT_EQ(AllocationsInSolve(&s), 0);
+  EXPECT_EQ(s.info().status, Status::kPrimalInfeasible);
+  const std::vector<int> soft = {0};
+  s.Setup(inf.P, inf.q, inf.A, inf.l, inf.u, Settings{}, soft);
+  EXPECT_EQ(AllocationsInSolve(&s), 0);
+  EXPECT_EQ(s.info().status, Status::kSolved);
+
+  QpData unb;
+  unb.P = Eigen::MatrixXd::Zero(2, 2);
+  unb.q = Eigen::Vector2d(-1.0, -1.0);
+  unb.A.resize(1, 2);
+  unb.A << 1, -1;
+  unb.l = Eigen::VectorXd::Constant(1, -Inf());
+  unb.u = Eigen::VectorXd::Constant(1, 1.0);
+  s.Setup(unb.P, unb.q, unb.A, unb.l, unb.u);
+  EXPECT_EQ(AllocationsInSolve(&s), 0);
+  EXPECT_EQ(s.info().status, Status::kDualInfeasible);
+
+  const QpData big = test::RandomFeasibleQp(80, 200, 80, 5);
+  Settings st;
+  st.time_limit_s = 1e-6;
+  s.Setup(big.P, big.q, big.A, big.l, big.u, st);
+  EXPECT_EQ(AllocationsInSolve(&s), 0);
+  EXPECT_EQ(s.info().status, Status::kTimeLimit);
+}
+
+}  // namespace
+}  // namespace srmpc::qp
