@@ -170,4 +170,21 @@ Outputs Model::Evaluate(const State& x, const Inputs& u, const Disturbances& d) 
   return y;
 }
 
+OutputStateJacobian Model::OutputJacobianState(const State& x, const Inputs& u,
+                                               const Disturbances& d) const {
+  OutputStateJacobian C = OutputStateJacobian::Zero();
+  C(0, 2) = HeadSlope(u.f_Hz, x[2]);
+  const double dp = x[1] - d.pm_Pa;
+  C(1, 1) = dp > 0 ? 3600.0 * p_.k_c * u.zc / (2 * std::sqrt(dp)) : 0.0;
+  return C;
+}
+
+OutputInputJacobian Model::OutputJacobianInput(const State& x, const Inputs& u,
+                                               const Disturbances& d) const {
+  OutputInputJacobian D = OutputInputJacobian::Zero();
+  D(0, 0) = HeadFrequencySlope(u.f_Hz, x[2]);
+  D(1, 1) = 3600.0 * p_.k_c * std::sqrt(std::max(x[1] - d.pm_Pa, 0.0));
+  return D;
+}
+
 }  // namespace srmpc::esp

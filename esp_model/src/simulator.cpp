@@ -56,9 +56,16 @@ struct Simulator::Impl {
   SUNMatrix A = nullptr;
   SUNLinearSolver LS = nullptr;
   void* cvode = nullptr;
+  // Forward sensitivities, created on first use: columns 0-2 for x0, 3-4 for [f, Zc].
+  static constexpr int kNumSens = kNumStates + 2;
+  N_Vector* yS = nullptr;
+  N_Vector* abstolS = nullptr;
+  bool sens_initialized = false;
 
   Impl(const Model& m, const SimulatorOptions& o) : model(m), options(o) {}
   ~Impl() {
+    if (yS) N_VDestroyVectorArray(yS, kNumSens);
+    if (abstolS) N_VDestroyVectorArray(abstolS, kNumSens);
     if (cvode) CVodeFree(&cvode);
     if (LS) SUNLinSolFree(LS);
     if (A) SUNMatDestroy(A);
@@ -89,6 +96,52 @@ struct Simulator::Impl {
       for (int j = 0; j < kNumStates; ++j) SM_ELEMENT_D(J, i, j) = jac(i, j);
     }
     return 0;
+  }
+
+  static int SensRhs(int ns, realtype, N_Vector yv, N_Vector, N_Vector* ySv, N_Vector* ySdot,
+                     void* data, N_Vector, N_Vector) {
+    auto* self = static_cast<Impl*>(data);
+    const double* yd = N_VGetArrayPointer(yv);
+    const State x(yd[0], yd[1], yd[2]);
+    const StateJacobian J = self->model.Jacobian(x, self->u, self->d);
+    const InputJacobian B = self->model.InputSensitivity(x, self->u, self->d);
+    for (int j = 0; j < ns; ++j) {
+      const double* sj = N_VGetArrayPointer(ySv[j]);
+      double* out = N_VGetArrayPointer(ySdot[j]);
+      const State ds = J * State(sj[0], sj[1], sj[2]);
+      for (int i = 0; i < kNumStates; ++i) {
+        out[i] = ds[i] + (j >= kNumStates ? B(i, j - kNumStates) : 0.0);
+        if (!std::isfinite(out[i])) return 1;
+      }
+    }
+    return 0;
+  }
+
+  // Seeds the sensitivities (identity for x0, zero for the inputs) and (re)starts them.
+  int StartSensitivities() {
+    if (!yS) {
+      yS = N_VCloneVectorArray(kNumSens, y);
+      abstolS = N_VCloneVectorArray(kNumSens, y);
+      // Absolute tolerance of d x_i / d p_j: the state's own tolerance over a typical size of
+      // p_j (10 m, 1 bar, 1 m3/h, 1 Hz, 0.01 of opening).
+      const double scale[kNumSens] = {10.0, 1e5, 1.0 / 3600, 1.0, 0.01};
+      for (int j = 0; j < kNumSens; ++j) {
+        for (int i = 0; i < kNumStates; ++i) NV_Ith_S(abstolS[j], i) = options.atol[i] / scale[j];
+      }
+    }
+    for (int j = 0; j < kNumSens; ++j) {
+      for (int i = 0; i < kNumStates; ++i) NV_Ith_S(yS[j], i) = (i == j) ? 1.0 : 0.0;
+    }
+    int flag;
+    if (!sens_initialized) {
+      flag = CVodeSensInit(cvode, kNumSens, CV_STAGGERED, &Impl::SensRhs, yS);
+      if (flag >= 0) flag = CVodeSensSVtolerances(cvode, options.rtol, abstolS);
+      if (flag >= 0) flag = CVodeSetSensErrCon(cvode, SUNTRUE);
+      sens_initialized = flag >= 0;
+    } else {
+      flag = CVodeSensReInit(cvode, CV_STAGGERED, yS);
+    }
+    return flag;
   }
 
   static void ErrHandler(int, const char* module, const char* function, char* msg, void* data) {
@@ -123,7 +176,8 @@ struct Simulator::Impl {
   }
 
   bool Run(State* x, const Inputs& uu, const Disturbances& dd, double dt, int n_points,
-           const std::function<void(double, const State&)>* observer, StepSummary* summary) {
+           const std::function<void(double, const State&)>* observer, StepSummary* summary,
+           StepSensitivity* sensitivity = nullptr) {
     StepSummary local;
     StepSummary& s = summary ? *summary : local;
     s = StepSummary();
@@ -143,6 +197,11 @@ struct Simulator::Impl {
     last_error.clear();
     for (int i = 0; i < kNumStates; ++i) NV_Ith_S(y, i) = (*x)[i];
     int flag = CVodeReInit(cvode, 0.0, y);
+    if (flag >= 0 && sensitivity) {
+      flag = StartSensitivities();
+    } else if (flag >= 0 && sens_initialized) {
+      flag = CVodeSensToggleOff(cvode);
+    }
     if (flag >= 0) flag = CVodeSetStopTime(cvode, dt);
     realtype t = 0;
     for (int k = 1; k <= n_points && flag >= 0; ++k) {
@@ -160,6 +219,23 @@ struct Simulator::Impl {
       s.message = "CVODES flag " + std::to_string(flag) + " (" + CVodeGetReturnFlagName(flag) +
                   ")" + (last_error.empty() ? "" : ": " + last_error);
       return false;
+    }
+    if (sensitivity) {
+      flag = CVodeGetSens(cvode, &t, yS);
+      if (flag < 0) {
+        s.status = StepStatus::kIntegratorFailure;
+        s.message = "CVodeGetSens failed";
+        return false;
+      }
+      for (int j = 0; j < kNumSens; ++j) {
+        for (int i = 0; i < kNumStates; ++i) {
+          if (j < kNumStates) {
+            sensitivity->dx_dx0(i, j) = NV_Ith_S(yS[j], i);
+          } else {
+            sensitivity->dx_du(i, j - kNumStates) = NV_Ith_S(yS[j], i);
+          }
+        }
+      }
     }
     *x = State(NV_Ith_S(y, 0), NV_Ith_S(y, 1), NV_Ith_S(y, 2));
     s.status = StepStatus::kSuccess;
@@ -185,6 +261,13 @@ const SimulatorOptions& Simulator::options() const { return impl_->options; }
 bool Simulator::Advance(State* x, const Inputs& u, const Disturbances& d, double dt_s,
                         StepSummary* summary) {
   return impl_->Run(x, u, d, dt_s, 1, nullptr, summary);
+}
+
+bool Simulator::AdvanceWithSensitivities(State* x, const Inputs& u, const Disturbances& d,
+                                         double dt_s, StepSensitivity* sensitivity,
+                                         StepSummary* summary) {
+  StepSensitivity local;
+  return impl_->Run(x, u, d, dt_s, 1, nullptr, summary, sensitivity ? sensitivity : &local);
 }
 
 bool Simulator::AdvanceObserved(State* x, const Inputs& u, const Disturbances& d, double dt_s,

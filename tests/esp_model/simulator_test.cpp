@@ -214,3 +214,97 @@ TEST(EspSimulator, InvalidOptionsAreRejected) {
 
 }  // namespace
 }  // namespace srmpc::esp
+
+namespace srmpc::esp {
+namespace {
+
+TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
+  const Model model;
+  SimulatorOptions tight;
+  tight.rtol = 1e-11;
+  tight.atol = {1e-10, 1e-5, 1e-14};
+  // The fast modes map a perturbation of p_c or q_m at the start onto a tiny change after
+  // 30 s, so the finite differences need a much tighter integration than the sensitivities.
+  SimulatorOptions fd_options;
+  fd_options.rtol = 1e-13;
+  fd_options.atol = {1e-15, 1e-10, 1e-19};
+  fd_options.max_steps = 500000;
+  Simulator sim(model, tight), fd_sim(model, fd_options);
+  for (const auto& [u0, u] : {std::pair<Inputs, Inputs>{{30, 0.22}, {31, 0.25}},
+                              {{55, 0.12}, {54, 0.10}}, {{45, 0.45}, {46, 0.48}}}) {
+    const State x0 = SolveSteadyState(model, u0).x;
+    State x = x0;
+    StepSensitivity sens;
+    StepSummary summary;
+    ASSERT_TRUE(sim.AdvanceWithSensitivities(&x, u, {}, 30.0, &sens, &summary)) << summary.message;
+    // the state itself equals a plain step
+    State plain = x0;
+    ASSERT_TRUE(fd_sim.Advance(&plain, u, {}, 30.0));
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(x[i], plain[i], 1e-9 * std::abs(plain[i]));
+    // Steps large enough that the effect after 30 s stands well above the integration error of
+    // the large state values (rtol 1e-13 of p_c is 2.5e-8 Pa), small enough for O(h^2) terms.
+    const double hx[3] = {1e-3, 300.0, 2e-6};
+    for (int j = 0; j < 3; ++j) {
+      State xp = x0, xm = x0;
+      xp[j] += hx[j];
+      xm[j] -= hx[j];
+      ASSERT_TRUE(fd_sim.Advance(&xp, u, {}, 30.0));
+      ASSERT_TRUE(fd_sim.Advance(&xm, u, {}, 30.0));
+      const State fd = (xp - xm) / (2 * hx[j]);
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(sens.dx_dx0(i, j), fd[i], 2e-3 * std::abs(fd[i]) + 1e-5 * sens.dx_dx0.col(j).norm())
+            << "dx" << i << "/dx0_" << j;
+      }
+    }
+    const double hu[2] = {1e-3, 1e-5};
+    for (int j = 0; j < 2; ++j) {
+      Inputs up = u, um = u;
+      (j == 0 ? up.f_Hz : up.zc) += hu[j];
+      (j == 0 ? um.f_Hz : um.zc) -= hu[j];
+      State xp = x0, xm = x0;
+      ASSERT_TRUE(fd_sim.Advance(&xp, up, {}, 30.0));
+      ASSERT_TRUE(fd_sim.Advance(&xm, um, {}, 30.0));
+      const State fd = (xp - xm) / (2 * hu[j]);
+      for (int i = 0; i < 3; ++i) {
+        EXPECT_NEAR(sens.dx_du(i, j), fd[i], 2e-4 * std::abs(fd[i]) + 1e-6 * sens.dx_du.col(j).norm())
+            << "dx" << i << "/du_" << j;
+      }
+    }
+    // a plain step after a sensitivity step still works (sensitivities toggled off)
+    State again = x0;
+    EXPECT_TRUE(sim.Advance(&again, u, {}, 30.0));
+    EXPECT_NEAR(again[2], plain[2], 1e-9 * plain[2]);
+  }
+}
+
+TEST(EspModelOutputs, OutputJacobiansMatchFiniteDifferences) {
+  const Model model;
+  const State x(15.0, 3.2e5, 2.2 / 3600);
+  const Inputs u{48.0, 0.33};
+  const Disturbances d;
+  const auto C = model.OutputJacobianState(x, u, d);
+  const auto D = model.OutputJacobianInput(x, u, d);
+  const auto y = [&](const State& xx, const Inputs& uu) {
+    const Outputs o = model.Evaluate(xx, uu, d);
+    return Eigen::Vector2d(o.H_m, o.qc_m3h);
+  };
+  const double hx[3] = {1e-4, 1.0, 1e-10};
+  for (int j = 0; j < 3; ++j) {
+    State xp = x, xm = x;
+    xp[j] += hx[j];
+    xm[j] -= hx[j];
+    const Eigen::Vector2d fd = (y(xp, u) - y(xm, u)) / (2 * hx[j]);
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(C(i, j), fd[i], 1e-6 * std::abs(fd[i]) + 1e-12);
+  }
+  for (int j = 0; j < 2; ++j) {
+    Inputs up = u, um = u;
+    const double h = j == 0 ? 1e-5 : 1e-7;
+    (j == 0 ? up.f_Hz : up.zc) += h;
+    (j == 0 ? um.f_Hz : um.zc) -= h;
+    const Eigen::Vector2d fd = (y(x, up) - y(x, um)) / (2 * h);
+    for (int i = 0; i < 2; ++i) EXPECT_NEAR(D(i, j), fd[i], 1e-6 * std::abs(fd[i]) + 1e-12);
+  }
+}
+
+}  // namespace
+}  // namespace srmpc::esp

@@ -17,6 +17,9 @@ using State = Eigen::Matrix<double, kNumStates, 1>;
 using StateJacobian = Eigen::Matrix<double, kNumStates, kNumStates>;
 // d(dx/dt)/d[f, Zc]
 using InputJacobian = Eigen::Matrix<double, kNumStates, 2>;
+// d[H, q_c]/dx and d[H, q_c]/d[f, Zc], outputs in m and m3/h
+using OutputStateJacobian = Eigen::Matrix<double, 2, kNumStates>;
+using OutputInputJacobian = Eigen::Matrix<double, 2, 2>;
 
 // Nominal disturbances (SPEC section 6): the first sample of the recorded LEA run.
 inline constexpr double kNominalPm = 1.3394e4;  // manifold pressure [Pa g]
@@ -94,6 +97,12 @@ class Model {
 
   // Outputs and auxiliary variables at a state with input u held.
   Outputs Evaluate(const State& x, const Inputs& u, const Disturbances& d) const;
+  // Derivatives of the controlled outputs [H [m], q_c [m3/h]] with respect to the state and
+  // to the inputs [f, Zc] held over the interval that ends at x.
+  OutputStateJacobian OutputJacobianState(const State& x, const Inputs& u,
+                                          const Disturbances& d) const;
+  OutputInputJacobian OutputJacobianInput(const State& x, const Inputs& u,
+                                          const Disturbances& d) const;
 
  private:
   Parameters p_;

@@ -45,6 +45,13 @@ struct StepSummary {
   bool ok() const { return status == StepStatus::kSuccess; }
 };
 
+// Sensitivities of the state at the end of one interval: x(T) with respect to the state at its
+// start and to the inputs [f, Zc] held over it (CVODES forward sensitivity analysis).
+struct StepSensitivity {
+  Eigen::Matrix<double, kNumStates, kNumStates> dx_dx0 = decltype(dx_dx0)::Zero();
+  Eigen::Matrix<double, kNumStates, 2> dx_du = decltype(dx_du)::Zero();
+};
+
 class Simulator {
  public:
   // Throws srmpc::Error for invalid options.
@@ -62,6 +69,12 @@ class Simulator {
   // summary says why; it never throws.
   bool Advance(State* x, const Inputs& u, const Disturbances& d, double dt_s,
                StepSummary* summary = nullptr);
+
+  // As Advance, and also integrates the forward sensitivity equations
+  // s' = J s (+ B e_j) for the 3 initial states and the 2 inputs, with the sensitivities in
+  // the error test. Used by the mechanistic NMPC for exact discrete-time derivatives.
+  bool AdvanceWithSensitivities(State* x, const Inputs& u, const Disturbances& d, double dt_s,
+                                StepSensitivity* sensitivity, StepSummary* summary = nullptr);
 
   // As Advance, and calls observer(t, x) at t = dt_s k / n_points for k = 1..n_points using
   // the integrator's dense output (no restart in between). For checks and plots.
