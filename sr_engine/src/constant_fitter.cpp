@@ -68,8 +68,9 @@ class Residuals {
   bool WithJets(const double* c, double* r, double* jac) const {
     using J = ceres::Jet<double, N>;
     std::vector<J> cj(k_);
-    BatchScratch<J> scratch;
-    std::vector<J> out(x_.rows);
+    BatchScratch<J>& scratch = JetScratch<N>();
+    std::vector<J>& out = JetOut<N>();
+    out.resize(x_.rows);
     for (int start = 0; start < k_; start += N) {
       for (int k = 0; k < k_; ++k) {
         cj[k] = J(c[k]);
@@ -88,6 +89,29 @@ class Residuals {
     return true;
   }
 
+  template <int N>
+  BatchScratch<ceres::Jet<double, N>>& JetScratch() const {
+    if constexpr (N == 1) return s1_;
+    else if constexpr (N == 2) return s2_;
+    else if constexpr (N == 4) return s4_;
+    else return s8_;
+  }
+  template <int N>
+  std::vector<ceres::Jet<double, N>>& JetOut() const {
+    if constexpr (N == 1) return o1_;
+    else if constexpr (N == 2) return o2_;
+    else if constexpr (N == 4) return o4_;
+    else return o8_;
+  }
+
+  mutable BatchScratch<ceres::Jet<double, 1>> s1_;
+  mutable BatchScratch<ceres::Jet<double, 2>> s2_;
+  mutable BatchScratch<ceres::Jet<double, 4>> s4_;
+  mutable BatchScratch<ceres::Jet<double, 8>> s8_;
+  mutable std::vector<ceres::Jet<double, 1>> o1_;
+  mutable std::vector<ceres::Jet<double, 2>> o2_;
+  mutable std::vector<ceres::Jet<double, 4>> o4_;
+  mutable std::vector<ceres::Jet<double, 8>> o8_;
   const Expression& e_;
   DataView x_;
   const double* y_;

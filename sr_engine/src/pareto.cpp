@@ -27,8 +27,8 @@ double NumOrNan(const nlohmann::json& j, const std::string& key, const std::stri
 
 }  // namespace
 
-void ComputeScores(std::vector<FrontMember>* members) {
-  const double floor = std::numeric_limits<double>::min();
+void ComputeScores(std::vector<FrontMember>* members, double loss_floor) {
+  const double floor = std::max(loss_floor, std::numeric_limits<double>::min());
   for (std::size_t i = 0; i < members->size(); ++i) {
     FrontMember& m = (*members)[i];
     if (i == 0) {
@@ -92,7 +92,7 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
     }
     f.members.push_back(std::move(fm));
   }
-  ComputeScores(&f.members);
+  ComputeScores(&f.members, 1e-24 * result.summary.baseline_loss);
   return f;
 }
 

@@ -100,6 +100,7 @@ struct Worker {
   long long evaluations = 0;
   HallOfFame best_seen;
   std::vector<int> tournament_idx;
+  std::vector<std::pair<double, int>> tournament_pool;
 };
 
 double Loss(const Context& c, Worker& w, Island& isl, const Expression& e, bool full) {
@@ -145,7 +146,8 @@ int Tournament(const Context& c, Worker& w, Island& isl) {
   idx.resize(n);
   std::iota(idx.begin(), idx.end(), 0);
   for (int i = 0; i < k; ++i) std::swap(idx[i], idx[i + isl.rng.Int(n - i)]);
-  std::vector<std::pair<double, int>> pool(k);
+  auto& pool = w.tournament_pool;
+  pool.resize(k);
   for (int i = 0; i < k; ++i) {
     double a = Adjusted(c, isl.members[idx[i]]);
     if (std::isnan(a)) a = kInf;
@@ -236,7 +238,7 @@ void EvolveIsland(const Context& c, Worker& w, Island& isl) {
     for (int s = 0; s < steps; ++s) {
       if (isl.rng.Uniform() >= c.o.crossover_probability) {
         const int pi = Tournament(c, w, isl);
-        const Member parent = isl.members[pi];
+        const Member& parent = isl.members[pi];
         Member baby;
         if (!NextGeneration(c, w, isl, parent, t, &baby)) continue;
         isl.members[Oldest(isl)] = std::move(baby);

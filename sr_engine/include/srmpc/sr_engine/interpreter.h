@@ -104,48 +104,120 @@ inline void BinaryLoop(Op op, T* a, const T* b, int m) {
   }
 }
 
+// a[i] = a[i] op col[i] (col: a feature column, always finite).
+template <typename T>
+inline void BinaryColumnLoop(Op op, T* a, const double* col, int m) {
+  using std::pow;
+  switch (op) {
+    case Op::kAdd: for (int i = 0; i < m; ++i) a[i] = a[i] + col[i]; break;
+    case Op::kSub: for (int i = 0; i < m; ++i) a[i] = a[i] - col[i]; break;
+    case Op::kMul: for (int i = 0; i < m; ++i) a[i] = a[i] * col[i]; break;
+    case Op::kDiv: for (int i = 0; i < m; ++i) a[i] = a[i] / col[i]; break;
+    case Op::kPow: for (int i = 0; i < m; ++i) a[i] = pow(a[i], T(col[i])); break;
+    default: break;
+  }
+}
+
+// a[i] = a[i] op c (c finite).
+template <typename T>
+inline void BinaryScalarLoop(Op op, T* a, const T c, int m) {
+  using std::pow;
+  switch (op) {
+    case Op::kAdd: for (int i = 0; i < m; ++i) a[i] = a[i] + c; break;
+    case Op::kSub: for (int i = 0; i < m; ++i) a[i] = a[i] - c; break;
+    case Op::kMul: for (int i = 0; i < m; ++i) a[i] = a[i] * c; break;
+    case Op::kDiv: for (int i = 0; i < m; ++i) a[i] = a[i] / c; break;
+    case Op::kPow: for (int i = 0; i < m; ++i) a[i] = pow(a[i], c); break;
+    default: break;
+  }
+}
+
 }  // namespace internal
 
+// True for operators that can turn a non-finite argument into a finite result (1/inf = 0,
+// exp(-inf) = 0, tanh(inf) = 1, sign(inf) = 1, pow(1, nan) = 1). Every other operator
+// propagates NaN/Inf, so the interpreter checks only the arguments of these operators and the
+// final values, and still never lets a non-finite intermediate value pass unnoticed.
+inline bool MayHideNonFinite(Op op) {
+  return op == Op::kDiv || op == Op::kInv || op == Op::kExp || op == Op::kTanh ||
+         op == Op::kSign || op == Op::kPow;
+}
+
 // Evaluates `e` on rows [0, x.rows) into out[0 .. x.rows). `constants` overrides e.constants
-// (size e.constants.size()); pass nullptr to use e.constants (only for T = double).
-// Returns false when a non-finite value appears (out is then partially written).
+// (size e.constants.size()); pass nullptr to use e.constants. The feature values must be
+// finite (Dataset guarantees it). Returns false when a non-finite value appears anywhere in
+// the evaluation (out is then partially written).
 template <typename T>
 bool EvaluateBatch(const Expression& e, const DataView& x, const T* constants, T* out,
                    BatchScratch<T>* scratch) {
+  const int n = static_cast<int>(e.nodes.size());
+  std::array<T, 16> cbuf;
+  std::vector<T> cbig;
+  T* cv = cbuf.data();
+  if (e.constants.size() > cbuf.size()) {
+    cbig.resize(e.constants.size());
+    cv = cbig.data();
+  }
+  for (std::size_t k = 0; k < e.constants.size(); ++k) {
+    cv[k] = constants ? constants[k] : T(e.constants[k]);
+    if (!ops::IsFiniteValue(cv[k])) return false;
+  }
   const int depth = StackDepth(e);
   const std::size_t need = static_cast<std::size_t>(depth) * kBlockRows;
   if (scratch->stack.size() < need) scratch->stack.resize(need);
   T* stack = scratch->stack.data();
-  const int n = static_cast<int>(e.nodes.size());
   for (std::int64_t b = 0; b < x.rows; b += kBlockRows) {
     const int m = static_cast<int>(std::min<std::int64_t>(kBlockRows, x.rows - b));
     int sp = 0;
     for (int k = 0; k < n; ++k) {
       const Node& node = e.nodes[k];
       if (node.arity == 0) {
+        // A leaf followed by an operator is consumed by it directly (no copy to the stack):
+        // for a binary operator the leaf is its right operand, for a unary one its argument.
+        const bool is_var = node.op == Op::kVariable;
+        const double* col = is_var ? x.column(node.index) + b : nullptr;
+        const T c = is_var ? T(0.0) : cv[node.index];
+        const Node* next = k + 1 < n ? &e.nodes[k + 1] : nullptr;
+        if (next && next->arity == 2) {
+          T* a = stack + static_cast<std::size_t>(sp - 1) * kBlockRows;
+          if (next->op == Op::kPow && !internal::AllFinite(a, m)) return false;
+          if (is_var) {
+            internal::BinaryColumnLoop(next->op, a, col, m);
+          } else {
+            internal::BinaryScalarLoop(next->op, a, c, m);
+          }
+          ++k;
+          continue;
+        }
         T* dst = stack + static_cast<std::size_t>(sp) * kBlockRows;
-        if (node.op == Op::kVariable) {
-          const double* col = x.column(node.index) + b;
+        if (is_var) {
           for (int i = 0; i < m; ++i) dst[i] = T(col[i]);
         } else {
-          const T c = constants ? constants[node.index] : T(e.constants[node.index]);
           std::fill(dst, dst + m, c);
         }
         ++sp;
+        if (next && next->arity == 1) {
+          internal::UnaryLoop(next->op, dst, m);
+          ++k;
+        }
         continue;
       }
-      T* a;
       if (node.arity == 1) {
-        a = stack + static_cast<std::size_t>(sp - 1) * kBlockRows;
+        T* a = stack + static_cast<std::size_t>(sp - 1) * kBlockRows;
+        if (MayHideNonFinite(node.op) && !internal::AllFinite(a, m)) return false;
         internal::UnaryLoop(node.op, a, m);
       } else {
-        a = stack + static_cast<std::size_t>(sp - 2) * kBlockRows;
-        internal::BinaryLoop(node.op, a, a + kBlockRows, m);
+        T* a = stack + static_cast<std::size_t>(sp - 2) * kBlockRows;
+        T* r = a + kBlockRows;
+        if (MayHideNonFinite(node.op)) {
+          if (!internal::AllFinite(r, m)) return false;
+          if (node.op == Op::kPow && !internal::AllFinite(a, m)) return false;
+        }
+        internal::BinaryLoop(node.op, a, r, m);
         --sp;
       }
-      if (!internal::AllFinite(a, m)) return false;
     }
-    if (n == 1 && !internal::AllFinite(stack, m)) return false;
+    if (!internal::AllFinite(stack, m)) return false;
     std::copy(stack, stack + m, out + b);
   }
   return true;

@@ -40,8 +40,10 @@ struct ParetoFront {
 };
 
 // PySR's score: member 0 gets 0; member i gets -log(loss_i / loss_{i-1}) / (c_i - c_{i-1}).
-// Losses are floored at the smallest normal double so an exact fit scores high but finite.
-void ComputeScores(std::vector<FrontMember>* members);
+// Losses are floored at `loss_floor` (MakeFront uses 1e-24 x the baseline loss, i.e. the
+// round-off level of double precision relative to the target's spread) so that members that
+// only differ in round-off noise after an exact fit do not get spurious scores.
+void ComputeScores(std::vector<FrontMember>* members, double loss_floor);
 
 // Index of the selected member: "accuracy" = lowest loss; "score" = highest score; "best" =
 // highest score among members with loss <= 1.5 x the lowest loss. -1 when empty. Throws

@@ -1,0 +1,18 @@
+# Tests of srmpc::sr_engine. Suites are named Sr* so `ctest -R Sr` selects them. Search tests
+# use small fixed budgets; under a sanitizer build (SRMPC_SANITIZE) they use smaller ones via
+# SRMPC_SR_SMALL_BUDGET.
+set(SR_TEST_DEFS SRMPC_SR_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+if(SRMPC_SANITIZE)
+  list(APPEND SR_TEST_DEFS SRMPC_SR_SMALL_BUDGET=1)
+endif()
+
+foreach(unit expression interpreter simplify options constant_fitter dataset mutation search checkpoint pareto)
+  srmpc_add_test(sr_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::sr_engine)
+  target_compile_definitions(sr_${unit}_test PRIVATE ${SR_TEST_DEFS})
+endforeach()
+# The mutation test exercises the internal variation operators.
+target_include_directories(sr_mutation_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
+
+srmpc_add_test(sr_cli_test SOURCES cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
+target_compile_definitions(sr_cli_test PRIVATE ${SR_TEST_DEFS})
+add_dependencies(sr_cli_test srmpc)

@@ -1,0 +1,96 @@
+#include <cmath>
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "common/test_util.h"
+#include "srmpc/common/error.h"
+#include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/search.h"
+
+namespace srmpc::sr {
+namespace {
+
+Dataset Data() {
+  std::vector<double> x0, x1, y;
+  for (int i = 0; i < 200; ++i) {
+    x0.push_back(std::sin(0.37 * i) * 2);
+    x1.push_back(std::cos(0.11 * i));
+    y.push_back(x0.back() * x0.back() - 0.7 * x1.back());
+  }
+  return MakeDataset({x0, x1}, y);
+}
+
+SearchOptions Opts(int niterations) {
+  SearchOptions o;
+  o.populations = 4;
+  o.population_size = 20;
+  o.ncycles_per_iteration = 20;
+  o.niterations = niterations;
+  o.seed = 9;
+  return o;
+}
+
+std::string Dump(const SearchResult& r, const SearchOptions& o, const Dataset& d) {
+  DatasetBundle b;
+  b.train = d;
+  nlohmann::json j = FrontToJson(MakeFront(r, o, b));
+  j.erase("options");  // niterations differs between the runs compared below
+  return j.dump();
+}
+
+TEST(SrCheckpoint, ResumeContinuesExactlyLikeAnUninterruptedRun) {
+  const Dataset d = Data();
+  test::TempDir dir;
+  const std::string ck = (dir / "run.checkpoint.json").string();
+  RunControl first;
+  first.threads = 2;
+  first.checkpoint_path = ck;
+  first.checkpoint_interval_seconds = 0;  // at every synchronisation point
+  const SearchResult part = RunSearch(d, Opts(3), first);
+  EXPECT_EQ(part.summary.iterations, 3);
+  EXPECT_EQ(test::ListDir(dir.path()), std::vector<std::string>{"run.checkpoint.json"});  // no temp left
+
+  SearchOptions stored;
+  const SearchState state = ReadCheckpoint(ck, &stored);
+  EXPECT_EQ(state.iteration, 3);
+  EXPECT_EQ(ToJson(stored), ToJson(Opts(3)));
+  RunControl resume;
+  resume.threads = 2;
+  resume.resume = &state;
+  const SearchResult resumed = RunSearch(d, Opts(6), resume);
+  EXPECT_TRUE(resumed.summary.resumed);
+  EXPECT_EQ(resumed.summary.iterations, 6);
+  EXPECT_EQ(resumed.summary.status, SearchStatus::kCompleted);
+
+  RunControl plain;
+  plain.threads = 1;
+  const SearchResult whole = RunSearch(d, Opts(6), plain);
+  EXPECT_EQ(Dump(resumed, Opts(6), d), Dump(whole, Opts(6), d));
+  EXPECT_EQ(resumed.summary.evaluations, whole.summary.evaluations);
+}
+
+TEST(SrCheckpoint, MismatchedResumeAndBadFilesAreErrors) {
+  const Dataset d = Data();
+  test::TempDir dir;
+  const std::string ck = (dir / "c.json").string();
+  RunControl c;
+  c.checkpoint_path = ck;
+  RunSearch(d, Opts(1), c);
+  const SearchState state = ReadCheckpoint(ck, nullptr);
+  SearchOptions more_pops = Opts(2);
+  more_pops.populations = 5;
+  RunControl r;
+  r.resume = &state;
+  EXPECT_THROW(RunSearch(d, more_pops, r), srmpc::Error);
+  std::ofstream(dir / "junk.json") << R"({"schema": "srmpc.sr_checkpoint", "schema_version": 7})";
+  try {
+    ReadCheckpoint((dir / "junk.json").string(), nullptr);
+    FAIL();
+  } catch (const srmpc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("junk.json"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace srmpc::sr
