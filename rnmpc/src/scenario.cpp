@@ -1,0 +1,317 @@
+#include "srmpc/rnmpc/scenario.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+
+namespace srmpc::rnmpc {
+namespace {
+
+constexpr const char* kSchema = "srmpc.scenario";
+constexpr int kSchemaVersion = 1;
+
+bool Fail(std::string* error, const std::string& message) {
+  if (error) *error = message;
+  return false;
+}
+
+// Reads a number, naming the field path in the error.
+double Number(const nlohmann::json& j, const std::string& path, const std::string& source) {
+  if (!j.is_number()) throw Error(source + ": field '" + path + "' must be a number");
+  const double v = j.get<double>();
+  if (!std::isfinite(v)) throw Error(source + ": field '" + path + "' is not finite");
+  return v;
+}
+
+int Integer(const nlohmann::json& j, const std::string& path, const std::string& source) {
+  if (!j.is_number_integer()) throw Error(source + ": field '" + path + "' must be an integer");
+  return j.get<int>();
+}
+
+std::array<double, 2> Pair(const nlohmann::json& j, const std::string& path,
+                           const std::string& source) {
+  if (!j.is_array() || j.size() != 2) {
+    throw Error(source + ": field '" + path + "' must be an array of two numbers");
+  }
+  return {Number(j[0], path + "[0]", source), Number(j[1], path + "[1]", source)};
+}
+
+// Fails on keys that are not in `allowed`, so that a typo does not silently keep a default.
+void CheckKeys(const nlohmann::json& j, const std::set<std::string>& allowed,
+               const std::string& path, const std::string& source) {
+  if (!j.is_object()) throw Error(source + ": field '" + path + "' must be an object");
+  for (const auto& [key, value] : j.items()) {
+    if (!allowed.count(key)) {
+      std::string list;
+      for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
+      throw Error(source + ": unknown key '" + (path.empty() ? key : path + "." + key) +
+                  "' (allowed: " + list + ")");
+    }
+  }
+}
+
+}  // namespace
+
+bool ControllerTuning::IsValid(std::string* error) const {
+  if (Np < 1) return Fail(error, "tuning.Np must be >= 1");
+  if (Nc < 1 || Nc > Np) return Fail(error, "tuning.Nc must be in 1..Np");
+  for (int i = 0; i < 2; ++i) {
+    if (!(Q[i] >= 0) || !std::isfinite(Q[i])) return Fail(error, "tuning.Q must be >= 0");
+    if (!(R[i] > 0) || !std::isfinite(R[i])) return Fail(error, "tuning.R must be > 0");
+    if (!(du_max[i] > 0) || !std::isfinite(du_max[i])) {
+      return Fail(error, "tuning.du_max must be > 0");
+    }
+    if (!(u_min[i] < u_max[i]) || !std::isfinite(u_min[i]) || !std::isfinite(u_max[i])) {
+      return Fail(error, "tuning.u_min must be below tuning.u_max");
+    }
+  }
+  if (!(u_min[0] > 0) || !(u_min[1] > 0) || !(u_max[1] <= 1)) {
+    return Fail(error, "tuning input bounds must satisfy f > 0 and 0 < Zc <= 1");
+  }
+  if (!(time_limit_s > 0) || !std::isfinite(time_limit_s)) {
+    return Fail(error, "tuning.time_limit_s must be > 0");
+  }
+  return filter.IsValid(error);
+}
+
+bool ScenarioSpec::IsValid(std::string* error) const {
+  if (samples < 2) return Fail(error, "scenario '" + id + "': samples must be >= 2");
+  if (!(sample_time_s > 0)) return Fail(error, "scenario '" + id + "': sample_time_s must be > 0");
+  if (setpoints.empty() || setpoints.front().k != 0) {
+    return Fail(error, "scenario '" + id + "': the first set-point must start at k = 0");
+  }
+  for (size_t i = 0; i < setpoints.size(); ++i) {
+    const auto& s = setpoints[i];
+    if (i > 0 && s.k <= setpoints[i - 1].k) {
+      return Fail(error, "scenario '" + id + "': set-points must be in increasing k");
+    }
+    if (s.k >= samples) {
+      return Fail(error, "scenario '" + id + "': set-point at k = " + std::to_string(s.k) +
+                             " is after the last sample");
+    }
+    if (!(s.H_m > 0 && s.qc_m3h > 0) || !std::isfinite(s.H_m) || !std::isfinite(s.qc_m3h)) {
+      return Fail(error, "scenario '" + id + "': set-points must be finite and > 0");
+    }
+  }
+  if (initial_inputs) {
+    std::string e;
+    if (!esp::ValidateInputs(*initial_inputs, {}, &e)) {
+      return Fail(error, "scenario '" + id + "': initial inputs: " + e);
+    }
+  }
+  esp::PlantOptions plant;
+  plant.disturbance_steps = disturbance_steps;
+  plant.bias_steps = bias_steps;
+  plant.noise_sigma_H_m = noise_sigma_H_m;
+  plant.noise_sigma_qc_m3h = noise_sigma_qc_m3h;
+  if (!plant.IsValid(error)) return false;
+  if (!envelope.IsValid(error)) return false;
+  return tuning.IsValid(error);
+}
+
+const SetpointChange& ScenarioSpec::SetpointAt(int k) const {
+  const SetpointChange* current = &setpoints.front();
+  for (const auto& s : setpoints) {
+    if (s.k <= k) current = &s;
+  }
+  return *current;
+}
+
+ScenarioSpec ScenarioSpec::Builtin(const std::string& id) {
+  ScenarioSpec s;
+  s.id = id;
+  if (id == "1" || id == "1n") {
+    s.samples = 320;
+    s.setpoints = {kSetpoint1, {10, 67.19, 2.27}};
+    s.bias_steps = {{70, -1.5, 0.0}, {130, 0.0, -0.02}};
+    s.disturbance_steps = {{190, 0.5e5, 0.0}, {250, 0.0, -0.2e5}};
+    if (id == "1n") {
+      s.noise_sigma_H_m = 0.3;
+      s.noise_sigma_qc_m3h = 0.02;
+    }
+  } else if (id == "2") {
+    s.samples = 240;
+    s.setpoints = {kSetpoint1, {10, 49.4, 2.3}, {120, 108.0, 3.5}};
+    s.envelope = esp::EnvelopeSpec::Tight();
+  } else if (id == "3") {
+    s.samples = 260;
+    s.setpoints = {kSetpoint1, {10, 48.3, 2.3}, {80, 97.6, 3.3}, {160, 121.7, 1.4}};
+  } else {
+    throw Error("unknown scenario id '" + id + "' (built-in: 1, 1n, 2, 3)");
+  }
+  return s;
+}
+
+void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, ScenarioSpec* s) {
+  CheckKeys(j, {"schema", "schema_version", "id", "samples", "sample_time_s", "setpoints",
+                "envelope", "disturbance_steps", "bias_steps", "noise", "initial_inputs",
+                "tuning"},
+            "", source);
+  if (j.contains("schema")) CheckSchema(j, kSchema, kSchemaVersion, source);
+  if (j.contains("id")) {
+    if (!j["id"].is_string()) throw Error(source + ": field 'id' must be a string");
+    s->id = j["id"].get<std::string>();
+  }
+  if (j.contains("samples")) s->samples = Integer(j["samples"], "samples", source);
+  if (j.contains("sample_time_s")) {
+    s->sample_time_s = Number(j["sample_time_s"], "sample_time_s", source);
+  }
+  if (j.contains("setpoints")) {
+    if (!j["setpoints"].is_array()) throw Error(source + ": field 'setpoints' must be an array");
+    s->setpoints.clear();
+    for (size_t i = 0; i < j["setpoints"].size(); ++i) {
+      const auto& e = j["setpoints"][i];
+      const std::string p = "setpoints[" + std::to_string(i) + "]";
+      CheckKeys(e, {"k", "H_m", "qc_m3h"}, p, source);
+      if (!e.contains("k") || !e.contains("H_m") || !e.contains("qc_m3h")) {
+        throw Error(source + ": " + p + " needs k, H_m and qc_m3h");
+      }
+      s->setpoints.push_back({Integer(e["k"], p + ".k", source),
+                              Number(e["H_m"], p + ".H_m", source),
+                              Number(e["qc_m3h"], p + ".qc_m3h", source)});
+    }
+  }
+  if (j.contains("envelope")) {
+    const auto& e = j["envelope"];
+    if (e.is_string()) {
+      const std::string name = e.get<std::string>();
+      if (name == "standard") {
+        s->envelope = esp::EnvelopeSpec::Standard();
+      } else if (name == "tight") {
+        s->envelope = esp::EnvelopeSpec::Tight();
+      } else {
+        throw Error(source + ": field 'envelope' must be \"standard\", \"tight\" or an object");
+      }
+    } else {
+      CheckKeys(e, {"name", "q0_min_m3h", "q0_max_m3h", "f_min_Hz", "f_max_Hz", "H_max_m"},
+                "envelope", source);
+      auto& env = s->envelope;
+      if (e.contains("name")) env.name = e["name"].get<std::string>();
+      if (e.contains("q0_min_m3h")) env.q0_min_m3h = Number(e["q0_min_m3h"], "envelope.q0_min_m3h", source);
+      if (e.contains("q0_max_m3h")) env.q0_max_m3h = Number(e["q0_max_m3h"], "envelope.q0_max_m3h", source);
+      if (e.contains("f_min_Hz")) env.f_min_Hz = Number(e["f_min_Hz"], "envelope.f_min_Hz", source);
+      if (e.contains("f_max_Hz")) env.f_max_Hz = Number(e["f_max_Hz"], "envelope.f_max_Hz", source);
+      if (e.contains("H_max_m")) {
+        env.H_max_m = e["H_max_m"].is_null() ? std::numeric_limits<double>::infinity()
+                                             : Number(e["H_max_m"], "envelope.H_max_m", source);
+      }
+    }
+  }
+  if (j.contains("disturbance_steps")) {
+    s->disturbance_steps.clear();
+    const auto& a = j["disturbance_steps"];
+    if (!a.is_array()) throw Error(source + ": field 'disturbance_steps' must be an array");
+    for (size_t i = 0; i < a.size(); ++i) {
+      const std::string p = "disturbance_steps[" + std::to_string(i) + "]";
+      CheckKeys(a[i], {"k", "dpm_Pa", "dpr_Pa"}, p, source);
+      esp::DisturbanceStep d;
+      d.k = Integer(a[i].value("k", nlohmann::json()), p + ".k", source);
+      if (a[i].contains("dpm_Pa")) d.dpm_Pa = Number(a[i]["dpm_Pa"], p + ".dpm_Pa", source);
+      if (a[i].contains("dpr_Pa")) d.dpr_Pa = Number(a[i]["dpr_Pa"], p + ".dpr_Pa", source);
+      s->disturbance_steps.push_back(d);
+    }
+  }
+  if (j.contains("bias_steps")) {
+    s->bias_steps.clear();
+    const auto& a = j["bias_steps"];
+    if (!a.is_array()) throw Error(source + ": field 'bias_steps' must be an array");
+    for (size_t i = 0; i < a.size(); ++i) {
+      const std::string p = "bias_steps[" + std::to_string(i) + "]";
+      CheckKeys(a[i], {"k", "df_Hz", "dzc"}, p, source);
+      esp::InputBiasStep b;
+      b.k = Integer(a[i].value("k", nlohmann::json()), p + ".k", source);
+      if (a[i].contains("df_Hz")) b.df_Hz = Number(a[i]["df_Hz"], p + ".df_Hz", source);
+      if (a[i].contains("dzc")) b.dzc = Number(a[i]["dzc"], p + ".dzc", source);
+      s->bias_steps.push_back(b);
+    }
+  }
+  if (j.contains("noise")) {
+    const auto& n = j["noise"];
+    CheckKeys(n, {"sigma_H_m", "sigma_qc_m3h", "seed"}, "noise", source);
+    if (n.contains("sigma_H_m")) s->noise_sigma_H_m = Number(n["sigma_H_m"], "noise.sigma_H_m", source);
+    if (n.contains("sigma_qc_m3h")) {
+      s->noise_sigma_qc_m3h = Number(n["sigma_qc_m3h"], "noise.sigma_qc_m3h", source);
+    }
+    if (n.contains("seed")) {
+      if (!n["seed"].is_number_unsigned()) throw Error(source + ": field 'noise.seed' must be a non-negative integer");
+      s->noise_seed = n["seed"].get<std::uint64_t>();
+    }
+  }
+  if (j.contains("initial_inputs")) {
+    const auto& u = j["initial_inputs"];
+    if (u.is_null()) {
+      s->initial_inputs.reset();
+    } else {
+      CheckKeys(u, {"f_Hz", "zc"}, "initial_inputs", source);
+      s->initial_inputs = esp::Inputs{Number(u.value("f_Hz", nlohmann::json()), "initial_inputs.f_Hz", source),
+                                      Number(u.value("zc", nlohmann::json()), "initial_inputs.zc", source)};
+    }
+  }
+  if (j.contains("tuning")) {
+    const auto& t = j["tuning"];
+    CheckKeys(t, {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "omega", "K", "time_limit_s"},
+              "tuning", source);
+    auto& c = s->tuning;
+    if (t.contains("Np")) c.Np = Integer(t["Np"], "tuning.Np", source);
+    if (t.contains("Nc")) c.Nc = Integer(t["Nc"], "tuning.Nc", source);
+    if (t.contains("Q")) c.Q = Pair(t["Q"], "tuning.Q", source);
+    if (t.contains("R")) c.R = Pair(t["R"], "tuning.R", source);
+    if (t.contains("du_max")) c.du_max = Pair(t["du_max"], "tuning.du_max", source);
+    if (t.contains("u_min")) c.u_min = Pair(t["u_min"], "tuning.u_min", source);
+    if (t.contains("u_max")) c.u_max = Pair(t["u_max"], "tuning.u_max", source);
+    if (t.contains("omega")) c.filter.omega = Number(t["omega"], "tuning.omega", source);
+    if (t.contains("K")) c.filter.K = Number(t["K"], "tuning.K", source);
+    if (t.contains("time_limit_s")) c.time_limit_s = Number(t["time_limit_s"], "tuning.time_limit_s", source);
+  }
+  std::string error;
+  if (!s->IsValid(&error)) throw Error(source + ": " + error);
+}
+
+ScenarioSpec LoadScenario(const std::string& id, const std::filesystem::path& config) {
+  ScenarioSpec spec = ScenarioSpec::Builtin(id);
+  if (!config.empty()) ApplyScenarioJson(ReadJsonFile(config), config.string(), &spec);
+  return spec;
+}
+
+nlohmann::json ScenarioToJson(const ScenarioSpec& s) {
+  nlohmann::json j;
+  j["schema"] = kSchema;
+  j["schema_version"] = kSchemaVersion;
+  j["id"] = s.id;
+  j["samples"] = s.samples;
+  j["sample_time_s"] = s.sample_time_s;
+  for (const auto& p : s.setpoints) {
+    j["setpoints"].push_back({{"k", p.k}, {"H_m", p.H_m}, {"qc_m3h", p.qc_m3h}});
+  }
+  const auto& e = s.envelope;
+  j["envelope"] = {{"name", e.name},         {"q0_min_m3h", e.q0_min_m3h},
+                   {"q0_max_m3h", e.q0_max_m3h}, {"f_min_Hz", e.f_min_Hz},
+                   {"f_max_Hz", e.f_max_Hz},
+                   {"H_max_m", std::isfinite(e.H_max_m) ? nlohmann::json(e.H_max_m) : nlohmann::json()}};
+  j["disturbance_steps"] = nlohmann::json::array();
+  for (const auto& d : s.disturbance_steps) {
+    j["disturbance_steps"].push_back({{"k", d.k}, {"dpm_Pa", d.dpm_Pa}, {"dpr_Pa", d.dpr_Pa}});
+  }
+  j["bias_steps"] = nlohmann::json::array();
+  for (const auto& b : s.bias_steps) {
+    j["bias_steps"].push_back({{"k", b.k}, {"df_Hz", b.df_Hz}, {"dzc", b.dzc}});
+  }
+  j["noise"] = {{"sigma_H_m", s.noise_sigma_H_m}, {"sigma_qc_m3h", s.noise_sigma_qc_m3h},
+                {"seed", s.noise_seed}};
+  j["initial_inputs"] = s.initial_inputs
+                            ? nlohmann::json{{"f_Hz", s.initial_inputs->f_Hz}, {"zc", s.initial_inputs->zc}}
+                            : nlohmann::json();
+  const auto& t = s.tuning;
+  j["tuning"] = {{"Np", t.Np},         {"Nc", t.Nc},         {"Q", t.Q},
+                 {"R", t.R},           {"du_max", t.du_max}, {"u_min", t.u_min},
+                 {"u_max", t.u_max},   {"omega", t.filter.omega}, {"K", t.filter.K},
+                 {"time_limit_s", t.time_limit_s}};
+  return j;
+}
+
+}  // namespace srmpc::rnmpc

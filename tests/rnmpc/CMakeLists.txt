@@ -1,0 +1,3 @@
+srmpc_add_test(rnmpc_tests
+  SOURCES offset_free_filter_test.cpp scenario_test.cpp metrics_test.cpp
+  DEPS srmpc::rnmpc)

@@ -1,0 +1,119 @@
+// Run metrics on synthetic runs whose metrics are known in closed form.
+#include "srmpc/rnmpc/metrics.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+namespace srmpc::rnmpc {
+namespace {
+
+// A run on a two-segment schedule where each output approaches its set-point geometrically:
+// y_k = r - (r - y_start) a^(k - start).
+std::vector<SampleRecord> GeometricRun(const ScenarioSpec& spec, double a) {
+  std::vector<SampleRecord> rec;
+  double y[2] = {spec.setpoints[0].H_m, spec.setpoints[0].qc_m3h};
+  double start[2] = {y[0], y[1]};
+  int seg_start = 0;
+  for (int k = 0; k < spec.samples; ++k) {
+    const auto& sp = spec.SetpointAt(k);
+    if (sp.k == k && k > 0) {
+      start[0] = y[0];
+      start[1] = y[1];
+      seg_start = k;
+    }
+    const double r[2] = {sp.H_m, sp.qc_m3h};
+    SampleRecord s;
+    s.k = k;
+    for (int i = 0; i < 2; ++i) {
+      y[i] = r[i] - (r[i] - start[i]) * std::pow(a, k - seg_start);
+      s.y_plant[i] = y[i];
+      s.setpoint[i] = r[i];
+    }
+    s.solve_time_ms = k + 1;  // 1, 2, ..., n
+    s.sqp_iterations = 2;
+    s.qp_iterations = 3 + k % 2;
+    s.margin_m = k == 5 ? -0.7 : (k == 6 ? -0.2 : 1.0 + k);
+    s.stage_cost = 0.5;
+    rec.push_back(s);
+  }
+  return rec;
+}
+
+TEST(RnmpcMetrics, GeometricApproachHasClosedFormMetrics) {
+  ScenarioSpec spec;
+  spec.id = "test";
+  spec.samples = 100;
+  spec.setpoints = {{0, 40.0, 1.5}, {30, 60.0, 2.5}};
+  const double a = 0.8;
+  const RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, a));
+  ASSERT_EQ(m.segments.size(), 2u);
+  const auto& s0 = m.segments[0];
+  EXPECT_EQ(s0.start_k, 0);
+  EXPECT_EQ(s0.end_k, 29);
+  EXPECT_EQ(s0.iae[0], 0.0);
+  EXPECT_EQ(s0.settling_samples[0], 0);
+  const auto& s1 = m.segments[1];
+  EXPECT_EQ(s1.start_k, 30);
+  EXPECT_EQ(s1.end_k, 99);
+  for (int i = 0; i < 2; ++i) {
+    const double step = i == 0 ? 20.0 : 1.0, r = i == 0 ? 60.0 : 2.5;
+    // IAE = step * sum a^j for j = 0..69
+    EXPECT_NEAR(s1.iae[i], step * (1 - std::pow(a, 70)) / (1 - a), 1e-9);
+    // |e_j| = step a^j <= 0.02 r  <=>  j >= log(0.02 r / step) / log(a)
+    const int expected = static_cast<int>(std::ceil(std::log(0.02 * r / step) / std::log(a)));
+    EXPECT_EQ(s1.settling_samples[i], expected) << i;
+    EXPECT_NEAR(s1.final_offset[i], step * std::pow(a, 69), 1e-12);
+  }
+  EXPECT_DOUBLE_EQ(m.solve_time_mean_ms, 50.5);
+  EXPECT_DOUBLE_EQ(m.solve_time_median_ms, 50.0);
+  EXPECT_DOUBLE_EQ(m.solve_time_p99_ms, 99.0);
+  EXPECT_DOUBLE_EQ(m.solve_time_max_ms, 100.0);
+  EXPECT_DOUBLE_EQ(m.qp_iterations_mean, 3.5);
+  EXPECT_EQ(m.violation_samples, 2);
+  EXPECT_DOUBLE_EQ(m.worst_violation_m, 0.7);
+  EXPECT_DOUBLE_EQ(m.min_margin_m, -0.7);
+  EXPECT_DOUBLE_EQ(m.total_cost, 50.0);
+}
+
+TEST(RnmpcMetrics, NeverSettledIsMinusOne) {
+  ScenarioSpec spec;
+  spec.samples = 20;
+  spec.setpoints = {{0, 40.0, 1.5}, {10, 60.0, 2.5}};
+  const RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, 0.99));
+  EXPECT_EQ(m.segments[1].settling_samples[0], -1);
+}
+
+TEST(RnmpcMetrics, SummaryHasTheDocumentedKeys) {
+  ScenarioSpec spec = ScenarioSpec::Builtin("2");
+  const RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, 0.5));
+  const auto j = SummaryJson(spec, "RNMPC_MZ", "sqp", {1, 2, 3, 4}, m);
+  for (const char* key : {"scenario", "controller", "solver", "ensemble", "noise", "samples",
+                          "solve_time_ms", "sqp_iterations_mean", "qp_iterations_mean",
+                          "fallbacks", "violation_samples", "worst_violation_m", "min_margin_m",
+                          "segments", "total_cost"}) {
+    EXPECT_TRUE(j.contains(key)) << key;
+  }
+  EXPECT_EQ(j.size(), 15u);
+  for (const char* key : {"mean", "median", "p99", "max"}) {
+    EXPECT_TRUE(j["solve_time_ms"].contains(key));
+  }
+  EXPECT_EQ(j["segments"].size(), 3u);
+  EXPECT_EQ(j["segments"][1]["start_k"], 10);
+  EXPECT_EQ(j["segments"][1]["end_k"], 119);
+  EXPECT_EQ(j["segments"][1]["setpoint"][0], 49.4);
+  EXPECT_EQ(j["scenario"], "2");
+  EXPECT_EQ(j["noise"], false);
+}
+
+TEST(RnmpcMetrics, PercentileNearestRank) {
+  EXPECT_EQ(Percentile({}, 50), 0.0);
+  EXPECT_EQ(Percentile({3, 1, 2}, 50), 2.0);
+  EXPECT_EQ(Percentile({5}, 99), 5.0);
+  std::vector<double> v(1000);
+  for (int i = 0; i < 1000; ++i) v[i] = 1000 - i;
+  EXPECT_EQ(Percentile(v, 99), 990.0);
+}
+
+}  // namespace
+}  // namespace srmpc::rnmpc
