@@ -85,6 +85,10 @@ class Simplifier {
       if (op == Op::kNeg && nodes_[a].op == Op::kNeg) return nodes_[a].kid[0];
       return i;
     }
+    if (op == Op::kAdd || op == Op::kSub || op == Op::kMul || op == Op::kDiv) {
+      const int folded = FoldChain(i);
+      if (folded != i) return folded;
+    }
     switch (op) {
       case Op::kAdd:
         if (IsConstValue(a, 0)) return b;
@@ -134,6 +138,61 @@ class Simplifier {
       default:
         return i;
     }
+  }
+
+  // Flattens a chain of + and - (or * and /) into signed terms; when it holds two or more
+  // constants they are combined into one: (c1 - (c2 - x)) + x*x -> x + x*x + (c1 - c2).
+  void Collect(int i, bool additive, bool positive, std::vector<std::pair<bool, int>>* terms) const {
+    const Op op = nodes_[i].op;
+    const Op same = additive ? Op::kAdd : Op::kMul, inverse = additive ? Op::kSub : Op::kDiv;
+    if (op == same || op == inverse) {
+      Collect(nodes_[i].kid[0], additive, positive, terms);
+      Collect(nodes_[i].kid[1], additive, op == same ? positive : !positive, terms);
+      return;
+    }
+    terms->push_back({positive, i});
+  }
+
+  int FoldChain(int i) {
+    const bool additive = nodes_[i].op == Op::kAdd || nodes_[i].op == Op::kSub;
+    std::vector<std::pair<bool, int>> terms;
+    Collect(i, additive, true, &terms);
+    int nconst = 0;
+    double c = additive ? 0.0 : 1.0;
+    std::vector<std::pair<bool, int>> rest;
+    for (const auto& [pos, t] : terms) {
+      if (IsConst(t)) {
+        ++nconst;
+        const double v = nodes_[t].value;
+        c = additive ? (pos ? c + v : c - v) : (pos ? c * v : c / v);
+      } else {
+        rest.push_back({pos, t});
+      }
+    }
+    if (nconst < 2 || !std::isfinite(c)) return i;
+    const Op same = additive ? Op::kAdd : Op::kMul, inverse = additive ? Op::kSub : Op::kDiv;
+    const double identity = additive ? 0.0 : 1.0;
+    int acc = -1;
+    for (const auto& [pos, t] : rest) {
+      if (pos && acc < 0) acc = t;
+    }
+    bool first_used = false;
+    if (acc < 0) {
+      acc = NewConst(c);  // no positive term: c - t1 - t2 (or c / t1 / t2)
+      c = identity;
+    }
+    for (const auto& [pos, t] : rest) {
+      if (t == acc && !first_used) {
+        first_used = true;
+        continue;
+      }
+      acc = NewOp(pos ? same : inverse, acc, t);
+    }
+    if (c != identity) {
+      const int cv = NewConst(c);
+      acc = NewOp(same, acc, cv);
+    }
+    return acc;
   }
 
   // op(c1, op(c2, x)) or any child order -> op(c1 op c2, x), for + and *.

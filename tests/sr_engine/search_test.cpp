@@ -38,6 +38,7 @@ SearchOptions Budget() {
   o.ncycles_per_iteration = 150;
   o.niterations = 40;
 #endif
+  // Stop at an exact fit no larger than the law (early_stop_max_complexity, set per test).
   o.early_stop_condition = 1e-20;
   o.maxsize = 20;
   return o;
@@ -71,6 +72,7 @@ TEST(SrSearch, RecoversScaledProduct) {
   RunControl c;
   c.threads = 2;
   SearchOptions o = Budget();
+  o.early_stop_max_complexity = 5;
   o.seed = 1;
   const SearchResult r = RunSearch(d, o, c);
   EXPECT_EQ(r.summary.status, SearchStatus::kEarlyStop) << r.summary.message;
@@ -82,6 +84,7 @@ TEST(SrSearch, RecoversSinPlusSquare) {
   const Dataset d = Sample(f, 2, 100, -3, 3, 2);
   SearchOptions o = Budget();
   o.unary_operators = {"sin", "cos", "exp"};
+  o.early_stop_max_complexity = 6;
   o.seed = 2;
   RunControl c;
   c.threads = 2;
@@ -92,6 +95,7 @@ TEST(SrSearch, RecoversCubicPolynomial) {
   const Law f = [](const double* x) { return x[0] * x[0] * x[0] + x[0] * x[0] + x[0]; };
   const Dataset d = Sample(f, 1, 100, -2, 2, 3);
   SearchOptions o = Budget();
+  o.early_stop_max_complexity = 9;
   o.seed = 3;
   RunControl c;
   c.threads = 2;
