@@ -1,0 +1,3 @@
+# Benchmarks of srmpc::narx: campaign simulation and data-set structuring (issue target: the five
+# default campaigns, 5 x 40,000 samples, generated and structured in <= 60 s on 2 cores).
+srmpc_add_benchmark(bench_narx SOURCES bench_narx.cpp DEPS srmpc::narx srmpc::esp_model)

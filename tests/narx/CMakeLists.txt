@@ -1,0 +1,8 @@
+# Tests of srmpc::narx (suites are named Narx* so `ctest -R Narx` selects them). Campaigns use
+# a few hundred samples so the whole module runs in seconds.
+foreach(unit lhs excitation campaign narx_builder scaler split series_csv output_set dataset_io pipeline)
+  srmpc_add_test(narx_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::narx srmpc::esp_model)
+endforeach()
+# The CLI tests run the built program.
+srmpc_add_test(narx_cli_test SOURCES cli_test.cpp DEPS srmpc::narx nlohmann_json::nlohmann_json)
+add_dependencies(narx_cli_test srmpc)
