@@ -81,7 +81,7 @@ bool DualActiveSet::AddFromD(int row, std::int8_t side, double multiplier, doubl
   for (int j = n_ - 1; j > k_; --j) {
     const double a = d_[j - 1], b = d_[j];
     if (b == 0.0) continue;
-    const double h = std::hypot(a, b);
+    const double h = std::sqrt(a * a + b * b);  // entries are O(1) after scaling
     const double c = a / h, s = b / h;
     d_[j - 1] = h;
     d_[j] = 0.0;
@@ -111,7 +111,7 @@ void DualActiveSet::Drop(int pos) {
   for (int j = pos; j < k_; ++j) {
     const double a = R_(j, j), b = R_(j + 1, j);
     if (b == 0.0) continue;
-    const double h = std::hypot(a, b);
+    const double h = std::sqrt(a * a + b * b);
     const double c = a / h, s = b / h;
     R_(j, j) = h;
     R_(j + 1, j) = 0.0;
@@ -217,41 +217,37 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
     }
     if (!x_.allFinite()) return KernelStatus::kNumericalError;
 
-    // Most violated constraint, measured in distance (violation / row norm); ties go to the
-    // lowest row index, which keeps the choice deterministic.
+    // Most violated constraint. The rows are scaled to unit norm (see solver.cpp), so the
+    // violation is the distance to the constraint's hyperplane; ties go to the lowest row
+    // index, which keeps the choice deterministic.
     s_.noalias() = At.transpose() * x_;
     int p = -1;
     std::int8_t p_side = kSideNone;
     double best = 0.0;
     for (int i = 0; i < m_; ++i) {
       if (row_state_[i] != kSideNone) continue;
-      const double rn = row_norm[i];
-      if (rn == 0.0) {
-        // A zero row is either always satisfied or a proof of infeasibility on its own.
-        if (l[i] > opt.eps_primal || u[i] < -opt.eps_primal) {
-          certificate_.setZero();
-          certificate_[i] = l[i] > opt.eps_primal ? -1.0 : 1.0;
-          return KernelStatus::kInfeasible;
-        }
-        continue;
-      }
-      const double vl = l[i] - s_[i];
-      const double vu = s_[i] - u[i];
-      if (vl > 0.0) {
-        const double dist = vl / rn;
-        if (dist > opt.eps_primal * std::max(1.0, std::abs(l[i]) / rn) && dist > best) {
-          best = dist;
+      const double si = s_[i];
+      if (si < l[i]) {
+        const double v = l[i] - si;
+        if (v > best && v > opt.eps_primal * std::max(1.0, std::abs(l[i]))) {
+          best = v;
           p = i;
           p_side = kSideLower;
         }
-      } else if (vu > 0.0) {
-        const double dist = vu / rn;
-        if (dist > opt.eps_primal * std::max(1.0, std::abs(u[i]) / rn) && dist > best) {
-          best = dist;
+      } else if (si > u[i]) {
+        const double v = si - u[i];
+        if (v > best && v > opt.eps_primal * std::max(1.0, std::abs(u[i]))) {
+          best = v;
           p = i;
           p_side = kSideUpper;
         }
       }
+    }
+    if (p >= 0 && row_norm[p] == 0.0) {
+      // A zero row that is violated proves infeasibility on its own.
+      certificate_.setZero();
+      certificate_[p] = p_side == kSideLower ? -1.0 : 1.0;
+      return KernelStatus::kInfeasible;
     }
     if (p < 0) {
       if (refined) return KernelStatus::kOptimal;
@@ -270,7 +266,11 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
     while (true) {
       if (iters >= opt.max_iter) return KernelStatus::kIterationLimit;
       d_.noalias() = J_.transpose() * np_;
-      z_.noalias() = J_.rightCols(n_ - k_) * d_.tail(n_ - k_);
+      if (k_ < n_) {
+        z_.noalias() = J_.rightCols(n_ - k_) * d_.tail(n_ - k_);
+      } else {
+        z_.setZero();  // a full working set leaves no primal direction
+      }
       if (k_ > 0) {
         r_.head(k_) = d_.head(k_);
         R_.topLeftCorner(k_, k_).triangularView<Eigen::Upper>().solveInPlace(r_.head(k_));

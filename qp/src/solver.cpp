@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <type_traits>
 
 #include <Eigen/Eigenvalues>
 
@@ -23,8 +24,17 @@ double Seconds(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-void Require(bool ok, const std::string& what) {
-  if (!ok) throw srmpc::Error("qp::Solver: " + what);
+// Throws srmpc::Error("qp::Solver: " + what()) when !ok; the message is only built on failure
+// so that the checks cost nothing on the MPC path.
+template <typename Message>
+void Require(bool ok, const Message& what) {
+  if (!ok) {
+    if constexpr (std::is_invocable_v<Message>) {
+      throw srmpc::Error("qp::Solver: " + std::string(what()));
+    } else {
+      throw srmpc::Error("qp::Solver: " + std::string(what));
+    }
+  }
 }
 
 }  // namespace
@@ -107,9 +117,18 @@ struct Solver::Impl {
 
   void PrepareMatrices() {
     internal::ComputeScaling(Pi, Ai, qi, settings.scaling_iters, &sc, &Ps, &As);
-    Ats = As.transpose();
+    // Rows to unit Euclidean norm (folded into E): the kernel then measures violations as
+    // distances without a division per row.
     row_norm.resize(mi);
-    for (int i = 0; i < mi; ++i) row_norm[i] = As.row(i).norm();
+    for (int i = 0; i < mi; ++i) {
+      const double norm = As.row(i).norm();
+      row_norm[i] = norm > 0 ? 1.0 : 0.0;
+      if (norm > 0) {
+        As.row(i) /= norm;
+        sc.E[i] /= norm;
+      }
+    }
+    Ats = As.transpose();
     // Convexity: the spectrum of the scaled P decides between a direct solve, the proximal
     // loop and kNonConvex.
     double lmin = 0.0, lmax = 0.0;
@@ -135,29 +154,36 @@ struct Solver::Impl {
 
   void CheckVectors(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
                     const Eigen::VectorXd& u) const {
-    Require(q.size() == n, "q has size " + std::to_string(q.size()) + ", expected " +
-                               std::to_string(n));
-    Require(l.size() == m, "l has size " + std::to_string(l.size()) + ", expected " +
-                               std::to_string(m));
-    Require(u.size() == m, "u has size " + std::to_string(u.size()) + ", expected " +
-                               std::to_string(m));
+    auto size_msg = [](const char* name, Eigen::Index got, int want) {
+      return [=] {
+        return std::string(name) + " has size " + std::to_string(got) + ", expected " +
+               std::to_string(want);
+      };
+    };
+    Require(q.size() == n, size_msg("q", q.size(), n));
+    Require(l.size() == m, size_msg("l", l.size(), m));
+    Require(u.size() == m, size_msg("u", u.size(), m));
     Require(q.allFinite(), "q is not finite");
     for (int i = 0; i < m; ++i) {
-      Require(!std::isnan(l[i]) && !std::isnan(u[i]), "bound of row " + std::to_string(i) +
-                                                          " is NaN");
-      Require(l[i] <= u[i], "l > u in row " + std::to_string(i));
-      Require(l[i] < kInf && u[i] > -kInf,
-              "row " + std::to_string(i) + " has l = +inf or u = -inf");
+      // NaN fails l <= u; +inf lower or -inf upper bounds make the row unsatisfiable.
+      const bool ok = l[i] <= u[i] && l[i] < kInf && u[i] > -kInf;
+      Require(ok, [&] {
+        return "row " + std::to_string(i) + " has invalid bounds [" + std::to_string(l[i]) +
+               ", " + std::to_string(u[i]) + "] (need l <= u, l < +inf, u > -inf, no NaN)";
+      });
     }
   }
 
   void CheckMatrices(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A) const {
-    Require(P.rows() == n && P.cols() == n, "P is " + std::to_string(P.rows()) + "x" +
-                                                std::to_string(P.cols()) + ", expected " +
-                                                std::to_string(n) + "x" + std::to_string(n));
-    Require(A.rows() == m && A.cols() == n, "A is " + std::to_string(A.rows()) + "x" +
-                                                std::to_string(A.cols()) + ", expected " +
-                                                std::to_string(m) + "x" + std::to_string(n));
+    auto dims = [](const char* name, const Eigen::MatrixXd& M, int r, int c) {
+      return [&M, name, r, c] {
+        return std::string(name) + " is " + std::to_string(M.rows()) + "x" +
+               std::to_string(M.cols()) + ", expected " + std::to_string(r) + "x" +
+               std::to_string(c);
+      };
+    };
+    Require(P.rows() == n && P.cols() == n, dims("P", P, n, n));
+    Require(A.rows() == m && A.cols() == n, dims("A", A, m, n));
     Require(P.allFinite(), "P is not finite");
     Require(A.allFinite(), "A is not finite");
   }
@@ -200,11 +226,28 @@ struct Solver::Impl {
   }
 
   Status Solve();
+  Status SolveOnce(Clock::time_point t0);
   void Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in);
 };
 
 Status Solver::Impl::Solve() {
   const Clock::time_point t0 = Clock::now();
+  const bool warm = pending_ws || (settings.warm_start && kernel.num_active() > 0);
+  Status st = SolveOnce(t0);
+  if (st == Status::kNumericalError && warm && is_setup && factor_ok) {
+    // A hot start from a working set that no longer fits the data can break down; the cold
+    // start does not depend on it.
+    const int iters = info.iterations;
+    kernel.ClearActiveSet();
+    pending_ws = false;
+    has_center = false;
+    st = SolveOnce(t0);
+    info.iterations += iters;
+  }
+  return st;
+}
+
+Status Solver::Impl::SolveOnce(Clock::time_point t0) {
   info.iterations = 0;
   info.prox_iterations = 0;
   info.proximal = prox;
