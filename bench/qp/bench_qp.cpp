@@ -17,6 +17,8 @@
 #include <string>
 #include <vector>
 
+#include <time.h>
+
 #include <benchmark/benchmark.h>
 
 #include "mpc_problem.h"
@@ -31,6 +33,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// CPU time of this thread in seconds: less sensitive than wall time to other processes on a
+// shared machine (reported next to the wall-time figures).
+double ThreadCpuSeconds() {
+  timespec ts;
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
 double Percentile(std::vector<double> v, double p) {
   if (v.empty()) return 0.0;
   std::sort(v.begin(), v.end());
@@ -40,7 +50,10 @@ double Percentile(std::vector<double> v, double p) {
   return v[lo] + (pos - lo) * (v[hi] - v[lo]);
 }
 
-void Report(benchmark::State& state, const std::vector<double>& us, double iters, int failed) {
+void Report(benchmark::State& state, const std::vector<double>& us,
+            const std::vector<double>& cpu_us, double iters, int failed) {
+  state.counters["cpu_median_us"] = Percentile(cpu_us, 0.5);
+  state.counters["cpu_p99_us"] = Percentile(cpu_us, 0.99);
   state.counters["median_us"] = Percentile(us, 0.5);
   state.counters["p99_us"] = Percentile(us, 0.99);
   state.counters["max_us"] = Percentile(us, 1.0);
@@ -81,24 +94,28 @@ void BM_MpcCold(benchmark::State& state) {
   Eigen::VectorXd q, l, u;
   set.mpc.Vectors(set.x0[0], &q, &l, &u);
   solver.Setup(set.mpc.P, q, set.mpc.A, l, u);
-  std::vector<double> us;
+  std::vector<double> us, cpu_us;
   us.reserve(1 << 16);
+  cpu_us.reserve(1 << 16);
   double iters = 0;
   int failed = 0;
   size_t k = 0;
   for (auto _ : state) {
     set.mpc.Vectors(set.x0[k++ % set.x0.size()], &q, &l, &u);
+    const double c0 = ThreadCpuSeconds();
     const auto t0 = Clock::now();
     solver.Update(q, l, u);
     solver.ColdStart();
     const Status st = solver.Solve();
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double dc = ThreadCpuSeconds() - c0;
     state.SetIterationTime(dt);
     us.push_back(dt * 1e6);
+    cpu_us.push_back(dc * 1e6);
     iters += solver.info().iterations;
     failed += st != Status::kSolved;
   }
-  Report(state, us, iters, failed);
+  Report(state, us, cpu_us, iters, failed);
 }
 
 // Closed loop: apply the first input, add a small disturbance (0.002 per state), re-solve from the previous
@@ -114,8 +131,9 @@ void BM_MpcWarm(benchmark::State& state) {
   solver.Solve();
   std::mt19937 rng(11);
   std::normal_distribution<double> g;
-  std::vector<double> us;
+  std::vector<double> us, cpu_us;
   us.reserve(1 << 16);
+  cpu_us.reserve(1 << 16);
   double iters = 0;
   int failed = 0;
   size_t step = 0, restart = 0;
@@ -128,10 +146,12 @@ void BM_MpcWarm(benchmark::State& state) {
       for (int i = 0; i < mpc.nx; ++i) x[i] += 0.002 * g(rng);
     }
     mpc.Vectors(x, &q, &l, &u);
+    const double c0 = ThreadCpuSeconds();
     const auto t0 = Clock::now();
     solver.Update(q, l, u);
     const Status st = solver.Solve();
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double dc = ThreadCpuSeconds() - c0;
     state.SetIterationTime(dt);
     if (st != Status::kSolved) {
       // Infeasible disturbed state: restart from a known-feasible instance (not counted).
@@ -143,31 +163,35 @@ void BM_MpcWarm(benchmark::State& state) {
       continue;
     }
     us.push_back(dt * 1e6);
+    cpu_us.push_back(dc * 1e6);
     iters += solver.info().iterations;
   }
-  Report(state, us, iters, failed);
+  Report(state, us, cpu_us, iters, failed);
 }
 
 void BM_MpcSetupAndSolve(benchmark::State& state) {
   const MpcSet& set = Instances();
   Eigen::VectorXd q, l, u;
-  std::vector<double> us;
+  std::vector<double> us, cpu_us;
   size_t k = 0;
   double iters = 0;
   int failed = 0;
   for (auto _ : state) {
     set.mpc.Vectors(set.x0[k++ % set.x0.size()], &q, &l, &u);
+    const double c0 = ThreadCpuSeconds();
     const auto t0 = Clock::now();
     Solver solver;
     solver.Setup(set.mpc.P, q, set.mpc.A, l, u);
     const Status st = solver.Solve();
     const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+    const double dc = ThreadCpuSeconds() - c0;
     state.SetIterationTime(dt);
     us.push_back(dt * 1e6);
+    cpu_us.push_back(dc * 1e6);
     iters += solver.info().iterations;
     failed += st != Status::kSolved;
   }
-  Report(state, us, iters, failed);
+  Report(state, us, cpu_us, iters, failed);
 }
 
 BENCHMARK(BM_MpcCold)->Name("Mpc/Cold")->UseManualTime()->Iterations(20000);

@@ -40,6 +40,7 @@ void DualActiveSet::Allocate(int n, int m) {
   w_.setZero(n);
   tq_.setZero(n);
   s_.setZero(m);
+  threshold_.setZero(m);
   certificate_.setZero(m);
 }
 
@@ -209,6 +210,14 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
   };
   fix_dual_signs();
 
+  // Violation thresholds eps_primal * max(1, |finite bounds|) per row.
+  for (int i = 0; i < m_; ++i) {
+    double b = 1.0;
+    if (std::isfinite(l[i])) b = std::max(b, std::abs(l[i]));
+    if (std::isfinite(u[i])) b = std::max(b, std::abs(u[i]));
+    threshold_[i] = opt.eps_primal * b;
+  }
+
   bool refined = false;
   while (true) {
     if (iters >= opt.max_iter) return KernelStatus::kIterationLimit;
@@ -223,25 +232,21 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
     s_.noalias() = At.transpose() * x_;
     int p = -1;
     std::int8_t p_side = kSideNone;
-    double best = 0.0;
-    for (int i = 0; i < m_; ++i) {
-      if (row_state_[i] != kSideNone) continue;
-      const double si = s_[i];
-      if (si < l[i]) {
-        const double v = l[i] - si;
-        if (v > best && v > opt.eps_primal * std::max(1.0, std::abs(l[i]))) {
+    {
+      const double* sp = s_.data();
+      const double* lp = l.data();
+      const double* upp = u.data();
+      const double* thr = threshold_.data();
+      const std::int8_t* st = row_state_.data();
+      double best = 0.0;
+      for (int i = 0; i < m_; ++i) {
+        const double v = std::max(lp[i] - sp[i], sp[i] - upp[i]);
+        if (v > best && v > thr[i] && st[i] == kSideNone) {
           best = v;
           p = i;
-          p_side = kSideLower;
-        }
-      } else if (si > u[i]) {
-        const double v = si - u[i];
-        if (v > best && v > opt.eps_primal * std::max(1.0, std::abs(u[i]))) {
-          best = v;
-          p = i;
-          p_side = kSideUpper;
         }
       }
+      if (p >= 0) p_side = lp[p] - sp[p] > sp[p] - upp[p] ? kSideLower : kSideUpper;
     }
     if (p >= 0 && row_norm[p] == 0.0) {
       // A zero row that is violated proves infeasibility on its own.

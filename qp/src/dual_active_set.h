@@ -90,7 +90,7 @@ class DualActiveSet {
   std::vector<std::int8_t> act_side_;
   std::vector<std::int8_t> row_state_;
   Eigen::VectorXd mult_;  // multipliers of the working set (size n)
-  Eigen::VectorXd x_, d_, z_, r_, np_, w_, tq_, s_;
+  Eigen::VectorXd x_, d_, z_, r_, np_, w_, tq_, s_, threshold_;
   Eigen::VectorXd certificate_;
 };
 
