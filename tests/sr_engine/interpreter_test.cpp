@@ -48,7 +48,7 @@ TEST(SrInterpreter, BatchMatchesDirectEvaluationAcrossBlocks) {
   for (int i = 0; i < d.rows; ++i) {
     const auto r = d.Row(i);
     EXPECT_NEAR(out[i], MixedDirect(r[0], r[1], r[2]), 1e-13 * (1 + std::abs(out[i])));
-    EXPECT_EQ(EvaluateRow(e, r.data()), out[i]);  // both paths do the same operations
+    EXPECT_NEAR(EvaluateRow(e, r.data()), out[i], 1e-14 * (1 + std::abs(out[i])));  // batch uses fast sin/cos
   }
 }
 
@@ -131,6 +131,30 @@ TEST(SrInterpreter, BatchedJetsGiveConstantDerivatives) {
     EXPECT_NEAR(out[i].v[0], std::sin(0.9 * x0), 1e-14);
     EXPECT_NEAR(out[i].v[1], 1.7 * x0 * std::cos(0.9 * x0), 1e-14);
   }
+}
+
+}  // namespace
+}  // namespace srmpc::sr
+
+namespace srmpc::sr {
+namespace {
+
+TEST(SrInterpreter, FastSinCosMatchLibm) {
+  std::vector<double> xs;
+  for (int i = -20000; i <= 20000; ++i) xs.push_back(i * 0.00123);
+  for (double x : {1e-300, 0.0, -0.0, 1e4, -99999.0, 2e5, 1e300, 3.141592653589793, 1.5707963267948966}) xs.push_back(x);
+  for (bool cosine : {false, true}) {
+    std::vector<double> v = xs;
+    fast::SinCosInPlace(v.data(), static_cast<int>(v.size()), cosine);
+    for (std::size_t i = 0; i < xs.size(); ++i) {
+      const double want = cosine ? std::cos(xs[i]) : std::sin(xs[i]);
+      EXPECT_NEAR(v[i], want, 4e-16 * std::max(1.0, std::abs(xs[i]) * 1e-5)) << xs[i];
+    }
+  }
+  std::vector<double> nan = {std::nan(""), INFINITY};
+  fast::SinCosInPlace(nan.data(), 2, false);
+  EXPECT_TRUE(std::isnan(nan[0]));
+  EXPECT_TRUE(std::isnan(nan[1]));
 }
 
 }  // namespace

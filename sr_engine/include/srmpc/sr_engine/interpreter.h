@@ -17,9 +17,11 @@
 #include <cstdint>
 #include <cstring>
 #include <span>
+#include <type_traits>
 #include <vector>
 
 #include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/fast_math.h"
 
 namespace srmpc::sr {
 
@@ -63,6 +65,9 @@ bool AllFinite(const T* v, int m) {
 
 template <typename T>
 inline void UnaryLoop(Op op, T* a, int m) {
+  if constexpr (std::is_same_v<T, double>) {
+    if (op == Op::kSin || op == Op::kCos) return fast::SinCosInPlace(a, m, op == Op::kCos);
+  }
   using std::abs, std::cos, std::cosh, std::exp, std::log, std::sin, std::sinh, std::sqrt,
       std::tan, std::tanh;
   switch (op) {
