@@ -3,5 +3,5 @@
 # (issue 7).
 srmpc_add_library(rnmpc
   SOURCES src/offset_free_filter.cpp src/scenario.cpp src/metrics.cpp
-          src/mechanistic_predictor.cpp
-  DEPS srmpc::esp_model srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)
+          src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
+  DEPS srmpc::esp_model srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)

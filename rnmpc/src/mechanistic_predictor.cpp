@@ -24,20 +24,25 @@ Eigen::Vector2d MechanisticPredictor::Advance(const esp::Inputs& applied,
   return Eigen::Vector2d(y.H_m, y.qc_m3h);
 }
 
-bool MechanisticPredictor::Predict(const Eigen::MatrixXd& U, Prediction* out) {
+bool MechanisticPredictor::Predict(const Eigen::MatrixXd& U, Prediction* out,
+                                   bool with_derivatives) {
   const int np = static_cast<int>(U.rows());
   out->Y.resize(np, kNumOutputs);
-  out->dYdU.setZero(kNumOutputs * np, kNumInputs * np);
+  if (with_derivatives) out->dYdU.setZero(kNumOutputs * np, kNumInputs * np);
   steps_.resize(np);
   states_.resize(np + 1);
   states_[0] = x_;
   for (int j = 0; j < np; ++j) {
     const esp::Inputs u{U(j, 0), U(j, 1)};
     states_[j + 1] = states_[j];
-    if (!sim_.AdvanceWithSensitivities(&states_[j + 1], u, d_, ts_, &steps_[j])) return false;
+    const bool ok = with_derivatives
+                        ? sim_.AdvanceWithSensitivities(&states_[j + 1], u, d_, ts_, &steps_[j])
+                        : sim_.Advance(&states_[j + 1], u, d_, ts_);
+    if (!ok) return false;
     const esp::Outputs y = model_.Evaluate(states_[j + 1], u, d_);
     out->Y(j, 0) = y.H_m;
     out->Y(j, 1) = y.qc_m3h;
+    if (!with_derivatives) continue;
     const auto C = model_.OutputJacobianState(states_[j + 1], u, d_);
     // Propagate backwards: S = C A_j ... A_{i+1}, block (j, i) = S B_i.
     Eigen::Matrix<double, kNumOutputs, esp::kNumStates> S = C;

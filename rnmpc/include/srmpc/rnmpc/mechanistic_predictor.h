@@ -22,7 +22,7 @@ class MechanisticPredictor : public Predictor {
   // Starts at the steady state of u (y is not needed: the model's own steady state is used).
   void Reset(const esp::Inputs& u, const Eigen::Vector2d& y) override;
   Eigen::Vector2d Advance(const esp::Inputs& applied, const Eigen::Vector2d& measured) override;
-  bool Predict(const Eigen::MatrixXd& U, Prediction* out) override;
+  bool Predict(const Eigen::MatrixXd& U, Prediction* out, bool with_derivatives = true) override;
 
   const esp::State& state() const { return x_; }
 

@@ -35,9 +35,11 @@ class Predictor {
   // measurement. Returns the model's own prediction of that measurement made before seeing it
   // (y_model[k|k-1], without any offset correction), for the offset-free filter.
   virtual Eigen::Vector2d Advance(const esp::Inputs& applied, const Eigen::Vector2d& measured) = 0;
-  // Predicts Np = U.rows() samples ahead for the input sequence U (Np x 2, absolute inputs).
-  // Returns false (and leaves *out unspecified) if the model cannot be evaluated there.
-  virtual bool Predict(const Eigen::MatrixXd& U, Prediction* out) = 0;
+  // Predicts Np = U.rows() samples ahead for the input sequence U (Np x 2, absolute inputs),
+  // with dY/dU when `with_derivatives` (line-search trials skip them). Returns false (and
+  // leaves *out unspecified) if the model cannot be evaluated there.
+  virtual bool Predict(const Eigen::MatrixXd& U, Prediction* out,
+                       bool with_derivatives = true) = 0;
 };
 
 }  // namespace srmpc::rnmpc

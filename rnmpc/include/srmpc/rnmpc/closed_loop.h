@@ -1,0 +1,38 @@
+// The closed-loop experiment: the sampled plant (with the scenario's disturbances, input bias
+// and noise) under a MultiModelNmpc, recorded sample by sample.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "srmpc/esp_model/model.h"
+#include "srmpc/rnmpc/metrics.h"
+#include "srmpc/rnmpc/nmpc.h"
+#include "srmpc/rnmpc/scenario.h"
+
+namespace srmpc::rnmpc {
+
+struct ClosedLoopResult {
+  std::vector<SampleRecord> records;
+  RunMetrics metrics;
+};
+
+struct ClosedLoopCallbacks {
+  // Called at each set-point change (and at k = 0) to pick the nominal model (RNMPC_MZ's
+  // scheduling); empty keeps the nominal fixed.
+  std::function<int(const SetpointChange&)> schedule_nominal;
+  // Called after each sample, e.g. for a progress line.
+  std::function<void(const SampleRecord&)> on_sample;
+};
+
+// Runs `spec` with `controller` on the plant model. The plant starts at the steady state of
+// spec.initial_inputs, or of the inputs that hold the first set-point. Throws srmpc::Error only
+// for a start that does not exist; the loop itself never throws.
+ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec& spec,
+                               MultiModelNmpc* controller,
+                               const ClosedLoopCallbacks& callbacks = {});
+
+// The plant's initial inputs for a scenario (see RunClosedLoop).
+esp::Inputs InitialInputs(const esp::Model& plant_model, const ScenarioSpec& spec);
+
+}  // namespace srmpc::rnmpc
