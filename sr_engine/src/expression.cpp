@@ -66,6 +66,7 @@ Expression ExpressionBuilder::Build() {
 
 Expression ReplaceSubtree(const Expression& e, int i, const Expression& replacement, int r) {
   ExpressionBuilder b;
+  b.Reserve(e.size() + replacement.size(), e.constants.size() + replacement.constants.size());
   const int begin = e.SubtreeBegin(i);
   for (int k = 0; k < begin; ++k) b.CopyNode(e, k);
   b.CopySubtree(replacement, r);

@@ -11,6 +11,7 @@ namespace {
 template <typename F>
 Expression Rebuild(const Expression& e, int i, F&& emit) {
   ExpressionBuilder b;
+  b.Reserve(e.size() + 4, e.constants.size() + 2);
   const int begin = e.SubtreeBegin(i);
   for (int k = 0; k < begin; ++k) b.CopyNode(e, k);
   emit(b);

@@ -90,6 +90,11 @@ struct Context {
     return false;
   }
   double Freq(int c) const { return c >= 0 && c < static_cast<int>(freq.size()) ? freq[c] : 0.0; }
+  // exp(adaptive_parsimony_scaling * freq[c]), tabulated once per iteration.
+  std::vector<double> parsimony_factor;
+  double Factor(int c) const {
+    return c >= 0 && c < static_cast<int>(parsimony_factor.size()) ? parsimony_factor[c] : 1.0;
+  }
 };
 
 // Per-island scratch state.
@@ -136,15 +141,19 @@ Member MakeMember(const Context& c, Worker& w, Island& isl, Expression e, bool f
 
 double Adjusted(const Context& c, const Member& m) {
   if (!c.o.use_frequency_in_tournament) return m.cost;
-  return m.cost * std::exp(c.o.adaptive_parsimony_scaling * c.Freq(m.complexity));
+  return m.cost * c.Factor(m.complexity);
 }
 
 int Tournament(const Context& c, Worker& w, Island& isl) {
   const int n = static_cast<int>(isl.members.size());
   const int k = std::min(c.o.tournament_selection_n, n);
+  // A partial Fisher-Yates shuffle of a persistent permutation: the first k entries are a
+  // uniform sample without replacement, and the array stays a permutation for the next call.
   auto& idx = w.tournament_idx;
-  idx.resize(n);
-  std::iota(idx.begin(), idx.end(), 0);
+  if (static_cast<int>(idx.size()) != n) {
+    idx.resize(n);
+    std::iota(idx.begin(), idx.end(), 0);
+  }
   for (int i = 0; i < k; ++i) std::swap(idx[i], idx[i + isl.rng.Int(n - i)]);
   auto& pool = w.tournament_pool;
   pool.resize(k);
@@ -484,6 +493,10 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     }
     // Frozen shared state for this iteration.
     NormalizeFrequencies(st.frequencies, &c.freq);
+    c.parsimony_factor.resize(c.freq.size());
+    for (std::size_t k = 0; k < c.freq.size(); ++k) {
+      c.parsimony_factor[k] = std::exp(o.adaptive_parsimony_scaling * c.freq[k]);
+    }
     if (o.warmup_maxsize_by > 0) {
       const double frac = static_cast<double>(st.iteration) / (o.niterations * o.warmup_maxsize_by);
       c.curmaxsize = std::min(o.maxsize, 3 + static_cast<int>((o.maxsize - 3) * frac));

@@ -53,6 +53,11 @@ class ExpressionBuilder {
   void CopySubtree(const Expression& src, int i);
   // Number of completed subtrees not yet consumed by an operator.
   int pending() const { return static_cast<int>(roots_.size()); }
+  void Reserve(std::size_t nodes, std::size_t constants) {
+    out_.nodes.reserve(nodes);
+    out_.constants.reserve(constants);
+    roots_.reserve(nodes);
+  }
   // Finishes; requires exactly one pending subtree.
   Expression Build();
 
