@@ -39,23 +39,27 @@ int Run(int argc, char** argv) {
   unsigned long long seed = 1;
   double sigma_H = 0, sigma_qc = 0;
   po::options_description flags("Options");
-  flags.add_options()
-      ("campaign", po::value(&campaign)->required(), "single, zone1, zone2, zone3, zone4 or all")
-      ("samples", po::value(&samples)->default_value(40000), "recorded samples (30 s each) per campaign")
-      ("seed", po::value(&seed)->default_value(1), "seed; streams derive from (seed, campaign name)")
-      ("out", po::value(&out)->required(), "output directory (one subfolder per campaign)")
-      ("noise", po::bool_switch(), "add seeded Gaussian measurement noise to H and q_c")
-      ("noise-sigma-H", po::value(&sigma_H)->default_value(0.1), "noise standard deviation on H [m]")
-      ("noise-sigma-qc", po::value(&sigma_qc)->default_value(0.01), "noise standard deviation on q_c [m3/h]")
-      ("disturbances", po::value(&disturbances)->default_value("nominal"),
-       "nominal (constant p_m, p_r) or slow (piecewise-linear random p_m, p_r)")
-      ("disturbance-period", po::value(&period)->default_value(240),
-       "slow disturbances: samples between random knots")
-      ("box", po::value(&box), "level box f_min,f_max,zc_min,zc_max (overrides the campaign's)")
-      ("hold-min", po::value(&hold_min)->default_value(1), "shortest hold of a level [samples]")
-      ("hold-max", po::value(&hold_max)->default_value(150), "longest hold of a level [samples]")
-      ("threads", po::value(&threads)->default_value(0), "TBB worker threads (0 = all cores)")
-      ("quiet", po::bool_switch(), "no progress line on stderr");
+  flags.add_options()("campaign", po::value(&campaign)->required(),
+                      "single, zone1, zone2, zone3, zone4 or all")(
+      "samples", po::value(&samples)->default_value(40000),
+      "recorded samples (30 s each) per campaign")(
+      "seed", po::value(&seed)->default_value(1),
+      "seed; streams derive from (seed, campaign name)")(
+      "out", po::value(&out)->required(), "output directory (one subfolder per campaign)")(
+      "noise", po::bool_switch(), "add seeded Gaussian measurement noise to H and q_c")(
+      "noise-sigma-H", po::value(&sigma_H)->default_value(0.1),
+      "noise standard deviation on H [m]")("noise-sigma-qc",
+                                           po::value(&sigma_qc)->default_value(0.01),
+                                           "noise standard deviation on q_c [m3/h]")(
+      "disturbances", po::value(&disturbances)->default_value("nominal"),
+      "nominal (constant p_m, p_r) or slow (piecewise-linear random p_m, p_r)")(
+      "disturbance-period", po::value(&period)->default_value(240),
+      "slow disturbances: samples between random knots")(
+      "box", po::value(&box), "level box f_min,f_max,zc_min,zc_max (overrides the campaign's)")(
+      "hold-min", po::value(&hold_min)->default_value(1), "shortest hold of a level [samples]")(
+      "hold-max", po::value(&hold_max)->default_value(150), "longest hold of a level [samples]")(
+      "threads", po::value(&threads)->default_value(0), "TBB worker threads (0 = all cores)")(
+      "quiet", po::bool_switch(), "no progress line on stderr");
   po::variables_map vm;
   int exit_code = 0;
   if (!srmpc::cli::ParseFlags(cmd, "--campaign NAME|all --out DIR [options]", flags, argc, argv,
@@ -115,10 +119,12 @@ int Run(int argc, char** argv) {
     const auto t0 = std::chrono::steady_clock::now();
     const srmpc::esp::Model model;
     const auto campaigns = srmpc::narx::RunCampaigns(model, options, threads, progress);
-    const double sim_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double sim_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto files = srmpc::narx::CampaignFiles(campaigns);  // throws on a failed campaign
     files.Commit(out);
-    const double total_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double total_s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
     nlohmann::json summary = {{"out", out}, {"simulation_s", sim_s}, {"total_s", total_s}};
     for (const auto& c : campaigns) {

@@ -29,28 +29,34 @@ int Run(int argc, char** argv) {
   unsigned long long split_seed = 1;
   double sample_time = 0, tolerance = 0.01;
   po::options_description flags("Options");
-  flags.add_options()
-      ("campaign-dir", po::value(&campaign_dir), "a datagen output folder (one campaign or several)")
-      ("from-csv", po::value(&from_csv), "a measured time series CSV instead of campaigns")
-      ("out", po::value(&out)->required(), "output directory")
-      ("inputs", po::value(&inputs)->default_value("f_Hz,zc"), "input columns, comma separated")
-      ("outputs", po::value(&outputs)->default_value("H_m,qc_m3h"), "output columns (one data set each)")
-      ("time-column", po::value(&time_column)->default_value(""), "--from-csv: time column [s] to check regular sampling")
-      ("sample-time", po::value(&sample_time)->default_value(0.0),
-       "--from-csv: sampling interval [s]; 0 = from the time column, else 30")
-      ("sampling-tolerance", po::value(&tolerance)->default_value(0.01), "--from-csv: relative tolerance on each time step")
-      ("input-timing", po::value(&timing)->default_value("from"),
-       "--from-csv: from = a row's input is applied from its time on; until = it was held up to it")
-      ("ny", po::value(&ny)->default_value(1), "output lags (>= 1)")
-      ("nu", po::value(&nu)->default_value(1), "input lags beyond the current input (>= 0)")
-      ("cross-lags", po::bool_switch(), "also use the other outputs' lags as regressors")
-      ("scaling", po::value(&scaling)->default_value("zscore"), "zscore or minmax (fitted on train rows)")
-      ("raw", po::bool_switch(), "store raw physical values in the CSVs instead of scaled ones")
-      ("split", po::value(&split)->default_value("chrono"), "chrono (50/25/25) or stratified (80/20/0)")
-      ("fractions", po::value(&fractions), "train,validation,test fractions (override the split's defaults)")
-      ("bins", po::value(&bins)->default_value(4), "stratified: bins per input")
-      ("split-seed", po::value(&split_seed)->default_value(1), "stratified: shuffle seed")
-      ("threads", po::value(&threads)->default_value(0), "TBB worker threads (0 = all cores)");
+  flags.add_options()("campaign-dir", po::value(&campaign_dir),
+                      "a datagen output folder (one campaign or several)")(
+      "from-csv", po::value(&from_csv), "a measured time series CSV instead of campaigns")(
+      "out", po::value(&out)->required(), "output directory")(
+      "inputs", po::value(&inputs)->default_value("f_Hz,zc"), "input columns, comma separated")(
+      "outputs", po::value(&outputs)->default_value("H_m,qc_m3h"),
+      "output columns (one data set each)")(
+      "time-column", po::value(&time_column)->default_value(""),
+      "--from-csv: time column [s] to check regular sampling")(
+      "sample-time", po::value(&sample_time)->default_value(0.0),
+      "--from-csv: sampling interval [s]; 0 = from the time column, else 30")(
+      "sampling-tolerance", po::value(&tolerance)->default_value(0.01),
+      "--from-csv: relative tolerance on each time step")(
+      "input-timing", po::value(&timing)->default_value("from"),
+      "--from-csv: from = a row's input is applied from its time on; until = it was held up to it")(
+      "ny", po::value(&ny)->default_value(1), "output lags (>= 1)")(
+      "nu", po::value(&nu)->default_value(1), "input lags beyond the current input (>= 0)")(
+      "cross-lags", po::bool_switch(), "also use the other outputs' lags as regressors")(
+      "scaling", po::value(&scaling)->default_value("zscore"),
+      "zscore or minmax (fitted on train rows)")(
+      "raw", po::bool_switch(), "store raw physical values in the CSVs instead of scaled ones")(
+      "split", po::value(&split)->default_value("chrono"),
+      "chrono (50/25/25) or stratified (80/20/0)")(
+      "fractions", po::value(&fractions),
+      "train,validation,test fractions (override the split's defaults)")(
+      "bins", po::value(&bins)->default_value(4), "stratified: bins per input")(
+      "split-seed", po::value(&split_seed)->default_value(1), "stratified: shuffle seed")(
+      "threads", po::value(&threads)->default_value(0), "TBB worker threads (0 = all cores)");
   po::variables_map vm;
   int exit_code = 0;
   if (!srmpc::cli::ParseFlags(cmd, "(--campaign-dir DIR | --from-csv FILE) --out DIR [options]",

@@ -1,8 +1,8 @@
 // Timings of the data-curation stage. Run from the build folder:
 //   bin/bench_narx                          (all)
 //   bin/bench_narx --benchmark_filter=All   (the 200,000-sample target only)
-#include <filesystem>
 #include <unistd.h>
+#include <filesystem>
 
 #include <benchmark/benchmark.h>
 
@@ -54,17 +54,22 @@ void BM_AllDefaultCampaignsInMemory(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations() * 200000);
 }
-BENCHMARK(BM_AllDefaultCampaignsInMemory)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_AllDefaultCampaignsInMemory)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 // The same through files, as `srmpc datagen --campaign all` + `srmpc narx --campaign-dir` do:
 // campaigns written, read back, structured, data sets written (to a temp folder).
 void BM_AllDefaultCampaignsThroughFiles(benchmark::State& state) {
   const srmpc::esp::Model model;
   const auto options = Defaults(40000);
-  const auto dir = std::filesystem::temp_directory_path() /
-                   ("srmpc_bench_narx_" + std::to_string(::getpid()));
+  const auto dir =
+      std::filesystem::temp_directory_path() / ("srmpc_bench_narx_" + std::to_string(::getpid()));
   for (auto _ : state) {
-    CampaignFiles(RunCampaigns(model, options, static_cast<int>(state.range(0)))).Commit(dir / "dg");
+    CampaignFiles(RunCampaigns(model, options, static_cast<int>(state.range(0))))
+        .Commit(dir / "dg");
     NarxRunOptions run;
     run.threads = static_cast<int>(state.range(0));
     DatasetsFromCampaignDirs(dir / "dg", run).Commit(dir / "ds");
@@ -72,7 +77,12 @@ void BM_AllDefaultCampaignsThroughFiles(benchmark::State& state) {
   std::filesystem::remove_all(dir);
   state.SetItemsProcessed(state.iterations() * 200000);
 }
-BENCHMARK(BM_AllDefaultCampaignsThroughFiles)->Arg(1)->Arg(2)->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_AllDefaultCampaignsThroughFiles)
+    ->Arg(1)
+    ->Arg(2)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 // Structuring alone: one 40,000-sample series to two data sets (tables, splits, scalers, text).
 void BM_StructureOneCampaign(benchmark::State& state) {
@@ -82,7 +92,8 @@ void BM_StructureOneCampaign(benchmark::State& state) {
   const auto series = CampaignSeries(c, {"f_Hz", "zc"}, {"H_m", "qc_m3h"});
   for (auto _ : state) {
     OutputSet files;
-    for (const auto& d : BuildDatasets(series, DatasetOptions(), {})) AddDatasetFiles(d, "", &files);
+    for (const auto& d : BuildDatasets(series, DatasetOptions(), {}))
+      AddDatasetFiles(d, "", &files);
     benchmark::DoNotOptimize(files.files().data());
   }
 }

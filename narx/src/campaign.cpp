@@ -51,7 +51,9 @@ bool ValidName(const std::string& s) {
 }
 
 nlohmann::json BoxJson(const esp::InputBox& b) {
-  return {{"f_min_Hz", b.f_min_Hz}, {"f_max_Hz", b.f_max_Hz}, {"zc_min", b.zc_min},
+  return {{"f_min_Hz", b.f_min_Hz},
+          {"f_max_Hz", b.f_max_Hz},
+          {"zc_min", b.zc_min},
           {"zc_max", b.zc_max}};
 }
 
@@ -59,19 +61,26 @@ nlohmann::json BoxJson(const esp::InputBox& b) {
 
 const char* ToString(DisturbanceMode mode) {
   switch (mode) {
-    case DisturbanceMode::kNominal: return "nominal";
-    case DisturbanceMode::kSlowRandom: return "slow";
+    case DisturbanceMode::kNominal:
+      return "nominal";
+    case DisturbanceMode::kSlowRandom:
+      return "slow";
   }
   return "?";
 }
 
 const char* ToString(CampaignStatus status) {
   switch (status) {
-    case CampaignStatus::kNotRun: return "not_run";
-    case CampaignStatus::kSuccess: return "success";
-    case CampaignStatus::kInvalidOptions: return "invalid_options";
-    case CampaignStatus::kNoSteadyState: return "no_steady_state";
-    case CampaignStatus::kIntegratorFailure: return "integrator_failure";
+    case CampaignStatus::kNotRun:
+      return "not_run";
+    case CampaignStatus::kSuccess:
+      return "success";
+    case CampaignStatus::kInvalidOptions:
+      return "invalid_options";
+    case CampaignStatus::kNoSteadyState:
+      return "no_steady_state";
+    case CampaignStatus::kIntegratorFailure:
+      return "integrator_failure";
   }
   return "?";
 }
@@ -143,20 +152,24 @@ Campaign RunCampaign(const esp::Model& model, const CampaignOptions& options,
     s.message = std::move(message);
     s.samples = static_cast<long>(c.samples.size());
     s.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-    return c;
   };
   std::string error;
-  if (!options.IsValid(&error)) return finish(CampaignStatus::kInvalidOptions, error);
+  if (!options.IsValid(&error)) {
+    finish(CampaignStatus::kInvalidOptions, error);
+    return c;
+  }
 
-  c.excitation = GenerateExcitation(options.excitation, DeriveSeed(options.seed, "lhs/" + options.name));
+  c.excitation =
+      GenerateExcitation(options.excitation, DeriveSeed(options.seed, "lhs/" + options.name));
   const std::vector<esp::Disturbances> d = MakeDisturbances(options);
   const int n = options.excitation.num_samples;
   const auto& box = options.excitation.box;
   const esp::Inputs u_start{0.5 * (box.f_min_Hz + box.f_max_Hz), 0.5 * (box.zc_min + box.zc_max)};
   const esp::SteadyState ss = esp::SolveSteadyState(model, u_start, d[0]);
   if (!ss.ok()) {
-    return finish(CampaignStatus::kNoSteadyState,
-                  "campaign " + options.name + ": no steady state at the box centre: " + ss.message);
+    finish(CampaignStatus::kNoSteadyState,
+           "campaign " + options.name + ": no steady state at the box centre: " + ss.message);
+    return c;
   }
   esp::MeasurementNoise noise(options.noise.enabled ? options.noise.sigma_H_m : 0.0,
                               options.noise.enabled ? options.noise.sigma_qc_m3h : 0.0,
@@ -172,9 +185,11 @@ Campaign RunCampaign(const esp::Model& model, const CampaignOptions& options,
       const CampaignSample& prev = c.samples.back();
       esp::StepSummary step;
       if (!sim.Advance(&x, prev.u, prev.d, options.sample_time_s, &step)) {
-        return finish(CampaignStatus::kIntegratorFailure,
-                      "campaign " + options.name + ": integration failed on the interval ending at sample " +
-                          std::to_string(k) + ": " + step.message);
+        finish(CampaignStatus::kIntegratorFailure,
+               "campaign " + options.name +
+                   ": integration failed on the interval ending at sample " + std::to_string(k) +
+                   ": " + step.message);
+        return c;
       }
       s.integrator_steps += step.steps;
       s.rhs_evaluations += step.rhs_evaluations;
@@ -192,8 +207,9 @@ Campaign RunCampaign(const esp::Model& model, const CampaignOptions& options,
     if (progress && (k + 1) % kProgressChunk == 0) progress(kProgressChunk);
   }
   if (progress && n % kProgressChunk != 0) progress(n % kProgressChunk);
-  return finish(CampaignStatus::kSuccess, "campaign " + options.name + ": " + std::to_string(n) +
-                                              " samples simulated");
+  finish(CampaignStatus::kSuccess,
+         "campaign " + options.name + ": " + std::to_string(n) + " samples simulated");
+  return c;
 }
 
 std::vector<Campaign> RunCampaigns(const esp::Model& model,
@@ -226,9 +242,8 @@ std::string CampaignCsv(const Campaign& c) {
   s += "t_s,f_Hz,zc,pm_Pa,pr_Pa,H_m,qc_m3h,p_in_Pa,p_c_Pa,h_m,q_m_m3s,p_bh_Pa";
   s += noisy ? ",H_true_m,qc_true_m3h\n" : "\n";
   for (const auto& r : c.samples) {
-    const double v[] = {r.t_s,      r.u.f_Hz,       r.u.zc,        r.d.pm_Pa,
-                        r.d.pr_Pa,  r.y.H_m,        r.y.qc_m3h,    r.y.p_in_Pa,
-                        r.y.p_c_Pa, r.y.h_m,        r.y.q_m_m3s,   r.y.p_bh_Pa};
+    const double v[] = {r.t_s,      r.u.f_Hz,    r.u.zc,     r.d.pm_Pa, r.d.pr_Pa,   r.y.H_m,
+                        r.y.qc_m3h, r.y.p_in_Pa, r.y.p_c_Pa, r.y.h_m,   r.y.q_m_m3s, r.y.p_bh_Pa};
     for (size_t j = 0; j < std::size(v); ++j) {
       if (j) s += ',';
       AppendNumber(&s, v[j]);

@@ -31,8 +31,8 @@ std::string SplitCsv(const Dataset& d, const std::vector<int>& rows) {
   for (const int r : rows) {
     for (size_t j = 0; j < cols.size(); ++j) {
       if (j) s += ',';
-      internal::AppendNumber(&s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) /
-                                     scale[j]);
+      internal::AppendNumber(
+          &s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) / scale[j]);
     }
     s += '\n';
   }
@@ -58,8 +58,12 @@ nlohmann::json DatasetJson(const Dataset& d) {
     }
     std::string meaning = c.variable;
     meaning += c.is_output ? "(" + at + ")" : " in force over the interval ending at " + at;
-    columns.push_back({{"name", c.name}, {"variable", c.variable}, {"lag", c.lag},
-                       {"role", role}, {"unit", unit_of(c.variable)}, {"meaning", meaning}});
+    columns.push_back({{"name", c.name},
+                       {"variable", c.variable},
+                       {"lag", c.lag},
+                       {"role", role},
+                       {"unit", unit_of(c.variable)},
+                       {"meaning", meaning}});
     if (!c.is_target) features.push_back(c.name);
   }
   // The outputs whose lags appear in this file (target first).

@@ -18,8 +18,8 @@ bool ExcitationOptions::IsValid(std::string* error) const {
         b.f_min_Hz < b.f_max_Hz)) {
     return fail("the frequency range must satisfy 0 < f_min < f_max");
   }
-  if (!(std::isfinite(b.zc_min) && std::isfinite(b.zc_max) && b.zc_min > 0 &&
-        b.zc_min < b.zc_max && b.zc_max <= 1)) {
+  if (!(std::isfinite(b.zc_min) && std::isfinite(b.zc_max) && b.zc_min > 0 && b.zc_min < b.zc_max &&
+        b.zc_max <= 1)) {
     return fail("the choke range must satisfy 0 < zc_min < zc_max <= 1");
   }
   if (num_samples < 1) return fail("num_samples must be >= 1");

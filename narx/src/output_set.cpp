@@ -35,9 +35,8 @@ void OutputSet::Commit(const fs::path& out_dir) const {
   }
   static std::atomic<unsigned> counter{0};
   const fs::path staging =
-      out_dir / (".srmpc-staging-" + std::to_string(::getpid()) + "-" +
-                 std::to_string(counter++) + "-" +
-                 std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
+      out_dir / (".srmpc-staging-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) +
+                 "-" + std::to_string(std::chrono::steady_clock::now().time_since_epoch().count()));
   std::vector<std::pair<fs::path, fs::path>> moved_old;  // (backup in staging, original)
   std::vector<fs::path> placed;
   const auto rollback = [&] {

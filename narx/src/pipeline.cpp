@@ -74,7 +74,8 @@ TimeSeries CampaignSeries(const Campaign& c, const std::vector<std::string>& inp
 
 std::vector<fs::path> FindCampaignDirs(const fs::path& dir) {
   std::error_code ec;
-  if (!fs::is_directory(dir, ec)) throw Error("campaign directory '" + dir.string() + "' does not exist");
+  if (!fs::is_directory(dir, ec))
+    throw Error("campaign directory '" + dir.string() + "' does not exist");
   if (fs::exists(dir / "campaign.json")) return {dir};
   std::vector<fs::path> dirs;
   for (const auto& e : fs::directory_iterator(dir, ec)) {

@@ -24,8 +24,8 @@ std::uint64_t DeriveSeed(std::uint64_t seed, std::string_view purpose) {
 std::uint64_t Rng::Below(std::uint64_t n) {
   if (n <= 1) return 0;
   // Largest multiple of n that fits; reject draws above it.
-  const std::uint64_t limit = std::numeric_limits<std::uint64_t>::max() -
-                              std::numeric_limits<std::uint64_t>::max() % n;
+  const std::uint64_t limit =
+      std::numeric_limits<std::uint64_t>::max() - std::numeric_limits<std::uint64_t>::max() % n;
   std::uint64_t r;
   do {
     r = engine_();

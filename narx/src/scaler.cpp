@@ -95,8 +95,8 @@ double Scaler::Unscale(const std::string& variable, double scaled) const {
 nlohmann::json Scaler::ToJson() const {
   nlohmann::json vars = nlohmann::json::object();
   for (const auto& v : vars_) {
-    vars[v.variable] = {{"offset", v.offset}, {"scale", v.scale},   {"constant", v.constant},
-                        {"mean", v.mean},     {"std", v.stddev},    {"min", v.min},
+    vars[v.variable] = {{"offset", v.offset}, {"scale", v.scale}, {"constant", v.constant},
+                        {"mean", v.mean},     {"std", v.stddev},  {"min", v.min},
                         {"max", v.max},       {"count", v.count}};
   }
   return {{"method", ToString(method_)},

@@ -36,7 +36,8 @@ bool SeriesCsvOptions::IsValid(std::string* error) const {
   };
   if (inputs.empty()) return fail("at least one input column is needed");
   if (outputs.empty()) return fail("at least one output column is needed");
-  if (!(sample_time_s >= 0 && std::isfinite(sample_time_s))) return fail("sample_time_s must be >= 0");
+  if (!(sample_time_s >= 0 && std::isfinite(sample_time_s)))
+    return fail("sample_time_s must be >= 0");
   if (time_column.empty() && !(sample_time_s > 0)) {
     return fail("without a time column, sample_time_s must be given (> 0)");
   }
@@ -147,13 +148,15 @@ TimeSeries ReadSeriesCsv(const std::filesystem::path& path, const SeriesCsvOptio
     std::vector<int> gaps, irregular;
     const double tol = options.sampling_tolerance;
     for (size_t i = 0; i < steps.size(); ++i) {
-      if (steps[i] > ts_s * (1 + tol)) gaps.push_back(csv.line_numbers[i + 1]);
-      else if (steps[i] < ts_s * (1 - tol)) irregular.push_back(csv.line_numbers[i + 1]);
+      if (steps[i] > ts_s * (1 + tol))
+        gaps.push_back(csv.line_numbers[i + 1]);
+      else if (steps[i] < ts_s * (1 - tol))
+        irregular.push_back(csv.line_numbers[i + 1]);
     }
     if (!gaps.empty() || !irregular.empty()) {
       std::ostringstream m;
-      m << src << ": irregular sampling in column '" << options.time_column << "' (expected a step of "
-        << ts_s << " s within " << 100 * tol << " %):";
+      m << src << ": irregular sampling in column '" << options.time_column
+        << "' (expected a step of " << ts_s << " s within " << 100 * tol << " %):";
       if (!gaps.empty()) m << " gaps (step too long) before " << LineList(gaps) << ";";
       if (!irregular.empty()) m << " steps too short before " << LineList(irregular) << ";";
       m << " a NARX data set needs a regular series; split the file at the gaps or resample it";

@@ -57,7 +57,8 @@ Split MakeSplit(const NarxTable& table, const std::vector<std::string>& strata_c
     for (int r = 0; r < n; ++r) {
       (r < n_train ? s.train : r < n_train + n_val ? s.validation : s.test).push_back(r);
     }
-    if (s.train.empty()) throw Error("split: the training split is empty (" + std::to_string(n) + " rows)");
+    if (s.train.empty())
+      throw Error("split: the training split is empty (" + std::to_string(n) + " rows)");
     return s;
   }
 
@@ -97,7 +98,8 @@ Split MakeSplit(const NarxTable& table, const std::vector<std::string>& strata_c
   std::sort(s.train.begin(), s.train.end());
   std::sort(s.validation.begin(), s.validation.end());
   std::sort(s.test.begin(), s.test.end());
-  if (s.train.empty()) throw Error("split: the training split is empty (" + std::to_string(n) + " rows)");
+  if (s.train.empty())
+    throw Error("split: the training split is empty (" + std::to_string(n) + " rows)");
   return s;
 }
 

@@ -25,8 +25,8 @@ TEST(NarxCampaign, DefaultBoxesFollowThePaper) {
   EXPECT_EQ(single.zc_min, 0.10);
   EXPECT_EQ(single.zc_max, 0.60);
   // Table tab:zones.
-  const double table[4][4] = {{45, 60, 0.10, 0.30}, {45, 60, 0.30, 0.58}, {30, 45, 0.30, 0.58},
-                              {30, 45, 0.10, 0.30}};
+  const double table[4][4] = {
+      {45, 60, 0.10, 0.30}, {45, 60, 0.30, 0.58}, {30, 45, 0.30, 0.58}, {30, 45, 0.10, 0.30}};
   for (int z = 1; z <= 4; ++z) {
     const auto o = DefaultCampaignOptions("zone" + std::to_string(z));
     EXPECT_EQ(o.excitation.box.f_min_Hz, table[z - 1][0]);

@@ -13,7 +13,9 @@ using srmpc::test::ReadFile;
 using srmpc::test::RunSrmpc;
 using srmpc::test::TempDir;
 
-int CountLines(const std::string& s) { return static_cast<int>(std::count(s.begin(), s.end(), '\n')); }
+int CountLines(const std::string& s) {
+  return static_cast<int>(std::count(s.begin(), s.end(), '\n'));
+}
 
 TEST(NarxCli, DatagenAllIsByteIdenticalForOneAndTwoThreads) {
   TempDir dir;
@@ -38,11 +40,11 @@ TEST(NarxCli, DatagenAllIsByteIdenticalForOneAndTwoThreads) {
   EXPECT_NE(ReadFile(dir / "c/zone1/campaign.csv"), ReadFile(a / "zone1/campaign.csv"));
 
   // narx over all five: one folder per campaign and output, identical for any thread count.
-  const auto n1 = RunSrmpc({"narx", "--campaign-dir", a.string(), "--out", (dir / "n1").string(),
-                            "--threads", "1"});
+  const auto n1 = RunSrmpc(
+      {"narx", "--campaign-dir", a.string(), "--out", (dir / "n1").string(), "--threads", "1"});
   ASSERT_EQ(n1.exit_code, 0) << n1.err;
-  const auto n2 = RunSrmpc({"narx", "--campaign-dir", a.string(), "--out", (dir / "n2").string(),
-                            "--threads", "2"});
+  const auto n2 = RunSrmpc(
+      {"narx", "--campaign-dir", a.string(), "--out", (dir / "n2").string(), "--threads", "2"});
   ASSERT_EQ(n2.exit_code, 0) << n2.err;
   for (const auto& c : ListDir(a)) {
     EXPECT_EQ(ListDir(dir / "n1" / c), (std::vector<std::string>{"H", "qc"}));
@@ -62,9 +64,9 @@ TEST(NarxCli, NarxOptionsReachTheDataset) {
                       (dir / "dg").string(), "--noise", "--disturbances", "slow", "--quiet"})
                 .exit_code,
             0);
-  const auto r = RunSrmpc({"narx", "--campaign-dir", (dir / "dg").string(), "--ny", "2", "--nu",
-                           "2", "--scaling", "minmax", "--split", "stratified", "--out",
-                           (dir / "ds").string()});
+  const auto r =
+      RunSrmpc({"narx", "--campaign-dir", (dir / "dg").string(), "--ny", "2", "--nu", "2",
+                "--scaling", "minmax", "--split", "stratified", "--out", (dir / "ds").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string train = ReadFile(dir / "ds/zone2/H/train.csv");
   EXPECT_EQ(train.substr(0, train.find('\n')), "H_t0,H_t1,H_t2,f_t0,f_t1,f_t2,zc_t0,zc_t1,zc_t2");
@@ -84,9 +86,9 @@ TEST(NarxCli, FromCsvBuildsOneDatasetPerOutput) {
            "," + std::to_string(0.5 * i) + "," + std::to_string(i * i) + "\n";
   }
   std::ofstream(dir / "plant.csv") << csv;
-  const auto r = RunSrmpc({"narx", "--from-csv", (dir / "plant.csv").string(), "--inputs", "u1,u2",
-                           "--outputs", "y1_m,y2", "--time-column", "time", "--out",
-                           (dir / "ds").string()});
+  const auto r =
+      RunSrmpc({"narx", "--from-csv", (dir / "plant.csv").string(), "--inputs", "u1,u2",
+                "--outputs", "y1_m,y2", "--time-column", "time", "--out", (dir / "ds").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(ListDir(dir / "ds"), (std::vector<std::string>{"y1", "y2"}));
   const auto meta = nlohmann::json::parse(ReadFile(dir / "ds/y1/dataset.json"));
@@ -104,7 +106,8 @@ struct BadCase {
 TEST(NarxCli, BadInputIsAClearErrorWithNothingWritten) {
   TempDir dir;
   std::string good = "t_s,f_Hz,zc,H_m,qc_m3h\n";
-  for (int i = 0; i < 20; ++i) good += std::to_string(30 * i) + ",40,0.3," + std::to_string(50 + i) + ",1.5\n";
+  for (int i = 0; i < 20; ++i)
+    good += std::to_string(30 * i) + ",40,0.3," + std::to_string(50 + i) + ",1.5\n";
   std::ofstream(dir / "good.csv") << good;
   std::string nan = good;
   nan.replace(nan.find("\n90,40,0.3,53"), 13, "\n90,40,0.3,nan");  // line 5
@@ -120,27 +123,33 @@ TEST(NarxCli, BadInputIsAClearErrorWithNothingWritten) {
        "line 5"},
       {{"narx", "--from-csv", (dir / "gap.csv").string(), "--time-column", "t_s", "--out", out},
        "gaps (step too long) before line 5"},
-      {{"narx", "--from-csv", csv, "--outputs", "H_m,p_c_Pa", "--out", out}, "missing column 'p_c_Pa'"},
+      {{"narx", "--from-csv", csv, "--outputs", "H_m,p_c_Pa", "--out", out},
+       "missing column 'p_c_Pa'"},
       {{"narx", "--from-csv", csv, "--ny", "30", "--out", out}, "longer than the series"},
       {{"narx", "--from-csv", csv, "--out", (dir / "file" / "out").string()},
        "cannot create output directory"},
       {{"narx", "--from-csv", csv, "--scaling", "robust", "--out", out}, "unknown scaling"},
       {{"narx", "--campaign-dir", (dir / "nothing").string(), "--out", out}, "does not exist"},
-      {{"narx", "--from-csv", csv, "--campaign-dir", dir.path().string(), "--out", out}, "exactly one"},
+      {{"narx", "--from-csv", csv, "--campaign-dir", dir.path().string(), "--out", out},
+       "exactly one"},
       {{"datagen", "--campaign", "zone9", "--out", out}, "unknown campaign 'zone9'"},
       {{"datagen", "--campaign", "zone1", "--hold-max", "0", "--out", out}, "hold"},
-      {{"datagen", "--campaign", "zone1", "--box", "30,20,0.1,0.3", "--out", out}, "frequency range"},
-      {{"datagen", "--campaign", "zone1", "--samples", "10", "--out", (dir / "file" / "x").string()},
+      {{"datagen", "--campaign", "zone1", "--box", "30,20,0.1,0.3", "--out", out},
+       "frequency range"},
+      {{"datagen", "--campaign", "zone1", "--samples", "10", "--out",
+        (dir / "file" / "x").string()},
        "cannot create output directory"},
   };
   for (const auto& c : cases) {
     const auto r = RunSrmpc(c.args);
     EXPECT_EQ(r.exit_code, 1) << c.args[0] << " " << c.args[1] << ": " << r.err;
-    EXPECT_NE(r.err.find(c.message), std::string::npos) << "expected '" << c.message << "' in: " << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos)
+        << "expected '" << c.message << "' in: " << r.err;
     EXPECT_NE(r.err.find("error"), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(out)) << "output written for " << c.message;
   }
-  EXPECT_EQ(ListDir(dir.path()), (std::vector<std::string>{"file", "gap.csv", "good.csv", "nan.csv"}));
+  EXPECT_EQ(ListDir(dir.path()),
+            (std::vector<std::string>{"file", "gap.csv", "good.csv", "nan.csv"}));
   // A usage error (missing --out) exits 2.
   EXPECT_EQ(RunSrmpc({"narx", "--from-csv", csv}).exit_code, 2);
   EXPECT_EQ(RunSrmpc({"datagen", "--campaign", "zone1"}).exit_code, 2);

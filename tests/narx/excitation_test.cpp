@@ -65,7 +65,7 @@ TEST(NarxExcitation, HoldsAreStratifiedOverTheirRange) {
     longest = std::max(longest, s.drawn_length);
   }
   EXPECT_NEAR(sum / e.segments.size(), 75.5, 2.0);
-  EXPECT_LE(shortest, 3);  // short transients are present ...
+  EXPECT_LE(shortest, 3);   // short transients are present ...
   EXPECT_GE(longest, 148);  // ... and so are long steady holds
 }
 
@@ -84,7 +84,8 @@ TEST(NarxExcitation, SeedChangesTheLevels) {
   const Excitation a = GenerateExcitation(o, 1), b = GenerateExcitation(o, 1),
                    c = GenerateExcitation(o, 2);
   ASSERT_EQ(a.segments.size(), b.segments.size());
-  for (size_t i = 0; i < a.segments.size(); ++i) EXPECT_EQ(a.segments[i].u.f_Hz, b.segments[i].u.f_Hz);
+  for (size_t i = 0; i < a.segments.size(); ++i)
+    EXPECT_EQ(a.segments[i].u.f_Hz, b.segments[i].u.f_Hz);
   EXPECT_NE(a.segments[0].u.f_Hz, c.segments[0].u.f_Hz);
 }
 

@@ -34,7 +34,8 @@ TEST(NarxLhs, ExactlyOnePointPerStratumOnEveryDimension) {
         ASSERT_LT(s, n);
         ++count[s];
       }
-      for (int s = 0; s < n; ++s) EXPECT_EQ(count[s], 1) << "n " << n << " dim " << j << " stratum " << s;
+      for (int s = 0; s < n; ++s)
+        EXPECT_EQ(count[s], 1) << "n " << n << " dim " << j << " stratum " << s;
     }
   }
 }

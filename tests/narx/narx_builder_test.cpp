@@ -40,7 +40,8 @@ TEST(NarxBuilder, LagsAlignWithFromSampleTiming) {
   ASSERT_EQ(t.values.rows(), 18);
   std::vector<std::string> names;
   for (const auto& c : t.columns) names.push_back(c.name);
-  EXPECT_EQ(names, (std::vector<std::string>{"H_t0", "H_t1", "H_t2", "f_t0", "f_t1", "zc_t0", "zc_t1"}));
+  EXPECT_EQ(names,
+            (std::vector<std::string>{"H_t0", "H_t1", "H_t2", "f_t0", "f_t1", "zc_t0", "zc_t1"}));
   EXPECT_TRUE(t.columns[0].is_target);
   for (int r = 0; r < 18; ++r) {
     const int k = 2 + r;
@@ -79,7 +80,8 @@ TEST(NarxBuilder, CrossOutputLagsAddTheOtherOutputsPastOnly) {
   const NarxTable t = BuildNarxTable(Synthetic(10, InputTiming::kFromSample), 0, o);
   EXPECT_EQ(t.ColumnIndex("qc_t0"), -1);  // never the other output's current value
   ASSERT_GE(t.ColumnIndex("qc_t1"), 0);
-  for (int r = 0; r < t.values.rows(); ++r) EXPECT_EQ(At(t, r, "qc_t1"), 500 + t.sample_index[r] - 1);
+  for (int r = 0; r < t.values.rows(); ++r)
+    EXPECT_EQ(At(t, r, "qc_t1"), 500 + t.sample_index[r] - 1);
 }
 
 TEST(NarxBuilder, NoInputLagsKeepsTheCurrentInput) {

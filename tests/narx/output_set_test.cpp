@@ -39,7 +39,8 @@ TEST(NarxOutputSet, ReplacesEarlierOutputAndKeepsOtherEntries) {
   second.Add("H/train.csv", "new\n");
   second.Commit(out);
   EXPECT_EQ(ListDir(out), (std::vector<std::string>{"H", "keep"}));
-  EXPECT_EQ(ListDir(out / "H"), (std::vector<std::string>{"train.csv"}));  // no stale files mixed in
+  EXPECT_EQ(ListDir(out / "H"),
+            (std::vector<std::string>{"train.csv"}));  // no stale files mixed in
   EXPECT_EQ(ReadFile(out / "H/train.csv"), "new\n");
 }
 

@@ -59,12 +59,12 @@ TEST(NarxPipeline, DatasetRowsAreTheCampaignSamplesWithTheDocumentedLags) {
       const std::string name = ld.train.columns[col];
       return ld.scaler.Unscale(name.substr(0, name.rfind("_t")), ld.train.rows[r][col]);
     };
-    ASSERT_NEAR(raw(0), s[k].y.H_m, 1e-9);          // H_t0 = H(t)
-    ASSERT_NEAR(raw(1), s[k - 1].y.H_m, 1e-9);      // H_t1 = H(t-1)
-    ASSERT_NEAR(raw(2), s[k - 1].u.f_Hz, 1e-9);     // f_t0: applied from t-1, produced H(t)
-    ASSERT_NEAR(raw(3), s[k - 2].u.f_Hz, 1e-9);     // f_t1
-    ASSERT_NEAR(raw(4), s[k - 1].u.zc, 1e-12);      // zc_t0
-    ASSERT_NEAR(raw(5), s[k - 2].u.zc, 1e-12);      // zc_t1
+    ASSERT_NEAR(raw(0), s[k].y.H_m, 1e-9);       // H_t0 = H(t)
+    ASSERT_NEAR(raw(1), s[k - 1].y.H_m, 1e-9);   // H_t1 = H(t-1)
+    ASSERT_NEAR(raw(2), s[k - 1].u.f_Hz, 1e-9);  // f_t0: applied from t-1, produced H(t)
+    ASSERT_NEAR(raw(3), s[k - 2].u.f_Hz, 1e-9);  // f_t1
+    ASSERT_NEAR(raw(4), s[k - 1].u.zc, 1e-12);   // zc_t0
+    ASSERT_NEAR(raw(5), s[k - 2].u.zc, 1e-12);   // zc_t1
   }
   EXPECT_EQ(ld.meta["source"]["campaign"], "zone1");
   EXPECT_EQ(ld.meta["source"]["box"]["f_min_Hz"], 45.0);

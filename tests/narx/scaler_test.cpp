@@ -10,7 +10,8 @@
 namespace srmpc::narx {
 namespace {
 
-// A table built from a non-trivial series: H_k = 50 + 10 sin(0.1 k) + 0.01 k^1.5, f_k = 30 + (k % 17).
+// A table built from a non-trivial series: H_k = 50 + 10 sin(0.1 k) + 0.01 k^1.5, f_k = 30 + (k %
+// 17).
 NarxTable MakeTable(int n) {
   TimeSeries ts;
   SeriesVariable h{"H", "H_m", "m", {}}, f{"f", "f_Hz", "Hz", {}};

@@ -88,10 +88,10 @@ TEST(NarxSeriesCsv, NanAndEmptyRowsAreReportedByLine) {
   TempDir dir;
   std::string text = "t_s,f_Hz,zc,H_m,qc_m3h,extra\n";
   text += "0,40,0.3,50,1.5,7\n";
-  text += "30,40,0.3,nan,1.5,7\n";     // line 3
+  text += "30,40,0.3,nan,1.5,7\n";  // line 3
   text += "60,40,0.3,50,1.5,7\n";
-  text += "90,,0.3,50,1.5,7\n";        // line 5
-  text += "120,40,0.3,50,1.5,nan\n";   // unused column: fine
+  text += "90,,0.3,50,1.5,7\n";       // line 5
+  text += "120,40,0.3,50,1.5,nan\n";  // unused column: fine
   const std::string e = ErrorOf(Write(dir, "nan.csv", text), WithTime());
   EXPECT_NE(e.find("2 row(s)"), std::string::npos) << e;
   EXPECT_NE(e.find("lines 3, 5"), std::string::npos) << e;

@@ -54,7 +54,7 @@ TEST(NarxSplit, ChronologicalSizesAndOrder) {
 TEST(NarxSplit, ChronologicalRoundingGivesTheRemainderToTest) {
   const NarxTable t = MakeTable(39 + 2);  // 39 rows
   const Split s = MakeSplit(t, {}, SplitOptions());
-  EXPECT_EQ(s.train.size(), 19u);  // floor(19.5)
+  EXPECT_EQ(s.train.size(), 19u);      // floor(19.5)
   EXPECT_EQ(s.validation.size(), 9u);  // floor(9.75)
   EXPECT_EQ(s.test.size(), 11u);
 }

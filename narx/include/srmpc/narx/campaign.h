@@ -71,11 +71,11 @@ const std::vector<std::string>& DefaultCampaignNames();
 CampaignOptions DefaultCampaignOptions(const std::string& name);
 
 struct CampaignSample {
-  double t_s = 0;         // k Ts [s]
-  esp::Inputs u;          // applied over [t_k, t_{k+1})
-  esp::Disturbances d;    // applied over [t_k, t_{k+1})
-  esp::Outputs y;         // at t_k, with measurement noise on H and q_c when enabled
-  esp::Outputs y_true;    // at t_k, noise-free
+  double t_s = 0;       // k Ts [s]
+  esp::Inputs u;        // applied over [t_k, t_{k+1})
+  esp::Disturbances d;  // applied over [t_k, t_{k+1})
+  esp::Outputs y;       // at t_k, with measurement noise on H and q_c when enabled
+  esp::Outputs y_true;  // at t_k, noise-free
 };
 
 enum class CampaignStatus {
@@ -91,8 +91,8 @@ const char* ToString(CampaignStatus status);
 struct CampaignSummary {
   CampaignStatus status = CampaignStatus::kNotRun;
   std::string message = "RunCampaign was not called";
-  long samples = 0;               // rows recorded
-  long integrator_steps = 0;      // internal BDF steps, all intervals
+  long samples = 0;           // rows recorded
+  long integrator_steps = 0;  // internal BDF steps, all intervals
   long rhs_evaluations = 0;
   long jacobian_evaluations = 0;
   double wall_time_s = 0;

@@ -15,9 +15,9 @@
 namespace srmpc::narx {
 
 struct DatasetOptions {
-  NarxOptions narx;                                  // lags (default ny = nu = 1)
-  ScalingMethod scaling = ScalingMethod::kZScore;    // fitted on training rows only
-  SplitOptions split;                                // default chrono 50/25/25
+  NarxOptions narx;                                // lags (default ny = nu = 1)
+  ScalingMethod scaling = ScalingMethod::kZScore;  // fitted on training rows only
+  SplitOptions split;                              // default chrono 50/25/25
   // Store scaled values in the split CSVs (true, the SR engine fits on them directly) or raw
   // physical values (false); the scaler parameters are written either way.
   bool store_scaled = true;

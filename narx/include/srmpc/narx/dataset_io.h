@@ -36,7 +36,7 @@ struct LoadedDataset {
   std::filesystem::path dir;
   nlohmann::json meta;  // dataset.json, schema checked
   Scaler scaler;
-  bool scaled = true;   // values in the CSVs are scaled
+  bool scaled = true;  // values in the CSVs are scaled
   CsvTable train, validation, test;
 };
 

@@ -28,9 +28,9 @@ struct ExcitationOptions {
 };
 
 struct ExcitationSegment {
-  int start = 0;        // first sample index that uses this level
-  int length = 0;       // number of samples it is held (the last segment may be truncated)
-  int drawn_length = 0; // the hold drawn by the LHS (length <= drawn_length)
+  int start = 0;         // first sample index that uses this level
+  int length = 0;        // number of samples it is held (the last segment may be truncated)
+  int drawn_length = 0;  // the hold drawn by the LHS (length <= drawn_length)
   esp::Inputs u;
 };
 

@@ -32,10 +32,10 @@ const char* ToString(InputTiming timing);  // "from_sample" / "until_sample"
 
 // One recorded signal.
 struct SeriesVariable {
-  std::string name;           // short name used in column names: "H", "qc", "f", "zc"
-  std::string source_column;  // the column it came from: "H_m", "f_Hz"
-  std::string unit;           // "m", "m3/h", "Hz", "fraction", or "" if unknown
-  std::vector<double> values; // one per sample
+  std::string name;            // short name used in column names: "H", "qc", "f", "zc"
+  std::string source_column;   // the column it came from: "H_m", "f_Hz"
+  std::string unit;            // "m", "m3/h", "Hz", "fraction", or "" if unknown
+  std::vector<double> values;  // one per sample
 };
 
 // Regularly sampled multivariable series.
@@ -67,11 +67,11 @@ struct RegressorColumn {
 
 // A table of raw (unscaled) regressors, one row per target sample.
 struct NarxTable {
-  std::string target;  // short name of the output this table predicts
-  std::vector<RegressorColumn> columns;  // target first, then outputs' lags, then inputs
-  Eigen::MatrixXd values;                // rows x columns, physical units
-  std::vector<int> sample_index;         // series index k of the target of each row
-  int first_target = 0;                  // the first k with all regressors available
+  std::string target;                              // short name of the output this table predicts
+  std::vector<RegressorColumn> columns;            // target first, then outputs' lags, then inputs
+  Eigen::MatrixXd values;                          // rows x columns, physical units
+  std::vector<int> sample_index;                   // series index k of the target of each row
+  int first_target = 0;                            // the first k with all regressors available
   int ColumnIndex(const std::string& name) const;  // -1 if absent
 };
 

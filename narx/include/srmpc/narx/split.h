@@ -18,7 +18,7 @@ namespace srmpc::narx {
 
 enum class SplitMethod { kChronological, kStratified };
 
-const char* ToString(SplitMethod method);  // "chrono" / "stratified"
+const char* ToString(SplitMethod method);               // "chrono" / "stratified"
 SplitMethod ParseSplitMethod(const std::string& name);  // throws srmpc::Error
 
 struct SplitOptions {
