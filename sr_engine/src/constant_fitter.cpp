@@ -223,7 +223,8 @@ class BatchedCost : public ceres::CostFunction {
 
 }  // namespace
 
-FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations) {
+FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations,
+                          double max_seconds) {
   FitSummary s;
   std::vector<double> buf;
   const int k = static_cast<int>(e->constants.size());
@@ -252,6 +253,7 @@ FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
   o.num_threads = 1;
+  if (max_seconds > 0) o.max_solver_time_in_seconds = max_seconds;
   ceres::Solver::Summary summary;
   ceres::Solve(o, &problem, &summary);
   s.iterations = static_cast<int>(summary.iterations.size());

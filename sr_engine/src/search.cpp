@@ -433,9 +433,17 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   const long long evals_at_start = st.evaluations;
   result.summary.baseline_loss = baseline;
 
+  // With a time limit, the evolution stops a little early (5 %, at most 2 s) so that the final
+  // constant refit and the output also fit in the budget.
+  Clock::time_point hard_deadline{};
   if (o.timeout_in_seconds > 0) {
     const double remaining = std::max(0.0, o.timeout_in_seconds - st.elapsed_seconds);
-    c.deadline = t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(remaining));
+    const double reserve = std::min(2.0, 0.05 * o.timeout_in_seconds);
+    auto after = [&](double sec) {
+      return t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(0.0, sec)));
+    };
+    c.deadline = after(remaining - reserve);
+    hard_deadline = after(remaining);
     c.has_deadline = true;
   }
 
@@ -504,6 +512,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     for (Worker& w : workers) {
       w.evaluations = 0;
       w.best_seen = HallOfFame(o.maxsize);
+      w.tournament_idx.clear();  // per-iteration state only, so that resumed runs match
     }
     arena.execute([&] {
       tbb::parallel_for(0, nislands, 1, [&](int p) {
@@ -520,6 +529,26 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
       for (const Member& m : st.islands[p].members) {
         if (m.complexity >= 1 && m.complexity <= o.maxsize) st.frequencies[m.complexity] += 1.0;
       }
+    }
+    // Members enter the hall of fame as they were evaluated; their simplified forms compete
+    // at their (lower) complexity too, so the front holds the fewest-node version of a law.
+    if (o.should_simplify) {
+      std::vector<Member> simpler;
+      for (const auto& slot : st.hall_of_fame.slots()) {
+        if (!slot) continue;
+        Expression e = Simplify(slot->expr);
+        const int cx = Complexity(e, c.grammar.weights);
+        if (cx >= slot->complexity || !c.grammar.Valid(e, o.maxsize)) continue;
+        Member m;
+        m.expr = std::move(e);
+        m.complexity = cx;
+        m.loss = MeanSquaredError(m.expr, c.x, c.y, &workers[0].scratch, &workers[0].pred);
+        m.cost = Cost(c, m.loss, m.complexity);
+        m.birth = slot->birth;
+        ++st.evaluations;
+        simpler.push_back(std::move(m));
+      }
+      for (const Member& m : simpler) st.hall_of_fame.Consider(m);
     }
     double total = 0;
     for (double f : st.frequencies) total += f;
@@ -576,7 +605,12 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     arena.execute([&] {
       tbb::parallel_for(0, static_cast<int>(todo.size()), 1, [&](int t) {
         Member& m = *slots[todo[t]];
-        const FitSummary s = RefitConstants(&m.expr, c.x, c.y, o.final_refit_iterations);
+        double budget = 0;
+        if (c.has_deadline) {
+          budget = std::chrono::duration<double>(hard_deadline - Clock::now()).count();
+          if (budget <= 0.001) return;  // out of time: keep the search's constants
+        }
+        const FitSummary s = RefitConstants(&m.expr, c.x, c.y, o.final_refit_iterations, budget);
         if (s.status == FitStatus::kImproved) {
           m.loss = s.final_loss;
           m.cost = Cost(c, m.loss, m.complexity);

@@ -45,7 +45,9 @@ struct FitSummary {
 FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
                         const ConstantFitOptions& options, Rng* rng);
 
-// Full ceres::Problem refit (LM, dense QR) of e->constants on (x, y).
-FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations);
+// Full ceres::Problem refit (LM, dense QR) of e->constants on (x, y). `max_seconds` > 0 bounds
+// the solver's wall time.
+FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations,
+                          double max_seconds = 0);
 
 }  // namespace srmpc::sr
