@@ -9,6 +9,8 @@
 #include <iostream>
 #include <sstream>
 
+#include <glog/logging.h>
+
 #include "command.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
@@ -114,6 +116,9 @@ int RunFit(int argc, char** argv) {
     control.stop = &g_stop;
     sr::ProgressPrinter printer(std::cerr, ::isatty(STDERR_FILENO) == 1);
     if (!vm.count("quiet")) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    // Ceres logs every early termination of a refit through glog; the outcome is already in
+    // our summaries, and the lines would break the live display.
+    FLAGS_minloglevel = google::GLOG_FATAL;
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
 

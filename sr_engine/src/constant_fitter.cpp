@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <limits>
+#include <algorithm>
 #include <memory>
 
 #include <ceres/ceres.h>
@@ -204,12 +205,20 @@ class BatchedCost : public ceres::CostFunction {
   }
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
-    if (jacobians == nullptr || jacobians[0] == nullptr) {
-      return fn_(parameters[0], residuals, nullptr);
-    }
+    // A non-finite prediction is reported as a very bad but finite point, which the trust
+    // region rejects like any uphill step (returning false would make Ceres log an error
+    // for every such step).
     const int m = fn_.NumResiduals(), k = fn_.NumParameters();
+    auto bad = [&]() {
+      for (int i = 0; i < m; ++i) residuals[i] = 1e100;
+      if (jacobians && jacobians[0]) std::fill(jacobians[0], jacobians[0] + static_cast<std::size_t>(m) * k, 0.0);
+      return true;
+    };
+    if (jacobians == nullptr || jacobians[0] == nullptr) {
+      return fn_(parameters[0], residuals, nullptr) ? true : bad();
+    }
     col_major_.resize(static_cast<std::size_t>(m) * k);
-    if (!fn_(parameters[0], residuals, col_major_.data())) return false;
+    if (!fn_(parameters[0], residuals, col_major_.data())) return bad();
     for (int i = 0; i < m; ++i) {
       for (int j = 0; j < k; ++j) jacobians[0][i * k + j] = col_major_[i + static_cast<std::size_t>(m) * j];
     }
