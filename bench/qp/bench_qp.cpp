@@ -203,7 +203,7 @@ BENCHMARK(BM_MpcSetupAndSolve)->Name("Mpc/SetupAndSolve")->UseManualTime()->Iter
 struct MmRow {
   int n = 0, m = 0;
   double ref = 0.0;
-  std::vector<double> ours_s, ipopt_s;
+  std::vector<double> ours_s, ipopt_s, ours_cpu_s, ipopt_cpu_s;
   double ours_obj = NAN, ipopt_obj = NAN;
   std::string ours_status = "-", ipopt_status = "-";
   int ours_iters = 0, ipopt_iters = 0;
@@ -237,6 +237,7 @@ void RegisterMarosMeszaros() {
                                  [problem, name](benchmark::State& state) {
                                    MmRow& r = Table()[name];
                                    for (auto _ : state) {
+                                     const double c0 = ThreadCpuSeconds();
                                      const auto t0 = Clock::now();
                                      Solver s;
                                      s.Setup(problem->P, problem->q, problem->A, problem->l,
@@ -245,6 +246,7 @@ void RegisterMarosMeszaros() {
                                      const double dt = std::chrono::duration<double>(
                                                            Clock::now() - t0)
                                                            .count();
+                                     r.ours_cpu_s.push_back(ThreadCpuSeconds() - c0);
                                      state.SetIterationTime(dt);
                                      r.ours_s.push_back(dt);
                                      r.ours_obj = s.info().objective + problem->r;
@@ -260,7 +262,9 @@ void RegisterMarosMeszaros() {
                                  [problem, name](benchmark::State& state) {
                                    MmRow& r = Table()[name];
                                    for (auto _ : state) {
+                                     const double c0 = ThreadCpuSeconds();
                                      const IpoptResult res = SolveWithIpopt(*problem);
+                                     r.ipopt_cpu_s.push_back(ThreadCpuSeconds() - c0);
                                      state.SetIterationTime(res.seconds);
                                      r.ipopt_s.push_back(res.seconds);
                                      r.ipopt_obj = res.objective;
@@ -278,28 +282,34 @@ void RegisterMarosMeszaros() {
 void PrintTable() {
   if (Table().empty()) return;
   std::printf("\nMaros-Meszaros: median wall time of Setup+Solve (srmpc) and OptimizeTNLP (IPOPT)\n");
-  std::printf("%-10s %4s %5s  %-10s %12s %6s  %-10s %10s %5s  %9s  %9s %9s\n", "problem", "n",
-              "m", "srmpc", "time_us", "iters", "ipopt", "time_ms", "iters", "ratio",
-              "relerr", "relerr_ip");
-  std::vector<double> ratios;
+  std::printf("(wall medians; cpu = thread CPU time medians; ratio = IPOPT / srmpc)\n");
+  std::printf("%-10s %4s %5s  %-10s %10s %10s %6s  %-10s %9s %9s %5s  %8s %8s  %8s %8s\n",
+              "problem", "n", "m", "srmpc", "wall_us", "cpu_us", "iters", "ipopt", "wall_ms",
+              "cpu_ms", "iters", "ratio", "ratio_cpu", "relerr", "relerr_ip");
+  std::vector<double> ratios, ratios_cpu;
   int ours_ok = 0;
   for (auto& [name, r] : Table()) {
     const double ours = Percentile(r.ours_s, 0.5), ip = Percentile(r.ipopt_s, 0.5);
+    const double ours_c = Percentile(r.ours_cpu_s, 0.5), ip_c = Percentile(r.ipopt_cpu_s, 0.5);
+    const double ratio_c = ours_c > 0 && ip_c > 0 ? ip_c / ours_c : NAN;
+    if (std::isfinite(ratio_c)) ratios_cpu.push_back(ratio_c);
     const double scale = std::max(1.0, std::abs(r.ref));
     const double err = std::abs(r.ours_obj - r.ref) / scale;
     const double err_ip = std::abs(r.ipopt_obj - r.ref) / scale;
     const double ratio = ours > 0 && ip > 0 ? ip / ours : NAN;
     if (std::isfinite(ratio)) ratios.push_back(ratio);
     ours_ok += r.ours_status == "solved" && err <= 1e-6;
-    std::printf("%-10s %4d %5d  %-10s %12.1f %6d  %-10s %10.2f %5d  %9.1f  %9.1e %9.1e\n",
-                name.c_str(), r.n, r.m, r.ours_status.c_str(), ours * 1e6, r.ours_iters,
-                r.ipopt_status.substr(0, 10).c_str(), ip * 1e3, r.ipopt_iters, ratio, err,
-                err_ip);
+    std::printf("%-10s %4d %5d  %-10s %10.1f %10.1f %6d  %-10s %9.2f %9.2f %5d  %8.1f %8.1f  "
+                "%8.1e %8.1e\n",
+                name.c_str(), r.n, r.m, r.ours_status.c_str(), ours * 1e6, ours_c * 1e6,
+                r.ours_iters, r.ipopt_status.substr(0, 10).c_str(), ip * 1e3, ip_c * 1e3,
+                r.ipopt_iters, ratio, ratio_c, err, err_ip);
   }
-  std::printf("srmpc solved to 1e-6 relative: %d / %zu; IPOPT/srmpc time ratio: median %.1f, "
-              "min %.1f, max %.1f\n",
+  std::printf("srmpc solved to 1e-6 relative: %d / %zu; IPOPT/srmpc wall-time ratio: median "
+              "%.1f, min %.1f, max %.1f; CPU-time ratio: median %.1f, min %.1f, max %.1f\n",
               ours_ok, Table().size(), Percentile(ratios, 0.5), Percentile(ratios, 0.0),
-              Percentile(ratios, 1.0));
+              Percentile(ratios, 1.0), Percentile(ratios_cpu, 0.5), Percentile(ratios_cpu, 0.0),
+              Percentile(ratios_cpu, 1.0));
 }
 
 }  // namespace

@@ -41,6 +41,7 @@ void DualActiveSet::Allocate(int n, int m) {
   tq_.setZero(n);
   s_.setZero(m);
   threshold_.setZero(m);
+  for (Eigen::VectorXd* v : {&cg_r_, &cg_z_, &cg_d_, &cg_pd_}) v->setZero(n);
   certificate_.setZero(m);
 }
 
@@ -335,6 +336,73 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
       ++iters;
     }
   }
+}
+
+bool DualActiveSet::PolishOnWorkingSet(const Eigen::MatrixXd& P, const Eigen::VectorXd& q,
+                                       int max_steps) {
+  const int nf = n_ - k_;  // dimension of the face
+  if (nf == 0) return true;
+  auto project = [&](const Eigen::VectorXd& r, Eigen::VectorXd* z) {
+    // z = J2 J2' r: the H^{-1}-projection of r onto the null space of the working set.
+    d_.head(nf).noalias() = J_.rightCols(nf).transpose() * r;
+    z->noalias() = J_.rightCols(nf) * d_.head(nf);
+  };
+  cg_r_.noalias() = P * x_;
+  cg_r_ += q;
+  project(cg_r_, &cg_z_);
+  double rz = cg_r_.dot(cg_z_);
+  const double stop = 1e-26 * std::max(1.0, q.squaredNorm());
+  if (rz <= stop) return true;
+  cg_d_ = -cg_z_;
+  for (int it = 0; it < max_steps; ++it) {
+    cg_pd_.noalias() = P * cg_d_;
+    const double curvature = cg_d_.dot(cg_pd_);
+    if (!(curvature > 1e-14 * cg_d_.squaredNorm())) return false;
+    const double alpha = rz / curvature;
+    x_ += alpha * cg_d_;
+    cg_r_ += alpha * cg_pd_;
+    project(cg_r_, &cg_z_);
+    const double rz_new = cg_r_.dot(cg_z_);
+    if (rz_new <= stop) return true;
+    cg_d_ = -cg_z_ + (rz_new / rz) * cg_d_;
+    rz = rz_new;
+  }
+  return false;  // not converged within max_steps
+}
+
+bool DualActiveSet::IsKktPoint(const Eigen::MatrixXd& P, const Eigen::VectorXd& q,
+                               const Eigen::MatrixXd& At, const Eigen::VectorXd& l,
+                               const Eigen::VectorXd& u, double eps_primal, double eps_zero) {
+  if (!x_.allFinite()) return false;
+  s_.noalias() = At.transpose() * x_;
+  for (int i = 0; i < m_; ++i) {
+    double b = 1.0;
+    if (std::isfinite(l[i])) b = std::max(b, std::abs(l[i]));
+    if (std::isfinite(u[i])) b = std::max(b, std::abs(u[i]));
+    const double tol = eps_primal * b;
+    if (s_[i] < l[i] - tol || s_[i] > u[i] + tol) return false;
+  }
+  // Multipliers from J'(Px + q) = [R mult; 0].
+  cg_r_.noalias() = P * x_;
+  cg_r_ += q;
+  tq_.noalias() = J_.transpose() * cg_r_;
+  // Stationarity on the face: the reduced gradient J2'(Px + q) must vanish.
+  const double qn = std::max(1.0, q.lpNorm<Eigen::Infinity>());
+  if (k_ < n_ && tq_.tail(n_ - k_).norm() > 1e-10 * qn) return false;
+  if (k_ > 0) {
+    r_.head(k_) = tq_.head(k_);
+    R_.topLeftCorner(k_, k_).triangularView<Eigen::Upper>().solveInPlace(r_.head(k_));
+  }
+  // Note the sign: stationarity is Px + q = N mult with mult >= 0 for n'x >= b.
+  double scale = 1.0;
+  for (int j = 0; j < k_; ++j) scale = std::max(scale, std::abs(r_[j]));
+  for (int j = 0; j < k_; ++j) {
+    if (act_side_[j] != kSideEquality && r_[j] < -1e3 * eps_zero * scale) return false;
+  }
+  for (int j = 0; j < k_; ++j) {
+    mult_[j] = act_side_[j] == kSideEquality ? r_[j] : std::max(0.0, r_[j]);
+  }
+  return true;
 }
 
 void DualActiveSet::Duals(Eigen::VectorXd* y) const {

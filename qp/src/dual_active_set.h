@@ -61,6 +61,21 @@ class DualActiveSet {
                      const Eigen::VectorXd& row_norm, const Eigen::VectorXd& l,
                      const Eigen::VectorXd& u, const KernelOptions& options, int* iterations);
 
+  // Minimizes 1/2 x'Px + q'x over the affine set of the current working set, starting from
+  // x(), by projected preconditioned conjugate gradients with the constraint preconditioner
+  // [H N; N' 0] already factorized (H = P + rho I). This finishes a proximal loop whose
+  // working set has settled in a few O(n^2) steps instead of many slow proximal steps.
+  // Returns false if a direction of nonpositive curvature of P on the face appeared (x() is
+  // then left at the last CG iterate, still on the face).
+  bool PolishOnWorkingSet(const Eigen::MatrixXd& P, const Eigen::VectorXd& q, int max_steps);
+
+  // True when x() satisfies every row within eps_primal and the multipliers of
+  // P x + q = N mult (recomputed here) have the right signs: x() is then a KKT point of
+  // min 1/2 x'Px + q'x s.t. l <= A x <= u.
+  bool IsKktPoint(const Eigen::MatrixXd& P, const Eigen::VectorXd& q, const Eigen::MatrixXd& At,
+                  const Eigen::VectorXd& l, const Eigen::VectorXd& u, double eps_primal,
+                  double eps_zero);
+
   const Eigen::VectorXd& x() const { return x_; }
   // Multipliers per row in the OSQP convention (y > 0 upper active, y < 0 lower active).
   void Duals(Eigen::VectorXd* y) const;
@@ -91,6 +106,7 @@ class DualActiveSet {
   std::vector<std::int8_t> row_state_;
   Eigen::VectorXd mult_;  // multipliers of the working set (size n)
   Eigen::VectorXd x_, d_, z_, r_, np_, w_, tq_, s_, threshold_;
+  Eigen::VectorXd cg_r_, cg_z_, cg_d_, cg_pd_;
   Eigen::VectorXd certificate_;
 };
 

@@ -325,6 +325,7 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
     KernelStatus ks = KernelStatus::kOptimal;
     for (int outer = 0; outer < settings.max_prox_iter; ++outer) {
       qlin = qs - rho * xc;
+      const int iters_before = info.iterations;
       ks = kernel.Solve(qlin, Ats, row_norm, ls, us, opt, &info.iterations);
       ++info.prox_iterations;
       if (ks != KernelStatus::kOptimal) break;
@@ -345,6 +346,18 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
       if (dxn <= settings.eps_prox * std::max(1.0, xn)) {
         converged = true;
         break;
+      }
+      if (outer > 0 && info.iterations == iters_before) {
+        // The working set survived a proximal step: finish on its face with projected CG and
+        // stop if that is a KKT point of the unregularized problem.
+        const bool cg_ok = kernel.PolishOnWorkingSet(Ps, qs, 2 * ni + 10);
+        if (cg_ok &&
+            kernel.IsKktPoint(Ps, qs, Ats, ls, us, settings.eps_primal, settings.eps_zero)) {
+          kernel.Duals(&ybar_best);
+          xc = kernel.x();
+          converged = true;
+          break;
+        }
       }
       // Dual residual of the original scaled problem is rho * dx.
       tn.noalias() = Ps * xc;
