@@ -1,0 +1,109 @@
+// srmpc scenario — one closed-loop scenario of SCENARIOS.md with one controller.
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+#include <unistd.h>
+
+#include "command.h"
+#include "srmpc/common/error.h"
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/mechanistic_predictor.h"
+#include "srmpc/rnmpc/run_files.h"
+
+namespace srmpc::cli {
+namespace {
+
+namespace po = boost::program_options;
+namespace esp = srmpc::esp;
+using namespace srmpc::rnmpc;
+
+std::vector<int> ParseEnsemble(const std::string& text) {
+  std::vector<int> zones;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (item != "1" && item != "2" && item != "3" && item != "4") {
+      throw Error("--ensemble: '" + item + "' is not a zone (use a list of 1, 2, 3, 4)");
+    }
+    zones.push_back(std::stoi(item));
+  }
+  if (zones.empty()) throw Error("--ensemble is empty");
+  return zones;
+}
+
+int Scenario(int argc, char** argv) {
+  po::options_description flags("flags");
+  flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2 or 3")(
+      "controller", po::value<std::string>()->required(),
+      "NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ")(
+      "ensemble", po::value<std::string>()->default_value("1,2,3,4"),
+      "RNMPC_MZ constraint zones, e.g. 1,2")(
+      "solver", po::value<std::string>()->default_value("sqp"), "sqp (ipopt: later)")(
+      "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
+      "out", po::value<std::string>()->required(), "output folder");
+  po::variables_map vm;
+  int code = kExitOk;
+  if (!ParseFlags(argv[0],
+                  "--id 1|1n|2|3 --controller NMPC_MM|NMPC_SRM|RNMPC_SZ|RNMPC_MZ "
+                  "[--ensemble 1,2,3,4] [--solver sqp] [--config scenario.json] --out DIR",
+                  flags, argc, argv, &vm, &code)) {
+    return code;
+  }
+  return RunGuarded(argv[0], [&] {
+    const std::string controller = vm["controller"].as<std::string>();
+    const std::string solver = vm["solver"].as<std::string>();
+    const ScenarioSpec spec = LoadScenario(
+        vm["id"].as<std::string>(), vm.count("config") ? vm["config"].as<std::string>() : "");
+    std::vector<int> ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
+    if (solver != "sqp") throw Error("--solver " + solver + ": only sqp is available so far");
+    const esp::Model model;
+    NmpcOptions options;
+    options.tuning = spec.tuning;
+    options.envelope = spec.envelope;
+    std::vector<std::unique_ptr<Predictor>> models;
+    if (controller == "NMPC_MM") {
+      models.push_back(std::make_unique<MechanisticPredictor>(model));
+      ensemble.clear();
+    } else if (controller == "NMPC_SRM" || controller == "RNMPC_SZ" || controller == "RNMPC_MZ") {
+      throw Error("--controller " + controller +
+                  ": the symbolic-regression models (models/manifest.json) are not available "
+                  "in this build yet; NMPC_MM runs now");
+    } else {
+      throw Error("--controller must be NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ (got '" +
+                  controller + "')");
+    }
+    MultiModelNmpc nmpc(model, options, std::move(models));
+    const bool tty = ::isatty(STDERR_FILENO);
+    ClosedLoopCallbacks cb;
+    cb.on_sample = [&](const SampleRecord& r) {
+      if (tty || r.k % 20 == 0 || r.k + 1 == spec.samples) {
+        std::fprintf(stderr, "%sscenario %s %s: sample %d/%d  H %.2f m  q_c %.3f m3/h  %.1f ms%s",
+                     tty ? "\r" : "", spec.id.c_str(), controller.c_str(), r.k + 1, spec.samples,
+                     r.y_plant[0], r.y_plant[1], r.solve_time_ms, tty ? "   " : "\n");
+      }
+    };
+    const ClosedLoopResult result = RunClosedLoop(model, spec, &nmpc, cb);
+    if (tty) std::fprintf(stderr, "\n");
+    WriteRunFiles(vm["out"].as<std::string>(), spec, controller, solver, ensemble, result);
+    const auto& m = result.metrics;
+    std::printf("scenario %s, %s: %d samples, solve time mean %.2f ms (p99 %.2f, max %.2f), "
+                "violations %d (worst %.4f m), min margin %.3f m, fallbacks %d\n",
+                spec.id.c_str(), controller.c_str(), spec.samples, m.solve_time_mean_ms,
+                m.solve_time_p99_ms, m.solve_time_max_ms, m.violation_samples,
+                m.worst_violation_m, m.min_margin_m, m.fallbacks);
+    for (const auto& s : m.segments) {
+      std::printf("  k %3d-%3d  set-point (%.2f m, %.3f m3/h)  final offset (%.4f, %.5f)  "
+                  "settling (%d, %d) samples\n",
+                  s.start_k, s.end_k, s.setpoint[0], s.setpoint[1], s.final_offset[0],
+                  s.final_offset[1], s.settling_samples[0], s.settling_samples[1]);
+    }
+    return kExitOk;
+  });
+}
+
+}  // namespace
+
+SRMPC_REGISTER_COMMAND("scenario", "run a closed-loop scenario (SCENARIOS.md) with a controller",
+                       Scenario);
+
+}  // namespace srmpc::cli

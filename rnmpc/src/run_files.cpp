@@ -1,0 +1,49 @@
+#include "srmpc/rnmpc/run_files.h"
+
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/csv.h"
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+
+namespace srmpc::rnmpc {
+
+const std::vector<std::string>& SampleCsvColumns() {
+  static const std::vector<std::string> columns = {
+      "k",          "t_s",         "H_sp_m",      "qc_sp_m3h",     "f_cmd_Hz",
+      "zc_cmd",     "f_applied_Hz", "zc_applied", "H_m",           "qc_m3h",
+      "H_meas_m",   "qc_meas_m3h", "H_nominal_m", "qc_nominal_m3h", "H_lower_m",
+      "H_upper_m",  "margin_m",    "solve_time_ms", "sqp_iterations", "qp_iterations",
+      "status",     "fallback",    "stage_cost"};
+  return columns;
+}
+
+void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
+                   const std::string& controller, const std::string& solver,
+                   const std::vector<int>& ensemble, const ClosedLoopResult& result) {
+  std::error_code ec;
+  std::filesystem::create_directories(dir, ec);
+  if (ec) throw Error("cannot create output folder '" + dir.string() + "': " + ec.message());
+  {
+    AtomicFileWriter out(dir / "samples.csv");
+    auto& s = out.stream();
+    const auto& cols = SampleCsvColumns();
+    for (size_t i = 0; i < cols.size(); ++i) s << (i ? "," : "") << cols[i];
+    s << '\n';
+    for (const auto& r : result.records) {
+      s << r.k;
+      for (double v : {r.t_s, r.setpoint[0], r.setpoint[1], r.commanded.f_Hz, r.commanded.zc,
+                       r.applied.f_Hz, r.applied.zc, r.y_plant[0], r.y_plant[1],
+                       r.y_measured[0], r.y_measured[1], r.y_nominal[0], r.y_nominal[1],
+                       r.band_lower_m, r.band_upper_m, r.margin_m, r.solve_time_ms}) {
+        s << ',' << FormatNumber(v);
+      }
+      s << ',' << r.sqp_iterations << ',' << r.qp_iterations << ',' << r.status << ','
+        << (r.fallback ? 1 : 0) << ',' << FormatNumber(r.stage_cost) << '\n';
+    }
+    out.Commit();
+  }
+  WriteJsonFile(dir / "scenario.json", ScenarioToJson(spec));
+  WriteJsonFile(dir / "summary.json", SummaryJson(spec, controller, solver, ensemble, result.metrics));
+}
+
+}  // namespace srmpc::rnmpc
