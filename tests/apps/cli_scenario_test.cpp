@@ -5,7 +5,7 @@
 
 #include "common/test_util.h"
 #include "srmpc/common/atomic_file.h"
-#include "srmpc/common/csv.h"
+#include <algorithm>
 
 namespace srmpc {
 namespace {
@@ -27,10 +27,15 @@ TEST(CliScenario, ShortMechanisticRunWritesItsFiles) {
   EXPECT_EQ(summary["samples"], 14);
   EXPECT_EQ(summary["segments"].size(), 2u);
   EXPECT_EQ(summary["violation_samples"], 0);
-  const CsvTable t = ReadCsv(dir / "run" / "samples.csv", {true});
-  EXPECT_EQ(t.rows.size(), 14u);
-  EXPECT_GE(t.FindColumn("margin_m"), 0);
-  EXPECT_GE(t.FindColumn("solve_time_ms"), 0);
+  // samples.csv: a header and one row per sample (the status column is text)
+  const std::string csv = test::ReadFile(dir / "run" / "samples.csv");
+  EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 15);
+  const std::string header = csv.substr(0, csv.find('\n'));
+  for (const char* col : {"k", "H_sp_m", "f_cmd_Hz", "f_applied_Hz", "H_m", "qc_m3h",
+                          "H_nominal_m", "H_lower_m", "H_upper_m", "margin_m", "solve_time_ms",
+                          "sqp_iterations", "qp_iterations", "status", "fallback"}) {
+    EXPECT_NE(("," + header + ",").find(std::string(",") + col + ","), std::string::npos) << col;
+  }
   // the scenario as run is recorded and loads back as a config
   const auto again = RunSrmpc({"scenario", "--id", "2", "--controller", "NMPC_MM", "--config",
                                (dir / "run" / "scenario.json").string(), "--out",
