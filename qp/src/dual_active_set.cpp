@@ -219,7 +219,9 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
     threshold_[i] = opt.eps_primal * b;
   }
 
-  bool refined = false;
+  // x and the multipliers were just computed from the factorization, so the first "no row
+  // violated" needs no refinement pass.
+  bool refined = true;
   while (true) {
     if (iters >= opt.max_iter) return KernelStatus::kIterationLimit;
     if (opt.has_deadline && std::chrono::steady_clock::now() >= opt.deadline) {

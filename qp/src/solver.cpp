@@ -52,7 +52,7 @@ struct Solver::Impl {
   std::vector<int> soft_rows;
 
   // Internal problem, user units.
-  Eigen::MatrixXd Pi, Ai;
+  Eigen::MatrixXd Pi, Ai, Ait;  // Ait = Ai' (columns are rows of Ai)
   Eigen::VectorXd qi, li, ui;
   // Scaled internal problem.
   internal::Scaling sc;
@@ -90,6 +90,7 @@ struct Solver::Impl {
       Ai(m + 2 * k, n + k) = -1.0;
       Ai(m + 2 * k + 1, n + k) = 1.0;
     }
+    Ait = Ai.transpose();
   }
 
   void BuildVectors(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
@@ -408,7 +409,9 @@ void Solver::Impl::Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& 
   ax_norm = tm.lpNorm<Eigen::Infinity>();
   tn.noalias() = Pi * xi;
   tn += qi;
-  tn.noalias() += Ai.transpose() * yi;
+  for (int i = 0; i < mi; ++i) {
+    if (yi[i] != 0.0) tn += yi[i] * Ait.col(i);  // only working-set rows have y != 0
+  }
   info.dual_residual = tn.lpNorm<Eigen::Infinity>();
   // User-facing solution.
   sol.x = xi.head(n);
