@@ -98,6 +98,18 @@ TEST(NarxCli, FromCsvBuildsOneDatasetPerOutput) {
   EXPECT_EQ(meta["columns"][0]["unit"], "m");
 }
 
+TEST(NarxCli, LongRunsPrintProgressAndASummary) {
+  TempDir dir;
+  const auto r = RunSrmpc({"datagen", "--campaign", "zone4", "--samples", "20000", "--out",
+                           (dir / "dg").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.err.find("srmpc datagen: 2000/20000 samples simulated"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("20000/20000 samples simulated"), std::string::npos) << r.err;
+  const auto summary = nlohmann::json::parse(r.out);
+  EXPECT_EQ(summary["campaigns"]["zone4"]["samples"], 20000);
+  EXPECT_EQ(CountLines(ReadFile(dir / "dg/zone4/campaign.csv")), 20001);
+}
+
 struct BadCase {
   std::vector<std::string> args;
   std::string message;  // expected in stderr
