@@ -24,7 +24,8 @@ void DualActiveSet::Allocate(int n, int m) {
   n_ = n;
   m_ = m;
   k_ = 0;
-  llt_ = Eigen::LLT<Eigen::MatrixXd>(n);
+  // llt_ gets its storage at the first Factorize() (in Setup); assigning a sized LLT here would
+  // copy Eigen's uninitialized info field (flagged by UBSan).
   J0_.setIdentity(n, n);
   J_.setIdentity(n, n);
   R_.setZero(n, n);
