@@ -159,7 +159,11 @@ DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string
   b.train = DatasetFromTable(train_table, target, features);
   if (splits.contains("validation") && splits["validation"].is_string()) {
     const auto vp = dir / splits["validation"].get<std::string>();
-    if (std::filesystem::exists(vp)) b.validation = DatasetFromTable(ReadTable(vp), target, features);
+    if (std::filesystem::exists(vp)) {
+      const CsvTable vt = ReadTable(vp);
+      // A split may be header-only (e.g. stratified splits with a zero fraction): no validation.
+      if (!vt.rows.empty()) b.validation = DatasetFromTable(vt, target, features);
+    }
   }
   b.metadata = {{"source", "dataset_dir"},
                 {"dir", dir.string()},

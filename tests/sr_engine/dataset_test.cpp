@@ -73,6 +73,8 @@ TEST(SrDataset, DatasetFolderExcludesCurrentTimeTargets) {
   const DatasetBundle q = LoadDatasetDir(dir.path(), "qc_t0");
   EXPECT_EQ(q.train.y, (std::vector<double>{2, 8}));
   EXPECT_EQ(q.train.features(), 4);
+  Write(dir / "validation.csv", header);  // header-only split: no validation data
+  EXPECT_FALSE(LoadDatasetDir(dir.path(), "H_t0").validation.has_value());
   const std::string e = ErrorOf([&] { LoadDatasetDir(dir / "missing", "H_t0"); });
   EXPECT_NE(e.find("dataset.json"), std::string::npos) << e;
 }
