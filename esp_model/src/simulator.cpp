@@ -7,6 +7,7 @@
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <cmath>
+#include <cstdlib>
 #include <sstream>
 
 #include "srmpc/common/error.h"
@@ -216,8 +217,11 @@ struct Simulator::Impl {
     CVodeGetNumJacEvals(cvode, &s.jacobian_evaluations);
     if (flag < 0) {
       s.status = StepStatus::kIntegratorFailure;
-      s.message = "CVODES flag " + std::to_string(flag) + " (" + CVodeGetReturnFlagName(flag) +
-                  ")" + (last_error.empty() ? "" : ": " + last_error);
+      // CVodeGetReturnFlagName returns a malloc'ed string that the caller owns.
+      char* name = CVodeGetReturnFlagName(flag);
+      s.message = "CVODES flag " + std::to_string(flag) + " (" + (name ? name : "?") + ")" +
+                  (last_error.empty() ? "" : ": " + last_error);
+      std::free(name);
       return false;
     }
     if (sensitivity) {
