@@ -81,6 +81,8 @@ struct MultiModelNmpc::Impl {
   Eigen::MatrixXd P, A;
   Eigen::VectorXd q, l, u;
   Eigen::Vector2d one_step = Eigen::Vector2d::Zero(), next = Eigen::Vector2d::Zero();
+  Eigen::MatrixXd U;    // (np x 2) inputs of the current evaluation
+  Eigen::VectorXd res;  // (2 np) nominal residuals y + e - r of the current evaluation
 
   Impl(const esp::Model& model, const NmpcOptions& options, int num_models)
       : o(options), envelope(model, options.envelope) {
@@ -112,6 +114,8 @@ struct MultiModelNmpc::Impl {
     pred.resize(num_models);
     G.resize(num_models);
     z_prev.setZero(n);
+    U.setZero(np, kNumInputs);
+    res.setZero(kNumOutputs * np);
     P.setZero(n, n);
     A.setZero(m, n);
     q.setZero(n);
@@ -197,8 +201,8 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
   };
 
   // Evaluates every model at moves z; fills predictions, cost and the worst violation.
-  Eigen::MatrixXd U(o.tuning.Np, kNumInputs);
-  Eigen::VectorXd res(kNumOutputs * w.np);
+  Eigen::MatrixXd& U = w.U;
+  Eigen::VectorXd& res = w.res;
   const auto evaluate = [&](const Eigen::VectorXd& z, double* cost, double* violation,
                             double* violation_sum, bool with_derivatives) {
     const Eigen::VectorXd flat = w.M * z;
@@ -272,11 +276,13 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
       s.message = "time limit";
       break;
     }
-    // 3. Gauss-Newton QP in the step d.
-    const Eigen::MatrixXd Gn = w.pred[nominal_].dYdU * w.M;
-    w.P = Gn.transpose() * w.wy.asDiagonal() * Gn;
+    // 3. Gauss-Newton QP in the step d, on dY/dz = dY/dU M of every model.
+    for (int p = 0; p < num_models; ++p) w.G[p].noalias() = w.pred[p].dYdU * w.M;
+    const Eigen::MatrixXd& Gn = w.G[nominal_];
+    w.P.noalias() = Gn.transpose() * w.wy.asDiagonal() * Gn;
     w.P.diagonal() += w.wu;
-    w.q = Gn.transpose() * w.wy.cwiseProduct(res) + w.wu.cwiseProduct(z);
+    w.q.noalias() = Gn.transpose() * w.wy.cwiseProduct(w.res);
+    w.q += w.wu.cwiseProduct(z);
     w.A.setZero();
     // rate limits on the moves
     w.A.topRows(w.n).setIdentity();
@@ -299,7 +305,6 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     // the envelope band for every model at every predicted step
     int row = 2 * w.n;
     for (int p = 0; p < num_models; ++p) {
-      w.G[p].noalias() = w.pred[p].dYdU * w.M;
       for (int j = 0; j < w.np; ++j) {
         const double H = w.pred[p].Y(j, 0), qc = w.pred[p].Y(j, 1);
         const auto gH = w.G[p].row(2 * j), gq = w.G[p].row(2 * j + 1);
