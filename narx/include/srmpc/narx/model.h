@@ -1,0 +1,97 @@
+// The model runtime: one NARX model y(t) = F(regressors) taken from a Pareto front (or typed by
+// hand), evaluated in PHYSICAL units. The front's expression works on scaled regressors
+// (the dataset's scaler, copied into the front JSON); NarxModel applies the scaler on the way in
+// and out, so callers pass H in m, f in Hz, ... and get dF/d(regressor) in physical units too.
+//
+// Regressor names follow the dataset convention "<variable>_t<lag>" (narx_builder.h): for the
+// model of target y(t), "H_t1" = H(t-1), "f_t0" = the input in force over the interval that
+// ends at t (the one that produced y(t)), "zc_t1" = the one before.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/pareto.h"
+
+namespace srmpc::narx {
+
+// Which member of a front to take: a selection rule ("best", "accuracy", "score"), an exact
+// complexity, or an index into the members (increasing complexity).
+struct MemberSelection {
+  enum class Kind { kRule, kComplexity, kIndex };
+  Kind kind = Kind::kRule;
+  std::string rule = "best";
+  int value = 0;  // complexity or index
+
+  static MemberSelection Rule(const std::string& rule);
+  static MemberSelection Complexity(int complexity);
+  static MemberSelection Index(int index);
+  std::string ToString() const;  // "rule=best", "complexity=9", "index=3"
+};
+
+// Index of the selected member of `front`. Throws srmpc::Error naming `source` when the rule is
+// unknown, no member has that complexity, or the index is out of range.
+int SelectFrontMember(const sr::ParetoFront& front, const MemberSelection& selection,
+                      const std::string& source);
+
+struct NarxRegressor {
+  std::string name;      // "H_t1"
+  std::string variable;  // "H"
+  int lag = 0;           // 0 only for inputs (the input in force over the target's interval)
+  bool is_output = false;
+  double offset = 0;     // scaler: scaled = (raw - offset) / scale
+  double scale = 1;
+};
+
+class NarxModel {
+ public:
+  NarxModel() = default;
+
+  // Member `member` of `front`; the front must carry the dataset metadata (target output,
+  // outputs, scaler) that `srmpc fit --dataset` writes. Throws srmpc::Error naming `source`.
+  static NarxModel FromFront(const sr::ParetoFront& front, int member, const std::string& source);
+  // Reads a front file and selects a member.
+  static NarxModel FromFile(const std::filesystem::path& front_file,
+                            const MemberSelection& selection = {});
+  // A hand-typed equation (sr::ParseInfix syntax) over the regressor names of a data set's
+  // dataset.json `dataset_meta`, for its target output. `scaled` says whether the equation is
+  // written on scaled variables (as the SR engine fits them; the paper's tables) or on
+  // physical ones. Throws srmpc::Error pointing at the offending character.
+  static NarxModel FromInfix(const std::string& equation, const nlohmann::json& dataset_meta,
+                             bool scaled, const std::string& source);
+
+  const std::string& output() const { return output_; }  // short name of the target ("H")
+  const std::string& source() const { return source_; }  // "file.json#complexity=9"
+  const std::vector<NarxRegressor>& regressors() const { return regressors_; }
+  int num_regressors() const { return static_cast<int>(regressors_.size()); }
+  int RegressorIndex(const std::string& name) const;  // -1 if absent
+  int max_output_lag() const;                         // largest lag over output regressors
+  int max_input_lag() const;                          // largest lag over input regressors
+  int complexity() const { return complexity_; }
+  const sr::Expression& expression() const { return expr_; }  // on scaled regressors
+  double output_offset() const { return y_offset_; }
+  double output_scale() const { return y_scale_; }
+
+  // y(t) [physical] for physical regressors x[num_regressors()]. Non-finite when the
+  // expression cannot be evaluated there. No allocation.
+  double Evaluate(const double* x) const;
+  // Value and dy/dx[i] in physical units (grad has num_regressors() entries). No allocation.
+  double ValueAndGradient(const double* x, double* grad) const;
+
+  // Infix string (physical variable names; constants in the scaled form the model uses).
+  std::string Infix() const;
+
+ private:
+  std::string output_, source_;
+  std::vector<NarxRegressor> regressors_;  // one per expression feature, in feature order
+  sr::Expression expr_;
+  int complexity_ = 0;
+  double y_offset_ = 0, y_scale_ = 1;
+  int stack_depth_ = 0;
+};
+
+}  // namespace srmpc::narx
