@@ -62,6 +62,99 @@ int SelectMember(const ParetoFront& front, const std::string& rule) {
   return pick < 0 ? best_loss : pick;
 }
 
+MemberSelection MemberSelection::Rule(const std::string& rule) {
+  MemberSelection s;
+  s.kind = Kind::kRule;
+  s.rule = rule;
+  return s;
+}
+
+MemberSelection MemberSelection::Complexity(int complexity) {
+  MemberSelection s;
+  s.kind = Kind::kComplexity;
+  s.value = complexity;
+  return s;
+}
+
+MemberSelection MemberSelection::Index(int index) {
+  MemberSelection s;
+  s.kind = Kind::kIndex;
+  s.value = index;
+  return s;
+}
+
+std::string MemberSelection::ToString() const {
+  switch (kind) {
+    case Kind::kRule: return "rule=" + rule;
+    case Kind::kComplexity: return "complexity=" + std::to_string(value);
+    case Kind::kIndex: return "index=" + std::to_string(value);
+  }
+  return "?";
+}
+
+nlohmann::json MemberSelection::ToJson() const {
+  switch (kind) {
+    case Kind::kRule: return {{"rule", rule}};
+    case Kind::kComplexity: return {{"complexity", value}};
+    case Kind::kIndex: return {{"index", value}};
+  }
+  return nlohmann::json::object();
+}
+
+MemberSelection MemberSelection::FromJson(const nlohmann::json& j, const std::string& where) {
+  if (!j.is_object() || j.size() != 1) {
+    throw srmpc::Error(where + ": a member selection is an object with exactly one of "
+                       "\"rule\", \"complexity\" or \"index\"");
+  }
+  const auto& [key, value] = *j.items().begin();
+  if (key == "rule") {
+    if (!value.is_string()) throw srmpc::Error(where + ".rule: expected a string");
+    const std::string r = value.get<std::string>();
+    if (r != "best" && r != "accuracy" && r != "score") {
+      throw srmpc::Error(where + ".rule: unknown selection rule '" + r +
+                         "' (use best, accuracy or score)");
+    }
+    return Rule(r);
+  }
+  if (key == "complexity" || key == "index") {
+    if (!value.is_number_integer()) throw srmpc::Error(where + "." + key + ": expected an integer");
+    const int v = value.get<int>();
+    return key == "index" ? Index(v) : Complexity(v);
+  }
+  throw srmpc::Error(where + ": unknown key '" + key + "' (use rule, complexity or index)");
+}
+
+int SelectMember(const ParetoFront& front, const MemberSelection& selection,
+                 const std::string& source) {
+  const int n = static_cast<int>(front.members.size());
+  if (n == 0) throw srmpc::Error(source + ": the front has no members");
+  switch (selection.kind) {
+    case MemberSelection::Kind::kRule:
+      try {
+        return SelectMember(front, selection.rule);
+      } catch (const srmpc::Error& e) {
+        throw srmpc::Error(source + ": " + e.what());
+      }
+    case MemberSelection::Kind::kComplexity:
+      for (int i = 0; i < n; ++i) {
+        if (front.members[i].complexity == selection.value) return i;
+      }
+      {
+        std::string have;
+        for (const auto& m : front.members) have += (have.empty() ? "" : ", ") + std::to_string(m.complexity);
+        throw srmpc::Error(source + ": no member has complexity " + std::to_string(selection.value) +
+                           " (the front has " + have + ")");
+      }
+    case MemberSelection::Kind::kIndex:
+      if (selection.value < 0 || selection.value >= n) {
+        throw srmpc::Error(source + ": member index " + std::to_string(selection.value) +
+                           " is out of range (0.." + std::to_string(n - 1) + ")");
+      }
+      return selection.value;
+  }
+  return -1;
+}
+
 ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
                       const DatasetBundle& data) {
   ParetoFront f;

@@ -19,24 +19,7 @@
 
 namespace srmpc::narx {
 
-// Which member of a front to take: a selection rule ("best", "accuracy", "score"), an exact
-// complexity, or an index into the members (increasing complexity).
-struct MemberSelection {
-  enum class Kind { kRule, kComplexity, kIndex };
-  Kind kind = Kind::kRule;
-  std::string rule = "best";
-  int value = 0;  // complexity or index
-
-  static MemberSelection Rule(const std::string& rule);
-  static MemberSelection Complexity(int complexity);
-  static MemberSelection Index(int index);
-  std::string ToString() const;  // "rule=best", "complexity=9", "index=3"
-};
-
-// Index of the selected member of `front`. Throws srmpc::Error naming `source` when the rule is
-// unknown, no member has that complexity, or the index is out of range.
-int SelectFrontMember(const sr::ParetoFront& front, const MemberSelection& selection,
-                      const std::string& source);
+using sr::MemberSelection;  // rule / complexity / index (sr_engine/pareto.h)
 
 struct NarxRegressor {
   std::string name;      // "H_t1"

@@ -51,6 +51,29 @@ void ComputeScores(std::vector<FrontMember>* members, double loss_floor);
 int SelectMember(const ParetoFront& front, const std::string& rule);
 
 // Builds the front from a search result (validation losses computed when `validation`).
+// Which member to take: a selection rule ("best", "accuracy", "score"), an exact complexity, or
+// an index into the members (increasing complexity). Used by `srmpc front select`, the model
+// runtime and the models manifest.
+struct MemberSelection {
+  enum class Kind { kRule, kComplexity, kIndex };
+  Kind kind = Kind::kRule;
+  std::string rule = "best";
+  int value = 0;  // complexity or index
+
+  static MemberSelection Rule(const std::string& rule);
+  static MemberSelection Complexity(int complexity);
+  static MemberSelection Index(int index);
+  std::string ToString() const;  // "rule=best", "complexity=9", "index=3"
+  // {"rule": "best"} | {"complexity": 9} | {"index": 3}; errors name `where`.
+  nlohmann::json ToJson() const;
+  static MemberSelection FromJson(const nlohmann::json& j, const std::string& where);
+};
+
+// Index of the selected member. Throws srmpc::Error naming `source` when the front is empty,
+// the rule is unknown, no member has that complexity, or the index is out of range.
+int SelectMember(const ParetoFront& front, const MemberSelection& selection,
+                 const std::string& source);
+
 ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
                       const DatasetBundle& data);
 
