@@ -10,3 +10,6 @@ foreach(module common esp_model qp sr_engine narx rnmpc)
   endif()
 endforeach()
 srmpc_target_defaults(srmpc)
+# Where the program finds shipped files (models/manifest.json, scripts/plots/) when it is not run
+# from the source tree: the source tree it was built from.
+target_compile_definitions(srmpc PRIVATE SRMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
