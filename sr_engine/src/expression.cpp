@@ -230,8 +230,9 @@ std::string Infix(const Expression& e, int i, const std::vector<std::string>& na
     std::string s = Infix(e, c, names);
     const Node& cn = e.nodes[c];
     const int cp = Precedence(cn.op);
-    bool paren = cp < p || (cp == p && (right ? (n.op == Op::kSub || n.op == Op::kDiv || n.op == Op::kPow)
-                                             : n.op == Op::kPow));
+    // A right child of equal precedence is always parenthesized, even for + and *: floating-point
+    // a + (b + c) differs from (a + b) + c, and ParseInfix must rebuild exactly this tree.
+    bool paren = cp < p || (cp == p && (right || n.op == Op::kPow));
     if (cn.op == Op::kConstant && e.constants[cn.index] < 0) paren = true;
     if (cn.op == Op::kNeg) paren = true;
     return paren ? "(" + s + ")" : s;

@@ -34,7 +34,7 @@ TEST(SrPareto, GoldenV1FileKeepsLoading) {
       EXPECT_NEAR(EvaluateRow(f.members[2].expr, x), 2.5 * a * b + std::sin(a / 0.1), 1e-12);
     }
   }
-  EXPECT_EQ(ToInfix(f.members[2].expr, f.features), "2.5 * x0 * x1 + sin(x0 / 0.1)");
+  EXPECT_EQ(ToInfix(f.members[2].expr, f.features), "2.5 * (x0 * x1) + sin(x0 / 0.1)");  // faithful: the tree is 2.5 * (x0 * x1)
   // The selection rules agree with the indices stored in the file.
   EXPECT_EQ(SelectMember(f, "best"), 1);
   EXPECT_EQ(SelectMember(f, "accuracy"), 2);
@@ -88,7 +88,7 @@ TEST(SrPareto, JsonRoundTripIsExact) {
   EXPECT_EQ(FrontToJson(back).dump(), FrontToJson(ReadFront(dir / "f.json")).dump());
   const std::string csv = FrontCsv(back);
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "complexity,loss,validation_loss,score,equation");
-  EXPECT_NE(csv.find("\"2.5 * x0 * x1\""), std::string::npos);
+  EXPECT_NE(csv.find("\"2.5 * (x0 * x1)\""), std::string::npos);
 }
 
 TEST(SrPareto, MalformedFilesAreClearErrors) {
