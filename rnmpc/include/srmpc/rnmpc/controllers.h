@@ -1,0 +1,61 @@
+// The four controllers of SCENARIOS.md, assembled from their models:
+//   NMPC_MM   the mechanistic model of SPEC.md as predictor and constraint model;
+//   NMPC_SRM  one SR pair (the manifest's NMPC_SRM nominal) as predictor and constraint model;
+//   RNMPC_SZ  the nominal single-zone pair plus structurally different single-zone pairs, every
+//             one of them constrained (the manifest's RNMPC_SZ constraints);
+//   RNMPC_MZ  the zone pair of the active set-point as nominal (re-scheduled at every set-point
+//             change by the zone that holds the set-point's steady-state inputs), the pairs of
+//             the ensemble zones as constraint models.
+// The model pairs come from the models manifest (narx/manifest.h, models/manifest.json).
+#pragma once
+
+#include <functional>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "srmpc/esp_model/model.h"
+#include "srmpc/narx/manifest.h"
+#include "srmpc/rnmpc/nmpc.h"
+#include "srmpc/rnmpc/scenario.h"
+
+namespace srmpc::rnmpc {
+
+enum class ControllerKind { kNmpcMm, kNmpcSrm, kRnmpcSz, kRnmpcMz };
+
+const char* ToString(ControllerKind kind);  // "NMPC_MM", "NMPC_SRM", "RNMPC_SZ", "RNMPC_MZ"
+// Throws srmpc::Error naming the accepted names.
+ControllerKind ParseControllerKind(const std::string& name);
+// True for the controllers that need SR models (a manifest).
+bool NeedsModels(ControllerKind kind);
+
+struct ControllerConfig {
+  ControllerKind kind = ControllerKind::kNmpcMm;
+  // RNMPC_MZ: the zones whose pairs are constraint models (ignored by the other controllers).
+  std::vector<int> ensemble = {1, 2, 3, 4};
+  // NMPC_SRM / RNMPC_SZ: replace the manifest's nominal pair (srmpc select-nominal uses it).
+  std::string nominal_pair;
+  // NMPC_SRM / RNMPC_SZ: replace the manifest's constraint pairs (the nominal is always one).
+  std::vector<std::string> constraint_pairs;
+};
+
+struct Controller {
+  ControllerKind kind = ControllerKind::kNmpcMm;
+  std::unique_ptr<MultiModelNmpc> nmpc;
+  // RNMPC_MZ: the model index to make nominal at a set-point change; empty otherwise.
+  std::function<int(const SetpointChange&)> schedule_nominal;
+  std::vector<std::string> model_names;  // one per model of the controller, in order
+  std::vector<int> ensemble;             // RNMPC_MZ's constraint zones (empty otherwise)
+};
+
+// Builds the controller for `spec` (its tuning and envelope go into NmpcOptions; `base` gives
+// every other option, e.g. the solver). The output/input scales Q and R act on are the standard
+// deviations in the nominal pair's dataset scaler for NMPC_SRM / RNMPC_SZ, and NmpcOptions'
+// single-zone defaults for NMPC_MM and RNMPC_MZ (whose nominal changes during a run: one fixed
+// scaling keeps the cost comparable across segments). `manifest` may be null for NMPC_MM.
+// Throws srmpc::Error for a missing manifest, unknown pairs or zones, or models that do not load.
+Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spec,
+                          const ControllerConfig& config, const narx::ModelsManifest* manifest,
+                          const NmpcOptions& base = NmpcOptions());
+
+}  // namespace srmpc::rnmpc
