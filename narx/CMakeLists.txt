@@ -1,6 +1,7 @@
 # srmpc::narx — the data-curation stage: Latin-hypercube excitation campaigns on the ESP plant,
 # NARX-MISO regressor tables, scalers, splits and data-set files (from campaigns or a user's CSV).
-# The NARX predictor runtime joins this library later in its own files.
+# The model runtime (model.cpp, predictor.cpp, manifest.cpp) turns Pareto fronts into
+# predictors with derivatives for the controllers.
 srmpc_add_library(narx
   SOURCES
     src/random.cpp
@@ -15,5 +16,9 @@ srmpc_add_library(narx
     src/output_set.cpp
     src/series_csv.cpp
     src/pipeline.cpp
-  DEPS srmpc::common srmpc::esp_model Eigen3::Eigen nlohmann_json::nlohmann_json
+    src/model.cpp
+    src/predictor.cpp
+    src/manifest.cpp
+    src/validation.cpp
+  DEPS srmpc::common srmpc::esp_model srmpc::sr_engine Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb)

@@ -6,3 +6,8 @@ endforeach()
 # The CLI tests run the built program.
 srmpc_add_test(narx_cli_test SOURCES cli_test.cpp DEPS srmpc::narx nlohmann_json::nlohmann_json)
 add_dependencies(narx_cli_test srmpc)
+# The model runtime (NarxModel, NarxPredictor, the models manifest). The no-allocation test
+# replaces malloc, so it is a binary of its own.
+foreach(unit model_runtime predictor runtime_no_alloc manifest)
+  srmpc_add_test(narx_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::narx srmpc::sr_engine)
+endforeach()

@@ -21,6 +21,16 @@ namespace srmpc::narx {
 
 using sr::MemberSelection;  // rule / complexity / index (sr_engine/pareto.h)
 
+// Fixed sizes that keep Evaluate/ValueAndGradient off the heap (stack arrays); models beyond
+// them are rejected when loaded. The gradient is computed kJetWidth regressors per pass.
+inline constexpr int kMaxRegressors = 64;
+inline constexpr int kMaxConstants = 64;
+inline constexpr int kJetWidth = 8;
+
+// Splits "H_t1" into ("H", 1). False unless the name ends in "_t<digits>" after a non-empty
+// variable name.
+bool ParseRegressorName(const std::string& name, std::string* variable, int* lag);
+
 struct NarxRegressor {
   std::string name;      // "H_t1"
   std::string variable;  // "H"
@@ -69,6 +79,13 @@ class NarxModel {
   std::string Infix() const;
 
  private:
+  // Shared by FromFront and FromInfix: `front_dataset` is the front's "dataset" object (or a
+  // dataset.json); errors start with `where`.
+  static NarxModel Build(const sr::Expression& expr, int complexity,
+                         const std::vector<std::string>& features, const std::string& target,
+                         const nlohmann::json& front_dataset, const std::string& where,
+                         const std::string& source);
+
   std::string output_, source_;
   std::vector<NarxRegressor> regressors_;  // one per expression feature, in feature order
   sr::Expression expr_;

@@ -8,7 +8,8 @@
 // inputs U(j, :) = u(k+j), j = 0..Np-1, and returns Y(j, :) = y(k+j+1). For the model of
 // y(t) with t = k+j+1, regressor "<u>_t<l>" is u(k+j-l) and "<y>_t<l>" is y(k+j+1-l).
 //
-// No heap allocation per call once the buffers have grown to the horizon (Reserve).
+// No heap allocation per call: the regressor buffers are sized by the constructor, the models
+// evaluate on the stack, and Y / dYdU (the caller's) are resized only when their shape changes.
 #pragma once
 
 #include <string>
@@ -37,11 +38,14 @@ class NarxPredictor {
   int output_history() const { return output_history_; }
   int input_history() const { return input_history_; }
 
-  // Grows the buffers for horizons up to Np (Predict calls it when needed).
+  // Kept for callers that state their horizon; no buffer depends on Np (see the file comment).
   void Reserve(int Np);
 
   // Fills the whole history with one steady operating point.
   void ResetSteady(const Eigen::VectorXd& u, const Eigen::VectorXd& y);
+  // Sets the whole history at once: y_past(l, o) = y(k-l) for l < output_history(),
+  // u_past(l, i) = u(k-1-l) for l < input_history() (e.g. from one row of a data set).
+  void SetHistory(const Eigen::MatrixXd& y_past, const Eigen::MatrixXd& u_past);
   // Shifts the history by one sample: `applied` acted over [t_k, t_{k+1}), `measured` = y(k+1).
   void Push(const Eigen::VectorXd& applied, const Eigen::VectorXd& measured);
 
@@ -68,9 +72,8 @@ class NarxPredictor {
     int lag;
   };
   std::vector<std::vector<Ref>> refs_;
-  // Work buffers (grown by Reserve).
+  // Work buffers: one regressor vector and its gradient (sized for the largest model).
   std::vector<double> x_, grad_;
-  Eigen::MatrixXd dY_;
 };
 
 }  // namespace srmpc::narx

@@ -1,0 +1,76 @@
+// Helpers for the model-runtime tests: fronts built programmatically (no shipped model files).
+#pragma once
+
+#include <map>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/pareto.h"
+
+namespace srmpc::narx::test {
+
+namespace sx = srmpc::sr;
+
+inline sx::Expression C(double v) { return sx::MakeConstant(v); }
+inline sx::Expression V(int i) { return sx::MakeVariable(i); }
+inline sx::Expression Add(const sx::Expression& a, const sx::Expression& b) { return sx::MakeBinary(sx::Op::kAdd, a, b); }
+inline sx::Expression Sub(const sx::Expression& a, const sx::Expression& b) { return sx::MakeBinary(sx::Op::kSub, a, b); }
+inline sx::Expression Mul(const sx::Expression& a, const sx::Expression& b) { return sx::MakeBinary(sx::Op::kMul, a, b); }
+inline sx::Expression Div(const sx::Expression& a, const sx::Expression& b) { return sx::MakeBinary(sx::Op::kDiv, a, b); }
+inline sx::Expression Sin(const sx::Expression& a) { return sx::MakeUnary(sx::Op::kSin, a); }
+inline sx::Expression Exp(const sx::Expression& a) { return sx::MakeUnary(sx::Op::kExp, a); }
+inline sx::Expression Tanh(const sx::Expression& a) { return sx::MakeUnary(sx::Op::kTanh, a); }
+
+// Scaler entries per variable: (offset, scale).
+using ScaleMap = std::map<std::string, std::pair<double, double>>;
+
+// A dataset.json-like object (what `srmpc fit --dataset` stores as front.dataset.dataset_json).
+inline nlohmann::json DatasetJson(const std::string& target_output, const std::vector<std::string>& outputs,
+                                  const std::vector<std::string>& inputs, const ScaleMap& scales,
+                                  bool raw = false) {
+  nlohmann::json vars = nlohmann::json::object();
+  for (const auto& [name, os] : scales) vars[name] = {{"offset", os.first}, {"scale", os.second}};
+  nlohmann::json variables = nlohmann::json::array();
+  for (const auto& o : outputs) variables.push_back({{"name", o}, {"kind", "output"}});
+  for (const auto& i : inputs) variables.push_back({{"name", i}, {"kind", "input"}});
+  return {{"schema", "srmpc.dataset"},
+          {"schema_version", 1},
+          {"target", target_output + "_t0"},
+          {"target_output", target_output},
+          {"outputs", {target_output}},
+          {"values", raw ? "raw" : "scaled"},
+          {"variables", variables},
+          {"scaler", {{"method", "zscore"}, {"variables", vars}}}};
+}
+
+// A front with one member per expression (complexities 1, 2, ...), the dataset metadata in the
+// layout `srmpc fit --dataset` writes.
+inline sx::ParetoFront MakeFront(const std::vector<std::string>& features, const std::string& target,
+                                 const nlohmann::json& dataset_json, const std::vector<sx::Expression>& exprs) {
+  sx::ParetoFront f;
+  f.producer = "test";
+  f.target = target;
+  f.features = features;
+  f.dataset = {{"source", "dataset_dir"},
+               {"target", target},
+               {"features", features},
+               {"scaler", dataset_json.contains("scaler") ? dataset_json["scaler"] : nlohmann::json()},
+               {"dataset_json", dataset_json}};
+  int c = 1;
+  for (const auto& e : exprs) {
+    sx::FrontMember m;
+    m.complexity = c++;
+    m.loss = 1.0 / c;
+    m.validation_loss = 1.0 / c;
+    m.expr = e;
+    f.members.push_back(m);
+  }
+  sx::ComputeScores(&f.members, 1e-30);
+  return f;
+}
+
+}  // namespace srmpc::narx::test
