@@ -17,5 +17,6 @@ srmpc_add_library(sr_engine
     src/pareto.cpp
     src/progress.cpp
     src/parser.cpp
+    src/export.cpp
   DEPS srmpc::common Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb)

@@ -20,3 +20,5 @@ add_dependencies(sr_cli_test srmpc)
 # Infix parser and exporters (issue 5: import / export of hand-typed and shipped models).
 srmpc_add_test(sr_parser_test SOURCES parser_test.cpp DEPS srmpc::sr_engine)
 target_include_directories(sr_parser_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
+srmpc_add_test(sr_export_test SOURCES export_test.cpp DEPS srmpc::sr_engine ${CMAKE_DL_LIBS})
+target_include_directories(sr_export_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
