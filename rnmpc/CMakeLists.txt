@@ -1,8 +1,8 @@
-# srmpc::rnmpc — the robust offset-free NMPC: offset-free filter, predictors (mechanistic so
-# far; the SR NARX predictors come with the model runtime), the multi-model SQP controller, the
-# scenarios of SCENARIOS.md, the closed-loop runner, its metrics and run files.
+# srmpc::rnmpc — the robust offset-free NMPC: offset-free filter, predictors (mechanistic and
+# SR NARX pairs), the four controllers, the multi-model SQP controller, the scenarios of
+# SCENARIOS.md, the closed-loop runner, its metrics and run files.
 srmpc_add_library(rnmpc
   SOURCES src/offset_free_filter.cpp src/scenario.cpp src/metrics.cpp
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
-          src/run_files.cpp
-  DEPS srmpc::esp_model srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)
+          src/run_files.cpp src/sr_predictor.cpp src/controllers.cpp
+  DEPS srmpc::esp_model srmpc::narx srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)

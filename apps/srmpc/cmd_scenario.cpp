@@ -1,13 +1,16 @@
 // srmpc scenario — one closed-loop scenario of SCENARIOS.md with one controller.
 #include <cstdio>
+#include <filesystem>
 #include <iostream>
+#include <optional>
 #include <sstream>
 #include <unistd.h>
 
 #include "command.h"
 #include "srmpc/common/error.h"
+#include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/closed_loop.h"
-#include "srmpc/rnmpc/mechanistic_predictor.h"
+#include "srmpc/rnmpc/controllers.h"
 #include "srmpc/rnmpc/run_files.h"
 
 namespace srmpc::cli {
@@ -31,6 +34,18 @@ std::vector<int> ParseEnsemble(const std::string& text) {
   return zones;
 }
 
+// The manifest named by --models, or the shipped one: models/manifest.json in the current
+// folder, else in the source tree the program was built from.
+std::filesystem::path FindManifest(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  const std::filesystem::path here = "models/manifest.json";
+  if (std::filesystem::exists(here)) return here;
+  const std::filesystem::path shipped = std::filesystem::path(SRMPC_SOURCE_DIR) / here;
+  if (std::filesystem::exists(shipped)) return shipped;
+  throw Error("no models manifest: pass --models FILE (looked for " + here.string() + " and " +
+              shipped.string() + ")");
+}
+
 int Scenario(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2 or 3")(
@@ -40,12 +55,15 @@ int Scenario(int argc, char** argv) {
       "RNMPC_MZ constraint zones, e.g. 1,2")(
       "solver", po::value<std::string>()->default_value("sqp"), "sqp (ipopt: later)")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
+      "models", po::value<std::string>(),
+      "models manifest (default: models/manifest.json here, else in the source tree)")(
       "out", po::value<std::string>()->required(), "output folder");
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
                   "--id 1|1n|2|3 --controller NMPC_MM|NMPC_SRM|RNMPC_SZ|RNMPC_MZ "
-                  "[--ensemble 1,2,3,4] [--solver sqp] [--config scenario.json] --out DIR",
+                  "[--ensemble 1,2,3,4] [--solver sqp] [--config scenario.json] [--models manifest.json] "
+                  "--out DIR",
                   flags, argc, argv, &vm, &code)) {
     return code;
   }
@@ -54,25 +72,21 @@ int Scenario(int argc, char** argv) {
     const std::string solver = vm["solver"].as<std::string>();
     const ScenarioSpec spec = LoadScenario(
         vm["id"].as<std::string>(), vm.count("config") ? vm["config"].as<std::string>() : "");
-    std::vector<int> ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
+    ControllerConfig config;
+    try {
+      config.kind = ParseControllerKind(controller);
+    } catch (const Error& e) {
+      throw Error(std::string("--controller: ") + e.what());
+    }
+    config.ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
     if (solver != "sqp") throw Error("--solver " + solver + ": only sqp is available so far");
     const esp::Model model;
-    NmpcOptions options;
-    options.tuning = spec.tuning;
-    options.envelope = spec.envelope;
-    std::vector<std::unique_ptr<Predictor>> models;
-    if (controller == "NMPC_MM") {
-      models.push_back(std::make_unique<MechanisticPredictor>(model));
-      ensemble.clear();
-    } else if (controller == "NMPC_SRM" || controller == "RNMPC_SZ" || controller == "RNMPC_MZ") {
-      throw Error("--controller " + controller +
-                  ": the symbolic-regression models (models/manifest.json) are not available "
-                  "in this build yet; NMPC_MM runs now");
-    } else {
-      throw Error("--controller must be NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ (got '" +
-                  controller + "')");
+    std::optional<narx::ModelsManifest> manifest;
+    if (NeedsModels(config.kind)) {
+      manifest = narx::ReadManifest(FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
     }
-    MultiModelNmpc nmpc(model, options, std::move(models));
+    Controller c = MakeController(model, spec, config, manifest ? &*manifest : nullptr);
+    MultiModelNmpc& nmpc = *c.nmpc;
     const bool tty = ::isatty(STDERR_FILENO);
     ClosedLoopCallbacks cb;
     cb.on_sample = [&](const SampleRecord& r) {
@@ -82,9 +96,10 @@ int Scenario(int argc, char** argv) {
                      r.y_plant[0], r.y_plant[1], r.solve_time_ms, tty ? "   " : "\n");
       }
     };
+    cb.schedule_nominal = c.schedule_nominal;
     const ClosedLoopResult result = RunClosedLoop(model, spec, &nmpc, cb);
     if (tty) std::fprintf(stderr, "\n");
-    WriteRunFiles(vm["out"].as<std::string>(), spec, controller, solver, ensemble, result);
+    WriteRunFiles(vm["out"].as<std::string>(), spec, controller, solver, c.ensemble, result);
     const auto& m = result.metrics;
     std::printf("scenario %s, %s: %d samples, solve time mean %.2f ms (p99 %.2f, max %.2f), "
                 "violations %d (worst %.4f m), min margin %.3f m, fallbacks %d\n",
@@ -92,9 +107,9 @@ int Scenario(int argc, char** argv) {
                 m.solve_time_p99_ms, m.solve_time_max_ms, m.violation_samples,
                 m.worst_violation_m, m.min_margin_m, m.fallbacks);
     for (const auto& s : m.segments) {
-      std::printf("  k %3d-%3d  set-point (%.2f m, %.3f m3/h)  final offset (%.4f, %.5f)  "
+      std::printf("  k %3d-%3d  %-11s  set-point (%.2f m, %.3f m3/h)  final offset (%.4f, %.5f)  "
                   "settling (%d, %d) samples\n",
-                  s.start_k, s.end_k, s.setpoint[0], s.setpoint[1], s.final_offset[0],
+                  s.start_k, s.end_k, s.event.c_str(), s.setpoint[0], s.setpoint[1], s.final_offset[0],
                   s.final_offset[1], s.settling_samples[0], s.settling_samples[1]);
     }
     return kExitOk;

@@ -41,15 +41,29 @@ RunMetrics ComputeMetrics(const ScenarioSpec& spec, const std::vector<SampleReco
   m.sqp_iterations_mean = sqp / n;
   m.qp_iterations_mean = qp / n;
 
+  // Segments start at every event: a set-point change, an implementation-error (bias) step or
+  // an unmeasured disturbance step, so that scenario 1's offset is judged before each new event.
   const int last_k = records.back().k;
-  for (size_t s = 0; s < spec.setpoints.size(); ++s) {
+  std::vector<std::pair<int, const char*>> starts;
+  for (const auto& sp : spec.setpoints) starts.emplace_back(sp.k, "setpoint");
+  for (const auto& b : spec.bias_steps) starts.emplace_back(b.k, "bias");
+  for (const auto& d : spec.disturbance_steps) starts.emplace_back(d.k, "disturbance");
+  std::stable_sort(starts.begin(), starts.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<std::pair<int, const char*>> unique_starts;
+  for (const auto& st : starts) {
+    if (st.first > last_k) continue;
+    if (!unique_starts.empty() && unique_starts.back().first == st.first) continue;  // set-point wins
+    unique_starts.push_back(st);
+  }
+  for (size_t s = 0; s < unique_starts.size(); ++s) {
     SegmentMetrics seg;
-    seg.start_k = spec.setpoints[s].k;
-    if (seg.start_k > last_k) break;
-    seg.end_k = s + 1 < spec.setpoints.size() ? std::min(spec.setpoints[s + 1].k - 1, last_k)
-                                              : last_k;
-    seg.setpoint[0] = spec.setpoints[s].H_m;
-    seg.setpoint[1] = spec.setpoints[s].qc_m3h;
+    seg.start_k = unique_starts[s].first;
+    seg.event = unique_starts[s].second;
+    seg.end_k = s + 1 < unique_starts.size() ? unique_starts[s + 1].first - 1 : last_k;
+    const SetpointChange& sp = spec.SetpointAt(seg.start_k);
+    seg.setpoint[0] = sp.H_m;
+    seg.setpoint[1] = sp.qc_m3h;
     for (int i = 0; i < 2; ++i) {
       int last_outside = -1;
       for (const auto& r : records) {
@@ -74,6 +88,7 @@ nlohmann::json SummaryJson(const ScenarioSpec& spec, const std::string& controll
   nlohmann::json segments = nlohmann::json::array();
   for (const auto& s : m.segments) {
     segments.push_back({{"start_k", s.start_k},
+                        {"event", s.event},
                         {"end_k", s.end_k},
                         {"setpoint", {s.setpoint[0], s.setpoint[1]}},
                         {"iae", {s.iae[0], s.iae[1]}},

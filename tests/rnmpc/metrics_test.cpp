@@ -84,6 +84,36 @@ TEST(RnmpcMetrics, NeverSettledIsMinusOne) {
   EXPECT_EQ(m.segments[1].settling_samples[0], -1);
 }
 
+TEST(RnmpcMetrics, EverySetpointBiasOrDisturbanceEventStartsASegment) {
+  ScenarioSpec spec;
+  spec.samples = 100;
+  spec.setpoints = {{0, 40.0, 1.5}, {30, 60.0, 2.5}};
+  spec.bias_steps = {{50, -1.5, 0.0}, {30, 0.0, -0.02}};  // the second one coincides with a set-point
+  spec.disturbance_steps = {{70, 0.5e5, 0.0}, {120, 0.0, -0.2e5}};  // the second one is after the run
+  const auto run = GeometricRun(spec, 0.8);
+  const RunMetrics m = ComputeMetrics(spec, run);
+  ASSERT_EQ(m.segments.size(), 4u);
+  const int start[] = {0, 30, 50, 70}, end[] = {29, 49, 69, 99};
+  const char* event[] = {"setpoint", "setpoint", "bias", "disturbance"};
+  double iae_total[2] = {0, 0};
+  for (int s = 0; s < 4; ++s) {
+    EXPECT_EQ(m.segments[s].start_k, start[s]);
+    EXPECT_EQ(m.segments[s].end_k, end[s]);
+    EXPECT_EQ(m.segments[s].event, event[s]);
+    // The set-point in force, not the one of the last set-point change only.
+    EXPECT_EQ(m.segments[s].setpoint[0], s == 0 ? 40.0 : 60.0);
+    for (int i = 0; i < 2; ++i) iae_total[i] += m.segments[s].iae[i];
+  }
+  // The segments partition the run: their IAEs add up to the run's.
+  for (int i = 0; i < 2; ++i) {
+    double direct = 0;
+    for (const auto& r : run) direct += std::abs(r.setpoint[i] - r.y_plant[i]);
+    EXPECT_NEAR(iae_total[i], direct, 1e-9);
+  }
+  // The final offset of a segment is the error at its last sample.
+  EXPECT_DOUBLE_EQ(m.segments[2].final_offset[0], run[69].setpoint[0] - run[69].y_plant[0]);
+}
+
 TEST(RnmpcMetrics, SummaryHasTheDocumentedKeys) {
   ScenarioSpec spec = ScenarioSpec::Builtin("2");
   const RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, 0.5));

@@ -33,8 +33,11 @@ struct SampleRecord {
   double stage_cost = 0;             // ||y - r||_Q^2 + ||du||_R^2 on scaled variables
 };
 
+// A segment runs from one event (set-point change, input-bias step or disturbance step) to the
+// sample before the next one.
 struct SegmentMetrics {
   int start_k = 0, end_k = 0;
+  std::string event = "setpoint";  // what starts it: "setpoint", "bias" or "disturbance"
   double setpoint[2] = {0, 0};
   // Sum over the segment's samples of |r - y_plant| [output units x samples].
   double iae[2] = {0, 0};

@@ -1,0 +1,224 @@
+// The SR controllers assembled from a models manifest: which models each controller gets, the
+// nominal scheduling of RNMPC_MZ, the SR predictor against the runtime it wraps, and a short
+// closed loop on the ESP plant with an incremental-gain SR pair (offset-free tracking).
+#include "srmpc/rnmpc/controllers.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "common/test_util.h"
+#include "narx/runtime_test_util.h"
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/error.h"
+#include "srmpc/esp_model/steady_state.h"
+#include "srmpc/esp_model/zones.h"
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/sr_predictor.h"
+
+namespace srmpc::rnmpc {
+namespace {
+
+namespace nt = srmpc::narx::test;
+using nlohmann::json;
+
+// Steady-state gains dH/df, dH/dZc, dq/df, dq/dZc of the plant at u (central differences of the
+// steady-state map: an independent computation, not the model under test).
+Eigen::Matrix2d SteadyGain(const esp::Model& model, const esp::Inputs& u) {
+  Eigen::Matrix2d G;
+  const double h[2] = {0.05, 0.001};
+  for (int j = 0; j < 2; ++j) {
+    esp::Inputs up = u, um = u;
+    (j == 0 ? up.f_Hz : up.zc) += h[j];
+    (j == 0 ? um.f_Hz : um.zc) -= h[j];
+    const auto sp = esp::SolveSteadyState(model, up), sm = esp::SolveSteadyState(model, um);
+    G(0, j) = (sp.y.H_m - sm.y.H_m) / (2 * h[j]);
+    G(1, j) = (sp.y.qc_m3h - sm.y.qc_m3h) / (2 * h[j]);
+  }
+  return G;
+}
+
+// Realistic scales (those of the single-zone data set).
+const nt::ScaleMap kScales = {{"H", {69.1, 32.2}}, {"qc", {2.2, 0.7}}, {"f", {45.6, 9.2}},
+                              {"zc", {0.35, 0.144}}};
+
+// y(t) = y(t-1) + g_f (f(t) - f(t-1)) + g_z (Zc(t) - Zc(t-1)) written on scaled variables, as a
+// one-member front for output `y` ("H" or "qc"); `gain` scales the plant gains (model error).
+sr::ParetoFront IncrementalFront(const std::string& y, double g_f, double g_z) {
+  const double sy = kScales.at(y).second, sf = kScales.at("f").second, sz = kScales.at("zc").second;
+  const auto e = nt::Add(nt::Add(nt::V(0), nt::Mul(nt::C(g_f * sf / sy), nt::Sub(nt::V(1), nt::V(2)))),
+                         nt::Mul(nt::C(g_z * sz / sy), nt::Sub(nt::V(3), nt::V(4))));
+  const std::vector<std::string> features = {y + "_t1", "f_t0", "f_t1", "zc_t0", "zc_t1"};
+  return nt::MakeFront(features, y + "_t0", nt::DatasetJson(y, {y}, {"f", "zc"}, kScales), {e});
+}
+
+// A manifest folder with pairs "p_<name>" of incremental models with the plant's gains at SP1
+// times `gain_error[name]`.
+struct ManifestFixture {
+  test::TempDir dir;
+  std::filesystem::path file;
+  narx::ModelsManifest manifest;
+
+  explicit ManifestFixture(const std::map<std::string, double>& gain_error) {
+    const esp::Model model;
+    const auto inv = esp::SolveInverse(model, kSetpoint1.H_m, kSetpoint1.qc_m3h);
+    const Eigen::Matrix2d G = SteadyGain(model, inv.u);
+    json pairs = json::object();
+    for (const auto& [name, k] : gain_error) {
+      for (int o = 0; o < 2; ++o) {
+        const std::string y = o == 0 ? "H" : "qc";
+        sr::WriteFront(dir / (name + "_" + y + ".json"), IncrementalFront(y, k * G(o, 0), k * G(o, 1)));
+      }
+      pairs[name] = {{"H", {{"front", name + "_H.json"}}}, {"qc", {{"front", name + "_qc.json"}}}};
+    }
+    json j = {{"schema", "srmpc.models_manifest"},
+              {"schema_version", 1},
+              {"inputs", {"f", "zc"}},
+              {"outputs", {"H", "qc"}},
+              {"pairs", pairs},
+              {"controllers",
+               {{"NMPC_SRM", {{"nominal", "a"}, {"constraints", {"a"}}}},
+                {"RNMPC_SZ", {{"nominal", "a"}, {"constraints", {"a", "b", "c", "a"}}}},
+                {"RNMPC_MZ", {{"zones", {{"1", "z1"}, {"2", "z2"}, {"3", "z3"}, {"4", "z4"}}}}}}}};
+    file = dir / "manifest.json";
+    WriteFileAtomically(file, j.dump(2));
+    manifest = narx::ReadManifest(file);
+  }
+};
+
+const std::map<std::string, double> kPairs = {{"a", 1.0}, {"b", 0.8}, {"c", 1.25}, {"z1", 1.0},
+                                              {"z2", 1.0}, {"z3", 1.0}, {"z4", 1.0}};
+
+TEST(RnmpcControllers, NamesRoundTripAndUnknownNamesAreRejected) {
+  for (auto k : {ControllerKind::kNmpcMm, ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz,
+                 ControllerKind::kRnmpcMz}) {
+    EXPECT_EQ(ParseControllerKind(ToString(k)), k);
+  }
+  EXPECT_FALSE(NeedsModels(ControllerKind::kNmpcMm));
+  EXPECT_TRUE(NeedsModels(ControllerKind::kRnmpcMz));
+  try {
+    ParseControllerKind("PID");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("RNMPC_MZ"), std::string::npos) << e.what();
+  }
+}
+
+TEST(RnmpcControllers, EachControllerGetsItsModels) {
+  ManifestFixture fx(kPairs);
+  const esp::Model model;
+  const ScenarioSpec spec = ScenarioSpec::Builtin("2");
+  ControllerConfig cfg;
+  cfg.kind = ControllerKind::kNmpcSrm;
+  Controller srm = MakeController(model, spec, cfg, &fx.manifest);
+  EXPECT_EQ(srm.model_names, std::vector<std::string>({"a"}));
+  EXPECT_FALSE(srm.schedule_nominal);
+  cfg.kind = ControllerKind::kRnmpcSz;  // the nominal once, then the others in manifest order
+  Controller sz = MakeController(model, spec, cfg, &fx.manifest);
+  EXPECT_EQ(sz.model_names, std::vector<std::string>({"a", "b", "c"}));
+  EXPECT_EQ(sz.nmpc->nominal(), 0);
+  cfg.nominal_pair = "b";  // select-nominal's override keeps the others as constraint models
+  Controller sz_b = MakeController(model, spec, cfg, &fx.manifest);
+  EXPECT_EQ(sz_b.model_names, std::vector<std::string>({"b", "a", "c"}));
+  cfg.kind = ControllerKind::kNmpcMm;
+  Controller mm = MakeController(model, spec, cfg, nullptr);
+  EXPECT_EQ(mm.model_names, std::vector<std::string>({"mechanistic"}));
+  cfg.kind = ControllerKind::kNmpcSrm;
+  EXPECT_THROW(MakeController(model, spec, cfg, nullptr), Error);
+  cfg.nominal_pair = "nope";
+  EXPECT_THROW(MakeController(model, spec, cfg, &fx.manifest), Error);
+}
+
+TEST(RnmpcControllers, MultiZoneSchedulesTheZoneOfEachSetpoint) {
+  ManifestFixture fx(kPairs);
+  const esp::Model model;
+  const ScenarioSpec spec = ScenarioSpec::Builtin("3");  // set-points in zones 4, 3, 2, 1
+  std::vector<int> zone_of;
+  for (const auto& sp : spec.setpoints) {
+    zone_of.push_back(esp::ClassifyZone(esp::SolveInverse(model, sp.H_m, sp.qc_m3h).u));
+  }
+  ASSERT_EQ(zone_of, std::vector<int>({4, 3, 2, 1}));
+  ControllerConfig cfg;
+  cfg.kind = ControllerKind::kRnmpcMz;
+  cfg.ensemble = {1};
+  Controller mz = MakeController(model, spec, cfg, &fx.manifest);
+  // The ensemble's pairs, then the scheduled zones not in it.
+  EXPECT_EQ(mz.model_names, std::vector<std::string>({"z1", "z4", "z3", "z2"}));
+  EXPECT_EQ(mz.ensemble, std::vector<int>({1}));
+  ASSERT_TRUE(mz.schedule_nominal);
+  for (size_t i = 0; i < spec.setpoints.size(); ++i) {
+    const int index = mz.schedule_nominal(spec.setpoints[i]);
+    ASSERT_GE(index, 0);
+    EXPECT_EQ(mz.model_names[index], "z" + std::to_string(zone_of[i])) << "set-point " << i;
+  }
+  EXPECT_EQ(mz.model_names[mz.nmpc->nominal()], "z4");  // the first set-point's zone
+  cfg.ensemble = {1, 2, 3, 4};
+  Controller full = MakeController(model, spec, cfg, &fx.manifest);
+  EXPECT_EQ(full.model_names.size(), 4u);
+  cfg.ensemble = {1, 5};
+  EXPECT_THROW(MakeController(model, spec, cfg, &fx.manifest), Error);
+  cfg.ensemble = {2, 2};
+  EXPECT_THROW(MakeController(model, spec, cfg, &fx.manifest), Error);
+}
+
+TEST(RnmpcControllers, SrPredictorIsTheRuntimeBehindThePredictorInterface) {
+  ManifestFixture fx(kPairs);
+  SrPredictor p(narx::LoadPair(fx.manifest, "a"), "a");
+  narx::NarxPredictor reference = narx::LoadPair(fx.manifest, "a");
+  const esp::Inputs u0{40.0, 0.3};
+  const Eigen::Vector2d y0(60.0, 1.8);
+  p.Reset(u0, y0);
+  Eigen::VectorXd u(2), y(2);
+  u << u0.f_Hz, u0.zc;
+  reference.ResetSteady(u, y0);
+  // Advance returns the one-step prediction made before the measurement, then realigns.
+  const esp::Inputs applied{41.0, 0.31};
+  Eigen::VectorXd ua(2);
+  ua << applied.f_Hz, applied.zc;
+  Eigen::VectorXd expected(2);
+  ASSERT_TRUE(reference.PredictOneStep(ua, &expected));
+  const Eigen::Vector2d measured(62.0, 1.9);
+  const Eigen::Vector2d got = p.Advance(applied, measured);
+  EXPECT_EQ(got[0], expected[0]);
+  EXPECT_EQ(got[1], expected[1]);
+  reference.Push(ua, measured);
+  Eigen::MatrixXd U(4, 2);
+  U << 41.5, 0.31, 42.0, 0.32, 42.0, 0.33, 42.0, 0.33;
+  Prediction pr;
+  ASSERT_TRUE(p.Predict(U, &pr));
+  Eigen::MatrixXd Y, dYdU;
+  ASSERT_TRUE(reference.Predict(U, &Y, &dYdU));
+  EXPECT_EQ((pr.Y - Y).norm(), 0.0);
+  EXPECT_EQ((pr.dYdU - dYdU).norm(), 0.0);
+  // An incremental model of the measured output: the first prediction is measured + gain * du.
+  const double dH = pr.Y(0, 0) - measured[0];
+  EXPECT_NEAR(dH, dYdU(0, 0) * 0.5 + dYdU(0, 1) * 0.0, 1e-9);
+}
+
+TEST(RnmpcControllers, SrControllersTrackOffsetFreeOnThePlant) {
+  // Incremental-gain models with 20-25 % gain error: the offset-free correction must still take
+  // the plant to the set-point with no offset, inside the envelope.
+  ManifestFixture fx(kPairs);
+  const esp::Model model;
+  ScenarioSpec spec = ScenarioSpec::Builtin("1");
+  spec.samples = 70;
+  spec.setpoints = {kSetpoint1, {5, 42.0, 1.35}};
+  spec.bias_steps = {{40, -0.5, 0.0}};
+  spec.disturbance_steps = {};
+  for (auto kind : {ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz}) {
+    ControllerConfig cfg;
+    cfg.kind = kind;
+    Controller c = MakeController(model, spec, cfg, &fx.manifest);
+    const ClosedLoopResult run = RunClosedLoop(model, spec, c.nmpc.get());
+    EXPECT_EQ(run.metrics.fallbacks, 0) << ToString(kind);
+    EXPECT_EQ(run.metrics.violation_samples, 0) << ToString(kind);
+    for (int k : {39, 69}) {
+      const auto& r = run.records[k];
+      EXPECT_LT(std::abs(r.setpoint[0] - r.y_plant[0]), 0.005 * r.setpoint[0]) << ToString(kind) << " H at " << k;
+      EXPECT_LT(std::abs(r.setpoint[1] - r.y_plant[1]), 0.005 * r.setpoint[1]) << ToString(kind) << " q_c at " << k;
+    }
+  }
+}
+
+}  // namespace
+}  // namespace srmpc::rnmpc
