@@ -2,5 +2,7 @@ srmpc_add_test(rnmpc_tests
   SOURCES offset_free_filter_test.cpp scenario_test.cpp metrics_test.cpp
           mechanistic_predictor_test.cpp nmpc_test.cpp
   DEPS srmpc::rnmpc)
+# The HTML run report (srmpc report), its plot scripts and the headless-Chromium render check.
+srmpc_add_test(rnmpc_report_tests SOURCES report_test.cpp DEPS srmpc::rnmpc)
 # The SR controllers (manifest -> models, scheduling, offset-free closed loops on the plant).
 srmpc_add_test(rnmpc_controllers_tests SOURCES controllers_test.cpp DEPS srmpc::rnmpc)

@@ -1,0 +1,644 @@
+#include "srmpc/rnmpc/report.h"
+
+#include <fcntl.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <cerrno>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+#include <map>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+#include "srmpc/common/version.h"
+
+extern char** environ;
+
+namespace srmpc::rnmpc {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+namespace {
+
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+
+// The plot script's exit code for "matplotlib is missing" (scripts/plots/srmpc_plots.py).
+constexpr int kPlotExitNoMatplotlib = 3;
+// posix_spawn children that cannot exec report 127, like a shell.
+constexpr int kExitCannotExec = 127;
+
+// --- summary.json fields -----------------------------------------------------------------
+
+const json& Field(const json& j, const std::string& key, const std::string& file,
+                  const std::string& path) {
+  if (!j.is_object() || !j.contains(key)) {
+    throw Error(file + ": field '" + path + "' is missing");
+  }
+  return j.at(key);
+}
+
+// A number; null reads as NaN because nlohmann::json writes non-finite doubles as null.
+double Number(const json& v, const std::string& file, const std::string& path) {
+  if (v.is_null()) return kNaN;
+  if (!v.is_number()) throw Error(file + ": field '" + path + "' is not a number");
+  return v.get<double>();
+}
+
+double NumberField(const json& j, const std::string& key, const std::string& file,
+                   const std::string& prefix = "") {
+  return Number(Field(j, key, file, prefix + key), file, prefix + key);
+}
+
+int IntField(const json& j, const std::string& key, const std::string& file,
+             const std::string& prefix = "") {
+  const json& v = Field(j, key, file, prefix + key);
+  if (!v.is_number_integer()) throw Error(file + ": field '" + prefix + key + "' is not an integer");
+  return v.get<int>();
+}
+
+std::string StringField(const json& j, const std::string& key, const std::string& file) {
+  const json& v = Field(j, key, file, key);
+  if (!v.is_string()) throw Error(file + ": field '" + key + "' is not a string");
+  return v.get<std::string>();
+}
+
+// A two-element array [H, q_c] of numbers (or ints when `integer`).
+void PairField(const json& seg, const std::string& key, const std::string& file,
+               const std::string& prefix, double out[2]) {
+  const json& v = Field(seg, key, file, prefix + key);
+  if (!v.is_array() || v.size() != 2) {
+    throw Error(file + ": field '" + prefix + key + "' is not a pair [H, q_c]");
+  }
+  for (int i = 0; i < 2; ++i) out[i] = Number(v[i], file, prefix + key + "[" + std::to_string(i) + "]");
+}
+
+// --- formatting ------------------------------------------------------------------------
+
+std::string Printf(const char* format, double v) {
+  if (std::isnan(v)) return "n/a";
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  char buffer[64];
+  std::snprintf(buffer, sizeof buffer, format, v);
+  return buffer;
+}
+
+// The formats the report promises (docs/report.md): times and iteration counts with two
+// decimals, metres with four, IAE with three, offsets and costs in %g.
+std::string Ms(double v) { return Printf("%.2f", v); }
+std::string Iter(double v) { return Printf("%.2f", v); }
+std::string Metres(double v) { return Printf("%.4f", v); }
+std::string Iae(double v) { return Printf("%.3f", v); }
+std::string Offset(double v) { return Printf("%.3g", v); }
+std::string Cost(double v) { return Printf("%.6g", v); }
+
+std::string EnsembleText(const std::vector<int>& ensemble) {
+  if (ensemble.empty()) return "-";
+  std::string s;
+  for (size_t i = 0; i < ensemble.size(); ++i) s += (i ? "," : "") + std::to_string(ensemble[i]);
+  return s;
+}
+
+std::string RunLabel(const RunReport& r) {
+  std::string label = r.controller;
+  if (!r.ensemble.empty()) label += " [" + EnsembleText(r.ensemble) + "]";
+  return label;
+}
+
+int ControllerRank(const std::string& controller) {
+  static const std::vector<std::string> order = {"NMPC_MM", "NMPC_SRM", "RNMPC_SZ", "RNMPC_MZ"};
+  const auto it = std::find(order.begin(), order.end(), controller);
+  return it == order.end() ? static_cast<int>(order.size()) : static_cast<int>(it - order.begin());
+}
+
+constexpr const char* kCss = R"css(
+body { font-family: "DejaVu Sans", Arial, Helvetica, sans-serif; margin: 2em; color: #222;
+       max-width: 1200px; }
+h1 { font-size: 1.6em; margin-bottom: 0.2em; }
+h2 { font-size: 1.3em; border-bottom: 2px solid #888; padding-bottom: 0.2em; margin-top: 2em; }
+h3 { font-size: 1.05em; margin-top: 1.4em; }
+p.meta { color: #555; margin-top: 0; }
+div.note { background: #fff4d6; border-left: 4px solid #e0a800; padding: 0.5em 1em;
+           margin: 0.5em 0; }
+table { border-collapse: collapse; margin: 0.5em 0 1em 0; font-size: 0.9em; }
+th, td { border: 1px solid #bbb; padding: 0.25em 0.6em; }
+th { background: #eef1f5; text-align: left; font-weight: 600; }
+td { text-align: right; font-variant-numeric: tabular-nums; }
+td.text { text-align: left; }
+tr.bad td { background: #fde2e2; }
+figure { margin: 1em 0; }
+figure img { max-width: 100%; border: 1px solid #ddd; }
+figcaption { color: #555; font-size: 0.9em; }
+)css";
+
+// --- the plot script -------------------------------------------------------------------
+
+// A temporary folder removed on destruction (unless it was given by the user).
+class ScratchDir {
+ public:
+  explicit ScratchDir(const fs::path& keep) {
+    if (!keep.empty()) {
+      path_ = keep;
+      owned_ = false;
+    } else {
+      static std::atomic<int> counter{0};
+      path_ = fs::temp_directory_path() /
+              ("srmpc_report_" + std::to_string(::getpid()) + "_" + std::to_string(counter++));
+      fs::remove_all(path_);
+    }
+    std::error_code ec;
+    fs::create_directories(path_, ec);
+    if (ec) throw Error("cannot create plot folder '" + path_.string() + "': " + ec.message());
+  }
+  ~ScratchDir() {
+    std::error_code ec;
+    if (owned_) fs::remove_all(path_, ec);
+  }
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const fs::path& path() const { return path_; }
+
+ private:
+  fs::path path_;
+  bool owned_ = true;
+};
+
+std::string ReadBytes(const fs::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw Error("cannot read '" + path.string() + "'");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Runs argv with stdout and stderr going to `log`; returns the exit code (-1 if killed).
+// posix_spawn rather than system(): no shell, so paths need no quoting.
+int Spawn(const std::vector<std::string>& args, const fs::path& log) {
+  std::vector<char*> argv;
+  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
+  pid_t pid = 0;
+  const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (rc != 0) return kExitCannotExec;
+  int status = 0;
+  while (::waitpid(pid, &status, 0) < 0) {
+    if (errno != EINTR) return -1;
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+std::string Tail(const std::string& text, size_t max_chars) {
+  std::string t = text;
+  while (!t.empty() && (t.back() == '\n' || t.back() == ' ')) t.pop_back();
+  return t.size() <= max_chars ? t : "..." + t.substr(t.size() - max_chars);
+}
+
+struct PlotResult {
+  std::vector<ReportFigure> figures;
+  std::string skipped;  // why no figures, "" if they were drawn
+};
+
+PlotResult DrawFigures(const std::vector<RunReport>& runs, const ReportOptions& options) {
+  PlotResult result;
+  if (options.plot_script.empty()) {
+    result.skipped = "the plot script scripts/plots/plot_run.py was not found (give --plot-script)";
+    return result;
+  }
+  std::error_code ec;
+  if (!fs::is_regular_file(options.plot_script, ec)) {
+    throw Error("plot script '" + options.plot_script.string() + "' does not exist");
+  }
+  ScratchDir scratch(options.plots_dir);
+  const fs::path log = scratch.path() / "plot_run.log";
+  std::vector<std::string> args = {options.python.empty() ? ResolvePython("") : options.python,
+                                   options.plot_script.string()};
+  for (const auto& r : runs) args.push_back(r.dir.string());
+  args.insert(args.end(), {"--out", scratch.path().string()});
+  if (!options.srmpc_program.empty()) args.insert(args.end(), {"--srmpc", options.srmpc_program.string()});
+  const int code = Spawn(args, log);
+  const std::string output = fs::exists(log) ? ReadBytes(log) : "";
+  if (code == kExitCannotExec) {
+    result.skipped = "no Python interpreter '" + args[0] + "' (install python3)";
+    return result;
+  }
+  if (code == kPlotExitNoMatplotlib) {
+    result.skipped = "matplotlib is missing (install the Debian package python3-matplotlib)";
+    return result;
+  }
+  if (code != 0) {
+    throw Error("plot script " + options.plot_script.string() + " failed (exit " +
+                std::to_string(code) + "): " + Tail(output, 2000) +
+                "\n(use --no-plots to write the report without figures)");
+  }
+  const fs::path manifest_path = scratch.path() / "plots.json";
+  const json manifest = ReadJsonFile(manifest_path);
+  CheckSchema(manifest, "srmpc.plots", 1, manifest_path.string());
+  const json& list = Field(manifest, "figures", manifest_path.string(), "figures");
+  if (!list.is_array()) throw Error(manifest_path.string() + ": field 'figures' is not an array");
+  for (const auto& f : list) {
+    ReportFigure figure;
+    figure.group = StringField(f, "group", manifest_path.string());
+    figure.title = StringField(f, "title", manifest_path.string());
+    figure.png = ReadBytes(scratch.path() / StringField(f, "file", manifest_path.string()));
+    result.figures.push_back(std::move(figure));
+  }
+  return result;
+}
+
+// --- HTML pieces -----------------------------------------------------------------------
+
+void Row(std::ostringstream& h, const std::string& header, const std::vector<std::string>& cells,
+         bool text = false, bool bad = false) {
+  h << "<tr" << (bad ? " class=\"bad\"" : "") << "><th>" << HtmlEscape(header) << "</th>";
+  for (const auto& c : cells) {
+    h << "<td" << (text ? " class=\"text\"" : "") << ">" << HtmlEscape(c) << "</td>";
+  }
+  h << "</tr>\n";
+}
+
+template <typename F>
+std::vector<std::string> Cells(const std::vector<const RunReport*>& runs, F f) {
+  std::vector<std::string> cells;
+  for (const RunReport* r : runs) cells.push_back(f(*r));
+  return cells;
+}
+
+double SumIae(const RunReport& r, int output) {
+  double s = 0;
+  for (const auto& seg : r.metrics.segments) s += seg.iae[output];
+  return s;
+}
+
+void ComparisonTable(std::ostringstream& h, const std::vector<const RunReport*>& runs) {
+  const RunReport* reference = nullptr;
+  for (const RunReport* r : runs) {
+    if (r->controller == "NMPC_MM" && !reference) reference = r;
+  }
+  h << "<table class=\"comparison\">\n";
+  Row(h, "controller", Cells(runs, [](const RunReport& r) { return RunLabel(r); }), true);
+  Row(h, "folder", Cells(runs, [](const RunReport& r) { return r.name; }), true);
+  Row(h, "solver", Cells(runs, [](const RunReport& r) { return r.solver; }), true);
+  Row(h, "ensemble (zones)", Cells(runs, [](const RunReport& r) { return EnsembleText(r.ensemble); }), true);
+  Row(h, "measurement noise", Cells(runs, [](const RunReport& r) { return std::string(r.noise ? "yes" : "no"); }), true);
+  Row(h, "samples", Cells(runs, [](const RunReport& r) { return std::to_string(r.samples); }));
+  Row(h, "solve time mean [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_mean_ms); }));
+  Row(h, "solve time median [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_median_ms); }));
+  Row(h, "solve time p99 [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_p99_ms); }));
+  Row(h, "solve time max [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_max_ms); }));
+  if (reference) {
+    // The paper's speed-up ratio: NMPC_MM's mean time over this controller's.
+    Row(h, "speed-up vs NMPC_MM (mean)", Cells(runs, [&](const RunReport& r) {
+          return Printf("%.2f", reference->metrics.solve_time_mean_ms / r.metrics.solve_time_mean_ms);
+        }));
+  }
+  Row(h, "SQP iterations (mean)", Cells(runs, [](const RunReport& r) { return Iter(r.metrics.sqp_iterations_mean); }));
+  Row(h, "QP iterations (mean)", Cells(runs, [](const RunReport& r) { return Iter(r.metrics.qp_iterations_mean); }));
+  bool any_fallback = false, any_violation = false;
+  for (const RunReport* r : runs) {
+    any_fallback |= r->metrics.fallbacks > 0;
+    any_violation |= r->metrics.violation_samples > 0;
+  }
+  Row(h, "fallbacks", Cells(runs, [](const RunReport& r) { return std::to_string(r.metrics.fallbacks); }), false, any_fallback);
+  Row(h, "violation samples", Cells(runs, [](const RunReport& r) { return std::to_string(r.metrics.violation_samples); }), false, any_violation);
+  Row(h, "worst violation [m]", Cells(runs, [](const RunReport& r) { return Metres(r.metrics.worst_violation_m); }), false, any_violation);
+  Row(h, "min margin [m]", Cells(runs, [](const RunReport& r) { return Metres(r.metrics.min_margin_m); }));
+  Row(h, "IAE H [m x samples]", Cells(runs, [](const RunReport& r) { return Iae(SumIae(r, 0)); }));
+  Row(h, "IAE q_c [m3/h x samples]", Cells(runs, [](const RunReport& r) { return Iae(SumIae(r, 1)); }));
+  auto last_offset = [](const RunReport& r, int i) {
+    return r.metrics.segments.empty() ? std::string("n/a") : Offset(r.metrics.segments.back().final_offset[i]);
+  };
+  Row(h, "final offset H [m]", Cells(runs, [&](const RunReport& r) { return last_offset(r, 0); }));
+  Row(h, "final offset q_c [m3/h]", Cells(runs, [&](const RunReport& r) { return last_offset(r, 1); }));
+  Row(h, "total cost", Cells(runs, [](const RunReport& r) { return Cost(r.metrics.total_cost); }));
+  h << "</table>\n";
+}
+
+void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& runs) {
+  size_t segments = 0;
+  for (const RunReport* r : runs) segments = std::max(segments, r->metrics.segments.size());
+  h << "<table class=\"segments\">\n<tr><th>segment (k)</th><th>set-point H [m], q_c [m3/h]</th>"
+       "<th>controller</th><th>IAE H</th><th>IAE q_c</th><th>settling H [samples]</th>"
+       "<th>settling q_c [samples]</th><th>final offset H [m]</th>"
+       "<th>final offset q_c [m3/h]</th></tr>\n";
+  for (size_t s = 0; s < segments; ++s) {
+    bool first = true;
+    for (const RunReport* r : runs) {
+      if (s >= r->metrics.segments.size()) continue;
+      const SegmentMetrics& m = r->metrics.segments[s];
+      h << "<tr>";
+      if (first) {
+        // Runs of one scenario share its segments; the first run's bounds label the row.
+        h << "<td class=\"text\">" << m.start_k << "&ndash;" << m.end_k << "</td><td class=\"text\">"
+          << HtmlEscape(Printf("%g", m.setpoint[0]) + ", " + Printf("%g", m.setpoint[1])) << "</td>";
+      } else {
+        h << "<td></td><td></td>";
+      }
+      first = false;
+      auto settle = [](int v) { return v < 0 ? std::string("not settled") : std::to_string(v); };
+      h << "<td class=\"text\">" << HtmlEscape(RunLabel(*r)) << "</td><td>" << Iae(m.iae[0])
+        << "</td><td>" << Iae(m.iae[1]) << "</td><td>" << settle(m.settling_samples[0])
+        << "</td><td>" << settle(m.settling_samples[1]) << "</td><td>"
+        << HtmlEscape(Offset(m.final_offset[0])) << "</td><td>"
+        << HtmlEscape(Offset(m.final_offset[1])) << "</td></tr>\n";
+    }
+  }
+  h << "</table>\n";
+}
+
+void Figures(std::ostringstream& h, const std::vector<ReportFigure>& figures,
+             const std::string& group) {
+  for (const auto& f : figures) {
+    if (f.group != group) continue;
+    h << "<figure><img alt=\"" << HtmlEscape(f.title) << "\" src=\"data:image/png;base64,"
+      << Base64Encode(f.png) << "\"><figcaption>" << HtmlEscape(f.title)
+      << "</figcaption></figure>\n";
+  }
+}
+
+}  // namespace
+
+bool ReportOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  if (title.empty()) return fail("title must not be empty");
+  if (plots && !plot_script.empty() && plot_script.filename().empty()) {
+    return fail("plot_script must name a file");
+  }
+  return true;
+}
+
+const char* ToString(ReportSummary::Status status) {
+  switch (status) {
+    case ReportSummary::Status::kNotRun: return "not_run";
+    case ReportSummary::Status::kSuccess: return "success";
+    case ReportSummary::Status::kPlotsSkipped: return "plots_skipped";
+  }
+  return "unknown";
+}
+
+std::string HtmlEscape(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      case '\'': out += "&#39;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string Base64Encode(std::string_view bytes) {
+  static constexpr char kAlphabet[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  out.reserve((bytes.size() + 2) / 3 * 4);
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) |
+                       (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += kAlphabet[(v >> 6) & 63];
+    out += kAlphabet[v & 63];
+  }
+  const size_t rest = bytes.size() - i;
+  if (rest > 0) {
+    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (rest == 2) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += rest == 2 ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+std::vector<fs::path> FindRunFolders(const fs::path& root) {
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) throw Error("--runs '" + root.string() + "' is not a folder");
+  std::vector<fs::path> found;
+  if (fs::is_regular_file(root / "summary.json", ec)) found.push_back(root);
+  for (fs::recursive_directory_iterator it(root, fs::directory_options::skip_permission_denied, ec),
+       end;
+       it != end; it.increment(ec)) {
+    if (ec) throw Error("cannot list '" + root.string() + "': " + ec.message());
+    if (it->is_directory(ec) && !it->is_symlink(ec) &&
+        fs::is_regular_file(it->path() / "summary.json", ec)) {
+      found.push_back(it->path());
+    }
+  }
+  if (ec) throw Error("cannot list '" + root.string() + "': " + ec.message());
+  std::sort(found.begin(), found.end());
+  return found;
+}
+
+RunReport ReadRunReport(const fs::path& dir, const fs::path& root) {
+  const fs::path path = dir / "summary.json";
+  const std::string file = path.string();
+  const json j = ReadJsonFile(path);
+  if (!j.is_object()) throw Error(file + ": not a JSON object");
+  RunReport r;
+  r.dir = dir;
+  const fs::path rel = dir.lexically_relative(root);
+  r.name = rel.empty() ? dir.string() : rel.string();
+  // The scenario id is a string ("1n"); accept a bare number too.
+  const json& scenario = Field(j, "scenario", file, "scenario");
+  if (scenario.is_string()) {
+    r.scenario = scenario.get<std::string>();
+  } else if (scenario.is_number_integer()) {
+    r.scenario = std::to_string(scenario.get<long long>());
+  } else {
+    throw Error(file + ": field 'scenario' is not a string");
+  }
+  r.controller = StringField(j, "controller", file);
+  r.solver = StringField(j, "solver", file);
+  const json& ensemble = Field(j, "ensemble", file, "ensemble");
+  if (!ensemble.is_array()) throw Error(file + ": field 'ensemble' is not an array");
+  for (size_t i = 0; i < ensemble.size(); ++i) {
+    if (!ensemble[i].is_number_integer()) {
+      throw Error(file + ": field 'ensemble[" + std::to_string(i) + "]' is not an integer");
+    }
+    r.ensemble.push_back(ensemble[i].get<int>());
+  }
+  const json& noise = Field(j, "noise", file, "noise");
+  if (!noise.is_boolean()) throw Error(file + ": field 'noise' is not true or false");
+  r.noise = noise.get<bool>();
+  r.samples = IntField(j, "samples", file);
+  RunMetrics& m = r.metrics;
+  const json& t = Field(j, "solve_time_ms", file, "solve_time_ms");
+  m.solve_time_mean_ms = NumberField(t, "mean", file, "solve_time_ms.");
+  m.solve_time_median_ms = NumberField(t, "median", file, "solve_time_ms.");
+  m.solve_time_p99_ms = NumberField(t, "p99", file, "solve_time_ms.");
+  m.solve_time_max_ms = NumberField(t, "max", file, "solve_time_ms.");
+  m.sqp_iterations_mean = NumberField(j, "sqp_iterations_mean", file);
+  m.qp_iterations_mean = NumberField(j, "qp_iterations_mean", file);
+  m.fallbacks = IntField(j, "fallbacks", file);
+  m.violation_samples = IntField(j, "violation_samples", file);
+  m.worst_violation_m = NumberField(j, "worst_violation_m", file);
+  m.min_margin_m = NumberField(j, "min_margin_m", file);
+  m.total_cost = NumberField(j, "total_cost", file);
+  const json& segments = Field(j, "segments", file, "segments");
+  if (!segments.is_array()) throw Error(file + ": field 'segments' is not an array");
+  for (size_t i = 0; i < segments.size(); ++i) {
+    const std::string prefix = "segments[" + std::to_string(i) + "].";
+    const json& s = segments[i];
+    SegmentMetrics seg;
+    seg.start_k = IntField(s, "start_k", file, prefix);
+    seg.end_k = IntField(s, "end_k", file, prefix);
+    PairField(s, "setpoint", file, prefix, seg.setpoint);
+    PairField(s, "iae", file, prefix, seg.iae);
+    double settling[2];
+    PairField(s, "settling_samples", file, prefix, settling);
+    for (int o = 0; o < 2; ++o) seg.settling_samples[o] = static_cast<int>(settling[o]);
+    PairField(s, "final_offset", file, prefix, seg.final_offset);
+    m.segments.push_back(seg);
+  }
+  return r;
+}
+
+void SortRuns(std::vector<RunReport>* runs) {
+  std::stable_sort(runs->begin(), runs->end(), [](const RunReport& a, const RunReport& b) {
+    if (a.scenario != b.scenario) return a.scenario < b.scenario;
+    const int ra = ControllerRank(a.controller), rb = ControllerRank(b.controller);
+    if (ra != rb) return ra < rb;
+    if (a.controller != b.controller) return a.controller < b.controller;
+    if (a.ensemble.size() != b.ensemble.size()) return a.ensemble.size() < b.ensemble.size();
+    if (a.ensemble != b.ensemble) return a.ensemble < b.ensemble;
+    return a.name < b.name;
+  });
+}
+
+std::string RenderReportHtml(const std::vector<RunReport>& runs,
+                             const std::vector<ReportFigure>& figures, const std::string& title,
+                             const std::string& root_label, const std::vector<std::string>& notes) {
+  std::vector<std::string> groups;
+  for (const auto& r : runs) {
+    if (std::find(groups.begin(), groups.end(), r.scenario) == groups.end()) {
+      groups.push_back(r.scenario);
+    }
+  }
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>"
+    << HtmlEscape(title) << "</title>\n<style>" << kCss << "</style>\n</head>\n<body>\n<h1>"
+    << HtmlEscape(title) << "</h1>\n<p class=\"meta\">" << runs.size() << " run(s) under <code>"
+    << HtmlEscape(root_label) << "</code> in " << groups.size() << " scenario(s); written by "
+    << HtmlEscape(kProducer) << ".</p>\n";
+  for (const auto& n : notes) h << "<div class=\"note\">" << HtmlEscape(n) << "</div>\n";
+  for (const auto& g : groups) {
+    std::vector<const RunReport*> members;
+    for (const auto& r : runs) {
+      if (r.scenario == g) members.push_back(&r);
+    }
+    h << "<h2 id=\"scenario-" << HtmlEscape(g) << "\">Scenario " << HtmlEscape(g) << "</h2>\n"
+      << "<h3>Controllers side by side</h3>\n";
+    ComparisonTable(h, members);
+    h << "<h3>Tracking per set-point segment</h3>\n";
+    SegmentTable(h, members);
+    bool any = false;
+    for (const auto& f : figures) any |= f.group == g;
+    if (any) {
+      h << "<h3>Figures</h3>\n";
+      Figures(h, figures, g);
+    }
+  }
+  // Figures of groups without a run (none today) still belong in the page.
+  for (const auto& f : figures) {
+    if (std::find(groups.begin(), groups.end(), f.group) == groups.end()) {
+      h << "<figure><img alt=\"" << HtmlEscape(f.title) << "\" src=\"data:image/png;base64,"
+        << Base64Encode(f.png) << "\"><figcaption>" << HtmlEscape(f.title)
+        << "</figcaption></figure>\n";
+    }
+  }
+  h << "</body>\n</html>\n";
+  return h.str();
+}
+
+fs::path FindPlotScript(const fs::path& executable) {
+  std::error_code ec;
+  fs::path dir = fs::weakly_canonical(executable, ec).parent_path();
+  if (ec || dir.empty()) dir = executable.parent_path();
+  const fs::path installed = dir.parent_path() / "share" / "srmpc" / "plots" / "plot_run.py";
+  if (fs::is_regular_file(installed, ec)) return installed;
+  for (fs::path p = dir; !p.empty(); p = p.parent_path()) {
+    const fs::path candidate = p / "scripts" / "plots" / "plot_run.py";
+    if (fs::is_regular_file(candidate, ec)) return candidate;
+    if (p == p.root_path()) break;
+  }
+  return {};
+}
+
+std::string ResolvePython(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  if (const char* env = std::getenv("SRMPC_PYTHON"); env && *env) return env;
+  if (::access("/usr/bin/python3", X_OK) == 0) return "/usr/bin/python3";
+  return "python3";
+}
+
+ReportSummary WriteReport(const fs::path& runs_root, const fs::path& out_html,
+                          const ReportOptions& options) {
+  std::string why;
+  if (!options.IsValid(&why)) throw Error("report options: " + why);
+  ReportSummary summary;
+  const std::vector<fs::path> dirs = FindRunFolders(runs_root);
+  if (dirs.empty()) {
+    throw Error("no run folder (a folder with summary.json) under '" + runs_root.string() + "'");
+  }
+  // Every summary is read before anything is drawn or written, so a bad one fails fast and
+  // leaves no report behind.
+  std::vector<RunReport> runs;
+  for (const auto& d : dirs) runs.push_back(ReadRunReport(d, runs_root));
+  SortRuns(&runs);
+  std::vector<std::string> notes;
+  std::vector<ReportFigure> figures;
+  summary.status = ReportSummary::Status::kSuccess;
+  if (options.plots) {
+    PlotResult plots = DrawFigures(runs, options);
+    figures = std::move(plots.figures);
+    if (!plots.skipped.empty()) {
+      summary.status = ReportSummary::Status::kPlotsSkipped;
+      notes.push_back("Figures skipped: " + plots.skipped + ".");
+    }
+  }
+  const std::string html = RenderReportHtml(runs, figures, options.title, runs_root.string(), notes);
+  if (out_html.has_parent_path()) {
+    std::error_code ec;
+    fs::create_directories(out_html.parent_path(), ec);
+    if (ec) throw Error("cannot create folder '" + out_html.parent_path().string() + "': " + ec.message());
+  }
+  WriteFileAtomically(out_html, html);
+  summary.runs = static_cast<int>(runs.size());
+  summary.figures = static_cast<int>(figures.size());
+  summary.html = out_html;
+  summary.message = summary.status == ReportSummary::Status::kSuccess
+                        ? "report written"
+                        : notes.front();
+  return summary;
+}
+
+}  // namespace srmpc::rnmpc
