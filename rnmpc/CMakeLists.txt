@@ -4,6 +4,6 @@
 srmpc_add_library(rnmpc
   SOURCES src/offset_free_filter.cpp src/scenario.cpp src/metrics.cpp
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
-          src/run_files.cpp src/sr_predictor.cpp src/controllers.cpp
+          src/run_files.cpp src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp
           src/report.cpp
   DEPS srmpc::esp_model srmpc::narx srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -14,6 +14,7 @@
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
 #include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/select_nominal.h"
 #include "srmpc/rnmpc/sr_predictor.h"
 
 namespace srmpc::rnmpc {
@@ -44,12 +45,18 @@ const nt::ScaleMap kScales = {{"H", {69.1, 32.2}}, {"qc", {2.2, 0.7}}, {"f", {45
 
 // y(t) = y(t-1) + g_f (f(t) - f(t-1)) + g_z (Zc(t) - Zc(t-1)) written on scaled variables, as a
 // one-member front for output `y` ("H" or "qc"); `gain` scales the plant gains (model error).
-sr::ParetoFront IncrementalFront(const std::string& y, double g_f, double g_z) {
+// With several `factors`, one member per factor (complexities 1, 2, ...), gains multiplied by it.
+sr::ParetoFront IncrementalFront(const std::string& y, double g_f, double g_z,
+                                 const std::vector<double>& factors = {1.0}) {
   const double sy = kScales.at(y).second, sf = kScales.at("f").second, sz = kScales.at("zc").second;
-  const auto e = nt::Add(nt::Add(nt::V(0), nt::Mul(nt::C(g_f * sf / sy), nt::Sub(nt::V(1), nt::V(2)))),
-                         nt::Mul(nt::C(g_z * sz / sy), nt::Sub(nt::V(3), nt::V(4))));
+  std::vector<sr::Expression> members;
+  for (double k : factors) {
+    members.push_back(
+        nt::Add(nt::Add(nt::V(0), nt::Mul(nt::C(k * g_f * sf / sy), nt::Sub(nt::V(1), nt::V(2)))),
+                nt::Mul(nt::C(k * g_z * sz / sy), nt::Sub(nt::V(3), nt::V(4)))));
+  }
   const std::vector<std::string> features = {y + "_t1", "f_t0", "f_t1", "zc_t0", "zc_t1"};
-  return nt::MakeFront(features, y + "_t0", nt::DatasetJson(y, {y}, {"f", "zc"}, kScales), {e});
+  return nt::MakeFront(features, y + "_t0", nt::DatasetJson(y, {y}, {"f", "zc"}, kScales), members);
 }
 
 // A manifest folder with pairs "p_<name>" of incremental models with the plant's gains at SP1
@@ -59,7 +66,9 @@ struct ManifestFixture {
   std::filesystem::path file;
   narx::ModelsManifest manifest;
 
-  explicit ManifestFixture(const std::map<std::string, double>& gain_error) {
+  // `factors`: the members of every front (see IncrementalFront).
+  explicit ManifestFixture(const std::map<std::string, double>& gain_error,
+                           const std::vector<double>& factors = {1.0}) {
     const esp::Model model;
     const auto inv = esp::SolveInverse(model, kSetpoint1.H_m, kSetpoint1.qc_m3h);
     const Eigen::Matrix2d G = SteadyGain(model, inv.u);
@@ -67,7 +76,7 @@ struct ManifestFixture {
     for (const auto& [name, k] : gain_error) {
       for (int o = 0; o < 2; ++o) {
         const std::string y = o == 0 ? "H" : "qc";
-        sr::WriteFront(dir / (name + "_" + y + ".json"), IncrementalFront(y, k * G(o, 0), k * G(o, 1)));
+        sr::WriteFront(dir / (name + "_" + y + ".json"), IncrementalFront(y, k * G(o, 0), k * G(o, 1), factors));
       }
       pairs[name] = {{"H", {{"front", name + "_H.json"}}}, {"qc", {{"front", name + "_qc.json"}}}};
     }
@@ -218,6 +227,51 @@ TEST(RnmpcControllers, SrControllersTrackOffsetFreeOnThePlant) {
       EXPECT_LT(std::abs(r.setpoint[1] - r.y_plant[1]), 0.005 * r.setpoint[1]) << ToString(kind) << " q_c at " << k;
     }
   }
+}
+
+TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifest) {
+  // Every front holds three members: the plant's gains x1 (complexity 1), x4 (2: sluggish moves)
+  // and x-1 (3: the wrong sign). Only the first tracks well in closed loop.
+  ManifestFixture fx({{"a", 1.0}, {"b", 1.0}, {"c", 1.0}, {"z1", 1.0}, {"z2", 1.0}, {"z3", 1.0},
+                      {"z4", 1.0}},
+                     {1.0, 4.0, -1.0});
+  const esp::Model model;
+  ScenarioSpec spec = ScenarioSpec::Builtin("1");
+  spec.samples = 40;
+  spec.setpoints = {kSetpoint1, {3, 42.0, 1.35}};
+  spec.bias_steps = {{25, -0.5, 0.0}};
+  spec.disturbance_steps = {};
+  SelectNominalOptions o;
+  o.pair = "a";
+  o.min_complexity = 1;
+  o.max_loss_ratio = 100;
+  const SelectNominalResult r = SelectNominal(model, fx.manifest, spec, o);
+  ASSERT_EQ(r.candidates.size(), 9u);  // 3 x 3 pairs
+  ASSERT_GE(r.best, 0);
+  EXPECT_EQ(r.candidates[r.best].H_complexity, 1);
+  EXPECT_EQ(r.candidates[r.best].qc_complexity, 1);
+  for (const auto& c : r.candidates) {
+    EXPECT_TRUE(c.error.empty()) << c.error;
+    if (&c != &r.candidates[r.best] && c.admissible) {
+      EXPECT_GT(c.tracking, r.candidates[r.best].tracking);
+    }
+  }
+  // per_output limits the candidates (the lowest losses: complexities 3 then 2 in this front).
+  o.per_output = 1;
+  EXPECT_EQ(SelectNominal(model, fx.manifest, spec, o).candidates.size(), 1u);
+  // The winner goes into the manifest by complexity, and the pair then loads those members.
+  const narx::ModelsManifest m = WithNominal(fx.manifest, "a", r.candidates[r.best]);
+  narx::WriteManifest(fx.dir / "chosen.json", m);
+  const narx::ModelsManifest back = narx::ReadManifest(fx.dir / "chosen.json");
+  EXPECT_EQ(back.pairs.at("a").models.at("H").select.kind, sr::MemberSelection::Kind::kComplexity);
+  EXPECT_EQ(back.pairs.at("a").models.at("H").select.value, 1);
+  EXPECT_EQ(narx::LoadPair(back, "a").models()[0].complexity(), 1);
+  // Bad options and pairs are errors.
+  o.per_output = 0;
+  EXPECT_THROW(SelectNominal(model, fx.manifest, spec, o), Error);
+  o.per_output = 4;
+  o.pair = "missing";
+  EXPECT_THROW(SelectNominal(model, fx.manifest, spec, o), Error);
 }
 
 }  // namespace
