@@ -2,7 +2,7 @@
 // reimplementation of the recursion on ceres::Jet (forward-mode autodiff through the whole
 // horizon, written from the timing convention of predictor.h rather than from its code), against
 // central finite differences of the whole horizon, and against hand-computed values.
-#include <chrono>
+#include <ctime>
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -274,16 +274,36 @@ TEST(NarxPredictor, PredictWithDerivativesIsFast) {
   Eigen::MatrixXd Y(Np, 2), dYdU(2 * Np, 2 * Np);
   const int reps = 2000;
   double sink = 0;
-  const auto t0 = std::chrono::steady_clock::now();
-  for (int r = 0; r < reps; ++r) {
-    p.Predict(U, &Y, &dYdU);
-    sink += dYdU(2 * Np - 1, 0);
+  // Thread CPU time, so that other jobs on the shared machine count less than in wall time.
+  auto cpu_us = [] {
+    timespec ts;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+  };
+  double us = 1e300;
+  for (int batch = 0; batch < 5; ++batch) {  // best of 5 batches
+    const double t0 = cpu_us();
+    for (int r = 0; r < reps; ++r) {
+      p.Predict(U, &Y, &dYdU);
+      sink += dYdU(2 * Np - 1, 0);
+    }
+    us = std::min(us, (cpu_us() - t0) / reps);
   }
-  const double us =
-      std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - t0).count() / reps;
-  std::cout << "[ timing ] Predict with dY/dU, 2 models x 5 regressors, Np = 8: " << us << " us/call\n";
+  double us_nod = 1e300;
+  for (int batch = 0; batch < 5; ++batch) {
+    const double t0 = cpu_us();
+    for (int r = 0; r < reps; ++r) {
+      p.Predict(U, &Y, nullptr);
+      sink += Y(Np - 1, 0);
+    }
+    us_nod = std::min(us_nod, (cpu_us() - t0) / reps);
+  }
+  std::cout << "[ timing ] 2 models x 5 regressors, Np = 8: Predict with dY/dU " << us << " us, without "
+            << us_nod << " us (thread CPU time, best of 5 x " << reps << ")\n";
   EXPECT_TRUE(std::isfinite(sink));
-  EXPECT_LT(us, 500.0);
+#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
+  EXPECT_LT(us, 500.0);  // optimized builds only: Debug/ASan Jets are orders of magnitude slower
+#endif
 }
 
 }  // namespace
