@@ -10,6 +10,7 @@
 //
 // No heap allocation per call: the regressor buffers are sized by the constructor, the models
 // evaluate on the stack, and Y / dYdU (the caller's) are resized only when their shape changes.
+// Predict writes the predictor's scratch buffers: use one predictor per thread.
 #pragma once
 
 #include <string>
