@@ -334,7 +334,8 @@ void ComparisonTable(std::ostringstream& h, const std::vector<const RunReport*>&
 void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& runs) {
   size_t segments = 0;
   for (const RunReport* r : runs) segments = std::max(segments, r->metrics.segments.size());
-  h << "<table class=\"segments\">\n<tr><th>segment (k)</th><th>set-point H [m], q_c [m3/h]</th>"
+  h << "<table class=\"segments\">\n<tr><th>segment (k)</th><th>starts with</th>"
+       "<th>set-point H [m], q_c [m3/h]</th>"
        "<th>controller</th><th>IAE H</th><th>IAE q_c</th><th>settling H [samples]</th>"
        "<th>settling q_c [samples]</th><th>final offset H [m]</th>"
        "<th>final offset q_c [m3/h]</th></tr>\n";
@@ -347,9 +348,10 @@ void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& ru
       if (first) {
         // Runs of one scenario share its segments; the first run's bounds label the row.
         h << "<td class=\"text\">" << m.start_k << "&ndash;" << m.end_k << "</td><td class=\"text\">"
+          << HtmlEscape(m.event.empty() ? "-" : m.event) << "</td><td class=\"text\">"
           << HtmlEscape(Printf("%g", m.setpoint[0]) + ", " + Printf("%g", m.setpoint[1])) << "</td>";
       } else {
-        h << "<td></td><td></td>";
+        h << "<td></td><td></td><td></td>";
       }
       first = false;
       auto settle = [](int v) { return v < 0 ? std::string("not settled") : std::to_string(v); };
@@ -511,6 +513,13 @@ RunReport ReadRunReport(const fs::path& dir, const fs::path& root) {
     SegmentMetrics seg;
     seg.start_k = IntField(s, "start_k", file, prefix);
     seg.end_k = IntField(s, "end_k", file, prefix);
+    // "event" (what starts the segment) came with the disturbance and bias segments; older
+    // summaries lack it.
+    seg.event.clear();
+    if (s.contains("event")) {
+      if (!s["event"].is_string()) throw Error(file + ": field '" + prefix + "event' is not a string");
+      seg.event = s["event"].get<std::string>();
+    }
     PairField(s, "setpoint", file, prefix, seg.setpoint);
     PairField(s, "iae", file, prefix, seg.iae);
     double settling[2];

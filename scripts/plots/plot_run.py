@@ -116,6 +116,16 @@ def plot_timeseries(plt, runs, path):
         if sp_col and first.col(sp_col):
             ax.step(first.minutes(), first.col(sp_col), where="post", color="black", lw=1.0,
                     ls="--", label="set-point")
+        if p == 0:
+            # Without H_max the downthrust limit k_dt q^2 sits thousands of metres up: keep the
+            # axis on the trajectories, the set-points and the upthrust limit.
+            seen = [v for r in runs for c in ("H_m", "H_sp_m", "H_lower_m") if r.col(c)
+                    for v in r.col(c) if math.isfinite(v)]
+            top = max(v for r in runs for c in ("H_m", "H_sp_m") if r.col(c)
+                      for v in r.col(c) if math.isfinite(v))
+            if seen:
+                pad = 0.08 * (top - min(seen)) + 1e-9
+                ax.set_ylim(min(seen) - pad, top + 2 * pad)
         if p >= 2 and u_min and u_max:
             for v in (u_min[p - 2], u_max[p - 2]):
                 ax.axhline(v, color="tab:red", lw=0.8, ls="-.")

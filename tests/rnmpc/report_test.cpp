@@ -52,6 +52,7 @@ json SummaryOf(const Known& k) {
   const double sp[2][2] = {{38.0, 1.2}, {49.4, 2.3}};
   for (int s = 0; s < 2; ++s) {
     segments.push_back({{"start_k", s * 15},
+                        {"event", s == 0 ? "setpoint" : "disturbance"},
                         {"end_k", s * 15 + 14},
                         {"setpoint", {sp[s][0], sp[s][1]}},
                         {"iae", {k.iae[s][0], k.iae[s][1]}},
@@ -249,6 +250,12 @@ TEST(RnmpcReport, ReadsBackEverySummaryField) {
   ASSERT_EQ(r.metrics.segments.size(), 2u);
   EXPECT_EQ(r.metrics.segments[1].settling_samples[1], 11);
   EXPECT_EQ(r.metrics.segments[1].final_offset[0], 0.00123);
+  EXPECT_EQ(r.metrics.segments[1].event, "disturbance");
+  // Summaries written before segments had an event still load.
+  json old = SummaryOf(kMz);
+  for (auto& seg : old["segments"]) seg.erase("event");
+  WriteText(dir / "mz" / "summary.json", old.dump());
+  EXPECT_EQ(ReadRunReport(dir / "mz", dir.path()).metrics.segments[0].event, "");
 }
 
 TEST(RnmpcReport, TablesHoldEachRunsNumbersSideBySide) {
@@ -290,11 +297,12 @@ TEST(RnmpcReport, TablesHoldEachRunsNumbersSideBySide) {
     EXPECT_NE(html.find(row), std::string::npos) << "missing row " << row;
   }
   // The segment table: one row per (segment, run), the settling "-1" spelled out.
-  EXPECT_NE(html.find("<td class=\"text\">15&ndash;29</td><td class=\"text\">49.4, 2.3</td>"
+  EXPECT_NE(html.find("<td class=\"text\">15&ndash;29</td><td class=\"text\">disturbance</td>"
+                      "<td class=\"text\">49.4, 2.3</td>"
                       "<td class=\"text\">NMPC_MM</td><td>2.000</td><td>0.500</td><td>7</td>"
                       "<td>not settled</td><td>-6.2e-06</td><td>0.0015</td></tr>"),
             std::string::npos);
-  EXPECT_NE(html.find("<td></td><td></td><td class=\"text\">RNMPC_MZ [1,2]</td><td>4.000</td>"
+  EXPECT_NE(html.find("<td></td><td></td><td></td><td class=\"text\">RNMPC_MZ [1,2]</td><td>4.000</td>"
                       "<td>0.375</td><td>9</td><td>11</td><td>0.00123</td><td>-0.00025</td></tr>"),
             std::string::npos);
   ExpectSelfContained(html);
