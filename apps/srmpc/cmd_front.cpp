@@ -1,10 +1,22 @@
 // `srmpc front <action>`: work with Pareto-front JSON files. Actions are sub-subcommands in
-// the table below (`show` now; `select` will join it).
+// the table below: show, select (one member, optionally as a one-member front), export (C,
+// LaTeX, sympy or infix) and import (a hand-typed equation becomes a one-member front).
+#include <cctype>
+#include <cmath>
 #include <iostream>
+#include <limits>
 #include <map>
+#include <optional>
 
 #include "command.h"
+#include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/version.h"
+#include "srmpc/sr_engine/constant_fitter.h"
+#include "srmpc/sr_engine/dataset.h"
+#include "srmpc/sr_engine/export.h"
+#include "srmpc/sr_engine/interpreter.h"
+#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/pareto.h"
 
 namespace srmpc::cli {
@@ -42,10 +54,258 @@ int RunShow(int argc, char** argv) {
   });
 }
 
+
+// --- member selection flags shared by select and export ---------------------------------------
+
+void AddSelectionFlags(po::options_description* flags) {
+  flags->add_options()
+      ("rule", po::value<std::string>(), "selection rule: best, accuracy or score (default: the file's)")
+      ("complexity", po::value<int>(), "the member with exactly this complexity")
+      ("index", po::value<int>(), "the member at this index (0 = simplest)");
+}
+
+sr::MemberSelection SelectionFromFlags(const po::variables_map& vm, const sr::ParetoFront& front) {
+  const int given = static_cast<int>(vm.count("rule") + vm.count("complexity") + vm.count("index"));
+  if (given > 1) throw srmpc::Error("give at most one of --rule, --complexity or --index");
+  if (vm.count("complexity")) return sr::MemberSelection::Complexity(vm["complexity"].as<int>());
+  if (vm.count("index")) return sr::MemberSelection::Index(vm["index"].as<int>());
+  return sr::MemberSelection::Rule(vm.count("rule") ? vm["rule"].as<std::string>() : front.model_selection);
+}
+
+nlohmann::json NumOrNull(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+
+std::string Fmt(double v) { return std::isfinite(v) ? sr::FormatNumber(v) : "n/a"; }
+
+// A one-member front holding member `index` of `front`; everything else is kept, so every front
+// reader (the model runtime, the manifest) loads it like the original.
+sr::ParetoFront OneMemberFront(const sr::ParetoFront& front, int index, const sr::MemberSelection& sel,
+                               const std::string& source) {
+  sr::ParetoFront one = front;
+  one.members = {front.members[index]};
+  one.search["selected_from"] = {{"file", source}, {"selection", sel.ToJson()}, {"index", index},
+                                 {"members", front.members.size()}};
+  return one;
+}
+
+int RunSelect(int argc, char** argv) {
+  po::options_description flags("srmpc front select flags");
+  flags.add_options()("front", po::value<std::string>()->required(), "Pareto-front JSON file");
+  AddSelectionFlags(&flags);
+  flags.add_options()
+      ("json", "print the member as a JSON object")
+      ("out", po::value<std::string>(), "write a one-member front file (same schema)");
+  po::positional_options_description positional;
+  positional.add("front", 1);
+  po::variables_map vm;
+  int exit_code = kExitOk;
+  if (!ParseFlags(argv[0], "FRONT.json (--rule best|accuracy|score | --complexity N | --index I) [--json] [--out member.json]",
+                  flags, argc, argv, &vm, &exit_code, &positional)) {
+    return exit_code;
+  }
+  return RunGuarded(argv[0], [&]() -> int {
+    const std::string source = vm["front"].as<std::string>();
+    const sr::ParetoFront front = sr::ReadFront(source);
+    const sr::MemberSelection sel = SelectionFromFlags(vm, front);
+    const int index = sr::SelectMember(front, sel, source);
+    const sr::FrontMember& m = front.members[index];
+    if (vm.count("out")) sr::WriteFront(vm["out"].as<std::string>(), OneMemberFront(front, index, sel, source));
+    if (vm.count("json")) {
+      PrintJson({{"front", source},
+                 {"selection", sel.ToJson()},
+                 {"index", index},
+                 {"members", front.members.size()},
+                 {"target", front.target},
+                 {"features", front.features},
+                 {"complexity", m.complexity},
+                 {"loss", NumOrNull(m.loss)},
+                 {"validation_loss", NumOrNull(m.validation_loss)},
+                 {"score", NumOrNull(m.score)},
+                 {"infix", sr::ToInfix(m.expr, front.features)},
+                 {"latex", sr::ToLatex(m.expr, front.features)}});
+    } else {
+      std::cout << "member " << index << " of " << front.members.size() << " (" << sel.ToString() << ")\n"
+                << "  complexity       " << m.complexity << "\n"
+                << "  loss             " << Fmt(m.loss) << "\n"
+                << "  validation_loss  " << Fmt(m.validation_loss) << "\n"
+                << "  score            " << Fmt(m.score) << "\n"
+                << "  infix            " << front.target << " = " << sr::ToInfix(m.expr, front.features) << "\n"
+                << "  latex            " << sr::ToLatex(m.expr, front.features) << "\n";
+    }
+    if (vm.count("out")) std::cerr << argv[0] << ": wrote " << vm["out"].as<std::string>() << "\n";
+    return kExitOk;
+  });
+}
+
+// A C identifier from the target name (H_t0 -> H_t0_model), else srmpc_model.
+std::string DefaultFunctionName(const std::string& target) {
+  std::string s;
+  for (char c : target) s += (std::isalnum(static_cast<unsigned char>(c)) || c == '_') ? c : '_';
+  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return "srmpc_model";
+  return s + "_model";
+}
+
+int RunExport(int argc, char** argv) {
+  po::options_description flags("srmpc front export flags");
+  flags.add_options()("front", po::value<std::string>()->required(), "Pareto-front JSON file");
+  AddSelectionFlags(&flags);
+  flags.add_options()
+      ("format", po::value<std::string>()->required(), "c, latex, sympy or infix")
+      ("name", po::value<std::string>(), "C function name (default: <target>_model)")
+      ("out", po::value<std::string>(), "output file (default: standard output)");
+  po::positional_options_description positional;
+  positional.add("front", 1);
+  po::variables_map vm;
+  int exit_code = kExitOk;
+  if (!ParseFlags(argv[0], "FRONT.json [--rule R | --complexity N | --index I] --format c|latex|sympy|infix [--name fn] [--out FILE]",
+                  flags, argc, argv, &vm, &exit_code, &positional)) {
+    return exit_code;
+  }
+  return RunGuarded(argv[0], [&]() -> int {
+    const std::string source = vm["front"].as<std::string>();
+    const sr::ExportFormat format = sr::ParseExportFormat(vm["format"].as<std::string>());
+    if (vm.count("name") && format != sr::ExportFormat::kC) throw srmpc::Error("--name applies to --format c only");
+    const sr::ParetoFront front = sr::ReadFront(source);
+    const sr::MemberSelection sel = SelectionFromFlags(vm, front);
+    const int index = sr::SelectMember(front, sel, source);
+    const std::string name = vm.count("name") ? vm["name"].as<std::string>() : DefaultFunctionName(front.target);
+    const std::string text = sr::ExportExpression(front.members[index].expr, front.features, format, name);
+    if (vm.count("out")) {
+      WriteFileAtomically(vm["out"].as<std::string>(), text);
+      std::cerr << argv[0] << ": wrote member " << index << " (" << sel.ToString() << ") to "
+                << vm["out"].as<std::string>() << "\n";
+    } else {
+      std::cout << text;
+    }
+    return kExitOk;
+  });
+}
+
+std::vector<std::string> SplitList(const std::string& s) {
+  std::vector<std::string> out;
+  std::string item;
+  for (char c : s + ",") {
+    if (c == ',') {
+      if (!item.empty()) out.push_back(item);
+      item.clear();
+    } else {
+      item += c;
+    }
+  }
+  return out;
+}
+
+const char* FitStatusName(sr::FitStatus s) {
+  switch (s) {
+    case sr::FitStatus::kNotRun: return "not_run";
+    case sr::FitStatus::kNoConstants: return "no_constants";
+    case sr::FitStatus::kImproved: return "improved";
+    case sr::FitStatus::kNotImproved: return "not_improved";
+    case sr::FitStatus::kFailed: return "failed";
+  }
+  return "unknown";
+}
+
+int RunImport(int argc, char** argv) {
+  po::options_description flags("srmpc front import flags");
+  flags.add_options()
+      ("equation", po::value<std::string>()->required(), "the model, in infix over the dataset's regressor names")
+      ("dataset", po::value<std::string>(), "dataset folder with dataset.json (narx layout)")
+      ("train", po::value<std::string>(), "training CSV (header row, numeric columns)")
+      ("valid", po::value<std::string>(), "validation CSV (same columns as --train)")
+      ("features", po::value<std::string>(), "comma-separated feature columns (CSV form; default: all others)")
+      ("target", po::value<std::string>()->required(), "target column, e.g. H_t0")
+      ("fit-constants", "refit the equation's constants on the training data (Levenberg-Marquardt)")
+      ("iterations", po::value<int>()->default_value(200), "LM iterations of --fit-constants, >= 1")
+      ("out", po::value<std::string>()->required(), "output one-member Pareto-front JSON")
+      ("json", "print a summary object (complexity, losses, infix) instead of text");
+  po::variables_map vm;
+  int exit_code = kExitOk;
+  if (!ParseFlags(argv[0], "--equation \"TEXT\" (--dataset DIR | --train A.csv [--valid B.csv]) --target T --out front.json [--fit-constants]",
+                  flags, argc, argv, &vm, &exit_code)) {
+    return exit_code;
+  }
+  return RunGuarded(argv[0], [&]() -> int {
+    const bool from_dir = vm.count("dataset") > 0;
+    if (from_dir == (vm.count("train") > 0)) throw srmpc::Error("give exactly one of --dataset or --train");
+    if (from_dir && (vm.count("valid") || vm.count("features"))) {
+      throw srmpc::Error("--valid and --features apply to the --train form only");
+    }
+    const int iterations = vm["iterations"].as<int>();
+    if (iterations < 1) throw srmpc::Error("--iterations must be >= 1");
+    const std::string target = vm["target"].as<std::string>();
+    // The same loaders as `srmpc fit`, so features, metadata and scaler are those a fit records.
+    const sr::DatasetBundle data =
+        from_dir ? sr::LoadDatasetDir(vm["dataset"].as<std::string>(), target)
+                 : sr::LoadCsvSplits(vm["train"].as<std::string>(),
+                                     vm.count("valid") ? std::optional<std::filesystem::path>(vm["valid"].as<std::string>())
+                                                       : std::nullopt,
+                                     target, vm.count("features") ? SplitList(vm["features"].as<std::string>())
+                                                                  : std::vector<std::string>{});
+    const std::string equation = vm["equation"].as<std::string>();
+    sr::Expression expr = sr::ParseInfix(equation, data.train.feature_names);
+
+    sr::BatchScratch<double> scratch;
+    std::vector<double> buf;
+    const double initial_loss = sr::MeanSquaredError(expr, data.train.view(), data.train.y.data(), &scratch, &buf);
+    nlohmann::json fit = nullptr;
+    if (vm.count("fit-constants")) {
+      const sr::FitSummary s = sr::RefitConstants(&expr, data.train.view(), data.train.y.data(), iterations);
+      fit = {{"status", FitStatusName(s.status)}, {"message", s.message}, {"iterations", s.iterations},
+             {"initial_loss", NumOrNull(s.initial_loss)}, {"final_loss", NumOrNull(s.final_loss)}};
+      std::cerr << argv[0] << ": constant refit: " << s.message << " (loss " << Fmt(initial_loss) << " -> "
+                << Fmt(sr::MeanSquaredError(expr, data.train.view(), data.train.y.data(), &scratch, &buf)) << ", "
+                << s.iterations << " iterations)\n";
+    }
+
+    sr::ParetoFront front;
+    front.producer = kProducer;
+    front.target = data.train.target_name;
+    front.features = data.train.feature_names;
+    front.seed = 0;
+    front.dataset = data.metadata;
+    // No search ran: the options are the defaults whose complexity weights gave `complexity`.
+    front.options = sr::ToJson(sr::SearchOptions{});
+    front.model_selection = "best";
+    sr::FrontMember m;
+    m.expr = expr;
+    m.complexity = sr::Complexity(expr, sr::ComplexityWeights{});
+    m.loss = sr::MeanSquaredError(expr, data.train.view(), data.train.y.data(), &scratch, &buf);
+    m.validation_loss = data.validation ? sr::MeanSquaredError(expr, data.validation->view(), data.validation->y.data(),
+                                                               &scratch, &buf)
+                                        : std::numeric_limits<double>::quiet_NaN();
+    m.score = 0;
+    front.members = {m};
+    front.search = {{"status", "imported"},
+                    {"message", "hand-typed equation imported by srmpc front import"},
+                    {"equation", equation},
+                    {"fit_constants", fit},
+                    {"loss", "mse"}};
+    const std::string out = vm["out"].as<std::string>();
+    sr::WriteFront(out, front);
+    if (vm.count("json")) {
+      PrintJson({{"out", out}, {"target", front.target}, {"complexity", m.complexity}, {"loss", NumOrNull(m.loss)},
+                 {"validation_loss", NumOrNull(m.validation_loss)}, {"infix", sr::ToInfix(expr, front.features)},
+                 {"constants_refit", vm.count("fit-constants") > 0}});
+    } else {
+      std::cout << front.target << " = " << sr::ToInfix(expr, front.features) << "\n"
+                << "  complexity " << m.complexity << ", training loss " << Fmt(m.loss) << ", validation loss "
+                << Fmt(m.validation_loss) << "\n";
+      if (!std::isfinite(m.loss)) {
+        std::cout << "  note: the equation is non-finite on some training rows (infinite loss)\n";
+      }
+    }
+    std::cerr << argv[0] << ": wrote " << out << "\n";
+    return kExitOk;
+  });
+}
+
 using Action = int (*)(int, char**);
 const std::map<std::string, std::pair<Action, const char*>>& Actions() {
   static const std::map<std::string, std::pair<Action, const char*>> table = {
       {"show", {RunShow, "print the front as a table"}},
+      {"select", {RunSelect, "print one member (--rule, --complexity, --index); --out writes a one-member front"}},
+      {"export", {RunExport, "one member as C (value + gradient), LaTeX, sympy or infix"}},
+      {"import", {RunImport, "a hand-typed equation becomes a one-member front, losses computed on the data"}},
   };
   return table;
 }
@@ -75,7 +335,7 @@ int RunFront(int argc, char** argv) {
   return it->second.first(argc - 1, argv + 1);
 }
 
-SRMPC_REGISTER_COMMAND("front", "inspect Pareto-front JSON files (front show)", RunFront);
+SRMPC_REGISTER_COMMAND("front", "Pareto-front JSON files (front show|select|export|import)", RunFront);
 
 }  // namespace
 }  // namespace srmpc::cli

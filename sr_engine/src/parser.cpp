@@ -23,14 +23,15 @@ struct Token {
 };
 
 // The error message: what went wrong, the 1-based column, and the text with a caret under it.
-[[noreturn]] void Fail(const std::string& text, std::size_t pos, const std::string& what) {
+[[noreturn]] void Fail(const std::string& text, std::size_t pos, const std::string& what, const std::string& hint = "") {
   std::string line = text, caret;
   for (char& c : line) {
     if (c == '\n' || c == '\r') c = ' ';
   }
   // Keep tabs in the caret line so that the caret stays under the character on a terminal.
   for (std::size_t k = 0; k < pos && k < line.size(); ++k) caret += line[k] == '\t' ? '\t' : ' ';
-  throw Error("equation: " + what + " at column " + std::to_string(pos + 1) + "\n  " + line + "\n  " + caret + "^");
+  throw Error("equation: " + what + " at column " + std::to_string(pos + 1) + (hint.empty() ? "" : " (" + hint + ")") +
+              "\n  " + line + "\n  " + caret + "^");
 }
 
 bool IdentStart(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
@@ -282,7 +283,7 @@ class Parser {
           return;
         }
         if (FunctionOp(id.text)) Fail(text_, id.pos, "function '" + id.text + "' needs its arguments in parentheses");
-        Fail(text_, id.pos, "unknown identifier '" + id.text + "' (" + VariableList() + ")");
+        Fail(text_, id.pos, "unknown identifier '" + id.text + "'", VariableList());
       }
       case Tok::kLParen: {
         const Token open = Next();

@@ -218,7 +218,8 @@ void ExpectError(const std::string& text, const std::string& what, int column,
   } catch (const Error& e) {
     const std::string msg = e.what();
     EXPECT_NE(msg.find(what), std::string::npos) << msg;
-    EXPECT_NE(msg.find("at column " + std::to_string(column) + "\n"), std::string::npos) << msg;
+    const std::string at = "at column " + std::to_string(column);
+    EXPECT_TRUE(msg.find(at + "\n") != std::string::npos || msg.find(at + " (") != std::string::npos) << msg;
     const auto l1 = msg.find('\n'), l2 = msg.find('\n', l1 + 1);
     ASSERT_NE(l2, std::string::npos) << msg;
     EXPECT_EQ(msg.substr(l1 + 1, l2 - l1 - 1), "  " + text) << msg;
