@@ -213,7 +213,8 @@ std::string Tail(const std::string& text, size_t max_chars) {
 
 struct PlotResult {
   std::vector<ReportFigure> figures;
-  std::string skipped;  // why no figures, "" if they were drawn
+  std::string skipped;                // why no figures, "" if they were drawn
+  std::vector<std::string> warnings;  // the script's "warning: ..." lines (e.g. a run not drawn)
 };
 
 PlotResult DrawFigures(const std::vector<RunReport>& runs, const ReportOptions& options) {
@@ -247,6 +248,10 @@ PlotResult DrawFigures(const std::vector<RunReport>& runs, const ReportOptions& 
     throw Error("plot script " + options.plot_script.string() + " failed (exit " +
                 std::to_string(code) + "): " + Tail(output, 2000) +
                 "\n(use --no-plots to write the report without figures)");
+  }
+  std::istringstream lines(output);
+  for (std::string line; std::getline(lines, line);) {
+    if (line.rfind("warning: ", 0) == 0) result.warnings.push_back("Plot script " + line);
   }
   const fs::path manifest_path = scratch.path() / "plots.json";
   const json manifest = ReadJsonFile(manifest_path);
@@ -629,6 +634,7 @@ ReportSummary WriteReport(const fs::path& runs_root, const fs::path& out_html,
   if (options.plots) {
     PlotResult plots = DrawFigures(runs, options);
     figures = std::move(plots.figures);
+    notes.insert(notes.end(), plots.warnings.begin(), plots.warnings.end());
     if (!plots.skipped.empty()) {
       summary.status = ReportSummary::Status::kPlotsSkipped;
       notes.push_back("Figures skipped: " + plots.skipped + ".");

@@ -9,7 +9,7 @@ figures); each scenario gets
   scenario_<id>_timeseries.png  H, q_c, f, Zc against time with set-points and limits
   scenario_<id>_solve_time.png  per-iteration solve time (log axis)
   scenario_<id>_cost.png        stage cost per iteration and its running sum (if logged)
-and PNG_DIR/plots.json lists them (schema srmpc.plots v1: file, group, kind, title, runs),
+and PNG_DIR/plots.json lists them (a folder without samples.csv is skipped with a warning) (schema srmpc.plots v1: file, group, kind, title, runs),
 which `srmpc report` reads to embed them. Columns are read by header name; extra ones are
 ignored. Exit codes: 0 ok, 1 bad input (the message names the file), 2 usage, 3 no matplotlib.
 """
@@ -189,8 +189,15 @@ def main():
     parser.add_argument("--srmpc", help="the srmpc program (for the envelope curves)")
     args = parser.parse_args()
 
+    runs = []
     try:
-        runs = [Run(d) for d in args.runs]
+        for d in args.runs:
+            if not os.path.isfile(os.path.join(d, "samples.csv")):
+                # A summary-only folder (e.g. copied from another machine) still gets its table
+                # in the report; it just has nothing to draw.
+                sp.warn("%s: no samples.csv, nothing to draw for this run" % d)
+                continue
+            runs.append(Run(d))
     except sp.InputError as e:
         sp.fail(str(e))
     plt = sp.import_pyplot()

@@ -332,6 +332,10 @@ TEST(RnmpcReport, EmbedsTheFiguresWhenMatplotlibIsAvailable) {
   }
   TempDir dir;
   WriteTwoRuns(dir / "runs");
+  // A summary-only folder gets its table but nothing to draw, and the page says so.
+  json lone = SummaryOf(kMm);
+  lone["scenario"] = "3";
+  WriteText(dir / "runs" / "summary_only" / "summary.json", lone.dump());
   const fs::path out = dir / "r.html";
   const fs::path pngs = dir / "pngs";
   const auto r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(),
@@ -339,8 +343,10 @@ TEST(RnmpcReport, EmbedsTheFiguresWhenMatplotlibIsAvailable) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string html = ReadFile(out);
   const auto images = EmbeddedPngs(html);
-  // One scenario: envelope, time series, solve time and cost figures.
+  // One scenario with samples: envelope, time series, solve time and cost figures.
   ASSERT_EQ(images.size(), 4u);
+  EXPECT_NE(html.find("<h2 id=\"scenario-3\">"), std::string::npos);
+  EXPECT_NE(html.find("summary_only: no samples.csv"), std::string::npos);
   for (const auto& png : images) {
     EXPECT_EQ(png.compare(0, kPngMagic.size(), kPngMagic), 0);
     EXPECT_GT(png.size(), 5000u);  // a drawn figure, not an empty canvas
