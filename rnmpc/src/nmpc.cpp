@@ -7,6 +7,8 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/qp/solver.h"
+#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/rnmpc/nmpc_problem.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -23,6 +25,25 @@ bool Fail(std::string* error, const std::string& m) {
 }
 
 }  // namespace
+
+const char* ToString(NlpSolver solver) {
+  switch (solver) {
+    case NlpSolver::kSqp: return "sqp";
+    case NlpSolver::kIpopt: return "ipopt";
+  }
+  return "unknown";
+}
+
+bool Parse(const std::string& text, NlpSolver* out) {
+  if (text == "sqp") {
+    *out = NlpSolver::kSqp;
+  } else if (text == "ipopt") {
+    *out = NlpSolver::kIpopt;
+  } else {
+    return false;
+  }
+  return true;
+}
 
 const char* ToString(SqpStatus status) {
   switch (status) {
@@ -59,65 +80,53 @@ bool NmpcOptions::IsValid(std::string* error) const {
         u_scale.allFinite())) {
     return Fail(error, "nmpc: y_scale and u_scale must be finite and > 0");
   }
+  if (!(ipopt_tolerance > 0 && ipopt_tolerance < 1)) {
+    return Fail(error, "nmpc: ipopt_tolerance must be in (0, 1)");
+  }
   return tuning.IsValid(error) && envelope.IsValid(error) && sqp.IsValid(error);
 }
 
-// Everything sized by the horizons lives here, allocated once in the constructor.
+// Everything sized by the horizons lives here, allocated once in the constructor. The problem
+// (values, derivatives, layout) is NmpcProblem's; this file holds only the solvers.
 struct MultiModelNmpc::Impl {
   NmpcOptions o;
-  esp::Envelope envelope;
-  int np, nc, n;       // horizons; n = 2 nc decision variables
-  int rows_per_step;   // envelope rows per model and step (2, or 3 with a head cap)
-  int m_env, m;        // envelope rows, all rows
-  Eigen::MatrixXd M;   // (2 np x n): U (flattened) = u_base + M z
-  Eigen::VectorXd wy, wu;  // diagonal weights of the cost
+  NmpcProblem problem;
+  int n, m_env, m;     // n = 2 Nc moves; envelope rows; QP rows = rate limits + NLP rows
   std::vector<OffsetFreeFilter> filters;
-  std::vector<Prediction> pred;  // per model
-  std::vector<Eigen::MatrixXd> G;  // per model: dY/dz = dYdU M
-  esp::Inputs u_prev;  // last commanded input
+  std::vector<Eigen::Vector2d> corrections;
+  esp::Inputs u_prev;      // last commanded input
   Eigen::VectorXd z_prev;  // last solution (shifted for the warm start)
+  Eigen::VectorXd z0;      // start point of the last Step
   qp::Solver hard, elastic;
   bool hard_ready = false, elastic_ready = false;
   Eigen::MatrixXd P, A;
   Eigen::VectorXd q, l, u;
+  Eigen::VectorXd xl, xu, cl, cu;  // the NLP's bounds at the current sample
+  NlpEvaluation ev;                // the NLP at the last evaluated moves
+  IpoptBackend ipopt;
   Eigen::Vector2d one_step = Eigen::Vector2d::Zero(), next = Eigen::Vector2d::Zero();
-  Eigen::MatrixXd U;    // (np x 2) inputs of the current evaluation
-  Eigen::VectorXd res;  // (2 np) nominal residuals y + e - r of the current evaluation
 
-  Impl(const esp::Model& model, const NmpcOptions& options, int num_models)
-      : o(options), envelope(model, options.envelope) {
-    np = o.tuning.Np;
-    nc = o.tuning.Nc;
-    n = kNumInputs * nc;
-    rows_per_step = std::isfinite(o.envelope.H_max_m) ? 3 : 2;
-    m_env = num_models * np * rows_per_step;
-    m = 2 * n + m_env;
-    M.setZero(kNumInputs * np, n);
-    for (int j = 0; j < np; ++j) {
-      for (int i = 0; i <= std::min(j, nc - 1); ++i) {
-        M.block<kNumInputs, kNumInputs>(kNumInputs * j, kNumInputs * i).setIdentity();
-      }
-    }
-    wy.resize(kNumOutputs * np);
-    for (int j = 0; j < np; ++j) {
-      for (int i = 0; i < kNumOutputs; ++i) {
-        wy[kNumOutputs * j + i] = o.tuning.Q[i] / (o.y_scale[i] * o.y_scale[i]);
-      }
-    }
-    wu.resize(n);
-    for (int j = 0; j < nc; ++j) {
-      for (int i = 0; i < kNumInputs; ++i) {
-        wu[kNumInputs * j + i] = o.tuning.R[i] / (o.u_scale[i] * o.u_scale[i]);
-      }
-    }
+  static IpoptBackend::Options IpoptOptions(const NmpcOptions& o) {
+    IpoptBackend::Options io;
+    io.tolerance = o.ipopt_tolerance;
+    io.constraint_tolerance = o.sqp.feasibility_tolerance;
+    io.time_limit_s = o.tuning.time_limit_s;
+    return io;
+  }
+
+  Impl(const esp::Model& model, const NmpcOptions& options, std::vector<Predictor*> models)
+      : o(options), problem(model, options, models), ipopt(IpoptOptions(options)) {
+    const int num_models = static_cast<int>(models.size());
+    n = problem.num_moves();
+    m_env = problem.num_envelope_rows();
+    m = n + problem.num_constraints();
     for (int p = 0; p < num_models; ++p) filters.emplace_back(kNumOutputs, o.tuning.filter);
-    pred.resize(num_models);
-    G.resize(num_models);
+    corrections.assign(num_models, Eigen::Vector2d::Zero());
     z_prev.setZero(n);
-    U.setZero(np, kNumInputs);
-    res.setZero(kNumOutputs * np);
+    z0.setZero(n);
     P.setZero(n, n);
     A.setZero(m, n);
+    A.topRows(n).setIdentity();  // the rate limits on the step
     q.setZero(n);
     l.setZero(m);
     u.setZero(m);
@@ -133,7 +142,9 @@ MultiModelNmpc::MultiModelNmpc(const esp::Model& plant_model, const NmpcOptions&
   if (nominal < 0 || nominal >= static_cast<int>(models_.size())) {
     throw Error("nmpc: nominal model index out of range");
   }
-  impl_ = std::make_unique<Impl>(plant_model, options, static_cast<int>(models_.size()));
+  std::vector<Predictor*> raw;
+  for (auto& m : models_) raw.push_back(m.get());
+  impl_ = std::make_unique<Impl>(plant_model, options, std::move(raw));
 }
 
 MultiModelNmpc::~MultiModelNmpc() = default;
@@ -153,6 +164,8 @@ void MultiModelNmpc::SetNominal(int index) {
 
 const Eigen::Vector2d& MultiModelNmpc::nominal_one_step() const { return impl_->one_step; }
 const Eigen::Vector2d& MultiModelNmpc::nominal_next() const { return impl_->next; }
+NmpcProblem& MultiModelNmpc::problem() { return impl_->problem; }
+const Eigen::VectorXd& MultiModelNmpc::initial_guess() const { return impl_->z0; }
 
 double MultiModelNmpc::StageCost(const Eigen::Vector2d& y, const Eigen::Vector2d& r,
                                  const esp::Inputs& du) const {
@@ -175,21 +188,22 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
   SqpSummary& s = summary ? *summary : local;
   s = SqpSummary();
   const int num_models = this->num_models();
+  NmpcProblem& problem = w.problem;
 
   // 1. Models and their offset-free corrections see the new measurement.
   for (int p = 0; p < num_models; ++p) {
     const Eigen::Vector2d y_model = models_[p]->Advance(applied, y);
     if (p == nominal_) w.one_step = y_model;
     w.filters[p].Update(y, y_model);
+    w.corrections[p] = w.filters[p].correction();
   }
   // The implementation error (applied - commanded) is measured; future inputs carry it too.
   const Eigen::Vector2d bias(applied.f_Hz - w.u_prev.f_Hz, applied.zc - w.u_prev.zc);
   const Eigen::Vector2d u_base(w.u_prev.f_Hz, w.u_prev.zc);
-  const Eigen::Vector2d du_max(o.tuning.du_max[0], o.tuning.du_max[1]);
   const Eigen::Vector2d u_min(o.tuning.u_min[0], o.tuning.u_min[1]);
   const Eigen::Vector2d u_max(o.tuning.u_max[0], o.tuning.u_max[1]);
-  const double k_ut = w.envelope.k_ut(), k_dt = w.envelope.k_dt(), H_max = o.envelope.H_max_m;
-  const double backoff = o.envelope_backoff_m;
+  problem.SetSample(u_base, bias, r, nominal_, w.corrections);
+  problem.GetBounds(&w.xl, &w.xu, &w.cl, &w.cu);
 
   const auto fallback = [&](SqpStatus status, const std::string& why) {
     s.status = status;
@@ -199,63 +213,64 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     w.z_prev.setZero();
     return w.u_prev;
   };
-
-  // Evaluates every model at moves z; fills predictions, cost and the worst violation.
-  Eigen::MatrixXd& U = w.U;
-  Eigen::VectorXd& res = w.res;
+  // Evaluates every model at moves z (into w.ev and the problem's predictions).
   const auto evaluate = [&](const Eigen::VectorXd& z, double* cost, double* violation,
                             double* violation_sum, bool with_derivatives) {
-    const Eigen::VectorXd flat = w.M * z;
-    for (int j = 0; j < w.np; ++j) {
-      for (int i = 0; i < kNumInputs; ++i) U(j, i) = u_base[i] + flat[kNumInputs * j + i] + bias[i];
-    }
-    *violation = 0;
-    *violation_sum = 0;
-    for (int p = 0; p < num_models; ++p) {
-      if (!models_[p]->Predict(U, &w.pred[p], with_derivatives) || !w.pred[p].Y.allFinite() ||
-          (with_derivatives && !w.pred[p].dYdU.allFinite())) {
-        return false;
-      }
-      const bool corrected = p == nominal_ || o.correct_constraint_models;
-      const Eigen::Vector2d e = corrected ? w.filters[p].correction() : Eigen::Vector2d::Zero();
-      for (int j = 0; j < w.np; ++j) {
-        w.pred[p].Y(j, 0) += e[0];
-        w.pred[p].Y(j, 1) += e[1];
-        const double H = w.pred[p].Y(j, 0), qc = w.pred[p].Y(j, 1);
-        const double g[3] = {H - k_ut * qc * qc - backoff, k_dt * qc * qc - H - backoff,
-                             H_max - H - backoff};
-        for (int c = 0; c < w.rows_per_step; ++c) {
-          *violation = std::max(*violation, -g[c]);
-          *violation_sum += std::max(0.0, -g[c]);
-        }
-      }
-    }
-    const auto& Yn = w.pred[nominal_].Y;
-    for (int j = 0; j < w.np; ++j) {
-      for (int i = 0; i < kNumOutputs; ++i) res[kNumOutputs * j + i] = Yn(j, i) - r[i];
-    }
-    *cost = res.dot(w.wy.cwiseProduct(res)) + z.dot(w.wu.cwiseProduct(z));
+    if (!problem.Evaluate(z, with_derivatives, &w.ev)) return false;
+    *cost = w.ev.f;
+    *violation = problem.max_violation();
+    *violation_sum = problem.violation_sum();
     return true;
+  };
+  const auto finish = [&](const Eigen::VectorXd& z_out, double cost, double viol) {
+    s.cost = cost;
+    s.max_violation = viol;
+    w.z_prev = z_out;
+    const Eigen::Vector2d u_next = (u_base + z_out.head<2>()).cwiseMax(u_min).cwiseMin(u_max);
+    w.next = problem.prediction(nominal_).Y.row(0).transpose();
+    w.u_prev = {u_next[0], u_next[1]};
+    s.time_ms = MsSince(t0);
+    return w.u_prev;
   };
 
   // 2. Initial guess: the last solution shifted by one sample, projected onto the move limits.
-  Eigen::VectorXd z = Eigen::VectorXd::Zero(w.n);
-  for (int j = 0; j + 1 < w.nc; ++j) z.segment<2>(2 * j) = w.z_prev.segment<2>(2 * j + 2);
-  Eigen::Vector2d u_run = u_base;
-  for (int j = 0; j < w.nc; ++j) {
-    Eigen::Vector2d dz = z.segment<2>(2 * j).cwiseMax(-du_max).cwiseMin(du_max);
-    dz = (u_run + dz).cwiseMax(u_min).cwiseMin(u_max) - u_run;
-    z.segment<2>(2 * j) = dz;
-    u_run += dz;
-  }
-
+  Eigen::VectorXd z = problem.ShiftedGuess(w.z_prev);
   double cost = 0, viol = 0, viol_sum = 0;
   if (!evaluate(z, &cost, &viol, &viol_sum, true)) {
     z.setZero();
     if (!evaluate(z, &cost, &viol, &viol_sum, true)) {
+      w.z0 = z;
       return fallback(SqpStatus::kPredictionFailed, "a model could not be evaluated");
     }
   }
+  w.z0 = z;
+
+  if (o.solver == NlpSolver::kIpopt) {
+    // The peer backend on the identical NLP, from the same start point.
+    IpoptBackend::Summary is;
+    w.ipopt.Solve(&problem, &z, &is);
+    s.iterations = is.iterations;
+    if (is.status == IpoptBackend::Status::kUnavailable || is.status == IpoptBackend::Status::kFailed ||
+        is.status == IpoptBackend::Status::kNotRun) {
+      return fallback(SqpStatus::kQpFailed, "IPOPT failed: " + is.message);
+    }
+    if (!evaluate(z, &cost, &viol, &viol_sum, false)) {
+      return fallback(SqpStatus::kPredictionFailed, "a model could not be evaluated at IPOPT's point");
+    }
+    const bool feasible = viol <= o.sqp.feasibility_tolerance;
+    switch (is.status) {
+      case IpoptBackend::Status::kSolved:
+      case IpoptBackend::Status::kAcceptable:
+        s.status = feasible ? SqpStatus::kConverged : SqpStatus::kInfeasible;
+        break;
+      case IpoptBackend::Status::kIterationLimit: s.status = SqpStatus::kIterationLimit; break;
+      case IpoptBackend::Status::kTimeLimit: s.status = SqpStatus::kTimeLimit; break;
+      default: s.status = SqpStatus::kInfeasible; break;
+    }
+    s.message = is.message;
+    return finish(z, cost, viol);
+  }
+
   double mu = o.sqp.penalty_initial;
   Eigen::VectorXd z_best = z;
   double best_cost = cost, best_viol = viol;
@@ -276,51 +291,16 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
       s.message = "time limit";
       break;
     }
-    // 3. Gauss-Newton QP in the step d, on dY/dz = dY/dU M of every model.
-    for (int p = 0; p < num_models; ++p) w.G[p].noalias() = w.pred[p].dYdU * w.M;
-    const Eigen::MatrixXd& Gn = w.G[nominal_];
-    w.P.noalias() = Gn.transpose() * w.wy.asDiagonal() * Gn;
-    w.P.diagonal() += w.wu;
-    w.q.noalias() = Gn.transpose() * w.wy.cwiseProduct(w.res);
-    w.q += w.wu.cwiseProduct(z);
-    w.A.setZero();
-    // rate limits on the moves
-    w.A.topRows(w.n).setIdentity();
-    for (int j = 0; j < w.nc; ++j) {
-      for (int i = 0; i < 2; ++i) {
-        w.l[2 * j + i] = -du_max[i] - z[2 * j + i];
-        w.u[2 * j + i] = du_max[i] - z[2 * j + i];
-      }
-    }
-    // input bounds over the control horizon (the inputs are constant after it)
-    const Eigen::VectorXd flat = w.M * z;
-    for (int j = 0; j < w.nc; ++j) {
-      for (int i = 0; i < 2; ++i) {
-        const int row = w.n + 2 * j + i;
-        w.A.row(row) = w.M.row(2 * j + i);
-        w.l[row] = u_min[i] - u_base[i] - flat[2 * j + i];
-        w.u[row] = u_max[i] - u_base[i] - flat[2 * j + i];
-      }
-    }
-    // the envelope band for every model at every predicted step
-    int row = 2 * w.n;
-    for (int p = 0; p < num_models; ++p) {
-      for (int j = 0; j < w.np; ++j) {
-        const double H = w.pred[p].Y(j, 0), qc = w.pred[p].Y(j, 1);
-        const auto gH = w.G[p].row(2 * j), gq = w.G[p].row(2 * j + 1);
-        w.A.row(row) = gH - 2 * k_ut * qc * gq;
-        w.l[row] = -(H - k_ut * qc * qc - backoff);
-        w.u[row++] = qp::Settings().infinity;
-        w.A.row(row) = 2 * k_dt * qc * gq - gH;
-        w.l[row] = -(k_dt * qc * qc - H - backoff);
-        w.u[row++] = qp::Settings().infinity;
-        if (w.rows_per_step == 3) {
-          w.A.row(row) = -gH;
-          w.l[row] = -(H_max - H - backoff);
-          w.u[row++] = qp::Settings().infinity;
-        }
-      }
-    }
+    // 3. Gauss-Newton QP in the step d. The QP is half the cost's quadratic model:
+    // P = G'Wy G + Wu, q = grad / 2; rows: the rate limits on z + d, then the NLP's rows
+    // (input bounds, the envelope band of every model at every step) linearised at z.
+    problem.Hessian(z, 0.5, Eigen::VectorXd(), &w.P);
+    w.q = 0.5 * w.ev.grad;
+    w.A.bottomRows(w.m - w.n) = w.ev.jac;
+    w.l.head(w.n) = w.xl - z;
+    w.u.head(w.n) = w.xu - z;
+    w.l.tail(w.m - w.n) = w.cl - w.ev.c;
+    w.u.tail(w.m - w.n) = w.cu - w.ev.c;
     SqpIteration info;
     qp::Solver* solver = &w.hard;
     if (!w.hard_ready) {
@@ -336,7 +316,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
       // Elastic mode: the envelope rows become soft with an exact L1 price.
       if (!w.elastic_ready) {
         std::vector<int> soft(w.m_env);
-        for (int i = 0; i < w.m_env; ++i) soft[i] = 2 * w.n + i;
+        for (int i = 0; i < w.m_env; ++i) soft[i] = w.m - w.m_env + i;
         qp::Settings es = o.sqp.qp;
         es.elastic_weight = o.sqp.elastic_weight;
         w.elastic.Setup(w.P, w.q, w.A, w.l, w.u, es, soft);
@@ -354,7 +334,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     if (!qp::IsSolutionUsable(st)) {
       if (it == 0) {
         return fallback(SqpStatus::kQpFailed,
-                         std::string("QP subproblem failed: ") + qp::StatusName(st));
+                        std::string("QP subproblem failed: ") + qp::StatusName(st));
       }
       s.status = SqpStatus::kQpFailed;
       s.message = std::string("QP subproblem failed at iteration ") + std::to_string(it + 1) +
@@ -363,7 +343,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     }
     const Eigen::VectorXd d = solver->solution().x;
     const Eigen::VectorXd& lambda = solver->solution().y;
-    info.step_norm = (d.array() / o.u_scale.replicate(w.nc, 1).array()).abs().maxCoeff();
+    info.step_norm = (d.array() / o.u_scale.replicate(w.n / 2, 1).array()).abs().maxCoeff();
     if (info.step_norm <= o.sqp.step_tolerance) {
       // Already at a stationary point of the model: no need to evaluate a trial.
       info.cost = cost;
@@ -446,14 +426,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     s.status = SqpStatus::kInfeasible;
     s.message = "converged to an iterate that violates the predicted envelope (least violation)";
   }
-  s.cost = cost;
-  s.max_violation = viol;
-  w.z_prev = z_best;
-  Eigen::Vector2d u_next = (u_base + z_best.head<2>()).cwiseMax(u_min).cwiseMin(u_max);
-  w.next = w.pred[nominal_].Y.row(0).transpose();
-  w.u_prev = {u_next[0], u_next[1]};
-  s.time_ms = MsSince(t0);
-  return w.u_prev;
+  return finish(z_best, cost, viol);
 }
 
 }  // namespace srmpc::rnmpc

@@ -137,6 +137,7 @@ bool SqpSolver::Options::IsValid(std::string* error) const {
   if (!in01(stationarity_tolerance)) return Fail(error, "sqp_solver.stationarity_tolerance must be in (0, 1)");
   if (!in01(feasibility_tolerance)) return Fail(error, "sqp_solver.feasibility_tolerance must be in (0, 1)");
   if (!in01(complementarity_tolerance)) return Fail(error, "sqp_solver.complementarity_tolerance must be in (0, 1)");
+  if (!in01(acceptable_tolerance)) return Fail(error, "sqp_solver.acceptable_tolerance must be in (0, 1)");
   if (!(step_tolerance >= 0 && step_tolerance < 1)) return Fail(error, "sqp_solver.step_tolerance must be in [0, 1)");
   if (!in01(hessian_regularization)) return Fail(error, "sqp_solver.hessian_regularization must be in (0, 1)");
   if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp_solver.armijo must be in (0, 0.5)");
@@ -407,7 +408,14 @@ void SqpSolver::Solve(NlpProblem* problem, Eigen::VectorXd* x_io, Summary* summa
       y_c = yq_c;
       y_x = yq_x;
       s.per_iteration.push_back(info);
-      stop(Status::kLineSearchFailed, "no trial step decreased the merit function");
+      if (info.max_violation <= o.feasibility_tolerance &&
+          info.stationarity <= o.acceptable_tolerance * grad_scale &&
+          info.complementarity <= o.acceptable_tolerance * std::max(1.0, std::abs(ev.f))) {
+        stop(Status::kConverged,
+             "KKT conditions at the acceptable level (the line search stalled at round-off)");
+      } else {
+        stop(Status::kLineSearchFailed, "no trial step decreased the merit function");
+      }
       break;
     }
     info.alpha = alpha;

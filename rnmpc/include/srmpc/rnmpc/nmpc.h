@@ -81,6 +81,15 @@ struct SqpSummary {
   }
 };
 
+// Which solver MultiModelNmpc runs on the problem of each controller iteration (nmpc_problem.h).
+enum class NlpSolver {
+  kSqp,    // our SQP specialised to this problem (Gauss-Newton QPs on srmpc::qp)
+  kIpopt,  // the IPOPT peer backend (ipopt_backend.h), same NLP, same model evaluations
+};
+const char* ToString(NlpSolver solver);  // "sqp", "ipopt"
+// "sqp" / "ipopt" -> *out; false (and *out untouched) for anything else.
+bool Parse(const std::string& text, NlpSolver* out);
+
 struct NmpcOptions {
   ControllerTuning tuning;
   esp::EnvelopeSpec envelope;
@@ -98,9 +107,15 @@ struct NmpcOptions {
   // model riding an active limit keeps the plant strictly inside it. >= 0.
   double envelope_backoff_m = 0.01;
   SqpOptions sqp;
+  NlpSolver solver = NlpSolver::kSqp;
+  // IPOPT's `tol` when solver == kIpopt (its constraint tolerance is
+  // sqp.feasibility_tolerance), (0, 1).
+  double ipopt_tolerance = 1e-8;
 
   bool IsValid(std::string* error) const;
 };
+
+class NmpcProblem;
 
 class MultiModelNmpc {
  public:
@@ -130,6 +145,12 @@ class MultiModelNmpc {
   const Eigen::Vector2d& nominal_next() const;
   // Stage cost of the last measured sample and move (for the run's total cost).
   double StageCost(const Eigen::Vector2d& y, const Eigen::Vector2d& r, const esp::Inputs& du) const;
+
+  // The NLP of the last Step (its sample data stay set until the next Step), and the start
+  // point that Step used (the shifted previous solution): together an NLP instance any solver
+  // can be run on, e.g. to compare backends on identical problems.
+  NmpcProblem& problem();
+  const Eigen::VectorXd& initial_guess() const;
 
  private:
   struct Impl;

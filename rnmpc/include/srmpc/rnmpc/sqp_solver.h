@@ -42,6 +42,11 @@ class SqpSolver {
     double feasibility_tolerance = 1e-9;
     // Complementarity: max_i |y_i| * distance of row i to its active bound. (0, 1).
     double complementarity_tolerance = 1e-9;
+    // When the line search stalls (merit changes below round-off, typically with a
+    // Gauss-Newton Hessian that ignores the constraints' curvature and converges linearly),
+    // the iterate still counts as converged if it is feasible and its stationarity and
+    // complementarity are below this relative level (IPOPT's "acceptable" idea). (0, 1).
+    double acceptable_tolerance = 1e-6;
     // Also stop when |d|_inf <= this * max(1, |x|_inf): converged if feasible, else locally
     // infeasible. [0, 1).
     double step_tolerance = 1e-14;

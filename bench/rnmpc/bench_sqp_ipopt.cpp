@@ -1,0 +1,128 @@
+// Our SQP against the IPOPT peer backend on identical NLP instances (issue 7 target: ours >= 10x
+// faster, same optimum to 1e-6). A closed-loop run of NMPC_MM (our specialised SQP in the loop)
+// stops at every `stride`-th sample; the NLP of that controller iteration (NmpcProblem, the
+// same model evaluations and derivatives) is solved from the same start point (the shifted
+// previous solution) by SqpSolver (Gauss-Newton Hessian) and by IPOPT (limited-memory
+// Hessian, tol 1e-8), each `reps` times. Counters: mean/median solve times, the ratio of the
+// means, mean iterations and evaluations, and the worst disagreement of the optima in scaled
+// moves |dz / u_scale|_inf and in relative cost.
+// Run: build/bin/bench_sqp_ipopt
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <vector>
+
+#include <benchmark/benchmark.h>
+
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/rnmpc/mechanistic_predictor.h"
+#include "srmpc/rnmpc/nmpc_problem.h"
+#include "srmpc/rnmpc/sqp_solver.h"
+
+namespace {
+
+using namespace srmpc;
+using namespace srmpc::rnmpc;
+using Clock = std::chrono::steady_clock;
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return 0;
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+double Mean(const std::vector<double>& v) {
+  double s = 0;
+  for (double x : v) s += x;
+  return v.empty() ? 0 : s / v.size();
+}
+
+void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
+  const int stride = static_cast<int>(state.range(0));
+  const int samples = static_cast<int>(state.range(1));
+  const int reps = 3;
+  if (!IpoptBackend::Available()) {
+    state.SkipWithError("built without IPOPT");
+    return;
+  }
+  const esp::Model model;
+  ScenarioSpec spec = ScenarioSpec::Builtin(id);
+  spec.samples = std::min(spec.samples, samples);
+  std::vector<double> t_sqp, t_ip, it_sqp, it_ip, ev_sqp, ev_ip;
+  double worst_dz = 0, worst_df = 0;
+  int instances = 0, sqp_failed = 0, ipopt_failed = 0;
+  for (auto _ : state) {
+    NmpcOptions o;
+    o.tuning = spec.tuning;
+    o.envelope = spec.envelope;
+    std::vector<std::unique_ptr<Predictor>> models;
+    models.push_back(std::make_unique<MechanisticPredictor>(model));
+    MultiModelNmpc nmpc(model, o, std::move(models));
+    SqpSolver sqp;
+    IpoptBackend ipopt;
+    ClosedLoopCallbacks cb;
+    cb.on_sample = [&](const SampleRecord& rec) {
+      if (rec.k % stride != 0) return;
+      NmpcProblem& p = nmpc.problem();
+      const Eigen::VectorXd z0 = nmpc.initial_guess();
+      Eigen::VectorXd z_sqp, z_ip;
+      SqpSolver::Summary s;
+      IpoptBackend::Summary is;
+      for (int r = 0; r < reps; ++r) {
+        z_sqp = z0;
+        auto t0 = Clock::now();
+        sqp.Solve(&p, &z_sqp, &s);
+        t_sqp.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+        z_ip = z0;
+        t0 = Clock::now();
+        ipopt.Solve(&p, &z_ip, &is);
+        t_ip.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+      }
+      ++instances;
+      if (!s.IsSolutionUsable()) ++sqp_failed;
+      if (!is.IsSolutionUsable()) ++ipopt_failed;
+      it_sqp.push_back(s.iterations);
+      it_ip.push_back(is.iterations);
+      ev_sqp.push_back(s.evaluations);
+      ev_ip.push_back(is.evaluations);
+      if (s.IsSolutionUsable() && is.IsSolutionUsable()) {
+        const double dz = ((z_sqp - z_ip).array() /
+                           o.u_scale.replicate(z_sqp.size() / 2, 1).array())
+                              .abs()
+                              .maxCoeff();
+        worst_dz = std::max(worst_dz, dz);
+        worst_df = std::max(worst_df, std::abs(s.f - is.f) / std::max(1.0, std::abs(is.f)));
+      }
+    };
+    RunClosedLoop(model, spec, &nmpc, cb);
+  }
+  state.counters["instances"] = instances;
+  state.counters["sqp_mean_ms"] = Mean(t_sqp);
+  state.counters["sqp_median_ms"] = Median(t_sqp);
+  state.counters["ipopt_mean_ms"] = Mean(t_ip);
+  state.counters["ipopt_median_ms"] = Median(t_ip);
+  state.counters["ratio_mean"] = Mean(t_ip) / std::max(1e-12, Mean(t_sqp));
+  state.counters["sqp_iters"] = Mean(it_sqp);
+  state.counters["ipopt_iters"] = Mean(it_ip);
+  state.counters["sqp_evals"] = Mean(ev_sqp);
+  state.counters["ipopt_evals"] = Mean(ev_ip);
+  state.counters["worst_dz_scaled"] = worst_dz;
+  state.counters["worst_df_rel"] = worst_df;
+  state.counters["sqp_failed"] = sqp_failed;
+  state.counters["ipopt_failed"] = ipopt_failed;
+}
+// Scenario 2 (tight envelope: the upthrust row is active on the way to 108 m) and scenario 3
+// (all zones), every 4th sample of the first 160.
+BENCHMARK_CAPTURE(BM_SqpVsIpopt, scenario_2, "2")
+    ->Args({4, 160})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+BENCHMARK_CAPTURE(BM_SqpVsIpopt, scenario_3, "3")
+    ->Args({4, 160})
+    ->Unit(benchmark::kSecond)
+    ->Iterations(1);
+
+}  // namespace
+
+BENCHMARK_MAIN();
