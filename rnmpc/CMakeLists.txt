@@ -4,6 +4,12 @@
 srmpc_add_library(rnmpc
   SOURCES src/offset_free_filter.cpp src/scenario.cpp src/metrics.cpp
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
-          src/run_files.cpp src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp
+          src/run_files.cpp src/sqp_solver.cpp src/nmpc_problem.cpp src/ipopt_backend.cpp
+          src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp
           src/report.cpp
   DEPS srmpc::esp_model srmpc::narx srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)
+# IPOPT is the peer backend only (--solver ipopt); without it IpoptBackend reports kUnavailable.
+if(IPOPT_FOUND)
+  target_link_libraries(srmpc_rnmpc PRIVATE PkgConfig::IPOPT)
+  set_source_files_properties(src/ipopt_backend.cpp PROPERTIES COMPILE_DEFINITIONS SRMPC_HAVE_IPOPT=1)
+endif()

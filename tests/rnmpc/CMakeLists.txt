@@ -1,7 +1,8 @@
 srmpc_add_test(rnmpc_tests
   SOURCES offset_free_filter_test.cpp scenario_test.cpp metrics_test.cpp
           mechanistic_predictor_test.cpp nmpc_test.cpp
-  DEPS srmpc::rnmpc)
+          sqp_solver_test.cpp hs_nlp_test.cpp nmpc_problem_test.cpp
+  DEPS srmpc::rnmpc srmpc::sr_engine)
 # The HTML run report (srmpc report), its plot scripts and the headless-Chromium render check.
 srmpc_add_test(rnmpc_report_tests SOURCES report_test.cpp DEPS srmpc::rnmpc)
 # The SR controllers (manifest -> models, scheduling, offset-free closed loops on the plant).

@@ -1,0 +1,316 @@
+// The MPC problem as an NlpProblem: row counts per model and move blocking, gradients and
+// Jacobians against central differences (an analytic predictor and the mechanistic one), and
+// our SQP and IPOPT reaching the same optimum on identical instances (an ensemble with an
+// active envelope limit, and a sample of a closed-loop run of NMPC_MM).
+#include "srmpc/rnmpc/nmpc_problem.h"
+
+#include <cmath>
+
+#include <Eigen/Cholesky>
+#include <gtest/gtest.h>
+
+#include "srmpc/esp_model/steady_state.h"
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/rnmpc/mechanistic_predictor.h"
+#include "srmpc/rnmpc/sqp_solver.h"
+
+namespace srmpc::rnmpc {
+namespace {
+
+// y_{j+1} = a y_j + (1 - a) s F(u_j): a first-order lag on a nonlinear static map, with the
+// exact derivatives d y_{j+1}/d u_i = a^{j-i} (1 - a) s dF/du(u_i).
+class LagPredictor : public Predictor {
+ public:
+  LagPredictor(double a, double s) : a_(a), s_(s) {}
+  std::string name() const override { return "lag"; }
+  static Eigen::Vector2d F(const Eigen::Vector2d& u) {
+    return {0.04 * u[0] * u[0] * (1 - u[1]), 0.06 * u[0] * std::sqrt(u[1])};
+  }
+  static Eigen::Matrix2d dF(const Eigen::Vector2d& u) {
+    Eigen::Matrix2d d;
+    d << 0.08 * u[0] * (1 - u[1]), -0.04 * u[0] * u[0], 0.06 * std::sqrt(u[1]),
+        0.03 * u[0] / std::sqrt(u[1]);
+    return d;
+  }
+  void Reset(const esp::Inputs& u, const Eigen::Vector2d&) override {
+    y_ = s_ * F({u.f_Hz, u.zc});
+  }
+  Eigen::Vector2d Advance(const esp::Inputs& u, const Eigen::Vector2d&) override {
+    y_ = a_ * y_ + (1 - a_) * s_ * F({u.f_Hz, u.zc});
+    return y_;
+  }
+  bool Predict(const Eigen::MatrixXd& U, Prediction* out, bool with_derivatives) override {
+    last_U = U;
+    const int np = static_cast<int>(U.rows());
+    out->Y.resize(np, 2);
+    if (with_derivatives) out->dYdU.setZero(2 * np, 2 * np);
+    Eigen::Vector2d y = y_;
+    for (int j = 0; j < np; ++j) {
+      const Eigen::Vector2d u = U.row(j).transpose();
+      if (u[1] <= 0) return false;
+      y = a_ * y + (1 - a_) * s_ * F(u);
+      out->Y.row(j) = y.transpose();
+      if (!with_derivatives) continue;
+      for (int i = 0; i <= j; ++i) {
+        const Eigen::Vector2d ui = U.row(i).transpose();
+        out->dYdU.block<2, 2>(2 * j, 2 * i) = std::pow(a_, j - i) * (1 - a_) * s_ * dF(ui);
+      }
+    }
+    return true;
+  }
+  Eigen::MatrixXd last_U;
+
+ private:
+  double a_, s_;
+  Eigen::Vector2d y_ = Eigen::Vector2d::Zero();
+};
+
+struct Ensemble {
+  std::vector<std::unique_ptr<LagPredictor>> owned;
+  std::vector<Predictor*> raw;
+  explicit Ensemble(const std::vector<double>& scales) {
+    for (double s : scales) {
+      owned.push_back(std::make_unique<LagPredictor>(0.6, s));
+      raw.push_back(owned.back().get());
+    }
+  }
+};
+
+// Central differences of f and c along every variable.
+void ExpectDerivativesMatchCentralDifferences(NlpProblem* p, const Eigen::VectorXd& z,
+                                              const Eigen::VectorXd& h, double rel_tol) {
+  NlpEvaluation e, ep, em;
+  ASSERT_TRUE(p->Evaluate(z, true, &e));
+  const Eigen::VectorXd grad = e.grad;
+  const Eigen::MatrixXd jac = e.jac;
+  for (int k = 0; k < z.size(); ++k) {
+    Eigen::VectorXd zp = z, zm = z;
+    zp[k] += h[k];
+    zm[k] -= h[k];
+    ASSERT_TRUE(p->Evaluate(zp, false, &ep));
+    ASSERT_TRUE(p->Evaluate(zm, false, &em));
+    const double fd = (ep.f - em.f) / (2 * h[k]);
+    EXPECT_NEAR(grad[k], fd, rel_tol * std::max(1.0, std::abs(fd))) << "d f / d z" << k;
+    const Eigen::VectorXd cd = (ep.c - em.c) / (2 * h[k]);
+    for (int i = 0; i < cd.size(); ++i) {
+      EXPECT_NEAR(jac(i, k), cd[i], rel_tol * std::max(1.0, std::abs(cd[i])))
+          << "d c" << i << " / d z" << k;
+    }
+  }
+}
+
+NmpcOptions Options(const esp::EnvelopeSpec& envelope) {
+  NmpcOptions o;
+  o.envelope = envelope;
+  return o;
+}
+
+TEST(RnmpcNmpcProblem, ConstraintCountsPerModelAndMoveBlocking) {
+  const esp::Model model;
+  for (const auto& env : {esp::EnvelopeSpec::Standard(), esp::EnvelopeSpec::Tight()}) {
+    Ensemble ens({1.0, 1.05, 0.95});
+    NmpcOptions o = Options(env);
+    o.tuning.Np = 8;
+    o.tuning.Nc = 3;
+    NmpcProblem p(model, o, ens.raw);
+    const int rows = std::isfinite(env.H_max_m) ? 3 : 2;  // H_max adds a head-cap row
+    EXPECT_EQ(p.rows_per_step(), rows);
+    EXPECT_EQ(p.num_variables(), 2 * 3);
+    EXPECT_EQ(p.num_envelope_rows(), 3 * 8 * rows);
+    EXPECT_EQ(p.num_constraints(), 2 * 3 + 3 * 8 * rows);
+    EXPECT_EQ(p.envelope_row(2, 7, rows - 1), p.num_constraints() - 1);
+    const Eigen::Vector2d u_base(40, 0.3), bias(-0.5, 0.01);
+    p.SetSample(u_base, bias, Eigen::Vector2d(45, 1.3), 1,
+                std::vector<Eigen::Vector2d>(3, Eigen::Vector2d::Zero()));
+    for (auto& m : ens.owned) m->Reset({40, 0.3}, Eigen::Vector2d::Zero());
+    Eigen::VectorXd z(6);
+    z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005;
+    NlpEvaluation e;
+    ASSERT_TRUE(p.Evaluate(z, true, &e));
+    // Every model saw the same inputs: u_base + bias + cumulative moves, held after Nc.
+    for (const auto& m : ens.owned) {
+      Eigen::Vector2d u = u_base + bias;
+      for (int j = 0; j < 8; ++j) {
+        if (j < 3) u += z.segment<2>(2 * j);
+        EXPECT_NEAR(m->last_U(j, 0), u[0], 1e-12) << j;
+        EXPECT_NEAR(m->last_U(j, 1), u[1], 1e-12) << j;
+      }
+    }
+    // The input rows hold the commanded inputs relative to u_base (no bias), and the bounds.
+    Eigen::VectorXd xl, xu, cl, cu;
+    p.GetBounds(&xl, &xu, &cl, &cu);
+    EXPECT_NEAR(e.c[4], z[0] + z[2] + z[4], 1e-12);
+    EXPECT_DOUBLE_EQ(cl[0], 30.0 - 40.0);
+    EXPECT_DOUBLE_EQ(cu[1], 0.58 - 0.3);
+    EXPECT_DOUBLE_EQ(xu[0], 1.0);
+    EXPECT_DOUBLE_EQ(xl[1], -0.03);
+    // An envelope row equals the band margin of that model's prediction, recomputed here.
+    const esp::Envelope envelope(model, env);
+    Prediction pr;
+    ens.owned[2]->Predict(ens.owned[2]->last_U, &pr, false);
+    const double H = pr.Y(5, 0), q = pr.Y(5, 1);
+    EXPECT_NEAR(e.c[p.envelope_row(2, 5, 0)], H - envelope.k_ut() * q * q - o.envelope_backoff_m, 1e-9);
+    EXPECT_NEAR(e.c[p.envelope_row(2, 5, 1)], envelope.k_dt() * q * q - H - o.envelope_backoff_m, 1e-9);
+  }
+}
+
+TEST(RnmpcNmpcProblem, GradientsMatchCentralDifferencesAnalyticEnsemble) {
+  const esp::Model model;
+  Ensemble ens({1.0, 1.1, 0.9});
+  NmpcProblem p(model, Options(esp::EnvelopeSpec::Tight()), ens.raw);
+  for (auto& m : ens.owned) m->Reset({45, 0.35}, Eigen::Vector2d::Zero());
+  std::vector<Eigen::Vector2d> corr = {{0.3, -0.02}, {-1.0, 0.05}, {0.5, 0.01}};
+  p.SetSample(Eigen::Vector2d(45, 0.35), Eigen::Vector2d(0.2, -0.005), Eigen::Vector2d(60, 2.0), 0,
+              corr);
+  Eigen::VectorXd z(12);
+  z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005, 1, 0.03, -0.2, -0.02, 0.1, 0.01;
+  Eigen::VectorXd h = Eigen::VectorXd::Constant(12, 1e-5);
+  for (int i = 1; i < 12; i += 2) h[i] = 1e-7;
+  ExpectDerivativesMatchCentralDifferences(&p, z, h, 1e-6);
+  // The Gauss-Newton Hessian is 2 (G'Wy G + Wu): symmetric positive definite.
+  Eigen::MatrixXd H;
+  ASSERT_TRUE(p.Hessian(z, 1.0, Eigen::VectorXd(), &H));
+  EXPECT_LT((H - H.transpose()).norm(), 1e-12 * H.norm());
+  EXPECT_EQ(H.llt().info(), Eigen::Success);
+}
+
+TEST(RnmpcNmpcProblem, GradientsMatchCentralDifferencesMechanistic) {
+  const esp::Model model;
+  esp::SimulatorOptions so;
+  so.rtol = 1e-11;  // so that differences of 1e-4 Hz resolve the derivative
+  so.atol = {1e-11, 1e-6, 1e-15};
+  MechanisticPredictor mech(model, so);
+  NmpcProblem p(model, Options(esp::EnvelopeSpec::Standard()), {&mech});
+  mech.Reset({42, 0.3}, Eigen::Vector2d::Zero());
+  p.SetSample(Eigen::Vector2d(42, 0.3), Eigen::Vector2d::Zero(), Eigen::Vector2d(50, 2.0), 0,
+              {Eigen::Vector2d(0.1, 0.01)});
+  Eigen::VectorXd z(12);
+  z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005, 1, 0.03, -0.2, -0.02, 0.1, 0.01;
+  Eigen::VectorXd h = Eigen::VectorXd::Constant(12, 1e-4);
+  for (int i = 1; i < 12; i += 2) h[i] = 1e-6;
+  // The sensitivities come from CVODES without sensitivity error control, and the differences
+  // carry the integration error / h: agreement to ~2e-4 relative is what both can resolve
+  // (mechanistic_predictor_test checks dY/dU itself; the analytic test above checks the
+  // problem's chain rule to 1e-6).
+  ExpectDerivativesMatchCentralDifferences(&p, z, h, 5e-4);
+}
+
+// Scaled distance |(a - b) / u_scale|_inf of two move vectors.
+double ScaledDistance(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::Vector2d& s) {
+  return ((a - b).array() / s.replicate(a.size() / 2, 1).array()).abs().maxCoeff();
+}
+
+void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eigen::Vector2d& u_scale,
+                            bool expect_active) {
+  SqpSolver::Options so;
+  so.max_iterations = 200;
+  SqpSolver sqp(so);
+  Eigen::VectorXd z_sqp = z0;
+  SqpSolver::Summary s;
+  sqp.Solve(p, &z_sqp, &s);
+  for (const auto& it : s.per_iteration) {
+    std::printf("    f %.10g viol %.2e stat %.2e compl %.2e |d| %.2e alpha %.3g mu %.3g elastic %d\n",
+                it.f, it.max_violation, it.stationarity, it.complementarity, it.step_norm,
+                it.alpha, it.penalty, it.elastic);
+  }
+  ASSERT_EQ(s.status, SqpSolver::Status::kConverged) << s.message;
+  EXPECT_EQ(s.hessian_used, SqpSolver::HessianMode::kGaussNewton);
+
+  IpoptBackend::Options io;
+  io.tolerance = 1e-11;
+  io.constraint_tolerance = 1e-10;
+  IpoptBackend ipopt(io);
+  Eigen::VectorXd z_ip = z0;
+  IpoptBackend::Summary is;
+  ipopt.Solve(p, &z_ip, &is);
+  ASSERT_TRUE(is.IsSolutionUsable()) << is.message;
+  EXPECT_LE(ScaledDistance(z_sqp, z_ip, u_scale), 1e-6)
+      << "SQP " << z_sqp.transpose() << "\nIPOPT " << z_ip.transpose();
+  EXPECT_LE(std::abs(s.f - is.f), 1e-6 * std::max(1.0, std::abs(is.f)));
+  EXPECT_LE(is.max_violation, 1e-8);
+  EXPECT_LE(s.max_violation, 1e-8);
+  // Both sets of multipliers satisfy the KKT conditions at the SQP's point.
+  KktResiduals r;
+  ASSERT_TRUE(ComputeKktResiduals(p, z_sqp, s.y_constraints, s.y_bounds, &r));
+  EXPECT_LE(r.stationarity, 1e-7 * std::max(1.0, std::abs(s.f)));
+  EXPECT_EQ(r.wrong_sign, 0.0);
+  const double active = s.y_constraints.tail(p->num_envelope_rows()).cwiseAbs().maxCoeff();
+  if (expect_active) {
+    EXPECT_GT(active, 1e-6) << "no envelope row is active";
+  }
+  std::printf("  SQP %d iterations %.2f ms, IPOPT %d iterations %d evaluations %.2f ms, "
+              "|dz/u_scale| %.1e, max |y_env| %.3g\n",
+              s.iterations, s.time_ms, is.iterations, is.evaluations, is.time_ms,
+              ScaledDistance(z_sqp, z_ip, u_scale), active);
+}
+
+TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumWithAnActiveEnvelopeRow) {
+  if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
+  const esp::Model model;
+  // Model gains 1.9-2.1 put the upthrust limit H >= k_ut q^2 near Zc ~ 0.5 (H/q^2 =
+  // 11.1 (1 - Zc) / (s Zc) for these maps); the set-point (20 m, 4 m3/h) pulls Zc up into it,
+  // so the band row of the most pessimistic model (s = 2.1) binds.
+  Ensemble ens({2.0, 1.9, 2.1});
+  NmpcOptions o = Options(esp::EnvelopeSpec::Standard());
+  NmpcProblem p(model, o, ens.raw);
+  for (auto& m : ens.owned) m->Reset({40, 0.48}, Eigen::Vector2d::Zero());
+  p.SetSample(Eigen::Vector2d(40, 0.48), Eigen::Vector2d::Zero(), Eigen::Vector2d(20.0, 4.0), 0,
+              std::vector<Eigen::Vector2d>(3, Eigen::Vector2d::Zero()));
+  ExpectSqpAndIpoptAgree(&p, Eigen::VectorXd::Zero(p.num_variables()), o.u_scale, true);
+}
+
+TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumOnAClosedLoopSample) {
+  if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
+  // Scenario 2 (tight envelope) under NMPC_MM for a few samples after its first set-point
+  // change; then the NLP of the last controller iteration is handed to both solvers.
+  const esp::Model model;
+  ScenarioSpec spec = ScenarioSpec::Builtin("2");
+  spec.samples = 14;
+  spec.setpoints.resize(2);  // SP1, then 49.4 m / 2.3 m3/h at k = 10
+  NmpcOptions o;
+  o.tuning = spec.tuning;
+  o.envelope = spec.envelope;
+  std::vector<std::unique_ptr<Predictor>> models;
+  models.push_back(std::make_unique<MechanisticPredictor>(model));
+  MultiModelNmpc nmpc(model, o, std::move(models));
+  const ClosedLoopResult run = RunClosedLoop(model, spec, &nmpc);
+  ASSERT_EQ(run.metrics.fallbacks, 0);
+  ExpectSqpAndIpoptAgree(&nmpc.problem(), nmpc.initial_guess(), o.u_scale, false);
+}
+
+TEST(RnmpcNmpcProblem, MultiModelNmpcRunsOnIpopt) {
+  if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
+  // --solver ipopt: the same controller with the peer backend tracks a set-point change.
+  const esp::Model model;
+  ScenarioSpec spec = ScenarioSpec::Builtin("1");
+  spec.samples = 30;
+  spec.setpoints = {kSetpoint1, {3, 42.0, 1.5}};
+  NmpcOptions o;
+  o.tuning = spec.tuning;
+  o.envelope = spec.envelope;
+  o.solver = NlpSolver::kIpopt;
+  std::vector<std::unique_ptr<Predictor>> models;
+  models.push_back(std::make_unique<MechanisticPredictor>(model));
+  MultiModelNmpc nmpc(model, o, std::move(models));
+  const ClosedLoopResult run = RunClosedLoop(model, spec, &nmpc);
+  EXPECT_EQ(run.metrics.fallbacks, 0);
+  EXPECT_EQ(run.metrics.violation_samples, 0);
+  const auto& last = run.records.back();
+  EXPECT_LT(std::abs(last.y_plant[0] - 42.0), 0.005 * 42.0);
+  EXPECT_LT(std::abs(last.y_plant[1] - 1.5), 0.005 * 1.5);
+}
+
+TEST(RnmpcNmpcProblem, SolverNamesRoundTrip) {
+  NlpSolver s = NlpSolver::kSqp;
+  EXPECT_TRUE(Parse("ipopt", &s));
+  EXPECT_EQ(s, NlpSolver::kIpopt);
+  EXPECT_STREQ(ToString(s), "ipopt");
+  EXPECT_TRUE(Parse(ToString(NlpSolver::kSqp), &s));
+  EXPECT_EQ(s, NlpSolver::kSqp);
+  EXPECT_FALSE(Parse("IPOPT ", &s));
+  EXPECT_EQ(s, NlpSolver::kSqp);
+}
+
+}  // namespace
+}  // namespace srmpc::rnmpc
