@@ -1,8 +1,14 @@
 #!/usr/bin/env bash
-# Configures and builds one CMake preset (default: release). Usage: scripts/build.sh [preset]
+# Configures and builds one CMake preset (default: release), optionally only some targets.
+# Usage: scripts/build.sh [preset] [target ...]      e.g. scripts/build.sh release srmpc
 set -euo pipefail
 cd "$(dirname "$0")/.."
 preset="${1:-release}"
+shift || true
 jobs="${SRMPC_JOBS:-$(nproc)}"
 cmake --preset "$preset" >/dev/null
-cmake --build --preset "$preset" -j "$jobs"
+if [ $# -gt 0 ]; then
+  cmake --build --preset "$preset" -j "$jobs" --target "$@"
+else
+  cmake --build --preset "$preset" -j "$jobs"
+fi

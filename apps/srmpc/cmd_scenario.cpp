@@ -34,18 +34,6 @@ std::vector<int> ParseEnsemble(const std::string& text) {
   return zones;
 }
 
-// The manifest named by --models, or the shipped one: models/manifest.json in the current
-// folder, else in the source tree the program was built from.
-std::filesystem::path FindManifest(const std::string& flag) {
-  if (!flag.empty()) return flag;
-  const std::filesystem::path here = "models/manifest.json";
-  if (std::filesystem::exists(here)) return here;
-  const std::filesystem::path shipped = std::filesystem::path(SRMPC_SOURCE_DIR) / here;
-  if (std::filesystem::exists(shipped)) return shipped;
-  throw Error("no models manifest: pass --models FILE (looked for " + here.string() + " and " +
-              shipped.string() + ")");
-}
-
 int Scenario(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2 or 3")(
@@ -53,7 +41,8 @@ int Scenario(int argc, char** argv) {
       "NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ")(
       "ensemble", po::value<std::string>()->default_value("1,2,3,4"),
       "RNMPC_MZ constraint zones, e.g. 1,2")(
-      "solver", po::value<std::string>()->default_value("sqp"), "sqp (ipopt: later)")(
+      "solver", po::value<std::string>()->default_value("sqp"),
+      "sqp (ours) or ipopt (the peer backend on the same NLP)")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
       "models", po::value<std::string>(),
       "models manifest (default: models/manifest.json here, else in the source tree)")(
@@ -62,7 +51,7 @@ int Scenario(int argc, char** argv) {
   int code = kExitOk;
   if (!ParseFlags(argv[0],
                   "--id 1|1n|2|3 --controller NMPC_MM|NMPC_SRM|RNMPC_SZ|RNMPC_MZ "
-                  "[--ensemble 1,2,3,4] [--solver sqp] [--config scenario.json] [--models manifest.json] "
+                  "[--ensemble 1,2,3,4] [--solver sqp|ipopt] [--config scenario.json] [--models manifest.json] "
                   "--out DIR",
                   flags, argc, argv, &vm, &code)) {
     return code;
@@ -79,13 +68,14 @@ int Scenario(int argc, char** argv) {
       throw Error(std::string("--controller: ") + e.what());
     }
     config.ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
-    if (solver != "sqp") throw Error("--solver " + solver + ": only sqp is available so far");
+    NmpcOptions base;
+    if (!Parse(solver, &base.solver)) throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
     const esp::Model model;
     std::optional<narx::ModelsManifest> manifest;
     if (NeedsModels(config.kind)) {
       manifest = narx::ReadManifest(FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
     }
-    Controller c = MakeController(model, spec, config, manifest ? &*manifest : nullptr);
+    Controller c = MakeController(model, spec, config, manifest ? &*manifest : nullptr, base);
     MultiModelNmpc& nmpc = *c.nmpc;
     const bool tty = ::isatty(STDERR_FILENO);
     ClosedLoopCallbacks cb;

@@ -19,8 +19,8 @@ using namespace srmpc::rnmpc;
 int SelectNominalCommand(int argc, char** argv) {
   SelectNominalOptions o;
   po::options_description flags("flags");
-  flags.add_options()("models", po::value<std::string>()->default_value("models/manifest.json"),
-                      "models manifest")(
+  flags.add_options()("models", po::value<std::string>(),
+                      "models manifest (default: models/manifest.json here, else in the source tree)")(
       "scenario", po::value<std::string>()->default_value("1"), "scenario id the candidates run")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
       "pair", po::value<std::string>()->default_value(o.pair), "manifest pair to choose for")(
@@ -41,7 +41,8 @@ int SelectNominalCommand(int argc, char** argv) {
     o.per_output = vm["per-output"].as<int>();
     o.max_loss_ratio = vm["max-loss-ratio"].as<double>();
     o.min_complexity = vm["min-complexity"].as<int>();
-    const std::filesystem::path manifest_file = vm["models"].as<std::string>();
+    const std::filesystem::path manifest_file =
+        FindManifest(vm.count("models") ? vm["models"].as<std::string>() : "");
     const narx::ModelsManifest manifest = narx::ReadManifest(manifest_file);
     const ScenarioSpec spec = LoadScenario(vm["scenario"].as<std::string>(),
                                            vm.count("config") ? vm["config"].as<std::string>() : "");

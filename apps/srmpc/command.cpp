@@ -52,4 +52,14 @@ int RunGuarded(const std::string& command, const std::function<int()>& body) {
 
 void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
 
+std::filesystem::path FindManifest(const std::string& flag) {
+  if (!flag.empty()) return flag;
+  const std::filesystem::path here = "models/manifest.json";
+  if (std::filesystem::exists(here)) return here;
+  const std::filesystem::path shipped = std::filesystem::path(SRMPC_SOURCE_DIR) / here;
+  if (std::filesystem::exists(shipped)) return shipped;
+  throw Error("no models manifest: pass --models FILE (looked for " + here.string() + " and " +
+              shipped.string() + ")");
+}
+
 }  // namespace srmpc::cli

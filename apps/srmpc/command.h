@@ -3,6 +3,7 @@
 // the modules grow their CLI without touching each other.
 #pragma once
 
+#include <filesystem>
 #include <functional>
 #include <map>
 #include <string>
@@ -48,6 +49,11 @@ bool ParseFlags(const std::string& command, const std::string& usage,
 // Runs `body`, turning srmpc::Error and other exceptions into "srmpc <command>: error: ..." on
 // stderr and kExitError.
 int RunGuarded(const std::string& command, const std::function<int()>& body);
+
+// The models manifest named by a --models flag, or when `flag` is empty the shipped one:
+// models/manifest.json in the current folder, else in the source tree the program was built
+// from. Throws srmpc::Error naming both places when neither exists.
+std::filesystem::path FindManifest(const std::string& flag);
 
 // Prints JSON with round-trip precision for doubles.
 void PrintJson(const nlohmann::json& j);

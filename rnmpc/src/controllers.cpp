@@ -142,6 +142,10 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
         models.push_back(LoadSrPredictor(*manifest, it->second));
         c.model_names.push_back(it->second);
       }
+      for (const auto& p : config.constraint_pairs) {
+        models.push_back(LoadSrPredictor(*manifest, p));
+        c.model_names.push_back(p);
+      }
       const int first_zone = setpoint_zone.empty() ? zones[0] : setpoint_zone[0];
       nominal = static_cast<int>(std::find(zones.begin(), zones.end(), first_zone) - zones.begin());
       // Scheduling looks the set-point up by its first sample (every zone was solved above, so

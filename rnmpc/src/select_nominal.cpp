@@ -11,28 +11,6 @@
 namespace srmpc::rnmpc {
 namespace {
 
-// Complexities of the candidate members of one front, best loss first.
-std::vector<int> CandidateComplexities(const sr::ParetoFront& front, const SelectNominalOptions& o) {
-  const auto loss = [](const sr::FrontMember& m) {
-    return std::isfinite(m.validation_loss) ? m.validation_loss : m.loss;
-  };
-  double best = INFINITY;
-  for (const auto& m : front.members) {
-    if (m.complexity >= o.min_complexity) best = std::min(best, loss(m));
-  }
-  std::vector<const sr::FrontMember*> ok;
-  for (const auto& m : front.members) {
-    if (m.complexity >= o.min_complexity && loss(m) <= o.max_loss_ratio * best) ok.push_back(&m);
-  }
-  std::stable_sort(ok.begin(), ok.end(),
-                   [&](const sr::FrontMember* a, const sr::FrontMember* b) { return loss(*a) < loss(*b); });
-  std::vector<int> out;
-  for (size_t i = 0; i < ok.size() && static_cast<int>(i) < o.per_output; ++i) {
-    out.push_back(ok[i]->complexity);
-  }
-  return out;
-}
-
 double Tracking(const RunMetrics& m) {
   double total = 0;
   for (int i = 0; i < 2; ++i) {
@@ -62,6 +40,28 @@ bool SelectNominalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+std::vector<int> RankedComplexities(const sr::ParetoFront& front, const SelectNominalOptions& o,
+                                    int count) {
+  const auto loss = [](const sr::FrontMember& m) {
+    return std::isfinite(m.validation_loss) ? m.validation_loss : m.loss;
+  };
+  double best = INFINITY;
+  for (const auto& m : front.members) {
+    if (m.complexity >= o.min_complexity) best = std::min(best, loss(m));
+  }
+  std::vector<const sr::FrontMember*> ok;
+  for (const auto& m : front.members) {
+    if (m.complexity >= o.min_complexity && loss(m) <= o.max_loss_ratio * best) ok.push_back(&m);
+  }
+  std::stable_sort(ok.begin(), ok.end(),
+                   [&](const sr::FrontMember* a, const sr::FrontMember* b) { return loss(*a) < loss(*b); });
+  std::vector<int> out;
+  for (size_t i = 0; i < ok.size() && static_cast<int>(i) < count; ++i) {
+    out.push_back(ok[i]->complexity);
+  }
+  return out;
+}
+
 narx::ModelsManifest WithNominal(const narx::ModelsManifest& manifest, const std::string& pair,
                                  const NominalCandidate& winner) {
   narx::ModelsManifest m = manifest;
@@ -87,7 +87,8 @@ SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::Mod
   }
   const sr::ParetoFront fh = sr::ReadFront(manifest.ResolveFront(models.at("H").front));
   const sr::ParetoFront fq = sr::ReadFront(manifest.ResolveFront(models.at("qc").front));
-  const std::vector<int> ch = CandidateComplexities(fh, options), cq = CandidateComplexities(fq, options);
+  const std::vector<int> ch = RankedComplexities(fh, options, options.per_output);
+  const std::vector<int> cq = RankedComplexities(fq, options, options.per_output);
 
   SelectNominalResult result;
   for (int h : ch) {

@@ -36,6 +36,7 @@ struct ControllerConfig {
   // NMPC_SRM / RNMPC_SZ: replace the manifest's nominal pair (srmpc select-nominal uses it).
   std::string nominal_pair;
   // NMPC_SRM / RNMPC_SZ: replace the manifest's constraint pairs (the nominal is always one).
+  // RNMPC_MZ: extra constraint pairs appended to the ensemble zones' pairs (larger ensembles).
   std::vector<std::string> constraint_pairs;
 };
 

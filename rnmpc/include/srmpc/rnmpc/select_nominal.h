@@ -12,6 +12,7 @@
 #include "srmpc/rnmpc/metrics.h"
 #include "srmpc/rnmpc/nmpc.h"
 #include "srmpc/rnmpc/scenario.h"
+#include "srmpc/sr_engine/pareto.h"
 
 namespace srmpc::rnmpc {
 
@@ -49,6 +50,12 @@ struct SelectNominalResult {
 SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::ModelsManifest& manifest,
                                   const ScenarioSpec& spec, const SelectNominalOptions& options,
                                   const NmpcOptions& base = NmpcOptions());
+
+// Complexities of the candidate members of a front, lowest loss (validation, else training)
+// first: complexity >= options.min_complexity, loss <= options.max_loss_ratio x the best such
+// loss, at most `count` of them.
+std::vector<int> RankedComplexities(const sr::ParetoFront& front, const SelectNominalOptions& options,
+                                    int count);
 
 // The manifest with `options.pair` selecting the winner's members by complexity.
 narx::ModelsManifest WithNominal(const narx::ModelsManifest& manifest, const std::string& pair,

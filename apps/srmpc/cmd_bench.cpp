@@ -1,0 +1,102 @@
+// srmpc bench — the paper's tables on this machine in one run: per-iteration solve times of the
+// four controllers (our SQP and the IPOPT backend) in scenarios 1 and 2, RNMPC_MZ against
+// ensemble size, and the SR models behind them. Writes OUT/bench.json, OUT/bench.md and every
+// run's folder under OUT/runs/ (for srmpc report).
+#include <cstdio>
+#include <iostream>
+#include <sstream>
+
+#include "command.h"
+#include "srmpc/common/atomic_file.h"
+#include "srmpc/common/error.h"
+#include "srmpc/narx/manifest.h"
+#include "srmpc/rnmpc/bench_suite.h"
+
+namespace srmpc::cli {
+namespace {
+
+namespace po = boost::program_options;
+using namespace srmpc::rnmpc;
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
+
+int Bench(int argc, char** argv) {
+  po::options_description flags("flags");
+  flags.add_options()("models", po::value<std::string>(),
+                      "models manifest (default: models/manifest.json here, else in the source tree)")(
+      "out", po::value<std::string>()->default_value("build/bench"), "output folder")(
+      "scenarios", po::value<std::string>()->default_value("1,2"), "timing-table scenarios")(
+      "controllers", po::value<std::string>()->default_value("NMPC_MM,NMPC_SRM,RNMPC_SZ,RNMPC_MZ"),
+      "controllers")("solvers", po::value<std::string>()->default_value("sqp,ipopt"), "sqp and/or ipopt")(
+      "ensemble-sizes", po::value<std::string>()->default_value("1,2,3,4,8,16"),
+      "RNMPC_MZ ensemble sizes (1..4 zones, then multiples of 4 models)")(
+      "ensemble-scenario", po::value<std::string>()->default_value("3"), "scenario of the ensemble sweep");
+  po::variables_map vm;
+  int code = kExitOk;
+  if (!ParseFlags(argv[0],
+                  "[--models manifest.json] [--out DIR] [--scenarios 1,2] [--controllers ...] "
+                  "[--solvers sqp,ipopt] [--ensemble-sizes 1,2,3,4,8,16]",
+                  flags, argc, argv, &vm, &code)) {
+    return code;
+  }
+  return RunGuarded(argv[0], [&] {
+    BenchSuiteOptions o;
+    o.scenarios = SplitList(vm["scenarios"].as<std::string>());
+    o.controllers.clear();
+    for (const auto& c : SplitList(vm["controllers"].as<std::string>())) {
+      try {
+        o.controllers.push_back(ParseControllerKind(c));
+      } catch (const Error& e) {
+        throw Error(std::string("--controllers: ") + e.what());
+      }
+    }
+    o.solvers.clear();
+    for (const auto& s : SplitList(vm["solvers"].as<std::string>())) {
+      NlpSolver solver;
+      if (!Parse(s, &solver)) throw Error("--solvers: unknown solver '" + s + "' (use sqp or ipopt)");
+      o.solvers.push_back(solver);
+    }
+    o.ensemble_sizes.clear();
+    for (const auto& n : SplitList(vm["ensemble-sizes"].as<std::string>())) {
+      try {
+        size_t used = 0;
+        o.ensemble_sizes.push_back(std::stoi(n, &used));
+        if (used != n.size()) throw std::invalid_argument(n);
+      } catch (const std::exception&) {
+        throw Error("--ensemble-sizes: '" + n + "' is not an integer");
+      }
+    }
+    o.ensemble_scenario = vm["ensemble-scenario"].as<std::string>();
+    std::string error;
+    if (!o.IsValid(&error)) throw Error(error);
+    const std::filesystem::path out = vm["out"].as<std::string>();
+    o.runs_dir = out / "runs";
+    o.progress = [](const std::string& line) { std::fprintf(stderr, "[bench] %s\n", line.c_str()); };
+    const narx::ModelsManifest manifest =
+        narx::ReadManifest(FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
+    const esp::Model model;
+    const BenchReport report = RunBenchSuite(model, manifest, o);
+    const std::string md = BenchMarkdown(report);
+    std::filesystem::create_directories(out);
+    WriteFileAtomically(out / "bench.json", BenchJson(report).dump(2) + "\n");
+    WriteFileAtomically(out / "bench.md", md);
+    std::cout << md;
+    std::fprintf(stderr, "srmpc bench: wrote %s and %s\n", (out / "bench.json").string().c_str(),
+                 (out / "bench.md").string().c_str());
+    return kExitOk;
+  });
+}
+
+}  // namespace
+
+SRMPC_REGISTER_COMMAND("bench", "the paper's timing tables and ensemble scaling on this machine", Bench);
+
+}  // namespace srmpc::cli

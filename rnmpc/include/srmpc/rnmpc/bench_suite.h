@@ -1,0 +1,75 @@
+// The paper's result tables reproduced in one run on one machine (`srmpc bench`):
+//  * per-iteration solve times for scenarios 1 and 2, every controller, our SQP and the IPOPT
+//    peer backend on the same NLP, with speed-ups against NMPC_MM;
+//  * solve time against ensemble size for RNMPC_MZ (1, 2, 3, 4 zone pairs, then 8 and 16 models
+//    made of further Pareto members of the zone fronts);
+//  * the SR fits behind the shipped models (per output and zone: complexity, losses, budget).
+// Every run also writes its run folder, so `srmpc report` can render the same runs.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "srmpc/esp_model/model.h"
+#include "srmpc/narx/manifest.h"
+#include "srmpc/rnmpc/controllers.h"
+#include "srmpc/rnmpc/metrics.h"
+#include "srmpc/rnmpc/nmpc.h"
+
+namespace srmpc::rnmpc {
+
+struct BenchSuiteOptions {
+  std::vector<std::string> scenarios = {"1", "2"};  // timing table scenarios
+  std::vector<ControllerKind> controllers = {ControllerKind::kNmpcMm, ControllerKind::kNmpcSrm,
+                                             ControllerKind::kRnmpcSz, ControllerKind::kRnmpcMz};
+  std::vector<NlpSolver> solvers = {NlpSolver::kSqp, NlpSolver::kIpopt};
+  std::string ensemble_scenario = "3";                 // the ensemble-size sweep runs this one
+  std::vector<int> ensemble_sizes = {1, 2, 3, 4, 8, 16};  // RNMPC_MZ constraint models
+  std::filesystem::path runs_dir;  // each run's files go to runs_dir/<name>/ (empty: not written)
+  std::function<void(const std::string&)> progress;  // one line per finished run
+
+  bool IsValid(std::string* error) const;
+};
+
+struct BenchRun {
+  std::string name;  // "s2_RNMPC_MZ_sqp", also the run folder's name
+  std::string scenario, controller, solver;
+  std::vector<int> ensemble;
+  int num_models = 0;
+  RunMetrics metrics;
+  std::string error;  // non-empty when the run could not be made (metrics then empty)
+};
+
+struct FitRow {
+  std::string pair, output, front;  // manifest pair, output, front file as in the manifest
+  int zone = 0;
+  int complexity = 0;
+  double loss = 0, validation_loss = 0;  // z-scored MSE of the selected member
+  std::string equation;                  // infix on the dataset's feature names
+  std::string status;                    // the search's status (e.g. "timeout")
+  long long evaluations = 0;
+  int iterations = 0;
+  double time_budget_s = 0;              // timeout_in_seconds of the fit (0: none)
+};
+
+struct BenchReport {
+  std::vector<BenchRun> timing;    // scenarios x controllers x solvers
+  std::vector<BenchRun> ensemble;  // ensemble-size sweep (sqp)
+  std::vector<FitRow> fits;
+  double wall_s = 0;
+  double load_average_start = 0, load_average_end = 0;  // 1-minute load (-1 if unknown)
+};
+
+// Throws srmpc::Error for invalid options or a manifest that lacks what the suite needs. Runs
+// that fail (e.g. IPOPT not built in) are recorded with their error; the suite goes on.
+BenchReport RunBenchSuite(const esp::Model& plant_model, const narx::ModelsManifest& manifest,
+                          const BenchSuiteOptions& options);
+
+nlohmann::json BenchJson(const BenchReport& report);  // bench.json
+std::string BenchMarkdown(const BenchReport& report);  // bench.md: the tables
+
+}  // namespace srmpc::rnmpc

@@ -1,0 +1,312 @@
+#include "srmpc/rnmpc/bench_suite.h"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "srmpc/common/error.h"
+#include "srmpc/common/version.h"
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/run_files.h"
+#include "srmpc/rnmpc/select_nominal.h"
+#include "srmpc/sr_engine/expression.h"
+#include "srmpc/sr_engine/pareto.h"
+
+namespace srmpc::rnmpc {
+namespace {
+
+double LoadAverage() {
+  std::ifstream in("/proc/loadavg");
+  double l = -1;
+  if (!(in >> l)) return -1;
+  return l;
+}
+
+nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
+
+BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest, const std::string& name,
+                const std::string& scenario, const ControllerConfig& config, NlpSolver solver,
+                const BenchSuiteOptions& o, const narx::ModelsManifest* extended = nullptr) {
+  BenchRun r;
+  r.name = name;
+  r.scenario = scenario;
+  r.controller = ToString(config.kind);
+  r.solver = ToString(solver);
+  try {
+    const ScenarioSpec spec = ScenarioSpec::Builtin(scenario);
+    NmpcOptions base;
+    base.solver = solver;
+    Controller c = MakeController(plant, spec, config, extended ? extended : &manifest, base);
+    r.ensemble = c.ensemble;
+    r.num_models = c.nmpc->num_models();
+    ClosedLoopCallbacks cb;
+    cb.schedule_nominal = c.schedule_nominal;
+    const ClosedLoopResult run = RunClosedLoop(plant, spec, c.nmpc.get(), cb);
+    r.metrics = run.metrics;
+    if (!o.runs_dir.empty()) {
+      WriteRunFiles(o.runs_dir / name, spec, r.controller, r.solver, c.ensemble, run);
+    }
+  } catch (const std::exception& e) {
+    r.error = e.what();
+  }
+  if (o.progress) {
+    char line[256];
+    if (r.error.empty()) {
+      std::snprintf(line, sizeof line, "%-26s %2d models  mean %8.3f ms  p99 %8.3f ms  max %8.3f ms  violations %d",
+                    name.c_str(), r.num_models, r.metrics.solve_time_mean_ms, r.metrics.solve_time_p99_ms,
+                    r.metrics.solve_time_max_ms, r.metrics.violation_samples);
+    } else {
+      std::snprintf(line, sizeof line, "%-26s error: %.200s", name.c_str(), r.error.c_str());
+    }
+    o.progress(line);
+  }
+  return r;
+}
+
+// A manifest with `per_zone - 1` further pairs per zone ("zone<z>_alt<i>"), made of the zone
+// fronts' next-best members (by validation loss), for ensembles beyond one pair per zone.
+narx::ModelsManifest WithAlternatives(const narx::ModelsManifest& manifest, int per_zone,
+                                      std::vector<std::string>* extra) {
+  narx::ModelsManifest m = manifest;
+  const auto& zones = manifest.controllers.at("RNMPC_MZ").zones;
+  SelectNominalOptions rank;
+  rank.min_complexity = 3;
+  rank.max_loss_ratio = 1e6;  // rank by loss only; the ensemble wants different structures
+  for (const auto& [zone, pair_name] : zones) {
+    const narx::ManifestPair& pair = manifest.pairs.at(pair_name);
+    std::map<std::string, std::vector<int>> options;
+    for (const auto& [out, model] : pair.models) {
+      const sr::ParetoFront front = sr::ReadFront(manifest.ResolveFront(model.front));
+      const int chosen = front.members[sr::SelectMember(front, model.select, model.front)].complexity;
+      for (int c : RankedComplexities(front, rank, static_cast<int>(front.members.size()))) {
+        if (c != chosen) options[out].push_back(c);
+      }
+      if (static_cast<int>(options[out].size()) < per_zone - 1) {
+        throw Error(manifest.source + ": front " + model.front + " has too few members for " +
+                    std::to_string(per_zone) + " models per zone");
+      }
+    }
+    for (int i = 0; i < per_zone - 1; ++i) {
+      narx::ManifestPair alt = pair;
+      for (auto& [out, model] : alt.models) model.select = sr::MemberSelection::Complexity(options[out][i]);
+      const std::string name = "zone" + std::to_string(zone) + "_alt" + std::to_string(i + 1);
+      m.pairs[name] = alt;
+      extra->push_back(name);
+    }
+  }
+  return m;
+}
+
+std::string Fmt(const char* f, double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, f, v);
+  return b;
+}
+
+nlohmann::json RunJson(const BenchRun& r) {
+  nlohmann::json j = {{"name", r.name},        {"scenario", r.scenario}, {"controller", r.controller},
+                      {"solver", r.solver},    {"ensemble", r.ensemble}, {"num_models", r.num_models}};
+  if (!r.error.empty()) {
+    j["error"] = r.error;
+    return j;
+  }
+  const auto& m = r.metrics;
+  j["solve_time_ms"] = {{"mean", m.solve_time_mean_ms},
+                        {"median", m.solve_time_median_ms},
+                        {"p99", m.solve_time_p99_ms},
+                        {"max", m.solve_time_max_ms}};
+  j["sqp_iterations_mean"] = m.sqp_iterations_mean;
+  j["qp_iterations_mean"] = m.qp_iterations_mean;
+  j["fallbacks"] = m.fallbacks;
+  j["violation_samples"] = m.violation_samples;
+  j["worst_violation_m"] = m.worst_violation_m;
+  j["min_margin_m"] = m.min_margin_m;
+  j["total_cost"] = m.total_cost;
+  return j;
+}
+
+}  // namespace
+
+bool BenchSuiteOptions::IsValid(std::string* error) const {
+  auto fail = [&](const std::string& m) {
+    if (error) *error = m;
+    return false;
+  };
+  for (const auto& s : scenarios) {
+    if (s != "1" && s != "1n" && s != "2" && s != "3") return fail("bench: unknown scenario '" + s + "'");
+  }
+  if (ensemble_scenario != "1" && ensemble_scenario != "1n" && ensemble_scenario != "2" &&
+      ensemble_scenario != "3") {
+    return fail("bench: unknown ensemble scenario '" + ensemble_scenario + "'");
+  }
+  for (int n : ensemble_sizes) {
+    if (!(n >= 1 && (n <= 4 || n % 4 == 0))) {
+      return fail("bench: ensemble size " + std::to_string(n) + " must be 1..4 or a multiple of 4");
+    }
+  }
+  return true;
+}
+
+BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& manifest,
+                          const BenchSuiteOptions& o) {
+  std::string error;
+  if (!o.IsValid(&error)) throw Error(error);
+  const auto t0 = std::chrono::steady_clock::now();
+  BenchReport report;
+  report.load_average_start = LoadAverage();
+
+  for (const auto& s : o.scenarios) {
+    for (ControllerKind kind : o.controllers) {
+      for (NlpSolver solver : o.solvers) {
+        ControllerConfig cfg;
+        cfg.kind = kind;
+        const std::string name = "s" + s + "_" + ToString(kind) + "_" + ToString(solver);
+        report.timing.push_back(RunOne(plant, manifest, name, s, cfg, solver, o));
+      }
+    }
+  }
+
+  for (int n : o.ensemble_sizes) {
+    ControllerConfig cfg;
+    cfg.kind = ControllerKind::kRnmpcMz;
+    cfg.ensemble.clear();
+    for (int z = 1; z <= std::min(n, 4); ++z) cfg.ensemble.push_back(z);
+    const std::string name = "ens" + std::to_string(n) + "_RNMPC_MZ_sqp";
+    if (n <= 4) {
+      report.ensemble.push_back(RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o));
+      continue;
+    }
+    try {
+      const narx::ModelsManifest extended = WithAlternatives(manifest, n / 4, &cfg.constraint_pairs);
+      report.ensemble.push_back(
+          RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o, &extended));
+    } catch (const std::exception& e) {
+      BenchRun r;
+      r.name = name;
+      r.scenario = o.ensemble_scenario;
+      r.controller = "RNMPC_MZ";
+      r.solver = "sqp";
+      r.error = e.what();
+      report.ensemble.push_back(r);
+    }
+  }
+
+  for (const auto& [pair_name, pair] : manifest.pairs) {
+    for (const auto& [out, model] : pair.models) {
+      FitRow row;
+      row.pair = pair_name;
+      row.output = out;
+      row.front = model.front;
+      row.zone = pair.zone;
+      const sr::ParetoFront front = sr::ReadFront(manifest.ResolveFront(model.front));
+      const auto& m = front.members[sr::SelectMember(front, model.select, model.front)];
+      row.complexity = m.complexity;
+      row.loss = m.loss;
+      row.validation_loss = m.validation_loss;
+      row.equation = sr::ToInfix(m.expr, front.features);
+      row.status = front.search.value("status", std::string());
+      row.evaluations = front.search.value("evaluations", 0LL);
+      row.iterations = front.search.value("iterations", 0);
+      if (front.options.contains("timeout_in_seconds") && front.options["timeout_in_seconds"].is_number()) {
+        row.time_budget_s = front.options["timeout_in_seconds"].get<double>();
+      }
+      report.fits.push_back(row);
+    }
+  }
+  report.load_average_end = LoadAverage();
+  report.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return report;
+}
+
+nlohmann::json BenchJson(const BenchReport& r) {
+  nlohmann::json j = {{"schema", "srmpc.bench"},
+                      {"schema_version", 1},
+                      {"producer", kProducer},
+                      {"wall_s", r.wall_s},
+                      {"load_average", {{"start", r.load_average_start}, {"end", r.load_average_end}}},
+                      {"timing", nlohmann::json::array()},
+                      {"ensemble", nlohmann::json::array()},
+                      {"fits", nlohmann::json::array()}};
+  for (const auto& run : r.timing) j["timing"].push_back(RunJson(run));
+  for (const auto& run : r.ensemble) j["ensemble"].push_back(RunJson(run));
+  for (const auto& f : r.fits) {
+    j["fits"].push_back({{"pair", f.pair},
+                         {"output", f.output},
+                         {"front", f.front},
+                         {"zone", f.zone},
+                         {"complexity", f.complexity},
+                         {"loss", Num(f.loss)},
+                         {"validation_loss", Num(f.validation_loss)},
+                         {"equation", f.equation},
+                         {"status", f.status},
+                         {"evaluations", f.evaluations},
+                         {"iterations", f.iterations},
+                         {"time_budget_s", f.time_budget_s}});
+  }
+  return j;
+}
+
+std::string BenchMarkdown(const BenchReport& r) {
+  std::ostringstream md;
+  md << "## Solve time per controller iteration\n\n"
+     << "Scenario, controller and solver as in SCENARIOS.md; times are wall-clock per controller "
+        "iteration; speed-up = NMPC_MM (same scenario, sqp) mean / this mean.\n\n"
+     << "| scenario | controller | solver | models | mean ms | median ms | p99 ms | max ms | "
+        "speed-up vs NMPC_MM | SQP it. | QP it. | violations | fallbacks |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  std::map<std::string, double> mm_mean;
+  for (const auto& run : r.timing) {
+    if (run.error.empty() && run.controller == "NMPC_MM" && run.solver == "sqp") {
+      mm_mean[run.scenario] = run.metrics.solve_time_mean_ms;
+    }
+  }
+  for (const auto& run : r.timing) {
+    md << "| " << run.scenario << " | " << run.controller << " | " << run.solver << " | ";
+    if (!run.error.empty()) {
+      md << "- | error: " << run.error.substr(0, 120) << " | | | | | | | | |\n";
+      continue;
+    }
+    const auto& m = run.metrics;
+    const auto it = mm_mean.find(run.scenario);
+    const std::string speedup =
+        it != mm_mean.end() && m.solve_time_mean_ms > 0 ? Fmt("%.1f x", it->second / m.solve_time_mean_ms) : "-";
+    md << run.num_models << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
+       << Fmt("%.3f", m.solve_time_median_ms) << " | " << Fmt("%.3f", m.solve_time_p99_ms) << " | "
+       << Fmt("%.3f", m.solve_time_max_ms) << " | " << speedup << " | "
+       << Fmt("%.2f", m.sqp_iterations_mean) << " | " << Fmt("%.1f", m.qp_iterations_mean) << " | "
+       << m.violation_samples << " | " << m.fallbacks << " |\n";
+  }
+  md << "\n## RNMPC_MZ solve time against ensemble size\n\n"
+     << "| models | zones | mean ms | p99 ms | max ms | violations | min margin m |\n"
+     << "|---|---|---|---|---|---|---|\n";
+  for (const auto& run : r.ensemble) {
+    std::string zones;
+    for (int z : run.ensemble) zones += (zones.empty() ? "" : ",") + std::to_string(z);
+    if (!run.error.empty()) {
+      md << "| " << run.name << " | " << zones << " | error: " << run.error.substr(0, 120) << " | | | | |\n";
+      continue;
+    }
+    const auto& m = run.metrics;
+    md << "| " << run.num_models << " | " << zones << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
+       << Fmt("%.3f", m.solve_time_p99_ms) << " | " << Fmt("%.3f", m.solve_time_max_ms) << " | "
+       << m.violation_samples << " | " << Fmt("%.3f", m.min_margin_m) << " |\n";
+  }
+  md << "\n## SR models (selected members of the shipped fronts)\n\n"
+     << "| pair | output | zone | complexity | train MSE | validation MSE | search | budget s | equation |\n"
+     << "|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& f : r.fits) {
+    md << "| " << f.pair << " | " << f.output << " | " << f.zone << " | " << f.complexity << " | "
+       << Fmt("%.3g", f.loss) << " | " << Fmt("%.3g", f.validation_loss) << " | " << f.status << " | "
+       << Fmt("%.0f", f.time_budget_s) << " | `" << f.equation << "` |\n";
+  }
+  md << "\nWall time " << Fmt("%.1f", r.wall_s) << " s; 1-minute load average "
+     << Fmt("%.2f", r.load_average_start) << " at the start, " << Fmt("%.2f", r.load_average_end)
+     << " at the end.\n";
+  return md.str();
+}
+
+}  // namespace srmpc::rnmpc
