@@ -337,6 +337,12 @@ void ComparisonTable(std::ostringstream& h, const std::vector<const RunReport*>&
 }
 
 void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& runs) {
+  // Two runs of one controller (e.g. two tunings) are told apart by their folder.
+  auto label = [&](const RunReport& r) {
+    int same = 0;
+    for (const RunReport* o : runs) same += RunLabel(*o) == RunLabel(r);
+    return same > 1 ? RunLabel(r) + " (" + r.name + ")" : RunLabel(r);
+  };
   size_t segments = 0;
   for (const RunReport* r : runs) segments = std::max(segments, r->metrics.segments.size());
   h << "<table class=\"segments\">\n<tr><th>segment (k)</th><th>starts with</th>"
@@ -360,7 +366,7 @@ void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& ru
       }
       first = false;
       auto settle = [](int v) { return v < 0 ? std::string("not settled") : std::to_string(v); };
-      h << "<td class=\"text\">" << HtmlEscape(RunLabel(*r)) << "</td><td>" << Iae(m.iae[0])
+      h << "<td class=\"text\">" << HtmlEscape(label(*r)) << "</td><td>" << Iae(m.iae[0])
         << "</td><td>" << Iae(m.iae[1]) << "</td><td>" << settle(m.settling_samples[0])
         << "</td><td>" << settle(m.settling_samples[1]) << "</td><td>"
         << HtmlEscape(Offset(m.final_offset[0])) << "</td><td>"

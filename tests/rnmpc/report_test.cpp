@@ -325,6 +325,18 @@ TEST(RnmpcReport, DefaultOutputIsReportHtmlInTheRunsFolder) {
   EXPECT_EQ(RunSrmpc({"report", "--runs", dir.path().string(), "--no-plots"}).exit_code, 0);
 }
 
+TEST(RnmpcReport, SameControllerRunsAreToldApartByFolder) {
+  TempDir dir;
+  WriteRun(dir / "tuning_a", kMm, 0.3);
+  WriteRun(dir / "tuning_b", kMm, 0.5);
+  ASSERT_EQ(RunSrmpc({"report", "--runs", dir.path().string(), "--no-plots"}).exit_code, 0);
+  const std::string html = ReadFile(dir / "report.html");
+  EXPECT_NE(html.find("<td class=\"text\">NMPC_MM (tuning_a)</td>"), std::string::npos);
+  EXPECT_NE(html.find("<td class=\"text\">NMPC_MM (tuning_b)</td>"), std::string::npos);
+  // Against the first NMPC_MM run: both means are equal.
+  EXPECT_NE(html.find(Row("speed-up vs NMPC_MM (mean)", {"1.00", "1.00"})), std::string::npos);
+}
+
 TEST(RnmpcReport, EmbedsTheFiguresWhenMatplotlibIsAvailable) {
   if (!PythonHasMatplotlib()) {
     GTEST_SKIP() << ResolvePython("") << " has no matplotlib (Debian python3-matplotlib); "
