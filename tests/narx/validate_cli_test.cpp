@@ -12,6 +12,7 @@
 #include "runtime_test_util.h"
 #include "srmpc/common/csv.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/pareto.h"
 
 namespace srmpc::narx {
@@ -150,6 +151,45 @@ TEST(NarxValidateCli, PerturbedModelMatchesIndependentMetrics) {
   for (int i = 0; i < ref.rows; i += 17) {
     EXPECT_NEAR(csv.rows[i][1], oH + sH * test.rows[i][0], 1e-9) << i;
   }
+}
+
+// A front from the real `srmpc fit --dataset` (its metadata layout, not a hand-made one): the
+// validated test MSE equals the member's MSE computed in the SR engine's own scaled space
+// (sr::EvaluateRow on the scaled test.csv columns), i.e. the runtime's scale-in/scale-out
+// round trip is exact.
+TEST(NarxValidateCli, FitThenValidateAgreesWithTheEnginesScaledSpace) {
+  TempDir dir;
+  const fs::path ds = MakeDataset(dir);
+  std::ofstream(dir / "opts.json")
+      << R"({"niterations": 2, "populations": 4, "population_size": 20, "ncycles_per_iteration": 50,
+             "binary_operators": ["+", "-", "*"], "unary_operators": []})";
+  const fs::path front_path = dir / "front.json";
+  const auto fit = RunSrmpc({"fit", "--dataset", ds.string(), "--target", "H_t0", "--options",
+                             (dir / "opts.json").string(), "--seed", "1", "--threads", "1", "--quiet",
+                             "--no-checkpoint", "--out", front_path.string()});
+  ASSERT_EQ(fit.exit_code, 0) << fit.err;
+  const auto r = RunSrmpc({"validate", "--front", front_path.string(), "--dataset", ds.string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+
+  const sr::ParetoFront front = sr::ReadFront(front_path);
+  const int pick = sr::SelectMember(front, "best");
+  const sr::Expression& e = front.members[pick].expr;
+  EXPECT_EQ(j["complexity"], front.members[pick].complexity);
+  const CsvTable t = ReadCsv(ds / "test.csv");
+  std::vector<int> cols;
+  for (const auto& f : front.features) cols.push_back(t.RequireColumn(f));
+  const int target = t.RequireColumn("H_t0");
+  double se = 0;
+  for (const auto& row : t.rows) {
+    std::vector<double> x;
+    for (int c : cols) x.push_back(row[c]);
+    const double d = sr::EvaluateRow(e, x.data()) - row[target];
+    se += d * d;
+  }
+  const double mse = se / t.rows.size();
+  EXPECT_NEAR(j["test_mse"].get<double>(), mse, 1e-9 * mse + 1e-15);
+  EXPECT_NEAR(j["one_step_mse"].get<double>(), mse, 1e-9 * mse + 1e-15);
 }
 
 TEST(NarxValidateCli, ErrorsNameTheFileAndLeaveNoOutput) {
