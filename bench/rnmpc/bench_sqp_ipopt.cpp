@@ -2,8 +2,8 @@
 // faster, same optimum to 1e-6). A closed-loop run of NMPC_MM (our specialised SQP in the loop)
 // stops at every `stride`-th sample; the NLP of that controller iteration (NmpcProblem, the
 // same model evaluations and derivatives) is solved from the same start point (the shifted
-// previous solution) by SqpSolver (Gauss-Newton Hessian) and by IPOPT (limited-memory
-// Hessian, tol 1e-8), each `reps` times. Counters: mean/median solve times, the ratio of the
+// previous solution) by SqpSolver (Gauss-Newton Hessian) and by IPOPT (tol 1e-8; the same
+// Gauss-Newton Hessian, or its limited-memory approximation), each `reps` times. Counters: mean/median solve times, the ratio of the
 // means, mean iterations and evaluations, and the worst disagreement of the optima in scaled
 // moves |dz / u_scale|_inf and in relative cost.
 // Run: build/bin/bench_sqp_ipopt
@@ -42,6 +42,8 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
   const int stride = static_cast<int>(state.range(0));
   const int samples = static_cast<int>(state.range(1));
   const int reps = 3;
+  IpoptBackend::Options io;
+  io.use_problem_hessian = state.range(2) != 0;
   if (!IpoptBackend::Available()) {
     state.SkipWithError("built without IPOPT");
     return;
@@ -60,7 +62,7 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
     models.push_back(std::make_unique<MechanisticPredictor>(model));
     MultiModelNmpc nmpc(model, o, std::move(models));
     SqpSolver sqp;
-    IpoptBackend ipopt;
+    IpoptBackend ipopt(io);
     ClosedLoopCallbacks cb;
     cb.on_sample = [&](const SampleRecord& rec) {
       if (rec.k % stride != 0) return;
@@ -113,13 +115,16 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
   state.counters["ipopt_failed"] = ipopt_failed;
 }
 // Scenario 2 (tight envelope: the upthrust row is active on the way to 108 m) and scenario 3
-// (all zones), every 4th sample of the first 160.
+// (all zones), every 8th sample of the first 160.
+// Third argument: 1 = IPOPT gets the problem's Gauss-Newton Hessian (as our SQP), 0 = its
+// limited-memory approximation.
 BENCHMARK_CAPTURE(BM_SqpVsIpopt, scenario_2, "2")
-    ->Args({4, 160})
+    ->Args({8, 160, 1})
+    ->Args({40, 160, 0})
     ->Unit(benchmark::kSecond)
     ->Iterations(1);
 BENCHMARK_CAPTURE(BM_SqpVsIpopt, scenario_3, "3")
-    ->Args({4, 160})
+    ->Args({8, 160, 1})
     ->Unit(benchmark::kSecond)
     ->Iterations(1);
 
