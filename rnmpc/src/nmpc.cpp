@@ -111,6 +111,10 @@ struct MultiModelNmpc::Impl {
     io.tolerance = o.ipopt_tolerance;
     io.constraint_tolerance = o.sqp.feasibility_tolerance;
     io.time_limit_s = o.tuning.time_limit_s;
+    // The problem's Gauss-Newton Hessian (the one our SQP uses): with IPOPT's limited-memory
+    // approximation instead, a mechanistic NMPC_MM solve took tens of seconds (badly scaled
+    // moves: Hz against a fraction).
+    io.use_problem_hessian = true;
     return io;
   }
 
