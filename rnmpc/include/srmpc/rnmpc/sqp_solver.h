@@ -29,7 +29,10 @@ class SqpSolver {
  public:
   enum class HessianMode {
     kAuto,         // the problem's exact Hessian, else its Gauss-Newton matrix, else BFGS
-    kExact,        // the problem's exact Hessian (error if it has none)
+    // The problem's exact Hessian (error if it has none). The first QP uses least-squares
+    // multipliers (grad f + J_A'y = 0 over the rows active or violated at the start, clipped
+    // to the sign each row's bound allows), since y = 0 would drop the constraints' curvature.
+    kExact,
     kGaussNewton,  // the problem's Gauss-Newton matrix (error if it has none)
     kBfgs,         // damped BFGS whatever the problem offers
   };
@@ -131,9 +134,6 @@ class SqpSolver {
 
   SqpSolver();  // default Options
   explicit SqpSolver(const Options& options);
-  // With an exact Hessian the first QP needs multiplier estimates (y = 0 would drop the
-  // constraints' curvature): least squares on grad f + J_A'y = 0 over the rows active or
-  // violated at the start, clipped to the sign each row's bound allows.
   ~SqpSolver();
   SqpSolver(SqpSolver&&) noexcept;
   SqpSolver& operator=(SqpSolver&&) noexcept;
