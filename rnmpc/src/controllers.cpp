@@ -166,7 +166,21 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
       break;
     }
   }
+  const int num_models = static_cast<int>(models.size());
   c.nmpc = std::make_unique<MultiModelNmpc>(plant_model, options, std::move(models), nominal);
+  if (config.kind == ControllerKind::kRnmpcMz) {
+    // Constraint models: the ensemble zones' pairs (first) and any extra pairs (last); the
+    // scheduled zones outside the ensemble only enter the cost while they are nominal.
+    std::vector<bool> constrained(num_models, true);
+    for (int i = static_cast<int>(config.ensemble.size());
+         i < num_models - static_cast<int>(config.constraint_pairs.size()); ++i) {
+      constrained[i] = false;
+    }
+    c.nmpc->SetConstrained(constrained);
+    c.constrained = constrained;
+  } else {
+    c.constrained.assign(num_models, true);
+  }
   return c;
 }
 

@@ -169,6 +169,10 @@ void MultiModelNmpc::SetNominal(int index) {
 const Eigen::Vector2d& MultiModelNmpc::nominal_one_step() const { return impl_->one_step; }
 const Eigen::Vector2d& MultiModelNmpc::nominal_next() const { return impl_->next; }
 NmpcProblem& MultiModelNmpc::problem() { return impl_->problem; }
+
+void MultiModelNmpc::SetConstrained(const std::vector<bool>& constrained) {
+  impl_->problem.SetConstrained(constrained);
+}
 const Eigen::VectorXd& MultiModelNmpc::initial_guess() const { return impl_->z0; }
 
 double MultiModelNmpc::StageCost(const Eigen::Vector2d& y, const Eigen::Vector2d& r,

@@ -38,6 +38,7 @@ NmpcProblem::NmpcProblem(const esp::Model& plant_model, const NmpcOptions& optio
     }
   }
   corrections_.assign(num_models(), Eigen::Vector2d::Zero());
+  constrained_.assign(num_models(), 1);
   pred_.resize(num_models());
   G_.resize(num_models());
   U_.setZero(np_, kNumInputs);
@@ -93,6 +94,21 @@ void NmpcProblem::GetBounds(Eigen::VectorXd* x_lower, Eigen::VectorXd* x_upper,
   }
   c_lower->tail(m_env_).setZero();
   c_upper->tail(m_env_).setConstant(kInf);
+  for (int p = 0; p < num_models(); ++p) {
+    if (constrained(p)) continue;
+    c_lower->segment(envelope_row(p, 0, 0), np_ * rows_per_step_).setConstant(-kInf);
+  }
+}
+
+void NmpcProblem::SetConstrained(const std::vector<bool>& constrained) {
+  if (static_cast<int>(constrained.size()) != num_models()) {
+    throw Error("nmpc: SetConstrained needs one flag per model (" + std::to_string(num_models()) +
+                "), got " + std::to_string(constrained.size()));
+  }
+  if (std::none_of(constrained.begin(), constrained.end(), [](bool c) { return c; })) {
+    throw Error("nmpc: at least one model must be a constraint model");
+  }
+  for (int p = 0; p < num_models(); ++p) constrained_[p] = constrained[p] ? 1 : 0;
 }
 
 bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpEvaluation* out) {
@@ -114,6 +130,11 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpE
   max_violation_ = 0;
   violation_sum_ = 0;
   for (int p = 0; p < num_models(); ++p) {
+    if (!constrained(p) && p != nominal_) {
+      // Neither cost nor constraint: not predicted; its rows are free (see GetBounds).
+      out->c.segment(envelope_row(p, 0, 0), np_ * rows_per_step_).setZero();
+      continue;
+    }
     Prediction& pr = pred_[p];
     if (!models_[p]->Predict(U_, &pr, with_derivatives) || !pr.Y.allFinite() ||
         (with_derivatives && !pr.dYdU.allFinite())) {
@@ -129,10 +150,11 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpE
       const double g[3] = {H - k_ut * qc * qc - b, k_dt * qc * qc - H - b, H_max - H - b};
       for (int c = 0; c < rows_per_step_; ++c) {
         out->c[envelope_row(p, j, c)] = g[c];
+        if (!constrained(p)) continue;
         max_violation_ = std::max(max_violation_, -g[c]);
         violation_sum_ += std::max(0.0, -g[c]);
       }
-      if (!with_derivatives) continue;
+      if (!with_derivatives || !constrained(p)) continue;
       const auto gH = G_[p].row(2 * j), gq = G_[p].row(2 * j + 1);
       out->jac.row(envelope_row(p, j, 0)) = gH - 2 * k_ut * qc * gq;
       out->jac.row(envelope_row(p, j, 1)) = 2 * k_dt * qc * gq - gH;

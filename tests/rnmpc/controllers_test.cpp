@@ -14,6 +14,7 @@
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
 #include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/nmpc_problem.h"
 #include "srmpc/rnmpc/select_nominal.h"
 #include "srmpc/rnmpc/sr_predictor.h"
 
@@ -154,6 +155,25 @@ TEST(RnmpcControllers, MultiZoneSchedulesTheZoneOfEachSetpoint) {
   // The ensemble's pairs, then the scheduled zones not in it.
   EXPECT_EQ(mz.model_names, std::vector<std::string>({"z1", "z4", "z3", "z2"}));
   EXPECT_EQ(mz.ensemble, std::vector<int>({1}));
+  // Only the ensemble's pair is a constraint model; the other zones are there for the cost.
+  EXPECT_EQ(mz.constrained, std::vector<bool>({true, false, false, false}));
+  const auto& problem = mz.nmpc->problem();
+  EXPECT_TRUE(problem.constrained(0));
+  EXPECT_FALSE(problem.constrained(3));
+  Eigen::VectorXd xl, xu, cl, cu;
+  problem.GetBounds(&xl, &xu, &cl, &cu);
+  for (int p = 0; p < problem.num_models(); ++p) {
+    for (int j = 0; j < problem.horizon(); ++j) {
+      const double lower = cl[problem.envelope_row(p, j, 0)];
+      if (p == 0) {
+        EXPECT_EQ(lower, 0.0);
+      } else {
+        EXPECT_TRUE(std::isinf(lower) && lower < 0) << "model " << p << " step " << j;
+      }
+    }
+  }
+  EXPECT_THROW(mz.nmpc->SetConstrained({false, false, false, false}), Error);
+  EXPECT_THROW(mz.nmpc->SetConstrained({true}), Error);
   ASSERT_TRUE(mz.schedule_nominal);
   for (size_t i = 0; i < spec.setpoints.size(); ++i) {
     const int index = mz.schedule_nominal(spec.setpoints[i]);

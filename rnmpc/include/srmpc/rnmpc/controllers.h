@@ -5,7 +5,8 @@
 //             one of them constrained (the manifest's RNMPC_SZ constraints);
 //   RNMPC_MZ  the zone pair of the active set-point as nominal (re-scheduled at every set-point
 //             change by the zone that holds the set-point's steady-state inputs), the pairs of
-//             the ensemble zones as constraint models.
+//             the ensemble zones as constraint models. A scheduled zone outside the ensemble
+//             enters the cost only (while nominal) and is not constrained.
 // The model pairs come from the models manifest (narx/manifest.h, models/manifest.json).
 #pragma once
 
@@ -46,6 +47,7 @@ struct Controller {
   // RNMPC_MZ: the model index to make nominal at a set-point change; empty otherwise.
   std::function<int(const SetpointChange&)> schedule_nominal;
   std::vector<std::string> model_names;  // one per model of the controller, in order
+  std::vector<bool> constrained;         // per model: a constraint model (else cost only)
   std::vector<int> ensemble;             // RNMPC_MZ's constraint zones (empty otherwise)
 };
 

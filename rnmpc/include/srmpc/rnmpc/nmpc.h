@@ -127,6 +127,10 @@ class MultiModelNmpc {
 
   // Starts every model at a steady operating point (u0 applied, y0 measured).
   void Reset(const esp::Inputs& u0, const Eigen::Vector2d& y0);
+  // Which models are constraint models (one flag per model; default all). RNMPC_MZ keeps the
+  // pairs of zones outside its constraint ensemble as cost-only models for scheduling. Throws
+  // srmpc::Error for a wrong size or no constraint model.
+  void SetConstrained(const std::vector<bool>& constrained);
   // Re-schedules the nominal model (RNMPC_MZ); the ensemble is unchanged.
   void SetNominal(int index);
   int nominal() const { return nominal_; }

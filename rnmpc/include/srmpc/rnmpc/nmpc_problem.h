@@ -44,6 +44,14 @@ class NmpcProblem : public NlpProblem {
                  const Eigen::Vector2d& r, int nominal,
                  const std::vector<Eigen::Vector2d>& corrections);
 
+  // Which models are constraint models (default: all). A model that is not is predicted only
+  // while it is the nominal one (for the cost); its envelope rows stay in the layout with
+  // bounds (-inf, +inf) and zero Jacobian, and it does not count towards max_violation. This is
+  // RNMPC_MZ's case: the scheduled nominal of a zone outside the constraint ensemble. Throws
+  // srmpc::Error for a wrong size or no constraint model at all.
+  void SetConstrained(const std::vector<bool>& constrained);
+  bool constrained(int p) const { return constrained_[p] != 0; }
+
   // The last solution shifted by one sample (the last move repeated as zero), projected onto
   // the rate limits and the input bounds: the warm start of the next iteration.
   Eigen::VectorXd ShiftedGuess(const Eigen::VectorXd& z_prev) const;
@@ -91,6 +99,7 @@ class NmpcProblem : public NlpProblem {
                   r_ = Eigen::Vector2d::Zero();
   int nominal_ = 0;
   std::vector<Eigen::Vector2d> corrections_;
+  std::vector<char> constrained_;
   std::vector<Prediction> pred_;
   std::vector<Eigen::MatrixXd> G_;
   Eigen::MatrixXd U_;
