@@ -5,7 +5,10 @@
 // previous solution) by SqpSolver (Gauss-Newton Hessian) and by IPOPT (tol 1e-8; the same
 // Gauss-Newton Hessian, or its limited-memory approximation), each `reps` times. Counters: mean/median solve times, the ratio of the
 // means, mean iterations and evaluations, and the worst disagreement of the optima in scaled
-// moves |dz / u_scale|_inf and in relative cost.
+// moves |dz / u_scale|_inf and in relative cost. `step_*` is the controller's own specialised
+// SQP (MultiModelNmpc::Step, whole controller iteration including the models' Advance) on the
+// same instance from the same start, and `worst_first_move_scaled` compares its first move
+// with IPOPT's.
 // Run: build/bin/bench_sqp_ipopt
 #include <algorithm>
 #include <chrono>
@@ -52,7 +55,8 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
   ScenarioSpec spec = ScenarioSpec::Builtin(id);
   spec.samples = std::min(spec.samples, samples);
   std::vector<double> t_sqp, t_ip, it_sqp, it_ip, ev_sqp, ev_ip;
-  double worst_dz = 0, worst_df = 0;
+  double worst_dz = 0, worst_df = 0, worst_first_move = 0;
+  std::vector<double> t_step;  // the controller's own (specialised) SQP on the same instance
   int instances = 0, sqp_failed = 0, ipopt_failed = 0;
   for (auto _ : state) {
     NmpcOptions o;
@@ -64,8 +68,13 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
     SqpSolver sqp;
     IpoptBackend ipopt(io);
     ClosedLoopCallbacks cb;
+    esp::Inputs prev_cmd = InitialInputs(model, spec);
     cb.on_sample = [&](const SampleRecord& rec) {
+      const esp::Inputs before = prev_cmd;
+      prev_cmd = rec.commanded;
       if (rec.k % stride != 0) return;
+      // The Step that produced `rec` solved exactly this NLP from the same start point.
+      t_step.push_back(rec.solve_time_ms);
       NmpcProblem& p = nmpc.problem();
       const Eigen::VectorXd z0 = nmpc.initial_guess();
       Eigen::VectorXd z_sqp, z_ip;
@@ -96,6 +105,12 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
         worst_dz = std::max(worst_dz, dz);
         worst_df = std::max(worst_df, std::abs(s.f - is.f) / std::max(1.0, std::abs(is.f)));
       }
+      if (is.IsSolutionUsable() && !rec.fallback) {
+        // The controller's first move against IPOPT's (clamping aside they are z[0], z[1]).
+        const double df = (rec.commanded.f_Hz - before.f_Hz - z_ip[0]) / o.u_scale[0];
+        const double dzc = (rec.commanded.zc - before.zc - z_ip[1]) / o.u_scale[1];
+        worst_first_move = std::max({worst_first_move, std::abs(df), std::abs(dzc)});
+      }
     };
     RunClosedLoop(model, spec, &nmpc, cb);
   }
@@ -105,6 +120,10 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
   state.counters["ipopt_mean_ms"] = Mean(t_ip);
   state.counters["ipopt_median_ms"] = Median(t_ip);
   state.counters["ratio_mean"] = Mean(t_ip) / std::max(1e-12, Mean(t_sqp));
+  state.counters["step_mean_ms"] = Mean(t_step);
+  state.counters["step_median_ms"] = Median(t_step);
+  state.counters["ratio_vs_step_mean"] = Mean(t_ip) / std::max(1e-12, Mean(t_step));
+  state.counters["worst_first_move_scaled"] = worst_first_move;
   state.counters["sqp_iters"] = Mean(it_sqp);
   state.counters["ipopt_iters"] = Mean(it_ip);
   state.counters["sqp_evals"] = Mean(ev_sqp);
