@@ -87,8 +87,17 @@ SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::Mod
   }
   const sr::ParetoFront fh = sr::ReadFront(manifest.ResolveFront(models.at("H").front));
   const sr::ParetoFront fq = sr::ReadFront(manifest.ResolveFront(models.at("qc").front));
-  const std::vector<int> ch = RankedComplexities(fh, options, options.per_output);
-  const std::vector<int> cq = RankedComplexities(fq, options, options.per_output);
+  std::vector<int> ch = RankedComplexities(fh, options, options.per_output);
+  std::vector<int> cq = RankedComplexities(fq, options, options.per_output);
+  // The pair's current members always compete, so that the test can only confirm or improve
+  // the manifest's choice.
+  const auto current = [&](const sr::ParetoFront& f, const std::string& out, std::vector<int>* list) {
+    const narx::ManifestModel& mm = models.at(out);
+    const int c = f.members[sr::SelectMember(f, mm.select, mm.front)].complexity;
+    if (std::find(list->begin(), list->end(), c) == list->end()) list->insert(list->begin(), c);
+  };
+  current(fh, "H", &ch);
+  current(fq, "qc", &cq);
 
   SelectNominalResult result;
   for (int h : ch) {

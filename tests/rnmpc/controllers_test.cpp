@@ -266,7 +266,7 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
   o.min_complexity = 1;
   o.max_loss_ratio = 100;
   const SelectNominalResult r = SelectNominal(model, fx.manifest, spec, o);
-  ASSERT_EQ(r.candidates.size(), 9u);  // 3 x 3 pairs
+  ASSERT_EQ(r.candidates.size(), 9u);  // 3 x 3 pairs (the current member is one of them)
   ASSERT_GE(r.best, 0);
   EXPECT_EQ(r.candidates[r.best].H_complexity, 1);
   EXPECT_EQ(r.candidates[r.best].qc_complexity, 1);
@@ -276,9 +276,13 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
       EXPECT_GT(c.tracking, r.candidates[r.best].tracking);
     }
   }
-  // per_output limits the candidates (the lowest losses: complexities 3 then 2 in this front).
+  // per_output limits the candidates to the lowest losses (complexity 3 in this front), plus the
+  // pair's current member (rule "best" here), which always competes.
   o.per_output = 1;
-  EXPECT_EQ(SelectNominal(model, fx.manifest, spec, o).candidates.size(), 1u);
+  const SelectNominalResult one = SelectNominal(model, fx.manifest, spec, o);
+  const int current = sr::SelectMember(sr::ReadFront(fx.dir / "a_H.json"), "best");
+  const size_t expected = current == 2 ? 1u : 4u;  // index 2 = complexity 3
+  EXPECT_EQ(one.candidates.size(), expected);
   // The winner goes into the manifest by complexity, and the pair then loads those members.
   const narx::ModelsManifest m = WithNominal(fx.manifest, "a", r.candidates[r.best]);
   narx::WriteManifest(fx.dir / "chosen.json", m);

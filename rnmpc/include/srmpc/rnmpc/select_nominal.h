@@ -19,8 +19,9 @@ namespace srmpc::rnmpc {
 struct SelectNominalOptions {
   // The manifest pair whose fronts supply the candidates (and that --write updates).
   std::string pair = "single_nominal";
-  // Candidates per output: the members with the lowest validation loss (training loss when
-  // the front has no validation split), at most this many, >= 1.
+  // Candidates per output: the pair's current member plus the members with the lowest
+  // validation loss (training loss when the front has no validation split), at most this
+  // many of those, >= 1.
   int per_output = 4;
   // ... and only members whose loss is at most this multiple of the front's best, >= 1.
   double max_loss_ratio = 10.0;
