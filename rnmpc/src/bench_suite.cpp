@@ -1,5 +1,6 @@
 #include "srmpc/rnmpc/bench_suite.h"
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
@@ -42,7 +43,7 @@ BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest, c
     base.solver = solver;
     Controller c = MakeController(plant, spec, config, extended ? extended : &manifest, base);
     r.ensemble = c.ensemble;
-    r.num_models = c.nmpc->num_models();
+    r.num_models = static_cast<int>(std::count(c.constrained.begin(), c.constrained.end(), true));
     ClosedLoopCallbacks cb;
     cb.schedule_nominal = c.schedule_nominal;
     const ClosedLoopResult run = RunClosedLoop(plant, spec, c.nmpc.get(), cb);

@@ -39,7 +39,7 @@ struct BenchRun {
   std::string name;  // "s2_RNMPC_MZ_sqp", also the run folder's name
   std::string scenario, controller, solver;
   std::vector<int> ensemble;
-  int num_models = 0;
+  int num_models = 0;  // constraint models (RNMPC_MZ's cost-only scheduled zones not counted)
   RunMetrics metrics;
   std::string error;  // non-empty when the run could not be made (metrics then empty)
 };
