@@ -106,7 +106,10 @@ MemberSelection MemberSelection::FromJson(const nlohmann::json& j, const std::st
     throw srmpc::Error(where + ": a member selection is an object with exactly one of "
                        "\"rule\", \"complexity\" or \"index\"");
   }
-  const auto& [key, value] = *j.items().begin();
+  // Copy the key and bind the value to the object's own element: a structured binding to
+  // *j.items().begin() refers into a temporary iteration proxy (ASan: stack-use-after-scope).
+  const std::string key = j.begin().key();
+  const nlohmann::json& value = j.begin().value();
   if (key == "rule") {
     if (!value.is_string()) throw srmpc::Error(where + ".rule: expected a string");
     const std::string r = value.get<std::string>();
