@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "util.h"
 
 #ifdef SRMPC_HAVE_IPOPT
 #include <IpIpoptApplication.hpp>
@@ -15,16 +16,9 @@
 namespace srmpc::rnmpc {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-bool Fail(std::string* error, const std::string& m) {
-  if (error) *error = m;
-  return false;
-}
+using internal::Clock;
+using internal::Fail;
+using internal::MsSince;
 
 // Bounds at or beyond this are absent (srmpc::qp's convention); IPOPT treats |b| >= 1e19
 // (nlp_{lower,upper}_bound_inf) as absent.

@@ -6,6 +6,7 @@
 #include <limits>
 
 #include "srmpc/common/error.h"
+#include "util.h"
 #include "srmpc/qp/solver.h"
 #include "srmpc/rnmpc/ipopt_backend.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
@@ -13,16 +14,9 @@
 namespace srmpc::rnmpc {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-bool Fail(std::string* error, const std::string& m) {
-  if (error) *error = m;
-  return false;
-}
+using internal::Clock;
+using internal::Fail;
+using internal::MsSince;
 
 }  // namespace
 

@@ -7,6 +7,7 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "util.h"
 #include "srmpc/common/json_io.h"
 
 namespace srmpc::rnmpc {
@@ -15,10 +16,7 @@ namespace {
 constexpr const char* kSchema = "srmpc.scenario";
 constexpr int kSchemaVersion = 1;
 
-bool Fail(std::string* error, const std::string& message) {
-  if (error) *error = message;
-  return false;
-}
+using internal::Fail;
 
 // Reads a number, naming the field path in the error.
 double Number(const nlohmann::json& j, const std::string& path, const std::string& source) {

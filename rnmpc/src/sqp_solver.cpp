@@ -8,21 +8,15 @@
 #include <Eigen/QR>
 
 #include "srmpc/common/error.h"
+#include "util.h"
 #include "srmpc/qp/solver.h"
 
 namespace srmpc::rnmpc {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MsSince(Clock::time_point t0) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-}
-
-bool Fail(std::string* error, const std::string& m) {
-  if (error) *error = m;
-  return false;
-}
+using internal::Clock;
+using internal::Fail;
+using internal::MsSince;
 
 // Bounds at or beyond srmpc::qp's infinity count as absent (as they do in the QP).
 constexpr double kInfinity = 1e20;
