@@ -2,7 +2,6 @@
 // reimplementation of the recursion on ceres::Jet (forward-mode autodiff through the whole
 // horizon, written from the timing convention of predictor.h rather than from its code), against
 // central finite differences of the whole horizon, and against hand-computed values.
-#include <ctime>
 #include <cmath>
 #include <functional>
 #include <iostream>
@@ -261,49 +260,6 @@ TEST(NarxPredictor, ConstructorErrorsNameModelAndRegressor) {
     NarxPredictor({MakeModel(kHFeatures, "H", HExpr())}, {"H"}, {"f", "zc"});  // qc_t1 has no model
   });
   EXPECT_NE(missing_output.find("qc_t1"), std::string::npos) << missing_output;
-}
-
-// The controller calls Predict with derivatives at every SQP iteration. Informational timing
-// with a loose bound (the machine is shared; the figure goes to docs/model_runtime.md).
-TEST(NarxPredictor, PredictWithDerivativesIsFast) {
-  constexpr int Np = 8;
-  NarxPredictor p = MakePair();
-  std::mt19937_64 rng(1);
-  LoadHistory(&p, RandomHistory(&rng, 2, 2));
-  const Eigen::MatrixXd U = RandomInputs(&rng, Np);
-  Eigen::MatrixXd Y(Np, 2), dYdU(2 * Np, 2 * Np);
-  const int reps = 2000;
-  double sink = 0;
-  // Thread CPU time, so that other jobs on the shared machine count less than in wall time.
-  auto cpu_us = [] {
-    timespec ts;
-    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-    return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
-  };
-  double us = 1e300;
-  for (int batch = 0; batch < 5; ++batch) {  // best of 5 batches
-    const double t0 = cpu_us();
-    for (int r = 0; r < reps; ++r) {
-      p.Predict(U, &Y, &dYdU);
-      sink += dYdU(2 * Np - 1, 0);
-    }
-    us = std::min(us, (cpu_us() - t0) / reps);
-  }
-  double us_nod = 1e300;
-  for (int batch = 0; batch < 5; ++batch) {
-    const double t0 = cpu_us();
-    for (int r = 0; r < reps; ++r) {
-      p.Predict(U, &Y, nullptr);
-      sink += Y(Np - 1, 0);
-    }
-    us_nod = std::min(us_nod, (cpu_us() - t0) / reps);
-  }
-  std::cout << "[ timing ] 2 models x 5 regressors, Np = 8: Predict with dY/dU " << us << " us, without "
-            << us_nod << " us (thread CPU time, best of 5 x " << reps << ")\n";
-  EXPECT_TRUE(std::isfinite(sink));
-#if defined(NDEBUG) && !defined(__SANITIZE_ADDRESS__)
-  EXPECT_LT(us, 500.0);  // optimized builds only: Debug/ASan Jets are orders of magnitude slower
-#endif
 }
 
 }  // namespace

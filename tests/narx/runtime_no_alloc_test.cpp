@@ -10,53 +10,7 @@
 #include "runtime_test_util.h"
 #include "srmpc/narx/predictor.h"
 
-#if defined(__SANITIZE_ADDRESS__)
-#define SRMPC_NARX_COUNT_MALLOC 0
-#else
-#define SRMPC_NARX_COUNT_MALLOC 1
-#endif
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-#if SRMPC_NARX_COUNT_MALLOC
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-
-void* malloc(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void* memalign(std::size_t align, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(align, size);
-}
-void* aligned_alloc(std::size_t align, std::size_t size) { return memalign(align, size); }
-int posix_memalign(void** out, std::size_t align, std::size_t size) {
-  *out = memalign(align, size);
-  return *out ? 0 : 12;  // ENOMEM
-}
-void free(void* p) { __libc_free(p); }
-}  // extern "C"
-#define SRMPC_NARX_REQUIRE_COUNTER() \
-  do {                               \
-  } while (0)
-#else
-#define SRMPC_NARX_REQUIRE_COUNTER() GTEST_SKIP() << "malloc counting is disabled under sanitizers"
-#endif
+#include "common/malloc_counter.h"
 
 namespace srmpc::narx {
 namespace {
@@ -79,7 +33,7 @@ NarxPredictor MakePair() {
 }
 
 TEST(NarxRuntimeNoAlloc, CounterSeesAllocations) {
-  SRMPC_NARX_REQUIRE_COUNTER();
+  SRMPC_REQUIRE_MALLOC_COUNTER();
   const long before = g_allocations.load();
   std::vector<double>* v = new std::vector<double>(100);
   const long after = g_allocations.load();
@@ -88,7 +42,7 @@ TEST(NarxRuntimeNoAlloc, CounterSeesAllocations) {
 }
 
 TEST(NarxRuntimeNoAlloc, ModelEvaluationDoesNotAllocate) {
-  SRMPC_NARX_REQUIRE_COUNTER();
+  SRMPC_REQUIRE_MALLOC_COUNTER();
   // 11 regressors: two Jet passes.
   sr::Expression e = Sin(V(0));
   for (int i = 1; i < 11; ++i) e = Add(e, Mul(C(0.1 * i), Mul(V(i), V(i - 1))));
@@ -104,7 +58,7 @@ TEST(NarxRuntimeNoAlloc, ModelEvaluationDoesNotAllocate) {
 }
 
 TEST(NarxRuntimeNoAlloc, PredictDoesNotAllocate) {
-  SRMPC_NARX_REQUIRE_COUNTER();
+  SRMPC_REQUIRE_MALLOC_COUNTER();
   NarxPredictor p = MakePair();
   Eigen::VectorXd u(2), y(2), y1(2);
   u << 50, 0.3;

@@ -11,56 +11,7 @@
 #include "qp_test_util.h"
 #include "srmpc/qp/solver.h"
 
-// Counting happens at the malloc level (glibc's __libc_* entry points), so Eigen's aligned
-// allocations, operator new and std containers are all seen. Sanitizer runtimes own malloc
-// themselves, so under ASan the override is compiled out and the tests skip.
-#if defined(__SANITIZE_ADDRESS__)
-#define SRMPC_QP_COUNT_MALLOC 0
-#else
-#define SRMPC_QP_COUNT_MALLOC 1
-#endif
-
-namespace {
-std::atomic<long> g_allocations{0};
-}  // namespace
-
-#if SRMPC_QP_COUNT_MALLOC
-extern "C" {
-void* __libc_malloc(std::size_t);
-void* __libc_calloc(std::size_t, std::size_t);
-void* __libc_realloc(void*, std::size_t);
-void* __libc_memalign(std::size_t, std::size_t);
-void __libc_free(void*);
-
-void* malloc(std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_malloc(size);
-}
-void* calloc(std::size_t n, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_calloc(n, size);
-}
-void* realloc(void* p, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_realloc(p, size);
-}
-void* memalign(std::size_t align, std::size_t size) {
-  g_allocations.fetch_add(1, std::memory_order_relaxed);
-  return __libc_memalign(align, size);
-}
-void* aligned_alloc(std::size_t align, std::size_t size) { return memalign(align, size); }
-int posix_memalign(void** out, std::size_t align, std::size_t size) {
-  *out = memalign(align, size);
-  return *out ? 0 : 12;  // ENOMEM
-}
-void free(void* p) { __libc_free(p); }
-}  // extern "C"
-#define SRMPC_QP_REQUIRE_COUNTER() \
-  do {                             \
-  } while (0)
-#else
-#define SRMPC_QP_REQUIRE_COUNTER() GTEST_SKIP() << "malloc counting is disabled under sanitizers"
-#endif
+#include "common/malloc_counter.h"
 
 namespace srmpc::qp {
 namespace {
@@ -76,7 +27,7 @@ long AllocationsInSolve(Solver* s) {
 }
 
 TEST(QpNoAlloc, CounterSeesAllocations) {
-  SRMPC_QP_REQUIRE_COUNTER();
+  SRMPC_REQUIRE_MALLOC_COUNTER();
   // The counter works (otherwise the other tests prove nothing): Setup() allocates its Eigen
   // workspaces, and so does a plain heap vector.
   const QpData d = test::RandomFeasibleQp(12, 60, 12, 3);
@@ -91,7 +42,7 @@ TEST(QpNoAlloc, CounterSeesAllocations) {
 }
 
 TEST(QpNoAlloc, StrictlyConvexColdHotAndWarm) {
-  SRMPC_QP_REQUIRE_COUNTER();
+  SRMPC_REQUIRE_MALLOC_COUNTER();
   const QpData d = test::RandomFeasibleQp(12, 60, 12, 3);
   Solver s;
   Settings st;
@@ -120,7 +71,7 @@ TEST(QpNoAlloc, StrictlyConvexColdHotAndWarm) {
 }
 
 TEST(QpNoAlloc, ProximalInfeasibleUnboundedElasticAndTimeLimit) {
-  SRMPC_QP_REQUIRE_COUNTER();
+  SRMPC_REQUIRE_MALLOC_COUNTER();
   const QpData singular = test::RandomFeasibleQp(10, 20, 2, 4);
   Solver s;
   s.Setup(singular.P, singular.q, singular.A, singular.l, singular.u);
