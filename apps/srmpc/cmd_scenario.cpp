@@ -44,6 +44,9 @@ int Scenario(int argc, char** argv) {
       "solver", po::value<std::string>()->default_value("sqp"),
       "sqp (ours) or ipopt (the peer backend on the same NLP)")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
+      "envelope-backoff", po::value<double>(),
+      "tighten the predicted envelope band by this much on each side [m] (default: RNMPC_SZ 1.5, "
+      "others 0.01)")(
       "models", po::value<std::string>(),
       "models manifest (default: models/manifest.json here, else in the source tree)")(
       "out", po::value<std::string>()->required(), "output folder");
@@ -69,6 +72,7 @@ int Scenario(int argc, char** argv) {
     }
     config.ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
     NmpcOptions base;
+    if (vm.count("envelope-backoff")) config.envelope_backoff_m = vm["envelope-backoff"].as<double>();
     if (!Parse(solver, &base.solver)) throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
     const esp::Model model;
     std::optional<narx::ModelsManifest> manifest;

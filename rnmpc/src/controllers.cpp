@@ -83,6 +83,11 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
   NmpcOptions options = base;
   options.tuning = spec.tuning;
   options.envelope = spec.envelope;
+  if (config.envelope_backoff_m) {
+    options.envelope_backoff_m = *config.envelope_backoff_m;
+  } else if (config.kind == ControllerKind::kRnmpcSz) {
+    options.envelope_backoff_m = kSingleZoneRobustBackoffM;
+  }
   std::vector<std::unique_ptr<Predictor>> models;
   int nominal = 0;
   if (NeedsModels(config.kind) && manifest == nullptr) {

@@ -53,9 +53,14 @@ TEST(CliControllers, Scenario1EndsEverySegmentOffsetFree) {
   }
 }
 
-TEST(CliControllers, MultiZoneFullEnsembleRespectsTheEnvelopeInScenarios2And3) {
+TEST(CliControllers, RobustControllersRespectTheEnvelopeInScenarios2And3) {
   test::TempDir dir;
   for (const char* id : {"2", "3"}) {
+    const json sz = RunScenario(dir, id, "RNMPC_SZ");
+    EXPECT_EQ(sz["violation_samples"], 0) << "RNMPC_SZ scenario " << id << ", worst " << sz["worst_violation_m"];
+    EXPECT_EQ(sz["fallbacks"], 0);
+    // Scenario 3 is RNMPC_MZ's; RNMPC_SZ's 1.5 m back-off leaves a q_c offset on its last set-point.
+    if (std::string(id) == "2") ExpectOffsetFree(sz, 0.005);
     const json s = RunScenario(dir, id, "RNMPC_MZ", {"--ensemble", "1,2,3,4"});
     EXPECT_EQ(s["ensemble"], json({1, 2, 3, 4}));
     EXPECT_EQ(s["violation_samples"], 0) << "scenario " << id << ", worst " << s["worst_violation_m"];

@@ -12,6 +12,7 @@
 
 #include <functional>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -30,6 +31,11 @@ ControllerKind ParseControllerKind(const std::string& name);
 // True for the controllers that need SR models (a manifest).
 bool NeedsModels(ControllerKind kind);
 
+// RNMPC_SZ's default envelope back-off [m]: its three single-zone pairs share a one-step H error
+// of up to ~1 m during fast ramps (README, "Results"), so the predicted band is tightened by
+// 1.5 m on each side (constraint tightening); the other controllers keep NmpcOptions' 0.01 m.
+inline constexpr double kSingleZoneRobustBackoffM = 1.5;
+
 struct ControllerConfig {
   ControllerKind kind = ControllerKind::kNmpcMm;
   // RNMPC_MZ: the zones whose pairs are constraint models (ignored by the other controllers).
@@ -39,6 +45,9 @@ struct ControllerConfig {
   // NMPC_SRM / RNMPC_SZ: replace the manifest's constraint pairs (the nominal is always one).
   // RNMPC_MZ: extra constraint pairs appended to the ensemble zones' pairs (larger ensembles).
   std::vector<std::string> constraint_pairs;
+  // Envelope back-off [m] replacing the controller's default (RNMPC_SZ:
+  // kSingleZoneRobustBackoffM; others: NmpcOptions::envelope_backoff_m). Unset = default.
+  std::optional<double> envelope_backoff_m;
 };
 
 struct Controller {
