@@ -13,6 +13,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
+#include "srmpc/rnmpc/bench_suite.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
 #include "srmpc/rnmpc/select_nominal.h"
@@ -296,6 +297,44 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
   o.per_output = 4;
   o.pair = "missing";
   EXPECT_THROW(SelectNominal(model, fx.manifest, spec, o), Error);
+}
+
+TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
+  ManifestFixture fx(kPairs, {1.0, 0.9, 1.1});
+  const esp::Model model;
+  BenchSuiteOptions o;
+  o.scenarios = {"2"};
+  o.controllers = {ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz};
+  o.solvers = {NlpSolver::kSqp};
+  o.ensemble_sizes = {1, 4, 8};
+  o.runs_dir = fx.dir / "runs";
+  int lines = 0;
+  o.progress = [&](const std::string&) { ++lines; };
+  const BenchReport r = RunBenchSuite(model, fx.manifest, o);
+  ASSERT_EQ(r.timing.size(), 2u);
+  ASSERT_EQ(r.ensemble.size(), 3u);
+  EXPECT_EQ(lines, 5);
+  for (const auto& run : r.timing) EXPECT_TRUE(run.error.empty()) << run.error;
+  EXPECT_EQ(r.timing[0].name, "s2_NMPC_SRM_sqp");
+  EXPECT_EQ(r.timing[1].num_models, 3);
+  // Constraint models: 1 zone, 4 zones, then 4 zones x 2 members (the fronts' other members).
+  EXPECT_EQ(r.ensemble[0].num_models, 1);
+  EXPECT_EQ(r.ensemble[1].num_models, 4);
+  EXPECT_TRUE(r.ensemble[2].error.empty()) << r.ensemble[2].error;
+  EXPECT_EQ(r.ensemble[2].num_models, 8);
+  // Each run's folder holds its summary, with the metrics the report holds.
+  const auto summary = nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / "s2_RNMPC_SZ_sqp" / "summary.json"));
+  EXPECT_EQ(summary["controller"], "RNMPC_SZ");
+  EXPECT_DOUBLE_EQ(summary["solve_time_ms"]["mean"].get<double>(), r.timing[1].metrics.solve_time_mean_ms);
+  const nlohmann::json j = BenchJson(r);
+  EXPECT_EQ(j["schema"], "srmpc.bench");
+  EXPECT_EQ(j["timing"].size(), 2u);
+  EXPECT_EQ(j["fits"].size(), 2 * fx.manifest.pairs.size());
+  const std::string md = BenchMarkdown(r);
+  EXPECT_NE(md.find("| 2 | NMPC_SRM | sqp | 1 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 8 | 1,2,3,4 |"), std::string::npos) << md;
+  o.ensemble_sizes = {6};
+  EXPECT_THROW(RunBenchSuite(model, fx.manifest, o), Error);
 }
 
 }  // namespace
