@@ -18,16 +18,6 @@ namespace {
 namespace po = boost::program_options;
 using namespace srmpc::rnmpc;
 
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
-
 int Bench(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("models", po::value<std::string>(),

@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 
 #include "command.h"
+#include "fit_data.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
@@ -28,16 +29,6 @@ namespace fs = std::filesystem;
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
-
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::stringstream in(s);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
-}
 
 int RunFit(int argc, char** argv) {
   po::options_description flags("srmpc fit flags");
@@ -67,11 +58,7 @@ int RunFit(int argc, char** argv) {
     return exit_code;
   }
   return RunGuarded(argv[0], [&]() -> int {
-    const bool from_dir = vm.count("dataset") > 0;
-    if (from_dir == (vm.count("train") > 0)) throw srmpc::Error("give exactly one of --dataset or --train");
-    if (from_dir && (vm.count("valid") || vm.count("features"))) {
-      throw srmpc::Error("--valid and --features apply to the --train form only");
-    }
+    CheckFitDataFlags(vm);
     const std::string out = vm["out"].as<std::string>();
     std::string csv = vm.count("csv") ? vm["csv"].as<std::string>() : out;
     if (!vm.count("csv")) {
@@ -101,11 +88,7 @@ int RunFit(int argc, char** argv) {
     }
 
     const std::string target = vm["target"].as<std::string>();
-    sr::DatasetBundle data =
-        from_dir ? sr::LoadDatasetDir(vm["dataset"].as<std::string>(), target)
-                 : sr::LoadCsvSplits(vm["train"].as<std::string>(),
-                                     vm.count("valid") ? std::optional<fs::path>(vm["valid"].as<std::string>()) : std::nullopt,
-                                     target, vm.count("features") ? SplitList(vm["features"].as<std::string>()) : std::vector<std::string>{});
+    sr::DatasetBundle data = LoadFitData(vm, target);
 
     sr::RunControl control;
     control.threads = vm["threads"].as<int>();

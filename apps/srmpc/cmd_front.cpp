@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "command.h"
+#include "fit_data.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/version.h"
@@ -180,20 +181,6 @@ int RunExport(int argc, char** argv) {
   });
 }
 
-std::vector<std::string> SplitList(const std::string& s) {
-  std::vector<std::string> out;
-  std::string item;
-  for (char c : s + ",") {
-    if (c == ',') {
-      if (!item.empty()) out.push_back(item);
-      item.clear();
-    } else {
-      item += c;
-    }
-  }
-  return out;
-}
-
 const char* FitStatusName(sr::FitStatus s) {
   switch (s) {
     case sr::FitStatus::kNotRun: return "not_run";
@@ -225,22 +212,12 @@ int RunImport(int argc, char** argv) {
     return exit_code;
   }
   return RunGuarded(argv[0], [&]() -> int {
-    const bool from_dir = vm.count("dataset") > 0;
-    if (from_dir == (vm.count("train") > 0)) throw srmpc::Error("give exactly one of --dataset or --train");
-    if (from_dir && (vm.count("valid") || vm.count("features"))) {
-      throw srmpc::Error("--valid and --features apply to the --train form only");
-    }
+    CheckFitDataFlags(vm);
     const int iterations = vm["iterations"].as<int>();
     if (iterations < 1) throw srmpc::Error("--iterations must be >= 1");
     const std::string target = vm["target"].as<std::string>();
     // The same loaders as `srmpc fit`, so features, metadata and scaler are those a fit records.
-    const sr::DatasetBundle data =
-        from_dir ? sr::LoadDatasetDir(vm["dataset"].as<std::string>(), target)
-                 : sr::LoadCsvSplits(vm["train"].as<std::string>(),
-                                     vm.count("valid") ? std::optional<std::filesystem::path>(vm["valid"].as<std::string>())
-                                                       : std::nullopt,
-                                     target, vm.count("features") ? SplitList(vm["features"].as<std::string>())
-                                                                  : std::vector<std::string>{});
+    const sr::DatasetBundle data = LoadFitData(vm, target);
     const std::string equation = vm["equation"].as<std::string>();
     sr::Expression expr = sr::ParseInfix(equation, data.train.feature_names);
 

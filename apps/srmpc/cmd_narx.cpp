@@ -1,5 +1,5 @@
 // srmpc narx: build NARX-MISO data sets (one folder per output: train/validation/test CSV and
-// dataset.json) from datagen campaign folders or from a user's measured CSV. See docs/narx.md.
+// dataset.json) from datagen campaign folders or from a user's measured CSV. See README.md, "narx".
 #include <sstream>
 
 #include "command.h"
@@ -10,16 +10,7 @@ namespace {
 
 namespace po = boost::program_options;
 using srmpc::Error;
-
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) v.push_back(item);
-  }
-  return v;
-}
+using srmpc::cli::SplitList;
 
 int Run(int argc, char** argv) {
   const std::string cmd = "srmpc narx";

@@ -1,6 +1,7 @@
 #include "command.h"
 
 #include <iostream>
+#include <sstream>
 
 #include "srmpc/common/error.h"
 
@@ -51,6 +52,16 @@ int RunGuarded(const std::string& command, const std::function<int()>& body) {
 }
 
 void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
+
+std::vector<std::string> SplitList(const std::string& text) {
+  std::vector<std::string> out;
+  std::stringstream in(text);
+  std::string item;
+  while (std::getline(in, item, ',')) {
+    if (!item.empty()) out.push_back(item);
+  }
+  return out;
+}
 
 std::filesystem::path FindManifest(const std::string& flag) {
   if (!flag.empty()) return flag;

@@ -7,6 +7,7 @@
 #include <functional>
 #include <map>
 #include <string>
+#include <vector>
 
 #include <boost/program_options.hpp>
 #include <nlohmann/json.hpp>
@@ -54,6 +55,9 @@ int RunGuarded(const std::string& command, const std::function<int()>& body);
 // models/manifest.json in the current folder, else in the source tree the program was built
 // from. Throws srmpc::Error naming both places when neither exists.
 std::filesystem::path FindManifest(const std::string& flag);
+
+// "a,b,,c" -> {"a", "b", "c"}: a comma-separated flag value, empty items dropped.
+std::vector<std::string> SplitList(const std::string& text);
 
 // Prints JSON with round-trip precision for doubles.
 void PrintJson(const nlohmann::json& j);
