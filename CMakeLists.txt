@@ -16,6 +16,13 @@ option(SRMPC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SRMPC_BUILD_BENCHMARKS "Build the Google Benchmark executables in bench/" ON)
 set(SRMPC_SANITIZE "" CACHE STRING "Sanitizers to enable: empty, or 'address,undefined'")
 
+# Repeat builds (CI builds two presets of the same sources) reuse ccache's objects when present.
+find_program(SRMPC_CCACHE ccache)
+if(SRMPC_CCACHE AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${SRMPC_CCACHE})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${SRMPC_CCACHE})
+endif()
+
 # Every executable lands in <build>/bin.
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)

@@ -6,6 +6,9 @@ cd "$(dirname "$0")/.."
 preset="${1:-release}"
 shift || true
 jobs="${SRMPC_JOBS:-$(nproc)}"
+# ccache (when installed) hashes paths relative to the project root, so clones in other folders
+# (CI) reuse the objects of an earlier build.
+export CCACHE_BASEDIR="${CCACHE_BASEDIR:-$PWD}"
 cmake --preset "$preset" >/dev/null
 if [ $# -gt 0 ]; then
   cmake --build --preset "$preset" -j "$jobs" --target "$@"
