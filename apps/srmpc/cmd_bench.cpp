@@ -1,5 +1,6 @@
 // srmpc bench — the paper's tables on this machine in one run: per-iteration solve times of the
-// four controllers (our SQP and the IPOPT backend) in scenarios 1 and 2, RNMPC_MZ against
+// four controllers (our SQP and the IPOPT backend) in scenarios 1, 1n and 2, the side-by-side
+// comparison (scenarios x controllers x ensembles x constraint forms), RNMPC_MZ against
 // ensemble size, and the SR models behind them. Writes OUT/bench.json, OUT/bench.md and every
 // run's folder under OUT/runs/ (for srmpc report).
 #include <cstdio>
@@ -23,7 +24,11 @@ int Bench(int argc, char** argv) {
   flags.add_options()("models", po::value<std::string>(),
                       "models manifest (default: models/manifest.json here, else in the source tree)")(
       "out", po::value<std::string>()->default_value("build/bench"), "output folder")(
-      "scenarios", po::value<std::string>()->default_value("1,2"), "timing-table scenarios")(
+      "scenarios", po::value<std::string>()->default_value("1,1n,2"), "timing-table scenarios")(
+      "comparison-scenarios", po::value<std::string>()->default_value("1,1n,2,3,3t"),
+      "scenarios of the side-by-side comparison table (our SQP; 'none' for no table)")(
+      "constraint-forms", po::value<std::string>()->default_value("none,own"),
+      "constraint forms of the comparison table: none, own, nominal")(
       "controllers", po::value<std::string>()->default_value("NMPC_MM,NMPC_SRM,RNMPC_SZ,RNMPC_MZ"),
       "controllers")("solvers", po::value<std::string>()->default_value("sqp,ipopt"), "sqp and/or ipopt")(
       "ensemble-sizes", po::value<std::string>()->default_value("1,2,3,4,8,16"),
@@ -32,14 +37,23 @@ int Bench(int argc, char** argv) {
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
-                  "[--models manifest.json] [--out DIR] [--scenarios 1,2] [--controllers ...] "
-                  "[--solvers sqp,ipopt] [--ensemble-sizes 1,2,3,4,8,16]",
+                  "[--models manifest.json] [--out DIR] [--scenarios 1,1n,2] [--controllers ...] "
+                  "[--solvers sqp,ipopt] [--ensemble-sizes 1,2,3,4,8,16] "
+                  "[--comparison-scenarios 1,1n,2,3,3t|none] [--constraint-forms none,own]",
                   flags, argc, argv, &vm, &code)) {
     return code;
   }
   return RunGuarded(argv[0], [&] {
     BenchSuiteOptions o;
     o.scenarios = SplitList(vm["scenarios"].as<std::string>());
+    const std::string comparison = vm["comparison-scenarios"].as<std::string>();
+    o.comparison_scenarios = comparison == "none" ? std::vector<std::string>() : SplitList(comparison);
+    o.constraint_forms.clear();
+    for (const auto& f : SplitList(vm["constraint-forms"].as<std::string>())) {
+      ConstraintCorrection form;
+      if (!Parse(f, &form)) throw Error("--constraint-forms: unknown form '" + f + "' (use none, own or nominal)");
+      o.constraint_forms.push_back(form);
+    }
     o.controllers.clear();
     for (const auto& c : SplitList(vm["controllers"].as<std::string>())) {
       try {

@@ -36,7 +36,7 @@ std::vector<int> ParseEnsemble(const std::string& text) {
 
 int Scenario(int argc, char** argv) {
   po::options_description flags("flags");
-  flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2 or 3")(
+  flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2, 3 or 3t")(
       "controller", po::value<std::string>()->required(),
       "NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ")(
       "ensemble", po::value<std::string>()->default_value("1,2,3,4"),
@@ -45,25 +45,40 @@ int Scenario(int argc, char** argv) {
       "sqp (ours) or ipopt (the peer backend on the same NLP)")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
       "envelope-backoff", po::value<double>(),
-      "tighten the predicted envelope band by this much on each side [m] (default: RNMPC_SZ 1.5, "
-      "others 0.01)")(
+      "tighten the predicted envelope band by this much on each side [m], the same for every "
+      "controller (default: the scenario's envelope_backoff_m, 0)")(
+      "constraint-correction", po::value<std::string>(),
+      "offset correction of the constraint models: none (the paper's form, default), own or "
+      "nominal")(
       "models", po::value<std::string>(),
       "models manifest (default: models/manifest.json here, else in the source tree)")(
       "out", po::value<std::string>()->required(), "output folder");
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
-                  "--id 1|1n|2|3 --controller NMPC_MM|NMPC_SRM|RNMPC_SZ|RNMPC_MZ "
-                  "[--ensemble 1,2,3,4] [--solver sqp|ipopt] [--config scenario.json] [--models manifest.json] "
-                  "--out DIR",
+                  "--id 1|1n|2|3|3t --controller NMPC_MM|NMPC_SRM|RNMPC_SZ|RNMPC_MZ "
+                  "[--ensemble 1,2,3,4] [--solver sqp|ipopt] [--config scenario.json] "
+                  "[--constraint-correction none|own|nominal] [--envelope-backoff M] "
+                  "[--models manifest.json] --out DIR",
                   flags, argc, argv, &vm, &code)) {
     return code;
   }
   return RunGuarded(argv[0], [&] {
     const std::string controller = vm["controller"].as<std::string>();
     const std::string solver = vm["solver"].as<std::string>();
-    const ScenarioSpec spec = LoadScenario(
+    ScenarioSpec spec = LoadScenario(
         vm["id"].as<std::string>(), vm.count("config") ? vm["config"].as<std::string>() : "");
+    if (vm.count("envelope-backoff")) spec.envelope_backoff_m = vm["envelope-backoff"].as<double>();
+    if (vm.count("constraint-correction")) {
+      const std::string form = vm["constraint-correction"].as<std::string>();
+      if (!Parse(form, &spec.constraint_correction)) {
+        throw Error("--constraint-correction: unknown form '" + form + "' (use none, own or nominal)");
+      }
+    }
+    {
+      std::string error;
+      if (!spec.IsValid(&error)) throw Error("--envelope-backoff: " + error);
+    }
     ControllerConfig config;
     try {
       config.kind = ParseControllerKind(controller);
@@ -72,7 +87,6 @@ int Scenario(int argc, char** argv) {
     }
     config.ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
     NmpcOptions base;
-    if (vm.count("envelope-backoff")) config.envelope_backoff_m = vm["envelope-backoff"].as<double>();
     if (!Parse(solver, &base.solver)) throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
     const esp::Model model;
     std::optional<narx::ModelsManifest> manifest;

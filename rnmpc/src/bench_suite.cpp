@@ -31,14 +31,17 @@ nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlo
 
 BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest, const std::string& name,
                 const std::string& scenario, const ControllerConfig& config, NlpSolver solver,
-                const BenchSuiteOptions& o, const narx::ModelsManifest* extended = nullptr) {
+                const BenchSuiteOptions& o, const narx::ModelsManifest* extended = nullptr,
+                ConstraintCorrection form = ConstraintCorrection::kNone) {
   BenchRun r;
   r.name = name;
   r.scenario = scenario;
   r.controller = ToString(config.kind);
   r.solver = ToString(solver);
+  r.constraint_correction = ToString(form);
   try {
-    const ScenarioSpec spec = ScenarioSpec::Builtin(scenario);
+    ScenarioSpec spec = ScenarioSpec::Builtin(scenario);
+    spec.constraint_correction = form;
     NmpcOptions base;
     base.solver = solver;
     Controller c = MakeController(plant, spec, config, extended ? extended : &manifest, base);
@@ -108,9 +111,41 @@ std::string Fmt(const char* f, double v) {
   return b;
 }
 
+std::string EnsembleName(const std::vector<int>& zones) {
+  std::string s;
+  for (int z : zones) s += (s.empty() ? "" : ",") + std::to_string(z);
+  return s;
+}
+
+bool IsBuiltin(const std::string& id) {
+  const auto& ids = BuiltinScenarioIds();
+  return std::find(ids.begin(), ids.end(), id) != ids.end();
+}
+
+// Sums and extremes over a run's segments for the comparison table.
+struct Tracking {
+  double iae[2] = {0, 0};
+  int settling[2] = {0, 0};  // worst settling over set-point segments; -1: one never settled
+  double offset[2] = {0, 0};  // largest |final offset| over segments
+};
+
+Tracking TrackingOf(const RunMetrics& m) {
+  Tracking t;
+  for (const auto& seg : m.segments) {
+    for (int i = 0; i < 2; ++i) {
+      t.iae[i] += seg.iae[i];
+      t.offset[i] = std::max(t.offset[i], std::abs(seg.final_offset[i]));
+      if (seg.event != "setpoint" || t.settling[i] < 0) continue;
+      t.settling[i] = seg.settling_samples[i] < 0 ? -1 : std::max(t.settling[i], seg.settling_samples[i]);
+    }
+  }
+  return t;
+}
+
 nlohmann::json RunJson(const BenchRun& r) {
   nlohmann::json j = {{"name", r.name},        {"scenario", r.scenario}, {"controller", r.controller},
-                      {"solver", r.solver},    {"ensemble", r.ensemble}, {"num_models", r.num_models}};
+                      {"solver", r.solver},    {"ensemble", r.ensemble}, {"num_models", r.num_models},
+                      {"constraint_correction", r.constraint_correction}};
   if (!r.error.empty()) {
     j["error"] = r.error;
     return j;
@@ -127,6 +162,10 @@ nlohmann::json RunJson(const BenchRun& r) {
   j["worst_violation_m"] = m.worst_violation_m;
   j["min_margin_m"] = m.min_margin_m;
   j["total_cost"] = m.total_cost;
+  const Tracking t = TrackingOf(m);
+  j["iae"] = {t.iae[0], t.iae[1]};
+  j["settling_samples_max"] = {t.settling[0], t.settling[1]};
+  j["final_offset_max_abs"] = {t.offset[0], t.offset[1]};
   return j;
 }
 
@@ -138,11 +177,22 @@ bool BenchSuiteOptions::IsValid(std::string* error) const {
     return false;
   };
   for (const auto& s : scenarios) {
-    if (s != "1" && s != "1n" && s != "2" && s != "3") return fail("bench: unknown scenario '" + s + "'");
+    if (!IsBuiltin(s)) return fail("bench: unknown scenario '" + s + "'");
   }
-  if (ensemble_scenario != "1" && ensemble_scenario != "1n" && ensemble_scenario != "2" &&
-      ensemble_scenario != "3") {
+  for (const auto& s : comparison_scenarios) {
+    if (!IsBuiltin(s)) return fail("bench: unknown comparison scenario '" + s + "'");
+  }
+  if (!IsBuiltin(ensemble_scenario)) {
     return fail("bench: unknown ensemble scenario '" + ensemble_scenario + "'");
+  }
+  for (const auto& e : comparison_ensembles) {
+    if (e.empty()) return fail("bench: an RNMPC_MZ comparison ensemble is empty");
+    for (int z : e) {
+      if (z < 1 || z > 4) return fail("bench: ensemble zone " + std::to_string(z) + " is not 1..4");
+    }
+  }
+  if (!comparison_scenarios.empty() && constraint_forms.empty()) {
+    return fail("bench: the comparison needs at least one constraint form");
   }
   for (int n : ensemble_sizes) {
     if (!(n >= 1 && (n <= 4 || n % 4 == 0))) {
@@ -167,6 +217,30 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
         cfg.kind = kind;
         const std::string name = "s" + s + "_" + ToString(kind) + "_" + ToString(solver);
         report.timing.push_back(RunOne(plant, manifest, name, s, cfg, solver, o));
+      }
+    }
+  }
+
+  for (const auto& s : o.comparison_scenarios) {
+    const bool sweep = std::find(o.ensemble_sweep_scenarios.begin(), o.ensemble_sweep_scenarios.end(),
+                                 s) != o.ensemble_sweep_scenarios.end();
+    for (ControllerKind kind : o.controllers) {
+      std::vector<std::vector<int>> ensembles = {{1, 2, 3, 4}};
+      if (kind == ControllerKind::kRnmpcMz && sweep) ensembles = o.comparison_ensembles;
+      for (const auto& ensemble : ensembles) {
+        for (ConstraintCorrection form : o.constraint_forms) {
+          ControllerConfig cfg;
+          cfg.kind = kind;
+          cfg.ensemble = ensemble;
+          std::string name = "cmp_s" + s + "_" + ToString(kind);
+          if (kind == ControllerKind::kRnmpcMz) {
+            name += "_z";
+            for (int z : ensemble) name += std::to_string(z);
+          }
+          name += std::string("_") + ToString(form);
+          report.comparison.push_back(
+              RunOne(plant, manifest, name, s, cfg, NlpSolver::kSqp, o, nullptr, form));
+        }
       }
     }
   }
@@ -230,9 +304,11 @@ nlohmann::json BenchJson(const BenchReport& r) {
                       {"wall_s", r.wall_s},
                       {"load_average", {{"start", r.load_average_start}, {"end", r.load_average_end}}},
                       {"timing", nlohmann::json::array()},
+                      {"comparison", nlohmann::json::array()},
                       {"ensemble", nlohmann::json::array()},
                       {"fits", nlohmann::json::array()}};
   for (const auto& run : r.timing) j["timing"].push_back(RunJson(run));
+  for (const auto& run : r.comparison) j["comparison"].push_back(RunJson(run));
   for (const auto& run : r.ensemble) j["ensemble"].push_back(RunJson(run));
   for (const auto& f : r.fits) {
     j["fits"].push_back({{"pair", f.pair},
@@ -280,6 +356,36 @@ std::string BenchMarkdown(const BenchReport& r) {
        << Fmt("%.3f", m.solve_time_max_ms) << " | " << speedup << " | "
        << Fmt("%.2f", m.sqp_iterations_mean) << " | " << Fmt("%.1f", m.qp_iterations_mean) << " | "
        << m.violation_samples << " | " << m.fallbacks << " |\n";
+  }
+  if (!r.comparison.empty()) {
+    md << "\n## The paper's comparison: scenario x controller x constraint form\n\n"
+       << "Our SQP. Constraint form `none`: each constraint model's own prediction (the paper's); "
+          "`own`: each model corrected by its own offset filter. Violations, worst violation and "
+          "min margin are the plant's (in H, against the envelope in force). IAE summed over the "
+          "run's segments [m x samples, m3/h x samples]; settling: worst 2 % settling over the "
+          "set-point segments (n.s. = one never settled); offset: largest |final offset| over "
+          "segments. Total cost on the one cost scaling every controller shares.\n\n"
+       << "| scenario | controller | ensemble | form | violations | worst m | min margin m | IAE H | "
+          "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms | fallbacks |\n"
+       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+    const auto settle = [](int n) { return n < 0 ? std::string("n.s.") : std::to_string(n); };
+    for (const auto& run : r.comparison) {
+      const std::string ens = run.controller == "RNMPC_MZ" ? EnsembleName(run.ensemble) : "-";
+      md << "| " << run.scenario << " | " << run.controller << " | " << ens << " | "
+         << run.constraint_correction << " | ";
+      if (!run.error.empty()) {
+        md << "error: " << run.error.substr(0, 120) << " | | | | | | | | | | | |\n";
+        continue;
+      }
+      const auto& m = run.metrics;
+      const Tracking t = TrackingOf(m);
+      md << m.violation_samples << " | " << Fmt("%.3f", m.worst_violation_m) << " | "
+         << Fmt("%.3f", m.min_margin_m) << " | " << Fmt("%.1f", t.iae[0]) << " | "
+         << Fmt("%.2f", t.iae[1]) << " | " << settle(t.settling[0]) << "/" << settle(t.settling[1])
+         << " | " << Fmt("%.3f", t.offset[0]) << " | " << Fmt("%.4f", t.offset[1]) << " | "
+         << Fmt("%.1f", m.total_cost) << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
+         << Fmt("%.3f", m.solve_time_p99_ms) << " | " << m.fallbacks << " |\n";
+    }
   }
   md << "\n## RNMPC_MZ solve time against ensemble size\n\n"
      << "| models | zones | mean ms | p99 ms | max ms | violations | min margin m |\n"

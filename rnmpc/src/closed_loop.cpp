@@ -1,5 +1,7 @@
 #include "srmpc/rnmpc/closed_loop.h"
 
+#include <limits>
+
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/plant.h"
 #include "srmpc/esp_model/steady_state.h"
@@ -37,6 +39,14 @@ ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec
 
   ClosedLoopResult result;
   result.records.reserve(spec.samples);
+  std::vector<int> traced;  // the constraint models, whose predictions the records keep
+  for (int p = 0; p < controller->num_models(); ++p) {
+    if (!controller->constrained(p)) continue;
+    traced.push_back(p);
+    result.trace_models.push_back(controller->model_name(p));
+  }
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  std::vector<double> next_H(traced.size(), nan), next_qc(traced.size(), nan);
   for (int k = 0; k < spec.samples; ++k) {
     const SetpointChange& sp = spec.SetpointAt(k);
     if (&sp != current) {
@@ -70,6 +80,13 @@ ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec
     rec.fallback = summary.fallback;
     rec.stage_cost = controller->StageCost(
         y_true, r, {u.f_Hz - commanded_prev.f_Hz, u.zc - commanded_prev.zc});
+    rec.trace_H_m = next_H;
+    rec.trace_qc_m3h = next_qc;
+    for (size_t i = 0; i < traced.size(); ++i) {
+      const Eigen::Vector2d y_next = controller->constraint_next(traced[i]);
+      next_H[i] = y_next[0];
+      next_qc[i] = y_next[1];
+    }
     result.records.push_back(rec);
     if (cb.on_sample) cb.on_sample(rec);
 

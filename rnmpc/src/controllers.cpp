@@ -25,24 +25,6 @@ std::unique_ptr<SrPredictor> LoadSrPredictor(const narx::ModelsManifest& manifes
   return std::make_unique<SrPredictor>(narx::LoadPair(manifest, pair), pair);
 }
 
-// Standard deviations of the training data of the nominal pair (H from its H model, q_c from
-// its q_c model, f and Zc from the H model's input regressors).
-void ScalesFromPair(const SrPredictor& p, NmpcOptions* o) {
-  const auto& models = p.pair().models();
-  for (int i = 0; i < kNumOutputs; ++i) o->y_scale[i] = models[i].output_scale();
-  const char* inputs[kNumInputs] = {"f", "zc"};
-  for (int i = 0; i < kNumInputs; ++i) {
-    for (const auto& m : models) {
-      const auto it = std::find_if(m.regressors().begin(), m.regressors().end(),
-                                   [&](const narx::NarxRegressor& r) { return r.variable == inputs[i]; });
-      if (it != m.regressors().end()) {
-        o->u_scale[i] = it->scale;
-        break;
-      }
-    }
-  }
-}
-
 // The zone (1..4) that holds a set-point: the zone of its steady-state inputs.
 int SetpointZone(const esp::Model& plant_model, const SetpointChange& sp) {
   const esp::InverseSolution inv = esp::SolveInverse(plant_model, sp.H_m, sp.qc_m3h);
@@ -83,11 +65,10 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
   NmpcOptions options = base;
   options.tuning = spec.tuning;
   options.envelope = spec.envelope;
-  if (config.envelope_backoff_m) {
-    options.envelope_backoff_m = *config.envelope_backoff_m;
-  } else if (config.kind == ControllerKind::kRnmpcSz) {
-    options.envelope_backoff_m = kSingleZoneRobustBackoffM;
-  }
+  options.envelope_backoff_m = spec.envelope_backoff_m;
+  options.constraint_correction = spec.constraint_correction;
+  options.y_scale = Eigen::Vector2d(spec.tuning.y_scale[0], spec.tuning.y_scale[1]);
+  options.u_scale = Eigen::Vector2d(spec.tuning.u_scale[0], spec.tuning.u_scale[1]);
   std::vector<std::unique_ptr<Predictor>> models;
   int nominal = 0;
   if (NeedsModels(config.kind) && manifest == nullptr) {
@@ -117,7 +98,6 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
         models.push_back(LoadSrPredictor(*manifest, p));
         c.model_names.push_back(p);
       }
-      ScalesFromPair(static_cast<const SrPredictor&>(*models[0]), &options);
       break;
     }
 

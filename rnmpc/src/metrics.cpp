@@ -113,7 +113,9 @@ nlohmann::json SummaryJson(const ScenarioSpec& spec, const std::string& controll
           {"worst_violation_m", m.worst_violation_m},
           {"min_margin_m", m.min_margin_m},
           {"segments", segments},
-          {"total_cost", m.total_cost}};
+          {"total_cost", m.total_cost},
+          {"constraint_correction", ToString(spec.constraint_correction)},
+          {"envelope_backoff_m", spec.envelope_backoff_m}};
 }
 
 }  // namespace srmpc::rnmpc

@@ -93,6 +93,7 @@ struct MultiModelNmpc::Impl {
   Eigen::VectorXd z0;      // start point of the last Step
   qp::Solver hard, elastic;
   bool hard_ready = false, elastic_ready = false;
+  bool last_fallback = true;       // the last Step held the input (no predictions to show)
   Eigen::MatrixXd P, A;
   Eigen::VectorXd q, l, u;
   Eigen::VectorXd xl, xu, cl, cu;  // the NLP's bounds at the current sample
@@ -164,6 +165,19 @@ const Eigen::Vector2d& MultiModelNmpc::nominal_one_step() const { return impl_->
 const Eigen::Vector2d& MultiModelNmpc::nominal_next() const { return impl_->next; }
 NmpcProblem& MultiModelNmpc::problem() { return impl_->problem; }
 
+const NmpcOptions& MultiModelNmpc::options() const { return impl_->o; }
+
+bool MultiModelNmpc::constrained(int p) const { return impl_->problem.constrained(p); }
+
+Eigen::Vector2d MultiModelNmpc::constraint_next(int p) const {
+  const Impl& w = *impl_;
+  if (w.last_fallback || (!w.problem.constrained(p) && p != nominal_) ||
+      w.problem.prediction(p).Y.rows() == 0) {
+    return Eigen::Vector2d::Constant(std::numeric_limits<double>::quiet_NaN());
+  }
+  return w.problem.prediction(p).Y.row(0).transpose() + w.problem.constraint_offset(p);
+}
+
 void MultiModelNmpc::SetConstrained(const std::vector<bool>& constrained) {
   impl_->problem.SetConstrained(constrained);
 }
@@ -213,6 +227,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     s.fallback = true;
     s.time_ms = MsSince(t0);
     w.z_prev.setZero();
+    w.last_fallback = true;
     return w.u_prev;
   };
   // Evaluates every model at moves z (into w.ev and the problem's predictions).
@@ -228,8 +243,9 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     s.cost = cost;
     s.max_violation = viol;
     w.z_prev = z_out;
+    w.last_fallback = false;
     const Eigen::Vector2d u_next = (u_base + z_out.head<2>()).cwiseMax(u_min).cwiseMin(u_max);
-    w.next = problem.prediction(nominal_).Y.row(0).transpose();
+    w.next = problem.prediction(nominal_).Y.row(0).transpose() + problem.cost_offset();
     w.u_prev = {u_next[0], u_next[1]};
     s.time_ms = MsSince(t0);
     return w.u_prev;

@@ -100,6 +100,15 @@ void NmpcProblem::GetBounds(Eigen::VectorXd* x_lower, Eigen::VectorXd* x_upper,
   }
 }
 
+Eigen::Vector2d NmpcProblem::constraint_offset(int p) const {
+  switch (o_.constraint_correction) {
+    case ConstraintCorrection::kNone: return Eigen::Vector2d::Zero();
+    case ConstraintCorrection::kOwn: return corrections_[p];
+    case ConstraintCorrection::kNominal: return corrections_[nominal_];
+  }
+  return Eigen::Vector2d::Zero();
+}
+
 void NmpcProblem::SetConstrained(const std::vector<bool>& constrained) {
   if (static_cast<int>(constrained.size()) != num_models()) {
     throw Error("nmpc: SetConstrained needs one flag per model (" + std::to_string(num_models()) +
@@ -140,13 +149,10 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpE
         (with_derivatives && !pr.dYdU.allFinite())) {
       return false;
     }
-    const bool corrected = p == nominal_ || o_.correct_constraint_models;
-    const Eigen::Vector2d e = corrected ? corrections_[p] : Eigen::Vector2d::Zero();
+    const Eigen::Vector2d e = constraint_offset(p);
     if (with_derivatives) G_[p].noalias() = pr.dYdU * M_;
     for (int j = 0; j < np_; ++j) {
-      pr.Y(j, 0) += e[0];
-      pr.Y(j, 1) += e[1];
-      const double H = pr.Y(j, 0), qc = pr.Y(j, 1);
+      const double H = pr.Y(j, 0) + e[0], qc = pr.Y(j, 1) + e[1];
       const double g[3] = {H - k_ut * qc * qc - b, k_dt * qc * qc - H - b, H_max - H - b};
       for (int c = 0; c < rows_per_step_; ++c) {
         out->c[envelope_row(p, j, c)] = g[c];
@@ -162,8 +168,9 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpE
     }
   }
   const auto& Yn = pred_[nominal_].Y;
+  const Eigen::Vector2d& e_nom = corrections_[nominal_];
   for (int j = 0; j < np_; ++j) {
-    for (int i = 0; i < kNumOutputs; ++i) res_[kNumOutputs * j + i] = Yn(j, i) - r_[i];
+    for (int i = 0; i < kNumOutputs; ++i) res_[kNumOutputs * j + i] = Yn(j, i) + e_nom[i] - r_[i];
   }
   out->f = res_.dot(wy_.cwiseProduct(res_)) + z.dot(wu_.cwiseProduct(z));
   if (with_derivatives) {

@@ -1,5 +1,7 @@
 #include "srmpc/rnmpc/run_files.h"
 
+#include <cmath>
+
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
@@ -28,6 +30,7 @@ void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
     auto& s = out.stream();
     const auto& cols = SampleCsvColumns();
     for (size_t i = 0; i < cols.size(); ++i) s << (i ? "," : "") << cols[i];
+    for (const auto& name : result.trace_models) s << ",H_pred_" << name << ",qc_pred_" << name;
     s << '\n';
     for (const auto& r : result.records) {
       s << r.k;
@@ -38,7 +41,14 @@ void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
         s << ',' << FormatNumber(v);
       }
       s << ',' << r.sqp_iterations << ',' << r.qp_iterations << ',' << r.status << ','
-        << (r.fallback ? 1 : 0) << ',' << FormatNumber(r.stage_cost) << '\n';
+        << (r.fallback ? 1 : 0) << ',' << FormatNumber(r.stage_cost);
+      // A trace is empty where the model made no prediction (k = 0, fallback).
+      for (size_t i = 0; i < r.trace_H_m.size(); ++i) {
+        for (double v : {r.trace_H_m[i], r.trace_qc_m3h[i]}) {
+          s << ',' << (std::isfinite(v) ? FormatNumber(v) : std::string());
+        }
+      }
+      s << '\n';
     }
     out.Commit();
   }

@@ -55,6 +55,31 @@ void CheckKeys(const nlohmann::json& j, const std::set<std::string>& allowed,
 
 }  // namespace
 
+const char* ToString(ConstraintCorrection c) {
+  switch (c) {
+    case ConstraintCorrection::kNone: return "none";
+    case ConstraintCorrection::kOwn: return "own";
+    case ConstraintCorrection::kNominal: return "nominal";
+  }
+  return "unknown";
+}
+
+bool Parse(const std::string& text, ConstraintCorrection* out) {
+  for (ConstraintCorrection c :
+       {ConstraintCorrection::kNone, ConstraintCorrection::kOwn, ConstraintCorrection::kNominal}) {
+    if (text == ToString(c)) {
+      *out = c;
+      return true;
+    }
+  }
+  return false;
+}
+
+const std::vector<std::string>& BuiltinScenarioIds() {
+  static const std::vector<std::string> ids = {"1", "1n", "2", "3", "3t"};
+  return ids;
+}
+
 bool ControllerTuning::IsValid(std::string* error) const {
   if (Np < 1) return Fail(error, "tuning.Np must be >= 1");
   if (Nc < 1 || Nc > Np) return Fail(error, "tuning.Nc must be in 1..Np");
@@ -63,6 +88,10 @@ bool ControllerTuning::IsValid(std::string* error) const {
     if (!(R[i] > 0) || !std::isfinite(R[i])) return Fail(error, "tuning.R must be > 0");
     if (!(du_max[i] > 0) || !std::isfinite(du_max[i])) {
       return Fail(error, "tuning.du_max must be > 0");
+    }
+    if (!(y_scale[i] > 0) || !std::isfinite(y_scale[i]) || !(u_scale[i] > 0) ||
+        !std::isfinite(u_scale[i])) {
+      return Fail(error, "tuning.y_scale and tuning.u_scale must be finite and > 0");
     }
     if (!(u_min[i] < u_max[i]) || !std::isfinite(u_min[i]) || !std::isfinite(u_max[i])) {
       return Fail(error, "tuning.u_min must be below tuning.u_max");
@@ -109,6 +138,9 @@ bool ScenarioSpec::IsValid(std::string* error) const {
   plant.noise_sigma_qc_m3h = noise_sigma_qc_m3h;
   if (!plant.IsValid(error)) return false;
   if (!envelope.IsValid(error)) return false;
+  if (!(envelope_backoff_m >= 0) || !std::isfinite(envelope_backoff_m)) {
+    return Fail(error, "scenario '" + id + "': envelope_backoff_m must be finite and >= 0");
+  }
   return tuning.IsValid(error);
 }
 
@@ -139,8 +171,14 @@ ScenarioSpec ScenarioSpec::Builtin(const std::string& id) {
   } else if (id == "3") {
     s.samples = 260;
     s.setpoints = {kSetpoint1, {10, 48.3, 2.3}, {80, 97.6, 3.3}, {160, 121.7, 1.4}};
+  } else if (id == "3t") {
+    // Scenario 3 on the tight envelope. Scenario 3's last set-point (121.7 m) is above the tight
+    // H_max of 115 m, so it moves to (108 m, 2.0 m3/h): zone 1, 7 m under H_max.
+    s.samples = 260;
+    s.setpoints = {kSetpoint1, {10, 48.3, 2.3}, {80, 97.6, 3.3}, {160, 108.0, 2.0}};
+    s.envelope = esp::EnvelopeSpec::Tight();
   } else {
-    throw Error("unknown scenario id '" + id + "' (built-in: 1, 1n, 2, 3)");
+    throw Error("unknown scenario id '" + id + "' (built-in: 1, 1n, 2, 3, 3t)");
   }
   return s;
 }
@@ -148,7 +186,7 @@ ScenarioSpec ScenarioSpec::Builtin(const std::string& id) {
 void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, ScenarioSpec* s) {
   CheckKeys(j, {"schema", "schema_version", "id", "samples", "sample_time_s", "setpoints",
                 "envelope", "disturbance_steps", "bias_steps", "noise", "initial_inputs",
-                "tuning"},
+                "tuning", "constraint_correction", "envelope_backoff_m"},
             "", source);
   if (j.contains("schema")) CheckSchema(j, kSchema, kSchemaVersion, source);
   if (j.contains("id")) {
@@ -250,9 +288,19 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
                                       Number(u.value("zc", nlohmann::json()), "initial_inputs.zc", source)};
     }
   }
+  if (j.contains("constraint_correction")) {
+    const auto& c = j["constraint_correction"];
+    if (!c.is_string() || !Parse(c.get<std::string>(), &s->constraint_correction)) {
+      throw Error(source + ": field 'constraint_correction' must be \"none\", \"own\" or \"nominal\"");
+    }
+  }
+  if (j.contains("envelope_backoff_m")) {
+    s->envelope_backoff_m = Number(j["envelope_backoff_m"], "envelope_backoff_m", source);
+  }
   if (j.contains("tuning")) {
     const auto& t = j["tuning"];
-    CheckKeys(t, {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "omega", "K", "time_limit_s"},
+    CheckKeys(t, {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "y_scale", "u_scale", "omega",
+                  "K", "time_limit_s"},
               "tuning", source);
     auto& c = s->tuning;
     if (t.contains("Np")) c.Np = Integer(t["Np"], "tuning.Np", source);
@@ -262,6 +310,8 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
     if (t.contains("du_max")) c.du_max = Pair(t["du_max"], "tuning.du_max", source);
     if (t.contains("u_min")) c.u_min = Pair(t["u_min"], "tuning.u_min", source);
     if (t.contains("u_max")) c.u_max = Pair(t["u_max"], "tuning.u_max", source);
+    if (t.contains("y_scale")) c.y_scale = Pair(t["y_scale"], "tuning.y_scale", source);
+    if (t.contains("u_scale")) c.u_scale = Pair(t["u_scale"], "tuning.u_scale", source);
     if (t.contains("omega")) c.filter.omega = Number(t["omega"], "tuning.omega", source);
     if (t.contains("K")) c.filter.K = Number(t["K"], "tuning.K", source);
     if (t.contains("time_limit_s")) c.time_limit_s = Number(t["time_limit_s"], "tuning.time_limit_s", source);
@@ -307,8 +357,11 @@ nlohmann::json ScenarioToJson(const ScenarioSpec& s) {
   const auto& t = s.tuning;
   j["tuning"] = {{"Np", t.Np},         {"Nc", t.Nc},         {"Q", t.Q},
                  {"R", t.R},           {"du_max", t.du_max}, {"u_min", t.u_min},
-                 {"u_max", t.u_max},   {"omega", t.filter.omega}, {"K", t.filter.K},
+                 {"u_max", t.u_max},   {"y_scale", t.y_scale}, {"u_scale", t.u_scale},
+                 {"omega", t.filter.omega}, {"K", t.filter.K},
                  {"time_limit_s", t.time_limit_s}};
+  j["constraint_correction"] = ToString(s.constraint_correction);
+  j["envelope_backoff_m"] = s.envelope_backoff_m;
   return j;
 }
 

@@ -7,6 +7,8 @@ Runs of the same scenario share axes (the controllers side by side, as in the pa
 figures); each scenario gets
   scenario_<id>_envelope.png    trajectory in the (q_c, H) plane on the envelope
   scenario_<id>_timeseries.png  H, q_c, f, Zc against time with set-points and limits
+  scenario_<id>_constraints.png the band margin of each constraint model's prediction, per run
+                                (from the H_pred_<model>/qc_pred_<model> columns, if logged)
   scenario_<id>_solve_time.png  per-iteration solve time (log axis)
   scenario_<id>_cost.png        stage cost per iteration and its running sum (if logged)
 and PNG_DIR/plots.json lists them (a folder without samples.csv is skipped with a warning) (schema srmpc.plots v1: file, group, kind, title, runs),
@@ -37,7 +39,14 @@ class Run:
             raise sp.InputError("%s: not a JSON object" % os.path.join(folder, "summary.json"))
         scen = os.path.join(folder, "scenario.json")
         self.scenario = sp.read_json(scen) if os.path.exists(scen) else {}
-        self.samples = sp.read_csv_columns(os.path.join(folder, "samples.csv"), REQUIRED, OPTIONAL)
+        csv_path = os.path.join(folder, "samples.csv")
+        # The constraint traces: H_pred_<model>, qc_pred_<model> for each constraint model.
+        with open(csv_path, encoding="utf-8") as f:
+            header = [c.strip() for c in f.readline().split(",")]
+        self.trace_models = [c[len("H_pred_"):] for c in header
+                             if c.startswith("H_pred_") and "qc_pred_" + c[len("H_pred_"):] in header]
+        traces = [p + m for m in self.trace_models for p in ("H_pred_", "qc_pred_")]
+        self.samples = sp.read_csv_columns(csv_path, REQUIRED, OPTIONAL + tuple(traces))
         self.group = str(self.summary.get("scenario", self.scenario.get("id", "?")))
         label = str(self.summary.get("controller", os.path.basename(folder.rstrip("/"))))
         ensemble = self.summary.get("ensemble") or []
@@ -140,6 +149,46 @@ def plot_timeseries(plt, runs, path):
     plt.close(fig)
 
 
+def band_margin(env, q, h):
+    """Signed distance of H to the band k_ut q^2 <= H <= min(k_dt q^2, H_max) [m]."""
+    if not (math.isfinite(q) and math.isfinite(h)):
+        return float("nan")
+    upper = env["k_dt"] * q * q
+    if env.get("H_max") is not None:
+        upper = min(upper, env["H_max"])
+    return min(h - env["k_ut"] * q * q, upper - h)
+
+
+def plot_constraints(plt, runs, env, path):
+    """What each constraint model's envelope rows saw: the band margin of its prediction of
+    every sample (made one sample earlier, with its constraint offset), against the plant's."""
+    traced = [r for r in runs if r.trace_models]
+    fig, axes = plt.subplots(len(traced), 1, figsize=(8.0, 2.4 * len(traced) + 0.8),
+                             sharex=True, squeeze=False)
+    for ax, r in zip(axes[:, 0], traced):
+        t = r.minutes()
+        for i, m in enumerate(r.trace_models):
+            margin = [band_margin(env, q, h) for q, h in
+                      zip(r.col("qc_pred_" + m), r.col("H_pred_" + m))]
+            ax.plot(t, margin, color="C%d" % (i + 1), lw=0.9, label=m)
+        if r.col("margin_m"):
+            ax.plot(t, r.col("margin_m"), color="black", lw=1.4, label="plant")
+        ax.axhline(0.0, color="tab:red", lw=0.8, ls="-.")
+        low = [v for m in r.trace_models for q, h in zip(r.col("qc_pred_" + m), r.col("H_pred_" + m))
+               for v in [band_margin(env, q, h)] if math.isfinite(v)] + \
+              [v for v in (r.col("margin_m") or []) if math.isfinite(v)]
+        if low:
+            ax.set_ylim(min(min(low), 0.0) - 1.0, min(max(low), 40.0) + 1.0)
+        ax.set_ylabel("margin [m]")
+        ax.set_title(r.label, fontsize=9)
+        ax.legend(loc="upper right", ncol=3, fontsize=7)
+    axes[-1, 0].set_xlabel("time [min]")
+    fig.suptitle("Scenario %s: envelope margin of each constraint model's prediction" %
+                 runs[0].group)
+    sp.save(fig, path)
+    plt.close(fig)
+
+
 def plot_solve_time(plt, runs, path):
     fig, ax = plt.subplots(figsize=(8.0, 3.6))
     for i, r in enumerate(runs):
@@ -226,6 +275,9 @@ def main():
             emit("envelope", "Scenario %s: trajectory on the envelope" % group,
                  plot_envelope, env)
             emit("timeseries", "Scenario %s: H, q_c, f, Zc" % group, plot_timeseries)
+            if any(r.trace_models for r in members) and env.get("k_ut") is not None:
+                emit("constraints", "Scenario %s: constraint traces of every ensemble model"
+                     % group, plot_constraints, env)
             if all(r.col("solve_time_ms") for r in members):
                 emit("solve_time", "Scenario %s: solve time per iteration" % group,
                      plot_solve_time)

@@ -140,6 +140,36 @@ TEST(RnmpcControllers, EachControllerGetsItsModels) {
   EXPECT_THROW(MakeController(model, spec, cfg, &fx.manifest), Error);
 }
 
+// No controller has settings of its own: the constraint form, the envelope back-off and the
+// cost scaling come from the run (ScenarioSpec) for all four, and the stage cost of the same
+// sample is therefore the same number whichever controller computes it.
+TEST(RnmpcControllers, BackoffConstraintFormAndCostScalingAreTheSameForAll) {
+  ManifestFixture fx(kPairs);
+  const esp::Model model;
+  ScenarioSpec spec = ScenarioSpec::Builtin("3t");
+  spec.envelope_backoff_m = 0.37;
+  spec.constraint_correction = ConstraintCorrection::kNominal;
+  spec.tuning.y_scale = {20.0, 0.5};
+  spec.tuning.u_scale = {7.0, 0.2};
+  std::vector<double> costs;
+  for (auto k : {ControllerKind::kNmpcMm, ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz,
+                 ControllerKind::kRnmpcMz}) {
+    ControllerConfig cfg;
+    cfg.kind = k;
+    const Controller c = MakeController(model, spec, cfg, &fx.manifest);
+    const NmpcOptions& o = c.nmpc->options();
+    EXPECT_EQ(o.envelope_backoff_m, 0.37) << ToString(k);
+    EXPECT_EQ(o.constraint_correction, ConstraintCorrection::kNominal) << ToString(k);
+    EXPECT_EQ(o.y_scale, Eigen::Vector2d(20.0, 0.5)) << ToString(k);
+    EXPECT_EQ(o.u_scale, Eigen::Vector2d(7.0, 0.2)) << ToString(k);
+    costs.push_back(c.nmpc->StageCost({50.0, 2.0}, {48.3, 2.3}, {0.5, -0.01}));
+  }
+  // Q (250, 800) on (1.7 / 20, -0.3 / 0.5), R (1, 1) on (0.5 / 7, -0.01 / 0.2).
+  const double expected = 250 * std::pow(1.7 / 20, 2) + 800 * std::pow(0.3 / 0.5, 2) +
+                          std::pow(0.5 / 7, 2) + std::pow(0.01 / 0.2, 2);
+  for (double c : costs) EXPECT_NEAR(c, expected, 1e-12 * expected);
+}
+
 TEST(RnmpcControllers, MultiZoneSchedulesTheZoneOfEachSetpoint) {
   ManifestFixture fx(kPairs);
   const esp::Model model;

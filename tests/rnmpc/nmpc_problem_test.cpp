@@ -5,6 +5,7 @@
 #include "srmpc/rnmpc/nmpc_problem.h"
 
 #include <cmath>
+#include <map>
 
 #include <Eigen/Cholesky>
 #include <gtest/gtest.h>
@@ -113,6 +114,7 @@ TEST(RnmpcNmpcProblem, ConstraintCountsPerModelAndMoveBlocking) {
     NmpcOptions o = Options(env);
     o.tuning.Np = 8;
     o.tuning.Nc = 3;
+    o.envelope_backoff_m = 0.4;
     NmpcProblem p(model, o, ens.raw);
     const int rows = std::isfinite(env.H_max_m) ? 3 : 2;  // H_max adds a head-cap row
     EXPECT_EQ(p.rows_per_step(), rows);
@@ -153,6 +155,72 @@ TEST(RnmpcNmpcProblem, ConstraintCountsPerModelAndMoveBlocking) {
     EXPECT_NEAR(e.c[p.envelope_row(2, 5, 0)], H - envelope.k_ut() * q * q - o.envelope_backoff_m, 1e-9);
     EXPECT_NEAR(e.c[p.envelope_row(2, 5, 1)], envelope.k_dt() * q * q - H - o.envelope_backoff_m, 1e-9);
   }
+}
+
+// The paper's constraint form (eq. y_limits) is the default: each model's envelope rows act on
+// its own prediction, while only the cost carries the nominal's offset correction. The other
+// forms shift the rows by the model's own or the nominal's correction, so the QP rows differ.
+TEST(RnmpcNmpcProblem, DefaultConstraintFormIsThePapersAndTheFormsGiveDifferentRows) {
+  const esp::Model model;
+  EXPECT_EQ(NmpcOptions().constraint_correction, ConstraintCorrection::kNone);
+  EXPECT_EQ(NmpcOptions().envelope_backoff_m, 0.0);
+  EXPECT_EQ(ScenarioSpec::Builtin("2").constraint_correction, ConstraintCorrection::kNone);
+  EXPECT_EQ(ScenarioSpec::Builtin("2").envelope_backoff_m, 0.0);
+  const std::vector<Eigen::Vector2d> corr = {{1.5, -0.1}, {-2.0, 0.2}, {0.7, 0.05}};
+  const int nominal = 1;
+  const Eigen::Vector2d u_base(45, 0.35), r(60, 2.0);
+  Eigen::VectorXd z(12);
+  z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005, 1, 0.03, -0.2, -0.02, 0.1, 0.01;
+  const esp::Envelope envelope(model, esp::EnvelopeSpec::Tight());
+  std::map<ConstraintCorrection, NlpEvaluation> by_form;
+  for (ConstraintCorrection form :
+       {ConstraintCorrection::kNone, ConstraintCorrection::kOwn, ConstraintCorrection::kNominal}) {
+    Ensemble ens({1.0, 1.1, 0.9});
+    NmpcOptions o = Options(esp::EnvelopeSpec::Tight());
+    o.constraint_correction = form;
+    NmpcProblem p(model, o, ens.raw);
+    for (auto& m : ens.owned) m->Reset({45, 0.35}, Eigen::Vector2d::Zero());
+    p.SetSample(u_base, Eigen::Vector2d::Zero(), r, nominal, corr);
+    NlpEvaluation e;
+    ASSERT_TRUE(p.Evaluate(z, true, &e));
+    double cost = 0;
+    for (int m = 0; m < 3; ++m) {
+      Prediction pr;
+      ASSERT_TRUE(ens.owned[m]->Predict(ens.owned[m]->last_U, &pr, false));
+      const Eigen::Vector2d shift = form == ConstraintCorrection::kNone  ? Eigen::Vector2d::Zero()
+                                    : form == ConstraintCorrection::kOwn ? corr[m]
+                                                                         : corr[nominal];
+      for (int j = 0; j < 8; ++j) {
+        const double H = pr.Y(j, 0) + shift[0], q = pr.Y(j, 1) + shift[1];
+        EXPECT_NEAR(e.c[p.envelope_row(m, j, 0)], H - envelope.k_ut() * q * q, 1e-9);
+        EXPECT_NEAR(e.c[p.envelope_row(m, j, 1)], envelope.k_dt() * q * q - H, 1e-9);
+        EXPECT_NEAR(e.c[p.envelope_row(m, j, 2)], 115.0 - H, 1e-9);
+        if (m != nominal) continue;
+        // The cost: the corrected nominal against the set-point, whatever the form.
+        for (int i = 0; i < 2; ++i) {
+          const double err = (pr.Y(j, i) + corr[nominal][i] - r[i]) / o.y_scale[i];
+          cost += o.tuning.Q[i] * err * err;
+        }
+      }
+    }
+    for (int j = 0; j < 6; ++j) {
+      for (int i = 0; i < 2; ++i) cost += o.tuning.R[i] * std::pow(z[2 * j + i] / o.u_scale[i], 2);
+    }
+    EXPECT_NEAR(e.f, cost, 1e-9 * cost);
+    ExpectDerivativesMatchCentralDifferences(&p, z, Eigen::VectorXd::Constant(12, 1e-6), 1e-5);
+    by_form[form] = e;
+  }
+  // The cost does not depend on the form; the constraint rows (values and, through q_c, the
+  // linearisation) do.
+  EXPECT_DOUBLE_EQ(by_form[ConstraintCorrection::kNone].f, by_form[ConstraintCorrection::kOwn].f);
+  const int env0 = 12;  // first envelope row (after the 2 Nc input rows)
+  const auto rows = [&](ConstraintCorrection f) { return by_form[f].c.tail(by_form[f].c.size() - env0); };
+  EXPECT_GT((rows(ConstraintCorrection::kNone) - rows(ConstraintCorrection::kOwn)).cwiseAbs().maxCoeff(), 0.5);
+  EXPECT_GT((rows(ConstraintCorrection::kOwn) - rows(ConstraintCorrection::kNominal)).cwiseAbs().maxCoeff(), 0.5);
+  EXPECT_GT((by_form[ConstraintCorrection::kNone].jac - by_form[ConstraintCorrection::kOwn].jac)
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-6);
 }
 
 TEST(RnmpcNmpcProblem, GradientsMatchCentralDifferencesAnalyticEnsemble) {

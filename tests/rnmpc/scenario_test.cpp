@@ -9,6 +9,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
+#include "srmpc/rnmpc/nmpc.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -24,7 +25,8 @@ std::string ErrorOf(const std::function<void()>& f) {
 
 TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
   const esp::Model model;
-  for (const char* id : {"1", "1n", "2", "3"}) {
+  EXPECT_EQ(BuiltinScenarioIds(), (std::vector<std::string>{"1", "1n", "2", "3", "3t"}));
+  for (const std::string& id : BuiltinScenarioIds()) {
     const ScenarioSpec s = ScenarioSpec::Builtin(id);
     std::string error;
     EXPECT_TRUE(s.IsValid(&error)) << id << ": " << error;
@@ -47,6 +49,28 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
     EXPECT_EQ(esp::SolveInverse(model, s3.setpoints[i].H_m, s3.setpoints[i].qc_m3h).zone,
               zones[i]);
   }
+  // Scenario 3t: scenario 3's schedule on the tight envelope, last set-point (108 m, 2.0 m3/h)
+  // in zone 1 at f = 50.78 Hz, Zc = 0.1994, 7 m under the tight H_max.
+  const ScenarioSpec s3t = ScenarioSpec::Builtin("3t");
+  EXPECT_EQ(s3t.samples, 260);
+  EXPECT_EQ(s3t.envelope.name, esp::EnvelopeSpec::Tight().name);
+  EXPECT_EQ(s3t.envelope.H_max_m, 115.0);
+  ASSERT_EQ(s3t.setpoints.size(), 4u);
+  for (size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(s3t.setpoints[i].k, s3.setpoints[i].k);
+    EXPECT_EQ(s3t.setpoints[i].H_m, s3.setpoints[i].H_m);
+    EXPECT_EQ(s3t.setpoints[i].qc_m3h, s3.setpoints[i].qc_m3h);
+  }
+  for (size_t i = 0; i < s3t.setpoints.size(); ++i) {
+    EXPECT_EQ(esp::SolveInverse(model, s3t.setpoints[i].H_m, s3t.setpoints[i].qc_m3h).zone,
+              zones[i]);
+  }
+  EXPECT_EQ(s3t.setpoints[3].k, 160);
+  const auto last = esp::SolveInverse(model, 108.0, 2.0);
+  EXPECT_NEAR(last.u.f_Hz, 50.78, 0.005);
+  EXPECT_NEAR(last.u.zc, 0.1994, 0.00005);
+  // 48.3 m at 2.3 m3/h is about 10 m above the tight upthrust limit k_ut q^2.
+  EXPECT_NEAR(48.3 - 7.209065 * 2.3 * 2.3, 10.16, 0.01);
   EXPECT_EQ(ScenarioSpec::Builtin("1").samples, 320);
   EXPECT_EQ(ScenarioSpec::Builtin("2").samples, 240);
   EXPECT_EQ(ScenarioSpec::Builtin("3").samples, 260);
@@ -55,6 +79,55 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
   EXPECT_EQ(ScenarioSpec::Builtin("1").noise_sigma_H_m, 0.0);
   EXPECT_NE(ErrorOf([] { ScenarioSpec::Builtin("9"); }).find("unknown scenario"),
             std::string::npos);
+}
+
+// One cost scaling for every controller: the standard deviations of the single-zone data set's
+// training rows. Checked against the scaler stored with the shipped single-zone fronts (the
+// data set `srmpc narx` wrote), an independent record of the same numbers.
+TEST(RnmpcScenario, CostScalingIsTheSingleZoneDataSetsScaler) {
+  const ControllerTuning t;
+  const std::filesystem::path fronts = std::filesystem::path(SRMPC_SOURCE_DIR) / "models" / "fronts";
+  const auto scaler_of = [&](const std::string& front) {
+    return nlohmann::json::parse(test::ReadFile(fronts / front))["dataset"]["scaler"]["variables"];
+  };
+  const auto h = scaler_of("single_H.json"), q = scaler_of("single_qc.json");
+  EXPECT_NEAR(t.y_scale[0], h["H"]["std"].get<double>(), 5e-5 * t.y_scale[0]);
+  EXPECT_NEAR(t.y_scale[1], q["qc"]["std"].get<double>(), 5e-5 * t.y_scale[1]);
+  EXPECT_NEAR(t.u_scale[0], h["f"]["std"].get<double>(), 5e-5 * t.u_scale[0]);
+  EXPECT_NEAR(t.u_scale[1], h["zc"]["std"].get<double>(), 5e-5 * t.u_scale[1]);
+  EXPECT_EQ(NmpcOptions().y_scale[0], t.y_scale[0]);
+  EXPECT_EQ(NmpcOptions().u_scale[1], t.u_scale[1]);
+}
+
+TEST(RnmpcScenario, ConstraintFormAndBackoffAreRunSettings) {
+  for (ConstraintCorrection c :
+       {ConstraintCorrection::kNone, ConstraintCorrection::kOwn, ConstraintCorrection::kNominal}) {
+    ConstraintCorrection back = ConstraintCorrection::kOwn;
+    if (c == back) back = ConstraintCorrection::kNone;
+    ASSERT_TRUE(Parse(ToString(c), &back));
+    EXPECT_EQ(back, c);
+  }
+  ConstraintCorrection untouched = ConstraintCorrection::kNominal;
+  EXPECT_FALSE(Parse("corrected", &untouched));
+  EXPECT_EQ(untouched, ConstraintCorrection::kNominal);
+  test::TempDir dir;
+  WriteFileAtomically(dir / "s.json", R"({"constraint_correction": "own", "envelope_backoff_m": 0.25,
+      "tuning": {"y_scale": [10, 1], "u_scale": [5, 0.1]}})");
+  const ScenarioSpec s = LoadScenario("3t", dir / "s.json");
+  EXPECT_EQ(s.constraint_correction, ConstraintCorrection::kOwn);
+  EXPECT_EQ(s.envelope_backoff_m, 0.25);
+  EXPECT_EQ(s.tuning.y_scale[0], 10.0);
+  EXPECT_EQ(s.tuning.u_scale[1], 0.1);
+  const nlohmann::json j = ScenarioToJson(s);
+  EXPECT_EQ(j["constraint_correction"], "own");
+  EXPECT_EQ(j["envelope_backoff_m"], 0.25);
+  const auto error_of = [&](const std::string& text) {
+    WriteFileAtomically(dir / "b.json", text);
+    return ErrorOf([&] { LoadScenario("2", dir / "b.json"); });
+  };
+  EXPECT_NE(error_of(R"({"constraint_correction": "both"})").find("constraint_correction"), std::string::npos);
+  EXPECT_NE(error_of(R"({"envelope_backoff_m": -1})").find("envelope_backoff_m"), std::string::npos);
+  EXPECT_NE(error_of(R"({"tuning": {"y_scale": [0, 1]}})").find("y_scale"), std::string::npos);
 }
 
 TEST(RnmpcScenario, SetpointAtFollowsTheSchedule) {

@@ -1,6 +1,8 @@
 // The paper's result tables reproduced in one run on one machine (`srmpc bench`):
-//  * per-iteration solve times for scenarios 1 and 2, every controller, our SQP and the IPOPT
-//    peer backend on the same NLP, with speed-ups against NMPC_MM;
+//  * per-iteration solve times for scenarios 1, 1n and 2, every controller, our SQP and the
+//    IPOPT peer backend on the same NLP, with speed-ups against NMPC_MM;
+//  * the paper's comparison: scenarios 1, 1n, 2, 3, 3t x controller (x ensemble for RNMPC_MZ)
+//    x constraint form, with violations, margins, tracking, total cost and solve times;
 //  * solve time against ensemble size for RNMPC_MZ (1, 2, 3, 4 zone pairs, then 8 and 16 models
 //    made of further Pareto members of the zone fronts);
 //  * the SR fits behind the shipped models (per output and zone: complexity, losses, budget).
@@ -23,12 +25,20 @@
 namespace srmpc::rnmpc {
 
 struct BenchSuiteOptions {
-  std::vector<std::string> scenarios = {"1", "2"};  // timing table scenarios
+  std::vector<std::string> scenarios = {"1", "1n", "2"};  // timing table scenarios
   std::vector<ControllerKind> controllers = {ControllerKind::kNmpcMm, ControllerKind::kNmpcSrm,
                                              ControllerKind::kRnmpcSz, ControllerKind::kRnmpcMz};
   std::vector<NlpSolver> solvers = {NlpSolver::kSqp, NlpSolver::kIpopt};
   std::string ensemble_scenario = "3";                 // the ensemble-size sweep runs this one
   std::vector<int> ensemble_sizes = {1, 2, 3, 4, 8, 16};  // RNMPC_MZ constraint models
+  // The paper's comparison, side by side: every comparison scenario x controller x constraint
+  // form (our SQP), RNMPC_MZ once per ensemble of `comparison_ensembles` in the scenarios of
+  // `ensemble_sweep_scenarios` (full ensemble elsewhere). Empty scenarios: no comparison table.
+  std::vector<std::string> comparison_scenarios = {"1", "1n", "2", "3", "3t"};
+  std::vector<ConstraintCorrection> constraint_forms = {ConstraintCorrection::kNone,
+                                                        ConstraintCorrection::kOwn};
+  std::vector<std::string> ensemble_sweep_scenarios = {"3", "3t"};
+  std::vector<std::vector<int>> comparison_ensembles = {{1}, {1, 2}, {1, 2, 3}, {1, 2, 3, 4}};
   std::filesystem::path runs_dir;  // each run's files go to runs_dir/<name>/ (empty: not written)
   std::function<void(const std::string&)> progress;  // one line per finished run
 
@@ -38,6 +48,7 @@ struct BenchSuiteOptions {
 struct BenchRun {
   std::string name;  // "s2_RNMPC_MZ_sqp", also the run folder's name
   std::string scenario, controller, solver;
+  std::string constraint_correction = "none";
   std::vector<int> ensemble;
   int num_models = 0;  // constraint models (RNMPC_MZ's cost-only scheduled zones not counted)
   RunMetrics metrics;
@@ -58,6 +69,7 @@ struct FitRow {
 
 struct BenchReport {
   std::vector<BenchRun> timing;    // scenarios x controllers x solvers
+  std::vector<BenchRun> comparison;  // scenarios x controllers (x ensembles) x constraint forms
   std::vector<BenchRun> ensemble;  // ensemble-size sweep (sqp)
   std::vector<FitRow> fits;
   double wall_s = 0;

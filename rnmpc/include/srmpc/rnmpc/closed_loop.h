@@ -3,6 +3,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "srmpc/esp_model/model.h"
@@ -14,6 +15,8 @@ namespace srmpc::rnmpc {
 
 struct ClosedLoopResult {
   std::vector<SampleRecord> records;
+  // Names of the controller's constraint models, in the order of the records' traces.
+  std::vector<std::string> trace_models;
   RunMetrics metrics;
 };
 

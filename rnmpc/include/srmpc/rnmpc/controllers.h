@@ -12,7 +12,6 @@
 
 #include <functional>
 #include <memory>
-#include <optional>
 #include <string>
 #include <vector>
 
@@ -31,11 +30,6 @@ ControllerKind ParseControllerKind(const std::string& name);
 // True for the controllers that need SR models (a manifest).
 bool NeedsModels(ControllerKind kind);
 
-// RNMPC_SZ's default envelope back-off [m]: its three single-zone pairs share a one-step H error
-// of up to ~1 m during fast ramps (README, "Results"), so the predicted band is tightened by
-// 1.5 m on each side (constraint tightening); the other controllers keep NmpcOptions' 0.01 m.
-inline constexpr double kSingleZoneRobustBackoffM = 1.5;
-
 struct ControllerConfig {
   ControllerKind kind = ControllerKind::kNmpcMm;
   // RNMPC_MZ: the zones whose pairs are constraint models (ignored by the other controllers).
@@ -45,9 +39,6 @@ struct ControllerConfig {
   // NMPC_SRM / RNMPC_SZ: replace the manifest's constraint pairs (the nominal is always one).
   // RNMPC_MZ: extra constraint pairs appended to the ensemble zones' pairs (larger ensembles).
   std::vector<std::string> constraint_pairs;
-  // Envelope back-off [m] replacing the controller's default (RNMPC_SZ:
-  // kSingleZoneRobustBackoffM; others: NmpcOptions::envelope_backoff_m). Unset = default.
-  std::optional<double> envelope_backoff_m;
 };
 
 struct Controller {
@@ -60,11 +51,10 @@ struct Controller {
   std::vector<int> ensemble;             // RNMPC_MZ's constraint zones (empty otherwise)
 };
 
-// Builds the controller for `spec` (its tuning and envelope go into NmpcOptions; `base` gives
-// every other option, e.g. the solver). The output/input scales Q and R act on are the standard
-// deviations in the nominal pair's dataset scaler for NMPC_SRM / RNMPC_SZ, and NmpcOptions'
-// single-zone defaults for NMPC_MM and RNMPC_MZ (whose nominal changes during a run: one fixed
-// scaling keeps the cost comparable across segments). `manifest` may be null for NMPC_MM.
+// Builds the controller for `spec`: its tuning (with the cost scaling y_scale / u_scale, the
+// same for every controller), envelope, constraint form and envelope back-off go into
+// NmpcOptions; `base` gives every other option, e.g. the solver. No controller has settings of
+// its own. `manifest` may be null for NMPC_MM.
 // Throws srmpc::Error for a missing manifest, unknown pairs or zones, or models that do not load.
 Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spec,
                           const ControllerConfig& config, const narx::ModelsManifest* manifest,

@@ -31,6 +31,10 @@ struct SampleRecord {
   std::string status;                // the controller's status string
   bool fallback = false;             // the safe fallback (hold the last input) was applied
   double stage_cost = 0;             // ||y - r||_Q^2 + ||du||_R^2 on scaled variables
+  // Constraint traces, one entry per constraint model (ClosedLoopResult::trace_models): the
+  // output y_k that model's envelope rows assumed at sample k - 1 (its prediction plus its
+  // constraint offset); NaN at k = 0 and after a fallback.
+  std::vector<double> trace_H_m, trace_qc_m3h;
 };
 
 // A segment runs from one event (set-point change, input-bias step or disturbance step) to the
@@ -67,7 +71,8 @@ RunMetrics ComputeMetrics(const ScenarioSpec& spec, const std::vector<SampleReco
 // p-th percentile (0 < p <= 100) by the nearest-rank method; 0 for an empty sample.
 double Percentile(std::vector<double> values, double p);
 
-// summary.json with exactly the keys of SCENARIOS.md.
+// summary.json: the keys of docs/scenarios.md, with the run's constraint form
+// (`constraint_correction`) and `envelope_backoff_m`.
 nlohmann::json SummaryJson(const ScenarioSpec& spec, const std::string& controller,
                            const std::string& solver, const std::vector<int>& ensemble,
                            const RunMetrics& metrics);

@@ -93,19 +93,17 @@ bool Parse(const std::string& text, NlpSolver* out);
 struct NmpcOptions {
   ControllerTuning tuning;
   esp::EnvelopeSpec envelope;
-  // Scales of the outputs (H [m], q_c [m3/h]) and inputs (f [Hz], Zc) that Q and R act on:
-  // the standard deviations of the nominal model's training data when there is one. The
-  // defaults are those of uniform data over the single-zone box (f 30-60 Hz, Zc 0.10-0.60)
-  // and its outputs.
-  Eigen::Vector2d y_scale = Eigen::Vector2d(25.0, 0.7);
-  Eigen::Vector2d u_scale = Eigen::Vector2d(8.66, 0.144);
-  // Add each constraint model's own offset-free correction to its predictions, so the robust
-  // constraints act on bias-corrected outputs (true), or use the raw model outputs as the
-  // paper writes them (false).
-  bool correct_constraint_models = true;
-  // The predicted envelope band is tightened by this much [m] on each side, so that an exact
-  // model riding an active limit keeps the plant strictly inside it. >= 0.
-  double envelope_backoff_m = 0.01;
+  // Scales of the outputs (H [m], q_c [m3/h]) and inputs (f [Hz], Zc) that Q and R act on.
+  // MakeController sets them from ControllerTuning (one scaling for every controller, so that
+  // costs compare); these defaults are the same single-zone data-set scaler.
+  Eigen::Vector2d y_scale = Eigen::Vector2d(kCostScaleH, kCostScaleQc);
+  Eigen::Vector2d u_scale = Eigen::Vector2d(kCostScaleF, kCostScaleZc);
+  // Which offset correction the constraint rows of each model carry (ConstraintCorrection;
+  // default: none, the paper's form). The cost always uses the corrected nominal.
+  ConstraintCorrection constraint_correction = ConstraintCorrection::kNone;
+  // The predicted envelope band is tightened by this much [m] on each side. The same for every
+  // controller (ScenarioSpec::envelope_backoff_m); finite, >= 0.
+  double envelope_backoff_m = 0.0;
   SqpOptions sqp;
   NlpSolver solver = NlpSolver::kSqp;
   // IPOPT's `tol` when solver == kIpopt (its constraint tolerance is
@@ -135,6 +133,7 @@ class MultiModelNmpc {
   void SetNominal(int index);
   int nominal() const { return nominal_; }
   int num_models() const { return static_cast<int>(models_.size()); }
+  const NmpcOptions& options() const;
 
   // One controller iteration at sample k. `applied` is the input that acted over the last
   // interval (measured, includes any implementation bias), `y` the new measurement, `r` the
@@ -142,6 +141,14 @@ class MultiModelNmpc {
   // returns the last commanded input and says so in *summary.
   esp::Inputs Step(const esp::Inputs& applied, const Eigen::Vector2d& y, const Eigen::Vector2d& r,
                    SqpSummary* summary);
+
+  const std::string model_name(int p) const { return models_[p]->name(); }
+  bool constrained(int p) const;
+  // What the envelope rows of model p acted on for the next sample in the last Step: its
+  // first predicted output under the returned input plus its constraint offset
+  // (NmpcOptions::constraint_correction). NaN when the last Step did not predict model p (a
+  // cost-only model that is not nominal) or fell back to holding the input.
+  Eigen::Vector2d constraint_next(int p) const;
 
   // The nominal model's one-step prediction of the last measurement (before correction).
   const Eigen::Vector2d& nominal_one_step() const;

@@ -10,7 +10,8 @@
 // Constraints, in this row order:
 //   rows [0, n): the commanded inputs u_base + sum_{i<=j} dz_i within [u_min, u_max];
 //   then for every model p, every predicted step j and kind c (in that nesting order) the
-//   envelope band on the model's (corrected) prediction, each row g >= 0 with
+//   envelope band on the model's prediction plus its constraint offset (the paper's form: no
+//   offset; see ConstraintCorrection), each row g >= 0 with
 //     c = 0: H - k_ut q^2 - b,  c = 1: k_dt q^2 - H - b,  c = 2 (only with a finite H_max):
 //     H_max - H - b,  b = envelope_backoff_m.
 // Objective: sum_j |(y_nom,j + e_nom - r)|^2_Wy + |z|^2_Wu with Wy = Q / y_scale^2 and
@@ -38,8 +39,9 @@ class NmpcProblem : public NlpProblem {
 
   // The data of one controller iteration: the last commanded input, the measured
   // implementation error carried into the predictions, the set-point, the nominal model and
-  // each model's offset-free correction (used for the nominal model always, for the others
-  // when options.correct_constraint_models).
+  // each model's offset-free correction. The cost adds the nominal's correction to its
+  // predictions; the envelope rows of model p add constraint_offset(p), which
+  // options.constraint_correction picks (none: 0, own: its correction, nominal: the nominal's).
   void SetSample(const Eigen::Vector2d& u_base, const Eigen::Vector2d& bias,
                  const Eigen::Vector2d& r, int nominal,
                  const std::vector<Eigen::Vector2d>& corrections);
@@ -79,9 +81,13 @@ class NmpcProblem : public NlpProblem {
   bool Hessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& y,
                Eigen::MatrixXd* H) override;
 
-  // State of the last Evaluate: predictions with the corrections added, dY/dz per model (when
-  // it had derivatives), the inputs, the nominal residuals and the envelope violation [m].
+  // State of the last Evaluate: each model's own (uncorrected) predictions, dY/dz per model
+  // (when it had derivatives), the inputs, the nominal residuals and the envelope violation
+  // [m]. The cost's trajectory is prediction(nominal()).Y plus cost_offset() on every row; the
+  // constraint rows of model p act on prediction(p).Y plus constraint_offset(p).
   const Prediction& prediction(int p) const { return pred_[p]; }
+  Eigen::Vector2d cost_offset() const { return corrections_[nominal_]; }
+  Eigen::Vector2d constraint_offset(int p) const;
   const Eigen::MatrixXd& dYdz(int p) const { return G_[p]; }
   const Eigen::MatrixXd& inputs() const { return U_; }
   double max_violation() const { return max_violation_; }
