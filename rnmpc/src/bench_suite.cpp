@@ -330,7 +330,7 @@ nlohmann::json BenchJson(const BenchReport& r) {
 std::string BenchMarkdown(const BenchReport& r) {
   std::ostringstream md;
   md << "## Solve time per controller iteration\n\n"
-     << "Scenario, controller and solver as in SCENARIOS.md; times are wall-clock per controller "
+     << "Scenario, controller and solver as in docs/scenarios.md; times are wall-clock per controller "
         "iteration; speed-up = NMPC_MM (same scenario, sqp) mean / this mean.\n\n"
      << "| scenario | controller | solver | models | mean ms | median ms | p99 ms | max ms | "
         "speed-up vs NMPC_MM | SQP it. | QP it. | violations | fallbacks |\n"
@@ -369,6 +369,8 @@ std::string BenchMarkdown(const BenchReport& r) {
           "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms | fallbacks |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     const auto settle = [](int n) { return n < 0 ? std::string("n.s.") : std::to_string(n); };
+    // A violation far below a millimetre (an exact model riding the limit) must not print as 0.
+    const auto small = [](double v) { return v == 0 || std::abs(v) >= 1e-3 ? Fmt("%.3f", v) : Fmt("%.1e", v); };
     for (const auto& run : r.comparison) {
       const std::string ens = run.controller == "RNMPC_MZ" ? EnsembleName(run.ensemble) : "-";
       md << "| " << run.scenario << " | " << run.controller << " | " << ens << " | "
@@ -379,8 +381,8 @@ std::string BenchMarkdown(const BenchReport& r) {
       }
       const auto& m = run.metrics;
       const Tracking t = TrackingOf(m);
-      md << m.violation_samples << " | " << Fmt("%.3f", m.worst_violation_m) << " | "
-         << Fmt("%.3f", m.min_margin_m) << " | " << Fmt("%.1f", t.iae[0]) << " | "
+      md << m.violation_samples << " | " << small(m.worst_violation_m) << " | "
+         << small(m.min_margin_m) << " | " << Fmt("%.1f", t.iae[0]) << " | "
          << Fmt("%.2f", t.iae[1]) << " | " << settle(t.settling[0]) << "/" << settle(t.settling[1])
          << " | " << Fmt("%.3f", t.offset[0]) << " | " << Fmt("%.4f", t.offset[1]) << " | "
          << Fmt("%.1f", m.total_cost) << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "

@@ -1,8 +1,9 @@
 // The four controllers through the real program on the SHIPPED models (models/manifest.json):
 // scenario 1 without noise ends every segment (set-point, bias and disturbance events) with an
-// offset below 0.5 % of the set-point and no envelope violation; RNMPC_MZ with the full zone
-// ensemble keeps the plant inside the tight envelope of scenario 2 and the standard one of
-// scenario 3 and reaches every set-point; bad manifests are reported by name.
+// offset below 0.5 % of the set-point and no envelope violation; RNMPC_SZ and RNMPC_MZ (full zone
+// ensemble) keep the plant inside the envelope in scenarios 1, 1n, 2, 3 and 3t in the paper's
+// constraint form with no back-off; scenario 3t runs for every controller; bad manifests are
+// reported by name.
 #include <cmath>
 
 #include <nlohmann/json.hpp>
@@ -53,20 +54,76 @@ TEST(CliControllers, Scenario1EndsEverySegmentOffsetFree) {
   }
 }
 
-TEST(CliControllers, RobustControllersRespectTheEnvelopeInScenarios2And3) {
+// Segments per built-in scenario: one per event (set-point, bias and disturbance steps).
+size_t SegmentsOf(const std::string& id) {
+  if (id == "1" || id == "1n") return 6;  // k = 0, 10, 70, 130, 190, 250
+  if (id == "2") return 3;                // k = 0, 10, 120
+  return 4;                               // 3 and 3t: k = 0, 10, 80, 160
+}
+
+// The robust controllers in the paper's constraint form (each model's own prediction) with no
+// envelope back-off: the defaults, recorded in summary.json. Zero plant violations is the bar.
+TEST(CliControllers, RobustControllersRespectTheEnvelopeInEveryScenarioWithThePapersForm) {
   test::TempDir dir;
-  for (const char* id : {"2", "3"}) {
-    const json sz = RunScenario(dir, id, "RNMPC_SZ");
-    EXPECT_EQ(sz["violation_samples"], 0) << "RNMPC_SZ scenario " << id << ", worst " << sz["worst_violation_m"];
-    EXPECT_EQ(sz["fallbacks"], 0);
-    // Scenario 3 is RNMPC_MZ's; RNMPC_SZ's 1.5 m back-off leaves a q_c offset on its last set-point.
-    if (std::string(id) == "2") ExpectOffsetFree(sz, 0.005);
-    const json s = RunScenario(dir, id, "RNMPC_MZ", {"--ensemble", "1,2,3,4"});
-    EXPECT_EQ(s["ensemble"], json({1, 2, 3, 4}));
-    EXPECT_EQ(s["violation_samples"], 0) << "scenario " << id << ", worst " << s["worst_violation_m"];
-    EXPECT_GE(s["min_margin_m"].get<double>(), 0.0);
-    EXPECT_EQ(s["fallbacks"], 0);
-    ExpectOffsetFree(s, 0.005);
+  for (const char* id : {"1", "1n", "2", "3", "3t"}) {
+    for (const char* c : {"RNMPC_SZ", "RNMPC_MZ"}) {
+      const json s = RunScenario(dir, id, c);
+      EXPECT_EQ(s["constraint_correction"], "none") << c << " " << id;
+      EXPECT_EQ(s["envelope_backoff_m"], 0.0) << c << " " << id;
+      EXPECT_EQ(s["violation_samples"], 0) << c << " scenario " << id << ", worst " << s["worst_violation_m"];
+      EXPECT_GE(s["min_margin_m"].get<double>(), 0.0) << c << " " << id;
+      EXPECT_EQ(s["fallbacks"], 0) << c << " " << id;
+      ASSERT_EQ(s["segments"].size(), SegmentsOf(id)) << c << " " << id;
+      if (std::string(c) == "RNMPC_MZ") {
+        EXPECT_EQ(s["ensemble"], json({1, 2, 3, 4}));
+        // Its zone models reach every set-point without offset (noise-free scenarios).
+        if (std::string(id) != "1n") ExpectOffsetFree(s, 0.005);
+      }
+    }
+  }
+}
+
+// Scenario 3t runs for every controller and every RNMPC_MZ ensemble, and the recorded form and
+// back-off are what the flags said. Scenario 2's margins rank as in the paper: RNMPC_MZ keeps at
+// least the margin of the single-model controllers.
+TEST(CliControllers, Scenario3tRunsForEveryControllerAndTheFormIsRecorded) {
+  test::TempDir dir;
+  for (const char* c : {"NMPC_MM", "NMPC_SRM", "RNMPC_SZ"}) {
+    const json s = RunScenario(dir, "3t", c);
+    EXPECT_EQ(s["scenario"], "3t");
+    EXPECT_EQ(s["samples"], 260);
+    ASSERT_EQ(s["segments"].size(), 4u) << c;
+    EXPECT_EQ(s["segments"][3]["setpoint"], json({108.0, 2.0}));
+  }
+  for (const char* e : {"1", "1,2", "1,2,3"}) {
+    const json s = RunScenario(dir, "3t", "RNMPC_MZ", {"--ensemble", e});
+    EXPECT_EQ(s["ensemble"].size(), std::string(e).size() / 2 + 1) << e;
+    ASSERT_EQ(s["segments"].size(), 4u) << e;
+  }
+  const json own = RunScenario(dir, "2", "RNMPC_MZ",
+                               {"--constraint-correction", "own", "--envelope-backoff", "0.2"});
+  EXPECT_EQ(own["constraint_correction"], "own");
+  EXPECT_EQ(own["envelope_backoff_m"], 0.2);
+  const json scenario = json::parse(test::ReadFile(dir / "2RNMPC_MZ" / "scenario.json"));
+  EXPECT_EQ(scenario["constraint_correction"], "own");
+  EXPECT_EQ(scenario["envelope_backoff_m"], 0.2);
+  // The default (paper's) form: RNMPC_MZ's margin is at least NMPC_MM's and NMPC_SRM's.
+  test::TempDir dir2;
+  const double mz = RunScenario(dir2, "2", "RNMPC_MZ")["min_margin_m"];
+  const double mm = RunScenario(dir2, "2", "NMPC_MM")["min_margin_m"];
+  const double srm = RunScenario(dir2, "2", "NMPC_SRM")["min_margin_m"];
+  EXPECT_GE(mz, mm);
+  EXPECT_GE(mz, srm);
+  // A bad form or back-off is a flag error naming the flag.
+  for (const auto& bad : std::vector<std::vector<std::string>>{{"--constraint-correction", "both"},
+                                                              {"--envelope-backoff=-1"}}) {
+    std::vector<std::string> args = {"scenario", "--id", "2", "--controller", "NMPC_MM",
+                                     "--out", (dir / "bad").string()};
+    args.insert(args.end(), bad.begin(), bad.end());
+    const auto r = RunSrmpc(args);
+    EXPECT_EQ(r.exit_code, 1) << bad[0];
+    EXPECT_NE(r.err.find(bad[0].substr(0, bad[0].find('='))), std::string::npos) << r.err;
+    EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "summary.json"));
   }
 }
 
