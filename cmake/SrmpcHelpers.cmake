@@ -27,8 +27,12 @@ function(srmpc_add_library module)
 endfunction()
 
 # srmpc_add_test(<name> SOURCES ... DEPS ... [LABELS ...]) builds one GoogleTest binary and
-# registers each TEST with ctest. SRMPC_SOURCE_DIR, SRMPC_SHARED_DIR and SRMPC_BIN_DIR are passed
-# in as compile definitions so tests can find the CLI and ../shared without guessing.
+# registers each TEST with ctest. SRMPC_SOURCE_DIR, SRMPC_TEST_DATA_DIR (tests/data) and
+# SRMPC_BIN_DIR are passed in as compile definitions (by srmpc::test_util) so tests can find the
+# CLI and the test data without guessing. gtest_discover_tests gives every discovered test the
+# SKIP_REGULAR_EXPRESSION "\[  SKIPPED \]" (checked with CMake 3.25), so ctest reports a
+# GTEST_SKIP as "Skipped", not as passed; scripts/test.sh fails on such a skip unless
+# tests/optional_tests.txt allows it.
 function(srmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})

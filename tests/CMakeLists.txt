@@ -1,14 +1,15 @@
 include(GoogleTest)
 
-# Helpers shared by every test binary: paths to ../shared and to the srmpc binary, and a way to
-# run the CLI and capture its output and exit code.
+# Helpers shared by every test binary: paths to the test data in tests/data (see
+# tests/data/README.md) and to the srmpc binary, and a way to run the CLI and capture its output
+# and exit code.
 add_library(srmpc_test_util STATIC common/test_util.cpp)
 add_library(srmpc::test_util ALIAS srmpc_test_util)
 target_include_directories(srmpc_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(srmpc_test_util PUBLIC GTest::gtest)
 target_compile_definitions(srmpc_test_util PUBLIC
   SRMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
-  SRMPC_SHARED_DIR="${PROJECT_SOURCE_DIR}/../shared"
+  SRMPC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"
   SRMPC_BIN_DIR="${CMAKE_BINARY_DIR}/bin")
 srmpc_target_defaults(srmpc_test_util)
 

@@ -5,7 +5,7 @@
 //    Warm follows a closed-loop trajectory and hot starts from the previous step. Per-solve
 //    times are collected and reported as median_us / p99_us counters.
 //  * MarosMeszaros/<name>/srmpc and /ipopt: Setup() + Solve() (resp. IPOPT's OptimizeTNLP) on
-//    each problem of ../shared/qp/maros_meszaros; after the run a table of median times and
+//    each problem of tests/data/qp/maros_meszaros; after the run a table of median times and
 //    the IPOPT / srmpc time ratio is printed.
 #include <algorithm>
 #include <chrono>
@@ -215,7 +215,7 @@ std::map<std::string, MmRow>& Table() {
 
 void RegisterMarosMeszaros() {
   const std::filesystem::path dir =
-      std::filesystem::path(SRMPC_SHARED_DIR) / "qp" / "maros_meszaros";
+      std::filesystem::path(SRMPC_TEST_DATA_DIR) / "qp" / "maros_meszaros";
   if (!std::filesystem::exists(dir)) {
     std::fprintf(stderr, "bench_qp: %s is absent; skipping the Maros-Meszaros benchmarks\n",
                  dir.c_str());

@@ -12,11 +12,10 @@
 
 namespace srmpc::test {
 
-std::filesystem::path SharedDir() {
-  const std::filesystem::path p = SRMPC_SHARED_DIR;
-  std::error_code ec;
-  if (std::filesystem::is_directory(p, ec)) return std::filesystem::canonical(p, ec);
-  return {};
+std::filesystem::path TestDataDir() { return SRMPC_TEST_DATA_DIR; }
+
+std::filesystem::path TestDataFile(const std::filesystem::path& relative) {
+  return TestDataDir() / relative;
 }
 
 std::filesystem::path SrmpcBinary() { return std::filesystem::path(SRMPC_BIN_DIR) / "srmpc"; }

@@ -9,15 +9,17 @@
 
 namespace srmpc::test {
 
-// ../shared beside the project root, or an empty path when it is absent.
-std::filesystem::path SharedDir();
+// tests/data in the source tree: the test problems that ship with the project (see
+// tests/data/README.md). The data is part of the repository, so a test never skips for it.
+std::filesystem::path TestDataDir();
 
-// Skips the current test with a message when ../shared is absent.
-#define SRMPC_REQUIRE_SHARED()                                                         \
-  do {                                                                                 \
-    if (::srmpc::test::SharedDir().empty())                                            \
-      GTEST_SKIP() << "../shared is absent (" SRMPC_SHARED_DIR "); skipping this test"; \
-  } while (0)
+// TestDataDir() / relative. The caller checks it with SRMPC_ASSERT_DATA_FILE.
+std::filesystem::path TestDataFile(const std::filesystem::path& relative);
+
+// Fails the current test (never skips) when a file of tests/data is missing.
+#define SRMPC_ASSERT_DATA_FILE(path)                          \
+  ASSERT_TRUE(std::filesystem::is_regular_file(path))         \
+      << (path) << " is missing: tests/data is part of the repository"
 
 // The built srmpc program.
 std::filesystem::path SrmpcBinary();

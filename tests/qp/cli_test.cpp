@@ -1,6 +1,7 @@
 // `srmpc qp`: output keys and values on a Maros–Mészáros problem (objective including r checked
 // against the file's reference), the text form, and clear errors with exit 1 for bad input.
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <string>
 
@@ -13,8 +14,8 @@ namespace srmpc::qp {
 namespace {
 
 TEST(QpCli, JsonOutputOnMarosMeszarosProblem) {
-  SRMPC_REQUIRE_SHARED();
-  const auto path = test::SharedDir() / "qp" / "maros_meszaros" / "HS21.json";
+  const auto path = test::TestDataFile("qp/maros_meszaros/HS21.json");
+  SRMPC_ASSERT_DATA_FILE(path);
   const test::CommandResult r = test::RunSrmpc({"qp", "--problem", path.string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json j = nlohmann::json::parse(r.out);
@@ -33,8 +34,8 @@ TEST(QpCli, JsonOutputOnMarosMeszarosProblem) {
 }
 
 TEST(QpCli, TextOutput) {
-  SRMPC_REQUIRE_SHARED();
-  const auto path = test::SharedDir() / "qp" / "maros_meszaros" / "QAFIRO.json";
+  const auto path = test::TestDataFile("qp/maros_meszaros/QAFIRO.json");
+  SRMPC_ASSERT_DATA_FILE(path);
   const test::CommandResult r = test::RunSrmpc({"qp", "--problem", path.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   // One "key value" line per field.

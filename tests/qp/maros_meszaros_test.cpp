@@ -1,4 +1,4 @@
-// The 36 small Maros–Mészáros problems of ../shared/qp/maros_meszaros: status solved, objective
+// The 36 small Maros–Mészáros problems of tests/data/qp/maros_meszaros: status solved, objective
 // (plus r) within 1e-6 max(1, |reference|), scaled constraint violation <= 1e-7, and the KKT
 // conditions of the returned (x, y) checked independently of the solver.
 #include <algorithm>
@@ -28,9 +28,8 @@ std::vector<std::string> ProblemNames() {
 class MarosMeszaros : public ::testing::TestWithParam<std::string> {};
 
 TEST_P(MarosMeszaros, QpSolvesToReference) {
-  SRMPC_REQUIRE_SHARED();
-  const auto path = test::SharedDir() / "qp" / "maros_meszaros" / (GetParam() + ".json");
-  ASSERT_TRUE(std::filesystem::exists(path)) << path;
+  const auto path = test::TestDataFile("qp/maros_meszaros/" + GetParam() + ".json");
+  SRMPC_ASSERT_DATA_FILE(path);
   const Problem p = ReadProblemJson(path);
   ASSERT_TRUE(p.reference_objective.has_value());
   Solver solver;

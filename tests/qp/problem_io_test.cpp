@@ -1,6 +1,7 @@
-// Reading the ../shared/qp JSON format: a small hand-written file round-trips into the dense
-// matrices (P mirrored from its upper triangle, null bounds as infinities), malformed files
-// fail with the file and field named, and ScaledConstraintViolation matches its definition.
+// Reading the QP JSON format of tests/data/qp (described in tests/data/README.md): a small
+// hand-written file round-trips into the dense matrices (P mirrored from its upper triangle,
+// null bounds as infinities), malformed files fail with the file and field named, and
+// ScaledConstraintViolation matches its definition.
 #include "srmpc/qp/problem_io.h"
 
 #include <cmath>

@@ -1,10 +1,11 @@
-// The general SQP on the 12 Hock-Schittkowski problems of ../shared/qp/hs_nlp.json, from the
+// The general SQP on the 12 Hock-Schittkowski problems of tests/data/qp/hs_nlp.json, from the
 // book's start points: objective and solution to 1e-6 of the published optima, and the KKT
 // conditions recomputed independently at the returned point with the reported multipliers.
 // The expressions are parsed by the SR engine's infix parser and differentiated by its
 // interpreter (forward-mode Jets); the Hessian is the solver's damped BFGS. When IPOPT is
 // available it solves the same problems as a cross-check of the optima.
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <limits>
 #include <string>
@@ -85,8 +86,10 @@ Eigen::VectorXd Vec(const nlohmann::json& a, double null_value) {
   return v;
 }
 
+std::filesystem::path HsFile() { return srmpc::test::TestDataFile("qp/hs_nlp.json"); }
+
 std::vector<HsCase> LoadCases() {
-  std::ifstream in(srmpc::test::SharedDir() / "qp" / "hs_nlp.json");
+  std::ifstream in(HsFile());
   const nlohmann::json j = nlohmann::json::parse(in);
   std::vector<HsCase> cases;
   for (const auto& p : j.at("problems")) {
@@ -107,7 +110,7 @@ std::vector<HsCase> LoadCases() {
 }
 
 TEST(RnmpcHsNlp, SqpSolvesAllTwelveProblemsToTheirOptima) {
-  SRMPC_REQUIRE_SHARED();
+  SRMPC_ASSERT_DATA_FILE(HsFile());
   const std::vector<HsCase> cases = LoadCases();
   ASSERT_EQ(cases.size(), 12u);
   for (const HsCase& c : cases) {
@@ -143,7 +146,7 @@ TEST(RnmpcHsNlp, SqpSolvesAllTwelveProblemsToTheirOptima) {
 }
 
 TEST(RnmpcHsNlp, IpoptAgreesOnTheOptima) {
-  SRMPC_REQUIRE_SHARED();
+  SRMPC_ASSERT_DATA_FILE(HsFile());
   if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
   IpoptBackend::Options io;
   io.tolerance = 1e-10;
