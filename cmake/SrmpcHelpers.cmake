@@ -28,7 +28,7 @@ endfunction()
 
 # srmpc_add_test(<name> SOURCES ... DEPS ... [LABELS ...]) builds one GoogleTest binary and
 # registers each TEST with ctest. SRMPC_SOURCE_DIR, SRMPC_SHARED_DIR and SRMPC_BIN_DIR are passed
-# in as compile definitions so tests can find the CLI and ../shared without guessing.
+# in as compile definitions so tests can find the CLI and their data without guessing.
 function(srmpc_add_test name)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;LABELS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})

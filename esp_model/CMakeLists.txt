@@ -1,4 +1,4 @@
-# srmpc::esp_model — the mechanistic ESP plant of ../shared/esp/SPEC.md: parameters, dynamics
+# srmpc::esp_model — the mechanistic ESP plant of docs/plant.md: parameters, dynamics
 # and Jacobian, CVODES integration, steady state and inverse, envelope, zones, plant wrapper.
 srmpc_add_library(esp_model
   SOURCES

@@ -17,7 +17,7 @@
 # Search options: models/fit_options.json, overridden per fit by models/fit_options_<output>.json
 # or models/fit_options_<campaign>_<output>.json when present (the most specific file wins).
 # Fits run one after another with --threads 2. The fronts are deterministic for a given seed
-# only when a fit ends before --timeout (see the sr_engine section of README.md); with a
+# only when a fit ends before --timeout (see docs/sr_engine.md, "Determinism"); with a
 # wall-clock stop the result depends on the machine's speed and load.
 set -euo pipefail
 root="$(cd "$(dirname "$0")/.." && pwd)"
@@ -61,7 +61,7 @@ fi
 
 mkdir -p "$work" "$out/fronts" "$work/logs" "$work/csv" "$work/checkpoints"
 
-# 1. Data: datagen and narx with their default (fixed) seeds, exactly as README's narx section.
+# 1. Data: datagen and narx with their default (fixed) seeds, exactly as docs/narx.md describes.
 echo "[fit_models] regenerating the campaigns and data sets in $work"
 "$srmpc" datagen --campaign all --out "$work/dg" --seed 1 --threads 2 --quiet >"$work/logs/datagen.json"
 "$srmpc" narx --campaign-dir "$work/dg" --out "$work/ds" --threads 2 >"$work/logs/narx.txt"

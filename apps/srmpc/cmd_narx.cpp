@@ -1,5 +1,5 @@
 // srmpc narx: build NARX-MISO data sets (one folder per output: train/validation/test CSV and
-// dataset.json) from datagen campaign folders or from a user's measured CSV. See README.md, "narx".
+// dataset.json) from datagen campaign folders or from a user's measured CSV. See docs/narx.md.
 #include <sstream>
 
 #include "command.h"

@@ -1,4 +1,5 @@
-// srmpc qp — solves one QP in the JSON format of ../shared/qp/ with srmpc::qp::Solver.
+// srmpc qp — solves one QP in the JSON format of docs/formats.md ("QP problem JSON") with
+// srmpc::qp::Solver.
 #include <cstdio>
 #include <iostream>
 
@@ -14,7 +15,7 @@ namespace po = boost::program_options;
 int Qp(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("problem", po::value<std::string>()->required(),
-                      "QP file (JSON, format of ../shared/qp/README.md)")(
+                      "QP file (JSON, format of docs/formats.md, \"QP problem JSON\")")(
       "time-limit", po::value<double>()->default_value(0.0),
       "wall-clock limit of the solve in seconds (0: none)")(
       "json", "print a JSON object instead of text");

@@ -1,4 +1,4 @@
-// srmpc scenario — one closed-loop scenario of SCENARIOS.md with one controller.
+// srmpc scenario — one closed-loop scenario of docs/scenarios.md with one controller.
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -112,7 +112,8 @@ int Scenario(int argc, char** argv) {
 
 }  // namespace
 
-SRMPC_REGISTER_COMMAND("scenario", "run a closed-loop scenario (SCENARIOS.md) with a controller",
+SRMPC_REGISTER_COMMAND("scenario",
+                       "run a closed-loop scenario (docs/scenarios.md) with a controller",
                        Scenario);
 
 }  // namespace srmpc::cli

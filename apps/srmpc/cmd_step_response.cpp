@@ -18,7 +18,7 @@ namespace esp = srmpc::esp;
 int StepResponse(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("f", po::value<double>()->default_value(30.0),
-                      "initial frequency [Hz] (default: SPEC's nominal point)")(
+                      "initial frequency [Hz] (default: the nominal point of docs/plant.md)")(
       "zc", po::value<double>()->default_value(0.220934), "initial choke opening [-]")(
       "df", po::value<double>()->default_value(5.0), "frequency step [Hz]")(
       "dzc", po::value<double>()->default_value(0.05), "choke step [-]")(

@@ -1,6 +1,7 @@
-// The pump's operating envelope (SPEC section 7, SCENARIOS "Envelope constraints"): downthrust
-// and upthrust affinity parabolas, iso-frequency curves, and the admissible band that the
-// controllers enforce. Flows here are in m3/h and heads in m, as engineers read the chart.
+// The pump's operating envelope (docs/plant.md section 7; docs/scenarios.md, "Envelope
+// constraints"): downthrust and upthrust affinity parabolas, iso-frequency curves, and the
+// admissible band that the controllers enforce. Flows here are in m3/h and heads in m, as
+// engineers read the chart.
 #pragma once
 
 #include <limits>

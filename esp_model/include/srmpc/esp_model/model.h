@@ -1,4 +1,4 @@
-// The mechanistic ESP model of ../shared/esp/SPEC.md, sections 1 and 3: three states
+// The mechanistic ESP model of docs/plant.md, sections 1 and 3: three states
 // x = [h, p_c, q_m], inputs u = [f, Zc], disturbances d = [p_m, p_r], outputs H and q_c.
 // Everything here is algebraic (no integration); see simulator.h for the time stepping.
 #pragma once
@@ -21,7 +21,7 @@ using InputJacobian = Eigen::Matrix<double, kNumStates, 2>;
 using OutputStateJacobian = Eigen::Matrix<double, 2, kNumStates>;
 using OutputInputJacobian = Eigen::Matrix<double, 2, 2>;
 
-// Nominal disturbances (SPEC section 6): the first sample of the recorded LEA run.
+// Nominal disturbances (docs/plant.md section 6): the first sample of the recorded LEA run.
 inline constexpr double kNominalPm = 1.3394e4;  // manifold pressure [Pa g]
 inline constexpr double kNominalPr = 2.1788e5;  // reservoir pressure [Pa g]
 
@@ -90,7 +90,7 @@ class Model {
   // --- dynamics ---
   // dx/dt = f(x, u, d).
   State Rhs(const State& x, const Inputs& u, const Disturbances& d) const;
-  // Analytic Jacobian d f / d x (SPEC section 5).
+  // Analytic Jacobian d f / d x (docs/plant.md section 5).
   StateJacobian Jacobian(const State& x, const Inputs& u, const Disturbances& d) const;
   // Analytic d f / d u, columns [f, Zc]; used by sensitivity analysis and the NMPC.
   InputJacobian InputSensitivity(const State& x, const Inputs& u, const Disturbances& d) const;

@@ -1,5 +1,5 @@
 // Physical parameters of the ESP pilot plant (LEA loop) and the constants derived from them.
-// Every value, its unit and where it comes from is in ../shared/esp/SPEC.md, section 2.
+// Every value, its unit and where it comes from is in docs/plant.md, section 2.
 // All pressures are gauge pressures in Pa; flows are m3/s inside the model.
 #pragma once
 
@@ -53,7 +53,7 @@ struct Parameters {
   bool IsValid(std::string* error) const;
 };
 
-// Constants derived in double precision from Parameters (SPEC section 2, second table).
+// Constants derived in double precision from Parameters (docs/plant.md section 2, second table).
 struct DerivedConstants {
   double V1 = 0;       // l1 pi r1^2 [m3] (not used by the dynamics)
   double V2 = 0;       // l2 pi r2^2 [m3]: the compressible volume above the pump

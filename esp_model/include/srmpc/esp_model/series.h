@@ -1,7 +1,7 @@
 // Simulating a whole sampled input series: the engine behind `srmpc simulate`, the step-response
-// study and (via Simulator) the data campaigns. Follows SPEC section 5's reporting convention:
-// row k holds y_k, the output at t_k evaluated with the input held during [t_{k-1}, t_k), i.e.
-// what is measured just before the input of row k is applied.
+// study and (via Simulator) the data campaigns. Follows the reporting convention of
+// docs/plant.md section 5: row k holds y_k, the output at t_k evaluated with the input held
+// during [t_{k-1}, t_k), i.e. what is measured just before the input of row k is applied.
 #pragma once
 
 #include <optional>

@@ -1,7 +1,7 @@
 // Time stepping of the ESP model with SUNDIALS CVODES (variable-order BDF, Newton iteration
 // with a dense Jacobian from the analytic formula). Each call integrates one sampling interval
 // with inputs and disturbances held (zero-order hold) and restarts the integrator, because the
-// inputs step at every sample (SPEC section 5).
+// inputs step at every sample (docs/plant.md section 5).
 #pragma once
 
 #include <array>
@@ -14,10 +14,11 @@
 namespace srmpc::esp {
 
 struct SimulatorOptions {
-  // Relative tolerance of the BDF error test. SPEC's reference runs use 1e-9; 1e-8 keeps
-  // trajectories within 1e-6 relative of them at about half the cost. (0, 1e-2].
+  // Relative tolerance of the BDF error test. The reference runs of docs/plant.md use 1e-9;
+  // 1e-8 keeps trajectories within 1e-6 relative of them at about half the cost. (0, 1e-2].
   double rtol = 1e-8;
-  // Absolute tolerances per state [m, Pa, m3/s], each > 0 (SPEC section 5 reference values).
+  // Absolute tolerances per state [m, Pa, m3/s], each > 0 (the reference values of
+  // docs/plant.md section 5).
   std::array<double, kNumStates> atol = {1e-7, 1e-2, 1e-11};
   // Maximum internal steps per interval, > 0.
   long max_steps = 50000;

@@ -1,6 +1,6 @@
-// Steady states of the ESP (SPEC section 4): the closed-form reduction to one equation R(q) = 0
-// in the flow, solved by bracketing its first sign change and refining with Brent's method, and
-// the set-point inverse (H*, q_c*) -> (f, Zc).
+// Steady states of the ESP (docs/plant.md section 4): the closed-form reduction to one equation
+// R(q) = 0 in the flow, solved by bracketing its first sign change and refining with Brent's
+// method, and the set-point inverse (H*, q_c*) -> (f, Zc).
 #pragma once
 
 #include <string>
@@ -32,7 +32,7 @@ struct SteadyState {
 SteadyState SolveSteadyState(const Model& model, const Inputs& u,
                              const Disturbances& d = Disturbances());
 
-// R(q) of SPEC section 4 [Pa]: positive below the steady flow, negative above it.
+// R(q) of docs/plant.md section 4 [Pa]: positive below the steady flow, negative above it.
 double SteadyStateResidual(const Model& model, const Inputs& u, const Disturbances& d, double q);
 
 struct InverseSolution {

@@ -1,11 +1,12 @@
-// The four operating zones of the paper (Table tab:zones, SPEC section 6) and the input box.
+// The four operating zones of the paper (Table tab:zones, docs/plant.md section 6) and the input
+// box.
 #pragma once
 
 #include "srmpc/esp_model/model.h"
 
 namespace srmpc::esp {
 
-// The admissible input box (SPEC section 6).
+// The admissible input box (docs/plant.md section 6).
 inline constexpr double kFMin = 30.0, kFMax = 60.0;  // [Hz]
 inline constexpr double kZcMin = 0.10, kZcMax = 0.58;
 // Zone boundaries: f = 45 Hz and Zc = 0.30.

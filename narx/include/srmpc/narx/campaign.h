@@ -5,10 +5,11 @@
 // on which other campaigns run alongside.
 //
 // Record convention ("input timing: from sample"): row k holds the time t_k = k Ts, the outputs
-// y_k measured at t_k (produced by the input held during [t_{k-1}, t_k), SPEC section 5), and the
-// input u_k and disturbances d_k applied from t_k over [t_k, t_{k+1}). Row 0 is the steady state
-// at the centre of the box. This is how a controller or a plant historian logs data, and
-// `srmpc narx --from-csv` reads a campaign.csv exactly like a user's file.
+// y_k measured at t_k (produced by the input held during [t_{k-1}, t_k), docs/plant.md
+// section 5), and the input u_k and disturbances d_k applied from t_k over [t_k, t_{k+1}).
+// Row 0 is the steady state at the centre of the box. This is how a controller or a plant
+// historian logs data, and `srmpc narx --from-csv` reads a campaign.csv exactly like a user's
+// file.
 #pragma once
 
 #include <cstdint>
@@ -34,7 +35,7 @@ const char* ToString(DisturbanceMode mode);
 struct DisturbanceOptions {
   DisturbanceMode mode = DisturbanceMode::kNominal;
   esp::Disturbances nominal;  // used by kNominal [Pa g]
-  // Knot ranges for kSlowRandom [Pa g]: the span recorded on the LEA rig (SPEC section 6).
+  // Knot ranges for kSlowRandom [Pa g]: the span recorded on the LEA rig (docs/plant.md section 6).
   double pm_min_Pa = 3.5e3, pm_max_Pa = 1.76e4;
   double pr_min_Pa = 1.675e5, pr_max_Pa = 2.285e5;
   // Spacing of the random knots [samples], >= 1; 240 samples = 2 h, the plant's settling time.

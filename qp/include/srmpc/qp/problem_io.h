@@ -1,6 +1,7 @@
-// Reading QPs in the JSON format of ../shared/qp/ (Maros–Mészáros conversions): triplet P
-// (upper triangle), triplet A, null bounds for +-infinity, a constant r and an optional
-// reference optimum. Used by `srmpc qp`, the tests and the benchmarks.
+// Reading QPs in the JSON format of docs/formats.md, "QP problem JSON" (the Maros–Mészáros
+// conversions in tests/data/qp/): triplet P (upper triangle), triplet A, null bounds for
+// +-infinity, a constant r and an optional reference optimum. Used by `srmpc qp`, the tests and
+// the benchmarks.
 #pragma once
 
 #include <filesystem>

@@ -90,7 +90,7 @@ struct SearchOptions {
   // srmpc: the last floor(fraction x populations) islands mutate with the binary operators
   // only (no unary ones), so that rational and polynomial laws are not crowded out by
   // transcendental approximations; members still migrate both ways. 0 = off (PySR). 0.1 gives
-  // 3 of PySR's 31 islands (measured on the recovery suite: README, "Recovery suite").
+  // 3 of PySR's 31 islands (measured on the recovery suite: docs/results/sr_engine.md).
   double arithmetic_island_fraction = 0.1;
   int ArithmeticIslands() const { return static_cast<int>(arithmetic_island_fraction * populations); }
 
