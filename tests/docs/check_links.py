@@ -17,7 +17,7 @@ import re
 import subprocess
 import sys
 
-SELF = os.path.abspath(__file__)
+SELF = os.path.realpath(__file__)
 FORBIDDEN = "../" + "shared"  # split so that this file does not look like an offender
 
 LINK_RE = re.compile(r"(?<!\!)\[(?:[^\]\\]|\\.)*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
@@ -214,7 +214,7 @@ def check_source_comments(root, rel, problems):
 
 def check_forbidden(root, rel, problems):
     path = os.path.join(root, rel)
-    if os.path.abspath(path) == SELF:
+    if os.path.realpath(path) == SELF:
         return
     text = read_text(path)
     if text is None or FORBIDDEN not in text:
