@@ -1,6 +1,6 @@
 # srmpc::rnmpc — the robust offset-free NMPC: offset-free filter, predictors (mechanistic and
 # SR NARX pairs), the four controllers, the multi-model SQP controller, the scenarios of
-# SCENARIOS.md, the closed-loop runner, its metrics and run files.
+# docs/scenarios.md, the closed-loop runner, its metrics and run files.
 srmpc_add_library(rnmpc
   SOURCES src/offset_free_filter.cpp src/scenario.cpp src/metrics.cpp
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp

@@ -8,7 +8,7 @@ PACKAGES=(
   libeigen3-dev libceres-dev libtbb-dev libboost-program-options-dev nlohmann-json3-dev
   libsundials-dev coinor-libipopt-dev
   libgtest-dev googletest libbenchmark-dev
-  python3-deap python3-matplotlib chromium
+  python3-deap python3-matplotlib python3-sympy chromium
 )
 
 missing=()

@@ -1,7 +1,7 @@
 // Exact-recovery benchmark of srmpc::sr_engine on standard symbolic-regression problems
 // (Nguyen 1-12, Keijzer, AI Feynman) at a fixed wall-time budget per problem — the kind of
 // held-out suite issue 4 says the engine is judged on. Problem list, sources, ranges and the
-// measured results: docs/sr_recovery.md.
+// measured results: docs/results/sr_engine.md.
 //
 //   bench_sr_recovery [--seconds S] [--threads N] [--filter REGEX] [--json OUT] [--seed K]
 //                     [--rows N] [--options FILE] [--stop-on-recovery] [--list] [--verbose]

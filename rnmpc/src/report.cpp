@@ -94,7 +94,7 @@ std::string Printf(const char* format, double v) {
   return buffer;
 }
 
-// The formats the report promises (docs/report.md): times and iteration counts with two
+// The formats the report promises (docs/rnmpc.md): times and iteration counts with two
 // decimals, metres with four, IAE with three, offsets and costs in %g.
 std::string Ms(double v) { return Printf("%.2f", v); }
 std::string Iter(double v) { return Printf("%.2f", v); }

@@ -1,4 +1,4 @@
-// The envelope's constants and corners (SPEC section 7, SCENARIOS.md) and the equivalence of the
+// The envelope's constants and corners (docs/plant.md section 7, docs/scenarios.md) and the equivalence of the
 // admissible region with 30 <= f <= 60, 0.5 <= q0 <= 4 at steady state.
 #include "srmpc/esp_model/envelope.h"
 
@@ -47,7 +47,7 @@ TEST(EspEnvelope, TightConstants) {
 }
 
 TEST(EspEnvelope, RegionEqualsFrequencyAndFlowLimitsAtSteadyState) {
-  // SPEC section 7: for a steady state, inside the region <=> 30 <= f <= 60 and
+  // docs/plant.md section 7: for a steady state, inside the region <=> 30 <= f <= 60 and
   // 0.5 <= 60 q / f <= 4 m3/h (because H60(q)/q^2 decreases in q).
   const Model model;
   const Envelope env(model);

@@ -1,5 +1,5 @@
 // The right-hand side, its analytic Jacobians and the pump laws, checked against finite
-// differences, the affinity laws and the eigenvalues quoted in SPEC section 5.
+// differences, the affinity laws and the eigenvalues quoted in docs/plant.md section 5.
 #include "srmpc/esp_model/model.h"
 
 #include <cmath>
@@ -95,7 +95,7 @@ TEST(EspModel, HeadSlopesMatchFiniteDifferences) {
                   1e-6 * std::abs(model.HeadFrequencySlope(f, q)));
     }
   }
-  // SPEC section 4: the water curve falls by at least (about) 2.7e4 m/(m3/s) on 0..1.6e-3 m3/s.
+  // docs/plant.md section 4: the water curve falls by at least (about) 2.7e4 m/(m3/s) on 0..1.6e-3 m3/s.
   for (double q0 = 0; q0 <= 1.6e-3; q0 += 1e-5) EXPECT_LE(model.HeadWaterSlope(q0), -2.69e4) << q0;
 }
 

@@ -1,4 +1,4 @@
-// Derived constants against the values tabulated in SPEC section 2 (computed there
+// Derived constants against the values tabulated in docs/plant.md section 2 (computed there
 // independently), and the parameter validator.
 #include "srmpc/esp_model/parameters.h"
 
@@ -25,7 +25,7 @@ TEST(EspParameters, DerivedConstantsMatchSpecTable) {
   ExpectRel(d.Q_v, 6.812174790, 1e-8);
   ExpectRel(d.Cq, 0.964528195673505, 1e-12);
   ExpectRel(d.CH, 0.967594151368483, 1e-12);
-  // SPEC section 3 remark: laminar friction F = 3.5271e5 q_m.
+  // docs/plant.md section 3 remark: laminar friction F = 3.5271e5 q_m.
   ExpectRel(d.laminar_friction, 3.5271e5, 1e-4);
 }
 

@@ -1,4 +1,4 @@
-// The sampled-series convention of SPEC section 5: row k holds the output at t_k produced by the
+// The sampled-series convention of docs/plant.md section 5: row k holds the output at t_k produced by the
 // input of row k-1.
 #include "srmpc/esp_model/series.h"
 

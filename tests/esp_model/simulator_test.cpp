@@ -1,5 +1,5 @@
 // CVODES integration: conservation laws, convergence under tighter tolerances, steady states
-// that stay put, the settling times of SPEC section 9, and failure handling.
+// that stay put, the settling times of docs/plant.md section 9, and failure handling.
 #include "srmpc/esp_model/simulator.h"
 
 #include <cmath>

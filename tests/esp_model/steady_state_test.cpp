@@ -1,5 +1,5 @@
 // Steady states and the set-point inverse: residuals, identities, and the figures of
-// SPEC sections 6, 7 and 9 (from an independent implementation).
+// docs/plant.md sections 6, 7 and 9 (from an independent implementation).
 #include "srmpc/esp_model/steady_state.h"
 
 #include <cmath>
@@ -42,14 +42,14 @@ TEST(EspSteadyState, NominalPointOfSpecSection6) {
   EXPECT_NEAR(ss.x[2], 3.3333333e-4, 1e-6 * 3.3333333e-4);
   EXPECT_NEAR(ss.y.H_m, 37.4533, 1e-4);
   EXPECT_NEAR(ss.y.qc_m3h, 1.2000, 1e-4);
-  // The grid point of SPEC section 6: (30 Hz, 0.225) -> (37.23 m, 1.217 m3/h).
+  // The grid point of docs/plant.md section 6: (30 Hz, 0.225) -> (37.23 m, 1.217 m3/h).
   const SteadyState g = SolveSteadyState(model, {30.0, 0.225});
   EXPECT_NEAR(g.y.H_m, 37.23, 0.005);
   EXPECT_NEAR(g.y.qc_m3h, 1.217, 0.0005);
 }
 
 TEST(EspSteadyState, PumpCurveHeadEqualsPressureHeadAtSteadyState) {
-  // SPEC section 3 remark: at a steady state H = (p_c - p_in + F)/(rho g) + h_p.
+  // docs/plant.md section 3 remark: at a steady state H = (p_c - p_in + F)/(rho g) + h_p.
   const Model model;
   for (double f : {32.0, 47.0, 58.0}) {
     for (double zc : {0.15, 0.35, 0.5}) {
@@ -95,7 +95,7 @@ TEST(EspSteadyState, SetPointsOfSpecSection9) {
       {49.4, 2.3, 40.019, 0.3623, 3, true},  {108, 3.5, 59.908, 0.3523, 2, true},
       {48.3, 2.3, 39.761, 0.3675, 3, true},  {97.6, 3.3, 56.747, 0.3512, 2, true},
       {121.7, 1.4, 51.580, 0.1303, 1, true}, {48.3, 2.2, 39.032, 0.3509, 3, true},
-      {38.0, 1.2, 30.18, 0.2189, 4, true},  // SCENARIOS.md SP1
+      {38.0, 1.2, 30.18, 0.2189, 4, true},  // docs/scenarios.md SP1
   };
   for (const auto& c : cases) {
     const InverseSolution inv = SolveInverse(model, c.H, c.qc);
@@ -117,7 +117,7 @@ TEST(EspSteadyState, DisturbancesShiftOnlyTheChoke) {
 }
 
 TEST(EspSteadyState, UpthrustCrossingsOfSpecSection7) {
-  // q0 = 60 q / f reaches 4 m3/h above these openings (SPEC section 7).
+  // q0 = 60 q / f reaches 4 m3/h above these openings (docs/plant.md section 7).
   const Model model;
   const auto q0 = [&](double f, double zc) {
     const SteadyState ss = SolveSteadyState(model, {f, zc});

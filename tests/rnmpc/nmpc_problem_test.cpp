@@ -275,7 +275,7 @@ void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eig
   so.max_iterations = 200;
   // Damped BFGS on the Lagrangian: it sees the envelope rows' curvature that Gauss-Newton
   // ignores, so it converges superlinearly to the tight agreement asked for here (the
-  // Gauss-Newton SQP stalls at round-off near |dz| ~ 1e-6 relative; docs/sqp_ipopt.md).
+  // Gauss-Newton SQP stalls at round-off near |dz| ~ 1e-6 relative; docs/rnmpc.md).
   so.hessian = SqpSolver::HessianMode::kBfgs;
   SqpSolver sqp(so);
   Eigen::VectorXd z_sqp = z0;

@@ -34,7 +34,7 @@ void WriteText(const fs::path& path, const std::string& text) {
   ASSERT_TRUE(out.good()) << path;
 }
 
-// The numbers of one synthetic run; the test formats them itself (docs/report.md formats).
+// The numbers of one synthetic run; the test formats them itself (docs/rnmpc.md formats).
 struct Known {
   std::string controller;
   std::vector<int> ensemble;

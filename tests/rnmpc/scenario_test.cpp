@@ -1,4 +1,4 @@
-// The built-in scenarios against SCENARIOS.md and the plant (set-points reachable, in the zones
+// The built-in scenarios against docs/scenarios.md and the plant (set-points reachable, in the zones
 // the document names), and the JSON override format.
 #include "srmpc/rnmpc/scenario.h"
 
@@ -38,7 +38,7 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
       EXPECT_GT(env.BandMargin(sp.qc_m3h, sp.H_m), 0) << id << " " << sp.H_m;
     }
   }
-  // SP1 is held at f = 30.18 Hz, Zc = 0.2189 (SCENARIOS.md).
+  // SP1 is held at f = 30.18 Hz, Zc = 0.2189 (docs/scenarios.md).
   const auto sp1 = esp::SolveInverse(model, kSetpoint1.H_m, kSetpoint1.qc_m3h);
   EXPECT_NEAR(sp1.u.f_Hz, 30.18, 0.005);
   EXPECT_NEAR(sp1.u.zc, 0.2189, 0.00005);

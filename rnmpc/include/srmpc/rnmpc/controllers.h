@@ -1,5 +1,5 @@
-// The four controllers of SCENARIOS.md, assembled from their models:
-//   NMPC_MM   the mechanistic model of SPEC.md as predictor and constraint model;
+// The four controllers of docs/scenarios.md, assembled from their models:
+//   NMPC_MM   the mechanistic model of docs/plant.md as predictor and constraint model;
 //   NMPC_SRM  one SR pair (the manifest's NMPC_SRM nominal) as predictor and constraint model;
 //   RNMPC_SZ  the nominal single-zone pair plus structurally different single-zone pairs, every
 //             one of them constrained (the manifest's RNMPC_SZ constraints);

@@ -1,4 +1,4 @@
-// The predictor of NMPC_MM: the mechanistic ESP model of SPEC.md, run as an internal model in
+// The predictor of NMPC_MM: the mechanistic ESP model of docs/plant.md, run as an internal model in
 // parallel with the plant (driven by the measured applied inputs, nominal disturbances), with
 // exact discrete-time derivatives from CVODES forward sensitivities:
 //   d y_{j+1}/d u_i = C_{j+1} A_j ... A_{i+1} B_i  (+ D_{j+1} for i = j),

@@ -1,4 +1,4 @@
-// Closed-loop metrics of one run (SCENARIOS.md "Metrics") and its summary.json.
+// Closed-loop metrics of one run (docs/scenarios.md "Metrics") and its summary.json.
 #pragma once
 
 #include <string>
@@ -64,7 +64,7 @@ struct RunMetrics {
   double total_cost = 0;
 };
 
-// Metrics of a run; `settle_band` is the relative settling band (SCENARIOS.md: 2 %).
+// Metrics of a run; `settle_band` is the relative settling band (docs/scenarios.md: 2 %).
 RunMetrics ComputeMetrics(const ScenarioSpec& spec, const std::vector<SampleRecord>& records,
                           double settle_band = 0.02);
 

@@ -1,6 +1,6 @@
 // The offset-free error filter of the paper (eqs. DeltaFiltro-EtakPrior, after Plucenio et al.):
 // a per-output correction eta that is added to the model's predictions so that the closed loop
-// has no steady-state offset. With omega = 0 and K = 1 (the paper's and SCENARIOS.md's choice)
+// has no steady-state offset. With omega = 0 and K = 1 (the paper's and docs/scenarios.md's choice)
 // eta[k] equals the latest one-step prediction error y_m[k] - y_model[k|k-1]: an integrating
 // output-disturbance correction.
 #pragma once

@@ -1,4 +1,4 @@
-// The files of one closed-loop run: the per-sample CSV and summary.json (SCENARIOS.md keys),
+// The files of one closed-loop run: the per-sample CSV and summary.json (docs/scenarios.md keys),
 // written atomically into the run's output folder.
 #pragma once
 
