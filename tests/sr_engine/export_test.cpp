@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -158,7 +159,10 @@ TEST(SrExport, SympyStringStructure) {
 }
 
 TEST(SrExport, SympyEvaluatesToTheSameValues) {
-  if (std::system("python3 -c 'import sympy' > /dev/null 2>&1") != 0) {
+  // Debian's interpreter, where scripts/install_deps.sh puts python3-sympy (a python3 earlier on
+  // PATH may be another installation without it).
+  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  if (std::system((python + " -c 'import sympy' > /dev/null 2>&1").c_str()) != 0) {
     GTEST_SKIP() << "python3 with sympy is not available; skipping the sympy evaluation";
   }
   const std::vector<Expression> exprs = RandomExpressions(40, 29, true);
@@ -194,7 +198,7 @@ TEST(SrExport, SympyEvaluatesToTheSameValues) {
           "        ok = False\n"
           "    print(repr(float(v.real)) if ok else 'nan')\n";
   }
-  const std::string cmd = "timeout 120 python3 '" + (dir / "eval.py").string() + "' '" + (dir / "cases.txt").string() + "' > '" +
+  const std::string cmd = "timeout 120 " + python + " '" + (dir / "eval.py").string() + "' '" + (dir / "cases.txt").string() + "' > '" +
                           (dir / "out.txt").string() + "' 2> '" + (dir / "py.log").string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << test::ReadFile(dir / "py.log");
   std::istringstream out(test::ReadFile(dir / "out.txt"));
