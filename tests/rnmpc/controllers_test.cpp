@@ -337,13 +337,27 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   o.controllers = {ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz};
   o.solvers = {NlpSolver::kSqp};
   o.ensemble_sizes = {1, 4, 8};
+  o.comparison_scenarios = {"3t"};  // x 2 controllers x forms none, own
   o.runs_dir = fx.dir / "runs";
   int lines = 0;
   o.progress = [&](const std::string&) { ++lines; };
   const BenchReport r = RunBenchSuite(model, fx.manifest, o);
   ASSERT_EQ(r.timing.size(), 2u);
   ASSERT_EQ(r.ensemble.size(), 3u);
-  EXPECT_EQ(lines, 5);
+  ASSERT_EQ(r.comparison.size(), 4u);
+  EXPECT_EQ(lines, 9);
+  // The comparison: every controller in every form, each run recorded with its form.
+  EXPECT_EQ(r.comparison[0].name, "cmp_s3t_NMPC_SRM_none");
+  EXPECT_EQ(r.comparison[3].name, "cmp_s3t_RNMPC_SZ_own");
+  for (const auto& run : r.comparison) {
+    EXPECT_TRUE(run.error.empty()) << run.error;
+    EXPECT_EQ(run.scenario, "3t");
+    const auto s = nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / run.name / "summary.json"));
+    EXPECT_EQ(s["constraint_correction"], run.constraint_correction);
+    EXPECT_EQ(s["scenario"], "3t");
+    EXPECT_DOUBLE_EQ(s["total_cost"].get<double>(), run.metrics.total_cost);
+  }
+  EXPECT_EQ(r.comparison[1].constraint_correction, "own");
   for (const auto& run : r.timing) EXPECT_TRUE(run.error.empty()) << run.error;
   EXPECT_EQ(r.timing[0].name, "s2_NMPC_SRM_sqp");
   EXPECT_EQ(r.timing[1].num_models, 3);
@@ -363,6 +377,13 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   const std::string md = BenchMarkdown(r);
   EXPECT_NE(md.find("| 2 | NMPC_SRM | sqp | 1 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 8 | 1,2,3,4 |"), std::string::npos) << md;
+  EXPECT_NE(md.find("| 3t | RNMPC_SZ | - | own | "), std::string::npos) << md;
+  ASSERT_EQ(j["comparison"].size(), 4u);
+  EXPECT_EQ(j["comparison"][2]["constraint_correction"], "none");
+  // The IAE column is the sum over the run's segments.
+  double iae_h = 0;
+  for (const auto& seg : r.comparison[2].metrics.segments) iae_h += seg.iae[0];
+  EXPECT_DOUBLE_EQ(j["comparison"][2]["iae"][0].get<double>(), iae_h);
   o.ensemble_sizes = {6};
   EXPECT_THROW(RunBenchSuite(model, fx.manifest, o), Error);
 }

@@ -121,10 +121,18 @@ TEST(RnmpcMetrics, SummaryHasTheDocumentedKeys) {
   for (const char* key : {"scenario", "controller", "solver", "ensemble", "noise", "samples",
                           "solve_time_ms", "sqp_iterations_mean", "qp_iterations_mean",
                           "fallbacks", "violation_samples", "worst_violation_m", "min_margin_m",
-                          "segments", "total_cost"}) {
+                          "segments", "total_cost", "constraint_correction",
+                          "envelope_backoff_m"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j.size(), 15u);
+  EXPECT_EQ(j.size(), 17u);
+  EXPECT_EQ(j["constraint_correction"], "none");
+  EXPECT_EQ(j["envelope_backoff_m"], 0.0);
+  spec.constraint_correction = ConstraintCorrection::kOwn;
+  spec.envelope_backoff_m = 0.3;
+  const auto j_own = SummaryJson(spec, "RNMPC_MZ", "sqp", {1, 2, 3, 4}, m);
+  EXPECT_EQ(j_own["constraint_correction"], "own");
+  EXPECT_EQ(j_own["envelope_backoff_m"], 0.3);
   for (const char* key : {"mean", "median", "p99", "max"}) {
     EXPECT_TRUE(j["solve_time_ms"].contains(key));
   }

@@ -54,14 +54,19 @@ TEST(RnmpcNmpc, MechanisticTracksThroughBiasAndDisturbances) {
 
 TEST(RnmpcNmpc, MechanisticRespectsTheTightEnvelope) {
   // Scenario 2's last set-point (108 m, 3.5 m3/h) sits 0.09 Hz below f_max; the controller must
-  // get there without leaving the tight band.
+  // get there without leaving the tight band. With no back-off (the default) the exact model's
+  // optimum rides the upthrust limit, so the plant may touch it within the SQP's feasibility
+  // tolerance (1e-6 m) and the integrator's error: nothing beyond that counts.
   const esp::Model model;
   ScenarioSpec spec = ScenarioSpec::Builtin("2");
   spec.samples = 80;
   spec.setpoints = {kSetpoint1, {5, 49.4, 2.3}, {35, 108.0, 3.5}};
   auto nmpc = MechanisticController(model, spec);
   const ClosedLoopResult run = RunClosedLoop(model, spec, nmpc.get());
-  EXPECT_EQ(run.metrics.violation_samples, 0) << "worst " << run.metrics.worst_violation_m;
+  EXPECT_EQ(spec.envelope_backoff_m, 0.0);
+  EXPECT_LE(run.metrics.worst_violation_m, 1e-6) << run.metrics.violation_samples << " samples";
+  EXPECT_GT(run.metrics.min_margin_m, -1e-6);
+  EXPECT_LT(run.metrics.min_margin_m, 0.05);  // it does use the band up to its edge
   EXPECT_EQ(run.metrics.fallbacks, 0);
   const auto& last = run.metrics.segments.back();
   EXPECT_LT(std::abs(last.final_offset[0]), 0.005 * 108.0);

@@ -373,6 +373,47 @@ TEST(RnmpcReport, EmbedsTheFiguresWhenMatplotlibIsAvailable) {
   EXPECT_NE(r.out.find("4 figure(s)"), std::string::npos) << r.out;
 }
 
+// A run whose samples.csv carries constraint traces (H_pred_<model>, qc_pred_<model>, empty at
+// k = 0) gets a fifth figure, the constraint margins of its models, listing only that run.
+TEST(RnmpcReport, ConstraintTracesGetTheirOwnFigure) {
+  if (!PythonHasMatplotlib()) {
+    GTEST_SKIP() << ResolvePython("") << " has no matplotlib (Debian python3-matplotlib); "
+                 << "the figures cannot be drawn here";
+  }
+  TempDir dir;
+  WriteTwoRuns(dir / "runs");
+  const fs::path csv = dir / "runs" / "a_mz" / "samples.csv";
+  std::istringstream in(ReadFile(csv));
+  std::string line, out;
+  for (int row = 0; std::getline(in, line); ++row) {
+    if (row == 0) {
+      out += line + ",H_pred_zone1,qc_pred_zone1,H_pred_zone2,qc_pred_zone2\n";
+    } else if (row == 1) {
+      out += line + ",,,,\n";  // no prediction before the first controller iteration
+    } else {
+      out += line + ",40.5,1.9,41.5,1.95\n";
+    }
+  }
+  WriteText(csv, out);
+  const fs::path pngs = dir / "pngs";
+  const auto r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out",
+                           (dir / "r.html").string(), "--plots-dir", pngs.string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json manifest = json::parse(ReadFile(pngs / "plots.json"));
+  ASSERT_EQ(manifest["figures"].size(), 5u);
+  int found = 0;
+  for (const auto& f : manifest["figures"]) {
+    if (f["kind"] != "constraints") continue;
+    ++found;
+    EXPECT_EQ(f["runs"], (json{"NMPC_MM", "RNMPC_MZ [1,2]"}));  // the group's runs
+    const std::string png = ReadFile(pngs / f["file"].get<std::string>());
+    EXPECT_EQ(png.compare(0, kPngMagic.size(), kPngMagic), 0);
+    EXPECT_GT(png.size(), 5000u);
+  }
+  EXPECT_EQ(found, 1);
+  EXPECT_EQ(EmbeddedPngs(ReadFile(dir / "r.html")).size(), 5u);
+}
+
 TEST(RnmpcReport, MissingPythonOrMatplotlibSkipsTheFiguresAndSaysSo) {
   TempDir dir;
   WriteTwoRuns(dir / "runs");
