@@ -1,6 +1,7 @@
 #include "srmpc/qp/problem_io.h"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <string>
 
@@ -14,10 +15,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 int RequireInt(const nlohmann::json& j, const std::string& key, const std::string& where) {
   if (!j.contains(key)) throw Error(where + ": field '" + key + "' is missing");
-  if (!j[key].is_number_integer() || j[key].get<long long>() < 0) {
-    throw Error(where + ": field '" + key + "' is not a nonnegative integer");
+  // Unsigned: a negative integer is is_number_integer but not unsigned; the range check keeps a
+  // value like 2^32 from wrapping to a small int.
+  if (!j[key].is_number_unsigned() ||
+      j[key].get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<int>::max())) {
+    throw Error(where + ": field '" + key + "' is not a nonnegative integer (at most " +
+                std::to_string(std::numeric_limits<int>::max()) + ")");
   }
-  return j[key].get<int>();
+  return static_cast<int>(j[key].get<std::uint64_t>());
 }
 
 // A vector of `size` numbers; null entries become `null_value` (NaN: nulls not allowed).
@@ -91,14 +96,24 @@ Eigen::MatrixXd ReadTriplets(const nlohmann::json& j, const std::string& key, in
 }  // namespace
 
 Problem ReadProblemJson(const std::filesystem::path& path) {
-  const nlohmann::json j = ReadJsonFile(path);
-  const std::string where = path.string();
+  Problem p = ProblemFromJson(ReadJsonFile(path), path.string());
+  if (p.name.empty()) p.name = path.stem().string();
+  return p;
+}
+
+Problem ProblemFromJson(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object()) throw Error(where + ": the top level is not an object");
   Problem p;
-  p.name = j.contains("name") && j["name"].is_string() ? j["name"].get<std::string>()
-                                                        : path.stem().string();
+  if (j.contains("name") && j["name"].is_string()) p.name = j["name"].get<std::string>();
   const int n = RequireInt(j, "n", where);
   const int m = RequireInt(j, "m", where);
+  if (n < 0 || n > kMaxProblemVariables || m < 0 || m > kMaxProblemConstraints ||
+      static_cast<long long>(n) * (n + m) > kMaxProblemMatrixEntries) {
+    throw Error(where + ": fields 'n' = " + std::to_string(n) + " and 'm' = " + std::to_string(m) +
+                " are outside the limits (0 <= n <= " + std::to_string(kMaxProblemVariables) +
+                ", 0 <= m <= " + std::to_string(kMaxProblemConstraints) + ", n (n + m) <= " +
+                std::to_string(kMaxProblemMatrixEntries) + ")");
+  }
   if (j.contains("index_base") && j["index_base"] != 0) {
     throw Error(where + ": field 'index_base' must be 0");
   }

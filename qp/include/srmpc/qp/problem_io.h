@@ -9,6 +9,7 @@
 #include <string>
 
 #include <Eigen/Core>
+#include <nlohmann/json.hpp>
 
 namespace srmpc::qp {
 
@@ -23,9 +24,17 @@ struct Problem {
   std::optional<double> reference_objective;  // includes r
 };
 
+// Largest problem a file may declare: the solver is dense, so n and m are checked before any
+// matrix is allocated (n x n and m x n doubles).
+inline constexpr int kMaxProblemVariables = 5000;
+inline constexpr int kMaxProblemConstraints = 50000;
+inline constexpr long long kMaxProblemMatrixEntries = 50'000'000;  // n * (n + m)
+
 // Throws srmpc::Error naming the file and the field on a syntax error, a missing or mistyped
-// field, an index out of range or a dimension mismatch.
+// field, an index out of range, a dimension mismatch or a declared size above the limits.
 Problem ReadProblemJson(const std::filesystem::path& path);
+// The same from a parsed document; `source` names it in messages.
+Problem ProblemFromJson(const nlohmann::json& j, const std::string& source);
 
 // max_i of the violation of l_i <= a_i'x <= u_i divided by max(1, |bound_i|, sum_j |A_ij x_j|):
 // the "scaled constraint violation" the Maros–Mészáros acceptance test uses.
