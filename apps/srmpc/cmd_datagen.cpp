@@ -74,6 +74,7 @@ int Run(int argc, char** argv) {
       names = {campaign};
     }
     if (threads < 0) throw Error("--threads must be >= 0");
+    srmpc::cli::OutputGuard().OutputFolder("--out", out).Check();  // docs/reliability.md
     std::vector<srmpc::narx::CampaignOptions> options;
     for (const auto& name : names) {
       auto o = srmpc::narx::DefaultCampaignOptions(name);

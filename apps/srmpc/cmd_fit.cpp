@@ -68,6 +68,15 @@ int RunFit(int argc, char** argv) {
     const std::string checkpoint =
         vm.count("no-checkpoint") ? "" : (vm.count("checkpoint") ? vm["checkpoint"].as<std::string>() : out + ".checkpoint.json");
     if (vm.count("resume") && checkpoint.empty()) throw srmpc::Error("--resume needs a checkpoint file");
+    // Outputs never destroy an input (docs/reliability.md). The checkpoint is an output; with
+    // --resume it is also read, and rewritten on purpose.
+    OutputGuard guard;
+    if (vm.count("dataset")) guard.InputTree("--dataset", vm["dataset"].as<std::string>());
+    if (vm.count("train")) guard.Input("--train", vm["train"].as<std::string>());
+    if (vm.count("valid")) guard.Input("--valid", vm["valid"].as<std::string>());
+    if (vm.count("options")) guard.Input("--options", vm["options"].as<std::string>());
+    guard.Output("--out", out).Output("--csv", csv).Output("--checkpoint", checkpoint);
+    guard.Check();
 
     sr::SearchOptions options;
     sr::SearchState resume_state;
@@ -107,9 +116,17 @@ int RunFit(int argc, char** argv) {
 
     const sr::SearchResult result = sr::RunSearch(data.train, options, control);
     const sr::ParetoFront front = sr::MakeFront(result, options, data);
-    sr::WriteFront(out, front);
-    WriteFileAtomically(csv, sr::FrontCsv(front));
     const auto& s = result.summary;
+    if (front.members.empty()) {
+      throw srmpc::Error(std::string("the search ended with no member (") + sr::ToString(s.status) + ": " + s.message +
+                         ", " + std::to_string(s.iterations) + " iterations, " + std::to_string(s.evaluations) +
+                         " evaluations); nothing written. Give it more time (--timeout) or iterations");
+    }
+    // The front and its CSV table appear together or not at all.
+    AtomicFileSet files;
+    files.Add(out, sr::FrontToJson(front).dump(2) + "\n");
+    files.Add(csv, sr::FrontCsv(front));
+    files.Commit();
     std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), " << s.iterations
               << " iterations, " << s.evaluations << " evaluations, " << s.seconds << " s, "
               << s.evaluations_per_second << " evals/s\n";

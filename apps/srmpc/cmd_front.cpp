@@ -105,6 +105,10 @@ int RunSelect(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&]() -> int {
     const std::string source = vm["front"].as<std::string>();
+    OutputGuard guard;
+    guard.Input("--front", source);
+    if (vm.count("out")) guard.Output("--out", vm["out"].as<std::string>());
+    guard.Check();
     const sr::ParetoFront front = sr::ReadFront(source);
     const sr::MemberSelection sel = SelectionFromFlags(vm, front);
     const int index = sr::SelectMember(front, sel, source);
@@ -163,6 +167,10 @@ int RunExport(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&]() -> int {
     const std::string source = vm["front"].as<std::string>();
+    OutputGuard guard;
+    guard.Input("--front", source);
+    if (vm.count("out")) guard.Output("--out", vm["out"].as<std::string>());
+    guard.Check();
     const sr::ExportFormat format = sr::ParseExportFormat(vm["format"].as<std::string>());
     if (vm.count("name") && format != sr::ExportFormat::kC) throw srmpc::Error("--name applies to --format c only");
     const sr::ParetoFront front = sr::ReadFront(source);
@@ -213,6 +221,12 @@ int RunImport(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&]() -> int {
     CheckFitDataFlags(vm);
+    OutputGuard guard;
+    if (vm.count("dataset")) guard.InputTree("--dataset", vm["dataset"].as<std::string>());
+    if (vm.count("train")) guard.Input("--train", vm["train"].as<std::string>());
+    if (vm.count("valid")) guard.Input("--valid", vm["valid"].as<std::string>());
+    guard.Output("--out", vm["out"].as<std::string>());
+    guard.Check();
     const int iterations = vm["iterations"].as<int>();
     if (iterations < 1) throw srmpc::Error("--iterations must be >= 1");
     const std::string target = vm["target"].as<std::string>();

@@ -1,5 +1,6 @@
 // srmpc narx: build NARX-MISO data sets (one folder per output: train/validation/test CSV and
 // dataset.json) from datagen campaign folders or from a user's measured CSV. See README.md, "narx".
+#include <filesystem>
 #include <sstream>
 
 #include "command.h"
@@ -58,7 +59,20 @@ int Run(int argc, char** argv) {
     if (campaign_dir.empty() == from_csv.empty()) {
       throw Error("give exactly one of --campaign-dir and --from-csv");
     }
-    if (threads < 0) throw Error("--threads must be >= 0");
+    // Outputs never destroy an input (docs/reliability.md): every file of the campaign folders
+    // (or the CSV) is registered, so no data-set folder may replace one.
+    srmpc::cli::OutputGuard guard;
+    if (!campaign_dir.empty()) {
+      for (const auto& dir : srmpc::narx::FindCampaignDirs(campaign_dir)) {
+        std::error_code ec;
+        for (const auto& e : std::filesystem::directory_iterator(dir, ec)) {
+          if (!e.is_directory(ec)) guard.Input("--campaign-dir", e.path());
+        }
+      }
+    } else {
+      guard.Input("--from-csv", from_csv);
+    }
+    guard.OutputFolder("--out", out).Check();
     srmpc::narx::DatasetOptions d;
     d.narx.ny = ny;
     d.narx.nu = nu;

@@ -62,6 +62,18 @@ int Report(int argc, char** argv) {
     const fs::path runs = vm["runs"].as<std::string>();
     const fs::path out = vm.count("out") ? fs::path(vm["out"].as<std::string>())
                                          : runs / "report.html";
+    // Every file of every run folder is an input: --out must not replace one (docs/reliability.md).
+    OutputGuard guard;
+    for (const fs::path& dir : rnmpc::FindRunFolders(runs)) {
+      std::error_code ec;
+      for (const auto& e : fs::directory_iterator(dir, ec)) {
+        if (!e.is_directory(ec)) guard.Input("--runs", e.path());
+      }
+    }
+    if (vm.count("plot-script")) guard.Input("--plot-script", vm["plot-script"].as<std::string>());
+    guard.Output("--out", out, /*creates_parent=*/true);
+    if (vm.count("plots-dir")) guard.OutputFolder("--plots-dir", vm["plots-dir"].as<std::string>());
+    guard.Check();
     const fs::path self = SelfExecutable(argv[0]);
     rnmpc::ReportOptions options;
     options.title = vm["title"].as<std::string>();

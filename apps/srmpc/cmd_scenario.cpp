@@ -60,6 +60,9 @@ int Scenario(int argc, char** argv) {
     return code;
   }
   return RunGuarded(argv[0], [&] {
+    OutputGuard guard;  // outputs never destroy an input (docs/reliability.md)
+    if (vm.count("config")) guard.Input("--config", vm["config"].as<std::string>());
+    guard.OutputFolder("--out", vm["out"].as<std::string>()).Check();
     const std::string controller = vm["controller"].as<std::string>();
     const std::string solver = vm["solver"].as<std::string>();
     const ScenarioSpec spec = LoadScenario(

@@ -54,6 +54,7 @@ int Simulate(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&] {
     const std::string in_path = vm["inputs"].as<std::string>();
+    OutputGuard().Input("--inputs", in_path).Output("--out", vm["out"].as<std::string>()).Check();
     const CsvTable table = ReadCsv(in_path);
     const int ct = table.RequireColumn("t_s"), cf = table.RequireColumn("f_Hz"),
               cz = table.RequireColumn("zc");

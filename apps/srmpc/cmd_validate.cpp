@@ -48,6 +48,10 @@ int RunValidate(int argc, char** argv) {
     std::string error;
     if (!options.IsValid(&error)) throw Error("--split: " + error);
 
+    OutputGuard guard;
+    guard.Input("--front", vm["front"].as<std::string>()).InputTree("--dataset", vm["dataset"].as<std::string>());
+    if (vm.count("out")) guard.OutputFolder("--out", vm["out"].as<std::string>());
+    guard.Check();
     const narx::NarxModel model = narx::NarxModel::FromFile(vm["front"].as<std::string>(), selection);
     const narx::LoadedDataset data = narx::ReadDataset(vm["dataset"].as<std::string>());
     const narx::ValidationSummary s = narx::ValidateModel(model, data, options);

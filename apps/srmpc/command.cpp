@@ -1,9 +1,12 @@
 #include "command.h"
 
+#include <cmath>
 #include <iostream>
+#include <new>
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/output_guard.h"
 
 namespace srmpc::cli {
 
@@ -14,15 +17,74 @@ std::map<std::string, Command>& Commands() {
   return table;
 }
 
+namespace {
+
+std::string Num(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// The flag limits of command.h; returns "" or the complaint.
+std::string CheckFlagValues(const po::variables_map& vm) {
+  struct IntLimit {
+    const char* name;
+    long min, max;
+    const char* what;
+  };
+  static const IntLimit int_limits[] = {
+      {"threads", 0, kMaxThreads, "worker threads, 0 = all cores"},
+      {"ny", 1, kMaxLag, "output lags"},
+      {"nu", 0, kMaxLag, "input lags"},
+  };
+  struct DoubleLimit {
+    const char* name;
+    double min, max;
+    const char* what;
+  };
+  static const DoubleLimit double_limits[] = {
+      {"timeout", kMinTimeoutSeconds, kMaxTimeoutSeconds, "seconds"},
+      {"noise-sigma-H", 0, kMaxNoiseSigma, "m"},
+      {"noise-sigma-qc", 0, kMaxNoiseSigma, "m3/h"},
+  };
+  for (const auto& [name, value] : vm) {
+    if (const double* d = boost::any_cast<double>(&value.value())) {
+      if (!std::isfinite(*d)) return "--" + name + " must be a finite number, got " + Num(*d);
+    }
+  }
+  for (const auto& l : int_limits) {
+    if (!vm.count(l.name)) continue;
+    const int* v = boost::any_cast<int>(&vm[l.name].value());
+    if (v && (*v < l.min || *v > l.max)) {
+      return std::string("--") + l.name + " must be in " + std::to_string(l.min) + ".." +
+             std::to_string(l.max) + " (" + l.what + "), got " + std::to_string(*v);
+    }
+  }
+  for (const auto& l : double_limits) {
+    if (!vm.count(l.name)) continue;
+    const double* v = boost::any_cast<double>(&vm[l.name].value());
+    if (v && !(*v >= l.min && *v <= l.max)) {
+      return std::string("--") + l.name + " must be in [" + Num(l.min) + ", " + Num(l.max) +
+             "] " + l.what + ", got " + Num(*v);
+    }
+  }
+  return "";
+}
+
+}  // namespace
+
 bool ParseFlags(const std::string& command, const std::string& usage,
                 const po::options_description& flags, int argc, char** argv,
                 po::variables_map* vm, int* exit_code,
                 const po::positional_options_description* positional) {
   po::options_description all(flags);
   all.add_options()("help,h", "print this help and exit");
+  // Without a positional description every positional argument is an error ("too many
+  // positional options"), instead of being silently ignored.
+  const po::positional_options_description none;
   try {
     auto parser = po::command_line_parser(argc, argv).options(all);
-    if (positional) parser.positional(*positional);
+    parser.positional(positional ? *positional : none);
     po::store(parser.run(), *vm);
     if (vm->count("help")) {
       std::cout << "usage: " << command << " " << usage << "\n\n" << all << "\n";
@@ -31,9 +93,23 @@ bool ParseFlags(const std::string& command, const std::string& usage,
     }
     po::notify(*vm);
   } catch (const po::error& e) {
-    std::cerr << command << ": " << e.what() << "\n\nusage: " << command << " " << usage
+    std::string what = e.what();
+    if (dynamic_cast<const po::too_many_positional_options_error*>(&e)) {
+      what = "unexpected argument(s) without a flag:";
+      for (int i = 1; i < argc; ++i) {
+        if (argv[i][0] != '-') what += std::string(" '") + argv[i] + "'";
+      }
+      what += " (" + std::string(e.what()) + ")";
+    }
+    std::cerr << command << ": " << what << "\n\nusage: " << command << " " << usage
               << "\n\n"
               << all << "\n";
+    *exit_code = kExitUsage;
+    return false;
+  }
+  const std::string bad = CheckFlagValues(*vm);
+  if (!bad.empty()) {
+    std::cerr << command << ": " << bad << " (see " << command << " --help)\n";
     *exit_code = kExitUsage;
     return false;
   }
@@ -45,10 +121,58 @@ int RunGuarded(const std::string& command, const std::function<int()>& body) {
     return body();
   } catch (const srmpc::Error& e) {
     std::cerr << command << ": error: " << e.what() << "\n";
+  } catch (const std::bad_alloc&) {
+    std::cerr << command << ": error: out of memory while running " << command
+              << " (the inputs or the settings ask for more memory than is available)\n";
+  } catch (const std::length_error& e) {
+    std::cerr << command << ": error: out of memory while running " << command
+              << " (a size is too large: " << e.what() << ")\n";
   } catch (const std::exception& e) {
     std::cerr << command << ": internal error: " << e.what() << "\n";
+  } catch (...) {
+    std::cerr << command << ": internal error: unknown exception\n";
   }
   return kExitError;
+}
+
+OutputGuard& OutputGuard::Input(const std::string& flag, const std::filesystem::path& file) {
+  ProtectInput(file, flag);
+  return *this;
+}
+
+OutputGuard& OutputGuard::InputTree(const std::string& flag, const std::filesystem::path& dir) {
+  ProtectInputTree(dir, flag);
+  return *this;
+}
+
+OutputGuard& OutputGuard::Output(const std::string& flag, const std::filesystem::path& file,
+                                 bool creates_parent) {
+  if (!file.empty()) outputs_.push_back({flag, file, false, creates_parent});
+  return *this;
+}
+
+OutputGuard& OutputGuard::OutputFolder(const std::string& flag, const std::filesystem::path& dir) {
+  if (!dir.empty()) outputs_.push_back({flag, dir, true, true});
+  return *this;
+}
+
+void OutputGuard::Check() const {
+  for (size_t i = 0; i < outputs_.size(); ++i) {
+    const Out& o = outputs_[i];
+    CheckOutputTarget(o.path, o.folder ? OutputKind::kFolder : OutputKind::kFile, o.flag);
+    const auto parent = o.path.parent_path();
+    std::error_code ec;
+    if (!o.creates_parent && !parent.empty() && !std::filesystem::is_directory(parent, ec)) {
+      throw Error("cannot write " + o.flag + " '" + o.path.string() + "': directory '" +
+                  parent.string() + "' does not exist");
+    }
+    for (size_t j = 0; j < i; ++j) {
+      if (SamePath(o.path, outputs_[j].path)) {
+        throw Error(o.flag + " '" + o.path.string() + "' and " + outputs_[j].flag + " '" +
+                    outputs_[j].path.string() + "' name the same path; give different outputs");
+      }
+    }
+  }
 }
 
 void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }

@@ -39,17 +39,55 @@ struct Registrar {
 #define SRMPC_REGISTER_COMMAND(name, summary, fn) \
   static const ::srmpc::cli::Registrar SRMPC_CONCAT(srmpc_command_, __LINE__)(name, summary, fn)
 
+// Limits every command applies to the flags of these names (docs/reliability.md); a value
+// outside them is a flag error (kExitUsage) before any work starts.
+inline constexpr int kMaxThreads = 1024;            // --threads: 0 (all cores) .. kMaxThreads
+inline constexpr int kMaxLag = 1000;                // --ny: 1..kMaxLag, --nu: 0..kMaxLag
+inline constexpr double kMinTimeoutSeconds = 0.01;  // --timeout: kMinTimeoutSeconds ..
+inline constexpr double kMaxTimeoutSeconds = 1e7;   //   kMaxTimeoutSeconds (about 115 days)
+inline constexpr double kMaxNoiseSigma = 1e3;       // --noise-sigma-H [m], --noise-sigma-qc [m3/h]
+
 // Parses flags into `vm`. Handles --help (prints usage, returns kExitOk through *exit_code) and
 // parse errors (prints the error and usage to stderr, kExitUsage). Returns true when the caller
-// should go on.
+// should go on. Also kExitUsage: a positional argument the command does not take (without
+// `positional`, any), a floating-point flag that is not finite, and a flag outside the limits
+// above.
 bool ParseFlags(const std::string& command, const std::string& usage,
                 const boost::program_options::options_description& flags, int argc, char** argv,
                 boost::program_options::variables_map* vm, int* exit_code,
                 const boost::program_options::positional_options_description* positional = nullptr);
 
 // Runs `body`, turning srmpc::Error and other exceptions into "srmpc <command>: error: ..." on
-// stderr and kExitError.
+// stderr and kExitError; std::bad_alloc becomes "out of memory while running <command>".
 int RunGuarded(const std::string& command, const std::function<int()>& body);
+
+// The inputs and outputs of one command, checked before any work starts: outputs never destroy
+// (docs/reliability.md). Input*() registers a path the command reads (srmpc::ProtectInput, so
+// every later write anywhere in the process refuses to replace it); Output*() collects the
+// paths it writes; Check() throws srmpc::Error, naming flag and path, when an output exists
+// and is a symlink / directory / FIFO / device (a folder output: not a directory), resolves
+// to or contains an input, two outputs name the same file, or a file output's folder is
+// missing. Empty paths are ignored.
+class OutputGuard {
+ public:
+  OutputGuard& Input(const std::string& flag, const std::filesystem::path& file);
+  OutputGuard& InputTree(const std::string& flag, const std::filesystem::path& dir);
+  // A file written; `creates_parent`: the writer creates its folder itself.
+  OutputGuard& Output(const std::string& flag, const std::filesystem::path& file,
+                      bool creates_parent = false);
+  // A folder that entries are written into (the entries are checked when written).
+  OutputGuard& OutputFolder(const std::string& flag, const std::filesystem::path& dir);
+  void Check() const;
+
+ private:
+  struct Out {
+    std::string flag;
+    std::filesystem::path path;
+    bool folder = false;
+    bool creates_parent = false;
+  };
+  std::vector<Out> outputs_;
+};
 
 // The models manifest named by a --models flag, or when `flag` is empty the shipped one:
 // models/manifest.json in the current folder, else in the source tree the program was built

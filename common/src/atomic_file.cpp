@@ -7,7 +7,9 @@
 #include <cstring>
 #include <system_error>
 
+#include "srmpc/common/errno_text.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/output_guard.h"
 
 namespace srmpc {
 namespace {
@@ -25,14 +27,18 @@ std::filesystem::path TempPathFor(const std::filesystem::path& path) {
 
 AtomicFileWriter::AtomicFileWriter(std::filesystem::path path)
     : path_(std::move(path)), temp_path_(TempPathFor(path_)) {
+  CheckOutputTarget(path_, OutputKind::kFile);
   const auto parent = path_.parent_path();
   if (!parent.empty() && !std::filesystem::is_directory(parent)) {
     throw Error("cannot write '" + path_.string() + "': directory '" + parent.string() +
                 "' does not exist");
   }
+  errno = 0;
   out_.open(temp_path_, std::ios::out | std::ios::trunc);
   if (!out_) {
-    throw Error("cannot write '" + path_.string() + "': " + std::strerror(errno));
+    const int e = errno;
+    throw Error("cannot write '" + path_.string() + "': cannot create the temporary file '" +
+                temp_path_.string() + "': " + ErrnoText(e, "open failed"));
   }
   out_.precision(17);
 }
@@ -45,21 +51,92 @@ AtomicFileWriter::~AtomicFileWriter() {
   }
 }
 
-void AtomicFileWriter::Commit() {
+void AtomicFileWriter::Finish() {
+  if (finished_) return;
+  finished_ = true;
   out_.flush();
   const bool ok = static_cast<bool>(out_);
   out_.close();
-  std::error_code ec;
-  if (!ok) {
+  if (!ok || out_.fail()) {
+    std::error_code ec;
     std::filesystem::remove(temp_path_, ec);
     throw Error("cannot write '" + path_.string() + "': write failed (disk full?)");
   }
+}
+
+void AtomicFileWriter::Commit() {
+  Finish();
+  std::error_code ec;
+  try {
+    CheckOutputTarget(path_, OutputKind::kFile);  // again: the target may have appeared meanwhile
+  } catch (...) {
+    std::filesystem::remove(temp_path_, ec);
+    throw;
+  }
   std::filesystem::rename(temp_path_, path_, ec);
   if (ec) {
+    const std::string why = ec.message();
     std::filesystem::remove(temp_path_, ec);
-    throw Error("cannot write '" + path_.string() + "': " + ec.message());
+    throw Error("cannot write '" + path_.string() + "': " + why);
   }
   committed_ = true;
+}
+
+std::ofstream& AtomicFileSet::Add(const std::filesystem::path& path) {
+  writers_.push_back(std::make_unique<AtomicFileWriter>(path));
+  return writers_.back()->stream();
+}
+
+void AtomicFileSet::Add(const std::filesystem::path& path, const std::string& content) {
+  Add(path) << content;
+}
+
+void AtomicFileSet::Commit() {
+  for (auto& w : writers_) w->Finish();  // every file complete before any is renamed
+  struct Done {
+    std::filesystem::path target;
+    std::filesystem::path backup;  // empty: the target did not exist before
+  };
+  std::vector<Done> done;
+  std::vector<std::filesystem::path> backups;
+  const auto drop_backups = [&] {
+    std::error_code ignore;
+    for (const auto& b : backups) std::filesystem::remove(b, ignore);
+  };
+  try {
+    for (auto& w : writers_) {
+      std::error_code ec;
+      std::filesystem::path backup;
+      if (std::filesystem::exists(std::filesystem::symlink_status(w->path(), ec))) {
+        backup = TempPathFor(w->path());
+        backup += ".old";
+        std::filesystem::create_hard_link(w->path(), backup, ec);
+        if (ec) {
+          ec.clear();
+          std::filesystem::copy_file(w->path(), backup, ec);
+        }
+        if (ec) {
+          throw Error("cannot replace '" + w->path().string() +
+                      "': cannot keep its previous content for a rollback: " + ec.message());
+        }
+        backups.push_back(backup);
+      }
+      w->Commit();
+      done.push_back({w->path(), backup});
+    }
+  } catch (...) {
+    std::error_code ignore;
+    for (auto it = done.rbegin(); it != done.rend(); ++it) {
+      if (it->backup.empty()) {
+        std::filesystem::remove(it->target, ignore);
+      } else {
+        std::filesystem::rename(it->backup, it->target, ignore);
+      }
+    }
+    drop_backups();
+    throw;
+  }
+  drop_backups();
 }
 
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& content) {

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "srmpc/common/errno_text.h"
 #include "srmpc/common/error.h"
 
 namespace srmpc {
@@ -127,12 +128,15 @@ std::string FormatNumber(double v) {
 }
 
 CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& options) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw Error("cannot read '" + path.string() + "': it is a directory");
+  }
+  errno = 0;
   std::ifstream in(path);
   if (!in) {
-    throw Error("cannot read '" + path.string() + "': " + std::strerror(errno));
-  }
-  if (std::filesystem::is_directory(path)) {
-    throw Error("cannot read '" + path.string() + "': it is a directory");
+    const int e = errno;
+    throw Error("cannot read '" + path.string() + "': " + ErrnoText(e, "open failed"));
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();

@@ -7,15 +7,21 @@
 #include <sstream>
 
 #include "srmpc/common/atomic_file.h"
+#include "srmpc/common/errno_text.h"
 #include "srmpc/common/error.h"
 
 namespace srmpc {
 
 nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
+  std::error_code ec;
+  if (std::filesystem::is_directory(path, ec)) {
+    throw Error("cannot read '" + path.string() + "': it is a directory");
+  }
+  errno = 0;
   std::ifstream in(path);
-  if (!in || std::filesystem::is_directory(path)) {
-    throw Error("cannot read '" + path.string() + "': " +
-                (in ? std::string("it is a directory") : std::string(std::strerror(errno))));
+  if (!in) {
+    const int e = errno;
+    throw Error("cannot read '" + path.string() + "': " + ErrnoText(e, "open failed"));
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();
@@ -36,6 +42,9 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
     }
     throw Error(path.string() + ":" + std::to_string(line) + ":" + std::to_string(col) +
                 ": invalid JSON (" + e.what() + ")");
+  } catch (const nlohmann::json::exception& e) {
+    // E.g. out_of_range 406 for a number like 1e400 that does not fit a double.
+    throw Error(path.string() + ": invalid JSON (" + e.what() + ")");
   }
 }
 

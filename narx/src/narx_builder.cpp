@@ -35,6 +35,10 @@ void TimeSeries::Validate() const {
   if (!(sample_time_s > 0)) throw Error("time series: sample time must be > 0");
 }
 
+// The largest lag a data set may use (docs/reliability.md); keeps every length computed from
+// the lags far from integer overflow.
+constexpr int kMaxLag = 1000;
+
 bool NarxOptions::IsValid(std::string* error) const {
   if (ny < 1) {
     if (error) *error = "narx options: ny must be >= 1 (got " + std::to_string(ny) + ")";
@@ -42,6 +46,13 @@ bool NarxOptions::IsValid(std::string* error) const {
   }
   if (nu < 0) {
     if (error) *error = "narx options: nu must be >= 0 (got " + std::to_string(nu) + ")";
+    return false;
+  }
+  if (ny > kMaxLag || nu > kMaxLag) {
+    if (error) {
+      *error = "narx options: lags must be <= " + std::to_string(kMaxLag) + " (got ny " +
+               std::to_string(ny) + ", nu " + std::to_string(nu) + ")";
+    }
     return false;
   }
   return true;

@@ -9,6 +9,7 @@
 
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/output_guard.h"
 
 namespace srmpc::narx {
 namespace fs = std::filesystem;
@@ -24,6 +25,19 @@ void OutputSet::Add(const fs::path& relative_path, std::string content) {
 }
 
 void OutputSet::Commit(const fs::path& out_dir) const {
+  // Outputs never destroy (docs/reliability.md): the folder and every entry that would be
+  // replaced are checked against the command's inputs before anything is written.
+  CheckOutputTarget(out_dir, OutputKind::kFolder, "output folder");
+  {
+    std::set<fs::path> dirs, files;
+    for (const auto& [rel, content] : files_) {
+      (std::next(rel.begin()) == rel.end() ? files : dirs).insert(*rel.begin());
+    }
+    for (const auto& d : dirs) CheckOutputTarget(out_dir / d, OutputKind::kDirectory);
+    for (const auto& f : files) {
+      if (!dirs.count(f)) CheckOutputTarget(out_dir / f, OutputKind::kFile);
+    }
+  }
   std::error_code ec;
   const bool existed = fs::exists(out_dir, ec);
   if (existed && !fs::is_directory(out_dir, ec)) {

@@ -4,6 +4,7 @@
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/output_guard.h"
 
 namespace srmpc::rnmpc {
 
@@ -20,12 +21,16 @@ const std::vector<std::string>& SampleCsvColumns() {
 void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
                    const std::string& controller, const std::string& solver,
                    const std::vector<int>& ensemble, const ClosedLoopResult& result) {
+  // All three files or none: each is staged beside its target (AtomicFileSet), and a folder
+  // created here is removed again when the set cannot be written.
+  CheckOutputTarget(dir, OutputKind::kFolder, "output folder");
   std::error_code ec;
+  const bool existed = std::filesystem::exists(dir, ec);
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("cannot create output folder '" + dir.string() + "': " + ec.message());
-  {
-    AtomicFileWriter out(dir / "samples.csv");
-    auto& s = out.stream();
+  try {
+    AtomicFileSet files;
+    auto& s = files.Add(dir / "samples.csv");
     const auto& cols = SampleCsvColumns();
     for (size_t i = 0; i < cols.size(); ++i) s << (i ? "," : "") << cols[i];
     s << '\n';
@@ -40,10 +45,14 @@ void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
       s << ',' << r.sqp_iterations << ',' << r.qp_iterations << ',' << r.status << ','
         << (r.fallback ? 1 : 0) << ',' << FormatNumber(r.stage_cost) << '\n';
     }
-    out.Commit();
+    files.Add(dir / "scenario.json", ScenarioToJson(spec).dump(2) + "\n");
+    files.Add(dir / "summary.json",
+              SummaryJson(spec, controller, solver, ensemble, result.metrics).dump(2) + "\n");
+    files.Commit();
+  } catch (...) {
+    if (!existed) std::filesystem::remove(dir, ec);  // only when still empty
+    throw;
   }
-  WriteJsonFile(dir / "scenario.json", ScenarioToJson(spec));
-  WriteJsonFile(dir / "summary.json", SummaryJson(spec, controller, solver, ensemble, result.metrics));
 }
 
 }  // namespace srmpc::rnmpc

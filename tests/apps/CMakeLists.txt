@@ -1,5 +1,5 @@
 # End-to-end tests of the srmpc program: flags, JSON keys, exit codes, files left behind.
 srmpc_add_test(cli_tests
-  SOURCES cli_plant_test.cpp cli_scenario_test.cpp cli_controllers_test.cpp
+  SOURCES cli_plant_test.cpp cli_scenario_test.cpp cli_controllers_test.cpp cli_reliability_test.cpp
   DEPS srmpc::esp_model srmpc::common nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests srmpc)
