@@ -62,7 +62,7 @@ int Scenario(int argc, char** argv) {
   return RunGuarded(argv[0], [&] {
     OutputGuard guard;  // outputs never destroy an input (docs/reliability.md)
     if (vm.count("config")) guard.Input("--config", vm["config"].as<std::string>());
-    guard.OutputFolder("--out", vm["out"].as<std::string>()).Check();
+    guard.OutputFolder("--out", vm["out"].as<std::string>(), {"samples.csv", "scenario.json", "summary.json"}).Check();
     const std::string controller = vm["controller"].as<std::string>();
     const std::string solver = vm["solver"].as<std::string>();
     const ScenarioSpec spec = LoadScenario(

@@ -79,29 +79,30 @@ bool ParseFlags(const std::string& command, const std::string& usage,
                 const po::positional_options_description* positional) {
   po::options_description all(flags);
   all.add_options()("help,h", "print this help and exit");
-  // Without a positional description every positional argument is an error ("too many
-  // positional options"), instead of being silently ignored.
-  const po::positional_options_description none;
+  // Positional arguments beyond those the command takes (without `positional`: any) are
+  // collected into a hidden option and refused, instead of being silently ignored.
+  const char* const kStray = "srmpc-unexpected-argument";
+  po::options_description parsed(all);
+  parsed.add_options()(kStray, po::value<std::vector<std::string>>());
+  po::positional_options_description pos = positional ? *positional : po::positional_options_description();
+  pos.add(kStray, -1);
   try {
-    auto parser = po::command_line_parser(argc, argv).options(all);
-    parser.positional(positional ? *positional : none);
+    auto parser = po::command_line_parser(argc, argv).options(parsed);
+    parser.positional(pos);
     po::store(parser.run(), *vm);
     if (vm->count("help")) {
       std::cout << "usage: " << command << " " << usage << "\n\n" << all << "\n";
       *exit_code = kExitOk;
       return false;
     }
+    if (vm->count(kStray)) {
+      std::string list;
+      for (const auto& a : (*vm)[kStray].as<std::vector<std::string>>()) list += " '" + a + "'";
+      throw po::error("unexpected argument(s) without a flag:" + list);
+    }
     po::notify(*vm);
   } catch (const po::error& e) {
-    std::string what = e.what();
-    if (dynamic_cast<const po::too_many_positional_options_error*>(&e)) {
-      what = "unexpected argument(s) without a flag:";
-      for (int i = 1; i < argc; ++i) {
-        if (argv[i][0] != '-') what += std::string(" '") + argv[i] + "'";
-      }
-      what += " (" + std::string(e.what()) + ")";
-    }
-    std::cerr << command << ": " << what << "\n\nusage: " << command << " " << usage
+    std::cerr << command << ": " << e.what() << "\n\nusage: " << command << " " << usage
               << "\n\n"
               << all << "\n";
     *exit_code = kExitUsage;
@@ -151,8 +152,11 @@ OutputGuard& OutputGuard::Output(const std::string& flag, const std::filesystem:
   return *this;
 }
 
-OutputGuard& OutputGuard::OutputFolder(const std::string& flag, const std::filesystem::path& dir) {
-  if (!dir.empty()) outputs_.push_back({flag, dir, true, true});
+OutputGuard& OutputGuard::OutputFolder(const std::string& flag, const std::filesystem::path& dir,
+                                       const std::vector<std::string>& files) {
+  if (dir.empty()) return *this;
+  outputs_.push_back({flag, dir, true, true});
+  for (const auto& f : files) outputs_.push_back({flag, dir / f, false, true});
   return *this;
 }
 

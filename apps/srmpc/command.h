@@ -75,8 +75,10 @@ class OutputGuard {
   // A file written; `creates_parent`: the writer creates its folder itself.
   OutputGuard& Output(const std::string& flag, const std::filesystem::path& file,
                       bool creates_parent = false);
-  // A folder that entries are written into (the entries are checked when written).
-  OutputGuard& OutputFolder(const std::string& flag, const std::filesystem::path& dir);
+  // A folder that entries are written into (the entries are checked again when written);
+  // `files`: names of the files it will hold, checked now as file outputs.
+  OutputGuard& OutputFolder(const std::string& flag, const std::filesystem::path& dir,
+                            const std::vector<std::string>& files = {});
   void Check() const;
 
  private:

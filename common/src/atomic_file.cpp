@@ -107,6 +107,7 @@ void AtomicFileSet::Commit() {
     for (auto& w : writers_) {
       std::error_code ec;
       std::filesystem::path backup;
+      CheckOutputTarget(w->path(), OutputKind::kFile);  // before taking a backup of it
       if (std::filesystem::exists(std::filesystem::symlink_status(w->path(), ec))) {
         backup = TempPathFor(w->path());
         backup += ".old";
@@ -134,6 +135,7 @@ void AtomicFileSet::Commit() {
       }
     }
     drop_backups();
+    writers_.clear();  // removes the temporaries not renamed
     throw;
   }
   drop_backups();

@@ -172,22 +172,22 @@ TEST(CliReliability, ReportNeverWritesOverARunFile) {
 
 TEST(CliReliability, NarxNeverDeletesItsOwnInput) {
   test::TempDir dir;
-  // --from-csv DIR/H_m/in.csv --out DIR: the H_m data set would replace the folder of its input
-  fs::create_directories(dir / "H_m");
-  WriteSeriesCsv(dir / "H_m" / "in.csv");
-  const std::string before = test::ReadFile(dir / "H_m" / "in.csv");
-  auto r = RunSrmpc({"narx", "--from-csv", (dir / "H_m" / "in.csv").string(), "--out",
+  // --from-csv DIR/H/in.csv --out DIR: the H data set would replace the folder of its input
+  fs::create_directories(dir / "H");
+  WriteSeriesCsv(dir / "H" / "in.csv");
+  const std::string before = test::ReadFile(dir / "H" / "in.csv");
+  auto r = RunSrmpc({"narx", "--from-csv", (dir / "H" / "in.csv").string(), "--out",
                      dir.path().string()});
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_NE(r.err.find("in.csv"), std::string::npos) << r.err;
-  EXPECT_EQ(test::ReadFile(dir / "H_m" / "in.csv"), before);
-  EXPECT_EQ(test::ListDir(dir.path()), std::vector<std::string>{"H_m"});
-  EXPECT_EQ(test::ListDir(dir / "H_m"), std::vector<std::string>{"in.csv"});
+  EXPECT_EQ(test::ReadFile(dir / "H" / "in.csv"), before);
+  EXPECT_EQ(test::ListDir(dir.path()), std::vector<std::string>{"H"});
+  EXPECT_EQ(test::ListDir(dir / "H"), std::vector<std::string>{"in.csv"});
   // --out the CSV itself
-  r = RunSrmpc({"narx", "--from-csv", (dir / "H_m" / "in.csv").string(), "--out",
-                (dir / "H_m" / "in.csv").string()});
+  r = RunSrmpc({"narx", "--from-csv", (dir / "H" / "in.csv").string(), "--out",
+                (dir / "H" / "in.csv").string()});
   EXPECT_EQ(r.exit_code, 1);
-  EXPECT_EQ(test::ReadFile(dir / "H_m" / "in.csv"), before);
+  EXPECT_EQ(test::ReadFile(dir / "H" / "in.csv"), before);
 
   // --campaign-dir C --out C: the campaign's data-set folder would replace C/zone1
   const fs::path c = dir / "c";
@@ -216,6 +216,7 @@ TEST(CliReliability, ScenarioWritesAllRunFilesOrNone) {
   EXPECT_NE(r.err.find("summary.json"), std::string::npos) << r.err;
   EXPECT_EQ(test::ListDir(dir / "run"), std::vector<std::string>{"summary.json"});
   // the config as the output folder's scenario.json: refused before the run
+  fs::create_directory(dir / "run2");
   WriteFileAtomically(dir / "run2" / "scenario.json", test::ReadFile(dir / "short.json"));
   const auto r2 = RunSrmpc({"scenario", "--id", "1", "--controller", "NMPC_MM", "--config",
                             (dir / "run2" / "scenario.json").string(), "--out", (dir / "run2").string()});
