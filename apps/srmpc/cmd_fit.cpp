@@ -71,7 +71,7 @@ int RunFit(int argc, char** argv) {
     // Outputs never destroy an input (docs/reliability.md). The checkpoint is an output; with
     // --resume it is also read, and rewritten on purpose.
     OutputGuard guard;
-    if (vm.count("dataset")) guard.InputTree("--dataset", vm["dataset"].as<std::string>());
+    if (vm.count("dataset")) guard.InputDataset("--dataset", vm["dataset"].as<std::string>());
     if (vm.count("train")) guard.Input("--train", vm["train"].as<std::string>());
     if (vm.count("valid")) guard.Input("--valid", vm["valid"].as<std::string>());
     if (vm.count("options")) guard.Input("--options", vm["options"].as<std::string>());

@@ -222,7 +222,7 @@ int RunImport(int argc, char** argv) {
   return RunGuarded(argv[0], [&]() -> int {
     CheckFitDataFlags(vm);
     OutputGuard guard;
-    if (vm.count("dataset")) guard.InputTree("--dataset", vm["dataset"].as<std::string>());
+    if (vm.count("dataset")) guard.InputDataset("--dataset", vm["dataset"].as<std::string>());
     if (vm.count("train")) guard.Input("--train", vm["train"].as<std::string>());
     if (vm.count("valid")) guard.Input("--valid", vm["valid"].as<std::string>());
     guard.Output("--out", vm["out"].as<std::string>());

@@ -49,7 +49,7 @@ int RunValidate(int argc, char** argv) {
     if (!options.IsValid(&error)) throw Error("--split: " + error);
 
     OutputGuard guard;
-    guard.Input("--front", vm["front"].as<std::string>()).InputTree("--dataset", vm["dataset"].as<std::string>());
+    guard.Input("--front", vm["front"].as<std::string>()).InputDataset("--dataset", vm["dataset"].as<std::string>());
     if (vm.count("out")) guard.OutputFolder("--out", vm["out"].as<std::string>());
     guard.Check();
     const narx::NarxModel model = narx::NarxModel::FromFile(vm["front"].as<std::string>(), selection);

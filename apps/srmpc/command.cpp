@@ -6,6 +6,7 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
 #include "srmpc/common/output_guard.h"
 
 namespace srmpc::cli {
@@ -141,8 +142,19 @@ OutputGuard& OutputGuard::Input(const std::string& flag, const std::filesystem::
   return *this;
 }
 
-OutputGuard& OutputGuard::InputTree(const std::string& flag, const std::filesystem::path& dir) {
-  ProtectInputTree(dir, flag);
+OutputGuard& OutputGuard::InputDataset(const std::string& flag, const std::filesystem::path& dir) {
+  const auto meta = dir / "dataset.json";
+  ProtectInput(meta, flag);
+  try {
+    const nlohmann::json j = ReadJsonFile(meta);
+    if (j.is_object() && j.contains("splits") && j["splits"].is_object()) {
+      for (const auto& [name, file] : j["splits"].items()) {
+        if (file.is_string()) ProtectInput(dir / file.get<std::string>(), flag);
+      }
+    }
+  } catch (const std::exception&) {
+    // Unreadable or invalid: the loader reports it, naming the file.
+  }
   return *this;
 }
 

@@ -71,7 +71,9 @@ int RunGuarded(const std::string& command, const std::function<int()>& body);
 class OutputGuard {
  public:
   OutputGuard& Input(const std::string& flag, const std::filesystem::path& file);
-  OutputGuard& InputTree(const std::string& flag, const std::filesystem::path& dir);
+  // A data-set folder (narx layout): its dataset.json and the split CSVs that file names.
+  // Other files in the folder (e.g. a front written there earlier) are not inputs.
+  OutputGuard& InputDataset(const std::string& flag, const std::filesystem::path& dir);
   // A file written; `creates_parent`: the writer creates its folder itself.
   OutputGuard& Output(const std::string& flag, const std::filesystem::path& file,
                       bool creates_parent = false);

@@ -203,6 +203,29 @@ TEST(CliReliability, NarxNeverDeletesItsOwnInput) {
   EXPECT_EQ(test::ListDir(c), std::vector<std::string>{"zone1"});
 }
 
+TEST(CliReliability, DataSetFilesAreInputs) {
+  test::TempDir dir;
+  WriteSeriesCsv(dir / "in.csv");
+  ASSERT_EQ(RunSrmpc({"narx", "--from-csv", (dir / "in.csv").string(), "--out", (dir / "ds").string()}).exit_code, 0);
+  const fs::path ds = dir / "ds" / "H";
+  const std::string train = test::ReadFile(ds / "train.csv");
+  ASSERT_FALSE(train.empty());
+  auto r = RunSrmpc({"fit", "--dataset", ds.string(), "--target", "H_t0", "--out", (ds / "train.csv").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--dataset"), std::string::npos) << r.err;
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", ds.string(), "--target", "H_t0", "--out",
+                (ds / "dataset.json").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("--dataset"), std::string::npos) << r.err;
+  EXPECT_EQ(test::ReadFile(ds / "train.csv"), train);
+  // a new file beside the data set is fine
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", ds.string(), "--target", "H_t0", "--out",
+                (ds / "front.json").string()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(test::ListDir(ds), (std::vector<std::string>{"dataset.json", "front.json", "test.csv", "train.csv",
+                                                         "validation.csv"}));
+}
+
 // --- 2. all-or-nothing multi-file outputs -------------------------------------------------
 
 TEST(CliReliability, ScenarioWritesAllRunFilesOrNone) {
