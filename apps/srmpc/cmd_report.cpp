@@ -62,12 +62,12 @@ int Report(int argc, char** argv) {
     const fs::path runs = vm["runs"].as<std::string>();
     const fs::path out = vm.count("out") ? fs::path(vm["out"].as<std::string>())
                                          : runs / "report.html";
-    // Every file of every run folder is an input: --out must not replace one (docs/reliability.md).
+    // The run files of every run folder are inputs: --out must not replace one
+    // (docs/reliability.md).
     OutputGuard guard;
     for (const fs::path& dir : rnmpc::FindRunFolders(runs)) {
-      std::error_code ec;
-      for (const auto& e : fs::directory_iterator(dir, ec)) {
-        if (!e.is_directory(ec)) guard.Input("--runs", e.path());
+      for (const char* name : {"summary.json", "scenario.json", "samples.csv"}) {
+        guard.Input("--runs", dir / name);
       }
     }
     if (vm.count("plot-script")) guard.Input("--plot-script", vm["plot-script"].as<std::string>());
