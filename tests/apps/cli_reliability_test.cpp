@@ -318,19 +318,16 @@ TEST(CliReliability, FlagRangesAreFlagErrors) {
 TEST(CliReliability, SearchWithoutMemberIsAnError) {
   test::TempDir dir;
   WriteTrainCsv(dir / "train.csv", 4000);
-  // A large population with the shortest timeout: the search stops before any member is kept.
+  // A large population with the shortest timeout: members join the hall of fame only at the
+  // first synchronisation, and building and evaluating 64 x 3000 members on 4000 rows takes far
+  // longer than 0.01 s on any machine, so the timeout fires before one is kept.
   WriteFileAtomically(dir / "opts.json",
-                      R"({"populations": 64, "population_size": 2000, "ncycles_per_iteration": 3000})");
+                      R"({"populations": 64, "population_size": 3000, "ncycles_per_iteration": 3000})");
   const auto r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "y",
                            "--options", (dir / "opts.json").string(), "--timeout", "0.01",
                            "--threads", "1", "--quiet", "--no-checkpoint", "--out",
                            (dir / "front.json").string()});
-  if (r.exit_code == 0) {
-    // the machine was fast enough to keep a member: then the front must hold it
-    EXPECT_NE(test::ReadFile(dir / "front.json").find("\"members\""), std::string::npos);
-    GTEST_SKIP() << "the search kept a member within 0.01 s";
-  }
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("no member"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "front.json"));
   EXPECT_FALSE(fs::exists(dir / "front.csv"));
