@@ -14,6 +14,7 @@ endif()
 
 option(SRMPC_BUILD_TESTS "Build the GoogleTest suite" ON)
 option(SRMPC_BUILD_BENCHMARKS "Build the Google Benchmark executables in bench/" ON)
+option(SRMPC_BUILD_FUZZERS "Build the libFuzzer targets in fuzz/ (clang only; the fuzz preset)" OFF)
 set(SRMPC_SANITIZE "" CACHE STRING "Sanitizers to enable: empty, or 'address,undefined'")
 
 # Repeat builds (CI builds two presets of the same sources) reuse ccache's objects when present.
@@ -46,4 +47,10 @@ if(SRMPC_BUILD_TESTS)
 endif()
 if(SRMPC_BUILD_BENCHMARKS)
   add_subdirectory(bench)
+endif()
+if(SRMPC_BUILD_FUZZERS)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "SRMPC_BUILD_FUZZERS needs clang (libFuzzer); use the fuzz preset")
+  endif()
+  add_subdirectory(fuzz)
 endif()

@@ -2,7 +2,13 @@
 
 # -Wno-restrict: GCC 12 reports false positives inside std::string's operator+ at -O2
 # (GCC bug 105651); everything else stays on.
-set(SRMPC_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter -Wno-restrict)
+set(SRMPC_WARNINGS -Wall -Wextra -Wpedantic -Wno-unused-parameter)
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  list(APPEND SRMPC_WARNINGS -Wno-restrict)
+else()
+  # Clang (the fuzz build) does not know GCC's -Wmaybe-uninitialized, silenced by pragmas.
+  list(APPEND SRMPC_WARNINGS -Wno-unknown-warning-option)
+endif()
 
 # Compile and link flags shared by every srmpc target (warnings and sanitizers).
 function(srmpc_target_defaults target)
@@ -11,6 +17,16 @@ function(srmpc_target_defaults target)
     target_compile_options(${target} PRIVATE -fsanitize=${SRMPC_SANITIZE} -fno-omit-frame-pointer
                                              -fno-sanitize-recover=all)
     target_link_options(${target} PRIVATE -fsanitize=${SRMPC_SANITIZE})
+    if(SRMPC_SANITIZE MATCHES "thread")
+      # The target_clones resolvers (ifuncs) run before the TSan runtime is initialised, and an
+      # instrumented resolver crashes the loader: TSan builds get the baseline kernels only.
+      target_compile_definitions(${target} PRIVATE SRMPC_NO_TARGET_CLONES)
+    endif()
+  endif()
+  if(SRMPC_BUILD_FUZZERS)
+    # Coverage feedback for libFuzzer in every srmpc target (the fuzz targets add its main).
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
+    target_link_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()
 

@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  cmake ninja-build g++ pkg-config ccache
+  cmake ninja-build g++ pkg-config ccache clang libclang-rt-14-dev
   libeigen3-dev libceres-dev libtbb-dev libboost-program-options-dev nlohmann-json3-dev
   libsundials-dev coinor-libipopt-dev
   libgtest-dev googletest libbenchmark-dev

@@ -4,12 +4,11 @@
 #include <chrono>
 #include <cmath>
 
-#include <tbb/blocked_range.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "format.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/parallel.h"
 #include "srmpc/common/version.h"
 #include "srmpc/esp_model/plant.h"
 #include "srmpc/esp_model/steady_state.h"
@@ -218,12 +217,8 @@ std::vector<Campaign> RunCampaigns(const esp::Model& model,
   std::vector<Campaign> out(options.size());
   const auto body = [&] {
     // One task per campaign; each writes only its own slot.
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, options.size(), 1),
-                      [&](const tbb::blocked_range<size_t>& r) {
-                        for (size_t i = r.begin(); i != r.end(); ++i) {
-                          out[i] = RunCampaign(model, options[i], progress);
-                        }
-                      });
+    ParallelFor(size_t{0}, options.size(),
+                [&](size_t i) { out[i] = RunCampaign(model, options[i], progress); });
   };
   if (threads > 0) {
     tbb::task_arena arena(threads);

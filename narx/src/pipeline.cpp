@@ -2,10 +2,10 @@
 
 #include <algorithm>
 
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/parallel.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/narx/dataset_io.h"
 
@@ -98,7 +98,7 @@ OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& op
   std::vector<std::string> names(dirs.size());
   std::vector<std::string> errors(dirs.size());
   const auto body = [&] {
-    tbb::parallel_for(size_t{0}, dirs.size(), [&](size_t i) {
+    ParallelFor(size_t{0}, dirs.size(), [&](size_t i) {
       try {
         const fs::path meta_path = dirs[i] / "campaign.json";
         const nlohmann::json meta = ReadJsonFile(meta_path);

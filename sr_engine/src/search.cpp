@@ -7,12 +7,12 @@
 #include <numeric>
 
 #include <tbb/global_control.h>
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "mutation.h"
 #include "prune.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/parallel.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/pareto.h"
@@ -545,7 +545,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
       w.tournament_idx.clear();  // per-iteration state only, so that resumed runs match
     }
     arena.execute([&] {
-      tbb::parallel_for(0, nislands, 1, [&](int p) {
+      ParallelFor(0, nislands, [&](int p) {
         EvolveIsland(c, workers[p], st.islands[p]);
         OptimizeAndSimplify(c, workers[p], st.islands[p]);
       });
@@ -647,7 +647,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
       if (slots[k] && !slots[k]->expr.constants.empty()) todo.push_back(k);
     }
     arena.execute([&] {
-      tbb::parallel_for(0, static_cast<int>(todo.size()), 1, [&](int t) {
+      ParallelFor(0, static_cast<int>(todo.size()), [&](int t) {
         Member& m = *slots[todo[t]];
         double budget = 0;
         if (c.has_deadline) {
@@ -671,7 +671,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     const std::vector<Member> front = final_hof.ParetoFront();
     std::vector<internal::PruneResult> pruned(front.size());
     arena.execute([&] {
-      tbb::parallel_for(0, static_cast<int>(front.size()), 1, [&](int k) {
+      ParallelFor(0, static_cast<int>(front.size()), [&](int k) {
         Rng rng(o.seed, kPruneStreamBase + static_cast<std::uint64_t>(k));
         pruned[k] = internal::PruneMember(pc, front[k], &rng);
       });
