@@ -28,8 +28,22 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 set(CMAKE_LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 set(CMAKE_ARCHIVE_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/lib)
 
+include(GNUInstallDirs)
 include(cmake/SrmpcHelpers.cmake)
 include(cmake/SrmpcDependencies.cmake)
+
+# The Python module (python/, docs/python.md) links the libraries into one extension, so it must
+# be known before they are declared (they are then compiled position-independent).
+if(pybind11_FOUND)
+  set(SRMPC_PYTHON_DEFAULT ON)
+else()
+  set(SRMPC_PYTHON_DEFAULT OFF)
+endif()
+option(SRMPC_BUILD_PYTHON "Build the Python module (needs pybind11-dev, python3-numpy)" ${SRMPC_PYTHON_DEFAULT})
+if(SRMPC_BUILD_PYTHON AND NOT pybind11_FOUND)
+  message(FATAL_ERROR "SRMPC_BUILD_PYTHON is ON but pybind11 (Debian pybind11-dev) or the Python "
+                      "headers for ${Python3_EXECUTABLE} were not found")
+endif()
 
 # Libraries, in dependency order. A folder joins the build once it has a CMakeLists.txt.
 foreach(module common esp_model qp sr_engine narx rnmpc)
@@ -39,6 +53,11 @@ foreach(module common esp_model qp sr_engine narx rnmpc)
 endforeach()
 
 add_subdirectory(apps)
+if(SRMPC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
+
+include(cmake/SrmpcInstall.cmake)
 
 if(SRMPC_BUILD_TESTS)
   enable_testing()

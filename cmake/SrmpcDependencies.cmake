@@ -15,3 +15,15 @@ endif()
 # IPOPT (the NLP peer) ships only a pkg-config file on Debian.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(IPOPT IMPORTED_TARGET ipopt)
+
+# Python bindings (python/, optional): pybind11 and numpy from Debian, built for Debian's
+# interpreter. A pyenv or virtualenv python3 earlier on PATH usually lacks python3-numpy and
+# python3-sklearn, so /usr/bin/python3 is the default when it exists (override with
+# -DPython3_EXECUTABLE=...).
+if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+  set(Python3_EXECUTABLE /usr/bin/python3 CACHE FILEPATH "Python interpreter for the bindings and the Python tests")
+endif()
+find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
+if(Python3_FOUND)
+  find_package(pybind11 2.10 CONFIG QUIET)
+endif()

@@ -16,14 +16,29 @@ endfunction()
 
 # srmpc_add_library(<module> SOURCES ... DEPS ...) defines srmpc_<module> with alias
 # srmpc::<module>; public headers live in <module>/include/srmpc/<module>/.
+# Each library is installed (lib/, headers under include/srmpc/<module>/) and exported as
+# srmpc::<module> in the srmpcTargets export set (cmake/srmpcConfig.cmake.in). With the Python
+# bindings on (SRMPC_BUILD_PYTHON) the libraries are compiled position-independent, because the
+# extension module is a shared object that links them; -fno-semantic-interposition keeps GCC
+# inlining within a translation unit as it does for the default PIE code.
 function(srmpc_add_library module)
   cmake_parse_arguments(ARG "" "" "SOURCES;DEPS;PRIVATE_DEPS" ${ARGN})
   add_library(srmpc_${module} STATIC ${ARG_SOURCES})
   add_library(srmpc::${module} ALIAS srmpc_${module})
-  target_include_directories(srmpc_${module} PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  set_target_properties(srmpc_${module} PROPERTIES EXPORT_NAME ${module})
+  target_include_directories(srmpc_${module} PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+                                                    $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
                                              PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
   target_link_libraries(srmpc_${module} PUBLIC ${ARG_DEPS} PRIVATE ${ARG_PRIVATE_DEPS})
   srmpc_target_defaults(srmpc_${module})
+  if(SRMPC_BUILD_PYTHON)
+    set_target_properties(srmpc_${module} PROPERTIES POSITION_INDEPENDENT_CODE ON)
+    target_compile_options(srmpc_${module} PRIVATE -fno-semantic-interposition)
+  endif()
+  install(TARGETS srmpc_${module} EXPORT srmpcTargets
+          ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}
+          FILES_MATCHING PATTERN "*.h")
 endfunction()
 
 # srmpc_add_test(<name> SOURCES ... DEPS ... [LABELS ...]) builds one GoogleTest binary and

@@ -67,10 +67,17 @@ std::filesystem::path FindManifest(const std::string& flag) {
   if (!flag.empty()) return flag;
   const std::filesystem::path here = "models/manifest.json";
   if (std::filesystem::exists(here)) return here;
+  // An installed program (cmake --install): <prefix>/bin/srmpc and <prefix>/share/srmpc/models.
+  std::error_code ec;
+  const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe", ec);
+  const std::filesystem::path installed =
+      self.parent_path().parent_path() / "share" / "srmpc" / "models" / "manifest.json";
+  if (!ec && !self.empty() && std::filesystem::exists(installed, ec)) return installed;
   const std::filesystem::path shipped = std::filesystem::path(SRMPC_SOURCE_DIR) / here;
   if (std::filesystem::exists(shipped)) return shipped;
-  throw Error("no models manifest: pass --models FILE (looked for " + here.string() + " and " +
-              shipped.string() + ")");
+  throw Error("no models manifest: pass --models FILE (looked for " + here.string() + ", " +
+              (self.empty() ? std::string("<prefix>/share/srmpc/models/manifest.json") : installed.string()) +
+              " and " + shipped.string() + ")");
 }
 
 }  // namespace srmpc::cli

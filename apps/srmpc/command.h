@@ -52,8 +52,9 @@ bool ParseFlags(const std::string& command, const std::string& usage,
 int RunGuarded(const std::string& command, const std::function<int()>& body);
 
 // The models manifest named by a --models flag, or when `flag` is empty the shipped one:
-// models/manifest.json in the current folder, else in the source tree the program was built
-// from. Throws srmpc::Error naming both places when neither exists.
+// models/manifest.json in the current folder, else the installed copy
+// (<prefix>/share/srmpc/models/manifest.json beside <prefix>/bin/srmpc), else in the source
+// tree the program was built from. Throws srmpc::Error naming the places when none exists.
 std::filesystem::path FindManifest(const std::string& flag);
 
 // "a,b,,c" -> {"a", "b", "c"}: a comma-separated flag value, empty items dropped.
