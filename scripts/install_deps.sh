@@ -9,6 +9,7 @@ PACKAGES=(
   libsundials-dev coinor-libipopt-dev
   libgtest-dev googletest libbenchmark-dev
   python3-deap python3-matplotlib python3-sympy chromium
+  pybind11-dev python3-dev python3-numpy python3-pytest python3-sklearn
 )
 
 missing=()

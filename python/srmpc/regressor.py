@@ -147,6 +147,10 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
             value = getattr(self, key)
             if value is not None:
                 o[key] = value
+        # The engine requires tournament_selection_n <= population_size; its default (15) is
+        # lowered for small populations unless given explicitly.
+        if self.tournament_selection_n is None and self.population_size is not None:
+            o["tournament_selection_n"] = min(15, int(self.population_size))
         o["binary_operators"] = list(self.binary_operators or ())
         o["unary_operators"] = list(self.unary_operators or ())
         for key in ("constraints",):
@@ -169,6 +173,8 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
     def fit(self, X, y, variable_names=None):
         """Runs the search on X (n x features; a DataFrame's column names become the variable
         names) and y (n). ``variable_names`` overrides the names. Returns self."""
+        if y is None:
+            raise ValueError("SymbolicRegressor requires y to be passed, but the target y is None")
         X, y = _validate(self, X, y, reset=True)
         if variable_names is not None:
             names = [str(v) for v in variable_names]

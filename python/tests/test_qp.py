@@ -72,7 +72,7 @@ def test_unconstrained_and_infeasible():
     assert res.status == "primal_infeasible"
     y = res.prim_inf_cert
     assert abs(A.T @ y).max() < 1e-9
-    fin = lambda b, v: np.where(np.isfinite(b), b * v, 0.0)
+    fin = lambda b, v: np.where(np.isfinite(b), b, 0.0) * v
     assert np.sum(fin(u, np.maximum(y, 0))) + np.sum(fin(l, np.minimum(y, 0))) < 0
     # Unbounded LP-like problem: min -x0, x0 >= 0.
     res = srmpc.qp.solve(np.zeros((1, 1)), [-1.0], np.array([[1.0]]), [0.0], [np.inf])
