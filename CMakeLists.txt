@@ -33,8 +33,9 @@ include(cmake/SrmpcHelpers.cmake)
 include(cmake/SrmpcDependencies.cmake)
 
 # The Python module (python/, docs/python.md) links the libraries into one extension, so it must
-# be known before they are declared (they are then compiled position-independent).
-if(pybind11_FOUND)
+# be known before they are declared (they are then compiled position-independent). Off by default
+# under sanitizers: a sanitized extension cannot be loaded by an uninstrumented interpreter.
+if(pybind11_FOUND AND NOT SRMPC_SANITIZE)
   set(SRMPC_PYTHON_DEFAULT ON)
 else()
   set(SRMPC_PYTHON_DEFAULT OFF)

@@ -266,7 +266,7 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         core_front = _core.Front.read(os.fspath(path))
         opts = json.loads(core_front.options_json)
         init = {}
-        for key in _DIRECT_OPTIONS + ("binary_operators", "unary_operators"):
+        for key in _DIRECT_OPTIONS + _PASS_THROUGH_OPTIONS + ("binary_operators", "unary_operators"):
             if key in opts:
                 v = opts[key]
                 init[key] = tuple(v) if key.endswith("_operators") and isinstance(v, list) else v
