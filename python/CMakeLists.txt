@@ -25,17 +25,4 @@ endforeach()
 install(TARGETS srmpc_python LIBRARY DESTINATION ${SRMPC_PYTHON_INSTALL_DIR}/srmpc)
 install(FILES ${SRMPC_PYTHON_FILES} DESTINATION ${SRMPC_PYTHON_INSTALL_DIR}/srmpc)
 
-# pytest, one ctest test per file (label "python"). pytest exits 5 when it collects no test;
-# ctest counts any non-zero exit as a failure, so an empty or mis-collected file fails too.
-if(SRMPC_BUILD_TESTS)
-  file(GLOB SRMPC_PYTHON_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/test_*.py)
-  foreach(t ${SRMPC_PYTHON_TESTS})
-    get_filename_component(name ${t} NAME_WE)
-    add_test(NAME python_${name}
-             COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${SRMPC_PYTHON_BUILD_DIR}
-                     SRMPC_BIN_DIR=${CMAKE_BINARY_DIR}/bin SRMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}
-                     ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
-             WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
-    set_tests_properties(python_${name} PROPERTIES LABELS python)
-  endforeach()
-endif()
+# The pytest files in tests/ are registered with ctest by tests/python/CMakeLists.txt.

@@ -20,6 +20,9 @@ foreach(module common esp_model qp sr_engine narx rnmpc apps)
   endif()
 endforeach()
 add_subdirectory(docs)
+if(SRMPC_BUILD_PYTHON)
+  add_subdirectory(python)
+endif()
 # The install test links a consumer against the installed static libraries, which under
 # SRMPC_SANITIZE would need the sanitizer runtimes too: it runs in the release and debug presets.
 if(NOT SRMPC_SANITIZE)

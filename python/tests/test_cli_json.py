@@ -36,8 +36,8 @@ def test_cli_front_predicts_like_the_engine(cli_front):
     m = srmpc.SymbolicRegressor.from_json(d / "front.json")
     assert m.variable_names_ == ["a", "b", "c"]
     doc = json.loads((d / "front.json").read_text())
-    assert len(m.equations_) == len(doc["members"])
-    for i, member in enumerate(doc["members"]):
+    assert len(m.equations_) == len(doc["front"])
+    for i, member in enumerate(doc["front"]):
         mse = float(np.mean((m.predict(X, index=i) - y) ** 2))
         # The loss the C++ engine recorded for this member on the same rows.
         assert mse == pytest.approx(member["loss"], rel=1e-9, abs=1e-28), (i, m.equations_[i])
