@@ -191,7 +191,7 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
                 json.dumps(options), verbosity=int(self.verbosity or 0), threads=int(self.procs or 0))
         except _core.SrmpcError as e:
             for key in _PASS_THROUGH_OPTIONS:
-                if key in options and f"'{key}'" in str(e):
+                if key in options and f"unknown option '{key}'" in str(e):
                     raise ValueError(
                         f"this srmpc engine does not support the option '{key}' (sr::SearchOptions "
                         f"rejected it: {e}); leave {key}=None or update srmpc") from e

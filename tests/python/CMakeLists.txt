@@ -8,6 +8,7 @@ foreach(t ${SRMPC_PYTHON_TESTS})
   add_test(NAME python_${name}
            COMMAND ${CMAKE_COMMAND} -E env PYTHONPATH=${CMAKE_BINARY_DIR}/python
                    SRMPC_BIN_DIR=${CMAKE_BINARY_DIR}/bin SRMPC_SOURCE_DIR=${PROJECT_SOURCE_DIR}
+                   PYTHONDONTWRITEBYTECODE=1
                    ${Python3_EXECUTABLE} -m pytest -q -p no:cacheprovider ${t}
            WORKING_DIRECTORY ${CMAKE_BINARY_DIR})
   set_tests_properties(python_${name} PROPERTIES LABELS python)
