@@ -22,7 +22,7 @@ using namespace srmpc::rnmpc;
 int Bench(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("models", po::value<std::string>(),
-                      "models manifest (default: models/manifest.json here, else in the source tree)")(
+                      "models manifest (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
       "out", po::value<std::string>()->default_value("build/bench"), "output folder")(
       "scenarios", po::value<std::string>()->default_value("1,1n,2"), "timing-table scenarios")(
       "comparison-scenarios", po::value<std::string>()->default_value("1,1n,2,3,3t"),

@@ -51,7 +51,7 @@ int Scenario(int argc, char** argv) {
       "offset correction of the constraint models: none (the paper's form, default), own or "
       "nominal")(
       "models", po::value<std::string>(),
-      "models manifest (default: models/manifest.json here, else in the source tree)")(
+      "models manifest (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
       "out", po::value<std::string>()->required(), "output folder");
   po::variables_map vm;
   int code = kExitOk;

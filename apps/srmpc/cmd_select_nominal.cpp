@@ -20,7 +20,7 @@ int SelectNominalCommand(int argc, char** argv) {
   SelectNominalOptions o;
   po::options_description flags("flags");
   flags.add_options()("models", po::value<std::string>(),
-                      "models manifest (default: models/manifest.json here, else in the source tree)")(
+                      "models manifest (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
       "scenario", po::value<std::string>()->default_value("1"), "scenario id the candidates run")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
       "pair", po::value<std::string>()->default_value(o.pair), "manifest pair to choose for")(
