@@ -41,8 +41,14 @@ if(private_headers)
 endif()
 message(STATUS "installed layout OK under ${prefix}")
 
-# The installed program runs on its own and finds the shipped models.
+# The installed program runs on its own: it reads an installed front, and a scenario run from a
+# folder without models/ takes the shipped models from <prefix>/share/srmpc/models (FindManifest).
 run("installed srmpc front show" ${prefix}/bin/srmpc front show ${prefix}/share/srmpc/models/fronts/single_H.json)
+execute_process(COMMAND ${prefix}/bin/srmpc scenario --id 1 --controller NMPC_SRM --out ${WORK_DIR}/scenario
+                WORKING_DIRECTORY ${WORK_DIR} RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+if(NOT rc EQUAL 0 OR NOT EXISTS ${WORK_DIR}/scenario/summary.json)
+  message(FATAL_ERROR "installed srmpc scenario failed (${rc}):\n${err}")
+endif()
 
 # The consumer project, configured against the prefix only.
 set(launcher "")
