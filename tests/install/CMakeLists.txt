@@ -1,6 +1,7 @@
 # install_consumer: cmake --install into <build>/tests/install_consumer/prefix, then build and run
-# examples/consumer against it (and the installed Python package). Label "install" (slow,
-# ~1-2 min: it compiles a small project). It needs every target built first (scripts/build.sh).
+# examples/consumer against it (and the installed Python package). Labels "install" and "slow":
+# it compiles and links a small project (~10 s on an idle machine, up to 1-2 min on a loaded
+# one). It needs every installed target built first (scripts/build.sh).
 set(SRMPC_INSTALL_TEST_ARGS -DBUILD_DIR=${CMAKE_BINARY_DIR} -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
     -DWORK_DIR=${CMAKE_BINARY_DIR}/tests/install_consumer -DLIBDIR=${CMAKE_INSTALL_LIBDIR})
 if(SRMPC_CCACHE)

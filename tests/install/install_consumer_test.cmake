@@ -1,7 +1,8 @@
-# ctest install_consumer (label "install", ~1-2 min): installs the build into a temporary
-# prefix, checks the installed layout, builds examples/consumer against it with
+# ctest install_consumer (labels "install" and "slow": ~10 s idle, 1-2 min loaded): installs the
+# build into a temporary prefix, checks the installed layout, builds examples/consumer against it with
 # find_package(srmpc CONFIG) and runs it, and (with the Python module) fits y = x0*x1 + x2
-# with the installed package. Needs the whole build (all targets) to be up to date.
+# with the installed package. Needs the installed targets (srmpc, the libraries, srmpc_python)
+# built and up to date.
 # Run as: cmake -DBUILD_DIR=... -DSOURCE_DIR=... -DWORK_DIR=... -DLIBDIR=lib [-DPYTHON=...
 #         -DPYTHON_DIR=lib/python3/dist-packages] [-DCCACHE=...] -P install_consumer_test.cmake
 foreach(v BUILD_DIR SOURCE_DIR WORK_DIR LIBDIR)
