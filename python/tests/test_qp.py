@@ -32,9 +32,8 @@ def test_the_set_is_there():
     assert set(PROBLEMS) <= set(reference_optima())
 
 
-# The small and medium problems (the whole set runs in qp_maros_meszaros_test).
-@pytest.mark.parametrize("name", ["HS21", "HS35", "HS118", "QAFIRO", "DUAL1", "GENHS28", "QPCBLEND",
-                                  "CVXQP1_S", "DUALC1", "ZECEVIC2", "LOTSCHD", "TAME"])
+# Every problem of the set against its reference optimum.
+@pytest.mark.parametrize("name", PROBLEMS)  # the whole set, as qp_maros_meszaros_test
 def test_maros_meszaros(name):
     p = srmpc.qp.read_problem(os.path.join(DATA, "maros_meszaros", name + ".json"))
     ref = reference_optima()[name]
