@@ -40,6 +40,15 @@ _DIRECT_OPTIONS = (
 _PASS_THROUGH_OPTIONS = ("template", "guesses")
 
 
+def _json_default(value):
+    """numpy scalars and arrays in parameters (e.g. from a grid search) as JSON values."""
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    raise TypeError(f"option value {value!r} of type {type(value).__name__} is not JSON serializable")
+
+
 def _validate(estimator, X, y=None, reset=True):
     """scikit-learn's input validation (sets n_features_in_ / feature_names_in_ on reset)."""
     kwargs = dict(dtype=np.float64, y_numeric=True) if y is not None else dict(dtype=np.float64)
@@ -188,7 +197,7 @@ class SymbolicRegressor(RegressorMixin, BaseEstimator):
         try:
             core_front, summary = _core.fit(
                 np.ascontiguousarray(X), np.ascontiguousarray(y, dtype=np.float64), names, "y",
-                json.dumps(options), verbosity=int(self.verbosity or 0), threads=int(self.procs or 0))
+                json.dumps(options, default=_json_default), verbosity=int(self.verbosity or 0), threads=int(self.procs or 0))
         except _core.SrmpcError as e:
             for key in _PASS_THROUGH_OPTIONS:
                 if key in options and f"unknown option '{key}'" in str(e):

@@ -58,6 +58,15 @@ def test_params_follow_sklearn_conventions():
         m.set_params(no_such_option=1)
 
 
+def test_numpy_scalar_parameters():
+    """Parameters from a numpy grid (np.int64, np.float64) reach the engine."""
+    X, y = law_data(30, 0)
+    m = srmpc.SymbolicRegressor(niterations=np.int64(1), populations=np.int64(2),
+                                population_size=np.int64(10), ncycles_per_iteration=5,
+                                parsimony=np.float64(0.001), verbosity=0, random_state=np.int64(1))
+    assert m.fit(X, y).equations_
+
+
 def test_unknown_operator_is_a_clear_error():
     X, y = law_data(20, 0)
     with pytest.raises(ValueError, match="operator"):
