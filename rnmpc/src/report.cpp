@@ -32,14 +32,13 @@ using nlohmann::json;
 
 namespace {
 
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // The plot script's exit code for "matplotlib is missing" (scripts/plots/srmpc_plots.py).
 constexpr int kPlotExitNoMatplotlib = 3;
 // posix_spawn children that cannot exec report 127, like a shell.
 constexpr int kExitCannotExec = 127;
 
-// --- summary.json fields -----------------------------------------------------------------
+// --- plots.json fields -------------------------------------------------------------------
 
 const json& Field(const json& j, const std::string& key, const std::string& file,
                   const std::string& path) {
@@ -49,39 +48,10 @@ const json& Field(const json& j, const std::string& key, const std::string& file
   return j.at(key);
 }
 
-// A number; null reads as NaN because nlohmann::json writes non-finite doubles as null.
-double Number(const json& v, const std::string& file, const std::string& path) {
-  if (v.is_null()) return kNaN;
-  if (!v.is_number()) throw Error(file + ": field '" + path + "' is not a number");
-  return v.get<double>();
-}
-
-double NumberField(const json& j, const std::string& key, const std::string& file,
-                   const std::string& prefix = "") {
-  return Number(Field(j, key, file, prefix + key), file, prefix + key);
-}
-
-int IntField(const json& j, const std::string& key, const std::string& file,
-             const std::string& prefix = "") {
-  const json& v = Field(j, key, file, prefix + key);
-  if (!v.is_number_integer()) throw Error(file + ": field '" + prefix + key + "' is not an integer");
-  return v.get<int>();
-}
-
 std::string StringField(const json& j, const std::string& key, const std::string& file) {
   const json& v = Field(j, key, file, key);
   if (!v.is_string()) throw Error(file + ": field '" + key + "' is not a string");
   return v.get<std::string>();
-}
-
-// A two-element array [H, q_c] of numbers (or ints when `integer`).
-void PairField(const json& seg, const std::string& key, const std::string& file,
-               const std::string& prefix, double out[2]) {
-  const json& v = Field(seg, key, file, prefix + key);
-  if (!v.is_array() || v.size() != 2) {
-    throw Error(file + ": field '" + prefix + key + "' is not a pair [H, q_c]");
-  }
-  for (int i = 0; i < 2; ++i) out[i] = Number(v[i], file, prefix + key + "[" + std::to_string(i) + "]");
 }
 
 // --- formatting ------------------------------------------------------------------------
@@ -473,72 +443,11 @@ std::vector<fs::path> FindRunFolders(const fs::path& root) {
 
 RunReport ReadRunReport(const fs::path& dir, const fs::path& root) {
   const fs::path path = dir / "summary.json";
-  const std::string file = path.string();
-  const json j = ReadJsonFile(path);
-  if (!j.is_object()) throw Error(file + ": not a JSON object");
   RunReport r;
+  static_cast<RunSummary&>(r) = RunSummaryFromJson(ReadJsonFile(path), path.string());
   r.dir = dir;
   const fs::path rel = dir.lexically_relative(root);
   r.name = rel.empty() ? dir.string() : rel.string();
-  // The scenario id is a string ("1n"); accept a bare number too.
-  const json& scenario = Field(j, "scenario", file, "scenario");
-  if (scenario.is_string()) {
-    r.scenario = scenario.get<std::string>();
-  } else if (scenario.is_number_integer()) {
-    r.scenario = std::to_string(scenario.get<long long>());
-  } else {
-    throw Error(file + ": field 'scenario' is not a string");
-  }
-  r.controller = StringField(j, "controller", file);
-  r.solver = StringField(j, "solver", file);
-  const json& ensemble = Field(j, "ensemble", file, "ensemble");
-  if (!ensemble.is_array()) throw Error(file + ": field 'ensemble' is not an array");
-  for (size_t i = 0; i < ensemble.size(); ++i) {
-    if (!ensemble[i].is_number_integer()) {
-      throw Error(file + ": field 'ensemble[" + std::to_string(i) + "]' is not an integer");
-    }
-    r.ensemble.push_back(ensemble[i].get<int>());
-  }
-  const json& noise = Field(j, "noise", file, "noise");
-  if (!noise.is_boolean()) throw Error(file + ": field 'noise' is not true or false");
-  r.noise = noise.get<bool>();
-  r.samples = IntField(j, "samples", file);
-  RunMetrics& m = r.metrics;
-  const json& t = Field(j, "solve_time_ms", file, "solve_time_ms");
-  m.solve_time_mean_ms = NumberField(t, "mean", file, "solve_time_ms.");
-  m.solve_time_median_ms = NumberField(t, "median", file, "solve_time_ms.");
-  m.solve_time_p99_ms = NumberField(t, "p99", file, "solve_time_ms.");
-  m.solve_time_max_ms = NumberField(t, "max", file, "solve_time_ms.");
-  m.sqp_iterations_mean = NumberField(j, "sqp_iterations_mean", file);
-  m.qp_iterations_mean = NumberField(j, "qp_iterations_mean", file);
-  m.fallbacks = IntField(j, "fallbacks", file);
-  m.violation_samples = IntField(j, "violation_samples", file);
-  m.worst_violation_m = NumberField(j, "worst_violation_m", file);
-  m.min_margin_m = NumberField(j, "min_margin_m", file);
-  m.total_cost = NumberField(j, "total_cost", file);
-  const json& segments = Field(j, "segments", file, "segments");
-  if (!segments.is_array()) throw Error(file + ": field 'segments' is not an array");
-  for (size_t i = 0; i < segments.size(); ++i) {
-    const std::string prefix = "segments[" + std::to_string(i) + "].";
-    const json& s = segments[i];
-    SegmentMetrics seg;
-    seg.start_k = IntField(s, "start_k", file, prefix);
-    seg.end_k = IntField(s, "end_k", file, prefix);
-    // "event" (what starts the segment) came with the disturbance and bias segments; older
-    // summaries lack it.
-    seg.event.clear();
-    if (s.contains("event")) {
-      if (!s["event"].is_string()) throw Error(file + ": field '" + prefix + "event' is not a string");
-      seg.event = s["event"].get<std::string>();
-    }
-    PairField(s, "setpoint", file, prefix, seg.setpoint);
-    PairField(s, "iae", file, prefix, seg.iae);
-    double settling[2];
-    PairField(s, "settling_samples", file, prefix, settling);
-    for (int o = 0; o < 2; ++o) seg.settling_samples[o] = static_cast<int>(settling[o]);
-    PairField(s, "final_offset", file, prefix, seg.final_offset);
-    m.segments.push_back(seg);
-  }
   return r;
 }
 

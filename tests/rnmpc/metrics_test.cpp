@@ -2,8 +2,12 @@
 #include "srmpc/rnmpc/metrics.h"
 
 #include <cmath>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
+
+#include "srmpc/common/error.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -114,6 +118,61 @@ TEST(RnmpcMetrics, EverySetpointBiasOrDisturbanceEventStartsASegment) {
   EXPECT_DOUBLE_EQ(m.segments[2].final_offset[0], run[69].setpoint[0] - run[69].y_plant[0]);
 }
 
+// The one reader gives back what the one writer wrote, field by field; a foreign schema, a newer
+// version and a mistyped field are errors naming the file and the field.
+TEST(RnmpcMetrics, SummaryReadsBackWhatItWrote) {
+  ScenarioSpec spec = ScenarioSpec::Builtin("3t");
+  spec.constraint_correction = ConstraintCorrection::kNominal;
+  spec.envelope_backoff_m = 0.125;
+  RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, 0.4));
+  m.fallbacks = 3;
+  m.solve_time_p99_ms = 1.25;
+  const RunSummary back =
+      RunSummaryFromJson(SummaryJson(spec, "RNMPC_MZ", "ipopt", {1, 3}, m), "s.json");
+  EXPECT_EQ(back.scenario, "3t");
+  EXPECT_EQ(back.controller, "RNMPC_MZ");
+  EXPECT_EQ(back.solver, "ipopt");
+  EXPECT_EQ(back.ensemble, (std::vector<int>{1, 3}));
+  EXPECT_FALSE(back.noise);
+  EXPECT_EQ(back.samples, 260);
+  EXPECT_EQ(back.constraint_correction, "nominal");
+  EXPECT_EQ(back.envelope_backoff_m, 0.125);
+  EXPECT_EQ(back.metrics.fallbacks, 3);
+  EXPECT_EQ(back.metrics.solve_time_p99_ms, 1.25);
+  EXPECT_EQ(back.metrics.total_cost, m.total_cost);
+  EXPECT_EQ(back.metrics.min_margin_m, m.min_margin_m);
+  ASSERT_EQ(back.metrics.segments.size(), m.segments.size());
+  for (size_t i = 0; i < m.segments.size(); ++i) {
+    EXPECT_EQ(back.metrics.segments[i].event, m.segments[i].event);
+    EXPECT_EQ(back.metrics.segments[i].end_k, m.segments[i].end_k);
+    EXPECT_EQ(back.metrics.segments[i].iae[1], m.segments[i].iae[1]);
+    EXPECT_EQ(back.metrics.segments[i].settling_samples[0], m.segments[i].settling_samples[0]);
+  }
+  const nlohmann::json good = SummaryJson(spec, "RNMPC_MZ", "sqp", {1}, m);
+  const auto error_of = [](const nlohmann::json& j) {
+    try {
+      RunSummaryFromJson(j, "s.json");
+    } catch (const Error& e) {
+      return std::string(e.what());
+    }
+    return std::string();
+  };
+  nlohmann::json bad = good;
+  bad["schema"] = "srmpc.bench";
+  EXPECT_NE(error_of(bad).find("s.json: field 'schema'"), std::string::npos);
+  bad = good;
+  bad["version"] = 2;
+  EXPECT_NE(error_of(bad).find("field 'version'"), std::string::npos);
+  bad = good;
+  bad["segments"][1]["settling_samples"][0] = "soon";
+  EXPECT_NE(error_of(bad).find("segments[1].settling_samples[0]"), std::string::npos);
+  bad = good;
+  bad.erase("schema");
+  bad.erase("version");
+  bad.erase("constraint_correction");
+  EXPECT_EQ(RunSummaryFromJson(bad, "old.json").constraint_correction, "");  // pre-schema files load
+}
+
 TEST(RnmpcMetrics, SummaryHasTheDocumentedKeys) {
   ScenarioSpec spec = ScenarioSpec::Builtin("2");
   const RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, 0.5));
@@ -122,10 +181,12 @@ TEST(RnmpcMetrics, SummaryHasTheDocumentedKeys) {
                           "solve_time_ms", "sqp_iterations_mean", "qp_iterations_mean",
                           "fallbacks", "violation_samples", "worst_violation_m", "min_margin_m",
                           "segments", "total_cost", "constraint_correction",
-                          "envelope_backoff_m"}) {
+                          "envelope_backoff_m", "schema", "version"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
-  EXPECT_EQ(j.size(), 17u);
+  EXPECT_EQ(j.size(), 19u);
+  EXPECT_EQ(j["schema"], "srmpc.run_summary");
+  EXPECT_EQ(j["version"], 1);
   EXPECT_EQ(j["constraint_correction"], "none");
   EXPECT_EQ(j["envelope_backoff_m"], 0.0);
   spec.constraint_correction = ConstraintCorrection::kOwn;

@@ -71,8 +71,34 @@ RunMetrics ComputeMetrics(const ScenarioSpec& spec, const std::vector<SampleReco
 // p-th percentile (0 < p <= 100) by the nearest-rank method; 0 for an empty sample.
 double Percentile(std::vector<double> values, double p);
 
-// summary.json: the keys of docs/scenarios.md, with the run's constraint form
-// (`constraint_correction`) and `envelope_backoff_m`.
+// One run's summary.json (schema "srmpc.run_summary", version 1; docs/formats.md): what ran
+// and its metrics. RunSummaryToJson is the one writer and RunSummaryFromJson the one reader.
+inline constexpr const char* kRunSummarySchema = "srmpc.run_summary";
+inline constexpr int kRunSummaryVersion = 1;
+
+struct RunSummary {
+  std::string scenario;         // "1", "1n", "2", "3", "3t" or a user's id
+  std::string controller;       // "NMPC_MM", ...
+  std::string solver;           // "sqp" or "ipopt"
+  std::vector<int> ensemble;    // RNMPC_MZ's constraint zones (empty otherwise)
+  bool noise = false;           // measurement noise was on
+  int samples = 0;
+  // The run's constraint form and back-off; "" when read from a summary that predates them.
+  std::string constraint_correction;
+  double envelope_backoff_m = 0.0;
+  RunMetrics metrics;           // a null number (non-finite when written) reads back as NaN
+};
+
+RunSummary MakeRunSummary(const ScenarioSpec& spec, const std::string& controller,
+                          const std::string& solver, const std::vector<int>& ensemble,
+                          const RunMetrics& metrics);
+nlohmann::json RunSummaryToJson(const RunSummary& summary);
+// Throws srmpc::Error naming `source` and the field for a missing or mistyped field, a foreign
+// schema or a newer version. Summaries written before the schema key (no "schema") still load;
+// unknown keys are ignored, and a segment without "event" reads as "".
+RunSummary RunSummaryFromJson(const nlohmann::json& j, const std::string& source);
+
+// RunSummaryToJson(MakeRunSummary(...)): the summary.json of a run.
 nlohmann::json SummaryJson(const ScenarioSpec& spec, const std::string& controller,
                            const std::string& solver, const std::vector<int>& ensemble,
                            const RunMetrics& metrics);

@@ -13,19 +13,10 @@
 
 namespace srmpc::rnmpc {
 
-// One run folder, read back from its summary.json (the keys SummaryJson writes; extra keys are
-// ignored so newer controllers' summaries still load).
-struct RunReport {
+// One run folder: its summary.json read back by RunSummaryFromJson (metrics.h), and where it is.
+struct RunReport : RunSummary {
   std::filesystem::path dir;   // the run folder
   std::string name;            // the folder relative to the report's root ("." for the root)
-  std::string scenario;        // summary "scenario"
-  std::string controller;      // summary "controller"
-  std::string solver;          // summary "solver"
-  std::vector<int> ensemble;   // summary "ensemble" (empty for single-model controllers)
-  bool noise = false;          // summary "noise"
-  int samples = 0;             // summary "samples"
-  // Every number of summary.json; a null (non-finite when written) reads back as NaN.
-  RunMetrics metrics;
 };
 
 // A figure to embed: the PNG bytes, the scenario group it belongs to ("" = the whole report).
