@@ -20,5 +20,6 @@ srmpc_add_library(sr_engine
     src/progress.cpp
     src/parser.cpp
     src/export.cpp
+    src/template.cpp
   DEPS srmpc::common Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb)

@@ -36,14 +36,22 @@ class Residuals {
   using Scalar = double;
   enum { NUM_RESIDUALS = Eigen::Dynamic, NUM_PARAMETERS = Eigen::Dynamic };
 
-  Residuals(const Expression& e, const DataView& x, const double* y)
-      : e_(e), x_(x), y_(y), k_(static_cast<int>(e.constants.size())) {}
+  // Fits constants [0, num_fitted) (all when num_fitted < 0); the others stay at e's values.
+  Residuals(const Expression& e, const DataView& x, const double* y, int num_fitted = -1)
+      : e_(e), x_(x), y_(y),
+        k_(num_fitted < 0 ? static_cast<int>(e.constants.size()) : num_fitted),
+        n_(static_cast<int>(e.constants.size())) {}
 
   int NumResiduals() const { return static_cast<int>(x_.rows); }
   int NumParameters() const { return k_; }
 
   bool operator()(const double* c, double* r, double* jac) const {
     ++evaluations_;
+    if (k_ < n_) {  // fixed constants after the fitted ones
+      full_.assign(e_.constants.begin(), e_.constants.end());
+      std::copy(c, c + k_, full_.begin());
+      c = full_.data();
+    }
     if (jac == nullptr) {
       if (!EvaluateBatch<double>(e_, x_, c, r, &scratch_)) return Fail(r);
       for (std::int64_t i = 0; i < x_.rows; ++i) r[i] -= y_[i];
@@ -68,12 +76,12 @@ class Residuals {
   template <int N>
   bool WithJets(const double* c, double* r, double* jac) const {
     using J = ceres::Jet<double, N>;
-    std::vector<J> cj(k_);
+    std::vector<J> cj(n_);
     BatchScratch<J>& scratch = JetScratch<N>();
     std::vector<J>& out = JetOut<N>();
     out.resize(x_.rows);
     for (int start = 0; start < k_; start += N) {
-      for (int k = 0; k < k_; ++k) {
+      for (int k = 0; k < n_; ++k) {
         cj[k] = J(c[k]);
         if (k >= start && k < start + N) cj[k].v[k - start] = 1.0;
       }
@@ -117,12 +125,20 @@ class Residuals {
   DataView x_;
   const double* y_;
   int k_;
+  int n_;
+  mutable std::vector<double> full_;
   mutable BatchScratch<double> scratch_;
   mutable int evaluations_ = 0;
 };
 
 double Mse(const Expression& e, const double* c, const DataView& x, const double* y,
-           std::vector<double>* buf) {
+           std::vector<double>* buf, int num_fitted = -1) {
+  std::vector<double> full;
+  if (num_fitted >= 0 && num_fitted < static_cast<int>(e.constants.size())) {
+    full = e.constants;
+    std::copy(c, c + num_fitted, full.begin());
+    c = full.data();
+  }
   BatchScratch<double> s;
   buf->resize(x.rows);
   if (!EvaluateBatch<double>(e, x, c, buf->data(), &s)) return std::numeric_limits<double>::infinity();
@@ -138,9 +154,10 @@ double Mse(const Expression& e, const double* c, const DataView& x, const double
 }  // namespace
 
 FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
-                        const ConstantFitOptions& options, Rng* rng) {
+                        const ConstantFitOptions& options, Rng* rng, int num_fitted) {
   FitSummary s;
-  const int k = static_cast<int>(e->constants.size());
+  const int k = num_fitted < 0 ? static_cast<int>(e->constants.size())
+                               : std::min(num_fitted, static_cast<int>(e->constants.size()));
   std::vector<double> buf;
   s.initial_loss = Mse(*e, e->constants.data(), x, y, &buf);
   s.final_loss = s.initial_loss;
@@ -149,7 +166,7 @@ FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
     s.message = "no constants";
     return s;
   }
-  Residuals fn(*e, x, y);
+  Residuals fn(*e, x, y, k);
   using Solver = ceres::TinySolver<Residuals>;
   Solver solver;
   solver.options.max_num_iterations = options.max_iterations + 1;  // TinySolver counts from 1
@@ -168,10 +185,10 @@ FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
       for (int i = 0; i < k; ++i) c[i] *= 1.0 + 0.5 * rng->Normal();
     }
     // TinySolver does not handle a failing first evaluation; skip such starts.
-    if (!std::isfinite(Mse(*e, c.data(), x, y, &buf))) continue;
+    if (!std::isfinite(Mse(*e, c.data(), x, y, &buf, k))) continue;
     const auto& summary = solver.Solve(fn, &c);
     s.iterations += std::max(0, summary.iterations);
-    const double loss = Mse(*e, c.data(), x, y, &buf);
+    const double loss = Mse(*e, c.data(), x, y, &buf, k);
     if (loss < best_loss) {
       best_loss = loss;
       best = c;
@@ -199,7 +216,8 @@ namespace {
 // interpreter (Residuals), transposed to the row-major layout ceres expects.
 class BatchedCost : public ceres::CostFunction {
  public:
-  BatchedCost(const Expression& e, const DataView& x, const double* y) : fn_(e, x, y) {
+  BatchedCost(const Expression& e, const DataView& x, const double* y, int num_fitted)
+      : fn_(e, x, y, num_fitted) {
     set_num_residuals(fn_.NumResiduals());
     mutable_parameter_block_sizes()->push_back(fn_.NumParameters());
   }
@@ -233,10 +251,11 @@ class BatchedCost : public ceres::CostFunction {
 }  // namespace
 
 FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations,
-                          double max_seconds) {
+                          double max_seconds, int num_fitted) {
   FitSummary s;
   std::vector<double> buf;
-  const int k = static_cast<int>(e->constants.size());
+  const int k = num_fitted < 0 ? static_cast<int>(e->constants.size())
+                               : std::min(num_fitted, static_cast<int>(e->constants.size()));
   s.initial_loss = Mse(*e, e->constants.data(), x, y, &buf);
   s.final_loss = s.initial_loss;
   if (k == 0) {
@@ -249,8 +268,8 @@ FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int
     s.message = "non-finite predictions at the initial constants";
     return s;
   }
-  std::vector<double> c = e->constants;
-  auto* cost = new BatchedCost(*e, x, y);
+  std::vector<double> c(e->constants.begin(), e->constants.begin() + k);
+  auto* cost = new BatchedCost(*e, x, y, k);
   ceres::Problem problem;
   problem.AddResidualBlock(cost, nullptr, c.data());
   ceres::Solver::Options o;
@@ -266,9 +285,9 @@ FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int
   ceres::Solver::Summary summary;
   ceres::Solve(o, &problem, &summary);
   s.iterations = static_cast<int>(summary.iterations.size());
-  const double loss = Mse(*e, c.data(), x, y, &buf);
+  const double loss = Mse(*e, c.data(), x, y, &buf, k);
   if (loss < s.initial_loss) {
-    e->constants = c;
+    std::copy(c.begin(), c.end(), e->constants.begin());
     s.final_loss = loss;
     s.status = FitStatus::kImproved;
     s.message = "constants improved";

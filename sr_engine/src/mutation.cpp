@@ -306,6 +306,18 @@ bool Mutate(MutationKind kind, const Expression& e, const Grammar& g, const Sear
   }
 }
 
+bool ValidTemplate(const std::vector<Grammar>& grammars, const TemplateParts& p, int maxsize,
+                   int* complexity) {
+  int total = 0;
+  for (std::size_t k = 0; k < p.subs.size(); ++k) {
+    int cx = 0;
+    if (!grammars[k].Valid(p.subs[k], maxsize, &cx)) return false;
+    total += cx;
+  }
+  if (complexity) *complexity = total;
+  return total <= maxsize;
+}
+
 void Crossover(const Expression& a, const Expression& b, Rng& rng, Expression* out_a,
                Expression* out_b) {
   const int i = rng.Int(a.size());

@@ -6,6 +6,7 @@
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/options.h"
 #include "srmpc/sr_engine/random.h"
+#include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr::internal {
 
@@ -51,6 +52,12 @@ Expression Rebuild(const Expression& e, int i, F&& emit) {
   for (int k = i + 1; k < e.size(); ++k) b.CopyNode(e, k);
   return b.Build();
 }
+
+// A templated member's parts are valid when every sub-expression satisfies its grammar
+// (grammars[k], over the sub-expression's formal arguments) and the sum of their complexities is
+// <= maxsize; *complexity = that sum (when not null and the subs passed their checks).
+bool ValidTemplate(const std::vector<Grammar>& grammars, const TemplateParts& p, int maxsize,
+                   int* complexity = nullptr);
 
 enum class MutationKind {
   kAddNode, kInsertNode, kDeleteNode, kDoNothing, kMutateConstant, kMutateOperator,

@@ -58,6 +58,8 @@ void VisitFields(O& o, F&& f) {
   f("topn", o.topn);
   f("batching", o.batching);
   f("batch_size", o.batch_size);
+  f("template", o.template_expression);
+  f("guesses", o.guesses);
   f("model_selection", o.model_selection);
   f("seed", o.seed);
 }
@@ -219,6 +221,16 @@ bool SearchOptions::IsValid(std::string* error) const {
     return fail("arithmetic_island_fraction must be in [0, 1]");
   }
   if (batch_size < 1) return fail("batch_size must be >= 1");
+  if (!guesses.is_null() && !guesses.is_array()) return fail("guesses must be an array");
+  if (guesses.is_array()) {
+    for (const auto& g : guesses) {
+      if (!g.is_string() && !(g.is_object() && !template_expression.empty())) {
+        return fail(template_expression.empty()
+                        ? "guesses must be infix strings"
+                        : "guesses must be strings (\"G = a0 * a1; ...\") or objects ({\"G\": \"a0 * a1\"})");
+      }
+    }
+  }
   if (model_selection != "best" && model_selection != "accuracy" && model_selection != "score") {
     return fail("model_selection must be \"best\", \"accuracy\" or \"score\"");
   }

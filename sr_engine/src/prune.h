@@ -37,6 +37,11 @@ struct PruneContext {
   int max_steps = 30;         // greedy steps per member
   bool has_deadline = false;
   std::chrono::steady_clock::time_point deadline;
+  // Templates: members with parts are pruned sub-expression by sub-expression (each node of
+  // each sub-expression, with that sub-expression's grammar); the constants of all of them and
+  // the parameters are refitted together.
+  const TemplateSpec* tmpl = nullptr;
+  const std::vector<Grammar>* sub_grammars = nullptr;
 };
 
 // True when `loss` is as good as `reference` in the pruning's sense: within c.tolerance

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 #include <numeric>
+#include <optional>
 
 #include <tbb/global_control.h>
 #include <tbb/parallel_for.h>
@@ -16,7 +17,9 @@
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/simplify.h"
+#include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr {
 
@@ -93,6 +96,14 @@ struct Context {
     return p >= o.populations - o.ArithmeticIslands() ? arithmetic_grammar : grammar;
   }
 
+  // Template expressions (template.h): the template and one grammar per sub-expression, over
+  // its formal arguments (and the binary-only variants of the arithmetic islands).
+  const TemplateSpec* tmpl = nullptr;
+  std::vector<internal::Grammar> sub_grammars, sub_arithmetic_grammars;
+  const std::vector<internal::Grammar>& IslandSubGrammars(int p) const {
+    return p >= o.populations - o.ArithmeticIslands() ? sub_arithmetic_grammars : sub_grammars;
+  }
+
   bool ShouldStop() const {
     if (user_stop && user_stop->load(std::memory_order_relaxed)) return true;
     if (timed_out.load(std::memory_order_relaxed)) return true;
@@ -113,6 +124,7 @@ struct Context {
 // Per-island scratch state.
 struct Worker {
   const internal::Grammar* grammar = nullptr;  // the island's grammar (Context::IslandGrammar)
+  const std::vector<internal::Grammar>* sub_grammars = nullptr;  // templates: IslandSubGrammars
   BatchScratch<double> scratch;
   std::vector<double> pred;
   std::vector<double> batch_x, batch_y;
@@ -151,6 +163,20 @@ Member MakeMember(const Context& c, Worker& w, Island& isl, Expression e, bool f
   m.loss = Loss(c, w, isl, e, full);
   m.cost = Cost(c, m.loss, m.complexity);
   m.expr = std::move(e);
+  m.birth = isl.next_birth++;
+  return m;
+}
+
+// A templated member from its parts: expansion, complexity (the sum of the sub-expressions'),
+// loss of the expansion.
+Member MakeTemplateMember(const Context& c, Worker& w, Island& isl, TemplateParts parts, bool full = false,
+                          int complexity = -1) {
+  Member m;
+  m.complexity = complexity >= 0 ? complexity : TemplateComplexity(parts, c.grammar.weights);
+  m.expr = ExpandTemplate(*c.tmpl, parts);
+  m.parts = std::move(parts);
+  m.loss = Loss(c, w, isl, m.expr, full);
+  m.cost = Cost(c, m.loss, m.complexity);
   m.birth = isl.next_birth++;
   return m;
 }
@@ -205,6 +231,9 @@ int Oldest(const Island& isl, int exclude = -1) {
 
 void Seen(Worker& w, const Member& m) { w.best_seen.Consider(m); }
 
+bool Accept(const Context& c, Worker& w, Island& isl, const Member& parent, double temperature, Member m,
+            Member* baby);
+
 // One mutation step (PySR's next_generation). Returns false when the step produced nothing.
 bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& parent,
                     double temperature, Member* baby) {
@@ -244,7 +273,12 @@ bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& pare
     baby->birth = isl.next_birth++;
     return true;
   }
-  Member m = MakeMember(c, w, isl, std::move(e), false, cx);
+  return Accept(c, w, isl, parent, temperature, MakeMember(c, w, isl, std::move(e), false, cx), baby);
+}
+
+// The acceptance rule of a mutated child (annealing and the frequency ratio).
+bool Accept(const Context& c, Worker& w, Island& isl, const Member& parent, double temperature, Member m,
+            Member* baby) {
   if (!c.o.batching) Seen(w, m);
   double accept = 1.0;
   if (c.o.annealing) {
@@ -257,6 +291,81 @@ bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& pare
   }
   if (accept < isl.rng.Uniform()) return false;  // rejected (PySR skips such steps)
   *baby = std::move(m);
+  return true;
+}
+
+// The mutation step of a templated member: one sub-expression, chosen at random, is mutated
+// with its own grammar and the room maxsize leaves beside the others; simplify acts on all of
+// them and optimize fits the constants of all sub-expressions and the parameters together.
+bool NextGenerationTemplate(const Context& c, Worker& w, Island& isl, const Member& parent,
+                            double temperature, Member* baby) {
+  using internal::MutationKind;
+  const int nsub = static_cast<int>(parent.parts.subs.size());
+  const int k = isl.rng.Int(nsub);
+  const internal::Grammar& g = (*w.sub_grammars)[k];
+  const Expression& sub = parent.parts.subs[k];
+  const int ck = Complexity(sub, g.weights);
+  const int room = c.curmaxsize - (parent.complexity - ck);
+  const auto kind = internal::SampleMutation(c.o.mutation_weights, sub, ck, std::max(1, room), g, isl.rng);
+  TemplateParts parts;
+  bool ok = false;
+  int cx = -1;
+  switch (kind) {
+    case MutationKind::kDoNothing:
+      *baby = parent;
+      baby->birth = isl.next_birth++;
+      return true;
+    case MutationKind::kSimplify:
+      parts = parent.parts;
+      for (Expression& e : parts.subs) e = Simplify(e);
+      ok = internal::ValidTemplate(*w.sub_grammars, parts, c.curmaxsize, &cx);
+      break;
+    case MutationKind::kOptimize: {
+      parts = parent.parts;
+      const FitSummary s = FitTemplateConstants(*c.tmpl, &parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+      w.evaluations += s.evaluations;
+      cx = parent.complexity;
+      ok = true;
+      break;
+    }
+    default:
+      for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
+        Expression e;
+        int ce = 0;
+        ok = room >= 1 && internal::Mutate(kind, sub, g, c.o, temperature, room, isl.rng, &e) &&
+             g.Valid(e, room, &ce);
+        if (ok) {
+          parts = parent.parts;
+          parts.subs[k] = std::move(e);
+          cx = parent.complexity - ck + ce;
+        }
+      }
+      break;
+  }
+  if (!ok) {
+    if (c.o.skip_mutation_failures) return false;
+    *baby = parent;
+    baby->birth = isl.next_birth++;
+    return true;
+  }
+  return Accept(c, w, isl, parent, temperature, MakeTemplateMember(c, w, isl, std::move(parts), false, cx), baby);
+}
+
+// Crossover of two templated members: the same sub-expression of both is crossed.
+bool CrossoverTemplate(const Context& c, Worker& w, Island& isl, const Member& a, const Member& b,
+                       Member* ma, Member* mb) {
+  const int k = isl.rng.Int(static_cast<int>(a.parts.subs.size()));
+  TemplateParts pa = a.parts, pb = b.parts;
+  bool ok = false;
+  int ca = -1, cb = -1;
+  for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
+    internal::Crossover(a.parts.subs[k], b.parts.subs[k], isl.rng, &pa.subs[k], &pb.subs[k]);
+    ok = internal::ValidTemplate(*w.sub_grammars, pa, c.curmaxsize, &ca) &&
+         internal::ValidTemplate(*w.sub_grammars, pb, c.curmaxsize, &cb);
+  }
+  if (!ok) return false;
+  *ma = MakeTemplateMember(c, w, isl, std::move(pa), false, ca);
+  *mb = MakeTemplateMember(c, w, isl, std::move(pb), false, cb);
   return true;
 }
 
@@ -275,10 +384,25 @@ void EvolveIsland(const Context& c, Worker& w, Island& isl) {
         const int pi = Tournament(c, w, isl);
         const Member& parent = isl.members[pi];
         Member baby;
-        if (!NextGeneration(c, w, isl, parent, t, &baby)) continue;
+        const bool made = c.tmpl ? NextGenerationTemplate(c, w, isl, parent, t, &baby)
+                                 : NextGeneration(c, w, isl, parent, t, &baby);
+        if (!made) continue;
         isl.members[Oldest(isl)] = std::move(baby);
       } else {
         const int a = Tournament(c, w, isl), b = Tournament(c, w, isl);
+        if (c.tmpl) {
+          Member ma, mb;
+          if (!CrossoverTemplate(c, w, isl, isl.members[a], isl.members[b], &ma, &mb)) continue;
+          if (!c.o.batching) {
+            Seen(w, ma);
+            Seen(w, mb);
+          }
+          const int o1 = Oldest(isl);
+          isl.members[o1] = std::move(ma);
+          const int o2 = Oldest(isl, o1);
+          isl.members[o2] = std::move(mb);
+          continue;
+        }
         Expression ea, eb;
         bool ok = false;
         int ca = -1, cb = -1;
@@ -303,7 +427,38 @@ void EvolveIsland(const Context& c, Worker& w, Island& isl) {
 }
 
 // PySR's optimize_and_simplify_population, plus full-data losses when batching.
+void OptimizeAndSimplifyTemplate(const Context& c, Worker& w, Island& isl) {
+  for (Member& m : isl.members) {
+    bool changed = false;
+    if (c.o.should_simplify) {
+      TemplateParts s = m.parts;
+      for (Expression& e : s.subs) e = Simplify(e);
+      if (!(s == m.parts) && internal::ValidTemplate(*w.sub_grammars, s, std::max(c.curmaxsize, m.complexity))) {
+        m.parts = std::move(s);
+        changed = true;
+      }
+    }
+    if (c.o.should_optimize_constants && isl.rng.Uniform() < c.o.optimize_probability &&
+        NumFreeConstants(m.parts) > 0) {
+      const FitSummary s = FitTemplateConstants(*c.tmpl, &m.parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+      w.evaluations += s.evaluations;
+      changed |= s.status == FitStatus::kImproved;
+    }
+    if (changed || c.o.batching) {
+      m.complexity = TemplateComplexity(m.parts, c.grammar.weights);
+      m.expr = ExpandTemplate(*c.tmpl, m.parts);
+      m.loss = Loss(c, w, isl, m.expr, /*full=*/true);
+      m.cost = Cost(c, m.loss, m.complexity);
+    }
+    Seen(w, m);
+  }
+}
+
 void OptimizeAndSimplify(const Context& c, Worker& w, Island& isl) {
+  if (c.tmpl) {
+    OptimizeAndSimplifyTemplate(c, w, isl);
+    return;
+  }
   for (Member& m : isl.members) {
     bool changed = false;
     if (c.o.should_simplify) {
@@ -385,6 +540,19 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   const SearchOptions& o = options;
 
   Context c(o, train.features());
+  std::optional<TemplateSpec> spec;
+  if (!o.template_expression.empty()) {
+    spec = ParseTemplate(o.template_expression, train.feature_names);
+    if (!spec->target.empty() && !train.target_name.empty() && spec->target != train.target_name) {
+      throw srmpc::Error("template '" + o.template_expression + "': the left-hand side '" + spec->target +
+                         "' is not the target '" + train.target_name + "'");
+    }
+    c.tmpl = &*spec;
+    for (const auto& sub : spec->subs) {
+      c.sub_grammars.emplace_back(o, sub.arity);
+      c.sub_arithmetic_grammars.emplace_back(Context::WithoutUnary(o), sub.arity);
+    }
+  }
   c.x = train.view();
   c.y = train.y.data();
   c.curmaxsize = o.maxsize;
@@ -436,6 +604,10 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
         if (!IsWellFormed(m.expr, train.features(), &err)) {
           throw srmpc::Error("resume: checkpoint expression does not fit the data: " + err);
         }
+        if (c.tmpl ? !CheckTemplateParts(*c.tmpl, m.parts, &err) : !m.parts.empty()) {
+          throw srmpc::Error("resume: checkpoint member does not fit the template: " +
+                             (c.tmpl ? err : std::string("the options have no template")));
+        }
       }
     }
     result.summary.resumed = true;
@@ -445,11 +617,29 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     st.frequencies[0] = 0;
     st.islands.resize(nislands);
     std::vector<Worker> init_workers(nislands);
-    for (int p = 0; p < nislands; ++p) init_workers[p].grammar = &c.IslandGrammar(p);
+    for (int p = 0; p < nislands; ++p) {
+      init_workers[p].grammar = &c.IslandGrammar(p);
+      init_workers[p].sub_grammars = &c.IslandSubGrammars(p);
+    }
     for (int p = 0; p < nislands; ++p) {
       Island& isl = st.islands[p];
       isl.rng.Seed(o.seed, static_cast<std::uint64_t>(p));
-      for (int k = 0; k < o.population_size; ++k) {
+      for (int k = 0; k < o.population_size && c.tmpl; ++k) {
+        // Templates: a random tree per sub-expression (smaller when there are several).
+        const auto& gs = c.IslandSubGrammars(p);
+        const int n_ops = gs.size() == 1 ? 3 : (gs.size() == 2 ? 2 : 1);
+        TemplateParts parts;
+        parts.params.assign(c.tmpl->params.size(), 1.0);
+        for (const auto& g : gs) parts.subs.push_back(g.RandomTree(isl.rng, n_ops));
+        for (int tries = 0; tries < 10 && !internal::ValidTemplate(gs, parts, o.maxsize); ++tries) {
+          for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = gs[s].RandomTree(isl.rng, n_ops);
+        }
+        if (!internal::ValidTemplate(gs, parts, o.maxsize)) {
+          for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = MakeVariable(isl.rng.Int(gs[s].num_features));
+        }
+        isl.members.push_back(MakeTemplateMember(c, init_workers[p], isl, std::move(parts), true));
+      }
+      for (int k = 0; k < o.population_size && !c.tmpl; ++k) {
         const internal::Grammar& g = c.IslandGrammar(p);
         Expression e = g.RandomTree(isl.rng, 3);
         for (int tries = 0; tries < 10 && !g.Valid(e, o.maxsize); ++tries) e = g.RandomTree(isl.rng, 3);
@@ -458,6 +648,57 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
       }
       st.evaluations += init_workers[p].evaluations;
     }
+  }
+  // Guesses (PySR's guesses): parsed, constants refitted on all rows, and put into every island
+  // (guess i replaces member i) and into the hall of fame. Only at the start of a run.
+  if (!control.resume && o.guesses.is_array() && !o.guesses.empty()) {
+    Worker gw;
+    gw.grammar = &c.grammar;
+    gw.sub_grammars = &c.sub_grammars;
+    Island scratch_island;
+    const int refit_iterations = std::max({1, o.final_refit_iterations, o.optimizer_iterations});
+    std::vector<Member> guesses;
+    for (std::size_t gi = 0; gi < o.guesses.size(); ++gi) {
+      const std::string where = "guesses[" + std::to_string(gi) + "]";
+      const auto& gj = o.guesses[gi];
+      Member m;
+      try {
+        if (c.tmpl) {
+          TemplateParts parts = PartsFromGuess(*c.tmpl, gj, where);
+          int cx = 0;
+          if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx)) {
+            throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
+          }
+          if (o.should_optimize_constants) {
+            RefitTemplateConstants(*c.tmpl, &parts, c.x, c.y, refit_iterations);
+          }
+          m = MakeTemplateMember(c, gw, scratch_island, std::move(parts), true, cx);
+        } else {
+          if (!gj.is_string()) throw srmpc::Error(where + ": expected an infix string");
+          Expression e = ParseInfix(gj.get<std::string>(), train.feature_names);
+          int cx = 0;
+          if (!c.grammar.Valid(e, o.maxsize, &cx)) {
+            throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
+          }
+          if (o.should_optimize_constants && !e.constants.empty()) {
+            RefitConstants(&e, c.x, c.y, refit_iterations);
+          }
+          m = MakeMember(c, gw, scratch_island, std::move(e), true, cx);
+        }
+      } catch (const srmpc::Error& e) {
+        const std::string msg = e.what();
+        throw srmpc::Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
+      }
+      guesses.push_back(std::move(m));
+    }
+    st.evaluations += gw.evaluations;
+    for (Island& isl : st.islands) {
+      for (std::size_t gi = 0; gi < guesses.size() && gi < isl.members.size(); ++gi) {
+        isl.members[gi] = guesses[gi];
+        isl.members[gi].birth = isl.next_birth++;
+      }
+    }
+    for (const Member& m : guesses) st.hall_of_fame.Consider(m);
   }
   const long long evals_at_start = st.evaluations;
   result.summary.baseline_loss = baseline;
@@ -477,7 +718,10 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   }
 
   std::vector<Worker> workers(nislands);
-  for (int p = 0; p < nislands; ++p) workers[p].grammar = &c.IslandGrammar(p);
+  for (int p = 0; p < nislands; ++p) {
+    workers[p].grammar = &c.IslandGrammar(p);
+    workers[p].sub_grammars = &c.IslandSubGrammars(p);
+  }
   const int threads = control.threads > 0 ? control.threads : tbb::this_task_arena::max_concurrency();
   tbb::task_arena arena(threads);
   auto last_checkpoint = Clock::now();
@@ -566,6 +810,22 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
       std::vector<Member> simpler;
       for (const auto& slot : st.hall_of_fame.slots()) {
         if (!slot) continue;
+        if (c.tmpl) {
+          TemplateParts parts = slot->parts;
+          for (Expression& e : parts.subs) e = Simplify(e);
+          int cx = 0;
+          if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx) || cx >= slot->complexity) continue;
+          Member m;
+          m.expr = ExpandTemplate(*c.tmpl, parts);
+          m.parts = std::move(parts);
+          m.complexity = cx;
+          m.loss = MeanSquaredError(m.expr, c.x, c.y, &workers[0].scratch, &workers[0].pred);
+          m.cost = Cost(c, m.loss, m.complexity);
+          m.birth = slot->birth;
+          ++st.evaluations;
+          simpler.push_back(std::move(m));
+          continue;
+        }
         Expression e = Simplify(slot->expr);
         const int cx = Complexity(e, c.grammar.weights);
         if (cx >= slot->complexity || !c.grammar.Valid(e, o.maxsize)) continue;
@@ -635,6 +895,8 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   pc.fit_options = c.fit_options;
   pc.fit_options.max_iterations = std::max(20, o.optimizer_iterations);
   pc.loss_floor = kLossFloorRelative * baseline;
+  pc.tmpl = c.tmpl;
+  pc.sub_grammars = &c.sub_grammars;
   // Final refit of the constants of every hall-of-fame entry on all training rows. It comes
   // before the pruning: a member that the refit makes exact can only be pruned afterwards
   // (before, it may not even be on the front). With a time limit it has the first half of the
@@ -644,7 +906,9 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     auto& slots = final_hof.mutable_slots();
     std::vector<int> todo;
     for (int k = 0; k < static_cast<int>(slots.size()); ++k) {
-      if (slots[k] && !slots[k]->expr.constants.empty()) todo.push_back(k);
+      if (slots[k] && (c.tmpl ? NumFreeConstants(slots[k]->parts) > 0 : !slots[k]->expr.constants.empty())) {
+        todo.push_back(k);
+      }
     }
     arena.execute([&] {
       tbb::parallel_for(0, static_cast<int>(todo.size()), 1, [&](int t) {
@@ -654,7 +918,13 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
           budget = std::chrono::duration<double>(refit_deadline - Clock::now()).count();
           if (budget <= 0.001) return;  // out of time: keep the search's constants
         }
-        const FitSummary s = RefitConstants(&m.expr, c.x, c.y, o.final_refit_iterations, budget);
+        FitSummary s;
+        if (c.tmpl) {
+          s = RefitTemplateConstants(*c.tmpl, &m.parts, c.x, c.y, o.final_refit_iterations, budget);
+          if (s.status == FitStatus::kImproved) m.expr = ExpandTemplate(*c.tmpl, m.parts);
+        } else {
+          s = RefitConstants(&m.expr, c.x, c.y, o.final_refit_iterations, budget);
+        }
         if (s.status == FitStatus::kImproved) {
           m.loss = s.final_loss;
           m.cost = Cost(c, m.loss, m.complexity);
@@ -694,9 +964,16 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
       if (!slot || !internal::SnapConstants(pc, &*slot)) continue;
       slot->cost = Cost(c, slot->loss, slot->complexity);
       Member m;
-      m.expr = Simplify(slot->expr);
       int cx = 0;
-      if (!c.grammar.Valid(m.expr, o.maxsize, &cx) || cx >= slot->complexity) continue;
+      if (c.tmpl) {
+        m.parts = slot->parts;
+        for (Expression& e : m.parts.subs) e = Simplify(e);
+        if (!internal::ValidTemplate(c.sub_grammars, m.parts, o.maxsize, &cx) || cx >= slot->complexity) continue;
+        m.expr = ExpandTemplate(*c.tmpl, m.parts);
+      } else {
+        m.expr = Simplify(slot->expr);
+        if (!c.grammar.Valid(m.expr, o.maxsize, &cx) || cx >= slot->complexity) continue;
+      }
       m.complexity = cx;
       m.loss = MeanSquaredError(m.expr, c.x, c.y, &workers[0].scratch, &workers[0].pred);
       ++st.evaluations;

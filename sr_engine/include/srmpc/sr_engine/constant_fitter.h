@@ -42,12 +42,14 @@ struct FitSummary {
 };
 
 // Fits e->constants on (x, y). `rng` drives the restarts (may be null when restarts == 0).
+// num_fitted >= 0: only constants [0, num_fitted) are fitted, the others stay fixed (template
+// expansions with shared constants, template.h).
 FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
-                        const ConstantFitOptions& options, Rng* rng);
+                        const ConstantFitOptions& options, Rng* rng, int num_fitted = -1);
 
 // Full ceres::Problem refit (LM, dense QR) of e->constants on (x, y). `max_seconds` > 0 bounds
 // the solver's wall time.
 FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations,
-                          double max_seconds = 0);
+                          double max_seconds = 0, int num_fitted = -1);
 
 }  // namespace srmpc::sr

@@ -105,6 +105,14 @@ struct SearchOptions {
   bool batching = false;
   int batch_size = 50;
 
+  // --- template expressions and guesses (template.h, docs/sr_engine.md) -----------------------
+  // PySR's TemplateExpressionSpec as a string, e.g. "y = x3 + G(x1, x2) - G(x4, x5)"; empty =
+  // plain expressions. JSON key "template".
+  std::string template_expression;
+  // PySR's guesses: a JSON array of infix strings over the features (plain searches) or, with a
+  // template, of sub-expression definitions: "G = a0 * a1; p1 = 2" or {"G": "a0 * a1"}.
+  nlohmann::json guesses = nlohmann::json::array();
+
   // --- output ----------------------------------------------------------------------------------
   std::string model_selection = "best";  // "best", "accuracy" or "score"
 

@@ -26,11 +26,13 @@
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/options.h"
 #include "srmpc/sr_engine/random.h"
+#include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr {
 
 struct Member {
-  Expression expr;
+  Expression expr;          // the plain expression (a templated member: its expansion)
+  TemplateParts parts;      // a templated member's sub-expressions and parameters, else empty
   double loss = 0;          // mean squared error on the training data (or batch)
   double cost = 0;          // loss / baseline + parsimony * complexity (selection objective)
   int complexity = 0;
