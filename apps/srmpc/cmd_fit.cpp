@@ -43,6 +43,8 @@ int RunFit(int argc, char** argv) {
       ("threads", po::value<int>()->default_value(0), "worker threads (0 = all cores)")
       ("timeout", po::value<double>(), "wall-clock limit in seconds (timeout_in_seconds)")
       ("niterations", po::value<int>(), "number of iterations (overrides options)")
+      ("template", po::value<std::string>(), "template expression (option 'template'), e.g. \"H_t0 = H_t1 + G(f_t0, zc_t0) - G(f_t1, zc_t1)\"")
+      ("guesses-from", po::value<std::vector<std::string>>(), "seed the populations with the members of this front (repeatable; adds to option 'guesses')")
       ("out", po::value<std::string>()->required(), "output Pareto-front JSON")
       ("csv", po::value<std::string>(), "output hall-of-fame CSV (default: <out without .json>.csv)")
       ("checkpoint", po::value<std::string>(), "checkpoint file (default: <out>.checkpoint.json)")
@@ -82,6 +84,25 @@ int RunFit(int argc, char** argv) {
     if (vm.count("seed")) options.seed = vm["seed"].as<unsigned long long>();
     if (vm.count("timeout")) options.timeout_in_seconds = vm["timeout"].as<double>();
     if (vm.count("niterations")) options.niterations = vm["niterations"].as<int>();
+    if (vm.count("template")) options.template_expression = vm["template"].as<std::string>();
+    if (vm.count("guesses-from") && !vm.count("resume")) {
+      if (!options.guesses.is_array()) options.guesses = nlohmann::json::array();
+      for (const std::string& path : vm["guesses-from"].as<std::vector<std::string>>()) {
+        const sr::ParetoFront gf = sr::ReadFront(path);
+        const bool same_template = !options.template_expression.empty() &&
+                                   gf.template_expression == options.template_expression;
+        if (!options.template_expression.empty() && !same_template) {
+          throw srmpc::Error(path + ": --guesses-from needs a front fitted with the same template ('" +
+                             options.template_expression + "'), it has " +
+                             (gf.template_expression.empty() ? std::string("none") : "'" + gf.template_expression + "'"));
+        }
+        for (const sr::FrontMember& m : gf.members) {
+          options.guesses.push_back(same_template && !m.parts.empty()
+                                        ? sr::PartsToString(gf.Template(), m.parts)
+                                        : sr::ToInfix(m.expr, gf.features));
+        }
+      }
+    }
     std::string error;
     if (!options.IsValid(&error)) {
       throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);

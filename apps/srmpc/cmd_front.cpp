@@ -19,11 +19,19 @@
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/template.h"
 
 namespace srmpc::cli {
 namespace {
 
 namespace po = boost::program_options;
+
+// LaTeX of a member: templated members show each sub-expression once, the template and the
+// expanded equation.
+std::string MemberLatex(const sr::ParetoFront& front, const sr::FrontMember& m) {
+  if (m.parts.empty() || front.template_expression.empty()) return sr::ToLatex(m.expr, front.features);
+  return sr::TemplateToLatex(front.Template(), m.parts, front.target);
+}
 
 int RunShow(int argc, char** argv) {
   po::options_description flags("srmpc front show flags");
@@ -46,7 +54,7 @@ int RunShow(int argc, char** argv) {
       const int pick = sr::SelectMember(front, rule);
       for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
         std::cout << (i == pick ? ">> " : "   ") << front.members[i].complexity << "  "
-                  << sr::ToLatex(front.members[i].expr, front.features) << "\n";
+                  << MemberLatex(front, front.members[i]) << "\n";
       }
       return kExitOk;
     }
@@ -110,8 +118,9 @@ int RunSelect(int argc, char** argv) {
     const int index = sr::SelectMember(front, sel, source);
     const sr::FrontMember& m = front.members[index];
     if (vm.count("out")) sr::WriteFront(vm["out"].as<std::string>(), OneMemberFront(front, index, sel, source));
+    const bool templated = !m.parts.empty() && !front.template_expression.empty();
     if (vm.count("json")) {
-      PrintJson({{"front", source},
+      nlohmann::json j = {{"front", source},
                  {"selection", sel.ToJson()},
                  {"index", index},
                  {"members", front.members.size()},
@@ -122,7 +131,12 @@ int RunSelect(int argc, char** argv) {
                  {"validation_loss", NumOrNull(m.validation_loss)},
                  {"score", NumOrNull(m.score)},
                  {"infix", sr::ToInfix(m.expr, front.features)},
-                 {"latex", sr::ToLatex(m.expr, front.features)}});
+                 {"latex", MemberLatex(front, m)}};
+      if (templated) {
+        j["template"] = front.template_expression;
+        j["definitions"] = sr::PartsToString(front.Template(), m.parts);
+      }
+      PrintJson(j);
     } else {
       std::cout << "member " << index << " of " << front.members.size() << " (" << sel.ToString() << ")\n"
                 << "  complexity       " << m.complexity << "\n"
@@ -130,7 +144,11 @@ int RunSelect(int argc, char** argv) {
                 << "  validation_loss  " << Fmt(m.validation_loss) << "\n"
                 << "  score            " << Fmt(m.score) << "\n"
                 << "  infix            " << front.target << " = " << sr::ToInfix(m.expr, front.features) << "\n"
-                << "  latex            " << sr::ToLatex(m.expr, front.features) << "\n";
+                << "  latex            " << MemberLatex(front, m) << "\n";
+      if (templated) {
+        std::cout << "  template         " << front.template_expression << "\n"
+                  << "  definitions      " << sr::PartsToString(front.Template(), m.parts) << "\n";
+      }
     }
     if (vm.count("out")) std::cerr << argv[0] << ": wrote " << vm["out"].as<std::string>() << "\n";
     return kExitOk;
@@ -169,7 +187,19 @@ int RunExport(int argc, char** argv) {
     const sr::MemberSelection sel = SelectionFromFlags(vm, front);
     const int index = sr::SelectMember(front, sel, source);
     const std::string name = vm.count("name") ? vm["name"].as<std::string>() : DefaultFunctionName(front.target);
-    const std::string text = sr::ExportExpression(front.members[index].expr, front.features, format, name);
+    const sr::FrontMember& member = front.members[index];
+    std::string text;
+    if (!member.parts.empty() && !front.template_expression.empty() &&
+        (format == sr::ExportFormat::kLatex || format == sr::ExportFormat::kSympy)) {
+      // Templates: the sub-expressions once, the template, then the expanded equation.
+      const sr::TemplateSpec spec = front.Template();
+      text = (format == sr::ExportFormat::kLatex ? sr::TemplateToLatex(spec, member.parts, front.target)
+                                                 : sr::TemplateToSympy(spec, member.parts, front.target)) +
+             "\n";
+    } else {
+      // C (value + gradient) and infix: the expanded plain expression.
+      text = sr::ExportExpression(member.expr, front.features, format, name);
+    }
     if (vm.count("out")) {
       WriteFileAtomically(vm["out"].as<std::string>(), text);
       std::cerr << argv[0] << ": wrote member " << index << " (" << sel.ToString() << ") to "
@@ -195,7 +225,9 @@ const char* FitStatusName(sr::FitStatus s) {
 int RunImport(int argc, char** argv) {
   po::options_description flags("srmpc front import flags");
   flags.add_options()
-      ("equation", po::value<std::string>()->required(), "the model, in infix over the dataset's regressor names")
+      ("equation", po::value<std::string>()->required(), "the model, in infix over the dataset's regressor names "
+       "(with --template: the sub-expressions, \"G = a0 * a1; p1 = 2\")")
+      ("template", po::value<std::string>(), "template expression, e.g. \"y = x0 + G(x1, x2) - G(x3, x4)\"")
       ("dataset", po::value<std::string>(), "dataset folder with dataset.json (narx layout)")
       ("train", po::value<std::string>(), "training CSV (header row, numeric columns)")
       ("valid", po::value<std::string>(), "validation CSV (same columns as --train)")
@@ -219,14 +251,29 @@ int RunImport(int argc, char** argv) {
     // The same loaders as `srmpc fit`, so features, metadata and scaler are those a fit records.
     const sr::DatasetBundle data = LoadFitData(vm, target);
     const std::string equation = vm["equation"].as<std::string>();
-    sr::Expression expr = sr::ParseInfix(equation, data.train.feature_names);
+    std::optional<sr::TemplateSpec> spec;
+    sr::TemplateParts parts;
+    sr::Expression expr;
+    if (vm.count("template")) {
+      spec = sr::ParseTemplate(vm["template"].as<std::string>(), data.train.feature_names);
+      parts = sr::ParseParts(*spec, equation);
+      expr = sr::ExpandTemplate(*spec, parts);
+    } else {
+      expr = sr::ParseInfix(equation, data.train.feature_names);
+    }
 
     sr::BatchScratch<double> scratch;
     std::vector<double> buf;
     const double initial_loss = sr::MeanSquaredError(expr, data.train.view(), data.train.y.data(), &scratch, &buf);
     nlohmann::json fit = nullptr;
     if (vm.count("fit-constants")) {
-      const sr::FitSummary s = sr::RefitConstants(&expr, data.train.view(), data.train.y.data(), iterations);
+      sr::FitSummary s;
+      if (spec) {
+        s = sr::RefitTemplateConstants(*spec, &parts, data.train.view(), data.train.y.data(), iterations);
+        expr = sr::ExpandTemplate(*spec, parts);
+      } else {
+        s = sr::RefitConstants(&expr, data.train.view(), data.train.y.data(), iterations);
+      }
       fit = {{"status", FitStatusName(s.status)}, {"message", s.message}, {"iterations", s.iterations},
              {"initial_loss", NumOrNull(s.initial_loss)}, {"final_loss", NumOrNull(s.final_loss)}};
       std::cerr << argv[0] << ": constant refit: " << s.message << " (loss " << Fmt(initial_loss) << " -> "
@@ -241,11 +288,18 @@ int RunImport(int argc, char** argv) {
     front.seed = 0;
     front.dataset = data.metadata;
     // No search ran: the options are the defaults whose complexity weights gave `complexity`.
-    front.options = sr::ToJson(sr::SearchOptions{});
+    sr::SearchOptions defaults;
+    if (spec) {
+      defaults.template_expression = spec->text;
+      front.template_expression = spec->text;
+    }
+    front.options = sr::ToJson(defaults);
     front.model_selection = "best";
     sr::FrontMember m;
     m.expr = expr;
-    m.complexity = sr::Complexity(expr, sr::ComplexityWeights{});
+    m.parts = parts;
+    m.complexity = spec ? sr::TemplateComplexity(parts, sr::ComplexityWeights{})
+                        : sr::Complexity(expr, sr::ComplexityWeights{});
     m.loss = sr::MeanSquaredError(expr, data.train.view(), data.train.y.data(), &scratch, &buf);
     m.validation_loss = data.validation ? sr::MeanSquaredError(expr, data.validation->view(), data.validation->y.data(),
                                                                &scratch, &buf)
@@ -264,6 +318,7 @@ int RunImport(int argc, char** argv) {
                  {"validation_loss", NumOrNull(m.validation_loss)}, {"infix", sr::ToInfix(expr, front.features)},
                  {"constants_refit", vm.count("fit-constants") > 0}});
     } else {
+      if (spec) std::cout << sr::PartsToString(*spec, parts) << "\n";
       std::cout << front.target << " = " << sr::ToInfix(expr, front.features) << "\n"
                 << "  complexity " << m.complexity << ", training loss " << Fmt(m.loss) << ", validation loss "
                 << Fmt(m.validation_loss) << "\n";

@@ -26,6 +26,13 @@ nlohmann::json MemberToJson(const Member& m) {
   j["cost"] = Num(m.cost);
   j["complexity"] = m.complexity;
   j["birth"] = m.birth;
+  if (!m.parts.empty()) {  // a templated member: its sub-expressions and parameters
+    nlohmann::json subs = nlohmann::json::array();
+    for (const Expression& e : m.parts.subs) subs.push_back(ExpressionToJson(e));
+    nlohmann::json params = nlohmann::json::array();
+    for (double v : m.parts.params) params.push_back(Num(v));
+    j["template"] = {{"subexpressions", subs}, {"parameters", params}};
+  }
   return j;
 }
 
@@ -38,6 +45,13 @@ Member MemberFromJson(const nlohmann::json& j, const std::string& where) {
   if (std::isnan(m.cost)) m.cost = std::numeric_limits<double>::infinity();
   m.complexity = j.at("complexity").get<int>();
   m.birth = j.at("birth").get<long long>();
+  if (j.contains("template")) {
+    const auto& t = j.at("template");
+    for (const auto& e : t.at("subexpressions")) {
+      m.parts.subs.push_back(ExpressionFromJson(e.at("nodes"), e.at("constants"), -1, where + ".template"));
+    }
+    for (const auto& v : t.at("parameters")) m.parts.params.push_back(NumFrom(v, where + ".template.parameters"));
+  }
   return m;
 }
 

@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <optional>
 #include <sstream>
 
 #include "srmpc/common/atomic_file.h"
@@ -26,6 +27,11 @@ double NumOrNan(const nlohmann::json& j, const std::string& key, const std::stri
 }
 
 }  // namespace
+
+TemplateSpec ParetoFront::Template() const {
+  if (template_expression.empty()) throw srmpc::Error("the front has no template");
+  return ParseTemplate(template_expression, features);
+}
 
 void ComputeScores(std::vector<FrontMember>* members, double loss_floor) {
   const double floor = std::max(loss_floor, std::numeric_limits<double>::min());
@@ -175,6 +181,7 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
   f.options = ToJson(options);
   f.dataset = data.metadata;
   f.model_selection = options.model_selection;
+  f.template_expression = options.template_expression;
   f.search = {{"status", ToString(result.summary.status)},
               {"message", result.summary.message},
               {"iterations", result.summary.iterations},
@@ -188,6 +195,7 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
     fm.complexity = m.complexity;
     fm.loss = m.loss;
     fm.expr = m.expr;
+    fm.parts = m.parts;
     fm.validation_loss = std::numeric_limits<double>::quiet_NaN();
     if (data.validation) {
       fm.validation_loss = MeanSquaredError(m.expr, data.validation->view(), data.validation->y.data(),
@@ -201,16 +209,24 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
 
 nlohmann::json FrontToJson(const ParetoFront& front) {
   nlohmann::json members = nlohmann::json::array();
+  std::optional<TemplateSpec> spec;
+  if (!front.template_expression.empty()) spec = front.Template();
   for (const FrontMember& m : front.members) {
     nlohmann::json e = ExpressionToJson(m.expr);
-    members.push_back({{"complexity", m.complexity},
-                       {"loss", Num(m.loss)},
-                       {"validation_loss", Num(m.validation_loss)},
-                       {"score", Num(m.score)},
-                       {"infix", ToInfix(m.expr, front.features)},
-                       {"latex", ToLatex(m.expr, front.features)},
-                       {"nodes", e["nodes"]},
-                       {"constants", e["constants"]}});
+    nlohmann::json jm = {{"complexity", m.complexity},
+                         {"loss", Num(m.loss)},
+                         {"validation_loss", Num(m.validation_loss)},
+                         {"score", Num(m.score)},
+                         {"infix", ToInfix(m.expr, front.features)},
+                         {"latex", ToLatex(m.expr, front.features)},
+                         {"nodes", e["nodes"]},
+                         {"constants", e["constants"]}};
+    if (spec && !m.parts.empty()) {
+      nlohmann::json t = PartsToJson(*spec, m.parts);
+      t["definitions"] = PartsToString(*spec, m.parts);
+      jm["template"] = t;
+    }
+    members.push_back(std::move(jm));
   }
   nlohmann::json selection = nlohmann::json::object();
   for (const char* rule : {"best", "accuracy", "score"}) selection[rule] = SelectMember(front, rule);
@@ -225,6 +241,7 @@ nlohmann::json FrontToJson(const ParetoFront& front) {
           {"options", front.options},
           {"dataset", front.dataset},
           {"search", front.search},
+          {"template", front.template_expression.empty() ? nlohmann::json() : nlohmann::json(front.template_expression)},
           {"front", members}};
 }
 
@@ -240,11 +257,20 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
     f.dataset = j.value("dataset", nlohmann::json::object());
     f.search = j.value("search", nlohmann::json::object());
     f.model_selection = j.value("model_selection", std::string("best"));
+    if (j.contains("template") && !j["template"].is_null()) f.template_expression = j["template"].get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     throw srmpc::Error(source + ": malformed header field: " + e.what());
   }
   if (!j.contains("front") || !j["front"].is_array()) throw srmpc::Error(source + ": missing array 'front'");
   const auto& arr = j["front"];
+  std::optional<TemplateSpec> spec;
+  if (!f.template_expression.empty()) {
+    try {
+      spec = f.Template();
+    } catch (const srmpc::Error& e) {
+      throw srmpc::Error(source + ": " + e.what());
+    }
+  }
   for (std::size_t i = 0; i < arr.size(); ++i) {
     const std::string where = source + ": front[" + std::to_string(i) + "]";
     const auto& m = arr[i];
@@ -261,6 +287,20 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
       throw srmpc::Error(where + ": missing 'nodes' or 'constants'");
     }
     fm.expr = ExpressionFromJson(m["nodes"], m["constants"], static_cast<int>(f.features.size()), where);
+    if (m.contains("template") && !m["template"].is_null()) {
+      if (!spec) throw srmpc::Error(where + ": a member with a 'template' object in a front without a template");
+      fm.parts = PartsFromJson(*spec, m["template"], where + ".template");
+      // The stored expansion must be the expansion of the stored parts.
+      const Expression expanded = ExpandTemplate(*spec, fm.parts);
+      bool same = expanded.nodes == fm.expr.nodes && expanded.constants.size() == fm.expr.constants.size();
+      for (std::size_t k = 0; same && k < expanded.constants.size(); ++k) {
+        const double a = expanded.constants[k], b = fm.expr.constants[k];
+        same = a == b || (std::isnan(a) && std::isnan(b));
+      }
+      if (!same) {
+        throw srmpc::Error(where + ": 'nodes'/'constants' are not the expansion of the template's sub-expressions");
+      }
+    }
     f.members.push_back(std::move(fm));
   }
   return f;
@@ -304,6 +344,13 @@ std::string FrontTable(const ParetoFront& front, const std::string& rule) {
     std::snprintf(line, sizeof line, "%-2s %-10d %-13.6g %-13s %-10.4g ", i == pick ? ">>" : "",
                   m.complexity, m.loss, vl, m.score);
     out << line << ToInfix(m.expr, front.features) << "\n";
+  }
+  if (!front.template_expression.empty()) {
+    const TemplateSpec spec = front.Template();
+    out << "template: " << front.template_expression << "\n";
+    for (const FrontMember& m : front.members) {
+      if (!m.parts.empty()) out << "   " << m.complexity << ": " << PartsToString(spec, m.parts) << "\n";
+    }
   }
   out << "target: " << front.target << "; selection rule: " << rule;
   if (pick >= 0) out << " -> complexity " << front.members[pick].complexity;

@@ -17,14 +17,17 @@
 namespace srmpc::sr {
 
 inline constexpr const char* kParetoSchema = "srmpc.pareto_front";
-inline constexpr int kParetoSchemaVersion = 1;
+// Version 2 adds templates (the top-level "template" and each member's "template" object); the
+// reader loads versions 1 and 2.
+inline constexpr int kParetoSchemaVersion = 2;
 
 struct FrontMember {
   int complexity = 0;
   double loss = 0;              // training mean squared error
   double validation_loss = 0;   // NaN when there is no validation split
   double score = 0;             // -d log(loss) / d complexity against the previous member
-  Expression expr;
+  Expression expr;              // the plain expression (templated members: the expansion)
+  TemplateParts parts;          // templated members: sub-expressions and parameters
 };
 
 struct ParetoFront {
@@ -36,7 +39,11 @@ struct ParetoFront {
   nlohmann::json dataset = nlohmann::json::object();   // pass-through metadata (incl. scaler)
   nlohmann::json search = nlohmann::json::object();    // status, iterations, evaluations
   std::string model_selection = "best";
+  std::string template_expression;                     // the search's template, empty = plain
   std::vector<FrontMember> members;                    // increasing complexity, decreasing loss
+
+  // The parsed template (template_expression over `features`); throws when there is none.
+  TemplateSpec Template() const;
 };
 
 // Losses below this x the baseline loss (the variance of the target) count as exact: the
