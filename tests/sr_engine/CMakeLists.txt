@@ -6,7 +6,7 @@ if(SRMPC_SANITIZE)
   list(APPEND SR_TEST_DEFS SRMPC_SR_SMALL_BUDGET=1)
 endif()
 
-foreach(unit expression interpreter fast_math simplify options constant_fitter dataset mutation prune search checkpoint pareto)
+foreach(unit expression interpreter fast_math simplify options constant_fitter dataset mutation prune search checkpoint pareto template)
   srmpc_add_test(sr_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::sr_engine)
   target_compile_definitions(sr_${unit}_test PRIVATE ${SR_TEST_DEFS})
 endforeach()
@@ -19,6 +19,9 @@ target_compile_definitions(sr_fast_math_baseline_test PRIVATE SRMPC_NO_TARGET_CL
 # The mutation and prune tests exercise internal parts (sr_engine/src).
 target_include_directories(sr_mutation_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
 target_include_directories(sr_prune_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
+# Template expressions and guesses (also uses the internal grammar for random sub-expressions).
+target_include_directories(sr_template_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
+target_link_libraries(sr_template_test PRIVATE ${CMAKE_DL_LIBS})
 
 srmpc_add_test(sr_cli_test SOURCES cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
 target_compile_definitions(sr_cli_test PRIVATE ${SR_TEST_DEFS})
