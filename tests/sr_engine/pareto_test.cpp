@@ -101,7 +101,8 @@ TEST(SrPareto, JsonRoundTripIsExact) {
   f.members[2].loss = std::numeric_limits<double>::infinity();  // written as null
   const nlohmann::json j = FrontToJson(f);
   EXPECT_TRUE(j["front"][2]["loss"].is_null());
-  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["schema_version"], 2);  // written as v2 (templates); the v1 golden file loads
+  EXPECT_TRUE(j["template"].is_null());
   test::TempDir dir;
   WriteFront(dir / "f.json", f);
   const ParetoFront back = ReadFront(dir / "f.json");
@@ -128,8 +129,8 @@ TEST(SrPareto, MalformedFilesAreClearErrors) {
     return std::string();
   };
   nlohmann::json newer = j;
-  newer["schema_version"] = 2;
-  EXPECT_NE(error_of(newer).find("schema_version 2"), std::string::npos);
+  newer["schema_version"] = 3;
+  EXPECT_NE(error_of(newer).find("schema_version 3"), std::string::npos);
   nlohmann::json op = j;
   op["front"][1]["nodes"][3][0] = "frobnicate";
   EXPECT_NE(error_of(op).find("front[1].nodes[3]: unknown operator 'frobnicate'"), std::string::npos) << error_of(op);
