@@ -21,5 +21,6 @@ srmpc_add_library(sr_engine
     src/parser.cpp
     src/export.cpp
     src/template.cpp
+    src/free_run.cpp
   DEPS srmpc::common Eigen3::Eigen Ceres::ceres nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb)

@@ -110,6 +110,14 @@ int RunFit(int argc, char** argv) {
 
     const std::string target = vm["target"].as<std::string>();
     sr::DatasetBundle data = LoadFitData(vm, target);
+    if (options.loss_horizon > 1 && data.metadata.contains("dataset_json")) {
+      // Free runs need consecutive rows: the narx module's chronological split keeps them.
+      const auto& dj = data.metadata["dataset_json"];
+      const std::string method = dj.contains("split") && dj["split"].is_object() ? dj["split"].value("method", "") : "";
+      if (method != "chrono") {
+        throw srmpc::Error("loss_horizon > 1 needs a data set with a chronological split (this one: '" + method + "')");
+      }
+    }
 
     sr::RunControl control;
     control.threads = vm["threads"].as<int>();

@@ -60,6 +60,7 @@ void VisitFields(O& o, F&& f) {
   f("batch_size", o.batch_size);
   f("template", o.template_expression);
   f("guesses", o.guesses);
+  f("loss_horizon", o.loss_horizon);
   f("model_selection", o.model_selection);
   f("seed", o.seed);
 }
@@ -222,6 +223,7 @@ bool SearchOptions::IsValid(std::string* error) const {
   }
   if (batch_size < 1) return fail("batch_size must be >= 1");
   if (!guesses.is_null() && !guesses.is_array()) return fail("guesses must be an array");
+  if (loss_horizon < 1) return fail("loss_horizon must be >= 1");
   if (guesses.is_array()) {
     for (const auto& g : guesses) {
       if (!g.is_string() && !(g.is_object() && !template_expression.empty())) {

@@ -10,6 +10,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/version.h"
+#include "srmpc/sr_engine/free_run.h"
 #include "srmpc/sr_engine/interpreter.h"
 
 namespace srmpc::sr {
@@ -187,7 +188,8 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
               {"iterations", result.summary.iterations},
               {"evaluations", result.summary.evaluations},
               {"baseline_loss", Num(result.summary.baseline_loss)},
-              {"loss", "mse"}};
+              {"loss", options.loss_horizon > 1 ? "free_run_mse" : "mse"}};
+  if (options.loss_horizon > 1) f.search["loss_horizon"] = options.loss_horizon;
   BatchScratch<double> scratch;
   std::vector<double> buf;
   for (const Member& m : result.front) {
@@ -198,8 +200,15 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
     fm.parts = m.parts;
     fm.validation_loss = std::numeric_limits<double>::quiet_NaN();
     if (data.validation) {
-      fm.validation_loss = MeanSquaredError(m.expr, data.validation->view(), data.validation->y.data(),
-                                            &scratch, &buf);
+      if (options.loss_horizon > 1) {
+        FreeRunScratch fr;
+        const auto lags = NarxFeedbackFeatures(data.validation->feature_names, data.validation->target_name);
+        fm.validation_loss = FreeRunMse(m.expr, data.validation->view(), data.validation->y.data(), lags,
+                                        options.loss_horizon, nullptr, 0, &fr);
+      } else {
+        fm.validation_loss = MeanSquaredError(m.expr, data.validation->view(), data.validation->y.data(),
+                                              &scratch, &buf);
+      }
     }
     f.members.push_back(std::move(fm));
   }

@@ -4,9 +4,18 @@
 #include <cmath>
 #include <limits>
 
+#include "srmpc/sr_engine/free_run.h"
 #include "srmpc/sr_engine/simplify.h"
 
 namespace srmpc::sr::internal {
+
+double PruneLoss(const PruneContext& c, const Expression& e, BatchScratch<double>* scratch, std::vector<double>* buf) {
+  if (c.horizon > 1) {
+    FreeRunScratch fr;
+    return FreeRunMse(e, c.x, c.y, *c.lags, c.horizon, nullptr, 0, &fr);
+  }
+  return MeanSquaredError(e, c.x, c.y, scratch, buf);
+}
 
 namespace {
 
@@ -76,7 +85,7 @@ PruneResult PruneTemplateMember(const PruneContext& c, const Member& m, Rng* rng
       cm.expr = ExpandTemplate(t, cand);
       cm.parts = std::move(cand);
       cm.complexity = cx;
-      cm.loss = MeanSquaredError(cm.expr, c.x, c.y, &scratch, &buf);
+      cm.loss = PruneLoss(c, cm.expr, &scratch, &buf);
       ++out.evaluations;
       if (!std::isfinite(cm.loss)) continue;
       cm.cost = cm.loss;
@@ -141,7 +150,7 @@ PruneResult PruneMember(const PruneContext& c, const Member& m, Rng* rng) {
       Member cm;
       cm.expr = std::move(cand);
       cm.complexity = cx;
-      cm.loss = MeanSquaredError(cm.expr, c.x, c.y, &scratch, &buf);
+      cm.loss = PruneLoss(c, cm.expr, &scratch, &buf);
       ++out.evaluations;
       if (!std::isfinite(cm.loss)) continue;
       cm.cost = cm.loss;
@@ -186,7 +195,7 @@ bool SnapConstants(const PruneContext& c, Member* m) {
       TemplateParts p = m->parts;
       SetFreeConstants(v, &p);
       Expression e = ExpandTemplate(*c.tmpl, p);
-      const double loss = MeanSquaredError(e, c.x, c.y, &scratch, &buf);
+      const double loss = PruneLoss(c, e, &scratch, &buf);
       if (!std::isfinite(loss) || !LossHolds(c, loss, reference)) return false;
       m->parts = std::move(p);
       m->expr = std::move(e);
@@ -217,7 +226,7 @@ bool SnapConstants(const PruneContext& c, Member* m) {
   BatchScratch<double> scratch;
   std::vector<double> buf;
   auto holds = [&](const Expression& e, double* loss) {
-    *loss = MeanSquaredError(e, c.x, c.y, &scratch, &buf);
+    *loss = PruneLoss(c, e, &scratch, &buf);
     return std::isfinite(*loss) && LossHolds(c, *loss, reference);
   };
   Expression all = m->expr;

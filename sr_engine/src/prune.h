@@ -42,7 +42,13 @@ struct PruneContext {
   // the parameters are refitted together.
   const TemplateSpec* tmpl = nullptr;
   const std::vector<Grammar>* sub_grammars = nullptr;
+  // loss_horizon > 1: losses are free-run MSEs with these feedback features (free_run.h).
+  int horizon = 1;
+  const std::vector<int>* lags = nullptr;
 };
+
+// The loss on all rows of the context (one-step MSE, or the free-run MSE).
+double PruneLoss(const PruneContext& c, const Expression& e, BatchScratch<double>* scratch, std::vector<double>* buf);
 
 // True when `loss` is as good as `reference` in the pruning's sense: within c.tolerance
 // (relative), losses below c.loss_floor counting as equal. NaN is never as good.

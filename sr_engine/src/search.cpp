@@ -15,6 +15,7 @@
 #include "prune.h"
 #include "srmpc/common/error.h"
 #include "srmpc/sr_engine/constant_fitter.h"
+#include "srmpc/sr_engine/free_run.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/pareto.h"
 #include "srmpc/sr_engine/parser.h"
@@ -100,6 +101,9 @@ struct Context {
   // its formal arguments (and the binary-only variants of the arithmetic islands).
   const TemplateSpec* tmpl = nullptr;
   std::vector<internal::Grammar> sub_grammars, sub_arithmetic_grammars;
+  // loss_horizon > 1: free-run loss (free_run.h) with these feedback features.
+  int horizon = 1;
+  std::vector<int> lags;
   const std::vector<internal::Grammar>& IslandSubGrammars(int p) const {
     return p >= o.populations - o.ArithmeticIslands() ? sub_arithmetic_grammars : sub_grammars;
   }
@@ -132,10 +136,30 @@ struct Worker {
   HallOfFame best_seen;
   std::vector<int> tournament_idx;
   std::vector<std::pair<double, int>> tournament_pool;
+  FreeRunScratch free_run;              // loss_horizon > 1
+  std::vector<std::int64_t> starts;
 };
+
+// The loss on all training rows (one-step MSE, or the free-run MSE when loss_horizon > 1).
+double FullLoss(const Context& c, Worker& w, const Expression& e) {
+  if (c.horizon > 1) return FreeRunMse(e, c.x, c.y, c.lags, c.horizon, nullptr, 0, &w.free_run);
+  return MeanSquaredError(e, c.x, c.y, &w.scratch, &w.pred);
+}
+
+// loss_horizon > 1: free runs from every row, or (batching) from batch_size random rows.
+double FreeRunLoss(const Context& c, Worker& w, Island& isl, const Expression& e, bool full) {
+  const std::int64_t nstarts = c.x.rows - c.horizon + 1;
+  if (!c.o.batching || full || nstarts <= c.o.batch_size) return FullLoss(c, w, e);
+  w.starts.resize(c.o.batch_size);
+  for (std::int64_t& r : w.starts) {
+    r = std::min<std::int64_t>(nstarts - 1, static_cast<std::int64_t>(isl.rng.Uniform() * static_cast<double>(nstarts)));
+  }
+  return FreeRunMse(e, c.x, c.y, c.lags, c.horizon, w.starts.data(), c.o.batch_size, &w.free_run);
+}
 
 double Loss(const Context& c, Worker& w, Island& isl, const Expression& e, bool full) {
   ++w.evaluations;
+  if (c.horizon > 1) return FreeRunLoss(c, w, isl, e, full);
   if (!c.o.batching || full || c.x.rows <= c.o.batch_size) {
     return MeanSquaredError(e, c.x, c.y, &w.scratch, &w.pred);
   }
@@ -555,6 +579,15 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   }
   c.x = train.view();
   c.y = train.y.data();
+  if (o.loss_horizon > 1) {
+    c.horizon = o.loss_horizon;
+    c.lags = NarxFeedbackFeatures(train.feature_names, train.target_name);
+    if (c.lags.empty()) {
+      throw srmpc::Error("loss_horizon " + std::to_string(o.loss_horizon) + " needs a NARX target '<y>_t0' with a feature '<y>_t1' (target '" +
+                         train.target_name + "')");
+    }
+    if (train.rows < o.loss_horizon) throw srmpc::Error("loss_horizon is larger than the number of training rows");
+  }
   c.curmaxsize = o.maxsize;
   c.fit_options.max_iterations = o.optimizer_iterations;
   c.fit_options.restarts = o.optimizer_nrestarts;
@@ -819,7 +852,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
           m.expr = ExpandTemplate(*c.tmpl, parts);
           m.parts = std::move(parts);
           m.complexity = cx;
-          m.loss = MeanSquaredError(m.expr, c.x, c.y, &workers[0].scratch, &workers[0].pred);
+          m.loss = FullLoss(c, workers[0], m.expr);
           m.cost = Cost(c, m.loss, m.complexity);
           m.birth = slot->birth;
           ++st.evaluations;
@@ -832,7 +865,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
         Member m;
         m.expr = std::move(e);
         m.complexity = cx;
-        m.loss = MeanSquaredError(m.expr, c.x, c.y, &workers[0].scratch, &workers[0].pred);
+        m.loss = FullLoss(c, workers[0], m.expr);
         m.cost = Cost(c, m.loss, m.complexity);
         m.birth = slot->birth;
         ++st.evaluations;
@@ -896,6 +929,8 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   pc.fit_options.max_iterations = std::max(20, o.optimizer_iterations);
   pc.loss_floor = kLossFloorRelative * baseline;
   pc.tmpl = c.tmpl;
+  pc.horizon = c.horizon;
+  pc.lags = &c.lags;
   pc.sub_grammars = &c.sub_grammars;
   // Final refit of the constants of every hall-of-fame entry on all training rows. It comes
   // before the pruning: a member that the refit makes exact can only be pruned afterwards
@@ -927,6 +962,10 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
         }
         if (s.status == FitStatus::kImproved) {
           m.loss = s.final_loss;
+          if (c.horizon > 1) {  // the refit minimises the one-step error; the loss is the free run's
+            FreeRunScratch fr;
+            m.loss = FreeRunMse(m.expr, c.x, c.y, c.lags, c.horizon, nullptr, 0, &fr);
+          }
           m.cost = Cost(c, m.loss, m.complexity);
         }
       });
@@ -975,7 +1014,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
         if (!c.grammar.Valid(m.expr, o.maxsize, &cx) || cx >= slot->complexity) continue;
       }
       m.complexity = cx;
-      m.loss = MeanSquaredError(m.expr, c.x, c.y, &workers[0].scratch, &workers[0].pred);
+      m.loss = FullLoss(c, workers[0], m.expr);
       ++st.evaluations;
       if (!internal::LossHolds(pc, m.loss, slot->loss)) continue;
       m.cost = Cost(c, m.loss, m.complexity);

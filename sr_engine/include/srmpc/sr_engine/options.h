@@ -113,6 +113,11 @@ struct SearchOptions {
   // template, of sub-expression definitions: "G = a0 * a1; p1 = 2" or {"G": "a0 * a1"}.
   nlohmann::json guesses = nlohmann::json::array();
 
+  // --- loss ------------------------------------------------------------------------------------
+  // srmpc: k >= 1; k > 1 = the MSE of k-step free runs (NARX targets "<y>_t0" with features
+  // "<y>_t1", ...; rows consecutive in time), free_run.h. 1 = the one-step MSE.
+  int loss_horizon = 1;
+
   // --- output ----------------------------------------------------------------------------------
   std::string model_selection = "best";  // "best", "accuracy" or "score"
 
