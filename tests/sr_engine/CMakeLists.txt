@@ -35,3 +35,7 @@ target_include_directories(sr_export_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engin
 srmpc_add_test(sr_front_cli_test SOURCES front_cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
 target_compile_definitions(sr_front_cli_test PRIVATE ${SR_TEST_DEFS})
 add_dependencies(sr_front_cli_test srmpc)
+# Template / guess flags of fit, templated members in front actions, srmpc baseline.
+srmpc_add_test(sr_template_cli_test SOURCES template_cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
+target_compile_definitions(sr_template_cli_test PRIVATE ${SR_TEST_DEFS})
+add_dependencies(sr_template_cli_test srmpc)
