@@ -199,6 +199,10 @@ int RunExport(int argc, char** argv) {
     } else {
       // C (value + gradient) and infix: the expanded plain expression.
       text = sr::ExportExpression(member.expr, front.features, format, name);
+      if (format == sr::ExportFormat::kC && !member.parts.empty() && !front.template_expression.empty()) {
+        text = "/* Template: " + front.template_expression + "\n * " + sr::PartsToString(front.Template(), member.parts) +
+               "\n * The functions below evaluate the expanded expression. */\n" + text;
+      }
     }
     if (vm.count("out")) {
       WriteFileAtomically(vm["out"].as<std::string>(), text);
