@@ -11,6 +11,8 @@
 #include "runtime_test_util.h"
 #include "srmpc/common/error.h"
 #include "srmpc/narx/model.h"
+#include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/template.h"
 
 namespace srmpc::narx {
 namespace {
@@ -187,6 +189,40 @@ TEST(NarxModelRuntime, FromFileSelectsMember) {
   EXPECT_EQ(i2.complexity(), 3);
   const std::string err = ErrorOf([&] { NarxModel::FromFile(path, MemberSelection::Complexity(9)); });
   EXPECT_NE(err.find(path.string()), std::string::npos) << err;
+}
+
+// A templated member (front JSON v2) runs on its stored expansion: values against the scaled
+// law written out by hand, gradients against central differences.
+TEST(NarxModelRuntime, TemplatedMemberRunsOnItsExpansion) {
+  srmpc::test::TempDir dir;
+  const auto path = dir / "templated.json";
+  const std::string tmpl = "H_t0 = H_t1 + G(f_t0, zc_t0) - G(f_t1, zc_t1)";
+  const sr::TemplateSpec spec = sr::ParseTemplate(tmpl, kFeatures);
+  const sr::TemplateParts parts = sr::ParseParts(spec, "G = a0 * a1 + 0.5 * a0 * a0 - cube(a1)");
+  auto front = MakeFront(kFeatures, "H_t0", DatasetJson("H", {"H"}, {"f", "zc"}, kScales), {sr::ExpandTemplate(spec, parts)});
+  front.template_expression = tmpl;
+  front.members[0].parts = parts;
+  front.members[0].complexity = sr::TemplateComplexity(parts, sr::ComplexityWeights{});
+  sr::WriteFront(path, front);
+  const NarxModel m = NarxModel::FromFile(path, MemberSelection::Index(0));
+  auto G = [](double a, double b) { return a * b + 0.5 * a * a - b * b * b; };
+  std::mt19937_64 rng(5);
+  for (int trial = 0; trial < 50; ++trial) {
+    auto x = RandomPoint(&rng);
+    const double s0 = (x[0] - 30.0) / 12.0, f0 = (x[1] - 45.0) / 8.66, f1 = (x[2] - 45.0) / 8.66,
+                 z0 = (x[3] - 0.34) / 0.14, z1 = (x[4] - 0.34) / 0.14;
+    EXPECT_NEAR(m.Evaluate(x.data()), 30 + 12 * (s0 + G(f0, z0) - G(f1, z1)), 1e-9);
+    double g[5];
+    m.ValueAndGradient(x.data(), g);
+    for (int i = 0; i < 5; ++i) {
+      const double h = 1e-5 * std::max(0.1, std::abs(x[i]));
+      auto xp = x, xm = x;
+      xp[i] += h;
+      xm[i] -= h;
+      const double fd = (m.Evaluate(xp.data()) - m.Evaluate(xm.data())) / (2 * h);
+      EXPECT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "regressor " << i;
+    }
+  }
 }
 
 // Each malformed front fails with a message naming the file and what is wrong.
