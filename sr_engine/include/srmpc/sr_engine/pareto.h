@@ -1,5 +1,6 @@
 // Pareto fronts: model selection (PySR's score, best / accuracy / score rules) and the
-// versioned JSON file "srmpc.pareto_front" v1 (schema: sr_engine/schema/pareto_front.v1.schema.json),
+// versioned JSON file "srmpc.pareto_front" v2 (schema: sr_engine/schema/pareto_front.v2.schema.json;
+// v1 files, sr_engine/schema/pareto_front.v1.schema.json, still load),
 // plus a CSV table like PySR's hall_of_fame.csv.
 #pragma once
 
