@@ -9,6 +9,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/sr_engine/export.h"
 #include "srmpc/sr_engine/parser.h"
+#include "srmpc/sr_engine/search.h"  // ExpressionFromJson (checkpoint.cpp)
 
 namespace srmpc::sr {
 
@@ -446,13 +447,6 @@ nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p) {
   return {{"subexpressions", subs}, {"parameters", params}};
 }
 
-}  // namespace srmpc::sr
-
-// ExpressionFromJson lives with the search (checkpoint.cpp).
-#include "srmpc/sr_engine/search.h"
-
-namespace srmpc::sr {
-
 TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j, const std::string& where) {
   Require(j.is_object() && j.contains("subexpressions") && j["subexpressions"].is_array(),
           where + ": template parts need an array 'subexpressions'");
@@ -505,8 +499,7 @@ std::string RenderCombiner(const TemplateSpec& t, Print print, const std::string
   for (int c = 0; c < static_cast<int>(t.calls.size()); ++c) names.push_back(CallPlaceholder(c));
   for (const std::string& p : t.params) names.push_back(p);
   std::string s = print(t.combiner, names);
-  // Replace the highest call numbers first so that QQcall1QQ never matches inside QQcall10QQ
-  // (the QQ suffix already prevents it; the order is only for clarity).
+  // The QQ suffix keeps QQcall1QQ from matching inside QQcall10QQ.
   for (int c = static_cast<int>(t.calls.size()) - 1; c >= 0; --c) {
     const auto& call = t.calls[c];
     std::string args;
