@@ -91,7 +91,13 @@ Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json&
     }
     node.arity = static_cast<std::uint8_t>(arity);
     node.length = static_cast<std::uint16_t>(length);
-    node.index = n[3].get<std::int32_t>();
+    // Range-checked before the conversion: an index such as 2^32 must not wrap to feature 0.
+    if (n[3].get<long long>() < std::numeric_limits<std::int32_t>::min() ||
+        (n[3].is_number_unsigned() && n[3].get<std::uint64_t>() >
+                                          static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))) {
+      throw srmpc::Error(w + ": index " + n[3].dump() + " is out of range");
+    }
+    node.index = static_cast<std::int32_t>(n[3].get<long long>());
     e.nodes.push_back(node);
   }
   for (std::size_t i = 0; i < constants.size(); ++i) {

@@ -137,6 +137,15 @@ TEST(SrPareto, MalformedFilesAreClearErrors) {
   nlohmann::json var = j;
   var["front"][1]["nodes"][2][3] = 5;  // feature 5 of 2
   EXPECT_NE(error_of(var).find("feature index 5"), std::string::npos) << error_of(var);
+  // An index of 2^32 (or 2^64 - 1) must not wrap around to feature 0.
+  for (const nlohmann::json& huge : {nlohmann::json(4294967296ULL), nlohmann::json(18446744073709551615ULL),
+                                     nlohmann::json(-4294967296LL)}) {
+    nlohmann::json wrap = j;
+    wrap["front"][1]["nodes"][1][3] = huge;
+    EXPECT_NE(error_of(wrap).find("front[1].nodes[1]: index " + huge.dump() + " is out of range"),
+              std::string::npos)
+        << error_of(wrap);
+  }
   nlohmann::json len = j;
   len["front"][1]["nodes"][4][2] = 4;
   EXPECT_NE(error_of(len).find("subtree length"), std::string::npos) << error_of(len);
