@@ -11,6 +11,7 @@ srmpc_add_library(esp_model
     src/plant.cpp
     src/series.cpp
     src/step_response.cpp
+    src/perturbation.cpp
   DEPS srmpc::common Eigen3::Eigen
   PRIVATE_DEPS SUNDIALS::cvodes_shared SUNDIALS::nvecserial_shared
                SUNDIALS::sunmatrixdense_shared SUNDIALS::sunlinsoldense_shared)

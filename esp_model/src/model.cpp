@@ -35,6 +35,7 @@ Model::Model(const Parameters& params) : p_(params) {
   if (!p_.IsValid(&error)) throw Error("invalid ESP parameters: " + error);
   c_ = Derive(p_);
   rho_g_ = p_.rho * p_.g;
+  wear2_ = p_.wear * p_.wear;
   const auto slope = [&](double q0) { return HeadWaterSlope(q0); };
   const double q_hi = 0.05;  // 180 m3/h, far beyond any pump of this size
   const auto br = internal::FirstSignChange(slope, 0.0, q_hi, 20000);
@@ -42,7 +43,8 @@ Model::Model(const Parameters& params) : p_(params) {
 }
 
 double Model::WaterEquivalentFlow(double q_m, double f_Hz) const {
-  return (q_m / c_.Cq) * (p_.f0 / f_Hz);
+  // Pump wear scales the flow axis of the curve by w (docs/robustness.md); w = 1 is exact.
+  return (q_m / (c_.Cq * p_.wear)) * (p_.f0 / f_Hz);
 }
 
 double Model::HeadWater(double q0) const {
@@ -55,20 +57,20 @@ double Model::HeadWaterSlope(double q0) const {
 
 double Model::Head(double f_Hz, double q_m) const {
   const double ratio = f_Hz / p_.f0;
-  return c_.CH * HeadWater(WaterEquivalentFlow(q_m, f_Hz)) * ratio * ratio;
+  return c_.CH * wear2_ * HeadWater(WaterEquivalentFlow(q_m, f_Hz)) * ratio * ratio;
 }
 
 double Model::HeadSlope(double f_Hz, double q_m) const {
   const double ratio = f_Hz / p_.f0;
-  const double dq0_dqm = p_.f0 / (f_Hz * c_.Cq);
-  return c_.CH * ratio * ratio * dq0_dqm * HeadWaterSlope(WaterEquivalentFlow(q_m, f_Hz));
+  const double dq0_dqm = p_.f0 / (f_Hz * c_.Cq * p_.wear);
+  return c_.CH * wear2_ * ratio * ratio * dq0_dqm * HeadWaterSlope(WaterEquivalentFlow(q_m, f_Hz));
 }
 
 double Model::HeadFrequencySlope(double f_Hz, double q_m) const {
-  // H = CH (f/f0)^2 H0(q0(f)), dq0/df = -q0/f.
+  // H = CH w^2 (f/f0)^2 H0(q0(f)), dq0/df = -q0/f.
   const double q0 = WaterEquivalentFlow(q_m, f_Hz);
   const double ratio = f_Hz / p_.f0;
-  return c_.CH * (2 * ratio / p_.f0 * HeadWater(q0) - ratio * ratio * HeadWaterSlope(q0) * q0 / f_Hz);
+  return c_.CH * wear2_ * (2 * ratio / p_.f0 * HeadWater(q0) - ratio * ratio * HeadWaterSlope(q0) * q0 / f_Hz);
 }
 
 double Model::Friction(double q_m) const {

@@ -45,6 +45,15 @@ bool Parameters::IsValid(std::string* error) const {
     if (error) *error = "depths must satisfy h_r > h_p >= h_c";
     return false;
   }
+  if (!(wear > 0 && wear <= 1)) {
+    if (error) {
+      std::ostringstream s;
+      s.precision(17);
+      s << "parameter 'wear' = " << wear << " must be in (0, 1] (1: a new pump)";
+      *error = s.str();
+    }
+    return false;
+  }
   if (!(q0_min < q0_max)) {
     if (error) *error = "q0_min must be smaller than q0_max";
     return false;

@@ -64,7 +64,7 @@ SteadyState SolveSteadyState(const Model& model, const Inputs& u, const Disturba
     return ss;
   }
   // The flow must stay on the physical part of the pump curve: q0 below the turning point.
-  const double q_physical = model.HeadCurveTurningPoint() * model.derived().Cq * u.f_Hz / p.f0;
+  const double q_physical = model.HeadCurveTurningPoint() * model.derived().Cq * p.wear * u.f_Hz / p.f0;
   const double q_hi = std::min(q_max, q_physical);
   const auto br = internal::FirstSignChange(R, 0.0, q_hi, kScanIntervals);
   if (!br.found) {
@@ -105,7 +105,7 @@ InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h,
   const double q = qc_m3h / 3600.0;
   // H(f, q) - H* is increasing in f wherever q0 is left of the turning point of the curve, so
   // the root is unique on (f_lo, inf).
-  const double f_lo = p.f0 * q / (model.derived().Cq * model.HeadCurveTurningPoint());
+  const double f_lo = p.f0 * q / (model.derived().Cq * p.wear * model.HeadCurveTurningPoint());
   const auto g = [&](double f) { return model.Head(f, q) - H_m; };
   double a = f_lo * (1 + 1e-9), ga = g(a);
   double b = std::max(2 * a, p.f0), gb = g(b);

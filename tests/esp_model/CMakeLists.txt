@@ -8,4 +8,5 @@ srmpc_add_test(esp_model_tests
     simulator_test.cpp
     series_test.cpp
     plant_test.cpp
+    perturbation_test.cpp
   DEPS srmpc::esp_model)

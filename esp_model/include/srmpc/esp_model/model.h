@@ -57,20 +57,21 @@ class Model {
   const DerivedConstants& derived() const { return c_; }
 
   // --- pump (affinity laws with the viscosity correction) ---
-  // Water-equivalent flow at f0: q0 = (q_m / Cq) (f0 / f) [m3/s].
+  // Water-equivalent flow at f0 on the new pump's curve: q0 = (q_m / (Cq w)) (f0 / f) [m3/s],
+  // with w the pump wear factor (Parameters::wear, 1 for a new pump).
   double WaterEquivalentFlow(double q_m, double f_Hz) const;
   // Water head polynomial at f0, H0(q0) [m], and its derivative [m/(m3/s)].
   double HeadWater(double q0) const;
   double HeadWaterSlope(double q0) const;
-  // Pump head H(f, q_m) = CH H0(q0) (f/f0)^2 [m] and dH/dq_m [m/(m3/s)].
+  // Pump head H(f, q_m) = CH w^2 H0(q0) (f/f0)^2 [m] and dH/dq_m [m/(m3/s)].
   double Head(double f_Hz, double q_m) const;
   double HeadSlope(double f_Hz, double q_m) const;
   // dH/df at fixed q_m [m/Hz].
   double HeadFrequencySlope(double f_Hz, double q_m) const;
   // The first positive zero of dH0/dq0 [m3/s]: where the quartic water curve stops falling
-  // (about 5.7 m3/h). Beyond it the polynomial leaves its fitted range and is not physical.
+  // (about 5.7 m3/h), in the water-equivalent flow q0 (the pump flow there is q0 Cq w f/f0). Beyond it the polynomial leaves its fitted range and is not physical.
   double HeadCurveTurningPoint() const { return q0_turning_; }
-  // The viscous pump curve at f0: H60(q) = CH H0(q / Cq) [m], q in m3/s.
+  // The viscous pump curve at f0: H60(q) = CH w^2 H0(q / (Cq w)) [m], q in m3/s.
   double HeadAtReferenceFrequency(double q) const { return Head(p_.f0, q); }
 
   // --- hydraulics ---
@@ -108,6 +109,7 @@ class Model {
   Parameters p_;
   DerivedConstants c_;
   double rho_g_ = 0;
+  double wear2_ = 1;  // wear^2
   double q0_turning_ = 0;
 };
 

@@ -48,6 +48,9 @@ struct Parameters {
   // Downthrust (minimum) and upthrust (maximum) pump flow at f0 [m3/s]; 0 < q0_min < q0_max.
   double q0_min = 0.5 / 3600.0;
   double q0_max = 4.0 / 3600.0;
+  // Pump wear factor w, (0, 1] (1: a new pump). The head curve is scaled affinity-style, flow
+  // by w and head by w^2: H = CH w^2 H0(q0 / w) (f/f0)^2 (docs/robustness.md).
+  double wear = 1.0;
 
   // Returns false and fills *error with the first invalid field (name, value, allowed range).
   bool IsValid(std::string* error) const;
