@@ -17,11 +17,13 @@ esp::Inputs InitialInputs(const esp::Model& plant_model, const ScenarioSpec& spe
 }
 
 ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec& spec,
-                               MultiModelNmpc* controller, const ClosedLoopCallbacks& cb) {
+                               MultiModelNmpc* controller, const ClosedLoopCallbacks& cb,
+                               const PlantSetup& setup) {
   std::string error;
   if (!spec.IsValid(&error)) throw Error(error);
   esp::PlantOptions po;
   po.sample_time_s = spec.sample_time_s;
+  po.nominal = setup.disturbances;
   po.disturbance_steps = spec.disturbance_steps;
   po.bias_steps = spec.bias_steps;
   po.noise_sigma_H_m = spec.noise_sigma_H_m;
@@ -29,7 +31,8 @@ ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec
   po.noise_seed = spec.noise_seed;
   const esp::Inputs u0 = InitialInputs(plant_model, spec);
   esp::Plant plant(plant_model, po, u0);
-  const esp::Envelope envelope(plant_model, spec.envelope);
+  const esp::Envelope envelope(setup.envelope_model ? *setup.envelope_model : plant_model,
+                               spec.envelope);
 
   Eigen::Vector2d y_true(plant.outputs().H_m, plant.outputs().qc_m3h);
   Eigen::Vector2d y_meas = y_true;

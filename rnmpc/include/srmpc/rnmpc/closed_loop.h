@@ -28,12 +28,23 @@ struct ClosedLoopCallbacks {
   std::function<void(const SampleRecord&)> on_sample;
 };
 
+// How the plant of a run differs from the model the controller was built on (robustness
+// campaigns, docs/robustness.md). The defaults give the plain scenario run.
+struct PlantSetup {
+  // The model whose envelope band the violations and margins are measured on (the band the
+  // controllers enforce); null: the plant model itself.
+  const esp::Model* envelope_model = nullptr;
+  // The plant's disturbances before any step (the perturbed p_m, p_r); default: nominal.
+  esp::Disturbances disturbances;
+};
+
 // Runs `spec` with `controller` on the plant model. The plant starts at the steady state of
 // spec.initial_inputs, or of the inputs that hold the first set-point. Throws srmpc::Error only
 // for a start that does not exist; the loop itself never throws.
 ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec& spec,
                                MultiModelNmpc* controller,
-                               const ClosedLoopCallbacks& callbacks = {});
+                               const ClosedLoopCallbacks& callbacks = {},
+                               const PlantSetup& setup = {});
 
 // The plant's initial inputs for a scenario (see RunClosedLoop).
 esp::Inputs InitialInputs(const esp::Model& plant_model, const ScenarioSpec& spec);

@@ -1,0 +1,811 @@
+#include "srmpc/rnmpc/robustness.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <functional>
+#include <map>
+#include <set>
+#include <sstream>
+
+#include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
+#include "srmpc/esp_model/envelope.h"
+#include "srmpc/esp_model/steady_state.h"
+#include "srmpc/narx/random.h"
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/metrics.h"
+
+namespace srmpc::rnmpc {
+namespace {
+
+constexpr double kBar = 1e5;
+
+// The keys of the campaign JSON file, each bound to a field.
+struct Key {
+  const char* name;
+  double CampaignConfig::*d = nullptr;
+  int CampaignConfig::*i = nullptr;
+};
+
+const std::vector<Key>& Keys() {
+  using C = CampaignConfig;
+  static const std::vector<Key> keys = {
+      {"wear_min", &C::wear_min},
+      {"wear_max", &C::wear_max},
+      {"mu_scale_min", &C::mu_scale_min},
+      {"mu_scale_max", &C::mu_scale_max},
+      {"rho_scale_min", &C::rho_scale_min},
+      {"rho_scale_max", &C::rho_scale_max},
+      {"IP_scale_min", &C::IP_scale_min},
+      {"IP_scale_max", &C::IP_scale_max},
+      {"kc_scale_min", &C::kc_scale_min},
+      {"kc_scale_max", &C::kc_scale_max},
+      {"pr_offset_bar", &C::pr_offset_bar},
+      {"pr_step_bar", &C::pr_step_bar},
+      {"pm_offset_bar", &C::pm_offset_bar},
+      {"pm_step_bar", &C::pm_step_bar},
+      {"bias_probability", &C::bias_probability},
+      {"bias_f_Hz", &C::bias_f_Hz},
+      {"bias_zc", &C::bias_zc},
+      {"noise_probability", &C::noise_probability},
+      {"noise_sigma_H_m", &C::noise_sigma_H_m},
+      {"noise_sigma_qc_m3h", &C::noise_sigma_qc_m3h},
+      {"setpoints_min", nullptr, &C::setpoints_min},
+      {"setpoints_max", nullptr, &C::setpoints_max},
+      {"hold_min", nullptr, &C::hold_min},
+      {"hold_max", nullptr, &C::hold_max},
+      {"sp_f_min_Hz", &C::sp_f_min_Hz},
+      {"sp_f_max_Hz", &C::sp_f_max_Hz},
+      {"sp_zc_min", &C::sp_zc_min},
+      {"sp_zc_max", &C::sp_zc_max},
+      {"near_limit_min_m", &C::near_limit_min_m},
+      {"near_limit_max_m", &C::near_limit_max_m},
+      {"near_limit_share", &C::near_limit_share},
+      {"tight_probability", &C::tight_probability},
+      {"event_margin", nullptr, &C::event_margin},
+      {"max_redraws", nullptr, &C::max_redraws},
+      {"envelope_backoff_m", &C::envelope_backoff_m},
+  };
+  return keys;
+}
+
+bool Fail(std::string* error, const std::string& m) {
+  if (error) *error = "campaign config: " + m;
+  return false;
+}
+
+std::string Num(double v) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.17g", v);
+  return buf;
+}
+
+double ParseDouble(const std::string& s, const std::string& where) {
+  if (s == "nan") return std::nan("");
+  if (s == "inf") return INFINITY;
+  if (s == "-inf") return -INFINITY;
+  size_t pos = 0;
+  double v = 0;
+  try {
+    v = std::stod(s, &pos);
+  } catch (const std::exception&) {
+    throw Error(where + ": '" + s + "' is not a number");
+  }
+  if (pos != s.size()) throw Error(where + ": '" + s + "' is not a number");
+  return v;
+}
+
+int ParseInt(const std::string& s, const std::string& where) {
+  size_t pos = 0;
+  long v = 0;
+  try {
+    v = std::stol(s, &pos);
+  } catch (const std::exception&) {
+    throw Error(where + ": '" + s + "' is not an integer");
+  }
+  if (pos != s.size()) throw Error(where + ": '" + s + "' is not an integer");
+  return static_cast<int>(v);
+}
+
+std::vector<std::string> SplitOn(const std::string& s, char sep) {
+  std::vector<std::string> out;
+  std::string item;
+  std::stringstream in(s);
+  while (std::getline(in, item, sep)) out.push_back(item);
+  if (!s.empty() && s.back() == sep) out.push_back("");
+  return out;
+}
+
+template <typename T, typename F>
+std::string JoinList(const std::vector<T>& v, F fmt) {
+  std::string s;
+  for (size_t i = 0; i < v.size(); ++i) {
+    if (i) s += ' ';
+    s += fmt(v[i]);
+  }
+  return s;
+}
+
+}  // namespace
+
+bool CampaignConfig::IsValid(std::string* error) const {
+  for (const Key& k : Keys()) {
+    if (k.d && !std::isfinite(this->*k.d)) return Fail(error, std::string(k.name) + " must be finite");
+  }
+  const auto range = [&](const char* name, double lo, double hi, double min_allowed,
+                         double max_allowed) {
+    if (!(lo <= hi && lo >= min_allowed && hi <= max_allowed)) {
+      return Fail(error, std::string(name) + ": need " + Num(min_allowed) + " <= min <= max <= " +
+                             Num(max_allowed) + " (got " + Num(lo) + ", " + Num(hi) + ")");
+    }
+    return true;
+  };
+  if (!range("wear", wear_min, wear_max, 1e-3, 1.0)) return false;
+  if (!range("mu_scale", mu_scale_min, mu_scale_max, 1e-3, 1e3)) return false;
+  if (!range("rho_scale", rho_scale_min, rho_scale_max, 1e-3, 1e3)) return false;
+  if (!range("IP_scale", IP_scale_min, IP_scale_max, 1e-3, 1e3)) return false;
+  if (!range("kc_scale", kc_scale_min, kc_scale_max, 1e-3, 1e3)) return false;
+  if (!range("sp_f", sp_f_min_Hz, sp_f_max_Hz, 1e-3, 1e3)) return false;
+  if (!range("sp_zc", sp_zc_min, sp_zc_max, 1e-6, 1.0)) return false;
+  if (!range("near_limit", near_limit_min_m, near_limit_max_m, 0.0, 1e6)) return false;
+  for (const auto& [name, v] : {std::pair{"pr_offset_bar", pr_offset_bar}, {"pr_step_bar", pr_step_bar},
+                                {"pm_offset_bar", pm_offset_bar}, {"pm_step_bar", pm_step_bar},
+                                {"bias_f_Hz", bias_f_Hz}, {"bias_zc", bias_zc},
+                                {"noise_sigma_H_m", noise_sigma_H_m},
+                                {"noise_sigma_qc_m3h", noise_sigma_qc_m3h},
+                                {"envelope_backoff_m", envelope_backoff_m}}) {
+    if (!(v >= 0)) return Fail(error, std::string(name) + " must be >= 0");
+  }
+  for (const auto& [name, v] : {std::pair{"bias_probability", bias_probability},
+                                {"noise_probability", noise_probability},
+                                {"near_limit_share", near_limit_share},
+                                {"tight_probability", tight_probability}}) {
+    if (!(v >= 0 && v <= 1)) return Fail(error, std::string(name) + " must be in [0, 1]");
+  }
+  if (!(setpoints_min >= 1 && setpoints_min <= setpoints_max && setpoints_max <= 100)) {
+    return Fail(error, "need 1 <= setpoints_min <= setpoints_max <= 100");
+  }
+  if (!(hold_min >= 1 && hold_min <= hold_max && hold_max <= 100000)) {
+    return Fail(error, "need 1 <= hold_min <= hold_max");
+  }
+  if (!(event_margin >= 1 && 2 * event_margin < setpoints_min * hold_min)) {
+    return Fail(error, "need 1 <= event_margin < (setpoints_min hold_min) / 2");
+  }
+  if (!(max_redraws >= 0)) return Fail(error, "max_redraws must be >= 0");
+  return true;
+}
+
+CampaignConfig LoadCampaignConfig(const std::filesystem::path& path) {
+  CampaignConfig c;
+  if (path.empty()) return c;
+  const nlohmann::json j = ReadJsonFile(path);
+  const std::string src = path.string();
+  if (!j.is_object()) throw Error(src + ": a campaign config must be a JSON object");
+  for (const auto& [name, value] : j.items()) {
+    if (name == "constraint_correction") {
+      if (!value.is_string() || !Parse(value.get<std::string>(), &c.constraint_correction)) {
+        throw Error(src + ": key 'constraint_correction' must be \"none\", \"own\" or \"nominal\"");
+      }
+      continue;
+    }
+    const auto it = std::find_if(Keys().begin(), Keys().end(),
+                                 [&](const Key& k) { return name == k.name; });
+    if (it == Keys().end()) throw Error(src + ": unknown key '" + name + "'");
+    if (it->d) {
+      if (!value.is_number()) throw Error(src + ": key '" + name + "' must be a number");
+      c.*(it->d) = value.get<double>();
+    } else {
+      if (!value.is_number_integer()) throw Error(src + ": key '" + name + "' must be an integer");
+      c.*(it->i) = value.get<int>();
+    }
+  }
+  std::string error;
+  if (!c.IsValid(&error)) throw Error(src + ": " + error);
+  return c;
+}
+
+nlohmann::json CampaignConfigToJson(const CampaignConfig& c) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const Key& k : Keys()) {
+    if (k.d) {
+      j[k.name] = c.*(k.d);
+    } else {
+      j[k.name] = c.*(k.i);
+    }
+  }
+  j["constraint_correction"] = ToString(c.constraint_correction);
+  return j;
+}
+
+std::uint64_t EpisodeSeed(std::uint64_t seed, int episode) {
+  return narx::DeriveSeed(seed, "robustness/episode/" + std::to_string(episode));
+}
+
+EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, std::uint64_t seed,
+                        int episode) {
+  std::string error;
+  if (!cfg.IsValid(&error)) throw Error(error);
+  EpisodeDraw d;
+  d.episode = episode;
+  d.seed = EpisodeSeed(seed, episode);
+  narx::Rng rng(d.seed);
+  const auto U = [&](double lo, double hi) { return lo + (hi - lo) * rng.Uniform(); };
+  const auto Int = [&](int lo, int hi) {
+    return lo + static_cast<int>(rng.Below(static_cast<std::uint64_t>(hi - lo + 1)));
+  };
+
+  // The envelope in force and the set-points, on the nominal plant.
+  d.tight = rng.Uniform() < cfg.tight_probability;
+  const esp::EnvelopeSpec env_spec = d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
+  const esp::Envelope envelope(nominal, env_spec);
+  const int n_sp = Int(cfg.setpoints_min, cfg.setpoints_max);
+  const double want = cfg.near_limit_share * n_sp;
+  int n_near = static_cast<int>(std::floor(want));
+  if (rng.Uniform() < want - n_near) ++n_near;
+  std::vector<int> near(n_sp, 0);
+  for (int j = 0; j < n_near; ++j) near[j] = 1;
+  rng.Shuffle(&near);
+  d.near_limit_setpoints = n_near;
+  ScenarioSpec& s = d.spec;
+  s.id = "robustness-" + std::to_string(episode);
+  s.envelope = env_spec;
+  s.constraint_correction = cfg.constraint_correction;
+  s.envelope_backoff_m = cfg.envelope_backoff_m;
+  int k = 0;
+  esp::Inputs u_first;
+  for (int j = 0; j < n_sp; ++j) {
+    const int hold = Int(cfg.hold_min, cfg.hold_max);
+    bool found = false;
+    for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
+      const esp::Inputs u{U(cfg.sp_f_min_Hz, cfg.sp_f_max_Hz), U(cfg.sp_zc_min, cfg.sp_zc_max)};
+      const esp::SteadyState ss = esp::SolveSteadyState(nominal, u);
+      if (!ss.ok()) continue;
+      const double margin = envelope.BandMargin(ss.y.qc_m3h, ss.y.H_m);
+      if (margin < cfg.near_limit_min_m) continue;
+      if (near[j] && margin > cfg.near_limit_max_m) continue;
+      s.setpoints.push_back({k, ss.y.H_m, ss.y.qc_m3h});
+      if (j == 0) u_first = u;
+      found = true;
+    }
+    if (!found) {
+      throw Error("episode " + std::to_string(episode) +
+                  ": no set-point found in the input box with the margin asked for");
+    }
+    k += hold;
+  }
+  s.samples = k;
+  s.initial_inputs = u_first;  // the first set-point's NOMINAL inputs
+
+  // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz.
+  const esp::Parameters p0 = nominal.params();
+  const esp::Disturbances d0;
+  for (;;) {
+    esp::Perturbation& p = d.perturbation;
+    p.wear = U(cfg.wear_min, cfg.wear_max);
+    p.mu_scale = std::exp(U(std::log(cfg.mu_scale_min), std::log(cfg.mu_scale_max)));
+    p.rho_scale = U(cfg.rho_scale_min, cfg.rho_scale_max);
+    p.IP_scale = U(cfg.IP_scale_min, cfg.IP_scale_max);
+    p.kc_scale = U(cfg.kc_scale_min, cfg.kc_scale_max);
+    p.dpr_Pa = U(-cfg.pr_offset_bar, cfg.pr_offset_bar) * kBar;
+    p.dpm_Pa = U(-cfg.pm_offset_bar, cfg.pm_offset_bar) * kBar;
+    bool ok = p.IsValid(p0, d0, nullptr);
+    if (ok) {
+      const esp::Model plant(p.Apply(p0));
+      const esp::Disturbances dp = p.Apply(d0);
+      const auto& sp = s.setpoints.front();
+      const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
+      ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 &&
+           esp::SolveSteadyState(plant, u_first, dp).ok();
+    }
+    if (ok) break;
+    if (++d.redraws > cfg.max_redraws) {
+      throw Error("episode " + std::to_string(episode) + ": " + std::to_string(cfg.max_redraws) +
+                  " perturbed plants in a row cannot hold the first set-point");
+    }
+  }
+  d.plant_params = d.perturbation.Apply(p0);
+  d.plant_disturbances = d.perturbation.Apply(d0);
+
+  // Unmeasured steps, implementation bias, noise.
+  const auto EventK = [&] { return Int(cfg.event_margin, s.samples - cfg.event_margin - 1); };
+  d.pr_step.k = EventK();
+  d.pr_step.dpr_Pa = U(-cfg.pr_step_bar, cfg.pr_step_bar) * kBar;
+  d.pm_step.k = EventK();
+  d.pm_step.dpm_Pa = U(-cfg.pm_step_bar, cfg.pm_step_bar) * kBar;
+  s.disturbance_steps = {d.pr_step, d.pm_step};
+  std::stable_sort(s.disturbance_steps.begin(), s.disturbance_steps.end(),
+                   [](const auto& a, const auto& b) { return a.k < b.k; });
+  if (rng.Uniform() < cfg.bias_probability) {
+    const bool on_f = rng.Uniform() < 0.5;
+    d.bias.k = EventK();
+    if (on_f) {
+      d.bias_input = "f";
+      d.bias.df_Hz = U(-cfg.bias_f_Hz, cfg.bias_f_Hz);
+    } else {
+      d.bias_input = "zc";
+      d.bias.dzc = U(-cfg.bias_zc, cfg.bias_zc);
+    }
+    s.bias_steps = {d.bias};
+  }
+  d.noise = rng.Uniform() < cfg.noise_probability;
+  if (d.noise) {
+    s.noise_sigma_H_m = cfg.noise_sigma_H_m;
+    s.noise_sigma_qc_m3h = cfg.noise_sigma_qc_m3h;
+  }
+  s.noise_seed = narx::DeriveSeed(d.seed, "noise");
+  if (!s.IsValid(&error)) throw Error("episode " + std::to_string(episode) + ": " + error);
+  return d;
+}
+
+std::vector<CampaignController> ParseCampaignControllers(const std::string& controllers,
+                                                         const std::string& ensembles) {
+  std::vector<std::vector<int>> ens;
+  for (const std::string& e : SplitOn(ensembles, ';')) {
+    std::vector<int> zones;
+    for (const std::string& z : SplitOn(e, ',')) {
+      if (z != "1" && z != "2" && z != "3" && z != "4") {
+        throw Error("--ensembles: '" + z + "' is not a zone (use lists of 1, 2, 3, 4 separated by ';')");
+      }
+      const int zi = z[0] - '0';
+      if (std::find(zones.begin(), zones.end(), zi) != zones.end()) {
+        throw Error("--ensembles: zone " + z + " twice in '" + e + "'");
+      }
+      zones.push_back(zi);
+    }
+    if (zones.empty()) throw Error("--ensembles: empty ensemble");
+    ens.push_back(zones);
+  }
+  if (ens.empty()) throw Error("--ensembles is empty");
+  std::vector<CampaignController> out;
+  std::set<std::string> seen;
+  for (const std::string& name : SplitOn(controllers, ',')) {
+    if (name.empty()) continue;
+    CampaignController c;
+    try {
+      c.config.kind = ParseControllerKind(name);
+    } catch (const Error& e) {
+      throw Error(std::string("--controllers: ") + e.what());
+    }
+    if (c.config.kind == ControllerKind::kRnmpcMz) {
+      for (const auto& zones : ens) {
+        c.config.ensemble = zones;
+        c.key = "RNMPC_MZ_";
+        for (int z : zones) c.key += static_cast<char>('0' + z);
+        if (seen.insert(c.key).second) out.push_back(c);
+      }
+    } else {
+      c.key = ToString(c.config.kind);
+      if (seen.insert(c.key).second) out.push_back(c);
+    }
+  }
+  if (out.empty()) throw Error("--controllers is empty");
+  return out;
+}
+
+EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
+                      const CampaignController& controller, const narx::ModelsManifest* manifest,
+                      std::vector<TrajectoryPoint>* trajectory) {
+  EpisodeRow row;
+  row.episode = draw.episode;
+  row.controller = controller.key;
+  row.envelope = draw.tight ? "tight" : "standard";
+  row.wear = draw.plant_params.wear;
+  row.mu_Pa_s = draw.plant_params.mu;
+  row.rho_kg_m3 = draw.plant_params.rho;
+  row.IP = draw.plant_params.IP;
+  row.k_c = draw.plant_params.k_c;
+  row.pr_Pa = draw.plant_disturbances.pr_Pa;
+  row.pm_Pa = draw.plant_disturbances.pm_Pa;
+  row.pr_step_k = draw.pr_step.k;
+  row.pr_step_Pa = draw.pr_step.dpr_Pa;
+  row.pm_step_k = draw.pm_step.k;
+  row.pm_step_Pa = draw.pm_step.dpm_Pa;
+  row.bias_input = draw.bias_input;
+  row.bias_k = draw.bias_input == "none" ? 0 : draw.bias.k;
+  row.bias_value = draw.bias_input == "f" ? draw.bias.df_Hz : draw.bias_input == "zc" ? draw.bias.dzc : 0.0;
+  row.noise = draw.noise;
+  row.setpoints = draw.spec.setpoints;
+  row.near_limit_setpoints = draw.near_limit_setpoints;
+  row.redraws = draw.redraws;
+  if (trajectory) trajectory->clear();
+  try {
+    const esp::Model plant(draw.plant_params);
+    Controller c = MakeController(nominal, draw.spec, controller.config, manifest);
+    ClosedLoopCallbacks cb;
+    cb.schedule_nominal = c.schedule_nominal;
+    PlantSetup setup;
+    setup.envelope_model = &nominal;
+    setup.disturbances = draw.plant_disturbances;
+    const ClosedLoopResult r = RunClosedLoop(plant, draw.spec, c.nmpc.get(), cb, setup);
+    const RunMetrics& m = r.metrics;
+    row.samples = static_cast<int>(r.records.size());
+    row.finished = row.samples == draw.spec.samples;
+    row.violation_samples = m.violation_samples;
+    row.worst_violation_m = m.worst_violation_m;
+    row.min_margin_m = m.min_margin_m;
+    row.fallbacks = m.fallbacks;
+    row.solve_mean_ms = m.solve_time_mean_ms;
+    row.solve_p99_ms = m.solve_time_p99_ms;
+    row.solve_max_ms = m.solve_time_max_ms;
+    for (const SampleRecord& rec : r.records) {
+      row.iae_H += std::abs(rec.setpoint[0] - rec.y_plant[0]);
+      row.iae_qc += std::abs(rec.setpoint[1] - rec.y_plant[1]);
+      if (trajectory) {
+        trajectory->push_back({rec.k, rec.y_plant[0], rec.y_plant[1], rec.margin_m,
+                               rec.applied.f_Hz, rec.applied.zc});
+      }
+    }
+    const auto& sps = draw.spec.setpoints;
+    for (size_t j = 0; j < sps.size(); ++j) {
+      const int a = sps[j].k;
+      const int b = std::min<int>(j + 1 < sps.size() ? sps[j + 1].k : draw.spec.samples,
+                                  row.samples) - 1;
+      if (b < a) break;
+      for (int o = 0; o < 2; ++o) {
+        const double ref = o == 0 ? sps[j].H_m : sps[j].qc_m3h;
+        const auto y = [&](int kk) { return r.records[kk].y_plant[o]; };
+        const double offset = ref - y(b);
+        int settle = -1;
+        if (std::abs(offset) <= 0.02 * std::abs(ref)) {
+          int kk = b;
+          while (kk > a && std::abs(ref - y(kk - 1)) <= 0.02 * std::abs(ref)) --kk;
+          settle = kk - a;
+        }
+        (o == 0 ? row.final_offset_H : row.final_offset_qc).push_back(offset);
+        (o == 0 ? row.settling_H : row.settling_qc).push_back(settle);
+      }
+    }
+  } catch (const std::exception& e) {
+    row.finished = false;
+    row.error = e.what();
+    for (char& ch : row.error) {
+      if (ch == ',' || ch == '\n' || ch == '\r' || ch == '"') ch = ';';
+    }
+  }
+  return row;
+}
+
+const std::vector<std::string>& EpisodeCsvColumns() {
+  static const std::vector<std::string> cols = {
+      "episode", "controller", "finished", "samples", "violation_samples", "worst_violation_m",
+      "min_margin_m", "iae_H", "iae_qc", "final_offset_H", "final_offset_qc", "settling_H",
+      "settling_qc", "fallbacks", "solve_mean_ms", "solve_p99_ms", "solve_max_ms", "envelope",
+      "wear", "mu_Pa_s", "rho_kg_m3", "IP", "k_c", "pr_Pa", "pm_Pa", "pr_step_k", "pr_step_Pa",
+      "pm_step_k", "pm_step_Pa", "bias_input", "bias_k", "bias_value", "noise", "setpoints",
+      "near_limit_setpoints", "redraws", "error"};
+  return cols;
+}
+
+std::string EpisodeCsvHeader() {
+  std::string s;
+  for (const auto& c : EpisodeCsvColumns()) s += (s.empty() ? "" : ",") + c;
+  return s;
+}
+
+std::string FormatEpisodeRow(const EpisodeRow& r) {
+  const auto I = [](int v) { return std::to_string(v); };
+  const std::vector<std::string> f = {
+      I(r.episode), r.controller, I(r.finished ? 1 : 0), I(r.samples), I(r.violation_samples),
+      Num(r.worst_violation_m), Num(r.min_margin_m), Num(r.iae_H), Num(r.iae_qc),
+      JoinList(r.final_offset_H, Num), JoinList(r.final_offset_qc, Num),
+      JoinList(r.settling_H, I), JoinList(r.settling_qc, I), I(r.fallbacks),
+      Num(r.solve_mean_ms), Num(r.solve_p99_ms), Num(r.solve_max_ms), r.envelope, Num(r.wear),
+      Num(r.mu_Pa_s), Num(r.rho_kg_m3), Num(r.IP), Num(r.k_c), Num(r.pr_Pa), Num(r.pm_Pa),
+      I(r.pr_step_k), Num(r.pr_step_Pa), I(r.pm_step_k), Num(r.pm_step_Pa), r.bias_input,
+      I(r.bias_k), Num(r.bias_value), I(r.noise ? 1 : 0),
+      JoinList(r.setpoints,
+               [&](const SetpointChange& s) { return I(s.k) + ":" + Num(s.H_m) + ":" + Num(s.qc_m3h); }),
+      I(r.near_limit_setpoints), I(r.redraws), r.error};
+  std::string s;
+  for (size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
+  return s;
+}
+
+EpisodeRow ParseEpisodeRow(const std::string& line, const std::string& source) {
+  const std::vector<std::string> f = SplitOn(line, ',');
+  const auto& cols = EpisodeCsvColumns();
+  if (f.size() != cols.size()) {
+    throw Error(source + ": a row has " + std::to_string(f.size()) + " fields, expected " +
+                std::to_string(cols.size()));
+  }
+  size_t i = 0;
+  const auto where = [&] { return source + ": column '" + cols[i] + "'"; };
+  const auto D = [&] { const double v = ParseDouble(f[i], where()); ++i; return v; };
+  const auto N = [&] { const int v = ParseInt(f[i], where()); ++i; return v; };
+  const auto S = [&] { return f[i++]; };
+  const auto DL = [&] {
+    std::vector<double> v;
+    for (const auto& t : SplitOn(f[i], ' ')) if (!t.empty()) v.push_back(ParseDouble(t, where()));
+    ++i;
+    return v;
+  };
+  const auto IL = [&] {
+    std::vector<int> v;
+    for (const auto& t : SplitOn(f[i], ' ')) if (!t.empty()) v.push_back(ParseInt(t, where()));
+    ++i;
+    return v;
+  };
+  EpisodeRow r;
+  r.episode = N();
+  r.controller = S();
+  r.finished = N() != 0;
+  r.samples = N();
+  r.violation_samples = N();
+  r.worst_violation_m = D();
+  r.min_margin_m = D();
+  r.iae_H = D();
+  r.iae_qc = D();
+  r.final_offset_H = DL();
+  r.final_offset_qc = DL();
+  r.settling_H = IL();
+  r.settling_qc = IL();
+  r.fallbacks = N();
+  r.solve_mean_ms = D();
+  r.solve_p99_ms = D();
+  r.solve_max_ms = D();
+  r.envelope = S();
+  r.wear = D();
+  r.mu_Pa_s = D();
+  r.rho_kg_m3 = D();
+  r.IP = D();
+  r.k_c = D();
+  r.pr_Pa = D();
+  r.pm_Pa = D();
+  r.pr_step_k = N();
+  r.pr_step_Pa = D();
+  r.pm_step_k = N();
+  r.pm_step_Pa = D();
+  r.bias_input = S();
+  r.bias_k = N();
+  r.bias_value = D();
+  r.noise = N() != 0;
+  for (const auto& t : SplitOn(f[i], ' ')) {
+    if (t.empty()) continue;
+    const auto p = SplitOn(t, ':');
+    if (p.size() != 3) throw Error(where() + ": '" + t + "' is not k:H:q_c");
+    r.setpoints.push_back({ParseInt(p[0], where()), ParseDouble(p[1], where()), ParseDouble(p[2], where())});
+  }
+  ++i;
+  r.near_limit_setpoints = N();
+  r.redraws = N();
+  r.error = S();
+  if (r.controller.empty()) throw Error(source + ": empty controller key");
+  return r;
+}
+
+std::pair<double, double> WilsonInterval(int k, int n, double z) {
+  if (n <= 0) return {0.0, 1.0};
+  const double p = static_cast<double>(k) / n;
+  const double z2 = z * z;
+  const double denom = 1 + z2 / n;
+  const double centre = (p + z2 / (2.0 * n)) / denom;
+  const double half = z * std::sqrt(p * (1 - p) / n + z2 / (4.0 * n * n)) / denom;
+  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+}
+
+double McNemarExactP(int b, int c) {
+  const int n = b + c;
+  if (n <= 0) return 1.0;
+  const int m = std::min(b, c);
+  // sum_{i <= m} C(n, i) / 2^n in logs (n can be in the thousands)
+  double sum = 0;
+  for (int i = 0; i <= m; ++i) {
+    sum += std::exp(std::lgamma(n + 1.0) - std::lgamma(i + 1.0) - std::lgamma(n - i + 1.0) -
+                    n * std::log(2.0));
+  }
+  return std::min(1.0, 2 * sum);
+}
+
+nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRow> rows) {
+  using nlohmann::json;
+  std::map<std::string, int> order;
+  for (size_t i = 0; i < info.controllers.size(); ++i) order[info.controllers[i]] = static_cast<int>(i);
+  // Episode order, then controller order; drop rows of other episodes / controllers and
+  // duplicates (the first one wins).
+  rows.erase(std::remove_if(rows.begin(), rows.end(),
+                            [&](const EpisodeRow& r) {
+                              return r.episode < 0 || r.episode >= info.episodes ||
+                                     !order.count(r.controller);
+                            }),
+             rows.end());
+  std::stable_sort(rows.begin(), rows.end(), [&](const EpisodeRow& a, const EpisodeRow& b) {
+    if (a.episode != b.episode) return a.episode < b.episode;
+    return order[a.controller] < order[b.controller];
+  });
+  rows.erase(std::unique(rows.begin(), rows.end(),
+                         [](const EpisodeRow& a, const EpisodeRow& b) {
+                           return a.episode == b.episode && a.controller == b.controller;
+                         }),
+             rows.end());
+  // violated[c][episode]: -1 missing / unfinished, 0 / 1
+  std::vector<std::vector<int>> violated(info.controllers.size(),
+                                         std::vector<int>(info.episodes, -1));
+  json report;
+  report["schema"] = "srmpc.robustness";
+  report["schema_version"] = 1;
+  report["seed"] = info.seed;
+  report["episodes"] = info.episodes;
+  report["controllers"] = info.controllers;
+  report["models"] = info.models;
+  report["config"] = CampaignConfigToJson(info.config);
+  {
+    const esp::Model nominal;
+    json envs = json::object();
+    for (const auto& spec : {esp::EnvelopeSpec::Standard(), esp::EnvelopeSpec::Tight()}) {
+      const esp::Envelope e(nominal, spec);
+      envs[spec.name] = {{"k_dt", e.k_dt()}, {"k_ut", e.k_ut()},
+                         {"H_max_m", std::isfinite(spec.H_max_m) ? json(spec.H_max_m) : json(nullptr)}};
+    }
+    report["envelopes"] = envs;
+  }
+  std::map<int, const EpisodeRow*> first_row;  // per episode, for the draw statistics
+  for (const EpisodeRow& r : rows) first_row.emplace(r.episode, &r);
+  int redraws = 0, tight = 0, biased = 0, noisy = 0;
+  for (const auto& [e, r] : first_row) {
+    redraws += r->redraws;
+    tight += r->envelope == "tight";
+    biased += r->bias_input != "none";
+    noisy += r->noise;
+  }
+  report["draws"] = {{"episodes_present", first_row.size()}, {"redraws", redraws},
+                     {"tight_envelope", tight}, {"input_bias", biased}, {"noise", noisy}};
+
+  json per = json::object();
+  for (size_t ci = 0; ci < info.controllers.size(); ++ci) {
+    const std::string& key = info.controllers[ci];
+    int n = 0, unfinished = 0, viol_eps = 0, viol_samples = 0, samples = 0, fallbacks = 0;
+    double worst = 0, iae_H = 0, iae_qc = 0, time_sum = 0, p99 = 0, tmax = 0;
+    std::vector<double> margins;
+    std::map<std::string, std::pair<int, int>> by_env;  // envelope -> (violating, episodes)
+    for (const EpisodeRow& r : rows) {
+      if (r.controller != key) continue;
+      if (!r.finished) {
+        ++unfinished;
+        continue;
+      }
+      ++n;
+      const bool v = r.violation_samples > 0;
+      violated[ci][r.episode] = v ? 1 : 0;
+      viol_eps += v;
+      viol_samples += r.violation_samples;
+      samples += r.samples;
+      worst = std::max(worst, r.worst_violation_m);
+      margins.push_back(r.min_margin_m);
+      iae_H += r.iae_H;
+      iae_qc += r.iae_qc;
+      time_sum += r.solve_mean_ms * r.samples;
+      p99 = std::max(p99, r.solve_p99_ms);
+      tmax = std::max(tmax, r.solve_max_ms);
+      fallbacks += r.fallbacks;
+      auto& e = by_env[r.envelope];
+      e.first += v;
+      e.second += 1;
+    }
+    const auto ci95 = WilsonInterval(viol_eps, n);
+    json c;
+    c["episodes"] = n;
+    c["unfinished"] = unfinished;
+    c["missing"] = info.episodes - n - unfinished;
+    c["violation_episodes"] = viol_eps;
+    c["violation_episode_rate"] = n ? static_cast<double>(viol_eps) / n : 0.0;
+    c["violation_episode_rate_ci95"] = {ci95.first, ci95.second};
+    c["violation_samples"] = viol_samples;
+    c["samples"] = samples;
+    c["violation_samples_per_1000"] = samples ? 1000.0 * viol_samples / samples : 0.0;
+    c["worst_violation_m"] = worst;
+    c["min_margin_m_quantiles"] = {{"p5", Percentile(margins, 5)},
+                                   {"p50", Percentile(margins, 50)},
+                                   {"p95", Percentile(margins, 95)}};
+    c["iae_mean"] = {{"H_m", n ? iae_H / n : 0.0}, {"qc_m3h", n ? iae_qc / n : 0.0}};
+    c["solve_time_ms"] = {{"mean", samples ? time_sum / samples : 0.0}, {"p99", p99}, {"max", tmax}};
+    c["fallbacks"] = fallbacks;
+    json env = json::object();
+    for (const auto& [name, vn] : by_env) {
+      const auto ci_e = WilsonInterval(vn.first, vn.second);
+      env[name] = {{"episodes", vn.second},
+                   {"violation_episode_rate", static_cast<double>(vn.first) / vn.second},
+                   {"violation_episode_rate_ci95", {ci_e.first, ci_e.second}}};
+    }
+    c["by_envelope"] = env;
+    if (key.rfind("RNMPC_MZ_", 0) == 0) {
+      std::vector<int> zones;
+      for (size_t i = 9; i < key.size(); ++i) zones.push_back(key[i] - '0');
+      c["ensemble"] = zones;
+    }
+    per[key] = c;
+  }
+  report["per_controller"] = per;
+
+  json paired = json::array();
+  for (size_t a = 0; a < info.controllers.size(); ++a) {
+    for (size_t b = a + 1; b < info.controllers.size(); ++b) {
+      int both = 0, only_a = 0, only_b = 0, neither = 0;
+      for (int e = 0; e < info.episodes; ++e) {
+        const int va = violated[a][e], vb = violated[b][e];
+        if (va < 0 || vb < 0) continue;
+        both += va && vb;
+        only_a += va && !vb;
+        only_b += !va && vb;
+        neither += !va && !vb;
+      }
+      paired.push_back({{"a", info.controllers[a]},
+                        {"b", info.controllers[b]},
+                        {"episodes", both + only_a + only_b + neither},
+                        {"both_violate", both},
+                        {"only_a_violates", only_a},
+                        {"only_b_violates", only_b},
+                        {"neither_violates", neither},
+                        {"mcnemar_p", McNemarExactP(only_a, only_b)}});
+    }
+  }
+  report["paired"] = paired;
+  return report;
+}
+
+std::string CampaignMarkdown(const nlohmann::json& r) {
+  std::ostringstream s;
+  const auto F = [](double v, int digits) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%.*f", digits, v);
+    return std::string(buf);
+  };
+  s << "# Robustness campaign\n\n";
+  s << "seed " << r["seed"].get<std::uint64_t>() << ", " << r["episodes"].get<int>()
+    << " episodes; perturbed plants drawn again: " << r["draws"]["redraws"].get<int>()
+    << "; tight envelope in " << r["draws"]["tight_envelope"].get<int>() << ", input bias in "
+    << r["draws"]["input_bias"].get<int>() << ", noise in " << r["draws"]["noise"].get<int>()
+    << " episodes.";
+  if (r.contains("wall_time_s")) s << " Wall time " << F(r["wall_time_s"].get<double>(), 1) << " s.";
+  s << "\n\n";
+  s << "| controller | episodes | violating episodes | rate | 95 % Wilson | viol. samples / 1000 | "
+       "worst m | min margin p5 / p50 / p95 m | IAE H | IAE q_c | solve ms mean / p99 / max | "
+       "fallbacks | unfinished |\n";
+  s << "|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& key : r["controllers"]) {
+    const auto& c = r["per_controller"][key.get<std::string>()];
+    const auto& q = c["min_margin_m_quantiles"];
+    const auto& t = c["solve_time_ms"];
+    s << "| " << key.get<std::string>() << " | " << c["episodes"].get<int>() << " | "
+      << c["violation_episodes"].get<int>() << " | " << F(c["violation_episode_rate"].get<double>(), 3)
+      << " | [" << F(c["violation_episode_rate_ci95"][0].get<double>(), 3) << ", "
+      << F(c["violation_episode_rate_ci95"][1].get<double>(), 3) << "] | "
+      << F(c["violation_samples_per_1000"].get<double>(), 2) << " | "
+      << F(c["worst_violation_m"].get<double>(), 3) << " | " << F(q["p5"].get<double>(), 2) << " / "
+      << F(q["p50"].get<double>(), 2) << " / " << F(q["p95"].get<double>(), 2) << " | "
+      << F(c["iae_mean"]["H_m"].get<double>(), 1) << " | " << F(c["iae_mean"]["qc_m3h"].get<double>(), 2)
+      << " | " << F(t["mean"].get<double>(), 3) << " / " << F(t["p99"].get<double>(), 3) << " / "
+      << F(t["max"].get<double>(), 3) << " | " << c["fallbacks"].get<int>() << " | "
+      << c["unfinished"].get<int>() << " |\n";
+  }
+  s << "\nBy envelope (violating-episode rate, 95 % Wilson interval):\n\n";
+  s << "| controller | standard | tight |\n|---|---|---|\n";
+  for (const auto& key : r["controllers"]) {
+    const auto& env = r["per_controller"][key.get<std::string>()]["by_envelope"];
+    s << "| " << key.get<std::string>();
+    for (const char* name : {"standard", "tight"}) {
+      if (env.contains(name)) {
+        const auto& e = env[name];
+        s << " | " << F(e["violation_episode_rate"].get<double>(), 3) << " ["
+          << F(e["violation_episode_rate_ci95"][0].get<double>(), 3) << ", "
+          << F(e["violation_episode_rate_ci95"][1].get<double>(), 3) << "] (n = "
+          << e["episodes"].get<int>() << ")";
+      } else {
+        s << " | –";
+      }
+    }
+    s << " |\n";
+  }
+  s << "\nPaired comparisons over the same episodes (exact two-sided McNemar test):\n\n";
+  s << "| A | B | episodes | both violate | only A | only B | neither | McNemar p |\n";
+  s << "|---|---|---|---|---|---|---|---|\n";
+  for (const auto& p : r["paired"]) {
+    s << "| " << p["a"].get<std::string>() << " | " << p["b"].get<std::string>() << " | "
+      << p["episodes"].get<int>() << " | " << p["both_violate"].get<int>() << " | "
+      << p["only_a_violates"].get<int>() << " | " << p["only_b_violates"].get<int>() << " | "
+      << p["neither_violates"].get<int>() << " | " << F(p["mcnemar_p"].get<double>(), 4) << " |\n";
+  }
+  return s.str();
+}
+
+}  // namespace srmpc::rnmpc
