@@ -3,3 +3,8 @@ srmpc_add_test(cli_tests
   SOURCES cli_plant_test.cpp cli_scenario_test.cpp cli_controllers_test.cpp
   DEPS srmpc::esp_model srmpc::common nlohmann_json::nlohmann_json)
 add_dependencies(cli_tests srmpc)
+# srmpc robustness end to end: files, thread-count independence, --resume after a kill.
+srmpc_add_test(cli_robustness_tests
+  SOURCES cli_robustness_test.cpp
+  DEPS srmpc::common nlohmann_json::nlohmann_json)
+add_dependencies(cli_robustness_tests srmpc)

@@ -7,3 +7,5 @@ srmpc_add_test(rnmpc_tests
 srmpc_add_test(rnmpc_report_tests SOURCES report_test.cpp DEPS srmpc::rnmpc)
 # The SR controllers (manifest -> models, scheduling, offset-free closed loops on the plant).
 srmpc_add_test(rnmpc_controllers_tests SOURCES controllers_test.cpp DEPS srmpc::rnmpc)
+# Robustness campaigns: draws, statistics (Wilson, McNemar), episodes.csv, aggregates.
+srmpc_add_test(rnmpc_robustness_tests SOURCES robustness_test.cpp DEPS srmpc::rnmpc)
