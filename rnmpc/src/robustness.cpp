@@ -65,6 +65,7 @@ const std::vector<Key>& Keys() {
       {"tight_probability", &C::tight_probability},
       {"event_margin", nullptr, &C::event_margin},
       {"max_redraws", nullptr, &C::max_redraws},
+      {"start_margin_min_m", &C::start_margin_min_m},
       {"envelope_backoff_m", &C::envelope_backoff_m},
   };
   return keys;
@@ -154,7 +155,8 @@ bool CampaignConfig::IsValid(std::string* error) const {
                                 {"bias_f_Hz", bias_f_Hz}, {"bias_zc", bias_zc},
                                 {"noise_sigma_H_m", noise_sigma_H_m},
                                 {"noise_sigma_qc_m3h", noise_sigma_qc_m3h},
-                                {"envelope_backoff_m", envelope_backoff_m}}) {
+                                {"envelope_backoff_m", envelope_backoff_m},
+                                {"start_margin_min_m", start_margin_min_m}}) {
     if (!(v >= 0)) return Fail(error, std::string(name) + " must be >= 0");
   }
   for (const auto& [name, v] : {std::pair{"bias_probability", bias_probability},
@@ -277,7 +279,8 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
   s.samples = k;
   s.initial_inputs = u_first;  // the first set-point's NOMINAL inputs
 
-  // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz.
+  // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz and
+  // its start lies inside the band.
   const esp::Parameters p0 = nominal.params();
   const esp::Disturbances d0;
   for (;;) {
@@ -295,8 +298,10 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
       const esp::Disturbances dp = p.Apply(d0);
       const auto& sp = s.setpoints.front();
       const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
-      ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 &&
-           esp::SolveSteadyState(plant, u_first, dp).ok();
+      const esp::SteadyState start = esp::SolveSteadyState(plant, u_first, dp);
+      // ... and starts inside the band in force: a violation at k = 0 is no controller's doing.
+      ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 && start.ok() &&
+           envelope.BandMargin(start.y.qc_m3h, start.y.H_m) >= cfg.start_margin_min_m;
     }
     if (ok) break;
     if (++d.redraws > cfg.max_redraws) {

@@ -138,6 +138,10 @@ TEST(RobustnessDraw, EpisodesFollowTheDesign) {
     ASSERT_TRUE(inv.ok());
     EXPECT_GE(inv.u.f_Hz, 30.0);
     EXPECT_LE(inv.u.f_Hz, 60.0);
+    // and starts inside the band in force
+    const auto start = esp::SolveSteadyState(plant, *s.initial_inputs, d.plant_disturbances);
+    ASSERT_TRUE(start.ok());
+    EXPECT_GE(env.BandMargin(start.y.qc_m3h, start.y.H_m), 0.0);
     tight += d.tight;
     biased += d.bias_input != "none";
     noisy += d.noise;

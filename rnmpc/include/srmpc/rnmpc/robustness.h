@@ -52,6 +52,9 @@ struct CampaignConfig {
   // Events (the steps and the bias) start at a random sample in [event_margin, L - event_margin).
   int event_margin = 10;
   int max_redraws = 200;  // perturbed plants drawn again before the episode is an error
+  // A perturbed plant is drawn again unless its start (the steady state of the first
+  // set-point's nominal inputs) lies inside the band in force with at least this margin [m].
+  double start_margin_min_m = 0.0;
   // The controllers' constraint form and back-off (docs/scenarios.md), the same for all.
   ConstraintCorrection constraint_correction = ConstraintCorrection::kNone;
   double envelope_backoff_m = 0.0;
