@@ -11,6 +11,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
+#include "srmpc/rnmpc/closed_loop.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -156,6 +157,42 @@ TEST(RobustnessDraw, EpisodesFollowTheDesign) {
   EXPECT_LT(biased, 45);
   EXPECT_GT(noisy, 15);
   EXPECT_LT(noisy, 45);
+}
+
+// NMPC_MM keeps the NOMINAL mechanistic model while the plant is the perturbed one: its
+// one-step prediction of y_1 (from the start, no noise, no step yet) matches the nominal
+// plant's output and misses the perturbed plant's.
+TEST(RobustnessEpisode, NmpcMmPredictsWithTheNominalModel) {
+  CampaignConfig cfg;
+  cfg.noise_probability = 0;
+  cfg.bias_probability = 0;
+  const esp::Model nominal;
+  EpisodeDraw d = DrawEpisode(cfg, nominal, 99, 0);
+  d.spec.samples = 3;
+  d.spec.disturbance_steps.clear();
+  d.spec.setpoints.resize(1);
+  ControllerConfig cc;
+  cc.kind = ControllerKind::kNmpcMm;
+  const auto run = [&](const esp::Model& plant, const esp::Disturbances& dist) {
+    Controller c = MakeController(nominal, d.spec, cc, nullptr);
+    PlantSetup setup;
+    setup.envelope_model = &nominal;
+    setup.disturbances = dist;
+    return RunClosedLoop(plant, d.spec, c.nmpc.get(), {}, setup);
+  };
+  const esp::Model perturbed(d.plant_params);
+  const ClosedLoopResult on_nominal = run(nominal, esp::Disturbances());
+  const ClosedLoopResult on_perturbed = run(perturbed, d.plant_disturbances);
+  const auto& a = on_nominal.records[1];
+  const auto& b = on_perturbed.records[1];
+  EXPECT_NEAR(a.y_nominal[0], a.y_plant[0], 1e-4 * a.y_plant[0]);
+  EXPECT_GT(std::abs(b.y_nominal[0] - b.y_plant[0]) + 100 * std::abs(b.y_nominal[1] - b.y_plant[1]),
+            0.05);
+  // the start differs too: the perturbed plant at the nominal inputs of the first set-point
+  EXPECT_NE(on_perturbed.records[0].y_plant[0], on_nominal.records[0].y_plant[0]);
+  // and the margins are measured on the nominal band of the envelope in force
+  const esp::Envelope band(nominal, d.spec.envelope);
+  EXPECT_DOUBLE_EQ(b.margin_m, band.BandMargin(b.y_plant[1], b.y_plant[0]));
 }
 
 TEST(RobustnessCsv, RowsRoundTripExactly) {
