@@ -1,13 +1,16 @@
 // srmpc datagen: simulate Latin-hypercube excitation campaigns on the ESP plant and write their
 // time series (DIR/<campaign>/campaign.csv + campaign.json). See docs/narx.md.
 #include <chrono>
+#include <filesystem>
 #include <iostream>
 #include <mutex>
 #include <sstream>
 
 #include "command.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
 #include "srmpc/esp_model/model.h"
+#include "srmpc/esp_model/perturbation.h"
 #include "srmpc/narx/campaign.h"
 #include "srmpc/narx/pipeline.h"
 
@@ -59,6 +62,9 @@ int Run(int argc, char** argv) {
       "hold-min", po::value(&hold_min)->default_value(1), "shortest hold of a level [samples]")(
       "hold-max", po::value(&hold_max)->default_value(150), "longest hold of a level [samples]")(
       "threads", po::value(&threads)->default_value(0), "TBB worker threads (0 = all cores)")(
+      "perturb", po::value<std::string>(),
+      "perturbation JSON (wear, mu_scale, rho_scale, IP_scale, kc_scale, dpr_Pa, dpm_Pa): record "
+      "the data on that perturbed plant (docs/robustness.md)")(
       "quiet", po::bool_switch(), "no progress line on stderr");
   po::variables_map vm;
   int exit_code = 0;
@@ -74,6 +80,32 @@ int Run(int argc, char** argv) {
       names = {campaign};
     }
     if (threads < 0) throw Error("--threads must be >= 0");
+    // --perturb: the plant the data come from, and its pressures (the offsets shift the nominal
+    // disturbances and the slow-disturbance ranges alike).
+    srmpc::esp::Perturbation perturbation;
+    nlohmann::json perturbation_json;
+    if (vm.count("perturb")) {
+      const std::string path = vm["perturb"].as<std::string>();
+      perturbation_json = srmpc::ReadJsonFile(path);
+      if (!perturbation_json.is_object()) throw Error(path + ": a perturbation must be a JSON object");
+      for (const auto& [key, value] : perturbation_json.items()) {
+        double* field = key == "wear"        ? &perturbation.wear
+                        : key == "mu_scale"  ? &perturbation.mu_scale
+                        : key == "rho_scale" ? &perturbation.rho_scale
+                        : key == "IP_scale"  ? &perturbation.IP_scale
+                        : key == "kc_scale"  ? &perturbation.kc_scale
+                        : key == "dpr_Pa"    ? &perturbation.dpr_Pa
+                        : key == "dpm_Pa"    ? &perturbation.dpm_Pa
+                                             : nullptr;
+        if (!field) throw Error(path + ": unknown key '" + key + "'");
+        if (!value.is_number()) throw Error(path + ": key '" + key + "' must be a number");
+        *field = value.get<double>();
+      }
+      std::string error;
+      if (!perturbation.IsValid(srmpc::esp::Parameters(), srmpc::esp::Disturbances(), &error)) {
+        throw Error(path + ": " + error);
+      }
+    }
     std::vector<srmpc::narx::CampaignOptions> options;
     for (const auto& name : names) {
       auto o = srmpc::narx::DefaultCampaignOptions(name);
@@ -90,6 +122,11 @@ int Run(int argc, char** argv) {
         throw Error("--disturbances: expected nominal or slow, got '" + disturbances + "'");
       }
       o.disturbances.period_samples = period;
+      o.disturbances.nominal = perturbation.Apply(o.disturbances.nominal);
+      o.disturbances.pm_min_Pa += perturbation.dpm_Pa;
+      o.disturbances.pm_max_Pa += perturbation.dpm_Pa;
+      o.disturbances.pr_min_Pa += perturbation.dpr_Pa;
+      o.disturbances.pr_max_Pa += perturbation.dpr_Pa;
       if (vm.count("box")) {
         const auto b = ParseNumbers(box, "box");
         if (b.size() != 4) throw Error("--box: expected f_min,f_max,zc_min,zc_max");
@@ -117,12 +154,25 @@ int Run(int argc, char** argv) {
       }
     };
     const auto t0 = std::chrono::steady_clock::now();
-    const srmpc::esp::Model model;
+    const srmpc::esp::Model model(perturbation.Apply(srmpc::esp::Parameters()));
     const auto campaigns = srmpc::narx::RunCampaigns(model, options, threads, progress);
     const double sim_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const auto files = srmpc::narx::CampaignFiles(campaigns);  // throws on a failed campaign
     files.Commit(out);
+    if (vm.count("perturb")) {
+      // The perturbed plant, next to the campaign folders (campaign.json records the pressures).
+      const srmpc::esp::Parameters& pp = model.params();
+      srmpc::WriteJsonFile(std::filesystem::path(out) / "perturbation.json",
+                           {{"schema", "srmpc.perturbation"},
+                            {"schema_version", 1},
+                            {"perturbation", perturbation_json},
+                            {"parameters",
+                             {{"wear", pp.wear}, {"mu", pp.mu}, {"rho", pp.rho}, {"IP", pp.IP},
+                              {"k_c", pp.k_c}}},
+                            {"nominal_pm_Pa", options.front().disturbances.nominal.pm_Pa},
+                            {"nominal_pr_Pa", options.front().disturbances.nominal.pr_Pa}});
+    }
     const double total_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 

@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <functional>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -237,76 +238,86 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
     return lo + static_cast<int>(rng.Below(static_cast<std::uint64_t>(hi - lo + 1)));
   };
 
-  // The envelope in force and the set-points, on the nominal plant.
-  d.tight = rng.Uniform() < cfg.tight_probability;
-  const esp::EnvelopeSpec env_spec = d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
-  const esp::Envelope envelope(nominal, env_spec);
-  const int n_sp = Int(cfg.setpoints_min, cfg.setpoints_max);
-  const double want = cfg.near_limit_share * n_sp;
-  int n_near = static_cast<int>(std::floor(want));
-  if (rng.Uniform() < want - n_near) ++n_near;
-  std::vector<int> near(n_sp, 0);
-  for (int j = 0; j < n_near; ++j) near[j] = 1;
-  rng.Shuffle(&near);
-  d.near_limit_setpoints = n_near;
   ScenarioSpec& s = d.spec;
-  s.id = "robustness-" + std::to_string(episode);
-  s.envelope = env_spec;
-  s.constraint_correction = cfg.constraint_correction;
-  s.envelope_backoff_m = cfg.envelope_backoff_m;
-  int k = 0;
-  esp::Inputs u_first;
-  for (int j = 0; j < n_sp; ++j) {
-    const int hold = Int(cfg.hold_min, cfg.hold_max);
-    bool found = false;
-    for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
-      const esp::Inputs u{U(cfg.sp_f_min_Hz, cfg.sp_f_max_Hz), U(cfg.sp_zc_min, cfg.sp_zc_max)};
-      const esp::SteadyState ss = esp::SolveSteadyState(nominal, u);
-      if (!ss.ok()) continue;
-      const double margin = envelope.BandMargin(ss.y.qc_m3h, ss.y.H_m);
-      if (margin < cfg.near_limit_min_m) continue;
-      if (near[j] && margin > cfg.near_limit_max_m) continue;
-      s.setpoints.push_back({k, ss.y.H_m, ss.y.qc_m3h});
-      if (j == 0) u_first = u;
-      found = true;
-    }
-    if (!found) {
-      throw Error("episode " + std::to_string(episode) +
-                  ": no set-point found in the input box with the margin asked for");
-    }
-    k += hold;
-  }
-  s.samples = k;
-  s.initial_inputs = u_first;  // the first set-point's NOMINAL inputs
-
-  // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz and
-  // its start lies inside the band.
   const esp::Parameters p0 = nominal.params();
   const esp::Disturbances d0;
-  for (;;) {
-    esp::Perturbation& p = d.perturbation;
-    p.wear = U(cfg.wear_min, cfg.wear_max);
-    p.mu_scale = std::exp(U(std::log(cfg.mu_scale_min), std::log(cfg.mu_scale_max)));
-    p.rho_scale = U(cfg.rho_scale_min, cfg.rho_scale_max);
-    p.IP_scale = U(cfg.IP_scale_min, cfg.IP_scale_max);
-    p.kc_scale = U(cfg.kc_scale_min, cfg.kc_scale_max);
-    p.dpr_Pa = U(-cfg.pr_offset_bar, cfg.pr_offset_bar) * kBar;
-    p.dpm_Pa = U(-cfg.pm_offset_bar, cfg.pm_offset_bar) * kBar;
-    bool ok = p.IsValid(p0, d0, nullptr);
-    if (ok) {
-      const esp::Model plant(p.Apply(p0));
-      const esp::Disturbances dp = p.Apply(d0);
-      const auto& sp = s.setpoints.front();
-      const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
-      const esp::SteadyState start = esp::SolveSteadyState(plant, u_first, dp);
-      // ... and starts inside the band in force: a violation at k = 0 is no controller's doing.
-      ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 && start.ok() &&
-           envelope.BandMargin(start.y.qc_m3h, start.y.H_m) >= cfg.start_margin_min_m;
+  std::optional<esp::Envelope> envelope;
+  esp::Inputs u_first;
+  // When max_redraws perturbed plants in a row cannot hold the first set-point, the set-points
+  // (and the envelope) are drawn again too; the plant redraws are counted in d.redraws.
+  for (int restarts = 0;;) {
+    // The envelope in force and the set-points, on the nominal plant.
+    d.tight = rng.Uniform() < cfg.tight_probability;
+    const esp::EnvelopeSpec env_spec = d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
+    envelope.emplace(nominal, env_spec);
+    const int n_sp = Int(cfg.setpoints_min, cfg.setpoints_max);
+    const double want = cfg.near_limit_share * n_sp;
+    int n_near = static_cast<int>(std::floor(want));
+    if (rng.Uniform() < want - n_near) ++n_near;
+    std::vector<int> near(n_sp, 0);
+    for (int j = 0; j < n_near; ++j) near[j] = 1;
+    rng.Shuffle(&near);
+    d.near_limit_setpoints = n_near;
+    d.spec = ScenarioSpec();
+    s.id = "robustness-" + std::to_string(episode);
+    s.envelope = env_spec;
+    s.constraint_correction = cfg.constraint_correction;
+    s.envelope_backoff_m = cfg.envelope_backoff_m;
+    int k = 0;
+    for (int j = 0; j < n_sp; ++j) {
+      const int hold = Int(cfg.hold_min, cfg.hold_max);
+      bool found = false;
+      for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
+        const esp::Inputs u{U(cfg.sp_f_min_Hz, cfg.sp_f_max_Hz), U(cfg.sp_zc_min, cfg.sp_zc_max)};
+        const esp::SteadyState ss = esp::SolveSteadyState(nominal, u);
+        if (!ss.ok()) continue;
+        const double margin = envelope->BandMargin(ss.y.qc_m3h, ss.y.H_m);
+        if (margin < cfg.near_limit_min_m) continue;
+        if (near[j] && margin > cfg.near_limit_max_m) continue;
+        s.setpoints.push_back({k, ss.y.H_m, ss.y.qc_m3h});
+        if (j == 0) u_first = u;
+        found = true;
+      }
+      if (!found) {
+        throw Error("episode " + std::to_string(episode) +
+                    ": no set-point found in the input box with the margin asked for");
+      }
+      k += hold;
     }
-    if (ok) break;
-    if (++d.redraws > cfg.max_redraws) {
-      throw Error("episode " + std::to_string(episode) + ": " + std::to_string(cfg.max_redraws) +
-                  " perturbed plants in a row cannot hold the first set-point");
+    s.samples = k;
+    s.initial_inputs = u_first;  // the first set-point's NOMINAL inputs
+
+    // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz and
+    // its start lies inside the band.
+    int plant_draws = 0;
+    for (;;) {
+      esp::Perturbation& p = d.perturbation;
+      p.wear = U(cfg.wear_min, cfg.wear_max);
+      p.mu_scale = std::exp(U(std::log(cfg.mu_scale_min), std::log(cfg.mu_scale_max)));
+      p.rho_scale = U(cfg.rho_scale_min, cfg.rho_scale_max);
+      p.IP_scale = U(cfg.IP_scale_min, cfg.IP_scale_max);
+      p.kc_scale = U(cfg.kc_scale_min, cfg.kc_scale_max);
+      p.dpr_Pa = U(-cfg.pr_offset_bar, cfg.pr_offset_bar) * kBar;
+      p.dpm_Pa = U(-cfg.pm_offset_bar, cfg.pm_offset_bar) * kBar;
+      bool ok = p.IsValid(p0, d0, nullptr);
+      if (ok) {
+        const esp::Model plant(p.Apply(p0));
+        const esp::Disturbances dp = p.Apply(d0);
+        const auto& sp = s.setpoints.front();
+        const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
+        const esp::SteadyState start = esp::SolveSteadyState(plant, u_first, dp);
+        // ... and starts inside the band in force: a violation at k = 0 is no controller's doing.
+        ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 && start.ok() &&
+             envelope->BandMargin(start.y.qc_m3h, start.y.H_m) >= cfg.start_margin_min_m;
+      }
+      if (ok) break;
+      ++d.redraws;
+      if (++plant_draws > cfg.max_redraws) break;  // this first set-point is too hard: start again
+    }
+    if (plant_draws <= cfg.max_redraws) break;
+    if (++restarts > 20) {
+      throw Error("episode " + std::to_string(episode) + ": no perturbed plant holds the first "
+                  "set-point of 20 set-point draws in a row");
     }
   }
   d.plant_params = d.perturbation.Apply(p0);
@@ -586,7 +597,8 @@ std::pair<double, double> WilsonInterval(int k, int n, double z) {
   const double denom = 1 + z2 / n;
   const double centre = (p + z2 / (2.0 * n)) / denom;
   const double half = z * std::sqrt(p * (1 - p) / n + z2 / (4.0 * n * n)) / denom;
-  return {std::max(0.0, centre - half), std::min(1.0, centre + half)};
+  // k = 0 and k = n have the exact bounds 0 and 1 (the formula leaves a rounding residue).
+  return {k <= 0 ? 0.0 : std::max(0.0, centre - half), k >= n ? 1.0 : std::min(1.0, centre + half)};
 }
 
 double McNemarExactP(int b, int c) {

@@ -187,5 +187,43 @@ TEST(CliRobustness, ResumeAfterAKillGivesTheSameReport) {
             test::ReadFile(dir / "full" / "trajectories.csv"));
 }
 
+// srmpc datagen --perturb: the data come from the perturbed plant; the identity perturbation
+// reproduces the nominal campaign byte for byte; bad perturbations are refused by name.
+TEST(CliRobustness, DatagenRecordsOnAPerturbedPlant) {
+  test::TempDir dir;
+  const auto write = [&](const std::string& name, const std::string& text) {
+    std::ofstream(dir / name) << text;
+    return (dir / name).string();
+  };
+  const auto gen = [&](const std::string& out, const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"datagen", "--campaign", "zone1", "--samples", "200",
+                                     "--threads", "1", "--quiet", "--out", (dir / out).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    return RunSrmpc(args);
+  };
+  ASSERT_EQ(gen("nominal", {}).exit_code, 0);
+  const auto id = gen("identity", {"--perturb", write("id.json", "{}")});
+  ASSERT_EQ(id.exit_code, 0) << id.err;
+  EXPECT_EQ(test::ReadFile(dir / "identity" / "zone1" / "campaign.csv"),
+            test::ReadFile(dir / "nominal" / "zone1" / "campaign.csv"));
+  const auto worn = gen("worn", {"--perturb",
+                                 write("worn.json", R"({"wear": 0.9, "mu_scale": 2, "dpm_Pa": 2e4})")});
+  ASSERT_EQ(worn.exit_code, 0) << worn.err;
+  EXPECT_NE(test::ReadFile(dir / "worn" / "zone1" / "campaign.csv"),
+            test::ReadFile(dir / "nominal" / "zone1" / "campaign.csv"));
+  const json p = json::parse(test::ReadFile(dir / "worn" / "perturbation.json"));
+  EXPECT_EQ(p["parameters"]["wear"], 0.9);
+  EXPECT_DOUBLE_EQ(p["parameters"]["mu"].get<double>(), 0.024);
+  EXPECT_DOUBLE_EQ(p["nominal_pm_Pa"].get<double>(), 1.3394e4 + 2e4);
+  const json c = json::parse(test::ReadFile(dir / "worn" / "zone1" / "campaign.json"));
+  EXPECT_NE(c.dump().find("33394"), std::string::npos);  // the shifted manifold pressure
+  const auto bad = gen("bad", {"--perturb", write("bad.json", R"({"wear": 1.5})")});
+  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_NE(bad.err.find("'wear'"), std::string::npos) << bad.err;
+  const auto unknown = gen("bad2", {"--perturb", write("bad2.json", R"({"wearr": 0.9})")});
+  EXPECT_EQ(unknown.exit_code, 1);
+  EXPECT_NE(unknown.err.find("unknown key 'wearr'"), std::string::npos) << unknown.err;
+}
+
 }  // namespace
 }  // namespace srmpc

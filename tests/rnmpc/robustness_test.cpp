@@ -28,8 +28,10 @@ TEST(RobustnessStats, WilsonIntervalMatchesHandComputedCases) {
   // k = 10, n = 10 mirrors k = 0.
   std::tie(lo, hi) = WilsonInterval(10, 10);
   EXPECT_NEAR(lo, 1 - 0.2775327998628899, 1e-12);
-  EXPECT_NEAR(hi, 1.0, 1e-15);
-  // k = 3, n = 3 (the CLI campaign's size): [n / (n + z^2), 1] = [0.438503, 1].
+  EXPECT_EQ(hi, 1.0);
+  // k = 3, n = 3 (the CLI campaign's size): [n / (n + z^2), 1] = [0.438503, 1]; k = 0 gives
+  // exactly 0 as its lower bound.
+  EXPECT_EQ(WilsonInterval(0, 3).first, 0.0);
   std::tie(lo, hi) = WilsonInterval(3, 3);
   EXPECT_NEAR(lo, 3.0 / (3.0 + 1.959963984540054 * 1.959963984540054), 1e-12);
   // k = 12, n = 100: centre (0.12 + 0.0192073) / 1.0384146 = 0.1340571, half-width

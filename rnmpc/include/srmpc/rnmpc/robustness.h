@@ -51,7 +51,9 @@ struct CampaignConfig {
   double tight_probability = 0.5;  // the tight envelope (scenario 2's), else the standard one
   // Events (the steps and the bias) start at a random sample in [event_margin, L - event_margin).
   int event_margin = 10;
-  int max_redraws = 200;  // perturbed plants drawn again before the episode is an error
+  // Perturbed plants drawn in a row for one first set-point; then the set-points (and the
+  // envelope) are drawn again too (at most 20 times before the episode is an error).
+  int max_redraws = 200;
   // A perturbed plant is drawn again unless its start (the steady state of the first
   // set-point's nominal inputs) lies inside the band in force with at least this margin [m].
   double start_margin_min_m = 0.0;
@@ -88,7 +90,8 @@ struct EpisodeDraw {
 std::uint64_t EpisodeSeed(std::uint64_t seed, int episode);
 
 // Draws episode `episode` of a campaign seeded with `seed`, from one generator seeded with
-// EpisodeSeed(seed, episode). Throws srmpc::Error when max_redraws plants are rejected.
+// EpisodeSeed(seed, episode). Throws srmpc::Error when 20 draws of the set-points in a row
+// each see max_redraws + 1 perturbed plants rejected.
 EpisodeDraw DrawEpisode(const CampaignConfig& config, const esp::Model& nominal,
                         std::uint64_t seed, int episode);
 
