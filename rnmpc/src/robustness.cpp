@@ -232,10 +232,17 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
   EpisodeDraw d;
   d.episode = episode;
   d.seed = EpisodeSeed(seed, episode);
-  narx::Rng rng(d.seed);
-  const auto U = [&](double lo, double hi) { return lo + (hi - lo) * rng.Uniform(); };
+  // Three independent streams of the episode's generator: the set-points and the envelope, the
+  // perturbed plant, and the events (steps, bias, noise). A campaign that changes only the
+  // plant's ranges (e.g. no mismatch at all) therefore meets the same set-points and events,
+  // episode by episode.
+  narx::Rng rng_sp(narx::DeriveSeed(d.seed, "setpoints"));
+  narx::Rng rng_plant(narx::DeriveSeed(d.seed, "plant"));
+  narx::Rng rng_ev(narx::DeriveSeed(d.seed, "events"));
+  narx::Rng* rng = &rng_sp;
+  const auto U = [&](double lo, double hi) { return lo + (hi - lo) * rng->Uniform(); };
   const auto Int = [&](int lo, int hi) {
-    return lo + static_cast<int>(rng.Below(static_cast<std::uint64_t>(hi - lo + 1)));
+    return lo + static_cast<int>(rng->Below(static_cast<std::uint64_t>(hi - lo + 1)));
   };
 
   ScenarioSpec& s = d.spec;
@@ -247,16 +254,17 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
   // (and the envelope) are drawn again too; the plant redraws are counted in d.redraws.
   for (int restarts = 0;;) {
     // The envelope in force and the set-points, on the nominal plant.
-    d.tight = rng.Uniform() < cfg.tight_probability;
+    rng = &rng_sp;
+    d.tight = rng->Uniform() < cfg.tight_probability;
     const esp::EnvelopeSpec env_spec = d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
     envelope.emplace(nominal, env_spec);
     const int n_sp = Int(cfg.setpoints_min, cfg.setpoints_max);
     const double want = cfg.near_limit_share * n_sp;
     int n_near = static_cast<int>(std::floor(want));
-    if (rng.Uniform() < want - n_near) ++n_near;
+    if (rng->Uniform() < want - n_near) ++n_near;
     std::vector<int> near(n_sp, 0);
     for (int j = 0; j < n_near; ++j) near[j] = 1;
-    rng.Shuffle(&near);
+    rng->Shuffle(&near);
     d.near_limit_setpoints = n_near;
     d.spec = ScenarioSpec();
     s.id = "robustness-" + std::to_string(episode);
@@ -290,6 +298,7 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
     // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz and
     // its start lies inside the band.
     int plant_draws = 0;
+    rng = &rng_plant;
     for (;;) {
       esp::Perturbation& p = d.perturbation;
       p.wear = U(cfg.wear_min, cfg.wear_max);
@@ -324,6 +333,7 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
   d.plant_disturbances = d.perturbation.Apply(d0);
 
   // Unmeasured steps, implementation bias, noise.
+  rng = &rng_ev;
   const auto EventK = [&] { return Int(cfg.event_margin, s.samples - cfg.event_margin - 1); };
   d.pr_step.k = EventK();
   d.pr_step.dpr_Pa = U(-cfg.pr_step_bar, cfg.pr_step_bar) * kBar;
@@ -332,8 +342,8 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
   s.disturbance_steps = {d.pr_step, d.pm_step};
   std::stable_sort(s.disturbance_steps.begin(), s.disturbance_steps.end(),
                    [](const auto& a, const auto& b) { return a.k < b.k; });
-  if (rng.Uniform() < cfg.bias_probability) {
-    const bool on_f = rng.Uniform() < 0.5;
+  if (rng->Uniform() < cfg.bias_probability) {
+    const bool on_f = rng->Uniform() < 0.5;
     d.bias.k = EventK();
     if (on_f) {
       d.bias_input = "f";
@@ -344,7 +354,7 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
     }
     s.bias_steps = {d.bias};
   }
-  d.noise = rng.Uniform() < cfg.noise_probability;
+  d.noise = rng->Uniform() < cfg.noise_probability;
   if (d.noise) {
     s.noise_sigma_H_m = cfg.noise_sigma_H_m;
     s.noise_sigma_qc_m3h = cfg.noise_sigma_qc_m3h;

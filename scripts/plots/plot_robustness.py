@@ -10,8 +10,9 @@ Reads CAMPAIGN_DIR/robustness.json, episodes.csv and (if present) trajectories.c
                                   ran more than one ensemble)
   robustness_margins.png          distribution of the per-episode minimum margin per controller
   robustness_envelope_<env>.png   every episode's plant trajectory on the envelope plane, one
-                                  panel per controller, violating episodes in red (one figure
-                                  per envelope, standard and tight)
+                                  panel per controller, violating episodes in red and their
+                                  samples outside the band as black dots (one figure per
+                                  envelope, standard and tight)
 and PNG_DIR/plots.json listing them (schema srmpc.plots v1: file, group, kind, title, runs).
 The envelope curves come from the C++ program (`srmpc envelope --json`); without it the band
 parabolas are drawn from robustness.json's `envelopes` and the iso-frequency curves are left out.
@@ -43,7 +44,8 @@ def read_rows(path):
 
 
 def read_trajectories(path):
-    """{(episode, controller): ([q], [H], min margin)}; {} when the file is absent."""
+    """{(episode, controller): ([q], [H], min margin, [(q, H) of violating samples])}; {} when
+    the file is absent."""
     if not os.path.exists(path):
         return {}
     data = sp.read_csv_columns(path, ("episode", "H_m", "qc_m3h", "margin_m"))
@@ -57,10 +59,12 @@ def read_trajectories(path):
     for e, c, q, h, m in zip(data["episode"], controllers, data["qc_m3h"], data["H_m"],
                              data["margin_m"]):
         key = (int(e), c)
-        qs, hs, mins = out.get(key, ([], [], math.inf))
+        qs, hs, mins, bad = out.get(key, ([], [], math.inf, []))
         qs.append(q)
         hs.append(h)
-        out[key] = (qs, hs, min(mins, m))
+        if m < 0:
+            bad.append((q, h))
+        out[key] = (qs, hs, min(mins, m), bad)
     return out
 
 
@@ -170,7 +174,10 @@ def main():
                     bad = t[2] < 0
                     nv += bad
                     ax.plot(t[0], t[1], color="tab:red" if bad else "0.3",
-                            lw=0.8 if bad else 0.4, alpha=0.8 if bad else 0.35)
+                            lw=0.6 if bad else 0.4, alpha=0.5 if bad else 0.35)
+                    if t[3]:
+                        ax.plot([p[0] for p in t[3]], [p[1] for p in t[3]], "o", ms=1.8,
+                                color="k", alpha=0.8, lw=0)
                 ax.set_title("%s, %s envelope: %d of %d episodes violate" % (k, name, nv, len(eps)),
                              fontsize=8)
             for j in range(n, rws * cols):

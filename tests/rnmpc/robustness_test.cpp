@@ -81,6 +81,32 @@ TEST(RobustnessDraw, DependsOnlyOnSeedAndEpisode) {
   EXPECT_NE(EpisodeSeed(7, 3), EpisodeSeed(8, 3));
 }
 
+// The set-points, the envelope and the events come from their own streams: a campaign without
+// mismatch meets the same scenarios as the default one, episode by episode, so the effect of the
+// mismatch alone is a paired comparison.
+TEST(RobustnessDraw, PlantRangesDoNotMoveTheScenario) {
+  const CampaignConfig with;
+  CampaignConfig without;
+  without.wear_min = without.wear_max = 1;
+  without.mu_scale_min = without.mu_scale_max = 1;
+  without.rho_scale_min = without.rho_scale_max = 1;
+  without.IP_scale_min = without.IP_scale_max = 1;
+  without.kc_scale_min = without.kc_scale_max = 1;
+  without.pr_offset_bar = without.pm_offset_bar = 0;
+  const esp::Model nominal;
+  int compared = 0;
+  for (int i = 0; i < 30; ++i) {
+    const EpisodeDraw a = DrawEpisode(with, nominal, 5, i);
+    const EpisodeDraw b = DrawEpisode(without, nominal, 5, i);
+    EXPECT_EQ(b.perturbation.wear, 1.0);
+    EXPECT_EQ(b.plant_disturbances.pm_Pa, esp::kNominalPm);
+    if (a.redraws > with.max_redraws) continue;  // a's set-points were drawn again
+    ++compared;
+    EXPECT_EQ(ScenarioToJson(a.spec).dump(), ScenarioToJson(b.spec).dump()) << i;
+  }
+  EXPECT_GT(compared, 25);
+}
+
 TEST(RobustnessDraw, EpisodesFollowTheDesign) {
   const CampaignConfig cfg;
   const esp::Model nominal;
