@@ -777,6 +777,12 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
     std::snprintf(buf, sizeof buf, "%.*f", digits, v);
     return std::string(buf);
   };
+  const auto P = [&](double p) {  // p-values: 4 decimals, small ones in scientific notation
+    if (p >= 1e-4) return F(p, 4);
+    char buf[32];
+    std::snprintf(buf, sizeof buf, "%.2g", p);
+    return std::string(buf);
+  };
   s << "# Robustness campaign\n\n";
   s << "seed " << r["seed"].get<std::uint64_t>() << ", " << r["episodes"].get<int>()
     << " episodes; perturbed plants drawn again: " << r["draws"]["redraws"].get<int>()
@@ -830,7 +836,7 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
     s << "| " << p["a"].get<std::string>() << " | " << p["b"].get<std::string>() << " | "
       << p["episodes"].get<int>() << " | " << p["both_violate"].get<int>() << " | "
       << p["only_a_violates"].get<int>() << " | " << p["only_b_violates"].get<int>() << " | "
-      << p["neither_violates"].get<int>() << " | " << F(p["mcnemar_p"].get<double>(), 4) << " |\n";
+      << p["neither_violates"].get<int>() << " | " << P(p["mcnemar_p"].get<double>()) << " |\n";
   }
   return s.str();
 }
