@@ -67,7 +67,7 @@ int Robustness(int argc, char** argv) {
   flags.add_options()("episodes", po::value<int>()->required(), "number of episodes N (>= 1)")(
       "seed", po::value<std::uint64_t>()->required(), "campaign seed: fixes every episode")(
       "controllers", po::value<std::string>()->default_value("NMPC_MM,NMPC_SRM,RNMPC_SZ,RNMPC_MZ"),
-      "controllers, comma-separated (NMPC_MM costs ~5 s per episode: leave it out of big "
+      "controllers, comma-separated (NMPC_MM costs 5-17 s per episode: leave it out of big "
       "campaigns)")(
       "ensembles", po::value<std::string>()->default_value("1,2,3,4"),
       "RNMPC_MZ constraint ensembles, ';'-separated, e.g. \"1;1,2;1,2,3;1,2,3,4\"")(

@@ -841,4 +841,55 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
   return s.str();
 }
 
+EnsembleChoice SelectEnsemble(const nlohmann::json& report, double alpha) {
+  if (!(alpha > 0 && alpha < 1)) throw Error("ensemble selection: alpha must be in (0, 1)");
+  EnsembleChoice choice;
+  for (const auto& key_json : report.at("controllers")) {
+    const std::string key = key_json.get<std::string>();
+    const auto& c = report.at("per_controller").at(key);
+    if (!c.contains("ensemble")) continue;
+    EnsembleCandidate e;
+    e.key = key;
+    e.ensemble = c["ensemble"].get<std::vector<int>>();
+    e.rate = c["violation_episode_rate"].get<double>();
+    e.ci95 = {c["violation_episode_rate_ci95"][0].get<double>(),
+              c["violation_episode_rate_ci95"][1].get<double>()};
+    e.solve_mean_ms = c["solve_time_ms"]["mean"].get<double>();
+    choice.candidates.push_back(e);
+  }
+  if (choice.candidates.empty()) {
+    throw Error("ensemble selection: the campaign ran no RNMPC_MZ ensemble (use --ensembles)");
+  }
+  const auto better = [](const EnsembleCandidate& a, const EnsembleCandidate& b) {
+    if (a.rate != b.rate) return a.rate < b.rate;
+    if (a.ensemble.size() != b.ensemble.size()) return a.ensemble.size() < b.ensemble.size();
+    return a.solve_mean_ms < b.solve_mean_ms;
+  };
+  const EnsembleCandidate* best = &choice.candidates.front();
+  for (const auto& e : choice.candidates) {
+    if (better(e, *best)) best = &e;
+  }
+  choice.best = best->key;
+  const EnsembleCandidate* chosen = nullptr;
+  for (auto& e : choice.candidates) {
+    e.p_vs_best = 1.0;
+    if (e.key != choice.best) {
+      for (const auto& p : report.at("paired")) {
+        const std::string a = p["a"], b = p["b"];
+        if ((a == e.key && b == choice.best) || (a == choice.best && b == e.key)) {
+          e.p_vs_best = p["mcnemar_p"].get<double>();
+        }
+      }
+    }
+    e.acceptable = e.rate <= best->rate || e.p_vs_best >= alpha;
+    if (!e.acceptable) continue;
+    if (!chosen || e.ensemble.size() < chosen->ensemble.size() ||
+        (e.ensemble.size() == chosen->ensemble.size() && better(e, *chosen))) {
+      chosen = &e;
+    }
+  }
+  choice.chosen = chosen->key;
+  return choice;
+}
+
 }  // namespace srmpc::rnmpc

@@ -127,6 +127,14 @@ TEST(CliRobustness, ThreeEpisodeCampaignWritesItsFiles) {
   ASSERT_EQ(done.exit_code, 0) << done.err;
   EXPECT_NE(done.err.find("9 done, 0 to go"), std::string::npos) << done.err;
   EXPECT_EQ(Untimed(dir / "c"), before);
+  // srmpc ensemble select on the campaign: one of its two ensembles, as JSON
+  const auto sel = RunSrmpc({"ensemble", "select", "--campaign", (dir / "c").string(), "--json"});
+  ASSERT_EQ(sel.exit_code, 0) << sel.err;
+  const json choice = json::parse(sel.out);
+  EXPECT_TRUE(choice["chosen"] == "RNMPC_MZ_1" || choice["chosen"] == "RNMPC_MZ_1234") << sel.out;
+  EXPECT_EQ(choice["candidates"].size(), 2u);
+  EXPECT_EQ(RunSrmpc({"ensemble", "pick", "--campaign", (dir / "c").string()}).exit_code, 2);
+  EXPECT_EQ(RunSrmpc({"ensemble", "select", "--campaign", (dir / "nothing").string()}).exit_code, 1);
   // bad flags
   const auto bad = RunSrmpc({"robustness", "--episodes", "3", "--seed", "1", "--controllers",
                              "RNMPC_MZ", "--ensembles", "1;5", "--models", kManifest, "--out",

@@ -305,6 +305,46 @@ TEST(RobustnessAggregate, IndependentOfRowOrderAndCountsPairs) {
   EXPECT_EQ(partial["paired"][0]["episodes"], 3);
 }
 
+// Ensemble selection: the smallest ensemble not significantly worse than the best one.
+TEST(RobustnessEnsemble, SelectsTheSmallestEnsembleNotSignificantlyWorse) {
+  CampaignInfo info;
+  info.seed = 1;
+  info.episodes = 40;
+  info.controllers = {"NMPC_SRM", "RNMPC_MZ_1", "RNMPC_MZ_12", "RNMPC_MZ_1234"};
+  // violations: MZ_1 in episodes 0..11, MZ_12 in 0..3, MZ_1234 in 0..2; NMPC_SRM everywhere
+  std::vector<EpisodeRow> rows;
+  for (int e = 0; e < 40; ++e) {
+    for (const auto& key : info.controllers) {
+      EpisodeRow r;
+      r.episode = e;
+      r.controller = key;
+      r.finished = true;
+      r.samples = 10;
+      const int limit = key == "NMPC_SRM" ? 40 : key == "RNMPC_MZ_1" ? 12 : key == "RNMPC_MZ_12" ? 4 : 3;
+      r.violation_samples = e < limit ? 1 : 0;
+      r.solve_mean_ms = 0.1 * static_cast<double>(key.size());
+      rows.push_back(r);
+    }
+  }
+  const auto report = AggregateCampaign(info, rows);
+  // MZ_1 vs MZ_1234: 9 / 0 discordant, p = 2 / 512 < 0.05: not acceptable. MZ_12 vs MZ_1234:
+  // 1 / 0, p = 1: acceptable and smaller.
+  EnsembleChoice c = SelectEnsemble(report, 0.05);
+  EXPECT_EQ(c.best, "RNMPC_MZ_1234");
+  EXPECT_EQ(c.chosen, "RNMPC_MZ_12");
+  ASSERT_EQ(c.candidates.size(), 3u);  // NMPC_SRM is no ensemble
+  EXPECT_FALSE(c.candidates[0].acceptable);
+  EXPECT_NEAR(c.candidates[0].p_vs_best, 2.0 / 512, 1e-15);
+  EXPECT_TRUE(c.candidates[1].acceptable);
+  EXPECT_EQ(c.candidates[2].p_vs_best, 1.0);
+  // a tiny alpha accepts even MZ_1
+  c = SelectEnsemble(report, 0.001);
+  EXPECT_EQ(c.chosen, "RNMPC_MZ_1");
+  // no ensemble in the report
+  info.controllers = {"NMPC_SRM"};
+  EXPECT_THROW(SelectEnsemble(AggregateCampaign(info, rows)), Error);
+}
+
 TEST(RobustnessControllers, ParsesControllersAndEnsembles) {
   const auto c = ParseCampaignControllers("NMPC_SRM,RNMPC_MZ,RNMPC_SZ", "1;1,2;1,2,3,4");
   ASSERT_EQ(c.size(), 5u);

@@ -178,4 +178,25 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
 // robustness.md: the same numbers as tables.
 std::string CampaignMarkdown(const nlohmann::json& report);
 
+// Automatic ensemble selection from a campaign that ran several RNMPC_MZ ensembles
+// (`srmpc ensemble select`): among the ensembles whose violating-episode rate is not
+// significantly worse than the best one's (the paired exact McNemar p >= alpha, or a rate no
+// higher), the smallest; ties by rate, then by mean solve time.
+struct EnsembleCandidate {
+  std::string key;
+  std::vector<int> ensemble;
+  double rate = 0;
+  std::pair<double, double> ci95;
+  double solve_mean_ms = 0;
+  double p_vs_best = 1;  // McNemar p against the best ensemble (1 for the best itself)
+  bool acceptable = false;
+};
+struct EnsembleChoice {
+  std::string best;    // the key with the lowest rate (ties: smaller ensemble)
+  std::string chosen;  // the selected key
+  std::vector<EnsembleCandidate> candidates;  // in the report's controller order
+};
+// Throws srmpc::Error when the report holds no RNMPC_MZ ensemble.
+EnsembleChoice SelectEnsemble(const nlohmann::json& report, double alpha = 0.05);
+
 }  // namespace srmpc::rnmpc
