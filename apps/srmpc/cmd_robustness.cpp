@@ -15,10 +15,10 @@
 #include <sstream>
 #include <unistd.h>
 
-#include <tbb/parallel_for.h>
 #include <tbb/task_arena.h>
 
 #include "command.h"
+#include "srmpc/common/parallel.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
@@ -263,12 +263,7 @@ int Robustness(int argc, char** argv) {
         arena.emplace();
       }
       arena->execute([&] {
-        tbb::parallel_for(
-            tbb::blocked_range<size_t>(0, todo.size(), 1),
-            [&](const tbb::blocked_range<size_t>& r) {
-              for (size_t i = r.begin(); i != r.end(); ++i) run_task(todo[i]);
-            },
-            tbb::simple_partitioner());
+        srmpc::ParallelFor(size_t{0}, todo.size(), [&](size_t i) { run_task(todo[i]); });
       });
     }
     if (tty) std::fprintf(stderr, "\n");
