@@ -142,7 +142,10 @@ TEST(CliRobustness, ThreeEpisodeCampaignWritesItsFiles) {
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("'5' is not a zone"), std::string::npos) << bad.err;
   EXPECT_EQ(RunSrmpc({"robustness", "--seed", "1", "--out", (dir / "bad1").string()}).exit_code, 2);
-  EXPECT_EQ(Campaign(dir / "bad2", {"--threads", "-1"}).exit_code, 1);
+  // --threads out of its range is a flag error (the limits every command shares).
+  const auto threads = Campaign(dir / "bad2", {"--threads", "-1"});
+  EXPECT_EQ(threads.exit_code, 2);
+  EXPECT_NE(threads.err.find("--threads"), std::string::npos) << threads.err;
 }
 
 TEST(CliRobustness, SameSeedGivesTheSameCampaignForAnyThreadCount) {
