@@ -30,6 +30,25 @@ double SubtreeMean(const Expression& e, int i, const DataView& x) {
   return std::isfinite(mean) ? mean : 1.0;
 }
 
+// Scores one pruned candidate of `m` (its expression and complexity set by the caller) and keeps
+// it as `best` when it is the smallest candidate that keeps the loss (among equals, the lowest
+// loss); every finite candidate joins out->candidates.
+void ScoreCandidate(const PruneContext& c, const Member& m, Member cm, BatchScratch<double>* scratch,
+                    std::vector<double>* buf, Member* best, bool* found, PruneResult* out) {
+  cm.loss = PruneLoss(c, cm.expr, scratch, buf);
+  ++out->evaluations;
+  if (!std::isfinite(cm.loss)) return;
+  cm.cost = cm.loss;
+  cm.birth = m.birth;
+  if (LossHolds(c, cm.loss, m.loss) &&
+      (!*found || cm.complexity < best->complexity ||
+       (cm.complexity == best->complexity && cm.loss < best->loss))) {
+    *best = cm;
+    *found = true;
+  }
+  out->candidates.push_back(std::move(cm));
+}
+
 PruneResult PruneTemplateMember(const PruneContext& c, const Member& m, Rng* rng) {
   PruneResult out;
   const TemplateSpec& t = *c.tmpl;
@@ -85,18 +104,7 @@ PruneResult PruneTemplateMember(const PruneContext& c, const Member& m, Rng* rng
       cm.expr = ExpandTemplate(t, cand);
       cm.parts = std::move(cand);
       cm.complexity = cx;
-      cm.loss = PruneLoss(c, cm.expr, &scratch, &buf);
-      ++out.evaluations;
-      if (!std::isfinite(cm.loss)) continue;
-      cm.cost = cm.loss;
-      cm.birth = m.birth;
-      if (LossHolds(c, cm.loss, m.loss) &&
-          (!found || cm.complexity < best.complexity ||
-           (cm.complexity == best.complexity && cm.loss < best.loss))) {
-        best = cm;
-        found = true;
-      }
-      out.candidates.push_back(std::move(cm));
+      ScoreCandidate(c, m, std::move(cm), &scratch, &buf, &best, &found, &out);
     }
     if (!found) break;
     current = std::move(best);
@@ -150,19 +158,7 @@ PruneResult PruneMember(const PruneContext& c, const Member& m, Rng* rng) {
       Member cm;
       cm.expr = std::move(cand);
       cm.complexity = cx;
-      cm.loss = PruneLoss(c, cm.expr, &scratch, &buf);
-      ++out.evaluations;
-      if (!std::isfinite(cm.loss)) continue;
-      cm.cost = cm.loss;
-      cm.birth = m.birth;
-      // The smallest candidate that keeps the loss; among equals the lowest loss.
-      if (LossHolds(c, cm.loss, m.loss) &&
-          (!found || cm.complexity < best.complexity ||
-           (cm.complexity == best.complexity && cm.loss < best.loss))) {
-        best = cm;
-        found = true;
-      }
-      out.candidates.push_back(std::move(cm));
+      ScoreCandidate(c, m, std::move(cm), &scratch, &buf, &best, &found, &out);
     }
     if (!found) break;
     current = std::move(best);
