@@ -365,6 +365,11 @@ TEST(CliReliability, ReadErrorsNeverSaySuccess) {
 }
 
 TEST(CliReliability, OutOfMemoryIsAClearError) {
+#if defined(__SANITIZE_ADDRESS__)
+  // AddressSanitizer reserves terabytes of shadow address space (a 1 GiB limit stops it from
+  // starting) and aborts on a huge allocation instead of throwing std::bad_alloc.
+  GTEST_SKIP() << "not meaningful under AddressSanitizer";
+#endif
   test::TempDir dir;
   // 2e9 samples under a 1 GiB address-space limit: the first large allocation fails.
   const std::string cmd = "ulimit -v 1048576; '" + test::SrmpcBinary().string() +
