@@ -192,8 +192,10 @@ CampaignConfig LoadCampaignConfig(const std::filesystem::path& path) {
       }
       continue;
     }
+    // A copy: clang 14 cannot capture a structured binding in a lambda.
+    const std::string key = name;
     const auto it = std::find_if(Keys().begin(), Keys().end(),
-                                 [&](const Key& k) { return name == k.name; });
+                                 [&key](const Key& k) { return key == k.name; });
     if (it == Keys().end()) throw Error(src + ": unknown key '" + name + "'");
     if (it->d) {
       if (!value.is_number()) throw Error(src + ": key '" + name + "' must be a number");
