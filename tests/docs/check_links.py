@@ -8,8 +8,9 @@ Fails (exit 1, one line per problem, as FILE:LINE: message) when
      that does not exist, or its #anchor names no heading of the target Markdown file;
   2. a comment in a source file (*.h, *.cpp, *.cmake, CMakeLists.txt, *.sh, *.py) names a
      docs/<something>.md file that does not exist;
-  3. any tracked file other than this script contains the text "../shared" (the project must
-     not depend on anything outside its own repository).
+  3. any tracked file names a folder that lies beside the project ("../<name>" for a <name>
+     found next to PROJECT_ROOT when the check runs): the project must not depend on anything
+     outside its own repository.
 Exit 0 when everything resolves; 2 on usage errors.
 """
 import os
@@ -18,7 +19,6 @@ import subprocess
 import sys
 
 SELF = os.path.realpath(__file__)
-FORBIDDEN = "../" + "shared"  # split so that this file does not look like an offender
 
 LINK_RE = re.compile(r"(?<!\!)\[(?:[^\]\\]|\\.)*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
 IMAGE_RE = re.compile(r"!\[(?:[^\]\\]|\\.)*\]\(\s*<?([^)\s>]+)>?(?:\s+\"[^\"]*\")?\s*\)")
@@ -212,17 +212,32 @@ def check_source_comments(root, rel, problems):
     return count
 
 
-def check_forbidden(root, rel, problems):
+def outside_pattern(root):
+    """A regex matching "../<name>" for every entry beside the project root (the project itself
+    excluded), or None when there is none; nothing outside the project is named in this file."""
+    parent = os.path.dirname(os.path.realpath(root))
+    own = os.path.basename(os.path.realpath(root))
+    try:
+        names = [e for e in os.listdir(parent) if e != own and not e.startswith(".")]
+    except OSError:
+        return None
+    if not names:
+        return None
+    return re.compile(r"\.\./(%s)(?![\w.-])" % "|".join(re.escape(n) for n in sorted(names)))
+
+
+def check_forbidden(root, rel, pattern, problems):
     path = os.path.join(root, rel)
-    if os.path.realpath(path) == SELF:
+    if os.path.realpath(path) == SELF or pattern is None:
         return
     text = read_text(path)
-    if text is None or FORBIDDEN not in text:
+    if text is None:
         return
     for number, line in enumerate(text.splitlines(), 1):
-        if FORBIDDEN in line:
-            problems.append("%s:%d: mentions '%s' (the project must stand alone): %s" %
-                            (rel, number, FORBIDDEN, line.strip()[:120]))
+        m = pattern.search(line)
+        if m:
+            problems.append("%s:%d: names '%s', outside the project (it must stand alone): %s" %
+                            (rel, number, m.group(0), line.strip()[:120]))
 
 
 def main(argv):
@@ -239,8 +254,9 @@ def main(argv):
     problems = []
     links = sum(check_markdown(root, f, problems) for f in markdown)
     refs = sum(check_source_comments(root, f, problems) for f in files)
+    outside = outside_pattern(root)
     for f in files:
-        check_forbidden(root, f, problems)
+        check_forbidden(root, f, outside, problems)
     for p in problems:
         print(p)
     print("check_links.py: %d Markdown files, %d links, %d docs/ references in comments, %d problem(s)" %
