@@ -47,12 +47,15 @@ if(SRMPC_BUILD_PYTHON AND NOT pybind11_FOUND)
                       "headers for ${Python3_EXECUTABLE} were not found")
 endif()
 
-# Libraries, in dependency order. A folder joins the build once it has a CMakeLists.txt.
-foreach(module common esp_model qp sr_engine narx rnmpc)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
-endforeach()
+# Libraries, in dependency order (docs: README "How the modules fit").
+add_subdirectory(common)
+add_subdirectory(esp_model)
+add_subdirectory(qp)
+add_subdirectory(nlp)
+add_subdirectory(sr_engine)
+add_subdirectory(narx)
+add_subdirectory(rnmpc)
+add_subdirectory(results)
 
 add_subdirectory(apps)
 if(SRMPC_BUILD_PYTHON)

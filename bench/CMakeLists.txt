@@ -1,7 +1,5 @@
 # Google Benchmark executables, one folder per module. Run them from build/bin; figures are
 # reported in docs/results/.
 foreach(module esp_model qp sr_engine narx rnmpc)
-  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
-    add_subdirectory(${module})
-  endif()
+  add_subdirectory(${module})
 endforeach()

@@ -1,9 +1,10 @@
 # `cmake --install <build> --prefix P` (docs/install.md): the srmpc program, the static
 # libraries and their public headers (installed by srmpc_add_library), the plot scripts where
-# rnmpc::FindPlotScript looks for them (P/share/srmpc/plots/), the shipped models
+# results::FindPlotScript looks for them (P/share/srmpc/plots/), the shipped models
 # (P/share/srmpc/models/, found by the program through FindManifest), the Python package
 # (python/CMakeLists.txt) and the CMake package: find_package(srmpc CONFIG) gives srmpc::common,
-# srmpc::esp_model, srmpc::qp, srmpc::sr_engine, srmpc::narx and srmpc::rnmpc.
+# srmpc::esp_model, srmpc::qp, srmpc::nlp, srmpc::sr_engine, srmpc::narx, srmpc::rnmpc and
+# srmpc::results.
 include(CMakePackageConfigHelpers)
 
 set(SRMPC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/srmpc CACHE STRING

@@ -1,5 +1,6 @@
-# srmpc::common — the few utilities every module needs: the version, the error type,
-# atomic file writing and a strict CSV reader. Nothing domain-specific lives here.
+# srmpc::common — the few utilities every module needs: the version, the error type, atomic
+# file writing, a strict CSV reader, JSON reading, output guarding, the parallel loop, timing,
+# validation messages and running helper programs. Nothing domain-specific lives here.
 srmpc_add_library(common
-  SOURCES src/atomic_file.cpp src/csv.cpp src/json_io.cpp src/output_guard.cpp
+  SOURCES src/atomic_file.cpp src/csv.cpp src/json_io.cpp src/output_guard.cpp src/process.cpp
   DEPS nlohmann_json::nlohmann_json)

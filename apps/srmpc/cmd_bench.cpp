@@ -11,13 +11,14 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/narx/manifest.h"
-#include "srmpc/rnmpc/bench_suite.h"
+#include "srmpc/results/bench_suite.h"
 
 namespace srmpc::cli {
 namespace {
 
 namespace po = boost::program_options;
 using namespace srmpc::rnmpc;
+using namespace srmpc::results;
 
 int Bench(int argc, char** argv) {
   po::options_description flags("flags");

@@ -5,7 +5,7 @@
 
 #include "command.h"
 #include "srmpc/common/error.h"
-#include "srmpc/rnmpc/report.h"
+#include "srmpc/results/report.h"
 
 namespace srmpc::cli {
 namespace {
@@ -25,7 +25,7 @@ fs::path SelfExecutable(const char* argv0) {
 // The plot script: beside the executable (FindPlotScript), else in the source tree the program
 // was built from (apps/CMakeLists.txt passes it), else none (the report says plots were skipped).
 fs::path DefaultPlotScript(const fs::path& self) {
-  fs::path found = rnmpc::FindPlotScript(self);
+  fs::path found = results::FindPlotScript(self);
 #ifdef SRMPC_SOURCE_DIR
   if (found.empty()) {
     const fs::path built_from = fs::path(SRMPC_SOURCE_DIR) / "scripts" / "plots" / "plot_run.py";
@@ -65,7 +65,7 @@ int Report(int argc, char** argv) {
     // The run files of every run folder are inputs: --out must not replace one
     // (docs/reliability.md).
     OutputGuard guard;
-    for (const fs::path& dir : rnmpc::FindRunFolders(runs)) {
+    for (const fs::path& dir : results::FindRunFolders(runs)) {
       for (const char* name : {"summary.json", "scenario.json", "samples.csv"}) {
         guard.Input("--runs", dir / name);
       }
@@ -75,20 +75,20 @@ int Report(int argc, char** argv) {
     if (vm.count("plots-dir")) guard.OutputFolder("--plots-dir", vm["plots-dir"].as<std::string>());
     guard.Check();
     const fs::path self = SelfExecutable(argv[0]);
-    rnmpc::ReportOptions options;
+    results::ReportOptions options;
     options.title = vm["title"].as<std::string>();
     options.plots = !vm.count("no-plots");
     options.plot_script = vm.count("plot-script") ? fs::path(vm["plot-script"].as<std::string>())
                                                   : DefaultPlotScript(self);
-    options.python = rnmpc::ResolvePython(vm.count("python") ? vm["python"].as<std::string>() : "");
+    options.python = results::ResolvePython(vm.count("python") ? vm["python"].as<std::string>() : "");
     options.srmpc_program = self;
     if (vm.count("plots-dir")) options.plots_dir = vm["plots-dir"].as<std::string>();
-    const rnmpc::ReportSummary s = rnmpc::WriteReport(runs, out, options);
-    if (s.status == rnmpc::ReportSummary::Status::kPlotsSkipped) {
+    const results::ReportSummary s = results::WriteReport(runs, out, options);
+    if (s.status == results::ReportSummary::Status::kPlotsSkipped) {
       std::cerr << argv[0] << ": warning: " << s.message << "\n";
     }
     if (vm.count("json")) {
-      PrintJson({{"status", rnmpc::ToString(s.status)},
+      PrintJson({{"status", results::ToString(s.status)},
                  {"message", s.message},
                  {"runs", s.runs},
                  {"figures", s.figures},

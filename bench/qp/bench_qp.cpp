@@ -120,6 +120,9 @@ void BM_MpcCold(benchmark::State& state) {
 
 // Closed loop: apply the first input, add a small disturbance (0.002 per state), re-solve from the previous
 // working set. Restarts from a fresh instance every 50 steps so many active sets are visited.
+// Only instances with a solution are timed: a disturbed state whose QP is infeasible is found
+// by an untimed probe solve (a second solver) and replaced by a restart, and is counted apart
+// in `not_solved` (the timed solves that still fail, expected 0) and `skipped_infeasible`.
 void BM_MpcWarm(benchmark::State& state) {
   const MpcSet& set = Instances();
   const MpcQp& mpc = set.mpc;
@@ -135,8 +138,9 @@ void BM_MpcWarm(benchmark::State& state) {
   us.reserve(1 << 16);
   cpu_us.reserve(1 << 16);
   double iters = 0;
-  int failed = 0;
+  int failed = 0, skipped = 0;
   size_t step = 0, restart = 0;
+  Solver probe;
   for (auto _ : state) {
     if (++step % 50 == 0) {
       x = set.x0[++restart % set.x0.size()];
@@ -144,6 +148,13 @@ void BM_MpcWarm(benchmark::State& state) {
       const Eigen::VectorXd u0 = solver.solution().x.head(mpc.nu);
       x.head(mpc.nx) = mpc.Ad * x.head(mpc.nx) + mpc.Bd * u0;
       for (int i = 0; i < mpc.nx; ++i) x[i] += 0.002 * g(rng);
+      mpc.Vectors(x, &q, &l, &u);
+      probe.Setup(mpc.P, q, mpc.A, l, u);
+      if (probe.Solve() != Status::kSolved) {
+        // Infeasible disturbed state: restart from a known-feasible instance instead.
+        ++skipped;
+        x = set.x0[++restart % set.x0.size()];
+      }
     }
     mpc.Vectors(x, &q, &l, &u);
     const double c0 = ThreadCpuSeconds();
@@ -154,12 +165,7 @@ void BM_MpcWarm(benchmark::State& state) {
     const double dc = ThreadCpuSeconds() - c0;
     state.SetIterationTime(dt);
     if (st != Status::kSolved) {
-      // Infeasible disturbed state: restart from a known-feasible instance (not counted).
-      ++failed;
-      x = set.x0[++restart % set.x0.size()];
-      mpc.Vectors(x, &q, &l, &u);
-      solver.Update(q, l, u);
-      solver.Solve();
+      ++failed;  // a solvable instance the warm-started solver failed on (reported)
       continue;
     }
     us.push_back(dt * 1e6);
@@ -167,6 +173,7 @@ void BM_MpcWarm(benchmark::State& state) {
     iters += solver.info().iterations;
   }
   Report(state, us, cpu_us, iters, failed);
+  state.counters["skipped_infeasible"] = skipped;
 }
 
 void BM_MpcSetupAndSolve(benchmark::State& state) {

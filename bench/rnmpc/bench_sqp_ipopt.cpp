@@ -19,10 +19,10 @@
 #include <benchmark/benchmark.h>
 
 #include "srmpc/rnmpc/closed_loop.h"
-#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/nlp/ipopt_backend.h"
 #include "srmpc/rnmpc/mechanistic_predictor.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
-#include "srmpc/rnmpc/sqp_solver.h"
+#include "srmpc/nlp/sqp_solver.h"
 
 namespace {
 
@@ -45,15 +45,18 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
   const int stride = static_cast<int>(state.range(0));
   const int samples = static_cast<int>(state.range(1));
   const int reps = 3;
-  IpoptBackend::Options io;
+  nlp::IpoptBackend::Options io;
   io.use_problem_hessian = state.range(2) != 0;
-  if (!IpoptBackend::Available()) {
+  if (!nlp::IpoptBackend::Available()) {
     state.SkipWithError("built without IPOPT");
     return;
   }
   const esp::Model model;
   ScenarioSpec spec = ScenarioSpec::Builtin(id);
+  // The first `samples` samples of the scenario: the set-point changes after them go too (a
+  // schedule that names a sample past the end is not a valid scenario).
   spec.samples = std::min(spec.samples, samples);
+  std::erase_if(spec.setpoints, [&](const SetpointChange& c) { return c.k >= spec.samples; });
   std::vector<double> t_sqp, t_ip, it_sqp, it_ip, ev_sqp, ev_ip;
   double worst_dz = 0, worst_df = 0, worst_first_move = 0;
   std::vector<double> t_step;  // the controller's own (specialised) SQP on the same instance
@@ -65,8 +68,8 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
     std::vector<std::unique_ptr<Predictor>> models;
     models.push_back(std::make_unique<MechanisticPredictor>(model));
     MultiModelNmpc nmpc(model, o, std::move(models));
-    SqpSolver sqp;
-    IpoptBackend ipopt(io);
+    nlp::SqpSolver sqp;
+    nlp::IpoptBackend ipopt(io);
     ClosedLoopCallbacks cb;
     esp::Inputs prev_cmd = InitialInputs(model, spec);
     cb.on_sample = [&](const SampleRecord& rec) {
@@ -78,8 +81,8 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
       NmpcProblem& p = nmpc.problem();
       const Eigen::VectorXd z0 = nmpc.initial_guess();
       Eigen::VectorXd z_sqp, z_ip;
-      SqpSolver::Summary s;
-      IpoptBackend::Summary is;
+      nlp::SqpSolver::Summary s;
+      nlp::IpoptBackend::Summary is;
       for (int r = 0; r < reps; ++r) {
         z_sqp = z0;
         auto t0 = Clock::now();

@@ -6,19 +6,13 @@
 #include <limits>
 
 #include "srmpc/common/error.h"
-#include "util.h"
-#include "srmpc/qp/solver.h"
-#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/common/timing.h"
+#include "srmpc/common/validation.h"
+#include "srmpc/nlp/ipopt_backend.h"
+#include "srmpc/nlp/sqp_solver.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
 
 namespace srmpc::rnmpc {
-namespace {
-
-using internal::Clock;
-using internal::Fail;
-using internal::MsSince;
-
-}  // namespace
 
 const char* ToString(NlpSolver solver) {
   switch (solver) {
@@ -81,28 +75,53 @@ bool NmpcOptions::IsValid(std::string* error) const {
 }
 
 // Everything sized by the horizons lives here, allocated once in the constructor. The problem
-// (values, derivatives, layout) is NmpcProblem's; this file holds only the solvers.
+// (values, derivatives, layout) is NmpcProblem's; the solvers are srmpc::nlp's.
 struct MultiModelNmpc::Impl {
   NmpcOptions o;
   NmpcProblem problem;
-  int n, m_env, m;     // n = 2 Nc moves; envelope rows; QP rows = rate limits + NLP rows
   std::vector<OffsetFreeFilter> filters;
   std::vector<Eigen::Vector2d> corrections;
   esp::Inputs u_prev;      // last commanded input
   Eigen::VectorXd z_prev;  // last solution (shifted for the warm start)
   Eigen::VectorXd z0;      // start point of the last Step
-  qp::Solver hard, elastic;
-  bool hard_ready = false, elastic_ready = false;
   bool last_fallback = true;       // the last Step held the input (no predictions to show)
-  Eigen::MatrixXd P, A;
-  Eigen::VectorXd q, l, u;
-  Eigen::VectorXd xl, xu, cl, cu;  // the NLP's bounds at the current sample
-  NlpEvaluation ev;                // the NLP at the last evaluated moves
-  IpoptBackend ipopt;
+  nlp::SqpSolver sqp;              // keeps its QP working sets across samples
+  nlp::IpoptBackend ipopt;
   Eigen::Vector2d one_step = Eigen::Vector2d::Zero(), next = Eigen::Vector2d::Zero();
 
-  static IpoptBackend::Options IpoptOptions(const NmpcOptions& o) {
-    IpoptBackend::Options io;
+  // The general SQP set up as the controller's: Gauss-Newton QPs that are half the cost's
+  // quadratic model (objective_scale 0.5, where the QP solver's tolerances were tuned), stop
+  // on the scaled move step or the merit change, the best feasible iterate returned, no
+  // second-order correction, and the penalty 10 % above the envelope rows' multipliers.
+  static nlp::SqpSolver::Options SqpSolverOptions(const NmpcOptions& o, int num_moves) {
+    nlp::SqpSolver::Options so;
+    so.termination = nlp::SqpSolver::Termination::kStepOrMerit;
+    so.max_iterations = o.sqp.max_iterations;
+    so.step_tolerance = o.sqp.step_tolerance;
+    so.merit_tolerance = o.sqp.merit_tolerance;
+    so.step_scale = o.u_scale.replicate(num_moves / 2, 1);
+    so.feasibility_tolerance = o.sqp.feasibility_tolerance;
+    so.hessian = nlp::SqpSolver::HessianMode::kGaussNewton;
+    so.objective_scale = 0.5;
+    so.convexify = false;  // G'WyG + Wu with Wu > 0: positive definite
+    so.return_best_iterate = true;
+    so.project_onto_bounds = false;  // ShiftedGuess projects the start; the QP keeps the rest
+    so.armijo = o.sqp.armijo;
+    so.backtrack = o.sqp.backtrack;
+    so.max_line_search = o.sqp.max_line_search;
+    so.penalty_initial = o.sqp.penalty_initial;
+    so.penalty_margin = 1.1;
+    so.elastic_weight = o.sqp.elastic_weight;
+    so.second_order_correction = false;
+    so.derivatives_at_full_step = true;
+    so.warm_start = true;
+    so.time_limit_s = o.tuning.time_limit_s;
+    so.qp = o.sqp.qp;
+    return so;
+  }
+
+  static nlp::IpoptBackend::Options IpoptOptions(const NmpcOptions& o) {
+    nlp::IpoptBackend::Options io;
     io.tolerance = o.ipopt_tolerance;
     io.constraint_tolerance = o.sqp.feasibility_tolerance;
     io.time_limit_s = o.tuning.time_limit_s;
@@ -114,21 +133,15 @@ struct MultiModelNmpc::Impl {
   }
 
   Impl(const esp::Model& model, const NmpcOptions& options, std::vector<Predictor*> models)
-      : o(options), problem(model, options, models), ipopt(IpoptOptions(options)) {
+      : o(options),
+        problem(model, options, models),
+        sqp(SqpSolverOptions(options, problem.num_moves())),
+        ipopt(IpoptOptions(options)) {
     const int num_models = static_cast<int>(models.size());
-    n = problem.num_moves();
-    m_env = problem.num_envelope_rows();
-    m = n + problem.num_constraints();
     for (int p = 0; p < num_models; ++p) filters.emplace_back(kNumOutputs, o.tuning.filter);
     corrections.assign(num_models, Eigen::Vector2d::Zero());
-    z_prev.setZero(n);
-    z0.setZero(n);
-    P.setZero(n, n);
-    A.setZero(m, n);
-    A.topRows(n).setIdentity();  // the rate limits on the step
-    q.setZero(n);
-    l.setZero(m);
-    u.setZero(m);
+    z_prev.setZero(problem.num_moves());
+    z0.setZero(problem.num_moves());
   }
 };
 
@@ -195,19 +208,47 @@ double MultiModelNmpc::StageCost(const Eigen::Vector2d& y, const Eigen::Vector2d
   return c + o.tuning.R[0] * d[0] * d[0] + o.tuning.R[1] * d[1] * d[1];
 }
 
+namespace {
+
+SqpStatus FromSqpSolver(nlp::SqpSolver::Status status) {
+  using S = nlp::SqpSolver::Status;
+  switch (status) {
+    case S::kConverged: return SqpStatus::kConverged;
+    case S::kIterationLimit: return SqpStatus::kIterationLimit;
+    case S::kTimeLimit: return SqpStatus::kTimeLimit;
+    case S::kInfeasible: return SqpStatus::kInfeasible;
+    case S::kLineSearchFailed: return SqpStatus::kLineSearchFailed;
+    case S::kEvaluationFailed: return SqpStatus::kPredictionFailed;
+    case S::kNotRun:
+    case S::kQpFailed:
+    case S::kInvalidProblem: break;
+  }
+  return SqpStatus::kQpFailed;
+}
+
+SqpStatus FromIpopt(nlp::IpoptBackend::Status status, bool feasible) {
+  using S = nlp::IpoptBackend::Status;
+  switch (status) {
+    case S::kSolved:
+    case S::kAcceptable: return feasible ? SqpStatus::kConverged : SqpStatus::kInfeasible;
+    case S::kIterationLimit: return SqpStatus::kIterationLimit;
+    case S::kTimeLimit: return SqpStatus::kTimeLimit;
+    default: return SqpStatus::kInfeasible;
+  }
+}
+
+}  // namespace
+
 esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector2d& y,
                                  const Eigen::Vector2d& r, SqpSummary* summary) {
   const auto t0 = Clock::now();
   Impl& w = *impl_;
-  const NmpcOptions& o = w.o;
   SqpSummary local;
   SqpSummary& s = summary ? *summary : local;
   s = SqpSummary();
-  const int num_models = this->num_models();
-  NmpcProblem& problem = w.problem;
 
   // 1. Models and their offset-free corrections see the new measurement.
-  for (int p = 0; p < num_models; ++p) {
+  for (int p = 0; p < num_models(); ++p) {
     const Eigen::Vector2d y_model = models_[p]->Advance(applied, y);
     if (p == nominal_) w.one_step = y_model;
     w.filters[p].Update(y, y_model);
@@ -216,235 +257,95 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
   // The implementation error (applied - commanded) is measured; future inputs carry it too.
   const Eigen::Vector2d bias(applied.f_Hz - w.u_prev.f_Hz, applied.zc - w.u_prev.zc);
   const Eigen::Vector2d u_base(w.u_prev.f_Hz, w.u_prev.zc);
-  const Eigen::Vector2d u_min(o.tuning.u_min[0], o.tuning.u_min[1]);
-  const Eigen::Vector2d u_max(o.tuning.u_max[0], o.tuning.u_max[1]);
-  problem.SetSample(u_base, bias, r, nominal_, w.corrections);
-  problem.GetBounds(&w.xl, &w.xu, &w.cl, &w.cu);
+  w.problem.SetSample(u_base, bias, r, nominal_, w.corrections);
 
-  const auto fallback = [&](SqpStatus status, const std::string& why) {
-    s.status = status;
-    s.message = why + "; holding the last input (safe fallback)";
+  // 2. Initial guess: the last solution shifted by one sample, projected onto the move limits.
+  Eigen::VectorXd z = w.problem.ShiftedGuess(w.z_prev);
+  const bool solved = w.o.solver == NlpSolver::kIpopt ? SolveWithIpopt(&z, &s) : SolveWithSqp(&z, &s);
+  if (!solved) {
+    s.message += "; holding the last input (safe fallback)";
     s.fallback = true;
     s.time_ms = MsSince(t0);
     w.z_prev.setZero();
     w.last_fallback = true;
     return w.u_prev;
-  };
-  // Evaluates every model at moves z (into w.ev and the problem's predictions).
-  const auto evaluate = [&](const Eigen::VectorXd& z, double* cost, double* violation,
-                            double* violation_sum, bool with_derivatives) {
-    if (!problem.Evaluate(z, with_derivatives, &w.ev)) return false;
-    *cost = w.ev.f;
-    *violation = problem.max_violation();
-    *violation_sum = problem.violation_sum();
-    return true;
-  };
-  const auto finish = [&](const Eigen::VectorXd& z_out, double cost, double viol) {
-    s.cost = cost;
-    s.max_violation = viol;
-    w.z_prev = z_out;
-    w.last_fallback = false;
-    const Eigen::Vector2d u_next = (u_base + z_out.head<2>()).cwiseMax(u_min).cwiseMin(u_max);
-    w.next = problem.prediction(nominal_).Y.row(0).transpose() + problem.cost_offset();
-    w.u_prev = {u_next[0], u_next[1]};
-    s.time_ms = MsSince(t0);
-    return w.u_prev;
-  };
+  }
+  // 3. The first move of the returned solution (the problem was last evaluated at z).
+  const Eigen::Vector2d u_min(w.o.tuning.u_min[0], w.o.tuning.u_min[1]);
+  const Eigen::Vector2d u_max(w.o.tuning.u_max[0], w.o.tuning.u_max[1]);
+  s.max_violation = w.problem.max_violation();
+  w.z_prev = z;
+  w.last_fallback = false;
+  const Eigen::Vector2d u_next = (u_base + z.head<2>()).cwiseMax(u_min).cwiseMin(u_max);
+  w.next = w.problem.prediction(nominal_).Y.row(0).transpose() + w.problem.cost_offset();
+  w.u_prev = {u_next[0], u_next[1]};
+  s.time_ms = MsSince(t0);
+  return w.u_prev;
+}
 
-  // 2. Initial guess: the last solution shifted by one sample, projected onto the move limits.
-  Eigen::VectorXd z = problem.ShiftedGuess(w.z_prev);
-  double cost = 0, viol = 0, viol_sum = 0;
-  if (!evaluate(z, &cost, &viol, &viol_sum, true)) {
-    z.setZero();
-    if (!evaluate(z, &cost, &viol, &viol_sum, true)) {
-      w.z0 = z;
-      return fallback(SqpStatus::kPredictionFailed, "a model could not be evaluated");
+// Our SQP from z (or from zero moves when a model cannot be evaluated at z). False: fall back
+// (no model evaluation, or the first QP failed), with the reason in s.
+bool MultiModelNmpc::SolveWithSqp(Eigen::VectorXd* z, SqpSummary* s) {
+  Impl& w = *impl_;
+  nlp::SqpSolver::Summary ss;
+  w.z0 = *z;
+  w.sqp.Solve(&w.problem, z, &ss);
+  if (ss.status == nlp::SqpSolver::Status::kEvaluationFailed && ss.iterations == 0) {
+    z->setZero();
+    w.z0 = *z;
+    w.sqp.Solve(&w.problem, z, &ss);
+  }
+  s->iterations = ss.iterations;
+  s->qp_iterations = ss.qp_iterations;
+  s->status = FromSqpSolver(ss.status);
+  s->message = ss.message;
+  for (const auto& it : ss.per_iteration) {
+    s->per_iteration.push_back({it.f, it.max_violation, it.step_norm, it.alpha, it.qp_iterations,
+                                it.elastic, it.time_ms});
+  }
+  if (ss.status == nlp::SqpSolver::Status::kEvaluationFailed && ss.iterations == 0) {
+    s->message = "a model could not be evaluated";
+    return false;
+  }
+  if (ss.status == nlp::SqpSolver::Status::kQpFailed && ss.iterations <= 1) return false;
+  if (ss.status == nlp::SqpSolver::Status::kQpFailed) s->message += "; best iterate kept";
+  s->cost = ss.f;
+  return true;
+}
+
+// The IPOPT peer backend on the identical NLP, from the same start point.
+bool MultiModelNmpc::SolveWithIpopt(Eigen::VectorXd* z, SqpSummary* s) {
+  Impl& w = *impl_;
+  nlp::NlpEvaluation ev;
+  if (!w.problem.Evaluate(*z, false, &ev)) {
+    z->setZero();
+    if (!w.problem.Evaluate(*z, false, &ev)) {
+      w.z0 = *z;
+      s->status = SqpStatus::kPredictionFailed;
+      s->message = "a model could not be evaluated";
+      return false;
     }
   }
-  w.z0 = z;
-
-  if (o.solver == NlpSolver::kIpopt) {
-    // The peer backend on the identical NLP, from the same start point.
-    IpoptBackend::Summary is;
-    w.ipopt.Solve(&problem, &z, &is);
-    s.iterations = is.iterations;
-    if (is.status == IpoptBackend::Status::kUnavailable || is.status == IpoptBackend::Status::kFailed ||
-        is.status == IpoptBackend::Status::kNotRun) {
-      return fallback(SqpStatus::kQpFailed, "IPOPT failed: " + is.message);
-    }
-    if (!evaluate(z, &cost, &viol, &viol_sum, false)) {
-      return fallback(SqpStatus::kPredictionFailed, "a model could not be evaluated at IPOPT's point");
-    }
-    const bool feasible = viol <= o.sqp.feasibility_tolerance;
-    switch (is.status) {
-      case IpoptBackend::Status::kSolved:
-      case IpoptBackend::Status::kAcceptable:
-        s.status = feasible ? SqpStatus::kConverged : SqpStatus::kInfeasible;
-        break;
-      case IpoptBackend::Status::kIterationLimit: s.status = SqpStatus::kIterationLimit; break;
-      case IpoptBackend::Status::kTimeLimit: s.status = SqpStatus::kTimeLimit; break;
-      default: s.status = SqpStatus::kInfeasible; break;
-    }
-    s.message = is.message;
-    return finish(z, cost, viol);
+  w.z0 = *z;
+  nlp::IpoptBackend::Summary is;
+  w.ipopt.Solve(&w.problem, z, &is);
+  s->iterations = is.iterations;
+  if (is.status == nlp::IpoptBackend::Status::kUnavailable ||
+      is.status == nlp::IpoptBackend::Status::kFailed ||
+      is.status == nlp::IpoptBackend::Status::kNotRun) {
+    s->status = SqpStatus::kQpFailed;
+    s->message = "IPOPT failed: " + is.message;
+    return false;
   }
-
-  double mu = o.sqp.penalty_initial;
-  Eigen::VectorXd z_best = z;
-  double best_cost = cost, best_viol = viol;
-  const auto better = [&](double c, double v) {
-    const bool feas = v <= o.sqp.feasibility_tolerance;
-    const bool best_feas = best_viol <= o.sqp.feasibility_tolerance;
-    if (feas != best_feas) return feas;
-    return feas ? c < best_cost : v < best_viol;
-  };
-  s.status = SqpStatus::kIterationLimit;
-  s.message = "iteration limit";
-  const double time_limit_ms = 1000.0 * o.tuning.time_limit_s;
-
-  for (int it = 0; it < o.sqp.max_iterations; ++it) {
-    const auto ti = Clock::now();
-    if (MsSince(t0) > time_limit_ms) {
-      s.status = SqpStatus::kTimeLimit;
-      s.message = "time limit";
-      break;
-    }
-    // 3. Gauss-Newton QP in the step d. The QP is half the cost's quadratic model:
-    // P = G'Wy G + Wu, q = grad / 2; rows: the rate limits on z + d, then the NLP's rows
-    // (input bounds, the envelope band of every model at every step) linearised at z.
-    problem.Hessian(z, 0.5, Eigen::VectorXd(), &w.P);
-    w.q = 0.5 * w.ev.grad;
-    w.A.bottomRows(w.m - w.n) = w.ev.jac;
-    w.l.head(w.n) = w.xl - z;
-    w.u.head(w.n) = w.xu - z;
-    w.l.tail(w.m - w.n) = w.cl - w.ev.c;
-    w.u.tail(w.m - w.n) = w.cu - w.ev.c;
-    SqpIteration info;
-    qp::Solver* solver = &w.hard;
-    if (!w.hard_ready) {
-      w.hard.Setup(w.P, w.q, w.A, w.l, w.u, o.sqp.qp);
-      w.hard_ready = true;
-    } else {
-      w.hard.Update(w.P, w.A);
-      w.hard.Update(w.q, w.l, w.u);
-    }
-    qp::Status st = w.hard.Solve();
-    info.qp_iterations = w.hard.info().iterations;
-    if (st == qp::Status::kPrimalInfeasible) {
-      // Elastic mode: the envelope rows become soft with an exact L1 price.
-      if (!w.elastic_ready) {
-        std::vector<int> soft(w.m_env);
-        for (int i = 0; i < w.m_env; ++i) soft[i] = w.m - w.m_env + i;
-        qp::Settings es = o.sqp.qp;
-        es.elastic_weight = o.sqp.elastic_weight;
-        w.elastic.Setup(w.P, w.q, w.A, w.l, w.u, es, soft);
-        w.elastic_ready = true;
-      } else {
-        w.elastic.Update(w.P, w.A);
-        w.elastic.Update(w.q, w.l, w.u);
-      }
-      solver = &w.elastic;
-      st = w.elastic.Solve();
-      info.qp_iterations += w.elastic.info().iterations;
-      info.elastic = true;
-    }
-    s.qp_iterations += info.qp_iterations;
-    if (!qp::IsSolutionUsable(st)) {
-      if (it == 0) {
-        return fallback(SqpStatus::kQpFailed,
-                        std::string("QP subproblem failed: ") + qp::StatusName(st));
-      }
-      s.status = SqpStatus::kQpFailed;
-      s.message = std::string("QP subproblem failed at iteration ") + std::to_string(it + 1) +
-                  ": " + qp::StatusName(st) + "; best iterate kept";
-      break;
-    }
-    const Eigen::VectorXd d = solver->solution().x;
-    const Eigen::VectorXd& lambda = solver->solution().y;
-    info.step_norm = (d.array() / o.u_scale.replicate(w.n / 2, 1).array()).abs().maxCoeff();
-    if (info.step_norm <= o.sqp.step_tolerance) {
-      // Already at a stationary point of the model: no need to evaluate a trial.
-      info.cost = cost;
-      info.max_violation = viol;
-      info.time_ms = MsSince(ti);
-      s.per_iteration.push_back(info);
-      ++s.iterations;
-      s.status = viol <= o.sqp.feasibility_tolerance ? SqpStatus::kConverged : SqpStatus::kInfeasible;
-      s.message = "converged";
-      break;
-    }
-
-    // 4. l1 merit line search. The QP is half the cost's quadratic model, so its multipliers
-    // are half the cost's: the penalty must exceed twice them.
-    if (w.m_env > 0) {
-      mu = std::max(mu, 2.2 * lambda.tail(w.m_env).cwiseAbs().maxCoeff());
-    }
-    const double merit0 = cost + mu * viol_sum;
-    double D = 2 * w.q.dot(d) - mu * viol_sum;  // directional derivative of the merit
-    if (D >= 0) D = -std::abs(d.dot(w.P * d));
-    double alpha = 1.0, new_cost = cost, new_viol = viol, new_sum = viol_sum;
-    bool accepted = false, derivatives_at_trial = false;
-    Eigen::VectorXd z_try(w.n);
-    for (int ls = 0; ls < o.sqp.max_line_search; ++ls, alpha *= o.sqp.backtrack) {
-      z_try = z + alpha * d;
-      // The full step is usually accepted: evaluate it with derivatives so that the next QP
-      // needs no extra integration; backtracked trials only need values.
-      derivatives_at_trial = ls == 0;
-      if (!evaluate(z_try, &new_cost, &new_viol, &new_sum, derivatives_at_trial)) continue;
-      if (new_cost + mu * new_sum <= merit0 + o.sqp.armijo * alpha * D) {
-        accepted = true;
-        break;
-      }
-    }
-    if (!accepted) {
-      evaluate(z, &cost, &viol, &viol_sum, true);  // restore the predictions at z
-      s.status = SqpStatus::kLineSearchFailed;
-      s.message = "no step decreased the merit function";
-      info.alpha = 0;
-      info.cost = cost;
-      info.max_violation = viol;
-      info.time_ms = MsSince(ti);
-      s.per_iteration.push_back(info);
-      ++s.iterations;
-      break;
-    }
-    const double merit_change = merit0 - (new_cost + mu * new_sum);
-    z = z_try;
-    cost = new_cost;
-    viol = new_viol;
-    viol_sum = new_sum;
-    if (better(cost, viol)) {
-      z_best = z;
-      best_cost = cost;
-      best_viol = viol;
-    }
-    info.alpha = alpha;
-    info.cost = cost;
-    info.max_violation = viol;
-    info.time_ms = MsSince(ti);
-    s.per_iteration.push_back(info);
-    ++s.iterations;
-    if (alpha * info.step_norm <= o.sqp.step_tolerance ||
-        std::abs(merit_change) <= o.sqp.merit_tolerance * std::max(1.0, std::abs(merit0))) {
-      s.status = SqpStatus::kConverged;
-      s.message = "converged";
-      break;
-    }
-    // The next QP needs the derivatives at the accepted iterate.
-    if (it + 1 < o.sqp.max_iterations && !derivatives_at_trial &&
-        !evaluate(z, &cost, &viol, &viol_sum, true)) {
-      s.status = SqpStatus::kPredictionFailed;
-      s.message = "a model could not be differentiated at the accepted iterate";
-      break;
-    }
+  if (!w.problem.Evaluate(*z, false, &ev)) {
+    s->status = SqpStatus::kPredictionFailed;
+    s->message = "a model could not be evaluated at IPOPT's point";
+    return false;
   }
-  // 5. Return the best iterate found (re-evaluated so that the predictions match it).
-  if (z_best != z) evaluate(z_best, &cost, &viol, &viol_sum, false);
-  if (viol > o.sqp.feasibility_tolerance && s.status == SqpStatus::kConverged) {
-    s.status = SqpStatus::kInfeasible;
-    s.message = "converged to an iterate that violates the predicted envelope (least violation)";
-  }
-  return finish(z_best, cost, viol);
+  s->status = FromIpopt(is.status, w.problem.max_violation() <= w.o.sqp.feasibility_tolerance);
+  s->message = is.message;
+  s->cost = ev.f;
+  return true;
 }
 
 }  // namespace srmpc::rnmpc

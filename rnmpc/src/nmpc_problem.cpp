@@ -120,7 +120,7 @@ void NmpcProblem::SetConstrained(const std::vector<bool>& constrained) {
   for (int p = 0; p < num_models(); ++p) constrained_[p] = constrained[p] ? 1 : 0;
 }
 
-bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpEvaluation* out) {
+bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, nlp::NlpEvaluation* out) {
   ++evaluations_;
   const double k_ut = envelope_.k_ut(), k_dt = envelope_.k_dt(), H_max = o_.envelope.H_max_m;
   const double b = o_.envelope_backoff_m;
@@ -179,6 +179,12 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpE
     out->grad *= 2;
   }
   return true;
+}
+
+std::vector<int> NmpcProblem::elastic_rows() const {
+  std::vector<int> rows(m_env_);
+  for (int i = 0; i < m_env_; ++i) rows[i] = n_ + i;
+  return rows;
 }
 
 bool NmpcProblem::Hessian(const Eigen::VectorXd&, double sigma, const Eigen::VectorXd&,

@@ -7,7 +7,8 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
-#include "util.h"
+#include "srmpc/common/timing.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/common/json_io.h"
 
 namespace srmpc::rnmpc {
@@ -16,7 +17,6 @@ namespace {
 constexpr const char* kSchema = "srmpc.scenario";
 constexpr int kSchemaVersion = 1;
 
-using internal::Fail;
 
 // Reads a number, naming the field path in the error.
 double Number(const nlohmann::json& j, const std::string& path, const std::string& source) {

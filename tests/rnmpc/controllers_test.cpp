@@ -13,7 +13,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
-#include "srmpc/rnmpc/bench_suite.h"
+#include "srmpc/results/bench_suite.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
 #include "srmpc/rnmpc/select_nominal.h"
@@ -332,7 +332,7 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
 TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   ManifestFixture fx(kPairs, {1.0, 0.9, 1.1});
   const esp::Model model;
-  BenchSuiteOptions o;
+  results::BenchSuiteOptions o;
   o.scenarios = {"2"};
   o.controllers = {ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz};
   o.solvers = {NlpSolver::kSqp};
@@ -341,7 +341,7 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   o.runs_dir = fx.dir / "runs";
   int lines = 0;
   o.progress = [&](const std::string&) { ++lines; };
-  const BenchReport r = RunBenchSuite(model, fx.manifest, o);
+  const results::BenchReport r = results::RunBenchSuite(model, fx.manifest, o);
   ASSERT_EQ(r.timing.size(), 2u);
   ASSERT_EQ(r.ensemble.size(), 3u);
   ASSERT_EQ(r.comparison.size(), 4u);
@@ -370,11 +370,11 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   const auto summary = nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / "s2_RNMPC_SZ_sqp" / "summary.json"));
   EXPECT_EQ(summary["controller"], "RNMPC_SZ");
   EXPECT_DOUBLE_EQ(summary["solve_time_ms"]["mean"].get<double>(), r.timing[1].metrics.solve_time_mean_ms);
-  const nlohmann::json j = BenchJson(r);
+  const nlohmann::json j = results::BenchJson(r);
   EXPECT_EQ(j["schema"], "srmpc.bench");
   EXPECT_EQ(j["timing"].size(), 2u);
   EXPECT_EQ(j["fits"].size(), 2 * fx.manifest.pairs.size());
-  const std::string md = BenchMarkdown(r);
+  const std::string md = results::BenchMarkdown(r);
   EXPECT_NE(md.find("| 2 | NMPC_SRM | sqp | 1 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 8 | 1,2,3,4 |"), std::string::npos) << md;
   EXPECT_NE(md.find("| 3t | RNMPC_SZ | - | own | "), std::string::npos) << md;
@@ -385,7 +385,7 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   for (const auto& seg : r.comparison[2].metrics.segments) iae_h += seg.iae[0];
   EXPECT_DOUBLE_EQ(j["comparison"][2]["iae"][0].get<double>(), iae_h);
   o.ensemble_sizes = {6};
-  EXPECT_THROW(RunBenchSuite(model, fx.manifest, o), Error);
+  EXPECT_THROW(results::RunBenchSuite(model, fx.manifest, o), Error);
 }
 
 }  // namespace

@@ -12,9 +12,9 @@
 
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/rnmpc/closed_loop.h"
-#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/nlp/ipopt_backend.h"
 #include "srmpc/rnmpc/mechanistic_predictor.h"
-#include "srmpc/rnmpc/sqp_solver.h"
+#include "srmpc/nlp/sqp_solver.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -79,9 +79,9 @@ struct Ensemble {
 };
 
 // Central differences of f and c along every variable.
-void ExpectDerivativesMatchCentralDifferences(NlpProblem* p, const Eigen::VectorXd& z,
+void ExpectDerivativesMatchCentralDifferences(nlp::NlpProblem* p, const Eigen::VectorXd& z,
                                               const Eigen::VectorXd& h, double rel_tol) {
-  NlpEvaluation e, ep, em;
+  nlp::NlpEvaluation e, ep, em;
   ASSERT_TRUE(p->Evaluate(z, true, &e));
   const Eigen::VectorXd grad = e.grad;
   const Eigen::MatrixXd jac = e.jac;
@@ -128,7 +128,7 @@ TEST(RnmpcNmpcProblem, ConstraintCountsPerModelAndMoveBlocking) {
     for (auto& m : ens.owned) m->Reset({40, 0.3}, Eigen::Vector2d::Zero());
     Eigen::VectorXd z(6);
     z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005;
-    NlpEvaluation e;
+    nlp::NlpEvaluation e;
     ASSERT_TRUE(p.Evaluate(z, true, &e));
     // Every model saw the same inputs: u_base + bias + cumulative moves, held after Nc.
     for (const auto& m : ens.owned) {
@@ -172,7 +172,7 @@ TEST(RnmpcNmpcProblem, DefaultConstraintFormIsThePapersAndTheFormsGiveDifferentR
   Eigen::VectorXd z(12);
   z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005, 1, 0.03, -0.2, -0.02, 0.1, 0.01;
   const esp::Envelope envelope(model, esp::EnvelopeSpec::Tight());
-  std::map<ConstraintCorrection, NlpEvaluation> by_form;
+  std::map<ConstraintCorrection, nlp::NlpEvaluation> by_form;
   for (ConstraintCorrection form :
        {ConstraintCorrection::kNone, ConstraintCorrection::kOwn, ConstraintCorrection::kNominal}) {
     Ensemble ens({1.0, 1.1, 0.9});
@@ -181,7 +181,7 @@ TEST(RnmpcNmpcProblem, DefaultConstraintFormIsThePapersAndTheFormsGiveDifferentR
     NmpcProblem p(model, o, ens.raw);
     for (auto& m : ens.owned) m->Reset({45, 0.35}, Eigen::Vector2d::Zero());
     p.SetSample(u_base, Eigen::Vector2d::Zero(), r, nominal, corr);
-    NlpEvaluation e;
+    nlp::NlpEvaluation e;
     ASSERT_TRUE(p.Evaluate(z, true, &e));
     double cost = 0;
     for (int m = 0; m < 3; ++m) {
@@ -271,24 +271,24 @@ double ScaledDistance(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const 
 
 void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eigen::Vector2d& u_scale,
                             bool expect_active) {
-  SqpSolver::Options so;
+  nlp::SqpSolver::Options so;
   so.max_iterations = 200;
   // Damped BFGS on the Lagrangian: it sees the envelope rows' curvature that Gauss-Newton
   // ignores, so it converges superlinearly to the tight agreement asked for here (the
   // Gauss-Newton SQP stalls at round-off near |dz| ~ 1e-6 relative; docs/rnmpc.md).
-  so.hessian = SqpSolver::HessianMode::kBfgs;
-  SqpSolver sqp(so);
+  so.hessian = nlp::SqpSolver::HessianMode::kBfgs;
+  nlp::SqpSolver sqp(so);
   Eigen::VectorXd z_sqp = z0;
-  SqpSolver::Summary s;
+  nlp::SqpSolver::Summary s;
   sqp.Solve(p, &z_sqp, &s);
-  ASSERT_EQ(s.status, SqpSolver::Status::kConverged) << s.message;
+  ASSERT_EQ(s.status, nlp::SqpSolver::Status::kConverged) << s.message;
 
-  IpoptBackend::Options io;
+  nlp::IpoptBackend::Options io;
   io.tolerance = 1e-11;
   io.constraint_tolerance = 1e-10;
-  IpoptBackend ipopt(io);
+  nlp::IpoptBackend ipopt(io);
   Eigen::VectorXd z_ip = z0;
-  IpoptBackend::Summary is;
+  nlp::IpoptBackend::Summary is;
   ipopt.Solve(p, &z_ip, &is);
   ASSERT_TRUE(is.IsSolutionUsable()) << is.message;
   EXPECT_LE(ScaledDistance(z_sqp, z_ip, u_scale), 1e-6)
@@ -297,8 +297,8 @@ void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eig
   EXPECT_LE(is.max_violation, 1e-8);
   EXPECT_LE(s.max_violation, 1e-8);
   // Both sets of multipliers satisfy the KKT conditions at the SQP's point.
-  KktResiduals r;
-  ASSERT_TRUE(ComputeKktResiduals(p, z_sqp, s.y_constraints, s.y_bounds, &r));
+  nlp::KktResiduals r;
+  ASSERT_TRUE(nlp::ComputeKktResiduals(p, z_sqp, s.y_constraints, s.y_bounds, &r));
   // (relative 1e-5: the mechanistic model's values carry the integrator's ~1e-8 error)
   EXPECT_LE(r.stationarity, 1e-5 * std::max(1.0, std::abs(s.f)));
   EXPECT_EQ(r.wrong_sign, 0.0);
@@ -313,7 +313,7 @@ void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eig
 }
 
 TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumWithAnActiveEnvelopeRow) {
-  if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
+  if (!nlp::IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
   const esp::Model model;
   // Model gains 1.9-2.1 put the upthrust limit H >= k_ut q^2 near Zc ~ 0.5 (H/q^2 =
   // 11.1 (1 - Zc) / (s Zc) for these maps); the set-point (20 m, 4 m3/h) pulls Zc up into it,
@@ -328,7 +328,7 @@ TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumWithAnActiveEnvelopeRow) {
 }
 
 TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumOnAClosedLoopSample) {
-  if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
+  if (!nlp::IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
   // Scenario 2 (tight envelope) under NMPC_MM for a few samples after its first set-point
   // change; then the NLP of the last controller iteration is handed to both solvers.
   const esp::Model model;
@@ -347,7 +347,7 @@ TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumOnAClosedLoopSample) {
 }
 
 TEST(RnmpcNmpcProblem, MultiModelNmpcRunsOnIpopt) {
-  if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
+  if (!nlp::IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
   // NlpSolver::kIpopt: the same controller on the peer backend, a few samples after a
   // set-point change (IPOPT needs several times our SQP's mechanistic evaluations, so the run
   // is short):

@@ -2,8 +2,9 @@
 // decision variables are the input moves over the control horizon (blocked after Nc); the cost
 // uses the nominal model's predictions plus its offset-free correction; the envelope band
 // k_ut q^2 <= H <= min(k_dt q^2, H_max) is enforced at every predicted step for EVERY model of
-// the ensemble. Solved by SQP with Gauss-Newton QPs (srmpc::qp), an l1 merit line search,
-// warm starts across iterations and samples, elastic mode and a reported safe fallback.
+// the ensemble. Solved by the general SQP of srmpc::nlp (Gauss-Newton QPs on srmpc::qp, an l1
+// merit line search, warm starts across iterations and samples, elastic mode) set up for the
+// controller, with a reported safe fallback.
 #pragma once
 
 #include <memory>
@@ -30,9 +31,10 @@ struct SqpOptions {
   double backtrack = 0.5;           // step reduction per line-search trial, (0, 1)
   int max_line_search = 12;         // trials per iteration, >= 1
   double penalty_initial = 10.0;    // initial l1 penalty on envelope violations [cost / m], > 0
-  // Exact L1 price of a soft envelope row in elastic mode [cost / m], > 0. Elastic mode is
-  // entered only when the linearized constraints are infeasible.
-  double elastic_weight = 1e4;
+  // Exact L1 price of a soft envelope row in elastic mode [cost / m], > 0 (the QP is half the
+  // cost's quadratic model, so the QP solver sees half of it). Elastic mode is entered only
+  // when the linearized constraints are infeasible.
+  double elastic_weight = 2e4;
   // Violation of the envelope [m] under which an iterate counts as feasible, > 0.
   double feasibility_tolerance = 1e-6;
   qp::Settings qp;                  // settings of the QP subproblem solver
@@ -54,7 +56,7 @@ enum class SqpStatus {
 const char* ToString(SqpStatus status);
 
 struct SqpIteration {
-  double cost = 0;           // nominal cost at the accepted iterate
+  double cost = 0;           // nominal cost at the iterate the QP was solved at
   double max_violation = 0;  // worst envelope violation over all models and steps [m]
   double step_norm = 0;      // |d / du_scale|_inf of the QP step
   double alpha = 0;          // accepted step length
@@ -83,7 +85,7 @@ struct SqpSummary {
 
 // Which solver MultiModelNmpc runs on the problem of each controller iteration (nmpc_problem.h).
 enum class NlpSolver {
-  kSqp,    // our SQP specialised to this problem (Gauss-Newton QPs on srmpc::qp)
+  kSqp,    // our SQP (nlp::SqpSolver) set up for this problem: Gauss-Newton QPs on srmpc::qp
   kIpopt,  // the IPOPT peer backend (ipopt_backend.h), same NLP, same model evaluations
 };
 const char* ToString(NlpSolver solver);  // "sqp", "ipopt"
@@ -164,6 +166,9 @@ class MultiModelNmpc {
   const Eigen::VectorXd& initial_guess() const;
 
  private:
+  bool SolveWithSqp(Eigen::VectorXd* z, SqpSummary* s);
+  bool SolveWithIpopt(Eigen::VectorXd* z, SqpSummary* s);
+
   struct Impl;
   std::unique_ptr<Impl> impl_;
   std::vector<std::unique_ptr<Predictor>> models_;

@@ -24,13 +24,13 @@
 #include <Eigen/Core>
 
 #include "srmpc/esp_model/envelope.h"
-#include "srmpc/rnmpc/nlp.h"
+#include "srmpc/nlp/nlp.h"
 #include "srmpc/rnmpc/nmpc.h"
 #include "srmpc/rnmpc/predictor.h"
 
 namespace srmpc::rnmpc {
 
-class NmpcProblem : public NlpProblem {
+class NmpcProblem : public nlp::NlpProblem {
  public:
   // `models` are not owned and must outlive the problem. Throws srmpc::Error for invalid
   // options or an empty ensemble.
@@ -74,10 +74,13 @@ class NmpcProblem : public NlpProblem {
   // NlpProblem.
   int num_variables() const override { return n_; }
   int num_constraints() const override { return n_ + m_env_; }
+  // Only the envelope rows may be violated (softened in elastic mode, priced in the merit);
+  // the input rows are linear and hold at every iterate.
+  std::vector<int> elastic_rows() const override;
   void GetBounds(Eigen::VectorXd* x_lower, Eigen::VectorXd* x_upper, Eigen::VectorXd* c_lower,
                  Eigen::VectorXd* c_upper) const override;
-  bool Evaluate(const Eigen::VectorXd& z, bool with_derivatives, NlpEvaluation* out) override;
-  NlpHessian hessian_kind() const override { return NlpHessian::kGaussNewton; }
+  bool Evaluate(const Eigen::VectorXd& z, bool with_derivatives, nlp::NlpEvaluation* out) override;
+  nlp::NlpHessian hessian_kind() const override { return nlp::NlpHessian::kGaussNewton; }
   bool Hessian(const Eigen::VectorXd& z, double sigma, const Eigen::VectorXd& y,
                Eigen::MatrixXd* H) override;
 

@@ -1,17 +1,19 @@
 // The general SQP on small problems with known closed-form solutions and multipliers: each
 // Hessian mode, bounds, equalities, an infeasible linearisation (elastic mode), warm restarts,
 // and the KKT residuals recomputed independently at the returned point.
-#include "srmpc/rnmpc/sqp_solver.h"
+#include "srmpc/nlp/sqp_solver.h"
 
 #include <cmath>
+#include <algorithm>
 #include <functional>
 #include <limits>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "srmpc/common/error.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::nlp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -94,7 +96,7 @@ void ExpectKkt(NlpProblem* p, const Eigen::VectorXd& x, const SqpSolver::Summary
   EXPECT_EQ(r.wrong_sign, 0.0);
 }
 
-TEST(RnmpcSqpSolver, DefaultOptionsAreValidAndBadOnesRejected) {
+TEST(NlpSqpSolver, DefaultOptionsAreValidAndBadOnesRejected) {
   SqpSolver::Options o;
   std::string error;
   EXPECT_TRUE(o.IsValid(&error)) << error;
@@ -107,7 +109,7 @@ TEST(RnmpcSqpSolver, DefaultOptionsAreValidAndBadOnesRejected) {
   EXPECT_FALSE(s.IsSolutionUsable());
 }
 
-TEST(RnmpcSqpSolver, BfgsSolvesRosenbrock) {
+TEST(NlpSqpSolver, BfgsSolvesRosenbrock) {
   LambdaProblem p = Rosenbrock();
   Eigen::VectorXd x = Eigen::Vector2d(-1.2, 1.0);
   SqpSolver solver;
@@ -121,7 +123,7 @@ TEST(RnmpcSqpSolver, BfgsSolvesRosenbrock) {
   ExpectKkt(&p, x, s, 1e-7);
 }
 
-TEST(RnmpcSqpSolver, ActiveBoundHasTheAnalyticMultiplier) {
+TEST(NlpSqpSolver, ActiveBoundHasTheAnalyticMultiplier) {
   // Rosenbrock with x0 <= 0.5: at the optimum x1 = x0^2 = 0.25 and d f/d x0 = -2 (1 - 0.5) = -1,
   // so the bound's multiplier is +1 (upper bound active).
   LambdaProblem p = Rosenbrock();
@@ -138,7 +140,7 @@ TEST(RnmpcSqpSolver, ActiveBoundHasTheAnalyticMultiplier) {
   ExpectKkt(&p, x, s, 1e-7);
 }
 
-TEST(RnmpcSqpSolver, ExactAndBfgsAgreeOnAnEqualityWithKnownMultiplier) {
+TEST(NlpSqpSolver, ExactAndBfgsAgreeOnAnEqualityWithKnownMultiplier) {
   for (auto mode : {SqpSolver::HessianMode::kExact, SqpSolver::HessianMode::kBfgs}) {
     LambdaProblem p = Circle();
     Eigen::VectorXd x = Eigen::Vector2d(-0.5, -2.0);
@@ -159,7 +161,7 @@ TEST(RnmpcSqpSolver, ExactAndBfgsAgreeOnAnEqualityWithKnownMultiplier) {
   }
 }
 
-TEST(RnmpcSqpSolver, ElasticModeLeavesAnInfeasibleLinearisation) {
+TEST(NlpSqpSolver, ElasticModeLeavesAnInfeasibleLinearisation) {
   // c(x) = x^2 = 1 has J = 0 at x = 0: the first QP is infeasible. f = (x - 2)^2 pulls x
   // to the right branch; the solution is x = 1 with y = -(d f/dx)/(d c/dx) = 2 * 1 / 2 = 1.
   LambdaProblem p;
@@ -187,7 +189,7 @@ TEST(RnmpcSqpSolver, ElasticModeLeavesAnInfeasibleLinearisation) {
   ExpectKkt(&p, x, s, 1e-7);
 }
 
-TEST(RnmpcSqpSolver, GaussNewtonOnConstrainedLeastSquares) {
+TEST(NlpSqpSolver, GaussNewtonOnConstrainedLeastSquares) {
   // min |r|^2 with r = (x0 - 3, x1 - 3) (GN = 2 J_r'J_r, exact here) subject to x0 + x1 <= 2:
   // by symmetry x0 = x1 = 1, and the row's multiplier is -(d f/d x0) = -2 (1 - 3) = 4.
   LambdaProblem p;
@@ -225,7 +227,7 @@ TEST(RnmpcSqpSolver, GaussNewtonOnConstrainedLeastSquares) {
   EXPECT_EQ(s2.iterations, 1);
 }
 
-TEST(RnmpcSqpSolver, RequestedHessianTheProblemLacksIsAnInvalidProblem) {
+TEST(NlpSqpSolver, RequestedHessianTheProblemLacksIsAnInvalidProblem) {
   LambdaProblem p = Rosenbrock();
   Eigen::VectorXd x = Eigen::Vector2d(0, 0);
   SqpSolver::Options o;
@@ -237,5 +239,154 @@ TEST(RnmpcSqpSolver, RequestedHessianTheProblemLacksIsAnInvalidProblem) {
   EXPECT_FALSE(s.IsSolutionUsable());
 }
 
+LambdaProblem ConstrainedLeastSquares() {
+  // min |x - (3, 3)|^2 s.t. x0 + x1 <= 2: x* = (1, 1), y* = 4 (see GaussNewtonOn... above).
+  LambdaProblem p;
+  p.n = 2;
+  p.m = 1;
+  p.xl = Eigen::Vector2d(-kInf, -kInf);
+  p.xu = Eigen::Vector2d(kInf, kInf);
+  p.cl = Eigen::VectorXd::Constant(1, -kInf);
+  p.cu = Eigen::VectorXd::Constant(1, 2.0);
+  p.eval = [](const Eigen::VectorXd& x, NlpEvaluation* e) {
+    e->f = (x[0] - 3) * (x[0] - 3) + (x[1] - 3) * (x[1] - 3);
+    e->c = Eigen::VectorXd::Constant(1, x[0] + x[1]);
+    e->grad = 2 * (x - Eigen::Vector2d(3, 3));
+    e->jac = Eigen::RowVector2d(1, 1);
+  };
+  p.kind = NlpHessian::kGaussNewton;
+  p.hess = [](const Eigen::VectorXd&, double sigma, const Eigen::VectorXd&, Eigen::MatrixXd* H) {
+    *H = 2 * sigma * Eigen::Matrix2d::Identity();
+  };
+  return p;
+}
+
+TEST(NlpSqpSolver, ObjectiveScaleChangesNeitherThePointNorTheMultipliers) {
+  for (double scale : {1.0, 0.5, 1e-3}) {
+    LambdaProblem p = ConstrainedLeastSquares();
+    Eigen::VectorXd x = Eigen::Vector2d(0, -5);
+    SqpSolver::Options o;
+    o.objective_scale = scale;
+    SqpSolver solver(o);
+    SqpSolver::Summary s;
+    solver.Solve(&p, &x, &s);
+    ASSERT_EQ(s.status, SqpSolver::Status::kConverged) << scale << ": " << s.message;
+    EXPECT_NEAR(x[0], 1.0, 1e-9) << scale;
+    EXPECT_NEAR(x[1], 1.0, 1e-9) << scale;
+    EXPECT_NEAR(s.y_constraints[0], 4.0, 1e-7) << scale;  // in the problem's units
+    ExpectKkt(&p, x, s, 1e-7);
+  }
+}
+
+// f = (x - 2)^2, row 0: x <= 0.5 (linear), row 1: x^2 >= 1/16. At x = 0 row 1 has J = 0 and is
+// violated, so the first QP is infeasible and goes elastic. The solution is x = 0.5 with row 0
+// active, y_0 = -f'(0.5) = 3.
+struct TwoRowProblem : LambdaProblem {
+  std::vector<int> elastic;  // empty: the default (all rows)
+  double largest_x = -kInf;  // over every evaluated point
+  TwoRowProblem() {
+    n = 1;
+    m = 2;
+    xl = Eigen::VectorXd::Constant(1, -kInf);
+    xu = Eigen::VectorXd::Constant(1, kInf);
+    cl = Eigen::Vector2d(-kInf, 1.0 / 16);
+    cu = Eigen::Vector2d(0.5, kInf);
+    eval = [this](const Eigen::VectorXd& x, NlpEvaluation* e) {
+      largest_x = std::max(largest_x, x[0]);
+      e->f = (x[0] - 2) * (x[0] - 2);
+      e->c = Eigen::Vector2d(x[0], x[0] * x[0]);
+      e->grad = Eigen::VectorXd::Constant(1, 2 * (x[0] - 2));
+      e->jac = Eigen::Vector2d(1, 2 * x[0]);
+    };
+  }
+  std::vector<int> elastic_rows() const override {
+    return elastic.empty() ? NlpProblem::elastic_rows() : elastic;
+  }
+};
+
+TEST(NlpSqpSolver, OnlyTheProblemsElasticRowsAreSoftened) {
+  SqpSolver::Options o;
+  o.elastic_weight = 1.0;  // cheap slack: a softened row 0 would be given up for f
+  {
+    TwoRowProblem p;
+    p.elastic = {1};
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(1);
+    SqpSolver solver(o);
+    SqpSolver::Summary s;
+    solver.Solve(&p, &x, &s);
+    ASSERT_EQ(s.status, SqpSolver::Status::kConverged) << s.message;
+    ASSERT_FALSE(s.per_iteration.empty());
+    EXPECT_TRUE(s.per_iteration.front().elastic);
+    EXPECT_LE(p.largest_x, 0.5 + 1e-12);  // the hard row held at every evaluated point
+    EXPECT_NEAR(x[0], 0.5, 1e-9);
+    EXPECT_NEAR(s.y_constraints[0], 3.0, 1e-7);
+    ExpectKkt(&p, x, s, 1e-7);
+  }
+  {
+    // The same problem with every row elastic: the first elastic step leaves row 0.
+    TwoRowProblem p;
+    Eigen::VectorXd x = Eigen::VectorXd::Zero(1);
+    SqpSolver solver(o);
+    SqpSolver::Summary s;
+    solver.Solve(&p, &x, &s);
+    EXPECT_GT(p.largest_x, 0.5 + 1e-3);
+  }
+}
+
+TEST(NlpSqpSolver, ReturnBestIterateReturnsTheLeastViolationWhenStoppedEarly) {
+  // The circle equality from far away: every iterate is infeasible for a few iterations, so
+  // the best one is the one of least violation.
+  for (int iterations : {1, 2, 3, 4}) {
+    LambdaProblem p = Circle();
+    Eigen::VectorXd x = Eigen::Vector2d(-4.0, 0.3);
+    SqpSolver::Options o;
+    o.max_iterations = iterations;
+    o.return_best_iterate = true;
+    SqpSolver solver(o);
+    SqpSolver::Summary s;
+    solver.Solve(&p, &x, &s);
+    ASSERT_FALSE(s.per_iteration.empty());
+    // The returned violation recomputed independently: |x|^2 - 2.
+    EXPECT_NEAR(s.max_violation, std::abs(x.squaredNorm() - 2.0), 1e-12);
+    for (const auto& it : s.per_iteration) {
+      if (it.max_violation <= o.feasibility_tolerance) {
+        EXPECT_LE(s.max_violation, o.feasibility_tolerance) << iterations;
+      } else {
+        EXPECT_LE(s.max_violation, it.max_violation) << iterations;
+      }
+    }
+  }
+}
+
+TEST(NlpSqpSolver, StepOrMeritTerminationStopsOnTheScaledStep) {
+  LambdaProblem p = ConstrainedLeastSquares();
+  Eigen::VectorXd x = Eigen::Vector2d(0, -5);
+  SqpSolver::Options o;
+  o.termination = SqpSolver::Termination::kStepOrMerit;
+  o.step_tolerance = 1e-6;
+  o.step_scale = Eigen::Vector2d(2.0, 0.5);
+  SqpSolver solver(o);
+  SqpSolver::Summary s;
+  solver.Solve(&p, &x, &s);
+  ASSERT_EQ(s.status, SqpSolver::Status::kConverged) << s.message;
+  EXPECT_NEAR(x[0], 1.0, 1e-6);
+  EXPECT_NEAR(x[1], 1.0, 1e-6);
+  ASSERT_FALSE(s.per_iteration.empty());
+  // The first step is (1, 6) (one exact QP step); scaled by (2, 0.5) its norm is 12.
+  EXPECT_NEAR(s.per_iteration.front().step_norm, 12.0, 1e-9);
+  EXPECT_LE(s.iterations, 3);
+
+  // A scale of the wrong size is an invalid problem; a non-positive one invalid options.
+  o.step_scale = Eigen::Vector3d(1, 1, 1);
+  SqpSolver wrong(o);
+  x = Eigen::Vector2d(0, -5);
+  wrong.Solve(&p, &x, &s);
+  EXPECT_EQ(s.status, SqpSolver::Status::kInvalidProblem);
+  o.step_scale = Eigen::Vector2d(1, 0);
+  std::string error;
+  EXPECT_FALSE(o.IsValid(&error));
+  EXPECT_NE(error.find("step_scale"), std::string::npos);
+}
+
 }  // namespace
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::nlp

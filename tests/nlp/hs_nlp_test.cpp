@@ -14,13 +14,13 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "srmpc/rnmpc/ipopt_backend.h"
-#include "srmpc/rnmpc/sqp_solver.h"
+#include "srmpc/nlp/ipopt_backend.h"
+#include "srmpc/nlp/sqp_solver.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
 #include "common/test_util.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::nlp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -109,7 +109,7 @@ std::vector<HsCase> LoadCases() {
   return cases;
 }
 
-TEST(RnmpcHsNlp, SqpSolvesAllTwelveProblemsToTheirOptima) {
+TEST(NlpHs, SqpSolvesAllTwelveProblemsToTheirOptima) {
   SRMPC_ASSERT_DATA_FILE(HsFile());
   const std::vector<HsCase> cases = LoadCases();
   ASSERT_EQ(cases.size(), 12u);
@@ -145,7 +145,7 @@ TEST(RnmpcHsNlp, SqpSolvesAllTwelveProblemsToTheirOptima) {
   }
 }
 
-TEST(RnmpcHsNlp, IpoptAgreesOnTheOptima) {
+TEST(NlpHs, IpoptAgreesOnTheOptima) {
   SRMPC_ASSERT_DATA_FILE(HsFile());
   if (!IpoptBackend::Available()) GTEST_SKIP() << "built without IPOPT";
   IpoptBackend::Options io;
@@ -172,4 +172,4 @@ TEST(RnmpcHsNlp, IpoptAgreesOnTheOptima) {
 }
 
 }  // namespace
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::nlp

@@ -11,9 +11,9 @@
 
 #include <Eigen/Core>
 
-#include "srmpc/rnmpc/nlp.h"
+#include "srmpc/nlp/nlp.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::nlp {
 
 class IpoptBackend {
  public:
@@ -77,4 +77,4 @@ class IpoptBackend {
 
 const char* ToString(IpoptBackend::Status status);
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::nlp

@@ -11,10 +11,10 @@
 
 #include "srmpc/rnmpc/metrics.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::results {
 
 // One run folder: its summary.json read back by RunSummaryFromJson (metrics.h), and where it is.
-struct RunReport : RunSummary {
+struct RunReport : rnmpc::RunSummary {
   std::filesystem::path dir;   // the run folder
   std::string name;            // the folder relative to the report's root ("." for the root)
 };
@@ -101,4 +101,4 @@ std::string ResolvePython(const std::string& flag);
 ReportSummary WriteReport(const std::filesystem::path& runs_root,
                           const std::filesystem::path& out_html, const ReportOptions& options);
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::results

@@ -22,21 +22,21 @@
 #include "srmpc/rnmpc/metrics.h"
 #include "srmpc/rnmpc/nmpc.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::results {
 
 struct BenchSuiteOptions {
   std::vector<std::string> scenarios = {"1", "1n", "2"};  // timing table scenarios
-  std::vector<ControllerKind> controllers = {ControllerKind::kNmpcMm, ControllerKind::kNmpcSrm,
-                                             ControllerKind::kRnmpcSz, ControllerKind::kRnmpcMz};
-  std::vector<NlpSolver> solvers = {NlpSolver::kSqp, NlpSolver::kIpopt};
+  std::vector<rnmpc::ControllerKind> controllers = {rnmpc::ControllerKind::kNmpcMm, rnmpc::ControllerKind::kNmpcSrm,
+                                             rnmpc::ControllerKind::kRnmpcSz, rnmpc::ControllerKind::kRnmpcMz};
+  std::vector<rnmpc::NlpSolver> solvers = {rnmpc::NlpSolver::kSqp, rnmpc::NlpSolver::kIpopt};
   std::string ensemble_scenario = "3";                 // the ensemble-size sweep runs this one
   std::vector<int> ensemble_sizes = {1, 2, 3, 4, 8, 16};  // RNMPC_MZ constraint models
   // The paper's comparison, side by side: every comparison scenario x controller x constraint
   // form (our SQP), RNMPC_MZ once per ensemble of `comparison_ensembles` in the scenarios of
   // `ensemble_sweep_scenarios` (full ensemble elsewhere). Empty scenarios: no comparison table.
   std::vector<std::string> comparison_scenarios = {"1", "1n", "2", "3", "3t"};
-  std::vector<ConstraintCorrection> constraint_forms = {ConstraintCorrection::kNone,
-                                                        ConstraintCorrection::kOwn};
+  std::vector<rnmpc::ConstraintCorrection> constraint_forms = {rnmpc::ConstraintCorrection::kNone,
+                                                        rnmpc::ConstraintCorrection::kOwn};
   std::vector<std::string> ensemble_sweep_scenarios = {"3", "3t"};
   std::vector<std::vector<int>> comparison_ensembles = {{1}, {1, 2}, {1, 2, 3}, {1, 2, 3, 4}};
   std::filesystem::path runs_dir;  // each run's files go to runs_dir/<name>/ (empty: not written)
@@ -51,7 +51,7 @@ struct BenchRun {
   std::string constraint_correction = "none";
   std::vector<int> ensemble;
   int num_models = 0;  // constraint models (RNMPC_MZ's cost-only scheduled zones not counted)
-  RunMetrics metrics;
+  rnmpc::RunMetrics metrics;
   std::string error;  // non-empty when the run could not be made (metrics then empty)
 };
 
@@ -84,4 +84,4 @@ BenchReport RunBenchSuite(const esp::Model& plant_model, const narx::ModelsManif
 nlohmann::json BenchJson(const BenchReport& report);  // bench.json
 std::string BenchMarkdown(const BenchReport& report);  // bench.md: the tables
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::results

@@ -1,4 +1,4 @@
-#include "srmpc/rnmpc/bench_suite.h"
+#include "srmpc/results/bench_suite.h"
 
 #include <algorithm>
 #include <chrono>
@@ -17,7 +17,10 @@
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/pareto.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::results {
+
+// The results are made of the controllers' types (run summaries, metrics, bench runs).
+using namespace srmpc::rnmpc;  // NOLINT(google-build-using-namespace): .cpp only
 namespace {
 
 double LoadAverage() {
@@ -418,4 +421,4 @@ std::string BenchMarkdown(const BenchReport& r) {
   return md.str();
 }
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::results

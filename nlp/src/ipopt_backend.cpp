@@ -1,11 +1,12 @@
-#include "srmpc/rnmpc/ipopt_backend.h"
+#include "srmpc/nlp/ipopt_backend.h"
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 
 #include "srmpc/common/error.h"
-#include "util.h"
+#include "srmpc/common/timing.h"
+#include "srmpc/common/validation.h"
 
 #ifdef SRMPC_HAVE_IPOPT
 #include <IpIpoptApplication.hpp>
@@ -13,12 +14,9 @@
 #include <IpTNLP.hpp>
 #endif
 
-namespace srmpc::rnmpc {
+namespace srmpc::nlp {
 namespace {
 
-using internal::Clock;
-using internal::Fail;
-using internal::MsSince;
 
 // Bounds at or beyond this are absent (srmpc::qp's convention); IPOPT treats |b| >= 1e19
 // (nlp_{lower,upper}_bound_inf) as absent.
@@ -317,4 +315,4 @@ void IpoptBackend::Solve(NlpProblem* problem, Eigen::VectorXd* x, Summary* summa
 #endif
 }
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::nlp

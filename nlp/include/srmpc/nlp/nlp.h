@@ -11,9 +11,11 @@
 // problems we care about (the MPC problem) get all of them from one model simulation.
 #pragma once
 
+#include <vector>
+
 #include <Eigen/Core>
 
-namespace srmpc::rnmpc {
+namespace srmpc::nlp {
 
 // What a problem can say about second derivatives.
 enum class NlpHessian {
@@ -41,6 +43,15 @@ class NlpProblem {
   // Returns false when the problem cannot be evaluated at x (the solvers then backtrack).
   virtual bool Evaluate(const Eigen::VectorXd& x, bool with_derivatives, NlpEvaluation* out) = 0;
 
+  // The constraint rows that an iterate may violate: the SQP softens them in elastic mode and
+  // prices them in its l1 merit function. The other rows are kept hard in every subproblem and
+  // must hold at every iterate (e.g. linear rows that hold at the start point). Default: all.
+  virtual std::vector<int> elastic_rows() const {
+    std::vector<int> rows(num_constraints());
+    for (int i = 0; i < num_constraints(); ++i) rows[i] = i;
+    return rows;
+  }
+
   virtual NlpHessian hessian_kind() const { return NlpHessian::kNone; }
   // kExact: H = sigma * hess f(x) + sum_i y_i hess c_i(x) (y in the sign convention above).
   // kGaussNewton: sigma times the Gauss-Newton approximation of hess f (y is ignored).
@@ -52,4 +63,4 @@ class NlpProblem {
   }
 };
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::nlp

@@ -1,7 +1,7 @@
 // srmpc report: the HTML run report over synthetic run folders written here with known numbers,
 // its escaping, self-containment, embedded figures (when matplotlib is there), its errors, and a
 // render in headless Chromium (when it is installed).
-#include "srmpc/rnmpc/report.h"
+#include "srmpc/results/report.h"
 
 #include <sys/wait.h>
 
@@ -18,7 +18,8 @@
 #include "common/test_util.h"
 #include "srmpc/common/error.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::results {
+using namespace srmpc::rnmpc;  // NOLINT(google-build-using-namespace): the report reads run summaries
 namespace {
 
 namespace fs = std::filesystem;
@@ -566,4 +567,4 @@ TEST(RnmpcReport, RendersInHeadlessChromium) {
 }
 
 }  // namespace
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::results

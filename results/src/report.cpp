@@ -1,13 +1,7 @@
-#include "srmpc/rnmpc/report.h"
-
-#include <fcntl.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
+#include "srmpc/results/report.h"
 
 #include <algorithm>
 #include <atomic>
-#include <cerrno>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -21,11 +15,13 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/process.h"
 #include "srmpc/common/version.h"
 
-extern char** environ;
+namespace srmpc::results {
 
-namespace srmpc::rnmpc {
+// The results are made of the controllers' types (run summaries, metrics, bench runs).
+using namespace srmpc::rnmpc;  // NOLINT(google-build-using-namespace): .cpp only
 
 namespace fs = std::filesystem;
 using nlohmann::json;
@@ -35,8 +31,6 @@ namespace {
 
 // The plot script's exit code for "matplotlib is missing" (scripts/plots/srmpc_plots.py).
 constexpr int kPlotExitNoMatplotlib = 3;
-// posix_spawn children that cannot exec report 127, like a shell.
-constexpr int kExitCannotExec = 127;
 
 // --- plots.json fields -------------------------------------------------------------------
 
@@ -152,29 +146,6 @@ std::string ReadBytes(const fs::path& path) {
   return s.str();
 }
 
-// Runs argv with stdout and stderr going to `log`; returns the exit code (-1 if killed).
-// posix_spawn rather than system(): no shell, so paths need no quoting.
-int Spawn(const std::vector<std::string>& args, const fs::path& log) {
-  std::vector<char*> argv;
-  for (const auto& a : args) argv.push_back(const_cast<char*>(a.c_str()));
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDIN_FILENO, "/dev/null", O_RDONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, log.c_str(),
-                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_adddup2(&actions, STDOUT_FILENO, STDERR_FILENO);
-  pid_t pid = 0;
-  const int rc = posix_spawnp(&pid, argv[0], &actions, nullptr, argv.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (rc != 0) return kExitCannotExec;
-  int status = 0;
-  while (::waitpid(pid, &status, 0) < 0) {
-    if (errno != EINTR) return -1;
-  }
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
-
 std::string Tail(const std::string& text, size_t max_chars) {
   std::string t = text;
   while (!t.empty() && (t.back() == '\n' || t.back() == ' ')) t.pop_back();
@@ -204,7 +175,7 @@ PlotResult DrawFigures(const std::vector<RunReport>& runs, const ReportOptions& 
   for (const auto& r : runs) args.push_back(r.dir.string());
   args.insert(args.end(), {"--out", scratch.path().string()});
   if (!options.srmpc_program.empty()) args.insert(args.end(), {"--srmpc", options.srmpc_program.string()});
-  const int code = Spawn(args, log);
+  const int code = RunProcess(args, log);
   const std::string output = fs::exists(log) ? ReadBytes(log) : "";
   if (code == kExitCannotExec) {
     result.skipped = "no Python interpreter '" + args[0] + "' (install python3)";
@@ -571,4 +542,4 @@ ReportSummary WriteReport(const fs::path& runs_root, const fs::path& out_html,
   return summary;
 }
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::results
