@@ -198,6 +198,16 @@ struct SqpSolver::Impl {
   Eigen::MatrixXd B, H, P, A;           // BFGS matrix, NLP Hessian, QP Hessian, QP rows
   Eigen::VectorXd q, l, u;
   Eigen::VectorXd d, yq_c, yq_x;        // the QP's step and multipliers (problem units)
+  // The per-call state of SqpRun, kept here so that a real-time caller (a controller solving
+  // one small problem per sample) allocates it once, not at every Solve.
+  struct State {
+    Eigen::VectorXd xl, xu, cl, cu;
+    std::vector<int> elastic_rows;
+    Eigen::VectorXd x, x_try, last_evaluated;
+    NlpEvaluation ev, trial, trial_soc;
+    Eigen::VectorXd y_c, y_x;
+    Eigen::VectorXd best_x, best_y_c, best_y_x;
+  } state;
 };
 
 namespace {
@@ -212,7 +222,15 @@ class SqpRun {
   using Iteration = SqpSolver::Iteration;
 
   SqpRun(SqpSolver::Impl* w, NlpProblem* problem, SqpSolver::Summary* s)
-      : w_(*w), o_(w->o), problem_(*problem), s_(*s) {}
+      : w_(*w), o_(w->o), problem_(*problem), s_(*s),
+        xl_(w->state.xl), xu_(w->state.xu), cl_(w->state.cl), cu_(w->state.cu),
+        elastic_rows_(w->state.elastic_rows),
+        x_(w->state.x), x_try_(w->state.x_try), last_evaluated_(w->state.last_evaluated),
+        ev_(w->state.ev), trial_(w->state.trial), trial_soc_(w->state.trial_soc),
+        y_c_(w->state.y_c), y_x_(w->state.y_x),
+        best_x_(w->state.best_x), best_y_c_(w->state.best_y_c), best_y_x_(w->state.best_y_x) {
+    last_evaluated_.resize(0);  // nothing evaluated in this call yet
+  }
 
   void Solve(Eigen::VectorXd* x_io) {
     t0_ = Clock::now();
@@ -261,14 +279,15 @@ class SqpRun {
       }
     }
     if (!PickHessianMode()) return false;
-    x_ = Project(x0);
+    x_ = x0;
+    Project(&x_);
     if (!Evaluate(x_, true, &ev_)) {
       Stop(Status::kEvaluationFailed, "the problem cannot be evaluated at the start point");
       return false;
     }
     ev_has_derivatives_ = true;
-    y_c_ = Eigen::VectorXd::Zero(m_);
-    y_x_ = Eigen::VectorXd::Zero(n_);
+    y_c_.setZero(m_);
+    y_x_.setZero(n_);
     if (mode_ == SqpSolver::HessianMode::kExact && m_ > 0) y_c_ = InitialMultipliers(ev_, cl_, cu_);
     w_.B.setIdentity(n_, n_);
     mu_ = o_.penalty_initial;
@@ -314,10 +333,9 @@ class SqpRun {
     return ok;
   }
 
-  // x projected onto the bounds (Options::project_onto_bounds), else x itself.
-  Eigen::VectorXd Project(const Eigen::VectorXd& x) const {
-    if (!o_.project_onto_bounds) return x;
-    return x.cwiseMax(xl_).cwiseMin(xu_);
+  // Projects *x onto the bounds (Options::project_onto_bounds; else leaves it).
+  void Project(Eigen::VectorXd* x) const {
+    if (o_.project_onto_bounds) *x = x->cwiseMax(xl_).cwiseMin(xu_);
   }
   double Violation(const Eigen::VectorXd& x, const NlpEvaluation& e) const {
     return std::max(MaxViolation(e.c, cl_, cu_), MaxViolation(x, xl_, xu_));
@@ -479,7 +497,8 @@ class SqpRun {
     if (!(D < 0)) D = -std::abs(d.dot(w_.P * d));
     double alpha = 1.0;
     for (int ls = 0; ls < o_.max_line_search; ++ls, alpha *= o_.backtrack) {
-      x_try_ = Project(x_ + alpha * d);
+      x_try_ = x_ + alpha * d;
+      Project(&x_try_);
       const bool want = ls == 0 && o_.derivatives_at_full_step;
       const bool ok = Evaluate(x_try_, want, &trial_);
       if (ok && Merit(trial_) <= r.merit0 + o_.armijo * alpha * D) {
@@ -511,7 +530,8 @@ class SqpRun {
     const qp::Status st = RunQp(&w_.hard);
     s_.qp_iterations += w_.hard.info().iterations;
     if (!qp::IsSolutionUsable(st)) return false;
-    const Eigen::VectorXd x_soc = Project(x_ + w_.hard.solution().x);
+    Eigen::VectorXd x_soc = x_ + w_.hard.solution().x;
+    Project(&x_soc);
     if (!Evaluate(x_soc, want, &trial_soc_) || !(Merit(trial_soc_) <= merit0 + o_.armijo * D)) {
       return false;
     }
@@ -605,21 +625,22 @@ class SqpRun {
   // update needs them; otherwise the next iteration asks for them (none when the run stops).
   // False (and x unchanged) when the BFGS update's derivatives cannot be evaluated.
   bool Accept(const LineSearchResult& ls, const Eigen::VectorXd& yq_c, const Eigen::VectorXd& yq_x) {
-    const Eigen::VectorXd y_c_new = y_c_ + ls.alpha * (yq_c - y_c_);
-    const Eigen::VectorXd y_x_new = y_x_ + ls.alpha * (yq_x - y_x_);
     bool trial_has_derivatives = ls.with_derivatives;
-    if (mode_ == SqpSolver::HessianMode::kBfgs) {
-      if (!trial_has_derivatives && !Evaluate(x_try_, true, &trial_)) return false;
+    const bool bfgs = mode_ == SqpSolver::HessianMode::kBfgs;
+    if (bfgs && !trial_has_derivatives) {
+      if (!Evaluate(x_try_, true, &trial_)) return false;
       trial_has_derivatives = true;
+    }
+    y_c_ += ls.alpha * (yq_c - y_c_);
+    y_x_ += ls.alpha * (yq_x - y_x_);
+    if (bfgs) {
       // The bound rows are linear and drop out of the gradient difference.
-      const Eigen::VectorXd yv = trial_.grad - ev_.grad + (trial_.jac - ev_.jac).transpose() * y_c_new;
+      const Eigen::VectorXd yv = trial_.grad - ev_.grad + (trial_.jac - ev_.jac).transpose() * y_c_;
       DampedBfgsUpdate(x_try_ - x_, yv, &bfgs_scaled_, &w_.B);
     }
-    x_ = x_try_;
+    std::swap(x_, x_try_);
     std::swap(ev_, trial_);
     ev_has_derivatives_ = trial_has_derivatives;
-    y_c_ = y_c_new;
-    y_x_ = y_x_new;
     RememberIfBest();
     return true;
   }
@@ -665,18 +686,19 @@ class SqpRun {
   double eval_ms_ = 0, qp_ms_ = 0;
   int n_ = 0, m_ = 0;
   SqpSolver::HessianMode mode_ = SqpSolver::HessianMode::kAuto;
-  Eigen::VectorXd xl_, xu_, cl_, cu_;
-  std::vector<int> elastic_rows_;
-  Eigen::VectorXd x_, x_try_, last_evaluated_;
-  NlpEvaluation ev_, trial_, trial_soc_;
+  // References into SqpSolver::Impl::State (see there).
+  Eigen::VectorXd &xl_, &xu_, &cl_, &cu_;
+  std::vector<int>& elastic_rows_;
+  Eigen::VectorXd &x_, &x_try_, &last_evaluated_;
+  NlpEvaluation &ev_, &trial_, &trial_soc_;
+  Eigen::VectorXd &y_c_, &y_x_;
+  Eigen::VectorXd &best_x_, &best_y_c_, &best_y_x_;
   bool ev_has_derivatives_ = false;
-  Eigen::VectorXd y_c_, y_x_;
   double mu_ = 0;
   bool bfgs_scaled_ = false;
   qp::Status last_qp_status_ = qp::Status::kNotRun;
   bool have_best_ = false, best_feasible_ = false;
   double best_f_ = 0, best_violation_ = 0;
-  Eigen::VectorXd best_x_, best_y_c_, best_y_x_;
 };
 
 }  // namespace
@@ -696,7 +718,15 @@ const SqpSolver::Options& SqpSolver::options() const { return impl_->o; }
 void SqpSolver::Solve(NlpProblem* problem, Eigen::VectorXd* x, Summary* summary) {
   Summary local;
   Summary& s = summary ? *summary : local;
+  // A fresh summary that keeps the capacity of its vectors (no allocation per call for a
+  // caller that reuses its Summary).
+  std::vector<Iteration> iterations = std::move(s.per_iteration);
+  Eigen::VectorXd y_c = std::move(s.y_constraints), y_x = std::move(s.y_bounds);
+  iterations.clear();
   s = Summary();
+  s.per_iteration = std::move(iterations);
+  s.y_constraints = std::move(y_c);
+  s.y_bounds = std::move(y_x);
   SqpRun run(impl_.get(), problem, &s);
   run.Solve(x);
 }

@@ -86,6 +86,7 @@ struct MultiModelNmpc::Impl {
   Eigen::VectorXd z0;      // start point of the last Step
   bool last_fallback = true;       // the last Step held the input (no predictions to show)
   nlp::SqpSolver sqp;              // keeps its QP working sets across samples
+  nlp::SqpSolver::Summary sqp_summary;  // reused: no allocation per sample
   nlp::IpoptBackend ipopt;
   Eigen::Vector2d one_step = Eigen::Vector2d::Zero(), next = Eigen::Vector2d::Zero();
 
@@ -287,7 +288,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
 // (no model evaluation, or the first QP failed), with the reason in s.
 bool MultiModelNmpc::SolveWithSqp(Eigen::VectorXd* z, SqpSummary* s) {
   Impl& w = *impl_;
-  nlp::SqpSolver::Summary ss;
+  nlp::SqpSolver::Summary& ss = w.sqp_summary;
   w.z0 = *z;
   w.sqp.Solve(&w.problem, z, &ss);
   if (ss.status == nlp::SqpSolver::Status::kEvaluationFailed && ss.iterations == 0) {
