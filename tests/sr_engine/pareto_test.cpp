@@ -112,7 +112,8 @@ TEST(SrPareto, JsonRoundTripIsExact) {
   }
   EXPECT_EQ(back.members[2].expr.constants[1], 1.0 / 3.0);  // bit-exact
   EXPECT_TRUE(std::isnan(back.members[2].loss));
-  EXPECT_EQ(FrontToJson(back).dump(), FrontToJson(ReadFront(dir / "f.json")).dump());
+  // The file read back serializes exactly as the front that was written (a lossless round trip).
+  EXPECT_EQ(FrontToJson(back).dump(), FrontToJson(f).dump());
   const std::string csv = FrontCsv(back);
   EXPECT_EQ(csv.substr(0, csv.find('\n')), "complexity,loss,validation_loss,score,equation");
   EXPECT_NE(csv.find("\"2.5 * (x0 * x1)\""), std::string::npos);

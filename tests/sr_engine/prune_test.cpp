@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/parser.h"
@@ -128,6 +129,9 @@ TEST(SrPrune, SearchWithPruningHasNoLargerExactMember) {
   o.ncycles_per_iteration = 60;
   o.niterations = 3;
   o.seed = 3;
+  // The law itself, written with a redundant part, as a guess: both runs then hold an exact
+  // member (a short search alone finds none, and the comparison would be 1000 <= 1000).
+  o.guesses = nlohmann::json::array({"log(x0 + 1) + log(x0 * x0 + 1) + x0 * (x0 - x0)"});
   auto simplest_exact = [&](bool prune) {
     SearchOptions oo = o;
     oo.prune_front = prune;
@@ -143,6 +147,8 @@ TEST(SrPrune, SearchWithPruningHasNoLargerExactMember) {
     return std::make_pair(best, best_loss_at_min);
   };
   const auto off = simplest_exact(false), on = simplest_exact(true);
+  ASSERT_LT(off.first, 1000) << "no exact member without pruning";
+  ASSERT_LT(on.first, 1000) << "no exact member with pruning";
   EXPECT_LE(on.first, off.first);
   EXPECT_LE(on.second, off.second * (1 + 1e-9));
 }

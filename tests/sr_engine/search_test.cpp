@@ -175,6 +175,9 @@ TEST(SrSearch, BudgetsStopTheRun) {
   EXPECT_LT(r.summary.iterations, 1000);
   o.max_evals = 0;
   o.timeout_in_seconds = 0.5;
+  // More iterations than any machine runs in 0.5 s (each takes well over a microsecond), so
+  // that the time limit, not the iteration count, ends the run.
+  o.niterations = 100000000;
   const SearchResult t = RunSearch(d, o);
   EXPECT_EQ(t.summary.status, SearchStatus::kTimeout);
   EXPECT_LT(t.summary.seconds, 5.0);
