@@ -3,6 +3,8 @@
 #include <cmath>
 #include <vector>
 
+#include "srmpc/sr_engine/operator_semantics.h"
+
 namespace srmpc::sr {
 
 namespace {

@@ -22,6 +22,7 @@
 
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/fast_math.h"
+#include "srmpc/sr_engine/operator_semantics.h"
 
 namespace srmpc::sr {
 
