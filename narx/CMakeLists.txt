@@ -20,5 +20,6 @@ srmpc_add_library(narx
     src/predictor.cpp
     src/manifest.cpp
     src/validation.cpp
+    src/extrapolation.cpp
   DEPS srmpc::common srmpc::esp_model srmpc::sr_engine Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE_DEPS TBB::tbb)

@@ -4,7 +4,8 @@
 // measured results: docs/results/sr_engine.md.
 //
 //   bench_sr_recovery [--seconds S] [--threads N] [--filter REGEX] [--json OUT] [--seed K]
-//                     [--rows N] [--options FILE] [--stop-on-recovery] [--list] [--verbose]
+//                     [--rows N] [--options FILE] [--operator-set problem|common]
+//                     [--stop-on-recovery] [--list] [--verbose]
 //
 // A problem counts as recovered when a front member has a test NMSE (MSE / variance of y on a
 // separate test sample over the same ranges) below 1e-10. The search stops early on an exact
@@ -61,6 +62,10 @@ std::vector<std::string> UnaryOps(OpSet s) {
   }
   return {};
 }
+
+// `--operator-set common`: one set for every problem, as SRBench runs its methods (binary
+// + - * / and these unary operators), instead of each suite's own set above.
+const std::vector<std::string> kCommonUnaryOps = {"sin", "cos", "exp", "log", "sqrt"};
 
 // Sampling of one variable: uniform U[lo, hi] (step == 0) or the evenly spaced grid
 // E[lo, hi, step] (1-D problems only).
@@ -251,10 +256,12 @@ double Nmse(const Expression& e, const Dataset& d) {
   return var > 0 ? se / var : se / static_cast<double>(d.rows);
 }
 
-SearchOptions OptionsFor(const Problem& p) {
+// The problem's own operator set (the truth strings are written with it) or, with
+// `common`, the one set for every problem.
+SearchOptions OptionsFor(const Problem& p, bool common = false) {
   SearchOptions o;
   o.binary_operators = {"+", "-", "*", "/"};
-  o.unary_operators = UnaryOps(p.ops);
+  o.unary_operators = common ? kCommonUnaryOps : UnaryOps(p.ops);
   return o;
 }
 
@@ -352,6 +359,7 @@ struct Flags {
   unsigned long long seed = 1;
   int rows = 0;
   std::string options_file;
+  bool common_operators = false;  // --operator-set common
   bool stop_on_recovery = false;
   bool list = false;
   bool verbose = false;
@@ -360,11 +368,14 @@ struct Flags {
 const char* kUsage =
     "usage: bench_sr_recovery [--seconds S=20] [--threads N=2] [--filter REGEX] [--json OUT]\n"
     "                         [--seed K=1] [--rows N (0 = standard sizes)] [--options FILE]\n"
-    "                         [--stop-on-recovery] [--list] [--verbose]\n"
+    "                         [--operator-set problem|common] [--stop-on-recovery] [--list]\n"
+    "                         [--verbose]\n"
     "  --options FILE      SearchOptions JSON (any subset, as for `srmpc fit --options`) merged\n"
     "                      last over each problem's settings: operators given there replace\n"
     "                      the problem's set, and it may override the benchmark's own\n"
     "                      timeout_in_seconds, early_stop_condition (1e-24) and seed.\n"
+    "  --operator-set SET  problem (default): each suite's own unary operators; common:\n"
+    "                      sin cos exp log sqrt for every problem (binary + - * / always).\n"
     "  --stop-on-recovery  end a run as soon as the test criterion is met (uses the test set as\n"
     "                      an oracle: for measuring time to recovery only).\n";
 
@@ -386,7 +397,15 @@ bool ParseArgs(int argc, char** argv, Flags* f) {
       else if (a == "--seed") f->seed = std::stoull(value("--seed"));
       else if (a == "--rows") f->rows = std::stoi(value("--rows"));
       else if (a == "--options") f->options_file = value("--options");
-      else if (a == "--stop-on-recovery") f->stop_on_recovery = true;
+      else if (a == "--operator-set") {
+        const std::string set = value("--operator-set");
+        if (set != "problem" && set != "common") {
+          std::fprintf(stderr, "bench_sr_recovery: --operator-set must be problem or common, got '%s'\n%s",
+                       set.c_str(), kUsage);
+          return false;
+        }
+        f->common_operators = set == "common";
+      } else if (a == "--stop-on-recovery") f->stop_on_recovery = true;
       else if (a == "--list") f->list = true;
       else if (a == "--verbose") f->verbose = true;
       else if (a == "--help" || a == "-h") {
@@ -469,7 +488,7 @@ Result RunProblem(const Problem& p, const Flags& flags, const nlohmann::json& ex
 
   // The options file is merged last so that it can also override the benchmark's own
   // settings (e.g. "early_stop_condition": -1 to use the whole budget).
-  SearchOptions o = OptionsFor(p);
+  SearchOptions o = OptionsFor(p, flags.common_operators);
   o.timeout_in_seconds = flags.seconds;
   o.niterations = 1000000;
   o.early_stop_condition = 1e-24;
@@ -630,6 +649,7 @@ int Main(int argc, char** argv) {
     j["seed"] = flags.seed;
     j["rows"] = flags.rows;
     j["options_file"] = flags.options_file;
+    j["operator_set"] = flags.common_operators ? "common" : "problem";
     j["recovered"] = k;
     j["recovered_best"] = kb;
     j["exact"] = ke;

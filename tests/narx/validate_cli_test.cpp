@@ -51,6 +51,18 @@ fs::path MakeDataset(const TempDir& dir, const std::string& split = "chrono") {
   return dir / "ds" / "H";
 }
 
+// The law with coefficient b on the data set's scaled regressors (H_t1, f_t0, f_t1), scaled output.
+sr::Expression ScaledLaw(const nlohmann::json& meta, double b) {
+  const auto& sv = meta["scaler"]["variables"];
+  auto phys = [&](int i, const std::string& var) {
+    return Add(C(sv[var]["offset"].get<double>()), Mul(C(sv[var]["scale"].get<double>()), V(i)));
+  };
+  const auto H1 = phys(0, "H"), f0 = phys(1, "f"), f1 = phys(2, "f");
+  const sr::Expression law =
+      Add(Sub(Add(Mul(C(0.8), H1), Mul(C(b), f0)), Mul(C(0.002), Mul(f0, f0))), Mul(C(0.05), f1));
+  return Div(Sub(law, C(sv["H"]["offset"].get<double>())), C(sv["H"]["scale"].get<double>()));
+}
+
 // A front whose only member is the law with coefficient b, written on the scaled regressors.
 fs::path WriteLawFront(const TempDir& dir, const fs::path& ds, double b, const std::string& name) {
   const nlohmann::json meta = ReadJsonFile(ds / "dataset.json");
@@ -226,6 +238,42 @@ TEST(NarxValidateCli, ErrorsNameTheFileAndLeaveNoOutput) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("dataset.json"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("chronological"), std::string::npos) << r.err;
+}
+
+// `srmpc extrapolation`: a two-member front (complexity 1: a wrong gain b = 0.36; complexity 2:
+// the exact law) on one data set used as zone and envelope data. The exact member has no error
+// anywhere and a lower in-zone loss, so the rule must pick complexity 2; the wrong one's 8-step
+// error is above its one-step error (the lag feeds the error back).
+TEST(NarxValidateCli, ExtrapolationRanksMembersAndPicksTheExactOne) {
+  TempDir dir;
+  const fs::path ds = MakeDataset(dir);
+  const nlohmann::json meta = ReadJsonFile(ds / "dataset.json");
+  const auto features = meta["features"].get<std::vector<std::string>>();
+  sr::ParetoFront f = test::MakeFront(features, "H_t0", meta, {ScaledLaw(meta, 0.36), ScaledLaw(meta, kB)});
+  const fs::path front = dir / "two.json";
+  sr::WriteFront(front, f);
+  const auto r = RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(), "--envelope-dataset",
+                           ds.string(), "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["schema"], "srmpc.extrapolation");
+  EXPECT_EQ(j["horizon"], 8);
+  ASSERT_EQ(j["members"].size(), 2u);
+  EXPECT_EQ(j["selected_complexity"], 2);
+  const auto& wrong = j["members"][0];
+  const auto& exact = j["members"][1];
+  EXPECT_LT(exact["in_zone_loss"].get<double>(), 1e-20);
+  EXPECT_LT(exact["envelope_mse"].get<double>(), 1e-20);
+  EXPECT_GT(wrong["envelope_mse"].get<double>(), wrong["in_zone_loss"].get<double>());
+  // Flag errors exit 2, a missing data set 1.
+  EXPECT_EQ(RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(), "--envelope-dataset",
+                      ds.string(), "--horizon", "0"})
+                .exit_code,
+            2);
+  const auto missing = RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(),
+                                 "--envelope-dataset", (dir / "nods").string()});
+  EXPECT_EQ(missing.exit_code, 1);
+  EXPECT_NE(missing.err.find("nods"), std::string::npos) << missing.err;
 }
 
 }  // namespace
