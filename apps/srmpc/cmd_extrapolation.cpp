@@ -70,9 +70,15 @@ int RunExtrapolation(int argc, char** argv) {
   rule.max_free_run_nrmse = vm["max-free-run-nrmse"].as<double>();
   rule.envelope_tie_tolerance = vm["tie-tolerance"].as<double>();
   const int horizon = vm["horizon"].as<int>();
+  // Flag errors name the flag (the rule's own check names its fields).
+  const char* bad = nullptr;
+  if (horizon < 1) bad = "--horizon must be >= 1";
+  if (!(rule.loss_window >= 1)) bad = "--loss-window must be >= 1";
+  if (!(rule.max_free_run_nrmse > 0)) bad = "--max-free-run-nrmse must be > 0";
+  if (!(rule.envelope_tie_tolerance >= 0)) bad = "--tie-tolerance must be >= 0";
   std::string error;
-  if (!rule.IsValid(&error) || horizon < 1) {
-    std::cerr << argv[0] << ": " << (horizon < 1 ? "--horizon must be >= 1" : error) << "\n";
+  if (bad != nullptr || !rule.IsValid(&error)) {
+    std::cerr << argv[0] << ": " << (bad != nullptr ? bad : error) << "\n";
     return kExitUsage;
   }
   return RunGuarded(argv[0], [&]() -> int {
