@@ -95,6 +95,22 @@ int Bench(int argc, char** argv) {
     std::cout << md;
     std::fprintf(stderr, "srmpc bench: wrote %s and %s\n", (out / "bench.json").string().c_str(),
                  (out / "bench.md").string().c_str());
+    // What was measured is kept (written above); a failed entry still makes the run a failure,
+    // so scripts cannot take a partial table for a complete one.
+    int failed = 0;
+    for (const auto* runs : {&report.timing, &report.comparison, &report.ensemble}) {
+      for (const BenchRun& run : *runs) {
+        if (run.error.empty()) continue;
+        ++failed;
+        std::fprintf(stderr, "srmpc bench: error: entry %s failed: %s\n", run.name.c_str(),
+                     run.error.c_str());
+      }
+    }
+    if (failed > 0) {
+      std::fprintf(stderr, "srmpc bench: error: %d entr%s failed (the files hold the rest)\n",
+                   failed, failed == 1 ? "y" : "ies");
+      return kExitError;
+    }
     return kExitOk;
   });
 }
