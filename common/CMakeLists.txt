@@ -1,5 +1,5 @@
 # srmpc::common — the few utilities every module needs: the version, the error type,
 # atomic file writing and a strict CSV reader. Nothing domain-specific lives here.
 srmpc_add_library(common
-  SOURCES src/atomic_file.cpp src/csv.cpp src/json_io.cpp src/output_guard.cpp
-  DEPS nlohmann_json::nlohmann_json)
+  SOURCES src/atomic_file.cpp src/csv.cpp src/interrupt.cpp src/json_io.cpp src/output_guard.cpp
+  DEPS nlohmann_json::nlohmann_json Threads::Threads)

@@ -233,6 +233,8 @@ int Robustness(int argc, char** argv) {
       }
       const std::string line = FormatEpisodeRow(row) + "\n";
       std::lock_guard<std::mutex> lock(io);
+      // An interrupt waits until this episode's records are complete: --resume keeps them.
+      const auto commit_lock = LockOutputCommit();
       if (stop.load()) return;
       // The trajectory first, then the row: a row in episodes.csv means its trajectory is
       // complete; --resume drops trajectories without a row.

@@ -79,20 +79,28 @@ int Simulate(int argc, char** argv) {
     options.rtol = vm["rtol"].as<double>();
     if (!options.IsValid(&error)) throw Error("--rtol: " + error);
     std::optional<esp::State> x0;
-    if (vm.count("x0")) x0 = ParseX0(vm["x0"].as<std::string>());
     const esp::Model model;
+    if (vm.count("x0")) {
+      x0 = ParseX0(vm["x0"].as<std::string>());
+      if (!esp::ValidateState(model.params(), *x0, &error)) throw Error("--x0: " + error);
+    }
     const esp::SeriesResult result = esp::SimulateSeries(model, options, inputs, x0);
     if (!result.ok) throw Error(in_path + ": " + result.message);
 
     AtomicFileWriter out(vm["out"].as<std::string>());
     auto& s = out.stream();
     s << "t_s,f_Hz,zc,pm_Pa,pr_Pa,H_m,qc_m3h,p_in_Pa,p_c_Pa,h_m,q_m_m3s\n";
-    for (const auto& r : result.rows) {
+    static const char* kColumns[] = {"t_s",    "f_Hz",   "zc",      "pm_Pa",  "pr_Pa", "H_m",
+                                     "qc_m3h", "p_in_Pa", "p_c_Pa", "h_m",    "q_m_m3s"};
+    for (size_t k = 0; k < result.rows.size(); ++k) {
+      const auto& r = result.rows[k];
       const double values[] = {r.t_s,     r.u.f_Hz,    r.u.zc,      r.d.pm_Pa,
                                r.d.pr_Pa, r.y.H_m,     r.y.qc_m3h,  r.y.p_in_Pa,
                                r.y.p_c_Pa, r.y.h_m,    r.y.q_m_m3s};
       for (size_t i = 0; i < std::size(values); ++i) {
-        s << (i ? "," : "") << FormatNumber(values[i]);
+        s << (i ? "," : "") << FormatFiniteNumber(values[i], [&] {
+          return "--out: row " + std::to_string(k + 1) + ", column " + kColumns[i];
+        });
       }
       s << '\n';
     }

@@ -4,6 +4,7 @@
 #include <iostream>
 
 #include "command.h"
+#include "srmpc/common/interrupt.h"
 #include "srmpc/common/version.h"
 
 namespace {
@@ -37,5 +38,9 @@ int main(int argc, char** argv) {
   }
   std::string name = std::string("srmpc ") + argv[1];
   argv[1] = name.data();
+  // SIGINT, SIGTERM and SIGHUP stop every command the same way: unfinished outputs removed,
+  // exit 128 + signal (docs/reliability.md, "Signals"). srmpc fit installs its own SIGINT and
+  // SIGTERM handler on top (it keeps the best front found so far).
+  srmpc::InstallInterruptHandling(name);
   return it->second.run(argc - 1, argv + 1);
 }

@@ -33,6 +33,7 @@ AtomicFileWriter::AtomicFileWriter(std::filesystem::path path)
     throw Error("cannot write '" + path_.string() + "': directory '" + parent.string() +
                 "' does not exist");
   }
+  cleanup_ = CleanupRegistration(temp_path_, CleanupKind::kFile);
   errno = 0;
   out_.open(temp_path_, std::ios::out | std::ios::trunc);
   if (!out_) {
@@ -66,6 +67,7 @@ void AtomicFileWriter::Finish() {
 
 void AtomicFileWriter::Commit() {
   Finish();
+  const auto commit_lock = LockOutputCommit();  // an interrupt waits for the rename
   std::error_code ec;
   try {
     CheckOutputTarget(path_, OutputKind::kFile);  // again: the target may have appeared meanwhile
@@ -80,6 +82,7 @@ void AtomicFileWriter::Commit() {
     throw Error("cannot write '" + path_.string() + "': " + why);
   }
   committed_ = true;
+  cleanup_.Release();
 }
 
 std::ofstream& AtomicFileSet::Add(const std::filesystem::path& path) {
@@ -93,6 +96,9 @@ void AtomicFileSet::Add(const std::filesystem::path& path, const std::string& co
 
 void AtomicFileSet::Commit() {
   for (auto& w : writers_) w->Finish();  // every file complete before any is renamed
+  // Renames, backups and any rollback happen under the commit lock: an interrupt sees the set
+  // either before or after, never half-renamed (docs/reliability.md, "Signals").
+  const auto commit_lock = LockOutputCommit();
   struct Done {
     std::filesystem::path target;
     std::filesystem::path backup;  // empty: the target did not exist before

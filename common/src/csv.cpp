@@ -78,6 +78,14 @@ CsvTable ParseCsv(const std::string& text, const std::string& source,
           throw Error(source + ":" + std::to_string(line_no) + ": header column " +
                       std::to_string(j + 1) + " has no name");
         }
+        // A repeated name would make FindColumn pick one of two columns silently.
+        for (size_t k = 0; k < j; ++k) {
+          if (table.columns[k] == table.columns[j]) {
+            throw Error(source + ":" + std::to_string(line_no) + ": header columns " +
+                        std::to_string(k + 1) + " and " + std::to_string(j + 1) +
+                        " are both named '" + table.columns[j] + "'");
+          }
+        }
       }
       have_header = true;
       continue;

@@ -15,14 +15,36 @@ constexpr double kLaminarLimit = 2300.0;  // Reynolds number where the friction 
 bool ValidateInputs(const Inputs& u, const Disturbances& d, std::string* error) {
   std::ostringstream s;
   s.precision(17);
-  if (!std::isfinite(u.f_Hz) || u.f_Hz <= 0) {
-    s << "frequency f = " << u.f_Hz << " Hz must be finite and > 0";
+  if (!std::isfinite(u.f_Hz) || u.f_Hz <= 0 || u.f_Hz > kModelFMaxHz) {
+    s << "frequency f = " << u.f_Hz << " Hz must be finite and in (0, " << kModelFMaxHz << "] Hz";
   } else if (!std::isfinite(u.zc) || u.zc <= 0 || u.zc > 1) {
     s << "choke opening Zc = " << u.zc << " must be a fraction in (0, 1]";
-  } else if (!std::isfinite(d.pm_Pa)) {
-    s << "manifold pressure p_m = " << d.pm_Pa << " Pa must be finite";
-  } else if (!std::isfinite(d.pr_Pa)) {
-    s << "reservoir pressure p_r = " << d.pr_Pa << " Pa must be finite";
+  } else if (!std::isfinite(d.pm_Pa) || d.pm_Pa < kMinGaugePressurePa || d.pm_Pa > kMaxPressurePa) {
+    s << "manifold pressure p_m = " << d.pm_Pa << " Pa must be finite and in ["
+      << kMinGaugePressurePa << ", " << kMaxPressurePa << "] Pa g";
+  } else if (!std::isfinite(d.pr_Pa) || d.pr_Pa <= 0 || d.pr_Pa > kMaxPressurePa) {
+    s << "reservoir pressure p_r = " << d.pr_Pa << " Pa must be finite and in (0, "
+      << kMaxPressurePa << "] Pa g (p_r <= 0 gives no inflow)";
+  } else {
+    return true;
+  }
+  if (error) *error = s.str();
+  return false;
+}
+
+bool ValidateState(const Parameters& p, const State& x, std::string* error) {
+  std::ostringstream s;
+  s.precision(17);
+  const double h_max = p.h_p - p.h_c;
+  if (!std::isfinite(x[0]) || x[0] < 0 || x[0] > h_max) {
+    s << "level h = " << x[0] << " m must be finite and in [0, " << h_max
+      << "] m (between the pump intake and the wellhead)";
+  } else if (!std::isfinite(x[1]) || x[1] < kMinGaugePressurePa || x[1] > kMaxPressurePa) {
+    s << "choke pressure p_c = " << x[1] << " Pa must be finite and in [" << kMinGaugePressurePa
+      << ", " << kMaxPressurePa << "] Pa g";
+  } else if (!std::isfinite(x[2]) || x[2] < 0 || x[2] > kMaxPumpFlowM3s) {
+    s << "pump flow q_m = " << x[2] << " m3/s must be finite and in [0, " << kMaxPumpFlowM3s
+      << "] m3/s";
   } else {
     return true;
   }
@@ -37,7 +59,7 @@ Model::Model(const Parameters& params) : p_(params) {
   rho_g_ = p_.rho * p_.g;
   wear2_ = p_.wear * p_.wear;
   const auto slope = [&](double q0) { return HeadWaterSlope(q0); };
-  const double q_hi = 0.05;  // 180 m3/h, far beyond any pump of this size
+  const double q_hi = kMaxPumpFlowM3s;
   const auto br = internal::FirstSignChange(slope, 0.0, q_hi, 20000);
   q0_turning_ = br.found ? internal::BrentRoot(slope, br.a, br.b, br.fa, br.fb).x : q_hi;
 }

@@ -4,8 +4,46 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/steady_state.h"
+#include "srmpc/esp_model/zones.h"
 
 namespace srmpc::esp {
+namespace {
+
+// The disturbances in force from every step on, and the inputs the bias makes of the corners of
+// the operating box, must stay in the model's physical domain (ValidateInputs): a p_r step that
+// empties the reservoir or a bias that drives f below 0 is a bad scenario, not a plant.
+bool StepsInDomain(const PlantOptions& o, std::string* error) {
+  std::vector<int> ks = {0};
+  for (const auto& s : o.disturbance_steps) ks.push_back(s.k);
+  for (const auto& s : o.bias_steps) ks.push_back(s.k);
+  for (int k : ks) {
+    Disturbances d = o.nominal;
+    for (const auto& s : o.disturbance_steps) {
+      if (k >= s.k) d.pm_Pa += s.dpm_Pa, d.pr_Pa += s.dpr_Pa;
+    }
+    Inputs bias{0.0, 0.0};
+    for (const auto& s : o.bias_steps) {
+      if (k >= s.k) bias.f_Hz += s.df_Hz, bias.zc += s.dzc;
+    }
+    std::string e;
+    bool ok = ValidateInputs(Inputs(), d, &e);
+    for (double f : {kFMin, kFMax}) {
+      for (double zc : {kZcMin, kZcMax}) {
+        if (ok) ok = ValidateInputs({f + bias.f_Hz, zc + bias.zc}, d, &e);
+      }
+    }
+    if (!ok) {
+      if (error) {
+        *error = "plant options: from sample k = " + std::to_string(k) +
+                 " on, the disturbance and input-bias steps leave the model's domain: " + e;
+      }
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
 
 MeasurementNoise::MeasurementNoise(double sigma_H_m, double sigma_qc_m3h, std::uint64_t seed)
     : sigma_H_(sigma_H_m), sigma_qc_(sigma_qc_m3h), rng_(seed) {}
@@ -57,6 +95,7 @@ bool PlantOptions::IsValid(std::string* error) const {
       return fail("input bias step at k = " + std::to_string(s.k) + " is invalid");
     }
   }
+  if (!StepsInDomain(*this, error)) return false;
   return simulator.IsValid(error);
 }
 

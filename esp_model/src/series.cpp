@@ -27,8 +27,8 @@ SeriesResult SimulateSeries(const Model& model, const SimulatorOptions& options,
   }
   State x;
   if (x0) {
-    if (!x0->allFinite()) {
-      r.message = "initial state is not finite";
+    if (!ValidateState(model.params(), *x0, &error)) {
+      r.message = "initial state: " + error;
       return r;
     }
     x = *x0;

@@ -99,6 +99,12 @@ bool DisturbanceOptions::IsValid(std::string* error) const {
     return fail("need finite pr_min_Pa <= pr_max_Pa");
   }
   if (period_samples < 1) return fail("period_samples must be >= 1");
+  // Every pressure the campaign can apply must lie in the model's physical domain.
+  std::string e;
+  for (const esp::Disturbances& d :
+       {nominal, esp::Disturbances{pm_min_Pa, pr_min_Pa}, esp::Disturbances{pm_max_Pa, pr_max_Pa}}) {
+    if (!esp::ValidateInputs(esp::Inputs(), d, &e)) return fail(e);
+  }
   return true;
 }
 
@@ -231,23 +237,28 @@ std::vector<Campaign> RunCampaigns(const esp::Model& model,
 
 std::string CampaignCsv(const Campaign& c) {
   using internal::AppendNumber;
+  static const std::string kColumns[] = {"t_s",     "f_Hz",    "zc",    "pm_Pa",   "pr_Pa",
+                                         "H_m",     "qc_m3h",  "p_in_Pa", "p_c_Pa", "h_m",
+                                         "q_m_m3s", "p_bh_Pa", "H_true_m", "qc_true_m3h"};
+  const std::string file = "campaign.csv of campaign " + c.options.name;
   const bool noisy = c.options.noise.enabled;
   std::string s;
   s.reserve(c.samples.size() * (noisy ? 280 : 240) + 128);
   s += "t_s,f_Hz,zc,pm_Pa,pr_Pa,H_m,qc_m3h,p_in_Pa,p_c_Pa,h_m,q_m_m3s,p_bh_Pa";
   s += noisy ? ",H_true_m,qc_true_m3h\n" : "\n";
-  for (const auto& r : c.samples) {
+  for (std::size_t i = 0; i < c.samples.size(); ++i) {
+    const auto& r = c.samples[i];
     const double v[] = {r.t_s,      r.u.f_Hz,    r.u.zc,     r.d.pm_Pa, r.d.pr_Pa,   r.y.H_m,
                         r.y.qc_m3h, r.y.p_in_Pa, r.y.p_c_Pa, r.y.h_m,   r.y.q_m_m3s, r.y.p_bh_Pa};
     for (size_t j = 0; j < std::size(v); ++j) {
       if (j) s += ',';
-      AppendNumber(&s, v[j]);
+      AppendNumber(&s, v[j], file, kColumns[j], i);
     }
     if (noisy) {
       s += ',';
-      AppendNumber(&s, r.y_true.H_m);
+      AppendNumber(&s, r.y_true.H_m, file, kColumns[12], i);
       s += ',';
-      AppendNumber(&s, r.y_true.qc_m3h);
+      AppendNumber(&s, r.y_true.qc_m3h, file, kColumns[13], i);
     }
     s += '\n';
   }

@@ -28,11 +28,12 @@ std::string SplitCsv(const Dataset& d, const std::vector<int>& rows) {
       scale[j] = v.scale;
     }
   }
-  for (const int r : rows) {
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const int r = rows[i];
     for (size_t j = 0; j < cols.size(); ++j) {
       if (j) s += ',';
-      internal::AppendNumber(
-          &s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) / scale[j]);
+      internal::AppendNumber(&s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) / scale[j],
+                             "a data-set split", cols[j].name, i);
     }
     s += '\n';
   }

@@ -15,8 +15,9 @@ bool ExcitationOptions::IsValid(std::string* error) const {
   };
   const auto& b = box;
   if (!(std::isfinite(b.f_min_Hz) && std::isfinite(b.f_max_Hz) && b.f_min_Hz > 0 &&
-        b.f_min_Hz < b.f_max_Hz)) {
-    return fail("the frequency range must satisfy 0 < f_min < f_max");
+        b.f_min_Hz < b.f_max_Hz && b.f_max_Hz <= esp::kModelFMaxHz)) {
+    return fail("the frequency range must satisfy 0 < f_min < f_max <= " +
+                std::to_string(static_cast<int>(esp::kModelFMaxHz)) + " Hz (the model's domain)");
   }
   if (!(std::isfinite(b.zc_min) && std::isfinite(b.zc_max) && b.zc_min > 0 && b.zc_min < b.zc_max &&
         b.zc_max <= 1)) {

@@ -96,6 +96,12 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
       if (!fs::is_regular_file(file, ec)) {
         throw Error(mat + ".front: file " + file.string() + " does not exist");
       }
+      // The front (read in full: a malformed front, a selection it cannot satisfy, is an error
+      // of this manifest now, not of a later run) must predict the output it is listed under.
+      const std::string predicts = NarxModel::FromFile(file, model.select).output();
+      if (predicts != key) {
+        throw Error(mat + ".front: " + file.string() + " predicts '" + predicts + "', not '" + key + "'");
+      }
       pair.models[key] = model;
     }
     for (const std::string& out : m.outputs) {

@@ -9,6 +9,7 @@
 
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/interrupt.h"
 #include "srmpc/common/output_guard.h"
 
 namespace srmpc::narx {
@@ -47,6 +48,9 @@ void OutputSet::Commit(const fs::path& out_dir) const {
   if (ec) {
     throw Error("cannot create output directory '" + out_dir.string() + "': " + ec.message());
   }
+  // An interrupt removes the staging folder and a folder made here (docs/reliability.md).
+  CleanupRegistration created_dir;
+  if (!existed) created_dir = CleanupRegistration(out_dir, CleanupKind::kEmptyDir);
   static std::atomic<unsigned> counter{0};
   const fs::path staging =
       out_dir / (".srmpc-staging-" + std::to_string(::getpid()) + "-" + std::to_string(counter++) +
@@ -60,11 +64,16 @@ void OutputSet::Commit(const fs::path& out_dir) const {
     fs::remove_all(staging, ignore);
     if (!existed) fs::remove(out_dir, ignore);  // only if still empty
   };
+  CleanupRegistration staging_cleanup;
+  // Held from the first rename on, through a rollback: staging then holds the replaced entries.
+  std::unique_lock<std::recursive_mutex> commit_lock(LockOutputCommit());
+  commit_lock.unlock();
   try {
     fs::create_directory(staging, ec);
     if (ec) {
       throw Error("cannot write into output directory '" + out_dir.string() + "': " + ec.message());
     }
+    staging_cleanup = CleanupRegistration(staging, CleanupKind::kTree);
     std::set<fs::path> units;
     for (const auto& [rel, content] : files_) {
       const fs::path target = staging / rel;
@@ -73,6 +82,7 @@ void OutputSet::Commit(const fs::path& out_dir) const {
       WriteFileAtomically(target, content);
       units.insert(*rel.begin());
     }
+    commit_lock.lock();
     const fs::path backups = staging / ".replaced";
     for (const auto& unit : units) {
       const fs::path final_path = out_dir / unit;

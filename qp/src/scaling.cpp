@@ -16,6 +16,48 @@ double Clamp(double norm) {
   return std::min(norm, kMaxScale);
 }
 
+// Data beyond these magnitudes (entries like 1e60 or 1e-60) cannot be equilibrated by the
+// clamped sweeps (a factor of at most 1e4 per sweep), and the kernel's absolute tolerances then
+// decide on nonsense. Such columns and the cost are first brought near 1 by powers of two (exact,
+// no rounding). Data inside [kTinyNorm, kHugeNorm] is never touched by this step, so ordinary
+// problems are scaled exactly as before.
+constexpr double kTinyNorm = 1e-8;
+constexpr double kHugeNorm = 1e8;
+constexpr int kMaxPreSweeps = 16;
+
+bool OutOfRange(double norm) { return norm > 0 && (norm < kTinyNorm || norm > kHugeNorm); }
+
+// 2^-round(log2(norm) / root): the power of two that brings `norm` near 1 when applied `root`
+// times (root = 2 for a symmetric D P D, 1 otherwise).
+double PowerOfTwoInverse(double norm, int root) {
+  return std::ldexp(1.0, -static_cast<int>(std::lround(std::log2(norm) / root)));
+}
+
+void PreScaleColumns(Scaling* s, Eigen::MatrixXd* Ps, Eigen::MatrixXd* As) {
+  const int n = static_cast<int>(Ps->rows());
+  const int m = static_cast<int>(As->rows());
+  Eigen::VectorXd dcol(n), erow(m);
+  for (int sweep = 0; sweep < kMaxPreSweeps; ++sweep) {
+    bool changed = false;
+    for (int j = 0; j < n; ++j) {
+      double norm = Ps->col(j).lpNorm<Eigen::Infinity>();
+      if (m > 0) norm = std::max(norm, As->col(j).lpNorm<Eigen::Infinity>());
+      dcol[j] = OutOfRange(norm) ? PowerOfTwoInverse(norm, 2) : 1.0;
+      changed = changed || dcol[j] != 1.0;
+    }
+    for (int i = 0; i < m; ++i) {
+      const double norm = As->row(i).lpNorm<Eigen::Infinity>();
+      erow[i] = OutOfRange(norm) ? PowerOfTwoInverse(norm, 2) : 1.0;
+      changed = changed || erow[i] != 1.0;
+    }
+    if (!changed) return;
+    *Ps = dcol.asDiagonal() * (*Ps) * dcol.asDiagonal();
+    *As = erow.asDiagonal() * (*As) * dcol.asDiagonal();
+    s->D.array() *= dcol.array();
+    s->E.array() *= erow.array();
+  }
+}
+
 }  // namespace
 
 void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Eigen::VectorXd& q,
@@ -27,6 +69,7 @@ void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Ei
   s->c = 1.0;
   *Ps = P;
   *As = A;
+  if (iterations > 0) PreScaleColumns(s, Ps, As);
   Eigen::VectorXd dcol(n), erow(m);
   for (int it = 0; it < iterations; ++it) {
     for (int j = 0; j < n; ++j) {
@@ -48,7 +91,8 @@ void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Ei
     for (int j = 0; j < n; ++j) mean_col += Ps->col(j).lpNorm<Eigen::Infinity>();
     mean_col = n > 0 ? mean_col / n : 0.0;
     const double qn = (s->D.array() * q.array()).matrix().lpNorm<Eigen::Infinity>();
-    s->c = 1.0 / Clamp(std::max(mean_col, qn));
+    const double cost_norm = std::max(mean_col, qn);
+    s->c = OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
     *Ps *= s->c;
   }
 }

@@ -63,6 +63,7 @@ const char* StatusName(Status status) {
     case Status::kIterationLimit: return "iteration_limit";
     case Status::kTimeLimit: return "time_limit";
     case Status::kNumericalError: return "numerical_error";
+    case Status::kIllConditioned: return "ill_conditioned";
   }
   return "unknown";
 }

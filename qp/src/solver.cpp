@@ -226,6 +226,47 @@ struct Solver::Impl {
     return true;
   }
 
+  // Certificates are checked on the internal problem in user units (Pi, qi, Ai, li, ui), not in
+  // the scaled one the kernel saw: with badly scaled data the kernel can conclude infeasibility
+  // from rounding, and a certificate that does not verify must not be reported as one. Sums are
+  // compared with the magnitude of their terms (|A|'|y|, ...) times kCertificateTol.
+  static constexpr double kCertificateTol = 1e-6;
+
+  // y (internal rows, |y|_inf = 1): A'y ~ 0 and u'max(y, 0) + l'min(y, 0) < 0.
+  bool PrimalCertificateHolds(const Eigen::VectorXd& y) const {
+    for (int j = 0; j < ni; ++j) {
+      const double r = Ait.row(j).dot(y);
+      const double mag = Ait.row(j).cwiseAbs().dot(y.cwiseAbs());
+      if (!(std::abs(r) <= kCertificateTol * mag)) return false;
+    }
+    double support = 0.0, mag = 0.0;
+    for (int i = 0; i < mi; ++i) {
+      if (std::abs(y[i]) <= 1e-14) continue;  // rounding noise of a normalised certificate
+      const double bound = y[i] > 0 ? ui[i] : li[i];
+      if (!std::isfinite(bound)) return false;  // an infinite support: no certificate
+      support += bound * y[i];
+      mag += std::abs(bound * y[i]);
+    }
+    return support < -kCertificateTol * mag && support < 0.0;
+  }
+
+  // d (internal variables, |d|_inf = 1): P d ~ 0, q'd < 0 and A d in the recession cone of [l, u].
+  bool DualCertificateHolds(const Eigen::VectorXd& d) const {
+    for (int j = 0; j < ni; ++j) {
+      const double r = Pi.row(j).dot(d);
+      if (!(std::abs(r) <= kCertificateTol * Pi.row(j).cwiseAbs().dot(d.cwiseAbs()))) return false;
+    }
+    const double qd = qi.dot(d);
+    if (!(qd < -kCertificateTol * qi.cwiseAbs().dot(d.cwiseAbs()) && qd < 0.0)) return false;
+    for (int i = 0; i < mi; ++i) {
+      const double ad = Ait.col(i).dot(d);
+      const double tol = kCertificateTol * Ait.col(i).cwiseAbs().dot(d.cwiseAbs());
+      if (std::isfinite(ui[i]) && !(ad <= tol)) return false;
+      if (std::isfinite(li[i]) && !(ad >= -tol)) return false;
+    }
+    return true;
+  }
+
   Status Solve();
   Status SolveOnce(Clock::time_point t0);
   void Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in);
@@ -291,6 +332,12 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
         tm = (sc.E.array() * kernel.certificate().array()).matrix();
         const double norm = tm.lpNorm<Eigen::Infinity>();
         if (norm > 0) tm /= norm;
+        if (!(norm > 0) || !tm.allFinite() || !PrimalCertificateHolds(tm)) {
+          Finalize(xbar, ybar_in);
+          return finish(Status::kIllConditioned,
+                        "the kernel found no feasible point, but its infeasibility certificate "
+                        "does not verify in the original units (ill-conditioned data)");
+        }
         for (int i = 0; i < m; ++i) {
           const int k = soft_of_row[i];
           info.primal_certificate[i] = tm[i] + (k >= 0 ? tm[m + 2 * k] : 0.0);
@@ -371,9 +418,16 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
     has_center = true;
     if (unbounded) {
       tn.head(ni) = (sc.D.array() * dx.array()).matrix();
-      const double norm = tn.head(n).lpNorm<Eigen::Infinity>();
-      info.dual_certificate = tn.head(n) / (norm > 0 ? norm : 1.0);
+      const double norm = tn.head(ni).lpNorm<Eigen::Infinity>();
+      if (norm > 0) tn.head(ni) /= norm;
       Finalize(kernel.x(), ybar_best);
+      if (!(norm > 0) || !tn.head(ni).allFinite() || !DualCertificateHolds(tn.head(ni))) {
+        return finish(Status::kIllConditioned,
+                      "the objective looked unbounded, but the descent ray does not verify in "
+                      "the original units (ill-conditioned data)");
+      }
+      const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
+      info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
       return finish(Status::kDualInfeasible, "dual infeasible: unbounded (certificate in Info)");
     }
     if (ks != KernelStatus::kOptimal) {

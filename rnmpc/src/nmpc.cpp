@@ -1,6 +1,7 @@
 #include "srmpc/rnmpc/nmpc.h"
 
 #include <algorithm>
+#include <cassert>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -18,6 +19,23 @@ using internal::Clock;
 using internal::Fail;
 using internal::MsSince;
 
+
+// Every command leaves the controller inside the input box (docs/reliability.md). The solver's
+// bounds keep a solved move inside it, but the safe fallback holds the last command, which after
+// Reset is the plant's start and may lie outside; and a NaN move would pass min/max unchanged.
+// A non-finite component holds `keep` (the last command), or the box centre if that is not
+// finite either.
+esp::Inputs IntoBox(esp::Inputs u, const ControllerTuning& t, const esp::Inputs& keep) {
+  const auto clamp = [](double v, double lo, double hi, double held) {
+    if (!std::isfinite(v)) v = std::isfinite(held) ? held : 0.5 * (lo + hi);
+    return std::min(std::max(v, lo), hi);
+  };
+  u.f_Hz = clamp(u.f_Hz, t.u_min[0], t.u_max[0], keep.f_Hz);
+  u.zc = clamp(u.zc, t.u_min[1], t.u_max[1], keep.zc);
+  assert(u.f_Hz >= t.u_min[0] && u.f_Hz <= t.u_max[0] && u.zc >= t.u_min[1] &&
+         u.zc <= t.u_max[1]);
+  return u;
+}
 }  // namespace
 
 const char* ToString(NlpSolver solver) {
@@ -228,6 +246,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     s.time_ms = MsSince(t0);
     w.z_prev.setZero();
     w.last_fallback = true;
+    w.u_prev = IntoBox(w.u_prev, o.tuning, w.u_prev);
     return w.u_prev;
   };
   // Evaluates every model at moves z (into w.ev and the problem's predictions).
@@ -246,7 +265,7 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     w.last_fallback = false;
     const Eigen::Vector2d u_next = (u_base + z_out.head<2>()).cwiseMax(u_min).cwiseMin(u_max);
     w.next = problem.prediction(nominal_).Y.row(0).transpose() + problem.cost_offset();
-    w.u_prev = {u_next[0], u_next[1]};
+    w.u_prev = IntoBox({u_next[0], u_next[1]}, o.tuning, w.u_prev);
     s.time_ms = MsSince(t0);
     return w.u_prev;
   };

@@ -13,6 +13,7 @@
 #include "srmpc/common/json_io.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
+#include "srmpc/esp_model/zones.h"
 #include "srmpc/narx/random.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/metrics.h"
@@ -148,8 +149,10 @@ bool CampaignConfig::IsValid(std::string* error) const {
   if (!range("rho_scale", rho_scale_min, rho_scale_max, 1e-3, 1e3)) return false;
   if (!range("IP_scale", IP_scale_min, IP_scale_max, 1e-3, 1e3)) return false;
   if (!range("kc_scale", kc_scale_min, kc_scale_max, 1e-3, 1e3)) return false;
-  if (!range("sp_f", sp_f_min_Hz, sp_f_max_Hz, 1e-3, 1e3)) return false;
-  if (!range("sp_zc", sp_zc_min, sp_zc_max, 1e-6, 1.0)) return false;
+  // Set-points are steady states of inputs in this box; outside the controllers' input box
+  // (30-60 Hz, Zc 0.10-0.58) they would be unreachable (docs/scenarios.md).
+  if (!range("sp_f", sp_f_min_Hz, sp_f_max_Hz, esp::kFMin, esp::kFMax)) return false;
+  if (!range("sp_zc", sp_zc_min, sp_zc_max, esp::kZcMin, esp::kZcMax)) return false;
   if (!range("near_limit", near_limit_min_m, near_limit_max_m, 0.0, 1e6)) return false;
   for (const auto& [name, v] : {std::pair{"pr_offset_bar", pr_offset_bar}, {"pr_step_bar", pr_step_bar},
                                 {"pm_offset_bar", pm_offset_bar}, {"pm_step_bar", pm_step_bar},
@@ -159,6 +162,23 @@ bool CampaignConfig::IsValid(std::string* error) const {
                                 {"envelope_backoff_m", envelope_backoff_m},
                                 {"start_margin_min_m", start_margin_min_m}}) {
     if (!(v >= 0)) return Fail(error, std::string(name) + " must be >= 0");
+  }
+  // Offsets, steps and biases that would leave the model's physical domain (p_r <= 0, f <= 0,
+  // Zc <= 0 at the box's corners; docs/plant.md section 6) are refused here rather than failing
+  // episode by episode. The p_r offset and step may add up: together below the nominal p_r.
+  const double pr_nominal_bar = esp::kNominalPr / kBar;
+  if (!(pr_offset_bar + pr_step_bar < pr_nominal_bar)) {
+    return Fail(error, "pr_offset_bar + pr_step_bar must be below the nominal p_r of " +
+                           Num(pr_nominal_bar) + " bar (got " + Num(pr_offset_bar + pr_step_bar) + ")");
+  }
+  if (!(pm_offset_bar + pm_step_bar <= 1.0)) {
+    return Fail(error, "pm_offset_bar + pm_step_bar must be <= 1 bar (p_m stays above vacuum; got " +
+                           Num(pm_offset_bar + pm_step_bar) + ")");
+  }
+  if (!(bias_f_Hz < esp::kFMin)) return Fail(error, "bias_f_Hz must be below " + Num(esp::kFMin) + " Hz");
+  if (!(bias_zc < esp::kZcMin)) return Fail(error, "bias_zc must be below " + Num(esp::kZcMin));
+  if (!(noise_sigma_H_m <= 1000 && noise_sigma_qc_m3h <= 1000)) {
+    return Fail(error, "noise_sigma_H_m and noise_sigma_qc_m3h must be <= 1000");
   }
   for (const auto& [name, v] : {std::pair{"bias_probability", bias_probability},
                                 {"noise_probability", noise_probability},
@@ -202,6 +222,11 @@ CampaignConfig LoadCampaignConfig(const std::filesystem::path& path) {
       c.*(it->d) = value.get<double>();
     } else {
       if (!value.is_number_integer()) throw Error(src + ": key '" + name + "' must be an integer");
+      // get<int>() would wrap a larger value silently.
+      if (value.is_number_unsigned() ? value.get<std::uint64_t>() > 1000000000ULL
+                                     : value.get<std::int64_t>() < -1000000000LL) {
+        throw Error(src + ": key '" + name + "' = " + value.dump() + " is out of range");
+      }
       c.*(it->i) = value.get<int>();
     }
   }

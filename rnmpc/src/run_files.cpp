@@ -30,6 +30,8 @@ void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
   const bool existed = std::filesystem::exists(dir, ec);
   std::filesystem::create_directories(dir, ec);
   if (ec) throw Error("cannot create output folder '" + dir.string() + "': " + ec.message());
+  CleanupRegistration created_dir;  // an interrupted run removes a folder it made
+  if (!existed) created_dir = CleanupRegistration(dir, CleanupKind::kEmptyDir);
   try {
     AtomicFileSet files;
     auto& s = files.Add(dir / "samples.csv");

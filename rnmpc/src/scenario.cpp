@@ -7,8 +7,9 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
-#include "util.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/esp_model/steady_state.h"
+#include "util.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -28,7 +29,78 @@ double Number(const nlohmann::json& j, const std::string& path, const std::strin
 
 int Integer(const nlohmann::json& j, const std::string& path, const std::string& source) {
   if (!j.is_number_integer()) throw Error(source + ": field '" + path + "' must be an integer");
+  // get<int>() would wrap a larger value silently.
+  const bool too_big = j.is_number_unsigned()
+                           ? j.get<std::uint64_t>() > static_cast<std::uint64_t>(kMaxScenarioSamples)
+                           : (j.get<std::int64_t>() > kMaxScenarioSamples ||
+                              j.get<std::int64_t>() < -kMaxScenarioSamples);
+  if (too_big) {
+    throw Error(source + ": field '" + path + "' = " + j.dump() + " is outside -" +
+                std::to_string(kMaxScenarioSamples) + ".." + std::to_string(kMaxScenarioSamples));
+  }
   return j.get<int>();
+}
+
+// An array of at most kMaxScenarioEvents entries (checked before anything is stored).
+const nlohmann::json& Array(const nlohmann::json& j, const std::string& path,
+                            const std::string& source) {
+  if (!j.is_array()) throw Error(source + ": field '" + path + "' must be an array");
+  if (j.size() > kMaxScenarioEvents) {
+    throw Error(source + ": field '" + path + "' has " + std::to_string(j.size()) +
+                " entries (at most " + std::to_string(kMaxScenarioEvents) + ")");
+  }
+  return j;
+}
+
+std::string Num(double v) {
+  std::ostringstream s;
+  s.precision(10);
+  s << v;
+  return s.str();
+}
+
+// The physics rule of docs/scenarios.md ("What a run file may ask for"): the plant must start
+// inside the controller's input box, and every set-point must be a steady state of the nominal
+// plant (nominal disturbances) whose inputs lie in that box and whose (q_c, H) lies inside the
+// envelope band in force. Anything else is a target no controller can reach: a run with it would
+// "succeed" while tracking nothing.
+bool CheckPhysics(const ScenarioSpec& s, std::string* error) {
+  const std::string where = "scenario '" + s.id + "': ";
+  const ControllerTuning& t = s.tuning;
+  esp::InputBox box{t.u_min[0], t.u_max[0], t.u_min[1], t.u_max[1]};
+  const auto box_text = "the input box f in [" + Num(box.f_min_Hz) + ", " + Num(box.f_max_Hz) +
+                        "] Hz, Zc in [" + Num(box.zc_min) + ", " + Num(box.zc_max) + "]";
+  if (s.initial_inputs) {
+    const esp::Inputs& u = *s.initial_inputs;
+    if (!(u.f_Hz >= box.f_min_Hz && u.f_Hz <= box.f_max_Hz)) {
+      return Fail(error, where + "initial_inputs.f_Hz = " + Num(u.f_Hz) + " Hz is outside " +
+                             box_text);
+    }
+    if (!(u.zc >= box.zc_min && u.zc <= box.zc_max)) {
+      return Fail(error, where + "initial_inputs.zc = " + Num(u.zc) + " is outside " + box_text);
+    }
+  }
+  const esp::Model model;
+  const esp::Envelope envelope(model, s.envelope);
+  for (size_t i = 0; i < s.setpoints.size(); ++i) {
+    const SetpointChange& sp = s.setpoints[i];
+    const std::string field = where + "setpoints[" + std::to_string(i) + "] (H_m = " +
+                              Num(sp.H_m) + ", qc_m3h = " + Num(sp.qc_m3h) + ")";
+    const esp::InverseSolution inv = esp::SolveInverse(model, sp.H_m, sp.qc_m3h);
+    if (!inv.ok()) return Fail(error, field + " is unreachable: " + inv.message);
+    // The inverse lands on a bound only to within rounding.
+    if (!box.Contains(inv.u, 1e-9)) {
+      return Fail(error, field + " is unreachable: it needs f = " + Num(inv.u.f_Hz) +
+                             " Hz, Zc = " + Num(inv.u.zc) + ", outside " + box_text);
+    }
+    const double margin = envelope.BandMargin(sp.qc_m3h, sp.H_m);
+    if (margin < 0) {
+      return Fail(error, field + " is outside the '" + s.envelope.name + "' envelope band " +
+                             Num(envelope.BandLower(sp.qc_m3h)) + " <= H <= " +
+                             Num(envelope.BandUpper(sp.qc_m3h)) + " m at this flow");
+    }
+  }
+  return true;
 }
 
 std::array<double, 2> Pair(const nlohmann::json& j, const std::string& path,
@@ -97,8 +169,9 @@ bool ControllerTuning::IsValid(std::string* error) const {
       return Fail(error, "tuning.u_min must be below tuning.u_max");
     }
   }
-  if (!(u_min[0] > 0) || !(u_min[1] > 0) || !(u_max[1] <= 1)) {
-    return Fail(error, "tuning input bounds must satisfy f > 0 and 0 < Zc <= 1");
+  if (!(u_min[0] > 0) || !(u_max[0] <= esp::kModelFMaxHz) || !(u_min[1] > 0) || !(u_max[1] <= 1)) {
+    return Fail(error, "tuning input bounds must satisfy 0 < f <= " + Num(esp::kModelFMaxHz) +
+                           " Hz and 0 < Zc <= 1");
   }
   if (!(time_limit_s > 0) || !std::isfinite(time_limit_s)) {
     return Fail(error, "tuning.time_limit_s must be > 0");
@@ -125,6 +198,10 @@ bool ScenarioSpec::IsValid(std::string* error) const {
       return Fail(error, "scenario '" + id + "': set-points must be finite and > 0");
     }
   }
+  if (samples > kMaxScenarioSamples) {
+    return Fail(error, "scenario '" + id + "': samples must be <= " +
+                           std::to_string(kMaxScenarioSamples));
+  }
   if (initial_inputs) {
     std::string e;
     if (!esp::ValidateInputs(*initial_inputs, {}, &e)) {
@@ -141,7 +218,8 @@ bool ScenarioSpec::IsValid(std::string* error) const {
   if (!(envelope_backoff_m >= 0) || !std::isfinite(envelope_backoff_m)) {
     return Fail(error, "scenario '" + id + "': envelope_backoff_m must be finite and >= 0");
   }
-  return tuning.IsValid(error);
+  if (!tuning.IsValid(error)) return false;
+  return CheckPhysics(*this, error);
 }
 
 const SetpointChange& ScenarioSpec::SetpointAt(int k) const {
@@ -198,7 +276,7 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
     s->sample_time_s = Number(j["sample_time_s"], "sample_time_s", source);
   }
   if (j.contains("setpoints")) {
-    if (!j["setpoints"].is_array()) throw Error(source + ": field 'setpoints' must be an array");
+    Array(j["setpoints"], "setpoints", source);
     s->setpoints.clear();
     for (size_t i = 0; i < j["setpoints"].size(); ++i) {
       const auto& e = j["setpoints"][i];
@@ -240,8 +318,7 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
   }
   if (j.contains("disturbance_steps")) {
     s->disturbance_steps.clear();
-    const auto& a = j["disturbance_steps"];
-    if (!a.is_array()) throw Error(source + ": field 'disturbance_steps' must be an array");
+    const auto& a = Array(j["disturbance_steps"], "disturbance_steps", source);
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string p = "disturbance_steps[" + std::to_string(i) + "]";
       CheckKeys(a[i], {"k", "dpm_Pa", "dpr_Pa"}, p, source);
@@ -254,8 +331,7 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
   }
   if (j.contains("bias_steps")) {
     s->bias_steps.clear();
-    const auto& a = j["bias_steps"];
-    if (!a.is_array()) throw Error(source + ": field 'bias_steps' must be an array");
+    const auto& a = Array(j["bias_steps"], "bias_steps", source);
     for (size_t i = 0; i < a.size(); ++i) {
       const std::string p = "bias_steps[" + std::to_string(i) + "]";
       CheckKeys(a[i], {"k", "df_Hz", "dzc"}, p, source);

@@ -12,6 +12,8 @@
 #include "srmpc/common/version.h"
 #include "srmpc/sr_engine/free_run.h"
 #include "srmpc/sr_engine/interpreter.h"
+#include "srmpc/sr_engine/operators.h"
+#include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr {
 
@@ -25,6 +27,50 @@ double NumOrNan(const nlohmann::json& j, const std::string& key, const std::stri
   if (v.is_null()) return std::numeric_limits<double>::quiet_NaN();
   if (!v.is_number()) throw srmpc::Error(where + "." + key + ": expected a number or null");
   return v.get<double>();
+}
+
+// Size limits of a front file (docs/formats.md), checked before any member is built: a node's
+// subtree length is 16 bits, so no expression can have more nodes than that.
+constexpr std::size_t kMaxFrontMembers = 100000;
+constexpr std::size_t kMaxExpressionNodes = 65535;
+constexpr std::size_t kMaxFeatures = 100000;
+
+// The complexity weights the front's labels were computed with: the complexity_of_* keys of its
+// "options" (the defaults where absent). Only those keys are read, so a front written with other
+// options (or by an older version) still loads.
+ComplexityWeights FrontWeights(const nlohmann::json& options, const std::string& source) {
+  SearchOptions o;
+  const auto weight = [&](const nlohmann::json& v, const std::string& key) {
+    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0) {
+      throw srmpc::Error(source + ": options." + key + ": expected a finite number >= 0, got " +
+                         v.dump());
+    }
+    return v.get<double>();
+  };
+  if (!options.is_object()) throw srmpc::Error(source + ": 'options' must be an object");
+  if (options.contains("complexity_of_constants")) {
+    o.complexity_of_constants = weight(options["complexity_of_constants"], "complexity_of_constants");
+  }
+  if (options.contains("complexity_of_variables")) {
+    o.complexity_of_variables = weight(options["complexity_of_variables"], "complexity_of_variables");
+  }
+  if (options.contains("complexity_of_operators")) {
+    const auto& ops = options["complexity_of_operators"];
+    if (!ops.is_object()) throw srmpc::Error(source + ": options.complexity_of_operators must be an object");
+    for (const auto& [name, v] : ops.items()) {
+      const std::string key = "complexity_of_operators." + name;
+      if (!ParseOperator(name)) throw srmpc::Error(source + ": options." + key + ": unknown operator");
+      o.complexity_of_operators[name] = weight(v, key);
+    }
+  }
+  return o.Weights();
+}
+
+// A stored loss is a mean squared error: >= 0, or null for "not measured".
+double LossOrNan(const nlohmann::json& m, const std::string& key, const std::string& where) {
+  const double v = NumOrNan(m, key, where);
+  if (v < 0) throw srmpc::Error(where + "." + key + ": a loss must be >= 0 (got " + FormatNumber(v) + ")");
+  return v;
 }
 
 }  // namespace
@@ -272,6 +318,16 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
   }
   if (!j.contains("front") || !j["front"].is_array()) throw srmpc::Error(source + ": missing array 'front'");
   const auto& arr = j["front"];
+  if (arr.size() > kMaxFrontMembers) {
+    throw srmpc::Error(source + ": front: " + std::to_string(arr.size()) + " members (at most " +
+                       std::to_string(kMaxFrontMembers) + ")");
+  }
+  if (f.features.empty() || f.features.size() > kMaxFeatures) {
+    throw srmpc::Error(source + ": features: " + std::to_string(f.features.size()) +
+                       " names (need 1.." + std::to_string(kMaxFeatures) + ")");
+  }
+  if (f.target.empty()) throw srmpc::Error(source + ": target: empty name");
+  const ComplexityWeights weights = FrontWeights(f.options, source);
   std::optional<TemplateSpec> spec;
   if (!f.template_expression.empty()) {
     try {
@@ -288,12 +344,23 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
     if (!m.contains("complexity") || !m["complexity"].is_number_integer()) {
       throw srmpc::Error(where + ": 'complexity' must be an integer");
     }
+    if (!m["complexity"].is_number_unsigned() || m["complexity"].get<std::uint64_t>() > kMaxExpressionNodes * 1000) {
+      throw srmpc::Error(where + ".complexity: " + m["complexity"].dump() + " is out of range");
+    }
     fm.complexity = m["complexity"].get<int>();
-    fm.loss = NumOrNan(m, "loss", where);
-    fm.validation_loss = NumOrNan(m, "validation_loss", where);
+    fm.loss = LossOrNan(m, "loss", where);
+    fm.validation_loss = LossOrNan(m, "validation_loss", where);
     fm.score = NumOrNan(m, "score", where);
     if (!m.contains("nodes") || !m.contains("constants")) {
       throw srmpc::Error(where + ": missing 'nodes' or 'constants'");
+    }
+    if (m["nodes"].is_array() && m["nodes"].size() > kMaxExpressionNodes) {
+      throw srmpc::Error(where + ".nodes: " + std::to_string(m["nodes"].size()) + " nodes (at most " +
+                         std::to_string(kMaxExpressionNodes) + ")");
+    }
+    if (m["constants"].is_array() && m["constants"].size() > kMaxExpressionNodes) {
+      throw srmpc::Error(where + ".constants: " + std::to_string(m["constants"].size()) +
+                         " constants (at most " + std::to_string(kMaxExpressionNodes) + ")");
     }
     fm.expr = ExpressionFromJson(m["nodes"], m["constants"], static_cast<int>(f.features.size()), where);
     if (m.contains("template") && !m["template"].is_null()) {
@@ -309,6 +376,14 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
       if (!same) {
         throw srmpc::Error(where + ": 'nodes'/'constants' are not the expansion of the template's sub-expressions");
       }
+    }
+    // The label must be what the search would compute (the sum of the sub-expressions' for a
+    // templated member), or a selection by complexity would pick a different model.
+    const int computed = fm.parts.empty() ? Complexity(fm.expr, weights) : TemplateComplexity(fm.parts, weights);
+    if (computed != fm.complexity) {
+      throw srmpc::Error(where + ".complexity: label " + std::to_string(fm.complexity) + " but the " +
+                         (fm.parts.empty() ? "nodes give " : "template's sub-expressions give ") +
+                         std::to_string(computed) + " (with the front's complexity weights)");
     }
     f.members.push_back(std::move(fm));
   }

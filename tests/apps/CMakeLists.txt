@@ -8,3 +8,9 @@ srmpc_add_test(cli_robustness_tests
   SOURCES cli_robustness_test.cpp
   DEPS srmpc::common nlohmann_json::nlohmann_json)
 add_dependencies(cli_robustness_tests srmpc)
+# Bad input of every class through the CLI (physics, scenarios, fronts, numbers, QP scaling) and
+# SIGINT/SIGTERM/SIGHUP during long commands.
+srmpc_add_test(cli_bad_input_tests
+  SOURCES cli_bad_input_test.cpp
+  DEPS srmpc::common nlohmann_json::nlohmann_json)
+add_dependencies(cli_bad_input_tests srmpc)

@@ -81,5 +81,30 @@ TEST(CommonCsv, FormatNumberRoundTrips) {
   EXPECT_EQ(FormatNumber(std::nan("")), "nan");
 }
 
+TEST(CommonCsv, FormatFiniteNumberRefusesNonFiniteValues) {
+  EXPECT_EQ(FormatFiniteNumber(0.25, [] { return "x"; }), "0.25");
+  for (const double v : {std::nan(""), std::numeric_limits<double>::infinity(),
+                         -std::numeric_limits<double>::infinity()}) {
+    try {
+      FormatFiniteNumber(v, [] { return "out.csv: row 3, column H_m"; });
+      FAIL() << v;
+    } catch (const Error& e) {
+      EXPECT_NE(std::string(e.what()).find("out.csv: row 3, column H_m"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find(FormatNumber(v)), std::string::npos) << e.what();
+    }
+  }
+}
+
+TEST(CommonCsv, RepeatedColumnNamesAreAnError) {
+  try {
+    ParseCsv("a,b,a\n1,2,3\n", "in.csv");
+    FAIL();
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("in.csv:1: header columns 1 and 3 are both named 'a'"),
+              std::string::npos)
+        << e.what();
+  }
+}
+
 }  // namespace
 }  // namespace srmpc

@@ -1,6 +1,7 @@
 #include "srmpc/narx/campaign.h"
 
 #include <cmath>
+#include <limits>
 
 #include <gtest/gtest.h>
 
@@ -193,6 +194,19 @@ TEST(NarxCampaign, MetadataDescribesTheRun) {
   EXPECT_EQ(j["input_timing"], "from_sample");
   EXPECT_EQ(j["generator"]["hold_max_samples"], 150);
   EXPECT_EQ(j["columns"].size(), 12u);
+}
+
+TEST(NarxCampaign, CsvWriterRefusesNonFiniteValues) {
+  const esp::Model model;
+  Campaign c = RunCampaign(model, Small("zone1", 50, 7));
+  ASSERT_EQ(c.samples.size(), 50u);
+  c.samples[4].y.H_m = std::numeric_limits<double>::infinity();
+  try {
+    CampaignCsv(c);
+    FAIL() << "an inf was written";
+  } catch (const srmpc::Error& e) {
+    EXPECT_NE(std::string(e.what()).find("data row 5, column 'H_m'"), std::string::npos) << e.what();
+  }
 }
 
 }  // namespace

@@ -513,3 +513,98 @@ TEST(QpElastic, LargePenaltyReproducesTheFeasibleHardSolution) {
 
 }  // namespace
 }  // namespace srmpc::qp
+
+// ---------------------------------------------------------------- badly scaled data
+
+// min 1/2 s x'x + t q'x  s.t. 1 <= x1 + x2 <= 2, with s (and t) far from 1: the minimiser is
+// found analytically. With s = t it is x = -q projected on the constraint; a badly scaled but
+// feasible problem must never be called infeasible.
+QpData ScaledProblem(double p_scale, double q_scale) {
+  QpData d;
+  d.P = p_scale * Eigen::MatrixXd::Identity(2, 2);
+  d.q = q_scale * Eigen::Vector2d(1.0, 1.0);
+  d.A = Eigen::RowVector2d(1.0, 1.0);
+  d.l = Eigen::VectorXd::Constant(1, 1.0);
+  d.u = Eigen::VectorXd::Constant(1, 2.0);
+  return d;
+}
+
+TEST(QpBadScaling, HugeHessianOfAFeasibleProblemIsSolved) {
+  // P = 1e60 I, q = (1, 1): unconstrained optimum -1e-60 (1, 1) violates x1 + x2 >= 1, so the
+  // row is active: x = (0.5, 0.5) (by symmetry and x1 + x2 = 1).
+  Solver s;
+  const Status st = SolveData(ScaledProblem(1e60, 1.0), &s);
+  ASSERT_NE(st, Status::kPrimalInfeasible) << s.info().message;
+  ASSERT_EQ(st, Status::kSolved) << s.info().message;
+  EXPECT_NEAR(s.solution().x[0], 0.5, 1e-12);
+  EXPECT_NEAR(s.solution().x[1], 0.5, 1e-12);
+}
+
+TEST(QpBadScaling, HugeAndTinyCostsGiveTheSameMinimiser) {
+  // Scaling the whole cost by c > 0 does not move the minimiser: P = c I, q = c (3, -1) has the
+  // unconstrained optimum (-3, 1), whose sum -2 is below 1, so x1 + x2 = 1 is active and x is
+  // the projection (-3, 1) + 1.5 (1, 1) = (-1.5, 2.5).
+  for (const double c : {1e-60, 1e-30, 1.0, 1e30, 1e60}) {
+    QpData d = ScaledProblem(c, c);
+    d.q = c * Eigen::Vector2d(3.0, -1.0);
+    Solver s;
+    ASSERT_EQ(SolveData(d, &s), Status::kSolved) << "c = " << c << ": " << s.info().message;
+    EXPECT_NEAR(s.solution().x[0], -1.5, 1e-9) << "c = " << c;
+    EXPECT_NEAR(s.solution().x[1], 2.5, 1e-9) << "c = " << c;
+  }
+}
+
+TEST(QpBadScaling, TinyConstraintRowsAreScaledNotIgnored) {
+  // 1e-60 (x1 + x2) in [1e-60, 2e-60] is the same constraint as 1 <= x1 + x2 <= 2.
+  QpData d = ScaledProblem(1.0, 0.0);
+  d.q = Eigen::Vector2d(3.0, -1.0);
+  d.A *= 1e-60;
+  d.l *= 1e-60;
+  d.u *= 1e-60;
+  Solver s;
+  ASSERT_EQ(SolveData(d, &s), Status::kSolved) << s.info().message;
+  EXPECT_NEAR(s.solution().x[0] + s.solution().x[1], 1.0, 1e-9);
+  EXPECT_NEAR(s.solution().x[0], -1.5, 1e-9);
+}
+
+TEST(QpBadScaling, InfeasibilityOfBadlyScaledDataIsCertifiedOrNotClaimed) {
+  // x1 + x2 >= 3 and x1 + x2 <= 1 (two rows), with the rows and the cost scaled far apart:
+  // genuinely infeasible. Whatever the scale, a reported certificate must verify on the data.
+  for (const double a : {1e-60, 1.0, 1e60}) {
+    for (const double c : {1e-60, 1.0, 1e60}) {
+      QpData d;
+      d.P = c * Eigen::MatrixXd::Identity(2, 2);
+      d.q = c * Eigen::Vector2d(1.0, -1.0);
+      d.A.setZero(2, 2);
+      d.A << a, a, 1.0, 1.0;
+      d.l = Eigen::Vector2d(3.0 * a, -Inf());
+      d.u = Eigen::Vector2d(Inf(), 1.0);
+      Solver s;
+      const Status st = SolveData(d, &s);
+      ASSERT_TRUE(st == Status::kPrimalInfeasible || st == Status::kIllConditioned)
+          << "a = " << a << ", c = " << c << ": " << StatusName(st);
+      if (st == Status::kPrimalInfeasible) {
+        EXPECT_EQ(test::PrimalCertificateViolation(d, s.info().primal_certificate, 1e-9), "")
+            << "a = " << a << ", c = " << c;
+      }
+      // These scales are within what the pre-scaling handles: the certificate is found.
+      EXPECT_EQ(st, Status::kPrimalInfeasible) << "a = " << a << ", c = " << c;
+    }
+  }
+}
+
+TEST(QpBadScaling, UnboundedBadlyScaledLpHasAVerifiedRay) {
+  // min -c x1 s.t. x1 - x2 <= 0 scaled by a, x2 free: unbounded along (1, 1).
+  for (const double c : {1e-60, 1.0, 1e60}) {
+    QpData d;
+    d.P.setZero(2, 2);
+    d.q = Eigen::Vector2d(-c, 0.0);
+    d.A = Eigen::RowVector2d(1e40, -1e40);
+    d.l = Eigen::VectorXd::Constant(1, -Inf());
+    d.u = Eigen::VectorXd::Constant(1, 0.0);
+    Solver s;
+    const Status st = SolveData(d, &s);
+    ASSERT_EQ(st, Status::kDualInfeasible) << "c = " << c << ": " << s.info().message;
+    EXPECT_EQ(test::DualCertificateViolation(d, s.info().dual_certificate, 1e-9), "") << "c = " << c;
+  }
+}

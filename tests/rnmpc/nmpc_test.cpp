@@ -73,6 +73,30 @@ TEST(RnmpcNmpc, MechanisticRespectsTheTightEnvelope) {
   EXPECT_LT(std::abs(last.final_offset[1]), 0.005 * 3.5);
 }
 
+TEST(RnmpcNmpc, CommandsStayInTheInputBoxForUnreachableTargetsAndStarts) {
+  // 500 m at 10 m3/h needs far more than 60 Hz and a choke beyond 1; a start at 70 Hz, Zc 0.7
+  // lies outside the box (and the rate limits cannot reach it in one move). Whatever the
+  // solver makes of it, every command lies in [30, 60] Hz x [0.10, 0.58].
+  const esp::Model model;
+  const ScenarioSpec spec = ScenarioSpec::Builtin("1");
+  auto nmpc = MechanisticController(model, spec);
+  const esp::Inputs start{70.0, 0.7};
+  const esp::SteadyState ss = esp::SolveSteadyState(model, start);
+  ASSERT_TRUE(ss.ok()) << ss.message;
+  nmpc->Reset(start, Eigen::Vector2d(ss.y.H_m, ss.y.qc_m3h));
+  esp::Inputs applied = start;
+  for (int k = 0; k < 15; ++k) {
+    SqpSummary summary;
+    const esp::Inputs u = nmpc->Step(applied, Eigen::Vector2d(ss.y.H_m, ss.y.qc_m3h),
+                                     Eigen::Vector2d(500.0, 10.0), &summary);
+    EXPECT_GE(u.f_Hz, spec.tuning.u_min[0]) << "k = " << k << ": " << summary.message;
+    EXPECT_LE(u.f_Hz, spec.tuning.u_max[0]) << "k = " << k;
+    EXPECT_GE(u.zc, spec.tuning.u_min[1]) << "k = " << k;
+    EXPECT_LE(u.zc, spec.tuning.u_max[1]) << "k = " << k;
+    applied = u;
+  }
+}
+
 TEST(RnmpcNmpc, InvalidOptionsAreRejected) {
   const esp::Model model;
   NmpcOptions o;

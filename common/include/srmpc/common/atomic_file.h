@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include "srmpc/common/interrupt.h"
+
 namespace srmpc {
 
 // Every target goes through CheckOutputTarget (output_guard.h) first: an existing symlink,
@@ -38,6 +40,7 @@ class AtomicFileWriter {
   std::filesystem::path path_;
   std::filesystem::path temp_path_;
   std::ofstream out_;
+  CleanupRegistration cleanup_;  // the temporary, removed if the process is interrupted
   bool committed_ = false;
   bool finished_ = false;
 };

@@ -5,6 +5,9 @@
 #include <filesystem>
 #include <string>
 #include <vector>
+#include <cmath>
+
+#include "srmpc/common/error.h"
 
 namespace srmpc {
 
@@ -38,5 +41,17 @@ CsvTable ParseCsv(const std::string& text, const std::string& source,
 // The shortest decimal text that reads back as exactly `v` ("nan"/"inf"/"-inf" for
 // non-finite values). Used by every CSV writer so that files round-trip without noise digits.
 std::string FormatNumber(double v);
+
+// FormatNumber for the formats that hold finite numbers only (docs/formats.md): a non-finite
+// value throws srmpc::Error("<where()>: would be nan (...)") instead of writing a file that the
+// strict reader refuses. `where` is called only on failure.
+template <typename Where>
+std::string FormatFiniteNumber(double v, const Where& where) {
+  if (!std::isfinite(v)) {
+    throw Error(std::string(where()) + ": would be " + FormatNumber(v) +
+                " (the format holds finite numbers only; nothing written)");
+  }
+  return FormatNumber(v);
+}
 
 }  // namespace srmpc

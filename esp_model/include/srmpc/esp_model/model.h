@@ -45,8 +45,23 @@ struct Outputs {
   double p_bh_Pa = 0;   // bottom-hole pressure [Pa g]
 };
 
-// Checks f > 0, 0 < Zc <= 1 and finite disturbances; fills *error with the offending field.
+// The physical domain of the model (docs/plant.md section 6, "Physical domain"). Values outside
+// it are not a plant this model describes (a 1e9 Hz pump, a reservoir under vacuum), so every
+// entry point refuses them instead of integrating nonsense. The domain is much wider than the
+// operating box (30-60 Hz, Zc 0.10-0.58): it only rules out what has no physical meaning.
+inline constexpr double kModelFMaxHz = 120.0;      // f in (0, 120] Hz: twice the curve's f0
+inline constexpr double kMinGaugePressurePa = -1.01325e5;  // a gauge pressure >= -1 atm (vacuum)
+inline constexpr double kMaxPressurePa = 1.0e7;    // 100 bar g: far above this 32 m well
+inline constexpr double kMaxPumpFlowM3s = 0.05;    // 180 m3/h, far beyond any pump of this size
+
+// Checks 0 < f <= 120 Hz, 0 < Zc <= 1, -1 atm <= p_m <= 100 bar and 0 < p_r <= 100 bar, all
+// finite; fills *error with the offending field, its value and the allowed range.
 bool ValidateInputs(const Inputs& u, const Disturbances& d, std::string* error);
+
+// Checks a state given from outside (an initial state): the level 0 <= h <= h_p - h_c (between
+// the pump intake and the wellhead), -1 atm <= p_c <= 100 bar, 0 <= q_m <= 0.05 m3/s, all finite;
+// fills *error like ValidateInputs.
+bool ValidateState(const Parameters& p, const State& x, std::string* error);
 
 class Model {
  public:

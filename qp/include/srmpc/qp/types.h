@@ -20,6 +20,8 @@ enum class Status {
   kIterationLimit,     // Settings::max_iter or max_prox_iter reached
   kTimeLimit,          // Settings::time_limit_s reached; x, y hold the best iterate
   kNumericalError,     // factorization failed or a NaN appeared
+  kIllConditioned,     // the data are too badly scaled to decide: the kernel's infeasibility
+                       // certificate did not verify in the original units (none is reported)
 };
 
 // Short lower-case name, e.g. "solved", "primal_infeasible".
@@ -57,6 +59,8 @@ struct Info {
   double solve_time_s = 0.0;     // wall time of the last Solve()
   double setup_time_s = 0.0;     // wall time of the last Setup() / Update(P, A)
   bool proximal = false;         // whether the proximal outer loop was used
+  // Every certificate is verified in the original units before it is reported (else the status
+  // is kIllConditioned): sums within 1e-6 of the magnitude of their terms.
   // kPrimalInfeasible: y with A'y = 0 and u'max(y,0) + l'min(y,0) < 0 (size m, |y|_inf = 1).
   Eigen::VectorXd primal_certificate;
   // kDualInfeasible: d with P d = 0, q'd < 0 and A d in the recession cone of [l, u]

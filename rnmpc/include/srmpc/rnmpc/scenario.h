@@ -60,6 +60,12 @@ struct ControllerTuning {
   bool IsValid(std::string* error) const;
 };
 
+// Size limits of a run file, checked before anything is stored (docs/reliability.md): samples
+// (and every integer field) at most 10^6 in magnitude, at most 10^4 entries in each of
+// setpoints, disturbance_steps and bias_steps.
+inline constexpr long long kMaxScenarioSamples = 1000000;
+inline constexpr std::size_t kMaxScenarioEvents = 10000;
+
 struct ScenarioSpec {
   std::string id;                        // "1", "1n", "2", "3", "3t" or a user's name
   int samples = 0;                       // closed-loop samples of Ts = 30 s
@@ -78,6 +84,9 @@ struct ScenarioSpec {
   ConstraintCorrection constraint_correction = ConstraintCorrection::kNone;
   double envelope_backoff_m = 0.0;
 
+  // Also the physics rule of docs/scenarios.md: the initial inputs inside the tuning's input
+  // box; every set-point reachable at steady state by the nominal plant with inputs in that box
+  // and inside the envelope band in force.
   bool IsValid(std::string* error) const;
   // The set-point in force at sample k.
   const SetpointChange& SetpointAt(int k) const;
