@@ -42,7 +42,10 @@ int Envelope(int argc, char** argv) {
     const auto& s = env.spec();
     const int points = vm["points"].as<int>();
     if (points < 2) throw Error("--points must be >= 2");
-    if (vm.count("f") && !(vm["f"].as<double>() > 0)) throw Error("--f must be > 0 Hz");
+    if (points > 100000) throw Error("--points must be <= 100000");
+    if (vm.count("f") && !(vm["f"].as<double>() > 0 && vm["f"].as<double>() <= esp::kModelFMaxHz)) {
+      throw Error("--f must be in (0, 120] Hz (the model's domain, docs/plant.md section 6)");
+    }
     nlohmann::json corners = nlohmann::json::array();
     for (const auto& c : env.Corners()) {
       corners.push_back({{"name", c.name}, {"qc_m3h", c.qc_m3h}, {"H_m", c.H_m}});

@@ -9,6 +9,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/esp_model/steady_state.h"
+#include "srmpc/esp_model/zones.h"
 #include "util.h"
 
 namespace srmpc::rnmpc {

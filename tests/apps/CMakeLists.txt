@@ -14,3 +14,8 @@ srmpc_add_test(cli_bad_input_tests
   SOURCES cli_bad_input_test.cpp
   DEPS srmpc::common nlohmann_json::nlohmann_json)
 add_dependencies(cli_bad_input_tests srmpc)
+# The bad-input campaign over every subcommand (tests/apps/bad_input_campaign.py, ~10 s): every
+# bad invocation exits 1 or 2, names what failed, and changes or leaves nothing.
+add_test(NAME CliBadInputCampaign
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/bad_input_campaign.py $<TARGET_FILE:srmpc>)
+set_tests_properties(CliBadInputCampaign PROPERTIES LABELS apps TIMEOUT 600)

@@ -9,6 +9,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -99,7 +100,7 @@ TEST(CliBadInput, RobustnessConfigRefusesOutOfBoxSetpointRanges) {
   test::TempDir dir;
   const auto run = [&](const std::string& config) {
     WriteFileAtomically(dir / "c.json", config);
-    return RunSrmpc({"robustness", "--episodes", "1", "--controllers", "NMPC_MM", "--config",
+    return RunSrmpc({"robustness", "--episodes", "1", "--seed", "1", "--controllers", "NMPC_MM", "--config",
                      (dir / "c.json").string(), "--out", (dir / "out").string()});
   };
   ExpectErrorNaming(run(R"({"sp_f_min_Hz": 20})"), {"c.json", "sp_f"});
@@ -281,9 +282,10 @@ TEST(CliSignals, LongCommandsStopWithinASecondAndLeaveNoPartialOutput) {
 
 TEST(CliSignals, RobustnessKeepsCompleteRowsAndResumes) {
   test::TempDir dir;
-  const std::vector<std::string> args = {"robustness", "--episodes", "40", "--controllers", "NMPC_MM",
-                                         "--threads", "1", "--out", (dir / "rb").string()};
-  const Interrupted r = RunAndSignal(args, SIGTERM, 1.5, dir / "err");
+  const std::vector<std::string> args = {"robustness", "--episodes", "200", "--seed", "1",
+                                         "--controllers", "NMPC_SRM", "--threads", "1",
+                                         "--no-trajectories", "--out", (dir / "rb").string()};
+  const Interrupted r = RunAndSignal(args, SIGTERM, 2.0, dir / "err");
   std::printf("[ signal   ] srmpc robustness: exit %d, %.3f s after the signal\n", r.exit_code, r.latency_s);
   EXPECT_EQ(r.exit_code, 128 + SIGTERM) << r.err;
   EXPECT_LT(r.latency_s, 3.0);
