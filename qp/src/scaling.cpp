@@ -18,9 +18,10 @@ double Clamp(double norm) {
 
 // Data beyond these magnitudes (entries like 1e60 or 1e-60) cannot be equilibrated by the
 // clamped sweeps (a factor of at most 1e4 per sweep), and the kernel's absolute tolerances then
-// decide on nonsense. Such columns and the cost are first brought near 1 by powers of two (exact,
-// no rounding). Data inside [kTinyNorm, kHugeNorm] is never touched by this step, so ordinary
-// problems are scaled exactly as before.
+// decide on nonsense. Such data is first brought near 1 by powers of two (exact, no rounding):
+// the cost (P and q together, which leaves the minimiser unchanged), then columns and rows. Data
+// inside [kTinyNorm, kHugeNorm] is never touched by this step, so ordinary problems are scaled
+// exactly as before.
 constexpr double kTinyNorm = 1e-8;
 constexpr double kHugeNorm = 1e8;
 constexpr int kMaxPreSweeps = 16;
@@ -69,7 +70,15 @@ void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Ei
   s->c = 1.0;
   *Ps = P;
   *As = A;
-  if (iterations > 0) PreScaleColumns(s, Ps, As);
+  if (iterations > 0) {
+    const double cost_norm = std::max(n > 0 ? Ps->lpNorm<Eigen::Infinity>() : 0.0,
+                                      q.lpNorm<Eigen::Infinity>());
+    if (OutOfRange(cost_norm)) {
+      s->c = PowerOfTwoInverse(cost_norm, 1);
+      *Ps *= s->c;
+    }
+    PreScaleColumns(s, Ps, As);
+  }
   Eigen::VectorXd dcol(n), erow(m);
   for (int it = 0; it < iterations; ++it) {
     for (int j = 0; j < n; ++j) {
@@ -90,10 +99,12 @@ void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Ei
     double mean_col = 0.0;
     for (int j = 0; j < n; ++j) mean_col += Ps->col(j).lpNorm<Eigen::Infinity>();
     mean_col = n > 0 ? mean_col / n : 0.0;
-    const double qn = (s->D.array() * q.array()).matrix().lpNorm<Eigen::Infinity>();
+    const double qn = s->c * (s->D.array() * q.array()).matrix().lpNorm<Eigen::Infinity>();
     const double cost_norm = std::max(mean_col, qn);
-    s->c = OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
-    *Ps *= s->c;
+    // Column scaling of extreme data can leave the cost far from 1 again: exact powers of two.
+    const double c = OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
+    s->c *= c;
+    *Ps *= c;
   }
 }
 

@@ -228,20 +228,22 @@ struct Solver::Impl {
 
   // Certificates are checked on the internal problem in user units (Pi, qi, Ai, li, ui), not in
   // the scaled one the kernel saw: with badly scaled data the kernel can conclude infeasibility
-  // from rounding, and a certificate that does not verify must not be reported as one. Sums are
-  // compared with the magnitude of their terms (|A|'|y|, ...) times kCertificateTol.
+  // from rounding, and a certificate that does not verify must not be reported as one. Each sum
+  // is compared with kCertificateTol times the largest entry of its row or column (the
+  // certificate has |.|_inf = 1), so a column of 1e60 and one of 1 are each judged at their scale.
   static constexpr double kCertificateTol = 1e-6;
+  // Entries of a normalised certificate below this are rounding noise (not a weight on a bound).
+  static constexpr double kCertificateNoise = 1e-12;
 
   // y (internal rows, |y|_inf = 1): A'y ~ 0 and u'max(y, 0) + l'min(y, 0) < 0.
-  bool PrimalCertificateHolds(const Eigen::VectorXd& y) const {
+  bool PrimalCertificateHolds(const Eigen::Ref<const Eigen::VectorXd>& y) const {
     for (int j = 0; j < ni; ++j) {
       const double r = Ait.row(j).dot(y);
-      const double mag = Ait.row(j).cwiseAbs().dot(y.cwiseAbs());
-      if (!(std::abs(r) <= kCertificateTol * mag)) return false;
+      if (!(std::abs(r) <= kCertificateTol * Ait.row(j).lpNorm<Eigen::Infinity>())) return false;
     }
     double support = 0.0, mag = 0.0;
     for (int i = 0; i < mi; ++i) {
-      if (std::abs(y[i]) <= 1e-14) continue;  // rounding noise of a normalised certificate
+      if (std::abs(y[i]) <= kCertificateNoise) continue;
       const double bound = y[i] > 0 ? ui[i] : li[i];
       if (!std::isfinite(bound)) return false;  // an infinite support: no certificate
       support += bound * y[i];
@@ -251,16 +253,16 @@ struct Solver::Impl {
   }
 
   // d (internal variables, |d|_inf = 1): P d ~ 0, q'd < 0 and A d in the recession cone of [l, u].
-  bool DualCertificateHolds(const Eigen::VectorXd& d) const {
+  bool DualCertificateHolds(const Eigen::Ref<const Eigen::VectorXd>& d) const {
     for (int j = 0; j < ni; ++j) {
       const double r = Pi.row(j).dot(d);
-      if (!(std::abs(r) <= kCertificateTol * Pi.row(j).cwiseAbs().dot(d.cwiseAbs()))) return false;
+      if (!(std::abs(r) <= kCertificateTol * Pi.row(j).lpNorm<Eigen::Infinity>())) return false;
     }
     const double qd = qi.dot(d);
-    if (!(qd < -kCertificateTol * qi.cwiseAbs().dot(d.cwiseAbs()) && qd < 0.0)) return false;
+    if (!(qd < -kCertificateTol * qi.lpNorm<Eigen::Infinity>() && qd < 0.0)) return false;
     for (int i = 0; i < mi; ++i) {
       const double ad = Ait.col(i).dot(d);
-      const double tol = kCertificateTol * Ait.col(i).cwiseAbs().dot(d.cwiseAbs());
+      const double tol = kCertificateTol * Ait.col(i).lpNorm<Eigen::Infinity>();
       if (std::isfinite(ui[i]) && !(ad <= tol)) return false;
       if (std::isfinite(li[i]) && !(ad >= -tol)) return false;
     }
@@ -420,14 +422,16 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
       tn.head(ni) = (sc.D.array() * dx.array()).matrix();
       const double norm = tn.head(ni).lpNorm<Eigen::Infinity>();
       if (norm > 0) tn.head(ni) /= norm;
+      // Checked before Finalize, which uses tn as its workspace.
+      const bool verified = norm > 0 && tn.head(ni).allFinite() && DualCertificateHolds(tn.head(ni));
+      const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
+      if (verified) info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
       Finalize(kernel.x(), ybar_best);
-      if (!(norm > 0) || !tn.head(ni).allFinite() || !DualCertificateHolds(tn.head(ni))) {
+      if (!verified) {
         return finish(Status::kIllConditioned,
                       "the objective looked unbounded, but the descent ray does not verify in "
                       "the original units (ill-conditioned data)");
       }
-      const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
-      info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
       return finish(Status::kDualInfeasible, "dual infeasible: unbounded (certificate in Info)");
     }
     if (ks != KernelStatus::kOptimal) {

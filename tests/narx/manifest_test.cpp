@@ -18,7 +18,7 @@ namespace fs = std::filesystem;
 
 const ScaleMap kScales = {{"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
 
-// fronts/single_H.json and fronts/single_qc.json: two members each (complexities 1 and 2).
+// fronts/single_H.json and fronts/single_qc.json: two members each (complexities 1 and 5).
 void WriteFronts(const fs::path& dir) {
   fs::create_directories(dir / "fronts");
   sr::WriteFront(dir / "fronts/single_H.json",
@@ -35,7 +35,7 @@ nlohmann::json ValidManifest() {
     "inputs": ["f", "zc"], "outputs": ["H", "qc"],
     "pairs": {
       "single_nominal": {"H": {"front": "fronts/single_H.json", "select": {"rule": "best"}},
-                         "qc": {"front": "fronts/single_qc.json", "select": {"complexity": 2}}, "zone": 0},
+                         "qc": {"front": "fronts/single_qc.json", "select": {"complexity": 5}}, "zone": 0},
       "zone1": {"H": {"front": "fronts/single_H.json", "select": {"index": 0}},
                 "qc": {"front": "fronts/single_qc.json"}, "zone": 1}
     },
@@ -66,7 +66,7 @@ TEST(NarxManifest, ReadsValidatesAndRoundTrips) {
   EXPECT_EQ(m.outputs, (std::vector<std::string>{"H", "qc"}));
   ASSERT_EQ(m.pairs.size(), 2u);
   EXPECT_EQ(m.pairs.at("zone1").zone, 1);
-  EXPECT_EQ(m.pairs.at("single_nominal").models.at("qc").select.ToString(), "complexity=2");
+  EXPECT_EQ(m.pairs.at("single_nominal").models.at("qc").select.ToString(), "complexity=5");
   EXPECT_EQ(m.pairs.at("zone1").models.at("qc").select.ToString(), "rule=best");  // default
   EXPECT_EQ(m.controllers.at("NMPC_SRM").nominal, "single_nominal");
   EXPECT_EQ(m.controllers.at("RNMPC_MZ").zones.at(1), "zone1");
@@ -89,7 +89,7 @@ TEST(NarxManifest, LoadPairBuildsThePredictor) {
   NarxPredictor p = LoadPair(m, "single_nominal");
   ASSERT_EQ(p.num_outputs(), 2);
   EXPECT_EQ(p.models()[0].output(), "H");
-  EXPECT_EQ(p.models()[1].complexity(), 2);
+  EXPECT_EQ(p.models()[1].complexity(), 5);
   // Physical one-step prediction computed by hand from the scaled expressions.
   Eigen::VectorXd u(2), y(2), next;
   u << 50, 0.4;
@@ -150,16 +150,34 @@ TEST(NarxManifest, ErrorsNameTheFileAndTheJsonPath) {
   EXPECT_NE(err.find("absent.json"), std::string::npos) << err;
 }
 
-// A pair whose front predicts another output than the manifest says is refused when loaded.
-TEST(NarxManifest, LoadPairChecksTheOutputOfEachFront) {
+// A pair whose front predicts another output than the manifest says is refused when the
+// manifest loads (and by LoadPair for a manifest built in code).
+TEST(NarxManifest, LoadingChecksTheOutputOfEachFront) {
   srmpc::test::TempDir dir;
   WriteFronts(dir.path());
   nlohmann::json j = ValidManifest();
   j["pairs"]["single_nominal"]["H"]["front"] = "fronts/single_qc.json";
   WriteJson(dir / "manifest.json", j);
-  const ModelsManifest m = ReadManifest(dir / "manifest.json");
-  const std::string err = ErrorOf([&] { LoadPair(m, "single_nominal"); });
+  std::string err = ErrorOf([&] { ReadManifest(dir / "manifest.json"); });
+  EXPECT_NE(err.find("pairs.single_nominal.H.front"), std::string::npos) << err;
+  EXPECT_NE(err.find("predicts 'qc', not 'H'"), std::string::npos) << err;
+  WriteJson(dir / "good.json", ValidManifest());
+  ModelsManifest m = ReadManifest(dir / "good.json");
+  m.pairs.at("single_nominal").models.at("H").front = "fronts/single_qc.json";
+  err = ErrorOf([&] { LoadPair(m, "single_nominal"); });
   EXPECT_NE(err.find("pairs.single_nominal.H"), std::string::npos) << err;
+}
+
+// A front whose complexity label does not match its nodes makes the manifest an error.
+TEST(NarxManifest, AFrontWithAWrongLabelIsAnErrorOfTheManifest) {
+  srmpc::test::TempDir dir;
+  WriteFronts(dir.path());
+  nlohmann::json front = nlohmann::json::parse(srmpc::test::ReadFile(dir / "fronts/single_qc.json"));
+  front["front"][1]["complexity"] = 2;
+  WriteJson(dir / "fronts/single_qc.json", front);
+  WriteJson(dir / "manifest.json", ValidManifest());
+  const std::string err = ErrorOf([&] { ReadManifest(dir / "manifest.json"); });
+  EXPECT_NE(err.find("front[1].complexity: label 2 but the nodes give 5"), std::string::npos) << err;
 }
 
 }  // namespace

@@ -72,7 +72,7 @@ TEST(NarxModelRuntime, RegressorsFromFeatureNames) {
   EXPECT_EQ(m.RegressorIndex("qc_t1"), -1);
   EXPECT_EQ(m.max_output_lag(), 1);
   EXPECT_EQ(m.max_input_lag(), 1);
-  EXPECT_EQ(m.complexity(), 1);
+  EXPECT_EQ(m.complexity(), sr::Complexity(Expr(), sr::ComplexityWeights{}));
   EXPECT_NE(m.Infix().find("zc_t1"), std::string::npos);
 }
 
@@ -175,18 +175,18 @@ TEST(NarxModelRuntime, RawDatasetNeedsNoScaler) {
 TEST(NarxModelRuntime, FromFileSelectsMember) {
   srmpc::test::TempDir dir;
   const auto path = dir / "front.json";
-  // Members: s0, s0 + s1, s0 * s1 + s3 (complexities 1, 2, 3).
+  // Members: s0, s0 + s1, s0 * s1 + s3 (complexities 1, 3, 5: one per node).
   const auto front = MakeFront(kFeatures, "H_t0", DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
                                {V(0), Add(V(0), V(1)), Add(Mul(V(0), V(1)), V(3))});
   sr::WriteFront(path, front);
   const double x[5] = {40, 50, 49, 0.3, 0.31};
   const double s0 = (40 - 30.0) / 12.0, s1 = (50 - 45.0) / 8.66, s3 = (0.3 - 0.34) / 0.14;
-  const NarxModel c2 = NarxModel::FromFile(path, MemberSelection::Complexity(2));
+  const NarxModel c2 = NarxModel::FromFile(path, MemberSelection::Complexity(3));
   EXPECT_NEAR(c2.Evaluate(x), 30 + 12 * (s0 + s1), 1e-12);
-  EXPECT_NE(c2.source().find("complexity=2"), std::string::npos);
+  EXPECT_NE(c2.source().find("complexity=3"), std::string::npos);
   const NarxModel i2 = NarxModel::FromFile(path, MemberSelection::Index(2));
   EXPECT_NEAR(i2.Evaluate(x), 30 + 12 * (s0 * s1 + s3), 1e-12);
-  EXPECT_EQ(i2.complexity(), 3);
+  EXPECT_EQ(i2.complexity(), 5);
   const std::string err = ErrorOf([&] { NarxModel::FromFile(path, MemberSelection::Complexity(9)); });
   EXPECT_NE(err.find(path.string()), std::string::npos) << err;
 }

@@ -47,8 +47,10 @@ inline nlohmann::json DatasetJson(const std::string& target_output, const std::v
           {"scaler", {{"method", "zscore"}, {"variables", vars}}}};
 }
 
-// A front with one member per expression (complexities 1, 2, ...), the dataset metadata in the
-// layout `srmpc fit --dataset` writes.
+// A front with one member per expression, the dataset metadata in the layout `srmpc fit
+// --dataset` writes. Each label is the complexity the nodes give (default weights), as the front
+// reader demands; a front's complexities increase strictly, so a member that is not more complex
+// than the one before is padded with "+ 0" (same values and gradients) until it is.
 inline sx::ParetoFront MakeFront(const std::vector<std::string>& features, const std::string& target,
                                  const nlohmann::json& dataset_json, const std::vector<sx::Expression>& exprs) {
   sx::ParetoFront f;
@@ -60,13 +62,15 @@ inline sx::ParetoFront MakeFront(const std::vector<std::string>& features, const
                {"features", features},
                {"scaler", dataset_json.contains("scaler") ? dataset_json["scaler"] : nlohmann::json()},
                {"dataset_json", dataset_json}};
-  int c = 1;
+  int previous = 0, c = 1;
   for (const auto& e : exprs) {
     sx::FrontMember m;
-    m.complexity = c++;
+    m.expr = e;
+    while (sx::Complexity(m.expr, sx::ComplexityWeights{}) <= previous) m.expr = Add(m.expr, C(0.0));
+    m.complexity = previous = sx::Complexity(m.expr, sx::ComplexityWeights{});
+    ++c;
     m.loss = 1.0 / c;
     m.validation_loss = 1.0 / c;
-    m.expr = e;
     f.members.push_back(m);
   }
   sx::ComputeScores(&f.members, 1e-30);

@@ -116,7 +116,7 @@ TEST(NarxValidateCli, ExactModelHasNoError) {
   EXPECT_LT(j["test_mae"].get<double>(), 1e-9);
   EXPECT_LT(j["one_step_mse"].get<double>(), 1e-20);
   EXPECT_LT(j["free_run_nrmse"].get<double>(), 1e-8);
-  EXPECT_EQ(j["complexity"], 1);
+  EXPECT_EQ(j["complexity"], sr::Complexity(sr::ReadFront(front).members[0].expr, sr::ComplexityWeights{}));
   EXPECT_EQ(j["status"], "success");
   EXPECT_EQ(j["one_step_method"], "predictor");
 }

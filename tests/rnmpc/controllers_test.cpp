@@ -47,7 +47,7 @@ const nt::ScaleMap kScales = {{"H", {69.1, 32.2}}, {"qc", {2.2, 0.7}}, {"f", {45
 
 // y(t) = y(t-1) + g_f (f(t) - f(t-1)) + g_z (Zc(t) - Zc(t-1)) written on scaled variables, as a
 // one-member front for output `y` ("H" or "qc"); `gain` scales the plant gains (model error).
-// With several `factors`, one member per factor (complexities 1, 2, ...), gains multiplied by it.
+// With several `factors`, one member per factor (increasing complexities), gains multiplied by it.
 sr::ParetoFront IncrementalFront(const std::string& y, double g_f, double g_z,
                                  const std::vector<double>& factors = {1.0}) {
   const double sy = kScales.at(y).second, sf = kScales.at("f").second, sz = kScales.at("zc").second;
@@ -281,8 +281,8 @@ TEST(RnmpcControllers, SrControllersTrackOffsetFreeOnThePlant) {
 }
 
 TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifest) {
-  // Every front holds three members: the plant's gains x1 (complexity 1), x4 (2: sluggish moves)
-  // and x-1 (3: the wrong sign). Only the first tracks well in closed loop.
+  // Every front holds three members: the plant's gains x1 (the simplest), x4 (next: sluggish
+  // moves) and x-1 (the most complex: the wrong sign). Only the first tracks well in closed loop.
   ManifestFixture fx({{"a", 1.0}, {"b", 1.0}, {"c", 1.0}, {"z1", 1.0}, {"z2", 1.0}, {"z3", 1.0},
                       {"z4", 1.0}},
                      {1.0, 4.0, -1.0});
@@ -299,28 +299,31 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
   const SelectNominalResult r = SelectNominal(model, fx.manifest, spec, o);
   ASSERT_EQ(r.candidates.size(), 9u);  // 3 x 3 pairs (the current member is one of them)
   ASSERT_GE(r.best, 0);
-  EXPECT_EQ(r.candidates[r.best].H_complexity, 1);
-  EXPECT_EQ(r.candidates[r.best].qc_complexity, 1);
+  // the labels of the first members (what their nodes give)
+  const int c_H = sr::ReadFront(fx.dir / "a_H.json").members[0].complexity;
+  const int c_qc = sr::ReadFront(fx.dir / "a_qc.json").members[0].complexity;
+  EXPECT_EQ(r.candidates[r.best].H_complexity, c_H);
+  EXPECT_EQ(r.candidates[r.best].qc_complexity, c_qc);
   for (const auto& c : r.candidates) {
     EXPECT_TRUE(c.error.empty()) << c.error;
     if (&c != &r.candidates[r.best] && c.admissible) {
       EXPECT_GT(c.tracking, r.candidates[r.best].tracking);
     }
   }
-  // per_output limits the candidates to the lowest losses (complexity 3 in this front), plus the
+  // per_output limits the candidates to the lowest losses (the last member here), plus the
   // pair's current member (rule "best" here), which always competes.
   o.per_output = 1;
   const SelectNominalResult one = SelectNominal(model, fx.manifest, spec, o);
   const int current = sr::SelectMember(sr::ReadFront(fx.dir / "a_H.json"), "best");
-  const size_t expected = current == 2 ? 1u : 4u;  // index 2 = complexity 3
+  const size_t expected = current == 2 ? 1u : 4u;  // index 2: the lowest loss
   EXPECT_EQ(one.candidates.size(), expected);
   // The winner goes into the manifest by complexity, and the pair then loads those members.
   const narx::ModelsManifest m = WithNominal(fx.manifest, "a", r.candidates[r.best]);
   narx::WriteManifest(fx.dir / "chosen.json", m);
   const narx::ModelsManifest back = narx::ReadManifest(fx.dir / "chosen.json");
   EXPECT_EQ(back.pairs.at("a").models.at("H").select.kind, sr::MemberSelection::Kind::kComplexity);
-  EXPECT_EQ(back.pairs.at("a").models.at("H").select.value, 1);
-  EXPECT_EQ(narx::LoadPair(back, "a").models()[0].complexity(), 1);
+  EXPECT_EQ(back.pairs.at("a").models.at("H").select.value, c_H);
+  EXPECT_EQ(narx::LoadPair(back, "a").models()[0].complexity(), c_H);
   // Bad options and pairs are errors.
   o.per_output = 0;
   EXPECT_THROW(SelectNominal(model, fx.manifest, spec, o), Error);
