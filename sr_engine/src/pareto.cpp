@@ -344,7 +344,9 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
     if (!m.contains("complexity") || !m["complexity"].is_number_integer()) {
       throw srmpc::Error(where + ": 'complexity' must be an integer");
     }
-    if (!m["complexity"].is_number_unsigned() || m["complexity"].get<std::uint64_t>() > kMaxExpressionNodes * 1000) {
+    // is_number_integer: JSON built in memory holds signed integers, parsed JSON unsigned ones.
+    if (m["complexity"].get<std::int64_t>() < 0 ||
+        m["complexity"].get<std::int64_t>() > static_cast<std::int64_t>(kMaxExpressionNodes) * 1000) {
       throw srmpc::Error(where + ".complexity: " + m["complexity"].dump() + " is out of range");
     }
     fm.complexity = m["complexity"].get<int>();

@@ -48,7 +48,7 @@ TEST(CliBadInput, SimulateRefusesInputsOutsideThePhysicalDomain) {
   };
   ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,1e9,0.3\n30,40,0.3\n"), {"in.csv:2", "frequency", "120"});
   ExpectErrorNaming(simulate("t_s,f_Hz,zc,pm_Pa,pr_Pa\n0,40,0.3,1e4,-1e8\n30,40,0.3,1e4,2e5\n"),
-                    {"in.csv:2", "reservoir pressure", "(0, 1e+07]"});
+                    {"in.csv:2", "reservoir pressure", "(0, 10000000]"});
   ExpectErrorNaming(simulate("t_s,f_Hz,zc,pm_Pa,pr_Pa\n0,40,0.3,-5e5,2e5\n30,40,0.3,1e4,2e5\n"),
                     {"in.csv:2", "manifold pressure"});
   ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", {"--pr", "-1e8"}), {"reservoir pressure"});

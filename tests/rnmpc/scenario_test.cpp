@@ -141,15 +141,20 @@ TEST(RnmpcScenario, SetpointAtFollowsTheSchedule) {
 TEST(RnmpcScenario, JsonOverridesAndRoundTrips) {
   test::TempDir dir;
   WriteFileAtomically(dir / "s.json", R"({"samples": 200, "tuning": {"Np": 10, "Q": [1, 2]},
-      "noise": {"sigma_H_m": 0.1, "seed": 7}, "envelope": "tight"})");
-  const ScenarioSpec s = LoadScenario("3", dir / "s.json");
+      "noise": {"sigma_H_m": 0.1, "seed": 7}, "envelope": "standard"})");
+  // 3t on the standard envelope (scenario 3 on the tight one would be refused: its last
+  // set-point, 121.7 m, is above the tight H_max of 115 m).
+  const ScenarioSpec s = LoadScenario("3t", dir / "s.json");
   EXPECT_EQ(s.samples, 200);
   EXPECT_EQ(s.tuning.Np, 10);
   EXPECT_EQ(s.tuning.Nc, 6);  // untouched
   EXPECT_EQ(s.tuning.Q[1], 2.0);
   EXPECT_EQ(s.noise_seed, 7u);
-  EXPECT_EQ(s.envelope.name, "tight");
+  EXPECT_EQ(s.envelope.name, "standard");
   EXPECT_EQ(s.setpoints.size(), 4u);
+  ScenarioSpec three = ScenarioSpec::Builtin("3");
+  EXPECT_THROW(ApplyScenarioJson(nlohmann::json::parse(R"({"envelope": "tight"})"), "x.json", &three),
+               Error);
   // The full JSON reproduces the spec.
   ScenarioSpec back = ScenarioSpec::Builtin("1");
   ApplyScenarioJson(ScenarioToJson(s), "round-trip", &back);
