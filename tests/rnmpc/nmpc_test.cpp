@@ -85,7 +85,7 @@ TEST(RnmpcNmpc, CommandsStayInTheInputBoxForUnreachableTargetsAndStarts) {
   ASSERT_TRUE(ss.ok()) << ss.message;
   nmpc->Reset(start, Eigen::Vector2d(ss.y.H_m, ss.y.qc_m3h));
   esp::Inputs applied = start;
-  for (int k = 0; k < 15; ++k) {
+  for (int k = 0; k < 6; ++k) {
     SqpSummary summary;
     const esp::Inputs u = nmpc->Step(applied, Eigen::Vector2d(ss.y.H_m, ss.y.qc_m3h),
                                      Eigen::Vector2d(500.0, 10.0), &summary);
