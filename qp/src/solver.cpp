@@ -226,6 +226,49 @@ struct Solver::Impl {
     return true;
   }
 
+  // Certificates are checked on the internal problem in user units (Pi, qi, Ai, li, ui), not in
+  // the scaled one the kernel saw: with badly scaled data the kernel can conclude infeasibility
+  // from rounding, and a certificate that does not verify must not be reported as one. Each sum
+  // is compared with kCertificateTol times the largest entry of its row or column (the
+  // certificate has |.|_inf = 1), so a column of 1e60 and one of 1 are each judged at their scale.
+  static constexpr double kCertificateTol = 1e-6;
+  // Entries of a normalised certificate below this are rounding noise (not a weight on a bound).
+  static constexpr double kCertificateNoise = 1e-12;
+
+  // y (internal rows, |y|_inf = 1): A'y ~ 0 and u'max(y, 0) + l'min(y, 0) < 0.
+  bool PrimalCertificateHolds(const Eigen::Ref<const Eigen::VectorXd>& y) const {
+    for (int j = 0; j < ni; ++j) {
+      const double r = Ait.row(j).dot(y);
+      if (!(std::abs(r) <= kCertificateTol * Ait.row(j).lpNorm<Eigen::Infinity>())) return false;
+    }
+    double support = 0.0, mag = 0.0;
+    for (int i = 0; i < mi; ++i) {
+      if (std::abs(y[i]) <= kCertificateNoise) continue;
+      const double bound = y[i] > 0 ? ui[i] : li[i];
+      if (!std::isfinite(bound)) return false;  // an infinite support: no certificate
+      support += bound * y[i];
+      mag += std::abs(bound * y[i]);
+    }
+    return support < -kCertificateTol * mag && support < 0.0;
+  }
+
+  // d (internal variables, |d|_inf = 1): P d ~ 0, q'd < 0 and A d in the recession cone of [l, u].
+  bool DualCertificateHolds(const Eigen::Ref<const Eigen::VectorXd>& d) const {
+    for (int j = 0; j < ni; ++j) {
+      const double r = Pi.row(j).dot(d);
+      if (!(std::abs(r) <= kCertificateTol * Pi.row(j).lpNorm<Eigen::Infinity>())) return false;
+    }
+    const double qd = qi.dot(d);
+    if (!(qd < -kCertificateTol * qi.lpNorm<Eigen::Infinity>() && qd < 0.0)) return false;
+    for (int i = 0; i < mi; ++i) {
+      const double ad = Ait.col(i).dot(d);
+      const double tol = kCertificateTol * Ait.col(i).lpNorm<Eigen::Infinity>();
+      if (std::isfinite(ui[i]) && !(ad <= tol)) return false;
+      if (std::isfinite(li[i]) && !(ad >= -tol)) return false;
+    }
+    return true;
+  }
+
   Status Solve();
   Status SolveOnce(Clock::time_point t0);
   void Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in);
@@ -291,6 +334,12 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
         tm = (sc.E.array() * kernel.certificate().array()).matrix();
         const double norm = tm.lpNorm<Eigen::Infinity>();
         if (norm > 0) tm /= norm;
+        if (!(norm > 0) || !tm.allFinite() || !PrimalCertificateHolds(tm)) {
+          Finalize(xbar, ybar_in);
+          return finish(Status::kIllConditioned,
+                        "the kernel found no feasible point, but its infeasibility certificate "
+                        "does not verify in the original units (ill-conditioned data)");
+        }
         for (int i = 0; i < m; ++i) {
           const int k = soft_of_row[i];
           info.primal_certificate[i] = tm[i] + (k >= 0 ? tm[m + 2 * k] : 0.0);
@@ -371,9 +420,18 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
     has_center = true;
     if (unbounded) {
       tn.head(ni) = (sc.D.array() * dx.array()).matrix();
-      const double norm = tn.head(n).lpNorm<Eigen::Infinity>();
-      info.dual_certificate = tn.head(n) / (norm > 0 ? norm : 1.0);
+      const double norm = tn.head(ni).lpNorm<Eigen::Infinity>();
+      if (norm > 0) tn.head(ni) /= norm;
+      // Checked before Finalize, which uses tn as its workspace.
+      const bool verified = norm > 0 && tn.head(ni).allFinite() && DualCertificateHolds(tn.head(ni));
+      const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
+      if (verified) info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
       Finalize(kernel.x(), ybar_best);
+      if (!verified) {
+        return finish(Status::kIllConditioned,
+                      "the objective looked unbounded, but the descent ray does not verify in "
+                      "the original units (ill-conditioned data)");
+      }
       return finish(Status::kDualInfeasible, "dual infeasible: unbounded (certificate in Info)");
     }
     if (ks != KernelStatus::kOptimal) {
