@@ -6,7 +6,7 @@ srmpc_add_library(rnmpc
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
           src/run_files.cpp src/sqp_solver.cpp src/nmpc_problem.cpp src/ipopt_backend.cpp
           src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp
-          src/bench_suite.cpp
+          src/bench_suite.cpp src/ensemble_cover.cpp src/manifest_build.cpp
           src/report.cpp src/robustness.cpp
   DEPS srmpc::esp_model srmpc::narx srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)
 # IPOPT is the peer backend only (--solver ipopt); without it IpoptBackend reports kUnavailable.

@@ -38,7 +38,8 @@ int Scenario(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2, 3 or 3t")(
       "controller", po::value<std::string>()->required(),
-      "NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ")(
+      "NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ; an SR controller may name the manifest entry it "
+      "reads, e.g. RNMPC_SZ:RNMPC_SEL")(
       "ensemble", po::value<std::string>()->default_value("1,2,3,4"),
       "RNMPC_MZ constraint zones, e.g. 1,2")(
       "solver", po::value<std::string>()->default_value("sqp"),
@@ -84,7 +85,7 @@ int Scenario(int argc, char** argv) {
     }
     ControllerConfig config;
     try {
-      config.kind = ParseControllerKind(controller);
+      config = ParseControllerSpec(controller);
     } catch (const Error& e) {
       throw Error(std::string("--controller: ") + e.what());
     }

@@ -57,6 +57,18 @@ ControllerKind ParseControllerKind(const std::string& name) {
 
 bool NeedsModels(ControllerKind kind) { return kind != ControllerKind::kNmpcMm; }
 
+ControllerConfig ParseControllerSpec(const std::string& spec) {
+  ControllerConfig c;
+  const std::size_t colon = spec.find(':');
+  c.kind = ParseControllerKind(spec.substr(0, colon));
+  if (colon != std::string::npos) {
+    c.entry = spec.substr(colon + 1);
+    if (c.entry.empty()) throw Error("'" + spec + "': empty manifest entry after ':'");
+    if (!NeedsModels(c.kind)) throw Error("'" + spec + "': NMPC_MM reads no manifest entry");
+  }
+  return c;
+}
+
 Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spec,
                           const ControllerConfig& config, const narx::ModelsManifest* manifest,
                           const NmpcOptions& base) {
@@ -83,10 +95,11 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
 
     case ControllerKind::kNmpcSrm:
     case ControllerKind::kRnmpcSz: {
-      const narx::ManifestController& entry = ManifestEntry(*manifest, ToString(config.kind));
+      const std::string entry_name = config.entry.empty() ? ToString(config.kind) : config.entry;
+      const narx::ManifestController& entry = ManifestEntry(*manifest, entry_name);
       const std::string nominal_pair = config.nominal_pair.empty() ? entry.nominal : config.nominal_pair;
       if (nominal_pair.empty()) {
-        throw Error(manifest->source + ": controllers." + ToString(config.kind) + ".nominal is empty");
+        throw Error(manifest->source + ": controllers." + entry_name + ".nominal is empty");
       }
       std::vector<std::string> pairs = {nominal_pair};
       const auto& extra = config.constraint_pairs.empty() ? entry.constraints : config.constraint_pairs;
@@ -102,7 +115,8 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
     }
 
     case ControllerKind::kRnmpcMz: {
-      const narx::ManifestController& entry = ManifestEntry(*manifest, "RNMPC_MZ");
+      const narx::ManifestController& entry =
+          ManifestEntry(*manifest, config.entry.empty() ? "RNMPC_MZ" : config.entry);
       if (config.ensemble.empty()) throw Error("RNMPC_MZ: the ensemble has no zone");
       std::set<int> seen;
       for (int z : config.ensemble) {

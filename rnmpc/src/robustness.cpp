@@ -391,19 +391,20 @@ std::vector<CampaignController> ParseCampaignControllers(const std::string& cont
     if (name.empty()) continue;
     CampaignController c;
     try {
-      c.config.kind = ParseControllerKind(name);
+      c.config = ParseControllerSpec(name);
     } catch (const Error& e) {
       throw Error(std::string("--controllers: ") + e.what());
     }
     if (c.config.kind == ControllerKind::kRnmpcMz) {
       for (const auto& zones : ens) {
         c.config.ensemble = zones;
-        c.key = "RNMPC_MZ_";
+        c.key = c.config.entry.empty() ? "RNMPC_MZ_" : c.config.entry + "_";
         for (int z : zones) c.key += static_cast<char>('0' + z);
         if (seen.insert(c.key).second) out.push_back(c);
       }
     } else {
-      c.key = ToString(c.config.kind);
+      // "RNMPC_SZ:RNMPC_SEL" is reported as RNMPC_SEL (the manifest entry it runs).
+      c.key = c.config.entry.empty() ? ToString(c.config.kind) : c.config.entry;
       if (seen.insert(c.key).second) out.push_back(c);
     }
   }

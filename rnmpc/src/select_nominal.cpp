@@ -40,11 +40,13 @@ bool SelectNominalOptions::IsValid(std::string* error) const {
   return true;
 }
 
+double MemberLoss(const sr::FrontMember& m) {
+  return std::isfinite(m.validation_loss) ? m.validation_loss : m.loss;
+}
+
 std::vector<int> RankedComplexities(const sr::ParetoFront& front, const SelectNominalOptions& o,
                                     int count) {
-  const auto loss = [](const sr::FrontMember& m) {
-    return std::isfinite(m.validation_loss) ? m.validation_loss : m.loss;
-  };
+  const auto loss = MemberLoss;
   double best = INFINITY;
   for (const auto& m : front.members) {
     if (m.complexity >= o.min_complexity) best = std::min(best, loss(m));

@@ -39,7 +39,16 @@ struct ControllerConfig {
   // NMPC_SRM / RNMPC_SZ: replace the manifest's constraint pairs (the nominal is always one).
   // RNMPC_MZ: extra constraint pairs appended to the ensemble zones' pairs (larger ensembles).
   std::vector<std::string> constraint_pairs;
+  // The manifest's controllers entry the SR controllers read; empty: the kind's own name. Lets
+  // one manifest hold several variants of a controller, e.g. "RNMPC_SEL" (the constraint
+  // ensemble `srmpc ensemble select --fronts` writes) run with RNMPC_SZ's machinery.
+  std::string entry;
 };
+
+// "KIND" or "KIND:ENTRY" (a --controller / --controllers item): the kind, and for an SR
+// controller the manifest entry to read (ControllerConfig::entry), e.g. "RNMPC_SZ:RNMPC_SEL".
+// Throws srmpc::Error for an unknown kind, an empty entry, or an entry for NMPC_MM.
+ControllerConfig ParseControllerSpec(const std::string& spec);
 
 struct Controller {
   ControllerKind kind = ControllerKind::kNmpcMm;

@@ -52,6 +52,10 @@ SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::Mod
                                   const ScenarioSpec& spec, const SelectNominalOptions& options,
                                   const NmpcOptions& base = NmpcOptions());
 
+// A member's validation loss, or its training loss when the front has no validation split: the
+// loss every ranking of front members uses (select-nominal, manifest build, the bench).
+double MemberLoss(const sr::FrontMember& member);
+
 // Complexities of the candidate members of a front, lowest loss (validation, else training)
 // first: complexity >= options.min_complexity, loss <= options.max_loss_ratio x the best such
 // loss, at most `count` of them.
