@@ -98,111 +98,16 @@ for c in "${campaigns[@]}"; do
   done
 done
 
-# 3. The manifest. Every member is picked on the validation split (the test split is left for
-# validation proper), with the paper's protocol in mind: one-step accuracy and a free run.
-# The nominal of each front: among its members whose validation loss is within 1.5x the lowest,
-# the one whose free run over the validation rows (own predictions fed back as <y>_t1, inputs
-# from the data) has the lowest NRMSE (% of the measured range); ties go to the lower
-# complexity. `srmpc select-nominal` may rewrite the single-zone nominal later. RNMPC_SZ's two
-# extra constraint models are other members of the single-zone fronts: the two lowest
-# validation losses among members of complexity >= 7 whose validation loss is at most 5x the
-# nominal's, whose validation free-run NRMSE is at most 5 %, and whose structure (the infix with
-# every number replaced by a placeholder) differs from the nominal's and from each other's;
-# without two such members the 5x and 5 % limits are dropped (with a warning). Written
+# 3. The manifest, by `srmpc manifest build` (docs/rnmpc.md, "Building the manifest"): every
+# member is picked on the validation split (the test split is left for validation proper). The
+# nominal of each front: among its members whose validation loss is within 1.5x the lowest, the
+# one whose free run over the validation rows has the lowest NRMSE; ties go to the lower
+# complexity. RNMPC_SZ's two extra constraint pairs: the lowest validation losses among
+# single-zone members of complexity >= 7 within 5x the nominal's loss and 5 % free-run NRMSE,
+# structurally different from the nominal and each other (limits dropped, with a warning, when
+# too few qualify). `srmpc select-nominal` may rewrite the single-zone nominal later. Written
 # atomically.
-python3 - "$out" "$work/ds" <<'PY'
-import csv, json, math, os, re, sys, tempfile
-out, ds = sys.argv[1], sys.argv[2]
-# The fronts' infix strings are valid Python expressions over these names.
-NS = {k: getattr(math, k) for k in ("sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt")}
-NS.update(square=lambda x: x * x, cube=lambda x: x * x * x, quart=lambda x: x ** 4,
-          inv=lambda x: 1.0 / x, sign=lambda x: float((x > 0) - (x < 0)), neg=lambda x: -x, abs=abs)
-def front(name):
-    with open(os.path.join(out, "fronts", name + ".json")) as f:
-        return json.load(f)
-def skeleton(infix):
-    return re.sub(r"\(?-?[0-9][0-9.e+-]*\)?", "c", infix)
-def vloss(m):
-    v = m.get("validation_loss")
-    return v if v is not None else m["loss"]
-free_run_cache = {}
-def free_run_nrmse(name, fr, m):
-    """Free run of member m over the validation split, NRMSE in % of the measured range."""
-    key = (name, m["complexity"])
-    if key in free_run_cache: return free_run_cache[key]
-    campaign, output = name.split("_")
-    with open(os.path.join(ds, campaign, output, "validation.csv")) as f:
-        rows = list(csv.reader(f))
-    header, rows = rows[0], [[float(v) for v in r] for r in rows[1:]]
-    cols = [header.index(c) for c in fr["features"]]
-    y = [r[header.index(fr["target"])] for r in rows]
-    lag = fr["features"].index(output + "_t1")
-    code = compile(m["infix"], name, "eval")
-    prev, sse = None, 0.0
-    for r, yk in zip(rows, y):
-        x = dict(zip(fr["features"], (r[c] for c in cols)))
-        if prev is not None: x[fr["features"][lag]] = prev
-        try: prev = float(eval(code, NS, x))
-        except (ArithmeticError, ValueError): prev = math.inf
-        if not math.isfinite(prev): sse = math.inf; break
-        sse += (prev - yk) ** 2
-    nrmse = 100 * math.sqrt(sse / len(y)) / (max(y) - min(y))
-    free_run_cache[key] = nrmse
-    return nrmse
-def nominal_of(name):
-    fr = front(name)
-    lowest = min(vloss(m) for m in fr["front"])
-    near = [m for m in fr["front"] if vloss(m) <= 1.5 * lowest]
-    return min(near, key=lambda m: (free_run_nrmse(name, fr, m), m["complexity"]))
-def alternates(name):
-    fr = front(name)
-    nominal = nominal_of(name)
-    chosen = [nominal]
-    ranked = sorted((m for m in fr["front"] if m["complexity"] >= 7), key=vloss)
-    for loss_limit, nrmse_limit in ((5.0, 5.0), (math.inf, math.inf)):
-        for m in ranked:
-            if len(chosen) == 3 or vloss(m) > loss_limit * vloss(nominal): break
-            if free_run_nrmse(name, fr, m) > nrmse_limit: continue
-            if all(skeleton(m["infix"]) != skeleton(x["infix"]) and m["complexity"] != x["complexity"]
-                   for x in chosen):
-                chosen.append(m)
-        if len(chosen) == 3: break
-        print(f"[fit_models] warning: {name}: fewer than two alternates within 5x the nominal's "
-              "validation loss and 5 % free-run NRMSE; taking the next best", file=sys.stderr)
-    if len(chosen) < 3:
-        sys.exit(f"fit_models.sh: {name}: fewer than two alternates of complexity >= 7")
-    return [m["complexity"] for m in chosen[1:]]
-def select(name):
-    return {"complexity": nominal_of(name)["complexity"]}
-def pair(campaign, zone, sel_h, sel_qc):
-    return {"H": {"front": f"fronts/{campaign}_H.json", "select": sel_h},
-            "qc": {"front": f"fronts/{campaign}_qc.json", "select": sel_qc}, "zone": zone}
-alt_h, alt_qc = alternates("single_H"), alternates("single_qc")
-pairs = {"single_nominal": pair("single", 0, select("single_H"), select("single_qc"))}
-for i in range(2):
-    pairs[f"single_alt{i + 1}"] = pair("single", 0, {"complexity": alt_h[i]}, {"complexity": alt_qc[i]})
-for z in range(1, 5):
-    pairs[f"zone{z}"] = pair(f"zone{z}", z, select(f"zone{z}_H"), select(f"zone{z}_qc"))
-manifest = {
-    "schema": "srmpc.models_manifest", "schema_version": 1,
-    "inputs": ["f", "zc"], "outputs": ["H", "qc"],
-    "pairs": pairs,
-    "controllers": {
-        "NMPC_SRM": {"nominal": "single_nominal", "constraints": ["single_nominal"]},
-        "RNMPC_SZ": {"nominal": "single_nominal",
-                     "constraints": ["single_nominal", "single_alt1", "single_alt2"]},
-        "RNMPC_MZ": {"zones": {str(z): f"zone{z}" for z in range(1, 5)}},
-    },
-}
-path = os.path.join(out, "manifest.json")
-fd, tmp = tempfile.mkstemp(dir=out, prefix=".manifest.json.tmp.")
-with os.fdopen(fd, "w") as f:
-    json.dump(manifest, f, indent=2)
-    f.write("\n")
-os.replace(tmp, path)
-for p, v in pairs.items():
-    print(f"[fit_models] {p}: H complexity {v['H']['select']['complexity']}, "
-          f"qc complexity {v['qc']['select']['complexity']}")
-print(f"[fit_models] wrote {path}")
-PY
+echo "[fit_models] writing $out/manifest.json"
+"$srmpc" manifest build --fronts "$out/fronts" --datasets "$work/ds" --out "$out/manifest.json" \
+  | sed 's/^/[fit_models] /'
 echo "[fit_models] done; fit times in $times_file, logs in $work/logs"
