@@ -1,0 +1,139 @@
+// The manifest rules (rnmpc/manifest_build.h): the skeleton, the nominal and alternate rules on
+// fronts built so that the documented choice is known, and `srmpc manifest build` on ten tiny
+// fronts and data sets whose exact law is known.
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "common/test_util.h"
+#include "front_fixtures.h"
+#include "srmpc/common/error.h"
+#include "srmpc/narx/manifest.h"
+#include "srmpc/rnmpc/manifest_build.h"
+
+namespace srmpc::rnmpc {
+namespace {
+
+using namespace srmpc::narx::test;
+using srmpc::rnmpc::test::Front;
+using srmpc::rnmpc::test::WriteDataset;
+namespace fs = std::filesystem;
+
+TEST(ManifestBuild, SkeletonReplacesNumbers) {
+  // The regular expression \(?-?[0-9][0-9.e+-]*\)? (also the digits of the lag suffixes).
+  EXPECT_EQ(Skeleton("H_t1 + 0.5 * f_t0"), "H_tc + c * f_tc");
+  EXPECT_EQ(Skeleton("(-2.5e-3) * zc_t0"), "c * zc_tc");
+  EXPECT_EQ(Skeleton("H_t1 + 0.25 * f_t0"), Skeleton("H_t1 + 7 * f_t0"));
+}
+
+TEST(ManifestBuild, NominalIsTheBestFreeRunNearTheLowestLoss) {
+  // Losses: c3 0.010, c4 0.0095, c5 0.009 are within 1.5 x 0.009; c7 has the best free run but
+  // a loss of 0.5. Among c3..c5 the free runs 0.1, 0.1, 2.0: c3 and c4 tie, the lower complexity
+  // c3 wins.
+  const sr::ParetoFront f = Front("H", {V(0), V(0), V(0), V(0), V(0)}, {1, 3, 4, 5, 7},
+                                  {1.0, 0.010, 0.0095, 0.009, 0.5});
+  const std::vector<double> nrmse = {50, 0.1, 0.1, 2.0, 0.0};
+  EXPECT_EQ(NominalMember(f, [&](int i) { return nrmse[i]; }, {}), 1);
+  ManifestBuildOptions wide;
+  wide.nominal_loss_ratio = 100;  // now c7 qualifies and its free run is the best
+  EXPECT_EQ(NominalMember(f, [&](int i) { return nrmse[i]; }, wide), 4);
+}
+
+TEST(ManifestBuild, AlternatesDifferInStructureAndStayWithinTheLimits) {
+  // idx 0: the nominal 0.5 H + f (c3, loss 0.01). Alternates need complexity >= 7, loss <=
+  // 0.05, free run <= 5 %, another skeleton and complexity: idx 2 (c8) yes; idx 3 (c9) has the
+  // nominal's skeleton; idx 4 (c10) a 9 % free run; idx 5 (c11) yes; idx 6 (c12) loss 0.06.
+  const sr::ParetoFront f = Front(
+      "H",
+      {Add(Mul(C(0.5), V(0)), V(1)), V(0), Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)),
+       Add(Mul(C(0.49), V(0)), V(1)), Sub(V(0), Mul(C(0.1), V(1))), Add(V(1), Div(V(0), C(2.0))), Sin(V(0))},
+      {3, 5, 8, 9, 10, 11, 12}, {0.01, 0.005, 0.02, 0.03, 0.04, 0.045, 0.06});
+  const std::vector<double> nrmse = {0.1, 1, 1, 1, 9, 2, 0};
+  const auto fn = [&](int i) { return nrmse[i]; };
+  std::vector<std::string> warnings;
+  EXPECT_EQ(AlternateMembers(f, 0, fn, {}, "f.json", &warnings), (std::vector<int>{2, 5}));
+  EXPECT_TRUE(warnings.empty());
+  // Three wanted: the first pass finds two, the second (no limits) adds idx 4 with a warning.
+  ManifestBuildOptions three;
+  three.alternates = 3;
+  EXPECT_EQ(AlternateMembers(f, 0, fn, three, "f.json", &warnings), (std::vector<int>{2, 5, 4}));
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("f.json"), std::string::npos);
+  ManifestBuildOptions five;
+  five.alternates = 5;
+  EXPECT_THROW(AlternateMembers(f, 0, fn, five, "f.json", nullptr), Error);
+}
+
+// Ten fronts and data sets over y(t) = 0.5 y(t-1) + f(t): members c1 y_t1 (loss 1), c3 the law
+// (0.010), c5 the law + 0.3 (0.009, the lowest loss but a free-run offset), c8 (y_t1 + 2 f) / 2
+// and c11 f + y_t1 / 2 (the law in other structures, losses 0.02 and 0.045).
+void WriteTinyModels(const fs::path& dir) {
+  for (const char* c : {"single", "zone1", "zone2", "zone3", "zone4"}) {
+    for (const std::string out : {"H", "qc"}) {
+      const fs::path front = dir / "fronts" / (std::string(c) + "_" + out + ".json");
+      fs::create_directories(front.parent_path());
+      sr::WriteFront(front, Front(out,
+                                  {V(0), Add(Mul(C(0.5), V(0)), V(1)), Add(Add(Mul(C(0.5), V(0)), V(1)), C(0.3)),
+                                   Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)), Add(V(1), Div(V(0), C(2.0)))},
+                                  {1, 3, 5, 8, 11}, {1.0, 0.010, 0.009, 0.02, 0.045}));
+      std::vector<std::vector<double>> rows;
+      double y = 1.0;
+      for (int t = 0; t < 40; ++t) {
+        const double f = std::sin(0.7 * t) + (t % 5);
+        const double next = 0.5 * y + f;
+        rows.push_back({next, y, f});
+        y = next;
+      }
+      WriteDataset(dir / "ds" / c / out, out, {out + "_t0", out + "_t1", "f_t0"}, rows, 20, 10);
+    }
+  }
+}
+
+TEST(ManifestBuild, BuildsTheManifestByTheRules) {
+  srmpc::test::TempDir t;
+  WriteTinyModels(t.path());
+  const fs::path out = t / "manifest.json";
+  const ManifestBuildResult r = BuildManifest(t / "fronts", t / "ds", out);
+  EXPECT_TRUE(r.warnings.empty());
+  const narx::ModelsManifest& m = r.manifest;
+  const auto cx = [&](const std::string& pair, const std::string& o) { return m.pairs.at(pair).models.at(o).select.value; };
+  for (const std::string o : {"H", "qc"}) {
+    EXPECT_EQ(cx("single_nominal", o), 3);
+    EXPECT_EQ(cx("single_alt1", o), 8);
+    EXPECT_EQ(cx("single_alt2", o), 11);
+    for (int z = 1; z <= 4; ++z) EXPECT_EQ(cx("zone" + std::to_string(z), o), 3);
+  }
+  EXPECT_EQ(m.pairs.at("zone3").zone, 3);
+  EXPECT_EQ(m.pairs.at("single_alt1").models.at("qc").front, "fronts/single_qc.json");
+  EXPECT_EQ(m.controllers.at("RNMPC_SZ").constraints,
+            (std::vector<std::string>{"single_nominal", "single_alt1", "single_alt2"}));
+  EXPECT_EQ(m.controllers.at("RNMPC_MZ").zones.at(4), "zone4");
+  // The file the CLI writes loads and holds the same choice.
+  const auto run = srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(), "--datasets",
+                                          (t / "ds").string(), "--out", out.string(), "--json"});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  const narx::ModelsManifest back = narx::ReadManifest(out);
+  EXPECT_EQ(narx::ManifestToJson(back), narx::ManifestToJson(m));
+  EXPECT_EQ(nlohmann::json::parse(run.out)["single_alt2"]["H"], 11);
+}
+
+TEST(ManifestBuild, CliErrors) {
+  srmpc::test::TempDir t;
+  WriteTinyModels(t.path());
+  fs::remove(t / "fronts/zone2_qc.json");
+  const fs::path out = t / "manifest.json";
+  const auto r = srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(), "--datasets",
+                                        (t / "ds").string(), "--out", out.string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("zone2_qc.json"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string()}).exit_code, 2);
+  EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "frobnicate"}).exit_code, 2);
+  EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "build", "--fronts", "a", "--datasets", "b", "--out", "c",
+                                   "--nominal-loss-ratio", "0.5"})
+                .exit_code,
+            2);
+}
+
+}  // namespace
+}  // namespace srmpc::rnmpc
