@@ -83,6 +83,7 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
   options.u_scale = Eigen::Vector2d(spec.tuning.u_scale[0], spec.tuning.u_scale[1]);
   std::vector<std::unique_ptr<Predictor>> models;
   int nominal = 0;
+  int mz_extra = 0;  // RNMPC_MZ: extra constraint pairs, the last models
   if (NeedsModels(config.kind) && manifest == nullptr) {
     throw Error(std::string(ToString(config.kind)) + " needs the models manifest (--models)");
   }
@@ -141,10 +142,14 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
         models.push_back(LoadSrPredictor(*manifest, it->second));
         c.model_names.push_back(it->second);
       }
-      for (const auto& p : config.constraint_pairs) {
+      // Extra constraint pairs: the caller's, else the entry's "constraints" (none in the
+      // shipped RNMPC_MZ entry; RNMPC_SEL_MZ lists the pairs ensemble select chose).
+      const auto& extra = config.constraint_pairs.empty() ? entry.constraints : config.constraint_pairs;
+      for (const auto& p : extra) {
         models.push_back(LoadSrPredictor(*manifest, p));
         c.model_names.push_back(p);
       }
+      mz_extra = static_cast<int>(extra.size());
       const int first_zone = setpoint_zone.empty() ? zones[0] : setpoint_zone[0];
       nominal = static_cast<int>(std::find(zones.begin(), zones.end(), first_zone) - zones.begin());
       // Scheduling looks the set-point up by its first sample (every zone was solved above, so
@@ -172,7 +177,7 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
     // scheduled zones outside the ensemble only enter the cost while they are nominal.
     std::vector<bool> constrained(num_models, true);
     for (int i = static_cast<int>(config.ensemble.size());
-         i < num_models - static_cast<int>(config.constraint_pairs.size()); ++i) {
+         i < num_models - mz_extra; ++i) {
       constrained[i] = false;
     }
     c.nmpc->SetConstrained(constrained);

@@ -400,6 +400,7 @@ narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base, cons
   m.base_dir = out_dir;
   m.source = out_file.string();
   m.controllers.erase(kSelectedEntry);
+  m.controllers.erase(kSelectedZonesEntry);
   for (auto it = m.pairs.begin(); it != m.pairs.end();) {
     it = it->first.rfind("selected_", 0) == 0 ? m.pairs.erase(it) : std::next(it);
   }
@@ -430,6 +431,15 @@ narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base, cons
     sel.constraints.push_back(name);
   }
   m.controllers[kSelectedEntry] = sel;
+  // The same pairs as extra constraint models of the zone-scheduled controller.
+  const auto mz = base.controllers.find("RNMPC_MZ");
+  if (mz != base.controllers.end() && !mz->second.zones.empty()) {
+    narx::ManifestController sel_mz;
+    sel_mz.zones = mz->second.zones;
+    sel_mz.constraints.assign(sel.constraints.begin() + 1, sel.constraints.end());
+    if (sel_mz.constraints.empty()) sel_mz.constraints = {nominal};
+    m.controllers[kSelectedZonesEntry] = sel_mz;
+  }
   return m;
 }
 

@@ -165,7 +165,8 @@ struct TinyCase {
       "pairs": {"single_nominal": {"H": {"front": "fronts/single_H.json", "select": {"complexity": 1}},
                                    "qc": {"front": "fronts/single_qc.json", "select": {"complexity": 1}}}},
       "controllers": {"NMPC_SRM": {"nominal": "single_nominal", "constraints": ["single_nominal"]},
-                      "RNMPC_SZ": {"nominal": "single_nominal", "constraints": ["single_nominal"]}}})";
+                      "RNMPC_SZ": {"nominal": "single_nominal", "constraints": ["single_nominal"]},
+                      "RNMPC_MZ": {"zones": {"1": "single_nominal"}}}})";
     std::vector<std::vector<double>> h, q;
     for (int r = 0; r < 20; ++r) {
       h.push_back({50.0 + r % 2, 50.0 + (r + 1) % 2, 45.0});
@@ -223,9 +224,39 @@ TEST(EnsembleCover, SelectionFromFrontsAndTheManifestItWrites) {
   const ScenarioSpec spec = LoadScenario("1", "");
   const Controller c = MakeController(plant, spec, ParseControllerSpec("RNMPC_SZ:RNMPC_SEL"), &m);
   EXPECT_EQ(c.model_names, (std::vector<std::string>{"single_nominal", "selected_1", "selected_2"}));
+  // The zone-scheduled variant: RNMPC_MZ's zones, the selected pairs as extra constraints.
+  EXPECT_EQ(m.controllers.at(kSelectedZonesEntry).zones, base.controllers.at("RNMPC_MZ").zones);
+  EXPECT_EQ(m.controllers.at(kSelectedZonesEntry).constraints,
+            (std::vector<std::string>{"selected_1", "selected_2"}));
   // Selecting again from the written manifest replaces the selection instead of adding to it.
   const narx::ModelsManifest again = WithSelectedEnsemble(m, r, out);
   EXPECT_EQ(again.pairs.size(), m.pairs.size());
+}
+
+TEST(EnsembleCover, ShippedSelectionLoadsInBothControllers) {
+  // models/manifest_selected.json: RNMPC_MZ:RNMPC_SEL_MZ adds the selected pairs, constrained,
+  // after the zone pairs; plain RNMPC_MZ on the same file has none of them.
+  const narx::ModelsManifest m =
+      narx::ReadManifest(fs::path(SRMPC_SOURCE_DIR) / "models" / "manifest_selected.json");
+  const std::vector<std::string>& sel = m.controllers.at(kSelectedEntry).constraints;
+  ASSERT_GE(sel.size(), 2u);
+  const esp::Model plant;
+  const ScenarioSpec spec = LoadScenario("1", "");
+  ControllerConfig cfg = ParseControllerSpec("RNMPC_MZ:RNMPC_SEL_MZ");
+  cfg.ensemble = {1};
+  const Controller c = MakeController(plant, spec, cfg, &m);
+  const std::size_t extra = sel.size() - 1;
+  ASSERT_GT(c.model_names.size(), extra);
+  for (std::size_t i = 0; i < extra; ++i) {
+    EXPECT_EQ(c.model_names[c.model_names.size() - extra + i], sel[i + 1]);
+    EXPECT_TRUE(c.constrained[c.constrained.size() - extra + i]);
+  }
+  EXPECT_TRUE(c.constrained[0]);  // zone 1, the ensemble
+  cfg.entry.clear();
+  const Controller plain = MakeController(plant, spec, cfg, &m);
+  EXPECT_EQ(plain.model_names.size(), c.model_names.size() - extra);
+  const Controller sz = MakeController(plant, spec, ParseControllerSpec("RNMPC_SZ:RNMPC_SEL"), &m);
+  EXPECT_EQ(sz.model_names, sel);
 }
 
 TEST(EnsembleCover, ControllerSpecs) {

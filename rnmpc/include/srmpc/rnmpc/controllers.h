@@ -37,7 +37,8 @@ struct ControllerConfig {
   // NMPC_SRM / RNMPC_SZ: replace the manifest's nominal pair (srmpc select-nominal uses it).
   std::string nominal_pair;
   // NMPC_SRM / RNMPC_SZ: replace the manifest's constraint pairs (the nominal is always one).
-  // RNMPC_MZ: extra constraint pairs appended to the ensemble zones' pairs (larger ensembles).
+  // RNMPC_MZ: extra constraint pairs appended to the ensemble zones' pairs (larger ensembles);
+  // empty: the manifest entry's "constraints", if any.
   std::vector<std::string> constraint_pairs;
   // The manifest's controllers entry the SR controllers read; empty: the kind's own name. Lets
   // one manifest hold several variants of a controller, e.g. "RNMPC_SEL" (the constraint

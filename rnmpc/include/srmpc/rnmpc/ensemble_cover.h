@@ -132,12 +132,16 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base,
 
 // `base` with the selection added, for a manifest written to `out_file`: pairs "selected_<i>"
 // (i = 1 .. max picks - 1; pair i takes each output's pick i, or its nominal when that output
-// has fewer picks) and controllers.RNMPC_SEL = {nominal: RNMPC_SZ's nominal, constraints: the
-// nominal and the selected pairs}; every front path relative to out_file's folder.
+// has fewer picks), controllers.RNMPC_SEL = {nominal: RNMPC_SZ's nominal, constraints: the
+// nominal and the selected pairs} and, when `base` has RNMPC_MZ zones,
+// controllers.RNMPC_SEL_MZ = {zones: RNMPC_MZ's, constraints: the selected pairs} (RNMPC_MZ's
+// zone-scheduled nominal with the selected pairs as extra constraint models); every front path
+// relative to out_file's folder.
 narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base, const FrontCoverResult& result,
                                           const std::filesystem::path& out_file);
 
 // The manifest controllers entry WithSelectedEnsemble writes.
 inline constexpr const char* kSelectedEntry = "RNMPC_SEL";
+inline constexpr const char* kSelectedZonesEntry = "RNMPC_SEL_MZ";
 
 }  // namespace srmpc::rnmpc
