@@ -4,7 +4,6 @@
 #include <cmath>
 #include <limits>
 #include <map>
-#include <regex>
 
 #include "srmpc/common/error.h"
 #include "srmpc/narx/dataset_io.h"
@@ -65,9 +64,30 @@ bool ManifestBuildOptions::IsValid(std::string* error) const {
   return true;
 }
 
+// The leftmost-longest matches of \(?-?[0-9][0-9.e+-]*\)?, scanned by hand: std::regex trips a
+// false -Wmaybe-uninitialized in GCC 12's libstdc++ under the sanitizer build. A match needs a
+// digit after the optional "(" and "-", so trying the position without them cannot succeed.
 std::string Skeleton(const std::string& infix) {
-  static const std::regex number(R"(\(?-?[0-9][0-9.e+-]*\)?)");
-  return std::regex_replace(infix, number, "c");
+  const auto digit = [](char c) { return c >= '0' && c <= '9'; };
+  const auto in_number = [&](char c) { return digit(c) || c == '.' || c == 'e' || c == '+' || c == '-'; };
+  std::string out;
+  std::size_t i = 0;
+  const std::size_t n = infix.size();
+  while (i < n) {
+    std::size_t j = i;
+    if (j < n && infix[j] == '(') ++j;
+    if (j < n && infix[j] == '-') ++j;
+    if (j < n && digit(infix[j])) {
+      ++j;
+      while (j < n && in_number(infix[j])) ++j;
+      if (j < n && infix[j] == ')') ++j;
+      out += 'c';
+      i = j;
+    } else {
+      out += infix[i++];
+    }
+  }
+  return out;
 }
 
 int NominalMember(const sr::ParetoFront& front, const std::function<double(int)>& nrmse,

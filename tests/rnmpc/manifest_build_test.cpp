@@ -24,6 +24,9 @@ TEST(ManifestBuild, SkeletonReplacesNumbers) {
   EXPECT_EQ(Skeleton("H_t1 + 0.5 * f_t0"), "H_tc + c * f_tc");
   EXPECT_EQ(Skeleton("(-2.5e-3) * zc_t0"), "c * zc_tc");
   EXPECT_EQ(Skeleton("H_t1 + 0.25 * f_t0"), Skeleton("H_t1 + 7 * f_t0"));
+  // A "(" or "-" not followed by a digit stays; a number's closing ")" goes with it.
+  EXPECT_EQ(Skeleton("(f_t0 - 3) * -x"), "(f_tc - c * -x");
+  EXPECT_EQ(Skeleton("exp(-(1.5e+2))"), "exp(-c)");
 }
 
 TEST(ManifestBuild, NominalIsTheBestFreeRunNearTheLowestLoss) {
