@@ -6,6 +6,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <set>
 
 #include <tbb/global_control.h>
 #include <tbb/task_arena.h>
@@ -453,6 +454,7 @@ void EvolveIsland(const Context& c, Worker& w, Island& isl) {
 // PySR's optimize_and_simplify_population, plus full-data losses when batching.
 void OptimizeAndSimplifyTemplate(const Context& c, Worker& w, Island& isl) {
   for (Member& m : isl.members) {
+    if (c.ShouldStop()) return;  // the iteration is cut short and does not count
     bool changed = false;
     if (c.o.should_simplify) {
       TemplateParts s = m.parts;
@@ -484,6 +486,7 @@ void OptimizeAndSimplify(const Context& c, Worker& w, Island& isl) {
     return;
   }
   for (Member& m : isl.members) {
+    if (c.ShouldStop()) return;  // the iteration is cut short and does not count
     bool changed = false;
     if (c.o.should_simplify) {
       Expression s = Simplify(m.expr);
@@ -544,12 +547,38 @@ constexpr double kFrequencyWindow = 100000.0;  // PySR's RunningSearchStatistics
 // Random streams of the front pruning (one per front member), apart from the islands' 0..P-1.
 constexpr std::uint64_t kPruneStreamBase = 1u << 20;
 
-}  // namespace
-
 // ---------------------------------------------------------------------------------------------
+// One call of RunSearch, in named parts: PrepareRun (context, constant-fit rows, baseline),
+// InitializeState or ResumeState (then the guesses), IterateSearch (the synchronisation rounds)
+// and Finalize (final refit, pruning and snapping of the front, summary).
 
-SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
-                       const RunControl& control) {
+struct Run {
+  Run(const Dataset& d, const SearchOptions& opts, const RunControl& rc)
+      : train(d), o(opts), control(rc), ctx(opts, d.features()) {}
+  const Dataset& train;
+  const SearchOptions& o;
+  const RunControl& control;
+  const Clock::time_point t0 = Clock::now();
+  Context ctx;
+  std::optional<TemplateSpec> spec;
+  std::vector<double> fit_x, fit_y;  // the subsampled rows of per-member constant fits
+  double baseline = 0;               // loss of the best constant predictor (the mean of y)
+  SearchResult result;
+  long long evals_at_start = 0;
+  Clock::time_point hard_deadline{};  // timeout_in_seconds: the end of the final refit and pruning
+  std::vector<Worker> workers;        // one per island
+  std::vector<int> owned;             // the islands this process evolves (all without an exchange)
+  std::optional<tbb::task_arena> arena;
+  bool initialized = true;            // false: a stop cut the creation of the first populations
+  Clock::time_point last_checkpoint = Clock::now(), last_progress = Clock::now();
+
+  SearchState& state() { return result.state; }
+  int nislands() const { return o.populations; }
+};
+
+double SecondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+void ValidateInputs(const Dataset& train, const SearchOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw srmpc::Error("invalid search options: " + error);
   if (train.rows < 1) throw srmpc::Error("training data has no rows");
@@ -560,25 +589,25 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
   for (double v : train.x) {
     if (!std::isfinite(v)) throw srmpc::Error(train.source + ": non-finite feature value");
   }
-  const auto t0 = Clock::now();
-  const SearchOptions& o = options;
+}
 
-  Context c(o, train.features());
-  std::optional<TemplateSpec> spec;
+void PrepareTemplateAndHorizon(Run& run) {
+  const SearchOptions& o = run.o;
+  const Dataset& train = run.train;
+  Context& c = run.ctx;
   if (!o.template_expression.empty()) {
-    spec = ParseTemplate(o.template_expression, train.feature_names);
-    if (!spec->target.empty() && !train.target_name.empty() && spec->target != train.target_name) {
-      throw srmpc::Error("template '" + o.template_expression + "': the left-hand side '" + spec->target +
+    run.spec = ParseTemplate(o.template_expression, train.feature_names);
+    const TemplateSpec& spec = *run.spec;
+    if (!spec.target.empty() && !train.target_name.empty() && spec.target != train.target_name) {
+      throw srmpc::Error("template '" + o.template_expression + "': the left-hand side '" + spec.target +
                          "' is not the target '" + train.target_name + "'");
     }
-    c.tmpl = &*spec;
-    for (const auto& sub : spec->subs) {
+    c.tmpl = &spec;
+    for (const auto& sub : spec.subs) {
       c.sub_grammars.emplace_back(o, sub.arity);
       c.sub_arithmetic_grammars.emplace_back(Context::WithoutUnary(o), sub.arity);
     }
   }
-  c.x = train.view();
-  c.y = train.y.data();
   if (o.loss_horizon > 1) {
     c.horizon = o.loss_horizon;
     c.lags = NarxFeedbackFeatures(train.feature_names, train.target_name);
@@ -588,458 +617,655 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
     }
     if (train.rows < o.loss_horizon) throw srmpc::Error("loss_horizon is larger than the number of training rows");
   }
+}
+
+// Rows for per-member constant fits: every k-th row when the data is large.
+void PrepareFitRows(Run& run) {
+  const Dataset& train = run.train;
+  Context& c = run.ctx;
+  if (train.rows <= run.o.optimizer_max_rows) {
+    c.fit_x = c.x;
+    c.fit_y = c.y;
+    return;
+  }
+  const std::int64_t m = run.o.optimizer_max_rows;
+  run.fit_x.resize(static_cast<std::size_t>(m) * train.features());
+  run.fit_y.resize(m);
+  for (std::int64_t i = 0; i < m; ++i) {
+    const std::int64_t r = i * train.rows / m;
+    for (int f = 0; f < train.features(); ++f) run.fit_x[f * m + i] = c.x.column(f)[r];
+    run.fit_y[i] = train.y[r];
+  }
+  c.fit_x = DataView{run.fit_x.data(), m, train.features(), m};
+  c.fit_y = run.fit_y.data();
+}
+
+void PrepareRun(Run& run) {
+  const SearchOptions& o = run.o;
+  Context& c = run.ctx;
+  PrepareTemplateAndHorizon(run);
+  c.x = run.train.view();
+  c.y = run.train.y.data();
   c.curmaxsize = o.maxsize;
   c.fit_options.max_iterations = o.optimizer_iterations;
   c.fit_options.restarts = o.optimizer_nrestarts;
-  c.user_stop = control.stop;
-  // Rows for per-member constant fits: every k-th row when the data is large.
-  std::vector<double> fit_x, fit_y;
-  if (train.rows > o.optimizer_max_rows) {
-    const std::int64_t m = o.optimizer_max_rows;
-    fit_x.resize(static_cast<std::size_t>(m) * train.features());
-    fit_y.resize(m);
-    for (std::int64_t i = 0; i < m; ++i) {
-      const std::int64_t r = i * train.rows / m;
-      for (int f = 0; f < train.features(); ++f) fit_x[f * m + i] = c.x.column(f)[r];
-      fit_y[i] = train.y[r];
-    }
-    c.fit_x = DataView{fit_x.data(), m, train.features(), m};
-    c.fit_y = fit_y.data();
-  } else {
-    c.fit_x = c.x;
-    c.fit_y = c.y;
-  }
+  c.user_stop = run.control.stop;
+  PrepareFitRows(run);
   // Baseline: the best constant predictor (mean), PySR's loss normalisation.
   double mean = 0;
-  for (double v : train.y) mean += v;
-  mean /= static_cast<double>(train.rows);
-  double baseline = 0;
-  for (double v : train.y) baseline += (v - mean) * (v - mean);
-  baseline /= static_cast<double>(train.rows);
-  c.baseline_norm = baseline < 0.01 ? 0.01 : baseline;
+  for (double v : run.train.y) mean += v;
+  mean /= static_cast<double>(run.train.rows);
+  for (double v : run.train.y) run.baseline += (v - mean) * (v - mean);
+  run.baseline /= static_cast<double>(run.train.rows);
+  c.baseline_norm = run.baseline < 0.01 ? 0.01 : run.baseline;
 
-  SearchResult result;
-  SearchState& st = result.state;
-  const int nislands = o.populations;
-  if (control.resume) {
-    st = *control.resume;
-    if (static_cast<int>(st.islands.size()) != nislands) {
-      throw srmpc::Error("resume: checkpoint has " + std::to_string(st.islands.size()) +
-                         " populations, options say " + std::to_string(nislands));
-    }
-    if (static_cast<int>(st.hall_of_fame.slots().size()) != o.maxsize + 1 ||
-        static_cast<int>(st.frequencies.size()) != o.maxsize + 1) {
-      throw srmpc::Error("resume: checkpoint maxsize does not match the options");
-    }
-    for (const Island& isl : st.islands) {
-      for (const Member& m : isl.members) {
-        std::string err;
-        if (!IsWellFormed(m.expr, train.features(), &err)) {
-          throw srmpc::Error("resume: checkpoint expression does not fit the data: " + err);
-        }
-        if (c.tmpl ? !CheckTemplateParts(*c.tmpl, m.parts, &err) : !m.parts.empty()) {
-          throw srmpc::Error("resume: checkpoint member does not fit the template: " +
-                             (c.tmpl ? err : std::string("the options have no template")));
-        }
+  run.workers.resize(run.nislands());
+  for (int p = 0; p < run.nislands(); ++p) {
+    run.workers[p].grammar = &c.IslandGrammar(p);
+    run.workers[p].sub_grammars = &c.IslandSubGrammars(p);
+  }
+  const IslandExchange* ex = run.control.exchange;
+  for (int p = 0; p < run.nislands(); ++p) {
+    if (!ex || p % ex->size() == ex->rank()) run.owned.push_back(p);
+  }
+  const int threads = run.control.threads > 0 ? run.control.threads : tbb::this_task_arena::max_concurrency();
+  run.arena.emplace(threads);
+}
+
+// The options of `now` that differ from those of the checkpoint's run, "key (checkpoint a, now b)".
+std::string OptionDifferences(const nlohmann::json& then, const nlohmann::json& now) {
+  auto shown = [](const nlohmann::json& j, const std::string& k) {
+    if (!j.contains(k)) return std::string("unset");
+    std::string s = j[k].dump();
+    return s.size() > 40 ? s.substr(0, 37) + "..." : s;
+  };
+  std::string out;
+  std::set<std::string> keys;
+  for (const auto& [k, v] : then.items()) keys.insert(k);
+  for (const auto& [k, v] : now.items()) keys.insert(k);
+  for (const std::string& k : keys) {
+    if (then.contains(k) && now.contains(k) && then[k] == now[k]) continue;
+    out += (out.empty() ? "" : ", ") + k + " (checkpoint " + shown(then, k) + ", now " + shown(now, k) + ")";
+  }
+  return out;
+}
+
+// Checkpoints know their run: resuming with other data or other options is refused. Checkpoints
+// of earlier versions carry no fingerprint and are resumed unchecked (docs/sr_engine.md).
+void CheckResumeFingerprint(const SearchState& resume, const RunFingerprint& now) {
+  if (!resume.run) return;
+  const RunFingerprint& then = *resume.run;
+  if (then.data_hash != now.data_hash) {
+    throw srmpc::Error("resume: the training data differs from the data the checkpoint's run was started with "
+                       "(data hash " + then.data_hash + " in the checkpoint, " + now.data_hash +
+                       " now); resume with the same --train/--dataset, --target and --features");
+  }
+  if (then.options_hash != now.options_hash) {
+    std::string diff = OptionDifferences(then.options, now.options);
+    if (diff.empty()) diff = "options hash " + then.options_hash + " in the checkpoint, " + now.options_hash + " now";
+    throw srmpc::Error("resume: the search options differ from those of the checkpoint's run: " + diff +
+                       " (only niterations, timeout_in_seconds, max_evals and the early stop may change)");
+  }
+}
+
+void ResumeState(Run& run) {
+  SearchState& st = run.state();
+  const SearchOptions& o = run.o;
+  st = *run.control.resume;
+  if (static_cast<int>(st.islands.size()) != run.nislands()) {
+    throw srmpc::Error("resume: checkpoint has " + std::to_string(st.islands.size()) +
+                       " populations, options say " + std::to_string(run.nislands()));
+  }
+  if (static_cast<int>(st.hall_of_fame.slots().size()) != o.maxsize + 1 ||
+      static_cast<int>(st.frequencies.size()) != o.maxsize + 1) {
+    throw srmpc::Error("resume: checkpoint maxsize does not match the options");
+  }
+  const TemplateSpec* tmpl = run.ctx.tmpl;
+  for (const Island& isl : st.islands) {
+    for (const Member& m : isl.members) {
+      std::string err;
+      if (!IsWellFormed(m.expr, run.train.features(), &err)) {
+        throw srmpc::Error("resume: checkpoint expression does not fit the data: " + err);
+      }
+      if (tmpl ? !CheckTemplateParts(*tmpl, m.parts, &err) : !m.parts.empty()) {
+        throw srmpc::Error("resume: checkpoint member does not fit the template: " +
+                           (tmpl ? err : std::string("the options have no template")));
       }
     }
-    result.summary.resumed = true;
-  } else {
-    st.hall_of_fame = HallOfFame(o.maxsize);
-    st.frequencies.assign(o.maxsize + 1, 1.0);
-    st.frequencies[0] = 0;
-    st.islands.resize(nislands);
-    std::vector<Worker> init_workers(nislands);
-    for (int p = 0; p < nislands; ++p) {
-      init_workers[p].grammar = &c.IslandGrammar(p);
-      init_workers[p].sub_grammars = &c.IslandSubGrammars(p);
+  }
+  run.result.summary.resumed = true;
+}
+
+// A random first member of island p (a random tree per sub-expression for templates, smaller
+// when there are several).
+Member RandomMember(Run& run, int p, Island& isl) {
+  const Context& c = run.ctx;
+  const int maxsize = run.o.maxsize;
+  if (c.tmpl) {
+    const auto& gs = c.IslandSubGrammars(p);
+    const int n_ops = gs.size() == 1 ? 3 : (gs.size() == 2 ? 2 : 1);
+    TemplateParts parts;
+    parts.params.assign(c.tmpl->params.size(), 1.0);
+    for (const auto& g : gs) parts.subs.push_back(g.RandomTree(isl.rng, n_ops));
+    for (int tries = 0; tries < 10 && !internal::ValidTemplate(gs, parts, maxsize); ++tries) {
+      for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = gs[s].RandomTree(isl.rng, n_ops);
     }
-    for (int p = 0; p < nislands; ++p) {
+    if (!internal::ValidTemplate(gs, parts, maxsize)) {
+      for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = MakeVariable(isl.rng.Int(gs[s].num_features));
+    }
+    return MakeTemplateMember(c, run.workers[p], isl, std::move(parts), true);
+  }
+  const internal::Grammar& g = c.IslandGrammar(p);
+  Expression e = g.RandomTree(isl.rng, 3);
+  for (int tries = 0; tries < 10 && !g.Valid(e, maxsize); ++tries) e = g.RandomTree(isl.rng, 3);
+  if (!g.Valid(e, maxsize)) e = MakeVariable(isl.rng.Int(run.train.features()));
+  return MakeMember(c, run.workers[p], isl, std::move(e), true);
+}
+
+void ShareIslands(Run& run);
+
+// The first populations, made in parallel (each island draws from its own stream). A stop
+// request ends the creation; the members made so far then enter the hall of fame, so that the
+// interrupted run still has a front.
+void InitializeState(Run& run) {
+  SearchState& st = run.state();
+  const SearchOptions& o = run.o;
+  st.hall_of_fame = HallOfFame(o.maxsize);
+  st.frequencies.assign(o.maxsize + 1, 1.0);
+  st.frequencies[0] = 0;
+  st.islands.resize(run.nislands());
+  for (int p = 0; p < run.nislands(); ++p) st.islands[p].rng.Seed(o.seed, static_cast<std::uint64_t>(p));
+  run.arena->execute([&] {
+    ParallelFor(0, static_cast<int>(run.owned.size()), [&](int k) {
+      const int p = run.owned[k];
       Island& isl = st.islands[p];
-      isl.rng.Seed(o.seed, static_cast<std::uint64_t>(p));
-      for (int k = 0; k < o.population_size && c.tmpl; ++k) {
-        // Templates: a random tree per sub-expression (smaller when there are several).
-        const auto& gs = c.IslandSubGrammars(p);
-        const int n_ops = gs.size() == 1 ? 3 : (gs.size() == 2 ? 2 : 1);
-        TemplateParts parts;
-        parts.params.assign(c.tmpl->params.size(), 1.0);
-        for (const auto& g : gs) parts.subs.push_back(g.RandomTree(isl.rng, n_ops));
-        for (int tries = 0; tries < 10 && !internal::ValidTemplate(gs, parts, o.maxsize); ++tries) {
-          for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = gs[s].RandomTree(isl.rng, n_ops);
-        }
-        if (!internal::ValidTemplate(gs, parts, o.maxsize)) {
-          for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = MakeVariable(isl.rng.Int(gs[s].num_features));
-        }
-        isl.members.push_back(MakeTemplateMember(c, init_workers[p], isl, std::move(parts), true));
+      for (int i = 0; i < o.population_size && !run.ctx.ShouldStop(); ++i) {
+        isl.members.push_back(RandomMember(run, p, isl));
       }
-      for (int k = 0; k < o.population_size && !c.tmpl; ++k) {
-        const internal::Grammar& g = c.IslandGrammar(p);
-        Expression e = g.RandomTree(isl.rng, 3);
-        for (int tries = 0; tries < 10 && !g.Valid(e, o.maxsize); ++tries) e = g.RandomTree(isl.rng, 3);
-        if (!g.Valid(e, o.maxsize)) e = MakeVariable(isl.rng.Int(train.features()));
-        isl.members.push_back(MakeMember(c, init_workers[p], isl, std::move(e), true));
-      }
-      st.evaluations += init_workers[p].evaluations;
-    }
-  }
-  // Guesses (PySR's guesses): parsed, constants refitted on all rows, and put into every island
-  // (guess i replaces member i) and into the hall of fame. Only at the start of a run.
-  if (!control.resume && o.guesses.is_array() && !o.guesses.empty()) {
-    Worker gw;
-    gw.grammar = &c.grammar;
-    gw.sub_grammars = &c.sub_grammars;
-    Island scratch_island;
-    const int refit_iterations = std::max({1, o.final_refit_iterations, o.optimizer_iterations});
-    std::vector<Member> guesses;
-    for (std::size_t gi = 0; gi < o.guesses.size(); ++gi) {
-      const std::string where = "guesses[" + std::to_string(gi) + "]";
-      const auto& gj = o.guesses[gi];
-      Member m;
-      try {
-        if (c.tmpl) {
-          TemplateParts parts = PartsFromGuess(*c.tmpl, gj, where);
-          int cx = 0;
-          if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx)) {
-            throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
-          }
-          if (o.should_optimize_constants) {
-            RefitTemplateConstants(*c.tmpl, &parts, c.x, c.y, refit_iterations);
-          }
-          m = MakeTemplateMember(c, gw, scratch_island, std::move(parts), true, cx);
-        } else {
-          if (!gj.is_string()) throw srmpc::Error(where + ": expected an infix string");
-          Expression e = ParseInfix(gj.get<std::string>(), train.feature_names);
-          int cx = 0;
-          if (!c.grammar.Valid(e, o.maxsize, &cx)) {
-            throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
-          }
-          if (o.should_optimize_constants && !e.constants.empty()) {
-            RefitConstants(&e, c.x, c.y, refit_iterations);
-          }
-          m = MakeMember(c, gw, scratch_island, std::move(e), true, cx);
-        }
-      } catch (const srmpc::Error& e) {
-        const std::string msg = e.what();
-        throw srmpc::Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
-      }
-      guesses.push_back(std::move(m));
-    }
-    st.evaluations += gw.evaluations;
-    for (Island& isl : st.islands) {
-      for (std::size_t gi = 0; gi < guesses.size() && gi < isl.members.size(); ++gi) {
-        isl.members[gi] = guesses[gi];
-        isl.members[gi].birth = isl.next_birth++;
-      }
-    }
-    for (const Member& m : guesses) st.hall_of_fame.Consider(m);
-  }
-  const long long evals_at_start = st.evaluations;
-  result.summary.baseline_loss = baseline;
-
-  // With a time limit, the evolution stops a little early (5 %, at most 2 s) so that the final
-  // constant refit and the output also fit in the budget.
-  Clock::time_point hard_deadline{};
-  if (o.timeout_in_seconds > 0) {
-    const double remaining = std::max(0.0, o.timeout_in_seconds - st.elapsed_seconds);
-    const double reserve = std::min(2.0, 0.05 * o.timeout_in_seconds);
-    auto after = [&](double sec) {
-      return t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(0.0, sec)));
-    };
-    c.deadline = after(remaining - reserve);
-    hard_deadline = after(remaining);
-    c.has_deadline = true;
-  }
-
-  std::vector<Worker> workers(nislands);
-  for (int p = 0; p < nislands; ++p) {
-    workers[p].grammar = &c.IslandGrammar(p);
-    workers[p].sub_grammars = &c.IslandSubGrammars(p);
-  }
-  const int threads = control.threads > 0 ? control.threads : tbb::this_task_arena::max_concurrency();
-  tbb::task_arena arena(threads);
-  auto last_checkpoint = Clock::now();
-  auto last_progress = Clock::now();
-  SearchStatus status = SearchStatus::kCompleted;
-
-  auto seconds_since = [](Clock::time_point t) {
-    return std::chrono::duration<double>(Clock::now() - t).count();
-  };
-  auto report = [&](bool final) {
-    if (!control.progress) return;
-    ProgressInfo info;
-    info.iteration = st.iteration;
-    info.niterations = o.niterations;
-    info.evaluations = st.evaluations;
-    info.seconds = seconds_since(t0);
-    info.evaluations_per_second =
-        info.seconds > 0 ? static_cast<double>(st.evaluations - evals_at_start) / info.seconds : 0;
-    info.front = st.hall_of_fame.ParetoFront();
-    info.feature_names = &train.feature_names;
-    info.final = final;
-    control.progress(info);
-  };
-  auto early_stop_met = [&]() {
-    if (o.early_stop_condition < 0) return false;
-    for (const auto& slot : st.hall_of_fame.slots()) {
-      if (slot && slot->loss <= o.early_stop_condition &&
-          (o.early_stop_max_complexity <= 0 || slot->complexity <= o.early_stop_max_complexity)) {
-        return true;
-      }
-    }
-    return false;
-  };
-
-  while (true) {
-    if (st.iteration >= o.niterations) {
-      status = SearchStatus::kCompleted;
-      break;
-    }
-    if (early_stop_met()) {
-      status = SearchStatus::kEarlyStop;
-      break;
-    }
-    if (o.max_evals > 0 && st.evaluations >= o.max_evals) {
-      status = SearchStatus::kMaxEvals;
-      break;
-    }
-    if (c.ShouldStop()) {
-      status = c.timed_out ? SearchStatus::kTimeout : SearchStatus::kInterrupted;
-      break;
-    }
-    // Frozen shared state for this iteration.
-    NormalizeFrequencies(st.frequencies, &c.freq);
-    c.parsimony_factor.resize(c.freq.size());
-    for (std::size_t k = 0; k < c.freq.size(); ++k) {
-      c.parsimony_factor[k] = std::exp(o.adaptive_parsimony_scaling * c.freq[k]);
-    }
-    if (o.warmup_maxsize_by > 0) {
-      const double frac = static_cast<double>(st.iteration) / (o.niterations * o.warmup_maxsize_by);
-      c.curmaxsize = std::min(o.maxsize, 3 + static_cast<int>((o.maxsize - 3) * frac));
-    }
-    for (Worker& w : workers) {
-      w.evaluations = 0;
-      w.best_seen = HallOfFame(o.maxsize);
-      w.tournament_idx.clear();  // per-iteration state only, so that resumed runs match
-    }
-    arena.execute([&] {
-      ParallelFor(0, nislands, [&](int p) {
-        EvolveIsland(c, workers[p], st.islands[p]);
-        OptimizeAndSimplify(c, workers[p], st.islands[p]);
-      });
     });
-    // Synchronisation point: merge in island order.
-    for (int p = 0; p < nislands; ++p) {
-      st.evaluations += workers[p].evaluations;
-      for (const auto& slot : workers[p].best_seen.slots()) {
-        if (slot) st.hall_of_fame.Consider(*slot);
-      }
-      for (const Member& m : st.islands[p].members) {
-        if (m.complexity >= 1 && m.complexity <= o.maxsize) st.frequencies[m.complexity] += 1.0;
-      }
+  });
+  ShareIslands(run);
+  for (int p = 0; p < run.nislands(); ++p) st.evaluations += run.workers[p].evaluations;
+  for (const Island& isl : st.islands) {
+    if (static_cast<int>(isl.members.size()) != o.population_size) run.initialized = false;
+  }
+  if (run.initialized) return;
+  for (const Island& isl : st.islands) {
+    for (const Member& m : isl.members) st.hall_of_fame.Consider(m);
+  }
+}
+
+// One guess (PySR's guesses) as a member: parsed, checked, constants refitted on all rows.
+Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where, Worker& gw, Island& scratch) {
+  const Context& c = run.ctx;
+  const SearchOptions& o = run.o;
+  const int refit_iterations = std::max({1, o.final_refit_iterations, o.optimizer_iterations});
+  if (c.tmpl) {
+    TemplateParts parts = PartsFromGuess(*c.tmpl, gj, where);
+    int cx = 0;
+    if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx)) {
+      throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
     }
-    // Members enter the hall of fame as they were evaluated; their simplified forms compete
-    // at their (lower) complexity too, so the front holds the fewest-node version of a law.
-    if (o.should_simplify) {
-      std::vector<Member> simpler;
-      for (const auto& slot : st.hall_of_fame.slots()) {
-        if (!slot) continue;
-        if (c.tmpl) {
-          TemplateParts parts = slot->parts;
-          for (Expression& e : parts.subs) e = Simplify(e);
-          int cx = 0;
-          if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx) || cx >= slot->complexity) continue;
-          Member m;
-          m.expr = ExpandTemplate(*c.tmpl, parts);
-          m.parts = std::move(parts);
-          m.complexity = cx;
-          m.loss = FullLoss(c, workers[0], m.expr);
-          m.cost = Cost(c, m.loss, m.complexity);
-          m.birth = slot->birth;
-          ++st.evaluations;
-          simpler.push_back(std::move(m));
-          continue;
-        }
-        Expression e = Simplify(slot->expr);
-        const int cx = Complexity(e, c.grammar.weights);
-        if (cx >= slot->complexity || !c.grammar.Valid(e, o.maxsize)) continue;
-        Member m;
-        m.expr = std::move(e);
-        m.complexity = cx;
-        m.loss = FullLoss(c, workers[0], m.expr);
-        m.cost = Cost(c, m.loss, m.complexity);
-        m.birth = slot->birth;
-        ++st.evaluations;
-        simpler.push_back(std::move(m));
-      }
-      for (const Member& m : simpler) st.hall_of_fame.Consider(m);
-    }
-    double total = 0;
-    for (double f : st.frequencies) total += f;
-    if (total > kFrequencyWindow) {
-      for (double& f : st.frequencies) f *= kFrequencyWindow / total;
-    }
-    if (o.migration || o.hof_migration) {
-      std::vector<Member> donors;
-      if (o.migration) {
-        for (const Island& isl : st.islands) {
-          auto best = BestOf(isl, o.topn);
-          donors.insert(donors.end(), best.begin(), best.end());
-        }
-      }
-      std::vector<Member> front = st.hall_of_fame.ParetoFront();
-      for (Member& m : front) m.cost = Cost(c, m.loss, m.complexity);
-      for (Island& isl : st.islands) {
-        if (o.migration) Migrate(donors, o.fraction_replaced, isl);
-        if (o.hof_migration) Migrate(front, o.fraction_replaced_hof, isl);
-      }
-    }
-    if (c.timed_out || (control.stop && control.stop->load())) {
-      // The iteration was cut short; its partial results are merged but it does not count.
-      status = c.timed_out ? SearchStatus::kTimeout : SearchStatus::kInterrupted;
-      break;
-    }
-    ++st.iteration;
-    if (!control.checkpoint_path.empty() &&
-        seconds_since(last_checkpoint) >= control.checkpoint_interval_seconds) {
-      SearchState snapshot = st;
-      snapshot.elapsed_seconds = st.elapsed_seconds + seconds_since(t0);
-      WriteCheckpoint(control.checkpoint_path, o, snapshot);
-      last_checkpoint = Clock::now();
-    }
-    if (seconds_since(last_progress) >= control.progress_interval_seconds) {
-      report(false);
-      last_progress = Clock::now();
+    if (o.should_optimize_constants) RefitTemplateConstants(*c.tmpl, &parts, c.x, c.y, refit_iterations);
+    return MakeTemplateMember(c, gw, scratch, std::move(parts), true, cx);
+  }
+  if (!gj.is_string()) throw srmpc::Error(where + ": expected an infix string");
+  Expression e = ParseInfix(gj.get<std::string>(), run.train.feature_names);
+  int cx = 0;
+  if (!c.grammar.Valid(e, o.maxsize, &cx)) {
+    throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
+  }
+  if (o.should_optimize_constants && !e.constants.empty()) RefitConstants(&e, c.x, c.y, refit_iterations);
+  return MakeMember(c, gw, scratch, std::move(e), true, cx);
+}
+
+// The guesses are put into every island (guess i replaces member i) and into the hall of
+// fame. Only at the start of a run.
+void InsertGuesses(Run& run) {
+  const SearchOptions& o = run.o;
+  if (!o.guesses.is_array() || o.guesses.empty()) return;
+  Worker gw;
+  gw.grammar = &run.ctx.grammar;
+  gw.sub_grammars = &run.ctx.sub_grammars;
+  Island scratch_island;
+  std::vector<Member> guesses;
+  for (std::size_t gi = 0; gi < o.guesses.size(); ++gi) {
+    const std::string where = "guesses[" + std::to_string(gi) + "]";
+    try {
+      guesses.push_back(GuessMember(run, o.guesses[gi], where, gw, scratch_island));
+    } catch (const srmpc::Error& e) {
+      const std::string msg = e.what();
+      throw srmpc::Error(msg.rfind(where, 0) == 0 ? msg : where + ": " + msg);
     }
   }
+  SearchState& st = run.state();
+  st.evaluations += gw.evaluations;
+  for (Island& isl : st.islands) {
+    for (std::size_t gi = 0; gi < guesses.size() && gi < isl.members.size(); ++gi) {
+      isl.members[gi] = guesses[gi];
+      isl.members[gi].birth = isl.next_birth++;
+    }
+  }
+  for (const Member& m : guesses) st.hall_of_fame.Consider(m);
+}
 
-  // The state is saved before the final refit, so that resuming it continues exactly the run
-  // an uninterrupted search would have made.
-  st.elapsed_seconds += seconds_since(t0);
-  if (!control.checkpoint_path.empty()) WriteCheckpoint(control.checkpoint_path, o, st);
+// With a time limit, the evolution stops a little early (5 %, at most 2 s) so that the final
+// constant refit and the output also fit in the budget.
+void SetDeadlines(Run& run) {
+  const SearchOptions& o = run.o;
+  if (o.timeout_in_seconds <= 0) return;
+  const double remaining = std::max(0.0, o.timeout_in_seconds - run.state().elapsed_seconds);
+  const double reserve = std::min(2.0, 0.05 * o.timeout_in_seconds);
+  auto after = [&](double sec) {
+    return run.t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(0.0, sec)));
+  };
+  run.ctx.deadline = after(remaining - reserve);
+  run.hard_deadline = after(remaining);
+  run.ctx.has_deadline = true;
+}
 
-  HallOfFame final_hof = st.hall_of_fame;
+void Report(Run& run, bool final) {
+  if (!run.control.progress) return;
+  const SearchState& st = run.result.state;
+  ProgressInfo info;
+  info.iteration = st.iteration;
+  info.niterations = run.o.niterations;
+  info.evaluations = st.evaluations;
+  info.seconds = SecondsSince(run.t0);
+  info.evaluations_per_second =
+      info.seconds > 0 ? static_cast<double>(st.evaluations - run.evals_at_start) / info.seconds : 0;
+  info.front = st.hall_of_fame.ParetoFront();
+  info.feature_names = &run.train.feature_names;
+  info.final = final;
+  run.control.progress(info);
+}
+
+bool EarlyStopMet(const Run& run) {
+  const SearchOptions& o = run.o;
+  if (o.early_stop_condition < 0) return false;
+  for (const auto& slot : run.result.state.hall_of_fame.slots()) {
+    if (slot && slot->loss <= o.early_stop_condition &&
+        (o.early_stop_max_complexity <= 0 || slot->complexity <= o.early_stop_max_complexity)) {
+      return true;
+    }
+  }
+  return false;
+}
+
+constexpr unsigned kUserStopFlag = 1, kTimeoutFlag = 2;
+
+// The stop requests of this process (of every process with an exchange, so that all stop at
+// the same point). `check_clock`: also look at the deadline now.
+unsigned StopFlags(Run& run, bool check_clock) {
+  if (check_clock) run.ctx.ShouldStop();  // sets timed_out when the deadline has passed
+  unsigned flags = 0;
+  if (run.control.stop && run.control.stop->load()) flags |= kUserStopFlag;
+  if (run.ctx.timed_out) flags |= kTimeoutFlag;
+  if (run.control.exchange) flags = run.control.exchange->AnyOf(flags);
+  if (flags & kTimeoutFlag) run.ctx.timed_out = true;
+  return flags;
+}
+
+SearchStatus StatusOfStop(unsigned flags) {
+  return (flags & kTimeoutFlag) ? SearchStatus::kTimeout : SearchStatus::kInterrupted;
+}
+
+// The reason to end the run before the next iteration, if any.
+std::optional<SearchStatus> StopBeforeIteration(Run& run) {
+  const SearchState& st = run.result.state;
+  if (st.iteration >= run.o.niterations) return SearchStatus::kCompleted;
+  if (EarlyStopMet(run)) return SearchStatus::kEarlyStop;
+  if (run.o.max_evals > 0 && st.evaluations >= run.o.max_evals) return SearchStatus::kMaxEvals;
+  if (!run.initialized) return SearchStatus::kInterrupted;
+  if (const unsigned flags = StopFlags(run, true)) return StatusOfStop(flags);
+  return std::nullopt;
+}
+
+// Frozen shared state for this iteration.
+void FreezeSharedState(Run& run) {
+  Context& c = run.ctx;
+  const SearchOptions& o = run.o;
+  NormalizeFrequencies(run.state().frequencies, &c.freq);
+  c.parsimony_factor.resize(c.freq.size());
+  for (std::size_t k = 0; k < c.freq.size(); ++k) {
+    c.parsimony_factor[k] = std::exp(o.adaptive_parsimony_scaling * c.freq[k]);
+  }
+  if (o.warmup_maxsize_by > 0) {
+    const double frac = static_cast<double>(run.state().iteration) / (o.niterations * o.warmup_maxsize_by);
+    c.curmaxsize = std::min(o.maxsize, 3 + static_cast<int>((o.maxsize - 3) * frac));
+  }
+  for (Worker& w : run.workers) {
+    w.evaluations = 0;
+    w.best_seen = HallOfFame(o.maxsize);
+    w.tournament_idx.clear();  // per-iteration state only, so that resumed runs match
+  }
+}
+
+void EvolveIslands(Run& run) {
+  SearchState& st = run.state();
+  run.arena->execute([&] {
+    ParallelFor(0, static_cast<int>(run.owned.size()), [&](int k) {
+      const int p = run.owned[k];
+      EvolveIsland(run.ctx, run.workers[p], st.islands[p]);
+      OptimizeAndSimplify(run.ctx, run.workers[p], st.islands[p]);
+    });
+  });
+}
+
+// With an exchange: every process gets every island as its owner evolved it, with the owner's
+// evaluation count and hall-of-fame candidates, so that all merge the same.
+void ShareIslands(Run& run) {
+  IslandExchange* ex = run.control.exchange;
+  if (!ex) return;
+  SearchState& st = run.state();
+  std::vector<IslandUpdate> updates(run.nislands());
+  for (int p : run.owned) {
+    updates[p].island = std::move(st.islands[p]);
+    updates[p].evaluations = run.workers[p].evaluations;
+    for (const auto& slot : run.workers[p].best_seen.slots()) {
+      if (slot) updates[p].best_seen.push_back(*slot);
+    }
+  }
+  ex->AllGather(&updates);
+  for (int p = 0; p < run.nislands(); ++p) {
+    st.islands[p] = std::move(updates[p].island);
+    Worker& w = run.workers[p];
+    w.evaluations = updates[p].evaluations;
+    w.best_seen = HallOfFame(run.o.maxsize);
+    for (Member& m : updates[p].best_seen) w.best_seen.Consider(m);
+  }
+}
+
+// Synchronisation point: merge in island order.
+void MergeIslands(Run& run) {
+  SearchState& st = run.state();
+  for (int p = 0; p < run.nislands(); ++p) {
+    st.evaluations += run.workers[p].evaluations;
+    for (const auto& slot : run.workers[p].best_seen.slots()) {
+      if (slot) st.hall_of_fame.Consider(*slot);
+    }
+    for (const Member& m : st.islands[p].members) {
+      if (m.complexity >= 1 && m.complexity <= run.o.maxsize) st.frequencies[m.complexity] += 1.0;
+    }
+  }
+  double total = 0;
+  for (double f : st.frequencies) total += f;
+  if (total > kFrequencyWindow) {
+    for (double& f : st.frequencies) f *= kFrequencyWindow / total;
+  }
+}
+
+// The simplified form of a hall-of-fame member when it is valid and simpler, with its loss.
+std::optional<Member> SimplerMember(Run& run, const Member& slot) {
+  const Context& c = run.ctx;
+  Member m;
+  if (c.tmpl) {
+    m.parts = slot.parts;
+    for (Expression& e : m.parts.subs) e = Simplify(e);
+    if (!internal::ValidTemplate(c.sub_grammars, m.parts, run.o.maxsize, &m.complexity) ||
+        m.complexity >= slot.complexity) {
+      return std::nullopt;
+    }
+    m.expr = ExpandTemplate(*c.tmpl, m.parts);
+  } else {
+    m.expr = Simplify(slot.expr);
+    m.complexity = Complexity(m.expr, c.grammar.weights);
+    if (m.complexity >= slot.complexity || !c.grammar.Valid(m.expr, run.o.maxsize)) return std::nullopt;
+  }
+  m.loss = FullLoss(c, run.workers[0], m.expr);
+  m.cost = Cost(c, m.loss, m.complexity);
+  m.birth = slot.birth;
+  ++run.state().evaluations;
+  return m;
+}
+
+// Members enter the hall of fame as they were evaluated; their simplified forms compete at
+// their (lower) complexity too, so the front holds the fewest-node version of a law.
+void SimplifyHallOfFame(Run& run) {
+  if (!run.o.should_simplify) return;
+  SearchState& st = run.state();
+  std::vector<Member> simpler;
+  for (const auto& slot : st.hall_of_fame.slots()) {
+    if (!slot) continue;
+    if (auto m = SimplerMember(run, *slot)) simpler.push_back(std::move(*m));
+  }
+  for (const Member& m : simpler) st.hall_of_fame.Consider(m);
+}
+
+void MigrateMembers(Run& run) {
+  const SearchOptions& o = run.o;
+  if (!o.migration && !o.hof_migration) return;
+  SearchState& st = run.state();
+  std::vector<Member> donors;
+  if (o.migration) {
+    for (const Island& isl : st.islands) {
+      auto best = BestOf(isl, o.topn);
+      donors.insert(donors.end(), best.begin(), best.end());
+    }
+  }
+  std::vector<Member> front = st.hall_of_fame.ParetoFront();
+  for (Member& m : front) m.cost = Cost(run.ctx, m.loss, m.complexity);
+  for (Island& isl : st.islands) {
+    if (o.migration) Migrate(donors, o.fraction_replaced, isl);
+    if (o.hof_migration) Migrate(front, o.fraction_replaced_hof, isl);
+  }
+}
+
+void MaybeCheckpointAndReport(Run& run) {
+  const RunControl& control = run.control;
+  if (!control.checkpoint_path.empty() && SecondsSince(run.last_checkpoint) >= control.checkpoint_interval_seconds) {
+    SearchState snapshot = run.state();
+    snapshot.elapsed_seconds = run.state().elapsed_seconds + SecondsSince(run.t0);
+    WriteCheckpoint(control.checkpoint_path, run.o, snapshot);
+    run.last_checkpoint = Clock::now();
+  }
+  if (SecondsSince(run.last_progress) >= control.progress_interval_seconds) {
+    Report(run, false);
+    run.last_progress = Clock::now();
+  }
+}
+
+SearchStatus IterateSearch(Run& run) {
+  while (true) {
+    if (const auto status = StopBeforeIteration(run)) return *status;
+    FreezeSharedState(run);
+    EvolveIslands(run);
+    ShareIslands(run);
+    MergeIslands(run);
+    SimplifyHallOfFame(run);
+    MigrateMembers(run);
+    // A stop during the iteration cut it short; its partial results are merged but it does
+    // not count.
+    if (const unsigned flags = StopFlags(run, false)) return StatusOfStop(flags);
+    ++run.state().iteration;
+    MaybeCheckpointAndReport(run);
+  }
+}
+
+// When the final refit and the pruning must end: with a time limit, the refit has the first
+// half of the reserve and the pruning the second; an interrupted run gives both together at
+// most kStopGraceSeconds from now.
+struct FinalDeadlines {
+  bool limited = false;
+  Clock::time_point refit{}, prune{};
+};
+
+FinalDeadlines FinalizeDeadlines(const Run& run, SearchStatus status) {
+  FinalDeadlines d;
+  if (run.ctx.has_deadline) {
+    d.limited = true;
+    d.refit = run.ctx.deadline + (run.hard_deadline - run.ctx.deadline) / 2;
+    d.prune = run.hard_deadline;
+  }
+  if (status == SearchStatus::kInterrupted) {
+    const auto grace = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kStopGraceSeconds));
+    const Clock::time_point now = Clock::now();
+    d.refit = d.limited ? std::min(d.refit, now + grace / 2) : now + grace / 2;
+    d.prune = d.limited ? std::min(d.prune, now + grace) : now + grace;
+    d.limited = true;
+  }
+  return d;
+}
+
+internal::PruneContext MakePruneContext(const Run& run) {
+  const Context& c = run.ctx;
   internal::PruneContext pc;
   pc.grammar = &c.grammar;
-  pc.maxsize = o.maxsize;
+  pc.maxsize = run.o.maxsize;
   pc.x = c.x;
   pc.y = c.y;
   pc.fit_x = c.fit_x;
   pc.fit_y = c.fit_y;
   pc.fit_options = c.fit_options;
-  pc.fit_options.max_iterations = std::max(20, o.optimizer_iterations);
-  pc.loss_floor = kLossFloorRelative * baseline;
+  pc.fit_options.max_iterations = std::max(20, run.o.optimizer_iterations);
+  pc.loss_floor = kLossFloorRelative * run.baseline;
   pc.tmpl = c.tmpl;
   pc.horizon = c.horizon;
   pc.lags = &c.lags;
   pc.sub_grammars = &c.sub_grammars;
-  // Final refit of the constants of every hall-of-fame entry on all training rows. It comes
-  // before the pruning: a member that the refit makes exact can only be pruned afterwards
-  // (before, it may not even be on the front). With a time limit it has the first half of the
-  // reserve, the pruning the second.
-  const Clock::time_point refit_deadline = c.deadline + (hard_deadline - c.deadline) / 2;
-  if (o.final_refit_iterations > 0 && o.should_optimize_constants) {
-    auto& slots = final_hof.mutable_slots();
-    std::vector<int> todo;
-    for (int k = 0; k < static_cast<int>(slots.size()); ++k) {
-      if (slots[k] && (c.tmpl ? NumFreeConstants(slots[k]->parts) > 0 : !slots[k]->expr.constants.empty())) {
-        todo.push_back(k);
-      }
+  return pc;
+}
+
+// Final refit of the constants of one hall-of-fame entry on all training rows.
+void RefitMember(const Run& run, const FinalDeadlines& d, Member* m) {
+  const Context& c = run.ctx;
+  double budget = 0;
+  if (d.limited) {
+    budget = std::chrono::duration<double>(d.refit - Clock::now()).count();
+    if (budget <= 0.001) return;  // out of time: keep the search's constants
+  }
+  FitSummary s;
+  if (c.tmpl) {
+    s = RefitTemplateConstants(*c.tmpl, &m->parts, c.x, c.y, run.o.final_refit_iterations, budget);
+    if (s.status == FitStatus::kImproved) m->expr = ExpandTemplate(*c.tmpl, m->parts);
+  } else {
+    s = RefitConstants(&m->expr, c.x, c.y, run.o.final_refit_iterations, budget);
+  }
+  if (s.status != FitStatus::kImproved) return;
+  m->loss = s.final_loss;
+  if (c.horizon > 1) {  // the refit minimises the one-step error; the loss is the free run's
+    FreeRunScratch fr;
+    m->loss = FreeRunMse(m->expr, c.x, c.y, c.lags, c.horizon, nullptr, 0, &fr);
+  }
+  m->cost = Cost(c, m->loss, m->complexity);
+}
+
+// The refit comes before the pruning: a member that the refit makes exact can only be pruned
+// afterwards (before, it may not even be on the front).
+void RefitHallOfFame(Run& run, const FinalDeadlines& d, HallOfFame* hof) {
+  if (run.o.final_refit_iterations <= 0 || !run.o.should_optimize_constants) return;
+  auto& slots = hof->mutable_slots();
+  std::vector<int> todo;
+  for (int k = 0; k < static_cast<int>(slots.size()); ++k) {
+    if (slots[k] && (run.ctx.tmpl ? NumFreeConstants(slots[k]->parts) > 0 : !slots[k]->expr.constants.empty())) {
+      todo.push_back(k);
     }
-    arena.execute([&] {
-      ParallelFor(0, static_cast<int>(todo.size()), [&](int t) {
-        Member& m = *slots[todo[t]];
-        double budget = 0;
-        if (c.has_deadline) {
-          budget = std::chrono::duration<double>(refit_deadline - Clock::now()).count();
-          if (budget <= 0.001) return;  // out of time: keep the search's constants
-        }
-        FitSummary s;
-        if (c.tmpl) {
-          s = RefitTemplateConstants(*c.tmpl, &m.parts, c.x, c.y, o.final_refit_iterations, budget);
-          if (s.status == FitStatus::kImproved) m.expr = ExpandTemplate(*c.tmpl, m.parts);
-        } else {
-          s = RefitConstants(&m.expr, c.x, c.y, o.final_refit_iterations, budget);
-        }
-        if (s.status == FitStatus::kImproved) {
-          m.loss = s.final_loss;
-          if (c.horizon > 1) {  // the refit minimises the one-step error; the loss is the free run's
-            FreeRunScratch fr;
-            m.loss = FreeRunMse(m.expr, c.x, c.y, c.lags, c.horizon, nullptr, 0, &fr);
-          }
-          m.cost = Cost(c, m.loss, m.complexity);
-        }
-      });
+  }
+  run.arena->execute([&] {
+    ParallelFor(0, static_cast<int>(todo.size()), [&](int t) { RefitMember(run, d, &*slots[todo[t]]); });
+  });
+}
+
+// Prune the front (prune.h): smaller equivalents of its members join the hall of fame.
+void PruneHallOfFame(Run& run, internal::PruneContext pc, const FinalDeadlines& d, HallOfFame* hof) {
+  if (d.limited) {
+    pc.has_deadline = true;
+    pc.deadline = d.prune;
+  }
+  const std::vector<Member> front = hof->ParetoFront();
+  std::vector<internal::PruneResult> pruned(front.size());
+  run.arena->execute([&] {
+    ParallelFor(0, static_cast<int>(front.size()), [&](int k) {
+      Rng rng(run.o.seed, kPruneStreamBase + static_cast<std::uint64_t>(k));
+      pruned[k] = internal::PruneMember(pc, front[k], &rng);
     });
-  }
-  // Prune the front (prune.h): smaller equivalents of its members join the hall of fame.
-  if (o.prune_front) {
-    if (c.has_deadline) {
-      pc.has_deadline = true;
-      pc.deadline = hard_deadline;
-    }
-    const std::vector<Member> front = final_hof.ParetoFront();
-    std::vector<internal::PruneResult> pruned(front.size());
-    arena.execute([&] {
-      ParallelFor(0, static_cast<int>(front.size()), [&](int k) {
-        Rng rng(o.seed, kPruneStreamBase + static_cast<std::uint64_t>(k));
-        pruned[k] = internal::PruneMember(pc, front[k], &rng);
-      });
-    });
-    for (internal::PruneResult& r : pruned) {  // merged in front order: deterministic
-      st.evaluations += r.evaluations;
-      for (Member& m : r.candidates) {
-        m.cost = Cost(c, m.loss, m.complexity);
-        final_hof.Consider(m);
-      }
+  });
+  for (internal::PruneResult& r : pruned) {  // merged in front order: deterministic
+    run.state().evaluations += r.evaluations;
+    for (Member& m : r.candidates) {
+      m.cost = Cost(run.ctx, m.loss, m.complexity);
+      hof->Consider(m);
     }
   }
-  // Constants a hair off an integer (0.9999999999999998) are rounded where the loss holds,
-  // so that exact laws read as they are written.
-  // A snapped constant may make a node removable ((a + b) * 1): the simplified form joins the
-  // hall of fame at its complexity when its loss holds.
-  if (o.prune_front) {
-    std::vector<Member> simpler;
-    for (auto& slot : final_hof.mutable_slots()) {
-      if (!slot || !internal::SnapConstants(pc, &*slot)) continue;
-      slot->cost = Cost(c, slot->loss, slot->complexity);
-      Member m;
-      int cx = 0;
-      if (c.tmpl) {
-        m.parts = slot->parts;
-        for (Expression& e : m.parts.subs) e = Simplify(e);
-        if (!internal::ValidTemplate(c.sub_grammars, m.parts, o.maxsize, &cx) || cx >= slot->complexity) continue;
-        m.expr = ExpandTemplate(*c.tmpl, m.parts);
-      } else {
-        m.expr = Simplify(slot->expr);
-        if (!c.grammar.Valid(m.expr, o.maxsize, &cx) || cx >= slot->complexity) continue;
-      }
-      m.complexity = cx;
-      m.loss = FullLoss(c, workers[0], m.expr);
-      ++st.evaluations;
-      if (!internal::LossHolds(pc, m.loss, slot->loss)) continue;
-      m.cost = Cost(c, m.loss, m.complexity);
-      m.birth = slot->birth;
-      simpler.push_back(std::move(m));
-    }
-    for (const Member& m : simpler) final_hof.Consider(m);
+}
+
+// Constants a hair off an integer (0.9999999999999998) are rounded where the loss holds, so
+// that exact laws read as they are written. A snapped constant may make a node removable
+// ((a + b) * 1): the simplified form joins the hall of fame at its complexity when its loss
+// holds.
+void SnapHallOfFame(Run& run, const internal::PruneContext& pc, HallOfFame* hof) {
+  std::vector<Member> simpler;
+  for (auto& slot : hof->mutable_slots()) {
+    if (!slot || !internal::SnapConstants(pc, &*slot)) continue;
+    slot->cost = Cost(run.ctx, slot->loss, slot->complexity);
+    std::optional<Member> m = SimplerMember(run, *slot);
+    if (m && internal::LossHolds(pc, m->loss, slot->loss)) simpler.push_back(std::move(*m));
   }
-  result.front = final_hof.ParetoFront();
-  SearchSummary& s = result.summary;
+  for (const Member& m : simpler) hof->Consider(m);
+}
+
+void FillSummary(Run& run, SearchStatus status) {
+  SearchSummary& s = run.result.summary;
+  const SearchState& st = run.result.state;
   s.status = status;
   s.iterations = st.iteration;
   s.evaluations = st.evaluations;
-  s.seconds = seconds_since(t0);
-  s.evaluations_per_second = s.seconds > 0 ? static_cast<double>(st.evaluations - evals_at_start) / s.seconds : 0;
+  s.seconds = SecondsSince(run.t0);
+  s.evaluations_per_second = s.seconds > 0 ? static_cast<double>(st.evaluations - run.evals_at_start) / s.seconds : 0;
   switch (status) {
-    case SearchStatus::kCompleted: s.message = "completed " + std::to_string(o.niterations) + " iterations"; break;
+    case SearchStatus::kCompleted: s.message = "completed " + std::to_string(run.o.niterations) + " iterations"; break;
     case SearchStatus::kTimeout: s.message = "stopped at timeout_in_seconds"; break;
     case SearchStatus::kMaxEvals: s.message = "stopped at max_evals"; break;
     case SearchStatus::kEarlyStop: s.message = "early_stop_condition met"; break;
     case SearchStatus::kInterrupted: s.message = "interrupted"; break;
     default: break;
   }
-  report(true);
-  return result;
+}
+
+void Finalize(Run& run, SearchStatus status) {
+  SearchState& st = run.state();
+  // The state is saved before the final refit, so that resuming it continues exactly the run
+  // an uninterrupted search would have made. A state whose first populations are incomplete
+  // cannot be continued and is not saved.
+  st.elapsed_seconds += SecondsSince(run.t0);
+  if (!run.control.checkpoint_path.empty() && run.initialized) WriteCheckpoint(run.control.checkpoint_path, run.o, st);
+  HallOfFame final_hof = st.hall_of_fame;
+  const FinalDeadlines d = FinalizeDeadlines(run, status);
+  RefitHallOfFame(run, d, &final_hof);
+  const internal::PruneContext pc = MakePruneContext(run);
+  if (run.o.prune_front) {
+    PruneHallOfFame(run, pc, d, &final_hof);
+    SnapHallOfFame(run, pc, &final_hof);
+  }
+  run.result.front = final_hof.ParetoFront();
+  FillSummary(run, status);
+  Report(run, true);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+
+SearchResult RunSearch(const Dataset& train, const SearchOptions& options, const RunControl& control) {
+  ValidateInputs(train, options);
+  Run run(train, options, control);
+  PrepareRun(run);
+  RunFingerprint fingerprint = MakeRunFingerprint(train, options);
+  if (control.resume) {
+    CheckResumeFingerprint(*control.resume, fingerprint);
+    ResumeState(run);
+  } else {
+    InitializeState(run);
+    if (run.initialized) InsertGuesses(run);
+  }
+  run.state().run = std::move(fingerprint);
+  run.evals_at_start = run.state().evaluations;
+  run.result.summary.baseline_loss = run.baseline;
+  SetDeadlines(run);
+  run.last_checkpoint = run.last_progress = Clock::now();
+  const SearchStatus status = IterateSearch(run);
+  Finalize(run, status);
+  return std::move(run.result);
 }
 
 }  // namespace srmpc::sr

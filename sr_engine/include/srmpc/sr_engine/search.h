@@ -60,6 +60,25 @@ struct Island {
   long long next_birth = 0;
 };
 
+// What a run was started with, recorded in its checkpoints so that a resume with other data or
+// other options is refused (docs/sr_engine.md, "Checkpoints").
+struct RunFingerprint {
+  std::string data_hash;     // DataFingerprint of the training data (16 hex digits)
+  std::string options_hash;  // OptionsFingerprint of the options (16 hex digits)
+  nlohmann::json options;    // ResultShapingOptions of those options, to name what differs
+};
+
+// FNV-1a 64 of the training data: feature and target names, shape, and the exact bits of every
+// value. Two data sets hash alike only if they hold the same numbers under the same names.
+std::string DataFingerprint(const Dataset& train);
+// The options that shape the search and its front: ToJson(options) without the stop criteria
+// (niterations, timeout_in_seconds, max_evals, early_stop_condition, early_stop_max_complexity),
+// the guesses (used only at the start of a run) and model_selection (a reading rule). niterations
+// stays in when warmup_maxsize_by > 0, because then it sets how fast maxsize grows.
+nlohmann::json ResultShapingOptions(const SearchOptions& options);
+std::string OptionsFingerprint(const SearchOptions& options);
+RunFingerprint MakeRunFingerprint(const Dataset& train, const SearchOptions& options);
+
 // Everything needed to continue a run (checkpoints).
 struct SearchState {
   int iteration = 0;                 // completed iterations
@@ -68,6 +87,7 @@ struct SearchState {
   std::vector<Island> islands;
   HallOfFame hall_of_fame;
   std::vector<double> frequencies;   // complexity histogram (adaptive parsimony), index = complexity
+  std::optional<RunFingerprint> run; // absent in checkpoints written before fingerprints existed
 };
 
 enum class SearchStatus {
@@ -102,6 +122,31 @@ struct ProgressInfo {
   bool final = false;
 };
 
+// What the owner of one island contributes at a synchronisation point.
+struct IslandUpdate {
+  Island island;                  // the island after this iteration's evolution
+  long long evaluations = 0;      // evaluations spent on it this iteration
+  std::vector<Member> best_seen;  // its hall-of-fame candidates of this iteration
+};
+
+// Spreads the islands of one search over several processes (docs/mpi.md). The process of rank r
+// evolves the islands p with p % size() == r; at every synchronisation point AllGather gives
+// every process every island's update, after which all of them apply the same merge in island
+// order. The search's result therefore does not depend on size(). The search calls the methods
+// from the thread that called RunSearch, in the same order on every process.
+class IslandExchange {
+ public:
+  virtual ~IslandExchange() = default;
+  virtual int rank() const = 0;
+  virtual int size() const = 0;
+  // `updates` has one entry per island; on entry those this process owns are filled, on return
+  // all of them (the same on every process).
+  virtual void AllGather(std::vector<IslandUpdate>* updates) = 0;
+  // Bitwise OR of `flags` over the processes (stop requests and time-outs, so that all stop at
+  // the same synchronisation point).
+  virtual unsigned AnyOf(unsigned flags) = 0;
+};
+
 struct RunControl {
   int threads = 0;                        // 0 = all hardware threads
   std::string checkpoint_path;            // empty = no checkpoints
@@ -109,8 +154,14 @@ struct RunControl {
   const SearchState* resume = nullptr;    // continue from this state
   std::function<void(const ProgressInfo&)> progress;  // called at synchronisation points
   double progress_interval_seconds = 1.0;
-  const std::atomic<bool>* stop = nullptr;  // set to end the run at the next opportunity
+  // Set to end the run soon: the islands stop within one evolution cycle or constant fit, and
+  // the final refit and pruning of an interrupted run get at most kStopGraceSeconds.
+  const std::atomic<bool>* stop = nullptr;
+  IslandExchange* exchange = nullptr;     // null: all islands in this process
 };
+
+// Wall time the final refit and pruning of an interrupted run may take (RunControl::stop).
+inline constexpr double kStopGraceSeconds = 0.4;
 
 struct SearchResult {
   std::vector<Member> front;   // Pareto front by complexity (after the final constant refit)
@@ -123,10 +174,18 @@ struct SearchResult {
 SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
                        const RunControl& control = {});
 
-// Checkpoint files: {"schema": "srmpc.sr_checkpoint", "schema_version": 1, "options", "state"}.
+// Checkpoint files: {"schema": "srmpc.sr_checkpoint", "schema_version": 1, "options", "run",
+// "state"} (docs/formats.md); "run" is missing in checkpoints of earlier versions.
 void WriteCheckpoint(const std::string& path, const SearchOptions& options, const SearchState& s);
+// SearchState::run (when set) is written as "run": {"data_hash", "options_hash"}.
 // Returns the options stored in the checkpoint in *options (if not null).
 SearchState ReadCheckpoint(const std::string& path, SearchOptions* options);
+
+// A byte string holding updates[p] for the islands p in `owned` (all values bit-exact, NaN and
+// infinities included), and its inverse, which fills the entries it names. Used to ship
+// IslandUpdates between processes; `num_features` checks the expressions on decoding.
+std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned);
+void DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates);
 
 // Expression (de)serialisation used by checkpoints and the Pareto JSON: nodes as
 // [op, arity, length, index] arrays, constants with non-finite values as null.
