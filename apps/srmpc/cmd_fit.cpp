@@ -85,6 +85,10 @@ int RunFit(int argc, char** argv) {
     if (vm.count("resume")) {
       if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
       resume_state = sr::ReadCheckpoint(checkpoint, &options);
+      if (!resume_state.run) {
+        std::cerr << "srmpc fit: note: " << checkpoint << " has no record of its run (written by an earlier "
+                  << "version): the data and options are not checked against it\n";
+      }
     }
     if (vm.count("options")) {
       const std::string path = vm["options"].as<std::string>();
@@ -142,6 +146,7 @@ int RunFit(int argc, char** argv) {
     FLAGS_minloglevel = google::GLOG_FATAL;
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
+    std::signal(SIGHUP, OnSignal);  // a closed terminal or session: stop and save like SIGINT
 
     const sr::SearchResult result = sr::RunSearch(data.train, options, control);
     const sr::ParetoFront front = sr::MakeFront(result, options, data);

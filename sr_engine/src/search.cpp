@@ -134,7 +134,7 @@ struct Worker {
   std::vector<double> pred;
   std::vector<double> batch_x, batch_y;
   long long evaluations = 0;
-  HallOfFame best_seen;
+  HallOfFame best_seen{-1};  // sized at each iteration (FreezeSharedState); none before
   std::vector<int> tournament_idx;
   std::vector<std::pair<double, int>> tournament_pool;
   FreeRunScratch free_run;              // loss_horizon > 1

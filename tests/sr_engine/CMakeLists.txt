@@ -27,6 +27,11 @@ srmpc_add_test(sr_cli_test SOURCES cli_test.cpp DEPS srmpc::sr_engine LABELS cli
 target_compile_definitions(sr_cli_test PRIVATE ${SR_TEST_DEFS})
 add_dependencies(sr_cli_test srmpc)
 
+# fit as a long-running process: stop signals, checkpoints that know their run.
+srmpc_add_test(sr_fit_run_cli_test SOURCES fit_run_cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
+target_compile_definitions(sr_fit_run_cli_test PRIVATE ${SR_TEST_DEFS})
+add_dependencies(sr_fit_run_cli_test srmpc)
+
 # Infix parser and exporters (issue 5: import / export of hand-typed and shipped models).
 srmpc_add_test(sr_parser_test SOURCES parser_test.cpp DEPS srmpc::sr_engine)
 target_include_directories(sr_parser_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
