@@ -48,7 +48,7 @@ if(SRMPC_BUILD_PYTHON AND NOT pybind11_FOUND)
 endif()
 
 # Libraries, in dependency order. A folder joins the build once it has a CMakeLists.txt.
-foreach(module common esp_model qp sr_engine narx rnmpc)
+foreach(module common esp_model qp sr_engine mpi narx rnmpc)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

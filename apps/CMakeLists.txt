@@ -4,7 +4,7 @@
 file(GLOB SRMPC_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/srmpc/*.cpp)
 add_executable(srmpc ${SRMPC_CLI_SOURCES})
 target_link_libraries(srmpc PRIVATE Boost::program_options nlohmann_json::nlohmann_json TBB::tbb)
-foreach(module common esp_model qp sr_engine narx rnmpc)
+foreach(module common esp_model qp sr_engine mpi narx rnmpc)
   if(TARGET srmpc::${module})
     target_link_libraries(srmpc PRIVATE srmpc::${module})
   endif()

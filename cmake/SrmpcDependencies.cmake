@@ -27,3 +27,12 @@ find_package(Python3 COMPONENTS Interpreter Development.Module QUIET)
 if(Python3_FOUND)
   find_package(pybind11 2.10 CONFIG QUIET)
 endif()
+
+# MPI (optional, docs/mpi.md): `srmpc fit --mpi` and `srmpc robustness --mpi`. Debian's OpenMPI
+# (libopenmpi-dev, openmpi-bin). SRMPC_WITH_MPI defaults to ON when MPI is found; ON without
+# MPI is a configure error, OFF builds the stand-in that refuses --mpi.
+find_package(MPI COMPONENTS CXX QUIET)
+option(SRMPC_WITH_MPI "Build the MPI runs of fit and robustness (needs libopenmpi-dev)" ${MPI_CXX_FOUND})
+if(SRMPC_WITH_MPI AND NOT MPI_CXX_FOUND)
+  message(FATAL_ERROR "SRMPC_WITH_MPI is ON but no MPI C++ library was found (Debian libopenmpi-dev)")
+endif()

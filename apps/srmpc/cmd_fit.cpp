@@ -6,6 +6,7 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <optional>
 #include <iostream>
 #include <sstream>
 
@@ -16,6 +17,7 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/mpi/mpi.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/pareto.h"
 #include "srmpc/sr_engine/progress.h"
@@ -29,6 +31,17 @@ namespace fs = std::filesystem;
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
+
+// Rank 0's account of the island exchanges (the measured inputs of docs/mpi.md's scaling model).
+void PrintExchangeStats(const mpi::MpiSession& session, const mpi::ExchangeStats& st, double seconds) {
+  const double n = st.exchanges > 0 ? static_cast<double>(st.exchanges) : 1.0;
+  std::ostringstream line;
+  line << "srmpc fit: mpi: " << session.size() << " ranks (sync), " << st.exchanges << " exchanges, "
+       << "communication " << st.comm_seconds << " s (" << 1e3 * st.comm_seconds / n << " ms per exchange, "
+       << static_cast<double>(st.bytes) / n / 1024.0 << " KiB per exchange), waiting for other ranks "
+       << st.wait_seconds << " s, of " << seconds << " s\n";
+  std::cerr << line.str();
+}
 
 int RunFit(int argc, char** argv) {
   po::options_description flags("srmpc fit flags");
@@ -52,6 +65,8 @@ int RunFit(int argc, char** argv) {
       ("no-checkpoint", "write no checkpoint")
       ("resume", "continue the run saved in the checkpoint file")
       ("progress-interval", po::value<double>()->default_value(1.0), "seconds between progress reports")
+      ("mpi", "spread the populations over the ranks of mpirun/srun; rank 0 writes the outputs (docs/mpi.md)")
+      ("mpi-mode", po::value<std::string>()->default_value("sync"), "with --mpi: sync (the front depends on seed and populations only)")
       ("quiet", "no progress output");
   po::variables_map vm;
   int exit_code = kExitOk;
@@ -59,7 +74,15 @@ int RunFit(int argc, char** argv) {
                   flags, argc, argv, &vm, &exit_code)) {
     return exit_code;
   }
-  return RunGuarded(argv[0], [&]() -> int {
+  if (vm["mpi-mode"].as<std::string>() != "sync") {
+    std::cerr << argv[0] << ": --mpi-mode must be sync, got '" << vm["mpi-mode"].as<std::string>() << "' (docs/mpi.md)\n";
+    return kExitUsage;
+  }
+  std::optional<mpi::MpiSession> session;
+  std::optional<mpi::SyncIslandExchange> exchange;
+  const int code = RunGuarded(argv[0], [&]() -> int {
+    if (vm.count("mpi")) session.emplace();
+    const bool root = !session || session->root();  // the rank that writes and prints
     CheckFitDataFlags(vm);
     const std::string out = vm["out"].as<std::string>();
     std::string csv = vm.count("csv") ? vm["csv"].as<std::string>() : out;
@@ -134,13 +157,17 @@ int RunFit(int argc, char** argv) {
 
     sr::RunControl control;
     control.threads = vm["threads"].as<int>();
-    control.checkpoint_path = checkpoint;
+    control.checkpoint_path = root ? checkpoint : "";
     control.checkpoint_interval_seconds = vm["checkpoint-interval"].as<double>();
     control.resume = vm.count("resume") ? &resume_state : nullptr;
     control.progress_interval_seconds = vm["progress-interval"].as<double>();
     control.stop = &g_stop;
     sr::ProgressPrinter printer(std::cerr, ::isatty(STDERR_FILENO) == 1);
-    if (!vm.count("quiet")) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    if (!vm.count("quiet") && root) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    if (session) {
+      exchange.emplace(*session, data.train.features());
+      control.exchange = &*exchange;
+    }
     // Ceres logs every early termination of a refit through glog; the outcome is already in
     // our summaries, and the lines would break the live display.
     FLAGS_minloglevel = google::GLOG_FATAL;
@@ -149,6 +176,7 @@ int RunFit(int argc, char** argv) {
     std::signal(SIGHUP, OnSignal);  // a closed terminal or session: stop and save like SIGINT
 
     const sr::SearchResult result = sr::RunSearch(data.train, options, control);
+    if (!root) return kExitOk;
     const sr::ParetoFront front = sr::MakeFront(result, options, data);
     const auto& s = result.summary;
     if (front.members.empty()) {
@@ -164,10 +192,13 @@ int RunFit(int argc, char** argv) {
     std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), " << s.iterations
               << " iterations, " << s.evaluations << " evaluations, " << s.seconds << " s, "
               << s.evaluations_per_second << " evals/s\n";
+    if (exchange) PrintExchangeStats(*session, exchange->stats(), s.seconds);
     std::cout << sr::FrontTable(front, options.model_selection);
     std::cerr << "srmpc fit: wrote " << out << " and " << csv << "\n";
     return kExitOk;
   });
+  if (session) session->Finish(code);
+  return code;
 }
 
 SRMPC_REGISTER_COMMAND("fit", "symbolic regression of one target (Pareto front JSON)", RunFit);
