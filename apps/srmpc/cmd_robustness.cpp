@@ -22,6 +22,7 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/mpi/mpi.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/robustness.h"
 
@@ -62,6 +63,34 @@ std::string Key(int episode, const std::string& controller) {
   return std::to_string(episode) + "," + controller;
 }
 
+// One finished run: its trajectory block (possibly empty) and its episodes.csv line.
+struct TaskOutput {
+  std::string block, line;
+};
+
+// TaskOutput as one string and back (shipped from the ranks to rank 0 with --mpi).
+std::string Pack(const TaskOutput& o) { return std::to_string(o.block.size()) + "\n" + o.block + o.line; }
+TaskOutput Unpack(const std::string& s) {
+  const size_t nl = s.find('\n');
+  const size_t n = std::stoull(s.substr(0, nl));
+  return {s.substr(nl + 1, n), s.substr(nl + 1 + n)};
+}
+
+// The runs still to do, as "episode controller-index" pairs (rank 0's list, sent to the others).
+std::string TodoToText(const std::vector<std::pair<int, size_t>>& todo) {
+  std::string t;
+  for (const auto& [e, c] : todo) t += std::to_string(e) + " " + std::to_string(c) + "\n";
+  return t;
+}
+std::vector<std::pair<int, size_t>> TodoFromText(const std::string& text) {
+  std::vector<std::pair<int, size_t>> todo;
+  std::istringstream in(text);
+  int e = 0;
+  size_t c = 0;
+  while (in >> e >> c) todo.emplace_back(e, c);
+  return todo;
+}
+
 int Robustness(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("episodes", po::value<int>()->required(), "number of episodes N (>= 1)")(
@@ -79,6 +108,8 @@ int Robustness(int argc, char** argv) {
       "no-trajectories", po::bool_switch(), "do not write DIR/trajectories.csv")(
       "stop-after", po::value<int>(),
       "test only: stop (as if killed) after this many runs have finished, without a report")(
+      "mpi", po::bool_switch(),
+      "distribute the runs over the ranks of mpirun/srun; rank 0 writes the files (docs/mpi.md)")(
       "out", po::value<std::string>()->required(), "campaign folder");
   po::variables_map vm;
   int code = kExitOk;
@@ -89,7 +120,10 @@ int Robustness(int argc, char** argv) {
                   flags, argc, argv, &vm, &code)) {
     return code;
   }
-  return RunGuarded(argv[0], [&] {
+  std::optional<mpi::MpiSession> session;
+  const int exit_code = RunGuarded(argv[0], [&] {
+    if (vm["mpi"].as<bool>()) session.emplace();
+    const bool root = !session || session->root();  // the rank that reads and writes the folder
     const auto t_start = std::chrono::steady_clock::now();
     const int episodes = vm["episodes"].as<int>();
     if (episodes < 1) throw Error("--episodes must be >= 1");
@@ -119,80 +153,93 @@ int Robustness(int argc, char** argv) {
       info.models = m.string();
     }
 
-    // The campaign folder: campaign.json fixes what the rows mean.
-    fs::create_directories(out);
-    const fs::path campaign_path = out / "campaign.json";
-    const fs::path csv_path = out / "episodes.csv";
-    const fs::path traj_path = out / "trajectories.csv";
-    nlohmann::json campaign = {{"schema", "srmpc.robustness_campaign"},
-                               {"schema_version", 1},
-                               {"seed", seed},
-                               {"controllers", info.controllers},
-                               {"config", CampaignConfigToJson(config)}};
-    std::set<std::string> done;
-    std::vector<std::string> kept_rows, kept_traj;
-    if (resume) {
-      if (!fs::exists(campaign_path) || !fs::exists(csv_path)) {
-        throw Error("--resume: " + out.string() + " holds no campaign (campaign.json, episodes.csv)");
-      }
-      const nlohmann::json old = ReadJsonFile(campaign_path);
-      for (const char* k : {"seed", "controllers", "config"}) {
-        if (!old.contains(k) || old[k] != campaign[k]) {
-          throw Error("--resume: '" + std::string(k) + "' differs from " + campaign_path.string() +
-                      " (resume with the same --seed, --controllers, --ensembles and --config)");
-        }
-      }
-      bool cut = false;
-      const std::vector<std::string> lines = ReadLines(csv_path, &cut);
-      if (lines.empty() || lines.front() != EpisodeCsvHeader()) {
-        throw Error(csv_path.string() + ": not an episodes.csv of this version (header differs)");
-      }
-      for (size_t i = 1; i < lines.size(); ++i) {
-        if (lines[i].empty()) continue;
-        const EpisodeRow r = ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1));
-        if (done.insert(Key(r.episode, r.controller)).second) kept_rows.push_back(lines[i]);
-      }
-      if (trajectories && fs::exists(traj_path)) {
-        const std::vector<std::string> tl = ReadLines(traj_path, &cut);
-        for (size_t i = 1; i < tl.size(); ++i) {
-          const size_t c1 = tl[i].find(','), c2 = tl[i].find(',', c1 + 1);
-          if (c1 == std::string::npos || c2 == std::string::npos) continue;
-          if (done.count(tl[i].substr(0, c2))) kept_traj.push_back(tl[i]);
-        }
-      }
-    } else if (fs::exists(csv_path)) {
-      throw Error(csv_path.string() + " exists: continue it with --resume, or use another --out");
-    }
-    WriteJsonFile(campaign_path, campaign);
-    {
-      std::string text = EpisodeCsvHeader() + "\n";
-      for (const auto& l : kept_rows) text += l + "\n";
-      WriteFileAtomically(csv_path, text);
-      if (trajectories) {
-        std::string t = std::string(kTrajectoryHeader) + "\n";
-        for (const auto& l : kept_traj) t += l + "\n";
-        WriteFileAtomically(traj_path, t);
-      }
-    }
-
     struct Task {
       int episode;
       size_t controller;
     };
     std::vector<Task> todo;
-    for (int e = 0; e < episodes; ++e) {
-      for (size_t c = 0; c < controllers.size(); ++c) {
-        if (!done.count(Key(e, controllers[c].key))) todo.push_back({e, c});
+    // The campaign folder (rank 0 only): campaign.json fixes what the rows mean.
+    const fs::path campaign_path = out / "campaign.json";
+    const fs::path csv_path = out / "episodes.csv";
+    const fs::path traj_path = out / "trajectories.csv";
+    if (root) {
+      fs::create_directories(out);
+      nlohmann::json campaign = {{"schema", "srmpc.robustness_campaign"},
+                                 {"schema_version", 1},
+                                 {"seed", seed},
+                                 {"controllers", info.controllers},
+                                 {"config", CampaignConfigToJson(config)}};
+      std::set<std::string> done;
+      std::vector<std::string> kept_rows, kept_traj;
+      if (resume) {
+        if (!fs::exists(campaign_path) || !fs::exists(csv_path)) {
+          throw Error("--resume: " + out.string() + " holds no campaign (campaign.json, episodes.csv)");
+        }
+        const nlohmann::json old = ReadJsonFile(campaign_path);
+        for (const char* k : {"seed", "controllers", "config"}) {
+          if (!old.contains(k) || old[k] != campaign[k]) {
+            throw Error("--resume: '" + std::string(k) + "' differs from " + campaign_path.string() +
+                        " (resume with the same --seed, --controllers, --ensembles and --config)");
+          }
+        }
+        bool cut = false;
+        const std::vector<std::string> lines = ReadLines(csv_path, &cut);
+        if (lines.empty() || lines.front() != EpisodeCsvHeader()) {
+          throw Error(csv_path.string() + ": not an episodes.csv of this version (header differs)");
+        }
+        for (size_t i = 1; i < lines.size(); ++i) {
+          if (lines[i].empty()) continue;
+          const EpisodeRow r = ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1));
+          if (done.insert(Key(r.episode, r.controller)).second) kept_rows.push_back(lines[i]);
+        }
+        if (trajectories && fs::exists(traj_path)) {
+          const std::vector<std::string> tl = ReadLines(traj_path, &cut);
+          for (size_t i = 1; i < tl.size(); ++i) {
+            const size_t c1 = tl[i].find(','), c2 = tl[i].find(',', c1 + 1);
+            if (c1 == std::string::npos || c2 == std::string::npos) continue;
+            if (done.count(tl[i].substr(0, c2))) kept_traj.push_back(tl[i]);
+          }
+        }
+      } else if (fs::exists(csv_path)) {
+        throw Error(csv_path.string() + " exists: continue it with --resume, or use another --out");
+      }
+      WriteJsonFile(campaign_path, campaign);
+      {
+        std::string text = EpisodeCsvHeader() + "\n";
+        for (const auto& l : kept_rows) text += l + "\n";
+        WriteFileAtomically(csv_path, text);
+        if (trajectories) {
+          std::string t = std::string(kTrajectoryHeader) + "\n";
+          for (const auto& l : kept_traj) t += l + "\n";
+          WriteFileAtomically(traj_path, t);
+        }
+      }
+
+      for (int e = 0; e < episodes; ++e) {
+        for (size_t c = 0; c < controllers.size(); ++c) {
+          if (!done.count(Key(e, controllers[c].key))) todo.push_back({e, c});
+        }
       }
     }
+    if (session) {  // every rank runs its share of rank 0's list
+      std::vector<std::pair<int, size_t>> pairs;
+      for (const Task& t : todo) pairs.emplace_back(t.episode, t.controller);
+      std::string text = TodoToText(pairs);
+      session->Broadcast(&text);
+      todo.clear();
+      for (const auto& [e, c] : TodoFromText(text)) todo.push_back({e, c});
+    }
     const size_t total = static_cast<size_t>(episodes) * controllers.size();
-    std::fprintf(stderr, "robustness: %zu runs (%d episodes x %zu controllers), %zu done, %zu to go\n",
-                 total, episodes, controllers.size(), total - todo.size(), todo.size());
+    if (root) {
+      std::fprintf(stderr, "robustness: %zu runs (%d episodes x %zu controllers), %zu done, %zu to go%s\n",
+                   total, episodes, controllers.size(), total - todo.size(), todo.size(),
+                   session ? (" over " + std::to_string(session->size()) + " MPI ranks").c_str() : "");
+    }
 
-    std::FILE* csv = std::fopen(csv_path.c_str(), "ab");
-    if (!csv) throw Error("cannot append to " + csv_path.string());
-    std::FILE* traj = trajectories ? std::fopen(traj_path.c_str(), "ab") : nullptr;
-    if (trajectories && !traj) {
+    std::FILE* csv = root ? std::fopen(csv_path.c_str(), "ab") : nullptr;
+    if (root && !csv) throw Error("cannot append to " + csv_path.string());
+    std::FILE* traj = root && trajectories ? std::fopen(traj_path.c_str(), "ab") : nullptr;
+    if (root && trajectories && !traj) {
       std::fclose(csv);
       throw Error("cannot append to " + traj_path.string());
     }
@@ -204,8 +251,7 @@ int Robustness(int argc, char** argv) {
     auto last_print = std::chrono::steady_clock::now() - std::chrono::seconds(10);
     const esp::Model nominal;
 
-    const auto run_task = [&](const Task& t) {
-      if (stop.load()) return;
+    const auto compute_task = [&](const Task& t) {
       const CampaignController& ctrl = controllers[t.controller];
       std::vector<TrajectoryPoint> points;
       EpisodeRow row;
@@ -223,7 +269,7 @@ int Robustness(int argc, char** argv) {
         }
       }
       std::string block;
-      if (traj) {
+      if (trajectories) {
         char buf[256];
         for (const auto& p : points) {
           std::snprintf(buf, sizeof buf, "%d,%s,%d,%.9g,%.9g,%.9g,%.9g,%.9g\n", t.episode,
@@ -231,7 +277,12 @@ int Robustness(int argc, char** argv) {
           block += buf;
         }
       }
-      const std::string line = FormatEpisodeRow(row) + "\n";
+      return TaskOutput{block, FormatEpisodeRow(row) + "\n"};
+    };
+    const auto write_output = [&](const Task& t, const TaskOutput& o) {
+      const CampaignController& ctrl = controllers[t.controller];
+      const std::string& block = o.block;
+      const std::string& line = o.line;
       std::lock_guard<std::mutex> lock(io);
       if (stop.load()) return;
       // The trajectory first, then the row: a row in episodes.csv means its trajectory is
@@ -262,10 +313,30 @@ int Robustness(int argc, char** argv) {
       } else {
         arena.emplace();
       }
-      arena->execute([&] {
-        srmpc::ParallelFor(size_t{0}, todo.size(), [&](size_t i) { run_task(todo[i]); });
-      });
+      if (session) {
+        // Rounds of two runs per thread and rank; rank 0 appends each round's rows in run order.
+        const size_t per_rank = 2 * static_cast<size_t>(arena->max_concurrency());
+        mpi::DistributedFor(
+            *session, todo.size(), per_rank,
+            [&](const std::vector<size_t>& mine, std::vector<std::string>* results) {
+              arena->execute([&] {
+                srmpc::ParallelFor(size_t{0}, mine.size(),
+                                   [&](size_t k) { (*results)[k] = Pack(compute_task(todo[mine[k]])); });
+              });
+            },
+            [&](size_t i, const std::string& result) {
+              write_output(todo[i], Unpack(result));
+              return !stop.load();
+            });
+      } else {
+        arena->execute([&] {
+          srmpc::ParallelFor(size_t{0}, todo.size(), [&](size_t i) {
+            if (!stop.load()) write_output(todo[i], compute_task(todo[i]));
+          });
+        });
+      }
     }
+    if (!root) return kExitOk;
     if (tty) std::fprintf(stderr, "\n");
     std::fclose(csv);
     if (traj) std::fclose(traj);
@@ -337,6 +408,8 @@ int Robustness(int argc, char** argv) {
     }
     return kExitOk;
   });
+  if (session) session->Finish(exit_code);
+  return exit_code;
 }
 
 }  // namespace
