@@ -14,7 +14,7 @@ target_compile_definitions(srmpc_test_util PUBLIC
 srmpc_target_defaults(srmpc_test_util)
 
 # One folder per module, mirroring the sources.
-foreach(module common esp_model qp sr_engine narx rnmpc apps)
+foreach(module common esp_model qp sr_engine mpi narx rnmpc apps)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${module}/CMakeLists.txt)
     add_subdirectory(${module})
   endif()

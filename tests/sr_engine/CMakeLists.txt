@@ -6,7 +6,7 @@ if(SRMPC_SANITIZE)
   list(APPEND SR_TEST_DEFS SRMPC_SR_SMALL_BUDGET=1)
 endif()
 
-foreach(unit expression interpreter fast_math simplify options constant_fitter dataset mutation prune search checkpoint pareto template free_run)
+foreach(unit expression interpreter fast_math simplify options constant_fitter dataset mutation prune search checkpoint pareto template free_run island_exchange)
   srmpc_add_test(sr_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::sr_engine)
   target_compile_definitions(sr_${unit}_test PRIVATE ${SR_TEST_DEFS})
 endforeach()
