@@ -33,10 +33,11 @@ std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
 // Rank 0's account of the island exchanges (the measured inputs of docs/mpi.md's scaling model).
-void PrintExchangeStats(const mpi::MpiSession& session, const mpi::ExchangeStats& st, double seconds) {
+void PrintExchangeStats(const mpi::MpiSession& session, const char* mode, const mpi::ExchangeStats& st,
+                        double seconds) {
   const double n = st.exchanges > 0 ? static_cast<double>(st.exchanges) : 1.0;
   std::ostringstream line;
-  line << "srmpc fit: mpi: " << session.size() << " ranks (sync), " << st.exchanges << " exchanges, "
+  line << "srmpc fit: mpi: " << session.size() << " ranks (" << mode << "), " << st.exchanges << " exchanges, "
        << "communication " << st.comm_seconds << " s (" << 1e3 * st.comm_seconds / n << " ms per exchange, "
        << static_cast<double>(st.bytes) / n / 1024.0 << " KiB per exchange), waiting for other ranks "
        << st.wait_seconds << " s, of " << seconds << " s\n";
@@ -66,7 +67,7 @@ int RunFit(int argc, char** argv) {
       ("resume", "continue the run saved in the checkpoint file")
       ("progress-interval", po::value<double>()->default_value(1.0), "seconds between progress reports")
       ("mpi", "spread the populations over the ranks of mpirun/srun; rank 0 writes the outputs (docs/mpi.md)")
-      ("mpi-mode", po::value<std::string>()->default_value("sync"), "with --mpi: sync (the front depends on seed and populations only)")
+      ("mpi-mode", po::value<std::string>()->default_value("sync"), "with --mpi: sync (the front depends on seed and populations only) or async (no rank waits for another)")
       ("quiet", "no progress output");
   po::variables_map vm;
   int exit_code = kExitOk;
@@ -74,12 +75,14 @@ int RunFit(int argc, char** argv) {
                   flags, argc, argv, &vm, &exit_code)) {
     return exit_code;
   }
-  if (vm["mpi-mode"].as<std::string>() != "sync") {
-    std::cerr << argv[0] << ": --mpi-mode must be sync, got '" << vm["mpi-mode"].as<std::string>() << "' (docs/mpi.md)\n";
+  const std::string mode = vm["mpi-mode"].as<std::string>();
+  if (mode != "sync" && mode != "async") {
+    std::cerr << argv[0] << ": --mpi-mode must be sync or async, got '" << mode << "' (see " << argv[0] << " --help)\n";
     return kExitUsage;
   }
   std::optional<mpi::MpiSession> session;
-  std::optional<mpi::SyncIslandExchange> exchange;
+  std::optional<mpi::SyncIslandExchange> sync_exchange;
+  std::optional<mpi::AsyncIslandExchange> async_exchange;
   const int code = RunGuarded(argv[0], [&]() -> int {
     if (vm.count("mpi")) session.emplace();
     const bool root = !session || session->root();  // the rank that writes and prints
@@ -164,10 +167,8 @@ int RunFit(int argc, char** argv) {
     control.stop = &g_stop;
     sr::ProgressPrinter printer(std::cerr, ::isatty(STDERR_FILENO) == 1);
     if (!vm.count("quiet") && root) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
-    if (session) {
-      exchange.emplace(*session, data.train.features());
-      control.exchange = &*exchange;
-    }
+    if (session && mode == "sync") control.exchange = &sync_exchange.emplace(*session, data.train.features());
+    if (session && mode == "async") control.exchange = &async_exchange.emplace(*session, data.train.features());
     // Ceres logs every early termination of a refit through glog; the outcome is already in
     // our summaries, and the lines would break the live display.
     FLAGS_minloglevel = google::GLOG_FATAL;
@@ -192,11 +193,14 @@ int RunFit(int argc, char** argv) {
     std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), " << s.iterations
               << " iterations, " << s.evaluations << " evaluations, " << s.seconds << " s, "
               << s.evaluations_per_second << " evals/s\n";
-    if (exchange) PrintExchangeStats(*session, exchange->stats(), s.seconds);
+    if (sync_exchange) PrintExchangeStats(*session, "sync", sync_exchange->stats(), s.seconds);
+    if (async_exchange) PrintExchangeStats(*session, "async", async_exchange->stats(), s.seconds);
     std::cout << sr::FrontTable(front, options.model_selection);
     std::cerr << "srmpc fit: wrote " << out << " and " << csv << "\n";
     return kExitOk;
   });
+  sync_exchange.reset();  // before MPI ends
+  async_exchange.reset();
   if (session) session->Finish(code);
   return code;
 }

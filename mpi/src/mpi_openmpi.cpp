@@ -94,7 +94,7 @@ std::vector<std::string> MpiSession::GatherToRoot(const std::string& text) const
 SyncIslandExchange::SyncIslandExchange(const MpiSession& session, int num_features)
     : session_(session), num_features_(num_features) {}
 
-void SyncIslandExchange::AllGather(std::vector<sr::IslandUpdate>* updates) {
+void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
   std::vector<int> owned;
   for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) owned.push_back(p);
   const std::string mine = sr::EncodeIslandUpdates(*updates, owned);
@@ -109,12 +109,157 @@ void SyncIslandExchange::AllGather(std::vector<sr::IslandUpdate>* updates) {
     stats_.bytes += static_cast<long long>(all[r].size());
     if (r != rank()) sr::DecodeIslandUpdates(all[r], num_features_, updates);
   }
+  fresh->assign(updates->size(), 1);
+}
+
+void SyncIslandExchange::Finish(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
+  for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) (*fresh)[p] = 1;
 }
 
 unsigned SyncIslandExchange::AnyOf(unsigned flags) {
   unsigned out = 0;
   MPI_Allreduce(&flags, &out, 1, MPI_UNSIGNED, MPI_BOR, MPI_COMM_WORLD);
   return out;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Async mode. A message is 4 bytes of stop flags followed by EncodeIslandUpdates' bytes; tag
+// kData during the run, kFinal for a rank's last message.
+
+namespace {
+constexpr int kDataTag = 71, kFinalTag = 72;
+}  // namespace
+
+struct AsyncIslandExchange::Impl {
+  std::vector<std::shared_ptr<const std::string>> buffers;  // per request: its data, kept until it completes
+  std::vector<MPI_Request> requests;
+  std::vector<char> final_from;  // per rank: its kFinal message has arrived
+  unsigned remote_flags = 0;
+  unsigned announced = 0;        // flags already sent to the others
+
+  void Reap() {
+    for (std::size_t i = 0; i < requests.size();) {
+      int done = 0;
+      MPI_Test(&requests[i], &done, MPI_STATUS_IGNORE);
+      if (done) {
+        requests[i] = requests.back();
+        requests.pop_back();
+        buffers[i] = std::move(buffers.back());
+        buffers.pop_back();
+      } else {
+        ++i;
+      }
+    }
+  }
+  void SendToOthers(int rank, int size, int tag, unsigned flags, const std::string& body) {
+    auto buf = std::make_shared<std::string>(sizeof flags, '\0');
+    std::copy_n(reinterpret_cast<const char*>(&flags), sizeof flags, buf->data());
+    *buf += body;
+    const int n = CheckedCount(buf->size(), "an island message");
+    for (int r = 0; r < size; ++r) {
+      if (r == rank) continue;
+      MPI_Request req;
+      MPI_Isend(buf->data(), n, MPI_BYTE, r, tag, MPI_COMM_WORLD, &req);
+      requests.push_back(req);
+      buffers.push_back(buf);
+    }
+  }
+};
+
+AsyncIslandExchange::AsyncIslandExchange(const MpiSession& session, int num_features)
+    : session_(session), num_features_(num_features), impl_(std::make_unique<Impl>()) {
+  impl_->final_from.assign(session.size(), 0);
+}
+
+// Finish completes every send of a run that ended normally; after a failure the session ends
+// with MPI_Abort, so sends still under way are not waited for here (that could wait forever).
+AsyncIslandExchange::~AsyncIslandExchange() = default;
+
+namespace {
+
+// Takes one waiting message (blocking: waits for one) into updates/fresh; returns false when
+// none is waiting. Several updates of one island since the last call add up: evaluations and
+// candidates are summed, the island is the latest.
+bool ReceiveOne(bool blocking, int num_features, std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh,
+                unsigned* flags, std::vector<char>* final_from, long long* bytes) {
+  MPI_Status st;
+  int waiting = 0;
+  if (blocking) {
+    MPI_Probe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &st);
+    waiting = 1;
+  } else {
+    MPI_Iprobe(MPI_ANY_SOURCE, MPI_ANY_TAG, MPI_COMM_WORLD, &waiting, &st);
+  }
+  if (!waiting) return false;
+  int n = 0;
+  MPI_Get_count(&st, MPI_BYTE, &n);
+  std::string msg(static_cast<std::size_t>(n), '\0');
+  MPI_Recv(msg.data(), n, MPI_BYTE, st.MPI_SOURCE, st.MPI_TAG, MPI_COMM_WORLD, MPI_STATUS_IGNORE);
+  *bytes += n;
+  if (st.MPI_TAG == kFinalTag) (*final_from)[st.MPI_SOURCE] = 1;
+  unsigned f = 0;
+  if (msg.size() < sizeof f) throw srmpc::Error("mpi: truncated island message");
+  std::copy_n(msg.data(), sizeof f, reinterpret_cast<char*>(&f));
+  *flags |= f;
+  std::vector<sr::IslandUpdate> got(updates->size());
+  for (int p : sr::DecodeIslandUpdates(msg.substr(sizeof f), num_features, &got)) {
+    sr::IslandUpdate& u = (*updates)[p];
+    const long long evaluations = (*fresh)[p] ? u.evaluations : 0;
+    if ((*fresh)[p]) got[p].best_seen.insert(got[p].best_seen.begin(), u.best_seen.begin(), u.best_seen.end());
+    u.island = std::move(got[p].island);
+    u.evaluations = evaluations + got[p].evaluations;
+    u.best_seen = std::move(got[p].best_seen);
+    (*fresh)[p] = 1;
+  }
+  return true;
+}
+
+}  // namespace
+
+void AsyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
+  const auto t0 = Clock::now();
+  std::vector<int> owned;
+  for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) {
+    owned.push_back(p);
+    (*fresh)[p] = 1;
+  }
+  impl_->Reap();
+  impl_->SendToOthers(rank(), size(), kDataTag, impl_->announced, sr::EncodeIslandUpdates(*updates, owned));
+  while (ReceiveOne(false, num_features_, updates, fresh, &impl_->remote_flags, &impl_->final_from, &stats_.bytes)) {
+  }
+  ++stats_.exchanges;
+  stats_.comm_seconds += Since(t0);
+}
+
+void AsyncIslandExchange::Finish(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
+  const auto t0 = Clock::now();
+  std::vector<int> owned;
+  for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) {
+    owned.push_back(p);
+    (*fresh)[p] = 1;
+  }
+  impl_->SendToOthers(rank(), size(), kFinalTag, impl_->announced, sr::EncodeIslandUpdates(*updates, owned));
+  impl_->final_from[rank()] = 1;
+  auto all_final = [&] {
+    return std::all_of(impl_->final_from.begin(), impl_->final_from.end(), [](char c) { return c != 0; });
+  };
+  while (!all_final()) {
+    ReceiveOne(true, num_features_, updates, fresh, &impl_->remote_flags, &impl_->final_from, &stats_.bytes);
+  }
+  if (!impl_->requests.empty()) {
+    MPI_Waitall(static_cast<int>(impl_->requests.size()), impl_->requests.data(), MPI_STATUSES_IGNORE);
+    impl_->requests.clear();
+    impl_->buffers.clear();
+  }
+  stats_.wait_seconds += Since(t0);
+}
+
+unsigned AsyncIslandExchange::AnyOf(unsigned flags) {
+  if (flags & ~impl_->announced) {  // a new stop request here: tell the others at once
+    impl_->announced |= flags;
+    impl_->SendToOthers(rank(), size(), kDataTag, impl_->announced, sr::EncodeIslandUpdates({}, {}));
+  }
+  return flags | impl_->remote_flags;
 }
 
 std::size_t DistributedFor(const MpiSession& session, std::size_t n, std::size_t per_rank,

@@ -245,7 +245,8 @@ std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const 
   return std::string(bytes.begin(), bytes.end());
 }
 
-void DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates) {
+std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates) {
+  std::vector<int> filled;
   try {
     const nlohmann::json all = nlohmann::json::from_cbor(bytes);
     for (const auto& j : all) {
@@ -260,10 +261,12 @@ void DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector
       u.evaluations = j.at(3).get<long long>();
       for (const auto& m : j.at(4)) u.island.members.push_back(MemberFromRaw(m, num_features));
       for (const auto& m : j.at(5)) u.best_seen.push_back(MemberFromRaw(m, num_features));
+      filled.push_back(p);
     }
   } catch (const nlohmann::json::exception& e) {
     throw srmpc::Error(std::string("island update: malformed: ") + e.what());
   }
+  return filled;
 }
 
 // ---------------------------------------------------------------------------------------------

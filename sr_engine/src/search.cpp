@@ -568,12 +568,18 @@ struct Run {
   Clock::time_point hard_deadline{};  // timeout_in_seconds: the end of the final refit and pruning
   std::vector<Worker> workers;        // one per island
   std::vector<int> owned;             // the islands this process evolves (all without an exchange)
+  std::vector<char> fresh;            // per island: its update of this iteration is here to merge
   std::optional<tbb::task_arena> arena;
   bool initialized = true;            // false: a stop cut the creation of the first populations
   Clock::time_point last_checkpoint = Clock::now(), last_progress = Clock::now();
 
   SearchState& state() { return result.state; }
   int nislands() const { return o.populations; }
+  // Async mode: an island changes only in its owner; elsewhere it is the last copy heard of.
+  bool Changes(int p) const {
+    const IslandExchange* ex = control.exchange;
+    return !ex || ex->synchronous() || p % ex->size() == ex->rank();
+  }
 };
 
 double SecondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
@@ -668,6 +674,7 @@ void PrepareRun(Run& run) {
   for (int p = 0; p < run.nislands(); ++p) {
     if (!ex || p % ex->size() == ex->rank()) run.owned.push_back(p);
   }
+  run.fresh.assign(run.nislands(), 1);
   const int threads = run.control.threads > 0 ? run.control.threads : tbb::this_task_arena::max_concurrency();
   run.arena.emplace(threads);
 }
@@ -762,7 +769,7 @@ Member RandomMember(Run& run, int p, Island& isl) {
   return MakeMember(c, run.workers[p], isl, std::move(e), true);
 }
 
-void ShareIslands(Run& run);
+void ShareIslands(Run& run, bool last = false);
 
 // The first populations, made in parallel (each island draws from its own stream). A stop
 // request ends the creation; the members made so far then enter the hall of fame, so that the
@@ -786,8 +793,9 @@ void InitializeState(Run& run) {
   });
   ShareIslands(run);
   for (int p = 0; p < run.nislands(); ++p) st.evaluations += run.workers[p].evaluations;
-  for (const Island& isl : st.islands) {
-    if (static_cast<int>(isl.members.size()) != o.population_size) run.initialized = false;
+  for (int p = 0; p < run.nislands(); ++p) {
+    const bool complete = static_cast<int>(st.islands[p].members.size()) == o.population_size;
+    if (run.Changes(p) && !complete) run.initialized = false;  // async: the own islands decide
   }
   if (run.initialized) return;
   for (const Island& isl : st.islands) {
@@ -952,9 +960,10 @@ void EvolveIslands(Run& run) {
   });
 }
 
-// With an exchange: every process gets every island as its owner evolved it, with the owner's
-// evaluation count and hall-of-fame candidates, so that all merge the same.
-void ShareIslands(Run& run) {
+// With an exchange: the islands' updates from their owners (sync: all of them, async: those
+// that arrived), with the owner's evaluation count and hall-of-fame candidates; run.fresh marks
+// what the merge takes. `last`: the final exchange after the last iteration.
+void ShareIslands(Run& run, bool last) {
   IslandExchange* ex = run.control.exchange;
   if (!ex) return;
   SearchState& st = run.state();
@@ -966,12 +975,19 @@ void ShareIslands(Run& run) {
       if (slot) updates[p].best_seen.push_back(*slot);
     }
   }
-  ex->AllGather(&updates);
+  run.fresh.assign(run.nislands(), 0);
+  if (last) {
+    ex->Finish(&updates, &run.fresh);
+  } else {
+    ex->Exchange(&updates, &run.fresh);
+  }
   for (int p = 0; p < run.nislands(); ++p) {
-    st.islands[p] = std::move(updates[p].island);
     Worker& w = run.workers[p];
-    w.evaluations = updates[p].evaluations;
+    w.evaluations = 0;
     w.best_seen = HallOfFame(run.o.maxsize);
+    if (!run.fresh[p]) continue;
+    st.islands[p] = std::move(updates[p].island);
+    w.evaluations = updates[p].evaluations;
     for (Member& m : updates[p].best_seen) w.best_seen.Consider(m);
   }
 }
@@ -980,6 +996,7 @@ void ShareIslands(Run& run) {
 void MergeIslands(Run& run) {
   SearchState& st = run.state();
   for (int p = 0; p < run.nislands(); ++p) {
+    if (!run.fresh[p]) continue;
     st.evaluations += run.workers[p].evaluations;
     for (const auto& slot : run.workers[p].best_seen.slots()) {
       if (slot) st.hall_of_fame.Consider(*slot);
@@ -1045,15 +1062,25 @@ void MigrateMembers(Run& run) {
   }
   std::vector<Member> front = st.hall_of_fame.ParetoFront();
   for (Member& m : front) m.cost = Cost(run.ctx, m.loss, m.complexity);
-  for (Island& isl : st.islands) {
-    if (o.migration) Migrate(donors, o.fraction_replaced, isl);
-    if (o.hof_migration) Migrate(front, o.fraction_replaced_hof, isl);
+  for (int p = 0; p < run.nislands(); ++p) {
+    if (!run.Changes(p)) continue;
+    if (o.migration) Migrate(donors, o.fraction_replaced, st.islands[p]);
+    if (o.hof_migration) Migrate(front, o.fraction_replaced_hof, st.islands[p]);
   }
+}
+
+// Async mode: an island not heard of yet is empty here, and a state with it cannot be resumed.
+bool AllIslandsKnown(const Run& run) {
+  for (const Island& isl : run.result.state.islands) {
+    if (isl.members.empty()) return false;
+  }
+  return true;
 }
 
 void MaybeCheckpointAndReport(Run& run) {
   const RunControl& control = run.control;
-  if (!control.checkpoint_path.empty() && SecondsSince(run.last_checkpoint) >= control.checkpoint_interval_seconds) {
+  if (!control.checkpoint_path.empty() && SecondsSince(run.last_checkpoint) >= control.checkpoint_interval_seconds &&
+      AllIslandsKnown(run)) {
     SearchState snapshot = run.state();
     snapshot.elapsed_seconds = run.state().elapsed_seconds + SecondsSince(run.t0);
     WriteCheckpoint(control.checkpoint_path, run.o, snapshot);
@@ -1080,6 +1107,21 @@ SearchStatus IterateSearch(Run& run) {
     ++run.state().iteration;
     MaybeCheckpointAndReport(run);
   }
+}
+
+// Async mode: the updates still under way, so that rank 0 ends with every island's last state
+// and every hall-of-fame candidate (sync mode: nothing is under way).
+void FinishExchange(Run& run) {
+  IslandExchange* ex = run.control.exchange;
+  if (!ex || ex->synchronous()) return;
+  for (Worker& w : run.workers) {
+    w.evaluations = 0;
+    w.best_seen = HallOfFame(run.o.maxsize);
+  }
+  ShareIslands(run, /*last=*/true);
+  for (int p : run.owned) run.fresh[p] = 0;  // merged at their last iteration already
+  MergeIslands(run);
+  SimplifyHallOfFame(run);
 }
 
 // When the final refit and the pruning must end: with a time limit, the refit has the first
@@ -1228,7 +1270,9 @@ void Finalize(Run& run, SearchStatus status) {
   // an uninterrupted search would have made. A state whose first populations are incomplete
   // cannot be continued and is not saved.
   st.elapsed_seconds += SecondsSince(run.t0);
-  if (!run.control.checkpoint_path.empty() && run.initialized) WriteCheckpoint(run.control.checkpoint_path, run.o, st);
+  if (!run.control.checkpoint_path.empty() && run.initialized && AllIslandsKnown(run)) {
+    WriteCheckpoint(run.control.checkpoint_path, run.o, st);
+  }
   HallOfFame final_hof = st.hall_of_fame;
   const FinalDeadlines d = FinalizeDeadlines(run, status);
   RefitHallOfFame(run, d, &final_hof);
@@ -1264,6 +1308,7 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options, const
   SetDeadlines(run);
   run.last_checkpoint = run.last_progress = Clock::now();
   const SearchStatus status = IterateSearch(run);
+  FinishExchange(run);
   Finalize(run, status);
   return std::move(run.result);
 }

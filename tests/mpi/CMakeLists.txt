@@ -2,7 +2,8 @@
 # test "MpiCli.<case>" that skips (exit 77) only when srmpc was built without MPI. The stand-in
 # of builds without MPI is compiled into a test of its own, so that its message is checked in
 # every build.
-set(MPI_CLI_CASES sync_equals_one_rank recovers_known_law resume killed_rank robustness flags)
+set(MPI_CLI_CASES sync_equals_one_rank recovers_known_law resume killed_rank robustness async_known_law
+    async_never_waits flags)
 if(SRMPC_WITH_MPI)
   set(MPI_TEST_WITH ON)
 else()

@@ -10,7 +10,10 @@ Cases:
   killed_rank            killing rank 1 ends the run with mpirun's error naming the rank, and the
                          checkpoint stays a readable checkpoint that resumes
   robustness             a 2-rank campaign has the rows, trajectories and report of 1 process
-  flags                  --mpi-mode with another value than sync is a flag error (exit 2)
+  async_known_law        a 2-rank async fit finds the exact law too, and its checkpoint resumes
+  async_never_waits      with rank 1 stopped (SIGSTOP), rank 0 of an async run goes on iterating;
+                         SIGINT to the ranks then ends the run with the front written
+  flags                  --mpi-mode with another value than sync or async is a flag error (exit 2)
 
 Exit 77 (ctest SKIP_RETURN_CODE) when srmpc was built without MPI.
 """
@@ -191,6 +194,62 @@ def case_robustness(srmpc, d):
     assert untimed_csv(os.path.join(one, "episodes.csv")) == untimed_csv(os.path.join(two, "episodes.csv"))
     with open(os.path.join(one, "trajectories.csv")) as a, open(os.path.join(two, "trajectories.csv")) as b:
         assert a.read() == b.read(), "trajectories differ"
+
+
+def case_async_known_law(srmpc, d):
+    write_law_csv(os.path.join(d, "train.csv"), 300)
+    write_law_csv(os.path.join(d, "valid.csv"), 200, shift=0.5)
+    write_options(os.path.join(d, "opts.json"), niterations=20)
+    args = fit_args(srmpc, d, "front.json", ["--threads", "1", "--mpi", "--mpi-mode", "async",
+                                             "--valid", os.path.join(d, "valid.csv")])
+    r = mpirun(2, args)
+    assert "2 ranks (async)" in r.stderr, r.stderr
+    best = min(load(os.path.join(d, "front.json"))["front"], key=lambda m: m["loss"])
+    assert best["loss"] < 1e-20 and best["validation_loss"] < 1e-20, best
+    ck = load(os.path.join(d, "front.json.checkpoint.json"))
+    assert len(ck["state"]["islands"]) == 6 and all(i["members"] for i in ck["state"]["islands"])
+    mpirun(2, args + ["--resume", "--niterations", "22"])
+    assert load(os.path.join(d, "front.json"))["search"]["iterations"] == 22
+
+
+def case_async_never_waits(srmpc, d):
+    write_law_csv(os.path.join(d, "train.csv"), 300)
+    write_options(os.path.join(d, "opts.json"), niterations=1000000)
+    marker = uuid.uuid4().hex
+    ck = os.path.join(d, "front.json.checkpoint.json")
+    args = ["mpirun", "-np", "2", "--oversubscribe", "-x", f"SRMPC_MPI_TEST_MARK={marker}"] + \
+        fit_args(srmpc, d, "front.json", ["--threads", "1", "--mpi", "--mpi-mode", "async",
+                                          "--checkpoint-interval", "0"])
+    proc = subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env())
+    victim = None
+    try:
+        deadline = time.time() + 60
+        while not os.path.exists(ck) and time.time() < deadline and proc.poll() is None:
+            time.sleep(0.05)
+        victim = pid_of_rank(marker, 1)
+        assert os.path.exists(ck) and victim, "the run did not start"
+        os.kill(victim, signal.SIGSTOP)
+        time.sleep(0.3)
+        before = load(ck)["state"]["iteration"]
+        time.sleep(1.5)
+        after = load(ck)["state"]["iteration"]
+        os.kill(victim, signal.SIGCONT)
+        # Stop the run (SIGINT to both ranks, as a terminal would): both end and rank 0 writes.
+        os.kill(pid_of_rank(marker, 0), signal.SIGINT)
+        os.kill(victim, signal.SIGINT)
+        out, err = proc.communicate(timeout=60)
+    finally:
+        if victim:
+            try:
+                os.kill(victim, signal.SIGCONT)
+            except ProcessLookupError:
+                pass
+        if proc.poll() is None:
+            proc.kill()
+    assert after > before, f"rank 0 waited for the stopped rank 1 (iteration {before} -> {after})"
+    assert proc.returncode == 0, err
+    assert "interrupted" in err, err
+    assert load(os.path.join(d, "front.json"))["front"]
 
 
 def case_flags(srmpc, d):

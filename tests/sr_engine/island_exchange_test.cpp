@@ -80,7 +80,7 @@ TEST(SrIslandExchange, UpdatesSurviveTheirByteFormBitForBit) {
 
   std::vector<IslandUpdate> got(3);
   got[0].evaluations = 5;  // entries the bytes do not name are left alone
-  DecodeIslandUpdates(bytes, 2, &got);
+  EXPECT_EQ(DecodeIslandUpdates(bytes, 2, &got), std::vector<int>{1});
   EXPECT_EQ(got[0].evaluations, 5);
   EXPECT_TRUE(got[2].island.members.empty());
   const IslandUpdate& u = got[1];
@@ -105,7 +105,7 @@ TEST(SrIslandExchange, BadBytesAreAnError) {
   EXPECT_THROW(DecodeIslandUpdates(bytes, 1, &four), srmpc::Error);  // feature 1 of 1
 }
 
-// `size` ranks as threads: AllGather through a shared table and a barrier.
+// `size` ranks as threads in sync mode: the updates go through a shared table and a barrier.
 class ThreadExchange : public IslandExchange {
  public:
   struct Shared {
@@ -118,9 +118,12 @@ class ThreadExchange : public IslandExchange {
   ThreadExchange(Shared* s, int rank) : s_(s), rank_(rank) {}
   int rank() const override { return rank_; }
   int size() const override { return s_->size; }
-  void AllGather(std::vector<IslandUpdate>* updates) override {
+  bool synchronous() const override { return true; }
+  void Finish(std::vector<IslandUpdate>*, std::vector<char>*) override { ADD_FAILURE() << "sync runs need no Finish"; }
+  void Exchange(std::vector<IslandUpdate>* updates, std::vector<char>* fresh) override {
     std::vector<int> owned;
     for (int p = rank_; p < static_cast<int>(updates->size()); p += s_->size) owned.push_back(p);
+    fresh->assign(updates->size(), 1);
     s_->bytes[rank_] = EncodeIslandUpdates(*updates, owned);
     s_->barrier.arrive_and_wait();
     for (int r = 0; r < s_->size; ++r) {

@@ -49,22 +49,23 @@ class MpiSession {
 
 // Communication statistics of an exchange (for the scaling model of docs/mpi.md).
 struct ExchangeStats {
-  long long exchanges = 0;     // AllGather calls
-  double wait_seconds = 0;     // waiting for the slowest rank to reach the synchronisation point
-  double comm_seconds = 0;     // moving the island updates once all ranks are there
-  long long bytes = 0;         // bytes received by this rank in all AllGathers
+  long long exchanges = 0;     // Exchange calls
+  double wait_seconds = 0;     // sync: waiting for the slowest rank; async: in Finish only
+  double comm_seconds = 0;     // moving the island updates (sync: once all ranks are there)
+  long long bytes = 0;         // bytes received by this rank
 };
 
-// The sync mode of `srmpc fit --mpi`: islands p with p % size == rank evolve here; every
-// synchronisation point is an MPI_Allgatherv of the island updates (EncodeIslandUpdates) and
-// an MPI_Allreduce of the stop flags, so that every rank merges the same state and the result
-// depends on (seed, populations) only.
+// The sync mode of `srmpc fit --mpi`: every synchronisation point is an MPI_Allgatherv of the
+// island updates (EncodeIslandUpdates) and an MPI_Allreduce of the stop flags, so that every
+// rank merges the same state and the result depends on (seed, populations) only.
 class SyncIslandExchange : public sr::IslandExchange {
  public:
   SyncIslandExchange(const MpiSession& session, int num_features);
   int rank() const override { return session_.rank(); }
   int size() const override { return session_.size(); }
-  void AllGather(std::vector<sr::IslandUpdate>* updates) override;
+  bool synchronous() const override { return true; }
+  void Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) override;
+  void Finish(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) override;
   unsigned AnyOf(unsigned flags) override;
   const ExchangeStats& stats() const { return stats_; }
 
@@ -72,6 +73,31 @@ class SyncIslandExchange : public sr::IslandExchange {
   const MpiSession& session_;
   int num_features_;
   ExchangeStats stats_;
+};
+
+// The async mode: at its own synchronisation points a rank sends its islands' updates to every
+// other rank with MPI_Isend and takes whatever has arrived (MPI_Iprobe), never waiting for a
+// slow rank; stop requests travel with the messages. Finish sends a last message and waits for
+// every other rank's, so that rank 0 ends with every island and every hall-of-fame candidate.
+// The result depends on the timing of the ranks.
+class AsyncIslandExchange : public sr::IslandExchange {
+ public:
+  AsyncIslandExchange(const MpiSession& session, int num_features);
+  ~AsyncIslandExchange() override;
+  int rank() const override { return session_.rank(); }
+  int size() const override { return session_.size(); }
+  bool synchronous() const override { return false; }
+  void Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) override;
+  void Finish(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) override;
+  unsigned AnyOf(unsigned flags) override;
+  const ExchangeStats& stats() const { return stats_; }
+
+ private:
+  struct Impl;
+  const MpiSession& session_;
+  int num_features_;
+  ExchangeStats stats_;
+  std::unique_ptr<Impl> impl_;
 };
 
 // Runs tasks 0..n-1 over the ranks in rounds of `per_rank` tasks per rank: in each round rank r

@@ -130,20 +130,32 @@ struct IslandUpdate {
 };
 
 // Spreads the islands of one search over several processes (docs/mpi.md). The process of rank r
-// evolves the islands p with p % size() == r; at every synchronisation point AllGather gives
-// every process every island's update, after which all of them apply the same merge in island
-// order. The search's result therefore does not depend on size(). The search calls the methods
-// from the thread that called RunSearch, in the same order on every process.
+// evolves the islands p with p % size() == r. At every synchronisation point the search hands
+// its own islands' updates to Exchange and merges, in island order, every update it gets back.
+//
+// synchronous() == true (sync mode): Exchange returns every island's update on every process,
+// so that all of them merge the same state and the result does not depend on size().
+// synchronous() == false (async mode): Exchange returns the own updates and whatever other
+// processes have sent since the last call, without waiting; an island last heard of earlier
+// keeps its last copy here (a migration source), and only the owner changes an island.
+// Finish, called once after the last iteration, waits until every process has finished and
+// hands over the updates still under way, so that rank 0 ends with all of them.
+//
+// The search calls the methods from the thread that called RunSearch, in the same order on
+// every process (sync mode), or as each process's own iterations go (async mode).
 class IslandExchange {
  public:
   virtual ~IslandExchange() = default;
   virtual int rank() const = 0;
   virtual int size() const = 0;
-  // `updates` has one entry per island; on entry those this process owns are filled, on return
-  // all of them (the same on every process).
-  virtual void AllGather(std::vector<IslandUpdate>* updates) = 0;
-  // Bitwise OR of `flags` over the processes (stop requests and time-outs, so that all stop at
-  // the same synchronisation point).
+  virtual bool synchronous() const = 0;
+  // `updates` has one entry per island, `fresh` one flag per island (all false on entry); on
+  // entry the entries this process owns are filled. On return fresh[p] marks each entry that
+  // holds an update (the own ones always); the others are empty.
+  virtual void Exchange(std::vector<IslandUpdate>* updates, std::vector<char>* fresh) = 0;
+  virtual void Finish(std::vector<IslandUpdate>* updates, std::vector<char>* fresh) = 0;
+  // The stop requests and time-outs (bit flags) of this process joined with those of the
+  // others: all of them (a collective) in sync mode, those received so far in async mode.
   virtual unsigned AnyOf(unsigned flags) = 0;
 };
 
@@ -185,7 +197,8 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options);
 // infinities included), and its inverse, which fills the entries it names. Used to ship
 // IslandUpdates between processes; `num_features` checks the expressions on decoding.
 std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned);
-void DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates);
+// Returns the islands it filled, in the order of the bytes.
+std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates);
 
 // Expression (de)serialisation used by checkpoints and the Pareto JSON: nodes as
 // [op, arity, length, index] arrays, constants with non-finite values as null.
