@@ -6,7 +6,7 @@ set -euo pipefail
 PACKAGES=(
   cmake ninja-build g++ pkg-config ccache clang libclang-rt-14-dev
   libeigen3-dev libceres-dev libtbb-dev libboost-program-options-dev nlohmann-json3-dev
-  libsundials-dev coinor-libipopt-dev
+  libsundials-dev coinor-libipopt-dev libopenmpi-dev openmpi-bin
   libgtest-dev googletest libbenchmark-dev
   python3-deap python3-matplotlib python3-sympy chromium
   pybind11-dev python3-dev python3-numpy python3-pytest python3-sklearn

@@ -40,7 +40,8 @@ void PrintExchangeStats(const mpi::MpiSession& session, const char* mode, const 
   line << "srmpc fit: mpi: " << session.size() << " ranks (" << mode << "), " << st.exchanges << " exchanges, "
        << "communication " << st.comm_seconds << " s (" << 1e3 * st.comm_seconds / n << " ms per exchange, "
        << static_cast<double>(st.bytes) / n / 1024.0 << " KiB per exchange), waiting for other ranks "
-       << st.wait_seconds << " s, of " << seconds << " s\n";
+       << st.wait_seconds << " s, encoding/decoding " << st.codec_seconds << " s (" << st.islands_decoded
+       << " islands decoded), of " << seconds << " s\n";
   std::cerr << line.str();
 }
 

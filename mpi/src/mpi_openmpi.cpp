@@ -97,7 +97,9 @@ SyncIslandExchange::SyncIslandExchange(const MpiSession& session, int num_featur
 void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
   std::vector<int> owned;
   for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) owned.push_back(p);
+  const auto tc = Clock::now();
   const std::string mine = sr::EncodeIslandUpdates(*updates, owned);
+  stats_.codec_seconds += Since(tc);
   const auto t0 = Clock::now();
   MPI_Barrier(MPI_COMM_WORLD);  // separates waiting for the slowest rank from moving the data
   stats_.wait_seconds += Since(t0);
@@ -105,10 +107,14 @@ void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::v
   const std::vector<std::string> all = GatherStrings(mine, size(), /*root_only=*/false);
   stats_.comm_seconds += Since(t1);
   ++stats_.exchanges;
+  const auto td = Clock::now();
   for (int r = 0; r < size(); ++r) {
     stats_.bytes += static_cast<long long>(all[r].size());
-    if (r != rank()) sr::DecodeIslandUpdates(all[r], num_features_, updates);
+    if (r != rank()) {
+      stats_.islands_decoded += static_cast<long long>(sr::DecodeIslandUpdates(all[r], num_features_, updates).size());
+    }
   }
+  stats_.codec_seconds += Since(td);
   fresh->assign(updates->size(), 1);
 }
 

@@ -1274,10 +1274,13 @@ void Finalize(Run& run, SearchStatus status) {
     WriteCheckpoint(run.control.checkpoint_path, run.o, st);
   }
   HallOfFame final_hof = st.hall_of_fame;
+  // Spread over processes, only rank 0's front is used (it writes the outputs): the others skip
+  // the refit and the pruning, which would only repeat rank 0's work.
+  const bool polish = !run.control.exchange || run.control.exchange->rank() == 0;
   const FinalDeadlines d = FinalizeDeadlines(run, status);
-  RefitHallOfFame(run, d, &final_hof);
+  if (polish) RefitHallOfFame(run, d, &final_hof);
   const internal::PruneContext pc = MakePruneContext(run);
-  if (run.o.prune_front) {
+  if (run.o.prune_front && polish) {
     PruneHallOfFame(run, pc, d, &final_hof);
     SnapHallOfFame(run, pc, &final_hof);
   }

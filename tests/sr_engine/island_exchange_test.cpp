@@ -184,9 +184,11 @@ TEST(SrIslandExchange, SyncRanksGiveTheOneProcessResult) {
     ASSERT_FALSE(ref.front.empty());
     for (int size : {2, 3}) {  // 3 ranks for 5 islands: uneven shares
       const std::vector<SearchResult> ranks = RunOnRanks(size, d, o);
+      // Rank 0's front is refitted and pruned as the one process's (the others skip that).
+      ExpectSameFront(ranks[0].front, ref.front);
+      EXPECT_EQ(ranks[0].summary.evaluations, ref.summary.evaluations);
       for (const SearchResult& r : ranks) {
-        ExpectSameFront(r.front, ref.front);
-        EXPECT_EQ(r.summary.evaluations, ref.summary.evaluations);
+        ExpectSameFront(r.state.hall_of_fame.ParetoFront(), ref.state.hall_of_fame.ParetoFront());
         EXPECT_EQ(r.summary.iterations, ref.summary.iterations);
         ASSERT_EQ(r.state.islands.size(), ref.state.islands.size());
         for (std::size_t p = 0; p < ref.state.islands.size(); ++p) {
@@ -220,7 +222,7 @@ TEST(SrIslandExchange, AStopOnOneRankStopsAllAtTheSamePoint) {
   for (auto& t : threads) t.join();
   for (const SearchResult& r : results) EXPECT_EQ(r.summary.status, SearchStatus::kInterrupted);
   EXPECT_EQ(results[0].summary.iterations, results[1].summary.iterations);
-  EXPECT_EQ(results[0].summary.evaluations, results[1].summary.evaluations);
+  ExpectSameFront(results[0].state.hall_of_fame.ParetoFront(), results[1].state.hall_of_fame.ParetoFront());
 }
 
 TEST(SrRunFingerprint, DataHashSeesOneUlpAndNames) {

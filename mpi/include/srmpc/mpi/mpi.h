@@ -53,6 +53,8 @@ struct ExchangeStats {
   double wait_seconds = 0;     // sync: waiting for the slowest rank; async: in Finish only
   double comm_seconds = 0;     // moving the island updates (sync: once all ranks are there)
   long long bytes = 0;         // bytes received by this rank
+  double codec_seconds = 0;    // encoding the own and decoding the received island updates
+  long long islands_decoded = 0;
 };
 
 // The sync mode of `srmpc fit --mpi`: every synchronisation point is an MPI_Allgatherv of the

@@ -176,7 +176,9 @@ struct RunControl {
 inline constexpr double kStopGraceSeconds = 0.4;
 
 struct SearchResult {
-  std::vector<Member> front;   // Pareto front by complexity (after the final constant refit)
+  // Pareto front by complexity (after the final constant refit and pruning; with an exchange,
+  // on rank 0 only — the other ranks return the hall of fame's front as it is)
+  std::vector<Member> front;
   SearchSummary summary;
   SearchState state;           // final state (for a later resume)
 };
