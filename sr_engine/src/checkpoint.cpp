@@ -1,10 +1,11 @@
 // Checkpoints of the search state, the run fingerprints they carry, the JSON form of
 // expressions, and the byte form of island updates shipped between processes.
-#include <bit>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
@@ -173,99 +174,148 @@ RunFingerprint MakeRunFingerprint(const Dataset& train, const SearchOptions& opt
 }
 
 // ---------------------------------------------------------------------------------------------
-// Island updates as bytes: CBOR of arrays, every double as its 64-bit pattern (bit-exact, NaN
-// payloads and infinities included, which the checkpoints' JSON numbers cannot carry).
+// Island updates as bytes: a flat little-endian-native record (the ranks of one job run the same
+// program on the same architecture), every double copied bit for bit — NaN payloads and
+// infinities included, which the checkpoints' JSON numbers cannot carry. Written field by
+// field, because a JSON or CBOR tree costs more than evolving the island (docs/mpi.md).
 
 namespace {
 
-std::uint64_t Bits(double v) { return std::bit_cast<std::uint64_t>(v); }
-double FromBits(const nlohmann::json& j) { return std::bit_cast<double>(j.get<std::uint64_t>()); }
+constexpr std::uint32_t kUpdateMagic = 0x55495253;  // "SRIU"
 
-nlohmann::json RawExpression(const Expression& e) {
-  nlohmann::json nodes = nlohmann::json::array();
-  for (const Node& n : e.nodes) nodes.push_back({static_cast<int>(n.op), n.arity, n.length, n.index});
-  nlohmann::json constants = nlohmann::json::array();
-  for (double c : e.constants) constants.push_back(Bits(c));
-  return {nodes, constants};
-}
-
-Expression ExpressionFromRaw(const nlohmann::json& j, int num_features) {
-  Expression e;
-  for (const auto& n : j.at(0)) {
-    const int op = n.at(0).get<int>();
-    if (op < 0 || op >= kNumOps) throw srmpc::Error("island update: operator code out of range");
-    Node node;
-    node.op = static_cast<Op>(op);
-    node.arity = n.at(1).get<std::uint8_t>();
-    node.length = n.at(2).get<std::uint16_t>();
-    node.index = n.at(3).get<std::int32_t>();
-    e.nodes.push_back(node);
+class ByteWriter {
+ public:
+  template <typename T>
+  void Put(T v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* b = reinterpret_cast<const char*>(&v);
+    out_.append(b, sizeof v);
   }
-  for (const auto& c : j.at(1)) e.constants.push_back(FromBits(c));
-  std::string err;
-  if (!IsWellFormed(e, num_features, &err)) throw srmpc::Error("island update: " + err);
-  return e;
-}
+  void Put(const Expression& e) {
+    Put(static_cast<std::uint32_t>(e.nodes.size()));
+    for (const Node& n : e.nodes) {
+      Put(static_cast<std::uint8_t>(n.op));
+      Put(n.arity);
+      Put(n.length);
+      Put(n.index);
+    }
+    Put(static_cast<std::uint32_t>(e.constants.size()));
+    out_.append(reinterpret_cast<const char*>(e.constants.data()), e.constants.size() * sizeof(double));
+  }
+  void Put(const Member& m) {
+    Put(m.expr);
+    Put(m.loss);
+    Put(m.cost);
+    Put(static_cast<std::int32_t>(m.complexity));
+    Put(static_cast<std::int64_t>(m.birth));
+    Put(static_cast<std::uint32_t>(m.parts.subs.size()));
+    for (const Expression& e : m.parts.subs) Put(e);
+    Put(static_cast<std::uint32_t>(m.parts.params.size()));
+    for (double v : m.parts.params) Put(v);
+  }
+  std::string& str() { return out_; }
 
-nlohmann::json RawMember(const Member& m) {
-  nlohmann::json subs = nlohmann::json::array();
-  for (const Expression& e : m.parts.subs) subs.push_back(RawExpression(e));
-  nlohmann::json params = nlohmann::json::array();
-  for (double v : m.parts.params) params.push_back(Bits(v));
-  return {RawExpression(m.expr), Bits(m.loss), Bits(m.cost), m.complexity, m.birth, subs, params};
-}
+ private:
+  std::string out_;
+};
 
-Member MemberFromRaw(const nlohmann::json& j, int num_features) {
-  Member m;
-  m.expr = ExpressionFromRaw(j.at(0), num_features);
-  m.loss = FromBits(j.at(1));
-  m.cost = FromBits(j.at(2));
-  m.complexity = j.at(3).get<int>();
-  m.birth = j.at(4).get<long long>();
-  // Sub-expressions read template arguments, not the data's features: no feature bound.
-  for (const auto& e : j.at(5)) m.parts.subs.push_back(ExpressionFromRaw(e, -1));
-  for (const auto& v : j.at(6)) m.parts.params.push_back(FromBits(v));
-  return m;
-}
+class ByteReader {
+ public:
+  explicit ByteReader(const std::string& s) : s_(s) {}
+  template <typename T>
+  T Get() {
+    if (s_.size() - at_ < sizeof(T)) throw srmpc::Error("island update: truncated");
+    T v;
+    std::memcpy(&v, s_.data() + at_, sizeof v);
+    at_ += sizeof v;
+    return v;
+  }
+  // A count of items of at least `item_bytes` each, checked against what is left.
+  std::uint32_t Count(std::size_t item_bytes) {
+    const auto n = Get<std::uint32_t>();
+    if (static_cast<std::size_t>(n) * item_bytes > s_.size() - at_) throw srmpc::Error("island update: truncated");
+    return n;
+  }
+  Expression GetExpression(int num_features) {
+    Expression e;
+    e.nodes.resize(Count(8));
+    for (Node& n : e.nodes) {
+      const auto op = Get<std::uint8_t>();
+      if (op >= kNumOps) throw srmpc::Error("island update: operator code out of range");
+      n.op = static_cast<Op>(op);
+      n.arity = Get<std::uint8_t>();
+      n.length = Get<std::uint16_t>();
+      n.index = Get<std::int32_t>();
+    }
+    e.constants.resize(Count(sizeof(double)));
+    for (double& c : e.constants) c = Get<double>();
+    std::string err;
+    if (!IsWellFormed(e, num_features, &err)) throw srmpc::Error("island update: " + err);
+    return e;
+  }
+  Member GetMember(int num_features) {
+    Member m;
+    m.expr = GetExpression(num_features);
+    m.loss = Get<double>();
+    m.cost = Get<double>();
+    m.complexity = Get<std::int32_t>();
+    m.birth = Get<std::int64_t>();
+    // Sub-expressions read template arguments, not the data's features: no feature bound.
+    m.parts.subs.resize(Count(8));
+    for (Expression& e : m.parts.subs) e = GetExpression(-1);
+    m.parts.params.resize(Count(sizeof(double)));
+    for (double& v : m.parts.params) v = Get<double>();
+    return m;
+  }
+  bool done() const { return at_ == s_.size(); }
+
+ private:
+  const std::string& s_;
+  std::size_t at_ = 0;
+};
 
 }  // namespace
 
 std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned) {
-  nlohmann::json all = nlohmann::json::array();
+  ByteWriter w;
+  w.Put(kUpdateMagic);
+  w.Put(static_cast<std::uint32_t>(owned.size()));
   for (int p : owned) {
     const IslandUpdate& u = updates.at(p);
-    nlohmann::json members = nlohmann::json::array();
-    for (const Member& m : u.island.members) members.push_back(RawMember(m));
-    nlohmann::json seen = nlohmann::json::array();
-    for (const Member& m : u.best_seen) seen.push_back(RawMember(m));
-    const auto& r = u.island.rng.state();
-    all.push_back({p, {r[0], r[1], r[2], r[3]}, u.island.next_birth, u.evaluations, members, seen});
+    w.Put(static_cast<std::int32_t>(p));
+    for (std::uint64_t r : u.island.rng.state()) w.Put(r);
+    w.Put(static_cast<std::int64_t>(u.island.next_birth));
+    w.Put(static_cast<std::int64_t>(u.evaluations));
+    w.Put(static_cast<std::uint32_t>(u.island.members.size()));
+    for (const Member& m : u.island.members) w.Put(m);
+    w.Put(static_cast<std::uint32_t>(u.best_seen.size()));
+    for (const Member& m : u.best_seen) w.Put(m);
   }
-  const std::vector<std::uint8_t> bytes = nlohmann::json::to_cbor(all);
-  return std::string(bytes.begin(), bytes.end());
+  return std::move(w.str());
 }
 
 std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates) {
+  ByteReader r(bytes);
+  if (r.Get<std::uint32_t>() != kUpdateMagic) throw srmpc::Error("island update: not an island update");
   std::vector<int> filled;
-  try {
-    const nlohmann::json all = nlohmann::json::from_cbor(bytes);
-    for (const auto& j : all) {
-      const int p = j.at(0).get<int>();
-      if (p < 0 || p >= static_cast<int>(updates->size())) throw srmpc::Error("island update: island index out of range");
-      IslandUpdate& u = (*updates)[p];
-      u = IslandUpdate();
-      const auto r = j.at(1).get<std::vector<std::uint64_t>>();
-      if (r.size() != 4) throw srmpc::Error("island update: bad rng state");
-      u.island.rng.set_state({r[0], r[1], r[2], r[3]});
-      u.island.next_birth = j.at(2).get<long long>();
-      u.evaluations = j.at(3).get<long long>();
-      for (const auto& m : j.at(4)) u.island.members.push_back(MemberFromRaw(m, num_features));
-      for (const auto& m : j.at(5)) u.best_seen.push_back(MemberFromRaw(m, num_features));
-      filled.push_back(p);
-    }
-  } catch (const nlohmann::json::exception& e) {
-    throw srmpc::Error(std::string("island update: malformed: ") + e.what());
+  const std::uint32_t count = r.Count(4);
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const int p = r.Get<std::int32_t>();
+    if (p < 0 || p >= static_cast<int>(updates->size())) throw srmpc::Error("island update: island index out of range");
+    IslandUpdate& u = (*updates)[p];
+    u = IslandUpdate();
+    std::array<std::uint64_t, 4> state;
+    for (std::uint64_t& v : state) v = r.Get<std::uint64_t>();
+    u.island.rng.set_state(state);
+    u.island.next_birth = r.Get<std::int64_t>();
+    u.evaluations = r.Get<std::int64_t>();
+    u.island.members.resize(r.Count(8));
+    for (Member& m : u.island.members) m = r.GetMember(num_features);
+    u.best_seen.resize(r.Count(8));
+    for (Member& m : u.best_seen) m = r.GetMember(num_features);
+    filled.push_back(p);
   }
+  if (!r.done()) throw srmpc::Error("island update: trailing bytes");
   return filled;
 }
 

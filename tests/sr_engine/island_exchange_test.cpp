@@ -96,13 +96,17 @@ TEST(SrIslandExchange, UpdatesSurviveTheirByteFormBitForBit) {
 
 TEST(SrIslandExchange, BadBytesAreAnError) {
   std::vector<IslandUpdate> got(2);
-  EXPECT_THROW(DecodeIslandUpdates("not cbor", 2, &got), srmpc::Error);
+  EXPECT_THROW(DecodeIslandUpdates("not an update", 2, &got), srmpc::Error);
   std::vector<IslandUpdate> updates(4);
   updates[3].island.members.push_back(Member{ParseInfix("x1", {"x0", "x1"}), {}, 0, 0, 1, 0});
   const std::string bytes = EncodeIslandUpdates(updates, {3});
   EXPECT_THROW(DecodeIslandUpdates(bytes, 2, &got), srmpc::Error);  // island 3 of 2
   std::vector<IslandUpdate> four(4);
   EXPECT_THROW(DecodeIslandUpdates(bytes, 1, &four), srmpc::Error);  // feature 1 of 1
+  for (std::size_t cut : {std::size_t{3}, bytes.size() / 2, bytes.size() - 1}) {
+    EXPECT_THROW(DecodeIslandUpdates(bytes.substr(0, cut), 2, &four), srmpc::Error) << cut;  // truncated
+  }
+  EXPECT_THROW(DecodeIslandUpdates(bytes + "x", 2, &four), srmpc::Error);  // trailing bytes
 }
 
 // `size` ranks as threads in sync mode: the updates go through a shared table and a barrier.

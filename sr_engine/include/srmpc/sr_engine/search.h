@@ -196,8 +196,10 @@ void WriteCheckpoint(const std::string& path, const SearchOptions& options, cons
 SearchState ReadCheckpoint(const std::string& path, SearchOptions* options);
 
 // A byte string holding updates[p] for the islands p in `owned` (all values bit-exact, NaN and
-// infinities included), and its inverse, which fills the entries it names. Used to ship
-// IslandUpdates between processes; `num_features` checks the expressions on decoding.
+// infinities included; native byte order, for processes of one program on one architecture),
+// and its inverse, which fills the entries it names and throws srmpc::Error for bytes that are
+// not such a string. Used to ship IslandUpdates between processes; `num_features` checks the
+// expressions on decoding.
 std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned);
 // Returns the islands it filled, in the order of the bytes.
 std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates);
