@@ -32,6 +32,51 @@ namespace fs = std::filesystem;
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
 
+// The search options: those of the checkpoint with --resume (its state into *resume_state),
+// then --options, then the flags that override options, then --guesses-from.
+sr::SearchOptions FitOptions(const po::variables_map& vm, const std::string& checkpoint, sr::SearchState* resume_state) {
+  sr::SearchOptions options;
+  if (vm.count("resume")) {
+    if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
+    *resume_state = sr::ReadCheckpoint(checkpoint, &options);
+    if (!resume_state->run) {
+      std::cerr << "srmpc fit: note: " << checkpoint << " has no record of its run (written by an earlier "
+                << "version): the data and options are not checked against it\n";
+    }
+  }
+  if (vm.count("options")) {
+    const std::string path = vm["options"].as<std::string>();
+    sr::MergeOptionsJson(ReadJsonFile(path), path, &options);
+  }
+  if (vm.count("seed")) options.seed = vm["seed"].as<unsigned long long>();
+  if (vm.count("timeout")) options.timeout_in_seconds = vm["timeout"].as<double>();
+  if (vm.count("niterations")) options.niterations = vm["niterations"].as<int>();
+  if (vm.count("template")) options.template_expression = vm["template"].as<std::string>();
+  if (vm.count("guesses-from") && !vm.count("resume")) {
+    if (!options.guesses.is_array()) options.guesses = nlohmann::json::array();
+    for (const std::string& path : vm["guesses-from"].as<std::vector<std::string>>()) {
+      const sr::ParetoFront gf = sr::ReadFront(path);
+      const bool same_template = !options.template_expression.empty() &&
+                                 gf.template_expression == options.template_expression;
+      if (!options.template_expression.empty() && !same_template) {
+        throw srmpc::Error(path + ": --guesses-from needs a front fitted with the same template ('" +
+                           options.template_expression + "'), it has " +
+                           (gf.template_expression.empty() ? std::string("none") : "'" + gf.template_expression + "'"));
+      }
+      for (const sr::FrontMember& m : gf.members) {
+        options.guesses.push_back(same_template && !m.parts.empty()
+                                      ? sr::PartsToString(gf.Template(), m.parts)
+                                      : sr::ToInfix(m.expr, gf.features));
+      }
+    }
+  }
+  std::string error;
+  if (!options.IsValid(&error)) {
+    throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);
+  }
+  return options;
+}
+
 // Rank 0's account of the island exchanges (the measured inputs of docs/mpi.md's scaling model).
 void PrintExchangeStats(const mpi::MpiSession& session, const char* mode, const mpi::ExchangeStats& st,
                         double seconds) {
@@ -107,46 +152,8 @@ int RunFit(int argc, char** argv) {
     guard.Output("--out", out).Output("--csv", csv).Output("--checkpoint", checkpoint);
     guard.Check();
 
-    sr::SearchOptions options;
     sr::SearchState resume_state;
-    if (vm.count("resume")) {
-      if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
-      resume_state = sr::ReadCheckpoint(checkpoint, &options);
-      if (!resume_state.run) {
-        std::cerr << "srmpc fit: note: " << checkpoint << " has no record of its run (written by an earlier "
-                  << "version): the data and options are not checked against it\n";
-      }
-    }
-    if (vm.count("options")) {
-      const std::string path = vm["options"].as<std::string>();
-      sr::MergeOptionsJson(ReadJsonFile(path), path, &options);
-    }
-    if (vm.count("seed")) options.seed = vm["seed"].as<unsigned long long>();
-    if (vm.count("timeout")) options.timeout_in_seconds = vm["timeout"].as<double>();
-    if (vm.count("niterations")) options.niterations = vm["niterations"].as<int>();
-    if (vm.count("template")) options.template_expression = vm["template"].as<std::string>();
-    if (vm.count("guesses-from") && !vm.count("resume")) {
-      if (!options.guesses.is_array()) options.guesses = nlohmann::json::array();
-      for (const std::string& path : vm["guesses-from"].as<std::vector<std::string>>()) {
-        const sr::ParetoFront gf = sr::ReadFront(path);
-        const bool same_template = !options.template_expression.empty() &&
-                                   gf.template_expression == options.template_expression;
-        if (!options.template_expression.empty() && !same_template) {
-          throw srmpc::Error(path + ": --guesses-from needs a front fitted with the same template ('" +
-                             options.template_expression + "'), it has " +
-                             (gf.template_expression.empty() ? std::string("none") : "'" + gf.template_expression + "'"));
-        }
-        for (const sr::FrontMember& m : gf.members) {
-          options.guesses.push_back(same_template && !m.parts.empty()
-                                        ? sr::PartsToString(gf.Template(), m.parts)
-                                        : sr::ToInfix(m.expr, gf.features));
-        }
-      }
-    }
-    std::string error;
-    if (!options.IsValid(&error)) {
-      throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);
-    }
+    const sr::SearchOptions options = FitOptions(vm, checkpoint, &resume_state);
 
     const std::string target = vm["target"].as<std::string>();
     sr::DatasetBundle data = LoadFitData(vm, target);
