@@ -14,9 +14,11 @@ foreach(case ${MPI_CLI_CASES})
            COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/mpi_cli_test.py
                    $<TARGET_FILE:srmpc> ${PROJECT_SOURCE_DIR} ${MPI_TEST_WITH} ${case})
   # Sanitizer builds: OpenMPI's own allocations that live until exit are not leaks of ours
-  # (lsan.supp); the ranks inherit the environment from mpirun.
+  # (lsan.supp). Its plug-ins stay loaded (disable_dlclose) and LSan unwinds slowly, so that the
+  # reported stacks name libmpi and the plug-ins instead of "<unknown module>" and the
+  # suppressions can match. The ranks inherit the environment from mpirun.
   set_tests_properties(MpiCli.${case} PROPERTIES LABELS "cli;mpi" SKIP_RETURN_CODE 77 TIMEOUT 300
-                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp")
+                       ENVIRONMENT "LSAN_OPTIONS=suppressions=${CMAKE_CURRENT_SOURCE_DIR}/lsan.supp:fast_unwind_on_malloc=0;OMPI_MCA_mca_base_component_disable_dlclose=1;PMIX_MCA_mca_base_component_disable_dlclose=1")
 endforeach()
 
 srmpc_add_test(mpi_absent_test SOURCES mpi_absent_test.cpp ${PROJECT_SOURCE_DIR}/mpi/src/mpi_absent.cpp

@@ -230,9 +230,13 @@ def case_async_never_waits(srmpc, d):
         assert os.path.exists(ck) and victim, "the run did not start"
         os.kill(victim, signal.SIGSTOP)
         time.sleep(0.3)
-        before = load(ck)["state"]["iteration"]
-        time.sleep(1.5)
-        after = load(ck)["state"]["iteration"]
+        before = after = load(ck)["state"]["iteration"]
+        # Rank 0 goes on while rank 1 is frozen: its checkpoint moves on (within 20 s even on a
+        # loaded machine or under a sanitizer; an iteration takes milliseconds).
+        deadline = time.time() + 20
+        while after <= before and time.time() < deadline:
+            time.sleep(0.1)
+            after = load(ck)["state"]["iteration"]
         os.kill(victim, signal.SIGCONT)
         # Stop the run (SIGINT to both ranks, as a terminal would): both end and rank 0 writes.
         os.kill(pid_of_rank(marker, 0), signal.SIGINT)
