@@ -6,6 +6,7 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
+#include <optional>
 #include <iostream>
 #include <sstream>
 
@@ -16,6 +17,7 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/mpi/mpi.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/pareto.h"
 #include "srmpc/sr_engine/progress.h"
@@ -29,6 +31,64 @@ namespace fs = std::filesystem;
 
 std::atomic<bool> g_stop{false};
 extern "C" void OnSignal(int) { g_stop.store(true); }
+
+// The search options: those of the checkpoint with --resume (its state into *resume_state),
+// then --options, then the flags that override options, then --guesses-from.
+sr::SearchOptions FitOptions(const po::variables_map& vm, const std::string& checkpoint, sr::SearchState* resume_state) {
+  sr::SearchOptions options;
+  if (vm.count("resume")) {
+    if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
+    *resume_state = sr::ReadCheckpoint(checkpoint, &options);
+    if (!resume_state->run) {
+      std::cerr << "srmpc fit: note: " << checkpoint << " has no record of its run (written by an earlier "
+                << "version): the data and options are not checked against it\n";
+    }
+  }
+  if (vm.count("options")) {
+    const std::string path = vm["options"].as<std::string>();
+    sr::MergeOptionsJson(ReadJsonFile(path), path, &options);
+  }
+  if (vm.count("seed")) options.seed = vm["seed"].as<unsigned long long>();
+  if (vm.count("timeout")) options.timeout_in_seconds = vm["timeout"].as<double>();
+  if (vm.count("niterations")) options.niterations = vm["niterations"].as<int>();
+  if (vm.count("template")) options.template_expression = vm["template"].as<std::string>();
+  if (vm.count("guesses-from") && !vm.count("resume")) {
+    if (!options.guesses.is_array()) options.guesses = nlohmann::json::array();
+    for (const std::string& path : vm["guesses-from"].as<std::vector<std::string>>()) {
+      const sr::ParetoFront gf = sr::ReadFront(path);
+      const bool same_template = !options.template_expression.empty() &&
+                                 gf.template_expression == options.template_expression;
+      if (!options.template_expression.empty() && !same_template) {
+        throw srmpc::Error(path + ": --guesses-from needs a front fitted with the same template ('" +
+                           options.template_expression + "'), it has " +
+                           (gf.template_expression.empty() ? std::string("none") : "'" + gf.template_expression + "'"));
+      }
+      for (const sr::FrontMember& m : gf.members) {
+        options.guesses.push_back(same_template && !m.parts.empty()
+                                      ? sr::PartsToString(gf.Template(), m.parts)
+                                      : sr::ToInfix(m.expr, gf.features));
+      }
+    }
+  }
+  std::string error;
+  if (!options.IsValid(&error)) {
+    throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);
+  }
+  return options;
+}
+
+// Rank 0's account of the island exchanges (the measured inputs of docs/mpi.md's scaling model).
+void PrintExchangeStats(const mpi::MpiSession& session, const char* mode, const mpi::ExchangeStats& st,
+                        double seconds) {
+  const double n = st.exchanges > 0 ? static_cast<double>(st.exchanges) : 1.0;
+  std::ostringstream line;
+  line << "srmpc fit: mpi: " << session.size() << " ranks (" << mode << "), " << st.exchanges << " exchanges, "
+       << "communication " << st.comm_seconds << " s (" << 1e3 * st.comm_seconds / n << " ms per exchange, "
+       << static_cast<double>(st.bytes) / n / 1024.0 << " KiB per exchange), waiting for other ranks "
+       << st.wait_seconds << " s, encoding/decoding " << st.codec_seconds << " s (" << st.islands_decoded
+       << " islands decoded), of " << seconds << " s\n";
+  std::cerr << line.str();
+}
 
 int RunFit(int argc, char** argv) {
   po::options_description flags("srmpc fit flags");
@@ -52,6 +112,8 @@ int RunFit(int argc, char** argv) {
       ("no-checkpoint", "write no checkpoint")
       ("resume", "continue the run saved in the checkpoint file")
       ("progress-interval", po::value<double>()->default_value(1.0), "seconds between progress reports")
+      ("mpi", "spread the populations over the ranks of mpirun/srun; rank 0 writes the outputs (docs/mpi.md)")
+      ("mpi-mode", po::value<std::string>()->default_value("sync"), "with --mpi: sync (the front depends on seed and populations only) or async (no rank waits for another)")
       ("quiet", "no progress output");
   po::variables_map vm;
   int exit_code = kExitOk;
@@ -59,7 +121,17 @@ int RunFit(int argc, char** argv) {
                   flags, argc, argv, &vm, &exit_code)) {
     return exit_code;
   }
-  return RunGuarded(argv[0], [&]() -> int {
+  const std::string mode = vm["mpi-mode"].as<std::string>();
+  if (mode != "sync" && mode != "async") {
+    std::cerr << argv[0] << ": --mpi-mode must be sync or async, got '" << mode << "' (see " << argv[0] << " --help)\n";
+    return kExitUsage;
+  }
+  std::optional<mpi::MpiSession> session;
+  std::optional<mpi::SyncIslandExchange> sync_exchange;
+  std::optional<mpi::AsyncIslandExchange> async_exchange;
+  const int code = RunGuarded(argv[0], [&]() -> int {
+    if (vm.count("mpi")) session.emplace();
+    const bool root = !session || session->root();  // the rank that writes and prints
     CheckFitDataFlags(vm);
     const std::string out = vm["out"].as<std::string>();
     std::string csv = vm.count("csv") ? vm["csv"].as<std::string>() : out;
@@ -80,42 +152,8 @@ int RunFit(int argc, char** argv) {
     guard.Output("--out", out).Output("--csv", csv).Output("--checkpoint", checkpoint);
     guard.Check();
 
-    sr::SearchOptions options;
     sr::SearchState resume_state;
-    if (vm.count("resume")) {
-      if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
-      resume_state = sr::ReadCheckpoint(checkpoint, &options);
-    }
-    if (vm.count("options")) {
-      const std::string path = vm["options"].as<std::string>();
-      sr::MergeOptionsJson(ReadJsonFile(path), path, &options);
-    }
-    if (vm.count("seed")) options.seed = vm["seed"].as<unsigned long long>();
-    if (vm.count("timeout")) options.timeout_in_seconds = vm["timeout"].as<double>();
-    if (vm.count("niterations")) options.niterations = vm["niterations"].as<int>();
-    if (vm.count("template")) options.template_expression = vm["template"].as<std::string>();
-    if (vm.count("guesses-from") && !vm.count("resume")) {
-      if (!options.guesses.is_array()) options.guesses = nlohmann::json::array();
-      for (const std::string& path : vm["guesses-from"].as<std::vector<std::string>>()) {
-        const sr::ParetoFront gf = sr::ReadFront(path);
-        const bool same_template = !options.template_expression.empty() &&
-                                   gf.template_expression == options.template_expression;
-        if (!options.template_expression.empty() && !same_template) {
-          throw srmpc::Error(path + ": --guesses-from needs a front fitted with the same template ('" +
-                             options.template_expression + "'), it has " +
-                             (gf.template_expression.empty() ? std::string("none") : "'" + gf.template_expression + "'"));
-        }
-        for (const sr::FrontMember& m : gf.members) {
-          options.guesses.push_back(same_template && !m.parts.empty()
-                                        ? sr::PartsToString(gf.Template(), m.parts)
-                                        : sr::ToInfix(m.expr, gf.features));
-        }
-      }
-    }
-    std::string error;
-    if (!options.IsValid(&error)) {
-      throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);
-    }
+    const sr::SearchOptions options = FitOptions(vm, checkpoint, &resume_state);
 
     const std::string target = vm["target"].as<std::string>();
     sr::DatasetBundle data = LoadFitData(vm, target);
@@ -130,20 +168,24 @@ int RunFit(int argc, char** argv) {
 
     sr::RunControl control;
     control.threads = vm["threads"].as<int>();
-    control.checkpoint_path = checkpoint;
+    control.checkpoint_path = root ? checkpoint : "";
     control.checkpoint_interval_seconds = vm["checkpoint-interval"].as<double>();
     control.resume = vm.count("resume") ? &resume_state : nullptr;
     control.progress_interval_seconds = vm["progress-interval"].as<double>();
     control.stop = &g_stop;
     sr::ProgressPrinter printer(std::cerr, ::isatty(STDERR_FILENO) == 1);
-    if (!vm.count("quiet")) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    if (!vm.count("quiet") && root) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    if (session && mode == "sync") control.exchange = &sync_exchange.emplace(*session, data.train.features());
+    if (session && mode == "async") control.exchange = &async_exchange.emplace(*session, data.train.features());
     // Ceres logs every early termination of a refit through glog; the outcome is already in
     // our summaries, and the lines would break the live display.
     FLAGS_minloglevel = google::GLOG_FATAL;
     std::signal(SIGINT, OnSignal);
     std::signal(SIGTERM, OnSignal);
+    std::signal(SIGHUP, OnSignal);  // a closed terminal or session: stop and save like SIGINT
 
     const sr::SearchResult result = sr::RunSearch(data.train, options, control);
+    if (!root) return kExitOk;
     const sr::ParetoFront front = sr::MakeFront(result, options, data);
     const auto& s = result.summary;
     if (front.members.empty()) {
@@ -159,10 +201,16 @@ int RunFit(int argc, char** argv) {
     std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), " << s.iterations
               << " iterations, " << s.evaluations << " evaluations, " << s.seconds << " s, "
               << s.evaluations_per_second << " evals/s\n";
+    if (sync_exchange) PrintExchangeStats(*session, "sync", sync_exchange->stats(), s.seconds);
+    if (async_exchange) PrintExchangeStats(*session, "async", async_exchange->stats(), s.seconds);
     std::cout << sr::FrontTable(front, options.model_selection);
     std::cerr << "srmpc fit: wrote " << out << " and " << csv << "\n";
     return kExitOk;
   });
+  sync_exchange.reset();  // before MPI ends
+  async_exchange.reset();
+  if (session) session->Finish(code);
+  return code;
 }
 
 SRMPC_REGISTER_COMMAND("fit", "symbolic regression of one target (Pareto front JSON)", RunFit);

@@ -1,6 +1,11 @@
-// Checkpoints of the search state and the JSON form of expressions.
+// Checkpoints of the search state, the run fingerprints they carry, the JSON form of
+// expressions, and the byte form of island updates shipped between processes.
+#include <array>
 #include <cmath>
+#include <cstdio>
+#include <cstring>
 #include <limits>
+#include <type_traits>
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
@@ -108,6 +113,214 @@ Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json&
   return e;
 }
 
+// ---------------------------------------------------------------------------------------------
+// Run fingerprints
+
+namespace {
+
+// FNV-1a, 64 bits: a stable hash (the same on every platform and version), not a secure one.
+class Fnv1a {
+ public:
+  void Add(const void* data, std::size_t n) {
+    const auto* b = static_cast<const unsigned char*>(data);
+    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ b[i]) * 0x100000001b3ULL;
+  }
+  void Add(const std::string& s) {
+    const std::uint64_t n = s.size();
+    Add(&n, sizeof n);  // the length first, so that ("ab","c") and ("a","bc") differ
+    Add(s.data(), s.size());
+  }
+  std::string Hex() const {
+    char buf[17];
+    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
+    return buf;
+  }
+
+ private:
+  std::uint64_t h_ = 0xcbf29ce484222325ULL;
+};
+
+}  // namespace
+
+std::string DataFingerprint(const Dataset& train) {
+  Fnv1a h;
+  for (const std::string& n : train.feature_names) h.Add(n);
+  h.Add(train.target_name);
+  const std::int64_t rows = train.rows;
+  h.Add(&rows, sizeof rows);
+  h.Add(train.x.data(), train.x.size() * sizeof(double));
+  h.Add(train.y.data(), train.y.size() * sizeof(double));
+  return h.Hex();
+}
+
+nlohmann::json ResultShapingOptions(const SearchOptions& options) {
+  nlohmann::json j = ToJson(options);
+  for (const char* k : {"timeout_in_seconds", "max_evals", "early_stop_condition", "early_stop_max_complexity",
+                        "guesses", "model_selection"}) {
+    j.erase(k);
+  }
+  if (options.warmup_maxsize_by <= 0) j.erase("niterations");
+  return j;
+}
+
+std::string OptionsFingerprint(const SearchOptions& options) {
+  Fnv1a h;
+  h.Add(ResultShapingOptions(options).dump());  // keys sorted: a canonical text
+  return h.Hex();
+}
+
+RunFingerprint MakeRunFingerprint(const Dataset& train, const SearchOptions& options) {
+  return {DataFingerprint(train), OptionsFingerprint(options), ResultShapingOptions(options)};
+}
+
+// ---------------------------------------------------------------------------------------------
+// Island updates as bytes: a flat little-endian-native record (the ranks of one job run the same
+// program on the same architecture), every double copied bit for bit — NaN payloads and
+// infinities included, which the checkpoints' JSON numbers cannot carry. Written field by
+// field, because a JSON or CBOR tree costs more than evolving the island (docs/mpi.md).
+
+namespace {
+
+constexpr std::uint32_t kUpdateMagic = 0x55495253;  // "SRIU"
+
+class ByteWriter {
+ public:
+  template <typename T>
+  void Put(T v) {
+    static_assert(std::is_trivially_copyable_v<T>);
+    const auto* b = reinterpret_cast<const char*>(&v);
+    out_.append(b, sizeof v);
+  }
+  void Put(const Expression& e) {
+    Put(static_cast<std::uint32_t>(e.nodes.size()));
+    for (const Node& n : e.nodes) {
+      Put(static_cast<std::uint8_t>(n.op));
+      Put(n.arity);
+      Put(n.length);
+      Put(n.index);
+    }
+    Put(static_cast<std::uint32_t>(e.constants.size()));
+    out_.append(reinterpret_cast<const char*>(e.constants.data()), e.constants.size() * sizeof(double));
+  }
+  void Put(const Member& m) {
+    Put(m.expr);
+    Put(m.loss);
+    Put(m.cost);
+    Put(static_cast<std::int32_t>(m.complexity));
+    Put(static_cast<std::int64_t>(m.birth));
+    Put(static_cast<std::uint32_t>(m.parts.subs.size()));
+    for (const Expression& e : m.parts.subs) Put(e);
+    Put(static_cast<std::uint32_t>(m.parts.params.size()));
+    for (double v : m.parts.params) Put(v);
+  }
+  std::string& str() { return out_; }
+
+ private:
+  std::string out_;
+};
+
+class ByteReader {
+ public:
+  explicit ByteReader(const std::string& s) : s_(s) {}
+  template <typename T>
+  T Get() {
+    if (s_.size() - at_ < sizeof(T)) throw srmpc::Error("island update: truncated");
+    T v;
+    std::memcpy(&v, s_.data() + at_, sizeof v);
+    at_ += sizeof v;
+    return v;
+  }
+  // A count of items of at least `item_bytes` each, checked against what is left.
+  std::uint32_t Count(std::size_t item_bytes) {
+    const auto n = Get<std::uint32_t>();
+    if (static_cast<std::size_t>(n) * item_bytes > s_.size() - at_) throw srmpc::Error("island update: truncated");
+    return n;
+  }
+  Expression GetExpression(int num_features) {
+    Expression e;
+    e.nodes.resize(Count(8));
+    for (Node& n : e.nodes) {
+      const auto op = Get<std::uint8_t>();
+      if (op >= kNumOps) throw srmpc::Error("island update: operator code out of range");
+      n.op = static_cast<Op>(op);
+      n.arity = Get<std::uint8_t>();
+      n.length = Get<std::uint16_t>();
+      n.index = Get<std::int32_t>();
+    }
+    e.constants.resize(Count(sizeof(double)));
+    for (double& c : e.constants) c = Get<double>();
+    std::string err;
+    if (!IsWellFormed(e, num_features, &err)) throw srmpc::Error("island update: " + err);
+    return e;
+  }
+  Member GetMember(int num_features) {
+    Member m;
+    m.expr = GetExpression(num_features);
+    m.loss = Get<double>();
+    m.cost = Get<double>();
+    m.complexity = Get<std::int32_t>();
+    m.birth = Get<std::int64_t>();
+    // Sub-expressions read template arguments, not the data's features: no feature bound.
+    m.parts.subs.resize(Count(8));
+    for (Expression& e : m.parts.subs) e = GetExpression(-1);
+    m.parts.params.resize(Count(sizeof(double)));
+    for (double& v : m.parts.params) v = Get<double>();
+    return m;
+  }
+  bool done() const { return at_ == s_.size(); }
+
+ private:
+  const std::string& s_;
+  std::size_t at_ = 0;
+};
+
+}  // namespace
+
+std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned) {
+  ByteWriter w;
+  w.Put(kUpdateMagic);
+  w.Put(static_cast<std::uint32_t>(owned.size()));
+  for (int p : owned) {
+    const IslandUpdate& u = updates.at(p);
+    w.Put(static_cast<std::int32_t>(p));
+    for (std::uint64_t r : u.island.rng.state()) w.Put(r);
+    w.Put(static_cast<std::int64_t>(u.island.next_birth));
+    w.Put(static_cast<std::int64_t>(u.evaluations));
+    w.Put(static_cast<std::uint32_t>(u.island.members.size()));
+    for (const Member& m : u.island.members) w.Put(m);
+    w.Put(static_cast<std::uint32_t>(u.best_seen.size()));
+    for (const Member& m : u.best_seen) w.Put(m);
+  }
+  return std::move(w.str());
+}
+
+std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates) {
+  ByteReader r(bytes);
+  if (r.Get<std::uint32_t>() != kUpdateMagic) throw srmpc::Error("island update: not an island update");
+  std::vector<int> filled;
+  const std::uint32_t count = r.Count(4);
+  for (std::uint32_t k = 0; k < count; ++k) {
+    const int p = r.Get<std::int32_t>();
+    if (p < 0 || p >= static_cast<int>(updates->size())) throw srmpc::Error("island update: island index out of range");
+    IslandUpdate& u = (*updates)[p];
+    u = IslandUpdate();
+    std::array<std::uint64_t, 4> state;
+    for (std::uint64_t& v : state) v = r.Get<std::uint64_t>();
+    u.island.rng.set_state(state);
+    u.island.next_birth = r.Get<std::int64_t>();
+    u.evaluations = r.Get<std::int64_t>();
+    u.island.members.resize(r.Count(8));
+    for (Member& m : u.island.members) m = r.GetMember(num_features);
+    u.best_seen.resize(r.Count(8));
+    for (Member& m : u.best_seen) m = r.GetMember(num_features);
+    filled.push_back(p);
+  }
+  if (!r.done()) throw srmpc::Error("island update: trailing bytes");
+  return filled;
+}
+
+// ---------------------------------------------------------------------------------------------
+
 void WriteCheckpoint(const std::string& path, const SearchOptions& options, const SearchState& s) {
   nlohmann::json islands = nlohmann::json::array();
   for (const Island& isl : s.islands) {
@@ -133,6 +346,7 @@ void WriteCheckpoint(const std::string& path, const SearchOptions& options, cons
                         {"frequencies", s.frequencies},
                         {"hall_of_fame", hof},
                         {"islands", islands}}}};
+  if (s.run) j["run"] = {{"data_hash", s.run->data_hash}, {"options_hash", s.run->options_hash}};
   WriteJsonFile(path, j);
 }
 
@@ -140,9 +354,15 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
   const nlohmann::json j = ReadJsonFile(path);
   CheckSchema(j, kCheckpointSchema, 1, path);
   try {
-    if (options) *options = OptionsFromJson(j.at("options"), path + ": options");
+    const SearchOptions stored = OptionsFromJson(j.at("options"), path + ": options");
+    if (options) *options = stored;
     const auto& st = j.at("state");
     SearchState s;
+    if (j.contains("run")) {  // absent in checkpoints written before fingerprints existed
+      const auto& r = j.at("run");
+      s.run = RunFingerprint{r.at("data_hash").get<std::string>(), r.at("options_hash").get<std::string>(),
+                             ResultShapingOptions(stored)};
+    }
     s.iteration = st.at("iteration").get<int>();
     s.evaluations = st.at("evaluations").get<long long>();
     s.elapsed_seconds = st.at("elapsed_seconds").get<double>();

@@ -240,9 +240,9 @@ TEST(NarxValidateCli, ErrorsNameTheFileAndLeaveNoOutput) {
   EXPECT_NE(r.err.find("chronological"), std::string::npos) << r.err;
 }
 
-// `srmpc extrapolation`: a two-member front (complexity 1: a wrong gain b = 0.36; complexity 2:
-// the exact law) on one data set used as zone and envelope data. The exact member has no error
-// anywhere and a lower in-zone loss, so the rule must pick complexity 2; the wrong one's 8-step
+// `srmpc extrapolation`: a two-member front (the first with a wrong gain b = 0.36, the second,
+// more complex, the exact law) on one data set used as zone and envelope data. The exact member
+// has no error anywhere and a lower in-zone loss, so the rule must pick it; the wrong one's 8-step
 // error is above its one-step error (the lag feeds the error back).
 TEST(NarxValidateCli, ExtrapolationRanksMembersAndPicksTheExactOne) {
   TempDir dir;
@@ -259,7 +259,7 @@ TEST(NarxValidateCli, ExtrapolationRanksMembersAndPicksTheExactOne) {
   EXPECT_EQ(j["schema"], "srmpc.extrapolation");
   EXPECT_EQ(j["horizon"], 8);
   ASSERT_EQ(j["members"].size(), 2u);
-  EXPECT_EQ(j["selected_complexity"], 2);
+  EXPECT_EQ(j["selected_complexity"], f.members[1].complexity);
   const auto& wrong = j["members"][0];
   const auto& exact = j["members"][1];
   EXPECT_LT(exact["in_zone_loss"].get<double>(), 1e-20);

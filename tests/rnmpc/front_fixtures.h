@@ -4,6 +4,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -49,14 +50,37 @@ inline void WriteDataset(const fs::path& dir, const std::string& out, const std:
   }
 }
 
+// `e` grown to exactly `complexity` nodes (default weights) without changing its values or
+// gradients: "+ 0" adds two nodes, "+ (-0)" three, and a constant c written as -(-c) one more.
+// The front reader checks every label against the nodes, so a fixture that wants a member of a
+// given complexity must have one.
+inline sr::Expression PadToComplexity(sr::Expression e, int complexity) {
+  const auto nodes = [](const sr::Expression& x) { return sr::Complexity(x, sr::ComplexityWeights{}); };
+  int d = complexity - nodes(e);
+  if (d == 1 || d < 0) {
+    if (d == 1 && e.nodes.size() == 1 && e.nodes[0].op == sr::Op::kConstant) {
+      return sr::MakeUnary(sr::Op::kNeg, sr::MakeConstant(-e.constants[0]));
+    }
+    throw std::logic_error("PadToComplexity: cannot write this expression with that many nodes");
+  }
+  if (d % 2 == 1) {
+    e = narx::test::Add(e, sr::MakeUnary(sr::Op::kNeg, narx::test::C(0.0)));
+    d -= 3;
+  }
+  for (; d > 0; d -= 2) e = narx::test::Add(e, narx::test::C(0.0));
+  return e;
+}
+
 // A front for `out` over features {<out>_t1, f_t0} with the given members; validation losses
-// (and training losses) set to `losses` and complexities to `complexities`.
+// (and training losses) set to `losses` and complexities to `complexities` (each member's
+// expression padded to that many nodes, see PadToComplexity).
 inline sr::ParetoFront Front(const std::string& out, const std::vector<sr::Expression>& exprs,
                              const std::vector<int>& complexities, const std::vector<double>& losses) {
   sr::ParetoFront f = narx::test::MakeFront({out + "_t1", "f_t0"}, out + "_t0",
                                             narx::test::DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kUnitScales),
                                             exprs);
   for (std::size_t i = 0; i < f.members.size(); ++i) {
+    f.members[i].expr = PadToComplexity(exprs[i], complexities[i]);
     f.members[i].complexity = complexities[i];
     f.members[i].loss = f.members[i].validation_loss = losses[i];
   }

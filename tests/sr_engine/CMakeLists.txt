@@ -6,7 +6,7 @@ if(SRMPC_SANITIZE)
   list(APPEND SR_TEST_DEFS SRMPC_SR_SMALL_BUDGET=1)
 endif()
 
-foreach(unit expression interpreter fast_math simplify options constant_fitter dataset mutation prune search checkpoint pareto template free_run)
+foreach(unit expression interpreter fast_math simplify options constant_fitter dataset mutation prune search checkpoint pareto template free_run island_exchange)
   srmpc_add_test(sr_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::sr_engine)
   target_compile_definitions(sr_${unit}_test PRIVATE ${SR_TEST_DEFS})
 endforeach()
@@ -26,6 +26,11 @@ target_link_libraries(sr_template_test PRIVATE ${CMAKE_DL_LIBS})
 srmpc_add_test(sr_cli_test SOURCES cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
 target_compile_definitions(sr_cli_test PRIVATE ${SR_TEST_DEFS})
 add_dependencies(sr_cli_test srmpc)
+
+# fit as a long-running process: stop signals, checkpoints that know their run.
+srmpc_add_test(sr_fit_run_cli_test SOURCES fit_run_cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
+target_compile_definitions(sr_fit_run_cli_test PRIVATE ${SR_TEST_DEFS})
+add_dependencies(sr_fit_run_cli_test srmpc)
 
 # Infix parser and exporters (issue 5: import / export of hand-typed and shipped models).
 srmpc_add_test(sr_parser_test SOURCES parser_test.cpp DEPS srmpc::sr_engine)
