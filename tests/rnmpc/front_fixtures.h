@@ -4,7 +4,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -52,17 +51,17 @@ inline void WriteDataset(const fs::path& dir, const std::string& out, const std:
 
 // `e` grown to exactly `complexity` nodes (default weights) without changing its values or
 // gradients: "+ 0" adds two nodes, "+ (-0)" three, and a constant c written as -(-c) one more.
-// The front reader checks every label against the nodes, so a fixture that wants a member of a
-// given complexity must have one.
+// The front reader checks every label against the nodes, so a fixture written to disk must
+// have the complexities it claims. A label the nodes cannot give (fewer nodes than the
+// expression has, or one more than a non-constant) leaves `e` as it is: such a front may only
+// be used in memory (the selection rules read the labels), never written and read back.
 inline sr::Expression PadToComplexity(sr::Expression e, int complexity) {
   const auto nodes = [](const sr::Expression& x) { return sr::Complexity(x, sr::ComplexityWeights{}); };
   int d = complexity - nodes(e);
-  if (d == 1 || d < 0) {
-    if (d == 1 && e.nodes.size() == 1 && e.nodes[0].op == sr::Op::kConstant) {
-      return sr::MakeUnary(sr::Op::kNeg, sr::MakeConstant(-e.constants[0]));
-    }
-    throw std::logic_error("PadToComplexity: cannot write this expression with that many nodes");
+  if (d == 1 && e.nodes.size() == 1 && e.nodes[0].op == sr::Op::kConstant) {
+    return sr::MakeUnary(sr::Op::kNeg, sr::MakeConstant(-e.constants[0]));
   }
+  if (d == 1 || d < 0) return e;
   if (d % 2 == 1) {
     e = narx::test::Add(e, sr::MakeUnary(sr::Op::kNeg, narx::test::C(0.0)));
     d -= 3;

@@ -46,11 +46,13 @@ TEST(ManifestBuild, AlternatesDifferInStructureAndStayWithinTheLimits) {
   // idx 0: the nominal 0.5 H + f (c3, loss 0.01). Alternates need complexity >= 7, loss <=
   // 0.05, free run <= 5 %, another skeleton and complexity: idx 2 (c8) yes; idx 3 (c9) has the
   // nominal's skeleton; idx 4 (c10) a 9 % free run; idx 5 (c11) yes; idx 6 (c12) loss 0.06.
-  const sr::ParetoFront f = Front(
-      "H",
-      {Add(Mul(C(0.5), V(0)), V(1)), V(0), Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)),
-       Add(Mul(C(0.49), V(0)), V(1)), Sub(V(0), Mul(C(0.1), V(1))), Add(V(1), Div(V(0), C(2.0))), Sin(V(0))},
-      {3, 5, 8, 9, 10, 11, 12}, {0.01, 0.005, 0.02, 0.03, 0.04, 0.045, 0.06});
+  // In memory only, with free labels (the rule reads them): padding the members to their labels
+  // would change their skeletons, which is what this test is about.
+  const std::vector<sr::Expression> members = {
+      Add(Mul(C(0.5), V(0)), V(1)), V(0), Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)),
+      Add(Mul(C(0.49), V(0)), V(1)), Sub(V(0), Mul(C(0.1), V(1))), Add(V(1), Div(V(0), C(2.0))), Sin(V(0))};
+  sr::ParetoFront f = Front("H", members, {3, 5, 8, 9, 10, 11, 12}, {0.01, 0.005, 0.02, 0.03, 0.04, 0.045, 0.06});
+  for (std::size_t i = 0; i < members.size(); ++i) f.members[i].expr = members[i];
   const std::vector<double> nrmse = {0.1, 1, 1, 1, 9, 2, 0};
   const auto fn = [&](int i) { return nrmse[i]; };
   std::vector<std::string> warnings;
@@ -67,18 +69,20 @@ TEST(ManifestBuild, AlternatesDifferInStructureAndStayWithinTheLimits) {
   EXPECT_THROW(AlternateMembers(f, 0, fn, five, "f.json", nullptr), Error);
 }
 
-// Ten fronts and data sets over y(t) = 0.5 y(t-1) + f(t): members c1 y_t1 (loss 1), c3 the law
-// (0.010), c5 the law + 0.3 (0.009, the lowest loss but a free-run offset), c8 (y_t1 + 2 f) / 2
-// and c11 f + y_t1 / 2 (the law in other structures, losses 0.02 and 0.045).
+// Ten fronts and data sets over y(t) = 0.5 y(t-1) + f(t), each member with as many nodes as its
+// label says (they are written and read back): c1 y_t1 (loss 1), c5 the law (0.010), c7 the
+// law + 3 (0.009, the lowest loss but a free-run offset of 6 on outputs of 0..10), c9
+// (y_t1 + 2 f) / 2 padded with "+ 0" and c11 f + y_t1 / 2 padded (the law in other structures,
+// losses 0.02 and 0.045).
 void WriteTinyModels(const fs::path& dir) {
   for (const char* c : {"single", "zone1", "zone2", "zone3", "zone4"}) {
     for (const std::string out : {"H", "qc"}) {
       const fs::path front = dir / "fronts" / (std::string(c) + "_" + out + ".json");
       fs::create_directories(front.parent_path());
       sr::WriteFront(front, Front(out,
-                                  {V(0), Add(Mul(C(0.5), V(0)), V(1)), Add(Add(Mul(C(0.5), V(0)), V(1)), C(0.3)),
+                                  {V(0), Add(Mul(C(0.5), V(0)), V(1)), Add(Add(Mul(C(0.5), V(0)), V(1)), C(3.0)),
                                    Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)), Add(V(1), Div(V(0), C(2.0)))},
-                                  {1, 3, 5, 8, 11}, {1.0, 0.010, 0.009, 0.02, 0.045}));
+                                  {1, 5, 7, 9, 11}, {1.0, 0.010, 0.009, 0.02, 0.045}));
       std::vector<std::vector<double>> rows;
       double y = 1.0;
       for (int t = 0; t < 40; ++t) {
@@ -101,10 +105,10 @@ TEST(ManifestBuild, BuildsTheManifestByTheRules) {
   const narx::ModelsManifest& m = r.manifest;
   const auto cx = [&](const std::string& pair, const std::string& o) { return m.pairs.at(pair).models.at(o).select.value; };
   for (const std::string o : {"H", "qc"}) {
-    EXPECT_EQ(cx("single_nominal", o), 3);
-    EXPECT_EQ(cx("single_alt1", o), 8);
+    EXPECT_EQ(cx("single_nominal", o), 5);
+    EXPECT_EQ(cx("single_alt1", o), 9);
     EXPECT_EQ(cx("single_alt2", o), 11);
-    for (int z = 1; z <= 4; ++z) EXPECT_EQ(cx("zone" + std::to_string(z), o), 3);
+    for (int z = 1; z <= 4; ++z) EXPECT_EQ(cx("zone" + std::to_string(z), o), 5);
   }
   EXPECT_EQ(m.pairs.at("zone3").zone, 3);
   EXPECT_EQ(m.pairs.at("single_alt1").models.at("qc").front, "fronts/single_qc.json");
