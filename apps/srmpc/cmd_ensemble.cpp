@@ -203,25 +203,10 @@ int Select(int argc, char** argv) {
 }
 
 int Ensemble(int argc, char** argv) {
-  const char* usage =
-      "usage: srmpc ensemble select --fronts DIR... --validation DATA... [--max-models 4] --out manifest.json\n"
-      "       srmpc ensemble select --campaign DIR [--alpha 0.05] [--json]\n";
-  if (argc < 2) {
-    std::cerr << usage;
-    return kExitUsage;
-  }
-  const std::string action = argv[1];
-  if (action == "--help" || action == "-h") {
-    std::cout << usage;
-    return kExitOk;
-  }
-  if (action != "select") {
-    std::cerr << argv[0] << ": unknown action '" << action << "'\n" << usage;
-    return kExitUsage;
-  }
-  std::string name = std::string(argv[0]) + " select";
-  argv[1] = name.data();
-  return Select(argc - 1, argv + 1);
+  return RunAction(argc, argv,
+                   "usage: srmpc ensemble select --fronts DIR... --validation DATA... [--max-models 4] --out manifest.json\n"
+                   "       srmpc ensemble select --campaign DIR [--alpha 0.05] [--json]\n",
+                   "select", Select);
 }
 
 }  // namespace

@@ -84,23 +84,9 @@ int Build(int argc, char** argv) {
 }
 
 int Manifest(int argc, char** argv) {
-  const char* usage = "usage: srmpc manifest build --fronts DIR --datasets DIR --out manifest.json [--json]\n";
-  if (argc < 2) {
-    std::cerr << usage;
-    return kExitUsage;
-  }
-  const std::string action = argv[1];
-  if (action == "--help" || action == "-h") {
-    std::cout << usage;
-    return kExitOk;
-  }
-  if (action != "build") {
-    std::cerr << argv[0] << ": unknown action '" << action << "'\n" << usage;
-    return kExitUsage;
-  }
-  std::string name = std::string(argv[0]) + " build";
-  argv[1] = name.data();
-  return Build(argc - 1, argv + 1);
+  return RunAction(argc, argv,
+                   "usage: srmpc manifest build --fronts DIR --datasets DIR --out manifest.json [--json]\n",
+                   "build", Build);
 }
 
 }  // namespace

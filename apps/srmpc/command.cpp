@@ -193,6 +193,26 @@ void OutputGuard::Check() const {
 
 void PrintJson(const nlohmann::json& j) { std::cout << j.dump(2) << "\n"; }
 
+int RunAction(int argc, char** argv, const char* usage, const std::string& action,
+              const std::function<int(int, char**)>& run) {
+  if (argc < 2) {
+    std::cerr << usage;
+    return kExitUsage;
+  }
+  const std::string given = argv[1];
+  if (given == "--help" || given == "-h") {
+    std::cout << usage;
+    return kExitOk;
+  }
+  if (given != action) {
+    std::cerr << argv[0] << ": unknown action '" << given << "'\n" << usage;
+    return kExitUsage;
+  }
+  std::string name = std::string(argv[0]) + " " + action;
+  argv[1] = name.data();
+  return run(argc - 1, argv + 1);
+}
+
 std::vector<std::string> SplitList(const std::string& text) {
   std::vector<std::string> out;
   std::stringstream in(text);

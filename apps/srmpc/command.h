@@ -102,6 +102,12 @@ std::filesystem::path FindManifest(const std::string& flag);
 // "a,b,,c" -> {"a", "b", "c"}: a comma-separated flag value, empty items dropped.
 std::vector<std::string> SplitList(const std::string& text);
 
+// A command with one action word (`srmpc manifest build ...`, `srmpc ensemble select ...`):
+// checks argv[1] == action (usage on stdout for -h/--help, usage and kExitUsage on stderr for
+// anything else or nothing) and runs `run` on the rest with argv[0] = "<command> <action>".
+int RunAction(int argc, char** argv, const char* usage, const std::string& action,
+              const std::function<int(int, char**)>& run);
+
 // Prints JSON with round-trip precision for doubles.
 void PrintJson(const nlohmann::json& j);
 

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/sr_engine/free_run.h"
 
 namespace srmpc::narx {
@@ -38,12 +39,10 @@ double Physical(const LoadedDataset& data, const CsvTable& table, int r, int c, 
 
 bool HorizonErrorOptions::IsValid(std::string* error) const {
   if (horizon < 1) {
-    if (error) *error = "horizon must be >= 1, got " + std::to_string(horizon);
-    return false;
+    return Fail(error, "horizon must be >= 1, got " + std::to_string(horizon));
   }
   if (split != "test" && split != "validation") {
-    if (error) *error = "split must be \"test\" or \"validation\", got \"" + split + "\"";
-    return false;
+    return Fail(error, "split must be \"test\" or \"validation\", got \"" + split + "\"");
   }
   return true;
 }
@@ -119,16 +118,13 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
 
 bool ExtrapolationRule::IsValid(std::string* error) const {
   if (!(loss_window >= 1) || !std::isfinite(loss_window)) {
-    if (error) *error = "loss_window must be finite and >= 1";
-    return false;
+    return Fail(error, "loss_window must be finite and >= 1");
   }
   if (!(max_free_run_nrmse > 0)) {
-    if (error) *error = "max_free_run_nrmse must be > 0";
-    return false;
+    return Fail(error, "max_free_run_nrmse must be > 0");
   }
   if (!(envelope_tie_tolerance >= 0) || !std::isfinite(envelope_tie_tolerance)) {
-    if (error) *error = "envelope_tie_tolerance must be finite and >= 0";
-    return false;
+    return Fail(error, "envelope_tie_tolerance must be finite and >= 0");
   }
   return true;
 }

@@ -6,6 +6,7 @@
 
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/narx/predictor.h"
 
 namespace srmpc::narx {
@@ -31,8 +32,7 @@ struct ColumnReader {
 
 bool ValidationOptions::IsValid(std::string* error) const {
   if (split != "test" && split != "validation") {
-    if (error) *error = "split must be \"test\" or \"validation\", got \"" + split + "\"";
-    return false;
+    return Fail(error, "split must be \"test\" or \"validation\", got \"" + split + "\"");
   }
   return true;
 }
