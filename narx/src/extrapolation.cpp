@@ -7,6 +7,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/validation.h"
+#include "srmpc/narx/validation.h"
 #include "srmpc/sr_engine/free_run.h"
 
 namespace srmpc::narx {
@@ -41,10 +42,7 @@ bool HorizonErrorOptions::IsValid(std::string* error) const {
   if (horizon < 1) {
     return Fail(error, "horizon must be >= 1, got " + std::to_string(horizon));
   }
-  if (split != "test" && split != "validation") {
-    return Fail(error, "split must be \"test\" or \"validation\", got \"" + split + "\"");
-  }
-  return true;
+  return IsValidSplit(split, error);
 }
 
 const char* ToString(HorizonErrorStatus status) {

@@ -30,12 +30,14 @@ struct ColumnReader {
 
 }  // namespace
 
-bool ValidationOptions::IsValid(std::string* error) const {
+bool IsValidSplit(const std::string& split, std::string* error) {
   if (split != "test" && split != "validation") {
     return Fail(error, "split must be \"test\" or \"validation\", got \"" + split + "\"");
   }
   return true;
 }
+
+bool ValidationOptions::IsValid(std::string* error) const { return IsValidSplit(split, error); }
 
 const char* ToString(ValidationStatus status) {
   switch (status) {

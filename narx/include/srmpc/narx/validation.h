@@ -22,6 +22,9 @@
 
 namespace srmpc::narx {
 
+// The split a validation runs on: "test" or "validation" (else false, with the message).
+bool IsValidSplit(const std::string& split, std::string* error);
+
 struct ValidationOptions {
   // Which split to run on: "test" (the protocol) or "validation".
   std::string split = "test";
