@@ -183,11 +183,14 @@ void BM_VsDeap(benchmark::State& state) {
     double var = 0, mean = 0;
     for (double v : test.y) mean += v / test.rows;
     for (double v : test.y) var += (v - mean) * (v - mean) / test.rows;
-    // srmpc, same wall time, stopping early only at an exact fit.
+    // srmpc for the same wall time as DEAP. No early stop at an exact fit: a run that stops after
+    // a fraction of a second reports the rate of its first iterations (start-up, small
+    // populations), not the engine's throughput, so both engines run the whole budget and
+    // recovery is judged on the final front.
     SearchOptions o = NguyenOptions();
     o.timeout_in_seconds = seconds;
     o.niterations = 1000000;
-    o.early_stop_condition = 1e-24;
+    o.early_stop_condition = -1.0;
     o.seed = 1;
     RunControl c;
     c.threads = 2;
