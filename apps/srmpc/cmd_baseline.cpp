@@ -9,8 +9,8 @@
 // guess) and as a plain equation.
 #include <cmath>
 #include <filesystem>
-#include <iostream>
 #include <functional>
+#include <iostream>
 #include <optional>
 
 #include <Eigen/Dense>
@@ -70,9 +70,9 @@ std::string MonomialInfix(const Monomial& m, const std::vector<std::string>& nam
 }
 
 struct Layout {
-  int lag = -1;                        // feature index of <y>_t1
-  std::vector<std::string> inputs;     // variable names (f, zc)
-  std::vector<int> now, before;        // feature indices of <v>_t0 and <v>_t1
+  int lag = -1;                     // feature index of <y>_t1
+  std::vector<std::string> inputs;  // variable names (f, zc)
+  std::vector<int> now, before;     // feature indices of <v>_t0 and <v>_t1
 };
 
 Layout FindLayout(const sr::Dataset& d) {
@@ -112,7 +112,8 @@ Eigen::MatrixXd Design(const sr::Dataset& d, const Layout& l, const std::vector<
       u0[i] = d.x[l.now[i] * d.rows + r];
       u1[i] = d.x[l.before[i] * d.rows + r];
     }
-    for (std::size_t k = 0; k < ms.size(); ++k) a(r, static_cast<Eigen::Index>(k)) = Eval(ms[k], u0) - Eval(ms[k], u1);
+    for (std::size_t k = 0; k < ms.size(); ++k)
+      a(r, static_cast<Eigen::Index>(k)) = Eval(ms[k], u0) - Eval(ms[k], u1);
   }
   return a;
 }
@@ -123,7 +124,8 @@ Eigen::VectorXd Increment(const sr::Dataset& d, const Layout& l) {
   return b;
 }
 
-double Mse(const sr::Dataset& d, const Layout& l, const std::vector<Monomial>& ms, const Eigen::VectorXd& c) {
+double Mse(const sr::Dataset& d, const Layout& l, const std::vector<Monomial>& ms,
+           const Eigen::VectorXd& c) {
   if (d.rows == 0) return std::nan("");
   const Eigen::VectorXd r = Design(d, l, ms) * c - Increment(d, l);
   return r.squaredNorm() / static_cast<double>(d.rows);
@@ -131,15 +133,15 @@ double Mse(const sr::Dataset& d, const Layout& l, const std::vector<Monomial>& m
 
 int RunBaseline(int argc, char** argv) {
   po::options_description flags("srmpc baseline flags");
-  flags.add_options()
-      ("dataset", po::value<std::string>()->required(), "data-set folder with dataset.json (narx layout)")
-      ("target", po::value<std::string>(), "target column (default: dataset.json's target)")
-      ("degrees", po::value<std::string>()->default_value("2,3"), "comma-separated degrees of G")
-      ("json", "print a JSON object instead of text");
+  flags.add_options()("dataset", po::value<std::string>()->required(),
+                      "data-set folder with dataset.json (narx layout)")(
+      "target", po::value<std::string>(), "target column (default: dataset.json's target)")(
+      "degrees", po::value<std::string>()->default_value("2,3"), "comma-separated degrees of G")(
+      "json", "print a JSON object instead of text");
   po::variables_map vm;
   int exit_code = kExitOk;
-  if (!ParseFlags(argv[0], "--dataset DIR [--target T] [--degrees 2,3] [--json]", flags, argc, argv, &vm,
-                  &exit_code)) {
+  if (!ParseFlags(argv[0], "--dataset DIR [--target T] [--degrees 2,3] [--json]", flags, argc, argv,
+                  &vm, &exit_code)) {
     return exit_code;
   }
   return RunGuarded(argv[0], [&]() -> int {
@@ -156,7 +158,8 @@ int RunBaseline(int argc, char** argv) {
         CsvReadOptions o;
         o.allow_non_finite = true;
         const CsvTable table = ReadCsv(p, o);
-        if (!table.rows.empty()) test = sr::DatasetFromTable(table, target, data.train.feature_names);
+        if (!table.rows.empty())
+          test = sr::DatasetFromTable(table, target, data.train.feature_names);
       }
     }
     const Layout l = FindLayout(data.train);
@@ -181,7 +184,8 @@ int RunBaseline(int argc, char** argv) {
       call_before += (i ? ", " : "") + data.train.feature_names[l.before[i]];
     }
     const std::string y1 = data.train.feature_names[l.lag];
-    const std::string tmpl = target + " = " + y1 + " + G(" + call_now + ") - G(" + call_before + ")";
+    const std::string tmpl =
+        target + " = " + y1 + " + G(" + call_now + ") - G(" + call_before + ")";
     const sr::TemplateSpec spec = sr::ParseTemplate(tmpl, data.train.feature_names);
     nlohmann::json results = nlohmann::json::array();
     for (int degree : degrees) {
@@ -190,20 +194,23 @@ int RunBaseline(int argc, char** argv) {
       const Eigen::VectorXd c = a.colPivHouseholderQr().solve(Increment(data.train, l));
       std::string g;
       for (std::size_t k = 0; k < ms.size(); ++k) {
-        g += (k ? " + " : "") + sr::FormatNumber(c(static_cast<Eigen::Index>(k))) + " * " + MonomialInfix(ms[k], args);
+        g += (k ? " + " : "") + sr::FormatNumber(c(static_cast<Eigen::Index>(k))) + " * " +
+             MonomialInfix(ms[k], args);
       }
       sr::TemplateParts parts;
       parts.subs = {sr::ParseInfix(g, args)};
       const sr::Expression expanded = sr::ExpandTemplate(spec, parts);
       nlohmann::json coef = nlohmann::json::array();
       for (std::size_t k = 0; k < ms.size(); ++k) {
-        coef.push_back({{"monomial", MonomialInfix(ms[k], l.inputs)}, {"value", c(static_cast<Eigen::Index>(k))}});
+        coef.push_back({{"monomial", MonomialInfix(ms[k], l.inputs)},
+                        {"value", c(static_cast<Eigen::Index>(k))}});
       }
       auto num = [](double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); };
       results.push_back({{"degree", degree},
                          {"coefficients", coef},
                          {"train_mse", num(Mse(data.train, l, ms, c))},
-                         {"validation_mse", data.validation ? num(Mse(*data.validation, l, ms, c)) : nlohmann::json()},
+                         {"validation_mse", data.validation ? num(Mse(*data.validation, l, ms, c))
+                                                            : nlohmann::json()},
                          {"test_mse", test ? num(Mse(*test, l, ms, c)) : nlohmann::json()},
                          {"template", tmpl},
                          {"definitions", "G = " + g},
@@ -212,7 +219,9 @@ int RunBaseline(int argc, char** argv) {
     const nlohmann::json out = {{"dataset", dir.string()},
                                 {"target", target},
                                 {"values", meta.value("values", std::string("scaled"))},
-                                {"model", "y_t0 = y_t1 + G(u_t0) - G(u_t1), G polynomial of degree d (no constant), least squares on train"},
+                                {"model",
+                                 "y_t0 = y_t1 + G(u_t0) - G(u_t1), G polynomial of degree d (no "
+                                 "constant), least squares on train"},
                                 {"baselines", results}};
     if (vm.count("json")) {
       PrintJson(out);
@@ -222,7 +231,9 @@ int RunBaseline(int argc, char** argv) {
               << out["values"].get<std::string>() << " values)\n"
               << "template: " << tmpl << "\n";
     for (const auto& r : results) {
-      auto f = [](const nlohmann::json& v) { return v.is_number() ? sr::FormatNumber(v.get<double>()) : std::string("n/a"); };
+      auto f = [](const nlohmann::json& v) {
+        return v.is_number() ? sr::FormatNumber(v.get<double>()) : std::string("n/a");
+      };
       std::cout << "  degree " << r["degree"].get<int>() << " (" << r["coefficients"].size()
                 << " coefficients): train MSE " << f(r["train_mse"]) << ", validation MSE "
                 << f(r["validation_mse"]) << ", test MSE " << f(r["test_mse"]) << "\n"
@@ -232,7 +243,9 @@ int RunBaseline(int argc, char** argv) {
   });
 }
 
-SRMPC_REGISTER_COMMAND("baseline", "least-squares increment polynomials (test MSE baselines for SR fits)", RunBaseline);
+SRMPC_REGISTER_COMMAND("baseline",
+                       "least-squares increment polynomials (test MSE baselines for SR fits)",
+                       RunBaseline);
 
 }  // namespace
 }  // namespace srmpc::cli

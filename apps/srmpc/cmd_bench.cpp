@@ -23,7 +23,8 @@ using namespace srmpc::results;
 int Bench(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("models", po::value<std::string>(),
-                      "models manifest (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
+                      "models manifest (default: models/manifest.json here, else the installed "
+                      "share/srmpc/models, else in the source tree)")(
       "out", po::value<std::string>()->default_value("build/bench"), "output folder")(
       "scenarios", po::value<std::string>()->default_value("1,1n,2"), "timing-table scenarios")(
       "comparison-scenarios", po::value<std::string>()->default_value("1,1n,2,3,3t"),
@@ -31,10 +32,12 @@ int Bench(int argc, char** argv) {
       "constraint-forms", po::value<std::string>()->default_value("none,own"),
       "constraint forms of the comparison table: none, own, nominal")(
       "controllers", po::value<std::string>()->default_value("NMPC_MM,NMPC_SRM,RNMPC_SZ,RNMPC_MZ"),
-      "controllers")("solvers", po::value<std::string>()->default_value("sqp,ipopt"), "sqp and/or ipopt")(
+      "controllers")("solvers", po::value<std::string>()->default_value("sqp,ipopt"),
+                     "sqp and/or ipopt")(
       "ensemble-sizes", po::value<std::string>()->default_value("1,2,3,4,8,16"),
       "RNMPC_MZ ensemble sizes (1..4 zones, then multiples of 4 models)")(
-      "ensemble-scenario", po::value<std::string>()->default_value("3"), "scenario of the ensemble sweep");
+      "ensemble-scenario", po::value<std::string>()->default_value("3"),
+      "scenario of the ensemble sweep");
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
@@ -48,11 +51,13 @@ int Bench(int argc, char** argv) {
     BenchSuiteOptions o;
     o.scenarios = SplitList(vm["scenarios"].as<std::string>());
     const std::string comparison = vm["comparison-scenarios"].as<std::string>();
-    o.comparison_scenarios = comparison == "none" ? std::vector<std::string>() : SplitList(comparison);
+    o.comparison_scenarios =
+        comparison == "none" ? std::vector<std::string>() : SplitList(comparison);
     o.constraint_forms.clear();
     for (const auto& f : SplitList(vm["constraint-forms"].as<std::string>())) {
       ConstraintCorrection form;
-      if (!Parse(f, &form)) throw Error("--constraint-forms: unknown form '" + f + "' (use none, own or nominal)");
+      if (!Parse(f, &form))
+        throw Error("--constraint-forms: unknown form '" + f + "' (use none, own or nominal)");
       o.constraint_forms.push_back(form);
     }
     o.controllers.clear();
@@ -66,7 +71,8 @@ int Bench(int argc, char** argv) {
     o.solvers.clear();
     for (const auto& s : SplitList(vm["solvers"].as<std::string>())) {
       NlpSolver solver;
-      if (!Parse(s, &solver)) throw Error("--solvers: unknown solver '" + s + "' (use sqp or ipopt)");
+      if (!Parse(s, &solver))
+        throw Error("--solvers: unknown solver '" + s + "' (use sqp or ipopt)");
       o.solvers.push_back(solver);
     }
     o.ensemble_sizes.clear();
@@ -84,7 +90,9 @@ int Bench(int argc, char** argv) {
     if (!o.IsValid(&error)) throw Error(error);
     const std::filesystem::path out = vm["out"].as<std::string>();
     o.runs_dir = out / "runs";
-    o.progress = [](const std::string& line) { std::fprintf(stderr, "[bench] %s\n", line.c_str()); };
+    o.progress = [](const std::string& line) {
+      std::fprintf(stderr, "[bench] %s\n", line.c_str());
+    };
     const narx::ModelsManifest manifest =
         narx::ReadManifest(FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
     const esp::Model model;
@@ -118,6 +126,7 @@ int Bench(int argc, char** argv) {
 
 }  // namespace
 
-SRMPC_REGISTER_COMMAND("bench", "the paper's timing tables and ensemble scaling on this machine", Bench);
+SRMPC_REGISTER_COMMAND("bench", "the paper's timing tables and ensemble scaling on this machine",
+                       Bench);
 
 }  // namespace srmpc::cli

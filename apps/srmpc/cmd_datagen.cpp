@@ -64,8 +64,8 @@ int Run(int argc, char** argv) {
       "threads", po::value(&threads)->default_value(0), "TBB worker threads (0 = all cores)")(
       "perturb", po::value<std::string>(),
       "perturbation JSON (wear, mu_scale, rho_scale, IP_scale, kc_scale, dpr_Pa, dpm_Pa): record "
-      "the data on that perturbed plant (docs/robustness.md)")(
-      "quiet", po::bool_switch(), "no progress line on stderr");
+      "the data on that perturbed plant (docs/robustness.md)")("quiet", po::bool_switch(),
+                                                               "no progress line on stderr");
   po::variables_map vm;
   int exit_code = 0;
   if (!srmpc::cli::ParseFlags(cmd, "--campaign NAME|all --out DIR [options]", flags, argc, argv,
@@ -89,7 +89,8 @@ int Run(int argc, char** argv) {
     if (vm.count("perturb")) {
       const std::string path = vm["perturb"].as<std::string>();
       perturbation_json = srmpc::ReadJsonFile(path);
-      if (!perturbation_json.is_object()) throw Error(path + ": a perturbation must be a JSON object");
+      if (!perturbation_json.is_object())
+        throw Error(path + ": a perturbation must be a JSON object");
       for (const auto& [key, value] : perturbation_json.items()) {
         double* field = key == "wear"        ? &perturbation.wear
                         : key == "mu_scale"  ? &perturbation.mu_scale
@@ -167,15 +168,15 @@ int Run(int argc, char** argv) {
     if (vm.count("perturb")) {
       // The perturbed plant, next to the campaign folders (campaign.json records the pressures).
       const srmpc::esp::Parameters& pp = model.params();
-      srmpc::WriteJsonFile(std::filesystem::path(out) / "perturbation.json",
-                           {{"schema", "srmpc.perturbation"},
-                            {"schema_version", 1},
-                            {"perturbation", perturbation_json},
-                            {"parameters",
-                             {{"wear", pp.wear}, {"mu", pp.mu}, {"rho", pp.rho}, {"IP", pp.IP},
-                              {"k_c", pp.k_c}}},
-                            {"nominal_pm_Pa", options.front().disturbances.nominal.pm_Pa},
-                            {"nominal_pr_Pa", options.front().disturbances.nominal.pr_Pa}});
+      srmpc::WriteJsonFile(
+          std::filesystem::path(out) / "perturbation.json",
+          {{"schema", "srmpc.perturbation"},
+           {"schema_version", 1},
+           {"perturbation", perturbation_json},
+           {"parameters",
+            {{"wear", pp.wear}, {"mu", pp.mu}, {"rho", pp.rho}, {"IP", pp.IP}, {"k_c", pp.k_c}}},
+           {"nominal_pm_Pa", options.front().disturbances.nominal.pm_Pa},
+           {"nominal_pr_Pa", options.front().disturbances.nominal.pr_Pa}});
     }
     const double total_s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

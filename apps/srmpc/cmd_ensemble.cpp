@@ -31,10 +31,12 @@ int SelectFromCampaign(const po::variables_map& vm) {
   CheckSchema(report, "srmpc.robustness", 1, path.string());
   const rnmpc::EnsembleChoice c = rnmpc::SelectEnsemble(report, vm["alpha"].as<double>());
   if (vm["json"].as<bool>()) {
-    nlohmann::json j = {{"best", c.best}, {"chosen", c.chosen}, {"alpha", vm["alpha"].as<double>()}};
+    nlohmann::json j = {
+        {"best", c.best}, {"chosen", c.chosen}, {"alpha", vm["alpha"].as<double>()}};
     for (const auto& e : c.candidates) {
       if (e.key == c.chosen) j["ensemble"] = e.ensemble;
-      j["candidates"].push_back({{"key", e.key}, {"ensemble", e.ensemble},
+      j["candidates"].push_back({{"key", e.key},
+                                 {"ensemble", e.ensemble},
                                  {"violation_episode_rate", e.rate},
                                  {"violation_episode_rate_ci95", {e.ci95.first, e.ci95.second}},
                                  {"solve_time_ms_mean", e.solve_mean_ms},
@@ -52,7 +54,8 @@ int SelectFromCampaign(const po::variables_map& vm) {
   std::string zones;
   for (const auto& e : c.candidates) {
     if (e.key != c.chosen) continue;
-    for (size_t i = 0; i < e.ensemble.size(); ++i) zones += (i ? "," : "") + std::to_string(e.ensemble[i]);
+    for (size_t i = 0; i < e.ensemble.size(); ++i)
+      zones += (i ? "," : "") + std::to_string(e.ensemble[i]);
   }
   std::printf("chosen ensemble: %s (srmpc scenario --controller RNMPC_MZ --ensemble %s)\n",
               c.chosen.c_str(), zones.c_str());
@@ -68,10 +71,12 @@ std::vector<std::filesystem::path> FrontFiles(const std::vector<std::string>& di
     for (const auto& e : std::filesystem::directory_iterator(d, ec)) {
       if (!e.is_regular_file() || e.path().extension() != ".json") continue;
       const nlohmann::json j = ReadJsonFile(e.path());
-      if (j.is_object() && j.value("schema", std::string()) == "srmpc.pareto_front") here.push_back(e.path());
+      if (j.is_object() && j.value("schema", std::string()) == "srmpc.pareto_front")
+        here.push_back(e.path());
     }
     if (ec) throw Error("--fronts: cannot list " + d + ": " + ec.message());
-    if (here.empty()) throw Error("--fronts: " + d + " holds no Pareto front (srmpc.pareto_front JSON)");
+    if (here.empty())
+      throw Error("--fronts: " + d + " holds no Pareto front (srmpc.pareto_front JSON)");
     std::sort(here.begin(), here.end());
     files.insert(files.end(), here.begin(), here.end());
   }
@@ -79,22 +84,32 @@ std::vector<std::filesystem::path> FrontFiles(const std::vector<std::string>& di
 }
 
 nlohmann::json CoverJson(const rnmpc::FrontCoverResult& r, const rnmpc::FrontCoverOptions& o) {
-  nlohmann::json j = {{"horizon", o.horizon},       {"max_models", o.max_models},
-                      {"target", o.target},         {"near_limit_m", o.near_limit_m},
-                      {"series", r.series},         {"samples", r.samples},
-                      {"near_samples", r.near_samples}, {"outputs", nlohmann::json::array()}};
+  nlohmann::json j = {{"horizon", o.horizon},
+                      {"max_models", o.max_models},
+                      {"target", o.target},
+                      {"near_limit_m", o.near_limit_m},
+                      {"series", r.series},
+                      {"samples", r.samples},
+                      {"near_samples", r.near_samples},
+                      {"outputs", nlohmann::json::array()}};
   for (const auto& oc : r.outputs) {
     nlohmann::json picks = nlohmann::json::array();
     for (const auto& p : oc.picks) {
       const auto& c = oc.candidates[p.candidate];
-      picks.push_back({{"front", c.front.generic_string()}, {"complexity", c.complexity},
-                       {"nominal", c.nominal}, {"free_run_nrmse", c.nrmse},
-                       {"coverage", p.coverage.all()}, {"coverage_near", p.coverage.near()}});
+      picks.push_back({{"front", c.front.generic_string()},
+                       {"complexity", c.complexity},
+                       {"nominal", c.nominal},
+                       {"free_run_nrmse", c.nrmse},
+                       {"coverage", p.coverage.all()},
+                       {"coverage_near", p.coverage.near()}});
     }
     const long eligible = std::count_if(oc.candidates.begin(), oc.candidates.end(),
                                         [](const rnmpc::CoverCandidate& c) { return c.eligible; });
-    j["outputs"].push_back({{"output", oc.output}, {"candidates", oc.candidates.size()},
-                            {"eligible", eligible}, {"target_met", oc.target_met}, {"picks", picks}});
+    j["outputs"].push_back({{"output", oc.output},
+                            {"candidates", oc.candidates.size()},
+                            {"eligible", eligible},
+                            {"target_met", oc.target_met},
+                            {"picks", picks}});
   }
   return j;
 }
@@ -116,7 +131,8 @@ int SelectFromFronts(const po::variables_map& vm) {
     std::fprintf(stderr, "srmpc ensemble select: --fronts needs --validation and --out\n");
     return kExitUsage;
   }
-  const std::filesystem::path base_file = FindManifest(vm.count("models") ? vm["models"].as<std::string>() : "");
+  const std::filesystem::path base_file =
+      FindManifest(vm.count("models") ? vm["models"].as<std::string>() : "");
   const std::filesystem::path out = vm["out"].as<std::string>();
   OutputGuard guard;
   guard.Input("--models", base_file).Output("--out", out);
@@ -135,15 +151,18 @@ int SelectFromFronts(const po::variables_map& vm) {
   for (const auto& d : series_dirs) series.push_back(rnmpc::ReadCoverSeries(d, base.outputs, o));
   const int threads = vm["threads"].as<int>();
   std::optional<tbb::task_arena> arena;
-  if (threads > 0) arena.emplace(threads); else arena.emplace();
+  if (threads > 0)
+    arena.emplace(threads);
+  else
+    arena.emplace();
   rnmpc::FrontCoverResult r;
   arena->execute([&] { r = rnmpc::SelectFromFronts(base, front_files, series, o); });
   narx::WriteManifest(out, rnmpc::WithSelectedEnsemble(base, r, out));
   if (vm["json"].as<bool>()) {
     PrintJson(CoverJson(r, o));
   } else {
-    std::printf("%d validation series, %ld samples (%ld near a limit), %d-step free runs\n", r.series, r.samples,
-                r.near_samples, o.horizon);
+    std::printf("%d validation series, %ld samples (%ld near a limit), %d-step free runs\n",
+                r.series, r.samples, r.near_samples, o.horizon);
     for (const auto& oc : r.outputs) {
       std::printf("%s: %s\n", oc.output.c_str(), oc.target_met ? "target met" : "target NOT met");
       for (const auto& p : oc.picks) {
@@ -163,30 +182,35 @@ int SelectFromFronts(const po::variables_map& vm) {
 int Select(int argc, char** argv) {
   const rnmpc::FrontCoverOptions d;
   po::options_description flags("flags");
-  flags.add_options()(
-      "fronts", po::value<std::vector<std::string>>()->multitoken(),
-      "folders of Pareto fronts whose members are the candidates (mode 1)")(
+  flags.add_options()("fronts", po::value<std::vector<std::string>>()->multitoken(),
+                      "folders of Pareto fronts whose members are the candidates (mode 1)")(
       "validation", po::value<std::vector<std::string>>()->multitoken(),
-      "validation data: folders with one srmpc narx data set per output, or folders of such folders")(
-      "max-models", po::value<int>()->default_value(d.max_models),
-      "constraint models per output, the nominal included")(
-      "out", po::value<std::string>(), "the manifest to write (the --models manifest plus the selection)")(
+      "validation data: folders with one srmpc narx data set per output, or folders of such "
+      "folders")("max-models", po::value<int>()->default_value(d.max_models),
+                 "constraint models per output, the nominal included")(
+      "out", po::value<std::string>(),
+      "the manifest to write (the --models manifest plus the selection)")(
       "models", po::value<std::string>(),
-      "the manifest the selection extends (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
-      "horizon", po::value<int>()->default_value(d.horizon), "steps of each free run (the MPC horizon)")(
-      "target", po::value<double>()->default_value(d.target), "coverage wanted, overall and near the limits")(
+      "the manifest the selection extends (default: models/manifest.json here, else the installed "
+      "share/srmpc/models, else in the source tree)")("horizon",
+                                                      po::value<int>()->default_value(d.horizon),
+                                                      "steps of each free run (the MPC horizon)")(
+      "target", po::value<double>()->default_value(d.target),
+      "coverage wanted, overall and near the limits")(
       "near-limit", po::value<double>()->default_value(d.near_limit_m),
       "samples within this many m of a band limit are the constraint-relevant region")(
       "max-member-nrmse", po::value<double>()->default_value(d.max_member_nrmse),
       "candidates with a larger k-step free-run NRMSE [%] are not eligible")(
-      "min-complexity", po::value<int>()->default_value(d.min_complexity), "smallest eligible complexity")(
-      "threads", po::value<int>()->default_value(0), "TBB worker threads (0 = all cores); results do not depend on it")(
+      "min-complexity", po::value<int>()->default_value(d.min_complexity),
+      "smallest eligible complexity")(
+      "threads", po::value<int>()->default_value(0),
+      "TBB worker threads (0 = all cores); results do not depend on it")(
       "campaign", po::value<std::string>(),
       "mode 2: a finished `srmpc robustness --ensembles ...` folder")(
       "alpha", po::value<double>()->default_value(0.05),
       "mode 2: significance level: an ensemble is acceptable unless it violates significantly more "
-      "often than the best one (paired exact McNemar p < alpha)")(
-      "json", po::bool_switch(), "print the choice as JSON");
+      "often than the best one (paired exact McNemar p < alpha)")("json", po::bool_switch(),
+                                                                  "print the choice as JSON");
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
@@ -196,15 +220,19 @@ int Select(int argc, char** argv) {
     return code;
   }
   if (vm.count("fronts") == vm.count("campaign")) {
-    std::fprintf(stderr, "srmpc ensemble select: give either --fronts (with --validation, --out) or --campaign\n");
+    std::fprintf(
+        stderr,
+        "srmpc ensemble select: give either --fronts (with --validation, --out) or --campaign\n");
     return kExitUsage;
   }
-  return RunGuarded(argv[0], [&] { return vm.count("fronts") ? SelectFromFronts(vm) : SelectFromCampaign(vm); });
+  return RunGuarded(
+      argv[0], [&] { return vm.count("fronts") ? SelectFromFronts(vm) : SelectFromCampaign(vm); });
 }
 
 int Ensemble(int argc, char** argv) {
   return RunAction(argc, argv,
-                   "usage: srmpc ensemble select --fronts DIR... --validation DATA... [--max-models 4] --out manifest.json\n"
+                   "usage: srmpc ensemble select --fronts DIR... --validation DATA... "
+                   "[--max-models 4] --out manifest.json\n"
                    "       srmpc ensemble select --campaign DIR [--alpha 0.05] [--json]\n",
                    "select", Select);
 }

@@ -62,8 +62,7 @@ int Envelope(int argc, char** argv) {
         {"H60_at_q0_min_m", env.H_at_q0_min()},
         {"H60_at_q0_max_m", env.H_at_q0_max()},
         {"corners", corners},
-        {"iso_frequency",
-         {IsoCurve(env, s.f_min_Hz, points), IsoCurve(env, s.f_max_Hz, points)}},
+        {"iso_frequency", {IsoCurve(env, s.f_min_Hz, points), IsoCurve(env, s.f_max_Hz, points)}},
     };
     if (vm.count("f")) j["iso_frequency"].push_back(IsoCurve(env, vm["f"].as<double>(), points));
     if (vm.count("json")) {

@@ -19,7 +19,9 @@ namespace {
 
 namespace po = boost::program_options;
 
-nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json Num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 struct MemberRow {
   narx::ZoneMemberFigures figures;
@@ -29,7 +31,8 @@ struct MemberRow {
 
 MemberRow Measure(const std::string& front_file, int index, const narx::LoadedDataset& zone,
                   const narx::LoadedDataset& envelope, int horizon) {
-  const narx::NarxModel model = narx::NarxModel::FromFile(front_file, narx::MemberSelection::Index(index));
+  const narx::NarxModel model =
+      narx::NarxModel::FromFile(front_file, narx::MemberSelection::Index(index));
   narx::ValidationOptions vo;
   vo.split = "validation";
   const narx::ValidationSummary in = narx::ValidateModel(model, zone, vo);
@@ -49,20 +52,26 @@ MemberRow Measure(const std::string& front_file, int index, const narx::LoadedDa
 
 int RunExtrapolation(int argc, char** argv) {
   po::options_description flags("srmpc extrapolation flags");
-  flags.add_options()
-      ("front", po::value<std::string>()->required(), "Pareto front of a zone model (srmpc fit --dataset)")
-      ("dataset", po::value<std::string>()->required(), "the zone's data-set folder (its validation split)")
-      ("envelope-dataset", po::value<std::string>()->required(),
-       "data-set folder spanning the whole envelope, e.g. the single-zone campaign's (its validation split)")
-      ("horizon", po::value<int>()->default_value(8), "steps of each prediction (the controllers' Np)")
-      ("loss-window", po::value<double>()->default_value(3.0), "eligible: in-zone loss <= this x the lowest")
-      ("max-free-run-nrmse", po::value<double>()->default_value(5.0), "eligible: in-zone free-run NRMSE <= this [%]")
-      ("tie-tolerance", po::value<double>()->default_value(0.05), "envelope errors within (1 + this) x the lowest count as equal")
-      ("json", "print the result as JSON");
+  flags.add_options()("front", po::value<std::string>()->required(),
+                      "Pareto front of a zone model (srmpc fit --dataset)")(
+      "dataset", po::value<std::string>()->required(),
+      "the zone's data-set folder (its validation split)")(
+      "envelope-dataset", po::value<std::string>()->required(),
+      "data-set folder spanning the whole envelope, e.g. the single-zone campaign's (its "
+      "validation split)")("horizon", po::value<int>()->default_value(8),
+                           "steps of each prediction (the controllers' Np)")(
+      "loss-window", po::value<double>()->default_value(3.0),
+      "eligible: in-zone loss <= this x the lowest")(
+      "max-free-run-nrmse", po::value<double>()->default_value(5.0),
+      "eligible: in-zone free-run NRMSE <= this [%]")(
+      "tie-tolerance", po::value<double>()->default_value(0.05),
+      "envelope errors within (1 + this) x the lowest count as equal")("json",
+                                                                       "print the result as JSON");
   po::variables_map vm;
   int exit_code = kExitOk;
-  if (!ParseFlags(argv[0], "--front F --dataset ZONE_DIR --envelope-dataset DIR [--horizon 8] [--json]", flags,
-                  argc, argv, &vm, &exit_code)) {
+  if (!ParseFlags(argv[0],
+                  "--front F --dataset ZONE_DIR --envelope-dataset DIR [--horizon 8] [--json]",
+                  flags, argc, argv, &vm, &exit_code)) {
     return exit_code;
   }
   narx::ExtrapolationRule rule;
@@ -90,7 +99,8 @@ int RunExtrapolation(int argc, char** argv) {
     guard.Check();
     const sr::ParetoFront front = sr::ReadFront(front_file);
     const narx::LoadedDataset zone = narx::ReadDataset(vm["dataset"].as<std::string>());
-    const narx::LoadedDataset envelope = narx::ReadDataset(vm["envelope-dataset"].as<std::string>());
+    const narx::LoadedDataset envelope =
+        narx::ReadDataset(vm["envelope-dataset"].as<std::string>());
     std::vector<MemberRow> rows;
     std::vector<narx::ZoneMemberFigures> figures;
     for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
@@ -112,16 +122,23 @@ int RunExtrapolation(int argc, char** argv) {
                  {"schema_version", 1},
                  {"front", front_file},
                  {"horizon", horizon},
-                 {"rule", {{"loss_window", rule.loss_window}, {"max_free_run_nrmse", rule.max_free_run_nrmse}, {"envelope_tie_tolerance", rule.envelope_tie_tolerance}}},
+                 {"rule",
+                  {{"loss_window", rule.loss_window},
+                   {"max_free_run_nrmse", rule.max_free_run_nrmse},
+                   {"envelope_tie_tolerance", rule.envelope_tie_tolerance}}},
                  {"members", members},
-                 {"selected_complexity", pick >= 0 ? nlohmann::json(rows[pick].figures.complexity) : nlohmann::json(nullptr)}});
+                 {"selected_complexity", pick >= 0 ? nlohmann::json(rows[pick].figures.complexity)
+                                                   : nlohmann::json(nullptr)}});
     } else {
-      std::printf("   complexity  in-zone MSE  in-zone free-run %%  envelope %d-step MSE  envelope NRMSE %%\n", horizon);
+      std::printf(
+          "   complexity  in-zone MSE  in-zone free-run %%  envelope %d-step MSE  envelope NRMSE "
+          "%%\n",
+          horizon);
       for (int i = 0; i < static_cast<int>(rows.size()); ++i) {
         const MemberRow& r = rows[i];
-        std::printf("%s %-11d %-12.3g %-18.3g %-20.3g %.3g\n", i == pick ? ">>" : "  ", r.figures.complexity,
-                    r.figures.in_zone_loss, r.figures.in_zone_free_run_nrmse, r.figures.envelope_error,
-                    r.envelope_nrmse);
+        std::printf("%s %-11d %-12.3g %-18.3g %-20.3g %.3g\n", i == pick ? ">>" : "  ",
+                    r.figures.complexity, r.figures.in_zone_loss, r.figures.in_zone_free_run_nrmse,
+                    r.figures.envelope_error, r.envelope_nrmse);
       }
       if (pick < 0) std::printf("no member is eligible\n");
     }
@@ -129,7 +146,8 @@ int RunExtrapolation(int argc, char** argv) {
   });
 }
 
-SRMPC_REGISTER_COMMAND("extrapolation", "rank a zone front's members by their error over the whole envelope",
+SRMPC_REGISTER_COMMAND("extrapolation",
+                       "rank a zone front's members by their error over the whole envelope",
                        RunExtrapolation);
 
 }  // namespace

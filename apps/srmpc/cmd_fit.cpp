@@ -6,8 +6,8 @@
 #include <atomic>
 #include <csignal>
 #include <filesystem>
-#include <optional>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include <glog/logging.h>
@@ -34,13 +34,15 @@ extern "C" void OnSignal(int) { g_stop.store(true); }
 
 // The search options: those of the checkpoint with --resume (its state into *resume_state),
 // then --options, then the flags that override options, then --guesses-from.
-sr::SearchOptions FitOptions(const po::variables_map& vm, const std::string& checkpoint, sr::SearchState* resume_state) {
+sr::SearchOptions FitOptions(const po::variables_map& vm, const std::string& checkpoint,
+                             sr::SearchState* resume_state) {
   sr::SearchOptions options;
   if (vm.count("resume")) {
     if (!fs::exists(checkpoint)) throw srmpc::Error(checkpoint + ": no checkpoint to resume");
     *resume_state = sr::ReadCheckpoint(checkpoint, &options);
     if (!resume_state->run) {
-      std::cerr << "srmpc fit: note: " << checkpoint << " has no record of its run (written by an earlier "
+      std::cerr << "srmpc fit: note: " << checkpoint
+                << " has no record of its run (written by an earlier "
                 << "version): the data and options are not checked against it\n";
     }
   }
@@ -59,9 +61,11 @@ sr::SearchOptions FitOptions(const po::variables_map& vm, const std::string& che
       const bool same_template = !options.template_expression.empty() &&
                                  gf.template_expression == options.template_expression;
       if (!options.template_expression.empty() && !same_template) {
-        throw srmpc::Error(path + ": --guesses-from needs a front fitted with the same template ('" +
+        throw srmpc::Error(path +
+                           ": --guesses-from needs a front fitted with the same template ('" +
                            options.template_expression + "'), it has " +
-                           (gf.template_expression.empty() ? std::string("none") : "'" + gf.template_expression + "'"));
+                           (gf.template_expression.empty() ? std::string("none")
+                                                           : "'" + gf.template_expression + "'"));
       }
       for (const sr::FrontMember& m : gf.members) {
         options.guesses.push_back(same_template && !m.parts.empty()
@@ -72,58 +76,74 @@ sr::SearchOptions FitOptions(const po::variables_map& vm, const std::string& che
   }
   std::string error;
   if (!options.IsValid(&error)) {
-    throw srmpc::Error("invalid options" + (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " + error);
+    throw srmpc::Error(
+        "invalid options" +
+        (vm.count("options") ? " in " + vm["options"].as<std::string>() : std::string()) + ": " +
+        error);
   }
   return options;
 }
 
 // Rank 0's account of the island exchanges (the measured inputs of docs/mpi.md's scaling model).
-void PrintExchangeStats(const mpi::MpiSession& session, const char* mode, const mpi::ExchangeStats& st,
-                        double seconds) {
+void PrintExchangeStats(const mpi::MpiSession& session, const char* mode,
+                        const mpi::ExchangeStats& st, double seconds) {
   const double n = st.exchanges > 0 ? static_cast<double>(st.exchanges) : 1.0;
   std::ostringstream line;
-  line << "srmpc fit: mpi: " << session.size() << " ranks (" << mode << "), " << st.exchanges << " exchanges, "
-       << "communication " << st.comm_seconds << " s (" << 1e3 * st.comm_seconds / n << " ms per exchange, "
-       << static_cast<double>(st.bytes) / n / 1024.0 << " KiB per exchange), waiting for other ranks "
-       << st.wait_seconds << " s, encoding/decoding " << st.codec_seconds << " s (" << st.islands_decoded
+  line << "srmpc fit: mpi: " << session.size() << " ranks (" << mode << "), " << st.exchanges
+       << " exchanges, "
+       << "communication " << st.comm_seconds << " s (" << 1e3 * st.comm_seconds / n
+       << " ms per exchange, " << static_cast<double>(st.bytes) / n / 1024.0
+       << " KiB per exchange), waiting for other ranks " << st.wait_seconds
+       << " s, encoding/decoding " << st.codec_seconds << " s (" << st.islands_decoded
        << " islands decoded), of " << seconds << " s\n";
   std::cerr << line.str();
 }
 
 int RunFit(int argc, char** argv) {
   po::options_description flags("srmpc fit flags");
-  flags.add_options()
-      ("dataset", po::value<std::string>(), "dataset folder with dataset.json (narx layout)")
-      ("train", po::value<std::string>(), "training CSV (header row, numeric columns)")
-      ("valid", po::value<std::string>(), "validation CSV (same columns as --train)")
-      ("target", po::value<std::string>()->required(), "target column, e.g. H_t0 or y")
-      ("features", po::value<std::string>(), "comma-separated feature columns (CSV form; default: all others)")
-      ("options", po::value<std::string>(), "search options JSON (PySR option names)")
-      ("seed", po::value<unsigned long long>(), "random seed (overrides options)")
-      ("threads", po::value<int>()->default_value(0), "worker threads (0 = all cores)")
-      ("timeout", po::value<double>(), "wall-clock limit in seconds (timeout_in_seconds)")
-      ("niterations", po::value<int>(), "number of iterations (overrides options)")
-      ("template", po::value<std::string>(), "template expression (option 'template'), e.g. \"H_t0 = H_t1 + G(f_t0, zc_t0) - G(f_t1, zc_t1)\"")
-      ("guesses-from", po::value<std::vector<std::string>>(), "seed the populations with the members of this front (repeatable; adds to option 'guesses')")
-      ("out", po::value<std::string>()->required(), "output Pareto-front JSON")
-      ("csv", po::value<std::string>(), "output hall-of-fame CSV (default: <out without .json>.csv)")
-      ("checkpoint", po::value<std::string>(), "checkpoint file (default: <out>.checkpoint.json)")
-      ("checkpoint-interval", po::value<double>()->default_value(60.0), "seconds between checkpoints")
-      ("no-checkpoint", "write no checkpoint")
-      ("resume", "continue the run saved in the checkpoint file")
-      ("progress-interval", po::value<double>()->default_value(1.0), "seconds between progress reports")
-      ("mpi", "spread the populations over the ranks of mpirun/srun; rank 0 writes the outputs (docs/mpi.md)")
-      ("mpi-mode", po::value<std::string>()->default_value("sync"), "with --mpi: sync (the front depends on seed and populations only) or async (no rank waits for another)")
-      ("quiet", "no progress output");
+  flags.add_options()("dataset", po::value<std::string>(),
+                      "dataset folder with dataset.json (narx layout)")(
+      "train", po::value<std::string>(), "training CSV (header row, numeric columns)")(
+      "valid", po::value<std::string>(), "validation CSV (same columns as --train)")(
+      "target", po::value<std::string>()->required(), "target column, e.g. H_t0 or y")(
+      "features", po::value<std::string>(),
+      "comma-separated feature columns (CSV form; default: all others)")(
+      "options", po::value<std::string>(), "search options JSON (PySR option names)")(
+      "seed", po::value<unsigned long long>(), "random seed (overrides options)")(
+      "threads", po::value<int>()->default_value(0), "worker threads (0 = all cores)")(
+      "timeout", po::value<double>(), "wall-clock limit in seconds (timeout_in_seconds)")(
+      "niterations", po::value<int>(), "number of iterations (overrides options)")(
+      "template", po::value<std::string>(),
+      "template expression (option 'template'), e.g. \"H_t0 = H_t1 + G(f_t0, zc_t0) - G(f_t1, "
+      "zc_t1)\"")(
+      "guesses-from", po::value<std::vector<std::string>>(),
+      "seed the populations with the members of this front (repeatable; adds to option 'guesses')")(
+      "out", po::value<std::string>()->required(), "output Pareto-front JSON")(
+      "csv", po::value<std::string>(),
+      "output hall-of-fame CSV (default: <out without .json>.csv)")(
+      "checkpoint", po::value<std::string>(), "checkpoint file (default: <out>.checkpoint.json)")(
+      "checkpoint-interval", po::value<double>()->default_value(60.0),
+      "seconds between checkpoints")("no-checkpoint", "write no checkpoint")(
+      "resume", "continue the run saved in the checkpoint file")(
+      "progress-interval", po::value<double>()->default_value(1.0),
+      "seconds between progress reports")("mpi",
+                                          "spread the populations over the ranks of mpirun/srun; "
+                                          "rank 0 writes the outputs (docs/mpi.md)")(
+      "mpi-mode", po::value<std::string>()->default_value("sync"),
+      "with --mpi: sync (the front depends on seed and populations only) or async (no rank waits "
+      "for another)")("quiet", "no progress output");
   po::variables_map vm;
   int exit_code = kExitOk;
-  if (!ParseFlags(argv[0], "(--dataset DIR | --train A.csv [--valid B.csv]) --target T --out front.json [flags]",
-                  flags, argc, argv, &vm, &exit_code)) {
+  if (!ParseFlags(
+          argv[0],
+          "(--dataset DIR | --train A.csv [--valid B.csv]) --target T --out front.json [flags]",
+          flags, argc, argv, &vm, &exit_code)) {
     return exit_code;
   }
   const std::string mode = vm["mpi-mode"].as<std::string>();
   if (mode != "sync" && mode != "async") {
-    std::cerr << argv[0] << ": --mpi-mode must be sync or async, got '" << mode << "' (see " << argv[0] << " --help)\n";
+    std::cerr << argv[0] << ": --mpi-mode must be sync or async, got '" << mode << "' (see "
+              << argv[0] << " --help)\n";
     return kExitUsage;
   }
   std::optional<mpi::MpiSession> session;
@@ -136,12 +156,16 @@ int RunFit(int argc, char** argv) {
     const std::string out = vm["out"].as<std::string>();
     std::string csv = vm.count("csv") ? vm["csv"].as<std::string>() : out;
     if (!vm.count("csv")) {
-      if (csv.size() > 5 && csv.compare(csv.size() - 5, 5, ".json") == 0) csv.resize(csv.size() - 5);
+      if (csv.size() > 5 && csv.compare(csv.size() - 5, 5, ".json") == 0)
+        csv.resize(csv.size() - 5);
       csv += ".csv";
     }
     const std::string checkpoint =
-        vm.count("no-checkpoint") ? "" : (vm.count("checkpoint") ? vm["checkpoint"].as<std::string>() : out + ".checkpoint.json");
-    if (vm.count("resume") && checkpoint.empty()) throw srmpc::Error("--resume needs a checkpoint file");
+        vm.count("no-checkpoint") ? ""
+                                  : (vm.count("checkpoint") ? vm["checkpoint"].as<std::string>()
+                                                            : out + ".checkpoint.json");
+    if (vm.count("resume") && checkpoint.empty())
+      throw srmpc::Error("--resume needs a checkpoint file");
     // Outputs never destroy an input (docs/reliability.md). The checkpoint is an output; with
     // --resume it is also read, and rewritten on purpose.
     OutputGuard guard;
@@ -160,9 +184,12 @@ int RunFit(int argc, char** argv) {
     if (options.loss_horizon > 1 && data.metadata.contains("dataset_json")) {
       // Free runs need consecutive rows: the narx module's chronological split keeps them.
       const auto& dj = data.metadata["dataset_json"];
-      const std::string method = dj.contains("split") && dj["split"].is_object() ? dj["split"].value("method", "") : "";
+      const std::string method =
+          dj.contains("split") && dj["split"].is_object() ? dj["split"].value("method", "") : "";
       if (method != "chrono") {
-        throw srmpc::Error("loss_horizon > 1 needs a data set with a chronological split (this one: '" + method + "')");
+        throw srmpc::Error(
+            "loss_horizon > 1 needs a data set with a chronological split (this one: '" + method +
+            "')");
       }
     }
 
@@ -174,9 +201,12 @@ int RunFit(int argc, char** argv) {
     control.progress_interval_seconds = vm["progress-interval"].as<double>();
     control.stop = &g_stop;
     sr::ProgressPrinter printer(std::cerr, ::isatty(STDERR_FILENO) == 1);
-    if (!vm.count("quiet") && root) control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
-    if (session && mode == "sync") control.exchange = &sync_exchange.emplace(*session, data.train.features());
-    if (session && mode == "async") control.exchange = &async_exchange.emplace(*session, data.train.features());
+    if (!vm.count("quiet") && root)
+      control.progress = [&](const sr::ProgressInfo& i) { printer(i); };
+    if (session && mode == "sync")
+      control.exchange = &sync_exchange.emplace(*session, data.train.features());
+    if (session && mode == "async")
+      control.exchange = &async_exchange.emplace(*session, data.train.features());
     // Ceres logs every early termination of a refit through glog; the outcome is already in
     // our summaries, and the lines would break the live display.
     FLAGS_minloglevel = google::GLOG_FATAL;
@@ -189,18 +219,20 @@ int RunFit(int argc, char** argv) {
     const sr::ParetoFront front = sr::MakeFront(result, options, data);
     const auto& s = result.summary;
     if (front.members.empty()) {
-      throw srmpc::Error(std::string("the search ended with no member (") + sr::ToString(s.status) + ": " + s.message +
-                         ", " + std::to_string(s.iterations) + " iterations, " + std::to_string(s.evaluations) +
-                         " evaluations); nothing written. Give it more time (--timeout) or iterations");
+      throw srmpc::Error(
+          std::string("the search ended with no member (") + sr::ToString(s.status) + ": " +
+          s.message + ", " + std::to_string(s.iterations) + " iterations, " +
+          std::to_string(s.evaluations) +
+          " evaluations); nothing written. Give it more time (--timeout) or iterations");
     }
     // The front and its CSV table appear together or not at all.
     AtomicFileSet files;
     files.Add(out, sr::FrontToJson(front).dump(2) + "\n");
     files.Add(csv, sr::FrontCsv(front));
     files.Commit();
-    std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), " << s.iterations
-              << " iterations, " << s.evaluations << " evaluations, " << s.seconds << " s, "
-              << s.evaluations_per_second << " evals/s\n";
+    std::cerr << "srmpc fit: " << sr::ToString(s.status) << " (" << s.message << "), "
+              << s.iterations << " iterations, " << s.evaluations << " evaluations, " << s.seconds
+              << " s, " << s.evaluations_per_second << " evals/s\n";
     if (sync_exchange) PrintExchangeStats(*session, "sync", sync_exchange->stats(), s.seconds);
     if (async_exchange) PrintExchangeStats(*session, "async", async_exchange->stats(), s.seconds);
     std::cout << sr::FrontTable(front, options.model_selection);

@@ -21,11 +21,13 @@ int Build(int argc, char** argv) {
   flags.add_options()("fronts", po::value<std::string>()->required(),
                       "folder holding <campaign>_<output>.json for single, zone1..zone4 and H, qc")(
       "datasets", po::value<std::string>()->required(),
-      "srmpc narx --out folder of the fits' data: <campaign>/<output>/ (the validation split is used)")(
-      "out", po::value<std::string>()->required(), "the manifest to write (front paths relative to it)")(
+      "srmpc narx --out folder of the fits' data: <campaign>/<output>/ (the validation split is "
+      "used)")("out", po::value<std::string>()->required(),
+               "the manifest to write (front paths relative to it)")(
       "nominal-loss-ratio", po::value<double>()->default_value(d.nominal_loss_ratio),
       "nominal candidates: validation loss within this x the front's lowest")(
-      "alternates", po::value<int>()->default_value(d.alternates), "RNMPC_SZ's extra single-zone pairs")(
+      "alternates", po::value<int>()->default_value(d.alternates),
+      "RNMPC_SZ's extra single-zone pairs")(
       "alternate-min-complexity", po::value<int>()->default_value(d.alternate_min_complexity),
       "smallest complexity of an alternate")(
       "alternate-loss-ratio", po::value<double>()->default_value(d.alternate_loss_ratio),
@@ -35,8 +37,8 @@ int Build(int argc, char** argv) {
       "json", po::bool_switch(), "print the chosen complexities as JSON");
   po::variables_map vm;
   int code = kExitOk;
-  if (!ParseFlags(argv[0], "--fronts DIR --datasets DIR --out manifest.json [--json]", flags, argc, argv, &vm,
-                  &code)) {
+  if (!ParseFlags(argv[0], "--fronts DIR --datasets DIR --out manifest.json [--json]", flags, argc,
+                  argv, &vm, &code)) {
     return code;
   }
   rnmpc::ManifestBuildOptions o;
@@ -73,8 +75,8 @@ int Build(int argc, char** argv) {
       PrintJson(j);
     } else {
       for (const auto& [name, pair] : r.manifest.pairs) {
-        std::printf("%-16s H complexity %2d, qc complexity %2d\n", name.c_str(), pair.models.at("H").select.value,
-                    pair.models.at("qc").select.value);
+        std::printf("%-16s H complexity %2d, qc complexity %2d\n", name.c_str(),
+                    pair.models.at("H").select.value, pair.models.at("qc").select.value);
       }
     }
     std::fflush(stdout);
@@ -84,13 +86,16 @@ int Build(int argc, char** argv) {
 }
 
 int Manifest(int argc, char** argv) {
-  return RunAction(argc, argv,
-                   "usage: srmpc manifest build --fronts DIR --datasets DIR --out manifest.json [--json]\n",
-                   "build", Build);
+  return RunAction(
+      argc, argv,
+      "usage: srmpc manifest build --fronts DIR --datasets DIR --out manifest.json [--json]\n",
+      "build", Build);
 }
 
 }  // namespace
 
-SRMPC_REGISTER_COMMAND("manifest", "build the models manifest from the Pareto fronts (manifest build)", Manifest);
+SRMPC_REGISTER_COMMAND("manifest",
+                       "build the models manifest from the Pareto fronts (manifest build)",
+                       Manifest);
 
 }  // namespace srmpc::cli

@@ -17,12 +17,12 @@ int Qp(int argc, char** argv) {
   flags.add_options()("problem", po::value<std::string>()->required(),
                       "QP file (JSON, format of docs/formats.md, \"QP problem JSON\")")(
       "time-limit", po::value<double>()->default_value(0.0),
-      "wall-clock limit of the solve in seconds (0: none)")(
-      "json", "print a JSON object instead of text");
+      "wall-clock limit of the solve in seconds (0: none)")("json",
+                                                            "print a JSON object instead of text");
   po::variables_map vm;
   int code = kExitOk;
-  if (!ParseFlags(argv[0], "--problem FILE.json [--time-limit S] [--json]", flags, argc, argv,
-                  &vm, &code)) {
+  if (!ParseFlags(argv[0], "--problem FILE.json [--time-limit S] [--json]", flags, argc, argv, &vm,
+                  &code)) {
     return code;
   }
   return RunGuarded(argv[0], [&] {

@@ -60,8 +60,8 @@ int Report(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&] {
     const fs::path runs = vm["runs"].as<std::string>();
-    const fs::path out = vm.count("out") ? fs::path(vm["out"].as<std::string>())
-                                         : runs / "report.html";
+    const fs::path out =
+        vm.count("out") ? fs::path(vm["out"].as<std::string>()) : runs / "report.html";
     // The run files of every run folder are inputs: --out must not replace one
     // (docs/reliability.md).
     OutputGuard guard;
@@ -80,7 +80,8 @@ int Report(int argc, char** argv) {
     options.plots = !vm.count("no-plots");
     options.plot_script = vm.count("plot-script") ? fs::path(vm["plot-script"].as<std::string>())
                                                   : DefaultPlotScript(self);
-    options.python = results::ResolvePython(vm.count("python") ? vm["python"].as<std::string>() : "");
+    options.python =
+        results::ResolvePython(vm.count("python") ? vm["python"].as<std::string>() : "");
     options.srmpc_program = self;
     if (vm.count("plots-dir")) options.plots_dir = vm["plots-dir"].as<std::string>();
     const results::ReportSummary s = results::WriteReport(runs, out, options);

@@ -2,6 +2,7 @@
 // run by every controller with its nominal models, in parallel over (episode, controller) with
 // oneTBB; rows appended to DIR/episodes.csv as they finish, so that --resume continues a killed
 // campaign; the aggregates in DIR/robustness.json and DIR/robustness.md.
+#include <unistd.h>
 #include <algorithm>
 #include <atomic>
 #include <chrono>
@@ -13,15 +14,14 @@
 #include <optional>
 #include <set>
 #include <sstream>
-#include <unistd.h>
 
 #include <tbb/task_arena.h>
 
 #include "command.h"
-#include "srmpc/common/parallel.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/parallel.h"
 #include "srmpc/mpi/mpi.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/robustness.h"
@@ -69,7 +69,9 @@ struct TaskOutput {
 };
 
 // TaskOutput as one string and back (shipped from the ranks to rank 0 with --mpi).
-std::string Pack(const TaskOutput& o) { return std::to_string(o.block.size()) + "\n" + o.block + o.line; }
+std::string Pack(const TaskOutput& o) {
+  return std::to_string(o.block.size()) + "\n" + o.block + o.line;
+}
 TaskOutput Unpack(const std::string& s) {
   const size_t nl = s.find('\n');
   const size_t n = std::stoull(s.substr(0, nl));
@@ -97,9 +99,8 @@ int Robustness(int argc, char** argv) {
       "seed", po::value<std::uint64_t>()->required(), "campaign seed: fixes every episode")(
       "controllers", po::value<std::string>()->default_value("NMPC_MM,NMPC_SRM,RNMPC_SZ,RNMPC_MZ"),
       "controllers, comma-separated (NMPC_MM costs 5-17 s per episode: leave it out of big "
-      "campaigns)")(
-      "ensembles", po::value<std::string>()->default_value("1,2,3,4"),
-      "RNMPC_MZ constraint ensembles, ';'-separated, e.g. \"1;1,2;1,2,3;1,2,3,4\"")(
+      "campaigns)")("ensembles", po::value<std::string>()->default_value("1,2,3,4"),
+                    "RNMPC_MZ constraint ensembles, ';'-separated, e.g. \"1;1,2;1,2,3;1,2,3,4\"")(
       "config", po::value<std::string>(), "campaign JSON overriding the draw ranges")(
       "threads", po::value<int>()->default_value(0), "worker threads (0: all cores)")(
       "resume", po::bool_switch(), "continue the campaign in --out: skip the finished rows")(
@@ -173,12 +174,14 @@ int Robustness(int argc, char** argv) {
       std::vector<std::string> kept_rows, kept_traj;
       if (resume) {
         if (!fs::exists(campaign_path) || !fs::exists(csv_path)) {
-          throw Error("--resume: " + out.string() + " holds no campaign (campaign.json, episodes.csv)");
+          throw Error("--resume: " + out.string() +
+                      " holds no campaign (campaign.json, episodes.csv)");
         }
         const nlohmann::json old = ReadJsonFile(campaign_path);
         for (const char* k : {"seed", "controllers", "config"}) {
           if (!old.contains(k) || old[k] != campaign[k]) {
-            throw Error("--resume: '" + std::string(k) + "' differs from " + campaign_path.string() +
+            throw Error("--resume: '" + std::string(k) + "' differs from " +
+                        campaign_path.string() +
                         " (resume with the same --seed, --controllers, --ensembles and --config)");
           }
         }
@@ -189,7 +192,8 @@ int Robustness(int argc, char** argv) {
         }
         for (size_t i = 1; i < lines.size(); ++i) {
           if (lines[i].empty()) continue;
-          const EpisodeRow r = ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1));
+          const EpisodeRow r =
+              ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1));
           if (done.insert(Key(r.episode, r.controller)).second) kept_rows.push_back(lines[i]);
         }
         if (trajectories && fs::exists(traj_path)) {
@@ -231,9 +235,10 @@ int Robustness(int argc, char** argv) {
     }
     const size_t total = static_cast<size_t>(episodes) * controllers.size();
     if (root) {
-      std::fprintf(stderr, "robustness: %zu runs (%d episodes x %zu controllers), %zu done, %zu to go%s\n",
-                   total, episodes, controllers.size(), total - todo.size(), todo.size(),
-                   session ? (" over " + std::to_string(session->size()) + " MPI ranks").c_str() : "");
+      std::fprintf(
+          stderr, "robustness: %zu runs (%d episodes x %zu controllers), %zu done, %zu to go%s\n",
+          total, episodes, controllers.size(), total - todo.size(), todo.size(),
+          session ? (" over " + std::to_string(session->size()) + " MPI ranks").c_str() : "");
     }
 
     std::FILE* csv = root ? std::fopen(csv_path.c_str(), "ab") : nullptr;
@@ -303,7 +308,8 @@ int Robustness(int argc, char** argv) {
         last_print = now;
         const double el = std::chrono::duration<double>(now - t_start).count();
         const double eta = el / n * (static_cast<double>(todo.size()) - n);
-        std::fprintf(stderr, "%srobustness: %zu/%zu runs, %.0f s elapsed, ETA %.0f s (episode %d %s)%s",
+        std::fprintf(stderr,
+                     "%srobustness: %zu/%zu runs, %.0f s elapsed, ETA %.0f s (episode %d %s)%s",
                      tty ? "\r" : "", total - todo.size() + n, total, el, eta, t.episode,
                      ctrl.key.c_str(), tty ? "   " : "\n");
       }
@@ -322,8 +328,9 @@ int Robustness(int argc, char** argv) {
             *session, todo.size(), per_rank,
             [&](const std::vector<size_t>& mine, std::vector<std::string>* results) {
               arena->execute([&] {
-                srmpc::ParallelFor(size_t{0}, mine.size(),
-                                   [&](size_t k) { (*results)[k] = Pack(compute_task(todo[mine[k]])); });
+                srmpc::ParallelFor(size_t{0}, mine.size(), [&](size_t k) {
+                  (*results)[k] = Pack(compute_task(todo[mine[k]]));
+                });
               });
             },
             [&](size_t i, const std::string& result) {
@@ -345,7 +352,8 @@ int Robustness(int argc, char** argv) {
     if (write_failed) throw Error("writing " + csv_path.string() + " failed (disk full?)");
     if (stop_after >= 0 && finished.load() >= stop_after &&
         static_cast<size_t>(finished.load()) < todo.size()) {
-      std::fprintf(stderr, "robustness: stopped after %d runs (--stop-after); continue with --resume\n",
+      std::fprintf(stderr,
+                   "robustness: stopped after %d runs (--stop-after); continue with --resume\n",
                    finished.load());
       return kExitOk;
     }
@@ -353,14 +361,16 @@ int Robustness(int argc, char** argv) {
     // All rows are in: sort both files into (episode, controller) order and aggregate from the
     // file, so that a resumed campaign reports exactly what an uninterrupted one does.
     std::map<std::string, int> order;
-    for (size_t i = 0; i < info.controllers.size(); ++i) order[info.controllers[i]] = static_cast<int>(i);
+    for (size_t i = 0; i < info.controllers.size(); ++i)
+      order[info.controllers[i]] = static_cast<int>(i);
     bool cut = false;
     const std::vector<std::string> lines = ReadLines(csv_path, &cut);
     std::vector<std::pair<EpisodeRow, std::string>> rows;
     for (size_t i = 1; i < lines.size(); ++i) {
       if (lines[i].empty()) continue;
-      rows.emplace_back(ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1)),
-                        lines[i]);
+      rows.emplace_back(
+          ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1)),
+          lines[i]);
     }
     std::stable_sort(rows.begin(), rows.end(), [&](const auto& a, const auto& b) {
       if (a.first.episode != b.first.episode) return a.first.episode < b.first.episode;
@@ -399,14 +409,15 @@ int Robustness(int argc, char** argv) {
                 (out / "robustness.json").c_str());
     for (const auto& key : info.controllers) {
       const auto& c = report["per_controller"][key];
-      std::printf("  %-14s violating episodes %d/%d (%.3f, 95%% CI [%.3f, %.3f]), worst %.3f m, "
-                  "min margin p5 %.2f m, solve %.3f ms mean, unfinished %d\n",
-                  key.c_str(), c["violation_episodes"].get<int>(), c["episodes"].get<int>(),
-                  c["violation_episode_rate"].get<double>(),
-                  c["violation_episode_rate_ci95"][0].get<double>(),
-                  c["violation_episode_rate_ci95"][1].get<double>(),
-                  c["worst_violation_m"].get<double>(), c["min_margin_m_quantiles"]["p5"].get<double>(),
-                  c["solve_time_ms"]["mean"].get<double>(), c["unfinished"].get<int>());
+      std::printf(
+          "  %-14s violating episodes %d/%d (%.3f, 95%% CI [%.3f, %.3f]), worst %.3f m, "
+          "min margin p5 %.2f m, solve %.3f ms mean, unfinished %d\n",
+          key.c_str(), c["violation_episodes"].get<int>(), c["episodes"].get<int>(),
+          c["violation_episode_rate"].get<double>(),
+          c["violation_episode_rate_ci95"][0].get<double>(),
+          c["violation_episode_rate_ci95"][1].get<double>(), c["worst_violation_m"].get<double>(),
+          c["min_margin_m_quantiles"]["p5"].get<double>(), c["solve_time_ms"]["mean"].get<double>(),
+          c["unfinished"].get<int>());
     }
     return kExitOk;
   });
@@ -416,8 +427,7 @@ int Robustness(int argc, char** argv) {
 
 }  // namespace
 
-SRMPC_REGISTER_COMMAND("robustness",
-                       "robustness campaign on perturbed plants (docs/robustness.md)",
+SRMPC_REGISTER_COMMAND("robustness", "robustness campaign on perturbed plants (docs/robustness.md)",
                        Robustness);
 
 }  // namespace srmpc::cli

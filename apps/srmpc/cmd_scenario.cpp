@@ -1,10 +1,10 @@
 // srmpc scenario — one closed-loop scenario of docs/scenarios.md with one controller.
+#include <unistd.h>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
 #include <optional>
 #include <sstream>
-#include <unistd.h>
 
 #include "command.h"
 #include "srmpc/common/error.h"
@@ -39,9 +39,9 @@ int Scenario(int argc, char** argv) {
   flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2, 3 or 3t")(
       "controller", po::value<std::string>()->required(),
       "NMPC_MM, NMPC_SRM, RNMPC_SZ or RNMPC_MZ; an SR controller may name the manifest entry it "
-      "reads, e.g. RNMPC_SZ:RNMPC_SEL")(
-      "ensemble", po::value<std::string>()->default_value("1,2,3,4"),
-      "RNMPC_MZ constraint zones, e.g. 1,2")(
+      "reads, e.g. RNMPC_SZ:RNMPC_SEL")("ensemble",
+                                        po::value<std::string>()->default_value("1,2,3,4"),
+                                        "RNMPC_MZ constraint zones, e.g. 1,2")(
       "solver", po::value<std::string>()->default_value("sqp"),
       "sqp (ours) or ipopt (the peer backend on the same NLP)")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
@@ -50,9 +50,9 @@ int Scenario(int argc, char** argv) {
       "controller (default: the scenario's envelope_backoff_m, 0)")(
       "constraint-correction", po::value<std::string>(),
       "offset correction of the constraint models: none (the paper's form, default), own or "
-      "nominal")(
-      "models", po::value<std::string>(),
-      "models manifest (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
+      "nominal")("models", po::value<std::string>(),
+                 "models manifest (default: models/manifest.json here, else the installed "
+                 "share/srmpc/models, else in the source tree)")(
       "out", po::value<std::string>()->required(), "output folder");
   po::variables_map vm;
   int code = kExitOk;
@@ -67,16 +67,20 @@ int Scenario(int argc, char** argv) {
   return RunGuarded(argv[0], [&] {
     OutputGuard guard;  // outputs never destroy an input (docs/reliability.md)
     if (vm.count("config")) guard.Input("--config", vm["config"].as<std::string>());
-    guard.OutputFolder("--out", vm["out"].as<std::string>(), {"samples.csv", "scenario.json", "summary.json"}).Check();
+    guard
+        .OutputFolder("--out", vm["out"].as<std::string>(),
+                      {"samples.csv", "scenario.json", "summary.json"})
+        .Check();
     const std::string controller = vm["controller"].as<std::string>();
     const std::string solver = vm["solver"].as<std::string>();
-    ScenarioSpec spec = LoadScenario(
-        vm["id"].as<std::string>(), vm.count("config") ? vm["config"].as<std::string>() : "");
+    ScenarioSpec spec = LoadScenario(vm["id"].as<std::string>(),
+                                     vm.count("config") ? vm["config"].as<std::string>() : "");
     if (vm.count("envelope-backoff")) spec.envelope_backoff_m = vm["envelope-backoff"].as<double>();
     if (vm.count("constraint-correction")) {
       const std::string form = vm["constraint-correction"].as<std::string>();
       if (!Parse(form, &spec.constraint_correction)) {
-        throw Error("--constraint-correction: unknown form '" + form + "' (use none, own or nominal)");
+        throw Error("--constraint-correction: unknown form '" + form +
+                    "' (use none, own or nominal)");
       }
     }
     {
@@ -91,11 +95,13 @@ int Scenario(int argc, char** argv) {
     }
     config.ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
     NmpcOptions base;
-    if (!Parse(solver, &base.solver)) throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
+    if (!Parse(solver, &base.solver))
+      throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
     const esp::Model model;
     std::optional<narx::ModelsManifest> manifest;
     if (NeedsModels(config.kind)) {
-      manifest = narx::ReadManifest(FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
+      manifest = narx::ReadManifest(
+          FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
     }
     Controller c = MakeController(model, spec, config, manifest ? &*manifest : nullptr, base);
     MultiModelNmpc& nmpc = *c.nmpc;
@@ -113,16 +119,18 @@ int Scenario(int argc, char** argv) {
     if (tty) std::fprintf(stderr, "\n");
     WriteRunFiles(vm["out"].as<std::string>(), spec, controller, solver, c.ensemble, result);
     const auto& m = result.metrics;
-    std::printf("scenario %s, %s: %d samples, solve time mean %.2f ms (p99 %.2f, max %.2f), "
-                "violations %d (worst %.4f m), min margin %.3f m, fallbacks %d\n",
-                spec.id.c_str(), controller.c_str(), spec.samples, m.solve_time_mean_ms,
-                m.solve_time_p99_ms, m.solve_time_max_ms, m.violation_samples,
-                m.worst_violation_m, m.min_margin_m, m.fallbacks);
+    std::printf(
+        "scenario %s, %s: %d samples, solve time mean %.2f ms (p99 %.2f, max %.2f), "
+        "violations %d (worst %.4f m), min margin %.3f m, fallbacks %d\n",
+        spec.id.c_str(), controller.c_str(), spec.samples, m.solve_time_mean_ms,
+        m.solve_time_p99_ms, m.solve_time_max_ms, m.violation_samples, m.worst_violation_m,
+        m.min_margin_m, m.fallbacks);
     for (const auto& s : m.segments) {
-      std::printf("  k %3d-%3d  %-11s  set-point (%.2f m, %.3f m3/h)  final offset (%.4f, %.5f)  "
-                  "settling (%d, %d) samples\n",
-                  s.start_k, s.end_k, s.event.c_str(), s.setpoint[0], s.setpoint[1], s.final_offset[0],
-                  s.final_offset[1], s.settling_samples[0], s.settling_samples[1]);
+      std::printf(
+          "  k %3d-%3d  %-11s  set-point (%.2f m, %.3f m3/h)  final offset (%.4f, %.5f)  "
+          "settling (%d, %d) samples\n",
+          s.start_k, s.end_k, s.event.c_str(), s.setpoint[0], s.setpoint[1], s.final_offset[0],
+          s.final_offset[1], s.settling_samples[0], s.settling_samples[1]);
     }
     return kExitOk;
   });

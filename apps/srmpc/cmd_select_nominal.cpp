@@ -20,15 +20,17 @@ int SelectNominalCommand(int argc, char** argv) {
   SelectNominalOptions o;
   po::options_description flags("flags");
   flags.add_options()("models", po::value<std::string>(),
-                      "models manifest (default: models/manifest.json here, else the installed share/srmpc/models, else in the source tree)")(
+                      "models manifest (default: models/manifest.json here, else the installed "
+                      "share/srmpc/models, else in the source tree)")(
       "scenario", po::value<std::string>()->default_value("1"), "scenario id the candidates run")(
       "config", po::value<std::string>(), "scenario JSON overriding the built-in values")(
       "pair", po::value<std::string>()->default_value(o.pair), "manifest pair to choose for")(
       "per-output", po::value<int>()->default_value(o.per_output), "candidate members per output")(
       "max-loss-ratio", po::value<double>()->default_value(o.max_loss_ratio),
       "candidates' loss at most this times the front's best")(
-      "min-complexity", po::value<int>()->default_value(o.min_complexity), "smallest candidate complexity")(
-      "write", "write the winner into the manifest")("json", "print the result as JSON");
+      "min-complexity", po::value<int>()->default_value(o.min_complexity),
+      "smallest candidate complexity")("write", "write the winner into the manifest")(
+      "json", "print the result as JSON");
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
@@ -44,12 +46,13 @@ int SelectNominalCommand(int argc, char** argv) {
     const std::filesystem::path manifest_file =
         FindManifest(vm.count("models") ? vm["models"].as<std::string>() : "");
     const narx::ModelsManifest manifest = narx::ReadManifest(manifest_file);
-    const ScenarioSpec spec = LoadScenario(vm["scenario"].as<std::string>(),
-                                           vm.count("config") ? vm["config"].as<std::string>() : "");
+    const ScenarioSpec spec = LoadScenario(
+        vm["scenario"].as<std::string>(), vm.count("config") ? vm["config"].as<std::string>() : "");
     const esp::Model model;
     const SelectNominalResult r = SelectNominal(model, manifest, spec, o);
 
-    nlohmann::json out = {{"scenario", spec.id}, {"pair", o.pair}, {"candidates", nlohmann::json::array()}};
+    nlohmann::json out = {
+        {"scenario", spec.id}, {"pair", o.pair}, {"candidates", nlohmann::json::array()}};
     for (int i = 0; i < static_cast<int>(r.candidates.size()); ++i) {
       const auto& c = r.candidates[i];
       nlohmann::json cj = {{"H_complexity", c.H_complexity},
@@ -69,9 +72,10 @@ int SelectNominalCommand(int argc, char** argv) {
       std::printf("   H_cx  qc_cx  admissible  tracking     violations  fallbacks  mean_ms\n");
       for (int i = 0; i < static_cast<int>(r.candidates.size()); ++i) {
         const auto& c = r.candidates[i];
-        std::printf("%s %4d  %5d  %-10s  %-11.5g  %-10d  %-9d  %.3f%s%s\n", i == r.best ? ">>" : "  ",
-                    c.H_complexity, c.qc_complexity, c.admissible ? "yes" : "no", c.tracking,
-                    c.metrics.violation_samples, c.metrics.fallbacks, c.metrics.solve_time_mean_ms,
+        std::printf("%s %4d  %5d  %-10s  %-11.5g  %-10d  %-9d  %.3f%s%s\n",
+                    i == r.best ? ">>" : "  ", c.H_complexity, c.qc_complexity,
+                    c.admissible ? "yes" : "no", c.tracking, c.metrics.violation_samples,
+                    c.metrics.fallbacks, c.metrics.solve_time_mean_ms,
                     c.error.empty() ? "" : "  error: ", c.error.c_str());
       }
     }
@@ -80,9 +84,10 @@ int SelectNominalCommand(int argc, char** argv) {
     }
     if (vm.count("write")) {
       narx::WriteManifest(manifest_file, WithNominal(manifest, o.pair, r.candidates[r.best]));
-      std::fprintf(stderr, "srmpc select-nominal: wrote %s (%s: H complexity %d, qc complexity %d)\n",
-                   manifest_file.string().c_str(), o.pair.c_str(), r.candidates[r.best].H_complexity,
-                   r.candidates[r.best].qc_complexity);
+      std::fprintf(stderr,
+                   "srmpc select-nominal: wrote %s (%s: H complexity %d, qc complexity %d)\n",
+                   manifest_file.string().c_str(), o.pair.c_str(),
+                   r.candidates[r.best].H_complexity, r.candidates[r.best].qc_complexity);
     }
     return kExitOk;
   });

@@ -1,8 +1,8 @@
 // srmpc simulate — runs the plant over a sampled input series from a CSV file.
 #include <cmath>
 #include <cstdio>
-#include <optional>
 #include <iostream>
+#include <optional>
 #include <sstream>
 
 #include "command.h"
@@ -48,8 +48,8 @@ int Simulate(int argc, char** argv) {
       "integrator relative tolerance");
   po::variables_map vm;
   int code = kExitOk;
-  if (!ParseFlags(argv[0], "--inputs IN.csv --out OUT.csv [--x0 h,pc,qm] [--rtol R]", flags,
-                  argc, argv, &vm, &code)) {
+  if (!ParseFlags(argv[0], "--inputs IN.csv --out OUT.csv [--x0 h,pc,qm] [--rtol R]", flags, argc,
+                  argv, &vm, &code)) {
     return code;
   }
   return RunGuarded(argv[0], [&] {
@@ -67,7 +67,8 @@ int Simulate(int argc, char** argv) {
       esp::SeriesInput s;
       s.t_s = row[ct];
       s.u = {row[cf], row[cz]};
-      s.d = {cpm >= 0 ? row[cpm] : vm["pm"].as<double>(), cpr >= 0 ? row[cpr] : vm["pr"].as<double>()};
+      s.d = {cpm >= 0 ? row[cpm] : vm["pm"].as<double>(),
+             cpr >= 0 ? row[cpr] : vm["pr"].as<double>()};
       const std::string where = in_path + ":" + std::to_string(table.line_numbers[i]) + ": ";
       if (!esp::ValidateInputs(s.u, s.d, &error)) throw Error(where + error);
       if (i > 0 && !(s.t_s > inputs.back().t_s)) {
@@ -90,13 +91,12 @@ int Simulate(int argc, char** argv) {
     AtomicFileWriter out(vm["out"].as<std::string>());
     auto& s = out.stream();
     s << "t_s,f_Hz,zc,pm_Pa,pr_Pa,H_m,qc_m3h,p_in_Pa,p_c_Pa,h_m,q_m_m3s\n";
-    static const char* kColumns[] = {"t_s",    "f_Hz",   "zc",      "pm_Pa",  "pr_Pa", "H_m",
-                                     "qc_m3h", "p_in_Pa", "p_c_Pa", "h_m",    "q_m_m3s"};
+    static const char* kColumns[] = {"t_s",    "f_Hz",    "zc",     "pm_Pa", "pr_Pa",  "H_m",
+                                     "qc_m3h", "p_in_Pa", "p_c_Pa", "h_m",   "q_m_m3s"};
     for (size_t k = 0; k < result.rows.size(); ++k) {
       const auto& r = result.rows[k];
-      const double values[] = {r.t_s,     r.u.f_Hz,    r.u.zc,      r.d.pm_Pa,
-                               r.d.pr_Pa, r.y.H_m,     r.y.qc_m3h,  r.y.p_in_Pa,
-                               r.y.p_c_Pa, r.y.h_m,    r.y.q_m_m3s};
+      const double values[] = {r.t_s,      r.u.f_Hz,    r.u.zc,     r.d.pm_Pa, r.d.pr_Pa,  r.y.H_m,
+                               r.y.qc_m3h, r.y.p_in_Pa, r.y.p_c_Pa, r.y.h_m,   r.y.q_m_m3s};
       for (size_t i = 0; i < std::size(values); ++i) {
         s << (i ? "," : "") << FormatFiniteNumber(values[i], [&] {
           return "--out: row " + std::to_string(k + 1) + ", column " + kColumns[i];
@@ -106,8 +106,7 @@ int Simulate(int argc, char** argv) {
     }
     out.Commit();
     std::cerr << argv[0] << ": " << result.rows.size() << " samples written to "
-              << vm["out"].as<std::string>() << " (" << result.integrator_steps
-              << " BDF steps)\n";
+              << vm["out"].as<std::string>() << " (" << result.integrator_steps << " BDF steps)\n";
     return kExitOk;
   });
 }

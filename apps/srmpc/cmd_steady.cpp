@@ -20,9 +20,8 @@ void AddDisturbanceFlags(po::options_description* flags) {
 }
 
 nlohmann::json OutputsJson(const esp::Outputs& y) {
-  return {{"H_m", y.H_m},         {"qc_m3h", y.qc_m3h}, {"p_in_Pa", y.p_in_Pa},
-          {"p_c_Pa", y.p_c_Pa},   {"h_m", y.h_m},       {"q_m_m3s", y.q_m_m3s},
-          {"p_bh_Pa", y.p_bh_Pa}};
+  return {{"H_m", y.H_m}, {"qc_m3h", y.qc_m3h},   {"p_in_Pa", y.p_in_Pa}, {"p_c_Pa", y.p_c_Pa},
+          {"h_m", y.h_m}, {"q_m_m3s", y.q_m_m3s}, {"p_bh_Pa", y.p_bh_Pa}};
 }
 
 int Steady(int argc, char** argv) {
@@ -32,8 +31,8 @@ int Steady(int argc, char** argv) {
   AddDisturbanceFlags(&flags);
   po::variables_map vm;
   int code = kExitOk;
-  if (!ParseFlags(argv[0], "--f HZ --zc FRAC [--pm PA] [--pr PA] [--json]", flags, argc, argv,
-                  &vm, &code)) {
+  if (!ParseFlags(argv[0], "--f HZ --zc FRAC [--pm PA] [--pr PA] [--json]", flags, argc, argv, &vm,
+                  &code)) {
     return code;
   }
   return RunGuarded(argv[0], [&] {
@@ -57,12 +56,13 @@ int Steady(int argc, char** argv) {
       j["in_input_box"] = in_box;
       PrintJson(j);
     } else {
-      std::printf("steady state at f = %.6g Hz, Zc = %.6g (p_m = %.6g Pa, p_r = %.6g Pa)\n",
-                  u.f_Hz, u.zc, d.pm_Pa, d.pr_Pa);
-      std::printf("  H     %14.6f m\n  q_c   %14.6f m3/h\n  p_in  %14.3f Pa\n"
-                  "  p_c   %14.3f Pa\n  h     %14.6f m\n  q_m   %14.9g m3/s\n  zone  %14d%s\n",
-                  ss.y.H_m, ss.y.qc_m3h, ss.y.p_in_Pa, ss.y.p_c_Pa, ss.y.h_m, ss.y.q_m_m3s, zone,
-                  in_box ? "" : "   (inputs outside the 30-60 Hz / 0.10-0.58 box)");
+      std::printf("steady state at f = %.6g Hz, Zc = %.6g (p_m = %.6g Pa, p_r = %.6g Pa)\n", u.f_Hz,
+                  u.zc, d.pm_Pa, d.pr_Pa);
+      std::printf(
+          "  H     %14.6f m\n  q_c   %14.6f m3/h\n  p_in  %14.3f Pa\n"
+          "  p_c   %14.3f Pa\n  h     %14.6f m\n  q_m   %14.9g m3/s\n  zone  %14d%s\n",
+          ss.y.H_m, ss.y.qc_m3h, ss.y.p_in_Pa, ss.y.p_c_Pa, ss.y.h_m, ss.y.q_m_m3s, zone,
+          in_box ? "" : "   (inputs outside the 30-60 Hz / 0.10-0.58 box)");
     }
     return kExitOk;
   });
@@ -89,16 +89,17 @@ int Inverse(int argc, char** argv) {
       return kExitError;
     }
     if (vm.count("json")) {
-      nlohmann::json j = {{"f_Hz", inv.u.f_Hz}, {"zc", inv.u.zc}, {"zone", inv.zone},
-                          {"reachable", inv.reachable}};
+      nlohmann::json j = {
+          {"f_Hz", inv.u.f_Hz}, {"zc", inv.u.zc}, {"zone", inv.zone}, {"reachable", inv.reachable}};
       j["steady_state"] = OutputsJson(inv.y);
       PrintJson(j);
     } else {
-      std::printf("set-point H = %.6g m, q_c = %.6g m3/h needs\n  f     %12.6f Hz\n"
-                  "  Zc    %12.6f\n  zone  %12d\n  %s\n",
-                  vm["H"].as<double>(), vm["qc"].as<double>(), inv.u.f_Hz, inv.u.zc, inv.zone,
-                  inv.reachable ? "reachable inside 30-60 Hz, Zc 0.10-0.58"
-                                : "NOT reachable: outside 30-60 Hz, Zc 0.10-0.58");
+      std::printf(
+          "set-point H = %.6g m, q_c = %.6g m3/h needs\n  f     %12.6f Hz\n"
+          "  Zc    %12.6f\n  zone  %12d\n  %s\n",
+          vm["H"].as<double>(), vm["qc"].as<double>(), inv.u.f_Hz, inv.u.zc, inv.zone,
+          inv.reachable ? "reachable inside 30-60 Hz, Zc 0.10-0.58"
+                        : "NOT reachable: outside 30-60 Hz, Zc 0.10-0.58");
     }
     return kExitOk;
   });

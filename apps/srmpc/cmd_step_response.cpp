@@ -46,9 +46,9 @@ int StepResponse(int argc, char** argv) {
       results.push_back(esp::RunStepResponse(model, esp::SimulatorOptions(), spec));
       const auto& r = results.back();
       if (!r.ok()) {
-        throw Error(spec.name + ": " + (r.series.ok ? (r.before.ok() ? r.after.message
-                                                                     : r.before.message)
-                                                    : r.series.message));
+        throw Error(spec.name + ": " +
+                    (r.series.ok ? (r.before.ok() ? r.after.message : r.before.message)
+                                 : r.series.message));
       }
     }
 
@@ -73,17 +73,18 @@ int StepResponse(int argc, char** argv) {
     for (const auto& r : results) {
       std::printf("%s: (f, Zc) (%.4g, %.4g) -> (%.4g, %.4g)\n", r.spec.name.c_str(), r.spec.u0.f_Hz,
                   r.spec.u0.zc, r.spec.u1.f_Hz, r.spec.u1.zc);
-      std::printf("  %4s %8s %10s %10s %10s %12s\n", "k", "t [s]", "H [m]", "q_c [m3/h]",
-                  "h [m]", "p_c [bar g]");
+      std::printf("  %4s %8s %10s %10s %10s %12s\n", "k", "t [s]", "H [m]", "q_c [m3/h]", "h [m]",
+                  "p_c [bar g]");
       for (int k : {0, 2, 3, 4, 6, 10, 20, samples - 1}) {
         if (k >= samples) continue;
         const auto& row = r.series.rows[k];
         std::printf("  %4d %8.0f %10.4f %10.5f %10.4f %12.5f\n", k, row.t_s, row.y.H_m,
                     row.y.qc_m3h, row.y.h_m, row.y.p_c_Pa * 1e-5);
       }
-      std::printf("  steady state of the new inputs: H = %.4f m, q_c = %.5f m3/h; last sample off "
-                  "by %.2e / %.2e (relative)\n",
-                  r.after.y.H_m, r.after.y.qc_m3h, r.final_error_H, r.final_error_qc);
+      std::printf(
+          "  steady state of the new inputs: H = %.4f m, q_c = %.5f m3/h; last sample off "
+          "by %.2e / %.2e (relative)\n",
+          r.after.y.H_m, r.after.y.qc_m3h, r.final_error_H, r.final_error_qc);
       std::printf("  2 %% settling after the step: H %d samples (%d s), q_c %d samples (%d s)\n\n",
                   r.settling_samples_H, 30 * r.settling_samples_H, r.settling_samples_qc,
                   30 * r.settling_samples_qc);

@@ -65,8 +65,8 @@ std::string CheckFlagValues(const po::variables_map& vm) {
     if (!vm.count(l.name)) continue;
     const double* v = boost::any_cast<double>(&vm[l.name].value());
     if (v && !(*v >= l.min && *v <= l.max)) {
-      return std::string("--") + l.name + " must be in [" + Num(l.min) + ", " + Num(l.max) +
-             "] " + l.what + ", got " + Num(*v);
+      return std::string("--") + l.name + " must be in [" + Num(l.min) + ", " + Num(l.max) + "] " +
+             l.what + ", got " + Num(*v);
     }
   }
   return "";
@@ -75,9 +75,8 @@ std::string CheckFlagValues(const po::variables_map& vm) {
 }  // namespace
 
 bool ParseFlags(const std::string& command, const std::string& usage,
-                const po::options_description& flags, int argc, char** argv,
-                po::variables_map* vm, int* exit_code,
-                const po::positional_options_description* positional) {
+                const po::options_description& flags, int argc, char** argv, po::variables_map* vm,
+                int* exit_code, const po::positional_options_description* positional) {
   po::options_description all(flags);
   all.add_options()("help,h", "print this help and exit");
   // Positional arguments beyond those the command takes (without `positional`: any) are
@@ -85,7 +84,8 @@ bool ParseFlags(const std::string& command, const std::string& usage,
   const char* const kStray = "srmpc-unexpected-argument";
   po::options_description parsed(all);
   parsed.add_options()(kStray, po::value<std::vector<std::string>>());
-  po::positional_options_description pos = positional ? *positional : po::positional_options_description();
+  po::positional_options_description pos =
+      positional ? *positional : po::positional_options_description();
   pos.add(kStray, -1);
   try {
     auto parser = po::command_line_parser(argc, argv).options(parsed);
@@ -103,8 +103,7 @@ bool ParseFlags(const std::string& command, const std::string& usage,
     }
     po::notify(*vm);
   } catch (const po::error& e) {
-    std::cerr << command << ": " << e.what() << "\n\nusage: " << command << " " << usage
-              << "\n\n"
+    std::cerr << command << ": " << e.what() << "\n\nusage: " << command << " " << usage << "\n\n"
               << all << "\n";
     *exit_code = kExitUsage;
     return false;
@@ -236,7 +235,8 @@ std::filesystem::path FindManifest(const std::string& flag) {
   const std::filesystem::path shipped = std::filesystem::path(SRMPC_SOURCE_DIR) / here;
   if (std::filesystem::exists(shipped)) return shipped;
   throw Error("no models manifest: pass --models FILE (looked for " + here.string() + ", " +
-              (self.empty() ? std::string("<prefix>/share/srmpc/models/manifest.json") : installed.string()) +
+              (self.empty() ? std::string("<prefix>/share/srmpc/models/manifest.json")
+                            : installed.string()) +
               " and " + shipped.string() + ")");
 }
 

@@ -11,18 +11,22 @@ namespace srmpc::cli {
 
 void CheckFitDataFlags(const boost::program_options::variables_map& vm) {
   const bool from_dir = vm.count("dataset") > 0;
-  if (from_dir == (vm.count("train") > 0)) throw srmpc::Error("give exactly one of --dataset or --train");
+  if (from_dir == (vm.count("train") > 0))
+    throw srmpc::Error("give exactly one of --dataset or --train");
   if (from_dir && (vm.count("valid") || vm.count("features"))) {
     throw srmpc::Error("--valid and --features apply to the --train form only");
   }
 }
 
-sr::DatasetBundle LoadFitData(const boost::program_options::variables_map& vm, const std::string& target) {
+sr::DatasetBundle LoadFitData(const boost::program_options::variables_map& vm,
+                              const std::string& target) {
   if (vm.count("dataset")) return sr::LoadDatasetDir(vm["dataset"].as<std::string>(), target);
   const std::optional<std::filesystem::path> valid =
-      vm.count("valid") ? std::optional<std::filesystem::path>(vm["valid"].as<std::string>()) : std::nullopt;
-  const std::vector<std::string> features =
-      vm.count("features") ? SplitList(vm["features"].as<std::string>()) : std::vector<std::string>{};
+      vm.count("valid") ? std::optional<std::filesystem::path>(vm["valid"].as<std::string>())
+                        : std::nullopt;
+  const std::vector<std::string> features = vm.count("features")
+                                                ? SplitList(vm["features"].as<std::string>())
+                                                : std::vector<std::string>{};
   return sr::LoadCsvSplits(vm["train"].as<std::string>(), valid, target, features);
 }
 

@@ -17,6 +17,7 @@ namespace srmpc::cli {
 void CheckFitDataFlags(const boost::program_options::variables_map& vm);
 
 // Loads the data the flags name for `target` (call CheckFitDataFlags first).
-sr::DatasetBundle LoadFitData(const boost::program_options::variables_map& vm, const std::string& target);
+sr::DatasetBundle LoadFitData(const boost::program_options::variables_map& vm,
+                              const std::string& target);
 
 }  // namespace srmpc::cli

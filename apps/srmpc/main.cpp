@@ -13,8 +13,8 @@ void PrintUsage(std::ostream& out) {
   out << "usage: srmpc <subcommand> [flags]    (srmpc <subcommand> --help for its flags)\n\n"
       << "subcommands:\n";
   for (const auto& [name, cmd] : srmpc::cli::Commands()) {
-    out << "  " << name << std::string(name.size() < 16 ? 16 - name.size() : 1, ' ')
-        << cmd.summary << "\n";
+    out << "  " << name << std::string(name.size() < 16 ? 16 - name.size() : 1, ' ') << cmd.summary
+        << "\n";
   }
 }
 

@@ -12,7 +12,8 @@ namespace {
 using srmpc::narx::NarxPredictor;
 
 NarxPredictor LoadShipped(const std::string& pair) {
-  const auto manifest = srmpc::narx::ReadManifest(std::string(SRMPC_SOURCE_DIR) + "/models/manifest.json");
+  const auto manifest =
+      srmpc::narx::ReadManifest(std::string(SRMPC_SOURCE_DIR) + "/models/manifest.json");
   NarxPredictor p = srmpc::narx::LoadPair(manifest, pair);
   Eigen::VectorXd u(2), y(2);
   u << 50.0, 0.40;

@@ -118,10 +118,10 @@ void BM_MpcCold(benchmark::State& state) {
   Report(state, us, cpu_us, iters, failed);
 }
 
-// Closed loop: apply the first input, add a small disturbance (0.002 per state), re-solve from the previous
-// working set. Restarts from a fresh instance every 50 steps so many active sets are visited.
-// Only instances with a solution are timed: a disturbed state whose QP is infeasible is found
-// by an untimed probe solve (a second solver) and replaced by a restart, and is counted apart
+// Closed loop: apply the first input, add a small disturbance (0.002 per state), re-solve from the
+// previous working set. Restarts from a fresh instance every 50 steps so many active sets are
+// visited. Only instances with a solution are timed: a disturbed state whose QP is infeasible is
+// found by an untimed probe solve (a second solver) and replaced by a restart, and is counted apart
 // in `not_solved` (the timed solves that still fail, expected 0) and `skipped_infeasible`.
 void BM_MpcWarm(benchmark::State& state) {
   const MpcSet& set = Instances();
@@ -240,27 +240,25 @@ void RegisterMarosMeszaros() {
     row.n = static_cast<int>(problem->q.size());
     row.m = static_cast<int>(problem->A.rows());
     row.ref = problem->reference_objective.value_or(NAN);
-    benchmark::RegisterBenchmark(("MarosMeszaros/" + name + "/srmpc").c_str(),
-                                 [problem, name](benchmark::State& state) {
-                                   MmRow& r = Table()[name];
-                                   for (auto _ : state) {
-                                     const double c0 = ThreadCpuSeconds();
-                                     const auto t0 = Clock::now();
-                                     Solver s;
-                                     s.Setup(problem->P, problem->q, problem->A, problem->l,
-                                             problem->u);
-                                     const Status st = s.Solve();
-                                     const double dt = std::chrono::duration<double>(
-                                                           Clock::now() - t0)
-                                                           .count();
-                                     r.ours_cpu_s.push_back(ThreadCpuSeconds() - c0);
-                                     state.SetIterationTime(dt);
-                                     r.ours_s.push_back(dt);
-                                     r.ours_obj = s.info().objective + problem->r;
-                                     r.ours_status = StatusName(st);
-                                     r.ours_iters = s.info().iterations;
-                                   }
-                                 })
+    benchmark::RegisterBenchmark(
+        ("MarosMeszaros/" + name + "/srmpc").c_str(),
+        [problem, name](benchmark::State& state) {
+          MmRow& r = Table()[name];
+          for (auto _ : state) {
+            const double c0 = ThreadCpuSeconds();
+            const auto t0 = Clock::now();
+            Solver s;
+            s.Setup(problem->P, problem->q, problem->A, problem->l, problem->u);
+            const Status st = s.Solve();
+            const double dt = std::chrono::duration<double>(Clock::now() - t0).count();
+            r.ours_cpu_s.push_back(ThreadCpuSeconds() - c0);
+            state.SetIterationTime(dt);
+            r.ours_s.push_back(dt);
+            r.ours_obj = s.info().objective + problem->r;
+            r.ours_status = StatusName(st);
+            r.ours_iters = s.info().iterations;
+          }
+        })
         ->UseManualTime()
         ->MinTime(0.05)
         ->Unit(benchmark::kMicrosecond);
@@ -288,7 +286,8 @@ void RegisterMarosMeszaros() {
 
 void PrintTable() {
   if (Table().empty()) return;
-  std::printf("\nMaros-Meszaros: median wall time of Setup+Solve (srmpc) and OptimizeTNLP (IPOPT)\n");
+  std::printf(
+      "\nMaros-Meszaros: median wall time of Setup+Solve (srmpc) and OptimizeTNLP (IPOPT)\n");
   std::printf("(wall medians; cpu = thread CPU time medians; ratio = IPOPT / srmpc)\n");
   std::printf("%-10s %4s %5s  %-10s %10s %10s %6s  %-10s %9s %9s %5s  %8s %8s  %8s %8s\n",
               "problem", "n", "m", "srmpc", "wall_us", "cpu_us", "iters", "ipopt", "wall_ms",
@@ -306,17 +305,19 @@ void PrintTable() {
     const double ratio = ours > 0 && ip > 0 ? ip / ours : NAN;
     if (std::isfinite(ratio)) ratios.push_back(ratio);
     ours_ok += r.ours_status == "solved" && err <= 1e-6;
-    std::printf("%-10s %4d %5d  %-10s %10.1f %10.1f %6d  %-10s %9.2f %9.2f %5d  %8.1f %8.1f  "
-                "%8.1e %8.1e\n",
-                name.c_str(), r.n, r.m, r.ours_status.c_str(), ours * 1e6, ours_c * 1e6,
-                r.ours_iters, r.ipopt_status.substr(0, 10).c_str(), ip * 1e3, ip_c * 1e3,
-                r.ipopt_iters, ratio, ratio_c, err, err_ip);
+    std::printf(
+        "%-10s %4d %5d  %-10s %10.1f %10.1f %6d  %-10s %9.2f %9.2f %5d  %8.1f %8.1f  "
+        "%8.1e %8.1e\n",
+        name.c_str(), r.n, r.m, r.ours_status.c_str(), ours * 1e6, ours_c * 1e6, r.ours_iters,
+        r.ipopt_status.substr(0, 10).c_str(), ip * 1e3, ip_c * 1e3, r.ipopt_iters, ratio, ratio_c,
+        err, err_ip);
   }
-  std::printf("srmpc solved to 1e-6 relative: %d / %zu; IPOPT/srmpc wall-time ratio: median "
-              "%.1f, min %.1f, max %.1f; CPU-time ratio: median %.1f, min %.1f, max %.1f\n",
-              ours_ok, Table().size(), Percentile(ratios, 0.5), Percentile(ratios, 0.0),
-              Percentile(ratios, 1.0), Percentile(ratios_cpu, 0.5), Percentile(ratios_cpu, 0.0),
-              Percentile(ratios_cpu, 1.0));
+  std::printf(
+      "srmpc solved to 1e-6 relative: %d / %zu; IPOPT/srmpc wall-time ratio: median "
+      "%.1f, min %.1f, max %.1f; CPU-time ratio: median %.1f, min %.1f, max %.1f\n",
+      ours_ok, Table().size(), Percentile(ratios, 0.5), Percentile(ratios, 0.0),
+      Percentile(ratios, 1.0), Percentile(ratios_cpu, 0.5), Percentile(ratios_cpu, 0.0),
+      Percentile(ratios_cpu, 1.0));
 }
 
 }  // namespace

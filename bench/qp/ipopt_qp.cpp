@@ -72,8 +72,7 @@ class QpTnlp : public Ipopt::TNLP {
     style = C_STYLE;
     return true;
   }
-  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl,
-                       Number* gu) override {
+  bool get_bounds_info(Index n, Number* xl, Number* xu, Index m, Number* gl, Number* gu) override {
     for (Index j = 0; j < n; ++j) {
       xl[j] = xl_[j];
       xu[j] = xu_[j];
@@ -84,8 +83,8 @@ class QpTnlp : public Ipopt::TNLP {
     }
     return true;
   }
-  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index,
-                          bool, Number*) override {
+  bool get_starting_point(Index n, bool init_x, Number* x, bool, Number*, Number*, Index, bool,
+                          Number*) override {
     if (init_x) {
       for (Index j = 0; j < n; ++j) {
         // Inside the variable bounds when they are finite.
@@ -124,8 +123,8 @@ class QpTnlp : public Ipopt::TNLP {
     }
     return true;
   }
-  bool eval_h(Index, const Number*, bool, Number obj_factor, Index, const Number*, bool,
-              Index nele, Index* ir, Index* jc, Number* values) override {
+  bool eval_h(Index, const Number*, bool, Number obj_factor, Index, const Number*, bool, Index nele,
+              Index* ir, Index* jc, Number* values) override {
     for (Index k = 0; k < nele; ++k) {
       if (values == nullptr) {
         ir[k] = hr_[k];
@@ -173,8 +172,7 @@ IpoptResult SolveWithIpopt(const Problem& p, double tol) {
   }
   const auto t0 = std::chrono::steady_clock::now();
   const Ipopt::ApplicationReturnStatus st = app->OptimizeTNLP(nlp);
-  result.seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   result.ok = st == Ipopt::Solve_Succeeded || st == Ipopt::Solved_To_Acceptable_Level;
   result.status = result.ok ? "solved" : "failed (" + std::to_string(static_cast<int>(st)) + ")";
   result.objective = nlp->objective() + p.r;

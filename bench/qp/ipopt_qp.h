@@ -10,10 +10,10 @@
 namespace srmpc::qp::bench {
 
 struct IpoptResult {
-  bool ok = false;           // IPOPT reported Solve_Succeeded / Solved_To_Acceptable_Level
+  bool ok = false;  // IPOPT reported Solve_Succeeded / Solved_To_Acceptable_Level
   std::string status;
-  double objective = 0.0;    // includes r
-  double seconds = 0.0;      // wall time of OptimizeTNLP
+  double objective = 0.0;  // includes r
+  double seconds = 0.0;    // wall time of OptimizeTNLP
   int iterations = 0;
 };
 

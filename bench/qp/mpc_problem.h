@@ -11,12 +11,12 @@ namespace srmpc::qp::bench {
 
 struct MpcQp {
   int nx = 4, nu = 2, horizon = 6;
-  Eigen::MatrixXd Ad, Bd;       // x+ = Ad x + Bd u
-  Eigen::MatrixXd Phi, Gamma;   // stacked predictions X = Phi x0 + Gamma U
-  Eigen::MatrixXd P, A;         // QP matrices (fixed across MPC steps)
-  Eigen::MatrixXd F;            // rows of output constraints on the stacked states
-  Eigen::VectorXd fbound;       // |F X| <= fbound
-  Eigen::MatrixXd Qbar;         // stacked state weight
+  Eigen::MatrixXd Ad, Bd;      // x+ = Ad x + Bd u
+  Eigen::MatrixXd Phi, Gamma;  // stacked predictions X = Phi x0 + Gamma U
+  Eigen::MatrixXd P, A;        // QP matrices (fixed across MPC steps)
+  Eigen::MatrixXd F;           // rows of output constraints on the stacked states
+  Eigen::VectorXd fbound;      // |F X| <= fbound
+  Eigen::MatrixXd Qbar;        // stacked state weight
   double umax = 0.5;
   // q, l, u for x0 = [initial state; set-point] (size 2 nx).
   void Vectors(const Eigen::VectorXd& x0, Eigen::VectorXd* q, Eigen::VectorXd* l,

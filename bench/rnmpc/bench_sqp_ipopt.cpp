@@ -3,13 +3,12 @@
 // stops at every `stride`-th sample; the NLP of that controller iteration (NmpcProblem, the
 // same model evaluations and derivatives) is solved from the same start point (the shifted
 // previous solution) by SqpSolver (Gauss-Newton Hessian) and by IPOPT (tol 1e-8; the same
-// Gauss-Newton Hessian, or its limited-memory approximation), each `reps` times. Counters: mean/median solve times, the ratio of the
-// means, mean iterations and evaluations, and the worst disagreement of the optima in scaled
-// moves |dz / u_scale|_inf and in relative cost. `step_*` is the controller's own specialised
-// SQP (MultiModelNmpc::Step, whole controller iteration including the models' Advance) on the
-// same instance from the same start, and `worst_first_move_scaled` compares its first move
-// with IPOPT's.
-// Run: build/bin/bench_sqp_ipopt
+// Gauss-Newton Hessian, or its limited-memory approximation), each `reps` times. Counters:
+// mean/median solve times, the ratio of the means, mean iterations and evaluations, and the worst
+// disagreement of the optima in scaled moves |dz / u_scale|_inf and in relative cost. `step_*` is
+// the controller's own specialised SQP (MultiModelNmpc::Step, whole controller iteration including
+// the models' Advance) on the same instance from the same start, and `worst_first_move_scaled`
+// compares its first move with IPOPT's. Run: build/bin/bench_sqp_ipopt
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -18,11 +17,11 @@
 
 #include <benchmark/benchmark.h>
 
-#include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/nlp/ipopt_backend.h"
+#include "srmpc/nlp/sqp_solver.h"
+#include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/mechanistic_predictor.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
-#include "srmpc/nlp/sqp_solver.h"
 
 namespace {
 
@@ -101,10 +100,10 @@ void BM_SqpVsIpopt(benchmark::State& state, const char* id) {
       ev_sqp.push_back(s.evaluations);
       ev_ip.push_back(is.evaluations);
       if (s.IsSolutionUsable() && is.IsSolutionUsable()) {
-        const double dz = ((z_sqp - z_ip).array() /
-                           o.u_scale.replicate(z_sqp.size() / 2, 1).array())
-                              .abs()
-                              .maxCoeff();
+        const double dz =
+            ((z_sqp - z_ip).array() / o.u_scale.replicate(z_sqp.size() / 2, 1).array())
+                .abs()
+                .maxCoeff();
         worst_dz = std::max(worst_dz, dz);
         worst_df = std::max(worst_df, std::abs(s.f - is.f) / std::max(1.0, std::abs(is.f)));
       }

@@ -3,7 +3,8 @@
 //
 //   bench_sr_engine --benchmark_filter=Interpreter      node evaluations per second
 //   bench_sr_engine --benchmark_filter=Search           expressions evaluated per second
-//   bench_sr_engine --benchmark_filter=VsDeap           both engines, SRMPC_BENCH_SECONDS each (default 10)
+//   bench_sr_engine --benchmark_filter=VsDeap           both engines, SRMPC_BENCH_SECONDS each
+//   (default 10)
 #include <sys/resource.h>
 
 #include <algorithm>
@@ -33,8 +34,9 @@ Expression U(Op op, const Expression& a) { return MakeUnary(op, a); }
 
 // 19 nodes, arithmetic only: (x0*x1 + 2.5) * (x2 - x0/1.7) - (x1 + 0.3)*(x2*x2)
 Expression Arithmetic() {
-  return B(Op::kSub, B(Op::kMul, B(Op::kAdd, B(Op::kMul, V(0), V(1)), C(2.5)),
-                       B(Op::kSub, V(2), B(Op::kDiv, V(0), C(1.7)))),
+  return B(Op::kSub,
+           B(Op::kMul, B(Op::kAdd, B(Op::kMul, V(0), V(1)), C(2.5)),
+             B(Op::kSub, V(2), B(Op::kDiv, V(0), C(1.7)))),
            B(Op::kMul, B(Op::kAdd, V(1), C(0.3)), B(Op::kMul, V(2), V(2))));
 }
 
@@ -42,7 +44,8 @@ Expression Arithmetic() {
 Expression Transcendental() {
   return B(Op::kSub,
            B(Op::kAdd, U(Op::kSin, B(Op::kMul, V(0), V(1))),
-             B(Op::kMul, U(Op::kExp, U(Op::kCos, V(2))), U(Op::kLog, B(Op::kAdd, B(Op::kMul, V(1), V(1)), C(1.0))))),
+             B(Op::kMul, U(Op::kExp, U(Op::kCos, V(2))),
+               U(Op::kLog, B(Op::kAdd, B(Op::kMul, V(1), V(1)), C(1.0))))),
            U(Op::kCos, B(Op::kAdd, V(0), C(0.5))));
 }
 
@@ -66,8 +69,18 @@ void BM_Interpreter(benchmark::State& state, const Expression& e) {
   state.counters["node_evals/s"] = benchmark::Counter(
       static_cast<double>(e.size()) * d.rows * state.iterations(), benchmark::Counter::kIsRate);
 }
-BENCHMARK_CAPTURE(BM_Interpreter, arithmetic, Arithmetic())->Arg(1000)->Arg(10000)->Threads(1)->Threads(2)->UseRealTime();
-BENCHMARK_CAPTURE(BM_Interpreter, transcendental, Transcendental())->Arg(1000)->Arg(10000)->Threads(1)->Threads(2)->UseRealTime();
+BENCHMARK_CAPTURE(BM_Interpreter, arithmetic, Arithmetic())
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime();
+BENCHMARK_CAPTURE(BM_Interpreter, transcendental, Transcendental())
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Threads(1)
+    ->Threads(2)
+    ->UseRealTime();
 
 // --- problems shared by the search benchmark and the DEAP comparison --------------------------
 
@@ -80,8 +93,10 @@ struct ProblemDef {
 
 const ProblemDef kProblems[] = {
     {"nguyen1", 1, -1, 1, [](const double* x) { return x[0] * x[0] * x[0] + x[0] * x[0] + x[0]; }},
-    {"nguyen5", 1, -1, 1, [](const double* x) { return std::sin(x[0] * x[0]) * std::cos(x[0]) - 1; }},
-    {"nguyen7", 1, 0, 2, [](const double* x) { return std::log(x[0] + 1) + std::log(x[0] * x[0] + 1); }},
+    {"nguyen5", 1, -1, 1,
+     [](const double* x) { return std::sin(x[0] * x[0]) * std::cos(x[0]) - 1; }},
+    {"nguyen7", 1, 0, 2,
+     [](const double* x) { return std::log(x[0] + 1) + std::log(x[0] * x[0] + 1); }},
     {"nguyen10", 2, 0, 1, [](const double* x) { return 2 * std::sin(x[0]) * std::cos(x[1]); }},
 };
 
@@ -137,7 +152,13 @@ void BM_Search(benchmark::State& state) {
   }
   state.counters["evals/s"] = evals / seconds;
 }
-BENCHMARK(BM_Search)->Args({100, 1})->Args({100, 2})->Args({1000, 2})->Iterations(1)->Unit(benchmark::kSecond)->UseRealTime();
+BENCHMARK(BM_Search)
+    ->Args({100, 1})
+    ->Args({100, 2})
+    ->Args({1000, 2})
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond)
+    ->UseRealTime();
 
 // --- DEAP at equal wall time ------------------------------------------------------------------
 
@@ -165,8 +186,9 @@ void BM_VsDeap(benchmark::State& state) {
   for (auto _ : state) {
     // DEAP (single-threaded Python, numpy-vectorised fitness).
     const std::string cmd = std::string("/usr/bin/python3 ") + SRMPC_DEAP_SCRIPT + " --train " +
-                            (dir / "train.csv").string() + " --test " + (dir / "test.csv").string() +
-                            " --seconds " + std::to_string(seconds) + " --seed 1";
+                            (dir / "train.csv").string() + " --test " +
+                            (dir / "test.csv").string() + " --seconds " + std::to_string(seconds) +
+                            " --seed 1";
     std::string text;
     if (FILE* pipe = popen(cmd.c_str(), "r")) {
       char buf[4096];
@@ -203,17 +225,21 @@ void BM_VsDeap(benchmark::State& state) {
     const int best = SelectMember(f, "best");
     const double ours_nmse = best >= 0 ? NormalizedMse(f.members[best].expr, test) : INFINITY;
     double ours_best_nmse = INFINITY;
-    for (const auto& m : f.members) ours_best_nmse = std::min(ours_best_nmse, NormalizedMse(m.expr, test));
+    for (const auto& m : f.members)
+      ours_best_nmse = std::min(ours_best_nmse, NormalizedMse(m.expr, test));
     const double deap_nmse = deap["test_mse"].get<double>() / var;
     state.counters["srmpc_evals/s"] = r.summary.evaluations_per_second;
     state.counters["deap_evals/s"] = deap["evaluations_per_second"].get<double>();
-    state.counters["speedup"] = r.summary.evaluations_per_second / deap["evaluations_per_second"].get<double>();
+    state.counters["speedup"] =
+        r.summary.evaluations_per_second / deap["evaluations_per_second"].get<double>();
     // Per CPU second (both engines' own process CPU time): the per-core ratio, which a busy
     // machine distorts much less than the wall-clock one (srmpc runs 2 threads, DEAP 1).
-    const double ours_per_cpu = static_cast<double>(r.summary.evaluations) / std::max(cpu_seconds, 1e-9);
+    const double ours_per_cpu =
+        static_cast<double>(r.summary.evaluations) / std::max(cpu_seconds, 1e-9);
     state.counters["srmpc_evals/cpu_s"] = ours_per_cpu;
     state.counters["deap_evals/cpu_s"] = deap["evaluations_per_cpu_second"].get<double>();
-    state.counters["speedup_per_cpu"] = ours_per_cpu / deap["evaluations_per_cpu_second"].get<double>();
+    state.counters["speedup_per_cpu"] =
+        ours_per_cpu / deap["evaluations_per_cpu_second"].get<double>();
     state.counters["srmpc_test_nmse"] = ours_best_nmse;
     state.counters["deap_test_nmse"] = deap_nmse;
     state.counters["srmpc_recovered"] = ours_best_nmse < 1e-10;

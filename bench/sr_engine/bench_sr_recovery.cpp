@@ -56,9 +56,12 @@ enum class OpSet { kNguyen, kKeijzer, kFeynman };
 
 std::vector<std::string> UnaryOps(OpSet s) {
   switch (s) {
-    case OpSet::kNguyen: return {"sin", "cos", "exp", "log"};
-    case OpSet::kKeijzer: return {"sin", "cos", "exp", "log", "sqrt"};
-    case OpSet::kFeynman: return {"sin", "cos", "exp", "log", "sqrt", "square"};
+    case OpSet::kNguyen:
+      return {"sin", "cos", "exp", "log"};
+    case OpSet::kKeijzer:
+      return {"sin", "cos", "exp", "log", "sqrt"};
+    case OpSet::kFeynman:
+      return {"sin", "cos", "exp", "log", "sqrt", "square"};
   }
   return {};
 }
@@ -76,10 +79,10 @@ struct Range {
 struct Problem {
   const char* name;
   const char* suite;
-  const char* formula;          // as published
+  const char* formula;  // as published
   std::vector<std::string> vars;
-  std::vector<Range> ranges;    // one per variable
-  int train_rows;               // uniform sampling; ignored for a grid
+  std::vector<Range> ranges;  // one per variable
+  int train_rows;             // uniform sampling; ignored for a grid
   OpSet ops;
   // The true expression written with the operator set only (e.g. sqrt(x) = exp(log(x)/2) in
   // the Nguyen set) and in the most compact form we know (factored polynomials, e.g.
@@ -97,98 +100,299 @@ std::vector<Problem> Problems() {
   const OpSet N = OpSet::kNguyen, K = OpSet::kKeijzer, F = OpSet::kFeynman;
   return {
       // --- Nguyen (Uy et al. 2011; ranges and sizes as tabulated by McDermott et al. 2012) ---
-      {"Nguyen-1", "nguyen", "x^3 + x^2 + x", {"x"}, {U(-1, 1)}, 20, N, "x*(1 + x*(1 + x))",
+      {"Nguyen-1",
+       "nguyen",
+       "x^3 + x^2 + x",
+       {"x"},
+       {U(-1, 1)},
+       20,
+       N,
+       "x*(1 + x*(1 + x))",
        [](V v) { return std::pow(v[0], 3) + std::pow(v[0], 2) + v[0]; }},
-      {"Nguyen-2", "nguyen", "x^4 + x^3 + x^2 + x", {"x"}, {U(-1, 1)}, 20, N,
+      {"Nguyen-2",
+       "nguyen",
+       "x^4 + x^3 + x^2 + x",
+       {"x"},
+       {U(-1, 1)},
+       20,
+       N,
        "(x*x + 1)*(x + 1)*x",
        [](V v) { return std::pow(v[0], 4) + std::pow(v[0], 3) + std::pow(v[0], 2) + v[0]; }},
-      {"Nguyen-3", "nguyen", "x^5 + x^4 + x^3 + x^2 + x", {"x"}, {U(-1, 1)}, 20, N,
+      {"Nguyen-3",
+       "nguyen",
+       "x^5 + x^4 + x^3 + x^2 + x",
+       {"x"},
+       {U(-1, 1)},
+       20,
+       N,
        "x*(1 + x*(1 + x*(1 + x*(1 + x))))",
        [](V v) {
          double s = 0;
          for (int k = 1; k <= 5; ++k) s += std::pow(v[0], k);
          return s;
        }},
-      {"Nguyen-4", "nguyen", "x^6 + x^5 + x^4 + x^3 + x^2 + x", {"x"}, {U(-1, 1)}, 20, N,
+      {"Nguyen-4",
+       "nguyen",
+       "x^6 + x^5 + x^4 + x^3 + x^2 + x",
+       {"x"},
+       {U(-1, 1)},
+       20,
+       N,
        "x*(1 + x*(1 + x))*(1 + x*x*x)",
        [](V v) {
          double s = 0;
          for (int k = 1; k <= 6; ++k) s += std::pow(v[0], k);
          return s;
        }},
-      {"Nguyen-5", "nguyen", "sin(x^2) cos(x) - 1", {"x"}, {U(-1, 1)}, 20, N,
-       "sin(x*x)*cos(x) - 1", [](V v) { return std::sin(v[0] * v[0]) * std::cos(v[0]) - 1; }},
-      {"Nguyen-6", "nguyen", "sin(x) + sin(x + x^2)", {"x"}, {U(-1, 1)}, 20, N,
-       "sin(x) + sin(x + x*x)", [](V v) { return std::sin(v[0]) + std::sin(v[0] + v[0] * v[0]); }},
-      {"Nguyen-7", "nguyen", "ln(x + 1) + ln(x^2 + 1)", {"x"}, {U(0, 2)}, 20, N,
+      {"Nguyen-5",
+       "nguyen",
+       "sin(x^2) cos(x) - 1",
+       {"x"},
+       {U(-1, 1)},
+       20,
+       N,
+       "sin(x*x)*cos(x) - 1",
+       [](V v) { return std::sin(v[0] * v[0]) * std::cos(v[0]) - 1; }},
+      {"Nguyen-6",
+       "nguyen",
+       "sin(x) + sin(x + x^2)",
+       {"x"},
+       {U(-1, 1)},
+       20,
+       N,
+       "sin(x) + sin(x + x*x)",
+       [](V v) { return std::sin(v[0]) + std::sin(v[0] + v[0] * v[0]); }},
+      {"Nguyen-7",
+       "nguyen",
+       "ln(x + 1) + ln(x^2 + 1)",
+       {"x"},
+       {U(0, 2)},
+       20,
+       N,
        "log((x + 1)*(x*x + 1))",
        [](V v) { return std::log(v[0] + 1) + std::log(v[0] * v[0] + 1); }},
-      {"Nguyen-8", "nguyen", "sqrt(x)", {"x"}, {U(0, 4)}, 20, N, "exp(log(x)/2)",
+      {"Nguyen-8",
+       "nguyen",
+       "sqrt(x)",
+       {"x"},
+       {U(0, 4)},
+       20,
+       N,
+       "exp(log(x)/2)",
        [](V v) { return std::sqrt(v[0]); }},
-      {"Nguyen-9", "nguyen", "sin(x) + sin(y^2)", {"x", "y"}, {U(-1, 1), U(-1, 1)}, 100, N,
-       "sin(x) + sin(y*y)", [](V v) { return std::sin(v[0]) + std::sin(v[1] * v[1]); }},
-      {"Nguyen-10", "nguyen", "2 sin(x) cos(y)", {"x", "y"}, {U(-1, 1), U(-1, 1)}, 100, N,
-       "2*sin(x)*cos(y)", [](V v) { return 2 * std::sin(v[0]) * std::cos(v[1]); }},
-      {"Nguyen-11", "nguyen", "x^y", {"x", "y"}, {U(0, 1), U(0, 1)}, 100, N, "exp(y*log(x))",
+      {"Nguyen-9",
+       "nguyen",
+       "sin(x) + sin(y^2)",
+       {"x", "y"},
+       {U(-1, 1), U(-1, 1)},
+       100,
+       N,
+       "sin(x) + sin(y*y)",
+       [](V v) { return std::sin(v[0]) + std::sin(v[1] * v[1]); }},
+      {"Nguyen-10",
+       "nguyen",
+       "2 sin(x) cos(y)",
+       {"x", "y"},
+       {U(-1, 1), U(-1, 1)},
+       100,
+       N,
+       "2*sin(x)*cos(y)",
+       [](V v) { return 2 * std::sin(v[0]) * std::cos(v[1]); }},
+      {"Nguyen-11",
+       "nguyen",
+       "x^y",
+       {"x", "y"},
+       {U(0, 1), U(0, 1)},
+       100,
+       N,
+       "exp(y*log(x))",
        [](V v) { return std::pow(v[0], v[1]); }},
-      {"Nguyen-12", "nguyen", "x^4 - x^3 + y^2/2 - y", {"x", "y"}, {U(-1, 1), U(-1, 1)}, 100, N,
+      {"Nguyen-12",
+       "nguyen",
+       "x^4 - x^3 + y^2/2 - y",
+       {"x", "y"},
+       {U(-1, 1), U(-1, 1)},
+       100,
+       N,
        "x*x*x*(x - 1) + y*(y/2 - 1)",
        [](V v) { return std::pow(v[0], 4) - std::pow(v[0], 3) + 0.5 * v[1] * v[1] - v[1]; }},
       // --- Keijzer (Keijzer 2003; numbering and ranges of McDermott et al. 2012) ---
-      {"Keijzer-4", "keijzer", "x^3 e^-x cos(x) sin(x) (sin(x)^2 cos(x) - 1)", {"x"},
-       {E(0, 10, 0.05)}, 0, K, "x*x*x/exp(x)*cos(x)*sin(x)*(sin(x)*sin(x)*cos(x) - 1)",
+      {"Keijzer-4",
+       "keijzer",
+       "x^3 e^-x cos(x) sin(x) (sin(x)^2 cos(x) - 1)",
+       {"x"},
+       {E(0, 10, 0.05)},
+       0,
+       K,
+       "x*x*x/exp(x)*cos(x)*sin(x)*(sin(x)*sin(x)*cos(x) - 1)",
        [](V v) {
          const double x = v[0];
          return std::pow(x, 3) * std::exp(-x) * std::cos(x) * std::sin(x) *
                 (std::pow(std::sin(x), 2) * std::cos(x) - 1);
        }},
-      {"Keijzer-5", "keijzer", "30 x z / ((x - 10) y^2)", {"x", "y", "z"},
-       {U(-1, 1), U(1, 2), U(-1, 1)}, 1000, K, "30*x*z/((x - 10)*y*y)",
+      {"Keijzer-5",
+       "keijzer",
+       "30 x z / ((x - 10) y^2)",
+       {"x", "y", "z"},
+       {U(-1, 1), U(1, 2), U(-1, 1)},
+       1000,
+       K,
+       "30*x*z/((x - 10)*y*y)",
        [](V v) { return 30 * v[0] * v[2] / ((v[0] - 10) * std::pow(v[1], 2)); }},
-      {"Keijzer-7", "keijzer", "ln(x)", {"x"}, {E(1, 100, 1)}, 0, K, "log(x)",
+      {"Keijzer-7",
+       "keijzer",
+       "ln(x)",
+       {"x"},
+       {E(1, 100, 1)},
+       0,
+       K,
+       "log(x)",
        [](V v) { return std::log(v[0]); }},
-      {"Keijzer-9", "keijzer", "arcsinh(x) = ln(x + sqrt(x^2 + 1))", {"x"}, {E(0, 100, 1)}, 0, K,
-       "log(x + sqrt(x*x + 1))", [](V v) { return std::asinh(v[0]); }},
-      {"Keijzer-10", "keijzer", "x^y", {"x", "y"}, {U(0, 1), U(0, 1)}, 100, K, "exp(y*log(x))",
+      {"Keijzer-9",
+       "keijzer",
+       "arcsinh(x) = ln(x + sqrt(x^2 + 1))",
+       {"x"},
+       {E(0, 100, 1)},
+       0,
+       K,
+       "log(x + sqrt(x*x + 1))",
+       [](V v) { return std::asinh(v[0]); }},
+      {"Keijzer-10",
+       "keijzer",
+       "x^y",
+       {"x", "y"},
+       {U(0, 1), U(0, 1)},
+       100,
+       K,
+       "exp(y*log(x))",
        [](V v) { return std::pow(v[0], v[1]); }},
-      {"Keijzer-11", "keijzer", "x y + sin((x - 1)(y - 1))", {"x", "y"}, {U(-3, 3), U(-3, 3)}, 20,
-       K, "x*y + sin((x - 1)*(y - 1))",
+      {"Keijzer-11",
+       "keijzer",
+       "x y + sin((x - 1)(y - 1))",
+       {"x", "y"},
+       {U(-3, 3), U(-3, 3)},
+       20,
+       K,
+       "x*y + sin((x - 1)*(y - 1))",
        [](V v) { return v[0] * v[1] + std::sin((v[0] - 1) * (v[1] - 1)); }},
-      {"Keijzer-12", "keijzer", "x^4 - x^3 + y^2/2 - y", {"x", "y"}, {U(-3, 3), U(-3, 3)}, 20, K,
+      {"Keijzer-12",
+       "keijzer",
+       "x^4 - x^3 + y^2/2 - y",
+       {"x", "y"},
+       {U(-3, 3), U(-3, 3)},
+       20,
+       K,
        "x*x*x*(x - 1) + y*(y/2 - 1)",
        [](V v) { return std::pow(v[0], 4) - std::pow(v[0], 3) + 0.5 * v[1] * v[1] - v[1]; }},
-      {"Keijzer-14", "keijzer", "8 / (2 + x^2 + y^2)", {"x", "y"}, {U(-3, 3), U(-3, 3)}, 20, K,
-       "8/(2 + x*x + y*y)", [](V v) { return 8 / (2 + v[0] * v[0] + v[1] * v[1]); }},
-      {"Keijzer-15", "keijzer", "x^3/5 + y^3/2 - y - x", {"x", "y"}, {U(-3, 3), U(-3, 3)}, 20, K,
+      {"Keijzer-14",
+       "keijzer",
+       "8 / (2 + x^2 + y^2)",
+       {"x", "y"},
+       {U(-3, 3), U(-3, 3)},
+       20,
+       K,
+       "8/(2 + x*x + y*y)",
+       [](V v) { return 8 / (2 + v[0] * v[0] + v[1] * v[1]); }},
+      {"Keijzer-15",
+       "keijzer",
+       "x^3/5 + y^3/2 - y - x",
+       {"x", "y"},
+       {U(-3, 3), U(-3, 3)},
+       20,
+       K,
        "x*x*x/5 + y*y*y/2 - y - x",
        [](V v) { return std::pow(v[0], 3) / 5 + std::pow(v[1], 3) / 2 - v[1] - v[0]; }},
       // --- AI Feynman (Udrescu & Tegmark 2020, FeynmanEquations.csv ranges; 200 rows here) ---
-      {"Feynman-I.6.2a", "feynman", "exp(-theta^2/2) / sqrt(2 pi)", {"theta"}, {U(1, 3)}, 200, F,
+      {"Feynman-I.6.2a",
+       "feynman",
+       "exp(-theta^2/2) / sqrt(2 pi)",
+       {"theta"},
+       {U(1, 3)},
+       200,
+       F,
        "0.3989422804014327/sqrt(exp(square(theta)))",
        [](V v) { return std::exp(-v[0] * v[0] / 2) / std::sqrt(2 * kPi); }},
-      {"Feynman-I.8.14", "feynman", "sqrt((x2 - x1)^2 + (y2 - y1)^2)", {"x1", "x2", "y1", "y2"},
-       {U(1, 5), U(1, 5), U(1, 5), U(1, 5)}, 200, F, "sqrt(square(x2 - x1) + square(y2 - y1))",
+      {"Feynman-I.8.14",
+       "feynman",
+       "sqrt((x2 - x1)^2 + (y2 - y1)^2)",
+       {"x1", "x2", "y1", "y2"},
+       {U(1, 5), U(1, 5), U(1, 5), U(1, 5)},
+       200,
+       F,
+       "sqrt(square(x2 - x1) + square(y2 - y1))",
        [](V v) { return std::hypot(v[1] - v[0], v[3] - v[2]); }},
-      {"Feynman-I.10.7", "feynman", "m_0 / sqrt(1 - v^2/c^2)", {"m_0", "v", "c"},
-       {U(1, 5), U(1, 2), U(3, 10)}, 200, F, "m_0/sqrt(1 - square(v/c))",
+      {"Feynman-I.10.7",
+       "feynman",
+       "m_0 / sqrt(1 - v^2/c^2)",
+       {"m_0", "v", "c"},
+       {U(1, 5), U(1, 2), U(3, 10)},
+       200,
+       F,
+       "m_0/sqrt(1 - square(v/c))",
        [](V v) { return v[0] / std::sqrt(1 - v[1] * v[1] / (v[2] * v[2])); }},
-      {"Feynman-I.12.1", "feynman", "mu Nn", {"mu", "Nn"}, {U(1, 5), U(1, 5)}, 200, F, "mu*Nn",
+      {"Feynman-I.12.1",
+       "feynman",
+       "mu Nn",
+       {"mu", "Nn"},
+       {U(1, 5), U(1, 5)},
+       200,
+       F,
+       "mu*Nn",
        [](V v) { return v[0] * v[1]; }},
-      {"Feynman-I.12.2", "feynman", "q1 q2 / (4 pi epsilon r^2)", {"q1", "q2", "epsilon", "r"},
-       {U(1, 5), U(1, 5), U(1, 5), U(1, 5)}, 200, F,
+      {"Feynman-I.12.2",
+       "feynman",
+       "q1 q2 / (4 pi epsilon r^2)",
+       {"q1", "q2", "epsilon", "r"},
+       {U(1, 5), U(1, 5), U(1, 5), U(1, 5)},
+       200,
+       F,
        "q1*q2/(epsilon*square(r))*0.07957747154594767",
        [](V v) { return v[0] * v[1] / (4 * kPi * v[2] * v[3] * v[3]); }},
-      {"Feynman-I.14.3", "feynman", "m g z", {"m", "g", "z"}, {U(1, 5), U(1, 5), U(1, 5)}, 200, F,
-       "m*g*z", [](V v) { return v[0] * v[1] * v[2]; }},
-      {"Feynman-I.18.4", "feynman", "(m1 r1 + m2 r2) / (m1 + m2)", {"m1", "m2", "r1", "r2"},
-       {U(1, 5), U(1, 5), U(1, 5), U(1, 5)}, 200, F, "(m1*r1 + m2*r2)/(m1 + m2)",
+      {"Feynman-I.14.3",
+       "feynman",
+       "m g z",
+       {"m", "g", "z"},
+       {U(1, 5), U(1, 5), U(1, 5)},
+       200,
+       F,
+       "m*g*z",
+       [](V v) { return v[0] * v[1] * v[2]; }},
+      {"Feynman-I.18.4",
+       "feynman",
+       "(m1 r1 + m2 r2) / (m1 + m2)",
+       {"m1", "m2", "r1", "r2"},
+       {U(1, 5), U(1, 5), U(1, 5), U(1, 5)},
+       200,
+       F,
+       "(m1*r1 + m2*r2)/(m1 + m2)",
        [](V v) { return (v[0] * v[2] + v[1] * v[3]) / (v[0] + v[1]); }},
-      {"Feynman-I.25.13", "feynman", "q / C", {"q", "C"}, {U(1, 5), U(1, 5)}, 200, F, "q/C",
+      {"Feynman-I.25.13",
+       "feynman",
+       "q / C",
+       {"q", "C"},
+       {U(1, 5), U(1, 5)},
+       200,
+       F,
+       "q/C",
        [](V v) { return v[0] / v[1]; }},
-      {"Feynman-I.29.4", "feynman", "omega / c", {"omega", "c"}, {U(1, 10), U(1, 10)}, 200, F,
-       "omega/c", [](V v) { return v[0] / v[1]; }},
-      {"Feynman-I.34.27", "feynman", "h omega / (2 pi)", {"h", "omega"}, {U(1, 5), U(1, 5)}, 200,
-       F, "h*omega*0.15915494309189535", [](V v) { return v[0] / (2 * kPi) * v[1]; }},
+      {"Feynman-I.29.4",
+       "feynman",
+       "omega / c",
+       {"omega", "c"},
+       {U(1, 10), U(1, 10)},
+       200,
+       F,
+       "omega/c",
+       [](V v) { return v[0] / v[1]; }},
+      {"Feynman-I.34.27",
+       "feynman",
+       "h omega / (2 pi)",
+       {"h", "omega"},
+       {U(1, 5), U(1, 5)},
+       200,
+       F,
+       "h*omega*0.15915494309189535",
+       [](V v) { return v[0] / (2 * kPi) * v[1]; }},
   };
 }
 
@@ -285,8 +489,7 @@ std::string CheckProblem(const Problem& p, const Expression& truth, const Datase
     const double tol = 1e-12 * std::max(1.0, std::abs(test.y[i]));
     if (std::abs(pred[i] - test.y[i]) > tol) {
       std::ostringstream s;
-      s << "truth and reference differ at test row " << i << ": " << pred[i] << " vs "
-        << test.y[i];
+      s << "truth and reference differ at test row " << i << ": " << pred[i] << " vs " << test.y[i];
       return s.str();
     }
   }
@@ -326,8 +529,9 @@ nlohmann::json ToJson(const Result& r) {
           {"true_complexity", r.true_complexity},
           {"recovered", r.recovered},
           {"recovered_best", r.recovered_best},
-          {"simplest_recovering_complexity",
-           r.simplest_complexity >= 0 ? nlohmann::json(r.simplest_complexity) : nlohmann::json(nullptr)},
+          {"simplest_recovering_complexity", r.simplest_complexity >= 0
+                                                 ? nlohmann::json(r.simplest_complexity)
+                                                 : nlohmann::json(nullptr)},
           {"simplest_recovering_expression", r.simplest_expr},
           {"exact", r.exact},
           {"simplest_exact_complexity",
@@ -390,24 +594,35 @@ bool ParseArgs(int argc, char** argv, Flags* f) {
       return argv[++i];
     };
     try {
-      if (a == "--seconds") f->seconds = std::stod(value("--seconds"));
-      else if (a == "--threads") f->threads = std::stoi(value("--threads"));
-      else if (a == "--filter") f->filter = value("--filter");
-      else if (a == "--json") f->json = value("--json");
-      else if (a == "--seed") f->seed = std::stoull(value("--seed"));
-      else if (a == "--rows") f->rows = std::stoi(value("--rows"));
-      else if (a == "--options") f->options_file = value("--options");
+      if (a == "--seconds")
+        f->seconds = std::stod(value("--seconds"));
+      else if (a == "--threads")
+        f->threads = std::stoi(value("--threads"));
+      else if (a == "--filter")
+        f->filter = value("--filter");
+      else if (a == "--json")
+        f->json = value("--json");
+      else if (a == "--seed")
+        f->seed = std::stoull(value("--seed"));
+      else if (a == "--rows")
+        f->rows = std::stoi(value("--rows"));
+      else if (a == "--options")
+        f->options_file = value("--options");
       else if (a == "--operator-set") {
         const std::string set = value("--operator-set");
         if (set != "problem" && set != "common") {
-          std::fprintf(stderr, "bench_sr_recovery: --operator-set must be problem or common, got '%s'\n%s",
+          std::fprintf(stderr,
+                       "bench_sr_recovery: --operator-set must be problem or common, got '%s'\n%s",
                        set.c_str(), kUsage);
           return false;
         }
         f->common_operators = set == "common";
-      } else if (a == "--stop-on-recovery") f->stop_on_recovery = true;
-      else if (a == "--list") f->list = true;
-      else if (a == "--verbose") f->verbose = true;
+      } else if (a == "--stop-on-recovery")
+        f->stop_on_recovery = true;
+      else if (a == "--list")
+        f->list = true;
+      else if (a == "--verbose")
+        f->verbose = true;
       else if (a == "--help" || a == "-h") {
         std::fputs(kUsage, stdout);
         std::exit(0);
@@ -575,7 +790,8 @@ int Main(int argc, char** argv) {
     std::erase_if(problems, [&](const Problem& p) { return !std::regex_search(p.name, re); });
   }
   if (problems.empty()) {
-    std::fprintf(stderr, "bench_sr_recovery: no problem matches --filter '%s'\n", flags.filter.c_str());
+    std::fprintf(stderr, "bench_sr_recovery: no problem matches --filter '%s'\n",
+                 flags.filter.c_str());
     return 2;
   }
   if (flags.list) {
@@ -605,12 +821,15 @@ int Main(int argc, char** argv) {
     std::fprintf(stderr, "[%zu/%zu] %s ...\n", results.size() + 1, problems.size(), p.name);
     results.push_back(RunProblem(p, flags, extra));
     const Result& r = results.back();
-    std::fprintf(stderr, "    %s in %.1f s (%s), best: %s\n", r.recovered ? "recovered" : "NOT recovered",
-                 r.seconds, r.status.c_str(), Shorten(r.best_expr, 90).c_str());
+    std::fprintf(stderr, "    %s in %.1f s (%s), best: %s\n",
+                 r.recovered ? "recovered" : "NOT recovered", r.seconds, r.status.c_str(),
+                 Shorten(r.best_expr, 90).c_str());
   }
 
-  std::printf("| problem | vars | rows | operators | true c | recovered | best rec. | simplest rec. c | exact c | "
-              "best member (c) | best test NMSE | min front NMSE | t_rec [s] | seconds | evals/s |\n");
+  std::printf(
+      "| problem | vars | rows | operators | true c | recovered | best rec. | simplest rec. c | "
+      "exact c | "
+      "best member (c) | best test NMSE | min front NMSE | t_rec [s] | seconds | evals/s |\n");
   std::printf("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n");
   int k = 0, kb = 0, ke = 0;
   std::vector<double> times;
@@ -619,14 +838,15 @@ int Main(int argc, char** argv) {
     kb += r.recovered_best;
     ke += r.exact;
     if (r.recovered) times.push_back(r.t_rec);
-    std::printf("| %s | %d | %d | %s | %d | %s | %s | %s | %s | `%s` (%d) | %s | %s | %s | %.2f | %s |\n",
-                r.name.c_str(), r.vars, r.train_rows, r.ops.c_str(), r.true_complexity,
-                r.recovered ? "yes" : "no", r.recovered_best ? "yes" : "no",
-                r.recovered ? std::to_string(r.simplest_complexity).c_str() : "-",
-                r.exact ? std::to_string(r.exact_complexity).c_str() : "-",
-                Shorten(r.best_expr, 60).c_str(), r.best_complexity, Fmt(r.best_test_nmse).c_str(),
-                Fmt(r.min_test_nmse).c_str(), r.recovered ? Fmt(r.t_rec, "%.2f").c_str() : "-",
-                r.seconds, Fmt(r.evals_per_second, "%.3g").c_str());
+    std::printf(
+        "| %s | %d | %d | %s | %d | %s | %s | %s | %s | `%s` (%d) | %s | %s | %s | %.2f | %s |\n",
+        r.name.c_str(), r.vars, r.train_rows, r.ops.c_str(), r.true_complexity,
+        r.recovered ? "yes" : "no", r.recovered_best ? "yes" : "no",
+        r.recovered ? std::to_string(r.simplest_complexity).c_str() : "-",
+        r.exact ? std::to_string(r.exact_complexity).c_str() : "-",
+        Shorten(r.best_expr, 60).c_str(), r.best_complexity, Fmt(r.best_test_nmse).c_str(),
+        Fmt(r.min_test_nmse).c_str(), r.recovered ? Fmt(r.t_rec, "%.2f").c_str() : "-", r.seconds,
+        Fmt(r.evals_per_second, "%.3g").c_str());
   }
   double median = NAN;
   if (!times.empty()) {
@@ -634,11 +854,11 @@ int Main(int argc, char** argv) {
     const std::size_t n = times.size();
     median = n % 2 ? times[n / 2] : 0.5 * (times[n / 2 - 1] + times[n / 2]);
   }
-  std::printf("\nrecovered %d/%zu (best member %d/%zu, exact to 1e-20 %d/%zu); median time to "
-              "recovery %s s; budget %.3g s per problem, %d threads, seed %llu\n",
-              k, results.size(), kb, results.size(), ke, results.size(),
-              times.empty() ? "-" : Fmt(median, "%.2f").c_str(), flags.seconds,
-              flags.threads, flags.seed);
+  std::printf(
+      "\nrecovered %d/%zu (best member %d/%zu, exact to 1e-20 %d/%zu); median time to "
+      "recovery %s s; budget %.3g s per problem, %d threads, seed %llu\n",
+      k, results.size(), kb, results.size(), ke, results.size(),
+      times.empty() ? "-" : Fmt(median, "%.2f").c_str(), flags.seconds, flags.threads, flags.seed);
 
   if (!flags.json.empty()) {
     nlohmann::json j;
@@ -654,7 +874,8 @@ int Main(int argc, char** argv) {
     j["recovered_best"] = kb;
     j["exact"] = ke;
     j["problems"] = results.size();
-    j["median_seconds_to_recovery"] = std::isfinite(median) ? nlohmann::json(median) : nlohmann::json(nullptr);
+    j["median_seconds_to_recovery"] =
+        std::isfinite(median) ? nlohmann::json(median) : nlohmann::json(nullptr);
     j["results"] = nlohmann::json::array();
     for (const Result& r : results) j["results"].push_back(ToJson(r));
     WriteFileAtomically(flags.json, j.dump(2) + "\n");

@@ -11,8 +11,8 @@ namespace fs = std::filesystem;
 namespace {
 
 struct Input {
-  fs::path path;       // as given
-  fs::path resolved;   // weakly_canonical
+  fs::path path;      // as given
+  fs::path resolved;  // weakly_canonical
   std::string label;
   bool tree = false;
 };
@@ -48,14 +48,22 @@ std::string Quote(const fs::path& p) { return "'" + p.string() + "'"; }
 
 std::string KindName(fs::file_type t) {
   switch (t) {
-    case fs::file_type::directory: return "a directory";
-    case fs::file_type::symlink: return "a symbolic link";
-    case fs::file_type::block: return "a block device";
-    case fs::file_type::character: return "a character device";
-    case fs::file_type::fifo: return "a FIFO (named pipe)";
-    case fs::file_type::socket: return "a socket";
-    case fs::file_type::regular: return "a regular file";
-    default: return "not a regular file";
+    case fs::file_type::directory:
+      return "a directory";
+    case fs::file_type::symlink:
+      return "a symbolic link";
+    case fs::file_type::block:
+      return "a block device";
+    case fs::file_type::character:
+      return "a character device";
+    case fs::file_type::fifo:
+      return "a FIFO (named pipe)";
+    case fs::file_type::socket:
+      return "a socket";
+    case fs::file_type::regular:
+      return "a regular file";
+    default:
+      return "not a regular file";
   }
 }
 
@@ -96,8 +104,8 @@ void CheckOutputTarget(const fs::path& target, OutputKind kind, const std::strin
                   ": it is a symbolic link (srmpc never writes through or replaces a symlink; "
                   "remove it or choose another path)");
     }
-    const bool ok = kind == OutputKind::kFile ? t == fs::file_type::regular
-                                              : t == fs::file_type::directory;
+    const bool ok =
+        kind == OutputKind::kFile ? t == fs::file_type::regular : t == fs::file_type::directory;
     if (!ok && kind != OutputKind::kFile && t == fs::file_type::regular) {
       throw Error("refusing to write " + name + ": it exists and is a file, not a directory");
     }
@@ -109,7 +117,8 @@ void CheckOutputTarget(const fs::path& target, OutputKind kind, const std::strin
   const fs::path resolved = Resolve(target);
   std::lock_guard<std::mutex> lock(Mutex());
   for (const auto& in : Inputs()) {
-    const std::string what = "the input " + (in.label.empty() ? "" : in.label + " ") + Quote(in.path);
+    const std::string what =
+        "the input " + (in.label.empty() ? "" : in.label + " ") + Quote(in.path);
     bool same = resolved == in.resolved;
     if (!same && exists) {
       std::error_code eq;

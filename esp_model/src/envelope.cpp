@@ -63,8 +63,7 @@ double Envelope::RegionLower(double q_m3h) const {
 }
 
 double Envelope::RegionUpper(double q_m3h) const {
-  return std::min({DownthrustHead(q_m3h), IsoFrequencyHead(spec_.f_max_Hz, q_m3h),
-                   spec_.H_max_m});
+  return std::min({DownthrustHead(q_m3h), IsoFrequencyHead(spec_.f_max_Hz, q_m3h), spec_.H_max_m});
 }
 
 double Envelope::RegionMargin(double q_m3h, double H_m) const {

@@ -92,7 +92,8 @@ double Model::HeadFrequencySlope(double f_Hz, double q_m) const {
   // H = CH w^2 (f/f0)^2 H0(q0(f)), dq0/df = -q0/f.
   const double q0 = WaterEquivalentFlow(q_m, f_Hz);
   const double ratio = f_Hz / p_.f0;
-  return c_.CH * wear2_ * (2 * ratio / p_.f0 * HeadWater(q0) - ratio * ratio * HeadWaterSlope(q0) * q0 / f_Hz);
+  return c_.CH * wear2_ *
+         (2 * ratio / p_.f0 * HeadWater(q0) - ratio * ratio * HeadWaterSlope(q0) * q0 / f_Hz);
 }
 
 double Model::Friction(double q_m) const {
@@ -139,9 +140,7 @@ double Model::ChokeFlow(double p_c, double zc, double pm) const {
   return p_.k_c * zc * std::sqrt(std::max(p_c - pm, 0.0));
 }
 
-double Model::BottomHolePressure(double h) const {
-  return rho_g_ * h + rho_g_ * (p_.h_r - p_.h_p);
-}
+double Model::BottomHolePressure(double h) const { return rho_g_ * h + rho_g_ * (p_.h_r - p_.h_p); }
 
 double Model::ReservoirInflow(double h, double pr) const {
   return p_.IP * (pr - BottomHolePressure(h));

@@ -28,8 +28,8 @@ bool Finite(const char* name, double v, std::string* error) {
 
 bool Parameters::IsValid(std::string* error) const {
   if (!Positive("g", g, error) || !Positive("rho", rho, error) || !Positive("mu", mu, error) ||
-      !Positive("beta", beta, error) || !Positive("r1", r1, error) ||
-      !Positive("r2", r2, error) || !Positive("l1", l1, error) || !Positive("l2", l2, error) ||
+      !Positive("beta", beta, error) || !Positive("r1", r1, error) || !Positive("r2", r2, error) ||
+      !Positive("l1", l1, error) || !Positive("l2", l2, error) ||
       !Positive("A_ann", A_ann, error) || !Positive("k_c", k_c, error) ||
       !Positive("IP", IP, error) || !Positive("f0", f0, error) ||
       !Positive("H_bep_ft", H_bep_ft, error) || !Positive("Q_bep_bbl_d", Q_bep_bbl_d, error) ||

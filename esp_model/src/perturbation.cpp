@@ -40,7 +40,9 @@ bool Perturbation::IsValid(const Parameters& nominal, const Disturbances& nomina
   const struct {
     const char* name;
     double v;
-  } factors[] = {{"mu_scale", mu_scale}, {"rho_scale", rho_scale}, {"IP_scale", IP_scale},
+  } factors[] = {{"mu_scale", mu_scale},
+                 {"rho_scale", rho_scale},
+                 {"IP_scale", IP_scale},
                  {"kc_scale", kc_scale}};
   for (const auto& f : factors) {
     if (!(std::isfinite(f.v) && f.v > 0)) return Fail(error, f.name, f.v, "must be finite and > 0");

@@ -77,7 +77,8 @@ bool PlantOptions::IsValid(std::string* error) const {
     if (error) *error = "plant options: " + m;
     return false;
   };
-  if (!(std::isfinite(sample_time_s) && sample_time_s > 0)) return fail("sample_time_s must be > 0");
+  if (!(std::isfinite(sample_time_s) && sample_time_s > 0))
+    return fail("sample_time_s must be > 0");
   if (!std::isfinite(nominal.pm_Pa) || !std::isfinite(nominal.pr_Pa)) {
     return fail("nominal disturbances must be finite");
   }

@@ -42,15 +42,14 @@ SeriesResult SimulateSeries(const Model& model, const SimulatorOptions& options,
   }
   Simulator sim(model, options);
   r.rows.reserve(inputs.size());
-  r.rows.push_back({inputs[0].t_s, inputs[0].u, inputs[0].d,
-                    model.Evaluate(x, inputs[0].u, inputs[0].d)});
+  r.rows.push_back(
+      {inputs[0].t_s, inputs[0].u, inputs[0].d, model.Evaluate(x, inputs[0].u, inputs[0].d)});
   StepSummary step;
   for (size_t k = 1; k < inputs.size(); ++k) {
     const SeriesInput& prev = inputs[k - 1];
     if (!sim.Advance(&x, prev.u, prev.d, inputs[k].t_s - prev.t_s, &step)) {
-      r.message = "row " + std::to_string(k) + ": integration over [" +
-                  std::to_string(prev.t_s) + ", " + std::to_string(inputs[k].t_s) +
-                  "] s failed: " + step.message;
+      r.message = "row " + std::to_string(k) + ": integration over [" + std::to_string(prev.t_s) +
+                  ", " + std::to_string(inputs[k].t_s) + "] s failed: " + step.message;
       return r;
     }
     r.integrator_steps += step.steps;

@@ -34,10 +34,14 @@ bool SimulatorOptions::IsValid(std::string* error) const {
 
 const char* ToString(StepStatus status) {
   switch (status) {
-    case StepStatus::kNotRun: return "not_run";
-    case StepStatus::kSuccess: return "success";
-    case StepStatus::kInvalidInput: return "invalid_input";
-    case StepStatus::kIntegratorFailure: return "integrator_failure";
+    case StepStatus::kNotRun:
+      return "not_run";
+    case StepStatus::kSuccess:
+      return "success";
+    case StepStatus::kInvalidInput:
+      return "invalid_input";
+    case StepStatus::kIntegratorFailure:
+      return "integrator_failure";
   }
   return "unknown";
 }

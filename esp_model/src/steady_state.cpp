@@ -25,10 +25,14 @@ std::string Fmt(double v) {
 
 const char* ToString(SteadyStateStatus status) {
   switch (status) {
-    case SteadyStateStatus::kNotRun: return "not_run";
-    case SteadyStateStatus::kSolved: return "solved";
-    case SteadyStateStatus::kNoRoot: return "no_root";
-    case SteadyStateStatus::kInvalidInput: return "invalid_input";
+    case SteadyStateStatus::kNotRun:
+      return "not_run";
+    case SteadyStateStatus::kSolved:
+      return "solved";
+    case SteadyStateStatus::kNoRoot:
+      return "no_root";
+    case SteadyStateStatus::kInvalidInput:
+      return "invalid_input";
   }
   return "unknown";
 }
@@ -64,7 +68,8 @@ SteadyState SolveSteadyState(const Model& model, const Inputs& u, const Disturba
     return ss;
   }
   // The flow must stay on the physical part of the pump curve: q0 below the turning point.
-  const double q_physical = model.HeadCurveTurningPoint() * model.derived().Cq * p.wear * u.f_Hz / p.f0;
+  const double q_physical =
+      model.HeadCurveTurningPoint() * model.derived().Cq * p.wear * u.f_Hz / p.f0;
   const double q_hi = std::min(q_max, q_physical);
   const auto br = internal::FirstSignChange(R, 0.0, q_hi, kScanIntervals);
   if (!br.found) {
@@ -87,8 +92,7 @@ SteadyState SolveSteadyState(const Model& model, const Inputs& u, const Disturba
   return ss;
 }
 
-InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h,
-                             const Disturbances& d) {
+InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h, const Disturbances& d) {
   InverseSolution inv;
   if (!std::isfinite(H_m) || H_m <= 0 || !std::isfinite(qc_m3h) || qc_m3h <= 0) {
     inv.status = SteadyStateStatus::kInvalidInput;
@@ -121,12 +125,13 @@ InverseSolution SolveInverse(const Model& model, double H_m, double qc_m3h,
     return inv;
   }
   const double f = internal::BrentRoot(g, a, b, ga, gb).x;
-  const double p_c = d.pr_Pa - q / p.IP - model.HydrostaticPressure() + model.rho_g() * H_m -
-                     model.Friction(q);
+  const double p_c =
+      d.pr_Pa - q / p.IP - model.HydrostaticPressure() + model.rho_g() * H_m - model.Friction(q);
   if (!(p_c > d.pm_Pa)) {
     inv.status = SteadyStateStatus::kNoRoot;
-    inv.message = "set-point needs a choke pressure below the manifold pressure (p_c = " +
-                  Fmt(p_c) + " Pa <= p_m)";
+    inv.message =
+        "set-point needs a choke pressure below the manifold pressure (p_c = " + Fmt(p_c) +
+        " Pa <= p_m)";
     inv.u = {f, 1.0};
     return inv;
   }

@@ -18,11 +18,16 @@ int ClassifyZone(const Inputs& u) {
 
 InputBox ZoneBox(int zone) {
   switch (zone) {
-    case 1: return {kZoneFSplit, kFMax, kZcMin, kZoneZcSplit};
-    case 2: return {kZoneFSplit, kFMax, kZoneZcSplit, kZcMax};
-    case 3: return {kFMin, kZoneFSplit, kZoneZcSplit, kZcMax};
-    case 4: return {kFMin, kZoneFSplit, kZcMin, kZoneZcSplit};
-    default: throw Error("zone must be 1, 2, 3 or 4 (got " + std::to_string(zone) + ")");
+    case 1:
+      return {kZoneFSplit, kFMax, kZcMin, kZoneZcSplit};
+    case 2:
+      return {kZoneFSplit, kFMax, kZoneZcSplit, kZcMax};
+    case 3:
+      return {kFMin, kZoneFSplit, kZoneZcSplit, kZcMax};
+    case 4:
+      return {kFMin, kZoneFSplit, kZcMin, kZoneZcSplit};
+    default:
+      throw Error("zone must be 1, 2, 3 or 4 (got " + std::to_string(zone) + ")");
   }
 }
 

@@ -7,8 +7,9 @@ namespace srmpc::mpi {
 
 namespace {
 [[noreturn]] void NotBuilt() {
-  throw srmpc::Error("--mpi: this srmpc was built without MPI (SRMPC_WITH_MPI is OFF or MPI was not found); "
-                     "install libopenmpi-dev (scripts/install_deps.sh) and rebuild");
+  throw srmpc::Error(
+      "--mpi: this srmpc was built without MPI (SRMPC_WITH_MPI is OFF or MPI was not found); "
+      "install libopenmpi-dev (scripts/install_deps.sh) and rebuild");
 }
 }  // namespace
 
@@ -20,19 +21,24 @@ void MpiSession::Broadcast(std::string*) const { NotBuilt(); }
 std::vector<std::string> MpiSession::GatherToRoot(const std::string&) const { NotBuilt(); }
 SyncIslandExchange::SyncIslandExchange(const MpiSession& session, int num_features)
     : session_(session), num_features_(num_features) {}
-void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>*, std::vector<char>*) { NotBuilt(); }
+void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>*, std::vector<char>*) {
+  NotBuilt();
+}
 void SyncIslandExchange::Finish(std::vector<sr::IslandUpdate>*, std::vector<char>*) { NotBuilt(); }
 unsigned SyncIslandExchange::AnyOf(unsigned) { NotBuilt(); }
 struct AsyncIslandExchange::Impl {};
 AsyncIslandExchange::AsyncIslandExchange(const MpiSession& session, int num_features)
     : session_(session), num_features_(num_features) {}
 AsyncIslandExchange::~AsyncIslandExchange() = default;
-void AsyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>*, std::vector<char>*) { NotBuilt(); }
+void AsyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>*, std::vector<char>*) {
+  NotBuilt();
+}
 void AsyncIslandExchange::Finish(std::vector<sr::IslandUpdate>*, std::vector<char>*) { NotBuilt(); }
 unsigned AsyncIslandExchange::AnyOf(unsigned) { NotBuilt(); }
-std::size_t DistributedFor(const MpiSession&, std::size_t, std::size_t,
-                           const std::function<void(const std::vector<std::size_t>&, std::vector<std::string>*)>&,
-                           const std::function<bool(std::size_t, const std::string&)>&) {
+std::size_t DistributedFor(
+    const MpiSession&, std::size_t, std::size_t,
+    const std::function<void(const std::vector<std::size_t>&, std::vector<std::string>*)>&,
+    const std::function<bool(std::size_t, const std::string&)>&) {
   NotBuilt();
 }
 

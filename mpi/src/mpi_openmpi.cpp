@@ -15,7 +15,9 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double Since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double Since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 int CheckedCount(std::size_t n, const char* what) {
   if (n > static_cast<std::size_t>(std::numeric_limits<int>::max())) {
@@ -43,9 +45,11 @@ std::vector<std::string> GatherStrings(const std::string& mine, int size, bool r
   CheckedCount(total, "a gathered message");
   std::string all(total, '\0');
   if (root_only) {
-    MPI_Gatherv(mine.data(), len, MPI_BYTE, all.data(), lens.data(), offsets.data(), MPI_BYTE, 0, MPI_COMM_WORLD);
+    MPI_Gatherv(mine.data(), len, MPI_BYTE, all.data(), lens.data(), offsets.data(), MPI_BYTE, 0,
+                MPI_COMM_WORLD);
   } else {
-    MPI_Allgatherv(mine.data(), len, MPI_BYTE, all.data(), lens.data(), offsets.data(), MPI_BYTE, MPI_COMM_WORLD);
+    MPI_Allgatherv(mine.data(), len, MPI_BYTE, all.data(), lens.data(), offsets.data(), MPI_BYTE,
+                   MPI_COMM_WORLD);
   }
   int rank = 0;
   MPI_Comm_rank(MPI_COMM_WORLD, &rank);
@@ -94,7 +98,8 @@ std::vector<std::string> MpiSession::GatherToRoot(const std::string& text) const
 SyncIslandExchange::SyncIslandExchange(const MpiSession& session, int num_features)
     : session_(session), num_features_(num_features) {}
 
-void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
+void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates,
+                                  std::vector<char>* fresh) {
   std::vector<int> owned;
   for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) owned.push_back(p);
   const auto tc = Clock::now();
@@ -111,7 +116,8 @@ void SyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::v
   for (int r = 0; r < size(); ++r) {
     stats_.bytes += static_cast<long long>(all[r].size());
     if (r != rank()) {
-      stats_.islands_decoded += static_cast<long long>(sr::DecodeIslandUpdates(all[r], num_features_, updates).size());
+      stats_.islands_decoded +=
+          static_cast<long long>(sr::DecodeIslandUpdates(all[r], num_features_, updates).size());
     }
   }
   stats_.codec_seconds += Since(td);
@@ -137,11 +143,12 @@ constexpr int kDataTag = 71, kFinalTag = 72;
 }  // namespace
 
 struct AsyncIslandExchange::Impl {
-  std::vector<std::shared_ptr<const std::string>> buffers;  // per request: its data, kept until it completes
+  std::vector<std::shared_ptr<const std::string>>
+      buffers;  // per request: its data, kept until it completes
   std::vector<MPI_Request> requests;
   std::vector<char> final_from;  // per rank: its kFinal message has arrived
   unsigned remote_flags = 0;
-  unsigned announced = 0;        // flags already sent to the others
+  unsigned announced = 0;  // flags already sent to the others
 
   void Reap() {
     for (std::size_t i = 0; i < requests.size();) {
@@ -186,8 +193,9 @@ namespace {
 // Takes one waiting message (blocking: waits for one) into updates/fresh; returns false when
 // none is waiting. Several updates of one island since the last call add up: evaluations and
 // candidates are summed, the island is the latest.
-bool ReceiveOne(bool blocking, int num_features, std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh,
-                unsigned* flags, std::vector<char>* final_from, long long* bytes) {
+bool ReceiveOne(bool blocking, int num_features, std::vector<sr::IslandUpdate>* updates,
+                std::vector<char>* fresh, unsigned* flags, std::vector<char>* final_from,
+                long long* bytes) {
   MPI_Status st;
   int waiting = 0;
   if (blocking) {
@@ -211,7 +219,8 @@ bool ReceiveOne(bool blocking, int num_features, std::vector<sr::IslandUpdate>* 
   for (int p : sr::DecodeIslandUpdates(msg.substr(sizeof f), num_features, &got)) {
     sr::IslandUpdate& u = (*updates)[p];
     const long long evaluations = (*fresh)[p] ? u.evaluations : 0;
-    if ((*fresh)[p]) got[p].best_seen.insert(got[p].best_seen.begin(), u.best_seen.begin(), u.best_seen.end());
+    if ((*fresh)[p])
+      got[p].best_seen.insert(got[p].best_seen.begin(), u.best_seen.begin(), u.best_seen.end());
     u.island = std::move(got[p].island);
     u.evaluations = evaluations + got[p].evaluations;
     u.best_seen = std::move(got[p].best_seen);
@@ -222,7 +231,8 @@ bool ReceiveOne(bool blocking, int num_features, std::vector<sr::IslandUpdate>* 
 
 }  // namespace
 
-void AsyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::vector<char>* fresh) {
+void AsyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates,
+                                   std::vector<char>* fresh) {
   const auto t0 = Clock::now();
   std::vector<int> owned;
   for (int p = rank(); p < static_cast<int>(updates->size()); p += size()) {
@@ -230,8 +240,10 @@ void AsyncIslandExchange::Exchange(std::vector<sr::IslandUpdate>* updates, std::
     (*fresh)[p] = 1;
   }
   impl_->Reap();
-  impl_->SendToOthers(rank(), size(), kDataTag, impl_->announced, sr::EncodeIslandUpdates(*updates, owned));
-  while (ReceiveOne(false, num_features_, updates, fresh, &impl_->remote_flags, &impl_->final_from, &stats_.bytes)) {
+  impl_->SendToOthers(rank(), size(), kDataTag, impl_->announced,
+                      sr::EncodeIslandUpdates(*updates, owned));
+  while (ReceiveOne(false, num_features_, updates, fresh, &impl_->remote_flags, &impl_->final_from,
+                    &stats_.bytes)) {
   }
   ++stats_.exchanges;
   stats_.comm_seconds += Since(t0);
@@ -244,16 +256,20 @@ void AsyncIslandExchange::Finish(std::vector<sr::IslandUpdate>* updates, std::ve
     owned.push_back(p);
     (*fresh)[p] = 1;
   }
-  impl_->SendToOthers(rank(), size(), kFinalTag, impl_->announced, sr::EncodeIslandUpdates(*updates, owned));
+  impl_->SendToOthers(rank(), size(), kFinalTag, impl_->announced,
+                      sr::EncodeIslandUpdates(*updates, owned));
   impl_->final_from[rank()] = 1;
   auto all_final = [&] {
-    return std::all_of(impl_->final_from.begin(), impl_->final_from.end(), [](char c) { return c != 0; });
+    return std::all_of(impl_->final_from.begin(), impl_->final_from.end(),
+                       [](char c) { return c != 0; });
   };
   while (!all_final()) {
-    ReceiveOne(true, num_features_, updates, fresh, &impl_->remote_flags, &impl_->final_from, &stats_.bytes);
+    ReceiveOne(true, num_features_, updates, fresh, &impl_->remote_flags, &impl_->final_from,
+               &stats_.bytes);
   }
   if (!impl_->requests.empty()) {
-    MPI_Waitall(static_cast<int>(impl_->requests.size()), impl_->requests.data(), MPI_STATUSES_IGNORE);
+    MPI_Waitall(static_cast<int>(impl_->requests.size()), impl_->requests.data(),
+                MPI_STATUSES_IGNORE);
     impl_->requests.clear();
     impl_->buffers.clear();
   }
@@ -263,21 +279,24 @@ void AsyncIslandExchange::Finish(std::vector<sr::IslandUpdate>* updates, std::ve
 unsigned AsyncIslandExchange::AnyOf(unsigned flags) {
   if (flags & ~impl_->announced) {  // a new stop request here: tell the others at once
     impl_->announced |= flags;
-    impl_->SendToOthers(rank(), size(), kDataTag, impl_->announced, sr::EncodeIslandUpdates({}, {}));
+    impl_->SendToOthers(rank(), size(), kDataTag, impl_->announced,
+                        sr::EncodeIslandUpdates({}, {}));
   }
   return flags | impl_->remote_flags;
 }
 
-std::size_t DistributedFor(const MpiSession& session, std::size_t n, std::size_t per_rank,
-                           const std::function<void(const std::vector<std::size_t>&, std::vector<std::string>*)>& run,
-                           const std::function<bool(std::size_t, const std::string&)>& sink) {
+std::size_t DistributedFor(
+    const MpiSession& session, std::size_t n, std::size_t per_rank,
+    const std::function<void(const std::vector<std::size_t>&, std::vector<std::string>*)>& run,
+    const std::function<bool(std::size_t, const std::string&)>& sink) {
   const std::size_t size = static_cast<std::size_t>(session.size());
   const std::size_t round = std::max<std::size_t>(1, per_rank) * size;
   std::size_t handed = 0;
   for (std::size_t begin = 0; begin < n; begin += round) {
     const std::size_t end = std::min(n, begin + round);
     std::vector<std::size_t> mine;
-    for (std::size_t i = begin + static_cast<std::size_t>(session.rank()); i < end; i += size) mine.push_back(i);
+    for (std::size_t i = begin + static_cast<std::size_t>(session.rank()); i < end; i += size)
+      mine.push_back(i);
     std::vector<std::string> results(mine.size());
     run(mine, &results);
     // One message per rank: the results as length-prefixed records, in the order of `mine`.

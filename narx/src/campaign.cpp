@@ -101,8 +101,8 @@ bool DisturbanceOptions::IsValid(std::string* error) const {
   if (period_samples < 1) return fail("period_samples must be >= 1");
   // Every pressure the campaign can apply must lie in the model's physical domain.
   std::string e;
-  for (const esp::Disturbances& d :
-       {nominal, esp::Disturbances{pm_min_Pa, pr_min_Pa}, esp::Disturbances{pm_max_Pa, pr_max_Pa}}) {
+  for (const esp::Disturbances& d : {nominal, esp::Disturbances{pm_min_Pa, pr_min_Pa},
+                                     esp::Disturbances{pm_max_Pa, pr_max_Pa}}) {
     if (!esp::ValidateInputs(esp::Inputs(), d, &e)) return fail(e);
   }
   return true;
@@ -237,8 +237,8 @@ std::vector<Campaign> RunCampaigns(const esp::Model& model,
 
 std::string CampaignCsv(const Campaign& c) {
   using internal::AppendNumber;
-  static const std::string kColumns[] = {"t_s",     "f_Hz",    "zc",    "pm_Pa",   "pr_Pa",
-                                         "H_m",     "qc_m3h",  "p_in_Pa", "p_c_Pa", "h_m",
+  static const std::string kColumns[] = {"t_s",     "f_Hz",    "zc",       "pm_Pa",      "pr_Pa",
+                                         "H_m",     "qc_m3h",  "p_in_Pa",  "p_c_Pa",     "h_m",
                                          "q_m_m3s", "p_bh_Pa", "H_true_m", "qc_true_m3h"};
   const std::string file = "campaign.csv of campaign " + c.options.name;
   const bool noisy = c.options.noise.enabled;

@@ -32,8 +32,9 @@ std::string SplitCsv(const Dataset& d, const std::vector<int>& rows) {
     const int r = rows[i];
     for (size_t j = 0; j < cols.size(); ++j) {
       if (j) s += ',';
-      internal::AppendNumber(&s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) / scale[j],
-                             "a data-set split", cols[j].name, i);
+      internal::AppendNumber(
+          &s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) / scale[j],
+          "a data-set split", cols[j].name, i);
     }
     s += '\n';
   }

@@ -19,8 +19,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 void RequireChronological(const LoadedDataset& data) {
   const std::string meta_file = (data.dir / "dataset.json").string();
   const nlohmann::json& meta = data.meta;
-  const std::string method =
-      meta.contains("split") && meta["split"].is_object() ? meta["split"].value("method", std::string()) : "";
+  const std::string method = meta.contains("split") && meta["split"].is_object()
+                                 ? meta["split"].value("method", std::string())
+                                 : "";
   if (method != "chrono") {
     throw Error(meta_file + ": split.method is '" + method +
                 "'; multi-step predictions need a chronological split (srmpc narx --split chrono)");
@@ -31,7 +32,8 @@ void RequireChronological(const LoadedDataset& data) {
 }
 
 // Physical value of `table` row r, column c, of `variable`.
-double Physical(const LoadedDataset& data, const CsvTable& table, int r, int c, const std::string& variable) {
+double Physical(const LoadedDataset& data, const CsvTable& table, int r, int c,
+                const std::string& variable) {
   const double v = table.rows[r][c];
   return data.scaled ? data.scaler.Unscale(variable, v) : v;
 }
@@ -47,9 +49,12 @@ bool HorizonErrorOptions::IsValid(std::string* error) const {
 
 const char* ToString(HorizonErrorStatus status) {
   switch (status) {
-    case HorizonErrorStatus::kNotRun: return "not_run";
-    case HorizonErrorStatus::kSuccess: return "success";
-    case HorizonErrorStatus::kNonFinite: return "non_finite";
+    case HorizonErrorStatus::kNotRun:
+      return "not_run";
+    case HorizonErrorStatus::kSuccess:
+      return "success";
+    case HorizonErrorStatus::kNonFinite:
+      return "non_finite";
   }
   return "?";
 }
@@ -79,7 +84,8 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
     names.push_back(reg.name);
     const int c = table.RequireColumn(reg.name);
     for (int r = 0; r < n; ++r) {
-      x[static_cast<std::size_t>(i) * n + r] = (Physical(data, table, r, c, reg.variable) - reg.offset) / reg.scale;
+      x[static_cast<std::size_t>(i) * n + r] =
+          (Physical(data, table, r, c, reg.variable) - reg.offset) / reg.scale;
     }
   }
   double ymin = kInf, ymax = -kInf;
@@ -95,12 +101,13 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
   s.starts = n - options.horizon + 1;
   s.range = ymax - ymin;
   sr::FreeRunScratch scratch;
-  const double mse_model = sr::FreeRunMse(model.expression(), sr::DataView{x.data(), n, nr, n}, y.data(),
-                                          sr::NarxFeedbackFeatures(names, out + "_t0"), options.horizon,
-                                          nullptr, 0, &scratch);
+  const double mse_model = sr::FreeRunMse(model.expression(), sr::DataView{x.data(), n, nr, n},
+                                          y.data(), sr::NarxFeedbackFeatures(names, out + "_t0"),
+                                          options.horizon, nullptr, 0, &scratch);
   if (!std::isfinite(mse_model)) {
     s.status = HorizonErrorStatus::kNonFinite;
-    s.message = "a " + std::to_string(options.horizon) + "-step prediction on " + csv + " is not finite";
+    s.message =
+        "a " + std::to_string(options.horizon) + "-step prediction on " + csv + " is not finite";
     s.mse = s.rmse = s.nrmse = kInf;
     return s;
   }
@@ -127,7 +134,8 @@ bool ExtrapolationRule::IsValid(std::string* error) const {
   return true;
 }
 
-int SelectExtrapolatingMember(const std::vector<ZoneMemberFigures>& members, const ExtrapolationRule& rule) {
+int SelectExtrapolatingMember(const std::vector<ZoneMemberFigures>& members,
+                              const ExtrapolationRule& rule) {
   std::string error;
   if (!rule.IsValid(&error)) throw Error("extrapolation rule: " + error);
   double lowest = kInf;
@@ -140,8 +148,8 @@ int SelectExtrapolatingMember(const std::vector<ZoneMemberFigures>& members, con
   for (int i = 0; i < static_cast<int>(members.size()); ++i) {
     const ZoneMemberFigures& m = members[i];
     if (std::isfinite(m.in_zone_loss) && m.in_zone_loss <= rule.loss_window * lowest &&
-        std::isfinite(m.in_zone_free_run_nrmse) && m.in_zone_free_run_nrmse <= rule.max_free_run_nrmse &&
-        std::isfinite(m.envelope_error)) {
+        std::isfinite(m.in_zone_free_run_nrmse) &&
+        m.in_zone_free_run_nrmse <= rule.max_free_run_nrmse && std::isfinite(m.envelope_error)) {
       eligible.push_back(i);
       best_envelope = std::min(best_envelope, m.envelope_error);
     }

@@ -11,7 +11,8 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> StringList(const nlohmann::json& j, const char* key, const std::string& source) {
+std::vector<std::string> StringList(const nlohmann::json& j, const char* key,
+                                    const std::string& source) {
   const std::string at = source + ": " + key;
   if (!j.contains(key) || !j[key].is_array() || j[key].empty()) {
     throw Error(at + ": expected a non-empty array of names");
@@ -31,17 +32,20 @@ std::vector<std::string> StringList(const nlohmann::json& j, const char* key, co
   return out;
 }
 
-void RejectUnknownKeys(const nlohmann::json& j, const std::set<std::string>& allowed, const std::string& at) {
+void RejectUnknownKeys(const nlohmann::json& j, const std::set<std::string>& allowed,
+                       const std::string& at) {
   for (const auto& [key, value] : j.items()) {
     if (!allowed.count(key)) throw Error(at + ": unknown key '" + key + "'");
   }
 }
 
-const std::string& RequirePair(const ModelsManifest& m, const nlohmann::json& v, const std::string& at) {
+const std::string& RequirePair(const ModelsManifest& m, const nlohmann::json& v,
+                               const std::string& at) {
   if (!v.is_string()) throw Error(at + ": expected a pair name (string)");
   const auto it = m.pairs.find(v.get<std::string>());
   if (it == m.pairs.end()) {
-    throw Error(at + ": names pair '" + v.get<std::string>() + "', which \"pairs\" does not define");
+    throw Error(at + ": names pair '" + v.get<std::string>() +
+                "', which \"pairs\" does not define");
   }
   return it->first;
 }
@@ -53,11 +57,13 @@ fs::path ModelsManifest::ResolveFront(const std::string& front) const {
   return p.is_absolute() ? p : base_dir / p;
 }
 
-ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_dir, const std::string& source) {
+ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_dir,
+                                const std::string& source) {
   if (!j.is_object()) throw Error(source + ": expected a JSON object");
   CheckSchema(j, kManifestSchema, kManifestSchemaVersion, source);
-  RejectUnknownKeys(j, {"schema", "schema_version", "producer", "description", "inputs", "outputs", "pairs",
-                        "controllers", "regenerate"},
+  RejectUnknownKeys(j,
+                    {"schema", "schema_version", "producer", "description", "inputs", "outputs",
+                     "pairs", "controllers", "regenerate"},
                     source);
   ModelsManifest m;
   m.base_dir = base_dir;
@@ -85,12 +91,14 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
       const std::string mat = at + "." + key;
       if (!v.is_object()) throw Error(mat + ": expected {\"front\": FILE, \"select\": {...}}");
       RejectUnknownKeys(v, {"front", "select"}, mat);
-      if (!v.contains("front") || !v["front"].is_string() || v["front"].get<std::string>().empty()) {
+      if (!v.contains("front") || !v["front"].is_string() ||
+          v["front"].get<std::string>().empty()) {
         throw Error(mat + ".front: expected a file name");
       }
       ManifestModel model;
       model.front = v["front"].get<std::string>();
-      if (v.contains("select")) model.select = MemberSelection::FromJson(v["select"], mat + ".select");
+      if (v.contains("select"))
+        model.select = MemberSelection::FromJson(v["select"], mat + ".select");
       const fs::path file = m.ResolveFront(model.front);
       std::error_code ec;
       if (!fs::is_regular_file(file, ec)) {
@@ -100,7 +108,8 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
       // of this manifest now, not of a later run) must predict the output it is listed under.
       const std::string predicts = NarxModel::FromFile(file, model.select).output();
       if (predicts != key) {
-        throw Error(mat + ".front: " + file.string() + " predicts '" + predicts + "', not '" + key + "'");
+        throw Error(mat + ".front: " + file.string() + " predicts '" + predicts + "', not '" + key +
+                    "'");
       }
       pair.models[key] = model;
     }
@@ -118,7 +127,8 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
       ManifestController c;
       if (cj.contains("nominal")) c.nominal = RequirePair(m, cj["nominal"], at + ".nominal");
       if (cj.contains("constraints")) {
-        if (!cj["constraints"].is_array()) throw Error(at + ".constraints: expected an array of pair names");
+        if (!cj["constraints"].is_array())
+          throw Error(at + ".constraints: expected an array of pair names");
         for (std::size_t i = 0; i < cj["constraints"].size(); ++i) {
           c.constraints.push_back(
               RequirePair(m, cj["constraints"][i], at + ".constraints[" + std::to_string(i) + "]"));
@@ -153,7 +163,8 @@ nlohmann::json ManifestToJson(const ModelsManifest& m) {
   nlohmann::json pairs = nlohmann::json::object();
   for (const auto& [name, pair] : m.pairs) {
     nlohmann::json pj = nlohmann::json::object();
-    for (const auto& [out, model] : pair.models) pj[out] = {{"front", model.front}, {"select", model.select.ToJson()}};
+    for (const auto& [out, model] : pair.models)
+      pj[out] = {{"front", model.front}, {"select", model.select.ToJson()}};
     pj["zone"] = pair.zone;
     pairs[name] = pj;
   }
@@ -169,9 +180,12 @@ nlohmann::json ManifestToJson(const ModelsManifest& m) {
     }
     controllers[name] = cj;
   }
-  return {{"schema", kManifestSchema}, {"schema_version", kManifestSchemaVersion},
-          {"inputs", m.inputs},        {"outputs", m.outputs},
-          {"pairs", pairs},            {"controllers", controllers}};
+  return {{"schema", kManifestSchema},
+          {"schema_version", kManifestSchemaVersion},
+          {"inputs", m.inputs},
+          {"outputs", m.outputs},
+          {"pairs", pairs},
+          {"controllers", controllers}};
 }
 
 void WriteManifest(const fs::path& path, const ModelsManifest& manifest) {
@@ -188,8 +202,8 @@ NarxPredictor LoadPair(const ModelsManifest& manifest, const std::string& name) 
     const ManifestModel& spec = it->second.models.at(out);
     NarxModel model = NarxModel::FromFile(manifest.ResolveFront(spec.front), spec.select);
     if (model.output() != out) {
-      throw Error(manifest.source + ": pairs." + name + "." + out + ": front " + spec.front + " predicts '" +
-                  model.output() + "', not '" + out + "'");
+      throw Error(manifest.source + ": pairs." + name + "." + out + ": front " + spec.front +
+                  " predicts '" + model.output() + "', not '" + out + "'");
     }
     models.push_back(std::move(model));
   }

@@ -37,7 +37,8 @@ const nlohmann::json& DatasetJsonOf(const nlohmann::json& front_dataset) {
 
 // Output variables of a dataset: "outputs", every variables[] entry of kind "output", and the
 // variable of the target ("H" of "H_t0").
-std::set<std::string> OutputVariables(const nlohmann::json& ds, const std::string& target_variable) {
+std::set<std::string> OutputVariables(const nlohmann::json& ds,
+                                      const std::string& target_variable) {
   std::set<std::string> out;
   if (ds.contains("outputs") && ds["outputs"].is_array()) {
     for (const auto& o : ds["outputs"]) {
@@ -46,7 +47,8 @@ std::set<std::string> OutputVariables(const nlohmann::json& ds, const std::strin
   }
   if (ds.contains("variables") && ds["variables"].is_array()) {
     for (const auto& v : ds["variables"]) {
-      if (v.is_object() && v.value("kind", "") == "output" && v.contains("name") && v["name"].is_string()) {
+      if (v.is_object() && v.value("kind", "") == "output" && v.contains("name") &&
+          v["name"].is_string()) {
         out.insert(v["name"].get<std::string>());
       }
     }
@@ -61,7 +63,8 @@ std::set<std::string> KnownVariables(const nlohmann::json& ds, const nlohmann::j
   std::set<std::string> known;
   if (ds.contains("variables") && ds["variables"].is_array()) {
     for (const auto& v : ds["variables"]) {
-      if (v.is_object() && v.contains("name") && v["name"].is_string()) known.insert(v["name"].get<std::string>());
+      if (v.is_object() && v.contains("name") && v["name"].is_string())
+        known.insert(v["name"].get<std::string>());
     }
   }
   if (scaler_vars) {
@@ -95,8 +98,8 @@ bool ParseRegressorName(const std::string& name, std::string* variable, int* lag
   const auto pos = name.rfind("_t");
   if (pos == std::string::npos || pos == 0 || pos + 2 >= name.size()) return false;
   const std::string digits = name.substr(pos + 2);
-  if (digits.size() > 4 ||
-      !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c) != 0; })) {
+  if (digits.size() > 4 || !std::all_of(digits.begin(), digits.end(),
+                                        [](unsigned char c) { return std::isdigit(c) != 0; })) {
     return false;
   }
   *variable = name.substr(0, pos);
@@ -112,8 +115,9 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
   m.source_ = source;
   const nlohmann::json& ds = DatasetJsonOf(front_dataset);
   if (!ds.is_object() || ds.empty()) {
-    throw Error(where + ": the front has no dataset metadata (scaler, outputs); fit it with "
-                        "`srmpc fit --dataset DIR` or add a \"dataset\" object");
+    throw Error(where +
+                ": the front has no dataset metadata (scaler, outputs); fit it with "
+                "`srmpc fit --dataset DIR` or add a \"dataset\" object");
   }
   std::string target_var;
   int target_lag = 0;
@@ -137,22 +141,24 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
     scaler_vars = &(*scaler)["variables"];
   }
   if (scaled && !scaler_vars) {
-    throw Error(where + ": dataset.scaler.variables is missing (the front's values are scaled, so "
-                        "the runtime needs the dataset's scaler)");
+    throw Error(where +
+                ": dataset.scaler.variables is missing (the front's values are scaled, so "
+                "the runtime needs the dataset's scaler)");
   }
   const std::set<std::string> outputs = OutputVariables(ds, target_var);
   const std::set<std::string> known = KnownVariables(ds, scaler_vars);
 
   if (features.size() > static_cast<std::size_t>(kMaxRegressors)) {
-    throw Error(where + ": " + std::to_string(features.size()) + " regressors; the runtime supports at most " +
-                std::to_string(kMaxRegressors));
+    throw Error(where + ": " + std::to_string(features.size()) +
+                " regressors; the runtime supports at most " + std::to_string(kMaxRegressors));
   }
   std::set<std::string> seen;
   for (const std::string& name : features) {
     NarxRegressor r;
     r.name = name;
     if (!ParseRegressorName(name, &r.variable, &r.lag)) {
-      throw Error(where + ": feature '" + name + "' is not a regressor name of the form <variable>_t<lag>");
+      throw Error(where + ": feature '" + name +
+                  "' is not a regressor name of the form <variable>_t<lag>");
     }
     if (!seen.insert(name).second) throw Error(where + ": feature '" + name + "' appears twice");
     if (!known.empty() && !known.count(r.variable) && !outputs.count(r.variable)) {
@@ -161,7 +167,8 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
     }
     r.is_output = outputs.count(r.variable) > 0;
     if (r.is_output && r.lag == 0) {
-      throw Error(where + ": feature '" + name + "' is a current output value; a NARX regressor needs lag >= 1");
+      throw Error(where + ": feature '" + name +
+                  "' is a current output value; a NARX regressor needs lag >= 1");
     }
     if (scaled) std::tie(r.offset, r.scale) = ScaleOf(*scaler_vars, r.variable, where);
     m.regressors_.push_back(r);
@@ -174,8 +181,9 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
   }
   m.stack_depth_ = sr::StackDepth(expr);
   if (m.stack_depth_ > sr::kMaxRowStack) {
-    throw Error(where + ": expression needs " + std::to_string(m.stack_depth_) + " stack slots; at most " +
-                std::to_string(sr::kMaxRowStack) + " are supported without allocation");
+    throw Error(where + ": expression needs " + std::to_string(m.stack_depth_) +
+                " stack slots; at most " + std::to_string(sr::kMaxRowStack) +
+                " are supported without allocation");
   }
   if (expr.constants.size() > static_cast<std::size_t>(kMaxConstants)) {
     throw Error(where + ": expression has " + std::to_string(expr.constants.size()) +
@@ -186,25 +194,29 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
   return m;
 }
 
-NarxModel NarxModel::FromFront(const sr::ParetoFront& front, int member, const std::string& source) {
+NarxModel NarxModel::FromFront(const sr::ParetoFront& front, int member,
+                               const std::string& source) {
   if (member < 0 || member >= static_cast<int>(front.members.size())) {
-    throw Error(source + ": member index " + std::to_string(member) + " is out of range (front has " +
-                std::to_string(front.members.size()) + " members)");
+    throw Error(source + ": member index " + std::to_string(member) +
+                " is out of range (front has " + std::to_string(front.members.size()) +
+                " members)");
   }
   const sr::FrontMember& fm = front.members[member];
   return Build(fm.expr, fm.complexity, front.features, front.target, front.dataset, source,
                source + "#complexity=" + std::to_string(fm.complexity));
 }
 
-NarxModel NarxModel::FromFile(const std::filesystem::path& front_file, const MemberSelection& selection) {
+NarxModel NarxModel::FromFile(const std::filesystem::path& front_file,
+                              const MemberSelection& selection) {
   const sr::ParetoFront front = sr::ReadFront(front_file);
   const int member = sr::SelectMember(front, selection, front_file.string());
   return FromFront(front, member, front_file.string());
 }
 
-NarxModel NarxModel::FromInfix(const std::string& equation, const nlohmann::json& dataset_meta, bool scaled,
-                                const std::string& source) {
-  if (!dataset_meta.is_object() || !dataset_meta.contains("features") || !dataset_meta["features"].is_array()) {
+NarxModel NarxModel::FromInfix(const std::string& equation, const nlohmann::json& dataset_meta,
+                               bool scaled, const std::string& source) {
+  if (!dataset_meta.is_object() || !dataset_meta.contains("features") ||
+      !dataset_meta["features"].is_array()) {
     throw Error(source + ": the dataset metadata needs a 'features' array (the regressor names)");
   }
   std::vector<std::string> features;

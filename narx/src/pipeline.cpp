@@ -5,8 +5,8 @@
 #include <tbb/task_arena.h>
 
 #include "srmpc/common/error.h"
-#include "srmpc/common/parallel.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/parallel.h"
 #include "srmpc/narx/dataset_io.h"
 
 namespace srmpc::narx {

@@ -28,7 +28,9 @@ int IndexOf(const std::vector<std::string>& names, const std::string& name) {
 
 NarxPredictor::NarxPredictor(std::vector<NarxModel> models, std::vector<std::string> output_names,
                              std::vector<std::string> input_names)
-    : models_(std::move(models)), output_names_(std::move(output_names)), input_names_(std::move(input_names)) {
+    : models_(std::move(models)),
+      output_names_(std::move(output_names)),
+      input_names_(std::move(input_names)) {
   if (models_.empty()) throw Error("NarxPredictor: no models");
   if (models_.size() != output_names_.size()) {
     throw Error("NarxPredictor: " + std::to_string(models_.size()) + " models for " +
@@ -40,16 +42,18 @@ NarxPredictor::NarxPredictor(std::vector<NarxModel> models, std::vector<std::str
   for (std::size_t o = 0; o < models_.size(); ++o) {
     const NarxModel& m = models_[o];
     if (m.output() != output_names_[o]) {
-      throw Error("NarxPredictor: model " + m.source() + " predicts '" + m.output() + "', but output " +
-                  std::to_string(o) + " is '" + output_names_[o] + "'");
+      throw Error("NarxPredictor: model " + m.source() + " predicts '" + m.output() +
+                  "', but output " + std::to_string(o) + " is '" + output_names_[o] + "'");
     }
     std::vector<Ref> refs;
     for (const NarxRegressor& r : m.regressors()) {
-      const int var = r.is_output ? IndexOf(output_names_, r.variable) : IndexOf(input_names_, r.variable);
+      const int var =
+          r.is_output ? IndexOf(output_names_, r.variable) : IndexOf(input_names_, r.variable);
       if (var < 0) {
         throw Error("NarxPredictor: model " + m.source() + ": regressor '" + r.name + "' names " +
                     (r.is_output ? "output" : "input") + " '" + r.variable +
-                    "', which is not one of the predictor's " + (r.is_output ? "outputs" : "inputs"));
+                    "', which is not one of the predictor's " +
+                    (r.is_output ? "outputs" : "inputs"));
       }
       refs.push_back({r.is_output, var, r.lag});
       if (r.is_output) {
@@ -77,19 +81,20 @@ void NarxPredictor::Reserve(int Np) {
 
 void NarxPredictor::ResetSteady(const Eigen::VectorXd& u, const Eigen::VectorXd& y) {
   if (u.size() != num_inputs() || y.size() != num_outputs()) {
-    throw Error("NarxPredictor::ResetSteady: expected " + std::to_string(num_inputs()) + " inputs and " +
-                std::to_string(num_outputs()) + " outputs");
+    throw Error("NarxPredictor::ResetSteady: expected " + std::to_string(num_inputs()) +
+                " inputs and " + std::to_string(num_outputs()) + " outputs");
   }
   for (int l = 0; l < output_history_; ++l) y_hist_.row(l) = y.transpose();
   for (int l = 0; l < input_history_; ++l) u_hist_.row(l) = u.transpose();
 }
 
 void NarxPredictor::SetHistory(const Eigen::MatrixXd& y_past, const Eigen::MatrixXd& u_past) {
-  if (y_past.rows() != output_history_ || y_past.cols() != num_outputs() || u_past.rows() != input_history_ ||
-      u_past.cols() != num_inputs()) {
+  if (y_past.rows() != output_history_ || y_past.cols() != num_outputs() ||
+      u_past.rows() != input_history_ || u_past.cols() != num_inputs()) {
     throw Error("NarxPredictor::SetHistory: expected " + std::to_string(output_history_) + " x " +
-                std::to_string(num_outputs()) + " past outputs and " + std::to_string(input_history_) + " x " +
-                std::to_string(num_inputs()) + " past inputs");
+                std::to_string(num_outputs()) + " past outputs and " +
+                std::to_string(input_history_) + " x " + std::to_string(num_inputs()) +
+                " past inputs");
   }
   y_hist_ = y_past;
   u_hist_ = u_past;
@@ -127,8 +132,8 @@ bool NarxPredictor::Predict(const Eigen::MatrixXd& U, Eigen::MatrixXd* Y, Eigen:
   const int Np = static_cast<int>(U.rows());
   const int no = num_outputs(), ni = num_inputs();
   if (U.cols() != ni) {
-    throw Error("NarxPredictor::Predict: U has " + std::to_string(U.cols()) + " columns, expected " +
-                std::to_string(ni));
+    throw Error("NarxPredictor::Predict: U has " + std::to_string(U.cols()) +
+                " columns, expected " + std::to_string(ni));
   }
   if (Y->rows() != Np || Y->cols() != no) Y->resize(Np, no);
   if (dYdU) {

@@ -15,7 +15,9 @@ namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr); }
+nlohmann::json Num(double v) {
+  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
+}
 
 // Physical value of column `col` of `table` row `r`.
 struct ColumnReader {
@@ -41,26 +43,33 @@ bool ValidationOptions::IsValid(std::string* error) const { return IsValidSplit(
 
 const char* ToString(ValidationStatus status) {
   switch (status) {
-    case ValidationStatus::kNotRun: return "not_run";
-    case ValidationStatus::kSuccess: return "success";
-    case ValidationStatus::kNonFinite: return "non_finite";
-    case ValidationStatus::kDiverged: return "diverged";
+    case ValidationStatus::kNotRun:
+      return "not_run";
+    case ValidationStatus::kSuccess:
+      return "success";
+    case ValidationStatus::kNonFinite:
+      return "non_finite";
+    case ValidationStatus::kDiverged:
+      return "diverged";
   }
   return "?";
 }
 
-ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& data, const ValidationOptions& options) {
+ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& data,
+                                const ValidationOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("validation options: " + error);
   const std::string meta_file = (data.dir / "dataset.json").string();
   const nlohmann::json& meta = data.meta;
   // The free run needs consecutive samples: only a chronological split keeps them.
-  const std::string method =
-      meta.contains("split") && meta["split"].is_object() ? meta["split"].value("method", std::string()) : "";
+  const std::string method = meta.contains("split") && meta["split"].is_object()
+                                 ? meta["split"].value("method", std::string())
+                                 : "";
   if (method != "chrono") {
-    throw Error(meta_file + ": split.method is '" + method +
-                "'; the free-run validation needs a chronological split (srmpc narx --split chrono), "
-                "whose rows are consecutive in time");
+    throw Error(
+        meta_file + ": split.method is '" + method +
+        "'; the free-run validation needs a chronological split (srmpc narx --split chrono), "
+        "whose rows are consecutive in time");
   }
   if (meta["split"].contains("rows_in_time_order") && meta["split"]["rows_in_time_order"] != true) {
     throw Error(meta_file + ": split.rows_in_time_order is not true");
@@ -143,7 +152,8 @@ ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& dat
     p.SetHistory(yp, up);
     Eigen::VectorXd u(static_cast<int>(inputs.size())), y(1), meas(1);
     for (int r = 0; r < n; ++r) {
-      for (std::size_t i = 0; i < inputs.size(); ++i) u(static_cast<int>(i)) = rd.Physical(r, u0[i], inputs[i]);
+      for (std::size_t i = 0; i < inputs.size(); ++i)
+        u(static_cast<int>(i)) = rd.Physical(r, u0[i], inputs[i]);
       p.PredictOneStep(u, &y);
       one[r] = y(0);
       meas(0) = s.series[r].measured;
@@ -186,7 +196,8 @@ ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& dat
     measured_regressors(r);
     for (int i = 0; i < nr; ++i) {
       const NarxRegressor& reg = model.regressors()[i];
-      if (reg.is_output && reg.variable == out && r - reg.lag >= 0) x[i] = s.series[r - reg.lag].free_run;
+      if (reg.is_output && reg.variable == out && r - reg.lag >= 0)
+        x[i] = s.series[r - reg.lag].free_run;
     }
     const double v = model.Evaluate(x.data());
     s.series[r].free_run = v;
@@ -215,8 +226,8 @@ ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& dat
     s.message = "the model is not finite on some measured " + options.split + " rows";
   } else if (s.diverged_at_row >= 0) {
     s.status = ValidationStatus::kDiverged;
-    s.message = "the free run became non-finite at row " + std::to_string(s.diverged_at_row) + " (t = " +
-                std::to_string(first + s.diverged_at_row) + ")";
+    s.message = "the free run became non-finite at row " + std::to_string(s.diverged_at_row) +
+                " (t = " + std::to_string(first + s.diverged_at_row) + ")";
   } else {
     s.status = ValidationStatus::kSuccess;
     s.message = s.measured_range > 0 ? "ok" : "the measured output is constant: NRMSE undefined";
@@ -250,14 +261,15 @@ nlohmann::json ValidationJson(const ValidationSummary& s, const NarxModel& model
           {"definitions",
            {{"mse", "mean(((yhat - y) / s_y)^2) on the dataset's z-scored output"},
             {"mae", "mean(|yhat - y| / s_y)"},
-            {"free_run_nrmse", "100 * sqrt(mean((yhat_free - y)^2)) / (max(y) - min(y)) over the rows [%]"}}}};
+            {"free_run_nrmse",
+             "100 * sqrt(mean((yhat_free - y)^2)) / (max(y) - min(y)) over the rows [%]"}}}};
 }
 
 std::string ValidationCsv(const ValidationSummary& s) {
   std::string text = "t,measured,one_step,free_run\n";
   for (const ValidationRow& r : s.series) {
-    text += std::to_string(r.t) + "," + FormatNumber(r.measured) + "," + FormatNumber(r.one_step) + "," +
-            FormatNumber(r.free_run) + "\n";
+    text += std::to_string(r.t) + "," + FormatNumber(r.measured) + "," + FormatNumber(r.one_step) +
+            "," + FormatNumber(r.free_run) + "\n";
   }
   return text;
 }

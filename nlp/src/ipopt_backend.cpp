@@ -17,7 +17,6 @@
 namespace srmpc::nlp {
 namespace {
 
-
 // Bounds at or beyond this are absent (srmpc::qp's convention); IPOPT treats |b| >= 1e19
 // (nlp_{lower,upper}_bound_inf) as absent.
 constexpr double kAbsent = 1e20;
@@ -48,7 +47,10 @@ using Ipopt::Number;
 class Adapter : public Ipopt::TNLP {
  public:
   Adapter(NlpProblem* p, const Eigen::VectorXd& x0, bool use_hessian)
-      : p_(p), n_(p->num_variables()), m_(p->num_constraints()), x0_(x0),
+      : p_(p),
+        n_(p->num_variables()),
+        m_(p->num_constraints()),
+        x0_(x0),
         use_hessian_(use_hessian) {
     p_->GetBounds(&xl_, &xu_, &cl_, &cu_);
   }
@@ -114,8 +116,8 @@ class Adapter : public Ipopt::TNLP {
     }
     return true;
   }
-  bool eval_h(Index, const Number* x, bool new_x, Number obj_factor, Index m,
-              const Number* lambda, bool, Index, Index* ir, Index* jc, Number* values) override {
+  bool eval_h(Index, const Number* x, bool new_x, Number obj_factor, Index m, const Number* lambda,
+              bool, Index, Index* ir, Index* jc, Number* values) override {
     if (values == nullptr) {
       Index k = 0;
       for (Index i = 0; i < n_; ++i) {
@@ -142,7 +144,8 @@ class Adapter : public Ipopt::TNLP {
                          Number obj, const Ipopt::IpoptData*,
                          Ipopt::IpoptCalculatedQuantities*) override {
     x_final_ = Eigen::Map<const Eigen::VectorXd>(x, n);
-    y_bounds_ = Eigen::Map<const Eigen::VectorXd>(z_U, n) - Eigen::Map<const Eigen::VectorXd>(z_L, n);
+    y_bounds_ =
+        Eigen::Map<const Eigen::VectorXd>(z_U, n) - Eigen::Map<const Eigen::VectorXd>(z_L, n);
     y_constraints_ = Eigen::Map<const Eigen::VectorXd>(lambda, m);
     f_ = obj;
     finalized_ = true;
@@ -191,14 +194,22 @@ class Adapter : public Ipopt::TNLP {
 const char* ToString(IpoptBackend::Status status) {
   using S = IpoptBackend::Status;
   switch (status) {
-    case S::kNotRun: return "not_run";
-    case S::kSolved: return "solved";
-    case S::kAcceptable: return "acceptable";
-    case S::kIterationLimit: return "iteration_limit";
-    case S::kTimeLimit: return "time_limit";
-    case S::kInfeasible: return "infeasible";
-    case S::kFailed: return "failed";
-    case S::kUnavailable: return "unavailable";
+    case S::kNotRun:
+      return "not_run";
+    case S::kSolved:
+      return "solved";
+    case S::kAcceptable:
+      return "acceptable";
+    case S::kIterationLimit:
+      return "iteration_limit";
+    case S::kTimeLimit:
+      return "time_limit";
+    case S::kInfeasible:
+      return "infeasible";
+    case S::kFailed:
+      return "failed";
+    case S::kUnavailable:
+      return "unavailable";
   }
   return "unknown";
 }
@@ -289,12 +300,24 @@ void IpoptBackend::Solve(NlpProblem* problem, Eigen::VectorXd* x, Summary* summa
   const Ipopt::ApplicationReturnStatus st = w.app->OptimizeTNLP(nlp);
   s.ipopt_status = static_cast<int>(st);
   switch (st) {
-    case Ipopt::Solve_Succeeded: s.status = Status::kSolved; break;
-    case Ipopt::Solved_To_Acceptable_Level: s.status = Status::kAcceptable; break;
-    case Ipopt::Maximum_Iterations_Exceeded: s.status = Status::kIterationLimit; break;
-    case Ipopt::Maximum_CpuTime_Exceeded: s.status = Status::kTimeLimit; break;
-    case Ipopt::Infeasible_Problem_Detected: s.status = Status::kInfeasible; break;
-    default: s.status = Status::kFailed; break;
+    case Ipopt::Solve_Succeeded:
+      s.status = Status::kSolved;
+      break;
+    case Ipopt::Solved_To_Acceptable_Level:
+      s.status = Status::kAcceptable;
+      break;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      s.status = Status::kIterationLimit;
+      break;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      s.status = Status::kTimeLimit;
+      break;
+    case Ipopt::Infeasible_Problem_Detected:
+      s.status = Status::kInfeasible;
+      break;
+    default:
+      s.status = Status::kFailed;
+      break;
   }
   s.message = std::string("IPOPT returned status ") + std::to_string(s.ipopt_status) + " (" +
               ToString(s.status) + ")";

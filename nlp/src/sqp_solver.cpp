@@ -137,15 +137,24 @@ void DampedBfgsUpdate(const Eigen::VectorXd& step, const Eigen::VectorXd& yv, bo
 const char* ToString(SqpSolver::Status status) {
   using S = SqpSolver::Status;
   switch (status) {
-    case S::kNotRun: return "not_run";
-    case S::kConverged: return "converged";
-    case S::kIterationLimit: return "iteration_limit";
-    case S::kTimeLimit: return "time_limit";
-    case S::kInfeasible: return "infeasible";
-    case S::kLineSearchFailed: return "line_search_failed";
-    case S::kQpFailed: return "qp_failed";
-    case S::kEvaluationFailed: return "evaluation_failed";
-    case S::kInvalidProblem: return "invalid_problem";
+    case S::kNotRun:
+      return "not_run";
+    case S::kConverged:
+      return "converged";
+    case S::kIterationLimit:
+      return "iteration_limit";
+    case S::kTimeLimit:
+      return "time_limit";
+    case S::kInfeasible:
+      return "infeasible";
+    case S::kLineSearchFailed:
+      return "line_search_failed";
+    case S::kQpFailed:
+      return "qp_failed";
+    case S::kEvaluationFailed:
+      return "evaluation_failed";
+    case S::kInvalidProblem:
+      return "invalid_problem";
   }
   return "unknown";
 }
@@ -153,10 +162,14 @@ const char* ToString(SqpSolver::Status status) {
 const char* ToString(SqpSolver::HessianMode mode) {
   using H = SqpSolver::HessianMode;
   switch (mode) {
-    case H::kAuto: return "auto";
-    case H::kExact: return "exact";
-    case H::kGaussNewton: return "gauss_newton";
-    case H::kBfgs: return "bfgs";
+    case H::kAuto:
+      return "auto";
+    case H::kExact:
+      return "exact";
+    case H::kGaussNewton:
+      return "gauss_newton";
+    case H::kBfgs:
+      return "bfgs";
   }
   return "unknown";
 }
@@ -164,11 +177,16 @@ const char* ToString(SqpSolver::HessianMode mode) {
 bool SqpSolver::Options::IsValid(std::string* error) const {
   if (max_iterations < 1) return Fail(error, "sqp_solver.max_iterations must be >= 1");
   const auto in01 = [](double v) { return v > 0 && v < 1; };
-  if (!in01(stationarity_tolerance)) return Fail(error, "sqp_solver.stationarity_tolerance must be in (0, 1)");
-  if (!in01(feasibility_tolerance)) return Fail(error, "sqp_solver.feasibility_tolerance must be in (0, 1)");
-  if (!in01(complementarity_tolerance)) return Fail(error, "sqp_solver.complementarity_tolerance must be in (0, 1)");
-  if (!in01(acceptable_tolerance)) return Fail(error, "sqp_solver.acceptable_tolerance must be in (0, 1)");
-  if (!(step_tolerance >= 0 && step_tolerance < 1)) return Fail(error, "sqp_solver.step_tolerance must be in [0, 1)");
+  if (!in01(stationarity_tolerance))
+    return Fail(error, "sqp_solver.stationarity_tolerance must be in (0, 1)");
+  if (!in01(feasibility_tolerance))
+    return Fail(error, "sqp_solver.feasibility_tolerance must be in (0, 1)");
+  if (!in01(complementarity_tolerance))
+    return Fail(error, "sqp_solver.complementarity_tolerance must be in (0, 1)");
+  if (!in01(acceptable_tolerance))
+    return Fail(error, "sqp_solver.acceptable_tolerance must be in (0, 1)");
+  if (!(step_tolerance >= 0 && step_tolerance < 1))
+    return Fail(error, "sqp_solver.step_tolerance must be in [0, 1)");
   if (!in01(merit_tolerance)) return Fail(error, "sqp_solver.merit_tolerance must be in (0, 1)");
   if (step_scale.size() > 0 && !(step_scale.allFinite() && step_scale.minCoeff() > 0)) {
     return Fail(error, "sqp_solver.step_scale must be empty or finite and > 0");
@@ -176,7 +194,8 @@ bool SqpSolver::Options::IsValid(std::string* error) const {
   if (!(objective_scale > 0 && std::isfinite(objective_scale))) {
     return Fail(error, "sqp_solver.objective_scale must be finite and > 0");
   }
-  if (!in01(hessian_regularization)) return Fail(error, "sqp_solver.hessian_regularization must be in (0, 1)");
+  if (!in01(hessian_regularization))
+    return Fail(error, "sqp_solver.hessian_regularization must be in (0, 1)");
   if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp_solver.armijo must be in (0, 0.5)");
   if (!in01(backtrack)) return Fail(error, "sqp_solver.backtrack must be in (0, 1)");
   if (max_line_search < 1) return Fail(error, "sqp_solver.max_line_search must be >= 1");
@@ -192,12 +211,12 @@ bool SqpSolver::Options::IsValid(std::string* error) const {
 struct SqpSolver::Impl {
   Options o;
   qp::Solver hard, elastic;
-  int hard_n = -1, hard_m = -1;         // the dimensions `hard` was set up for
-  std::vector<int> elastic_soft_rows;   // the QP rows `elastic` was set up to soften
+  int hard_n = -1, hard_m = -1;        // the dimensions `hard` was set up for
+  std::vector<int> elastic_soft_rows;  // the QP rows `elastic` was set up to soften
   int elastic_n = -1;
-  Eigen::MatrixXd B, H, P, A;           // BFGS matrix, NLP Hessian, QP Hessian, QP rows
+  Eigen::MatrixXd B, H, P, A;  // BFGS matrix, NLP Hessian, QP Hessian, QP rows
   Eigen::VectorXd q, l, u;
-  Eigen::VectorXd d, yq_c, yq_x;        // the QP's step and multipliers (problem units)
+  Eigen::VectorXd d, yq_c, yq_x;  // the QP's step and multipliers (problem units)
   // The per-call state of SqpRun, kept here so that a real-time caller (a controller solving
   // one small problem per sample) allocates it once, not at every Solve.
   struct State {
@@ -222,13 +241,26 @@ class SqpRun {
   using Iteration = SqpSolver::Iteration;
 
   SqpRun(SqpSolver::Impl* w, NlpProblem* problem, SqpSolver::Summary* s)
-      : w_(*w), o_(w->o), problem_(*problem), s_(*s),
-        xl_(w->state.xl), xu_(w->state.xu), cl_(w->state.cl), cu_(w->state.cu),
+      : w_(*w),
+        o_(w->o),
+        problem_(*problem),
+        s_(*s),
+        xl_(w->state.xl),
+        xu_(w->state.xu),
+        cl_(w->state.cl),
+        cu_(w->state.cu),
         elastic_rows_(w->state.elastic_rows),
-        x_(w->state.x), x_try_(w->state.x_try), last_evaluated_(w->state.last_evaluated),
-        ev_(w->state.ev), trial_(w->state.trial), trial_soc_(w->state.trial_soc),
-        y_c_(w->state.y_c), y_x_(w->state.y_x),
-        best_x_(w->state.best_x), best_y_c_(w->state.best_y_c), best_y_x_(w->state.best_y_x) {
+        x_(w->state.x),
+        x_try_(w->state.x_try),
+        last_evaluated_(w->state.last_evaluated),
+        ev_(w->state.ev),
+        trial_(w->state.trial),
+        trial_soc_(w->state.trial_soc),
+        y_c_(w->state.y_c),
+        y_x_(w->state.y_x),
+        best_x_(w->state.best_x),
+        best_y_c_(w->state.best_y_c),
+        best_y_x_(w->state.best_y_x) {
     last_evaluated_.resize(0);  // nothing evaluated in this call yet
   }
 
@@ -257,7 +289,8 @@ class SqpRun {
     n_ = problem_.num_variables();
     m_ = problem_.num_constraints();
     if (n_ < 1 || m_ < 0 || x0.size() != n_ || !x0.allFinite()) {
-      Stop(Status::kInvalidProblem, "the start point does not match the problem's n or is not finite");
+      Stop(Status::kInvalidProblem,
+           "the start point does not match the problem's n or is not finite");
       return false;
     }
     if (o_.step_scale.size() != 0 && o_.step_scale.size() != n_) {
@@ -311,7 +344,8 @@ class SqpRun {
     }
     if ((mode_ == H::kExact && kind != NlpHessian::kExact) ||
         (mode_ == H::kGaussNewton && kind != NlpHessian::kGaussNewton)) {
-      Stop(Status::kInvalidProblem, std::string("the problem offers no ") + ToString(mode_) + " Hessian");
+      Stop(Status::kInvalidProblem,
+           std::string("the problem offers no ") + ToString(mode_) + " Hessian");
       return false;
     }
     s_.hessian_used = mode_;
@@ -321,8 +355,8 @@ class SqpRun {
   bool Evaluate(const Eigen::VectorXd& x, bool with_derivatives, NlpEvaluation* e) {
     const auto te = Clock::now();
     ++s_.evaluations;
-    const bool ok = problem_.Evaluate(x, with_derivatives, e) &&
-                    EvaluationIsSane(*e, n_, m_, with_derivatives);
+    const bool ok =
+        problem_.Evaluate(x, with_derivatives, e) && EvaluationIsSane(*e, n_, m_, with_derivatives);
     eval_ms_ += MsSince(te);
     // What the problem caches now belongs to x (nothing, when the evaluation failed).
     if (ok) {
@@ -348,7 +382,8 @@ class SqpRun {
     return (d.array() / o_.step_scale.array()).abs().maxCoeff();
   }
   bool StepVanished(double step_norm) const {
-    if (o_.termination == SqpSolver::Termination::kStepOrMerit) return step_norm <= o_.step_tolerance;
+    if (o_.termination == SqpSolver::Termination::kStepOrMerit)
+      return step_norm <= o_.step_tolerance;
     return step_norm <= o_.step_tolerance * std::max(1.0, x_.lpNorm<Eigen::Infinity>());
   }
 
@@ -603,7 +638,8 @@ class SqpRun {
     }
     if (o_.termination == SqpSolver::Termination::kStepOrMerit &&
         (ls.alpha * info.step_norm <= o_.step_tolerance ||
-         std::abs(ls.merit0 - ls.merit) <= o_.merit_tolerance * std::max(1.0, std::abs(ls.merit0)))) {
+         std::abs(ls.merit0 - ls.merit) <=
+             o_.merit_tolerance * std::max(1.0, std::abs(ls.merit0)))) {
       Stop(Status::kConverged, "the step or the merit change fell below its tolerance");
       return done(false);
     }
@@ -615,7 +651,8 @@ class SqpRun {
         info.max_violation <= o_.feasibility_tolerance &&
         info.stationarity <= o_.acceptable_tolerance * GradScale() &&
         info.complementarity <= o_.acceptable_tolerance * std::max(1.0, std::abs(ev_.f))) {
-      Stop(Status::kConverged, "KKT conditions at the acceptable level (the line search stalled at round-off)");
+      Stop(Status::kConverged,
+           "KKT conditions at the acceptable level (the line search stalled at round-off)");
     } else {
       Stop(Status::kLineSearchFailed, "no trial step decreased the merit function");
     }
@@ -624,7 +661,8 @@ class SqpRun {
   // Moves to the accepted trial point. Its derivatives are evaluated here only when the BFGS
   // update needs them; otherwise the next iteration asks for them (none when the run stops).
   // False (and x unchanged) when the BFGS update's derivatives cannot be evaluated.
-  bool Accept(const LineSearchResult& ls, const Eigen::VectorXd& yq_c, const Eigen::VectorXd& yq_x) {
+  bool Accept(const LineSearchResult& ls, const Eigen::VectorXd& yq_c,
+              const Eigen::VectorXd& yq_x) {
     bool trial_has_derivatives = ls.with_derivatives;
     const bool bfgs = mode_ == SqpSolver::HessianMode::kBfgs;
     if (bfgs && !trial_has_derivatives) {
@@ -664,7 +702,8 @@ class SqpRun {
     s_.max_violation = Violation(x_, ev_);
     s_.feasible = s_.max_violation <= o_.feasibility_tolerance;
     if (s_.status == Status::kConverged && !s_.feasible) {
-      Stop(Status::kInfeasible, "converged to an iterate that violates the constraints (least violation)");
+      Stop(Status::kInfeasible,
+           "converged to an iterate that violates the constraints (least violation)");
     }
     s_.y_constraints = y_c_;
     s_.y_bounds = y_x_;

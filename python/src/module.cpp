@@ -4,8 +4,9 @@
 #include "bindings.h"
 
 PYBIND11_MODULE(_core, m) {
-  m.doc() = "srmpc's C++ engine: symbolic regression (sr_engine), the dense QP solver (qp) and "
-            "the NARX model runtime (narx). Use the package `srmpc`, not this module.";
+  m.doc() =
+      "srmpc's C++ engine: symbolic regression (sr_engine), the dense QP solver (qp) and "
+      "the NARX model runtime (narx). Use the package `srmpc`, not this module.";
   srmpc::python::BindSr(m);
   srmpc::python::BindQp(m);
   srmpc::python::BindModels(m);

@@ -6,8 +6,8 @@
 #include <span>
 #include <variant>
 
-#include <Eigen/Core>
 #include <pybind11/stl.h>
+#include <Eigen/Core>
 
 #include "bindings.h"
 #include "srmpc/qp/problem_io.h"
@@ -17,7 +17,8 @@
 namespace srmpc::python {
 namespace {
 
-Eigen::MatrixXd ToMatrix(const DoubleArray& a, std::int64_t rows, std::int64_t cols, const char* what) {
+Eigen::MatrixXd ToMatrix(const DoubleArray& a, std::int64_t rows, std::int64_t cols,
+                         const char* what) {
   if (a.ndim() != 2 || a.shape(0) != rows || a.shape(1) != cols) {
     throw py::value_error(std::string(what) + " must have shape (" + std::to_string(rows) + ", " +
                           std::to_string(cols) + ")");
@@ -55,16 +56,21 @@ py::array_t<double> ToArray(const Eigen::MatrixXd& a) {
 qp::Settings SettingsFromDict(const py::dict& d) {
   qp::Settings s;
   const std::map<std::string, int qp::Settings::*> ints = {
-      {"max_iter", &qp::Settings::max_iter}, {"scaling_iters", &qp::Settings::scaling_iters},
+      {"max_iter", &qp::Settings::max_iter},
+      {"scaling_iters", &qp::Settings::scaling_iters},
       {"max_prox_iter", &qp::Settings::max_prox_iter}};
   const std::map<std::string, double qp::Settings::*> doubles = {
-      {"time_limit_s", &qp::Settings::time_limit_s}, {"eps_primal", &qp::Settings::eps_primal},
-      {"eps_dual", &qp::Settings::eps_dual}, {"eps_zero", &qp::Settings::eps_zero},
+      {"time_limit_s", &qp::Settings::time_limit_s},
+      {"eps_primal", &qp::Settings::eps_primal},
+      {"eps_dual", &qp::Settings::eps_dual},
+      {"eps_zero", &qp::Settings::eps_zero},
       {"proximal_rho", &qp::Settings::proximal_rho},
       {"strict_convexity_tol", &qp::Settings::strict_convexity_tol},
-      {"nonconvex_tol", &qp::Settings::nonconvex_tol}, {"eps_prox", &qp::Settings::eps_prox},
+      {"nonconvex_tol", &qp::Settings::nonconvex_tol},
+      {"eps_prox", &qp::Settings::eps_prox},
       {"eps_unbounded", &qp::Settings::eps_unbounded},
-      {"elastic_weight", &qp::Settings::elastic_weight}, {"infinity", &qp::Settings::infinity}};
+      {"elastic_weight", &qp::Settings::elastic_weight},
+      {"infinity", &qp::Settings::infinity}};
   for (const auto& [key, value] : d) {
     const std::string k = py::cast<std::string>(key);
     if (auto it = ints.find(k); it != ints.end()) {
@@ -74,7 +80,8 @@ qp::Settings SettingsFromDict(const py::dict& d) {
     } else if (k == "warm_start") {
       s.warm_start = py::cast<bool>(value);
     } else {
-      throw py::type_error("unknown QP setting '" + k + "' (the fields of srmpc::qp::Settings: "
+      throw py::type_error("unknown QP setting '" + k +
+                           "' (the fields of srmpc::qp::Settings: "
                            "max_iter, time_limit_s, eps_primal, eps_dual, eps_zero, scaling_iters, "
                            "proximal_rho, strict_convexity_tol, nonconvex_tol, max_prox_iter, "
                            "eps_prox, eps_unbounded, warm_start, elastic_weight, infinity)");
@@ -85,15 +92,17 @@ qp::Settings SettingsFromDict(const py::dict& d) {
   return s;
 }
 
-py::dict Solve(const DoubleArray& P, const DoubleArray& q, const DoubleArray& A, const DoubleArray& l,
-               const DoubleArray& u, const std::vector<int>& soft_rows, const py::dict& settings) {
+py::dict Solve(const DoubleArray& P, const DoubleArray& q, const DoubleArray& A,
+               const DoubleArray& l, const DoubleArray& u, const std::vector<int>& soft_rows,
+               const py::dict& settings) {
   if (q.ndim() != 1) throw py::value_error("q must be 1-D");
   const std::int64_t n = q.shape(0);
   if (A.ndim() != 2) throw py::value_error("A must be 2-D (use shape (0, n) for no constraints)");
   const std::int64_t m = A.shape(0);
   const Eigen::MatrixXd Pm = ToMatrix(P, n, n, "P");
   const Eigen::MatrixXd Am = ToMatrix(A, m, n, "A");
-  const Eigen::VectorXd qv = ToVector(q, n, "q"), lv = ToVector(l, m, "l"), uv = ToVector(u, m, "u");
+  const Eigen::VectorXd qv = ToVector(q, n, "q"), lv = ToVector(l, m, "l"),
+                        uv = ToVector(u, m, "u");
   const qp::Settings s = SettingsFromDict(settings);
   qp::Solver solver;
   {
@@ -122,10 +131,12 @@ py::dict Solve(const DoubleArray& P, const DoubleArray& q, const DoubleArray& A,
   out["solve_time"] = info.solve_time_s;
   out["setup_time"] = info.setup_time_s;
   out["proximal"] = info.proximal;
-  out["primal_certificate"] =
-      info.status == qp::Status::kPrimalInfeasible ? py::object(ToArray(info.primal_certificate)) : py::none();
-  out["dual_certificate"] =
-      info.status == qp::Status::kDualInfeasible ? py::object(ToArray(info.dual_certificate)) : py::none();
+  out["primal_certificate"] = info.status == qp::Status::kPrimalInfeasible
+                                  ? py::object(ToArray(info.primal_certificate))
+                                  : py::none();
+  out["dual_certificate"] = info.status == qp::Status::kDualInfeasible
+                                ? py::object(ToArray(info.dual_certificate))
+                                : py::none();
   return out;
 }
 
@@ -139,7 +150,8 @@ py::dict ReadProblem(const std::string& path) {
   d["A"] = ToArray(p.A);
   d["l"] = ToArray(p.l);
   d["u"] = ToArray(p.u);
-  d["reference_objective"] = p.reference_objective ? py::object(py::float_(*p.reference_objective)) : py::none();
+  d["reference_objective"] =
+      p.reference_objective ? py::object(py::float_(*p.reference_objective)) : py::none();
   return d;
 }
 
@@ -151,14 +163,15 @@ void BindQp(py::module_& m) {
         "Solves min 1/2 x'Px + q'x s.t. l <= Ax <= u with srmpc::qp::Solver (dense).");
   m.def("read_qp_problem", &ReadProblem, py::arg("path"),
         "Reads a QP problem JSON file (docs/formats.md) into dense arrays; +-inf for null bounds.");
-  m.def("scaled_constraint_violation",
-        [](const DoubleArray& A, const DoubleArray& l, const DoubleArray& u, const DoubleArray& x) {
-          if (A.ndim() != 2) throw py::value_error("A must be 2-D");
-          const std::int64_t m = A.shape(0), n = A.shape(1);
-          return qp::ScaledConstraintViolation(ToMatrix(A, m, n, "A"), ToVector(l, m, "l"),
-                                               ToVector(u, m, "u"), ToVector(x, n, "x"));
-        },
-        py::arg("A"), py::arg("l"), py::arg("u"), py::arg("x"));
+  m.def(
+      "scaled_constraint_violation",
+      [](const DoubleArray& A, const DoubleArray& l, const DoubleArray& u, const DoubleArray& x) {
+        if (A.ndim() != 2) throw py::value_error("A must be 2-D");
+        const std::int64_t m = A.shape(0), n = A.shape(1);
+        return qp::ScaledConstraintViolation(ToMatrix(A, m, n, "A"), ToVector(l, m, "l"),
+                                             ToVector(u, m, "u"), ToVector(x, n, "x"));
+      },
+      py::arg("A"), py::arg("l"), py::arg("u"), py::arg("x"));
 }
 
 }  // namespace srmpc::python

@@ -16,8 +16,8 @@
 #include <thread>
 
 #include <glog/logging.h>
-#include <nlohmann/json.hpp>
 #include <pybind11/stl.h>
+#include <nlohmann/json.hpp>
 
 #include "bindings.h"
 #include "srmpc/common/error.h"
@@ -35,8 +35,9 @@ namespace {
 
 const sr::FrontMember& Member(const sr::ParetoFront& f, int index) {
   if (index < 0 || index >= static_cast<int>(f.members.size())) {
-    throw py::index_error("member index " + std::to_string(index) + " out of range (the front has " +
-                          std::to_string(f.members.size()) + " members)");
+    throw py::index_error("member index " + std::to_string(index) +
+                          " out of range (the front has " + std::to_string(f.members.size()) +
+                          " members)");
   }
   return f.members[static_cast<std::size_t>(index)];
 }
@@ -74,7 +75,8 @@ py::tuple Fit(const DoubleArray& X, const DoubleArray& y, const std::vector<std:
               const std::string& target, const std::string& options_json, int verbosity,
               int threads, double progress_interval) {
   const std::int64_t n = CheckMatrix(X, static_cast<int>(names.size()), "X");
-  if (y.ndim() != 1 || y.shape(0) != n) throw py::value_error("y must be 1-D with one value per row of X");
+  if (y.ndim() != 1 || y.shape(0) != n)
+    throw py::value_error("y must be 1-D with one value per row of X");
   if (n < 1) throw py::value_error("fit needs at least one row");
   const std::string source = "srmpc.SymbolicRegressor options";
   sr::SearchOptions options = sr::OptionsFromJson(nlohmann::json::parse(options_json), source);
@@ -82,17 +84,22 @@ py::tuple Fit(const DoubleArray& X, const DoubleArray& y, const std::vector<std:
   if (!options.IsValid(&error)) throw srmpc::Error(source + ": " + error);
 
   const int nf = static_cast<int>(names.size());
-  std::vector<std::vector<double>> columns(static_cast<std::size_t>(nf), std::vector<double>(static_cast<std::size_t>(n)));
+  std::vector<std::vector<double>> columns(static_cast<std::size_t>(nf),
+                                           std::vector<double>(static_cast<std::size_t>(n)));
   const double* x = X.data();
   for (std::int64_t i = 0; i < n; ++i) {
-    for (int f = 0; f < nf; ++f) columns[static_cast<std::size_t>(f)][static_cast<std::size_t>(i)] = x[i * nf + f];
+    for (int f = 0; f < nf; ++f)
+      columns[static_cast<std::size_t>(f)][static_cast<std::size_t>(i)] = x[i * nf + f];
   }
   sr::DatasetBundle data;
   data.train = sr::MakeDataset(columns, std::vector<double>(y.data(), y.data() + n), names);
   data.train.source = "python";
   data.train.target_name = target;
-  data.metadata = {{"source", "python"}, {"target", target}, {"features", names},
-                   {"n_train", n}, {"n_validation", 0}};
+  data.metadata = {{"source", "python"},
+                   {"target", target},
+                   {"features", names},
+                   {"n_train", n},
+                   {"n_validation", 0}};
 
   std::atomic<bool> stop{false};
   sr::RunControl control;
@@ -149,54 +156,87 @@ void BindSr(py::module_& m) {
   py::register_exception<srmpc::Error>(m, "SrmpcError", PyExc_ValueError);
 
   py::class_<sr::ParetoFront>(m, "Front", "A Pareto front (sr::ParetoFront)")
-      .def_static("read", [](const std::string& path) { return sr::ReadFront(path); }, py::arg("path"),
-                  "Reads a front JSON file (sr::ReadFront).")
-      .def_static("from_json_string", &FromJsonString, py::arg("text"), py::arg("source") = "<string>")
-      .def("write", [](const sr::ParetoFront& f, const std::string& path) { sr::WriteFront(path, f); },
-           py::arg("path"), "Writes the front JSON file atomically (sr::WriteFront).")
+      .def_static(
+          "read", [](const std::string& path) { return sr::ReadFront(path); }, py::arg("path"),
+          "Reads a front JSON file (sr::ReadFront).")
+      .def_static("from_json_string", &FromJsonString, py::arg("text"),
+                  py::arg("source") = "<string>")
+      .def(
+          "write",
+          [](const sr::ParetoFront& f, const std::string& path) { sr::WriteFront(path, f); },
+          py::arg("path"), "Writes the front JSON file atomically (sr::WriteFront).")
       .def("to_json_string", &ToJsonString)
       .def_readonly("features", &sr::ParetoFront::features)
       .def_readonly("target", &sr::ParetoFront::target)
       .def_readonly("producer", &sr::ParetoFront::producer)
       .def_readonly("seed", &sr::ParetoFront::seed)
       .def_readonly("model_selection", &sr::ParetoFront::model_selection)
-      .def_property_readonly("options_json", [](const sr::ParetoFront& f) { return f.options.dump(); })
-      .def_property_readonly("dataset_json", [](const sr::ParetoFront& f) { return f.dataset.dump(); })
-      .def_property_readonly("search_json", [](const sr::ParetoFront& f) { return f.search.dump(); })
+      .def_property_readonly("options_json",
+                             [](const sr::ParetoFront& f) { return f.options.dump(); })
+      .def_property_readonly("dataset_json",
+                             [](const sr::ParetoFront& f) { return f.dataset.dump(); })
+      .def_property_readonly("search_json",
+                             [](const sr::ParetoFront& f) { return f.search.dump(); })
       .def("__len__", [](const sr::ParetoFront& f) { return f.members.size(); })
-      .def("members", [](const sr::ParetoFront& f) {
-             py::list out;
-             for (const sr::FrontMember& mem : f.members) {
-               py::dict d;
-               d["complexity"] = mem.complexity;
-               d["loss"] = mem.loss;
-               d["validation_loss"] = mem.validation_loss;
-               d["score"] = mem.score;
-               d["equation"] = sr::ToInfix(mem.expr, f.features);
-               out.append(d);
-             }
-             return out;
-           },
-           "One dict per member (complexity, loss, validation_loss, score, equation), simplest first.")
-      .def("select", [](const sr::ParetoFront& f, const std::string& rule) {
-             return sr::SelectMember(f, sr::MemberSelection::Rule(rule), "front");
-           }, py::arg("rule"), "Index of the member a rule (best, accuracy, score) selects.")
-      .def("select_complexity", [](const sr::ParetoFront& f, int c) {
-             return sr::SelectMember(f, sr::MemberSelection::Complexity(c), "front");
-           }, py::arg("complexity"))
+      .def(
+          "members",
+          [](const sr::ParetoFront& f) {
+            py::list out;
+            for (const sr::FrontMember& mem : f.members) {
+              py::dict d;
+              d["complexity"] = mem.complexity;
+              d["loss"] = mem.loss;
+              d["validation_loss"] = mem.validation_loss;
+              d["score"] = mem.score;
+              d["equation"] = sr::ToInfix(mem.expr, f.features);
+              out.append(d);
+            }
+            return out;
+          },
+          "One dict per member (complexity, loss, validation_loss, score, equation), simplest "
+          "first.")
+      .def(
+          "select",
+          [](const sr::ParetoFront& f, const std::string& rule) {
+            return sr::SelectMember(f, sr::MemberSelection::Rule(rule), "front");
+          },
+          py::arg("rule"), "Index of the member a rule (best, accuracy, score) selects.")
+      .def(
+          "select_complexity",
+          [](const sr::ParetoFront& f, int c) {
+            return sr::SelectMember(f, sr::MemberSelection::Complexity(c), "front");
+          },
+          py::arg("complexity"))
       .def("predict", &Predict, py::arg("X"), py::arg("index"),
            "Values of member `index` on the rows of X (n x len(features)).")
-      .def("infix", [](const sr::ParetoFront& f, int i) { return sr::ToInfix(Member(f, i).expr, f.features); },
-           py::arg("index"))
-      .def("latex", [](const sr::ParetoFront& f, int i) { return sr::ToLatex(Member(f, i).expr, f.features); },
-           py::arg("index"))
-      .def("sympy", [](const sr::ParetoFront& f, int i) { return sr::ToSympy(Member(f, i).expr, f.features); },
-           py::arg("index"), "A string sympy.parse_expr reads (sr::ToSympy).")
-      .def("c_code", [](const sr::ParetoFront& f, int i, const std::string& name) {
-             return sr::ToCFunction(Member(f, i).expr, f.features, name);
-           }, py::arg("index"), py::arg("function_name") = "srmpc_model")
-      .def("table", [](const sr::ParetoFront& f, const std::string& rule) { return sr::FrontTable(f, rule); },
-           py::arg("rule"))
+      .def(
+          "infix",
+          [](const sr::ParetoFront& f, int i) {
+            return sr::ToInfix(Member(f, i).expr, f.features);
+          },
+          py::arg("index"))
+      .def(
+          "latex",
+          [](const sr::ParetoFront& f, int i) {
+            return sr::ToLatex(Member(f, i).expr, f.features);
+          },
+          py::arg("index"))
+      .def(
+          "sympy",
+          [](const sr::ParetoFront& f, int i) {
+            return sr::ToSympy(Member(f, i).expr, f.features);
+          },
+          py::arg("index"), "A string sympy.parse_expr reads (sr::ToSympy).")
+      .def(
+          "c_code",
+          [](const sr::ParetoFront& f, int i, const std::string& name) {
+            return sr::ToCFunction(Member(f, i).expr, f.features, name);
+          },
+          py::arg("index"), py::arg("function_name") = "srmpc_model")
+      .def(
+          "table",
+          [](const sr::ParetoFront& f, const std::string& rule) { return sr::FrontTable(f, rule); },
+          py::arg("rule"))
       .def(py::pickle([](const sr::ParetoFront& f) { return ToJsonString(f); },
                       [](const std::string& s) { return FromJsonString(s, "<pickle>"); }));
 
@@ -205,8 +245,9 @@ void BindSr(py::module_& m) {
         py::arg("progress_interval") = 1.0,
         "Runs the search (GIL released; Ctrl-C stops it and keeps the front). Returns "
         "(Front, summary dict).");
-  m.def("default_options_json", [] { return sr::ToJson(sr::SearchOptions{}).dump(); },
-        "The engine's default options (sr::SearchOptions) as JSON.");
+  m.def(
+      "default_options_json", [] { return sr::ToJson(sr::SearchOptions{}).dump(); },
+      "The engine's default options (sr::SearchOptions) as JSON.");
 }
 
 }  // namespace srmpc::python

@@ -155,8 +155,7 @@ void DualActiveSet::WorkingSetSolution(const Eigen::VectorXd& q, const Eigen::Ve
   tq_.noalias() = J_.transpose() * q;
   for (int j = 0; j < k_; ++j) w_[j] = Rhs(l, u, act_row_[j], act_side_[j]);
   if (k_ > 0) {
-    R_.topLeftCorner(k_, k_).transpose().triangularView<Eigen::Lower>().solveInPlace(
-        w_.head(k_));
+    R_.topLeftCorner(k_, k_).transpose().triangularView<Eigen::Lower>().solveInPlace(w_.head(k_));
   }
   w_.tail(n_ - k_) = -tq_.tail(n_ - k_);
   x_.noalias() = J_ * w_;

@@ -55,8 +55,8 @@ class DualActiveSet {
                       const Eigen::VectorXd& u, double eps_zero);
 
   // Solves from the current working set. At is A' (n x m: column i is row i of A); its rows
-  // must have unit Euclidean norm or be zero, row_norm holds those norms (1 or 0), l/u the bounds (+-inf allowed), eq[i] whether row i is an
-  // equality. `iterations` counts working-set changes.
+  // must have unit Euclidean norm or be zero, row_norm holds those norms (1 or 0), l/u the bounds
+  // (+-inf allowed), eq[i] whether row i is an equality. `iterations` counts working-set changes.
   KernelStatus Solve(const Eigen::VectorXd& q, const Eigen::MatrixXd& At,
                      const Eigen::VectorXd& row_norm, const Eigen::VectorXd& l,
                      const Eigen::VectorXd& u, const KernelOptions& options, int* iterations);

@@ -111,8 +111,8 @@ Problem ProblemFromJson(const nlohmann::json& j, const std::string& where) {
       static_cast<long long>(n) * (n + m) > kMaxProblemMatrixEntries) {
     throw Error(where + ": fields 'n' = " + std::to_string(n) + " and 'm' = " + std::to_string(m) +
                 " are outside the limits (0 <= n <= " + std::to_string(kMaxProblemVariables) +
-                ", 0 <= m <= " + std::to_string(kMaxProblemConstraints) + ", n (n + m) <= " +
-                std::to_string(kMaxProblemMatrixEntries) + ")");
+                ", 0 <= m <= " + std::to_string(kMaxProblemConstraints) +
+                ", n (n + m) <= " + std::to_string(kMaxProblemMatrixEntries) + ")");
   }
   if (j.contains("index_base") && j["index_base"] != 0) {
     throw Error(where + ": field 'index_base' must be 0");

@@ -71,8 +71,8 @@ void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Ei
   *Ps = P;
   *As = A;
   if (iterations > 0) {
-    const double cost_norm = std::max(n > 0 ? Ps->lpNorm<Eigen::Infinity>() : 0.0,
-                                      q.lpNorm<Eigen::Infinity>());
+    const double cost_norm =
+        std::max(n > 0 ? Ps->lpNorm<Eigen::Infinity>() : 0.0, q.lpNorm<Eigen::Infinity>());
     if (OutOfRange(cost_norm)) {
       s->c = PowerOfTwoInverse(cost_norm, 1);
       *Ps *= s->c;
@@ -102,7 +102,8 @@ void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Ei
     const double qn = s->c * (s->D.array() * q.array()).matrix().lpNorm<Eigen::Infinity>();
     const double cost_norm = std::max(mean_col, qn);
     // Column scaling of extreme data can leave the cost far from 1 again: exact powers of two.
-    const double c = OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
+    const double c =
+        OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
     s->c *= c;
     *Ps *= c;
   }

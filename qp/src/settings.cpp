@@ -54,16 +54,26 @@ bool Settings::IsValid(std::string* error) const {
 
 const char* StatusName(Status status) {
   switch (status) {
-    case Status::kNotRun: return "not_run";
-    case Status::kSolved: return "solved";
-    case Status::kSolvedInaccurate: return "solved_inaccurate";
-    case Status::kPrimalInfeasible: return "primal_infeasible";
-    case Status::kDualInfeasible: return "dual_infeasible";
-    case Status::kNonConvex: return "non_convex";
-    case Status::kIterationLimit: return "iteration_limit";
-    case Status::kTimeLimit: return "time_limit";
-    case Status::kNumericalError: return "numerical_error";
-    case Status::kIllConditioned: return "ill_conditioned";
+    case Status::kNotRun:
+      return "not_run";
+    case Status::kSolved:
+      return "solved";
+    case Status::kSolvedInaccurate:
+      return "solved_inaccurate";
+    case Status::kPrimalInfeasible:
+      return "primal_infeasible";
+    case Status::kDualInfeasible:
+      return "dual_infeasible";
+    case Status::kNonConvex:
+      return "non_convex";
+    case Status::kIterationLimit:
+      return "iteration_limit";
+    case Status::kTimeLimit:
+      return "time_limit";
+    case Status::kNumericalError:
+      return "numerical_error";
+    case Status::kIllConditioned:
+      return "ill_conditioned";
   }
   return "unknown";
 }

@@ -93,8 +93,7 @@ struct Solver::Impl {
     Ait = Ai.transpose();
   }
 
-  void BuildVectors(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
-                    const Eigen::VectorXd& u) {
+  void BuildVectors(const Eigen::VectorXd& q, const Eigen::VectorXd& l, const Eigen::VectorXd& u) {
     qi.head(n) = q;
     qi.tail(ns).setConstant(settings.elastic_weight);
     auto clean = [&](double v) {
@@ -169,8 +168,8 @@ struct Solver::Impl {
       // NaN fails l <= u; +inf lower or -inf upper bounds make the row unsatisfiable.
       const bool ok = l[i] <= u[i] && l[i] < kInf && u[i] > -kInf;
       Require(ok, [&] {
-        return "row " + std::to_string(i) + " has invalid bounds [" + std::to_string(l[i]) +
-               ", " + std::to_string(u[i]) + "] (need l <= u, l < +inf, u > -inf, no NaN)";
+        return "row " + std::to_string(i) + " has invalid bounds [" + std::to_string(l[i]) + ", " +
+               std::to_string(u[i]) + "] (need l <= u, l < +inf, u > -inf, no NaN)";
       });
     }
   }
@@ -196,8 +195,11 @@ struct Solver::Impl {
       const RowState st = ws[i];
       const int k = soft_of_row[i];
       switch (st) {
-        case RowState::kInactive: break;
-        case RowState::kLower: pending_states[i] = internal::kSideLower; break;
+        case RowState::kInactive:
+          break;
+        case RowState::kLower:
+          pending_states[i] = internal::kSideLower;
+          break;
         case RowState::kUpper:
           if (k >= 0) {
             pending_states[m + 2 * k] = internal::kSideUpper;
@@ -205,7 +207,9 @@ struct Solver::Impl {
             pending_states[i] = internal::kSideUpper;
           }
           break;
-        case RowState::kEquality: pending_states[i] = internal::kSideEquality; break;
+        case RowState::kEquality:
+          pending_states[i] = internal::kSideEquality;
+          break;
       }
     }
   }
@@ -423,7 +427,8 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
       const double norm = tn.head(ni).lpNorm<Eigen::Infinity>();
       if (norm > 0) tn.head(ni) /= norm;
       // Checked before Finalize, which uses tn as its workspace.
-      const bool verified = norm > 0 && tn.head(ni).allFinite() && DualCertificateHolds(tn.head(ni));
+      const bool verified =
+          norm > 0 && tn.head(ni).allFinite() && DualCertificateHolds(tn.head(ni));
       const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
       if (verified) info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
       Finalize(kernel.x(), ybar_best);
@@ -546,8 +551,7 @@ void Solver::Setup(const Eigen::MatrixXd& P, const Eigen::VectorXd& q, const Eig
 
 Status Solver::Solve() { return impl_->Solve(); }
 
-void Solver::Update(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
-                    const Eigen::VectorXd& u) {
+void Solver::Update(const Eigen::VectorXd& q, const Eigen::VectorXd& l, const Eigen::VectorXd& u) {
   Impl& s = *impl_;
   Require(s.is_setup, "Update() before Setup()");
   s.CheckVectors(q, l, u);

@@ -32,9 +32,10 @@ double LoadAverage() {
 
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest, const std::string& name,
-                const std::string& scenario, const ControllerConfig& config, NlpSolver solver,
-                const BenchSuiteOptions& o, const narx::ModelsManifest* extended = nullptr,
+BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest,
+                const std::string& name, const std::string& scenario,
+                const ControllerConfig& config, NlpSolver solver, const BenchSuiteOptions& o,
+                const narx::ModelsManifest* extended = nullptr,
                 ConstraintCorrection form = ConstraintCorrection::kNone) {
   BenchRun r;
   r.name = name;
@@ -63,9 +64,11 @@ BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest, c
   if (o.progress) {
     char line[256];
     if (r.error.empty()) {
-      std::snprintf(line, sizeof line, "%-26s %2d models  mean %8.3f ms  p99 %8.3f ms  max %8.3f ms  violations %d",
-                    name.c_str(), r.num_models, r.metrics.solve_time_mean_ms, r.metrics.solve_time_p99_ms,
-                    r.metrics.solve_time_max_ms, r.metrics.violation_samples);
+      std::snprintf(line, sizeof line,
+                    "%-26s %2d models  mean %8.3f ms  p99 %8.3f ms  max %8.3f ms  violations %d",
+                    name.c_str(), r.num_models, r.metrics.solve_time_mean_ms,
+                    r.metrics.solve_time_p99_ms, r.metrics.solve_time_max_ms,
+                    r.metrics.violation_samples);
     } else {
       std::snprintf(line, sizeof line, "%-26s error: %.200s", name.c_str(), r.error.c_str());
     }
@@ -88,7 +91,8 @@ narx::ModelsManifest WithAlternatives(const narx::ModelsManifest& manifest, int 
     std::map<std::string, std::vector<int>> options;
     for (const auto& [out, model] : pair.models) {
       const sr::ParetoFront front = sr::ReadFront(manifest.ResolveFront(model.front));
-      const int chosen = front.members[sr::SelectMember(front, model.select, model.front)].complexity;
+      const int chosen =
+          front.members[sr::SelectMember(front, model.select, model.front)].complexity;
       for (int c : RankedComplexities(front, rank, static_cast<int>(front.members.size()))) {
         if (c != chosen) options[out].push_back(c);
       }
@@ -99,7 +103,8 @@ narx::ModelsManifest WithAlternatives(const narx::ModelsManifest& manifest, int 
     }
     for (int i = 0; i < per_zone - 1; ++i) {
       narx::ManifestPair alt = pair;
-      for (auto& [out, model] : alt.models) model.select = sr::MemberSelection::Complexity(options[out][i]);
+      for (auto& [out, model] : alt.models)
+        model.select = sr::MemberSelection::Complexity(options[out][i]);
       const std::string name = "zone" + std::to_string(zone) + "_alt" + std::to_string(i + 1);
       m.pairs[name] = alt;
       extra->push_back(name);
@@ -128,7 +133,7 @@ bool IsBuiltin(const std::string& id) {
 // Sums and extremes over a run's segments for the comparison table.
 struct Tracking {
   double iae[2] = {0, 0};
-  int settling[2] = {0, 0};  // worst settling over set-point segments; -1: one never settled
+  int settling[2] = {0, 0};   // worst settling over set-point segments; -1: one never settled
   double offset[2] = {0, 0};  // largest |final offset| over segments
 };
 
@@ -139,15 +144,20 @@ Tracking TrackingOf(const RunMetrics& m) {
       t.iae[i] += seg.iae[i];
       t.offset[i] = std::max(t.offset[i], std::abs(seg.final_offset[i]));
       if (seg.event != "setpoint" || t.settling[i] < 0) continue;
-      t.settling[i] = seg.settling_samples[i] < 0 ? -1 : std::max(t.settling[i], seg.settling_samples[i]);
+      t.settling[i] =
+          seg.settling_samples[i] < 0 ? -1 : std::max(t.settling[i], seg.settling_samples[i]);
     }
   }
   return t;
 }
 
 nlohmann::json RunJson(const BenchRun& r) {
-  nlohmann::json j = {{"name", r.name},        {"scenario", r.scenario}, {"controller", r.controller},
-                      {"solver", r.solver},    {"ensemble", r.ensemble}, {"num_models", r.num_models},
+  nlohmann::json j = {{"name", r.name},
+                      {"scenario", r.scenario},
+                      {"controller", r.controller},
+                      {"solver", r.solver},
+                      {"ensemble", r.ensemble},
+                      {"num_models", r.num_models},
                       {"constraint_correction", r.constraint_correction}};
   if (!r.error.empty()) {
     j["error"] = r.error;
@@ -225,8 +235,9 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
   }
 
   for (const auto& s : o.comparison_scenarios) {
-    const bool sweep = std::find(o.ensemble_sweep_scenarios.begin(), o.ensemble_sweep_scenarios.end(),
-                                 s) != o.ensemble_sweep_scenarios.end();
+    const bool sweep =
+        std::find(o.ensemble_sweep_scenarios.begin(), o.ensemble_sweep_scenarios.end(), s) !=
+        o.ensemble_sweep_scenarios.end();
     for (ControllerKind kind : o.controllers) {
       std::vector<std::vector<int>> ensembles = {{1, 2, 3, 4}};
       if (kind == ControllerKind::kRnmpcMz && sweep) ensembles = o.comparison_ensembles;
@@ -255,11 +266,13 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
     for (int z = 1; z <= std::min(n, 4); ++z) cfg.ensemble.push_back(z);
     const std::string name = "ens" + std::to_string(n) + "_RNMPC_MZ_sqp";
     if (n <= 4) {
-      report.ensemble.push_back(RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o));
+      report.ensemble.push_back(
+          RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o));
       continue;
     }
     try {
-      const narx::ModelsManifest extended = WithAlternatives(manifest, n / 4, &cfg.constraint_pairs);
+      const narx::ModelsManifest extended =
+          WithAlternatives(manifest, n / 4, &cfg.constraint_pairs);
       report.ensemble.push_back(
           RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o, &extended));
     } catch (const std::exception& e) {
@@ -289,7 +302,8 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
       row.status = front.search.value("status", std::string());
       row.evaluations = front.search.value("evaluations", 0LL);
       row.iterations = front.search.value("iterations", 0);
-      if (front.options.contains("timeout_in_seconds") && front.options["timeout_in_seconds"].is_number()) {
+      if (front.options.contains("timeout_in_seconds") &&
+          front.options["timeout_in_seconds"].is_number()) {
         row.time_budget_s = front.options["timeout_in_seconds"].get<double>();
       }
       report.fits.push_back(row);
@@ -301,15 +315,16 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
 }
 
 nlohmann::json BenchJson(const BenchReport& r) {
-  nlohmann::json j = {{"schema", "srmpc.bench"},
-                      {"schema_version", 1},
-                      {"producer", kProducer},
-                      {"wall_s", r.wall_s},
-                      {"load_average", {{"start", r.load_average_start}, {"end", r.load_average_end}}},
-                      {"timing", nlohmann::json::array()},
-                      {"comparison", nlohmann::json::array()},
-                      {"ensemble", nlohmann::json::array()},
-                      {"fits", nlohmann::json::array()}};
+  nlohmann::json j = {
+      {"schema", "srmpc.bench"},
+      {"schema_version", 1},
+      {"producer", kProducer},
+      {"wall_s", r.wall_s},
+      {"load_average", {{"start", r.load_average_start}, {"end", r.load_average_end}}},
+      {"timing", nlohmann::json::array()},
+      {"comparison", nlohmann::json::array()},
+      {"ensemble", nlohmann::json::array()},
+      {"fits", nlohmann::json::array()}};
   for (const auto& run : r.timing) j["timing"].push_back(RunJson(run));
   for (const auto& run : r.comparison) j["comparison"].push_back(RunJson(run));
   for (const auto& run : r.ensemble) j["ensemble"].push_back(RunJson(run));
@@ -333,7 +348,8 @@ nlohmann::json BenchJson(const BenchReport& r) {
 std::string BenchMarkdown(const BenchReport& r) {
   std::ostringstream md;
   md << "## Solve time per controller iteration\n\n"
-     << "Scenario, controller and solver as in docs/scenarios.md; times are wall-clock per controller "
+     << "Scenario, controller and solver as in docs/scenarios.md; times are wall-clock per "
+        "controller "
         "iteration; speed-up = NMPC_MM (same scenario, sqp) mean / this mean.\n\n"
      << "| scenario | controller | solver | models | mean ms | median ms | p99 ms | max ms | "
         "speed-up vs NMPC_MM | SQP it. | QP it. | violations | fallbacks |\n"
@@ -352,8 +368,9 @@ std::string BenchMarkdown(const BenchReport& r) {
     }
     const auto& m = run.metrics;
     const auto it = mm_mean.find(run.scenario);
-    const std::string speedup =
-        it != mm_mean.end() && m.solve_time_mean_ms > 0 ? Fmt("%.1f x", it->second / m.solve_time_mean_ms) : "-";
+    const std::string speedup = it != mm_mean.end() && m.solve_time_mean_ms > 0
+                                    ? Fmt("%.1f x", it->second / m.solve_time_mean_ms)
+                                    : "-";
     md << run.num_models << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
        << Fmt("%.3f", m.solve_time_median_ms) << " | " << Fmt("%.3f", m.solve_time_p99_ms) << " | "
        << Fmt("%.3f", m.solve_time_max_ms) << " | " << speedup << " | "
@@ -368,12 +385,16 @@ std::string BenchMarkdown(const BenchReport& r) {
           "run's segments [m x samples, m3/h x samples]; settling: worst 2 % settling over the "
           "set-point segments (n.s. = one never settled); offset: largest |final offset| over "
           "segments. Total cost on the one cost scaling every controller shares.\n\n"
-       << "| scenario | controller | ensemble | form | violations | worst m | min margin m | IAE H | "
-          "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms | fallbacks |\n"
+       << "| scenario | controller | ensemble | form | violations | worst m | min margin m | IAE H "
+          "| "
+          "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms "
+          "| fallbacks |\n"
        << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
     const auto settle = [](int n) { return n < 0 ? std::string("n.s.") : std::to_string(n); };
     // A violation far below a millimetre (an exact model riding the limit) must not print as 0.
-    const auto small = [](double v) { return v == 0 || std::abs(v) >= 1e-3 ? Fmt("%.3f", v) : Fmt("%.1e", v); };
+    const auto small = [](double v) {
+      return v == 0 || std::abs(v) >= 1e-3 ? Fmt("%.3f", v) : Fmt("%.1e", v);
+    };
     for (const auto& run : r.comparison) {
       const std::string ens = run.controller == "RNMPC_MZ" ? EnsembleName(run.ensemble) : "-";
       md << "| " << run.scenario << " | " << run.controller << " | " << ens << " | "
@@ -399,21 +420,23 @@ std::string BenchMarkdown(const BenchReport& r) {
     std::string zones;
     for (int z : run.ensemble) zones += (zones.empty() ? "" : ",") + std::to_string(z);
     if (!run.error.empty()) {
-      md << "| " << run.name << " | " << zones << " | error: " << run.error.substr(0, 120) << " | | | | |\n";
+      md << "| " << run.name << " | " << zones << " | error: " << run.error.substr(0, 120)
+         << " | | | | |\n";
       continue;
     }
     const auto& m = run.metrics;
-    md << "| " << run.num_models << " | " << zones << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
-       << Fmt("%.3f", m.solve_time_p99_ms) << " | " << Fmt("%.3f", m.solve_time_max_ms) << " | "
-       << m.violation_samples << " | " << Fmt("%.3f", m.min_margin_m) << " |\n";
+    md << "| " << run.num_models << " | " << zones << " | " << Fmt("%.3f", m.solve_time_mean_ms)
+       << " | " << Fmt("%.3f", m.solve_time_p99_ms) << " | " << Fmt("%.3f", m.solve_time_max_ms)
+       << " | " << m.violation_samples << " | " << Fmt("%.3f", m.min_margin_m) << " |\n";
   }
   md << "\n## SR models (selected members of the shipped fronts)\n\n"
-     << "| pair | output | zone | complexity | train MSE | validation MSE | search | budget s | equation |\n"
+     << "| pair | output | zone | complexity | train MSE | validation MSE | search | budget s | "
+        "equation |\n"
      << "|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& f : r.fits) {
     md << "| " << f.pair << " | " << f.output << " | " << f.zone << " | " << f.complexity << " | "
-       << Fmt("%.3g", f.loss) << " | " << Fmt("%.3g", f.validation_loss) << " | " << f.status << " | "
-       << Fmt("%.0f", f.time_budget_s) << " | `" << f.equation << "` |\n";
+       << Fmt("%.3g", f.loss) << " | " << Fmt("%.3g", f.validation_loss) << " | " << f.status
+       << " | " << Fmt("%.0f", f.time_budget_s) << " | `" << f.equation << "` |\n";
   }
   md << "\nWall time " << Fmt("%.1f", r.wall_s) << " s; 1-minute load average "
      << Fmt("%.2f", r.load_average_start) << " at the start, " << Fmt("%.2f", r.load_average_end)

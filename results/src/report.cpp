@@ -28,7 +28,6 @@ using nlohmann::json;
 
 namespace {
 
-
 // The plot script's exit code for "matplotlib is missing" (scripts/plots/srmpc_plots.py).
 constexpr int kPlotExitNoMatplotlib = 3;
 
@@ -174,7 +173,8 @@ PlotResult DrawFigures(const std::vector<RunReport>& runs, const ReportOptions& 
                                    options.plot_script.string()};
   for (const auto& r : runs) args.push_back(r.dir.string());
   args.insert(args.end(), {"--out", scratch.path().string()});
-  if (!options.srmpc_program.empty()) args.insert(args.end(), {"--srmpc", options.srmpc_program.string()});
+  if (!options.srmpc_program.empty())
+    args.insert(args.end(), {"--srmpc", options.srmpc_program.string()});
   const int code = RunProcess(args, log);
   const std::string output = fs::exists(log) ? ReadBytes(log) : "";
   if (code == kExitCannotExec) {
@@ -242,37 +242,56 @@ void ComparisonTable(std::ostringstream& h, const std::vector<const RunReport*>&
   Row(h, "controller", Cells(runs, [](const RunReport& r) { return RunLabel(r); }), true);
   Row(h, "folder", Cells(runs, [](const RunReport& r) { return r.name; }), true);
   Row(h, "solver", Cells(runs, [](const RunReport& r) { return r.solver; }), true);
-  Row(h, "ensemble (zones)", Cells(runs, [](const RunReport& r) { return EnsembleText(r.ensemble); }), true);
-  Row(h, "measurement noise", Cells(runs, [](const RunReport& r) { return std::string(r.noise ? "yes" : "no"); }), true);
+  Row(h, "ensemble (zones)",
+      Cells(runs, [](const RunReport& r) { return EnsembleText(r.ensemble); }), true);
+  Row(h, "measurement noise",
+      Cells(runs, [](const RunReport& r) { return std::string(r.noise ? "yes" : "no"); }), true);
   Row(h, "samples", Cells(runs, [](const RunReport& r) { return std::to_string(r.samples); }));
-  Row(h, "solve time mean [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_mean_ms); }));
-  Row(h, "solve time median [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_median_ms); }));
-  Row(h, "solve time p99 [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_p99_ms); }));
-  Row(h, "solve time max [ms]", Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_max_ms); }));
+  Row(h, "solve time mean [ms]",
+      Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_mean_ms); }));
+  Row(h, "solve time median [ms]",
+      Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_median_ms); }));
+  Row(h, "solve time p99 [ms]",
+      Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_p99_ms); }));
+  Row(h, "solve time max [ms]",
+      Cells(runs, [](const RunReport& r) { return Ms(r.metrics.solve_time_max_ms); }));
   if (reference) {
     // The paper's speed-up ratio: NMPC_MM's mean time over this controller's.
     Row(h, "speed-up vs NMPC_MM (mean)", Cells(runs, [&](const RunReport& r) {
-          return Printf("%.2f", reference->metrics.solve_time_mean_ms / r.metrics.solve_time_mean_ms);
+          return Printf("%.2f",
+                        reference->metrics.solve_time_mean_ms / r.metrics.solve_time_mean_ms);
         }));
   }
-  Row(h, "SQP iterations (mean)", Cells(runs, [](const RunReport& r) { return Iter(r.metrics.sqp_iterations_mean); }));
-  Row(h, "QP iterations (mean)", Cells(runs, [](const RunReport& r) { return Iter(r.metrics.qp_iterations_mean); }));
+  Row(h, "SQP iterations (mean)",
+      Cells(runs, [](const RunReport& r) { return Iter(r.metrics.sqp_iterations_mean); }));
+  Row(h, "QP iterations (mean)",
+      Cells(runs, [](const RunReport& r) { return Iter(r.metrics.qp_iterations_mean); }));
   bool any_fallback = false, any_violation = false;
   for (const RunReport* r : runs) {
     any_fallback |= r->metrics.fallbacks > 0;
     any_violation |= r->metrics.violation_samples > 0;
   }
-  Row(h, "fallbacks", Cells(runs, [](const RunReport& r) { return std::to_string(r.metrics.fallbacks); }), false, any_fallback);
-  Row(h, "violation samples", Cells(runs, [](const RunReport& r) { return std::to_string(r.metrics.violation_samples); }), false, any_violation);
-  Row(h, "worst violation [m]", Cells(runs, [](const RunReport& r) { return Metres(r.metrics.worst_violation_m); }), false, any_violation);
-  Row(h, "min margin [m]", Cells(runs, [](const RunReport& r) { return Metres(r.metrics.min_margin_m); }));
+  Row(h, "fallbacks",
+      Cells(runs, [](const RunReport& r) { return std::to_string(r.metrics.fallbacks); }), false,
+      any_fallback);
+  Row(h, "violation samples",
+      Cells(runs, [](const RunReport& r) { return std::to_string(r.metrics.violation_samples); }),
+      false, any_violation);
+  Row(h, "worst violation [m]",
+      Cells(runs, [](const RunReport& r) { return Metres(r.metrics.worst_violation_m); }), false,
+      any_violation);
+  Row(h, "min margin [m]",
+      Cells(runs, [](const RunReport& r) { return Metres(r.metrics.min_margin_m); }));
   Row(h, "IAE H [m x samples]", Cells(runs, [](const RunReport& r) { return Iae(SumIae(r, 0)); }));
-  Row(h, "IAE q_c [m3/h x samples]", Cells(runs, [](const RunReport& r) { return Iae(SumIae(r, 1)); }));
+  Row(h, "IAE q_c [m3/h x samples]",
+      Cells(runs, [](const RunReport& r) { return Iae(SumIae(r, 1)); }));
   auto last_offset = [](const RunReport& r, int i) {
-    return r.metrics.segments.empty() ? std::string("n/a") : Offset(r.metrics.segments.back().final_offset[i]);
+    return r.metrics.segments.empty() ? std::string("n/a")
+                                      : Offset(r.metrics.segments.back().final_offset[i]);
   };
   Row(h, "final offset H [m]", Cells(runs, [&](const RunReport& r) { return last_offset(r, 0); }));
-  Row(h, "final offset q_c [m3/h]", Cells(runs, [&](const RunReport& r) { return last_offset(r, 1); }));
+  Row(h, "final offset q_c [m3/h]",
+      Cells(runs, [&](const RunReport& r) { return last_offset(r, 1); }));
   Row(h, "total cost", Cells(runs, [](const RunReport& r) { return Cost(r.metrics.total_cost); }));
   h << "</table>\n";
 }
@@ -299,9 +318,11 @@ void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& ru
       h << "<tr>";
       if (first) {
         // Runs of one scenario share its segments; the first run's bounds label the row.
-        h << "<td class=\"text\">" << m.start_k << "&ndash;" << m.end_k << "</td><td class=\"text\">"
-          << HtmlEscape(m.event.empty() ? "-" : m.event) << "</td><td class=\"text\">"
-          << HtmlEscape(Printf("%g", m.setpoint[0]) + ", " + Printf("%g", m.setpoint[1])) << "</td>";
+        h << "<td class=\"text\">" << m.start_k << "&ndash;" << m.end_k
+          << "</td><td class=\"text\">" << HtmlEscape(m.event.empty() ? "-" : m.event)
+          << "</td><td class=\"text\">"
+          << HtmlEscape(Printf("%g", m.setpoint[0]) + ", " + Printf("%g", m.setpoint[1]))
+          << "</td>";
       } else {
         h << "<td></td><td></td><td></td>";
       }
@@ -343,9 +364,12 @@ bool ReportOptions::IsValid(std::string* error) const {
 
 const char* ToString(ReportSummary::Status status) {
   switch (status) {
-    case ReportSummary::Status::kNotRun: return "not_run";
-    case ReportSummary::Status::kSuccess: return "success";
-    case ReportSummary::Status::kPlotsSkipped: return "plots_skipped";
+    case ReportSummary::Status::kNotRun:
+      return "not_run";
+    case ReportSummary::Status::kSuccess:
+      return "success";
+    case ReportSummary::Status::kPlotsSkipped:
+      return "plots_skipped";
   }
   return "unknown";
 }
@@ -355,12 +379,23 @@ std::string HtmlEscape(std::string_view text) {
   out.reserve(text.size());
   for (char c : text) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      case '\'': out += "&#39;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      case '\'':
+        out += "&#39;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -526,19 +561,21 @@ ReportSummary WriteReport(const fs::path& runs_root, const fs::path& out_html,
       notes.push_back("Figures skipped: " + plots.skipped + ".");
     }
   }
-  const std::string html = RenderReportHtml(runs, figures, options.title, runs_root.string(), notes);
+  const std::string html =
+      RenderReportHtml(runs, figures, options.title, runs_root.string(), notes);
   if (out_html.has_parent_path()) {
     std::error_code ec;
     fs::create_directories(out_html.parent_path(), ec);
-    if (ec) throw Error("cannot create folder '" + out_html.parent_path().string() + "': " + ec.message());
+    if (ec)
+      throw Error("cannot create folder '" + out_html.parent_path().string() +
+                  "': " + ec.message());
   }
   WriteFileAtomically(out_html, html);
   summary.runs = static_cast<int>(runs.size());
   summary.figures = static_cast<int>(figures.size());
   summary.html = out_html;
-  summary.message = summary.status == ReportSummary::Status::kSuccess
-                        ? "report written"
-                        : notes.front();
+  summary.message =
+      summary.status == ReportSummary::Status::kSuccess ? "report written" : notes.front();
   return summary;
 }
 

@@ -81,8 +81,8 @@ ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec
     rec.qp_iterations = summary.qp_iterations;
     rec.status = ToString(summary.status);
     rec.fallback = summary.fallback;
-    rec.stage_cost = controller->StageCost(
-        y_true, r, {u.f_Hz - commanded_prev.f_Hz, u.zc - commanded_prev.zc});
+    rec.stage_cost =
+        controller->StageCost(y_true, r, {u.f_Hz - commanded_prev.f_Hz, u.zc - commanded_prev.zc});
     rec.trace_H_m = next_H;
     rec.trace_qc_m3h = next_qc;
     for (size_t i = 0; i < traced.size(); ++i) {

@@ -39,10 +39,14 @@ int SetpointZone(const esp::Model& plant_model, const SetpointChange& sp) {
 
 const char* ToString(ControllerKind kind) {
   switch (kind) {
-    case ControllerKind::kNmpcMm: return "NMPC_MM";
-    case ControllerKind::kNmpcSrm: return "NMPC_SRM";
-    case ControllerKind::kRnmpcSz: return "RNMPC_SZ";
-    case ControllerKind::kRnmpcMz: return "RNMPC_MZ";
+    case ControllerKind::kNmpcMm:
+      return "NMPC_MM";
+    case ControllerKind::kNmpcSrm:
+      return "NMPC_SRM";
+    case ControllerKind::kRnmpcSz:
+      return "RNMPC_SZ";
+    case ControllerKind::kRnmpcMz:
+      return "RNMPC_MZ";
   }
   return "unknown";
 }
@@ -98,12 +102,14 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
     case ControllerKind::kRnmpcSz: {
       const std::string entry_name = config.entry.empty() ? ToString(config.kind) : config.entry;
       const narx::ManifestController& entry = ManifestEntry(*manifest, entry_name);
-      const std::string nominal_pair = config.nominal_pair.empty() ? entry.nominal : config.nominal_pair;
+      const std::string nominal_pair =
+          config.nominal_pair.empty() ? entry.nominal : config.nominal_pair;
       if (nominal_pair.empty()) {
         throw Error(manifest->source + ": controllers." + entry_name + ".nominal is empty");
       }
       std::vector<std::string> pairs = {nominal_pair};
-      const auto& extra = config.constraint_pairs.empty() ? entry.constraints : config.constraint_pairs;
+      const auto& extra =
+          config.constraint_pairs.empty() ? entry.constraints : config.constraint_pairs;
       for (const auto& p : extra) {
         if (std::find(pairs.begin(), pairs.end(), p) == pairs.end()) pairs.push_back(p);
       }
@@ -121,8 +127,10 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
       if (config.ensemble.empty()) throw Error("RNMPC_MZ: the ensemble has no zone");
       std::set<int> seen;
       for (int z : config.ensemble) {
-        if (z < 1 || z > 4) throw Error("RNMPC_MZ: ensemble zone " + std::to_string(z) + " is not 1..4");
-        if (!seen.insert(z).second) throw Error("RNMPC_MZ: zone " + std::to_string(z) + " is listed twice");
+        if (z < 1 || z > 4)
+          throw Error("RNMPC_MZ: ensemble zone " + std::to_string(z) + " is not 1..4");
+        if (!seen.insert(z).second)
+          throw Error("RNMPC_MZ: zone " + std::to_string(z) + " is listed twice");
       }
       // The models: the ensemble zones, then any zone a set-point schedules as nominal that is
       // not in the ensemble (needed for the cost).
@@ -144,7 +152,8 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
       }
       // Extra constraint pairs: the caller's, else the entry's "constraints" (none in the
       // shipped RNMPC_MZ entry; RNMPC_SEL_MZ lists the pairs ensemble select chose).
-      const auto& extra = config.constraint_pairs.empty() ? entry.constraints : config.constraint_pairs;
+      const auto& extra =
+          config.constraint_pairs.empty() ? entry.constraints : config.constraint_pairs;
       for (const auto& p : extra) {
         models.push_back(LoadSrPredictor(*manifest, p));
         c.model_names.push_back(p);
@@ -156,8 +165,8 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
       // the closed loop itself cannot fail here); an unknown change keeps the first nominal.
       std::vector<std::pair<int, int>> k_to_model;
       for (size_t i = 0; i < spec.setpoints.size(); ++i) {
-        const int index =
-            static_cast<int>(std::find(zones.begin(), zones.end(), setpoint_zone[i]) - zones.begin());
+        const int index = static_cast<int>(std::find(zones.begin(), zones.end(), setpoint_zone[i]) -
+                                           zones.begin());
         k_to_model.emplace_back(spec.setpoints[i].k, index);
       }
       c.schedule_nominal = [k_to_model, nominal](const SetpointChange& sp) {
@@ -176,8 +185,7 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
     // Constraint models: the ensemble zones' pairs (first) and any extra pairs (last); the
     // scheduled zones outside the ensemble only enter the cost while they are nominal.
     std::vector<bool> constrained(num_models, true);
-    for (int i = static_cast<int>(config.ensemble.size());
-         i < num_models - mz_extra; ++i) {
+    for (int i = static_cast<int>(config.ensemble.size()); i < num_models - mz_extra; ++i) {
       constrained[i] = false;
     }
     c.nmpc->SetConstrained(constrained);

@@ -22,11 +22,13 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::size_t Words(long samples) { return static_cast<std::size_t>((samples + 63) / 64); }
 
-void Set(Bits* bits, long i) { (*bits)[static_cast<std::size_t>(i) / 64] |= std::uint64_t{1} << (i % 64); }
+void Set(Bits* bits, long i) {
+  (*bits)[static_cast<std::size_t>(i) / 64] |= std::uint64_t{1} << (i % 64);
+}
 
 // Covered samples of (below | extra_below) & (above | extra_above), overall and near a limit.
-Coverage Count(const Bits& below, const Bits& above, const MemberSides* extra, const Bits& near, long samples,
-               long near_samples) {
+Coverage Count(const Bits& below, const Bits& above, const MemberSides* extra, const Bits& near,
+               long samples, long near_samples) {
   Coverage c;
   c.samples = samples;
   c.near_samples = near_samples;
@@ -56,7 +58,9 @@ void RequireChronological(const narx::LoadedDataset& data) {
   const std::string file = (data.dir / "dataset.json").string();
   const nlohmann::json& split = data.meta.contains("split") ? data.meta["split"] : nlohmann::json();
   if (!split.is_object() || split.value("method", std::string()) != "chrono") {
-    throw Error(file + ": split.method is not 'chrono'; free runs need rows in time order (srmpc narx --split chrono)");
+    throw Error(file +
+                ": split.method is not 'chrono'; free runs need rows in time order (srmpc narx "
+                "--split chrono)");
   }
   if (split.contains("rows_in_time_order") && split["rows_in_time_order"] != true) {
     throw Error(file + ": split.rows_in_time_order is not true");
@@ -72,8 +76,8 @@ CoverSeries::Output ReadOutput(const fs::path& dir, const std::string& output, l
   const std::string target = TargetColumn(data);
   const std::string file = (dir / "dataset.json").string();
   if (data.meta.value("target_output", std::string()) != output) {
-    throw Error(file + ": target_output is '" + data.meta.value("target_output", std::string()) + "', expected '" +
-                output + "'");
+    throw Error(file + ": target_output is '" + data.meta.value("target_output", std::string()) +
+                "', expected '" + output + "'");
   }
   *first_sample = data.meta.at("lags").value("first_target_sample", 0L);
   const CsvTable* tables[] = {&data.train, &data.validation, &data.test};
@@ -87,18 +91,23 @@ CoverSeries::Output ReadOutput(const fs::path& dir, const std::string& output, l
       throw Error(first.source + ": column '" + first.columns[c] + "' is not <variable>_t<lag>");
     }
     variables.push_back(variable);
-    if (first.columns[c] == target) target_col = static_cast<int>(c);
-    else o.columns.push_back(first.columns[c]);
+    if (first.columns[c] == target)
+      target_col = static_cast<int>(c);
+    else
+      o.columns.push_back(first.columns[c]);
   }
   if (target_col < 0) throw Error(first.source + ": missing target column '" + target + "'");
   for (const CsvTable* t : tables) {
-    if (t->columns != first.columns) throw Error(t->source + ": columns differ from " + first.source);
+    if (t->columns != first.columns)
+      throw Error(t->source + ": columns differ from " + first.source);
     for (const auto& row : t->rows) {
       std::vector<double> x;
       for (std::size_t c = 0; c < row.size(); ++c) {
         const double v = data.scaled ? data.scaler.Unscale(variables[c], row[c]) : row[c];
-        if (static_cast<int>(c) == target_col) o.measured.push_back(v);
-        else x.push_back(v);
+        if (static_cast<int>(c) == target_col)
+          o.measured.push_back(v);
+        else
+          x.push_back(v);
       }
       o.rows.push_back(std::move(x));
     }
@@ -116,7 +125,8 @@ bool FrontCoverOptions::IsValid(std::string* error) const {
   if (horizon < 1) return fail("horizon must be >= 1");
   if (max_models < 1) return fail("max_models must be >= 1");
   if (!(target > 0 && target <= 1)) return fail("target must be in (0, 1]");
-  if (!(near_limit_m > 0) || !std::isfinite(near_limit_m)) return fail("near_limit_m must be a finite number > 0");
+  if (!(near_limit_m > 0) || !std::isfinite(near_limit_m))
+    return fail("near_limit_m must be a finite number > 0");
   if (!(max_member_nrmse > 0)) return fail("max_member_nrmse must be > 0");
   if (min_complexity < 1) return fail("min_complexity must be >= 1");
   return true;
@@ -133,7 +143,8 @@ CoverSeries ReadCoverSeries(const fs::path& dir, const std::vector<std::string>&
     if (s.outputs.size() == 1) first_sample = first;
     if (first != first_sample || s.outputs.back().rows.size() != s.outputs.front().rows.size()) {
       throw Error((dir / out / "dataset.json").string() + ": its rows do not line up with " +
-                  (dir / outputs.front() / "dataset.json").string() + " (first target sample or row count differs)");
+                  (dir / outputs.front() / "dataset.json").string() +
+                  " (first target sample or row count differs)");
     }
   }
   // Near-limit rows: the measured point within near_limit_m of a band limit of either envelope
@@ -149,17 +160,20 @@ CoverSeries ReadCoverSeries(const fs::path& dir, const std::vector<std::string>&
     const auto& H = s.outputs[h - outputs.begin()].measured;
     const auto& Q = s.outputs[q - outputs.begin()].measured;
     for (std::size_t r = 0; r < n; ++r) {
-      const double m = std::min(std::abs(standard.BandMargin(Q[r], H[r])), std::abs(tight.BandMargin(Q[r], H[r])));
+      const double m = std::min(std::abs(standard.BandMargin(Q[r], H[r])),
+                                std::abs(tight.BandMargin(Q[r], H[r])));
       s.near[r] = m <= options.near_limit_m;
     }
   }
   return s;
 }
 
-std::vector<fs::path> FindCoverSeries(const fs::path& dir, const std::vector<std::string>& outputs) {
+std::vector<fs::path> FindCoverSeries(const fs::path& dir,
+                                      const std::vector<std::string>& outputs) {
   const auto holds = [&](const fs::path& d) {
-    return std::all_of(outputs.begin(), outputs.end(),
-                       [&](const std::string& o) { return fs::is_regular_file(d / o / "dataset.json"); });
+    return std::all_of(outputs.begin(), outputs.end(), [&](const std::string& o) {
+      return fs::is_regular_file(d / o / "dataset.json");
+    });
   };
   if (holds(dir)) return {dir};
   std::vector<fs::path> found;
@@ -172,13 +186,15 @@ std::vector<fs::path> FindCoverSeries(const fs::path& dir, const std::vector<std
   if (found.empty()) {
     std::string names;
     for (const auto& o : outputs) names += (names.empty() ? "" : ", ") + o + "/dataset.json";
-    throw Error(dir.string() + ": holds no validation data (" + names + ", or folders that hold them)");
+    throw Error(dir.string() + ": holds no validation data (" + names +
+                ", or folders that hold them)");
   }
   return found;
 }
 
 MemberSides Sides(const std::vector<double>& predicted, const std::vector<double>& measured) {
-  if (predicted.size() != measured.size()) throw Error("Sides: predictions and measurements differ in length");
+  if (predicted.size() != measured.size())
+    throw Error("Sides: predictions and measurements differ in length");
   const long n = static_cast<long>(measured.size());
   MemberSides s;
   s.below.assign(Words(n), 0);
@@ -190,8 +206,8 @@ MemberSides Sides(const std::vector<double>& predicted, const std::vector<double
   return s;
 }
 
-Coverage BandCoverage(const std::vector<MemberSides>& sides, const std::vector<int>& members, const Bits& near,
-                      long samples) {
+Coverage BandCoverage(const std::vector<MemberSides>& sides, const std::vector<int>& members,
+                      const Bits& near, long samples) {
   Bits below(Words(samples), 0), above(Words(samples), 0);
   for (int m : members) {
     for (std::size_t w = 0; w < below.size(); ++w) {
@@ -202,16 +218,20 @@ Coverage BandCoverage(const std::vector<MemberSides>& sides, const std::vector<i
   return Count(below, above, nullptr, near, samples, PopCount(near));
 }
 
-std::vector<CoverPick> GreedyCover(const std::vector<MemberSides>& sides, const std::vector<int>& complexity,
-                                   const std::vector<char>& eligible, int nominal, const Bits& near, long samples,
-                                   const FrontCoverOptions& options) {
+std::vector<CoverPick> GreedyCover(const std::vector<MemberSides>& sides,
+                                   const std::vector<int>& complexity,
+                                   const std::vector<char>& eligible, int nominal, const Bits& near,
+                                   long samples, const FrontCoverOptions& options) {
   const long near_samples = PopCount(near);
   const int n = static_cast<int>(sides.size());
   Bits below = sides.at(nominal).below, above = sides.at(nominal).above;
   std::vector<char> taken(n, 0);
   taken[nominal] = 1;
-  std::vector<CoverPick> picks = {{nominal, Count(below, above, nullptr, near, samples, near_samples)}};
-  const auto met = [&](const Coverage& c) { return c.all() >= options.target && c.near() >= options.target; };
+  std::vector<CoverPick> picks = {
+      {nominal, Count(below, above, nullptr, near, samples, near_samples)}};
+  const auto met = [&](const Coverage& c) {
+    return c.all() >= options.target && c.near() >= options.target;
+  };
   while (static_cast<int>(picks.size()) < options.max_models && !met(picks.back().coverage)) {
     const Coverage& now = picks.back().coverage;
     double best_score = now.all() + now.near();
@@ -221,7 +241,8 @@ std::vector<CoverPick> GreedyCover(const std::vector<MemberSides>& sides, const 
       if (taken[i] || !eligible[i]) continue;
       const Coverage c = Count(below, above, &sides[i], near, samples, near_samples);
       const double score = c.all() + c.near();
-      if (score > best_score || (best >= 0 && score == best_score && complexity[i] < complexity[best])) {
+      if (score > best_score ||
+          (best >= 0 && score == best_score && complexity[i] < complexity[best])) {
         best = i;
         best_score = score;
         best_cov = c;
@@ -238,14 +259,16 @@ std::vector<CoverPick> GreedyCover(const std::vector<MemberSides>& sides, const 
   return picks;
 }
 
-std::vector<double> KStepFreeRun(const narx::NarxModel& model, const CoverSeries::Output& series, int k) {
+std::vector<double> KStepFreeRun(const narx::NarxModel& model, const CoverSeries::Output& series,
+                                 int k) {
   const int nr = model.num_regressors();
   std::vector<int> col(nr);
   for (int i = 0; i < nr; ++i) {
-    const auto it = std::find(series.columns.begin(), series.columns.end(), model.regressors()[i].name);
+    const auto it =
+        std::find(series.columns.begin(), series.columns.end(), model.regressors()[i].name);
     if (it == series.columns.end()) {
-      throw Error(model.source() + ": regressor '" + model.regressors()[i].name + "' is not a column of the " +
-                  series.name + " validation data");
+      throw Error(model.source() + ": regressor '" + model.regressors()[i].name +
+                  "' is not a column of the " + series.name + " validation data");
     }
     col[i] = static_cast<int>(it - series.columns.begin());
   }
@@ -282,7 +305,8 @@ struct OutputWork {
   double range = 0;
 };
 
-void Measure(OutputWork* w, const std::vector<CoverSeries>& series, int out_index, const FrontCoverOptions& o) {
+void Measure(OutputWork* w, const std::vector<CoverSeries>& series, int out_index,
+             const FrontCoverOptions& o) {
   const int k = o.horizon;
   std::vector<char> near_flags;
   for (const CoverSeries& s : series) {
@@ -296,7 +320,9 @@ void Measure(OutputWork* w, const std::vector<CoverSeries>& series, int out_inde
     }
   }
   const long n = static_cast<long>(w->measured.size());
-  if (n == 0) throw Error("ensemble select: the validation data have no " + std::to_string(k) + "-step window");
+  if (n == 0)
+    throw Error("ensemble select: the validation data have no " + std::to_string(k) +
+                "-step window");
   w->near.assign(Words(n), 0);
   for (long i = 0; i < n; ++i) {
     if (near_flags[i]) Set(&w->near, i);
@@ -323,14 +349,17 @@ fs::path Canonical(const fs::path& p) { return fs::weakly_canonical(fs::absolute
 
 }  // namespace
 
-FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base, const std::vector<fs::path>& front_files,
-                                  const std::vector<CoverSeries>& series, const FrontCoverOptions& options) {
+FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base,
+                                  const std::vector<fs::path>& front_files,
+                                  const std::vector<CoverSeries>& series,
+                                  const FrontCoverOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("ensemble select: " + error);
   if (series.empty()) throw Error("ensemble select: no validation data");
   const auto entry = base.controllers.find("RNMPC_SZ");
   if (entry == base.controllers.end() || entry->second.nominal.empty()) {
-    throw Error(base.source + ": controllers.RNMPC_SZ.nominal is missing (the selection starts from it)");
+    throw Error(base.source +
+                ": controllers.RNMPC_SZ.nominal is missing (the selection starts from it)");
   }
   const narx::ManifestPair& nominal_pair = base.pairs.at(entry->second.nominal);
   std::vector<OutputWork> work(base.outputs.size());
@@ -343,7 +372,8 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base, const std::v
       narx::NarxModel model = narx::NarxModel::FromFront(front, i, file.string());
       const auto it = std::find(base.outputs.begin(), base.outputs.end(), model.output());
       if (it == base.outputs.end()) {
-        throw Error(file.string() + ": predicts '" + model.output() + "', not an output of " + base.source);
+        throw Error(file.string() + ": predicts '" + model.output() + "', not an output of " +
+                    base.source);
       }
       OutputWork& w = work[it - base.outputs.begin()];
       CoverCandidate c;
@@ -354,7 +384,8 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base, const std::v
       w.models.push_back(std::move(model));
     }
   };
-  for (const std::string& out : base.outputs) add_front(base.ResolveFront(nominal_pair.models.at(out).front));
+  for (const std::string& out : base.outputs)
+    add_front(base.ResolveFront(nominal_pair.models.at(out).front));
   for (const fs::path& f : front_files) add_front(f);
 
   FrontCoverResult result;
@@ -381,7 +412,8 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base, const std::v
     w.candidates[nominal].nominal = true;
     OutputCover oc;
     oc.output = w.output;
-    oc.picks = GreedyCover(w.sides, complexity, eligible, nominal, w.near, static_cast<long>(w.measured.size()), options);
+    oc.picks = GreedyCover(w.sides, complexity, eligible, nominal, w.near,
+                           static_cast<long>(w.measured.size()), options);
     const Coverage& last = oc.picks.back().coverage;
     oc.target_met = last.all() >= options.target && last.near() >= options.target;
     oc.candidates = std::move(w.candidates);
@@ -392,10 +424,13 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base, const std::v
   return result;
 }
 
-narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base, const FrontCoverResult& result,
+narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base,
+                                          const FrontCoverResult& result,
                                           const fs::path& out_file) {
   const fs::path out_dir = Canonical(out_file).parent_path();
-  const auto relative = [&](const fs::path& p) { return Canonical(p).lexically_proximate(out_dir).generic_string(); };
+  const auto relative = [&](const fs::path& p) {
+    return Canonical(p).lexically_proximate(out_dir).generic_string();
+  };
   narx::ModelsManifest m = base;
   m.base_dir = out_dir;
   m.source = out_file.string();
@@ -406,7 +441,9 @@ narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base, cons
   }
   for (const auto& [name, c] : m.controllers) {
     for (const auto& p : c.constraints) {
-      if (!m.pairs.count(p)) throw Error(base.source + ": controllers." + name + " uses pair '" + p + "', which a new selection replaces");
+      if (!m.pairs.count(p))
+        throw Error(base.source + ": controllers." + name + " uses pair '" + p +
+                    "', which a new selection replaces");
     }
   }
   for (auto& [name, pair] : m.pairs) {

@@ -22,7 +22,9 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 class FreeRunCache {
  public:
   FreeRunCache(const sr::ParetoFront& front, const fs::path& front_file, const fs::path& dataset)
-      : front_(front), file_(front_file.string()), data_(narx::ReadDataset(dataset)),
+      : front_(front),
+        file_(front_file.string()),
+        data_(narx::ReadDataset(dataset)),
         nrmse_(front.members.size(), std::numeric_limits<double>::quiet_NaN()) {}
   double operator()(int i) {
     if (std::isnan(nrmse_[i])) {
@@ -69,7 +71,9 @@ bool ManifestBuildOptions::IsValid(std::string* error) const {
 // digit after the optional "(" and "-", so trying the position without them cannot succeed.
 std::string Skeleton(const std::string& infix) {
   const auto digit = [](char c) { return c >= '0' && c <= '9'; };
-  const auto in_number = [&](char c) { return digit(c) || c == '.' || c == 'e' || c == '+' || c == '-'; };
+  const auto in_number = [&](char c) {
+    return digit(c) || c == '.' || c == 'e' || c == '+' || c == '-';
+  };
   std::string out;
   std::size_t i = 0;
   const std::size_t n = infix.size();
@@ -100,7 +104,8 @@ int NominalMember(const sr::ParetoFront& front, const std::function<double(int)>
     const sr::FrontMember& m = front.members[i];
     if (!(MemberLoss(m) <= options.nominal_loss_ratio * lowest)) continue;
     const double e = nrmse(i);
-    if (best < 0 || e < best_nrmse || (e == best_nrmse && m.complexity < front.members[best].complexity)) {
+    if (best < 0 || e < best_nrmse ||
+        (e == best_nrmse && m.complexity < front.members[best].complexity)) {
       best = i;
       best_nrmse = e;
     }
@@ -109,7 +114,8 @@ int NominalMember(const sr::ParetoFront& front, const std::function<double(int)>
   return best;
 }
 
-std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal, const std::function<double(int)>& nrmse,
+std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal,
+                                  const std::function<double(int)>& nrmse,
                                   const ManifestBuildOptions& options, const std::string& source,
                                   std::vector<std::string>* warnings) {
   // All members of complexity >= the minimum, lowest validation loss first (the ranking of
@@ -117,16 +123,18 @@ std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal, con
   SelectNominalOptions rank;
   rank.min_complexity = options.alternate_min_complexity;
   rank.max_loss_ratio = kInf;
-  const std::vector<int> ranked = RankedComplexities(front, rank, static_cast<int>(front.members.size()));
+  const std::vector<int> ranked =
+      RankedComplexities(front, rank, static_cast<int>(front.members.size()));
   std::vector<int> chosen = {nominal};
   const std::size_t wanted = static_cast<std::size_t>(options.alternates) + 1;
   const double nominal_loss = MemberLoss(front.members[nominal]);
-  const std::pair<double, double> passes[] = {{options.alternate_loss_ratio, options.alternate_max_nrmse},
-                                              {kInf, kInf}};
+  const std::pair<double, double> passes[] = {
+      {options.alternate_loss_ratio, options.alternate_max_nrmse}, {kInf, kInf}};
   for (const auto& [loss_limit, nrmse_limit] : passes) {
     for (int c : ranked) {
       const int i = IndexOfComplexity(front, c);
-      if (chosen.size() == wanted || MemberLoss(front.members[i]) > loss_limit * nominal_loss) break;
+      if (chosen.size() == wanted || MemberLoss(front.members[i]) > loss_limit * nominal_loss)
+        break;
       if (nrmse(i) > nrmse_limit) continue;
       const std::string skeleton = Skeleton(sr::ToInfix(front.members[i].expr, front.features));
       const bool differs = std::all_of(chosen.begin(), chosen.end(), [&](int x) {
@@ -142,14 +150,14 @@ std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal, con
     }
   }
   if (chosen.size() < wanted) {
-    throw Error(source + ": fewer than " + std::to_string(options.alternates) + " alternates of complexity >= " +
-                std::to_string(options.alternate_min_complexity));
+    throw Error(source + ": fewer than " + std::to_string(options.alternates) +
+                " alternates of complexity >= " + std::to_string(options.alternate_min_complexity));
   }
   return {chosen.begin() + 1, chosen.end()};
 }
 
-ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& datasets_dir, const fs::path& out_file,
-                                  const ManifestBuildOptions& options) {
+ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& datasets_dir,
+                                  const fs::path& out_file, const ManifestBuildOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("manifest build: " + error);
   const fs::path out_dir = fs::weakly_canonical(fs::absolute(out_file)).parent_path();
@@ -170,7 +178,8 @@ ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& da
       FreeRunCache nrmse(front, file, datasets_dir / campaigns[ci] / out);
       const auto fn = [&](int i) { return nrmse(i); };
       const int nominal = NominalMember(front, fn, options);
-      const std::string rel = fs::weakly_canonical(fs::absolute(file)).lexically_proximate(out_dir).generic_string();
+      const std::string rel =
+          fs::weakly_canonical(fs::absolute(file)).lexically_proximate(out_dir).generic_string();
       pair.models[out] = {rel, sr::MemberSelection::Complexity(front.members[nominal].complexity)};
       if (ci == 0) {
         for (int i : AlternateMembers(front, nominal, fn, options, file.string(), &r.warnings)) {
@@ -185,7 +194,8 @@ ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& da
   srm.constraints = sz.constraints = {"single_nominal"};
   for (int a = 0; a < options.alternates; ++a) {
     narx::ManifestPair pair = m.pairs.at("single_nominal");
-    for (const std::string& out : m.outputs) pair.models[out].select = sr::MemberSelection::Complexity(alternates[out][a]);
+    for (const std::string& out : m.outputs)
+      pair.models[out].select = sr::MemberSelection::Complexity(alternates[out][a]);
     const std::string name = "single_alt" + std::to_string(a + 1);
     m.pairs[name] = pair;
     sz.constraints.push_back(name);

@@ -16,8 +16,7 @@ void MechanisticPredictor::Reset(const esp::Inputs& u, const Eigen::Vector2d&) {
   x_ = ss.x;
 }
 
-Eigen::Vector2d MechanisticPredictor::Advance(const esp::Inputs& applied,
-                                              const Eigen::Vector2d&) {
+Eigen::Vector2d MechanisticPredictor::Advance(const esp::Inputs& applied, const Eigen::Vector2d&) {
   esp::State x = x_;
   if (sim_.Advance(&x, applied, d_, ts_)) x_ = x;  // on failure keep the last good state
   const esp::Outputs y = model_.Evaluate(x_, applied, d_);
@@ -47,7 +46,8 @@ bool MechanisticPredictor::Predict(const Eigen::MatrixXd& U, Prediction* out,
     // Propagate backwards: S = C A_j ... A_{i+1}, block (j, i) = S B_i.
     Eigen::Matrix<double, kNumOutputs, esp::kNumStates> S = C;
     for (int i = j; i >= 0; --i) {
-      out->dYdU.block<kNumOutputs, kNumInputs>(kNumOutputs * j, kNumInputs * i) = S * steps_[i].dx_du;
+      out->dYdU.block<kNumOutputs, kNumInputs>(kNumOutputs * j, kNumInputs * i) =
+          S * steps_[i].dx_du;
       S = S * steps_[i].dx_dx0;
     }
     out->dYdU.block<kNumOutputs, kNumInputs>(kNumOutputs * j, kNumInputs * j) +=

@@ -58,7 +58,8 @@ RunMetrics ComputeMetrics(const ScenarioSpec& spec, const std::vector<SampleReco
   std::vector<std::pair<int, const char*>> unique_starts;
   for (const auto& st : starts) {
     if (st.first > last_k) continue;
-    if (!unique_starts.empty() && unique_starts.back().first == st.first) continue;  // set-point wins
+    if (!unique_starts.empty() && unique_starts.back().first == st.first)
+      continue;  // set-point wins
     unique_starts.push_back(st);
   }
   for (size_t s = 0; s < unique_starts.size(); ++s) {
@@ -164,7 +165,8 @@ class SummaryReader {
     if (!v.is_number()) Fail(path, "is not a number");
     return v.get<double>();
   }
-  double NumberField(const nlohmann::json& j, const std::string& key, const std::string& prefix = "") const {
+  double NumberField(const nlohmann::json& j, const std::string& key,
+                     const std::string& prefix = "") const {
     return Number(Field(j, key, prefix + key), prefix + key);
   }
   int Int(const nlohmann::json& v, const std::string& path) const {
@@ -174,7 +176,8 @@ class SummaryReader {
     }
     return v.get<int>();
   }
-  int IntField(const nlohmann::json& j, const std::string& key, const std::string& prefix = "") const {
+  int IntField(const nlohmann::json& j, const std::string& key,
+               const std::string& prefix = "") const {
     return Int(Field(j, key, prefix + key), prefix + key);
   }
   std::string StringField(const nlohmann::json& j, const std::string& key) const {
@@ -183,7 +186,8 @@ class SummaryReader {
     return v.get<std::string>();
   }
   // [H, q_c]
-  void Pair(const nlohmann::json& seg, const std::string& key, const std::string& prefix, double out[2]) const {
+  void Pair(const nlohmann::json& seg, const std::string& key, const std::string& prefix,
+            double out[2]) const {
     const nlohmann::json& v = Field(seg, key, prefix + key);
     if (!v.is_array() || v.size() != 2) Fail(prefix + key, "is not a pair [H, q_c]");
     for (int i = 0; i < 2; ++i) out[i] = Number(v[i], prefix + key + "[" + std::to_string(i) + "]");
@@ -197,7 +201,8 @@ class SummaryReader {
   std::string source_;
 };
 
-SegmentMetrics ReadSegment(const SummaryReader& in, const nlohmann::json& s, const std::string& prefix) {
+SegmentMetrics ReadSegment(const SummaryReader& in, const nlohmann::json& s,
+                           const std::string& prefix) {
   SegmentMetrics seg;
   seg.start_k = in.IntField(s, "start_k", prefix);
   seg.end_k = in.IntField(s, "end_k", prefix);
@@ -214,7 +219,8 @@ SegmentMetrics ReadSegment(const SummaryReader& in, const nlohmann::json& s, con
     in.Fail(prefix + "settling_samples", "is not a pair [H, q_c]");
   }
   for (int o = 0; o < 2; ++o) {
-    seg.settling_samples[o] = in.Int(settling[o], prefix + "settling_samples[" + std::to_string(o) + "]");
+    seg.settling_samples[o] =
+        in.Int(settling[o], prefix + "settling_samples[" + std::to_string(o) + "]");
   }
   in.Pair(s, "final_offset", prefix, seg.final_offset);
   return seg;
@@ -248,7 +254,8 @@ RunSummary RunSummaryFromJson(const nlohmann::json& j, const std::string& source
   const SummaryReader in(source);
   if (!j.is_object()) throw Error(source + ": not a JSON object");
   if (j.contains("schema")) {
-    if (j["schema"] != kRunSummarySchema) in.Fail("schema", std::string("is not \"") + kRunSummarySchema + "\"");
+    if (j["schema"] != kRunSummarySchema)
+      in.Fail("schema", std::string("is not \"") + kRunSummarySchema + "\"");
     const int version = in.IntField(j, "version");
     if (version < 1 || version > kRunSummaryVersion) {
       in.Fail("version", "is " + std::to_string(version) + "; this program reads 1.." +
@@ -276,8 +283,10 @@ RunSummary RunSummaryFromJson(const nlohmann::json& j, const std::string& source
   if (!noise.is_boolean()) in.Fail("noise", "is not true or false");
   s.noise = noise.get<bool>();
   s.samples = in.IntField(j, "samples");
-  if (j.contains("constraint_correction")) s.constraint_correction = in.StringField(j, "constraint_correction");
-  if (j.contains("envelope_backoff_m")) s.envelope_backoff_m = in.NumberField(j, "envelope_backoff_m");
+  if (j.contains("constraint_correction"))
+    s.constraint_correction = in.StringField(j, "constraint_correction");
+  if (j.contains("envelope_backoff_m"))
+    s.envelope_backoff_m = in.NumberField(j, "envelope_backoff_m");
   s.metrics = ReadMetrics(in, j);
   return s;
 }

@@ -28,16 +28,17 @@ esp::Inputs IntoBox(esp::Inputs u, const ControllerTuning& t, const esp::Inputs&
   };
   u.f_Hz = clamp(u.f_Hz, t.u_min[0], t.u_max[0], keep.f_Hz);
   u.zc = clamp(u.zc, t.u_min[1], t.u_max[1], keep.zc);
-  assert(u.f_Hz >= t.u_min[0] && u.f_Hz <= t.u_max[0] && u.zc >= t.u_min[1] &&
-         u.zc <= t.u_max[1]);
+  assert(u.f_Hz >= t.u_min[0] && u.f_Hz <= t.u_max[0] && u.zc >= t.u_min[1] && u.zc <= t.u_max[1]);
   return u;
 }
 }  // namespace
 
 const char* ToString(NlpSolver solver) {
   switch (solver) {
-    case NlpSolver::kSqp: return "sqp";
-    case NlpSolver::kIpopt: return "ipopt";
+    case NlpSolver::kSqp:
+      return "sqp";
+    case NlpSolver::kIpopt:
+      return "ipopt";
   }
   return "unknown";
 }
@@ -55,22 +56,32 @@ bool Parse(const std::string& text, NlpSolver* out) {
 
 const char* ToString(SqpStatus status) {
   switch (status) {
-    case SqpStatus::kNotRun: return "not_run";
-    case SqpStatus::kConverged: return "converged";
-    case SqpStatus::kIterationLimit: return "iteration_limit";
-    case SqpStatus::kTimeLimit: return "time_limit";
-    case SqpStatus::kInfeasible: return "infeasible";
-    case SqpStatus::kLineSearchFailed: return "line_search_failed";
-    case SqpStatus::kQpFailed: return "qp_failed";
-    case SqpStatus::kPredictionFailed: return "prediction_failed";
+    case SqpStatus::kNotRun:
+      return "not_run";
+    case SqpStatus::kConverged:
+      return "converged";
+    case SqpStatus::kIterationLimit:
+      return "iteration_limit";
+    case SqpStatus::kTimeLimit:
+      return "time_limit";
+    case SqpStatus::kInfeasible:
+      return "infeasible";
+    case SqpStatus::kLineSearchFailed:
+      return "line_search_failed";
+    case SqpStatus::kQpFailed:
+      return "qp_failed";
+    case SqpStatus::kPredictionFailed:
+      return "prediction_failed";
   }
   return "unknown";
 }
 
 bool SqpOptions::IsValid(std::string* error) const {
   if (max_iterations < 1) return Fail(error, "sqp.max_iterations must be >= 1");
-  if (!(step_tolerance > 0 && step_tolerance < 1)) return Fail(error, "sqp.step_tolerance must be in (0, 1)");
-  if (!(merit_tolerance > 0 && merit_tolerance < 1)) return Fail(error, "sqp.merit_tolerance must be in (0, 1)");
+  if (!(step_tolerance > 0 && step_tolerance < 1))
+    return Fail(error, "sqp.step_tolerance must be in (0, 1)");
+  if (!(merit_tolerance > 0 && merit_tolerance < 1))
+    return Fail(error, "sqp.merit_tolerance must be in (0, 1)");
   if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp.armijo must be in (0, 0.5)");
   if (!(backtrack > 0 && backtrack < 1)) return Fail(error, "sqp.backtrack must be in (0, 1)");
   if (max_line_search < 1) return Fail(error, "sqp.max_line_search must be >= 1");
@@ -101,11 +112,11 @@ struct MultiModelNmpc::Impl {
   NmpcProblem problem;
   std::vector<OffsetFreeFilter> filters;
   std::vector<Eigen::Vector2d> corrections;
-  esp::Inputs u_prev;      // last commanded input
-  Eigen::VectorXd z_prev;  // last solution (shifted for the warm start)
-  Eigen::VectorXd z0;      // start point of the last Step
-  bool last_fallback = true;       // the last Step held the input (no predictions to show)
-  nlp::SqpSolver sqp;              // keeps its QP working sets across samples
+  esp::Inputs u_prev;                   // last commanded input
+  Eigen::VectorXd z_prev;               // last solution (shifted for the warm start)
+  Eigen::VectorXd z0;                   // start point of the last Step
+  bool last_fallback = true;            // the last Step held the input (no predictions to show)
+  nlp::SqpSolver sqp;                   // keeps its QP working sets across samples
   nlp::SqpSolver::Summary sqp_summary;  // reused: no allocation per sample
   nlp::IpoptBackend ipopt;
   Eigen::Vector2d one_step = Eigen::Vector2d::Zero(), next = Eigen::Vector2d::Zero();
@@ -234,15 +245,22 @@ namespace {
 SqpStatus FromSqpSolver(nlp::SqpSolver::Status status) {
   using S = nlp::SqpSolver::Status;
   switch (status) {
-    case S::kConverged: return SqpStatus::kConverged;
-    case S::kIterationLimit: return SqpStatus::kIterationLimit;
-    case S::kTimeLimit: return SqpStatus::kTimeLimit;
-    case S::kInfeasible: return SqpStatus::kInfeasible;
-    case S::kLineSearchFailed: return SqpStatus::kLineSearchFailed;
-    case S::kEvaluationFailed: return SqpStatus::kPredictionFailed;
+    case S::kConverged:
+      return SqpStatus::kConverged;
+    case S::kIterationLimit:
+      return SqpStatus::kIterationLimit;
+    case S::kTimeLimit:
+      return SqpStatus::kTimeLimit;
+    case S::kInfeasible:
+      return SqpStatus::kInfeasible;
+    case S::kLineSearchFailed:
+      return SqpStatus::kLineSearchFailed;
+    case S::kEvaluationFailed:
+      return SqpStatus::kPredictionFailed;
     case S::kNotRun:
     case S::kQpFailed:
-    case S::kInvalidProblem: break;
+    case S::kInvalidProblem:
+      break;
   }
   return SqpStatus::kQpFailed;
 }
@@ -251,10 +269,14 @@ SqpStatus FromIpopt(nlp::IpoptBackend::Status status, bool feasible) {
   using S = nlp::IpoptBackend::Status;
   switch (status) {
     case S::kSolved:
-    case S::kAcceptable: return feasible ? SqpStatus::kConverged : SqpStatus::kInfeasible;
-    case S::kIterationLimit: return SqpStatus::kIterationLimit;
-    case S::kTimeLimit: return SqpStatus::kTimeLimit;
-    default: return SqpStatus::kInfeasible;
+    case S::kAcceptable:
+      return feasible ? SqpStatus::kConverged : SqpStatus::kInfeasible;
+    case S::kIterationLimit:
+      return SqpStatus::kIterationLimit;
+    case S::kTimeLimit:
+      return SqpStatus::kTimeLimit;
+    default:
+      return SqpStatus::kInfeasible;
   }
 }
 
@@ -282,7 +304,8 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
 
   // 2. Initial guess: the last solution shifted by one sample, projected onto the move limits.
   Eigen::VectorXd z = w.problem.ShiftedGuess(w.z_prev);
-  const bool solved = w.o.solver == NlpSolver::kIpopt ? SolveWithIpopt(&z, &s) : SolveWithSqp(&z, &s);
+  const bool solved =
+      w.o.solver == NlpSolver::kIpopt ? SolveWithIpopt(&z, &s) : SolveWithSqp(&z, &s);
   if (!solved) {
     s.message += "; holding the last input (safe fallback)";
     s.fallback = true;
@@ -322,8 +345,8 @@ bool MultiModelNmpc::SolveWithSqp(Eigen::VectorXd* z, SqpSummary* s) {
   s->status = FromSqpSolver(ss.status);
   s->message = ss.message;
   for (const auto& it : ss.per_iteration) {
-    s->per_iteration.push_back({it.f, it.max_violation, it.step_norm, it.alpha, it.qp_iterations,
-                                it.elastic, it.time_ms});
+    s->per_iteration.push_back(
+        {it.f, it.max_violation, it.step_norm, it.alpha, it.qp_iterations, it.elastic, it.time_ms});
   }
   if (ss.status == nlp::SqpSolver::Status::kEvaluationFailed && ss.iterations == 0) {
     s->message = "a model could not be evaluated";

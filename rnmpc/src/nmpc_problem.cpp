@@ -102,9 +102,12 @@ void NmpcProblem::GetBounds(Eigen::VectorXd* x_lower, Eigen::VectorXd* x_upper,
 
 Eigen::Vector2d NmpcProblem::constraint_offset(int p) const {
   switch (o_.constraint_correction) {
-    case ConstraintCorrection::kNone: return Eigen::Vector2d::Zero();
-    case ConstraintCorrection::kOwn: return corrections_[p];
-    case ConstraintCorrection::kNominal: return corrections_[nominal_];
+    case ConstraintCorrection::kNone:
+      return Eigen::Vector2d::Zero();
+    case ConstraintCorrection::kOwn:
+      return corrections_[p];
+    case ConstraintCorrection::kNominal:
+      return corrections_[nominal_];
   }
   return Eigen::Vector2d::Zero();
 }
@@ -120,7 +123,8 @@ void NmpcProblem::SetConstrained(const std::vector<bool>& constrained) {
   for (int p = 0; p < num_models(); ++p) constrained_[p] = constrained[p] ? 1 : 0;
 }
 
-bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives, nlp::NlpEvaluation* out) {
+bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives,
+                           nlp::NlpEvaluation* out) {
   ++evaluations_;
   const double k_ut = envelope_.k_ut(), k_dt = envelope_.k_dt(), H_max = o_.envelope.H_max_m;
   const double b = o_.envelope_backoff_m;

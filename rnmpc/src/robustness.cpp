@@ -134,7 +134,8 @@ std::string JoinList(const std::vector<T>& v, F fmt) {
 
 bool CampaignConfig::IsValid(std::string* error) const {
   for (const Key& k : Keys()) {
-    if (k.d && !std::isfinite(this->*k.d)) return Fail(error, std::string(k.name) + " must be finite");
+    if (k.d && !std::isfinite(this->*k.d))
+      return Fail(error, std::string(k.name) + " must be finite");
   }
   const auto range = [&](const char* name, double lo, double hi, double min_allowed,
                          double max_allowed) {
@@ -154,9 +155,12 @@ bool CampaignConfig::IsValid(std::string* error) const {
   if (!range("sp_f", sp_f_min_Hz, sp_f_max_Hz, esp::kFMin, esp::kFMax)) return false;
   if (!range("sp_zc", sp_zc_min, sp_zc_max, esp::kZcMin, esp::kZcMax)) return false;
   if (!range("near_limit", near_limit_min_m, near_limit_max_m, 0.0, 1e6)) return false;
-  for (const auto& [name, v] : {std::pair{"pr_offset_bar", pr_offset_bar}, {"pr_step_bar", pr_step_bar},
-                                {"pm_offset_bar", pm_offset_bar}, {"pm_step_bar", pm_step_bar},
-                                {"bias_f_Hz", bias_f_Hz}, {"bias_zc", bias_zc},
+  for (const auto& [name, v] : {std::pair{"pr_offset_bar", pr_offset_bar},
+                                {"pr_step_bar", pr_step_bar},
+                                {"pm_offset_bar", pm_offset_bar},
+                                {"pm_step_bar", pm_step_bar},
+                                {"bias_f_Hz", bias_f_Hz},
+                                {"bias_zc", bias_zc},
                                 {"noise_sigma_H_m", noise_sigma_H_m},
                                 {"noise_sigma_qc_m3h", noise_sigma_qc_m3h},
                                 {"envelope_backoff_m", envelope_backoff_m},
@@ -169,13 +173,16 @@ bool CampaignConfig::IsValid(std::string* error) const {
   const double pr_nominal_bar = esp::kNominalPr / kBar;
   if (!(pr_offset_bar + pr_step_bar < pr_nominal_bar)) {
     return Fail(error, "pr_offset_bar + pr_step_bar must be below the nominal p_r of " +
-                           Num(pr_nominal_bar) + " bar (got " + Num(pr_offset_bar + pr_step_bar) + ")");
+                           Num(pr_nominal_bar) + " bar (got " + Num(pr_offset_bar + pr_step_bar) +
+                           ")");
   }
   if (!(pm_offset_bar + pm_step_bar <= 1.0)) {
-    return Fail(error, "pm_offset_bar + pm_step_bar must be <= 1 bar (p_m stays above vacuum; got " +
-                           Num(pm_offset_bar + pm_step_bar) + ")");
+    return Fail(error,
+                "pm_offset_bar + pm_step_bar must be <= 1 bar (p_m stays above vacuum; got " +
+                    Num(pm_offset_bar + pm_step_bar) + ")");
   }
-  if (!(bias_f_Hz < esp::kFMin)) return Fail(error, "bias_f_Hz must be below " + Num(esp::kFMin) + " Hz");
+  if (!(bias_f_Hz < esp::kFMin))
+    return Fail(error, "bias_f_Hz must be below " + Num(esp::kFMin) + " Hz");
   if (!(bias_zc < esp::kZcMin)) return Fail(error, "bias_zc must be below " + Num(esp::kZcMin));
   if (!(noise_sigma_H_m <= 1000 && noise_sigma_qc_m3h <= 1000)) {
     return Fail(error, "noise_sigma_H_m and noise_sigma_qc_m3h must be <= 1000");
@@ -214,8 +221,8 @@ CampaignConfig LoadCampaignConfig(const std::filesystem::path& path) {
     }
     // A copy: clang 14 cannot capture a structured binding in a lambda.
     const std::string key = name;
-    const auto it = std::find_if(Keys().begin(), Keys().end(),
-                                 [&key](const Key& k) { return key == k.name; });
+    const auto it =
+        std::find_if(Keys().begin(), Keys().end(), [&key](const Key& k) { return key == k.name; });
     if (it == Keys().end()) throw Error(src + ": unknown key '" + name + "'");
     if (it->d) {
       if (!value.is_number()) throw Error(src + ": key '" + name + "' must be a number");
@@ -283,7 +290,8 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
     // The envelope in force and the set-points, on the nominal plant.
     rng = &rng_sp;
     d.tight = rng->Uniform() < cfg.tight_probability;
-    const esp::EnvelopeSpec env_spec = d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
+    const esp::EnvelopeSpec env_spec =
+        d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
     envelope.emplace(nominal, env_spec);
     const int n_sp = Int(cfg.setpoints_min, cfg.setpoints_max);
     const double want = cfg.near_limit_share * n_sp;
@@ -352,7 +360,8 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
     }
     if (plant_draws <= cfg.max_redraws) break;
     if (++restarts > 20) {
-      throw Error("episode " + std::to_string(episode) + ": no perturbed plant holds the first "
+      throw Error("episode " + std::to_string(episode) +
+                  ": no perturbed plant holds the first "
                   "set-point of 20 set-point draws in a row");
     }
   }
@@ -398,7 +407,8 @@ std::vector<CampaignController> ParseCampaignControllers(const std::string& cont
     std::vector<int> zones;
     for (const std::string& z : SplitOn(e, ',')) {
       if (z != "1" && z != "2" && z != "3" && z != "4") {
-        throw Error("--ensembles: '" + z + "' is not a zone (use lists of 1, 2, 3, 4 separated by ';')");
+        throw Error("--ensembles: '" + z +
+                    "' is not a zone (use lists of 1, 2, 3, 4 separated by ';')");
       }
       const int zi = z[0] - '0';
       if (std::find(zones.begin(), zones.end(), zi) != zones.end()) {
@@ -457,7 +467,9 @@ EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
   row.pm_step_Pa = draw.pm_step.dpm_Pa;
   row.bias_input = draw.bias_input;
   row.bias_k = draw.bias_input == "none" ? 0 : draw.bias.k;
-  row.bias_value = draw.bias_input == "f" ? draw.bias.df_Hz : draw.bias_input == "zc" ? draw.bias.dzc : 0.0;
+  row.bias_value = draw.bias_input == "f"    ? draw.bias.df_Hz
+                   : draw.bias_input == "zc" ? draw.bias.dzc
+                                             : 0.0;
   row.noise = draw.noise;
   row.setpoints = draw.spec.setpoints;
   row.near_limit_setpoints = draw.near_limit_setpoints;
@@ -493,8 +505,8 @@ EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
     const auto& sps = draw.spec.setpoints;
     for (size_t j = 0; j < sps.size(); ++j) {
       const int a = sps[j].k;
-      const int b = std::min<int>(j + 1 < sps.size() ? sps[j + 1].k : draw.spec.samples,
-                                  row.samples) - 1;
+      const int b =
+          std::min<int>(j + 1 < sps.size() ? sps[j + 1].k : draw.spec.samples, row.samples) - 1;
       if (b < a) break;
       for (int o = 0; o < 2; ++o) {
         const double ref = o == 0 ? sps[j].H_m : sps[j].qc_m3h;
@@ -521,13 +533,43 @@ EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
 }
 
 const std::vector<std::string>& EpisodeCsvColumns() {
-  static const std::vector<std::string> cols = {
-      "episode", "controller", "finished", "samples", "violation_samples", "worst_violation_m",
-      "min_margin_m", "iae_H", "iae_qc", "final_offset_H", "final_offset_qc", "settling_H",
-      "settling_qc", "fallbacks", "solve_mean_ms", "solve_p99_ms", "solve_max_ms", "envelope",
-      "wear", "mu_Pa_s", "rho_kg_m3", "IP", "k_c", "pr_Pa", "pm_Pa", "pr_step_k", "pr_step_Pa",
-      "pm_step_k", "pm_step_Pa", "bias_input", "bias_k", "bias_value", "noise", "setpoints",
-      "near_limit_setpoints", "redraws", "error"};
+  static const std::vector<std::string> cols = {"episode",
+                                                "controller",
+                                                "finished",
+                                                "samples",
+                                                "violation_samples",
+                                                "worst_violation_m",
+                                                "min_margin_m",
+                                                "iae_H",
+                                                "iae_qc",
+                                                "final_offset_H",
+                                                "final_offset_qc",
+                                                "settling_H",
+                                                "settling_qc",
+                                                "fallbacks",
+                                                "solve_mean_ms",
+                                                "solve_p99_ms",
+                                                "solve_max_ms",
+                                                "envelope",
+                                                "wear",
+                                                "mu_Pa_s",
+                                                "rho_kg_m3",
+                                                "IP",
+                                                "k_c",
+                                                "pr_Pa",
+                                                "pm_Pa",
+                                                "pr_step_k",
+                                                "pr_step_Pa",
+                                                "pm_step_k",
+                                                "pm_step_Pa",
+                                                "bias_input",
+                                                "bias_k",
+                                                "bias_value",
+                                                "noise",
+                                                "setpoints",
+                                                "near_limit_setpoints",
+                                                "redraws",
+                                                "error"};
   return cols;
 }
 
@@ -540,17 +582,45 @@ std::string EpisodeCsvHeader() {
 std::string FormatEpisodeRow(const EpisodeRow& r) {
   const auto I = [](int v) { return std::to_string(v); };
   const std::vector<std::string> f = {
-      I(r.episode), r.controller, I(r.finished ? 1 : 0), I(r.samples), I(r.violation_samples),
-      Num(r.worst_violation_m), Num(r.min_margin_m), Num(r.iae_H), Num(r.iae_qc),
-      JoinList(r.final_offset_H, Num), JoinList(r.final_offset_qc, Num),
-      JoinList(r.settling_H, I), JoinList(r.settling_qc, I), I(r.fallbacks),
-      Num(r.solve_mean_ms), Num(r.solve_p99_ms), Num(r.solve_max_ms), r.envelope, Num(r.wear),
-      Num(r.mu_Pa_s), Num(r.rho_kg_m3), Num(r.IP), Num(r.k_c), Num(r.pr_Pa), Num(r.pm_Pa),
-      I(r.pr_step_k), Num(r.pr_step_Pa), I(r.pm_step_k), Num(r.pm_step_Pa), r.bias_input,
-      I(r.bias_k), Num(r.bias_value), I(r.noise ? 1 : 0),
-      JoinList(r.setpoints,
-               [&](const SetpointChange& s) { return I(s.k) + ":" + Num(s.H_m) + ":" + Num(s.qc_m3h); }),
-      I(r.near_limit_setpoints), I(r.redraws), r.error};
+      I(r.episode),
+      r.controller,
+      I(r.finished ? 1 : 0),
+      I(r.samples),
+      I(r.violation_samples),
+      Num(r.worst_violation_m),
+      Num(r.min_margin_m),
+      Num(r.iae_H),
+      Num(r.iae_qc),
+      JoinList(r.final_offset_H, Num),
+      JoinList(r.final_offset_qc, Num),
+      JoinList(r.settling_H, I),
+      JoinList(r.settling_qc, I),
+      I(r.fallbacks),
+      Num(r.solve_mean_ms),
+      Num(r.solve_p99_ms),
+      Num(r.solve_max_ms),
+      r.envelope,
+      Num(r.wear),
+      Num(r.mu_Pa_s),
+      Num(r.rho_kg_m3),
+      Num(r.IP),
+      Num(r.k_c),
+      Num(r.pr_Pa),
+      Num(r.pm_Pa),
+      I(r.pr_step_k),
+      Num(r.pr_step_Pa),
+      I(r.pm_step_k),
+      Num(r.pm_step_Pa),
+      r.bias_input,
+      I(r.bias_k),
+      Num(r.bias_value),
+      I(r.noise ? 1 : 0),
+      JoinList(
+          r.setpoints,
+          [&](const SetpointChange& s) { return I(s.k) + ":" + Num(s.H_m) + ":" + Num(s.qc_m3h); }),
+      I(r.near_limit_setpoints),
+      I(r.redraws),
+      r.error};
   std::string s;
   for (size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
   return s;
@@ -565,18 +635,28 @@ EpisodeRow ParseEpisodeRow(const std::string& line, const std::string& source) {
   }
   size_t i = 0;
   const auto where = [&] { return source + ": column '" + cols[i] + "'"; };
-  const auto D = [&] { const double v = ParseDouble(f[i], where()); ++i; return v; };
-  const auto N = [&] { const int v = ParseInt(f[i], where()); ++i; return v; };
+  const auto D = [&] {
+    const double v = ParseDouble(f[i], where());
+    ++i;
+    return v;
+  };
+  const auto N = [&] {
+    const int v = ParseInt(f[i], where());
+    ++i;
+    return v;
+  };
   const auto S = [&] { return f[i++]; };
   const auto DL = [&] {
     std::vector<double> v;
-    for (const auto& t : SplitOn(f[i], ' ')) if (!t.empty()) v.push_back(ParseDouble(t, where()));
+    for (const auto& t : SplitOn(f[i], ' '))
+      if (!t.empty()) v.push_back(ParseDouble(t, where()));
     ++i;
     return v;
   };
   const auto IL = [&] {
     std::vector<int> v;
-    for (const auto& t : SplitOn(f[i], ' ')) if (!t.empty()) v.push_back(ParseInt(t, where()));
+    for (const auto& t : SplitOn(f[i], ' '))
+      if (!t.empty()) v.push_back(ParseInt(t, where()));
     ++i;
     return v;
   };
@@ -618,7 +698,8 @@ EpisodeRow ParseEpisodeRow(const std::string& line, const std::string& source) {
     if (t.empty()) continue;
     const auto p = SplitOn(t, ':');
     if (p.size() != 3) throw Error(where() + ": '" + t + "' is not k:H:q_c");
-    r.setpoints.push_back({ParseInt(p[0], where()), ParseDouble(p[1], where()), ParseDouble(p[2], where())});
+    r.setpoints.push_back(
+        {ParseInt(p[0], where()), ParseDouble(p[1], where()), ParseDouble(p[2], where())});
   }
   ++i;
   r.near_limit_setpoints = N();
@@ -655,7 +736,8 @@ double McNemarExactP(int b, int c) {
 nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRow> rows) {
   using nlohmann::json;
   std::map<std::string, int> order;
-  for (size_t i = 0; i < info.controllers.size(); ++i) order[info.controllers[i]] = static_cast<int>(i);
+  for (size_t i = 0; i < info.controllers.size(); ++i)
+    order[info.controllers[i]] = static_cast<int>(i);
   // Episode order, then controller order; drop rows of other episodes / controllers and
   // duplicates (the first one wins).
   rows.erase(std::remove_if(rows.begin(), rows.end(),
@@ -689,8 +771,10 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
     json envs = json::object();
     for (const auto& spec : {esp::EnvelopeSpec::Standard(), esp::EnvelopeSpec::Tight()}) {
       const esp::Envelope e(nominal, spec);
-      envs[spec.name] = {{"k_dt", e.k_dt()}, {"k_ut", e.k_ut()},
-                         {"H_max_m", std::isfinite(spec.H_max_m) ? json(spec.H_max_m) : json(nullptr)}};
+      envs[spec.name] = {
+          {"k_dt", e.k_dt()},
+          {"k_ut", e.k_ut()},
+          {"H_max_m", std::isfinite(spec.H_max_m) ? json(spec.H_max_m) : json(nullptr)}};
     }
     report["envelopes"] = envs;
   }
@@ -703,8 +787,11 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
     biased += r->bias_input != "none";
     noisy += r->noise;
   }
-  report["draws"] = {{"episodes_present", first_row.size()}, {"redraws", redraws},
-                     {"tight_envelope", tight}, {"input_bias", biased}, {"noise", noisy}};
+  report["draws"] = {{"episodes_present", first_row.size()},
+                     {"redraws", redraws},
+                     {"tight_envelope", tight},
+                     {"input_bias", biased},
+                     {"noise", noisy}};
 
   json per = json::object();
   for (size_t ci = 0; ci < info.controllers.size(); ++ci) {
@@ -753,7 +840,8 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
                                    {"p50", Percentile(margins, 50)},
                                    {"p95", Percentile(margins, 95)}};
     c["iae_mean"] = {{"H_m", n ? iae_H / n : 0.0}, {"qc_m3h", n ? iae_qc / n : 0.0}};
-    c["solve_time_ms"] = {{"mean", samples ? time_sum / samples : 0.0}, {"p99", p99}, {"max", tmax}};
+    c["solve_time_ms"] = {
+        {"mean", samples ? time_sum / samples : 0.0}, {"p99", p99}, {"max", tmax}};
     c["fallbacks"] = fallbacks;
     json env = json::object();
     for (const auto& [name, vn] : by_env) {
@@ -817,7 +905,8 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
     << "; tight envelope in " << r["draws"]["tight_envelope"].get<int>() << ", input bias in "
     << r["draws"]["input_bias"].get<int>() << ", noise in " << r["draws"]["noise"].get<int>()
     << " episodes.";
-  if (r.contains("wall_time_s")) s << " Wall time " << F(r["wall_time_s"].get<double>(), 1) << " s.";
+  if (r.contains("wall_time_s"))
+    s << " Wall time " << F(r["wall_time_s"].get<double>(), 1) << " s.";
   s << "\n\n";
   s << "| controller | episodes | violating episodes | rate | 95 % Wilson | viol. samples / 1000 | "
        "worst m | min margin p5 / p50 / p95 m | IAE H | IAE q_c | solve ms mean / p99 / max | "
@@ -828,16 +917,17 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
     const auto& q = c["min_margin_m_quantiles"];
     const auto& t = c["solve_time_ms"];
     s << "| " << key.get<std::string>() << " | " << c["episodes"].get<int>() << " | "
-      << c["violation_episodes"].get<int>() << " | " << F(c["violation_episode_rate"].get<double>(), 3)
-      << " | [" << F(c["violation_episode_rate_ci95"][0].get<double>(), 3) << ", "
+      << c["violation_episodes"].get<int>() << " | "
+      << F(c["violation_episode_rate"].get<double>(), 3) << " | ["
+      << F(c["violation_episode_rate_ci95"][0].get<double>(), 3) << ", "
       << F(c["violation_episode_rate_ci95"][1].get<double>(), 3) << "] | "
       << F(c["violation_samples_per_1000"].get<double>(), 2) << " | "
       << F(c["worst_violation_m"].get<double>(), 3) << " | " << F(q["p5"].get<double>(), 2) << " / "
       << F(q["p50"].get<double>(), 2) << " / " << F(q["p95"].get<double>(), 2) << " | "
-      << F(c["iae_mean"]["H_m"].get<double>(), 1) << " | " << F(c["iae_mean"]["qc_m3h"].get<double>(), 2)
-      << " | " << F(t["mean"].get<double>(), 3) << " / " << F(t["p99"].get<double>(), 3) << " / "
-      << F(t["max"].get<double>(), 3) << " | " << c["fallbacks"].get<int>() << " | "
-      << c["unfinished"].get<int>() << " |\n";
+      << F(c["iae_mean"]["H_m"].get<double>(), 1) << " | "
+      << F(c["iae_mean"]["qc_m3h"].get<double>(), 2) << " | " << F(t["mean"].get<double>(), 3)
+      << " / " << F(t["p99"].get<double>(), 3) << " / " << F(t["max"].get<double>(), 3) << " | "
+      << c["fallbacks"].get<int>() << " | " << c["unfinished"].get<int>() << " |\n";
   }
   s << "\nBy envelope (violating-episode rate, 95 % Wilson interval):\n\n";
   s << "| controller | standard | tight |\n|---|---|---|\n";
@@ -849,8 +939,8 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
         const auto& e = env[name];
         s << " | " << F(e["violation_episode_rate"].get<double>(), 3) << " ["
           << F(e["violation_episode_rate_ci95"][0].get<double>(), 3) << ", "
-          << F(e["violation_episode_rate_ci95"][1].get<double>(), 3) << "] (n = "
-          << e["episodes"].get<int>() << ")";
+          << F(e["violation_episode_rate_ci95"][1].get<double>(), 3)
+          << "] (n = " << e["episodes"].get<int>() << ")";
       } else {
         s << " | –";
       }

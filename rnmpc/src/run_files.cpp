@@ -11,12 +11,29 @@
 namespace srmpc::rnmpc {
 
 const std::vector<std::string>& SampleCsvColumns() {
-  static const std::vector<std::string> columns = {
-      "k",          "t_s",         "H_sp_m",      "qc_sp_m3h",     "f_cmd_Hz",
-      "zc_cmd",     "f_applied_Hz", "zc_applied", "H_m",           "qc_m3h",
-      "H_meas_m",   "qc_meas_m3h", "H_nominal_m", "qc_nominal_m3h", "H_lower_m",
-      "H_upper_m",  "margin_m",    "solve_time_ms", "sqp_iterations", "qp_iterations",
-      "status",     "fallback",    "stage_cost"};
+  static const std::vector<std::string> columns = {"k",
+                                                   "t_s",
+                                                   "H_sp_m",
+                                                   "qc_sp_m3h",
+                                                   "f_cmd_Hz",
+                                                   "zc_cmd",
+                                                   "f_applied_Hz",
+                                                   "zc_applied",
+                                                   "H_m",
+                                                   "qc_m3h",
+                                                   "H_meas_m",
+                                                   "qc_meas_m3h",
+                                                   "H_nominal_m",
+                                                   "qc_nominal_m3h",
+                                                   "H_lower_m",
+                                                   "H_upper_m",
+                                                   "margin_m",
+                                                   "solve_time_ms",
+                                                   "sqp_iterations",
+                                                   "qp_iterations",
+                                                   "status",
+                                                   "fallback",
+                                                   "stage_cost"};
   return columns;
 }
 
@@ -42,9 +59,9 @@ void WriteRunFiles(const std::filesystem::path& dir, const ScenarioSpec& spec,
     for (const auto& r : result.records) {
       s << r.k;
       for (double v : {r.t_s, r.setpoint[0], r.setpoint[1], r.commanded.f_Hz, r.commanded.zc,
-                       r.applied.f_Hz, r.applied.zc, r.y_plant[0], r.y_plant[1],
-                       r.y_measured[0], r.y_measured[1], r.y_nominal[0], r.y_nominal[1],
-                       r.band_lower_m, r.band_upper_m, r.margin_m, r.solve_time_ms}) {
+                       r.applied.f_Hz, r.applied.zc, r.y_plant[0], r.y_plant[1], r.y_measured[0],
+                       r.y_measured[1], r.y_nominal[0], r.y_nominal[1], r.band_lower_m,
+                       r.band_upper_m, r.margin_m, r.solve_time_ms}) {
         s << ',' << FormatNumber(v);
       }
       s << ',' << r.sqp_iterations << ',' << r.qp_iterations << ',' << r.status << ','

@@ -7,9 +7,9 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
 #include "srmpc/common/timing.h"
 #include "srmpc/common/validation.h"
-#include "srmpc/common/json_io.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
 
@@ -18,7 +18,6 @@ namespace {
 
 constexpr const char* kSchema = "srmpc.scenario";
 constexpr int kSchemaVersion = 1;
-
 
 // Reads a number, naming the field path in the error.
 double Number(const nlohmann::json& j, const std::string& path, const std::string& source) {
@@ -31,10 +30,10 @@ double Number(const nlohmann::json& j, const std::string& path, const std::strin
 int Integer(const nlohmann::json& j, const std::string& path, const std::string& source) {
   if (!j.is_number_integer()) throw Error(source + ": field '" + path + "' must be an integer");
   // get<int>() would wrap a larger value silently.
-  const bool too_big = j.is_number_unsigned()
-                           ? j.get<std::uint64_t>() > static_cast<std::uint64_t>(kMaxScenarioSamples)
-                           : (j.get<std::int64_t>() > kMaxScenarioSamples ||
-                              j.get<std::int64_t>() < -kMaxScenarioSamples);
+  const bool too_big = j.is_number_unsigned() ? j.get<std::uint64_t>() >
+                                                    static_cast<std::uint64_t>(kMaxScenarioSamples)
+                                              : (j.get<std::int64_t>() > kMaxScenarioSamples ||
+                                                 j.get<std::int64_t>() < -kMaxScenarioSamples);
   if (too_big) {
     throw Error(source + ": field '" + path + "' = " + j.dump() + " is outside -" +
                 std::to_string(kMaxScenarioSamples) + ".." + std::to_string(kMaxScenarioSamples));
@@ -74,8 +73,8 @@ bool CheckPhysics(const ScenarioSpec& s, std::string* error) {
   if (s.initial_inputs) {
     const esp::Inputs& u = *s.initial_inputs;
     if (!(u.f_Hz >= box.f_min_Hz && u.f_Hz <= box.f_max_Hz)) {
-      return Fail(error, where + "initial_inputs.f_Hz = " + Num(u.f_Hz) + " Hz is outside " +
-                             box_text);
+      return Fail(error,
+                  where + "initial_inputs.f_Hz = " + Num(u.f_Hz) + " Hz is outside " + box_text);
     }
     if (!(u.zc >= box.zc_min && u.zc <= box.zc_max)) {
       return Fail(error, where + "initial_inputs.zc = " + Num(u.zc) + " is outside " + box_text);
@@ -85,8 +84,8 @@ bool CheckPhysics(const ScenarioSpec& s, std::string* error) {
   const esp::Envelope envelope(model, s.envelope);
   for (size_t i = 0; i < s.setpoints.size(); ++i) {
     const SetpointChange& sp = s.setpoints[i];
-    const std::string field = where + "setpoints[" + std::to_string(i) + "] (H_m = " +
-                              Num(sp.H_m) + ", qc_m3h = " + Num(sp.qc_m3h) + ")";
+    const std::string field = where + "setpoints[" + std::to_string(i) + "] (H_m = " + Num(sp.H_m) +
+                              ", qc_m3h = " + Num(sp.qc_m3h) + ")";
     const esp::InverseSolution inv = esp::SolveInverse(model, sp.H_m, sp.qc_m3h);
     if (!inv.ok()) return Fail(error, field + " is unreachable: " + inv.message);
     // The inverse lands on a bound only to within rounding.
@@ -97,8 +96,8 @@ bool CheckPhysics(const ScenarioSpec& s, std::string* error) {
     const double margin = envelope.BandMargin(sp.qc_m3h, sp.H_m);
     if (margin < 0) {
       return Fail(error, field + " is outside the '" + s.envelope.name + "' envelope band " +
-                             Num(envelope.BandLower(sp.qc_m3h)) + " <= H <= " +
-                             Num(envelope.BandUpper(sp.qc_m3h)) + " m at this flow");
+                             Num(envelope.BandLower(sp.qc_m3h)) +
+                             " <= H <= " + Num(envelope.BandUpper(sp.qc_m3h)) + " m at this flow");
     }
   }
   return true;
@@ -130,9 +129,12 @@ void CheckKeys(const nlohmann::json& j, const std::set<std::string>& allowed,
 
 const char* ToString(ConstraintCorrection c) {
   switch (c) {
-    case ConstraintCorrection::kNone: return "none";
-    case ConstraintCorrection::kOwn: return "own";
-    case ConstraintCorrection::kNominal: return "nominal";
+    case ConstraintCorrection::kNone:
+      return "none";
+    case ConstraintCorrection::kOwn:
+      return "own";
+    case ConstraintCorrection::kNominal:
+      return "nominal";
   }
   return "unknown";
 }
@@ -200,8 +202,8 @@ bool ScenarioSpec::IsValid(std::string* error) const {
     }
   }
   if (samples > kMaxScenarioSamples) {
-    return Fail(error, "scenario '" + id + "': samples must be <= " +
-                           std::to_string(kMaxScenarioSamples));
+    return Fail(error,
+                "scenario '" + id + "': samples must be <= " + std::to_string(kMaxScenarioSamples));
   }
   if (initial_inputs) {
     std::string e;
@@ -263,9 +265,10 @@ ScenarioSpec ScenarioSpec::Builtin(const std::string& id) {
 }
 
 void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, ScenarioSpec* s) {
-  CheckKeys(j, {"schema", "schema_version", "id", "samples", "sample_time_s", "setpoints",
-                "envelope", "disturbance_steps", "bias_steps", "noise", "initial_inputs",
-                "tuning", "constraint_correction", "envelope_backoff_m"},
+  CheckKeys(j,
+            {"schema", "schema_version", "id", "samples", "sample_time_s", "setpoints", "envelope",
+             "disturbance_steps", "bias_steps", "noise", "initial_inputs", "tuning",
+             "constraint_correction", "envelope_backoff_m"},
             "", source);
   if (j.contains("schema")) CheckSchema(j, kSchema, kSchemaVersion, source);
   if (j.contains("id")) {
@@ -307,8 +310,10 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
                 "envelope", source);
       auto& env = s->envelope;
       if (e.contains("name")) env.name = e["name"].get<std::string>();
-      if (e.contains("q0_min_m3h")) env.q0_min_m3h = Number(e["q0_min_m3h"], "envelope.q0_min_m3h", source);
-      if (e.contains("q0_max_m3h")) env.q0_max_m3h = Number(e["q0_max_m3h"], "envelope.q0_max_m3h", source);
+      if (e.contains("q0_min_m3h"))
+        env.q0_min_m3h = Number(e["q0_min_m3h"], "envelope.q0_min_m3h", source);
+      if (e.contains("q0_max_m3h"))
+        env.q0_max_m3h = Number(e["q0_max_m3h"], "envelope.q0_max_m3h", source);
       if (e.contains("f_min_Hz")) env.f_min_Hz = Number(e["f_min_Hz"], "envelope.f_min_Hz", source);
       if (e.contains("f_max_Hz")) env.f_max_Hz = Number(e["f_max_Hz"], "envelope.f_max_Hz", source);
       if (e.contains("H_max_m")) {
@@ -346,12 +351,14 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
   if (j.contains("noise")) {
     const auto& n = j["noise"];
     CheckKeys(n, {"sigma_H_m", "sigma_qc_m3h", "seed"}, "noise", source);
-    if (n.contains("sigma_H_m")) s->noise_sigma_H_m = Number(n["sigma_H_m"], "noise.sigma_H_m", source);
+    if (n.contains("sigma_H_m"))
+      s->noise_sigma_H_m = Number(n["sigma_H_m"], "noise.sigma_H_m", source);
     if (n.contains("sigma_qc_m3h")) {
       s->noise_sigma_qc_m3h = Number(n["sigma_qc_m3h"], "noise.sigma_qc_m3h", source);
     }
     if (n.contains("seed")) {
-      if (!n["seed"].is_number_unsigned()) throw Error(source + ": field 'noise.seed' must be a non-negative integer");
+      if (!n["seed"].is_number_unsigned())
+        throw Error(source + ": field 'noise.seed' must be a non-negative integer");
       s->noise_seed = n["seed"].get<std::uint64_t>();
     }
   }
@@ -361,14 +368,16 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
       s->initial_inputs.reset();
     } else {
       CheckKeys(u, {"f_Hz", "zc"}, "initial_inputs", source);
-      s->initial_inputs = esp::Inputs{Number(u.value("f_Hz", nlohmann::json()), "initial_inputs.f_Hz", source),
-                                      Number(u.value("zc", nlohmann::json()), "initial_inputs.zc", source)};
+      s->initial_inputs =
+          esp::Inputs{Number(u.value("f_Hz", nlohmann::json()), "initial_inputs.f_Hz", source),
+                      Number(u.value("zc", nlohmann::json()), "initial_inputs.zc", source)};
     }
   }
   if (j.contains("constraint_correction")) {
     const auto& c = j["constraint_correction"];
     if (!c.is_string() || !Parse(c.get<std::string>(), &s->constraint_correction)) {
-      throw Error(source + ": field 'constraint_correction' must be \"none\", \"own\" or \"nominal\"");
+      throw Error(source +
+                  ": field 'constraint_correction' must be \"none\", \"own\" or \"nominal\"");
     }
   }
   if (j.contains("envelope_backoff_m")) {
@@ -376,8 +385,9 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
   }
   if (j.contains("tuning")) {
     const auto& t = j["tuning"];
-    CheckKeys(t, {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "y_scale", "u_scale", "omega",
-                  "K", "time_limit_s"},
+    CheckKeys(t,
+              {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "y_scale", "u_scale", "omega", "K",
+               "time_limit_s"},
               "tuning", source);
     auto& c = s->tuning;
     if (t.contains("Np")) c.Np = Integer(t["Np"], "tuning.Np", source);
@@ -391,7 +401,8 @@ void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, Scena
     if (t.contains("u_scale")) c.u_scale = Pair(t["u_scale"], "tuning.u_scale", source);
     if (t.contains("omega")) c.filter.omega = Number(t["omega"], "tuning.omega", source);
     if (t.contains("K")) c.filter.K = Number(t["K"], "tuning.K", source);
-    if (t.contains("time_limit_s")) c.time_limit_s = Number(t["time_limit_s"], "tuning.time_limit_s", source);
+    if (t.contains("time_limit_s"))
+      c.time_limit_s = Number(t["time_limit_s"], "tuning.time_limit_s", source);
   }
   std::string error;
   if (!s->IsValid(&error)) throw Error(source + ": " + error);
@@ -414,10 +425,13 @@ nlohmann::json ScenarioToJson(const ScenarioSpec& s) {
     j["setpoints"].push_back({{"k", p.k}, {"H_m", p.H_m}, {"qc_m3h", p.qc_m3h}});
   }
   const auto& e = s.envelope;
-  j["envelope"] = {{"name", e.name},         {"q0_min_m3h", e.q0_min_m3h},
-                   {"q0_max_m3h", e.q0_max_m3h}, {"f_min_Hz", e.f_min_Hz},
-                   {"f_max_Hz", e.f_max_Hz},
-                   {"H_max_m", std::isfinite(e.H_max_m) ? nlohmann::json(e.H_max_m) : nlohmann::json()}};
+  j["envelope"] = {
+      {"name", e.name},
+      {"q0_min_m3h", e.q0_min_m3h},
+      {"q0_max_m3h", e.q0_max_m3h},
+      {"f_min_Hz", e.f_min_Hz},
+      {"f_max_Hz", e.f_max_Hz},
+      {"H_max_m", std::isfinite(e.H_max_m) ? nlohmann::json(e.H_max_m) : nlohmann::json()}};
   j["disturbance_steps"] = nlohmann::json::array();
   for (const auto& d : s.disturbance_steps) {
     j["disturbance_steps"].push_back({{"k", d.k}, {"dpm_Pa", d.dpm_Pa}, {"dpr_Pa", d.dpr_Pa}});
@@ -426,16 +440,24 @@ nlohmann::json ScenarioToJson(const ScenarioSpec& s) {
   for (const auto& b : s.bias_steps) {
     j["bias_steps"].push_back({{"k", b.k}, {"df_Hz", b.df_Hz}, {"dzc", b.dzc}});
   }
-  j["noise"] = {{"sigma_H_m", s.noise_sigma_H_m}, {"sigma_qc_m3h", s.noise_sigma_qc_m3h},
+  j["noise"] = {{"sigma_H_m", s.noise_sigma_H_m},
+                {"sigma_qc_m3h", s.noise_sigma_qc_m3h},
                 {"seed", s.noise_seed}};
-  j["initial_inputs"] = s.initial_inputs
-                            ? nlohmann::json{{"f_Hz", s.initial_inputs->f_Hz}, {"zc", s.initial_inputs->zc}}
-                            : nlohmann::json();
+  j["initial_inputs"] = s.initial_inputs ? nlohmann::json{{"f_Hz", s.initial_inputs->f_Hz},
+                                                          {"zc", s.initial_inputs->zc}}
+                                         : nlohmann::json();
   const auto& t = s.tuning;
-  j["tuning"] = {{"Np", t.Np},         {"Nc", t.Nc},         {"Q", t.Q},
-                 {"R", t.R},           {"du_max", t.du_max}, {"u_min", t.u_min},
-                 {"u_max", t.u_max},   {"y_scale", t.y_scale}, {"u_scale", t.u_scale},
-                 {"omega", t.filter.omega}, {"K", t.filter.K},
+  j["tuning"] = {{"Np", t.Np},
+                 {"Nc", t.Nc},
+                 {"Q", t.Q},
+                 {"R", t.R},
+                 {"du_max", t.du_max},
+                 {"u_min", t.u_min},
+                 {"u_max", t.u_max},
+                 {"y_scale", t.y_scale},
+                 {"u_scale", t.u_scale},
+                 {"omega", t.filter.omega},
+                 {"K", t.filter.K},
                  {"time_limit_s", t.time_limit_s}};
   j["constraint_correction"] = ToString(s.constraint_correction);
   j["envelope_backoff_m"] = s.envelope_backoff_m;

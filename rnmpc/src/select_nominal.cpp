@@ -55,8 +55,9 @@ std::vector<int> RankedComplexities(const sr::ParetoFront& front, const SelectNo
   for (const auto& m : front.members) {
     if (m.complexity >= o.min_complexity && loss(m) <= o.max_loss_ratio * best) ok.push_back(&m);
   }
-  std::stable_sort(ok.begin(), ok.end(),
-                   [&](const sr::FrontMember* a, const sr::FrontMember* b) { return loss(*a) < loss(*b); });
+  std::stable_sort(ok.begin(), ok.end(), [&](const sr::FrontMember* a, const sr::FrontMember* b) {
+    return loss(*a) < loss(*b);
+  });
   std::vector<int> out;
   for (size_t i = 0; i < ok.size() && static_cast<int>(i) < count; ++i) {
     out.push_back(ok[i]->complexity);
@@ -74,9 +75,9 @@ narx::ModelsManifest WithNominal(const narx::ModelsManifest& manifest, const std
   return m;
 }
 
-SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::ModelsManifest& manifest,
-                                  const ScenarioSpec& spec, const SelectNominalOptions& options,
-                                  const NmpcOptions& base) {
+SelectNominalResult SelectNominal(const esp::Model& plant_model,
+                                  const narx::ModelsManifest& manifest, const ScenarioSpec& spec,
+                                  const SelectNominalOptions& options, const NmpcOptions& base) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
   const auto it = manifest.pairs.find(options.pair);
@@ -93,7 +94,8 @@ SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::Mod
   std::vector<int> cq = RankedComplexities(fq, options, options.per_output);
   // The pair's current members always compete, so that the test can only confirm or improve
   // the manifest's choice.
-  const auto current = [&](const sr::ParetoFront& f, const std::string& out, std::vector<int>* list) {
+  const auto current = [&](const sr::ParetoFront& f, const std::string& out,
+                           std::vector<int>* list) {
     const narx::ManifestModel& mm = models.at(out);
     const int c = f.members[sr::SelectMember(f, mm.select, mm.front)].complexity;
     if (std::find(list->begin(), list->end(), c) == list->end()) list->insert(list->begin(), c);

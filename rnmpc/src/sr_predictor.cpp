@@ -8,7 +8,10 @@
 namespace srmpc::rnmpc {
 
 SrPredictor::SrPredictor(narx::NarxPredictor pair, std::string name)
-    : pair_(std::move(pair)), name_(std::move(name)), u_(kNumInputs), y_(kNumOutputs),
+    : pair_(std::move(pair)),
+      name_(std::move(name)),
+      u_(kNumInputs),
+      y_(kNumOutputs),
       y_pred_(kNumOutputs) {
   const std::vector<std::string> outputs = {"H", "qc"}, inputs = {"f", "zc"};
   if (pair_.output_names() != outputs || pair_.input_names() != inputs) {

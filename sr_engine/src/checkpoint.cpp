@@ -53,9 +53,11 @@ Member MemberFromJson(const nlohmann::json& j, const std::string& where) {
   if (j.contains("template")) {
     const auto& t = j.at("template");
     for (const auto& e : t.at("subexpressions")) {
-      m.parts.subs.push_back(ExpressionFromJson(e.at("nodes"), e.at("constants"), -1, where + ".template"));
+      m.parts.subs.push_back(
+          ExpressionFromJson(e.at("nodes"), e.at("constants"), -1, where + ".template"));
     }
-    for (const auto& v : t.at("parameters")) m.parts.params.push_back(NumFrom(v, where + ".template.parameters"));
+    for (const auto& v : t.at("parameters"))
+      m.parts.params.push_back(NumFrom(v, where + ".template.parameters"));
   }
   return m;
 }
@@ -86,10 +88,14 @@ Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json&
     }
     const std::string name = n[0].get<std::string>();
     Node node;
-    if (name == "const") node.op = Op::kConstant;
-    else if (name == "var") node.op = Op::kVariable;
-    else if (auto op = ParseOperator(name)) node.op = *op;
-    else throw srmpc::Error(w + ": unknown operator '" + name + "'");
+    if (name == "const")
+      node.op = Op::kConstant;
+    else if (name == "var")
+      node.op = Op::kVariable;
+    else if (auto op = ParseOperator(name))
+      node.op = *op;
+    else
+      throw srmpc::Error(w + ": unknown operator '" + name + "'");
     const int arity = n[1].get<int>(), length = n[2].get<int>();
     if (arity < 0 || arity > 2 || length < 1 || length > 65535) {
       throw srmpc::Error(w + ": arity or length out of range");
@@ -98,8 +104,9 @@ Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json&
     node.length = static_cast<std::uint16_t>(length);
     // Range-checked before the conversion: an index such as 2^32 must not wrap to feature 0.
     if (n[3].get<long long>() < std::numeric_limits<std::int32_t>::min() ||
-        (n[3].is_number_unsigned() && n[3].get<std::uint64_t>() >
-                                          static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))) {
+        (n[3].is_number_unsigned() &&
+         n[3].get<std::uint64_t>() >
+             static_cast<std::uint64_t>(std::numeric_limits<std::int32_t>::max()))) {
       throw srmpc::Error(w + ": index " + n[3].dump() + " is out of range");
     }
     node.index = static_cast<std::int32_t>(n[3].get<long long>());
@@ -155,8 +162,8 @@ std::string DataFingerprint(const Dataset& train) {
 
 nlohmann::json ResultShapingOptions(const SearchOptions& options) {
   nlohmann::json j = ToJson(options);
-  for (const char* k : {"timeout_in_seconds", "max_evals", "early_stop_condition", "early_stop_max_complexity",
-                        "guesses", "model_selection"}) {
+  for (const char* k : {"timeout_in_seconds", "max_evals", "early_stop_condition",
+                        "early_stop_max_complexity", "guesses", "model_selection"}) {
     j.erase(k);
   }
   if (options.warmup_maxsize_by <= 0) j.erase("niterations");
@@ -200,7 +207,8 @@ class ByteWriter {
       Put(n.index);
     }
     Put(static_cast<std::uint32_t>(e.constants.size()));
-    out_.append(reinterpret_cast<const char*>(e.constants.data()), e.constants.size() * sizeof(double));
+    out_.append(reinterpret_cast<const char*>(e.constants.data()),
+                e.constants.size() * sizeof(double));
   }
   void Put(const Member& m) {
     Put(m.expr);
@@ -233,7 +241,8 @@ class ByteReader {
   // A count of items of at least `item_bytes` each, checked against what is left.
   std::uint32_t Count(std::size_t item_bytes) {
     const auto n = Get<std::uint32_t>();
-    if (static_cast<std::size_t>(n) * item_bytes > s_.size() - at_) throw srmpc::Error("island update: truncated");
+    if (static_cast<std::size_t>(n) * item_bytes > s_.size() - at_)
+      throw srmpc::Error("island update: truncated");
     return n;
   }
   Expression GetExpression(int num_features) {
@@ -276,7 +285,8 @@ class ByteReader {
 
 }  // namespace
 
-std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned) {
+std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates,
+                                const std::vector<int>& owned) {
   ByteWriter w;
   w.Put(kUpdateMagic);
   w.Put(static_cast<std::uint32_t>(owned.size()));
@@ -294,14 +304,17 @@ std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const 
   return std::move(w.str());
 }
 
-std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates) {
+std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features,
+                                     std::vector<IslandUpdate>* updates) {
   ByteReader r(bytes);
-  if (r.Get<std::uint32_t>() != kUpdateMagic) throw srmpc::Error("island update: not an island update");
+  if (r.Get<std::uint32_t>() != kUpdateMagic)
+    throw srmpc::Error("island update: not an island update");
   std::vector<int> filled;
   const std::uint32_t count = r.Count(4);
   for (std::uint32_t k = 0; k < count; ++k) {
     const int p = r.Get<std::int32_t>();
-    if (p < 0 || p >= static_cast<int>(updates->size())) throw srmpc::Error("island update: island index out of range");
+    if (p < 0 || p >= static_cast<int>(updates->size()))
+      throw srmpc::Error("island update: island index out of range");
     IslandUpdate& u = (*updates)[p];
     u = IslandUpdate();
     std::array<std::uint64_t, 4> state;
@@ -327,9 +340,8 @@ void WriteCheckpoint(const std::string& path, const SearchOptions& options, cons
     nlohmann::json members = nlohmann::json::array();
     for (const Member& m : isl.members) members.push_back(MemberToJson(m));
     const auto& r = isl.rng.state();
-    islands.push_back({{"rng", {r[0], r[1], r[2], r[3]}},
-                       {"next_birth", isl.next_birth},
-                       {"members", members}});
+    islands.push_back(
+        {{"rng", {r[0], r[1], r[2], r[3]}}, {"next_birth", isl.next_birth}, {"members", members}});
   }
   nlohmann::json hof = nlohmann::json::array();
   for (const auto& slot : s.hall_of_fame.slots()) {
@@ -360,8 +372,8 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
     SearchState s;
     if (j.contains("run")) {  // absent in checkpoints written before fingerprints existed
       const auto& r = j.at("run");
-      s.run = RunFingerprint{r.at("data_hash").get<std::string>(), r.at("options_hash").get<std::string>(),
-                             ResultShapingOptions(stored)};
+      s.run = RunFingerprint{r.at("data_hash").get<std::string>(),
+                             r.at("options_hash").get<std::string>(), ResultShapingOptions(stored)};
     }
     s.iteration = st.at("iteration").get<int>();
     s.evaluations = st.at("evaluations").get<long long>();
@@ -371,7 +383,8 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
     s.hall_of_fame = HallOfFame(static_cast<int>(hof.size()) - 1);
     for (std::size_t k = 0; k < hof.size(); ++k) {
       if (!hof[k].is_null()) {
-        s.hall_of_fame.mutable_slots()[k] = MemberFromJson(hof[k], path + ": hall_of_fame[" + std::to_string(k) + "]");
+        s.hall_of_fame.mutable_slots()[k] =
+            MemberFromJson(hof[k], path + ": hall_of_fame[" + std::to_string(k) + "]");
       }
     }
     for (const auto& isl : st.at("islands")) {
@@ -380,7 +393,8 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
       if (r.size() != 4) throw srmpc::Error(path + ": bad rng state");
       island.rng.set_state({r[0], r[1], r[2], r[3]});
       island.next_birth = isl.at("next_birth").get<long long>();
-      for (const auto& m : isl.at("members")) island.members.push_back(MemberFromJson(m, path + ": member"));
+      for (const auto& m : isl.at("members"))
+        island.members.push_back(MemberFromJson(m, path + ": member"));
       s.islands.push_back(std::move(island));
     }
     return s;

@@ -1,8 +1,8 @@
 #include "srmpc/sr_engine/constant_fitter.h"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
-#include <algorithm>
 #include <memory>
 
 #include <ceres/ceres.h>
@@ -38,7 +38,9 @@ class Residuals {
 
   // Fits constants [0, num_fitted) (all when num_fitted < 0); the others stay at e's values.
   Residuals(const Expression& e, const DataView& x, const double* y, int num_fitted = -1)
-      : e_(e), x_(x), y_(y),
+      : e_(e),
+        x_(x),
+        y_(y),
         k_(num_fitted < 0 ? static_cast<int>(e.constants.size()) : num_fitted),
         n_(static_cast<int>(e.constants.size())) {}
 
@@ -100,17 +102,25 @@ class Residuals {
 
   template <int N>
   BatchScratch<ceres::Jet<double, N>>& JetScratch() const {
-    if constexpr (N == 1) return s1_;
-    else if constexpr (N == 2) return s2_;
-    else if constexpr (N == 4) return s4_;
-    else return s8_;
+    if constexpr (N == 1)
+      return s1_;
+    else if constexpr (N == 2)
+      return s2_;
+    else if constexpr (N == 4)
+      return s4_;
+    else
+      return s8_;
   }
   template <int N>
   std::vector<ceres::Jet<double, N>>& JetOut() const {
-    if constexpr (N == 1) return o1_;
-    else if constexpr (N == 2) return o2_;
-    else if constexpr (N == 4) return o4_;
-    else return o8_;
+    if constexpr (N == 1)
+      return o1_;
+    else if constexpr (N == 2)
+      return o2_;
+    else if constexpr (N == 4)
+      return o4_;
+    else
+      return o8_;
   }
 
   mutable BatchScratch<ceres::Jet<double, 1>> s1_;
@@ -141,7 +151,8 @@ double Mse(const Expression& e, const double* c, const DataView& x, const double
   }
   BatchScratch<double> s;
   buf->resize(x.rows);
-  if (!EvaluateBatch<double>(e, x, c, buf->data(), &s)) return std::numeric_limits<double>::infinity();
+  if (!EvaluateBatch<double>(e, x, c, buf->data(), &s))
+    return std::numeric_limits<double>::infinity();
   double sum = 0;
   for (std::int64_t i = 0; i < x.rows; ++i) {
     const double d = (*buf)[i] - y[i];
@@ -229,7 +240,8 @@ class BatchedCost : public ceres::CostFunction {
     const int m = fn_.NumResiduals(), k = fn_.NumParameters();
     auto bad = [&]() {
       for (int i = 0; i < m; ++i) residuals[i] = 1e100;
-      if (jacobians && jacobians[0]) std::fill(jacobians[0], jacobians[0] + static_cast<std::size_t>(m) * k, 0.0);
+      if (jacobians && jacobians[0])
+        std::fill(jacobians[0], jacobians[0] + static_cast<std::size_t>(m) * k, 0.0);
       return true;
     };
     if (jacobians == nullptr || jacobians[0] == nullptr) {
@@ -238,7 +250,8 @@ class BatchedCost : public ceres::CostFunction {
     col_major_.resize(static_cast<std::size_t>(m) * k);
     if (!fn_(parameters[0], residuals, col_major_.data())) return bad();
     for (int i = 0; i < m; ++i) {
-      for (int j = 0; j < k; ++j) jacobians[0][i * k + j] = col_major_[i + static_cast<std::size_t>(m) * j];
+      for (int j = 0; j < k; ++j)
+        jacobians[0][i * k + j] = col_major_[i + static_cast<std::size_t>(m) * j];
     }
     return true;
   }

@@ -23,7 +23,8 @@ Dataset DatasetFromTable(const CsvTable& table, const std::string& target,
   if (t < 0) {
     std::string cols;
     for (const auto& c : table.columns) cols += (cols.empty() ? "" : ", ") + c;
-    throw srmpc::Error(table.source + ": unknown target column '" + target + "' (columns: " + cols + ")");
+    throw srmpc::Error(table.source + ": unknown target column '" + target + "' (columns: " + cols +
+                       ")");
   }
   std::vector<int> idx;
   if (features.empty()) {
@@ -34,7 +35,8 @@ Dataset DatasetFromTable(const CsvTable& table, const std::string& target,
     for (const auto& f : features) {
       const int c = table.FindColumn(f);
       if (c < 0) throw srmpc::Error(table.source + ": unknown feature column '" + f + "'");
-      if (c == t) throw srmpc::Error(table.source + ": the target '" + target + "' cannot also be a feature");
+      if (c == t)
+        throw srmpc::Error(table.source + ": the target '" + target + "' cannot also be a feature");
       idx.push_back(c);
     }
   }
@@ -51,8 +53,9 @@ Dataset DatasetFromTable(const CsvTable& table, const std::string& target,
     const auto& row = table.rows[i];
     for (int c : used) {
       if (!std::isfinite(row[c])) {
-        const int line = i < static_cast<std::int64_t>(table.line_numbers.size()) ? table.line_numbers[i]
-                                                                                   : static_cast<int>(i) + 2;
+        const int line = i < static_cast<std::int64_t>(table.line_numbers.size())
+                             ? table.line_numbers[i]
+                             : static_cast<int>(i) + 2;
         throw srmpc::Error(table.source + ":" + std::to_string(line) + ":" + std::to_string(c + 1) +
                            ": non-finite value in column '" + table.columns[c] + "'");
       }
@@ -106,13 +109,14 @@ DatasetBundle LoadCsvSplits(const std::filesystem::path& train,
   if (validation) {
     b.validation = DatasetFromTable(ReadTable(*validation), target, b.train.feature_names);
   }
-  b.metadata = {{"source", "csv"},
-                {"train", train.string()},
-                {"validation", validation ? nlohmann::json(validation->string()) : nlohmann::json()},
-                {"target", target},
-                {"features", b.train.feature_names},
-                {"n_train", b.train.rows},
-                {"n_validation", b.validation ? b.validation->rows : 0}};
+  b.metadata = {
+      {"source", "csv"},
+      {"train", train.string()},
+      {"validation", validation ? nlohmann::json(validation->string()) : nlohmann::json()},
+      {"target", target},
+      {"features", b.train.feature_names},
+      {"n_train", b.train.rows},
+      {"n_validation", b.validation ? b.validation->rows : 0}};
   return b;
 }
 
@@ -125,7 +129,8 @@ DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string
   const std::string where = meta_path.string();
   if (!meta.is_object()) throw srmpc::Error(where + ": expected a JSON object");
   if (meta.contains("schema") && meta["schema"] != "srmpc.dataset") {
-    throw srmpc::Error(where + ": schema is " + meta["schema"].dump() + ", expected \"srmpc.dataset\"");
+    throw srmpc::Error(where + ": schema is " + meta["schema"].dump() +
+                       ", expected \"srmpc.dataset\"");
   }
   if (!meta.contains("splits") || !meta["splits"].is_object()) {
     throw srmpc::Error(where + ": missing object 'splits'");

@@ -32,7 +32,8 @@ std::string CNumber(double v) {
 
 // Comment text must not close the comment.
 std::string CommentSafe(std::string s) {
-  for (std::size_t p = s.find("*/"); p != std::string::npos; p = s.find("*/", p)) s.replace(p, 2, "* /");
+  for (std::size_t p = s.find("*/"); p != std::string::npos; p = s.find("*/", p))
+    s.replace(p, 2, "* /");
   for (char& c : s) {
     if (c == '\n' || c == '\r') c = ' ';
   }
@@ -41,24 +42,36 @@ std::string CommentSafe(std::string s) {
 
 const char* CUnary(Op op) {
   switch (op) {
-    case Op::kSin: return "sin";
-    case Op::kCos: return "cos";
-    case Op::kTan: return "tan";
-    case Op::kSinh: return "sinh";
-    case Op::kCosh: return "cosh";
-    case Op::kTanh: return "tanh";
-    case Op::kExp: return "exp";
-    case Op::kLog: return "log";
-    case Op::kSqrt: return "sqrt";
-    case Op::kAbs: return "fabs";
-    default: return nullptr;
+    case Op::kSin:
+      return "sin";
+    case Op::kCos:
+      return "cos";
+    case Op::kTan:
+      return "tan";
+    case Op::kSinh:
+      return "sinh";
+    case Op::kCosh:
+      return "cosh";
+    case Op::kTanh:
+      return "tanh";
+    case Op::kExp:
+      return "exp";
+    case Op::kLog:
+      return "log";
+    case Op::kSqrt:
+      return "sqrt";
+    case Op::kAbs:
+      return "fabs";
+    default:
+      return nullptr;
   }
 }
 
 void CheckFeatures(const Expression& e, const std::vector<std::string>& names) {
   std::string err;
   if (!IsWellFormed(e, static_cast<int>(names.size()), &err)) {
-    throw Error("export: the expression does not fit the " + std::to_string(names.size()) + " variable names: " + err);
+    throw Error("export: the expression does not fit the " + std::to_string(names.size()) +
+                " variable names: " + err);
   }
 }
 
@@ -73,7 +86,9 @@ void EmitValue(std::ostream& o, const Expression& e, const std::string& fn) {
   for (const Node& n : e.nodes) {
     if (n.arity == 0) {
       o << "  s" << sp << " = "
-        << (n.op == Op::kVariable ? "x[" + std::to_string(n.index) + "]" : CNumber(e.constants[n.index])) << ";\n";
+        << (n.op == Op::kVariable ? "x[" + std::to_string(n.index) + "]"
+                                  : CNumber(e.constants[n.index]))
+        << ";\n";
       ++sp;
       continue;
     }
@@ -81,13 +96,27 @@ void EmitValue(std::ostream& o, const Expression& e, const std::string& fn) {
       const std::string s = "s" + std::to_string(sp - 1);
       o << "  ";
       switch (n.op) {
-        case Op::kNeg: o << s << " = -" << s << ";"; break;
-        case Op::kInv: o << s << " = 1.0 / " << s << ";"; break;
-        case Op::kSquare: o << s << " = " << s << " * " << s << ";"; break;
-        case Op::kCube: o << s << " = " << s << " * " << s << " * " << s << ";"; break;
-        case Op::kQuart: o << "{ const double t = " << s << " * " << s << "; " << s << " = t * t; }"; break;
-        case Op::kSign: o << s << " = " << fn << "_sign(" << s << ");"; break;
-        default: o << s << " = " << CUnary(n.op) << "(" << s << ");"; break;
+        case Op::kNeg:
+          o << s << " = -" << s << ";";
+          break;
+        case Op::kInv:
+          o << s << " = 1.0 / " << s << ";";
+          break;
+        case Op::kSquare:
+          o << s << " = " << s << " * " << s << ";";
+          break;
+        case Op::kCube:
+          o << s << " = " << s << " * " << s << " * " << s << ";";
+          break;
+        case Op::kQuart:
+          o << "{ const double t = " << s << " * " << s << "; " << s << " = t * t; }";
+          break;
+        case Op::kSign:
+          o << s << " = " << fn << "_sign(" << s << ");";
+          break;
+        default:
+          o << s << " = " << CUnary(n.op) << "(" << s << ");";
+          break;
       }
       o << "  /* " << Name(n.op) << " */\n";
       continue;
@@ -119,7 +148,9 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
   o << ";\n  double d0[" << N << "]";
   for (int k = 1; k < depth; ++k) o << ", d" << k << "[" << N << "]";
   o << ";\n  int j;\n  (void)x;\n";
-  auto loop = [&](const std::string& body) { o << "  for (j = 0; j < " << N << "; ++j) " << body << "\n"; };
+  auto loop = [&](const std::string& body) {
+    o << "  for (j = 0; j < " << N << "; ++j) " << body << "\n";
+  };
   int sp = 0;
   for (const Node& n : e.nodes) {
     const std::string k = std::to_string(n.arity == 0 ? sp : sp - 1);
@@ -152,7 +183,8 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
           loop(d + "[j] = t * " + d + "[j];");
           break;
         case Op::kTan:
-          o << "  const double t = tan(" << s << ");\n  const double u = 1.0 + t * t;\n  " << s << " = t;\n";
+          o << "  const double t = tan(" << s << ");\n  const double u = 1.0 + t * t;\n  " << s
+            << " = t;\n";
           loop(d + "[j] = u * " + d + "[j];");
           break;
         case Op::kSinh:
@@ -164,7 +196,8 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
           loop(d + "[j] = t * " + d + "[j];");
           break;
         case Op::kTanh:
-          o << "  const double t = tanh(" << s << ");\n  const double u = 1.0 - t * t;\n  " << s << " = t;\n";
+          o << "  const double t = tanh(" << s << ");\n  const double u = 1.0 - t * t;\n  " << s
+            << " = t;\n";
           loop(d + "[j] = u * " + d + "[j];");
           break;
         case Op::kExp:
@@ -176,15 +209,18 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
           loop(d + "[j] = " + d + "[j] * t;");
           break;
         case Op::kSqrt:
-          o << "  const double t = sqrt(" << s << ");\n  const double u = 1.0 / (2.0 * t);\n  " << s << " = t;\n";
+          o << "  const double t = sqrt(" << s << ");\n  const double u = 1.0 / (2.0 * t);\n  " << s
+            << " = t;\n";
           loop(d + "[j] = " + d + "[j] * u;");
           break;
         case Op::kAbs:
-          o << "  const double t = copysign(1.0, " << s << ");\n  " << s << " = fabs(" << s << ");\n";
+          o << "  const double t = copysign(1.0, " << s << ");\n  " << s << " = fabs(" << s
+            << ");\n";
           loop(d + "[j] = t * " + d + "[j];");
           break;
         case Op::kInv:  // Jet(1) / a
-          o << "  const double t = 1.0 / " << s << ";\n  const double q = 1.0 * t;\n  " << s << " = q;\n";
+          o << "  const double t = 1.0 / " << s << ";\n  const double q = 1.0 * t;\n  " << s
+            << " = q;\n";
           loop(d + "[j] = (0.0 - q * " + d + "[j]) * t;");
           break;
         case Op::kSquare:
@@ -192,18 +228,23 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
           loop(d + "[j] = a * " + d + "[j] + " + d + "[j] * a;");
           break;
         case Op::kCube:  // (a * a) * a
-          o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s << " = p * a;\n";
-          loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d + "[j] = p * " + d + "[j] + dp * a; }");
+          o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s
+            << " = p * a;\n";
+          loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d + "[j] = p * " + d +
+               "[j] + dp * a; }");
           break;
         case Op::kQuart:  // (a * a) * (a * a)
-          o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s << " = p * p;\n";
-          loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d + "[j] = p * dp + dp * p; }");
+          o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s
+            << " = p * p;\n";
+          loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d +
+               "[j] = p * dp + dp * p; }");
           break;
         case Op::kSign:
           o << "  " << s << " = " << fn << "_sign(" << s << ");\n";
           loop(d + "[j] = 0.0;");
           break;
-        default: throw Error(std::string("export: no C code for operator ") + Name(n.op));
+        default:
+          throw Error(std::string("export: no C code for operator ") + Name(n.op));
       }
       o << "  }\n";
       continue;
@@ -237,7 +278,8 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
         o << "  } else if (" << sa << " < 0 && " << sb << " == floor(" << sb << ")) {\n";
         o << "    const double t = " << sb << " * pow(" << sa << ", " << sb << " - 1.0);\n";
         o << "    " << sa << " = pow(" << sa << ", " << sb << ");\n  ";
-        loop("{ " + da + "[j] = t * " + da + "[j]; if (" + db + "[j] != 0.0) " + da + "[j] = NAN; }");
+        loop("{ " + da + "[j] = t * " + da + "[j]; if (" + db + "[j] != 0.0) " + da +
+             "[j] = NAN; }");
         o << "  } else {\n";
         o << "    const double p = pow(" << sa << ", " << sb << ");\n";
         o << "    const double t = " << sb << " * pow(" << sa << ", " << sb << " - 1.0);\n";
@@ -245,7 +287,8 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
         loop(da + "[j] = t * " + da + "[j] + u * " + db + "[j];");
         o << "    " << sa << " = p;\n  }\n";
         break;
-      default: throw Error(std::string("export: no C code for operator ") + Name(n.op));
+      default:
+        throw Error(std::string("export: no C code for operator ") + Name(n.op));
     }
     o << "  }\n";
     --sp;
@@ -276,22 +319,29 @@ std::string Sympy(const Expression& e, int i, const std::vector<std::string>& na
   if (n.arity == 1) {
     const std::string a = Sympy(e, i - 1, names);
     switch (n.op) {
-      case Op::kNeg: return "-(" + a + ")";
-      case Op::kAbs: return "Abs(" + a + ")";
-      case Op::kInv: return "1/(" + a + ")";
-      case Op::kSquare: return "(" + a + ")**2";
-      case Op::kCube: return "(" + a + ")**3";
-      case Op::kQuart: return "(" + a + ")**4";
-      default: return std::string(Name(n.op)) + "(" + a + ")";  // sin, cos, ..., exp, log, sqrt, sign
+      case Op::kNeg:
+        return "-(" + a + ")";
+      case Op::kAbs:
+        return "Abs(" + a + ")";
+      case Op::kInv:
+        return "1/(" + a + ")";
+      case Op::kSquare:
+        return "(" + a + ")**2";
+      case Op::kCube:
+        return "(" + a + ")**3";
+      case Op::kQuart:
+        return "(" + a + ")**4";
+      default:
+        return std::string(Name(n.op)) + "(" + a + ")";  // sin, cos, ..., exp, log, sqrt, sign
     }
   }
   // Operands that print with a top-level operator (-(a), 1/(a), (a)**2, a + b) are wrapped, so
   // that Python's precedence (** binds tighter than unary minus and /) cannot regroup them.
   auto operand = [&](int c) {
     const Op op = e.nodes[c].op;
-    const bool bare = e.nodes[c].arity == 0 ||
-                      (e.nodes[c].arity == 1 && op != Op::kNeg && op != Op::kInv && op != Op::kSquare &&
-                       op != Op::kCube && op != Op::kQuart);
+    const bool bare =
+        e.nodes[c].arity == 0 || (e.nodes[c].arity == 1 && op != Op::kNeg && op != Op::kInv &&
+                                  op != Op::kSquare && op != Op::kCube && op != Op::kQuart);
     const std::string s = Sympy(e, c, names);
     return bare ? s : "(" + s + ")";
   };
@@ -305,14 +355,16 @@ std::string Sympy(const Expression& e, int i, const std::vector<std::string>& na
 std::string ToCFunction(const Expression& e, const std::vector<std::string>& names,
                         const std::string& function_name) {
   if (!IsCIdentifier(function_name)) {
-    throw Error("export: function name '" + function_name + "' is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
+    throw Error("export: function name '" + function_name +
+                "' is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
   }
   if (e.empty()) throw Error("export: empty expression");
   CheckFeatures(e, names);
   const std::string& fn = function_name;
   const int nf = static_cast<int>(names.size());
   std::ostringstream o;
-  o << "/* Generated by " << kProducer << " (srmpc front export --format c). Standalone C99: needs only\n"
+  o << "/* Generated by " << kProducer
+    << " (srmpc front export --format c). Standalone C99: needs only\n"
     << " * <math.h>; link with -lm. For bit-exact agreement with srmpc on targets with fused\n"
     << " * multiply-add, compile with -ffp-contract=off.\n"
     << " *\n"
@@ -322,7 +374,8 @@ std::string ToCFunction(const Expression& e, const std::vector<std::string>& nam
     << " * Model: " << CommentSafe(ToInfix(e, names)) << "\n"
     << " * Inputs:\n";
   for (int f = 0; f < nf; ++f) o << " *   x[" << f << "] = " << CommentSafe(names[f]) << "\n";
-  o << " * No protected operators: NaN and Inf propagate as in srmpc (a non-finite result means the\n"
+  o << " * No protected operators: NaN and Inf propagate as in srmpc (a non-finite result means "
+       "the\n"
     << " * model is outside its domain). */\n"
     << "#include <math.h>\n\n"
     << "double " << fn << "(const double* x);\n"
@@ -356,10 +409,16 @@ ExportFormat ParseExportFormat(const std::string& name) {
 std::string ExportExpression(const Expression& e, const std::vector<std::string>& names,
                              ExportFormat format, const std::string& function_name) {
   switch (format) {
-    case ExportFormat::kC: return ToCFunction(e, names, function_name);
-    case ExportFormat::kLatex: CheckFeatures(e, names); return ToLatex(e, names) + "\n";
-    case ExportFormat::kSympy: return ToSympy(e, names) + "\n";
-    case ExportFormat::kInfix: CheckFeatures(e, names); return ToInfix(e, names) + "\n";
+    case ExportFormat::kC:
+      return ToCFunction(e, names, function_name);
+    case ExportFormat::kLatex:
+      CheckFeatures(e, names);
+      return ToLatex(e, names) + "\n";
+    case ExportFormat::kSympy:
+      return ToSympy(e, names) + "\n";
+    case ExportFormat::kInfix:
+      CheckFeatures(e, names);
+      return ToInfix(e, names) + "\n";
   }
   return "";
 }

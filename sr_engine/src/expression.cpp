@@ -20,8 +20,7 @@ int Expression::Child(int i, int k) const {
 
 void ExpressionBuilder::Constant(double value) {
   roots_.push_back(static_cast<int>(out_.nodes.size()));
-  out_.nodes.push_back(
-      Node{Op::kConstant, 0, 1, static_cast<std::int32_t>(out_.constants.size())});
+  out_.nodes.push_back(Node{Op::kConstant, 0, 1, static_cast<std::int32_t>(out_.constants.size())});
   out_.constants.push_back(value);
 }
 
@@ -92,7 +91,8 @@ bool IsWellFormed(const Expression& e, int num_features, std::string* error) {
   std::vector<int> lengths;
   for (int i = 0; i < e.size(); ++i) {
     const Node& n = e.nodes[i];
-    if (static_cast<int>(n.op) >= kNumOps) return fail("node " + std::to_string(i) + ": bad opcode");
+    if (static_cast<int>(n.op) >= kNumOps)
+      return fail("node " + std::to_string(i) + ": bad opcode");
     if (n.arity != Arity(n.op)) {
       return fail("node " + std::to_string(i) + ": arity " + std::to_string(n.arity) +
                   " does not match operator '" + Name(n.op) + "'");
@@ -113,8 +113,7 @@ bool IsWellFormed(const Expression& e, int num_features, std::string* error) {
       return fail("node " + std::to_string(i) + ": feature index " + std::to_string(n.index) +
                   " out of range");
     }
-    if (n.op == Op::kConstant &&
-        (n.index < 0 || n.index >= static_cast<int>(e.constants.size()))) {
+    if (n.op == Op::kConstant && (n.index < 0 || n.index >= static_cast<int>(e.constants.size()))) {
       return fail("node " + std::to_string(i) + ": constant index " + std::to_string(n.index) +
                   " out of range");
     }
@@ -123,7 +122,8 @@ bool IsWellFormed(const Expression& e, int num_features, std::string* error) {
     }
     lengths.push_back(length);
   }
-  if (lengths.size() != 1) return fail("expression has " + std::to_string(lengths.size()) + " roots");
+  if (lengths.size() != 1)
+    return fail("expression has " + std::to_string(lengths.size()) + " roots");
   return true;
 }
 
@@ -131,7 +131,7 @@ int Complexity(const Expression& e, int i, const ComplexityWeights& w) {
   double c = 0;
   for (int k = e.SubtreeBegin(i); k <= i; ++k) {
     const Op op = e.nodes[k].op;
-    c += op == Op::kConstant ? w.constant
+    c += op == Op::kConstant   ? w.constant
          : op == Op::kVariable ? w.variable
                                : w.op[static_cast<int>(op)];
   }
@@ -202,11 +202,15 @@ std::string VarName(const std::vector<std::string>& names, int f) {
 int Precedence(Op op) {
   switch (op) {
     case Op::kAdd:
-    case Op::kSub: return 1;
+    case Op::kSub:
+      return 1;
     case Op::kMul:
-    case Op::kDiv: return 2;
-    case Op::kPow: return 3;
-    default: return 4;  // functions and leaves bind tightest
+    case Op::kDiv:
+      return 2;
+    case Op::kPow:
+      return 3;
+    default:
+      return 4;  // functions and leaves bind tightest
   }
 }
 
@@ -219,7 +223,8 @@ std::string Infix(const Expression& e, int i, const std::vector<std::string>& na
     const std::string a = Infix(e, i - 1, names);
     if (n.op == Op::kNeg) {
       const Op c = e.nodes[i - 1].op;
-      const bool simple = Precedence(c) >= 4 && !(c == Op::kConstant && e.constants[e.nodes[i - 1].index] < 0);
+      const bool simple =
+          Precedence(c) >= 4 && !(c == Op::kConstant && e.constants[e.nodes[i - 1].index] < 0);
       return simple ? "-" + a : "-(" + a + ")";
     }
     return std::string(Info(n.op).name) + "(" + a + ")";
@@ -248,13 +253,16 @@ std::string LatexVar(const std::vector<std::string>& names, int f) {
     return name.substr(0, us) + "_{" + name.substr(us + 1) + "}";
   }
   if (name.size() >= 2 && std::isalpha(static_cast<unsigned char>(name[0])) &&
-      std::all_of(name.begin() + 1, name.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })) {
+      std::all_of(name.begin() + 1, name.end(),
+                  [](char c) { return std::isdigit(static_cast<unsigned char>(c)); })) {
     return name.substr(0, 1) + "_{" + name.substr(1) + "}";
   }
   std::string out;
   for (char c : name) {
-    if (c == '_') out += "\\_";
-    else out += c;
+    if (c == '_')
+      out += "\\_";
+    else
+      out += c;
   }
   return name.size() == 1 ? out : "\\mathrm{" + out + "}";
 }
@@ -275,26 +283,43 @@ std::string Latex(const Expression& e, int i, const std::vector<std::string>& na
   auto paren = [](const std::string& s) { return "\\left(" + s + "\\right)"; };
   if (n.arity == 1) {
     const std::string a = Latex(e, i - 1, names);
-    const bool leaf = e.nodes[i - 1].arity == 0 &&
-                      !(e.nodes[i - 1].op == Op::kConstant && e.constants[e.nodes[i - 1].index] < 0);
+    const bool leaf = e.nodes[i - 1].arity == 0 && !(e.nodes[i - 1].op == Op::kConstant &&
+                                                     e.constants[e.nodes[i - 1].index] < 0);
     switch (n.op) {
-      case Op::kNeg: return "-" + (leaf ? a : paren(a));
-      case Op::kSin: return "\\sin" + paren(a);
-      case Op::kCos: return "\\cos" + paren(a);
-      case Op::kTan: return "\\tan" + paren(a);
-      case Op::kSinh: return "\\sinh" + paren(a);
-      case Op::kCosh: return "\\cosh" + paren(a);
-      case Op::kTanh: return "\\tanh" + paren(a);
-      case Op::kExp: return "e^{" + a + "}";
-      case Op::kLog: return "\\log" + paren(a);
-      case Op::kSqrt: return "\\sqrt{" + a + "}";
-      case Op::kAbs: return "\\left|" + a + "\\right|";
-      case Op::kInv: return "\\frac{1}{" + a + "}";
-      case Op::kSquare: return (leaf ? a : paren(a)) + "^{2}";
-      case Op::kCube: return (leaf ? a : paren(a)) + "^{3}";
-      case Op::kQuart: return (leaf ? a : paren(a)) + "^{4}";
-      case Op::kSign: return "\\operatorname{sign}" + paren(a);
-      default: return a;
+      case Op::kNeg:
+        return "-" + (leaf ? a : paren(a));
+      case Op::kSin:
+        return "\\sin" + paren(a);
+      case Op::kCos:
+        return "\\cos" + paren(a);
+      case Op::kTan:
+        return "\\tan" + paren(a);
+      case Op::kSinh:
+        return "\\sinh" + paren(a);
+      case Op::kCosh:
+        return "\\cosh" + paren(a);
+      case Op::kTanh:
+        return "\\tanh" + paren(a);
+      case Op::kExp:
+        return "e^{" + a + "}";
+      case Op::kLog:
+        return "\\log" + paren(a);
+      case Op::kSqrt:
+        return "\\sqrt{" + a + "}";
+      case Op::kAbs:
+        return "\\left|" + a + "\\right|";
+      case Op::kInv:
+        return "\\frac{1}{" + a + "}";
+      case Op::kSquare:
+        return (leaf ? a : paren(a)) + "^{2}";
+      case Op::kCube:
+        return (leaf ? a : paren(a)) + "^{3}";
+      case Op::kQuart:
+        return (leaf ? a : paren(a)) + "^{4}";
+      case Op::kSign:
+        return "\\operatorname{sign}" + paren(a);
+      default:
+        return a;
     }
   }
   const int li = e.Child(i, 0), ri = e.Child(i, 1);
@@ -305,13 +330,18 @@ std::string Latex(const Expression& e, int i, const std::vector<std::string>& na
            (cn.op == Op::kConstant && e.constants[cn.index] < 0);
   };
   switch (n.op) {
-    case Op::kAdd: return a + " + " + (needs(ri, 1) && e.nodes[ri].op != Op::kAdd ? paren(b) : b);
-    case Op::kSub: return a + " - " + (needs(ri, 2) ? paren(b) : b);
+    case Op::kAdd:
+      return a + " + " + (needs(ri, 1) && e.nodes[ri].op != Op::kAdd ? paren(b) : b);
+    case Op::kSub:
+      return a + " - " + (needs(ri, 2) ? paren(b) : b);
     case Op::kMul:
       return (needs(li, 2) ? paren(a) : a) + " \\cdot " + (needs(ri, 2) ? paren(b) : b);
-    case Op::kDiv: return "\\frac{" + a + "}{" + b + "}";
-    case Op::kPow: return "{" + (e.nodes[li].arity == 0 && !needs(li, 4) ? a : paren(a)) + "}^{" + b + "}";
-    default: return a;
+    case Op::kDiv:
+      return "\\frac{" + a + "}{" + b + "}";
+    case Op::kPow:
+      return "{" + (e.nodes[li].arity == 0 && !needs(li, 4) ? a : paren(a)) + "}^{" + b + "}";
+    default:
+      return a;
   }
 }
 

@@ -7,14 +7,13 @@
 
 #include "target_clones.h"
 
-
 namespace srmpc::sr::fast {
 namespace {
 
 using u64 = std::uint64_t;
 
-constexpr int kChunk = 256;                      // values processed per pass
-constexpr double kRound = 6755399441055744.0;    // 1.5 * 2^52: x + kRound rounds x to an integer
+constexpr int kChunk = 256;                        // values processed per pass
+constexpr double kRound = 6755399441055744.0;      // 1.5 * 2^52: x + kRound rounds x to an integer
 constexpr u64 kRoundBits = 0x4338000000000000ULL;  // its bit pattern
 
 // Copies the arguments that the vector loop cannot handle (`bad(x)` true) and patches them
@@ -62,13 +61,15 @@ inline void SinCosKernel(double* v, int n, u64 quadrant_shift) {
         -1.66666666666666324348e-01 +
         z * (8.33333333332248946124e-03 +
              z * (-1.98412698298579493134e-04 +
-                  z * (2.75573137070700676789e-06 + z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));
+                  z * (2.75573137070700676789e-06 +
+                       z * (-2.50507602534068634195e-08 + z * 1.58969099521155010221e-10))));
     const double s = r + r * z * ps;
     const double pc =
         4.16666666666666019037e-02 +
         z * (-1.38888888888741095749e-03 +
              z * (2.48015872894767294178e-05 +
-                  z * (-2.75573143513906633035e-07 + z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))));
+                  z * (-2.75573143513906633035e-07 +
+                       z * (2.08757232129817482790e-09 + z * -1.13596475577881948265e-11))));
     const double c = 1.0 - 0.5 * z + z * z * pc;
     // Odd quadrants take the cosine kernel, quadrants 2 and 3 flip the sign: bit operations,
     // so that the loop has no branch.
@@ -131,9 +132,11 @@ inline void LogKernel(double* v, int n) {
     const double s = f / (2.0 + f);
     const double s2 = s * s;
     const double s4 = s2 * s2;
-    const double t1 = s4 * (3.999999999940941908e-01 + s4 * (2.222219843214978396e-01 + s4 * 1.531383769920937332e-01));
+    const double t1 = s4 * (3.999999999940941908e-01 +
+                            s4 * (2.222219843214978396e-01 + s4 * 1.531383769920937332e-01));
     const double t2 = s2 * (6.666666666666735130e-01 +
-                            s4 * (2.857142874366239149e-01 + s4 * (1.818357216161805012e-01 + s4 * 1.479819860511658591e-01)));
+                            s4 * (2.857142874366239149e-01 +
+                                  s4 * (1.818357216161805012e-01 + s4 * 1.479819860511658591e-01)));
     const double r = t1 + t2;
     const double hfsq = 0.5 * f * f;
     const double y = k * kLn2Hi - ((hfsq - (s * (hfsq + r) + k * kLn2Lo)) - f);
@@ -157,8 +160,8 @@ SRMPC_CLONES void SinCosInPlace(double* a, int m, bool cosine) {
 
 SRMPC_CLONES void ExpInPlace(double* a, int m) {
   Chunked(
-      a, m, [](double x) { return !(std::fabs(x) <= kFastExpLimit); }, [](double* v, int n) { ExpKernel(v, n); },
-      [](double x) { return std::exp(x); });
+      a, m, [](double x) { return !(std::fabs(x) <= kFastExpLimit); },
+      [](double* v, int n) { ExpKernel(v, n); }, [](double x) { return std::exp(x); });
 }
 
 SRMPC_CLONES void LogInPlace(double* a, int m) {

@@ -5,7 +5,8 @@
 
 namespace srmpc::sr {
 
-std::vector<int> NarxFeedbackFeatures(const std::vector<std::string>& features, const std::string& target) {
+std::vector<int> NarxFeedbackFeatures(const std::vector<std::string>& features,
+                                      const std::string& target) {
   std::vector<int> out;
   if (target.size() < 4 || target.compare(target.size() - 3, 3, "_t0") != 0) return out;
   const std::string base = target.substr(0, target.size() - 3);
@@ -21,8 +22,9 @@ std::vector<int> NarxFeedbackFeatures(const std::vector<std::string>& features, 
   return out;
 }
 
-double FreeRunMse(const Expression& e, const DataView& x, const double* y, const std::vector<int>& lags,
-                  int horizon, const std::int64_t* starts, std::int64_t nstarts, FreeRunScratch* s) {
+double FreeRunMse(const Expression& e, const DataView& x, const double* y,
+                  const std::vector<int>& lags, int horizon, const std::int64_t* starts,
+                  std::int64_t nstarts, FreeRunScratch* s) {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   if (horizon < 1 || x.rows < horizon) return kInf;
   const std::int64_t n = starts ? nstarts : x.rows - horizon + 1;
@@ -50,7 +52,8 @@ double FreeRunMse(const Expression& e, const DataView& x, const double* y, const
       }
     }
     double* p = s->preds.data() + static_cast<std::size_t>(step) * n;
-    if (!EvaluateBatch<double>(e, DataView{s->xs.data(), n, nf, n}, nullptr, p, &s->batch)) return kInf;
+    if (!EvaluateBatch<double>(e, DataView{s->xs.data(), n, nf, n}, nullptr, p, &s->batch))
+      return kInf;
     const double* ys = y + step;
     for (std::int64_t i = 0; i < n; ++i) {
       const double r = p[i] - ys[starts ? starts[i] : i];

@@ -8,8 +8,9 @@
 namespace srmpc::sr {
 
 template <>
-SRMPC_CLONES bool EvaluateBatch<double>(const Expression& e, const DataView& x, const double* constants,
-                                        double* out, BatchScratch<double>* scratch) {
+SRMPC_CLONES bool EvaluateBatch<double>(const Expression& e, const DataView& x,
+                                        const double* constants, double* out,
+                                        BatchScratch<double>* scratch) {
   return internal::EvaluateBatchGeneric(e, x, constants, out, scratch);
 }
 

@@ -34,7 +34,10 @@ bool IsRotatable(const Expression& e, int i) {
 }  // namespace
 
 Grammar::Grammar(const SearchOptions& o, int nf)
-    : binary(o.BinaryOps()), unary(o.UnaryOps()), num_features(nf), weights(o.Weights()),
+    : binary(o.BinaryOps()),
+      unary(o.UnaryOps()),
+      num_features(nf),
+      weights(o.Weights()),
       maxdepth(o.maxdepth) {
   for (int i = 0; i < kNumOps; ++i) {
     unary_limit[i] = -1;
@@ -51,7 +54,8 @@ Grammar::Grammar(const SearchOptions& o, int nf)
     has_arg_limits = true;
   }
   for (const auto& [outer, inner] : o.nested_constraints) {
-    for (const auto& [in, max] : inner) nested.push_back({*ParseOperator(outer), *ParseOperator(in), max});
+    for (const auto& [in, max] : inner)
+      nested.push_back({*ParseOperator(outer), *ParseOperator(in), max});
   }
 }
 
@@ -69,7 +73,8 @@ bool Grammar::Valid(const Expression& e, int maxsize, int* complexity) const {
       }
       if (n.arity == 2) {
         for (int k = 0; k < 2; ++k) {
-          if (binary_limit[op][k] >= 0 && Complexity(e, e.Child(i, k), weights) > binary_limit[op][k]) {
+          if (binary_limit[op][k] >= 0 &&
+              Complexity(e, e.Child(i, k), weights) > binary_limit[op][k]) {
             return false;
           }
         }
@@ -145,9 +150,9 @@ Expression Grammar::RandomTreeOfSize(Rng& rng, int target) const {
 MutationKind SampleMutation(const MutationWeights& mw, const Expression& e, int complexity,
                             int maxsize, const Grammar& g, Rng& rng) {
   double w[static_cast<int>(MutationKind::kCount)] = {
-      mw.add_node,      mw.insert_node,     mw.delete_node,    mw.do_nothing,
+      mw.add_node,        mw.insert_node,     mw.delete_node,    mw.do_nothing,
       mw.mutate_constant, mw.mutate_operator, mw.mutate_feature, mw.swap_operands,
-      mw.rotate_tree,   mw.randomize,       mw.simplify,       mw.optimize};
+      mw.rotate_tree,     mw.randomize,       mw.simplify,       mw.optimize};
   auto zero = [&](MutationKind k) { w[static_cast<int>(k)] = 0; };
   const bool leaf = e.size() == 1;
   if (leaf) {
@@ -190,8 +195,10 @@ bool Mutate(MutationKind kind, const Expression& e, const Grammar& g, const Sear
       double& v = out->constants[out->nodes[i].index];
       const double max_change = o.perturbation_factor * temperature + 1.0 + 0.1;
       const double factor = std::pow(max_change, rng.Uniform());
-      if (rng.Uniform() < 0.5) v *= factor;
-      else v /= factor;
+      if (rng.Uniform() < 0.5)
+        v *= factor;
+      else
+        v /= factor;
       if (rng.Uniform() < o.probability_negate_constant) v = -v;
       return true;
     }

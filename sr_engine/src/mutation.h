@@ -33,7 +33,7 @@ struct Grammar {
   // The same, and *complexity = Complexity(e, weights) (computed anyway) when not null.
   bool Valid(const Expression& e, int maxsize, int* complexity) const;
 
-  Op RandomOp(Rng& rng) const;           // binary with probability nbin / (nbin + nuna)
+  Op RandomOp(Rng& rng) const;  // binary with probability nbin / (nbin + nuna)
   void RandomLeaf(Rng& rng, ExpressionBuilder* b) const;
   Expression RandomTree(Rng& rng, int n_ops) const;
   // Random tree with complexity close to `target` (PySR's randomize mutation).
@@ -60,8 +60,19 @@ bool ValidTemplate(const std::vector<Grammar>& grammars, const TemplateParts& p,
                    int* complexity = nullptr);
 
 enum class MutationKind {
-  kAddNode, kInsertNode, kDeleteNode, kDoNothing, kMutateConstant, kMutateOperator,
-  kMutateFeature, kSwapOperands, kRotateTree, kRandomize, kSimplify, kOptimize, kCount
+  kAddNode,
+  kInsertNode,
+  kDeleteNode,
+  kDoNothing,
+  kMutateConstant,
+  kMutateOperator,
+  kMutateFeature,
+  kSwapOperands,
+  kRotateTree,
+  kRandomize,
+  kSimplify,
+  kOptimize,
+  kCount
 };
 
 // Samples a mutation kind after zeroing the weights of the ones that cannot apply (PySR's

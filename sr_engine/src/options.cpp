@@ -86,7 +86,8 @@ void ReadField(const nlohmann::json& j, const std::string& key, const std::strin
   try {
     if constexpr (std::is_same_v<T, int> || std::is_same_v<T, long long> ||
                   std::is_same_v<T, unsigned long long>) {
-      if (!j.is_number_integer() && !j.is_number_unsigned()) throw std::runtime_error("not an integer");
+      if (!j.is_number_integer() && !j.is_number_unsigned())
+        throw std::runtime_error("not an integer");
       if constexpr (std::is_same_v<T, unsigned long long>) {
         if (j.is_number_integer() && j.get<long long>() < 0) throw std::runtime_error("negative");
       }
@@ -160,10 +161,13 @@ bool SearchOptions::IsValid(std::string* error) const {
   };
   if (maxsize < 3 || maxsize > 1000) return fail("maxsize must be in [3, 1000]");
   if (maxdepth < 0) return fail("maxdepth must be >= 0 (0 = no limit)");
-  if (!(warmup_maxsize_by >= 0 && warmup_maxsize_by <= 1)) return fail("warmup_maxsize_by must be in [0, 1]");
+  if (!(warmup_maxsize_by >= 0 && warmup_maxsize_by <= 1))
+    return fail("warmup_maxsize_by must be in [0, 1]");
   for (const auto& [name, v] : complexity_of_operators) {
-    if (!known(name)) return fail("complexity_of_operators: '" + name + "' is not a selected operator");
-    if (!(v >= 0 && std::isfinite(v))) return fail("complexity_of_operators['" + name + "'] must be >= 0");
+    if (!known(name))
+      return fail("complexity_of_operators: '" + name + "' is not a selected operator");
+    if (!(v >= 0 && std::isfinite(v)))
+      return fail("complexity_of_operators['" + name + "'] must be >= 0");
   }
   if (!(complexity_of_constants >= 0) || !(complexity_of_variables >= 0)) {
     return fail("complexity_of_constants and complexity_of_variables must be >= 0");
@@ -176,10 +180,13 @@ bool SearchOptions::IsValid(std::string* error) const {
     }
   }
   for (const auto& [outer, inner] : nested_constraints) {
-    if (!known(outer)) return fail("nested_constraints: '" + outer + "' is not a selected operator");
+    if (!known(outer))
+      return fail("nested_constraints: '" + outer + "' is not a selected operator");
     if (Arity(*ParseOperator(outer)) == 0) return fail("nested_constraints: bad operator");
     for (const auto& [name, n] : inner) {
-      if (!known(name)) return fail("nested_constraints['" + outer + "']: '" + name + "' is not a selected operator");
+      if (!known(name))
+        return fail("nested_constraints['" + outer + "']: '" + name +
+                    "' is not a selected operator");
       if (n < 0) return fail("nested_constraints values must be >= 0");
     }
   }
@@ -207,16 +214,21 @@ bool SearchOptions::IsValid(std::string* error) const {
   });
   if (negative) return fail("mutation weights must be >= 0");
   if (!(total > 0)) return fail("at least one mutation weight must be positive");
-  if (!(crossover_probability >= 0 && crossover_probability <= 1)) return fail("crossover_probability must be in [0, 1]");
+  if (!(crossover_probability >= 0 && crossover_probability <= 1))
+    return fail("crossover_probability must be in [0, 1]");
   if (!(perturbation_factor >= 0)) return fail("perturbation_factor must be >= 0");
-  if (!(probability_negate_constant >= 0 && probability_negate_constant <= 1)) return fail("probability_negate_constant must be in [0, 1]");
-  if (!(optimize_probability >= 0 && optimize_probability <= 1)) return fail("optimize_probability must be in [0, 1]");
+  if (!(probability_negate_constant >= 0 && probability_negate_constant <= 1))
+    return fail("probability_negate_constant must be in [0, 1]");
+  if (!(optimize_probability >= 0 && optimize_probability <= 1))
+    return fail("optimize_probability must be in [0, 1]");
   if (optimizer_iterations < 1) return fail("optimizer_iterations must be >= 1");
   if (optimizer_nrestarts < 0) return fail("optimizer_nrestarts must be >= 0");
   if (final_refit_iterations < 0) return fail("final_refit_iterations must be >= 0");
   if (optimizer_max_rows < 1) return fail("optimizer_max_rows must be >= 1");
-  if (!(fraction_replaced >= 0 && fraction_replaced <= 1)) return fail("fraction_replaced must be in [0, 1]");
-  if (!(fraction_replaced_hof >= 0 && fraction_replaced_hof <= 1)) return fail("fraction_replaced_hof must be in [0, 1]");
+  if (!(fraction_replaced >= 0 && fraction_replaced <= 1))
+    return fail("fraction_replaced must be in [0, 1]");
+  if (!(fraction_replaced_hof >= 0 && fraction_replaced_hof <= 1))
+    return fail("fraction_replaced_hof must be in [0, 1]");
   if (topn < 1) return fail("topn must be >= 1");
   if (!(arithmetic_island_fraction >= 0 && arithmetic_island_fraction <= 1)) {
     return fail("arithmetic_island_fraction must be in [0, 1]");
@@ -227,9 +239,9 @@ bool SearchOptions::IsValid(std::string* error) const {
   if (guesses.is_array()) {
     for (const auto& g : guesses) {
       if (!g.is_string() && !(g.is_object() && !template_expression.empty())) {
-        return fail(template_expression.empty()
-                        ? "guesses must be infix strings"
-                        : "guesses must be strings (\"G = a0 * a1; ...\") or objects ({\"G\": \"a0 * a1\"})");
+        return fail(template_expression.empty() ? "guesses must be infix strings"
+                                                : "guesses must be strings (\"G = a0 * a1; ...\") "
+                                                  "or objects ({\"G\": \"a0 * a1\"})");
       }
     }
   }
@@ -269,7 +281,8 @@ void MergeOptionsJson(const nlohmann::json& j, const std::string& source, Search
     if (!w.is_object()) throw srmpc::Error(source + ": 'mutation_weights' must be an object");
     read_weights(w, true);
     for (const auto& [k, v] : w.items()) {
-      if (!wkeys.count(k)) throw srmpc::Error(source + ": unknown key 'mutation_weights." + k + "'");
+      if (!wkeys.count(k))
+        throw srmpc::Error(source + ": unknown key 'mutation_weights." + k + "'");
     }
   }
   for (const auto& [k, v] : j.items()) {

@@ -49,17 +49,21 @@ ComplexityWeights FrontWeights(const nlohmann::json& options, const std::string&
   };
   if (!options.is_object()) throw srmpc::Error(source + ": 'options' must be an object");
   if (options.contains("complexity_of_constants")) {
-    o.complexity_of_constants = weight(options["complexity_of_constants"], "complexity_of_constants");
+    o.complexity_of_constants =
+        weight(options["complexity_of_constants"], "complexity_of_constants");
   }
   if (options.contains("complexity_of_variables")) {
-    o.complexity_of_variables = weight(options["complexity_of_variables"], "complexity_of_variables");
+    o.complexity_of_variables =
+        weight(options["complexity_of_variables"], "complexity_of_variables");
   }
   if (options.contains("complexity_of_operators")) {
     const auto& ops = options["complexity_of_operators"];
-    if (!ops.is_object()) throw srmpc::Error(source + ": options.complexity_of_operators must be an object");
+    if (!ops.is_object())
+      throw srmpc::Error(source + ": options.complexity_of_operators must be an object");
     for (const auto& [name, v] : ops.items()) {
       const std::string key = "complexity_of_operators." + name;
-      if (!ParseOperator(name)) throw srmpc::Error(source + ": options." + key + ": unknown operator");
+      if (!ParseOperator(name))
+        throw srmpc::Error(source + ": options." + key + ": unknown operator");
       o.complexity_of_operators[name] = weight(v, key);
     }
   }
@@ -69,7 +73,8 @@ ComplexityWeights FrontWeights(const nlohmann::json& options, const std::string&
 // A stored loss is a mean squared error: >= 0, or null for "not measured".
 double LossOrNan(const nlohmann::json& m, const std::string& key, const std::string& where) {
   const double v = NumOrNan(m, key, where);
-  if (v < 0) throw srmpc::Error(where + "." + key + ": a loss must be >= 0 (got " + FormatNumber(v) + ")");
+  if (v < 0)
+    throw srmpc::Error(where + "." + key + ": a loss must be >= 0 (got " + FormatNumber(v) + ")");
   return v;
 }
 
@@ -145,25 +150,32 @@ MemberSelection MemberSelection::Index(int index) {
 
 std::string MemberSelection::ToString() const {
   switch (kind) {
-    case Kind::kRule: return "rule=" + rule;
-    case Kind::kComplexity: return "complexity=" + std::to_string(value);
-    case Kind::kIndex: return "index=" + std::to_string(value);
+    case Kind::kRule:
+      return "rule=" + rule;
+    case Kind::kComplexity:
+      return "complexity=" + std::to_string(value);
+    case Kind::kIndex:
+      return "index=" + std::to_string(value);
   }
   return "?";
 }
 
 nlohmann::json MemberSelection::ToJson() const {
   switch (kind) {
-    case Kind::kRule: return {{"rule", rule}};
-    case Kind::kComplexity: return {{"complexity", value}};
-    case Kind::kIndex: return {{"index", value}};
+    case Kind::kRule:
+      return {{"rule", rule}};
+    case Kind::kComplexity:
+      return {{"complexity", value}};
+    case Kind::kIndex:
+      return {{"index", value}};
   }
   return nlohmann::json::object();
 }
 
 MemberSelection MemberSelection::FromJson(const nlohmann::json& j, const std::string& where) {
   if (!j.is_object() || j.size() != 1) {
-    throw srmpc::Error(where + ": a member selection is an object with exactly one of "
+    throw srmpc::Error(where +
+                       ": a member selection is an object with exactly one of "
                        "\"rule\", \"complexity\" or \"index\"");
   }
   // Copy the key and bind the value to the object's own element: a structured binding to
@@ -204,9 +216,10 @@ int SelectMember(const ParetoFront& front, const MemberSelection& selection,
       }
       {
         std::string have;
-        for (const auto& m : front.members) have += (have.empty() ? "" : ", ") + std::to_string(m.complexity);
-        throw srmpc::Error(source + ": no member has complexity " + std::to_string(selection.value) +
-                           " (the front has " + have + ")");
+        for (const auto& m : front.members)
+          have += (have.empty() ? "" : ", ") + std::to_string(m.complexity);
+        throw srmpc::Error(source + ": no member has complexity " +
+                           std::to_string(selection.value) + " (the front has " + have + ")");
       }
     case MemberSelection::Kind::kIndex:
       if (selection.value < 0 || selection.value >= n) {
@@ -248,12 +261,13 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
     if (data.validation) {
       if (options.loss_horizon > 1) {
         FreeRunScratch fr;
-        const auto lags = NarxFeedbackFeatures(data.validation->feature_names, data.validation->target_name);
-        fm.validation_loss = FreeRunMse(m.expr, data.validation->view(), data.validation->y.data(), lags,
-                                        options.loss_horizon, nullptr, 0, &fr);
+        const auto lags =
+            NarxFeedbackFeatures(data.validation->feature_names, data.validation->target_name);
+        fm.validation_loss = FreeRunMse(m.expr, data.validation->view(), data.validation->y.data(),
+                                        lags, options.loss_horizon, nullptr, 0, &fr);
       } else {
-        fm.validation_loss = MeanSquaredError(m.expr, data.validation->view(), data.validation->y.data(),
-                                              &scratch, &buf);
+        fm.validation_loss = MeanSquaredError(m.expr, data.validation->view(),
+                                              data.validation->y.data(), &scratch, &buf);
       }
     }
     f.members.push_back(std::move(fm));
@@ -284,20 +298,23 @@ nlohmann::json FrontToJson(const ParetoFront& front) {
     members.push_back(std::move(jm));
   }
   nlohmann::json selection = nlohmann::json::object();
-  for (const char* rule : {"best", "accuracy", "score"}) selection[rule] = SelectMember(front, rule);
-  return {{"schema", kParetoSchema},
-          {"schema_version", kParetoSchemaVersion},
-          {"producer", front.producer},
-          {"target", front.target},
-          {"features", front.features},
-          {"seed", front.seed},
-          {"model_selection", front.model_selection},
-          {"selection", selection},
-          {"options", front.options},
-          {"dataset", front.dataset},
-          {"search", front.search},
-          {"template", front.template_expression.empty() ? nlohmann::json() : nlohmann::json(front.template_expression)},
-          {"front", members}};
+  for (const char* rule : {"best", "accuracy", "score"})
+    selection[rule] = SelectMember(front, rule);
+  return {
+      {"schema", kParetoSchema},
+      {"schema_version", kParetoSchemaVersion},
+      {"producer", front.producer},
+      {"target", front.target},
+      {"features", front.features},
+      {"seed", front.seed},
+      {"model_selection", front.model_selection},
+      {"selection", selection},
+      {"options", front.options},
+      {"dataset", front.dataset},
+      {"search", front.search},
+      {"template", front.template_expression.empty() ? nlohmann::json()
+                                                     : nlohmann::json(front.template_expression)},
+      {"front", members}};
 }
 
 ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
@@ -312,11 +329,13 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
     f.dataset = j.value("dataset", nlohmann::json::object());
     f.search = j.value("search", nlohmann::json::object());
     f.model_selection = j.value("model_selection", std::string("best"));
-    if (j.contains("template") && !j["template"].is_null()) f.template_expression = j["template"].get<std::string>();
+    if (j.contains("template") && !j["template"].is_null())
+      f.template_expression = j["template"].get<std::string>();
   } catch (const nlohmann::json::exception& e) {
     throw srmpc::Error(source + ": malformed header field: " + e.what());
   }
-  if (!j.contains("front") || !j["front"].is_array()) throw srmpc::Error(source + ": missing array 'front'");
+  if (!j.contains("front") || !j["front"].is_array())
+    throw srmpc::Error(source + ": missing array 'front'");
   const auto& arr = j["front"];
   if (arr.size() > kMaxFrontMembers) {
     throw srmpc::Error(source + ": front: " + std::to_string(arr.size()) + " members (at most " +
@@ -346,7 +365,8 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
     }
     // is_number_integer: JSON built in memory holds signed integers, parsed JSON unsigned ones.
     if (m["complexity"].get<std::int64_t>() < 0 ||
-        m["complexity"].get<std::int64_t>() > static_cast<std::int64_t>(kMaxExpressionNodes) * 1000) {
+        m["complexity"].get<std::int64_t>() >
+            static_cast<std::int64_t>(kMaxExpressionNodes) * 1000) {
       throw srmpc::Error(where + ".complexity: " + m["complexity"].dump() + " is out of range");
     }
     fm.complexity = m["complexity"].get<int>();
@@ -357,33 +377,41 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
       throw srmpc::Error(where + ": missing 'nodes' or 'constants'");
     }
     if (m["nodes"].is_array() && m["nodes"].size() > kMaxExpressionNodes) {
-      throw srmpc::Error(where + ".nodes: " + std::to_string(m["nodes"].size()) + " nodes (at most " +
-                         std::to_string(kMaxExpressionNodes) + ")");
+      throw srmpc::Error(where + ".nodes: " + std::to_string(m["nodes"].size()) +
+                         " nodes (at most " + std::to_string(kMaxExpressionNodes) + ")");
     }
     if (m["constants"].is_array() && m["constants"].size() > kMaxExpressionNodes) {
       throw srmpc::Error(where + ".constants: " + std::to_string(m["constants"].size()) +
                          " constants (at most " + std::to_string(kMaxExpressionNodes) + ")");
     }
-    fm.expr = ExpressionFromJson(m["nodes"], m["constants"], static_cast<int>(f.features.size()), where);
+    fm.expr =
+        ExpressionFromJson(m["nodes"], m["constants"], static_cast<int>(f.features.size()), where);
     if (m.contains("template") && !m["template"].is_null()) {
-      if (!spec) throw srmpc::Error(where + ": a member with a 'template' object in a front without a template");
+      if (!spec)
+        throw srmpc::Error(where +
+                           ": a member with a 'template' object in a front without a template");
       fm.parts = PartsFromJson(*spec, m["template"], where + ".template");
       // The stored expansion must be the expansion of the stored parts.
       const Expression expanded = ExpandTemplate(*spec, fm.parts);
-      bool same = expanded.nodes == fm.expr.nodes && expanded.constants.size() == fm.expr.constants.size();
+      bool same =
+          expanded.nodes == fm.expr.nodes && expanded.constants.size() == fm.expr.constants.size();
       for (std::size_t k = 0; same && k < expanded.constants.size(); ++k) {
         const double a = expanded.constants[k], b = fm.expr.constants[k];
         same = a == b || (std::isnan(a) && std::isnan(b));
       }
       if (!same) {
-        throw srmpc::Error(where + ": 'nodes'/'constants' are not the expansion of the template's sub-expressions");
+        throw srmpc::Error(
+            where +
+            ": 'nodes'/'constants' are not the expansion of the template's sub-expressions");
       }
     }
     // The label must be what the search would compute (the sum of the sub-expressions' for a
     // templated member), or a selection by complexity would pick a different model.
-    const int computed = fm.parts.empty() ? Complexity(fm.expr, weights) : TemplateComplexity(fm.parts, weights);
+    const int computed =
+        fm.parts.empty() ? Complexity(fm.expr, weights) : TemplateComplexity(fm.parts, weights);
     if (computed != fm.complexity) {
-      throw srmpc::Error(where + ".complexity: label " + std::to_string(fm.complexity) + " but the " +
+      throw srmpc::Error(where + ".complexity: label " + std::to_string(fm.complexity) +
+                         " but the " +
                          (fm.parts.empty() ? "nodes give " : "template's sub-expressions give ") +
                          std::to_string(computed) + " (with the front's complexity weights)");
     }
@@ -419,14 +447,16 @@ std::string FrontTable(const ParetoFront& front, const std::string& rule) {
   const int pick = SelectMember(front, rule);
   std::ostringstream out;
   char line[256];
-  std::snprintf(line, sizeof line, "   %-10s %-13s %-13s %-10s %s\n", "complexity", "loss", "valid_loss",
-                "score", "equation");
+  std::snprintf(line, sizeof line, "   %-10s %-13s %-13s %-10s %s\n", "complexity", "loss",
+                "valid_loss", "score", "equation");
   out << line;
   for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
     const FrontMember& m = front.members[i];
     char vl[32];
-    if (std::isfinite(m.validation_loss)) std::snprintf(vl, sizeof vl, "%.6g", m.validation_loss);
-    else std::snprintf(vl, sizeof vl, "-");
+    if (std::isfinite(m.validation_loss))
+      std::snprintf(vl, sizeof vl, "%.6g", m.validation_loss);
+    else
+      std::snprintf(vl, sizeof vl, "-");
     std::snprintf(line, sizeof line, "%-2s %-10d %-13.6g %-13s %-10.4g ", i == pick ? ">>" : "",
                   m.complexity, m.loss, vl, m.score);
     out << line << ToInfix(m.expr, front.features) << "\n";
@@ -435,7 +465,8 @@ std::string FrontTable(const ParetoFront& front, const std::string& rule) {
     const TemplateSpec spec = front.Template();
     out << "template: " << front.template_expression << "\n";
     for (const FrontMember& m : front.members) {
-      if (!m.parts.empty()) out << "   " << m.complexity << ": " << PartsToString(spec, m.parts) << "\n";
+      if (!m.parts.empty())
+        out << "   " << m.complexity << ": " << PartsToString(spec, m.parts) << "\n";
     }
   }
   out << "target: " << front.target << "; selection rule: " << rule;

@@ -13,25 +13,39 @@ namespace srmpc::sr {
 
 namespace {
 
-enum class Tok { kNumber, kIdent, kPlus, kMinus, kStar, kSlash, kCaret, kLParen, kRParen, kComma, kBar, kEnd };
+enum class Tok {
+  kNumber,
+  kIdent,
+  kPlus,
+  kMinus,
+  kStar,
+  kSlash,
+  kCaret,
+  kLParen,
+  kRParen,
+  kComma,
+  kBar,
+  kEnd
+};
 
 struct Token {
   Tok kind = Tok::kEnd;
-  std::size_t pos = 0;   // byte offset of the first character
-  std::string text;      // identifier text (kIdent) or the characters of a number
-  double value = 0.0;    // kNumber
+  std::size_t pos = 0;  // byte offset of the first character
+  std::string text;     // identifier text (kIdent) or the characters of a number
+  double value = 0.0;   // kNumber
 };
 
 // The error message: what went wrong, the 1-based column, and the text with a caret under it.
-[[noreturn]] void Fail(const std::string& text, std::size_t pos, const std::string& what, const std::string& hint = "") {
+[[noreturn]] void Fail(const std::string& text, std::size_t pos, const std::string& what,
+                       const std::string& hint = "") {
   std::string line = text, caret;
   for (char& c : line) {
     if (c == '\n' || c == '\r') c = ' ';
   }
   // Keep tabs in the caret line so that the caret stays under the character on a terminal.
   for (std::size_t k = 0; k < pos && k < line.size(); ++k) caret += line[k] == '\t' ? '\t' : ' ';
-  throw Error("equation: " + what + " at column " + std::to_string(pos + 1) + (hint.empty() ? "" : " (" + hint + ")") +
-              "\n  " + line + "\n  " + caret + "^");
+  throw Error("equation: " + what + " at column " + std::to_string(pos + 1) +
+              (hint.empty() ? "" : " (" + hint + ")") + "\n  " + line + "\n  " + caret + "^");
 }
 
 bool IdentStart(char c) { return std::isalpha(static_cast<unsigned char>(c)) || c == '_'; }
@@ -60,7 +74,8 @@ std::vector<Token> Tokenize(const std::string& s) {
       if (j < n && (s[j] == 'e' || s[j] == 'E')) {
         std::size_t k = j + 1;
         if (k < n && (s[k] == '+' || s[k] == '-')) ++k;
-        if (k >= n || !Digit(s[k])) Fail(s, i, "malformed number '" + s.substr(i, k - i) + "' (exponent without digits)");
+        if (k >= n || !Digit(s[k]))
+          Fail(s, i, "malformed number '" + s.substr(i, k - i) + "' (exponent without digits)");
         while (k < n && Digit(s[k])) ++k;
         j = k;
       }
@@ -88,8 +103,12 @@ std::vector<Token> Tokenize(const std::string& s) {
       i = j;
     } else {
       switch (c) {
-        case '+': t.kind = Tok::kPlus; break;
-        case '-': t.kind = Tok::kMinus; break;
+        case '+':
+          t.kind = Tok::kPlus;
+          break;
+        case '-':
+          t.kind = Tok::kMinus;
+          break;
         case '*':
           if (i + 1 < n && s[i + 1] == '*') {
             t.kind = Tok::kCaret;
@@ -98,15 +117,28 @@ std::vector<Token> Tokenize(const std::string& s) {
             t.kind = Tok::kStar;
           }
           break;
-        case '/': t.kind = Tok::kSlash; break;
-        case '^': t.kind = Tok::kCaret; break;
-        case '(': t.kind = Tok::kLParen; break;
-        case ')': t.kind = Tok::kRParen; break;
-        case ',': t.kind = Tok::kComma; break;
-        case '|': t.kind = Tok::kBar; break;
+        case '/':
+          t.kind = Tok::kSlash;
+          break;
+        case '^':
+          t.kind = Tok::kCaret;
+          break;
+        case '(':
+          t.kind = Tok::kLParen;
+          break;
+        case ')':
+          t.kind = Tok::kRParen;
+          break;
+        case ',':
+          t.kind = Tok::kComma;
+          break;
+        case '|':
+          t.kind = Tok::kBar;
+          break;
         default: {
           const unsigned char u = static_cast<unsigned char>(c);
-          std::string shown = (u >= 0x20 && u < 0x7f) ? std::string("'") + c + "'" : "byte " + std::to_string(u);
+          std::string shown =
+              (u >= 0x20 && u < 0x7f) ? std::string("'") + c + "'" : "byte " + std::to_string(u);
           Fail(s, i, "unexpected character " + shown);
         }
       }
@@ -123,18 +155,30 @@ std::vector<Token> Tokenize(const std::string& s) {
 
 std::string Describe(const Token& t) {
   switch (t.kind) {
-    case Tok::kNumber: return "number '" + t.text + "'";
-    case Tok::kIdent: return "'" + t.text + "'";
-    case Tok::kPlus: return "'+'";
-    case Tok::kMinus: return "'-'";
-    case Tok::kStar: return "'*'";
-    case Tok::kSlash: return "'/'";
-    case Tok::kCaret: return "'^'";
-    case Tok::kLParen: return "'('";
-    case Tok::kRParen: return "')'";
-    case Tok::kComma: return "','";
-    case Tok::kBar: return "'|'";
-    case Tok::kEnd: return "the end of the text";
+    case Tok::kNumber:
+      return "number '" + t.text + "'";
+    case Tok::kIdent:
+      return "'" + t.text + "'";
+    case Tok::kPlus:
+      return "'+'";
+    case Tok::kMinus:
+      return "'-'";
+    case Tok::kStar:
+      return "'*'";
+    case Tok::kSlash:
+      return "'/'";
+    case Tok::kCaret:
+      return "'^'";
+    case Tok::kLParen:
+      return "'('";
+    case Tok::kRParen:
+      return "')'";
+    case Tok::kComma:
+      return "','";
+    case Tok::kBar:
+      return "'|'";
+    case Tok::kEnd:
+      return "the end of the text";
   }
   return "?";
 }
@@ -152,13 +196,15 @@ class Parser {
     Expr();
     const Token& t = Peek();
     if (t.kind != Tok::kEnd) {
-      if (t.kind == Tok::kRParen) Fail(text_, t.pos, "unbalanced parenthesis: ')' without a matching '('");
+      if (t.kind == Tok::kRParen)
+        Fail(text_, t.pos, "unbalanced parenthesis: ')' without a matching '('");
       if (t.kind == Tok::kBar) Fail(text_, t.pos, "unbalanced '|': no absolute value is open");
       Unexpected(t);
     }
     if (b_.pending() != 1) Fail(text_, 0, "internal parser error (not a single tree)");
     Expression e = b_.Build();
-    if (e.size() > 65535) Fail(text_, 0, "expression too long (" + std::to_string(e.size()) + " nodes, at most 65535)");
+    if (e.size() > 65535)
+      Fail(text_, 0, "expression too long (" + std::to_string(e.size()) + " nodes, at most 65535)");
     return e;
   }
 
@@ -166,7 +212,9 @@ class Parser {
   struct DepthGuard {
     Parser* p;
     explicit DepthGuard(Parser* parser) : p(parser) {
-      if (++p->depth_ > kMaxDepth) Fail(p->text_, p->Peek().pos, "expression nested deeper than " + std::to_string(kMaxDepth) + " levels");
+      if (++p->depth_ > kMaxDepth)
+        Fail(p->text_, p->Peek().pos,
+             "expression nested deeper than " + std::to_string(kMaxDepth) + " levels");
     }
     ~DepthGuard() { --p->depth_; }
   };
@@ -282,7 +330,8 @@ class Parser {
           b_.Constant(std::numeric_limits<double>::quiet_NaN());
           return;
         }
-        if (FunctionOp(id.text)) Fail(text_, id.pos, "function '" + id.text + "' needs its arguments in parentheses");
+        if (FunctionOp(id.text))
+          Fail(text_, id.pos, "function '" + id.text + "' needs its arguments in parentheses");
         Fail(text_, id.pos, "unknown identifier '" + id.text + "'", VariableList());
       }
       case Tok::kLParen: {
@@ -298,8 +347,10 @@ class Parser {
         b_.Operator(Op::kAbs);
         return;
       }
-      case Tok::kEnd: Fail(text_, t.pos, "missing operand at the end of the text");
-      default: Fail(text_, t.pos, "missing operand before " + Describe(t));
+      case Tok::kEnd:
+        Fail(text_, t.pos, "missing operand at the end of the text");
+      default:
+        Fail(text_, t.pos, "missing operand before " + Describe(t));
     }
   }
 
@@ -311,14 +362,18 @@ class Parser {
       return;
     }
     if (t.kind == Tok::kEnd) Fail(text_, open.pos, unclosed);
-    if (t.kind == Tok::kRParen) Fail(text_, t.pos, "unbalanced parenthesis: ')' closes nothing inside the '|' at column " + std::to_string(open.pos + 1));
+    if (t.kind == Tok::kRParen)
+      Fail(text_, t.pos,
+           "unbalanced parenthesis: ')' closes nothing inside the '|' at column " +
+               std::to_string(open.pos + 1));
     Unexpected(t);
   }
 
   void Call(const Token& id) {
     const std::optional<Op> op = FunctionOp(id.text);
     if (!op || Arity(*op) == 0) {
-      if (VariableIndex(id.text)) Fail(text_, id.pos, "'" + id.text + "' is a variable, not a function");
+      if (VariableIndex(id.text))
+        Fail(text_, id.pos, "'" + id.text + "' is a variable, not a function");
       Fail(text_, id.pos, "unknown function '" + id.text + "'");
     }
     const Token open = Next();  // '('
@@ -335,8 +390,9 @@ class Parser {
     Close(Tok::kRParen, open, "unbalanced parenthesis: '(' is not closed");
     const int want = Arity(*op);
     if (args != want) {
-      Fail(text_, id.pos, "wrong argument count: '" + id.text + "' takes " + std::to_string(want) +
-                              (want == 1 ? " argument, got " : " arguments, got ") + std::to_string(args));
+      Fail(text_, id.pos,
+           "wrong argument count: '" + id.text + "' takes " + std::to_string(want) +
+               (want == 1 ? " argument, got " : " arguments, got ") + std::to_string(args));
     }
     b_.Operator(*op);
   }

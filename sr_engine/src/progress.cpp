@@ -8,9 +8,10 @@ namespace srmpc::sr {
 void ProgressPrinter::operator()(const ProgressInfo& info) {
   char head[256];
   const double best = info.front.empty() ? 0.0 : info.front.back().loss;
-  std::snprintf(head, sizeof head, "iteration %d/%d  evals %lld  %.3g evals/s  %.1f s  best loss %.6g",
-                info.iteration, info.niterations, info.evaluations, info.evaluations_per_second,
-                info.seconds, best);
+  std::snprintf(head, sizeof head,
+                "iteration %d/%d  evals %lld  %.3g evals/s  %.1f s  best loss %.6g", info.iteration,
+                info.niterations, info.evaluations, info.evaluations_per_second, info.seconds,
+                best);
   const std::vector<std::string> empty;
   const auto& names = info.feature_names ? *info.feature_names : empty;
   if (!live_) {

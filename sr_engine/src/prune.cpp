@@ -9,7 +9,8 @@
 
 namespace srmpc::sr::internal {
 
-double PruneLoss(const PruneContext& c, const Expression& e, BatchScratch<double>* scratch, std::vector<double>* buf) {
+double PruneLoss(const PruneContext& c, const Expression& e, BatchScratch<double>* scratch,
+                 std::vector<double>* buf) {
   if (c.horizon > 1) {
     FreeRunScratch fr;
     return FreeRunMse(e, c.x, c.y, *c.lags, c.horizon, nullptr, 0, &fr);
@@ -33,8 +34,9 @@ double SubtreeMean(const Expression& e, int i, const DataView& x) {
 // Scores one pruned candidate of `m` (its expression and complexity set by the caller) and keeps
 // it as `best` when it is the smallest candidate that keeps the loss (among equals, the lowest
 // loss); every finite candidate joins out->candidates.
-void ScoreCandidate(const PruneContext& c, const Member& m, Member cm, BatchScratch<double>* scratch,
-                    std::vector<double>* buf, Member* best, bool* found, PruneResult* out) {
+void ScoreCandidate(const PruneContext& c, const Member& m, Member cm,
+                    BatchScratch<double>* scratch, std::vector<double>* buf, Member* best,
+                    bool* found, PruneResult* out) {
   cm.loss = PruneLoss(c, cm.expr, scratch, buf);
   ++out->evaluations;
   if (!std::isfinite(cm.loss)) return;
@@ -84,7 +86,8 @@ PruneResult PruneTemplateMember(const PruneContext& c, const Member& m, Rng* rng
           with(Rebuild(e, i, [&](ExpressionBuilder& b) { b.Constant(v); }));
         }
         if (n.arity > 0) {
-          for (int f = 0; f < nargs; ++f) with(Rebuild(e, i, [&](ExpressionBuilder& b) { b.Variable(f); }));
+          for (int f = 0; f < nargs; ++f)
+            with(Rebuild(e, i, [&](ExpressionBuilder& b) { b.Variable(f); }));
         }
       }
     }
@@ -95,7 +98,8 @@ PruneResult PruneTemplateMember(const PruneContext& c, const Member& m, Rng* rng
       for (Expression& e : s.subs) e = Simplify(e);
       if (TemplateComplexity(s, w) < TemplateComplexity(cand, w)) cand = std::move(s);
       int cx = 0;
-      if (!ValidTemplate(*c.sub_grammars, cand, c.maxsize, &cx) || cx >= current.complexity) continue;
+      if (!ValidTemplate(*c.sub_grammars, cand, c.maxsize, &cx) || cx >= current.complexity)
+        continue;
       if (NumFreeConstants(cand) > 0) {
         const FitSummary f = FitTemplateConstants(t, &cand, c.fit_x, c.fit_y, c.fit_options, rng);
         out.evaluations += f.evaluations;
@@ -181,7 +185,8 @@ double Snapped(double v) {
 
 bool SnapConstants(const PruneContext& c, Member* m) {
   if (!m->parts.empty() && c.tmpl) {
-    // Templates: the free constants (sub-expressions' and parameters), all at once, else one by one.
+    // Templates: the free constants (sub-expressions' and parameters), all at once, else one by
+    // one.
     const std::vector<double> free = FreeConstants(m->parts);
     if (free.empty()) return false;
     const double reference = m->loss;

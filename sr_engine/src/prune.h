@@ -27,14 +27,14 @@ namespace srmpc::sr::internal {
 struct PruneContext {
   const Grammar* grammar = nullptr;
   int maxsize = 30;
-  DataView x;                 // all training rows: candidates are judged on the full loss
+  DataView x;  // all training rows: candidates are judged on the full loss
   const double* y = nullptr;
-  DataView fit_x;             // rows for the constant fits (subsampled when large)
+  DataView fit_x;  // rows for the constant fits (subsampled when large)
   const double* fit_y = nullptr;
   ConstantFitOptions fit_options;
-  double loss_floor = 0;      // losses below this count as exact (equal)
-  double tolerance = 1e-9;    // a candidate "keeps" the loss within this relative tolerance
-  int max_steps = 30;         // greedy steps per member
+  double loss_floor = 0;    // losses below this count as exact (equal)
+  double tolerance = 1e-9;  // a candidate "keeps" the loss within this relative tolerance
+  int max_steps = 30;       // greedy steps per member
   bool has_deadline = false;
   std::chrono::steady_clock::time_point deadline;
   // Templates: members with parts are pruned sub-expression by sub-expression (each node of
@@ -48,7 +48,8 @@ struct PruneContext {
 };
 
 // The loss on all rows of the context (one-step MSE, or the free-run MSE).
-double PruneLoss(const PruneContext& c, const Expression& e, BatchScratch<double>* scratch, std::vector<double>* buf);
+double PruneLoss(const PruneContext& c, const Expression& e, BatchScratch<double>* scratch,
+                 std::vector<double>* buf);
 
 // True when `loss` is as good as `reference` in the pruning's sense: within c.tolerance
 // (relative), losses below c.loss_floor counting as equal. NaN is never as good.

@@ -30,12 +30,18 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 
 const char* ToString(SearchStatus s) {
   switch (s) {
-    case SearchStatus::kNotRun: return "not_run";
-    case SearchStatus::kCompleted: return "completed";
-    case SearchStatus::kTimeout: return "timeout";
-    case SearchStatus::kMaxEvals: return "max_evals";
-    case SearchStatus::kEarlyStop: return "early_stop";
-    case SearchStatus::kInterrupted: return "interrupted";
+    case SearchStatus::kNotRun:
+      return "not_run";
+    case SearchStatus::kCompleted:
+      return "completed";
+    case SearchStatus::kTimeout:
+      return "timeout";
+    case SearchStatus::kMaxEvals:
+      return "max_evals";
+    case SearchStatus::kEarlyStop:
+      return "early_stop";
+    case SearchStatus::kInterrupted:
+      return "interrupted";
   }
   return "unknown";
 }
@@ -74,7 +80,7 @@ struct Context {
   internal::Grammar grammar;
   DataView x;
   const double* y;
-  DataView fit_x;           // rows used by per-member constant fits (subsampled when large)
+  DataView fit_x;  // rows used by per-member constant fits (subsampled when large)
   const double* fit_y;
   double baseline_norm = 1;
   std::vector<double> freq;  // normalized complexity frequencies (snapshot), index = complexity
@@ -137,7 +143,7 @@ struct Worker {
   HallOfFame best_seen{-1};  // sized at each iteration (FreezeSharedState); none before
   std::vector<int> tournament_idx;
   std::vector<std::pair<double, int>> tournament_pool;
-  FreeRunScratch free_run;              // loss_horizon > 1
+  FreeRunScratch free_run;  // loss_horizon > 1
   std::vector<std::int64_t> starts;
 };
 
@@ -153,7 +159,8 @@ double FreeRunLoss(const Context& c, Worker& w, Island& isl, const Expression& e
   if (!c.o.batching || full || nstarts <= c.o.batch_size) return FullLoss(c, w, e);
   w.starts.resize(c.o.batch_size);
   for (std::int64_t& r : w.starts) {
-    r = std::min<std::int64_t>(nstarts - 1, static_cast<std::int64_t>(isl.rng.Uniform() * static_cast<double>(nstarts)));
+    r = std::min<std::int64_t>(
+        nstarts - 1, static_cast<std::int64_t>(isl.rng.Uniform() * static_cast<double>(nstarts)));
   }
   return FreeRunMse(e, c.x, c.y, c.lags, c.horizon, w.starts.data(), c.o.batch_size, &w.free_run);
 }
@@ -168,7 +175,8 @@ double Loss(const Context& c, Worker& w, Island& isl, const Expression& e, bool 
   w.batch_x.resize(static_cast<std::size_t>(b) * c.x.features);
   w.batch_y.resize(b);
   for (int i = 0; i < b; ++i) {
-    const std::int64_t r = static_cast<std::int64_t>(isl.rng.Uniform() * static_cast<double>(c.x.rows));
+    const std::int64_t r =
+        static_cast<std::int64_t>(isl.rng.Uniform() * static_cast<double>(c.x.rows));
     for (int f = 0; f < c.x.features; ++f) w.batch_x[f * b + i] = c.x.column(f)[r];
     w.batch_y[i] = c.y[r];
   }
@@ -194,8 +202,8 @@ Member MakeMember(const Context& c, Worker& w, Island& isl, Expression e, bool f
 
 // A templated member from its parts: expansion, complexity (the sum of the sub-expressions'),
 // loss of the expansion.
-Member MakeTemplateMember(const Context& c, Worker& w, Island& isl, TemplateParts parts, bool full = false,
-                          int complexity = -1) {
+Member MakeTemplateMember(const Context& c, Worker& w, Island& isl, TemplateParts parts,
+                          bool full = false, int complexity = -1) {
   Member m;
   m.complexity = complexity >= 0 ? complexity : TemplateComplexity(parts, c.grammar.weights);
   m.expr = ExpandTemplate(*c.tmpl, parts);
@@ -256,8 +264,8 @@ int Oldest(const Island& isl, int exclude = -1) {
 
 void Seen(Worker& w, const Member& m) { w.best_seen.Consider(m); }
 
-bool Accept(const Context& c, Worker& w, Island& isl, const Member& parent, double temperature, Member m,
-            Member* baby);
+bool Accept(const Context& c, Worker& w, Island& isl, const Member& parent, double temperature,
+            Member m, Member* baby);
 
 // One mutation step (PySR's next_generation). Returns false when the step produced nothing.
 bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& parent,
@@ -287,7 +295,8 @@ bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& pare
     }
     default:
       for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
-        ok = internal::Mutate(kind, parent.expr, *w.grammar, c.o, temperature, c.curmaxsize, isl.rng, &e) &&
+        ok = internal::Mutate(kind, parent.expr, *w.grammar, c.o, temperature, c.curmaxsize,
+                              isl.rng, &e) &&
              w.grammar->Valid(e, c.curmaxsize, &cx);
       }
       break;
@@ -298,12 +307,13 @@ bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& pare
     baby->birth = isl.next_birth++;
     return true;
   }
-  return Accept(c, w, isl, parent, temperature, MakeMember(c, w, isl, std::move(e), false, cx), baby);
+  return Accept(c, w, isl, parent, temperature, MakeMember(c, w, isl, std::move(e), false, cx),
+                baby);
 }
 
 // The acceptance rule of a mutated child (annealing and the frequency ratio).
-bool Accept(const Context& c, Worker& w, Island& isl, const Member& parent, double temperature, Member m,
-            Member* baby) {
+bool Accept(const Context& c, Worker& w, Island& isl, const Member& parent, double temperature,
+            Member m, Member* baby) {
   if (!c.o.batching) Seen(w, m);
   double accept = 1.0;
   if (c.o.annealing) {
@@ -331,7 +341,8 @@ bool NextGenerationTemplate(const Context& c, Worker& w, Island& isl, const Memb
   const Expression& sub = parent.parts.subs[k];
   const int ck = Complexity(sub, g.weights);
   const int room = c.curmaxsize - (parent.complexity - ck);
-  const auto kind = internal::SampleMutation(c.o.mutation_weights, sub, ck, std::max(1, room), g, isl.rng);
+  const auto kind =
+      internal::SampleMutation(c.o.mutation_weights, sub, ck, std::max(1, room), g, isl.rng);
   TemplateParts parts;
   bool ok = false;
   int cx = -1;
@@ -347,7 +358,8 @@ bool NextGenerationTemplate(const Context& c, Worker& w, Island& isl, const Memb
       break;
     case MutationKind::kOptimize: {
       parts = parent.parts;
-      const FitSummary s = FitTemplateConstants(*c.tmpl, &parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+      const FitSummary s =
+          FitTemplateConstants(*c.tmpl, &parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
       w.evaluations += s.evaluations;
       cx = parent.complexity;
       ok = true;
@@ -373,7 +385,8 @@ bool NextGenerationTemplate(const Context& c, Worker& w, Island& isl, const Memb
     baby->birth = isl.next_birth++;
     return true;
   }
-  return Accept(c, w, isl, parent, temperature, MakeTemplateMember(c, w, isl, std::move(parts), false, cx), baby);
+  return Accept(c, w, isl, parent, temperature,
+                MakeTemplateMember(c, w, isl, std::move(parts), false, cx), baby);
 }
 
 // Crossover of two templated members: the same sub-expression of both is crossed.
@@ -402,7 +415,8 @@ void EvolveIsland(const Context& c, Worker& w, Island& isl) {
   for (int cycle = 0; cycle < ncycles; ++cycle) {
     if (c.ShouldStop()) return;
     const double temperature =
-        c.o.annealing ? std::max(0.0, 1.0 - static_cast<double>(cycle) / std::max(1, ncycles - 1)) : 1.0;
+        c.o.annealing ? std::max(0.0, 1.0 - static_cast<double>(cycle) / std::max(1, ncycles - 1))
+                      : 1.0;
     const double t = std::max(temperature, 1e-12);
     for (int s = 0; s < steps; ++s) {
       if (isl.rng.Uniform() >= c.o.crossover_probability) {
@@ -459,14 +473,16 @@ void OptimizeAndSimplifyTemplate(const Context& c, Worker& w, Island& isl) {
     if (c.o.should_simplify) {
       TemplateParts s = m.parts;
       for (Expression& e : s.subs) e = Simplify(e);
-      if (!(s == m.parts) && internal::ValidTemplate(*w.sub_grammars, s, std::max(c.curmaxsize, m.complexity))) {
+      if (!(s == m.parts) &&
+          internal::ValidTemplate(*w.sub_grammars, s, std::max(c.curmaxsize, m.complexity))) {
         m.parts = std::move(s);
         changed = true;
       }
     }
     if (c.o.should_optimize_constants && isl.rng.Uniform() < c.o.optimize_probability &&
         NumFreeConstants(m.parts) > 0) {
-      const FitSummary s = FitTemplateConstants(*c.tmpl, &m.parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+      const FitSummary s =
+          FitTemplateConstants(*c.tmpl, &m.parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
       w.evaluations += s.evaluations;
       changed |= s.status == FitStatus::kImproved;
     }
@@ -570,7 +586,7 @@ struct Run {
   std::vector<int> owned;             // the islands this process evolves (all without an exchange)
   std::vector<char> fresh;            // per island: its update of this iteration is here to merge
   std::optional<tbb::task_arena> arena;
-  bool initialized = true;            // false: a stop cut the creation of the first populations
+  bool initialized = true;  // false: a stop cut the creation of the first populations
   Clock::time_point last_checkpoint = Clock::now(), last_progress = Clock::now();
 
   SearchState& state() { return result.state; }
@@ -582,7 +598,9 @@ struct Run {
   }
 };
 
-double SecondsSince(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double SecondsSince(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 void ValidateInputs(const Dataset& train, const SearchOptions& options) {
   std::string error;
@@ -605,8 +623,8 @@ void PrepareTemplateAndHorizon(Run& run) {
     run.spec = ParseTemplate(o.template_expression, train.feature_names);
     const TemplateSpec& spec = *run.spec;
     if (!spec.target.empty() && !train.target_name.empty() && spec.target != train.target_name) {
-      throw srmpc::Error("template '" + o.template_expression + "': the left-hand side '" + spec.target +
-                         "' is not the target '" + train.target_name + "'");
+      throw srmpc::Error("template '" + o.template_expression + "': the left-hand side '" +
+                         spec.target + "' is not the target '" + train.target_name + "'");
     }
     c.tmpl = &spec;
     for (const auto& sub : spec.subs) {
@@ -618,10 +636,12 @@ void PrepareTemplateAndHorizon(Run& run) {
     c.horizon = o.loss_horizon;
     c.lags = NarxFeedbackFeatures(train.feature_names, train.target_name);
     if (c.lags.empty()) {
-      throw srmpc::Error("loss_horizon " + std::to_string(o.loss_horizon) + " needs a NARX target '<y>_t0' with a feature '<y>_t1' (target '" +
+      throw srmpc::Error("loss_horizon " + std::to_string(o.loss_horizon) +
+                         " needs a NARX target '<y>_t0' with a feature '<y>_t1' (target '" +
                          train.target_name + "')");
     }
-    if (train.rows < o.loss_horizon) throw srmpc::Error("loss_horizon is larger than the number of training rows");
+    if (train.rows < o.loss_horizon)
+      throw srmpc::Error("loss_horizon is larger than the number of training rows");
   }
 }
 
@@ -675,7 +695,8 @@ void PrepareRun(Run& run) {
     if (!ex || p % ex->size() == ex->rank()) run.owned.push_back(p);
   }
   run.fresh.assign(run.nislands(), 1);
-  const int threads = run.control.threads > 0 ? run.control.threads : tbb::this_task_arena::max_concurrency();
+  const int threads =
+      run.control.threads > 0 ? run.control.threads : tbb::this_task_arena::max_concurrency();
   run.arena.emplace(threads);
 }
 
@@ -692,7 +713,8 @@ std::string OptionDifferences(const nlohmann::json& then, const nlohmann::json& 
   for (const auto& [k, v] : now.items()) keys.insert(k);
   for (const std::string& k : keys) {
     if (then.contains(k) && now.contains(k) && then[k] == now[k]) continue;
-    out += (out.empty() ? "" : ", ") + k + " (checkpoint " + shown(then, k) + ", now " + shown(now, k) + ")";
+    out += (out.empty() ? "" : ", ") + k + " (checkpoint " + shown(then, k) + ", now " +
+           shown(now, k) + ")";
   }
   return out;
 }
@@ -703,15 +725,20 @@ void CheckResumeFingerprint(const SearchState& resume, const RunFingerprint& now
   if (!resume.run) return;
   const RunFingerprint& then = *resume.run;
   if (then.data_hash != now.data_hash) {
-    throw srmpc::Error("resume: the training data differs from the data the checkpoint's run was started with "
-                       "(data hash " + then.data_hash + " in the checkpoint, " + now.data_hash +
-                       " now); resume with the same --train/--dataset, --target and --features");
+    throw srmpc::Error(
+        "resume: the training data differs from the data the checkpoint's run was started with "
+        "(data hash " +
+        then.data_hash + " in the checkpoint, " + now.data_hash +
+        " now); resume with the same --train/--dataset, --target and --features");
   }
   if (then.options_hash != now.options_hash) {
     std::string diff = OptionDifferences(then.options, now.options);
-    if (diff.empty()) diff = "options hash " + then.options_hash + " in the checkpoint, " + now.options_hash + " now";
-    throw srmpc::Error("resume: the search options differ from those of the checkpoint's run: " + diff +
-                       " (only niterations, timeout_in_seconds, max_evals and the early stop may change)");
+    if (diff.empty())
+      diff =
+          "options hash " + then.options_hash + " in the checkpoint, " + now.options_hash + " now";
+    throw srmpc::Error(
+        "resume: the search options differ from those of the checkpoint's run: " + diff +
+        " (only niterations, timeout_in_seconds, max_evals and the early stop may change)");
   }
 }
 
@@ -758,7 +785,8 @@ Member RandomMember(Run& run, int p, Island& isl) {
       for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = gs[s].RandomTree(isl.rng, n_ops);
     }
     if (!internal::ValidTemplate(gs, parts, maxsize)) {
-      for (std::size_t s = 0; s < gs.size(); ++s) parts.subs[s] = MakeVariable(isl.rng.Int(gs[s].num_features));
+      for (std::size_t s = 0; s < gs.size(); ++s)
+        parts.subs[s] = MakeVariable(isl.rng.Int(gs[s].num_features));
     }
     return MakeTemplateMember(c, run.workers[p], isl, std::move(parts), true);
   }
@@ -781,7 +809,8 @@ void InitializeState(Run& run) {
   st.frequencies.assign(o.maxsize + 1, 1.0);
   st.frequencies[0] = 0;
   st.islands.resize(run.nislands());
-  for (int p = 0; p < run.nislands(); ++p) st.islands[p].rng.Seed(o.seed, static_cast<std::uint64_t>(p));
+  for (int p = 0; p < run.nislands(); ++p)
+    st.islands[p].rng.Seed(o.seed, static_cast<std::uint64_t>(p));
   run.arena->execute([&] {
     ParallelFor(0, static_cast<int>(run.owned.size()), [&](int k) {
       const int p = run.owned[k];
@@ -804,7 +833,8 @@ void InitializeState(Run& run) {
 }
 
 // One guess (PySR's guesses) as a member: parsed, checked, constants refitted on all rows.
-Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where, Worker& gw, Island& scratch) {
+Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where, Worker& gw,
+                   Island& scratch) {
   const Context& c = run.ctx;
   const SearchOptions& o = run.o;
   const int refit_iterations = std::max({1, o.final_refit_iterations, o.optimizer_iterations});
@@ -814,7 +844,8 @@ Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where,
     if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx)) {
       throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
     }
-    if (o.should_optimize_constants) RefitTemplateConstants(*c.tmpl, &parts, c.x, c.y, refit_iterations);
+    if (o.should_optimize_constants)
+      RefitTemplateConstants(*c.tmpl, &parts, c.x, c.y, refit_iterations);
     return MakeTemplateMember(c, gw, scratch, std::move(parts), true, cx);
   }
   if (!gj.is_string()) throw srmpc::Error(where + ": expected an infix string");
@@ -823,7 +854,8 @@ Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where,
   if (!c.grammar.Valid(e, o.maxsize, &cx)) {
     throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
   }
-  if (o.should_optimize_constants && !e.constants.empty()) RefitConstants(&e, c.x, c.y, refit_iterations);
+  if (o.should_optimize_constants && !e.constants.empty())
+    RefitConstants(&e, c.x, c.y, refit_iterations);
   return MakeMember(c, gw, scratch, std::move(e), true, cx);
 }
 
@@ -865,7 +897,8 @@ void SetDeadlines(Run& run) {
   const double remaining = std::max(0.0, o.timeout_in_seconds - run.state().elapsed_seconds);
   const double reserve = std::min(2.0, 0.05 * o.timeout_in_seconds);
   auto after = [&](double sec) {
-    return run.t0 + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(std::max(0.0, sec)));
+    return run.t0 + std::chrono::duration_cast<Clock::duration>(
+                        std::chrono::duration<double>(std::max(0.0, sec)));
   };
   run.ctx.deadline = after(remaining - reserve);
   run.hard_deadline = after(remaining);
@@ -881,7 +914,8 @@ void Report(Run& run, bool final) {
   info.evaluations = st.evaluations;
   info.seconds = SecondsSince(run.t0);
   info.evaluations_per_second =
-      info.seconds > 0 ? static_cast<double>(st.evaluations - run.evals_at_start) / info.seconds : 0;
+      info.seconds > 0 ? static_cast<double>(st.evaluations - run.evals_at_start) / info.seconds
+                       : 0;
   info.front = st.hall_of_fame.ParetoFront();
   info.feature_names = &run.train.feature_names;
   info.final = final;
@@ -939,7 +973,8 @@ void FreezeSharedState(Run& run) {
     c.parsimony_factor[k] = std::exp(o.adaptive_parsimony_scaling * c.freq[k]);
   }
   if (o.warmup_maxsize_by > 0) {
-    const double frac = static_cast<double>(run.state().iteration) / (o.niterations * o.warmup_maxsize_by);
+    const double frac =
+        static_cast<double>(run.state().iteration) / (o.niterations * o.warmup_maxsize_by);
     c.curmaxsize = std::min(o.maxsize, 3 + static_cast<int>((o.maxsize - 3) * frac));
   }
   for (Worker& w : run.workers) {
@@ -1027,7 +1062,8 @@ std::optional<Member> SimplerMember(Run& run, const Member& slot) {
   } else {
     m.expr = Simplify(slot.expr);
     m.complexity = Complexity(m.expr, c.grammar.weights);
-    if (m.complexity >= slot.complexity || !c.grammar.Valid(m.expr, run.o.maxsize)) return std::nullopt;
+    if (m.complexity >= slot.complexity || !c.grammar.Valid(m.expr, run.o.maxsize))
+      return std::nullopt;
   }
   m.loss = FullLoss(c, run.workers[0], m.expr);
   m.cost = Cost(c, m.loss, m.complexity);
@@ -1079,7 +1115,8 @@ bool AllIslandsKnown(const Run& run) {
 
 void MaybeCheckpointAndReport(Run& run) {
   const RunControl& control = run.control;
-  if (!control.checkpoint_path.empty() && SecondsSince(run.last_checkpoint) >= control.checkpoint_interval_seconds &&
+  if (!control.checkpoint_path.empty() &&
+      SecondsSince(run.last_checkpoint) >= control.checkpoint_interval_seconds &&
       AllIslandsKnown(run)) {
     SearchState snapshot = run.state();
     snapshot.elapsed_seconds = run.state().elapsed_seconds + SecondsSince(run.t0);
@@ -1140,7 +1177,8 @@ FinalDeadlines FinalizeDeadlines(const Run& run, SearchStatus status) {
     d.prune = run.hard_deadline;
   }
   if (status == SearchStatus::kInterrupted) {
-    const auto grace = std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(kStopGraceSeconds));
+    const auto grace = std::chrono::duration_cast<Clock::duration>(
+        std::chrono::duration<double>(kStopGraceSeconds));
     const Clock::time_point now = Clock::now();
     d.refit = d.limited ? std::min(d.refit, now + grace / 2) : now + grace / 2;
     d.prune = d.limited ? std::min(d.prune, now + grace) : now + grace;
@@ -1199,17 +1237,20 @@ void RefitHallOfFame(Run& run, const FinalDeadlines& d, HallOfFame* hof) {
   auto& slots = hof->mutable_slots();
   std::vector<int> todo;
   for (int k = 0; k < static_cast<int>(slots.size()); ++k) {
-    if (slots[k] && (run.ctx.tmpl ? NumFreeConstants(slots[k]->parts) > 0 : !slots[k]->expr.constants.empty())) {
+    if (slots[k] && (run.ctx.tmpl ? NumFreeConstants(slots[k]->parts) > 0
+                                  : !slots[k]->expr.constants.empty())) {
       todo.push_back(k);
     }
   }
   run.arena->execute([&] {
-    ParallelFor(0, static_cast<int>(todo.size()), [&](int t) { RefitMember(run, d, &*slots[todo[t]]); });
+    ParallelFor(0, static_cast<int>(todo.size()),
+                [&](int t) { RefitMember(run, d, &*slots[todo[t]]); });
   });
 }
 
 // Prune the front (prune.h): smaller equivalents of its members join the hall of fame.
-void PruneHallOfFame(Run& run, internal::PruneContext pc, const FinalDeadlines& d, HallOfFame* hof) {
+void PruneHallOfFame(Run& run, internal::PruneContext pc, const FinalDeadlines& d,
+                     HallOfFame* hof) {
   if (d.limited) {
     pc.has_deadline = true;
     pc.deadline = d.prune;
@@ -1253,14 +1294,26 @@ void FillSummary(Run& run, SearchStatus status) {
   s.iterations = st.iteration;
   s.evaluations = st.evaluations;
   s.seconds = SecondsSince(run.t0);
-  s.evaluations_per_second = s.seconds > 0 ? static_cast<double>(st.evaluations - run.evals_at_start) / s.seconds : 0;
+  s.evaluations_per_second =
+      s.seconds > 0 ? static_cast<double>(st.evaluations - run.evals_at_start) / s.seconds : 0;
   switch (status) {
-    case SearchStatus::kCompleted: s.message = "completed " + std::to_string(run.o.niterations) + " iterations"; break;
-    case SearchStatus::kTimeout: s.message = "stopped at timeout_in_seconds"; break;
-    case SearchStatus::kMaxEvals: s.message = "stopped at max_evals"; break;
-    case SearchStatus::kEarlyStop: s.message = "early_stop_condition met"; break;
-    case SearchStatus::kInterrupted: s.message = "interrupted"; break;
-    default: break;
+    case SearchStatus::kCompleted:
+      s.message = "completed " + std::to_string(run.o.niterations) + " iterations";
+      break;
+    case SearchStatus::kTimeout:
+      s.message = "stopped at timeout_in_seconds";
+      break;
+    case SearchStatus::kMaxEvals:
+      s.message = "stopped at max_evals";
+      break;
+    case SearchStatus::kEarlyStop:
+      s.message = "early_stop_condition met";
+      break;
+    case SearchStatus::kInterrupted:
+      s.message = "interrupted";
+      break;
+    default:
+      break;
   }
 }
 
@@ -1293,7 +1346,8 @@ void Finalize(Run& run, SearchStatus status) {
 
 // ---------------------------------------------------------------------------------------------
 
-SearchResult RunSearch(const Dataset& train, const SearchOptions& options, const RunControl& control) {
+SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
+                       const RunControl& control) {
   ValidateInputs(train, options);
   Run run(train, options, control);
   PrepareRun(run);

@@ -71,7 +71,8 @@ class Simplifier {
     }
     if (in_order) return true;
     // + and * commute: x*y - y*x is 0 too.
-    return (x.op == Op::kAdd || x.op == Op::kMul) && Same(x.kid[0], y.kid[1]) && Same(x.kid[1], y.kid[0]);
+    return (x.op == Op::kAdd || x.op == Op::kMul) && Same(x.kid[0], y.kid[1]) &&
+           Same(x.kid[1], y.kid[0]);
   }
 
   int Simp(int i) {
@@ -111,7 +112,8 @@ class Simplifier {
         // (x + c1) - c2 -> x + (c1 - c2); (x - c1) - c2 -> x - (c1 + c2)
         if (IsConst(b) && (nodes_[a].op == Op::kAdd || nodes_[a].op == Op::kSub)) {
           const TNode& in = nodes_[a];
-          const int ci = IsConst(in.kid[1]) ? 1 : (in.op == Op::kAdd && IsConst(in.kid[0]) ? 0 : -1);
+          const int ci =
+              IsConst(in.kid[1]) ? 1 : (in.op == Op::kAdd && IsConst(in.kid[0]) ? 0 : -1);
           if (ci >= 0) {
             const double c1 = nodes_[in.kid[ci]].value, c2 = nodes_[b].value;
             const int x = in.kid[1 - ci];
@@ -153,7 +155,8 @@ class Simplifier {
 
   // Flattens a chain of + and - (or * and /) into signed terms; when it holds two or more
   // constants they are combined into one: (c1 - (c2 - x)) + x*x -> x + x*x + (c1 - c2).
-  void Collect(int i, bool additive, bool positive, std::vector<std::pair<bool, int>>* terms) const {
+  void Collect(int i, bool additive, bool positive,
+               std::vector<std::pair<bool, int>>* terms) const {
     const Op op = nodes_[i].op;
     const Op same = additive ? Op::kAdd : Op::kMul, inverse = additive ? Op::kSub : Op::kDiv;
     if (op == same || op == inverse) {
@@ -210,8 +213,10 @@ class Simplifier {
   int CombineAssociative(int i, Op op) {
     const int a = nodes_[i].kid[0], b = nodes_[i].kid[1];
     int c = -1, other = -1;
-    if (IsConst(a)) c = a, other = b;
-    else if (IsConst(b)) c = b, other = a;
+    if (IsConst(a))
+      c = a, other = b;
+    else if (IsConst(b))
+      c = b, other = a;
     if (c < 0 || nodes_[other].op != op) return i;
     const TNode& in = nodes_[other];
     const int ci = IsConst(in.kid[0]) ? 0 : (IsConst(in.kid[1]) ? 1 : -1);

@@ -33,7 +33,8 @@ bool IsFunctionName(const std::string& id) {
 
 bool IsParamName(const std::string& id) {
   if (id.size() < 2 || id[0] != 'p') return false;
-  return std::all_of(id.begin() + 1, id.end(), [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
+  return std::all_of(id.begin() + 1, id.end(),
+                     [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
 }
 
 std::string CallPlaceholder(int k) { return "QQcall" + std::to_string(k) + "QQ"; }
@@ -64,8 +65,10 @@ struct Expander {
   }
   void Arg(const Expression& a) {
     for (int k = 0; k < a.size(); ++k) {
-      if (a.nodes[k].op == Op::kConstant) Literal(a.constants[a.nodes[k].index]);
-      else b.CopyNode(a, k);
+      if (a.nodes[k].op == Op::kConstant)
+        Literal(a.constants[a.nodes[k].index]);
+      else
+        b.CopyNode(a, k);
     }
   }
   void Sub(int s, const std::vector<Expression>& args) {
@@ -180,7 +183,8 @@ TemplateSpec ParseTemplate(const std::string& text, const std::vector<std::strin
       TemplateSpec::Call call;
       int s = t.SubIndex(id);
       if (s < 0) {
-        Require(!IsParamName(id), where + ": '" + id + "' is a parameter name, not a sub-expression");
+        Require(!IsParamName(id),
+                where + ": '" + id + "' is a parameter name, not a sub-expression");
         t.subs.push_back({id, static_cast<int>(args.size())});
         s = static_cast<int>(t.subs.size()) - 1;
       }
@@ -241,8 +245,8 @@ Expression ExpandTemplateShared(const TemplateSpec& t, const TemplateParts& p, i
   return e;
 }
 
-FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x, const double* y,
-                                const ConstantFitOptions& options, Rng* rng) {
+FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
+                                const double* y, const ConstantFitOptions& options, Rng* rng) {
   int nfree = 0;
   Expression e = ExpandTemplateShared(t, *p, &nfree);
   const FitSummary s = FitConstants(&e, x, y, options, rng, nfree);
@@ -250,8 +254,8 @@ FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const D
   return s;
 }
 
-FitSummary RefitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x, const double* y,
-                                  int max_iterations, double max_seconds) {
+FitSummary RefitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
+                                  const double* y, int max_iterations, double max_seconds) {
   int nfree = 0;
   Expression e = ExpandTemplateShared(t, *p, &nfree);
   const FitSummary s = RefitConstants(&e, x, y, max_iterations, max_seconds, nfree);
@@ -290,8 +294,10 @@ Expression SubstituteArguments(const Expression& e, const std::vector<Expression
   ExpressionBuilder b;
   for (int i = 0; i < e.size(); ++i) {
     const Node& n = e.nodes[i];
-    if (n.op == Op::kVariable) b.CopySubtree(args[n.index], args[n.index].size() - 1);
-    else b.CopyNode(e, i);
+    if (n.op == Op::kVariable)
+      b.CopySubtree(args[n.index], args[n.index].size() - 1);
+    else
+      b.CopyNode(e, i);
   }
   return b.Build();
 }
@@ -324,7 +330,8 @@ std::string PartsToString(const TemplateSpec& t, const TemplateParts& p) {
     const auto names = t.ArgNames(static_cast<int>(k));
     std::string args;
     for (const auto& n : names) args += (args.empty() ? "" : ", ") + n;
-    out += (out.empty() ? "" : "; ") + t.subs[k].name + "(" + args + ") = " + ToInfix(p.subs[k], names);
+    out += (out.empty() ? "" : "; ") + t.subs[k].name + "(" + args +
+           ") = " + ToInfix(p.subs[k], names);
   }
   for (std::size_t j = 0; j < t.params.size(); ++j) {
     out += "; " + t.params[j] + " = " + FormatNumber(p.params[j]);
@@ -358,7 +365,8 @@ void ParseDefinition(const TemplateSpec& t, const std::string& lhs_in, const std
     Require(open == std::string::npos, where + ": parameter " + name + " takes no arguments");
     try {
       const Expression e = ParseInfix(Trim(rhs), {});
-      Require(e.size() == 1 && e.nodes[0].op == Op::kConstant, where + ": " + name + " must be a number");
+      Require(e.size() == 1 && e.nodes[0].op == Op::kConstant,
+              where + ": " + name + " must be a number");
       p->params[j] = e.constants[0];
     } catch (const srmpc::Error& e) {
       throw srmpc::Error(where + ": parameter " + name + ": " + e.what());
@@ -393,7 +401,8 @@ TemplateParts ParseParts(const TemplateSpec& t, const std::string& text) {
     start = i + 1;
     if (def.empty()) continue;
     const auto eq = def.find('=');
-    Require(eq != std::string::npos, where + ": '" + def + "' is not of the form NAME = expression");
+    Require(eq != std::string::npos,
+            where + ": '" + def + "' is not of the form NAME = expression");
     ParseDefinition(t, def.substr(0, eq), def.substr(eq + 1), where, &p, &defined);
   }
   for (std::size_t k = 0; k < t.subs.size(); ++k) {
@@ -402,9 +411,11 @@ TemplateParts ParseParts(const TemplateSpec& t, const std::string& text) {
   return p;
 }
 
-TemplateParts PartsFromGuess(const TemplateSpec& t, const nlohmann::json& guess, const std::string& where) {
+TemplateParts PartsFromGuess(const TemplateSpec& t, const nlohmann::json& guess,
+                             const std::string& where) {
   if (guess.is_string()) return ParseParts(t, guess.get<std::string>());
-  Require(guess.is_object(), where + ": a template guess is a string or an object {\"G\": \"infix\", ...}");
+  Require(guess.is_object(),
+          where + ": a template guess is a string or an object {\"G\": \"infix\", ...}");
   TemplateParts p;
   p.subs.resize(t.subs.size());
   p.params.assign(t.params.size(), 1.0);
@@ -412,9 +423,12 @@ TemplateParts PartsFromGuess(const TemplateSpec& t, const nlohmann::json& guess,
   for (auto it = guess.begin(); it != guess.end(); ++it) {
     const std::string key = it.key();
     std::string rhs;
-    if (it.value().is_string()) rhs = it.value().get<std::string>();
-    else if (it.value().is_number()) rhs = FormatNumber(it.value().get<double>());
-    else throw srmpc::Error(where + "." + key + ": expected a string (or a number for a parameter)");
+    if (it.value().is_string())
+      rhs = it.value().get<std::string>();
+    else if (it.value().is_number())
+      rhs = FormatNumber(it.value().get<double>());
+    else
+      throw srmpc::Error(where + "." + key + ": expected a string (or a number for a parameter)");
     ParseDefinition(t, key, rhs, where, &p, &defined);
   }
   for (std::size_t k = 0; k < t.subs.size(); ++k) {
@@ -432,7 +446,8 @@ nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p) {
       nodes.push_back(nlohmann::json::array({Name(n.op), n.arity, n.length, n.index}));
     }
     nlohmann::json constants = nlohmann::json::array();
-    for (double c : p.subs[k].constants) constants.push_back(std::isfinite(c) ? nlohmann::json(c) : nlohmann::json());
+    for (double c : p.subs[k].constants)
+      constants.push_back(std::isfinite(c) ? nlohmann::json(c) : nlohmann::json());
     subs.push_back({{"name", t.subs[k].name},
                     {"arguments", names},
                     {"infix", ToInfix(p.subs[k], names)},
@@ -441,24 +456,28 @@ nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p) {
   }
   nlohmann::json params = nlohmann::json::array();
   for (std::size_t j = 0; j < t.params.size(); ++j) {
-    params.push_back({{"name", t.params[j]},
-                      {"value", std::isfinite(p.params[j]) ? nlohmann::json(p.params[j]) : nlohmann::json()}});
+    params.push_back(
+        {{"name", t.params[j]},
+         {"value", std::isfinite(p.params[j]) ? nlohmann::json(p.params[j]) : nlohmann::json()}});
   }
   return {{"subexpressions", subs}, {"parameters", params}};
 }
 
-TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j, const std::string& where) {
+TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j,
+                            const std::string& where) {
   Require(j.is_object() && j.contains("subexpressions") && j["subexpressions"].is_array(),
           where + ": template parts need an array 'subexpressions'");
   const auto& subs = j["subexpressions"];
   Require(subs.size() == t.subs.size(), where + ": " + std::to_string(subs.size()) +
-                                            " sub-expressions, the template has " + std::to_string(t.subs.size()));
+                                            " sub-expressions, the template has " +
+                                            std::to_string(t.subs.size()));
   TemplateParts p;
   p.subs.resize(t.subs.size());
   for (std::size_t k = 0; k < subs.size(); ++k) {
     const auto& s = subs[k];
     const std::string w = where + ".subexpressions[" + std::to_string(k) + "]";
-    Require(s.is_object() && s.contains("nodes") && s.contains("constants"), w + ": missing 'nodes' or 'constants'");
+    Require(s.is_object() && s.contains("nodes") && s.contains("constants"),
+            w + ": missing 'nodes' or 'constants'");
     if (s.contains("name")) {
       Require(s["name"].is_string() && s["name"].get<std::string>() == t.subs[k].name,
               w + ": name does not match the template's " + t.subs[k].name);
@@ -469,7 +488,8 @@ TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j, cons
   if (j.contains("parameters")) {
     const auto& ps = j["parameters"];
     Require(ps.is_array() && ps.size() == t.params.size(),
-            where + ": 'parameters' must be an array of " + std::to_string(t.params.size()) + " entries");
+            where + ": 'parameters' must be an array of " + std::to_string(t.params.size()) +
+                " entries");
     for (std::size_t q = 0; q < ps.size(); ++q) {
       const auto& v = ps[q].is_object() ? ps[q].value("value", nlohmann::json()) : ps[q];
       Require(v.is_number() || v.is_null(), where + ".parameters: expected numbers");
@@ -485,7 +505,8 @@ namespace {
 
 // Replaces each placeholder name (as printed) by the rendered call.
 std::string ReplaceAll(std::string s, const std::string& from, const std::string& to) {
-  for (std::size_t pos = s.find(from); pos != std::string::npos; pos = s.find(from, pos + to.size())) {
+  for (std::size_t pos = s.find(from); pos != std::string::npos;
+       pos = s.find(from, pos + to.size())) {
     s.replace(pos, from.size(), to);
   }
   return s;
@@ -493,7 +514,8 @@ std::string ReplaceAll(std::string s, const std::string& from, const std::string
 
 template <typename Print>
 std::string RenderCombiner(const TemplateSpec& t, Print print, const std::string& open,
-                           const std::string& close, const std::string& placeholder_as_printed_prefix,
+                           const std::string& close,
+                           const std::string& placeholder_as_printed_prefix,
                            const std::string& placeholder_as_printed_suffix) {
   std::vector<std::string> names = t.feature_names;
   for (int c = 0; c < static_cast<int>(t.calls.size()); ++c) names.push_back(CallPlaceholder(c));
@@ -503,9 +525,11 @@ std::string RenderCombiner(const TemplateSpec& t, Print print, const std::string
   for (int c = static_cast<int>(t.calls.size()) - 1; c >= 0; --c) {
     const auto& call = t.calls[c];
     std::string args;
-    for (const Expression& a : call.args) args += (args.empty() ? "" : ", ") + print(a, t.feature_names);
-    s = ReplaceAll(s, placeholder_as_printed_prefix + CallPlaceholder(c) + placeholder_as_printed_suffix,
-                   t.subs[call.sub].name + open + args + close);
+    for (const Expression& a : call.args)
+      args += (args.empty() ? "" : ", ") + print(a, t.feature_names);
+    s = ReplaceAll(
+        s, placeholder_as_printed_prefix + CallPlaceholder(c) + placeholder_as_printed_suffix,
+        t.subs[call.sub].name + open + args + close);
   }
   return s;
 }
@@ -514,10 +538,12 @@ std::string RenderCombiner(const TemplateSpec& t, Print print, const std::string
 
 std::string CombinerToInfix(const TemplateSpec& t) {
   return RenderCombiner(
-      t, [](const Expression& e, const std::vector<std::string>& n) { return ToInfix(e, n); }, "(", ")", "", "");
+      t, [](const Expression& e, const std::vector<std::string>& n) { return ToInfix(e, n); }, "(",
+      ")", "", "");
 }
 
-std::string TemplateToLatex(const TemplateSpec& t, const TemplateParts& p, const std::string& target) {
+std::string TemplateToLatex(const TemplateSpec& t, const TemplateParts& p,
+                            const std::string& target) {
   std::string out;
   for (std::size_t k = 0; k < t.subs.size(); ++k) {
     std::vector<std::string> names, latex_names;
@@ -533,16 +559,18 @@ std::string TemplateToLatex(const TemplateSpec& t, const TemplateParts& p, const
     out += ToLatex(MakeVariable(0), {t.params[j]}) + " = " + FormatNumber(p.params[j]) + " \\\\ ";
   }
   const std::string lhs = target.empty() ? "y" : ToLatex(MakeVariable(0), {target});
-  out += lhs + " = " +
-         RenderCombiner(
-             t, [](const Expression& e, const std::vector<std::string>& n) { return ToLatex(e, n); },
-             "\\left(", "\\right)", "\\mathrm{", "}") +
-         " \\\\ ";
+  out +=
+      lhs + " = " +
+      RenderCombiner(
+          t, [](const Expression& e, const std::vector<std::string>& n) { return ToLatex(e, n); },
+          "\\left(", "\\right)", "\\mathrm{", "}") +
+      " \\\\ ";
   out += lhs + " = " + ToLatex(ExpandTemplate(t, p), t.feature_names);
   return out;
 }
 
-std::string TemplateToSympy(const TemplateSpec& t, const TemplateParts& p, const std::string& target) {
+std::string TemplateToSympy(const TemplateSpec& t, const TemplateParts& p,
+                            const std::string& target) {
   std::string out;
   for (std::size_t k = 0; k < t.subs.size(); ++k) {
     const auto names = t.ArgNames(static_cast<int>(k));
@@ -553,11 +581,12 @@ std::string TemplateToSympy(const TemplateSpec& t, const TemplateParts& p, const
   for (std::size_t j = 0; j < t.params.size(); ++j) {
     out += "# " + t.params[j] + " = " + FormatNumber(p.params[j]) + "\n";
   }
-  out += "# " + (target.empty() ? std::string("y") : target) + " = " +
-         RenderCombiner(
-             t, [](const Expression& e, const std::vector<std::string>& n) { return ToSympy(e, n); }, "(", ")",
-             "", "") +
-         "\n";
+  out +=
+      "# " + (target.empty() ? std::string("y") : target) + " = " +
+      RenderCombiner(
+          t, [](const Expression& e, const std::vector<std::string>& n) { return ToSympy(e, n); },
+          "(", ")", "", "") +
+      "\n";
   out += ToSympy(ExpandTemplate(t, p), t.feature_names);
   return out;
 }

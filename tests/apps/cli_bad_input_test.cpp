@@ -32,7 +32,8 @@ using test::RunSrmpc;
 
 void ExpectErrorNaming(const test::CommandResult& r, const std::vector<std::string>& words) {
   EXPECT_EQ(r.exit_code, 1) << r.err;
-  for (const auto& w : words) EXPECT_NE(r.err.find(w), std::string::npos) << "'" << w << "' in " << r.err;
+  for (const auto& w : words)
+    EXPECT_NE(r.err.find(w), std::string::npos) << "'" << w << "' in " << r.err;
 }
 
 // --- physics: simulate and steady refuse what the model does not describe ------------------
@@ -46,16 +47,21 @@ TEST(CliBadInput, SimulateRefusesInputsOutsideThePhysicalDomain) {
     args.insert(args.end(), extra.begin(), extra.end());
     return RunSrmpc(args);
   };
-  ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,1e9,0.3\n30,40,0.3\n"), {"in.csv:2", "frequency", "120"});
+  ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,1e9,0.3\n30,40,0.3\n"),
+                    {"in.csv:2", "frequency", "120"});
   ExpectErrorNaming(simulate("t_s,f_Hz,zc,pm_Pa,pr_Pa\n0,40,0.3,1e4,-1e8\n30,40,0.3,1e4,2e5\n"),
                     {"in.csv:2", "reservoir pressure", "(0, 10000000]"});
   ExpectErrorNaming(simulate("t_s,f_Hz,zc,pm_Pa,pr_Pa\n0,40,0.3,-5e5,2e5\n30,40,0.3,1e4,2e5\n"),
                     {"in.csv:2", "manifold pressure"});
-  ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", {"--pr", "-1e8"}), {"reservoir pressure"});
+  ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", {"--pr", "-1e8"}),
+                    {"reservoir pressure"});
   // a negative level, a level above the wellhead, a reverse flow
-  for (const auto& [x0, field] : std::vector<std::pair<std::string, std::string>>{
-           {"-1,2.5e5,3e-4", "level h"}, {"30,2.5e5,3e-4", "level h"}, {"15,2.5e5,-1e-3", "pump flow q_m"}}) {
-    ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", {"--x0", x0}), {"--x0", field});
+  for (const auto& [x0, field] :
+       std::vector<std::pair<std::string, std::string>>{{"-1,2.5e5,3e-4", "level h"},
+                                                        {"30,2.5e5,3e-4", "level h"},
+                                                        {"15,2.5e5,-1e-3", "pump flow q_m"}}) {
+    ExpectErrorNaming(simulate("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", {"--x0", x0}),
+                      {"--x0", field});
   }
   EXPECT_FALSE(fs::exists(dir / "out.csv"));
   // inside the domain it runs
@@ -65,7 +71,8 @@ TEST(CliBadInput, SimulateRefusesInputsOutsideThePhysicalDomain) {
 
 TEST(CliBadInput, SteadyAppliesTheSameDomain) {
   ExpectErrorNaming(RunSrmpc({"steady", "--f", "1e9", "--zc", "0.3"}), {"frequency", "120"});
-  ExpectErrorNaming(RunSrmpc({"steady", "--f", "40", "--zc", "0.3", "--pr", "-1e8"}), {"reservoir pressure"});
+  ExpectErrorNaming(RunSrmpc({"steady", "--f", "40", "--zc", "0.3", "--pr", "-1e8"}),
+                    {"reservoir pressure"});
   EXPECT_EQ(RunSrmpc({"steady", "--f", "40", "--zc", "0.3"}).exit_code, 0);
 }
 
@@ -81,16 +88,19 @@ TEST(CliBadInput, ScenarioRefusesUnreachableRunFiles) {
   ExpectErrorNaming(run(R"({"initial_inputs": {"f_Hz": 70, "zc": 0.3}})"),
                     {"config.json", "initial_inputs.f_Hz", "70", "[30, 60]"});
   // 500 m at 1 m3/h needs far more than 60 Hz
-  ExpectErrorNaming(run(R"({"setpoints": [{"k": 0, "H_m": 38, "qc_m3h": 1.2}, {"k": 5, "H_m": 500, "qc_m3h": 1}]})"),
-                    {"setpoints[1]", "unreachable"});
+  ExpectErrorNaming(
+      run(R"({"setpoints": [{"k": 0, "H_m": 38, "qc_m3h": 1.2}, {"k": 5, "H_m": 500, "qc_m3h": 1}]})"),
+      {"setpoints[1]", "unreachable"});
   // (36.6 m, 1.2 m3/h), the paper's first set-point, needs 29.72 Hz: below the box
   ExpectErrorNaming(run(R"({"setpoints": [{"k": 0, "H_m": 36.6, "qc_m3h": 1.2}]})"),
                     {"setpoints[0]", "unreachable", "Hz"});
   // reachable inputs, but above the tight envelope's H_max of 115 m
-  ExpectErrorNaming(run(R"({"envelope": "tight", "setpoints": [{"k": 0, "H_m": 38, "qc_m3h": 1.2}, {"k": 5, "H_m": 121.7, "qc_m3h": 1.4}]})"),
-                    {"setpoints[1]", "envelope"});
+  ExpectErrorNaming(
+      run(R"({"envelope": "tight", "setpoints": [{"k": 0, "H_m": 38, "qc_m3h": 1.2}, {"k": 5, "H_m": 121.7, "qc_m3h": 1.4}]})"),
+      {"setpoints[1]", "envelope"});
   // a p_r step that empties the reservoir
-  ExpectErrorNaming(run(R"({"disturbance_steps": [{"k": 5, "dpr_Pa": -1e6}]})"), {"reservoir pressure"});
+  ExpectErrorNaming(run(R"({"disturbance_steps": [{"k": 5, "dpr_Pa": -1e6}]})"),
+                    {"reservoir pressure"});
   // integers beyond int, arrays beyond the limit
   ExpectErrorNaming(run(R"({"samples": 99999999999})"), {"samples"});
   EXPECT_FALSE(fs::exists(dir / "run"));
@@ -100,8 +110,8 @@ TEST(CliBadInput, RobustnessConfigRefusesOutOfBoxSetpointRanges) {
   test::TempDir dir;
   const auto run = [&](const std::string& config) {
     WriteFileAtomically(dir / "c.json", config);
-    return RunSrmpc({"robustness", "--episodes", "1", "--seed", "1", "--controllers", "NMPC_MM", "--config",
-                     (dir / "c.json").string(), "--out", (dir / "out").string()});
+    return RunSrmpc({"robustness", "--episodes", "1", "--seed", "1", "--controllers", "NMPC_MM",
+                     "--config", (dir / "c.json").string(), "--out", (dir / "out").string()});
   };
   ExpectErrorNaming(run(R"({"sp_f_min_Hz": 20})"), {"c.json", "sp_f"});
   ExpectErrorNaming(run(R"({"pr_offset_bar": 5})"), {"pr_offset_bar"});
@@ -183,7 +193,7 @@ TEST(CliBadInput, QpWithHugeHessianIsSolvedNotInfeasible) {
 // --- signals ------------------------------------------------------------------------------
 
 struct Interrupted {
-  int exit_code = -1;   // -1: did not exit normally
+  int exit_code = -1;    // -1: did not exit normally
   double latency_s = 0;  // from the signal to the exit
   std::string err;
 };
@@ -199,7 +209,8 @@ Interrupted RunAndSignal(const std::vector<std::string>& args, int sig, double a
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_addopen(&actions, 1, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0600);
+  posix_spawn_file_actions_addopen(&actions, 2, err_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                   0600);
   pid_t pid = 0;
   Interrupted r;
   const int rc = posix_spawn(&pid, argv[0], &actions, nullptr, argv.data(), environ);
@@ -230,9 +241,11 @@ std::vector<std::string> Leftovers(const fs::path& dir) {
   std::vector<std::string> bad;
   std::error_code ec;
   if (!fs::exists(dir, ec)) return bad;
-  for (auto it = fs::recursive_directory_iterator(dir, ec); it != fs::recursive_directory_iterator(); ++it) {
+  for (auto it = fs::recursive_directory_iterator(dir, ec);
+       it != fs::recursive_directory_iterator(); ++it) {
     const std::string name = it->path().filename().string();
-    if (name.find(".tmp.") != std::string::npos || name.find(".srmpc-staging-") != std::string::npos) {
+    if (name.find(".tmp.") != std::string::npos ||
+        name.find(".srmpc-staging-") != std::string::npos) {
       bad.push_back(it->path().string());
     }
   }
@@ -248,18 +261,25 @@ TEST(CliSignals, LongCommandsStopWithinASecondAndLeaveNoPartialOutput) {
     fs::path out;
   };
   const std::vector<Case> cases = {
-      {"datagen", {"datagen", "--campaign", "all", "--samples", "40000", "--quiet", "--out", (dir / "dg").string()},
-       SIGINT, dir / "dg"},
-      {"scenario", {"scenario", "--id", "1", "--controller", "NMPC_MM", "--out", (dir / "sc").string()},
-       SIGTERM, dir / "sc"},
-      {"bench", {"bench", "--scenarios", "1", "--solvers", "sqp", "--controllers", "NMPC_MM",
-                 "--comparison-scenarios", "none", "--ensemble-sizes", "1", "--out", (dir / "bn").string()},
-       SIGHUP, dir / "bn"},
+      {"datagen",
+       {"datagen", "--campaign", "all", "--samples", "40000", "--quiet", "--out",
+        (dir / "dg").string()},
+       SIGINT,
+       dir / "dg"},
+      {"scenario",
+       {"scenario", "--id", "1", "--controller", "NMPC_MM", "--out", (dir / "sc").string()},
+       SIGTERM,
+       dir / "sc"},
+      {"bench",
+       {"bench", "--scenarios", "1", "--solvers", "sqp", "--controllers", "NMPC_MM",
+        "--comparison-scenarios", "none", "--ensemble-sizes", "1", "--out", (dir / "bn").string()},
+       SIGHUP,
+       dir / "bn"},
   };
   for (const Case& c : cases) {
     const Interrupted r = RunAndSignal(c.args, c.sig, 0.8, dir / ("err_" + c.name));
-    std::printf("[ signal   ] srmpc %s: exit %d, %.3f s after the signal\n", c.name.c_str(), r.exit_code,
-                r.latency_s);
+    std::printf("[ signal   ] srmpc %s: exit %d, %.3f s after the signal\n", c.name.c_str(),
+                r.exit_code, r.latency_s);
     EXPECT_EQ(r.exit_code, 128 + c.sig) << c.name << ": " << r.err;
     EXPECT_LT(r.latency_s, 3.0) << c.name;
     EXPECT_NE(r.err.find("interrupted by"), std::string::npos) << c.name << ": " << r.err;
@@ -282,11 +302,13 @@ TEST(CliSignals, LongCommandsStopWithinASecondAndLeaveNoPartialOutput) {
 
 TEST(CliSignals, RobustnessKeepsCompleteRowsAndResumes) {
   test::TempDir dir;
-  const std::vector<std::string> args = {"robustness", "--episodes", "200", "--seed", "1",
-                                         "--controllers", "NMPC_SRM", "--threads", "1",
-                                         "--no-trajectories", "--out", (dir / "rb").string()};
+  const std::vector<std::string> args = {
+      "robustness", "--episodes",        "200",      "--seed",
+      "1",          "--controllers",     "NMPC_SRM", "--threads",
+      "1",          "--no-trajectories", "--out",    (dir / "rb").string()};
   const Interrupted r = RunAndSignal(args, SIGTERM, 2.0, dir / "err");
-  std::printf("[ signal   ] srmpc robustness: exit %d, %.3f s after the signal\n", r.exit_code, r.latency_s);
+  std::printf("[ signal   ] srmpc robustness: exit %d, %.3f s after the signal\n", r.exit_code,
+              r.latency_s);
   EXPECT_EQ(r.exit_code, 128 + SIGTERM) << r.err;
   EXPECT_LT(r.latency_s, 3.0);
   EXPECT_EQ(Leftovers(dir.path()), std::vector<std::string>());

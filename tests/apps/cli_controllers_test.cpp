@@ -23,8 +23,9 @@ const std::string kManifest = std::string(SRMPC_SOURCE_DIR) + "/models/manifest.
 
 json RunScenario(const test::TempDir& dir, const std::string& id, const std::string& controller,
                  const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> args = {"scenario", "--id", id, "--controller", controller,
-                                   "--models", kManifest, "--out", (dir / (id + controller)).string()};
+  std::vector<std::string> args = {"scenario",     "--id",     id,
+                                   "--controller", controller, "--models",
+                                   kManifest,      "--out",    (dir / (id + controller)).string()};
   args.insert(args.end(), extra.begin(), extra.end());
   const auto r = RunSrmpc(args);
   EXPECT_EQ(r.exit_code, 0) << r.err;
@@ -70,7 +71,8 @@ TEST(CliControllers, RobustControllersRespectTheEnvelopeInEveryScenarioWithThePa
       const json s = RunScenario(dir, id, c);
       EXPECT_EQ(s["constraint_correction"], "none") << c << " " << id;
       EXPECT_EQ(s["envelope_backoff_m"], 0.0) << c << " " << id;
-      EXPECT_EQ(s["violation_samples"], 0) << c << " scenario " << id << ", worst " << s["worst_violation_m"];
+      EXPECT_EQ(s["violation_samples"], 0)
+          << c << " scenario " << id << ", worst " << s["worst_violation_m"];
       EXPECT_GE(s["min_margin_m"].get<double>(), 0.0) << c << " " << id;
       EXPECT_EQ(s["fallbacks"], 0) << c << " " << id;
       ASSERT_EQ(s["segments"].size(), SegmentsOf(id)) << c << " " << id;
@@ -116,9 +118,9 @@ TEST(CliControllers, Scenario3tRunsForEveryControllerAndTheFormIsRecorded) {
   EXPECT_GE(mz, srm);
   // A bad form or back-off is a flag error naming the flag.
   for (const auto& bad : std::vector<std::vector<std::string>>{{"--constraint-correction", "both"},
-                                                              {"--envelope-backoff=-1"}}) {
-    std::vector<std::string> args = {"scenario", "--id", "2", "--controller", "NMPC_MM",
-                                     "--out", (dir / "bad").string()};
+                                                               {"--envelope-backoff=-1"}}) {
+    std::vector<std::string> args = {
+        "scenario", "--id", "2", "--controller", "NMPC_MM", "--out", (dir / "bad").string()};
     args.insert(args.end(), bad.begin(), bad.end());
     const auto r = RunSrmpc(args);
     EXPECT_EQ(r.exit_code, 1) << bad[0];
@@ -142,8 +144,8 @@ TEST(CliControllers, BadModelsAreNamed) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("gone_H.json"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x" / "summary.json"));
-  r = RunSrmpc({"scenario", "--id", "3", "--controller", "RNMPC_MZ", "--ensemble", "1,5", "--models",
-                kManifest, "--out", (dir / "x").string()});
+  r = RunSrmpc({"scenario", "--id", "3", "--controller", "RNMPC_MZ", "--ensemble", "1,5",
+                "--models", kManifest, "--out", (dir / "x").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--ensemble"), std::string::npos) << r.err;
 }

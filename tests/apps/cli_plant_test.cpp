@@ -53,8 +53,8 @@ TEST(CliPlant, InverseJsonKeys) {
   EXPECT_NEAR(j["zc"].get<double>(), 0.1303, 1e-4);
   EXPECT_EQ(j["zone"].get<int>(), 1);
   EXPECT_EQ(j["reachable"].get<bool>(), true);
-  const auto low = nlohmann::json::parse(RunSrmpc({"inverse", "--H", "36.6", "--qc", "1.2",
-                                                   "--json"}).out);
+  const auto low =
+      nlohmann::json::parse(RunSrmpc({"inverse", "--H", "36.6", "--qc", "1.2", "--json"}).out);
   EXPECT_EQ(low["reachable"].get<bool>(), false);
   const auto bad = RunSrmpc({"inverse", "--H", "-1", "--qc", "1.2"});
   EXPECT_EQ(bad.exit_code, 1);
@@ -75,8 +75,7 @@ TEST(CliPlant, EnvelopeJson) {
   const esp::Model model;
   const esp::Envelope env(model, esp::EnvelopeSpec::Tight());
   for (const auto& p : iso["points"]) {
-    EXPECT_NEAR(p["H_m"].get<double>(), env.IsoFrequencyHead(45, p["qc_m3h"].get<double>()),
-                1e-9);
+    EXPECT_NEAR(p["H_m"].get<double>(), env.IsoFrequencyHead(45, p["qc_m3h"].get<double>()), 1e-9);
   }
   const auto std_env = nlohmann::json::parse(RunSrmpc({"envelope", "--json"}).out);
   EXPECT_TRUE(std_env["H_max_m"].is_null());
@@ -88,18 +87,18 @@ TEST(CliPlant, SimulateMatchesTheLibrary) {
   WriteFileAtomically(dir / "in.csv",
                       "t_s,f_Hz,zc,pm_Pa\n0,40,0.3,13394\n30,41,0.3,13394\n60,41,0.33,20000\n"
                       "90,42,0.33,20000\n");
-  const auto r = RunSrmpc({"simulate", "--inputs", (dir / "in.csv").string(), "--out",
-                           (dir / "out.csv").string()});
+  const auto r = RunSrmpc(
+      {"simulate", "--inputs", (dir / "in.csv").string(), "--out", (dir / "out.csv").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const CsvTable t = ReadCsv(dir / "out.csv");
   EXPECT_EQ(t.columns, (std::vector<std::string>{"t_s", "f_Hz", "zc", "pm_Pa", "pr_Pa", "H_m",
-                                                 "qc_m3h", "p_in_Pa", "p_c_Pa", "h_m",
-                                                 "q_m_m3s"}));
+                                                 "qc_m3h", "p_in_Pa", "p_c_Pa", "h_m", "q_m_m3s"}));
   const esp::Model model;
-  const auto lib = esp::SimulateSeries(
-      model, esp::SimulatorOptions(),
-      {{0, {40, 0.3}, {13394, esp::kNominalPr}}, {30, {41, 0.3}, {13394, esp::kNominalPr}},
-       {60, {41, 0.33}, {20000, esp::kNominalPr}}, {90, {42, 0.33}, {20000, esp::kNominalPr}}});
+  const auto lib = esp::SimulateSeries(model, esp::SimulatorOptions(),
+                                       {{0, {40, 0.3}, {13394, esp::kNominalPr}},
+                                        {30, {41, 0.3}, {13394, esp::kNominalPr}},
+                                        {60, {41, 0.33}, {20000, esp::kNominalPr}},
+                                        {90, {42, 0.33}, {20000, esp::kNominalPr}}});
   ASSERT_EQ(t.rows.size(), lib.rows.size());
   for (size_t k = 0; k < t.rows.size(); ++k) {
     EXPECT_EQ(t.rows[k][5], lib.rows[k].y.H_m);  // shortest round-trip text: exact
@@ -127,8 +126,8 @@ TEST_P(CliSimulateBadInput, NamedErrorNonZeroExitNoOutput) {
   const BadInput& c = GetParam();
   test::TempDir dir;
   if (!c.csv.empty()) WriteFileAtomically(dir / "in.csv", c.csv);
-  const auto r = RunSrmpc({"simulate", "--inputs", (dir / "in.csv").string(), "--out",
-                           (dir / "out.csv").string()});
+  const auto r = RunSrmpc(
+      {"simulate", "--inputs", (dir / "in.csv").string(), "--out", (dir / "out.csv").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(c.expected), std::string::npos) << r.err;
   const auto files = test::ListDir(dir.path());
@@ -158,8 +157,7 @@ TEST(CliPlant, UnwritableOutputIsReported) {
 
 TEST(CliPlant, StepResponseWritesItsCsv) {
   test::TempDir dir;
-  const auto r = RunSrmpc({"step-response", "--samples", "12", "--out",
-                           (dir / "s.csv").string()});
+  const auto r = RunSrmpc({"step-response", "--samples", "12", "--out", (dir / "s.csv").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const CsvTable t = ReadCsv(dir / "s.csv");
   EXPECT_EQ(t.rows.size(), 36u);  // three experiments of 12 samples

@@ -121,8 +121,8 @@ TEST(CliReliability, FitNeverWritesOverItsInputs) {
            {"--out", alias},
            {"--out", (dir / "f.json").string(), "--csv", train},
            {"--out", (dir / "f.json").string(), "--checkpoint", train}}) {
-    std::vector<std::string> args = {"fit", "--train", train, "--target", "y", "--quiet",
-                                     "--niterations", "1"};
+    std::vector<std::string> args = {"fit", "--train", train,           "--target",
+                                     "y",   "--quiet", "--niterations", "1"};
     args.insert(args.end(), extra.begin(), extra.end());
     const auto r = RunSrmpc(args);
     EXPECT_EQ(r.exit_code, 1) << extra[1];
@@ -143,7 +143,8 @@ TEST(CliReliability, FrontExportSelectImportNeverWriteOverTheirInput) {
   const fs::path front = MakeFront(dir);
   const std::string before = test::ReadFile(front);
   ASSERT_FALSE(before.empty());
-  auto r = RunSrmpc({"front", "export", front.string(), "--format", "infix", "--out", front.string()});
+  auto r =
+      RunSrmpc({"front", "export", front.string(), "--format", "infix", "--out", front.string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--front"), std::string::npos) << r.err;
   r = RunSrmpc({"front", "select", front.string(), "--index", "0", "--out", front.string()});
@@ -151,7 +152,8 @@ TEST(CliReliability, FrontExportSelectImportNeverWriteOverTheirInput) {
   EXPECT_EQ(test::ReadFile(front), before);
   const std::string train = (dir / "train.csv").string();
   const std::string train_before = test::ReadFile(train);
-  r = RunSrmpc({"front", "import", "--equation", "x0", "--train", train, "--target", "y", "--out", train});
+  r = RunSrmpc(
+      {"front", "import", "--equation", "x0", "--train", train, "--target", "y", "--out", train});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--train"), std::string::npos) << r.err;
   EXPECT_EQ(test::ReadFile(train), train_before);
@@ -176,8 +178,8 @@ TEST(CliReliability, NarxNeverDeletesItsOwnInput) {
   fs::create_directories(dir / "H");
   WriteSeriesCsv(dir / "H" / "in.csv");
   const std::string before = test::ReadFile(dir / "H" / "in.csv");
-  auto r = RunSrmpc({"narx", "--from-csv", (dir / "H" / "in.csv").string(), "--out",
-                     dir.path().string()});
+  auto r = RunSrmpc(
+      {"narx", "--from-csv", (dir / "H" / "in.csv").string(), "--out", dir.path().string()});
   EXPECT_EQ(r.exit_code, 1) << r.out;
   EXPECT_NE(r.err.find("in.csv"), std::string::npos) << r.err;
   EXPECT_EQ(test::ReadFile(dir / "H" / "in.csv"), before);
@@ -192,7 +194,9 @@ TEST(CliReliability, NarxNeverDeletesItsOwnInput) {
   // --campaign-dir C --out C: the campaign's data-set folder would replace C/zone1
   const fs::path c = dir / "c";
   ASSERT_EQ(RunSrmpc({"datagen", "--campaign", "zone1", "--samples", "300", "--out", c.string(),
-                      "--quiet"}).exit_code, 0);
+                      "--quiet"})
+                .exit_code,
+            0);
   const std::string csv = test::ReadFile(c / "zone1" / "campaign.csv");
   ASSERT_FALSE(csv.empty());
   r = RunSrmpc({"narx", "--campaign-dir", c.string(), "--out", c.string()});
@@ -206,24 +210,28 @@ TEST(CliReliability, NarxNeverDeletesItsOwnInput) {
 TEST(CliReliability, DataSetFilesAreInputs) {
   test::TempDir dir;
   WriteSeriesCsv(dir / "in.csv");
-  ASSERT_EQ(RunSrmpc({"narx", "--from-csv", (dir / "in.csv").string(), "--out", (dir / "ds").string()}).exit_code, 0);
+  ASSERT_EQ(
+      RunSrmpc({"narx", "--from-csv", (dir / "in.csv").string(), "--out", (dir / "ds").string()})
+          .exit_code,
+      0);
   const fs::path ds = dir / "ds" / "H";
   const std::string train = test::ReadFile(ds / "train.csv");
   ASSERT_FALSE(train.empty());
-  auto r = RunSrmpc({"fit", "--dataset", ds.string(), "--target", "H_t0", "--out", (ds / "train.csv").string()});
+  auto r = RunSrmpc(
+      {"fit", "--dataset", ds.string(), "--target", "H_t0", "--out", (ds / "train.csv").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--dataset"), std::string::npos) << r.err;
-  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", ds.string(), "--target", "H_t0", "--out",
-                (ds / "dataset.json").string()});
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", ds.string(), "--target",
+                "H_t0", "--out", (ds / "dataset.json").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("--dataset"), std::string::npos) << r.err;
   EXPECT_EQ(test::ReadFile(ds / "train.csv"), train);
   // a new file beside the data set is fine
-  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", ds.string(), "--target", "H_t0", "--out",
-                (ds / "front.json").string()});
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", ds.string(), "--target",
+                "H_t0", "--out", (ds / "front.json").string()});
   EXPECT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_EQ(test::ListDir(ds), (std::vector<std::string>{"dataset.json", "front.json", "test.csv", "train.csv",
-                                                         "validation.csv"}));
+  EXPECT_EQ(test::ListDir(ds), (std::vector<std::string>{"dataset.json", "front.json", "test.csv",
+                                                         "train.csv", "validation.csv"}));
 }
 
 // --- 2. all-or-nothing multi-file outputs -------------------------------------------------
@@ -241,8 +249,9 @@ TEST(CliReliability, ScenarioWritesAllRunFilesOrNone) {
   // the config as the output folder's scenario.json: refused before the run
   fs::create_directory(dir / "run2");
   WriteFileAtomically(dir / "run2" / "scenario.json", test::ReadFile(dir / "short.json"));
-  const auto r2 = RunSrmpc({"scenario", "--id", "1", "--controller", "NMPC_MM", "--config",
-                            (dir / "run2" / "scenario.json").string(), "--out", (dir / "run2").string()});
+  const auto r2 =
+      RunSrmpc({"scenario", "--id", "1", "--controller", "NMPC_MM", "--config",
+                (dir / "run2" / "scenario.json").string(), "--out", (dir / "run2").string()});
   EXPECT_EQ(r2.exit_code, 1);
   EXPECT_NE(r2.err.find("--config"), std::string::npos) << r2.err;
   EXPECT_EQ(test::ListDir(dir / "run2"), std::vector<std::string>{"scenario.json"});
@@ -253,8 +262,8 @@ TEST(CliReliability, FitWritesFrontAndCsvOrNeither) {
   WriteTrainCsv(dir / "train.csv");
   fs::create_directory(dir / "table.csv");  // --csv cannot be written
   auto r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "y", "--quiet",
-                     "--niterations", "1", "--no-checkpoint", "--out", (dir / "front.json").string(),
-                     "--csv", (dir / "table.csv").string()});
+                     "--niterations", "1", "--no-checkpoint", "--out",
+                     (dir / "front.json").string(), "--csv", (dir / "table.csv").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("table.csv"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "front.json"));
@@ -272,7 +281,8 @@ TEST(CliReliability, FlagRangesAreFlagErrors) {
   test::TempDir dir;
   WriteTrainCsv(dir / "train.csv");
   const std::string train = (dir / "train.csv").string(), out = (dir / "o").string();
-  const std::vector<std::string> fit = {"fit", "--train", train, "--target", "y", "--out", out + ".json"};
+  const std::vector<std::string> fit = {"fit", "--train", train,        "--target",
+                                        "y",   "--out",   out + ".json"};
   const auto with = [](std::vector<std::string> base, const std::vector<std::string>& extra) {
     base.insert(base.end(), extra.begin(), extra.end());
     return base;
@@ -293,8 +303,10 @@ TEST(CliReliability, FlagRangesAreFlagErrors) {
       {with(fit, {"--timeout", "0"}), "--timeout"},
       {with(fit, {"--timeout", "-5"}), "--timeout"},
       {with(fit, {"--timeout", "nan"}), "--timeout"},
-      {{"datagen", "--campaign", "zone1", "--noise-sigma-H", "1e308", "--out", out}, "--noise-sigma-H"},
-      {{"datagen", "--campaign", "zone1", "--noise-sigma-qc", "-1", "--out", out}, "--noise-sigma-qc"},
+      {{"datagen", "--campaign", "zone1", "--noise-sigma-H", "1e308", "--out", out},
+       "--noise-sigma-H"},
+      {{"datagen", "--campaign", "zone1", "--noise-sigma-qc", "-1", "--out", out},
+       "--noise-sigma-qc"},
       // stray positional arguments
       {{"steady", "--f", "50", "--zc", "0.3", "extra"}, "'extra'"},
       {with(fit, {"stray"}), "'stray'"},
@@ -321,12 +333,13 @@ TEST(CliReliability, SearchWithoutMemberIsAnError) {
   // A large population with the shortest timeout: members join the hall of fame only at the
   // first synchronisation, and building and evaluating 64 x 3000 members on 4000 rows takes far
   // longer than 0.01 s on any machine, so the timeout fires before one is kept.
-  WriteFileAtomically(dir / "opts.json",
-                      R"({"populations": 64, "population_size": 3000, "ncycles_per_iteration": 3000})");
-  const auto r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "y",
-                           "--options", (dir / "opts.json").string(), "--timeout", "0.01",
-                           "--threads", "1", "--quiet", "--no-checkpoint", "--out",
-                           (dir / "front.json").string()});
+  WriteFileAtomically(
+      dir / "opts.json",
+      R"({"populations": 64, "population_size": 3000, "ncycles_per_iteration": 3000})");
+  const auto r =
+      RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "y", "--options",
+                (dir / "opts.json").string(), "--timeout", "0.01", "--threads", "1", "--quiet",
+                "--no-checkpoint", "--out", (dir / "front.json").string()});
   EXPECT_EQ(r.exit_code, 1) << r.err;
   EXPECT_NE(r.err.find("no member"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "front.json"));
@@ -354,7 +367,8 @@ TEST(CliReliability, JsonNumberOverflowNamesTheFile) {
 TEST(CliReliability, ReadErrorsNeverSaySuccess) {
   test::TempDir dir;
   fs::create_directory(dir / "d.csv");
-  auto r = RunSrmpc({"simulate", "--inputs", (dir / "d.csv").string(), "--out", (dir / "o.csv").string()});
+  auto r = RunSrmpc(
+      {"simulate", "--inputs", (dir / "d.csv").string(), "--out", (dir / "o.csv").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("is a directory"), std::string::npos) << r.err;
   ExpectNoSuccessText(r);
@@ -372,9 +386,10 @@ TEST(CliReliability, OutOfMemoryIsAClearError) {
 #endif
   test::TempDir dir;
   // 2e9 samples under a 1 GiB address-space limit: the first large allocation fails.
-  const std::string cmd = "ulimit -v 1048576; '" + test::SrmpcBinary().string() +
-                          "' datagen --campaign zone1 --samples 2000000000 --threads 1 --quiet --out '" +
-                          (dir / "out").string() + "' >/dev/null 2>'" + (dir / "err").string() + "'";
+  const std::string cmd =
+      "ulimit -v 1048576; '" + test::SrmpcBinary().string() +
+      "' datagen --campaign zone1 --samples 2000000000 --threads 1 --quiet --out '" +
+      (dir / "out").string() + "' >/dev/null 2>'" + (dir / "err").string() + "'";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status)) << status;
   const std::string err = test::ReadFile(dir / "err");

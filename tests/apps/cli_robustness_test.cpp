@@ -23,9 +23,10 @@ namespace fs = std::filesystem;
 const std::string kManifest = std::string(SRMPC_SOURCE_DIR) + "/models/manifest.json";
 
 test::CommandResult Campaign(const fs::path& out, const std::vector<std::string>& extra = {}) {
-  std::vector<std::string> args = {"robustness", "--episodes", "3", "--seed", "11",
-                                   "--controllers", "NMPC_SRM,RNMPC_MZ", "--ensembles", "1;1,2,3,4",
-                                   "--models", kManifest, "--out", out.string()};
+  std::vector<std::string> args = {
+      "robustness",        "--episodes",  "3",         "--seed",   "11",      "--controllers",
+      "NMPC_SRM,RNMPC_MZ", "--ensembles", "1;1,2,3,4", "--models", kManifest, "--out",
+      out.string()};
   args.insert(args.end(), extra.begin(), extra.end());
   return RunSrmpc(args);
 }
@@ -76,8 +77,8 @@ TEST(CliRobustness, ThreeEpisodeCampaignWritesItsFiles) {
   test::TempDir dir;
   const auto r = Campaign(dir / "c", {"--threads", "1"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  for (const char* f : {"episodes.csv", "robustness.json", "robustness.md", "campaign.json",
-                        "trajectories.csv"}) {
+  for (const char* f :
+       {"episodes.csv", "robustness.json", "robustness.md", "campaign.json", "trajectories.csv"}) {
     EXPECT_TRUE(fs::exists(dir / "c" / f)) << f;
   }
   const auto rows = Lines(dir / "c" / "episodes.csv");
@@ -109,15 +110,27 @@ TEST(CliRobustness, ThreeEpisodeCampaignWritesItsFiles) {
     }
   }
   EXPECT_TRUE(j.contains("wall_time_s"));
-  EXPECT_NE(test::ReadFile(dir / "c" / "robustness.md").find("| RNMPC_MZ_1234 |"), std::string::npos);
+  EXPECT_NE(test::ReadFile(dir / "c" / "robustness.md").find("| RNMPC_MZ_1234 |"),
+            std::string::npos);
   // a second run into the same folder without --resume is refused
   const auto again = Campaign(dir / "c", {"--threads", "1"});
   EXPECT_EQ(again.exit_code, 1);
   EXPECT_NE(again.err.find("--resume"), std::string::npos) << again.err;
   // --resume with another seed is refused
-  auto args = std::vector<std::string>{"robustness", "--episodes", "3", "--seed", "12",
-                                       "--controllers", "NMPC_SRM,RNMPC_MZ", "--ensembles", "1;1,2,3,4",
-                                       "--models", kManifest, "--resume", "--out", (dir / "c").string()};
+  auto args = std::vector<std::string>{"robustness",
+                                       "--episodes",
+                                       "3",
+                                       "--seed",
+                                       "12",
+                                       "--controllers",
+                                       "NMPC_SRM,RNMPC_MZ",
+                                       "--ensembles",
+                                       "1;1,2,3,4",
+                                       "--models",
+                                       kManifest,
+                                       "--resume",
+                                       "--out",
+                                       (dir / "c").string()};
   const auto other = RunSrmpc(args);
   EXPECT_EQ(other.exit_code, 1);
   EXPECT_NE(other.err.find("seed"), std::string::npos) << other.err;
@@ -134,11 +147,12 @@ TEST(CliRobustness, ThreeEpisodeCampaignWritesItsFiles) {
   EXPECT_TRUE(choice["chosen"] == "RNMPC_MZ_1" || choice["chosen"] == "RNMPC_MZ_1234") << sel.out;
   EXPECT_EQ(choice["candidates"].size(), 2u);
   EXPECT_EQ(RunSrmpc({"ensemble", "pick", "--campaign", (dir / "c").string()}).exit_code, 2);
-  EXPECT_EQ(RunSrmpc({"ensemble", "select", "--campaign", (dir / "nothing").string()}).exit_code, 1);
+  EXPECT_EQ(RunSrmpc({"ensemble", "select", "--campaign", (dir / "nothing").string()}).exit_code,
+            1);
   // bad flags
-  const auto bad = RunSrmpc({"robustness", "--episodes", "3", "--seed", "1", "--controllers",
-                             "RNMPC_MZ", "--ensembles", "1;5", "--models", kManifest, "--out",
-                             (dir / "bad").string()});
+  const auto bad =
+      RunSrmpc({"robustness", "--episodes", "3", "--seed", "1", "--controllers", "RNMPC_MZ",
+                "--ensembles", "1;5", "--models", kManifest, "--out", (dir / "bad").string()});
   EXPECT_EQ(bad.exit_code, 1);
   EXPECT_NE(bad.err.find("'5' is not a zone"), std::string::npos) << bad.err;
   EXPECT_EQ(RunSrmpc({"robustness", "--seed", "1", "--out", (dir / "bad1").string()}).exit_code, 2);
@@ -207,8 +221,9 @@ TEST(CliRobustness, DatagenRecordsOnAPerturbedPlant) {
     return (dir / name).string();
   };
   const auto gen = [&](const std::string& out, const std::vector<std::string>& extra) {
-    std::vector<std::string> args = {"datagen", "--campaign", "zone1", "--samples", "200",
-                                     "--threads", "1", "--quiet", "--out", (dir / out).string()};
+    std::vector<std::string> args = {"datagen", "--campaign",        "zone1", "--samples",
+                                     "200",     "--threads",         "1",     "--quiet",
+                                     "--out",   (dir / out).string()};
     args.insert(args.end(), extra.begin(), extra.end());
     return RunSrmpc(args);
   };
@@ -217,8 +232,8 @@ TEST(CliRobustness, DatagenRecordsOnAPerturbedPlant) {
   ASSERT_EQ(id.exit_code, 0) << id.err;
   EXPECT_EQ(test::ReadFile(dir / "identity" / "zone1" / "campaign.csv"),
             test::ReadFile(dir / "nominal" / "zone1" / "campaign.csv"));
-  const auto worn = gen("worn", {"--perturb",
-                                 write("worn.json", R"({"wear": 0.9, "mu_scale": 2, "dpm_Pa": 2e4})")});
+  const auto worn = gen(
+      "worn", {"--perturb", write("worn.json", R"({"wear": 0.9, "mu_scale": 2, "dpm_Pa": 2e4})")});
   ASSERT_EQ(worn.exit_code, 0) << worn.err;
   EXPECT_NE(test::ReadFile(dir / "worn" / "zone1" / "campaign.csv"),
             test::ReadFile(dir / "nominal" / "zone1" / "campaign.csv"));

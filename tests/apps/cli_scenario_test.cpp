@@ -3,9 +3,9 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include "common/test_util.h"
 #include "srmpc/common/atomic_file.h"
-#include <algorithm>
 
 namespace srmpc {
 namespace {
@@ -31,23 +31,23 @@ TEST(CliScenario, ShortMechanisticRunWritesItsFiles) {
   const std::string csv = test::ReadFile(dir / "run" / "samples.csv");
   EXPECT_EQ(std::count(csv.begin(), csv.end(), '\n'), 15);
   const std::string header = csv.substr(0, csv.find('\n'));
-  for (const char* col : {"k", "H_sp_m", "f_cmd_Hz", "f_applied_Hz", "H_m", "qc_m3h",
-                          "H_nominal_m", "H_lower_m", "H_upper_m", "margin_m", "solve_time_ms",
-                          "sqp_iterations", "qp_iterations", "status", "fallback"}) {
+  for (const char* col : {"k", "H_sp_m", "f_cmd_Hz", "f_applied_Hz", "H_m", "qc_m3h", "H_nominal_m",
+                          "H_lower_m", "H_upper_m", "margin_m", "solve_time_ms", "sqp_iterations",
+                          "qp_iterations", "status", "fallback"}) {
     EXPECT_NE(("," + header + ",").find(std::string(",") + col + ","), std::string::npos) << col;
   }
   // the scenario as run is recorded and loads back as a config
-  const auto again = RunSrmpc({"scenario", "--id", "2", "--controller", "NMPC_MM", "--config",
-                               (dir / "run" / "scenario.json").string(), "--out",
-                               (dir / "run2").string()});
+  const auto again =
+      RunSrmpc({"scenario", "--id", "2", "--controller", "NMPC_MM", "--config",
+                (dir / "run" / "scenario.json").string(), "--out", (dir / "run2").string()});
   ASSERT_EQ(again.exit_code, 0) << again.err;
   EXPECT_EQ(nlohmann::json::parse(test::ReadFile(dir / "run2" / "summary.json"))["samples"], 14);
 }
 
 TEST(CliScenario, BadInputIsNamed) {
   test::TempDir dir;
-  auto r = RunSrmpc({"scenario", "--id", "7", "--controller", "NMPC_MM", "--out",
-                     (dir / "x").string()});
+  auto r =
+      RunSrmpc({"scenario", "--id", "7", "--controller", "NMPC_MM", "--out", (dir / "x").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown scenario id '7'"), std::string::npos) << r.err;
   r = RunSrmpc({"scenario", "--id", "2", "--controller", "PID", "--out", (dir / "x").string()});

@@ -57,7 +57,7 @@ TEST(CommonOutputGuard, RefusesSymlinksDirectoriesAndInputs) {
     EXPECT_NE(std::string(e.what()).find("--in"), std::string::npos) << e.what();
   }
   EXPECT_THROW(CheckOutputTarget(dir.path(), OutputKind::kDirectory), Error);  // contains in.csv
-  EXPECT_NO_THROW(CheckOutputTarget(dir.path(), OutputKind::kFolder));        // written into: fine
+  EXPECT_NO_THROW(CheckOutputTarget(dir.path(), OutputKind::kFolder));         // written into: fine
   EXPECT_NO_THROW(CheckOutputTarget(dir / "new.csv"));
   ClearProtectedInputs();
   EXPECT_EQ(test::ReadFile(dir / "in.csv"), "data");

@@ -89,7 +89,8 @@ TEST(CommonCsv, FormatFiniteNumberRefusesNonFiniteValues) {
       FormatFiniteNumber(v, [] { return "out.csv: row 3, column H_m"; });
       FAIL() << v;
     } catch (const Error& e) {
-      EXPECT_NE(std::string(e.what()).find("out.csv: row 3, column H_m"), std::string::npos) << e.what();
+      EXPECT_NE(std::string(e.what()).find("out.csv: row 3, column H_m"), std::string::npos)
+          << e.what();
       EXPECT_NE(std::string(e.what()).find(FormatNumber(v)), std::string::npos) << e.what();
     }
   }

@@ -41,8 +41,7 @@ TEST(CommonJsonIo, RoundTripAndSchemaChecks) {
             std::string::npos);
   EXPECT_NE(Message([&] { RequireNumber(j, "y", "a.json"); }).find("'y' is missing"),
             std::string::npos);
-  EXPECT_NE(Message([&] { ReadJsonFile(dir / "none.json"); }).find("none.json"),
-            std::string::npos);
+  EXPECT_NE(Message([&] { ReadJsonFile(dir / "none.json"); }).find("none.json"), std::string::npos);
 }
 
 }  // namespace

@@ -52,8 +52,9 @@ int posix_memalign(void** out, std::size_t align, std::size_t size) {
 void free(void* p) { __libc_free(p); }
 }  // extern "C"
 #define SRMPC_REQUIRE_MALLOC_COUNTER() \
-  do {                             \
+  do {                                 \
   } while (0)
 #else
-#define SRMPC_REQUIRE_MALLOC_COUNTER() GTEST_SKIP() << "malloc counting is disabled under sanitizers"
+#define SRMPC_REQUIRE_MALLOC_COUNTER() \
+  GTEST_SKIP() << "malloc counting is disabled under sanitizers"
 #endif

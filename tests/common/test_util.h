@@ -17,8 +17,8 @@ std::filesystem::path TestDataDir();
 std::filesystem::path TestDataFile(const std::filesystem::path& relative);
 
 // Fails the current test (never skips) when a file of tests/data is missing.
-#define SRMPC_ASSERT_DATA_FILE(path)                          \
-  ASSERT_TRUE(std::filesystem::is_regular_file(path))         \
+#define SRMPC_ASSERT_DATA_FILE(path)                  \
+  ASSERT_TRUE(std::filesystem::is_regular_file(path)) \
       << (path) << " is missing: tests/data is part of the repository"
 
 // The built srmpc program.

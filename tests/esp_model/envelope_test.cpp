@@ -1,5 +1,5 @@
-// The envelope's constants and corners (docs/plant.md section 7, docs/scenarios.md) and the equivalence of the
-// admissible region with 30 <= f <= 60, 0.5 <= q0 <= 4 at steady state.
+// The envelope's constants and corners (docs/plant.md section 7, docs/scenarios.md) and the
+// equivalence of the admissible region with 30 <= f <= 60, 0.5 <= q0 <= 4 at steady state.
 #include "srmpc/esp_model/envelope.h"
 
 #include <cmath>

@@ -7,8 +7,8 @@
 #include <numbers>
 #include <random>
 
-#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/steady_state.h"
@@ -73,8 +73,7 @@ TEST(EspModel, HeadFollowsAffinityLaws) {
     const double q_s = q / 3600;
     for (double f : {30.0, 37.5, 45.0, 52.0}) {
       const double scale = 60.0 / f;
-      EXPECT_NEAR(model.Head(f, q_s),
-                  model.HeadAtReferenceFrequency(q_s * scale) / (scale * scale),
+      EXPECT_NEAR(model.Head(f, q_s), model.HeadAtReferenceFrequency(q_s * scale) / (scale * scale),
                   1e-12 * std::abs(model.Head(f, q_s)));
     }
     EXPECT_NEAR(model.Head(60, 2 * q_s), 4 * model.Head(30, q_s),
@@ -87,15 +86,15 @@ TEST(EspModel, HeadSlopesMatchFiniteDifferences) {
   for (double f : {30.0, 45.0, 60.0}) {
     for (double q : {0.5 / 3600, 2.0 / 3600, 4.0 / 3600}) {
       const double hq = 1e-9, hf = 1e-5;
-      EXPECT_NEAR(model.HeadSlope(f, q),
-                  (model.Head(f, q + hq) - model.Head(f, q - hq)) / (2 * hq),
+      EXPECT_NEAR(model.HeadSlope(f, q), (model.Head(f, q + hq) - model.Head(f, q - hq)) / (2 * hq),
                   1e-6 * std::abs(model.HeadSlope(f, q)));
       EXPECT_NEAR(model.HeadFrequencySlope(f, q),
                   (model.Head(f + hf, q) - model.Head(f - hf, q)) / (2 * hf),
                   1e-6 * std::abs(model.HeadFrequencySlope(f, q)));
     }
   }
-  // docs/plant.md section 4: the water curve falls by at least (about) 2.7e4 m/(m3/s) on 0..1.6e-3 m3/s.
+  // docs/plant.md section 4: the water curve falls by at least (about) 2.7e4 m/(m3/s) on 0..1.6e-3
+  // m3/s.
   for (double q0 = 0; q0 <= 1.6e-3; q0 += 1e-5) EXPECT_LE(model.HeadWaterSlope(q0), -2.69e4) << q0;
 }
 
@@ -103,16 +102,16 @@ TEST(EspModel, FrictionIsLaminarAndSmallOverTheBox) {
   // SPEC: Re < 1420 over the box, so F = 3.5271e5 q_m and under 0.005 bar at 4.3 m3/h.
   const Model model;
   const double q = 4.3 / 3600;
-  const double Re2 = 4 * model.params().rho * q / (std::numbers::pi * model.params().mu *
-                                                   2 * model.params().r2);
+  const double Re2 =
+      4 * model.params().rho * q / (std::numbers::pi * model.params().mu * 2 * model.params().r2);
   EXPECT_LT(Re2, 1420);
   EXPECT_NEAR(model.Friction(q), 3.5271e5 * q, 1e-4 * 3.5271e5 * q);
   EXPECT_LT(model.Friction(q), 0.005e5);
   EXPECT_DOUBLE_EQ(model.FrictionSlope(q), model.derived().laminar_friction);
   // Turbulent branch: continuous derivative of its own formula.
   const double qt = 0.05;
-  EXPECT_NEAR(model.FrictionSlope(qt), (model.Friction(qt * (1 + 1e-7)) -
-                                        model.Friction(qt * (1 - 1e-7))) / (2e-7 * qt),
+  EXPECT_NEAR(model.FrictionSlope(qt),
+              (model.Friction(qt * (1 + 1e-7)) - model.Friction(qt * (1 - 1e-7))) / (2e-7 * qt),
               1e-5 * model.FrictionSlope(qt));
 }
 
@@ -138,10 +137,9 @@ TEST(EspModel, EigenvaluesMatchSpecSection5) {
       EXPECT_NEAR(slow, -0.0067, 0.0007) << f << " Hz, Zc " << zc;
     }
   }
-  // The water-hammer pairs quoted in SPEC: 17.5 Hz / 0.44 at (30, 0.10); 8.4 Hz / 0.90 at (60, 0.10).
-  const struct {
-    double f, freq_Hz, damping;
-  } cases[] = {{30.0, 17.5, 0.44}, {60.0, 8.4, 0.90}};
+  // The water-hammer pairs quoted in SPEC: 17.5 Hz / 0.44 at (30, 0.10); 8.4 Hz / 0.90 at (60,
+  // 0.10).
+  const struct { double f, freq_Hz, damping; } cases[] = {{30.0, 17.5, 0.44}, {60.0, 8.4, 0.90}};
   for (const auto& c : cases) {
     const auto ev = EigenvaluesAt(model, {c.f, 0.10});
     std::complex<double> pair;

@@ -21,10 +21,8 @@ namespace {
 // The corners of the campaign's draw ranges (docs/robustness.md) and a mixed case.
 std::vector<Perturbation> Cases() {
   return {
-      {0.85, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0},
-      {1.0, 0.5, 0.97, 0.7, 0.9, -0.3e5, -0.5e5},
-      {1.0, 3.0, 1.03, 1.3, 1.1, 0.3e5, 0.5e5},
-      {0.85, 3.0, 0.97, 1.3, 0.9, -0.5e5, 1.0e5},
+      {0.85, 1.0, 1.0, 1.0, 1.0, 0.0, 0.0},      {1.0, 0.5, 0.97, 0.7, 0.9, -0.3e5, -0.5e5},
+      {1.0, 3.0, 1.03, 1.3, 1.1, 0.3e5, 0.5e5},  {0.85, 3.0, 0.97, 1.3, 0.9, -0.5e5, 1.0e5},
       {0.9, 0.5, 1.03, 0.7, 1.1, 0.5e5, -1.0e5},
   };
 }
@@ -183,9 +181,12 @@ TEST(EspPerturbation, MassBalancesHoldOverATransient) {
     std::vector<Sample> s = {{0.0, ss.x}};
     State x = ss.x;
     StepSummary sum;
-    ASSERT_TRUE(sim.AdvanceObserved(&x, u, d, 300.0, 600000,
-                                    [&](double t, const State& xt) { s.push_back({t, xt}); },
-                                    &sum))
+    ASSERT_TRUE(sim.AdvanceObserved(
+        &x, u, d, 300.0, 600000,
+        [&](double t, const State& xt) {
+          s.push_back({t, xt});
+        },
+        &sum))
         << sum.message;
     const auto& pp = model.params();
     const double in_out =
@@ -196,7 +197,8 @@ TEST(EspPerturbation, MassBalancesHoldOverATransient) {
     const double net = Simpson(s, [&](const State& xs) {
       return model.ReservoirInflow(xs[0], d.pr_Pa) - model.ChokeFlow(xs[1], u.zc, d.pm_Pa);
     });
-    const double dV = pp.A_ann * dh + model.derived().V2 * (s.back().x[1] - s.front().x[1]) / pp.beta;
+    const double dV =
+        pp.A_ann * dh + model.derived().V2 * (s.back().x[1] - s.front().x[1]) / pp.beta;
     EXPECT_NEAR(dV, net, 1e-6 * std::abs(pp.A_ann * dh));
   }
 }

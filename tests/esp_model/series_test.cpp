@@ -1,5 +1,5 @@
-// The sampled-series convention of docs/plant.md section 5: row k holds the output at t_k produced by the
-// input of row k-1.
+// The sampled-series convention of docs/plant.md section 5: row k holds the output at t_k produced
+// by the input of row k-1.
 #include "srmpc/esp_model/series.h"
 
 #include <gtest/gtest.h>
@@ -13,7 +13,8 @@ TEST(EspSeries, RowsFollowTheReportingConvention) {
   const Model model;
   std::vector<SeriesInput> in;
   for (int k = 0; k < 8; ++k) {
-    in.push_back({30.0 * k, {40.0 + (k >= 2) * 3.0 + (k >= 5) * 2.0, 0.3 - (k >= 4) * 0.05},
+    in.push_back({30.0 * k,
+                  {40.0 + (k >= 2) * 3.0 + (k >= 5) * 2.0, 0.3 - (k >= 4) * 0.05},
                   {kNominalPm + (k >= 6) * 1e4, kNominalPr}});
   }
   const SeriesResult r = SimulateSeries(model, SimulatorOptions(), in);
@@ -49,8 +50,8 @@ TEST(EspSeries, StartsFromAGivenState) {
 
 TEST(EspSeries, BadRowsAreNamed) {
   const Model model;
-  SeriesResult r = SimulateSeries(model, SimulatorOptions(),
-                                  {{0, {30, 0.2}, {}}, {30, {30, 1.7}, {}}});
+  SeriesResult r =
+      SimulateSeries(model, SimulatorOptions(), {{0, {30, 0.2}, {}}, {30, {30, 1.7}, {}}});
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.message.find("row 1"), std::string::npos) << r.message;
   r = SimulateSeries(model, SimulatorOptions(), {{0, {30, 0.2}, {}}, {0, {30, 0.2}, {}}});

@@ -27,8 +27,12 @@ std::vector<Sample> Dense(const Model& model, const State& x0, const Inputs& u, 
   std::vector<Sample> out = {{0.0, x0}};
   State x = x0;
   StepSummary s;
-  EXPECT_TRUE(sim.AdvanceObserved(&x, u, {}, T, n,
-                                  [&](double t, const State& xt) { out.push_back({t, xt}); }, &s))
+  EXPECT_TRUE(sim.AdvanceObserved(
+      &x, u, {}, T, n,
+      [&](double t, const State& xt) {
+        out.push_back({t, xt});
+      },
+      &s))
       << s.message;
   return out;
 }
@@ -54,9 +58,8 @@ TEST(EspSimulator, LevelAndVolumeBalances) {
   const auto s = Dense(model, ss.x, u, T, 600000);
   const auto& p = model.params();
   const double V2 = model.derived().V2;
-  const double in_out = Simpson(s, [&](const State& x) {
-    return model.ReservoirInflow(x[0], kNominalPr) - x[2];
-  });
+  const double in_out =
+      Simpson(s, [&](const State& x) { return model.ReservoirInflow(x[0], kNominalPr) - x[2]; });
   const double dh = s.back().x[0] - s.front().x[0];
   ASSERT_GT(std::abs(dh), 0.05);  // the step really drains the annulus
   EXPECT_NEAR(p.A_ann * dh, in_out, 1e-6 * std::abs(p.A_ann * dh));
@@ -231,7 +234,8 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
   fd_options.max_steps = 500000;
   Simulator sim(model, tight), fd_sim(model, fd_options);
   for (const auto& [u0, u] : {std::pair<Inputs, Inputs>{{30, 0.22}, {31, 0.25}},
-                              {{55, 0.12}, {54, 0.10}}, {{45, 0.45}, {46, 0.48}}}) {
+                              {{55, 0.12}, {54, 0.10}},
+                              {{45, 0.45}, {46, 0.48}}}) {
     const State x0 = SolveSteadyState(model, u0).x;
     State x = x0;
     StepSensitivity sens;
@@ -252,7 +256,8 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
       ASSERT_TRUE(fd_sim.Advance(&xm, u, {}, 30.0));
       const State fd = (xp - xm) / (2 * hx[j]);
       for (int i = 0; i < 3; ++i) {
-        EXPECT_NEAR(sens.dx_dx0(i, j), fd[i], 2e-3 * std::abs(fd[i]) + 1e-5 * sens.dx_dx0.col(j).norm())
+        EXPECT_NEAR(sens.dx_dx0(i, j), fd[i],
+                    2e-3 * std::abs(fd[i]) + 1e-5 * sens.dx_dx0.col(j).norm())
             << "dx" << i << "/dx0_" << j;
       }
     }
@@ -266,7 +271,8 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
       ASSERT_TRUE(fd_sim.Advance(&xm, um, {}, 30.0));
       const State fd = (xp - xm) / (2 * hu[j]);
       for (int i = 0; i < 3; ++i) {
-        EXPECT_NEAR(sens.dx_du(i, j), fd[i], 2e-4 * std::abs(fd[i]) + 1e-6 * sens.dx_du.col(j).norm())
+        EXPECT_NEAR(sens.dx_du(i, j), fd[i],
+                    2e-4 * std::abs(fd[i]) + 1e-6 * sens.dx_du.col(j).norm())
             << "dx" << i << "/du_" << j;
       }
     }

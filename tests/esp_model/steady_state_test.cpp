@@ -110,7 +110,8 @@ TEST(EspSteadyState, SetPointsOfSpecSection9) {
 TEST(EspSteadyState, DisturbancesShiftOnlyTheChoke) {
   const Model model;
   const InverseSolution a = SolveInverse(model, 97.6, 3.3);
-  const InverseSolution b = SolveInverse(model, 97.6, 3.3, {kNominalPm + 0.5e5, kNominalPr - 0.2e5});
+  const InverseSolution b =
+      SolveInverse(model, 97.6, 3.3, {kNominalPm + 0.5e5, kNominalPr - 0.2e5});
   ASSERT_TRUE(a.ok() && b.ok());
   EXPECT_DOUBLE_EQ(a.u.f_Hz, b.u.f_Hz);
   EXPECT_GT(b.u.zc, a.u.zc);  // more back-pressure, less drive: open the choke further
@@ -123,9 +124,7 @@ TEST(EspSteadyState, UpthrustCrossingsOfSpecSection7) {
     const SteadyState ss = SolveSteadyState(model, {f, zc});
     return 60.0 * ss.y.qc_m3h / f;
   };
-  const struct {
-    double f, zc;
-  } cases[] = {{60, 0.4705}, {50, 0.4849}, {45, 0.4965}, {40, 0.5138}};
+  const struct { double f, zc; } cases[] = {{60, 0.4705}, {50, 0.4849}, {45, 0.4965}, {40, 0.5138}};
   for (const auto& c : cases) {
     EXPECT_LT(q0(c.f, c.zc - 0.0005), 4.0) << c.f;
     EXPECT_GT(q0(c.f, c.zc + 0.0005), 4.0) << c.f;

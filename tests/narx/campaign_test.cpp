@@ -205,7 +205,8 @@ TEST(NarxCampaign, CsvWriterRefusesNonFiniteValues) {
     CampaignCsv(c);
     FAIL() << "an inf was written";
   } catch (const srmpc::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("data row 5, column 'H_m'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("data row 5, column 'H_m'"), std::string::npos)
+        << e.what();
   }
 }
 

@@ -100,8 +100,8 @@ TEST(NarxCli, FromCsvBuildsOneDatasetPerOutput) {
 
 TEST(NarxCli, LongRunsPrintProgressAndASummary) {
   TempDir dir;
-  const auto r = RunSrmpc({"datagen", "--campaign", "zone4", "--samples", "20000", "--out",
-                           (dir / "dg").string()});
+  const auto r = RunSrmpc(
+      {"datagen", "--campaign", "zone4", "--samples", "20000", "--out", (dir / "dg").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("srmpc datagen: 2000/20000 samples simulated"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("20000/20000 samples simulated"), std::string::npos) << r.err;

@@ -27,10 +27,11 @@ LoadedDataset MakeData(int rows) {
   d.dir = "synthetic";
   d.meta = {{"split", {{"method", "chrono"}, {"rows_in_time_order", true}}}};
   d.scaled = false;
-  d.scaler = Scaler::FromJson({{"method", "zscore"},
-                               {"variables", {{"H", {{"offset", 10.0}, {"scale", 4.0}}},
-                                              {"f", {{"offset", 45.0}, {"scale", 9.0}}}}}},
-                              "test");
+  d.scaler = Scaler::FromJson(
+      {{"method", "zscore"},
+       {"variables",
+        {{"H", {{"offset", 10.0}, {"scale", 4.0}}}, {"f", {{"offset", 45.0}, {"scale", 9.0}}}}}},
+      "test");
   CsvTable t;
   t.source = "synthetic/validation.csv";
   t.columns = {"H_t0", "H_t1", "f_t0"};
@@ -50,7 +51,8 @@ LoadedDataset MakeData(int rows) {
 // The model 0.7 y(k-1) + 0.6 u(k) + 2 (physical), written on ITS OWN scaled variables
 // (H: offset 30, scale 2; f: offset 50, scale 5), which differ from the data set's scaler.
 NarxModel MakeModel() {
-  nlohmann::json meta = test::DatasetJson("H", {"H"}, {"f"}, {{"H", {30.0, 2.0}}, {"f", {50.0, 5.0}}});
+  nlohmann::json meta =
+      test::DatasetJson("H", {"H"}, {"f"}, {{"H", {30.0, 2.0}}, {"f", {50.0, 5.0}}});
   meta["features"] = {"H_t1", "f_t0"};
   // y_s = (y - 30) / 2 with y = 0.7 (2 H_t1s + 30) + 0.6 (5 f_t0s + 50) + 2:
   // y_s = 0.7 H_t1s + 1.5 f_t0s + (21 + 30 + 2 - 30) / 2.
@@ -125,9 +127,11 @@ TEST(NarxExtrapolation, HorizonErrorRejectsBadInput) {
 }
 
 TEST(NarxExtrapolation, HorizonErrorOfANonFiniteModel) {
-  nlohmann::json meta = test::DatasetJson("H", {"H"}, {"f"}, {{"H", {0.0, 1.0}}, {"f", {0.0, 1.0}}});
+  nlohmann::json meta =
+      test::DatasetJson("H", {"H"}, {"f"}, {{"H", {0.0, 1.0}}, {"f", {0.0, 1.0}}});
   meta["features"] = {"H_t1", "f_t0"};
-  const NarxModel m = NarxModel::FromInfix("exp(H_t1)", meta, false, "typed");  // exp(20) -> exp(exp(20))
+  const NarxModel m =
+      NarxModel::FromInfix("exp(H_t1)", meta, false, "typed");  // exp(20) -> exp(exp(20))
   HorizonErrorOptions o;
   o.horizon = 3;
   const HorizonErrorSummary s = HorizonPredictionError(m, MakeData(50), o);
@@ -147,10 +151,10 @@ ZoneMemberFigures Member(int c, double loss, double free_run, double envelope) {
 // The case the rule exists for: the most accurate member in its zone explodes outside it.
 TEST(NarxExtrapolation, RulePrefersTheMemberThatExtrapolates) {
   const std::vector<ZoneMemberFigures> front = {
-      Member(5, 1e-3, 3.0, 1e-4),   // extrapolates best, but 1000x the lowest in-zone loss
-      Member(12, 2e-6, 0.5, 5e-3),  // eligible (2x the lowest)
+      Member(5, 1e-3, 3.0, 1e-4),     // extrapolates best, but 1000x the lowest in-zone loss
+      Member(12, 2e-6, 0.5, 5e-3),    // eligible (2x the lowest)
       Member(19, 2.5e-6, 0.4, 2e-3),  // eligible (2.5x), the lowest envelope error: the answer
-      Member(28, 1e-6, 0.2, 1e7),   // the lowest in-zone loss, useless outside the zone
+      Member(28, 1e-6, 0.2, 1e7),     // the lowest in-zone loss, useless outside the zone
   };
   EXPECT_EQ(SelectExtrapolatingMember(front), 2);
   // A narrower window leaves 19 out: then 12, the better of the two left.
@@ -165,7 +169,8 @@ TEST(NarxExtrapolation, RulePrefersTheMemberThatExtrapolates) {
 
 TEST(NarxExtrapolation, RuleTiesFreeRunAndNonFiniteFigures) {
   // Envelope errors within 5 % count as equal: the simpler member wins the tie.
-  std::vector<ZoneMemberFigures> front = {Member(20, 1e-6, 0.3, 1.04e-3), Member(26, 1e-6, 0.3, 1.00e-3)};
+  std::vector<ZoneMemberFigures> front = {Member(20, 1e-6, 0.3, 1.04e-3),
+                                          Member(26, 1e-6, 0.3, 1.00e-3)};
   EXPECT_EQ(SelectExtrapolatingMember(front), 0);
   ExtrapolationRule exact;
   exact.envelope_tie_tolerance = 0;

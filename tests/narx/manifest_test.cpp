@@ -16,17 +16,20 @@ namespace {
 using namespace srmpc::narx::test;
 namespace fs = std::filesystem;
 
-const ScaleMap kScales = {{"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
+const ScaleMap kScales = {
+    {"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
 
 // fronts/single_H.json and fronts/single_qc.json: two members each (complexities 1 and 5).
 void WriteFronts(const fs::path& dir) {
   fs::create_directories(dir / "fronts");
-  sr::WriteFront(dir / "fronts/single_H.json",
-                 MakeFront({"H_t1", "f_t0"}, "H_t0", DatasetJson("H", {"H", "qc"}, {"f", "zc"}, kScales),
-                           {V(0), Add(V(0), Mul(C(0.1), V(1)))}));
-  sr::WriteFront(dir / "fronts/single_qc.json",
-                 MakeFront({"qc_t1", "zc_t0"}, "qc_t0", DatasetJson("qc", {"H", "qc"}, {"f", "zc"}, kScales),
-                           {V(0), Add(V(0), Mul(C(0.2), V(1)))}));
+  sr::WriteFront(
+      dir / "fronts/single_H.json",
+      MakeFront({"H_t1", "f_t0"}, "H_t0", DatasetJson("H", {"H", "qc"}, {"f", "zc"}, kScales),
+                {V(0), Add(V(0), Mul(C(0.1), V(1)))}));
+  sr::WriteFront(
+      dir / "fronts/single_qc.json",
+      MakeFront({"qc_t1", "zc_t0"}, "qc_t0", DatasetJson("qc", {"H", "qc"}, {"f", "zc"}, kScales),
+                {V(0), Add(V(0), Mul(C(0.2), V(1)))}));
 }
 
 nlohmann::json ValidManifest() {
@@ -76,7 +79,8 @@ TEST(NarxManifest, ReadsValidatesAndRoundTrips) {
   fs::create_directories(dir / "copy/fronts");
   fs::copy(dir / "fronts", dir / "copy/fronts", fs::copy_options::recursive);
   WriteManifest(dir / "copy/manifest.json", m);
-  EXPECT_EQ(srmpc::test::ListDir(dir / "copy"), (std::vector<std::string>{"fronts", "manifest.json"}));
+  EXPECT_EQ(srmpc::test::ListDir(dir / "copy"),
+            (std::vector<std::string>{"fronts", "manifest.json"}));
   const ModelsManifest back = ReadManifest(dir / "copy/manifest.json");
   EXPECT_EQ(ManifestToJson(back), ManifestToJson(m));
 }
@@ -98,7 +102,8 @@ TEST(NarxManifest, LoadPairBuildsThePredictor) {
   ASSERT_TRUE(p.PredictOneStep(u, &next));
   // best rule on H: members s0 and s0 + 0.1 s1 with losses 1/2 and 1/3; PySR's "best" takes the
   // highest score among losses <= 1.5 x the lowest (both qualify; only member 1 has a score).
-  const double sH = (40 - 30.0) / 12, sf = (50 - 45.0) / 8.66, sq = (2.5 - 2.0) / 0.7, sz = (0.4 - 0.34) / 0.14;
+  const double sH = (40 - 30.0) / 12, sf = (50 - 45.0) / 8.66, sq = (2.5 - 2.0) / 0.7,
+               sz = (0.4 - 0.34) / 0.14;
   EXPECT_NEAR(next(0), 30 + 12 * (sH + 0.1 * sf), 1e-12);
   EXPECT_NEAR(next(1), 2 + 0.7 * (sq + 0.2 * sz), 1e-12);
   const std::string err = ErrorOf([&] { LoadPair(m, "nope"); });
@@ -116,23 +121,32 @@ TEST(NarxManifest, ErrorsNameTheFileAndTheJsonPath) {
   const std::vector<Case> cases = {
       {"schema", [](nlohmann::json* j) { (*j)["schema"] = "srmpc.other"; }, "schema"},
       {"version", [](nlohmann::json* j) { (*j)["schema_version"] = 2; }, "version"},
-      {"missing_front", [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["H"]["front"] = "fronts/zone1_H.json"; },
+      {"missing_front",
+       [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["H"]["front"] = "fronts/zone1_H.json"; },
        "pairs.zone1.H.front"},
-      {"missing_output", [](nlohmann::json* j) { (*j)["pairs"]["zone1"].erase("qc"); }, "output 'qc'"},
-      {"bad_zone", [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["zone"] = 7; }, "pairs.zone1.zone"},
-      {"bad_select", [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["H"]["select"] = {{"rule", "fastest"}}; },
+      {"missing_output", [](nlohmann::json* j) { (*j)["pairs"]["zone1"].erase("qc"); },
+       "output 'qc'"},
+      {"bad_zone", [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["zone"] = 7; },
+       "pairs.zone1.zone"},
+      {"bad_select",
+       [](nlohmann::json* j) {
+         (*j)["pairs"]["zone1"]["H"]["select"] = {{"rule", "fastest"}};
+       },
        "pairs.zone1.H.select"},
       {"unknown_key", [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["Q"] = 1; }, "'Q'"},
-      {"unknown_nominal", [](nlohmann::json* j) { (*j)["controllers"]["NMPC_SRM"]["nominal"] = "single_x"; },
+      {"unknown_nominal",
+       [](nlohmann::json* j) { (*j)["controllers"]["NMPC_SRM"]["nominal"] = "single_x"; },
        "controllers.NMPC_SRM.nominal"},
       {"unknown_constraint",
        [](nlohmann::json* j) { (*j)["controllers"]["NMPC_SRM"]["constraints"].push_back("alt9"); },
        "controllers.NMPC_SRM.constraints[1]"},
-      {"unknown_zone_pair", [](nlohmann::json* j) { (*j)["controllers"]["RNMPC_MZ"]["zones"]["2"] = "zone2"; },
+      {"unknown_zone_pair",
+       [](nlohmann::json* j) { (*j)["controllers"]["RNMPC_MZ"]["zones"]["2"] = "zone2"; },
        "controllers.RNMPC_MZ.zones.2"},
-      {"bad_zone_key", [](nlohmann::json* j) { (*j)["controllers"]["RNMPC_MZ"]["zones"]["5"] = "zone1"; },
-       "zones"},
-      {"empty_controller", [](nlohmann::json* j) { (*j)["controllers"]["X"] = nlohmann::json::object(); },
+      {"bad_zone_key",
+       [](nlohmann::json* j) { (*j)["controllers"]["RNMPC_MZ"]["zones"]["5"] = "zone1"; }, "zones"},
+      {"empty_controller",
+       [](nlohmann::json* j) { (*j)["controllers"]["X"] = nlohmann::json::object(); },
        "controllers.X"},
       {"no_inputs", [](nlohmann::json* j) { j->erase("inputs"); }, "inputs"},
   };
@@ -172,12 +186,14 @@ TEST(NarxManifest, LoadingChecksTheOutputOfEachFront) {
 TEST(NarxManifest, AFrontWithAWrongLabelIsAnErrorOfTheManifest) {
   srmpc::test::TempDir dir;
   WriteFronts(dir.path());
-  nlohmann::json front = nlohmann::json::parse(srmpc::test::ReadFile(dir / "fronts/single_qc.json"));
+  nlohmann::json front =
+      nlohmann::json::parse(srmpc::test::ReadFile(dir / "fronts/single_qc.json"));
   front["front"][1]["complexity"] = 2;
   WriteJson(dir / "fronts/single_qc.json", front);
   WriteJson(dir / "manifest.json", ValidManifest());
   const std::string err = ErrorOf([&] { ReadManifest(dir / "manifest.json"); });
-  EXPECT_NE(err.find("front[1].complexity: label 2 but the nodes give 5"), std::string::npos) << err;
+  EXPECT_NE(err.find("front[1].complexity: label 2 but the nodes give 5"), std::string::npos)
+      << err;
 }
 
 }  // namespace

@@ -20,7 +20,8 @@ namespace {
 using namespace srmpc::narx::test;
 
 const std::vector<std::string> kFeatures = {"H_t1", "f_t0", "f_t1", "zc_t0", "zc_t1"};
-const ScaleMap kScales = {{"H", {30.0, 12.0}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}, {"qc", {2.0, 0.7}}};
+const ScaleMap kScales = {
+    {"H", {30.0, 12.0}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}, {"qc", {2.0, 0.7}}};
 
 // F(s) = 0.8 s0 + sin(s1) s4 - exp(0.3 s2) + s3 / (2 + s1 s1) + tanh(s0 s4), on scaled values.
 sr::Expression Expr() {
@@ -34,7 +35,8 @@ double ExprByHand(const double* s) {
 }
 
 NarxModel Model() {
-  const auto front = MakeFront(kFeatures, "H_t0", DatasetJson("H", {"H", "qc"}, {"f", "zc"}, kScales), {Expr()});
+  const auto front =
+      MakeFront(kFeatures, "H_t0", DatasetJson("H", {"H", "qc"}, {"f", "zc"}, kScales), {Expr()});
   return NarxModel::FromFront(front, 0, "mem.json");
 }
 
@@ -94,8 +96,8 @@ TEST(NarxModelRuntime, ParseRegressorName) {
 TEST(NarxModelRuntime, PhysicalValueIsUnscaledScaledExpression) {
   const NarxModel m = Model();
   std::mt19937_64 rng(7);
-  const std::vector<std::pair<double, double>> sc = {kScales.at("H"), kScales.at("f"), kScales.at("f"),
-                                                     kScales.at("zc"), kScales.at("zc")};
+  const std::vector<std::pair<double, double>> sc = {
+      kScales.at("H"), kScales.at("f"), kScales.at("f"), kScales.at("zc"), kScales.at("zc")};
   for (int trial = 0; trial < 200; ++trial) {
     const auto x = RandomPoint(&rng);
     double s[5];
@@ -103,7 +105,8 @@ TEST(NarxModelRuntime, PhysicalValueIsUnscaledScaledExpression) {
     const double expected = 30.0 + 12.0 * ExprByHand(s);
     EXPECT_NEAR(m.Evaluate(x.data()), expected, 1e-12 * std::max(1.0, std::abs(expected)));
     double g[5];
-    EXPECT_NEAR(m.ValueAndGradient(x.data(), g), expected, 1e-12 * std::max(1.0, std::abs(expected)));
+    EXPECT_NEAR(m.ValueAndGradient(x.data(), g), expected,
+                1e-12 * std::max(1.0, std::abs(expected)));
   }
 }
 
@@ -120,7 +123,8 @@ TEST(NarxModelRuntime, GradientMatchesCentralDifferences) {
       xp[i] += h;
       xm[i] -= h;
       const double fd = (m.Evaluate(xp.data()) - m.Evaluate(xm.data())) / (2 * h);
-      EXPECT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd))) << "regressor " << i << " trial " << trial;
+      EXPECT_NEAR(g[i], fd, 1e-6 * std::max(1.0, std::abs(fd)))
+          << "regressor " << i << " trial " << trial;
     }
   }
 }
@@ -128,14 +132,15 @@ TEST(NarxModelRuntime, GradientMatchesCentralDifferences) {
 // More regressors than one Jet pass holds (kJetWidth = 8): the chunked gradient, cross-output
 // regressors (qc is an output through variables[].kind) and lags up to 3.
 TEST(NarxModelRuntime, ManyRegressorsCrossOutputsAndLongLags) {
-  const std::vector<std::string> features = {"H_t1", "H_t2", "H_t3", "qc_t1", "qc_t2", "f_t0",
+  const std::vector<std::string> features = {"H_t1", "H_t2", "H_t3",  "qc_t1", "qc_t2", "f_t0",
                                              "f_t1", "f_t2", "zc_t0", "zc_t1", "zc_t2"};
   const int n = static_cast<int>(features.size());
   ASSERT_GT(n, kJetWidth);
   // sum_i c_i s_i s_{i+1} + sin(s_0): every regressor enters non-linearly.
   sr::Expression e = Sin(V(0));
   for (int i = 0; i < n; ++i) e = Add(e, Mul(C(0.1 * (i + 1)), Mul(V(i), V((i + 1) % n))));
-  const auto front = MakeFront(features, "H_t0", DatasetJson("H", {"H", "qc"}, {"f", "zc"}, kScales), {e});
+  const auto front =
+      MakeFront(features, "H_t0", DatasetJson("H", {"H", "qc"}, {"f", "zc"}, kScales), {e});
   const NarxModel m = NarxModel::FromFront(front, 0, "many.json");
   EXPECT_TRUE(m.regressors()[3].is_output);
   EXPECT_EQ(m.regressors()[3].variable, "qc");
@@ -187,7 +192,8 @@ TEST(NarxModelRuntime, FromFileSelectsMember) {
   const NarxModel i2 = NarxModel::FromFile(path, MemberSelection::Index(2));
   EXPECT_NEAR(i2.Evaluate(x), 30 + 12 * (s0 * s1 + s3), 1e-12);
   EXPECT_EQ(i2.complexity(), 5);
-  const std::string err = ErrorOf([&] { NarxModel::FromFile(path, MemberSelection::Complexity(9)); });
+  const std::string err =
+      ErrorOf([&] { NarxModel::FromFile(path, MemberSelection::Complexity(9)); });
   EXPECT_NE(err.find(path.string()), std::string::npos) << err;
 }
 
@@ -199,7 +205,8 @@ TEST(NarxModelRuntime, TemplatedMemberRunsOnItsExpansion) {
   const std::string tmpl = "H_t0 = H_t1 + G(f_t0, zc_t0) - G(f_t1, zc_t1)";
   const sr::TemplateSpec spec = sr::ParseTemplate(tmpl, kFeatures);
   const sr::TemplateParts parts = sr::ParseParts(spec, "G = a0 * a1 + 0.5 * a0 * a0 - cube(a1)");
-  auto front = MakeFront(kFeatures, "H_t0", DatasetJson("H", {"H"}, {"f", "zc"}, kScales), {sr::ExpandTemplate(spec, parts)});
+  auto front = MakeFront(kFeatures, "H_t0", DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
+                         {sr::ExpandTemplate(spec, parts)});
   front.template_expression = tmpl;
   front.members[0].parts = parts;
   front.members[0].complexity = sr::TemplateComplexity(parts, sr::ComplexityWeights{});
@@ -240,12 +247,18 @@ TEST(NarxModelRuntime, BadFrontsNameTheFile) {
   no_zc.erase("zc");
   const std::vector<Case> cases = {
       {"no_scaler", kFeatures, no_scaler, "scaler"},
-      {"unknown_var", {"H_t1", "f_t0", "f_t1", "p_t0", "zc_t1"}, DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
+      {"unknown_var",
+       {"H_t1", "f_t0", "f_t1", "p_t0", "zc_t1"},
+       DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
        "'p'"},
-      {"no_lag", {"H_t1", "f_t0", "f_t1", "zc", "zc_t1"}, DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
+      {"no_lag",
+       {"H_t1", "f_t0", "f_t1", "zc", "zc_t1"},
+       DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
        "<variable>_t<lag>"},
       {"unscaled_var", kFeatures, DatasetJson("H", {"H"}, {"f", "zc"}, no_zc), "zc"},
-      {"output_lag0", {"H_t1", "f_t0", "f_t1", "H_t0", "zc_t1"}, DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
+      {"output_lag0",
+       {"H_t1", "f_t0", "f_t1", "H_t0", "zc_t1"},
+       DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
        "lag >= 1"},
       {"no_metadata", kFeatures, nlohmann::json::object(), "dataset metadata"},
   };
@@ -266,18 +279,21 @@ TEST(NarxModelRuntime, FromInfixScaledAndPhysical) {
   meta["features"] = kFeatures;
   const double x[5] = {40, 50, 49, 0.3, 0.31};
   double s[5];
-  const std::vector<std::pair<double, double>> sc = {kScales.at("H"), kScales.at("f"), kScales.at("f"),
-                                                     kScales.at("zc"), kScales.at("zc")};
+  const std::vector<std::pair<double, double>> sc = {
+      kScales.at("H"), kScales.at("f"), kScales.at("f"), kScales.at("zc"), kScales.at("zc")};
   for (int i = 0; i < 5; ++i) s[i] = (x[i] - sc[i].first) / sc[i].second;
   // On scaled variables (as the SR engine fits them): the same value as the built expression.
   const NarxModel scaled = NarxModel::FromInfix(
-      "0.8 * H_t1 + sin(f_t0) * zc_t1 - exp(0.3 * f_t1) + zc_t0 / (2 + f_t0 * f_t0) + tanh(H_t1 * zc_t1)", meta,
+      "0.8 * H_t1 + sin(f_t0) * zc_t1 - exp(0.3 * f_t1) + zc_t0 / (2 + f_t0 * f_t0) + tanh(H_t1 * "
+      "zc_t1)",
+      meta,
       /*scaled=*/true, "typed");
   EXPECT_NEAR(scaled.Evaluate(x), 30 + 12 * ExprByHand(s), 1e-12 * 40);
   EXPECT_EQ(scaled.output(), "H");
   EXPECT_GT(scaled.complexity(), 10);
   // On physical variables: no scaler at all.
-  const NarxModel phys = NarxModel::FromInfix("H_t1 + 0.5 * (f_t0 - f_t1) - 2 * zc_t0", meta, false, "typed");
+  const NarxModel phys =
+      NarxModel::FromInfix("H_t1 + 0.5 * (f_t0 - f_t1) - 2 * zc_t0", meta, false, "typed");
   EXPECT_NEAR(phys.Evaluate(x), 40 + 0.5 * (50 - 49) - 2 * 0.3, 1e-12);
   double g[5];
   phys.ValueAndGradient(x, g);
@@ -287,7 +303,8 @@ TEST(NarxModelRuntime, FromInfixScaledAndPhysical) {
   EXPECT_NEAR(g[3], -2.0, 1e-15);
   EXPECT_EQ(g[4], 0.0);
   // A typo points at its column and names the source.
-  const std::string err = ErrorOf([&] { NarxModel::FromInfix("H_t1 + Hq_t1", meta, true, "typed.txt"); });
+  const std::string err =
+      ErrorOf([&] { NarxModel::FromInfix("H_t1 + Hq_t1", meta, true, "typed.txt"); });
   EXPECT_NE(err.find("typed.txt"), std::string::npos) << err;
   EXPECT_NE(err.find("column 8"), std::string::npos) << err;
 }

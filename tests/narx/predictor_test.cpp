@@ -20,14 +20,16 @@ namespace {
 
 using namespace srmpc::narx::test;
 
-const ScaleMap kScales = {{"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
+const ScaleMap kScales = {
+    {"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
 const std::vector<std::string> kHFeatures = {"H_t1", "qc_t1", "f_t0", "f_t1", "zc_t0"};
 const std::vector<std::string> kQcFeatures = {"qc_t1", "H_t2", "f_t0", "zc_t0", "zc_t2"};
 
 // H(t): 0.9 s0 + 0.05 s1 s2 + 0.2 sin(s2 - s3) + 0.1 tanh(s4)  (cross-output lag qc_t1)
 sr::Expression HExpr() {
-  return Add(Add(Add(Mul(C(0.9), V(0)), Mul(C(0.05), Mul(V(1), V(2)))), Mul(C(0.2), Sin(Sub(V(2), V(3))))),
-             Mul(C(0.1), Tanh(V(4))));
+  return Add(
+      Add(Add(Mul(C(0.9), V(0)), Mul(C(0.05), Mul(V(1), V(2)))), Mul(C(0.2), Sin(Sub(V(2), V(3))))),
+      Mul(C(0.1), Tanh(V(4))));
 }
 // qc(t): 0.7 s0 + 0.1 s1 + 0.2 s2 s3 + 0.05 exp(0.5 s4)  (output lag 2, input lag 2)
 sr::Expression QcExpr() {
@@ -35,15 +37,17 @@ sr::Expression QcExpr() {
              Mul(C(0.05), Exp(Mul(C(0.5), V(4)))));
 }
 
-NarxModel MakeModel(const std::vector<std::string>& features, const std::string& out, const sr::Expression& e,
-                    bool raw = false) {
-  const auto front = MakeFront(features, out + "_t0", DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kScales, raw), {e});
+NarxModel MakeModel(const std::vector<std::string>& features, const std::string& out,
+                    const sr::Expression& e, bool raw = false) {
+  const auto front = MakeFront(features, out + "_t0",
+                               DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kScales, raw), {e});
   return NarxModel::FromFront(front, 0, out + ".json");
 }
 
 NarxPredictor MakePair() {
-  return NarxPredictor({MakeModel(kHFeatures, "H", HExpr()), MakeModel(kQcFeatures, "qc", QcExpr())}, {"H", "qc"},
-                       {"f", "zc"});
+  return NarxPredictor(
+      {MakeModel(kHFeatures, "H", HExpr()), MakeModel(kQcFeatures, "qc", QcExpr())}, {"H", "qc"},
+      {"f", "zc"});
 }
 
 // Past values: yh[l] = y(k-l), uh[l] = u(k-1-l).
@@ -73,13 +77,18 @@ void LoadHistory(NarxPredictor* p, const History& h) {
 
 // The reference recursion: time-indexed lookups y_at(t), u_at(t) and the scaled model on T.
 template <typename T>
-std::vector<std::array<T, 2>> ReferencePredict(const std::vector<NarxModel>& models, const History& h,
+std::vector<std::array<T, 2>> ReferencePredict(const std::vector<NarxModel>& models,
+                                               const History& h,
                                                const std::vector<std::array<T, 2>>& U) {
   const int Np = static_cast<int>(U.size());
   std::vector<std::array<T, 2>> Y(Np);
   // Times relative to k: y at k - l (l >= 0) from the history, at k + m (m >= 1) predicted.
-  auto y_at = [&](int rel, int o) -> T { return rel <= 0 ? T(h.yh.at(-rel)(o)) : Y.at(rel - 1)[o]; };
-  auto u_at = [&](int rel, int i) -> T { return rel >= 0 ? U.at(rel)[i] : T(h.uh.at(-rel - 1)(i)); };
+  auto y_at = [&](int rel, int o) -> T {
+    return rel <= 0 ? T(h.yh.at(-rel)(o)) : Y.at(rel - 1)[o];
+  };
+  auto u_at = [&](int rel, int i) -> T {
+    return rel >= 0 ? U.at(rel)[i] : T(h.uh.at(-rel - 1)(i));
+  };
   const std::vector<std::string> outs = {"H", "qc"}, ins = {"f", "zc"};
   for (int j = 0; j < Np; ++j) {
     const int t = j + 1;  // target time relative to k
@@ -139,7 +148,8 @@ TEST(NarxPredictor, DerivativesMatchAutodiffAndFiniteDifferences) {
       for (int o = 0; o < 2; ++o) {
         EXPECT_NEAR(Y(j, o), Yj[j][o].a, 1e-12 * std::max(1.0, std::abs(Y(j, o))));
         for (int c = 0; c < 2 * Np; ++c) {
-          EXPECT_NEAR(dYdU(2 * j + o, c), Yj[j][o].v[c], 1e-11 * std::max(1.0, std::abs(Yj[j][o].v[c])))
+          EXPECT_NEAR(dYdU(2 * j + o, c), Yj[j][o].v[c],
+                      1e-11 * std::max(1.0, std::abs(Yj[j][o].v[c])))
               << "row " << 2 * j + o << " col " << c;
         }
       }
@@ -186,11 +196,13 @@ TEST(NarxPredictor, CausalBlocksAboveTheDiagonalAreZero) {
 // each regressor is visible in the digits.
 TEST(NarxPredictor, TimingConventionByHand) {
   // H(t) = f_t0 + 10 f_t1 + 100 H_t1 + 1000 H_t2  (raw units, no scaler)
-  const sr::Expression e = Add(Add(Add(V(0), Mul(C(10), V(1))), Mul(C(100), V(2))), Mul(C(1000), V(3)));
+  const sr::Expression e =
+      Add(Add(Add(V(0), Mul(C(10), V(1))), Mul(C(100), V(2))), Mul(C(1000), V(3)));
   NarxModel m = MakeModel({"f_t0", "f_t1", "H_t1", "H_t2"}, "H", e, /*raw=*/true);
   NarxPredictor p({m}, {"H"}, {"f"});
   p.ResetSteady(Eigen::VectorXd::Constant(1, 0.0), Eigen::VectorXd::Constant(1, 0.0));
-  p.Push(Eigen::VectorXd::Constant(1, 1.0), Eigen::VectorXd::Constant(1, 2.0));  // u(k-2)=1, y(k-1)=2
+  p.Push(Eigen::VectorXd::Constant(1, 1.0),
+         Eigen::VectorXd::Constant(1, 2.0));  // u(k-2)=1, y(k-1)=2
   p.Push(Eigen::VectorXd::Constant(1, 3.0), Eigen::VectorXd::Constant(1, 4.0));  // u(k-1)=3, y(k)=4
   Eigen::MatrixXd U(3, 1);
   U << 5, 7, 9;
@@ -218,8 +230,9 @@ TEST(NarxPredictor, TimingConventionByHand) {
 // output constant over the horizon.
 TEST(NarxPredictor, SteadyStateIsKeptAtConstantInput) {
   // s0 + 0.5 sin(s1 - s2) + 0.3 (s1 - s2) s3 + 0.2 (s3 - s4)
-  const sr::Expression e = Add(Add(Add(V(0), Mul(C(0.5), Sin(Sub(V(1), V(2))))), Mul(C(0.3), Mul(Sub(V(1), V(2)), V(3)))),
-                               Mul(C(0.2), Sub(V(3), V(4))));
+  const sr::Expression e = Add(
+      Add(Add(V(0), Mul(C(0.5), Sin(Sub(V(1), V(2))))), Mul(C(0.3), Mul(Sub(V(1), V(2)), V(3)))),
+      Mul(C(0.2), Sub(V(3), V(4))));
   NarxModel m = MakeModel({"H_t1", "f_t0", "f_t1", "zc_t0", "zc_t1"}, "H", e);
   NarxPredictor p({m}, {"H"}, {"f", "zc"});
   Eigen::VectorXd u(2), y(1);
@@ -253,7 +266,8 @@ TEST(NarxPredictor, ConstructorErrorsNameModelAndRegressor) {
   });
   EXPECT_NE(wrong_output.find("H.json"), std::string::npos) << wrong_output;
   const std::string missing_input = message([] {
-    NarxPredictor({MakeModel(kHFeatures, "H", HExpr()), MakeModel(kQcFeatures, "qc", QcExpr())}, {"H", "qc"}, {"f"});
+    NarxPredictor({MakeModel(kHFeatures, "H", HExpr()), MakeModel(kQcFeatures, "qc", QcExpr())},
+                  {"H", "qc"}, {"f"});
   });
   EXPECT_NE(missing_input.find("zc_t0"), std::string::npos) << missing_input;
   const std::string missing_output = message([] {

@@ -17,15 +17,19 @@ namespace {
 
 using namespace srmpc::narx::test;
 
-const ScaleMap kScales = {{"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
+const ScaleMap kScales = {
+    {"H", {30.0, 12.0}}, {"qc", {2.0, 0.7}}, {"f", {45.0, 8.66}}, {"zc", {0.34, 0.14}}};
 
-NarxModel MakeModel(const std::vector<std::string>& features, const std::string& out, const sr::Expression& e) {
-  const auto front = MakeFront(features, out + "_t0", DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kScales), {e});
+NarxModel MakeModel(const std::vector<std::string>& features, const std::string& out,
+                    const sr::Expression& e) {
+  const auto front =
+      MakeFront(features, out + "_t0", DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kScales), {e});
   return NarxModel::FromFront(front, 0, out + ".json");
 }
 
 NarxPredictor MakePair() {
-  const sr::Expression h = Add(Add(Mul(C(0.9), V(0)), Mul(C(0.05), Mul(V(1), V(2)))), Sin(Sub(V(2), V(3))));
+  const sr::Expression h =
+      Add(Add(Mul(C(0.9), V(0)), Mul(C(0.05), Mul(V(1), V(2)))), Sin(Sub(V(2), V(3))));
   const sr::Expression q = Add(Add(Mul(C(0.7), V(0)), Mul(C(0.1), V(1))), Exp(Mul(C(0.5), V(4))));
   return NarxPredictor({MakeModel({"H_t1", "qc_t1", "f_t0", "f_t1", "zc_t0"}, "H", h),
                         MakeModel({"qc_t1", "H_t2", "f_t0", "zc_t0", "zc_t2"}, "qc", q)},
@@ -46,8 +50,9 @@ TEST(NarxRuntimeNoAlloc, ModelEvaluationDoesNotAllocate) {
   // 11 regressors: two Jet passes.
   sr::Expression e = Sin(V(0));
   for (int i = 1; i < 11; ++i) e = Add(e, Mul(C(0.1 * i), Mul(V(i), V(i - 1))));
-  const NarxModel m = MakeModel({"H_t1", "H_t2", "H_t3", "qc_t1", "qc_t2", "f_t0", "f_t1", "f_t2", "zc_t0", "zc_t1", "zc_t2"},
-                                "H", e);
+  const NarxModel m = MakeModel(
+      {"H_t1", "H_t2", "H_t3", "qc_t1", "qc_t2", "f_t0", "f_t1", "f_t2", "zc_t0", "zc_t1", "zc_t2"},
+      "H", e);
   const double x[11] = {40, 41, 42, 2, 2.1, 50, 49, 48, 0.3, 0.31, 0.32};
   double g[11];
   const long before = g_allocations.load();

@@ -24,7 +24,9 @@ using srmpc::test::TempDir;
 namespace fs = std::filesystem;
 
 // The law, in dataset terms: H_t0 = 0.8 H_t1 + b f_t0 - 0.002 f_t0^2 + 0.05 f_t1.
-double Law(double H1, double f0, double f1, double b) { return 0.8 * H1 + b * f0 - 0.002 * f0 * f0 + 0.05 * f1; }
+double Law(double H1, double f0, double f1, double b) {
+  return 0.8 * H1 + b * f0 - 0.002 * f0 * f0 + 0.05 * f1;
+}
 constexpr double kB = 0.3;
 
 // A 400-sample series (input timing "from sample": row k's f acts over [t_k, t_k+1), so H of row
@@ -45,8 +47,9 @@ fs::path MakeDataset(const TempDir& dir, const std::string& split = "chrono") {
     H_prev = H;
   }
   csv.close();
-  const auto r = RunSrmpc({"narx", "--from-csv", (dir / "plant.csv").string(), "--inputs", "f_Hz", "--outputs", "H_m",
-                           "--time-column", "t_s", "--split", split, "--out", (dir / "ds").string()});
+  const auto r =
+      RunSrmpc({"narx", "--from-csv", (dir / "plant.csv").string(), "--inputs", "f_Hz", "--outputs",
+                "H_m", "--time-column", "t_s", "--split", split, "--out", (dir / "ds").string()});
   EXPECT_EQ(r.exit_code, 0) << r.err;
   return dir / "ds" / "H";
 }
@@ -93,15 +96,17 @@ struct Independent {
 Independent Compute(const fs::path& ds, double b) {
   const nlohmann::json meta = ReadJsonFile(ds / "dataset.json");
   const auto& sv = meta["scaler"]["variables"];
-  const double oH = sv["H"]["offset"], sH = sv["H"]["scale"], of = sv["f"]["offset"], sf = sv["f"]["scale"];
+  const double oH = sv["H"]["offset"], sH = sv["H"]["scale"], of = sv["f"]["offset"],
+               sf = sv["f"]["scale"];
   const CsvTable t = ReadCsv(ds / "test.csv");
-  const int cH0 = t.RequireColumn("H_t0"), cH1 = t.RequireColumn("H_t1"), cf0 = t.RequireColumn("f_t0"),
-            cf1 = t.RequireColumn("f_t1");
+  const int cH0 = t.RequireColumn("H_t0"), cH1 = t.RequireColumn("H_t1"),
+            cf0 = t.RequireColumn("f_t0"), cf1 = t.RequireColumn("f_t1");
   Independent out;
   out.rows = static_cast<int>(t.rows.size());
   double se = 0, se_free = 0, lo = 1e300, hi = -1e300, H_free = oH + sH * t.rows[0][cH1];
   for (const auto& row : t.rows) {
-    const double H0 = oH + sH * row[cH0], H1 = oH + sH * row[cH1], f0 = of + sf * row[cf0], f1 = of + sf * row[cf1];
+    const double H0 = oH + sH * row[cH0], H1 = oH + sH * row[cH1], f0 = of + sf * row[cf0],
+                 f1 = of + sf * row[cf1];
     const double e = (Law(H1, f0, f1, b) - H0) / sH;
     se += e * e;
     H_free = Law(H_free, f0, f1, b);
@@ -118,7 +123,8 @@ TEST(NarxValidateCli, ExactModelHasNoError) {
   TempDir dir;
   const fs::path ds = MakeDataset(dir);
   const fs::path front = WriteLawFront(dir, ds, kB, "exact");
-  const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(), "--json"});
+  const auto r =
+      RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   for (const char* key : {"test_mse", "test_mae", "one_step_mse", "free_run_nrmse", "complexity"}) {
@@ -128,7 +134,8 @@ TEST(NarxValidateCli, ExactModelHasNoError) {
   EXPECT_LT(j["test_mae"].get<double>(), 1e-9);
   EXPECT_LT(j["one_step_mse"].get<double>(), 1e-20);
   EXPECT_LT(j["free_run_nrmse"].get<double>(), 1e-8);
-  EXPECT_EQ(j["complexity"], sr::Complexity(sr::ReadFront(front).members[0].expr, sr::ComplexityWeights{}));
+  EXPECT_EQ(j["complexity"],
+            sr::Complexity(sr::ReadFront(front).members[0].expr, sr::ComplexityWeights{}));
   EXPECT_EQ(j["status"], "success");
   EXPECT_EQ(j["one_step_method"], "predictor");
 }
@@ -137,8 +144,8 @@ TEST(NarxValidateCli, PerturbedModelMatchesIndependentMetrics) {
   TempDir dir;
   const fs::path ds = MakeDataset(dir);
   const fs::path front = WriteLawFront(dir, ds, kB * 1.02, "perturbed");
-  const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(), "--json", "--out",
-                           (dir / "val").string()});
+  const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(),
+                           "--json", "--out", (dir / "val").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   const Independent ref = Compute(ds, kB * 1.02);
@@ -159,7 +166,8 @@ TEST(NarxValidateCli, PerturbedModelMatchesIndependentMetrics) {
   EXPECT_EQ(csv.rows.back()[0] - csv.rows.front()[0], ref.rows - 1);
   const CsvTable test = ReadCsv(ds / "test.csv");
   const nlohmann::json meta = ReadJsonFile(ds / "dataset.json");
-  const double oH = meta["scaler"]["variables"]["H"]["offset"], sH = meta["scaler"]["variables"]["H"]["scale"];
+  const double oH = meta["scaler"]["variables"]["H"]["offset"],
+               sH = meta["scaler"]["variables"]["H"]["scale"];
   for (int i = 0; i < ref.rows; i += 17) {
     EXPECT_NEAR(csv.rows[i][1], oH + sH * test.rows[i][0], 1e-9) << i;
   }
@@ -177,10 +185,11 @@ TEST(NarxValidateCli, FitThenValidateAgreesWithTheEnginesScaledSpace) {
              "binary_operators": ["+", "-", "*"], "unary_operators": []})";
   const fs::path front_path = dir / "front.json";
   const auto fit = RunSrmpc({"fit", "--dataset", ds.string(), "--target", "H_t0", "--options",
-                             (dir / "opts.json").string(), "--seed", "1", "--threads", "1", "--quiet",
-                             "--no-checkpoint", "--out", front_path.string()});
+                             (dir / "opts.json").string(), "--seed", "1", "--threads", "1",
+                             "--quiet", "--no-checkpoint", "--out", front_path.string()});
   ASSERT_EQ(fit.exit_code, 0) << fit.err;
-  const auto r = RunSrmpc({"validate", "--front", front_path.string(), "--dataset", ds.string(), "--json"});
+  const auto r =
+      RunSrmpc({"validate", "--front", front_path.string(), "--dataset", ds.string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
 
@@ -210,31 +219,34 @@ TEST(NarxValidateCli, ErrorsNameTheFileAndLeaveNoOutput) {
   const fs::path front = WriteLawFront(dir, ds, kB, "exact");
   const std::string out = (dir / "val").string();
   {
-    const auto r = RunSrmpc({"validate", "--front", (dir / "nope.json").string(), "--dataset", ds.string(), "--out", out});
+    const auto r = RunSrmpc({"validate", "--front", (dir / "nope.json").string(), "--dataset",
+                             ds.string(), "--out", out});
     EXPECT_EQ(r.exit_code, 1);
     EXPECT_NE(r.err.find("nope.json"), std::string::npos) << r.err;
   }
   {
-    const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", (dir / "nods").string(), "--out", out});
+    const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset",
+                             (dir / "nods").string(), "--out", out});
     EXPECT_EQ(r.exit_code, 1);
     EXPECT_NE(r.err.find("nods"), std::string::npos) << r.err;
   }
   {
-    const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(), "--complexity", "7",
-                             "--out", out});
+    const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(),
+                             "--complexity", "7", "--out", out});
     EXPECT_EQ(r.exit_code, 1);
     EXPECT_NE(r.err.find("complexity 7"), std::string::npos) << r.err;
   }
   EXPECT_FALSE(fs::exists(out));
   {
-    const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(), "--index", "0",
-                             "--complexity", "1"});
+    const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", ds.string(),
+                             "--index", "0", "--complexity", "1"});
     EXPECT_EQ(r.exit_code, 2);
   }
   // A stratified split has no consecutive test rows: refused, naming dataset.json.
   TempDir dir2;
   const fs::path strat = MakeDataset(dir2, "stratified");
-  const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", strat.string(), "--split", "validation"});
+  const auto r = RunSrmpc({"validate", "--front", front.string(), "--dataset", strat.string(),
+                           "--split", "validation"});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("dataset.json"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("chronological"), std::string::npos) << r.err;
@@ -249,11 +261,12 @@ TEST(NarxValidateCli, ExtrapolationRanksMembersAndPicksTheExactOne) {
   const fs::path ds = MakeDataset(dir);
   const nlohmann::json meta = ReadJsonFile(ds / "dataset.json");
   const auto features = meta["features"].get<std::vector<std::string>>();
-  sr::ParetoFront f = test::MakeFront(features, "H_t0", meta, {ScaledLaw(meta, 0.36), ScaledLaw(meta, kB)});
+  sr::ParetoFront f =
+      test::MakeFront(features, "H_t0", meta, {ScaledLaw(meta, 0.36), ScaledLaw(meta, kB)});
   const fs::path front = dir / "two.json";
   sr::WriteFront(front, f);
-  const auto r = RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(), "--envelope-dataset",
-                           ds.string(), "--json"});
+  const auto r = RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(),
+                           "--envelope-dataset", ds.string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["schema"], "srmpc.extrapolation");
@@ -266,12 +279,12 @@ TEST(NarxValidateCli, ExtrapolationRanksMembersAndPicksTheExactOne) {
   EXPECT_LT(exact["envelope_mse"].get<double>(), 1e-20);
   EXPECT_GT(wrong["envelope_mse"].get<double>(), wrong["in_zone_loss"].get<double>());
   // Flag errors exit 2, a missing data set 1.
-  EXPECT_EQ(RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(), "--envelope-dataset",
-                      ds.string(), "--horizon", "0"})
+  EXPECT_EQ(RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(),
+                      "--envelope-dataset", ds.string(), "--horizon", "0"})
                 .exit_code,
             2);
-  const auto missing = RunSrmpc({"extrapolation", "--front", front.string(), "--dataset", ds.string(),
-                                 "--envelope-dataset", (dir / "nods").string()});
+  const auto missing = RunSrmpc({"extrapolation", "--front", front.string(), "--dataset",
+                                 ds.string(), "--envelope-dataset", (dir / "nods").string()});
   EXPECT_EQ(missing.exit_code, 1);
   EXPECT_NE(missing.err.find("nods"), std::string::npos) << missing.err;
 }

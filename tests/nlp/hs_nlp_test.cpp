@@ -14,11 +14,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include "common/test_util.h"
 #include "srmpc/nlp/ipopt_backend.h"
 #include "srmpc/nlp/sqp_solver.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
-#include "common/test_util.h"
 
 namespace srmpc::nlp {
 namespace {
@@ -82,7 +82,8 @@ class HsProblem : public NlpProblem {
 
 Eigen::VectorXd Vec(const nlohmann::json& a, double null_value) {
   Eigen::VectorXd v(a.size());
-  for (std::size_t i = 0; i < a.size(); ++i) v[i] = a[i].is_null() ? null_value : a[i].get<double>();
+  for (std::size_t i = 0; i < a.size(); ++i)
+    v[i] = a[i].is_null() ? null_value : a[i].get<double>();
   return v;
 }
 
@@ -138,10 +139,11 @@ TEST(NlpHs, SqpSolvesAllTwelveProblemsToTheirOptima) {
     EXPECT_LE(r.complementarity, 1e-7);
     EXPECT_EQ(r.wrong_sign, 0.0);
     EXPECT_LT(s.iterations, 100);
-    std::printf("  %-6s SQP iterations %3d, evaluations %3d, QP iterations %3d, |f - f*| %.1e, "
-                "%.2f ms\n",
-                c.name.c_str(), s.iterations, s.evaluations, s.qp_iterations,
-                std::abs(s.f - c.f_opt), s.time_ms);
+    std::printf(
+        "  %-6s SQP iterations %3d, evaluations %3d, QP iterations %3d, |f - f*| %.1e, "
+        "%.2f ms\n",
+        c.name.c_str(), s.iterations, s.evaluations, s.qp_iterations, std::abs(s.f - c.f_opt),
+        s.time_ms);
   }
 }
 
@@ -162,7 +164,8 @@ TEST(NlpHs, IpoptAgreesOnTheOptima) {
     ipopt.Solve(&problem, &x_ip, &is);
     ASSERT_TRUE(is.IsSolutionUsable()) << is.message;
     EXPECT_LE(std::abs(s.f - is.f), 1e-6 * std::max(1.0, std::abs(is.f)));
-    EXPECT_LE((x_sqp - x_ip).lpNorm<Eigen::Infinity>(), 1e-6 * std::max(1.0, x_ip.lpNorm<Eigen::Infinity>()));
+    EXPECT_LE((x_sqp - x_ip).lpNorm<Eigen::Infinity>(),
+              1e-6 * std::max(1.0, x_ip.lpNorm<Eigen::Infinity>()));
     // IPOPT's multipliers in our sign convention satisfy the same KKT conditions.
     KktResiduals r;
     ASSERT_TRUE(ComputeKktResiduals(&problem, x_ip, is.y_constraints, is.y_bounds, &r));

@@ -3,8 +3,8 @@
 // and the KKT residuals recomputed independently at the returned point.
 #include "srmpc/nlp/sqp_solver.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <limits>
 #include <vector>
@@ -23,7 +23,8 @@ struct LambdaProblem : NlpProblem {
   int n = 0, m = 0;
   Eigen::VectorXd xl, xu, cl, cu;
   std::function<void(const Eigen::VectorXd&, NlpEvaluation*)> eval;
-  std::function<void(const Eigen::VectorXd&, double, const Eigen::VectorXd&, Eigen::MatrixXd*)> hess;
+  std::function<void(const Eigen::VectorXd&, double, const Eigen::VectorXd&, Eigen::MatrixXd*)>
+      hess;
   NlpHessian kind = NlpHessian::kNone;
 
   int num_variables() const override { return n; }
@@ -86,8 +87,7 @@ LambdaProblem Circle() {
   return p;
 }
 
-void ExpectKkt(NlpProblem* p, const Eigen::VectorXd& x, const SqpSolver::Summary& s,
-               double tol) {
+void ExpectKkt(NlpProblem* p, const Eigen::VectorXd& x, const SqpSolver::Summary& s, double tol) {
   KktResiduals r;
   ASSERT_TRUE(ComputeKktResiduals(p, x, s.y_constraints, s.y_bounds, &r));
   EXPECT_LE(r.stationarity, tol);

@@ -17,12 +17,12 @@ namespace srmpc::qp {
 namespace {
 
 std::vector<std::string> ProblemNames() {
-  return {"CVXQP1_S", "CVXQP2_S", "CVXQP3_S", "DPKLO1",  "DUAL1",    "DUAL2",    "DUAL3",
-          "DUAL4",    "DUALC1",   "DUALC2",   "DUALC5",  "DUALC8",   "GENHS28",  "HS118",
-          "HS21",     "HS268",    "HS35",     "HS35MOD", "HS51",     "HS52",     "HS53",
-          "HS76",     "KSIP",     "LOTSCHD",  "QADLITTL", "QAFIRO",  "QISRAEL",  "QPCBLEND",
-          "QPCBOEI2", "QPTEST",   "QRECIPE",  "QSCAGR7", "QSHARE2B", "S268",     "TAME",
-          "ZECEVIC2"};
+  return {"CVXQP1_S", "CVXQP2_S", "CVXQP3_S", "DPKLO1",   "DUAL1",    "DUAL2",
+          "DUAL3",    "DUAL4",    "DUALC1",   "DUALC2",   "DUALC5",   "DUALC8",
+          "GENHS28",  "HS118",    "HS21",     "HS268",    "HS35",     "HS35MOD",
+          "HS51",     "HS52",     "HS53",     "HS76",     "KSIP",     "LOTSCHD",
+          "QADLITTL", "QAFIRO",   "QISRAEL",  "QPCBLEND", "QPCBOEI2", "QPTEST",
+          "QRECIPE",  "QSCAGR7",  "QSHARE2B", "S268",     "TAME",     "ZECEVIC2"};
 }
 
 class MarosMeszaros : public ::testing::TestWithParam<std::string> {};

@@ -22,11 +22,11 @@ inline double Inf() { return std::numeric_limits<double>::infinity(); }
 
 // Empty string when (x, y) satisfies the KKT conditions of the QP within tol (relative to
 // the size of the terms), else a description of the first violated condition.
-inline std::string KktViolation(const QpData& d, const Eigen::VectorXd& x,
-                                const Eigen::VectorXd& y, double tol) {
+inline std::string KktViolation(const QpData& d, const Eigen::VectorXd& x, const Eigen::VectorXd& y,
+                                double tol) {
   const Eigen::VectorXd px = d.P * x, aty = d.A.transpose() * y, ax = d.A * x;
-  const double scale = std::max({1.0, px.lpNorm<Eigen::Infinity>(),
-                                 d.q.lpNorm<Eigen::Infinity>(), aty.lpNorm<Eigen::Infinity>()});
+  const double scale = std::max({1.0, px.lpNorm<Eigen::Infinity>(), d.q.lpNorm<Eigen::Infinity>(),
+                                 aty.lpNorm<Eigen::Infinity>()});
   const double stat = (px + d.q + aty).lpNorm<Eigen::Infinity>();
   if (stat > tol * scale) return "stationarity residual " + std::to_string(stat);
   const double ys = std::max(1.0, y.lpNorm<Eigen::Infinity>());

@@ -9,8 +9,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 #include "qp_test_util.h"
 #include "srmpc/common/error.h"
@@ -133,7 +133,7 @@ TEST(QpSolver, InconsistentEqualitiesAreInfeasible) {
   d.P = Eigen::MatrixXd::Identity(3, 3);
   d.q = Eigen::VectorXd::Zero(3);
   d.A.resize(3, 3);
-  d.A << 1, 1, 0, 0, 1, 1, 1, 2, 1;  // row 2 = row 0 + row 1
+  d.A << 1, 1, 0, 0, 1, 1, 1, 2, 1;            // row 2 = row 0 + row 1
   d.l = d.u = Eigen::Vector3d(1.0, 1.0, 3.0);  // but 1 + 1 != 3
   Solver s;
   ASSERT_EQ(SolveData(d, &s), Status::kPrimalInfeasible);
@@ -510,7 +510,6 @@ TEST(QpElastic, LargePenaltyReproducesTheFeasibleHardSolution) {
               1e-6 * std::max(1.0, hard.solution().y.lpNorm<Eigen::Infinity>()));
   }
 }
-
 
 // ---------------------------------------------------------------- badly scaled data
 

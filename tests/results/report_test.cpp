@@ -19,7 +19,8 @@
 #include "srmpc/common/error.h"
 
 namespace srmpc::results {
-using namespace srmpc::rnmpc;  // NOLINT(google-build-using-namespace): the report reads run summaries
+using namespace srmpc::rnmpc;  // NOLINT(google-build-using-namespace): the report reads run
+                               // summaries
 namespace {
 
 namespace fs = std::filesystem;
@@ -60,22 +61,23 @@ json SummaryOf(const Known& k) {
                         {"settling_samples", {k.settling[s][0], k.settling[s][1]}},
                         {"final_offset", {k.offset[s][0], k.offset[s][1]}}});
   }
-  return {{"scenario", "2"},
-          {"controller", k.controller},
-          {"solver", "sqp"},
-          {"ensemble", k.ensemble},
-          {"noise", false},
-          {"samples", 30},
-          {"solve_time_ms", {{"mean", k.mean}, {"median", k.median}, {"p99", k.p99}, {"max", k.max}}},
-          {"sqp_iterations_mean", k.sqp},
-          {"qp_iterations_mean", k.qp},
-          {"fallbacks", k.fallbacks},
-          {"violation_samples", k.violations},
-          {"worst_violation_m", k.worst},
-          {"min_margin_m", k.min_margin},
-          {"segments", segments},
-          {"total_cost", k.total_cost},
-          {"a_key_from_a_newer_controller", 1}};
+  return {
+      {"scenario", "2"},
+      {"controller", k.controller},
+      {"solver", "sqp"},
+      {"ensemble", k.ensemble},
+      {"noise", false},
+      {"samples", 30},
+      {"solve_time_ms", {{"mean", k.mean}, {"median", k.median}, {"p99", k.p99}, {"max", k.max}}},
+      {"sqp_iterations_mean", k.sqp},
+      {"qp_iterations_mean", k.qp},
+      {"fallbacks", k.fallbacks},
+      {"violation_samples", k.violations},
+      {"worst_violation_m", k.worst},
+      {"min_margin_m", k.min_margin},
+      {"segments", segments},
+      {"total_cost", k.total_cost},
+      {"a_key_from_a_newer_controller", 1}};
 }
 
 // samples.csv with the runner's columns plus one per-model column a newer controller may add
@@ -102,20 +104,53 @@ void WriteRun(const fs::path& dir, const Known& k, double gain) {
     csv += row.str();
   }
   WriteText(dir / "samples.csv", csv);
-  const json scenario = {
-      {"schema", "srmpc.scenario"}, {"schema_version", 1}, {"id", "2"}, {"samples", 30},
-      {"envelope", {{"name", "standard"}, {"q0_min_m3h", 0.5}, {"q0_max_m3h", 4.0},
-                    {"f_min_Hz", 30.0}, {"f_max_Hz", 60.0}, {"H_max_m", nullptr}}},
-      {"tuning", {{"u_min", {30.0, 0.1}}, {"u_max", {60.0, 0.58}}}}};
+  const json scenario = {{"schema", "srmpc.scenario"},
+                         {"schema_version", 1},
+                         {"id", "2"},
+                         {"samples", 30},
+                         {"envelope",
+                          {{"name", "standard"},
+                           {"q0_min_m3h", 0.5},
+                           {"q0_max_m3h", 4.0},
+                           {"f_min_Hz", 30.0},
+                           {"f_max_Hz", 60.0},
+                           {"H_max_m", nullptr}}},
+                         {"tuning", {{"u_min", {30.0, 0.1}}, {"u_max", {60.0, 0.58}}}}};
   WriteText(dir / "scenario.json", scenario.dump(2));
 }
 
-const Known kMm = {"NMPC_MM", {}, 12.5, 11.25, 47.75, 50.5, 1.5, 0.25, 0, 0, 0.0, 0.0123,
-                   {{1.5, 0.25}, {2.0, 0.5}}, {{0.0, 0.0}, {-6.2e-06, 1.5e-3}},
-                   {{0, 0}, {7, -1}}, 31234.5};
-const Known kMz = {"RNMPC_MZ", {1, 2}, 2.5, 2.25, 9.5, 10.25, 2.75, 3.5, 2, 3, 0.0456, -0.0456,
-                   {{3.25, 0.125}, {4.0, 0.375}}, {{0.0, 0.0}, {0.00123, -2.5e-4}},
-                   {{1, 2}, {9, 11}}, 40000.0};
+const Known kMm = {"NMPC_MM",
+                   {},
+                   12.5,
+                   11.25,
+                   47.75,
+                   50.5,
+                   1.5,
+                   0.25,
+                   0,
+                   0,
+                   0.0,
+                   0.0123,
+                   {{1.5, 0.25}, {2.0, 0.5}},
+                   {{0.0, 0.0}, {-6.2e-06, 1.5e-3}},
+                   {{0, 0}, {7, -1}},
+                   31234.5};
+const Known kMz = {"RNMPC_MZ",
+                   {1, 2},
+                   2.5,
+                   2.25,
+                   9.5,
+                   10.25,
+                   2.75,
+                   3.5,
+                   2,
+                   3,
+                   0.0456,
+                   -0.0456,
+                   {{3.25, 0.125}, {4.0, 0.375}},
+                   {{0.0, 0.0}, {0.00123, -2.5e-4}},
+                   {{1, 2}, {9, 11}},
+                   40000.0};
 
 // Two runs of scenario 2; the folder names sort the other way round from the report's
 // controller order, so the column order is the report's doing.
@@ -288,9 +323,9 @@ TEST(RnmpcReport, TablesHoldEachRunsNumbersSideBySide) {
            Row("violation samples", {"0", "3"}, true),
            Row("worst violation [m]", {"0.0000", "0.0456"}, true),
            Row("min margin [m]", {"0.0123", "-0.0456"}),
-           Row("IAE H [m x samples]", {"3.500", "7.250"}),        // 1.5 + 2.0, 3.25 + 4.0
-           Row("IAE q_c [m3/h x samples]", {"0.750", "0.500"}),   // 0.25 + 0.5, 0.125 + 0.375
-           Row("final offset H [m]", {"-6.2e-06", "0.00123"}),    // the last segment's
+           Row("IAE H [m x samples]", {"3.500", "7.250"}),       // 1.5 + 2.0, 3.25 + 4.0
+           Row("IAE q_c [m3/h x samples]", {"0.750", "0.500"}),  // 0.25 + 0.5, 0.125 + 0.375
+           Row("final offset H [m]", {"-6.2e-06", "0.00123"}),   // the last segment's
            Row("final offset q_c [m3/h]", {"0.0015", "-0.00025"}),
            Row("total cost", {"31234.5", "40000"}),
            Row("samples", {"30", "30"}),
@@ -303,9 +338,10 @@ TEST(RnmpcReport, TablesHoldEachRunsNumbersSideBySide) {
                       "<td class=\"text\">NMPC_MM</td><td>2.000</td><td>0.500</td><td>7</td>"
                       "<td>not settled</td><td>-6.2e-06</td><td>0.0015</td></tr>"),
             std::string::npos);
-  EXPECT_NE(html.find("<td></td><td></td><td></td><td class=\"text\">RNMPC_MZ [1,2]</td><td>4.000</td>"
-                      "<td>0.375</td><td>9</td><td>11</td><td>0.00123</td><td>-0.00025</td></tr>"),
-            std::string::npos);
+  EXPECT_NE(
+      html.find("<td></td><td></td><td></td><td class=\"text\">RNMPC_MZ [1,2]</td><td>4.000</td>"
+                "<td>0.375</td><td>9</td><td>11</td><td>0.00123</td><td>-0.00025</td></tr>"),
+      std::string::npos);
   ExpectSelfContained(html);
   EXPECT_EQ(EmbeddedPngs(html).size(), 0u);
   // Written atomically: nothing but the report in its folder.
@@ -419,16 +455,16 @@ TEST(RnmpcReport, MissingPythonOrMatplotlibSkipsTheFiguresAndSaysSo) {
   TempDir dir;
   WriteTwoRuns(dir / "runs");
   const fs::path out = dir / "r.html";
-  auto r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(),
-                     "--python", (dir / "no_such_python").string()});
+  auto r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(), "--python",
+                     (dir / "no_such_python").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.err.find("warning"), std::string::npos) << r.err;
   EXPECT_NE(ReadFile(out).find("Figures skipped: no Python interpreter"), std::string::npos);
   if (!HavePython()) GTEST_SKIP() << "no Python: the matplotlib protocol is not exercised";
   // The plot script's exit code 3 means "matplotlib is missing".
   WriteText(dir / "fake_plot.py", "import sys\nsys.exit(3)\n");
-  r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(),
-                "--plot-script", (dir / "fake_plot.py").string()});
+  r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(), "--plot-script",
+                (dir / "fake_plot.py").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(ReadFile(out).find("Figures skipped: matplotlib is missing"), std::string::npos);
 }
@@ -446,8 +482,8 @@ TEST(RnmpcReport, FailingPlotScriptIsAnErrorAndWritesNothing) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("samples.csv:7: 3 fields"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out"));
-  r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(),
-                "--plot-script", (dir / "absent.py").string()});
+  r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(), "--plot-script",
+                (dir / "absent.py").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("absent.py"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(dir / "out"));
@@ -539,14 +575,15 @@ TEST(RnmpcReport, LhsPlotScriptDrawsEveryFigure) {
                                              "lhs_boxplots"}));
   // A missing column is an error naming the file.
   WriteText(dir / "bad" / "campaign.csv", "t_s,f_Hz\n0,50\n");
-  EXPECT_EQ(Shell("'" + ResolvePython("") + "' '" + script.string() + "' '" +
-                  (dir / "bad").string() + "' --out '" + (dir / "png2").string() +
-                  "' >/dev/null 2>&1"),
-            1);
+  EXPECT_EQ(
+      Shell("'" + ResolvePython("") + "' '" + script.string() + "' '" + (dir / "bad").string() +
+            "' --out '" + (dir / "png2").string() + "' >/dev/null 2>&1"),
+      1);
 }
 
 TEST(RnmpcReport, RendersInHeadlessChromium) {
-  if (Shell("command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1") != 0) {
+  if (Shell("command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1") !=
+      0) {
     GTEST_SKIP() << "chromium is not installed (Debian package chromium): render check skipped";
   }
   TempDir dir;
@@ -557,7 +594,8 @@ TEST(RnmpcReport, RendersInHeadlessChromium) {
   if (!plots) args.push_back("--no-plots");
   ASSERT_EQ(RunSrmpc(args).exit_code, 0);
   const std::string check =
-      "bash '" + (fs::path(SRMPC_SOURCE_DIR) / "scripts" / "check_report_renders.sh").string() + "' ";
+      "bash '" + (fs::path(SRMPC_SOURCE_DIR) / "scripts" / "check_report_renders.sh").string() +
+      "' ";
   EXPECT_EQ(Shell(check + "'" + (dir / "r.html").string() + "' --min-images " +
                   (plots ? "4" : "0") + " >/dev/null 2>&1"),
             0);

@@ -42,8 +42,8 @@ Eigen::Matrix2d SteadyGain(const esp::Model& model, const esp::Inputs& u) {
 }
 
 // Realistic scales (those of the single-zone data set).
-const nt::ScaleMap kScales = {{"H", {69.1, 32.2}}, {"qc", {2.2, 0.7}}, {"f", {45.6, 9.2}},
-                              {"zc", {0.35, 0.144}}};
+const nt::ScaleMap kScales = {
+    {"H", {69.1, 32.2}}, {"qc", {2.2, 0.7}}, {"f", {45.6, 9.2}}, {"zc", {0.35, 0.144}}};
 
 // y(t) = y(t-1) + g_f (f(t) - f(t-1)) + g_z (Zc(t) - Zc(t-1)) written on scaled variables, as a
 // one-member front for output `y` ("H" or "qc"); `gain` scales the plant gains (model error).
@@ -78,7 +78,8 @@ struct ManifestFixture {
     for (const auto& [name, k] : gain_error) {
       for (int o = 0; o < 2; ++o) {
         const std::string y = o == 0 ? "H" : "qc";
-        sr::WriteFront(dir / (name + "_" + y + ".json"), IncrementalFront(y, k * G(o, 0), k * G(o, 1), factors));
+        sr::WriteFront(dir / (name + "_" + y + ".json"),
+                       IncrementalFront(y, k * G(o, 0), k * G(o, 1), factors));
       }
       pairs[name] = {{"H", {{"front", name + "_H.json"}}}, {"qc", {{"front", name + "_qc.json"}}}};
     }
@@ -97,7 +98,7 @@ struct ManifestFixture {
   }
 };
 
-const std::map<std::string, double> kPairs = {{"a", 1.0}, {"b", 0.8}, {"c", 1.25}, {"z1", 1.0},
+const std::map<std::string, double> kPairs = {{"a", 1.0},  {"b", 0.8},  {"c", 1.25}, {"z1", 1.0},
                                               {"z2", 1.0}, {"z3", 1.0}, {"z4", 1.0}};
 
 TEST(RnmpcControllers, NamesRoundTripAndUnknownNamesAreRejected) {
@@ -274,8 +275,10 @@ TEST(RnmpcControllers, SrControllersTrackOffsetFreeOnThePlant) {
     EXPECT_EQ(run.metrics.violation_samples, 0) << ToString(kind);
     for (int k : {39, 69}) {
       const auto& r = run.records[k];
-      EXPECT_LT(std::abs(r.setpoint[0] - r.y_plant[0]), 0.005 * r.setpoint[0]) << ToString(kind) << " H at " << k;
-      EXPECT_LT(std::abs(r.setpoint[1] - r.y_plant[1]), 0.005 * r.setpoint[1]) << ToString(kind) << " q_c at " << k;
+      EXPECT_LT(std::abs(r.setpoint[0] - r.y_plant[0]), 0.005 * r.setpoint[0])
+          << ToString(kind) << " H at " << k;
+      EXPECT_LT(std::abs(r.setpoint[1] - r.y_plant[1]), 0.005 * r.setpoint[1])
+          << ToString(kind) << " q_c at " << k;
     }
   }
 }
@@ -283,9 +286,9 @@ TEST(RnmpcControllers, SrControllersTrackOffsetFreeOnThePlant) {
 TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifest) {
   // Every front holds three members: the plant's gains x1 (the simplest), x4 (next: sluggish
   // moves) and x-1 (the most complex: the wrong sign). Only the first tracks well in closed loop.
-  ManifestFixture fx({{"a", 1.0}, {"b", 1.0}, {"c", 1.0}, {"z1", 1.0}, {"z2", 1.0}, {"z3", 1.0},
-                      {"z4", 1.0}},
-                     {1.0, 4.0, -1.0});
+  ManifestFixture fx(
+      {{"a", 1.0}, {"b", 1.0}, {"c", 1.0}, {"z1", 1.0}, {"z2", 1.0}, {"z3", 1.0}, {"z4", 1.0}},
+      {1.0, 4.0, -1.0});
   const esp::Model model;
   ScenarioSpec spec = ScenarioSpec::Builtin("1");
   spec.samples = 40;
@@ -355,7 +358,8 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   for (const auto& run : r.comparison) {
     EXPECT_TRUE(run.error.empty()) << run.error;
     EXPECT_EQ(run.scenario, "3t");
-    const auto s = nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / run.name / "summary.json"));
+    const auto s =
+        nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / run.name / "summary.json"));
     EXPECT_EQ(s["constraint_correction"], run.constraint_correction);
     EXPECT_EQ(s["scenario"], "3t");
     EXPECT_DOUBLE_EQ(s["total_cost"].get<double>(), run.metrics.total_cost);
@@ -370,9 +374,11 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   EXPECT_TRUE(r.ensemble[2].error.empty()) << r.ensemble[2].error;
   EXPECT_EQ(r.ensemble[2].num_models, 8);
   // Each run's folder holds its summary, with the metrics the report holds.
-  const auto summary = nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / "s2_RNMPC_SZ_sqp" / "summary.json"));
+  const auto summary =
+      nlohmann::json::parse(test::ReadFile(fx.dir / "runs" / "s2_RNMPC_SZ_sqp" / "summary.json"));
   EXPECT_EQ(summary["controller"], "RNMPC_SZ");
-  EXPECT_DOUBLE_EQ(summary["solve_time_ms"]["mean"].get<double>(), r.timing[1].metrics.solve_time_mean_ms);
+  EXPECT_DOUBLE_EQ(summary["solve_time_ms"]["mean"].get<double>(),
+                   r.timing[1].metrics.solve_time_mean_ms);
   const nlohmann::json j = results::BenchJson(r);
   EXPECT_EQ(j["schema"], "srmpc.bench");
   EXPECT_EQ(j["timing"].size(), 2u);

@@ -94,7 +94,8 @@ TEST(EnsembleCover, FreeRunFeedsBackItsOwnPredictions) {
   ASSERT_EQ(p.size(), static_cast<std::size_t>((6 - k + 1) * k));
   for (int r = 0; r + k <= 6; ++r) {
     const double start = r == 0 ? y[0] : y[r - 1];
-    for (int j = 0; j < k; ++j) EXPECT_DOUBLE_EQ(p[r * k + j], start + 1 + j) << "r " << r << " j " << j;
+    for (int j = 0; j < k; ++j)
+      EXPECT_DOUBLE_EQ(p[r * k + j], start + 1 + j) << "r " << r << " j " << j;
   }
 }
 
@@ -112,9 +113,9 @@ TEST(EnsembleCover, GreedyPicksTheDocumentedSet) {
   };
   std::vector<double> nominal(10);
   for (int i = 0; i < 10; ++i) nominal[i] = y[i] - 0.5;
-  const std::vector<MemberSides> sides = {Sides(nominal, y), Sides(above_on(0, 5), y), Sides(above_on(0, 7), y),
-                                          Sides(above_on(0, 7), y), Sides(above_on(8, 9), y),
-                                          Sides(above_on(0, 9), y)};
+  const std::vector<MemberSides> sides = {Sides(nominal, y),        Sides(above_on(0, 5), y),
+                                          Sides(above_on(0, 7), y), Sides(above_on(0, 7), y),
+                                          Sides(above_on(8, 9), y), Sides(above_on(0, 9), y)};
   const std::vector<int> complexity = {20, 5, 9, 4, 7, 3};
   const std::vector<char> eligible = {1, 1, 1, 1, 1, 0};
   FrontCoverOptions o;
@@ -157,8 +158,9 @@ struct TinyCase {
   TinyCase() {
     fs::create_directories(dir / "models/fronts");
     // H members: 50.5 (the nominal, complexity 1), 49 (2), 52 (3), 40 (4).
-    sr::WriteFront(dir / "models/fronts/single_H.json",
-                   Front("H", {C(50.5), C(49.0), C(52.0), C(40.0)}, {1, 2, 3, 4}, {0.1, 0.2, 0.3, 0.4}));
+    sr::WriteFront(
+        dir / "models/fronts/single_H.json",
+        Front("H", {C(50.5), C(49.0), C(52.0), C(40.0)}, {1, 2, 3, 4}, {0.1, 0.2, 0.3, 0.4}));
     sr::WriteFront(dir / "models/fronts/single_qc.json", Front("qc", {C(2.0)}, {1}, {0.1}));
     std::ofstream(dir / "models/manifest.json") << R"({
       "schema": "srmpc.models_manifest", "schema_version": 1, "inputs": ["f", "zc"], "outputs": ["H", "qc"],
@@ -186,7 +188,8 @@ TEST(EnsembleCover, SelectionFromFrontsAndTheManifestItWrites) {
   o.min_complexity = 1;
   o.max_member_nrmse = 500;  // 40 is about 10.5 m off a 1 m range: not eligible
   const std::vector<CoverSeries> series = {ReadCoverSeries(t.dir / "val/plant0", base.outputs, o)};
-  const FrontCoverResult r = SelectFromFronts(base, {t.dir / "models/fronts/single_H.json"}, series, o);
+  const FrontCoverResult r =
+      SelectFromFronts(base, {t.dir / "models/fronts/single_H.json"}, series, o);
   ASSERT_EQ(r.outputs.size(), 2u);
   // 19 windows of 2 steps; half the samples are 50, half 51.
   EXPECT_EQ(r.samples, 38);
@@ -223,7 +226,8 @@ TEST(EnsembleCover, SelectionFromFrontsAndTheManifestItWrites) {
   const esp::Model plant;
   const ScenarioSpec spec = LoadScenario("1", "");
   const Controller c = MakeController(plant, spec, ParseControllerSpec("RNMPC_SZ:RNMPC_SEL"), &m);
-  EXPECT_EQ(c.model_names, (std::vector<std::string>{"single_nominal", "selected_1", "selected_2"}));
+  EXPECT_EQ(c.model_names,
+            (std::vector<std::string>{"single_nominal", "selected_1", "selected_2"}));
   // The zone-scheduled variant: RNMPC_MZ's zones, the selected pairs as extra constraints.
   EXPECT_EQ(m.controllers.at(kSelectedZonesEntry).zones, base.controllers.at("RNMPC_MZ").zones);
   EXPECT_EQ(m.controllers.at(kSelectedZonesEntry).constraints,
@@ -278,11 +282,16 @@ TEST(EnsembleCover, ControllerSpecs) {
 TEST(EnsembleCoverCli, SelectsWritesAndRejectsBadInput) {
   TinyCase t;
   const std::string out = (t.dir / "selected.json").string();
-  const std::vector<std::string> common = {"ensemble", "select", "--fronts", (t.dir / "models/fronts").string(),
-                                           "--models", (t.dir / "models/manifest.json").string(),
-                                           "--horizon", "2", "--min-complexity", "1", "--max-member-nrmse", "500"};
+  const std::vector<std::string> common = {
+      "ensemble",           "select",
+      "--fronts",           (t.dir / "models/fronts").string(),
+      "--models",           (t.dir / "models/manifest.json").string(),
+      "--horizon",          "2",
+      "--min-complexity",   "1",
+      "--max-member-nrmse", "500"};
   auto args = common;
-  for (const char* a : {"--validation", "", "--max-models", "3", "--json", "--out", ""}) args.push_back(a);
+  for (const char* a : {"--validation", "", "--max-models", "3", "--json", "--out", ""})
+    args.push_back(a);
   args[args.size() - 6] = (t.dir / "val").string();
   args.back() = out;
   const auto r = srmpc::test::RunSrmpc(args);
@@ -300,8 +309,8 @@ TEST(EnsembleCoverCli, SelectsWritesAndRejectsBadInput) {
   EXPECT_EQ(srmpc::test::RunSrmpc(both).exit_code, 2);
   // The output may not replace the manifest it extends.
   auto onto_input = common;
-  for (const std::string& a : {std::string("--validation"), (t.dir / "val").string(), std::string("--out"),
-                               (t.dir / "models/manifest.json").string()}) {
+  for (const std::string& a : {std::string("--validation"), (t.dir / "val").string(),
+                               std::string("--out"), (t.dir / "models/manifest.json").string()}) {
     onto_input.push_back(a);
   }
   const std::string before = srmpc::test::ReadFile(t.dir / "models/manifest.json");

@@ -17,14 +17,18 @@ namespace srmpc::rnmpc::test {
 namespace fs = std::filesystem;
 using narx::test::ScaleMap;
 
-inline const ScaleMap kUnitScales = {{"H", {0.0, 1.0}}, {"qc", {0.0, 1.0}}, {"f", {0.0, 1.0}}, {"zc", {0.0, 1.0}}};
+inline const ScaleMap kUnitScales = {
+    {"H", {0.0, 1.0}}, {"qc", {0.0, 1.0}}, {"f", {0.0, 1.0}}, {"zc", {0.0, 1.0}}};
 
 // dir/{train,validation,test}.csv and dataset.json for output `out`: `columns` (target first)
 // and `rows` in time order, the first n_train rows train, the next n_validation validation.
-inline void WriteDataset(const fs::path& dir, const std::string& out, const std::vector<std::string>& columns,
-                         const std::vector<std::vector<double>>& rows, int n_train, int n_validation) {
+inline void WriteDataset(const fs::path& dir, const std::string& out,
+                         const std::vector<std::string>& columns,
+                         const std::vector<std::vector<double>>& rows, int n_train,
+                         int n_validation) {
   fs::create_directories(dir);
-  nlohmann::json meta = narx::test::DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kUnitScales, /*raw=*/true);
+  nlohmann::json meta =
+      narx::test::DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kUnitScales, /*raw=*/true);
   meta["splits"] = {{"train", "train.csv"}, {"validation", "validation.csv"}, {"test", "test.csv"}};
   meta["split"] = {{"method", "chrono"}, {"rows_in_time_order", true}};
   meta["lags"] = {{"first_target_sample", 1}};
@@ -56,7 +60,9 @@ inline void WriteDataset(const fs::path& dir, const std::string& out, const std:
 // expression has, or one more than a non-constant) leaves `e` as it is: such a front may only
 // be used in memory (the selection rules read the labels), never written and read back.
 inline sr::Expression PadToComplexity(sr::Expression e, int complexity) {
-  const auto nodes = [](const sr::Expression& x) { return sr::Complexity(x, sr::ComplexityWeights{}); };
+  const auto nodes = [](const sr::Expression& x) {
+    return sr::Complexity(x, sr::ComplexityWeights{});
+  };
   int d = complexity - nodes(e);
   if (d == 1 && e.nodes.size() == 1 && e.nodes[0].op == sr::Op::kConstant) {
     return sr::MakeUnary(sr::Op::kNeg, sr::MakeConstant(-e.constants[0]));
@@ -74,10 +80,11 @@ inline sr::Expression PadToComplexity(sr::Expression e, int complexity) {
 // (and training losses) set to `losses` and complexities to `complexities` (each member's
 // expression padded to that many nodes, see PadToComplexity).
 inline sr::ParetoFront Front(const std::string& out, const std::vector<sr::Expression>& exprs,
-                             const std::vector<int>& complexities, const std::vector<double>& losses) {
-  sr::ParetoFront f = narx::test::MakeFront({out + "_t1", "f_t0"}, out + "_t0",
-                                            narx::test::DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kUnitScales),
-                                            exprs);
+                             const std::vector<int>& complexities,
+                             const std::vector<double>& losses) {
+  sr::ParetoFront f = narx::test::MakeFront(
+      {out + "_t1", "f_t0"}, out + "_t0",
+      narx::test::DatasetJson(out, {"H", "qc"}, {"f", "zc"}, kUnitScales), exprs);
   for (std::size_t i = 0; i < f.members.size(); ++i) {
     f.members[i].expr = PadToComplexity(exprs[i], complexities[i]);
     f.members[i].complexity = complexities[i];

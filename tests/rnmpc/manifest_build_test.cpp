@@ -33,13 +33,15 @@ TEST(ManifestBuild, NominalIsTheBestFreeRunNearTheLowestLoss) {
   // Losses: c3 0.010, c4 0.0095, c5 0.009 are within 1.5 x 0.009; c7 has the best free run but
   // a loss of 0.5. Among c3..c5 the free runs 0.1, 0.1, 2.0: c3 and c4 tie, the lower complexity
   // c3 wins.
-  const sr::ParetoFront f = Front("H", {V(0), V(0), V(0), V(0), V(0)}, {1, 3, 4, 5, 7},
-                                  {1.0, 0.010, 0.0095, 0.009, 0.5});
+  const sr::ParetoFront f =
+      Front("H", {V(0), V(0), V(0), V(0), V(0)}, {1, 3, 4, 5, 7}, {1.0, 0.010, 0.0095, 0.009, 0.5});
   const std::vector<double> nrmse = {50, 0.1, 0.1, 2.0, 0.0};
   EXPECT_EQ(NominalMember(f, [&](int i) { return nrmse[i]; }, {}), 1);
   ManifestBuildOptions wide;
   wide.nominal_loss_ratio = 100;  // now c7 qualifies and its free run is the best
-  EXPECT_EQ(NominalMember(f, [&](int i) { return nrmse[i]; }, wide), 4);
+  EXPECT_EQ(NominalMember(
+                f, [&](int i) { return nrmse[i]; }, wide),
+            4);
 }
 
 TEST(ManifestBuild, AlternatesDifferInStructureAndStayWithinTheLimits) {
@@ -48,10 +50,15 @@ TEST(ManifestBuild, AlternatesDifferInStructureAndStayWithinTheLimits) {
   // nominal's skeleton; idx 4 (c10) a 9 % free run; idx 5 (c11) yes; idx 6 (c12) loss 0.06.
   // In memory only, with free labels (the rule reads them): padding the members to their labels
   // would change their skeletons, which is what this test is about.
-  const std::vector<sr::Expression> members = {
-      Add(Mul(C(0.5), V(0)), V(1)), V(0), Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)),
-      Add(Mul(C(0.49), V(0)), V(1)), Sub(V(0), Mul(C(0.1), V(1))), Add(V(1), Div(V(0), C(2.0))), Sin(V(0))};
-  sr::ParetoFront f = Front("H", members, {3, 5, 8, 9, 10, 11, 12}, {0.01, 0.005, 0.02, 0.03, 0.04, 0.045, 0.06});
+  const std::vector<sr::Expression> members = {Add(Mul(C(0.5), V(0)), V(1)),
+                                               V(0),
+                                               Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)),
+                                               Add(Mul(C(0.49), V(0)), V(1)),
+                                               Sub(V(0), Mul(C(0.1), V(1))),
+                                               Add(V(1), Div(V(0), C(2.0))),
+                                               Sin(V(0))};
+  sr::ParetoFront f =
+      Front("H", members, {3, 5, 8, 9, 10, 11, 12}, {0.01, 0.005, 0.02, 0.03, 0.04, 0.045, 0.06});
   for (std::size_t i = 0; i < members.size(); ++i) f.members[i].expr = members[i];
   const std::vector<double> nrmse = {0.1, 1, 1, 1, 9, 2, 0};
   const auto fn = [&](int i) { return nrmse[i]; };
@@ -79,10 +86,12 @@ void WriteTinyModels(const fs::path& dir) {
     for (const std::string out : {"H", "qc"}) {
       const fs::path front = dir / "fronts" / (std::string(c) + "_" + out + ".json");
       fs::create_directories(front.parent_path());
-      sr::WriteFront(front, Front(out,
-                                  {V(0), Add(Mul(C(0.5), V(0)), V(1)), Add(Add(Mul(C(0.5), V(0)), V(1)), C(3.0)),
-                                   Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)), Add(V(1), Div(V(0), C(2.0)))},
-                                  {1, 5, 7, 9, 11}, {1.0, 0.010, 0.009, 0.02, 0.045}));
+      sr::WriteFront(
+          front,
+          Front(out,
+                {V(0), Add(Mul(C(0.5), V(0)), V(1)), Add(Add(Mul(C(0.5), V(0)), V(1)), C(3.0)),
+                 Mul(Add(V(0), Mul(C(2.0), V(1))), C(0.5)), Add(V(1), Div(V(0), C(2.0)))},
+                {1, 5, 7, 9, 11}, {1.0, 0.010, 0.009, 0.02, 0.045}));
       std::vector<std::vector<double>> rows;
       double y = 1.0;
       for (int t = 0; t < 40; ++t) {
@@ -103,7 +112,9 @@ TEST(ManifestBuild, BuildsTheManifestByTheRules) {
   const ManifestBuildResult r = BuildManifest(t / "fronts", t / "ds", out);
   EXPECT_TRUE(r.warnings.empty());
   const narx::ModelsManifest& m = r.manifest;
-  const auto cx = [&](const std::string& pair, const std::string& o) { return m.pairs.at(pair).models.at(o).select.value; };
+  const auto cx = [&](const std::string& pair, const std::string& o) {
+    return m.pairs.at(pair).models.at(o).select.value;
+  };
   for (const std::string o : {"H", "qc"}) {
     EXPECT_EQ(cx("single_nominal", o), 5);
     EXPECT_EQ(cx("single_alt1", o), 9);
@@ -116,8 +127,9 @@ TEST(ManifestBuild, BuildsTheManifestByTheRules) {
             (std::vector<std::string>{"single_nominal", "single_alt1", "single_alt2"}));
   EXPECT_EQ(m.controllers.at("RNMPC_MZ").zones.at(4), "zone4");
   // The file the CLI writes loads and holds the same choice.
-  const auto run = srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(), "--datasets",
-                                          (t / "ds").string(), "--out", out.string(), "--json"});
+  const auto run =
+      srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(), "--datasets",
+                             (t / "ds").string(), "--out", out.string(), "--json"});
   ASSERT_EQ(run.exit_code, 0) << run.err;
   const narx::ModelsManifest back = narx::ReadManifest(out);
   EXPECT_EQ(narx::ManifestToJson(back), narx::ManifestToJson(m));
@@ -129,15 +141,17 @@ TEST(ManifestBuild, CliErrors) {
   WriteTinyModels(t.path());
   fs::remove(t / "fronts/zone2_qc.json");
   const fs::path out = t / "manifest.json";
-  const auto r = srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(), "--datasets",
-                                        (t / "ds").string(), "--out", out.string()});
+  const auto r = srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(),
+                                        "--datasets", (t / "ds").string(), "--out", out.string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("zone2_qc.json"), std::string::npos) << r.err;
   EXPECT_FALSE(fs::exists(out));
-  EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string()}).exit_code, 2);
+  EXPECT_EQ(
+      srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string()}).exit_code,
+      2);
   EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "frobnicate"}).exit_code, 2);
-  EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "build", "--fronts", "a", "--datasets", "b", "--out", "c",
-                                   "--nominal-loss-ratio", "0.5"})
+  EXPECT_EQ(srmpc::test::RunSrmpc({"manifest", "build", "--fronts", "a", "--datasets", "b", "--out",
+                                   "c", "--nominal-loss-ratio", "0.5"})
                 .exit_code,
             2);
 }

@@ -92,8 +92,10 @@ TEST(RnmpcMetrics, EverySetpointBiasOrDisturbanceEventStartsASegment) {
   ScenarioSpec spec;
   spec.samples = 100;
   spec.setpoints = {{0, 40.0, 1.5}, {30, 60.0, 2.5}};
-  spec.bias_steps = {{50, -1.5, 0.0}, {30, 0.0, -0.02}};  // the second one coincides with a set-point
-  spec.disturbance_steps = {{70, 0.5e5, 0.0}, {120, 0.0, -0.2e5}};  // the second one is after the run
+  spec.bias_steps = {{50, -1.5, 0.0},
+                     {30, 0.0, -0.02}};  // the second one coincides with a set-point
+  spec.disturbance_steps = {{70, 0.5e5, 0.0},
+                            {120, 0.0, -0.2e5}};  // the second one is after the run
   const auto run = GeometricRun(spec, 0.8);
   const RunMetrics m = ComputeMetrics(spec, run);
   ASSERT_EQ(m.segments.size(), 4u);
@@ -170,18 +172,19 @@ TEST(RnmpcMetrics, SummaryReadsBackWhatItWrote) {
   bad.erase("schema");
   bad.erase("version");
   bad.erase("constraint_correction");
-  EXPECT_EQ(RunSummaryFromJson(bad, "old.json").constraint_correction, "");  // pre-schema files load
+  EXPECT_EQ(RunSummaryFromJson(bad, "old.json").constraint_correction,
+            "");  // pre-schema files load
 }
 
 TEST(RnmpcMetrics, SummaryHasTheDocumentedKeys) {
   ScenarioSpec spec = ScenarioSpec::Builtin("2");
   const RunMetrics m = ComputeMetrics(spec, GeometricRun(spec, 0.5));
   const auto j = SummaryJson(spec, "RNMPC_MZ", "sqp", {1, 2, 3, 4}, m);
-  for (const char* key : {"scenario", "controller", "solver", "ensemble", "noise", "samples",
-                          "solve_time_ms", "sqp_iterations_mean", "qp_iterations_mean",
-                          "fallbacks", "violation_samples", "worst_violation_m", "min_margin_m",
-                          "segments", "total_cost", "constraint_correction",
-                          "envelope_backoff_m", "schema", "version"}) {
+  for (const char* key :
+       {"scenario", "controller", "solver", "ensemble", "noise", "samples", "solve_time_ms",
+        "sqp_iterations_mean", "qp_iterations_mean", "fallbacks", "violation_samples",
+        "worst_violation_m", "min_margin_m", "segments", "total_cost", "constraint_correction",
+        "envelope_backoff_m", "schema", "version"}) {
     EXPECT_TRUE(j.contains(key)) << key;
   }
   EXPECT_EQ(j.size(), 19u);

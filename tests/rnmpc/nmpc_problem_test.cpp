@@ -7,14 +7,14 @@
 #include <cmath>
 #include <map>
 
-#include <Eigen/Cholesky>
 #include <gtest/gtest.h>
+#include <Eigen/Cholesky>
 
 #include "srmpc/esp_model/steady_state.h"
-#include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/nlp/ipopt_backend.h"
-#include "srmpc/rnmpc/mechanistic_predictor.h"
 #include "srmpc/nlp/sqp_solver.h"
+#include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/mechanistic_predictor.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -34,9 +34,7 @@ class LagPredictor : public Predictor {
         0.03 * u[0] / std::sqrt(u[1]);
     return d;
   }
-  void Reset(const esp::Inputs& u, const Eigen::Vector2d&) override {
-    y_ = s_ * F({u.f_Hz, u.zc});
-  }
+  void Reset(const esp::Inputs& u, const Eigen::Vector2d&) override { y_ = s_ * F({u.f_Hz, u.zc}); }
   Eigen::Vector2d Advance(const esp::Inputs& u, const Eigen::Vector2d&) override {
     y_ = a_ * y_ + (1 - a_) * s_ * F({u.f_Hz, u.zc});
     return y_;
@@ -152,8 +150,10 @@ TEST(RnmpcNmpcProblem, ConstraintCountsPerModelAndMoveBlocking) {
     Prediction pr;
     ens.owned[2]->Predict(ens.owned[2]->last_U, &pr, false);
     const double H = pr.Y(5, 0), q = pr.Y(5, 1);
-    EXPECT_NEAR(e.c[p.envelope_row(2, 5, 0)], H - envelope.k_ut() * q * q - o.envelope_backoff_m, 1e-9);
-    EXPECT_NEAR(e.c[p.envelope_row(2, 5, 1)], envelope.k_dt() * q * q - H - o.envelope_backoff_m, 1e-9);
+    EXPECT_NEAR(e.c[p.envelope_row(2, 5, 0)], H - envelope.k_ut() * q * q - o.envelope_backoff_m,
+                1e-9);
+    EXPECT_NEAR(e.c[p.envelope_row(2, 5, 1)], envelope.k_dt() * q * q - H - o.envelope_backoff_m,
+                1e-9);
   }
 }
 
@@ -214,9 +214,16 @@ TEST(RnmpcNmpcProblem, DefaultConstraintFormIsThePapersAndTheFormsGiveDifferentR
   // linearisation) do.
   EXPECT_DOUBLE_EQ(by_form[ConstraintCorrection::kNone].f, by_form[ConstraintCorrection::kOwn].f);
   const int env0 = 12;  // first envelope row (after the 2 Nc input rows)
-  const auto rows = [&](ConstraintCorrection f) { return by_form[f].c.tail(by_form[f].c.size() - env0); };
-  EXPECT_GT((rows(ConstraintCorrection::kNone) - rows(ConstraintCorrection::kOwn)).cwiseAbs().maxCoeff(), 0.5);
-  EXPECT_GT((rows(ConstraintCorrection::kOwn) - rows(ConstraintCorrection::kNominal)).cwiseAbs().maxCoeff(), 0.5);
+  const auto rows = [&](ConstraintCorrection f) {
+    return by_form[f].c.tail(by_form[f].c.size() - env0);
+  };
+  EXPECT_GT(
+      (rows(ConstraintCorrection::kNone) - rows(ConstraintCorrection::kOwn)).cwiseAbs().maxCoeff(),
+      0.5);
+  EXPECT_GT((rows(ConstraintCorrection::kOwn) - rows(ConstraintCorrection::kNominal))
+                .cwiseAbs()
+                .maxCoeff(),
+            0.5);
   EXPECT_GT((by_form[ConstraintCorrection::kNone].jac - by_form[ConstraintCorrection::kOwn].jac)
                 .cwiseAbs()
                 .maxCoeff(),
@@ -265,12 +272,13 @@ TEST(RnmpcNmpcProblem, GradientsMatchCentralDifferencesMechanistic) {
 }
 
 // Scaled distance |(a - b) / u_scale|_inf of two move vectors.
-double ScaledDistance(const Eigen::VectorXd& a, const Eigen::VectorXd& b, const Eigen::Vector2d& s) {
+double ScaledDistance(const Eigen::VectorXd& a, const Eigen::VectorXd& b,
+                      const Eigen::Vector2d& s) {
   return ((a - b).array() / s.replicate(a.size() / 2, 1).array()).abs().maxCoeff();
 }
 
-void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eigen::Vector2d& u_scale,
-                            bool expect_active) {
+void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0,
+                            const Eigen::Vector2d& u_scale, bool expect_active) {
   nlp::SqpSolver::Options so;
   so.max_iterations = 200;
   // Damped BFGS on the Lagrangian: it sees the envelope rows' curvature that Gauss-Newton
@@ -306,10 +314,11 @@ void ExpectSqpAndIpoptAgree(NmpcProblem* p, const Eigen::VectorXd& z0, const Eig
   if (expect_active) {
     EXPECT_GT(active, 1e-6) << "no envelope row is active";
   }
-  std::printf("  SQP %d iterations %.2f ms, IPOPT %d iterations %d evaluations %.2f ms, "
-              "|dz/u_scale| %.1e, max |y_env| %.3g\n",
-              s.iterations, s.time_ms, is.iterations, is.evaluations, is.time_ms,
-              ScaledDistance(z_sqp, z_ip, u_scale), active);
+  std::printf(
+      "  SQP %d iterations %.2f ms, IPOPT %d iterations %d evaluations %.2f ms, "
+      "|dz/u_scale| %.1e, max |y_env| %.3g\n",
+      s.iterations, s.time_ms, is.iterations, is.evaluations, is.time_ms,
+      ScaledDistance(z_sqp, z_ip, u_scale), active);
 }
 
 TEST(RnmpcNmpcProblem, SqpAndIpoptReachTheSameOptimumWithAnActiveEnvelopeRow) {

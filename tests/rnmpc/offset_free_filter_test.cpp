@@ -55,7 +55,8 @@ TEST(RnmpcOffsetFreeFilter, RemovesAConstantBias) {
     o.K = K;
     OffsetFreeFilter filter(2, o);
     const Eigen::Vector2d bias(3.0, -0.2);
-    for (int k = 0; k < 400; ++k) filter.Update(Eigen::Vector2d(10, 1) + bias, Eigen::Vector2d(10, 1));
+    for (int k = 0; k < 400; ++k)
+      filter.Update(Eigen::Vector2d(10, 1) + bias, Eigen::Vector2d(10, 1));
     EXPECT_NEAR((filter.correction() - bias).norm(), 0.0, 1e-9);
     EXPECT_NEAR(filter.prior_error().norm(), 0.0, 1e-9);
   }

@@ -162,8 +162,8 @@ TEST(RobustnessDraw, EpisodesFollowTheDesign) {
     const auto ss = esp::SolveSteadyState(nominal, *s.initial_inputs);
     EXPECT_NEAR(ss.y.H_m, s.setpoints[0].H_m, 1e-9 * ss.y.H_m);
     const esp::Model plant(d.plant_params);
-    const auto inv = esp::SolveInverse(plant, s.setpoints[0].H_m, s.setpoints[0].qc_m3h,
-                                       d.plant_disturbances);
+    const auto inv =
+        esp::SolveInverse(plant, s.setpoints[0].H_m, s.setpoints[0].qc_m3h, d.plant_disturbances);
     ASSERT_TRUE(inv.ok());
     EXPECT_GE(inv.u.f_Hz, 30.0);
     EXPECT_LE(inv.u.f_Hz, 60.0);
@@ -297,9 +297,10 @@ TEST(RobustnessAggregate, IndependentOfRowOrderAndCountsPairs) {
   EXPECT_EQ(p["both_violate"], 1);
   EXPECT_DOUBLE_EQ(p["mcnemar_p"].get<double>(), 0.5);
   // a missing row is reported as missing, not as a clean episode
-  rows.erase(std::remove_if(rows.begin(), rows.end(),
-                            [](const EpisodeRow& r) { return r.episode == 3 && r.controller == "B"; }),
-             rows.end());
+  rows.erase(
+      std::remove_if(rows.begin(), rows.end(),
+                     [](const EpisodeRow& r) { return r.episode == 3 && r.controller == "B"; }),
+      rows.end());
   const auto partial = AggregateCampaign(info, rows);
   EXPECT_EQ(partial["per_controller"]["B"]["missing"], 1);
   EXPECT_EQ(partial["paired"][0]["episodes"], 3);
@@ -320,7 +321,10 @@ TEST(RobustnessEnsemble, SelectsTheSmallestEnsembleNotSignificantlyWorse) {
       r.controller = key;
       r.finished = true;
       r.samples = 10;
-      const int limit = key == "NMPC_SRM" ? 40 : key == "RNMPC_MZ_1" ? 12 : key == "RNMPC_MZ_12" ? 4 : 3;
+      const int limit = key == "NMPC_SRM"      ? 40
+                        : key == "RNMPC_MZ_1"  ? 12
+                        : key == "RNMPC_MZ_12" ? 4
+                                               : 3;
       r.violation_samples = e < limit ? 1 : 0;
       r.solve_mean_ms = 0.1 * static_cast<double>(key.size());
       rows.push_back(r);

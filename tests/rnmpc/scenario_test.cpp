@@ -1,5 +1,5 @@
-// The built-in scenarios against docs/scenarios.md and the plant (set-points reachable, in the zones
-// the document names), and the JSON override format.
+// The built-in scenarios against docs/scenarios.md and the plant (set-points reachable, in the
+// zones the document names), and the JSON override format.
 #include "srmpc/rnmpc/scenario.h"
 
 #include <gtest/gtest.h>
@@ -46,8 +46,7 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
   const ScenarioSpec s3 = ScenarioSpec::Builtin("3");
   const int zones[] = {4, 3, 2, 1};
   for (size_t i = 0; i < s3.setpoints.size(); ++i) {
-    EXPECT_EQ(esp::SolveInverse(model, s3.setpoints[i].H_m, s3.setpoints[i].qc_m3h).zone,
-              zones[i]);
+    EXPECT_EQ(esp::SolveInverse(model, s3.setpoints[i].H_m, s3.setpoints[i].qc_m3h).zone, zones[i]);
   }
   // Scenario 3t: scenario 3's schedule on the tight envelope, last set-point (108 m, 2.0 m3/h)
   // in zone 1 at f = 50.78 Hz, Zc = 0.1994, 7 m under the tight H_max.
@@ -86,7 +85,8 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
 // data set `srmpc narx` wrote), an independent record of the same numbers.
 TEST(RnmpcScenario, CostScalingIsTheSingleZoneDataSetsScaler) {
   const ControllerTuning t;
-  const std::filesystem::path fronts = std::filesystem::path(SRMPC_SOURCE_DIR) / "models" / "fronts";
+  const std::filesystem::path fronts =
+      std::filesystem::path(SRMPC_SOURCE_DIR) / "models" / "fronts";
   const auto scaler_of = [&](const std::string& front) {
     return nlohmann::json::parse(test::ReadFile(fronts / front))["dataset"]["scaler"]["variables"];
   };
@@ -111,7 +111,8 @@ TEST(RnmpcScenario, ConstraintFormAndBackoffAreRunSettings) {
   EXPECT_FALSE(Parse("corrected", &untouched));
   EXPECT_EQ(untouched, ConstraintCorrection::kNominal);
   test::TempDir dir;
-  WriteFileAtomically(dir / "s.json", R"({"constraint_correction": "own", "envelope_backoff_m": 0.25,
+  WriteFileAtomically(dir / "s.json",
+                      R"({"constraint_correction": "own", "envelope_backoff_m": 0.25,
       "tuning": {"y_scale": [10, 1], "u_scale": [5, 0.1]}})");
   const ScenarioSpec s = LoadScenario("3t", dir / "s.json");
   EXPECT_EQ(s.constraint_correction, ConstraintCorrection::kOwn);
@@ -125,8 +126,10 @@ TEST(RnmpcScenario, ConstraintFormAndBackoffAreRunSettings) {
     WriteFileAtomically(dir / "b.json", text);
     return ErrorOf([&] { LoadScenario("2", dir / "b.json"); });
   };
-  EXPECT_NE(error_of(R"({"constraint_correction": "both"})").find("constraint_correction"), std::string::npos);
-  EXPECT_NE(error_of(R"({"envelope_backoff_m": -1})").find("envelope_backoff_m"), std::string::npos);
+  EXPECT_NE(error_of(R"({"constraint_correction": "both"})").find("constraint_correction"),
+            std::string::npos);
+  EXPECT_NE(error_of(R"({"envelope_backoff_m": -1})").find("envelope_backoff_m"),
+            std::string::npos);
   EXPECT_NE(error_of(R"({"tuning": {"y_scale": [0, 1]}})").find("y_scale"), std::string::npos);
 }
 
@@ -153,8 +156,9 @@ TEST(RnmpcScenario, JsonOverridesAndRoundTrips) {
   EXPECT_EQ(s.envelope.name, "standard");
   EXPECT_EQ(s.setpoints.size(), 4u);
   ScenarioSpec three = ScenarioSpec::Builtin("3");
-  EXPECT_THROW(ApplyScenarioJson(nlohmann::json::parse(R"({"envelope": "tight"})"), "x.json", &three),
-               Error);
+  EXPECT_THROW(
+      ApplyScenarioJson(nlohmann::json::parse(R"({"envelope": "tight"})"), "x.json", &three),
+      Error);
   // The full JSON reproduces the spec.
   ScenarioSpec back = ScenarioSpec::Builtin("1");
   ApplyScenarioJson(ScenarioToJson(s), "round-trip", &back);
@@ -172,9 +176,9 @@ TEST(RnmpcScenario, BadFilesNameTheKey) {
   EXPECT_NE(load(R"({"tuning": {"Q": [1]}})").find("tuning.Q"), std::string::npos);
   EXPECT_NE(load(R"({"setpoints": [{"k": 3, "H_m": 40, "qc_m3h": 2}]})").find("k = 0"),
             std::string::npos);
-  EXPECT_NE(load(R"({"setpoints": [{"k": 0, "H_m": "high", "qc_m3h": 2}]})")
-                .find("setpoints[0].H_m"),
-            std::string::npos);
+  EXPECT_NE(
+      load(R"({"setpoints": [{"k": 0, "H_m": "high", "qc_m3h": 2}]})").find("setpoints[0].H_m"),
+      std::string::npos);
   EXPECT_NE(load(R"({"samples": 10)").find("s.json:1:"), std::string::npos);
   EXPECT_NE(load(R"({"schema": "srmpc.pareto_front", "schema_version": 1})").find("schema"),
             std::string::npos);

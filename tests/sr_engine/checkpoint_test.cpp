@@ -49,7 +49,8 @@ TEST(SrCheckpoint, ResumeContinuesExactlyLikeAnUninterruptedRun) {
   first.checkpoint_interval_seconds = 0;  // at every synchronisation point
   const SearchResult part = RunSearch(d, Opts(3), first);
   EXPECT_EQ(part.summary.iterations, 3);
-  EXPECT_EQ(test::ListDir(dir.path()), std::vector<std::string>{"run.checkpoint.json"});  // no temp left
+  EXPECT_EQ(test::ListDir(dir.path()),
+            std::vector<std::string>{"run.checkpoint.json"});  // no temp left
 
   SearchOptions stored;
   const SearchState state = ReadCheckpoint(ck, &stored);

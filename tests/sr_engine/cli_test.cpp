@@ -20,7 +20,8 @@ void WriteCsv(const std::filesystem::path& p, int rows, double offset, bool with
   out << "x0,x1,junk,y\n";
   for (int i = 0; i < rows; ++i) {
     const double a = std::sin(0.7 * i + offset) * 2, b = std::cos(0.3 * i) * 1.5;
-    out << a << "," << b << ",0," << (with_nan && i == 5 ? std::string("nan") : std::to_string(a * b + 1)) << "\n";
+    out << a << "," << b << ",0,"
+        << (with_nan && i == 5 ? std::string("nan") : std::to_string(a * b + 1)) << "\n";
   }
 }
 
@@ -34,9 +35,10 @@ TEST(SrCli, FitCsvWritesFrontAndTable) {
   WriteCsv(dir / "train.csv", 120, 0.0);
   WriteCsv(dir / "valid.csv", 60, 0.5);
   WriteOptions(dir / "opts.json");
-  const auto r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--valid", (dir / "valid.csv").string(),
-                           "--target", "y", "--features", "x0,x1", "--options", (dir / "opts.json").string(),
-                           "--seed", "5", "--threads", "2", "--out", (dir / "front.json").string(), "--quiet"});
+  const auto r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--valid",
+                           (dir / "valid.csv").string(), "--target", "y", "--features", "x0,x1",
+                           "--options", (dir / "opts.json").string(), "--seed", "5", "--threads",
+                           "2", "--out", (dir / "front.json").string(), "--quiet"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find(">>"), std::string::npos) << r.out;
   const ParetoFront f = ReadFront(dir / "front.json");
@@ -55,7 +57,8 @@ TEST(SrCli, FitCsvWritesFrontAndTable) {
     EXPECT_NEAR(m.validation_loss, sum / table.rows.size(), 1e-9 * (1 + sum));
   }
   EXPECT_FALSE(test::ReadFile(dir / "front.csv").empty());
-  const auto show = RunSrmpc({"front", "show", (dir / "front.json").string(), "--select", "accuracy"});
+  const auto show =
+      RunSrmpc({"front", "show", (dir / "front.json").string(), "--select", "accuracy"});
   ASSERT_EQ(show.exit_code, 0) << show.err;
   EXPECT_NE(show.out.find("selection rule: accuracy"), std::string::npos) << show.out;
   EXPECT_NE(show.out.find("complexity"), std::string::npos);
@@ -99,7 +102,8 @@ TEST(SrCli, BadInputGivesClearErrorsAndNoOutput) {
   WriteOptions(dir / "opts.json");
   std::ofstream(dir / "badop.json") << R"({"unary_operators": ["sine"]})";
   const std::string out = (dir / "front.json").string();
-  auto r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "zz", "--out", out});
+  auto r =
+      RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "zz", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown target column 'zz'"), std::string::npos) << r.err;
   r = RunSrmpc({"fit", "--train", (dir / "nan.csv").string(), "--target", "y", "--out", out});
@@ -109,7 +113,8 @@ TEST(SrCli, BadInputGivesClearErrorsAndNoOutput) {
                 (dir / "badop.json").string(), "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown unary operator 'sine'"), std::string::npos) << r.err;
-  r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "y", "--features", "x0,nope", "--out", out});
+  r = RunSrmpc({"fit", "--train", (dir / "train.csv").string(), "--target", "y", "--features",
+                "x0,nope", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("'nope'"), std::string::npos) << r.err;
   r = RunSrmpc({"fit", "--target", "y", "--out", out});

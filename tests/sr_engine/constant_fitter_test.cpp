@@ -85,7 +85,8 @@ TEST(SrConstantFitter, NoConstantsAndInvalidStart) {
   Problem p(50);
   Expression none = B(Op::kAdd, V(0), V(1));
   ConstantFitOptions o;
-  EXPECT_EQ(FitConstants(&none, p.data.view(), p.data.y.data(), o, nullptr).status, FitStatus::kNoConstants);
+  EXPECT_EQ(FitConstants(&none, p.data.view(), p.data.y.data(), o, nullptr).status,
+            FitStatus::kNoConstants);
   // log(c * x0) with c = 1 is NaN for x0 < 0; every start stays invalid.
   Expression bad = U(Op::kLog, B(Op::kMul, C(1.0), V(0)));
   Rng rng(1);

@@ -10,9 +10,7 @@
 namespace srmpc::sr {
 namespace {
 
-void Write(const std::filesystem::path& p, const std::string& text) {
-  std::ofstream(p) << text;
-}
+void Write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
 std::string ErrorOf(const std::function<void()>& f) {
   try {

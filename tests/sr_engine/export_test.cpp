@@ -16,12 +16,12 @@
 
 #include <gtest/gtest.h>
 
+#include "common/test_util.h"
 #include "mutation.h"
 #include "srmpc/common/error.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/random.h"
-#include "common/test_util.h"
 
 namespace srmpc::sr {
 namespace {
@@ -34,8 +34,8 @@ std::vector<Expression> RandomExpressions(int count, std::uint64_t seed, bool wi
   SearchOptions o;
   o.binary_operators = {"+", "-", "*", "/"};
   if (with_pow) o.binary_operators.push_back("pow");
-  o.unary_operators = {"neg", "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt",
-                       "abs", "inv", "square", "cube", "quart", "sign"};
+  o.unary_operators = {"neg", "sin",  "cos", "tan", "sinh",   "cosh", "tanh",  "exp",
+                       "log", "sqrt", "abs", "inv", "square", "cube", "quart", "sign"};
   const internal::Grammar g(o, 3);
   Rng rng(seed);
   std::vector<Expression> out;
@@ -43,7 +43,8 @@ std::vector<Expression> RandomExpressions(int count, std::uint64_t seed, bool wi
     Expression e = g.RandomTree(rng, 1 + rng.Int(12));
     for (double& c : e.constants) {
       const double u = rng.Uniform();
-      c = u < 0.05 ? 0.0 : (u < 0.25 ? static_cast<double>(rng.Int(7) - 3) : (rng.Uniform() - 0.5) * 6);
+      c = u < 0.05 ? 0.0
+                   : (u < 0.25 ? static_cast<double>(rng.Int(7) - 3) : (rng.Uniform() - 0.5) * 6);
     }
     out.push_back(std::move(e));
   }
@@ -62,21 +63,26 @@ TEST(SrExport, CompiledCMatchesTheInterpreter) {
   if (!HaveCompiler()) GTEST_SKIP() << "no C compiler (cc) on PATH; skipping the compiled-C check";
   std::vector<Expression> exprs = RandomExpressions(150, 11, true);
   // Hand-typed models with every feature, as a user would export them.
-  exprs.push_back(ParseInfix("|H_t1 + (sin((f_t0 - 0.2) * exp(-sin(zc_t1)^2)) - sin(0.32 * zc_t1)) * 0.83|", kNames));
-  exprs.push_back(ParseInfix("sign(zc_t1) * cube(f_t0) / quart(H_t1 - 1) + inv(tanh(zc_t1)) - pow(-2, f_t0)", kNames));
-  exprs.push_back(ParseInfix("pow(H_t1, 3) + pow(0 * H_t1, zc_t1) + pow(0 * f_t0, 1) + pow(-0.0, 2)", kNames));
+  exprs.push_back(ParseInfix(
+      "|H_t1 + (sin((f_t0 - 0.2) * exp(-sin(zc_t1)^2)) - sin(0.32 * zc_t1)) * 0.83|", kNames));
+  exprs.push_back(ParseInfix(
+      "sign(zc_t1) * cube(f_t0) / quart(H_t1 - 1) + inv(tanh(zc_t1)) - pow(-2, f_t0)", kNames));
+  exprs.push_back(
+      ParseInfix("pow(H_t1, 3) + pow(0 * H_t1, zc_t1) + pow(0 * f_t0, 1) + pow(-0.0, 2)", kNames));
   exprs.push_back(ParseInfix("-1.5", kNames));  // no variable at all
   std::ostringstream src;
-  for (std::size_t k = 0; k < exprs.size(); ++k) src << ToCFunction(exprs[k], kNames, "m" + std::to_string(k)) << "\n";
+  for (std::size_t k = 0; k < exprs.size(); ++k)
+    src << ToCFunction(exprs[k], kNames, "m" + std::to_string(k)) << "\n";
   test::TempDir dir;
   {
     std::ofstream f(dir / "models.c");
     f << src.str();
   }
   // -Werror with -Wall -Wextra -pedantic -std=c99: the source is clean, standalone C99.
-  const std::string cmd = "cc -std=c99 -O2 -shared -fPIC -ffp-contract=off -Wall -Wextra -pedantic -Werror -o '" +
-                          (dir / "models.so").string() + "' '" + (dir / "models.c").string() + "' -lm 2> '" +
-                          (dir / "cc.log").string() + "'";
+  const std::string cmd =
+      "cc -std=c99 -O2 -shared -fPIC -ffp-contract=off -Wall -Wextra -pedantic -Werror -o '" +
+      (dir / "models.so").string() + "' '" + (dir / "models.c").string() + "' -lm 2> '" +
+      (dir / "cc.log").string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << test::ReadFile(dir / "cc.log");
   void* lib = dlopen((dir / "models.so").c_str(), RTLD_NOW | RTLD_LOCAL);
   ASSERT_NE(lib, nullptr) << dlerror();
@@ -101,13 +107,15 @@ TEST(SrExport, CompiledCMatchesTheInterpreter) {
       ++compared;
       finite_values += std::isfinite(want);
       exact_values += got == want;
-      ASSERT_TRUE(Close(got, want, 1e-12)) << ToInfix(exprs[k], kNames) << " at " << x[0] << "," << x[1] << "," << x[2]
-                                           << ": C " << got << " vs " << want;
-      ASSERT_TRUE(Close(got_vg, want_vg, 1e-12)) << ToInfix(exprs[k], kNames) << ": " << got_vg << " vs " << want_vg;
+      ASSERT_TRUE(Close(got, want, 1e-12))
+          << ToInfix(exprs[k], kNames) << " at " << x[0] << "," << x[1] << "," << x[2] << ": C "
+          << got << " vs " << want;
+      ASSERT_TRUE(Close(got_vg, want_vg, 1e-12))
+          << ToInfix(exprs[k], kNames) << ": " << got_vg << " vs " << want_vg;
       for (int f = 0; f < 3; ++f) {
         ASSERT_TRUE(Close(got_g[f], want_g[f], 1e-12))
-            << ToInfix(exprs[k], kNames) << " d/d" << kNames[f] << " at " << x[0] << "," << x[1] << "," << x[2]
-            << ": C " << got_g[f] << " vs " << want_g[f];
+            << ToInfix(exprs[k], kNames) << " d/d" << kNames[f] << " at " << x[0] << "," << x[1]
+            << "," << x[2] << ": C " << got_g[f] << " vs " << want_g[f];
       }
     }
   }
@@ -154,14 +162,16 @@ TEST(SrExport, SympyStringStructure) {
   EXPECT_EQ(ToSympy(ParseInfix("x0 - (x0 - 1) - cube(x0) / quart(x0)", n), n),
             "(x0 - (x0 - 1)) - (((x0)**3) / ((x0)**4))");
   // Operands that are themselves operator results keep their own parentheses: x ** (1/(y)).
-  EXPECT_EQ(ToSympy(ParseInfix("x0 ^ inv(x[1]) + neg(x0) ^ 2", n), n), "(x0 ** (1/(x_1_))) + ((-(x0)) ** 2)");
+  EXPECT_EQ(ToSympy(ParseInfix("x0 ^ inv(x[1]) + neg(x0) ^ 2", n), n),
+            "(x0 ** (1/(x_1_))) + ((-(x0)) ** 2)");
   EXPECT_EQ(ToSympy(ParseInfix("exp(inf) + nan", n), n), "exp(oo) + nan");
 }
 
 TEST(SrExport, SympyEvaluatesToTheSameValues) {
   // Debian's interpreter, where scripts/install_deps.sh puts python3-sympy (a python3 earlier on
   // PATH may be another installation without it).
-  const std::string python = std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
+  const std::string python =
+      std::filesystem::exists("/usr/bin/python3") ? "/usr/bin/python3" : "python3";
   if (std::system((python + " -c 'import sympy' > /dev/null 2>&1").c_str()) != 0) {
     GTEST_SKIP() << "python3 with sympy is not available; skipping the sympy evaluation";
   }
@@ -174,7 +184,8 @@ TEST(SrExport, SympyEvaluatesToTheSameValues) {
     std::ofstream f(dir / "cases.txt");
     for (const Expression& e : exprs) {
       for (int p = 0; p < 3; ++p) {
-        std::vector<double> x = {0.1 + 1.9 * rng.Uniform(), 0.1 + 1.9 * rng.Uniform(), 0.1 + 1.9 * rng.Uniform()};
+        std::vector<double> x = {0.1 + 1.9 * rng.Uniform(), 0.1 + 1.9 * rng.Uniform(),
+                                 0.1 + 1.9 * rng.Uniform()};
         f << ToSympy(e, kNames) << "\t" << FormatNumber(x[0]) << "\t" << FormatNumber(x[1]) << "\t"
           << FormatNumber(x[2]) << "\n";
         points.push_back(x);
@@ -198,8 +209,9 @@ TEST(SrExport, SympyEvaluatesToTheSameValues) {
           "        ok = False\n"
           "    print(repr(float(v.real)) if ok else 'nan')\n";
   }
-  const std::string cmd = "timeout 120 " + python + " '" + (dir / "eval.py").string() + "' '" + (dir / "cases.txt").string() + "' > '" +
-                          (dir / "out.txt").string() + "' 2> '" + (dir / "py.log").string() + "'";
+  const std::string cmd = "timeout 120 " + python + " '" + (dir / "eval.py").string() + "' '" +
+                          (dir / "cases.txt").string() + "' > '" + (dir / "out.txt").string() +
+                          "' 2> '" + (dir / "py.log").string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << test::ReadFile(dir / "py.log");
   std::istringstream out(test::ReadFile(dir / "out.txt"));
   int compared = 0;
@@ -208,7 +220,8 @@ TEST(SrExport, SympyEvaluatesToTheSameValues) {
     ASSERT_TRUE(std::getline(out, line)) << "sympy printed fewer lines than cases";
     const Expression& e = exprs[k / 3];
     const double want = EvaluateRow(e, points[k].data());
-    if (!std::isfinite(want) || std::abs(want) > 1e100) continue;  // NaN in the engine: sympy may go complex
+    if (!std::isfinite(want) || std::abs(want) > 1e100)
+      continue;  // NaN in the engine: sympy may go complex
     ASSERT_NE(line, "nan") << ToSympy(e, kNames) << " gave no real value; engine " << want;
     const double got = std::stod(line);
     ++compared;
@@ -226,7 +239,8 @@ TEST(SrExport, BadInputsAreErrors) {
   EXPECT_THROW(ParseExportFormat("matlab"), Error);
   EXPECT_EQ(ParseExportFormat("c"), ExportFormat::kC);
   EXPECT_EQ(ExportExpression(e, {"x0", "x1"}, ExportFormat::kInfix), "x0 + x1\n");
-  EXPECT_EQ(ExportExpression(e, {"x0", "x1"}, ExportFormat::kLatex), ToLatex(e, {"x0", "x1"}) + "\n");
+  EXPECT_EQ(ExportExpression(e, {"x0", "x1"}, ExportFormat::kLatex),
+            ToLatex(e, {"x0", "x1"}) + "\n");
 }
 
 }  // namespace

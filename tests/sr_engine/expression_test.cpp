@@ -80,7 +80,8 @@ TEST(SrExpression, InfixAndLatex) {
   // The right operand keeps its parentheses: the printed form must parse back to this very tree.
   EXPECT_EQ(ToInfix(e), "2.5 * (x0 * x1)");
   EXPECT_EQ(ToInfix(e, {"a", "b"}), "2.5 * (a * b)");
-  const Expression d = MakeBinary(Op::kSub, MakeVariable(0), MakeBinary(Op::kSub, MakeVariable(1), MakeConstant(-1.0)));
+  const Expression d = MakeBinary(Op::kSub, MakeVariable(0),
+                                  MakeBinary(Op::kSub, MakeVariable(1), MakeConstant(-1.0)));
   EXPECT_EQ(ToInfix(d), "x0 - (x1 - (-1))");
   const Expression s = MakeUnary(Op::kSin, MakeBinary(Op::kDiv, MakeVariable(0), MakeVariable(1)));
   EXPECT_EQ(ToInfix(s), "sin(x0 / x1)");

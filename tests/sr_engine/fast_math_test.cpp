@@ -23,7 +23,9 @@ namespace {
 TEST(FAST_MATH_SUITE, SinCosMatchLibm) {
   std::vector<double> xs;
   for (int i = -20000; i <= 20000; ++i) xs.push_back(i * 0.00123);
-  for (double x : {1e-300, 0.0, -0.0, 1e4, -99999.0, 2e5, 1e300, 3.141592653589793, 1.5707963267948966}) xs.push_back(x);
+  for (double x :
+       {1e-300, 0.0, -0.0, 1e4, -99999.0, 2e5, 1e300, 3.141592653589793, 1.5707963267948966})
+    xs.push_back(x);
   for (bool cosine : {false, true}) {
     std::vector<double> v = xs;
     fast::SinCosInPlace(v.data(), static_cast<int>(v.size()), cosine);
@@ -59,8 +61,27 @@ std::vector<double> TranscendentalArguments(double max_exponent) {
     xs.push_back(uniform() < 0.5 ? -mag : mag);
   }
   for (int i = -10000; i <= 10000; ++i) xs.push_back(i * 0.0731);
-  for (double x : {0.0, -0.0, 1e-310, -1e-310, 2.2250738585072014e-308, 707.9, 708.0, 708.1, 709.7, 709.8, -708.0,
-                   -708.1, -745.2, -746.0, 1.0, 0.5, 2.0, 0.7071067811865476, 1.4142135623730951, 1e308, -1e308}) {
+  for (double x : {0.0,
+                   -0.0,
+                   1e-310,
+                   -1e-310,
+                   2.2250738585072014e-308,
+                   707.9,
+                   708.0,
+                   708.1,
+                   709.7,
+                   709.8,
+                   -708.0,
+                   -708.1,
+                   -745.2,
+                   -746.0,
+                   1.0,
+                   0.5,
+                   2.0,
+                   0.7071067811865476,
+                   1.4142135623730951,
+                   1e308,
+                   -1e308}) {
     xs.push_back(x);
   }
   for (double x : {double{INFINITY}, -double{INFINITY}, std::nan("")}) xs.push_back(x);

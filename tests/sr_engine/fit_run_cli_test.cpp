@@ -38,7 +38,8 @@ void WriteLawCsv(const std::filesystem::path& p, int rows, double shift = 0) {
   out.precision(17);
   out << "x0,x1,x2,y\n";
   for (int i = 0; i < rows; ++i) {
-    const double a = std::sin(0.37 * i + shift) * 2, b = std::cos(0.11 * i) * 1.5, c = std::sin(0.05 * i);
+    const double a = std::sin(0.37 * i + shift) * 2, b = std::cos(0.11 * i) * 1.5,
+                 c = std::sin(0.05 * i);
     out << a << "," << b << "," << c << "," << 2.5 * a * a - b + 0.7 << "\n";
   }
 }
@@ -52,8 +53,10 @@ pid_t Spawn(const std::vector<std::string>& args, const test::TempDir& dir) {
   argv.push_back(nullptr);
   posix_spawn_file_actions_t fa;
   posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, (dir / "stdout.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, (dir / "stderr.txt").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDOUT_FILENO, (dir / "stdout.txt").c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  posix_spawn_file_actions_addopen(&fa, STDERR_FILENO, (dir / "stderr.txt").c_str(),
+                                   O_WRONLY | O_CREAT | O_TRUNC, 0644);
   pid_t pid = -1;
   const int rc = posix_spawn(&pid, argv[0], &fa, nullptr, argv.data(), environ);
   posix_spawn_file_actions_destroy(&fa);
@@ -80,14 +83,17 @@ int WaitFor(pid_t pid, double seconds, double* took) {
   }
 }
 
-// Waits (up to 20 s) until `pid` has a handler for `signal` (the SigCgt mask of /proc/<pid>/status),
-// so that a loaded machine cannot make the test send the signal before the program is ready.
+// Waits (up to 20 s) until `pid` has a handler for `signal` (the SigCgt mask of
+// /proc/<pid>/status), so that a loaded machine cannot make the test send the signal before the
+// program is ready.
 bool WaitUntilCatches(pid_t pid, int signal) {
   for (int i = 0; i < 2000; ++i) {
     std::ifstream in("/proc/" + std::to_string(pid) + "/status");
     std::string line;
     while (std::getline(in, line)) {
-      if (line.rfind("SigCgt:", 0) == 0 && ((std::stoull(line.substr(7), nullptr, 16) >> (signal - 1)) & 1)) return true;
+      if (line.rfind("SigCgt:", 0) == 0 &&
+          ((std::stoull(line.substr(7), nullptr, 16) >> (signal - 1)) & 1))
+        return true;
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
@@ -97,13 +103,14 @@ bool WaitUntilCatches(pid_t pid, int signal) {
 // Runs a fit with `options`, waits until it handles `signal` and
 // `running_for` seconds more, sends
 // `signal` and checks that it ends within kStopBoundSeconds with exit 0 and a front written.
-void ExpectStopsSoon(int signal, const std::string& options, double running_for, bool resumable = true) {
+void ExpectStopsSoon(int signal, const std::string& options, double running_for,
+                     bool resumable = true) {
   test::TempDir dir;
   WriteLawCsv(dir / "train.csv", 2000);
   std::ofstream(dir / "opts.json") << options;
-  const pid_t pid = Spawn({"fit", "--train", (dir / "train.csv").string(), "--target", "y", "--options",
-                           (dir / "opts.json").string(), "--seed", "3", "--threads", "2", "--out",
-                           (dir / "front.json").string(), "--quiet"},
+  const pid_t pid = Spawn({"fit", "--train", (dir / "train.csv").string(), "--target", "y",
+                           "--options", (dir / "opts.json").string(), "--seed", "3", "--threads",
+                           "2", "--out", (dir / "front.json").string(), "--quiet"},
                           dir);
   ASSERT_GT(pid, 0);
   ASSERT_TRUE(WaitUntilCatches(pid, signal)) << test::ReadFile(dir / "stderr.txt");
@@ -112,7 +119,8 @@ void ExpectStopsSoon(int signal, const std::string& options, double running_for,
   double took = 0;
   const int code = WaitFor(pid, kStopBoundSeconds, &took);
   const std::string err = test::ReadFile(dir / "stderr.txt");
-  ASSERT_EQ(code, 0) << "signal " << signal << ": " << (code < 0 ? "still running after the bound\n" : "") << err;
+  ASSERT_EQ(code, 0) << "signal " << signal << ": "
+                     << (code < 0 ? "still running after the bound\n" : "") << err;
   EXPECT_LT(took, kStopBoundSeconds);
   EXPECT_NE(err.find("interrupted"), std::string::npos) << err;
   const ParetoFront f = ReadFront(dir / "front.json");
@@ -127,9 +135,15 @@ void ExpectStopsSoon(int signal, const std::string& options, double running_for,
 constexpr const char* kLongIteration =
     R"({"populations": 2, "population_size": 3000, "ncycles_per_iteration": 5000, "maxsize": 20})";
 
-TEST(SrFitRun, SigtermStopsALongIterationAndKeepsTheFront) { ExpectStopsSoon(SIGTERM, kLongIteration, 1.5); }
-TEST(SrFitRun, SighupStopsALongIterationAndKeepsTheFront) { ExpectStopsSoon(SIGHUP, kLongIteration, 1.5); }
-TEST(SrFitRun, SigintStopsALongIterationAndKeepsTheFront) { ExpectStopsSoon(SIGINT, kLongIteration, 1.5); }
+TEST(SrFitRun, SigtermStopsALongIterationAndKeepsTheFront) {
+  ExpectStopsSoon(SIGTERM, kLongIteration, 1.5);
+}
+TEST(SrFitRun, SighupStopsALongIterationAndKeepsTheFront) {
+  ExpectStopsSoon(SIGHUP, kLongIteration, 1.5);
+}
+TEST(SrFitRun, SigintStopsALongIterationAndKeepsTheFront) {
+  ExpectStopsSoon(SIGINT, kLongIteration, 1.5);
+}
 
 TEST(SrFitRun, SigtermStopsTheCreationOfManyPopulations) {
   // Creating 100,000 populations of 30 members takes minutes: the signal arrives during it.
@@ -144,14 +158,26 @@ class SrFitResume : public ::testing::Test {
     WriteLawCsv(dir_ / "other.csv", 200, 0.5);
     std::ofstream(dir_ / "opts.json")
         << R"({"populations": 3, "population_size": 20, "ncycles_per_iteration": 20, "maxsize": 15})";
-    const auto r = Fit("train.csv", {"--options", (dir_ / "opts.json").string(), "--niterations", "2"});
+    const auto r =
+        Fit("train.csv", {"--options", (dir_ / "opts.json").string(), "--niterations", "2"});
     ASSERT_EQ(r.exit_code, 0) << r.err;
     ASSERT_TRUE(std::filesystem::exists(Checkpoint()));
   }
   test::CommandResult Fit(const std::string& train, std::vector<std::string> extra) {
-    std::vector<std::string> args = {"fit", "--train", (dir_ / train).string(), "--target", "y", "--seed", "2",
-                                     "--threads", "1", "--out", (dir_ / "front.json").string(), "--quiet",
-                                     "--checkpoint-interval", "0"};
+    std::vector<std::string> args = {"fit",
+                                     "--train",
+                                     (dir_ / train).string(),
+                                     "--target",
+                                     "y",
+                                     "--seed",
+                                     "2",
+                                     "--threads",
+                                     "1",
+                                     "--out",
+                                     (dir_ / "front.json").string(),
+                                     "--quiet",
+                                     "--checkpoint-interval",
+                                     "0"};
     args.insert(args.end(), extra.begin(), extra.end());
     return RunSrmpc(args);
   }

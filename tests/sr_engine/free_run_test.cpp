@@ -8,8 +8,8 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/sr_engine/dataset.h"
-#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/search.h"
 
 namespace srmpc::sr {
@@ -19,9 +19,11 @@ namespace {
 // y_t1, u_t0, y_t2, u_t1 (lags out of order on purpose), target y_t0; consecutive rows.
 Dataset Narx(int rows, double noise_seed) {
   std::vector<double> u(rows + 2), y(rows + 2, 0.0);
-  for (int t = 0; t < rows + 2; ++t) u[t] = std::sin(0.05 * t * noise_seed) + 0.5 * std::cos(0.31 * t);
+  for (int t = 0; t < rows + 2; ++t)
+    u[t] = std::sin(0.05 * t * noise_seed) + 0.5 * std::cos(0.31 * t);
   for (int t = 2; t < rows + 2; ++t) {
-    y[t] = 0.7 * y[t - 1] - 0.2 * y[t - 2] + std::sin(u[t]) + 0.3 * u[t - 1] + 0.01 * std::sin(7.1 * t);
+    y[t] = 0.7 * y[t - 1] - 0.2 * y[t - 2] + std::sin(u[t]) + 0.3 * u[t - 1] +
+           0.01 * std::sin(7.1 * t);
   }
   std::vector<std::vector<double>> cols(4);
   std::vector<double> target;
@@ -38,7 +40,8 @@ Dataset Narx(int rows, double noise_seed) {
 }
 
 // The free run written out row by row with EvaluateRow, independent of FreeRunMse.
-double NaiveFreeRun(const Expression& e, const Dataset& d, int k, const std::vector<std::int64_t>& starts) {
+double NaiveFreeRun(const Expression& e, const Dataset& d, int k,
+                    const std::vector<std::int64_t>& starts) {
   double sum = 0;
   long long count = 0;
   for (std::int64_t r : starts) {
@@ -58,7 +61,8 @@ double NaiveFreeRun(const Expression& e, const Dataset& d, int k, const std::vec
 }
 
 TEST(SrFreeRun, FeedbackFeaturesFollowTheNarxNames) {
-  EXPECT_EQ(NarxFeedbackFeatures({"y_t1", "u_t0", "y_t2", "u_t1"}, "y_t0"), (std::vector<int>{0, 2}));
+  EXPECT_EQ(NarxFeedbackFeatures({"y_t1", "u_t0", "y_t2", "u_t1"}, "y_t0"),
+            (std::vector<int>{0, 2}));
   EXPECT_EQ(NarxFeedbackFeatures({"H_t1", "f_t0"}, "H_t0"), (std::vector<int>{0}));
   EXPECT_TRUE(NarxFeedbackFeatures({"x0", "x1"}, "y").empty());
   EXPECT_TRUE(NarxFeedbackFeatures({"H_t2"}, "H_t0").empty());
@@ -69,22 +73,25 @@ TEST(SrFreeRun, EqualsAnIndependentFreeRun) {
   const std::vector<int> lags = NarxFeedbackFeatures(d.feature_names, d.target_name);
   const std::vector<std::string> names = d.feature_names;
   FreeRunScratch s;
-  for (const char* text : {"0.7 * y_t1 - 0.2 * y_t2 + sin(u_t0) + 0.3 * u_t1", "0.9 * y_t1 + u_t0 * 0.5",
-                           "y_t1 * y_t2 - cos(u_t1) + 0.1"}) {
+  for (const char* text : {"0.7 * y_t1 - 0.2 * y_t2 + sin(u_t0) + 0.3 * u_t1",
+                           "0.9 * y_t1 + u_t0 * 0.5", "y_t1 * y_t2 - cos(u_t1) + 0.1"}) {
     const Expression e = ParseInfix(text, names);
     BatchScratch<double> bs;
     std::vector<double> buf;
     const double one_step = MeanSquaredError(e, d.view(), d.y.data(), &bs, &buf);
-    EXPECT_NEAR(FreeRunMse(e, d.view(), d.y.data(), lags, 1, nullptr, 0, &s), one_step, 1e-13 * one_step)
+    EXPECT_NEAR(FreeRunMse(e, d.view(), d.y.data(), lags, 1, nullptr, 0, &s), one_step,
+                1e-13 * one_step)
         << text;  // the same sum in another order
     for (int k : {1, 2, 3, 5}) {
       std::vector<std::int64_t> all;
       for (std::int64_t r = 0; r + k <= d.rows; ++r) all.push_back(r);
       const double want = NaiveFreeRun(e, d, k, all);
-      EXPECT_NEAR(FreeRunMse(e, d.view(), d.y.data(), lags, k, nullptr, 0, &s), want, 1e-12 * want) << text << " k " << k;
+      EXPECT_NEAR(FreeRunMse(e, d.view(), d.y.data(), lags, k, nullptr, 0, &s), want, 1e-12 * want)
+          << text << " k " << k;
       const std::vector<std::int64_t> some = {0, 7, 7, 100, d.rows - k};
       const double want_some = NaiveFreeRun(e, d, k, some);
-      EXPECT_NEAR(FreeRunMse(e, d.view(), d.y.data(), lags, k, some.data(), 5, &s), want_some, 1e-12 * want_some);
+      EXPECT_NEAR(FreeRunMse(e, d.view(), d.y.data(), lags, k, some.data(), 5, &s), want_some,
+                  1e-12 * want_some);
     }
   }
   // Non-finite predictions give +infinity.

@@ -11,8 +11,8 @@
 #include "srmpc/common/json_io.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/interpreter.h"
-#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/parser.h"
 
 namespace srmpc::sr {
 namespace {
@@ -47,7 +47,8 @@ TEST(SrFrontCli, SelectAgreesWithTheFile) {
   // Text form.
   r = RunSrmpc({"front", "select", kGolden, "--index", "0"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("member 0 of " + std::to_string(f.members.size())), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("member 0 of " + std::to_string(f.members.size())), std::string::npos)
+      << r.out;
   EXPECT_NE(r.out.find(ToInfix(f.members[0].expr, f.features)), std::string::npos) << r.out;
 }
 
@@ -88,7 +89,8 @@ TEST(SrFrontCli, SelectBadInputs) {
   r = RunSrmpc({"front", "select", (dir / "missing.json").string(), "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("missing.json"), std::string::npos) << r.err;
-  std::ofstream(dir / "bad.json") << R"({"schema": "srmpc.pareto_front", "schema_version": 1, "target": "y"})";
+  std::ofstream(dir / "bad.json")
+      << R"({"schema": "srmpc.pareto_front", "schema_version": 1, "target": "y"})";
   r = RunSrmpc({"front", "select", (dir / "bad.json").string(), "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("bad.json"), std::string::npos) << r.err;
@@ -113,20 +115,22 @@ TEST(SrFrontCli, ExportEveryFormat) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("sin("), std::string::npos) << r.out;
   const auto c_file = dir / "model.c";
-  r = RunSrmpc({"front", "export", kGolden, "--rule", "accuracy", "--format", "c", "--name", "well_H", "--out",
-                c_file.string()});
+  r = RunSrmpc({"front", "export", kGolden, "--rule", "accuracy", "--format", "c", "--name",
+                "well_H", "--out", c_file.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const std::string src = test::ReadFile(c_file);
   EXPECT_NE(src.find("double well_H(const double* x)"), std::string::npos);
   EXPECT_NE(src.find("double well_H_grad(const double* x, double* g)"), std::string::npos);
   if (std::system("cc --version > /dev/null 2>&1") == 0) {
-    const std::string cmd = "cc -std=c99 -fsyntax-only -Wall -Wextra -pedantic -Werror '" + c_file.string() + "'";
+    const std::string cmd =
+        "cc -std=c99 -fsyntax-only -Wall -Wextra -pedantic -Werror '" + c_file.string() + "'";
     EXPECT_EQ(std::system(cmd.c_str()), 0) << src;
   }
   // Default name from the target.
   r = RunSrmpc({"front", "export", kGolden, "--format", "c"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  EXPECT_NE(r.out.find("double " + f.target + "_model(const double* x)"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("double " + f.target + "_model(const double* x)"), std::string::npos)
+      << r.out;
 }
 
 TEST(SrFrontCli, ExportBadInputs) {
@@ -157,7 +161,8 @@ void WriteDataset(const std::filesystem::path& dir) {
     const double phase = name[0] == 't' ? 0.0 : 0.3;
     for (int i = 0; i < 60; ++i) {
       const double h1 = std::sin(0.2 * i + phase), f0 = std::cos(0.45 * i);
-      out << FormatNumber(0.9 * h1 + 0.1 * f0) << "," << FormatNumber(h1) << "," << FormatNumber(f0) << "\n";
+      out << FormatNumber(0.9 * h1 + 0.1 * f0) << "," << FormatNumber(h1) << "," << FormatNumber(f0)
+          << "\n";
     }
   }
 }
@@ -177,8 +182,8 @@ TEST(SrFrontCli, ImportFromDatasetFolder) {
   test::TempDir dir;
   WriteDataset(dir.path());
   const auto out = dir / "hand.json";
-  auto r = RunSrmpc({"front", "import", "--equation", "0.5 * H_t1 + 0.3 * f_t0", "--dataset", dir.path().string(),
-                     "--target", "H_t0", "--out", out.string(), "--json"});
+  auto r = RunSrmpc({"front", "import", "--equation", "0.5 * H_t1 + 0.3 * f_t0", "--dataset",
+                     dir.path().string(), "--target", "H_t0", "--out", out.string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ParetoFront f = ReadFront(out);
   ASSERT_EQ(f.members.size(), 1u);
@@ -186,7 +191,8 @@ TEST(SrFrontCli, ImportFromDatasetFolder) {
   EXPECT_EQ(f.features, (std::vector<std::string>{"H_t1", "f_t0"}));
   // Complexity: 7 nodes with unit weights; losses: the MSE of the typed equation on each file.
   EXPECT_EQ(f.members[0].complexity, 7);
-  const double train = Mse(dir / "train.csv", 0.5, 0.3), valid = Mse(dir / "validation.csv", 0.5, 0.3);
+  const double train = Mse(dir / "train.csv", 0.5, 0.3),
+               valid = Mse(dir / "validation.csv", 0.5, 0.3);
   EXPECT_NEAR(f.members[0].loss, train, 1e-12 * train);
   EXPECT_NEAR(f.members[0].validation_loss, valid, 1e-12 * valid);
   // The metadata (scaler included) is what `srmpc fit --dataset` records: the same loader's.
@@ -196,8 +202,8 @@ TEST(SrFrontCli, ImportFromDatasetFolder) {
   EXPECT_EQ(j["complexity"], 7);
 
   // --fit-constants recovers the true constants of the structure.
-  r = RunSrmpc({"front", "import", "--equation", "0.5 * H_t1 + 0.3 * f_t0", "--dataset", dir.path().string(),
-                "--target", "H_t0", "--out", out.string(), "--fit-constants"});
+  r = RunSrmpc({"front", "import", "--equation", "0.5 * H_t1 + 0.3 * f_t0", "--dataset",
+                dir.path().string(), "--target", "H_t0", "--out", out.string(), "--fit-constants"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ParetoFront g = ReadFront(out);
   ASSERT_EQ(g.members[0].expr.constants.size(), 2u);
@@ -214,13 +220,14 @@ TEST(SrFrontCli, ImportFromCsv) {
     out << "x0,x1,junk,y\n";
     for (int i = 0; i < 40; ++i) {
       const double a = 0.1 * i + (name[0] == 'b'), b = std::cos(i);
-      out << FormatNumber(a) << "," << FormatNumber(b) << ",7," << FormatNumber(a * a + std::sin(b)) << "\n";
+      out << FormatNumber(a) << "," << FormatNumber(b) << ",7," << FormatNumber(a * a + std::sin(b))
+          << "\n";
     }
   }
   const auto out = dir / "f.json";
-  const auto r = RunSrmpc({"front", "import", "--equation", "x0^2 + sin(x1)", "--train", (dir / "a.csv").string(),
-                           "--valid", (dir / "b.csv").string(), "--target", "y", "--features", "x0,x1", "--out",
-                           out.string()});
+  const auto r = RunSrmpc({"front", "import", "--equation", "x0^2 + sin(x1)", "--train",
+                           (dir / "a.csv").string(), "--valid", (dir / "b.csv").string(),
+                           "--target", "y", "--features", "x0,x1", "--out", out.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ParetoFront f = ReadFront(out);
   EXPECT_EQ(f.features, (std::vector<std::string>{"x0", "x1"}));
@@ -234,31 +241,35 @@ TEST(SrFrontCli, ImportBadInputs) {
   test::TempDir dir;
   WriteDataset(dir.path());
   const std::string out = (dir / "hand.json").string();
-  auto r = RunSrmpc({"front", "import", "--equation", "0.9 * H_t1 + 0.1 * foo", "--dataset", dir.path().string(),
-                     "--target", "H_t0", "--out", out});
+  auto r = RunSrmpc({"front", "import", "--equation", "0.9 * H_t1 + 0.1 * foo", "--dataset",
+                     dir.path().string(), "--target", "H_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unknown identifier 'foo' at column 20"), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("\n  0.9 * H_t1 + 0.1 * foo\n" + std::string(2 + 19, ' ') + "^"), std::string::npos) << r.err;
-  r = RunSrmpc({"front", "import", "--equation", "sin(H_t1", "--dataset", dir.path().string(), "--target", "H_t0",
-                "--out", out});
+  EXPECT_NE(r.err.find("\n  0.9 * H_t1 + 0.1 * foo\n" + std::string(2 + 19, ' ') + "^"),
+            std::string::npos)
+      << r.err;
+  r = RunSrmpc({"front", "import", "--equation", "sin(H_t1", "--dataset", dir.path().string(),
+                "--target", "H_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("unbalanced parenthesis"), std::string::npos) << r.err;
-  r = RunSrmpc({"front", "import", "--equation", "H_t0 * 2", "--dataset", dir.path().string(), "--target", "H_t0",
-                "--out", out});
+  r = RunSrmpc({"front", "import", "--equation", "H_t0 * 2", "--dataset", dir.path().string(),
+                "--target", "H_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);  // the target is not a regressor
   EXPECT_NE(r.err.find("unknown identifier 'H_t0'"), std::string::npos) << r.err;
-  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", dir.path().string(), "--train",
-                (dir / "train.csv").string(), "--target", "H_t0", "--out", out});
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", dir.path().string(),
+                "--train", (dir / "train.csv").string(), "--target", "H_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
-  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", (dir / "nowhere").string(), "--target", "H_t0",
-                "--out", out});
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", (dir / "nowhere").string(),
+                "--target", "H_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("nowhere"), std::string::npos) << r.err;
-  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", dir.path().string(), "--target", "Q_t0",
-                "--out", out});
+  r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", dir.path().string(),
+                "--target", "Q_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("Q_t0"), std::string::npos) << r.err;
-  EXPECT_EQ(RunSrmpc({"front", "import", "--dataset", dir.path().string(), "--target", "H_t0", "--out", out}).exit_code,
+  EXPECT_EQ(RunSrmpc({"front", "import", "--dataset", dir.path().string(), "--target", "H_t0",
+                      "--out", out})
+                .exit_code,
             2);  // --equation is required
   EXPECT_FALSE(std::filesystem::exists(out));
 }

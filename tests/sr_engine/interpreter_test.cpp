@@ -48,7 +48,8 @@ TEST(SrInterpreter, BatchMatchesDirectEvaluationAcrossBlocks) {
   for (int i = 0; i < d.rows; ++i) {
     const auto r = d.Row(i);
     EXPECT_NEAR(out[i], MixedDirect(r[0], r[1], r[2]), 1e-13 * (1 + std::abs(out[i])));
-    EXPECT_NEAR(EvaluateRow(e, r.data()), out[i], 1e-14 * (1 + std::abs(out[i])));  // batch uses fast sin/cos
+    EXPECT_NEAR(EvaluateRow(e, r.data()), out[i],
+                1e-14 * (1 + std::abs(out[i])));  // batch uses fast sin/cos
   }
 }
 
@@ -59,17 +60,30 @@ TEST(SrInterpreter, EveryOperatorMatchesLibm) {
     Op op;
     double expect;
   };
-  const Case unary[] = {{Op::kNeg, -a},           {Op::kSin, std::sin(a)},   {Op::kCos, std::cos(a)},
-                        {Op::kTan, std::tan(a)},  {Op::kSinh, std::sinh(a)}, {Op::kCosh, std::cosh(a)},
-                        {Op::kTanh, std::tanh(a)}, {Op::kExp, std::exp(a)},  {Op::kLog, std::log(a)},
-                        {Op::kSqrt, std::sqrt(a)}, {Op::kAbs, a},            {Op::kInv, 1 / a},
-                        {Op::kSquare, a * a},     {Op::kCube, a * a * a},    {Op::kQuart, a * a * a * a},
+  const Case unary[] = {{Op::kNeg, -a},
+                        {Op::kSin, std::sin(a)},
+                        {Op::kCos, std::cos(a)},
+                        {Op::kTan, std::tan(a)},
+                        {Op::kSinh, std::sinh(a)},
+                        {Op::kCosh, std::cosh(a)},
+                        {Op::kTanh, std::tanh(a)},
+                        {Op::kExp, std::exp(a)},
+                        {Op::kLog, std::log(a)},
+                        {Op::kSqrt, std::sqrt(a)},
+                        {Op::kAbs, a},
+                        {Op::kInv, 1 / a},
+                        {Op::kSquare, a * a},
+                        {Op::kCube, a * a * a},
+                        {Op::kQuart, a * a * a * a},
                         {Op::kSign, 1.0}};
   for (const auto& c : unary) {
     EXPECT_NEAR(EvaluateRow(U(c.op, V(0)), x), c.expect, 1e-15) << Name(c.op);
   }
-  const Case binary[] = {{Op::kAdd, a + b}, {Op::kSub, a - b}, {Op::kMul, a * b},
-                         {Op::kDiv, a / b}, {Op::kPow, std::pow(a, b)}};
+  const Case binary[] = {{Op::kAdd, a + b},
+                         {Op::kSub, a - b},
+                         {Op::kMul, a * b},
+                         {Op::kDiv, a / b},
+                         {Op::kPow, std::pow(a, b)}};
   for (const auto& c : binary) {
     EXPECT_NEAR(EvaluateRow(B(c.op, V(0), V(1)), x), c.expect, 1e-15) << Name(c.op);
   }
@@ -102,7 +116,8 @@ TEST(SrInterpreter, JetGradientMatchesFiniteDifferences) {
     double xp[3] = {x[0], x[1], x[2]}, xm[3] = {x[0], x[1], x[2]};
     xp[f] += h;
     xm[f] -= h;
-    const double fd = (MixedDirect(xp[0], xp[1], xp[2]) - MixedDirect(xm[0], xm[1], xm[2])) / (2 * h);
+    const double fd =
+        (MixedDirect(xp[0], xp[1], xp[2]) - MixedDirect(xm[0], xm[1], xm[2])) / (2 * h);
     EXPECT_NEAR(grad[f], fd, 1e-7) << "feature " << f;
   }
 }

@@ -39,20 +39,25 @@ SearchOptions Opts() {
 }
 
 // Every member of every island as bits, so that equality is bit equality.
-bool SameBits(double a, double b) { return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b); }
+bool SameBits(double a, double b) {
+  return std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+}
 
 void ExpectSameMember(const Member& a, const Member& b) {
   EXPECT_EQ(a.expr.nodes, b.expr.nodes);
   ASSERT_EQ(a.expr.constants.size(), b.expr.constants.size());
-  for (std::size_t i = 0; i < a.expr.constants.size(); ++i) EXPECT_TRUE(SameBits(a.expr.constants[i], b.expr.constants[i]));
+  for (std::size_t i = 0; i < a.expr.constants.size(); ++i)
+    EXPECT_TRUE(SameBits(a.expr.constants[i], b.expr.constants[i]));
   EXPECT_TRUE(SameBits(a.loss, b.loss));
   EXPECT_TRUE(SameBits(a.cost, b.cost));
   EXPECT_EQ(a.complexity, b.complexity);
   EXPECT_EQ(a.birth, b.birth);
   ASSERT_EQ(a.parts.subs.size(), b.parts.subs.size());
-  for (std::size_t i = 0; i < a.parts.subs.size(); ++i) EXPECT_EQ(a.parts.subs[i].nodes, b.parts.subs[i].nodes);
+  for (std::size_t i = 0; i < a.parts.subs.size(); ++i)
+    EXPECT_EQ(a.parts.subs[i].nodes, b.parts.subs[i].nodes);
   ASSERT_EQ(a.parts.params.size(), b.parts.params.size());
-  for (std::size_t i = 0; i < a.parts.params.size(); ++i) EXPECT_TRUE(SameBits(a.parts.params[i], b.parts.params[i]));
+  for (std::size_t i = 0; i < a.parts.params.size(); ++i)
+    EXPECT_TRUE(SameBits(a.parts.params[i], b.parts.params[i]));
 }
 
 TEST(SrIslandExchange, UpdatesSurviveTheirByteFormBitForBit) {
@@ -104,7 +109,8 @@ TEST(SrIslandExchange, BadBytesAreAnError) {
   std::vector<IslandUpdate> four(4);
   EXPECT_THROW(DecodeIslandUpdates(bytes, 1, &four), srmpc::Error);  // feature 1 of 1
   for (std::size_t cut : {std::size_t{3}, bytes.size() / 2, bytes.size() - 1}) {
-    EXPECT_THROW(DecodeIslandUpdates(bytes.substr(0, cut), 2, &four), srmpc::Error) << cut;  // truncated
+    EXPECT_THROW(DecodeIslandUpdates(bytes.substr(0, cut), 2, &four), srmpc::Error)
+        << cut;  // truncated
   }
   EXPECT_THROW(DecodeIslandUpdates(bytes + "x", 2, &four), srmpc::Error);  // trailing bytes
 }
@@ -123,7 +129,9 @@ class ThreadExchange : public IslandExchange {
   int rank() const override { return rank_; }
   int size() const override { return s_->size; }
   bool synchronous() const override { return true; }
-  void Finish(std::vector<IslandUpdate>*, std::vector<char>*) override { ADD_FAILURE() << "sync runs need no Finish"; }
+  void Finish(std::vector<IslandUpdate>*, std::vector<char>*) override {
+    ADD_FAILURE() << "sync runs need no Finish";
+  }
   void Exchange(std::vector<IslandUpdate>* updates, std::vector<char>* fresh) override {
     std::vector<int> owned;
     for (int p = rank_; p < static_cast<int>(updates->size()); p += s_->size) owned.push_back(p);
@@ -196,7 +204,8 @@ TEST(SrIslandExchange, SyncRanksGiveTheOneProcessResult) {
         EXPECT_EQ(r.summary.iterations, ref.summary.iterations);
         ASSERT_EQ(r.state.islands.size(), ref.state.islands.size());
         for (std::size_t p = 0; p < ref.state.islands.size(); ++p) {
-          EXPECT_EQ(r.state.islands[p].rng.state(), ref.state.islands[p].rng.state()) << "island " << p;
+          EXPECT_EQ(r.state.islands[p].rng.state(), ref.state.islands[p].rng.state())
+              << "island " << p;
         }
       }
     }
@@ -226,7 +235,8 @@ TEST(SrIslandExchange, AStopOnOneRankStopsAllAtTheSamePoint) {
   for (auto& t : threads) t.join();
   for (const SearchResult& r : results) EXPECT_EQ(r.summary.status, SearchStatus::kInterrupted);
   EXPECT_EQ(results[0].summary.iterations, results[1].summary.iterations);
-  ExpectSameFront(results[0].state.hall_of_fame.ParetoFront(), results[1].state.hall_of_fame.ParetoFront());
+  ExpectSameFront(results[0].state.hall_of_fame.ParetoFront(),
+                  results[1].state.hall_of_fame.ParetoFront());
 }
 
 TEST(SrRunFingerprint, DataHashSeesOneUlpAndNames) {
@@ -277,7 +287,8 @@ TEST(SrRunFingerprint, ResumeWithOtherDataOrOptionsThrowsNamingIt) {
     RunSearch(d, other, control);
     FAIL() << "resume with other options was accepted";
   } catch (const srmpc::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("crossover_probability (checkpoint 0.0259, now 0.5)"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("crossover_probability (checkpoint 0.0259, now 0.5)"),
+              std::string::npos)
         << e.what();
   }
   o.niterations = 6;

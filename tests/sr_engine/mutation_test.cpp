@@ -26,7 +26,8 @@ TEST(SrMutation, EveryMutationKeepsTreesWellFormed) {
     for (int k = 0; k < static_cast<int>(MutationKind::kCount); ++k) {
       Expression out;
       if (!Mutate(static_cast<MutationKind>(k), e, g, o, 1.0, 30, rng, &out)) continue;
-      ASSERT_TRUE(IsWellFormed(out, 3, &err)) << "kind " << k << ": " << err << " from " << ToInfix(e);
+      ASSERT_TRUE(IsWellFormed(out, 3, &err))
+          << "kind " << k << ": " << err << " from " << ToInfix(e);
     }
     Expression a, b;
     const Expression other = g.RandomTree(rng, 3);
@@ -69,13 +70,15 @@ TEST(SrMutation, ConstraintsAreEnforced) {
   ASSERT_TRUE(o.IsValid(&err)) << err;
   const Grammar g(o, 2);
   const Expression sin_leaf = MakeUnary(Op::kSin, MakeVariable(0));
-  const Expression sin_big = MakeUnary(Op::kSin, MakeBinary(Op::kAdd, MakeVariable(0), MakeVariable(1)));
+  const Expression sin_big =
+      MakeUnary(Op::kSin, MakeBinary(Op::kAdd, MakeVariable(0), MakeVariable(1)));
   EXPECT_TRUE(g.Valid(sin_leaf, 30));
   EXPECT_FALSE(g.Valid(sin_big, 30));  // argument complexity 3 > 1
   EXPECT_FALSE(g.Valid(MakeUnary(Op::kExp, MakeUnary(Op::kExp, MakeVariable(0))), 30));
   EXPECT_TRUE(g.Valid(MakeUnary(Op::kExp, MakeUnary(Op::kSquare, MakeVariable(0))), 30));
-  const Expression deep = MakeUnary(Op::kSquare, MakeUnary(Op::kSquare, MakeUnary(Op::kSquare, MakeVariable(0))));
-  EXPECT_FALSE(g.Valid(deep, 30));  // depth 4 > 3
+  const Expression deep =
+      MakeUnary(Op::kSquare, MakeUnary(Op::kSquare, MakeUnary(Op::kSquare, MakeVariable(0))));
+  EXPECT_FALSE(g.Valid(deep, 30));                                                   // depth 4 > 3
   EXPECT_FALSE(g.Valid(MakeBinary(Op::kAdd, MakeVariable(0), MakeVariable(1)), 2));  // maxsize
 }
 

@@ -54,7 +54,8 @@ TEST(SrOptions, UnknownKeysAndWrongTypesAreClearErrors) {
     OptionsFromJson(nlohmann::json::parse(R"({"populatons": 4})"), "opts.json");
     FAIL() << "no error";
   } catch (const srmpc::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("unknown option 'populatons'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("unknown option 'populatons'"), std::string::npos)
+        << e.what();
     EXPECT_NE(std::string(e.what()).find("opts.json"), std::string::npos);
   }
   try {

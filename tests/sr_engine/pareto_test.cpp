@@ -13,7 +13,8 @@
 namespace srmpc::sr {
 namespace {
 
-const std::filesystem::path kGolden = std::filesystem::path(SRMPC_SR_DATA_DIR) / "golden_front_v1.json";
+const std::filesystem::path kGolden =
+    std::filesystem::path(SRMPC_SR_DATA_DIR) / "golden_front_v1.json";
 
 TEST(SrPareto, GoldenV1FileKeepsLoading) {
   const ParetoFront f = ReadFront(kGolden);
@@ -34,7 +35,8 @@ TEST(SrPareto, GoldenV1FileKeepsLoading) {
       EXPECT_NEAR(EvaluateRow(f.members[2].expr, x), 2.5 * a * b + std::sin(a / 0.1), 1e-12);
     }
   }
-  EXPECT_EQ(ToInfix(f.members[2].expr, f.features), "2.5 * (x0 * x1) + sin(x0 / 0.1)");  // faithful: the tree is 2.5 * (x0 * x1)
+  EXPECT_EQ(ToInfix(f.members[2].expr, f.features),
+            "2.5 * (x0 * x1) + sin(x0 / 0.1)");  // faithful: the tree is 2.5 * (x0 * x1)
   // The selection rules agree with the indices stored in the file.
   EXPECT_EQ(SelectMember(f, "best"), 1);
   EXPECT_EQ(SelectMember(f, "accuracy"), 2);
@@ -134,13 +136,16 @@ TEST(SrPareto, MalformedFilesAreClearErrors) {
   EXPECT_NE(error_of(newer).find("schema_version 3"), std::string::npos);
   nlohmann::json op = j;
   op["front"][1]["nodes"][3][0] = "frobnicate";
-  EXPECT_NE(error_of(op).find("front[1].nodes[3]: unknown operator 'frobnicate'"), std::string::npos) << error_of(op);
+  EXPECT_NE(error_of(op).find("front[1].nodes[3]: unknown operator 'frobnicate'"),
+            std::string::npos)
+      << error_of(op);
   nlohmann::json var = j;
   var["front"][1]["nodes"][2][3] = 5;  // feature 5 of 2
   EXPECT_NE(error_of(var).find("feature index 5"), std::string::npos) << error_of(var);
   // An index of 2^32 (or 2^64 - 1) must not wrap around to feature 0.
-  for (const nlohmann::json& huge : {nlohmann::json(4294967296ULL), nlohmann::json(18446744073709551615ULL),
-                                     nlohmann::json(-4294967296LL)}) {
+  for (const nlohmann::json& huge :
+       {nlohmann::json(4294967296ULL), nlohmann::json(18446744073709551615ULL),
+        nlohmann::json(-4294967296LL)}) {
     nlohmann::json wrap = j;
     wrap["front"][1]["nodes"][1][3] = huge;
     EXPECT_NE(error_of(wrap).find("front[1].nodes[1]: index " + huge.dump() + " is out of range"),

@@ -26,7 +26,8 @@ double Eval(const std::string& text, const std::vector<double>& x = {0, 0, 0},
 }
 
 bool SameBits(double a, double b) {
-  return (std::isnan(a) && std::isnan(b)) || std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
+  return (std::isnan(a) && std::isnan(b)) ||
+         std::bit_cast<std::uint64_t>(a) == std::bit_cast<std::uint64_t>(b);
 }
 
 bool HasNegatedConstant(const Expression& e) {
@@ -39,8 +40,8 @@ bool HasNegatedConstant(const Expression& e) {
 TEST(SrParser, RoundTripOfRandomExpressionsIsExact) {
   SearchOptions o;
   o.binary_operators = {"+", "-", "*", "/", "pow"};
-  o.unary_operators = {"neg", "sin", "cos", "tan", "sinh", "cosh", "tanh", "exp", "log", "sqrt",
-                       "abs", "inv", "square", "cube", "quart", "sign"};
+  o.unary_operators = {"neg", "sin",  "cos", "tan", "sinh",   "cosh", "tanh",  "exp",
+                       "log", "sqrt", "abs", "inv", "square", "cube", "quart", "sign"};
   const internal::Grammar g(o, 3);
   Rng rng(2024);
   int structurally_equal = 0;
@@ -67,7 +68,8 @@ TEST(SrParser, RoundTripOfRandomExpressionsIsExact) {
       EXPECT_EQ(again, text);
     }
     for (int k = 0; k < 5; ++k) {
-      const double x[3] = {(rng.Uniform() - 0.5) * 8, (rng.Uniform() - 0.5) * 8, (rng.Uniform() - 0.5) * 8};
+      const double x[3] = {(rng.Uniform() - 0.5) * 8, (rng.Uniform() - 0.5) * 8,
+                           (rng.Uniform() - 0.5) * 8};
       const double a = EvaluateRow(e, x), b = EvaluateRow(p, x);
       ASSERT_TRUE(SameBits(a, b)) << text << ": " << a << " vs " << b;
     }
@@ -147,7 +149,8 @@ TEST(SrParser, PaperEquationsParseAndEvaluate) {
        [](double H, double, double f0, double f1, double z0, double z1) {
          return abs(H + (f0 - (f1 + f0 * exp(-pow(z0, 2)) * (z0 - z1))) * exp(-z1));
        }},
-      // single zone, q_c: nominal, model I, model II (q_c(t) on the right-hand side read as q_c(t-1))
+      // single zone, q_c: nominal, model I, model II (q_c(t) on the right-hand side read as
+      // q_c(t-1))
       {"sin(zc_t0^0.58 * cos(sqrt(sin(cos(sqrt(f_t0) + 0.44)))^3))",
        [](double, double, double f0, double, double z0, double) {
          return sin(pow(z0, 0.58) * cos(pow(sqrt(sin(cos(sqrt(f0) + 0.44))), 3)));
@@ -178,7 +181,8 @@ TEST(SrParser, PaperEquationsParseAndEvaluate) {
          return H - (f1 - f0) / pow(sinh(cosh((z1 - f0) * exp(f1) + H - z0)), 2);
        }},
       // zones, q_c: zone 1 .. 4
-      {"(qc_t1 / sinh(sqrt(f_t1)) - sin((zc_t1 - zc_t0) * cos(sin(sqrt(sqrt(qc_t1)))))) * sinh(sqrt(f_t0))",
+      {"(qc_t1 / sinh(sqrt(f_t1)) - sin((zc_t1 - zc_t0) * cos(sin(sqrt(sqrt(qc_t1)))))) * "
+       "sinh(sqrt(f_t0))",
        [](double, double q, double f0, double f1, double z0, double z1) {
          return (q / sinh(sqrt(f1)) - sin((z1 - z0) * cos(sin(sqrt(sqrt(q)))))) * sinh(sqrt(f0));
        }},
@@ -219,7 +223,9 @@ void ExpectError(const std::string& text, const std::string& what, int column,
     const std::string msg = e.what();
     EXPECT_NE(msg.find(what), std::string::npos) << msg;
     const std::string at = "at column " + std::to_string(column);
-    EXPECT_TRUE(msg.find(at + "\n") != std::string::npos || msg.find(at + " (") != std::string::npos) << msg;
+    EXPECT_TRUE(msg.find(at + "\n") != std::string::npos ||
+                msg.find(at + " (") != std::string::npos)
+        << msg;
     const auto l1 = msg.find('\n'), l2 = msg.find('\n', l1 + 1);
     ASSERT_NE(l2, std::string::npos) << msg;
     EXPECT_EQ(msg.substr(l1 + 1, l2 - l1 - 1), "  " + text) << msg;

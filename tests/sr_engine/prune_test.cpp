@@ -16,8 +16,10 @@ namespace {
 
 struct Problem {
   std::vector<double> x, y;  // one feature, columnar
-  DataView view() const { return DataView{x.data(), static_cast<std::int64_t>(y.size()), 1,
-                                          static_cast<std::int64_t>(y.size())}; }
+  DataView view() const {
+    return DataView{x.data(), static_cast<std::int64_t>(y.size()), 1,
+                    static_cast<std::int64_t>(y.size())};
+  }
 };
 
 Problem Nguyen7(int rows) {
@@ -191,7 +193,8 @@ TEST(SrPrune, ConstantsNextToIntegersAreSnappedWhenTheLossHolds) {
   const Problem p = Nguyen7(60);
   const internal::Grammar g(Operators(), 1);
   internal::PruneContext c = Context(g, p);
-  Member m = MakeMemberFrom("log((x0 + 0.9999999999999998) * (1.0000000000000002 + x0 * x0))", g, p);
+  Member m =
+      MakeMemberFrom("log((x0 + 0.9999999999999998) * (1.0000000000000002 + x0 * x0))", g, p);
   ASSERT_LT(m.loss, 1e-26);
   ASSERT_TRUE(internal::SnapConstants(c, &m));
   EXPECT_EQ(m.expr.constants, (std::vector<double>{1.0, 1.0}));

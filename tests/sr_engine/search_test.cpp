@@ -62,7 +62,8 @@ void ExpectRecovered(const SearchResult& r, const Law& f, int features, int max_
   for (int i = 0; i < fresh.rows; ++i) {
     const auto row = fresh.Row(i);
     const double want = f(row.data());
-    EXPECT_NEAR(EvaluateRow(exact->expr, row.data()), want, 1e-8 * (1 + std::abs(want))) << ToInfix(exact->expr);
+    EXPECT_NEAR(EvaluateRow(exact->expr, row.data()), want, 1e-8 * (1 + std::abs(want)))
+        << ToInfix(exact->expr);
   }
 }
 

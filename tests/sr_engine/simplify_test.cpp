@@ -25,7 +25,8 @@ void ExpectEquivalent(const Expression& a, const Expression& b) {
 }
 
 TEST(SrSimplify, FoldsConstantSubtrees) {
-  const Expression e = B(Op::kMul, B(Op::kAdd, C(2.0), U(Op::kCos, C(0.0))), V(0));  // (2 + cos 0) * x0
+  const Expression e =
+      B(Op::kMul, B(Op::kAdd, C(2.0), U(Op::kCos, C(0.0))), V(0));  // (2 + cos 0) * x0
   const Expression s = Simplify(e);
   EXPECT_EQ(s.size(), 3);
   ASSERT_EQ(s.constants.size(), 1u);
@@ -34,9 +35,9 @@ TEST(SrSimplify, FoldsConstantSubtrees) {
 }
 
 TEST(SrSimplify, RemovesIdentities) {
-  const Expression cases[] = {
-      B(Op::kAdd, V(0), C(0.0)), B(Op::kMul, C(1.0), V(0)), B(Op::kDiv, V(0), C(1.0)),
-      B(Op::kSub, V(0), C(0.0)), U(Op::kNeg, U(Op::kNeg, V(0))), B(Op::kPow, V(0), C(1.0))};
+  const Expression cases[] = {B(Op::kAdd, V(0), C(0.0)),      B(Op::kMul, C(1.0), V(0)),
+                              B(Op::kDiv, V(0), C(1.0)),      B(Op::kSub, V(0), C(0.0)),
+                              U(Op::kNeg, U(Op::kNeg, V(0))), B(Op::kPow, V(0), C(1.0))};
   for (const Expression& e : cases) {
     const Expression s = Simplify(e);
     EXPECT_EQ(s, V(0)) << ToInfix(e) << " -> " << ToInfix(s);
@@ -79,15 +80,18 @@ namespace {
 // log(exp(a)) = a; exp(log(a)) stays (undefined for a <= 0).
 TEST(SrSimplify, CommutedOperandsAndLogOfExp) {
   const Expression x0 = MakeVariable(0), x1 = MakeVariable(1);
-  const Expression zero = Simplify(MakeBinary(Op::kSub, MakeBinary(Op::kMul, x0, x1), MakeBinary(Op::kMul, x1, x0)));
+  const Expression zero =
+      Simplify(MakeBinary(Op::kSub, MakeBinary(Op::kMul, x0, x1), MakeBinary(Op::kMul, x1, x0)));
   ASSERT_EQ(zero.size(), 1);
   EXPECT_EQ(zero.nodes[0].op, Op::kConstant);
   EXPECT_EQ(zero.constants[0], 0.0);
-  const Expression one = Simplify(MakeBinary(Op::kDiv, MakeBinary(Op::kAdd, x0, x1), MakeBinary(Op::kAdd, x1, x0)));
+  const Expression one =
+      Simplify(MakeBinary(Op::kDiv, MakeBinary(Op::kAdd, x0, x1), MakeBinary(Op::kAdd, x1, x0)));
   ASSERT_EQ(one.size(), 1);
   EXPECT_EQ(one.constants[0], 1.0);
   // Not commutative: x0 - x1 - (x1 - x0) must stay.
-  const Expression keep = Simplify(MakeBinary(Op::kSub, MakeBinary(Op::kSub, x0, x1), MakeBinary(Op::kSub, x1, x0)));
+  const Expression keep =
+      Simplify(MakeBinary(Op::kSub, MakeBinary(Op::kSub, x0, x1), MakeBinary(Op::kSub, x1, x0)));
   EXPECT_GT(keep.size(), 1);
   const Expression le = MakeUnary(Op::kLog, MakeUnary(Op::kExp, MakeBinary(Op::kMul, x0, x1)));
   const Expression s = Simplify(le);

@@ -38,13 +38,14 @@ TEST(SrTemplateCli, FitSelectExportImportAndGuesses) {
   test::TempDir dir;
   WriteLaw(dir / "t.csv");
   {
-    std::ofstream(dir / "o.json") << R"({"niterations": 5, "populations": 8, "ncycles_per_iteration": 100,
+    std::ofstream(dir / "o.json")
+        << R"({"niterations": 5, "populations": 8, "ncycles_per_iteration": 100,
                                         "early_stop_condition": 1e-12})";
   }
   const std::string front = (dir / "f.json").string();
   auto r = RunSrmpc({"fit", "--train", (dir / "t.csv").string(), "--target", "y", "--options",
-                     (dir / "o.json").string(), "--template", kTemplate, "--threads", "1", "--seed", "1",
-                     "--quiet", "--no-checkpoint", "--out", front});
+                     (dir / "o.json").string(), "--template", kTemplate, "--threads", "1", "--seed",
+                     "1", "--quiet", "--no-checkpoint", "--out", front});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("template: " + std::string(kTemplate)), std::string::npos) << r.out;
   const ParetoFront f = ReadFront(front);
@@ -64,16 +65,21 @@ TEST(SrTemplateCli, FitSelectExportImportAndGuesses) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(r.out.rfind("# G(a0, a1) = ", 0), 0u) << r.out;
   const auto c_out = dir / "m.c";
-  r = RunSrmpc({"front", "export", front, "--rule", "accuracy", "--format", "c", "--out", c_out.string()});
+  r = RunSrmpc(
+      {"front", "export", front, "--rule", "accuracy", "--format", "c", "--out", c_out.string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   if (std::system("cc --version > /dev/null 2>&1") == 0) {
-    EXPECT_EQ(std::system(("cc -std=c99 -fsyntax-only -Wall -Wextra -pedantic -Werror '" + c_out.string() + "'").c_str()), 0);
+    EXPECT_EQ(std::system(("cc -std=c99 -fsyntax-only -Wall -Wextra -pedantic -Werror '" +
+                           c_out.string() + "'")
+                              .c_str()),
+              0);
   }
 
   // A templated import with refitted constants.
   const std::string imported = (dir / "imp.json").string();
-  r = RunSrmpc({"front", "import", "--train", (dir / "t.csv").string(), "--target", "y", "--template", kTemplate,
-                "--equation", "G = a0 * a1 + 0.8 * a0 * a0", "--fit-constants", "--out", imported});
+  r = RunSrmpc({"front", "import", "--train", (dir / "t.csv").string(), "--target", "y",
+                "--template", kTemplate, "--equation", "G = a0 * a1 + 0.8 * a0 * a0",
+                "--fit-constants", "--out", imported});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const ParetoFront imp = ReadFront(imported);
   ASSERT_EQ(imp.members.size(), 1u);
@@ -83,14 +89,27 @@ TEST(SrTemplateCli, FitSelectExportImportAndGuesses) {
 
   // --guesses-from: a one-cycle budget returns the seeded law; a plain search too (the infix).
   {
-    std::ofstream(dir / "tiny.json") << R"({"niterations": 1, "populations": 2, "population_size": 20,
+    std::ofstream(dir / "tiny.json")
+        << R"({"niterations": 1, "populations": 2, "population_size": 20,
                                            "ncycles_per_iteration": 1})";
   }
   for (bool templated : {true, false}) {
     const std::string out = (dir / (templated ? "g1.json" : "g2.json")).string();
-    std::vector<std::string> args = {"fit", "--train", (dir / "t.csv").string(), "--target", "y", "--options",
-                                     (dir / "tiny.json").string(), "--guesses-from", imported, "--threads", "1",
-                                     "--quiet", "--no-checkpoint", "--out", out};
+    std::vector<std::string> args = {"fit",
+                                     "--train",
+                                     (dir / "t.csv").string(),
+                                     "--target",
+                                     "y",
+                                     "--options",
+                                     (dir / "tiny.json").string(),
+                                     "--guesses-from",
+                                     imported,
+                                     "--threads",
+                                     "1",
+                                     "--quiet",
+                                     "--no-checkpoint",
+                                     "--out",
+                                     out};
     if (templated) {
       args.push_back("--template");
       args.push_back(kTemplate);
@@ -102,14 +121,16 @@ TEST(SrTemplateCli, FitSelectExportImportAndGuesses) {
     EXPECT_LT(best, 1e-20) << (templated ? "templated" : "plain");
   }
   // A front with another template cannot seed this one.
-  r = RunSrmpc({"fit", "--train", (dir / "t.csv").string(), "--target", "y", "--options", (dir / "tiny.json").string(),
-                "--guesses-from", imported, "--template", "y = x3 + G(x1, x2)", "--quiet", "--no-checkpoint",
-                "--out", (dir / "g3.json").string()});
+  r = RunSrmpc({"fit", "--train", (dir / "t.csv").string(), "--target", "y", "--options",
+                (dir / "tiny.json").string(), "--guesses-from", imported, "--template",
+                "y = x3 + G(x1, x2)", "--quiet", "--no-checkpoint", "--out",
+                (dir / "g3.json").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("same template"), std::string::npos) << r.err;
   // A bad template is an error naming it.
-  r = RunSrmpc({"fit", "--train", (dir / "t.csv").string(), "--target", "y", "--options", (dir / "tiny.json").string(),
-                "--template", "y = x3 + x1", "--quiet", "--no-checkpoint", "--out", (dir / "g4.json").string()});
+  r = RunSrmpc({"fit", "--train", (dir / "t.csv").string(), "--target", "y", "--options",
+                (dir / "tiny.json").string(), "--template", "y = x3 + x1", "--quiet",
+                "--no-checkpoint", "--out", (dir / "g4.json").string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("no sub-expression"), std::string::npos) << r.err;
 }
@@ -124,7 +145,9 @@ TEST(SrTemplateCli, BaselineRecoversAQuadraticIncrementLaw) {
     f << "f_Hz,zc,H_m,qc_m3h\n";
     Rng rng(8);
     double fp = 50, zp = 0.5, h = 100;
-    auto G = [](double fr, double z) { return 0.3 * fr + 2 * z + 0.01 * fr * fr - 0.5 * fr * z + z * z; };
+    auto G = [](double fr, double z) {
+      return 0.3 * fr + 2 * z + 0.01 * fr * fr - 0.5 * fr * z + z * z;
+    };
     for (int t = 0; t < 400; ++t) {
       const double fr = 40 + 20 * rng.Uniform(), z = rng.Uniform();
       if (t > 0) h += G(fr, z) - G(fp, zp);
@@ -134,8 +157,8 @@ TEST(SrTemplateCli, BaselineRecoversAQuadraticIncrementLaw) {
     }
   }
   // Row t holds the input that was held up to t and produced H(t): input timing "until".
-  auto r = RunSrmpc({"narx", "--from-csv", (dir / "series.csv").string(), "--input-timing", "until", "--out",
-                     (dir / "ds").string()});
+  auto r = RunSrmpc({"narx", "--from-csv", (dir / "series.csv").string(), "--input-timing", "until",
+                     "--out", (dir / "ds").string()});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   r = RunSrmpc({"baseline", "--dataset", (dir / "ds" / "H").string(), "--json"});
   ASSERT_EQ(r.exit_code, 0) << r.err;

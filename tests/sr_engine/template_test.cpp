@@ -18,8 +18,8 @@
 #include "srmpc/common/error.h"
 #include "srmpc/sr_engine/export.h"
 #include "srmpc/sr_engine/interpreter.h"
-#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/parser.h"
 #include "srmpc/sr_engine/search.h"
 
 namespace srmpc::sr {
@@ -107,8 +107,8 @@ TEST(SrTemplate, ParseAndExpand) {
   EXPECT_NE(message("y = G(x1) + G(x1, x2)").find("arguments"), std::string::npos);
   EXPECT_NE(message("y = G(x9)").find("x9"), std::string::npos);
   EXPECT_NE(message("y = G(x1").find("unbalanced"), std::string::npos);
-  EXPECT_THROW(ParseParts(t, "F = a0"), srmpc::Error);                 // K missing
-  EXPECT_THROW(ParseParts(t, "F = a0; K = a1"), srmpc::Error);         // K has one argument
+  EXPECT_THROW(ParseParts(t, "F = a0"), srmpc::Error);          // K missing
+  EXPECT_THROW(ParseParts(t, "F = a0; K = a1"), srmpc::Error);  // K has one argument
 }
 
 TEST(SrTemplate, SharedConstantsAreFittedTogether) {
@@ -239,13 +239,16 @@ TEST(SrTemplate, FrontJsonRoundTripAndV1Files) {
   EXPECT_EQ(FrontToJson(back).dump(), j.dump());
   // A member whose stored expansion does not match its sub-expressions is rejected.
   nlohmann::json bad = j;
-  bad["front"][0]["template"]["subexpressions"][0]["nodes"] = nlohmann::json::array({{"var", 0, 1, 0}});
+  bad["front"][0]["template"]["subexpressions"][0]["nodes"] =
+      nlohmann::json::array({{"var", 0, 1, 0}});
   bad["front"][0]["template"]["subexpressions"][0]["constants"] = nlohmann::json::array();
-  if (!(ExpandTemplate(spec, PartsFromJson(spec, bad["front"][0]["template"], "t")) == f.members[0].expr)) {
+  if (!(ExpandTemplate(spec, PartsFromJson(spec, bad["front"][0]["template"], "t")) ==
+        f.members[0].expr)) {
     EXPECT_THROW(FrontFromJson(bad, "test"), srmpc::Error);
   }
   // Version 1 files (no template) still load; the golden file is the one pareto_test keeps.
-  const ParetoFront v1 = ReadFront(std::filesystem::path(SRMPC_SR_DATA_DIR) / "golden_front_v1.json");
+  const ParetoFront v1 =
+      ReadFront(std::filesystem::path(SRMPC_SR_DATA_DIR) / "golden_front_v1.json");
   EXPECT_TRUE(v1.template_expression.empty());
   EXPECT_FALSE(v1.members.empty());
   for (const FrontMember& m : v1.members) EXPECT_TRUE(m.parts.empty());
@@ -275,18 +278,22 @@ TEST(SrTemplate, PartsStringRoundTripOfRandomSubexpressions) {
 }
 
 TEST(SrTemplate, CExportOfTheExpansionMatchesTheInterpreter) {
-  if (std::system("cc --version > /dev/null 2>&1") != 0) GTEST_SKIP() << "no C compiler (cc) on PATH";
+  if (std::system("cc --version > /dev/null 2>&1") != 0)
+    GTEST_SKIP() << "no C compiler (cc) on PATH";
   const ParetoFront f = TemplatedFront();
   test::TempDir dir;
   {
     std::ofstream src(dir / "m.c");
     for (std::size_t k = 0; k < f.members.size(); ++k) {
-      src << ExportExpression(f.members[k].expr, f.features, ExportFormat::kC, "m" + std::to_string(k)) << "\n";
+      src << ExportExpression(f.members[k].expr, f.features, ExportFormat::kC,
+                              "m" + std::to_string(k))
+          << "\n";
     }
   }
-  const std::string cmd = "cc -std=c99 -O2 -shared -fPIC -ffp-contract=off -Wall -Wextra -pedantic -Werror -o '" +
-                          (dir / "m.so").string() + "' '" + (dir / "m.c").string() + "' -lm 2> '" +
-                          (dir / "cc.log").string() + "'";
+  const std::string cmd =
+      "cc -std=c99 -O2 -shared -fPIC -ffp-contract=off -Wall -Wextra -pedantic -Werror -o '" +
+      (dir / "m.so").string() + "' '" + (dir / "m.c").string() + "' -lm 2> '" +
+      (dir / "cc.log").string() + "'";
   ASSERT_EQ(std::system(cmd.c_str()), 0) << test::ReadFile(dir / "cc.log");
   void* lib = dlopen((dir / "m.so").c_str(), RTLD_NOW | RTLD_LOCAL);
   ASSERT_NE(lib, nullptr) << dlerror();
@@ -305,7 +312,8 @@ TEST(SrTemplate, CExportOfTheExpansionMatchesTheInterpreter) {
       const double vg_want = ValueAndGradient(f.members[k].expr, x, 5, gi);
       const double got = value(x), vg = grad(x, g);
       auto close = [](double a, double b) {
-        return (std::isnan(a) && std::isnan(b)) || a == b || std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b));
+        return (std::isnan(a) && std::isnan(b)) || a == b ||
+               std::abs(a - b) <= 1e-12 * std::max(std::abs(a), std::abs(b));
       };
       EXPECT_TRUE(close(got, want)) << name << ": " << got << " vs " << want;
       EXPECT_TRUE(close(vg, vg_want)) << name;

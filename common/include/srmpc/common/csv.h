@@ -2,20 +2,20 @@
 // line (1-based, counting the header) and the column, so that a user can fix the input.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <string>
 #include <vector>
-#include <cmath>
 
 #include "srmpc/common/error.h"
 
 namespace srmpc {
 
 struct CsvTable {
-  std::string source;                 // file name, used in error messages
-  std::vector<std::string> columns;   // header names, in file order
+  std::string source;                     // file name, used in error messages
+  std::vector<std::string> columns;       // header names, in file order
   std::vector<std::vector<double>> rows;  // rows[i][j]: data row i (file line i + 2), column j
-  std::vector<int> line_numbers;      // file line of each data row (blank lines are skipped)
+  std::vector<int> line_numbers;          // file line of each data row (blank lines are skipped)
 
   // Index of a column, or -1.
   int FindColumn(const std::string& name) const;

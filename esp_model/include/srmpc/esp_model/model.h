@@ -36,23 +36,23 @@ struct Disturbances {
 };
 
 struct Outputs {
-  double H_m = 0;       // pump head (output 1) [m]
-  double qc_m3h = 0;    // production flow through the choke (output 2) [m3/h]
-  double p_in_Pa = 0;   // pump intake pressure rho g h [Pa g]
-  double p_c_Pa = 0;    // choke (wellhead) pressure [Pa g]
-  double h_m = 0;       // annulus level above the intake [m]
-  double q_m_m3s = 0;   // pump flow [m3/s]
-  double p_bh_Pa = 0;   // bottom-hole pressure [Pa g]
+  double H_m = 0;      // pump head (output 1) [m]
+  double qc_m3h = 0;   // production flow through the choke (output 2) [m3/h]
+  double p_in_Pa = 0;  // pump intake pressure rho g h [Pa g]
+  double p_c_Pa = 0;   // choke (wellhead) pressure [Pa g]
+  double h_m = 0;      // annulus level above the intake [m]
+  double q_m_m3s = 0;  // pump flow [m3/s]
+  double p_bh_Pa = 0;  // bottom-hole pressure [Pa g]
 };
 
 // The physical domain of the model (docs/plant.md section 6, "Physical domain"). Values outside
 // it are not a plant this model describes (a 1e9 Hz pump, a reservoir under vacuum), so every
 // entry point refuses them instead of integrating nonsense. The domain is much wider than the
 // operating box (30-60 Hz, Zc 0.10-0.58): it only rules out what has no physical meaning.
-inline constexpr double kModelFMaxHz = 120.0;      // f in (0, 120] Hz: twice the curve's f0
+inline constexpr double kModelFMaxHz = 120.0;              // f in (0, 120] Hz: twice the curve's f0
 inline constexpr double kMinGaugePressurePa = -1.01325e5;  // a gauge pressure >= -1 atm (vacuum)
-inline constexpr double kMaxPressurePa = 1.0e7;    // 100 bar g: far above this 32 m well
-inline constexpr double kMaxPumpFlowM3s = 0.05;    // 180 m3/h, far beyond any pump of this size
+inline constexpr double kMaxPressurePa = 1.0e7;            // 100 bar g: far above this 32 m well
+inline constexpr double kMaxPumpFlowM3s = 0.05;  // 180 m3/h, far beyond any pump of this size
 
 // Checks 0 < f <= 120 Hz, 0 < Zc <= 1, -1 atm <= p_m <= 100 bar and 0 < p_r <= 100 bar, all
 // finite; fills *error with the offending field, its value and the allowed range.
@@ -84,7 +84,8 @@ class Model {
   // dH/df at fixed q_m [m/Hz].
   double HeadFrequencySlope(double f_Hz, double q_m) const;
   // The first positive zero of dH0/dq0 [m3/s]: where the quartic water curve stops falling
-  // (about 5.7 m3/h), in the water-equivalent flow q0 (the pump flow there is q0 Cq w f/f0). Beyond it the polynomial leaves its fitted range and is not physical.
+  // (about 5.7 m3/h), in the water-equivalent flow q0 (the pump flow there is q0 Cq w f/f0). Beyond
+  // it the polynomial leaves its fitted range and is not physical.
   double HeadCurveTurningPoint() const { return q0_turning_; }
   // The viscous pump curve at f0: H60(q) = CH w^2 H0(q / (Cq w)) [m], q in m3/s.
   double HeadAtReferenceFrequency(double q) const { return Head(p_.f0, q); }

@@ -58,17 +58,17 @@ struct Parameters {
 
 // Constants derived in double precision from Parameters (docs/plant.md section 2, second table).
 struct DerivedConstants {
-  double V1 = 0;       // l1 pi r1^2 [m3] (not used by the dynamics)
-  double V2 = 0;       // l2 pi r2^2 [m3]: the compressible volume above the pump
-  double l_bar = 0;    // (l1 + l2)/2 [m]
-  double r_bar = 0;    // (r1 l1 + r2 l2)/(l1 + l2) [m]
-  double A_bar = 0;    // pi r_bar^2 [m2]
-  double rho_bar = 0;  // volume-weighted density [kg/m3] (= rho: one fluid)
-  double M = 0;        // rho_bar l_bar / A_bar [kg/m4]: fluid inertia of the column
-  double y_v = 0;      // viscosity-correction intermediate (dimensionless)
-  double Q_v = 0;      // viscosity-correction intermediate (dimensionless)
-  double Cq = 0;       // flow correction factor for viscosity (dimensionless)
-  double CH = 0;       // head correction factor for viscosity (dimensionless)
+  double V1 = 0;                // l1 pi r1^2 [m3] (not used by the dynamics)
+  double V2 = 0;                // l2 pi r2^2 [m3]: the compressible volume above the pump
+  double l_bar = 0;             // (l1 + l2)/2 [m]
+  double r_bar = 0;             // (r1 l1 + r2 l2)/(l1 + l2) [m]
+  double A_bar = 0;             // pi r_bar^2 [m2]
+  double rho_bar = 0;           // volume-weighted density [kg/m3] (= rho: one fluid)
+  double M = 0;                 // rho_bar l_bar / A_bar [kg/m4]: fluid inertia of the column
+  double y_v = 0;               // viscosity-correction intermediate (dimensionless)
+  double Q_v = 0;               // viscosity-correction intermediate (dimensionless)
+  double Cq = 0;                // flow correction factor for viscosity (dimensionless)
+  double CH = 0;                // head correction factor for viscosity (dimensionless)
   double laminar_friction = 0;  // dF/dq_m on the laminar branch, 128 mu/pi (l1/D1^4 + l2/D2^4)
                                 // [Pa s/m3]
 };

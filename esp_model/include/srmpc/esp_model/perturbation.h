@@ -12,13 +12,13 @@
 namespace srmpc::esp {
 
 struct Perturbation {
-  double wear = 1.0;      // pump wear w, (0, 1]: H = CH w^2 H0(q0 / w) (f/f0)^2
-  double mu_scale = 1.0;  // viscosity factor, (0, inf); Cq and CH follow through Derive
-  double rho_scale = 1.0; // density factor, (0, inf)
-  double IP_scale = 1.0;  // productivity-index factor, (0, inf)
-  double kc_scale = 1.0;  // choke-constant factor, (0, inf)
-  double dpr_Pa = 0.0;    // reservoir-pressure offset [Pa], finite
-  double dpm_Pa = 0.0;    // manifold-pressure offset [Pa], finite
+  double wear = 1.0;       // pump wear w, (0, 1]: H = CH w^2 H0(q0 / w) (f/f0)^2
+  double mu_scale = 1.0;   // viscosity factor, (0, inf); Cq and CH follow through Derive
+  double rho_scale = 1.0;  // density factor, (0, inf)
+  double IP_scale = 1.0;   // productivity-index factor, (0, inf)
+  double kc_scale = 1.0;   // choke-constant factor, (0, inf)
+  double dpr_Pa = 0.0;     // reservoir-pressure offset [Pa], finite
+  double dpm_Pa = 0.0;     // manifold-pressure offset [Pa], finite
 
   // The perturbed parameters, the nominal ones with the factors applied (wear replaced).
   Parameters Apply(const Parameters& nominal) const;

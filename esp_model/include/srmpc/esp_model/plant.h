@@ -44,12 +44,12 @@ class MeasurementNoise {
 };
 
 struct PlantOptions {
-  double sample_time_s = 30.0;         // Ts [s], > 0
-  Disturbances nominal;                // disturbances before any step
+  double sample_time_s = 30.0;  // Ts [s], > 0
+  Disturbances nominal;         // disturbances before any step
   std::vector<DisturbanceStep> disturbance_steps;
   std::vector<InputBiasStep> bias_steps;
-  double noise_sigma_H_m = 0.0;        // measurement noise on H [m], >= 0
-  double noise_sigma_qc_m3h = 0.0;     // measurement noise on q_c [m3/h], >= 0
+  double noise_sigma_H_m = 0.0;     // measurement noise on H [m], >= 0
+  double noise_sigma_qc_m3h = 0.0;  // measurement noise on q_c [m3/h], >= 0
   std::uint64_t noise_seed = 1;
   SimulatorOptions simulator;
 
@@ -57,12 +57,12 @@ struct PlantOptions {
 };
 
 struct PlantSample {
-  int k = 0;                // sample index; t = k Ts
-  Inputs commanded;         // what the controller asked for over [t_k, t_k+1)
-  Inputs applied;           // commanded + bias (what the pump actually got)
+  int k = 0;         // sample index; t = k Ts
+  Inputs commanded;  // what the controller asked for over [t_k, t_k+1)
+  Inputs applied;    // commanded + bias (what the pump actually got)
   Disturbances disturbances;
-  Outputs true_outputs;     // y_{k+1} without noise
-  Outputs measured;         // y_{k+1} with noise
+  Outputs true_outputs;  // y_{k+1} without noise
+  Outputs measured;      // y_{k+1} with noise
   StepSummary integration;
 };
 

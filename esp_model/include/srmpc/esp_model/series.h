@@ -20,9 +20,9 @@ struct SeriesInput {
 
 struct SeriesRow {
   double t_s = 0;
-  Inputs u;        // this row's inputs (applied from t_s on)
+  Inputs u;  // this row's inputs (applied from t_s on)
   Disturbances d;
-  Outputs y;       // y_k: measured at t_s, before u acts
+  Outputs y;  // y_k: measured at t_s, before u acts
 };
 
 struct SeriesResult {

@@ -31,8 +31,8 @@ struct SimulatorOptions {
 enum class StepStatus {
   kNotRun,
   kSuccess,
-  kInvalidInput,        // bad inputs, disturbances, state or interval
-  kIntegratorFailure,   // CVODES failed (message carries its flag)
+  kInvalidInput,       // bad inputs, disturbances, state or interval
+  kIntegratorFailure,  // CVODES failed (message carries its flag)
 };
 
 const char* ToString(StepStatus status);
@@ -40,7 +40,7 @@ const char* ToString(StepStatus status);
 struct StepSummary {
   StepStatus status = StepStatus::kNotRun;
   std::string message = "Simulator::Advance was not called";
-  long steps = 0;           // internal BDF steps
+  long steps = 0;  // internal BDF steps
   long rhs_evaluations = 0;
   long jacobian_evaluations = 0;
   bool ok() const { return status == StepStatus::kSuccess; }
@@ -79,8 +79,8 @@ class Simulator {
 
   // As Advance, and calls observer(t, x) at t = dt_s k / n_points for k = 1..n_points using
   // the integrator's dense output (no restart in between). For checks and plots.
-  bool AdvanceObserved(State* x, const Inputs& u, const Disturbances& d, double dt_s,
-                       int n_points, const std::function<void(double, const State&)>& observer,
+  bool AdvanceObserved(State* x, const Inputs& u, const Disturbances& d, double dt_s, int n_points,
+                       const std::function<void(double, const State&)>& observer,
                        StepSummary* summary = nullptr);
 
  private:

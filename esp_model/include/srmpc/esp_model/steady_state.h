@@ -41,8 +41,8 @@ struct InverseSolution {
   Inputs u;                 // the inputs that hold the set-point at steady state
   State x = State::Zero();  // the steady state they give
   Outputs y;
-  int zone = 0;             // ClassifyZone(u): nearest zone when outside the input box
-  bool reachable = false;   // u lies inside the admissible input box (30-60 Hz, Zc 0.10-0.58)
+  int zone = 0;            // ClassifyZone(u): nearest zone when outside the input box
+  bool reachable = false;  // u lies inside the admissible input box (30-60 Hz, Zc 0.10-0.58)
   bool ok() const { return status == SteadyStateStatus::kSolved; }
 };
 

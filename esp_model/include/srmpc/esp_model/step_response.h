@@ -11,11 +11,11 @@ namespace srmpc::esp {
 
 struct StepResponseSpec {
   std::string name;
-  Inputs u0;            // initial inputs (the plant starts at their steady state)
-  Inputs u1;            // inputs after the step
+  Inputs u0;  // initial inputs (the plant starts at their steady state)
+  Inputs u1;  // inputs after the step
   Disturbances d;
-  int samples = 40;     // rows simulated (k = 0 .. samples-1), >= step_at + 2
-  int step_at = 2;      // first sample whose input is u1
+  int samples = 40;  // rows simulated (k = 0 .. samples-1), >= step_at + 2
+  int step_at = 2;   // first sample whose input is u1
   double sample_time_s = 30.0;
   double settle_band = 0.02;  // relative band for the settling time (2 %)
 };

@@ -25,7 +25,7 @@ bool Available();
 // it. A program makes at most one session.
 class MpiSession {
  public:
-  MpiSession();  // throws srmpc::Error without MPI or when MPI cannot start
+  MpiSession();   // throws srmpc::Error without MPI or when MPI cannot start
   ~MpiSession();  // Finish(0) if not called
   MpiSession(const MpiSession&) = delete;
   MpiSession& operator=(const MpiSession&) = delete;
@@ -49,11 +49,11 @@ class MpiSession {
 
 // Communication statistics of an exchange (for the scaling model of docs/mpi.md).
 struct ExchangeStats {
-  long long exchanges = 0;     // Exchange calls
-  double wait_seconds = 0;     // sync: waiting for the slowest rank; async: in Finish only
-  double comm_seconds = 0;     // moving the island updates (sync: once all ranks are there)
-  long long bytes = 0;         // bytes received by this rank
-  double codec_seconds = 0;    // encoding the own and decoding the received island updates
+  long long exchanges = 0;   // Exchange calls
+  double wait_seconds = 0;   // sync: waiting for the slowest rank; async: in Finish only
+  double comm_seconds = 0;   // moving the island updates (sync: once all ranks are there)
+  long long bytes = 0;       // bytes received by this rank
+  double codec_seconds = 0;  // encoding the own and decoding the received island updates
   long long islands_decoded = 0;
 };
 
@@ -107,8 +107,9 @@ class AsyncIslandExchange : public sr::IslandExchange {
 // i % size == r; then rank 0 receives the round's results and calls sink(i, result) for them
 // in task order. sink returning false ends the loop after that round on every rank. Returns
 // the number of tasks handed to sink (on rank 0; 0 elsewhere).
-std::size_t DistributedFor(const MpiSession& session, std::size_t n, std::size_t per_rank,
-                           const std::function<void(const std::vector<std::size_t>&, std::vector<std::string>*)>& run,
-                           const std::function<bool(std::size_t, const std::string&)>& sink);
+std::size_t DistributedFor(
+    const MpiSession& session, std::size_t n, std::size_t per_rank,
+    const std::function<void(const std::vector<std::size_t>&, std::vector<std::string>*)>& run,
+    const std::function<bool(std::size_t, const std::string&)>& sink);
 
 }  // namespace srmpc::mpi

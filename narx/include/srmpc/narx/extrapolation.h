@@ -40,11 +40,11 @@ struct HorizonErrorSummary {
   HorizonErrorStatus status = HorizonErrorStatus::kNotRun;
   std::string message;
   int horizon = 0;
-  long starts = 0;       // predictions started (rows - horizon + 1)
-  double mse = 0;        // mean over starts and steps of ((yhat - y) / s_y)^2, s_y the data set's scale
-  double rmse = 0;       // the same in physical units of the output
-  double nrmse = 0;      // 100 * rmse / (max y - min y) over the split [%]
-  double range = 0;      // max y - min y, physical
+  long starts = 0;   // predictions started (rows - horizon + 1)
+  double mse = 0;    // mean over starts and steps of ((yhat - y) / s_y)^2, s_y the data set's scale
+  double rmse = 0;   // the same in physical units of the output
+  double nrmse = 0;  // 100 * rmse / (max y - min y) over the split [%]
+  double range = 0;  // max y - min y, physical
 };
 
 // Throws srmpc::Error (naming the data set's files) for a split that is not chronological or

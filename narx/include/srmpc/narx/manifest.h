@@ -4,11 +4,14 @@
 //
 //   { "schema": "srmpc.models_manifest", "schema_version": 1,
 //     "inputs": ["f", "zc"], "outputs": ["H", "qc"],
-//     "pairs": { "single_nominal": { "H":  {"front": "fronts/single_H.json", "select": {"rule": "best"}},
-//                                    "qc": {"front": "fronts/single_qc.json", "select": {"complexity": 11}},
-//                                    "zone": 0 }, ... },
-//     "controllers": { "NMPC_SRM": {"nominal": "single_nominal", "constraints": ["single_nominal"]},
-//                      "RNMPC_MZ": {"zones": {"1": "zone1", "2": "zone2", "3": "zone3", "4": "zone4"}} } }
+//     "pairs": { "single_nominal": { "H":  {"front": "fronts/single_H.json", "select": {"rule":
+//     "best"}},
+//                                    "qc": {"front": "fronts/single_qc.json", "select":
+//                                    {"complexity": 11}}, "zone": 0 }, ... },
+//     "controllers": { "NMPC_SRM": {"nominal": "single_nominal", "constraints":
+//     ["single_nominal"]},
+//                      "RNMPC_MZ": {"zones": {"1": "zone1", "2": "zone2", "3": "zone3", "4":
+//                      "zone4"}} } }
 //
 // Front paths are relative to the manifest file (absolute paths are kept as they are). "select"
 // is optional (default {"rule": "best"}); "zone" is 1..4 for a zone pair and 0 (default) for a
@@ -41,7 +44,7 @@ struct ManifestPair {
 };
 
 struct ManifestController {
-  std::string nominal;                  // pair name ("" for a zone-scheduled controller)
+  std::string nominal;                   // pair name ("" for a zone-scheduled controller)
   std::vector<std::string> constraints;  // pair names
   std::map<int, std::string> zones;      // zone (1..4) -> pair name
 };

@@ -36,7 +36,7 @@ struct NarxRegressor {
   std::string variable;  // "H"
   int lag = 0;           // 0 only for inputs (the input in force over the target's interval)
   bool is_output = false;
-  double offset = 0;     // scaler: scaled = (raw - offset) / scale
+  double offset = 0;  // scaler: scaled = (raw - offset) / scale
   double scale = 1;
 };
 

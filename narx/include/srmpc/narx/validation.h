@@ -40,10 +40,10 @@ enum class ValidationStatus {
 const char* ToString(ValidationStatus status);
 
 struct ValidationRow {
-  long t = 0;             // sample index of the series (first_target_sample + row offset)
-  double measured = 0;    // physical units
-  double one_step = 0;    // step (2), physical
-  double free_run = 0;    // step (3), physical (NaN after a divergence)
+  long t = 0;           // sample index of the series (first_target_sample + row offset)
+  double measured = 0;  // physical units
+  double one_step = 0;  // step (2), physical
+  double free_run = 0;  // step (3), physical (NaN after a divergence)
 };
 
 struct ValidationSummary {

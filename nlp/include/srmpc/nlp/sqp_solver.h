@@ -23,15 +23,15 @@
 
 #include <Eigen/Core>
 
-#include "srmpc/qp/settings.h"
 #include "srmpc/nlp/nlp.h"
+#include "srmpc/qp/settings.h"
 
 namespace srmpc::nlp {
 
 class SqpSolver {
  public:
   enum class HessianMode {
-    kAuto,         // the problem's exact Hessian, else its Gauss-Newton matrix, else BFGS
+    kAuto,  // the problem's exact Hessian, else its Gauss-Newton matrix, else BFGS
     // The problem's exact Hessian (error if it has none). The first QP uses least-squares
     // multipliers (grad f + J_A'y = 0 over the rows active or violated at the start, clipped
     // to the sign each row's bound allows), since y = 0 would drop the constraints' curvature.
@@ -42,7 +42,7 @@ class SqpSolver {
 
   // When Solve stops (see the file comment).
   enum class Termination {
-    kKkt,          // KKT residuals below their tolerances (a general NLP solver)
+    kKkt,  // KKT residuals below their tolerances (a general NLP solver)
     // The scaled step |d / step_scale|_inf <= step_tolerance before a line search (converged
     // if feasible, else infeasible), or after an accepted step alpha |d / step_scale|_inf <=
     // step_tolerance or |merit change| <= merit_tolerance * max(1, |merit|). A failed line
@@ -93,9 +93,9 @@ class SqpSolver {
     // Gauss-Newton Hessian is shifted to make the QP strictly convex (kept above the QP
     // solver's strict-convexity threshold). (0, 1).
     double hessian_regularization = 1e-6;
-    double armijo = 1e-4;         // sufficient-decrease factor, (0, 0.5)
-    double backtrack = 0.5;       // step reduction per trial, (0, 1)
-    int max_line_search = 30;     // trials per iteration, >= 1
+    double armijo = 1e-4;          // sufficient-decrease factor, (0, 0.5)
+    double backtrack = 0.5;        // step reduction per trial, (0, 1)
+    int max_line_search = 30;      // trials per iteration, >= 1
     double penalty_initial = 1.0;  // initial l1 penalty mu, > 0
     // mu is raised to penalty_margin * |y_c|_inf (over the elastic rows) whenever it is
     // smaller. > 1.
@@ -116,28 +116,28 @@ class SqpSolver {
 
   enum class Status {
     kNotRun,
-    kConverged,          // KKT conditions met (or a vanishing step at a feasible point)
-    kIterationLimit,     // max_iterations reached
-    kTimeLimit,          // time_limit_s reached
-    kInfeasible,         // stuck at an infeasible point (vanishing step in elastic mode)
-    kLineSearchFailed,   // no trial decreased the merit function
-    kQpFailed,           // a QP subproblem failed (non-convex, numerical error, ...)
-    kEvaluationFailed,   // the problem could not be evaluated at the start
-    kInvalidProblem,     // dimensions, bounds or the requested Hessian mode do not fit
+    kConverged,         // KKT conditions met (or a vanishing step at a feasible point)
+    kIterationLimit,    // max_iterations reached
+    kTimeLimit,         // time_limit_s reached
+    kInfeasible,        // stuck at an infeasible point (vanishing step in elastic mode)
+    kLineSearchFailed,  // no trial decreased the merit function
+    kQpFailed,          // a QP subproblem failed (non-convex, numerical error, ...)
+    kEvaluationFailed,  // the problem could not be evaluated at the start
+    kInvalidProblem,    // dimensions, bounds or the requested Hessian mode do not fit
   };
 
   struct Iteration {
-    double f = 0;                // objective at the iterate where the QP was solved
-    double max_violation = 0;    // worst constraint violation there
-    double stationarity = 0;     // KKT residuals there, with the QP's multipliers
+    double f = 0;              // objective at the iterate where the QP was solved
+    double max_violation = 0;  // worst constraint violation there
+    double stationarity = 0;   // KKT residuals there, with the QP's multipliers
     double complementarity = 0;
-    double step_norm = 0;        // |d|_inf (|d / step_scale|_inf when a scale is given)
-    double alpha = 0;            // accepted step length (0: none)
-    double penalty = 0;          // mu
+    double step_norm = 0;  // |d|_inf (|d / step_scale|_inf when a scale is given)
+    double alpha = 0;      // accepted step length (0: none)
+    double penalty = 0;    // mu
     int qp_iterations = 0;
-    bool elastic = false;        // the QP was solved in elastic mode
+    bool elastic = false;                  // the QP was solved in elastic mode
     bool second_order_correction = false;  // the SOC step was accepted
-    double time_ms = 0;          // wall time of this iteration
+    double time_ms = 0;                    // wall time of this iteration
   };
 
   struct Summary {
@@ -145,21 +145,21 @@ class SqpSolver {
     std::string message = "SqpSolver::Solve was not called";
     int iterations = 0;
     int qp_iterations = 0;
-    int evaluations = 0;             // calls of NlpProblem::Evaluate
+    int evaluations = 0;  // calls of NlpProblem::Evaluate
     int hessian_evaluations = 0;
     HessianMode hessian_used = HessianMode::kAuto;
-    double f = 0;                    // objective at the returned x
-    double max_violation = 0;        // worst bound/constraint violation at x
-    double stationarity = 0;         // KKT residuals at x with the multipliers below
+    double f = 0;              // objective at the returned x
+    double max_violation = 0;  // worst bound/constraint violation at x
+    double stationarity = 0;   // KKT residuals at x with the multipliers below
     double complementarity = 0;
-    Eigen::VectorXd y_constraints;   // multipliers of c_lower <= c <= c_upper (size m)
-    Eigen::VectorXd y_bounds;        // multipliers of the variable bounds (size n)
-    double time_ms = 0;              // whole Solve
-    double qp_time_ms = 0;           // inside srmpc::qp
-    double evaluation_time_ms = 0;   // inside NlpProblem::Evaluate / Hessian
+    Eigen::VectorXd y_constraints;  // multipliers of c_lower <= c <= c_upper (size m)
+    Eigen::VectorXd y_bounds;       // multipliers of the variable bounds (size n)
+    double time_ms = 0;             // whole Solve
+    double qp_time_ms = 0;          // inside srmpc::qp
+    double evaluation_time_ms = 0;  // inside NlpProblem::Evaluate / Hessian
     std::vector<Iteration> per_iteration;
 
-    bool feasible = false;           // max_violation <= Options::feasibility_tolerance
+    bool feasible = false;  // max_violation <= Options::feasibility_tolerance
 
     // x satisfies the constraints (within feasibility_tolerance) and comes from a run that
     // converged or was stopped by a limit or a failed line search (the last accepted iterate).
@@ -175,10 +175,10 @@ class SqpSolver {
   SqpSolver(SqpSolver&&) noexcept;
   SqpSolver& operator=(SqpSolver&&) noexcept;
 
-  // Solves from *x (projected onto the bounds, Options::project_onto_bounds) and leaves the last accepted iterate (or
-  // the best, Options::return_best_iterate) in *x; the problem was last evaluated at that x,
-  // so whatever it caches (e.g. predictions) belongs to the returned point. Never throws for
-  // an algorithmic failure; throws srmpc::Error for invalid options.
+  // Solves from *x (projected onto the bounds, Options::project_onto_bounds) and leaves the last
+  // accepted iterate (or the best, Options::return_best_iterate) in *x; the problem was last
+  // evaluated at that x, so whatever it caches (e.g. predictions) belongs to the returned point.
+  // Never throws for an algorithmic failure; throws srmpc::Error for invalid options.
   void Solve(NlpProblem* problem, Eigen::VectorXd* x, Summary* summary);
 
   const Options& options() const;
@@ -203,8 +203,7 @@ struct KktResiduals {
   double complementarity = 0;
   double wrong_sign = 0;  // largest |y_i| whose sign points at an infinite bound
 };
-bool ComputeKktResiduals(NlpProblem* problem, const Eigen::VectorXd& x,
-                         const Eigen::VectorXd& y_c, const Eigen::VectorXd& y_x,
-                         KktResiduals* out);
+bool ComputeKktResiduals(NlpProblem* problem, const Eigen::VectorXd& x, const Eigen::VectorXd& y_c,
+                         const Eigen::VectorXd& y_x, KktResiduals* out);
 
 }  // namespace srmpc::nlp

@@ -17,10 +17,10 @@ struct Problem {
   std::string name;
   Eigen::MatrixXd P;  // symmetric, n x n
   Eigen::VectorXd q;
-  double r = 0.0;     // constant added to the objective
-  Eigen::MatrixXd A;  // m x n
-  Eigen::VectorXd l;  // -inf where the file has null
-  Eigen::VectorXd u;  // +inf where the file has null
+  double r = 0.0;                             // constant added to the objective
+  Eigen::MatrixXd A;                          // m x n
+  Eigen::VectorXd l;                          // -inf where the file has null
+  Eigen::VectorXd u;                          // +inf where the file has null
   std::optional<double> reference_objective;  // includes r
 };
 

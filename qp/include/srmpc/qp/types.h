@@ -11,17 +11,17 @@
 namespace srmpc::qp {
 
 enum class Status {
-  kNotRun,             // Solve() has not been called since Setup()/Update()
-  kSolved,             // KKT conditions hold within the tolerances
-  kSolvedInaccurate,   // a working set was found but the residuals exceed the tolerances
-  kPrimalInfeasible,   // Info::primal_certificate proves that no x satisfies l <= Ax <= u
-  kDualInfeasible,     // unbounded below; Info::dual_certificate is a descent ray
-  kNonConvex,          // P has a negative eigenvalue
-  kIterationLimit,     // Settings::max_iter or max_prox_iter reached
-  kTimeLimit,          // Settings::time_limit_s reached; x, y hold the best iterate
-  kNumericalError,     // factorization failed or a NaN appeared
-  kIllConditioned,     // the data are too badly scaled to decide: the kernel's infeasibility
-                       // certificate did not verify in the original units (none is reported)
+  kNotRun,            // Solve() has not been called since Setup()/Update()
+  kSolved,            // KKT conditions hold within the tolerances
+  kSolvedInaccurate,  // a working set was found but the residuals exceed the tolerances
+  kPrimalInfeasible,  // Info::primal_certificate proves that no x satisfies l <= Ax <= u
+  kDualInfeasible,    // unbounded below; Info::dual_certificate is a descent ray
+  kNonConvex,         // P has a negative eigenvalue
+  kIterationLimit,    // Settings::max_iter or max_prox_iter reached
+  kTimeLimit,         // Settings::time_limit_s reached; x, y hold the best iterate
+  kNumericalError,    // factorization failed or a NaN appeared
+  kIllConditioned,    // the data are too badly scaled to decide: the kernel's infeasibility
+                      // certificate did not verify in the original units (none is reported)
 };
 
 // Short lower-case name, e.g. "solved", "primal_infeasible".
@@ -41,18 +41,18 @@ enum class RowState : std::int8_t {
 };
 
 struct Solution {
-  Eigen::VectorXd x;                 // primal solution, size n
-  Eigen::VectorXd y;                 // duals, size m (OSQP sign convention)
-  std::vector<RowState> working_set; // size m
-  Eigen::VectorXd elastic_slack;     // size m: violation allowed on soft rows (0 elsewhere)
+  Eigen::VectorXd x;                  // primal solution, size n
+  Eigen::VectorXd y;                  // duals, size m (OSQP sign convention)
+  std::vector<RowState> working_set;  // size m
+  Eigen::VectorXd elastic_slack;      // size m: violation allowed on soft rows (0 elsewhere)
 };
 
 struct Info {
   Status status = Status::kNotRun;
   const char* message = "Solve() was not called";  // static string, never owned
-  int iterations = 0;       // active-set changes (adds + drops) in the last Solve()
-  int prox_iterations = 0;  // outer proximal iterations (0 when P is positive definite)
-  double objective = 0.0;   // 1/2 x'Px + q'x of the user's problem (no penalty, no constant)
+  int iterations = 0;            // active-set changes (adds + drops) in the last Solve()
+  int prox_iterations = 0;       // outer proximal iterations (0 when P is positive definite)
+  double objective = 0.0;        // 1/2 x'Px + q'x of the user's problem (no penalty, no constant)
   double elastic_penalty = 0.0;  // elastic_weight * sum of slacks (0 without soft rows)
   double primal_residual = 0.0;  // max_i violation of l_i <= a_i'x <= u_i (user units)
   double dual_residual = 0.0;    // |P x + q + A' y|_inf (user units)

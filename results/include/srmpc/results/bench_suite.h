@@ -26,17 +26,18 @@ namespace srmpc::results {
 
 struct BenchSuiteOptions {
   std::vector<std::string> scenarios = {"1", "1n", "2"};  // timing table scenarios
-  std::vector<rnmpc::ControllerKind> controllers = {rnmpc::ControllerKind::kNmpcMm, rnmpc::ControllerKind::kNmpcSrm,
-                                             rnmpc::ControllerKind::kRnmpcSz, rnmpc::ControllerKind::kRnmpcMz};
+  std::vector<rnmpc::ControllerKind> controllers = {
+      rnmpc::ControllerKind::kNmpcMm, rnmpc::ControllerKind::kNmpcSrm,
+      rnmpc::ControllerKind::kRnmpcSz, rnmpc::ControllerKind::kRnmpcMz};
   std::vector<rnmpc::NlpSolver> solvers = {rnmpc::NlpSolver::kSqp, rnmpc::NlpSolver::kIpopt};
-  std::string ensemble_scenario = "3";                 // the ensemble-size sweep runs this one
+  std::string ensemble_scenario = "3";                    // the ensemble-size sweep runs this one
   std::vector<int> ensemble_sizes = {1, 2, 3, 4, 8, 16};  // RNMPC_MZ constraint models
   // The paper's comparison, side by side: every comparison scenario x controller x constraint
   // form (our SQP), RNMPC_MZ once per ensemble of `comparison_ensembles` in the scenarios of
   // `ensemble_sweep_scenarios` (full ensemble elsewhere). Empty scenarios: no comparison table.
   std::vector<std::string> comparison_scenarios = {"1", "1n", "2", "3", "3t"};
   std::vector<rnmpc::ConstraintCorrection> constraint_forms = {rnmpc::ConstraintCorrection::kNone,
-                                                        rnmpc::ConstraintCorrection::kOwn};
+                                                               rnmpc::ConstraintCorrection::kOwn};
   std::vector<std::string> ensemble_sweep_scenarios = {"3", "3t"};
   std::vector<std::vector<int>> comparison_ensembles = {{1}, {1, 2}, {1, 2, 3}, {1, 2, 3, 4}};
   std::filesystem::path runs_dir;  // each run's files go to runs_dir/<name>/ (empty: not written)
@@ -64,13 +65,13 @@ struct FitRow {
   std::string status;                    // the search's status (e.g. "timeout")
   long long evaluations = 0;
   int iterations = 0;
-  double time_budget_s = 0;              // timeout_in_seconds of the fit (0: none)
+  double time_budget_s = 0;  // timeout_in_seconds of the fit (0: none)
 };
 
 struct BenchReport {
-  std::vector<BenchRun> timing;    // scenarios x controllers x solvers
+  std::vector<BenchRun> timing;      // scenarios x controllers x solvers
   std::vector<BenchRun> comparison;  // scenarios x controllers (x ensembles) x constraint forms
-  std::vector<BenchRun> ensemble;  // ensemble-size sweep (sqp)
+  std::vector<BenchRun> ensemble;    // ensemble-size sweep (sqp)
   std::vector<FitRow> fits;
   double wall_s = 0;
   double load_average_start = 0, load_average_end = 0;  // 1-minute load (-1 if unknown)
@@ -81,7 +82,7 @@ struct BenchReport {
 BenchReport RunBenchSuite(const esp::Model& plant_model, const narx::ModelsManifest& manifest,
                           const BenchSuiteOptions& options);
 
-nlohmann::json BenchJson(const BenchReport& report);  // bench.json
+nlohmann::json BenchJson(const BenchReport& report);   // bench.json
 std::string BenchMarkdown(const BenchReport& report);  // bench.md: the tables
 
 }  // namespace srmpc::results

@@ -15,8 +15,8 @@ namespace srmpc::results {
 
 // One run folder: its summary.json read back by RunSummaryFromJson (metrics.h), and where it is.
 struct RunReport : rnmpc::RunSummary {
-  std::filesystem::path dir;   // the run folder
-  std::string name;            // the folder relative to the report's root ("." for the root)
+  std::filesystem::path dir;  // the run folder
+  std::string name;           // the folder relative to the report's root ("." for the root)
 };
 
 // A figure to embed: the PNG bytes, the scenario group it belongs to ("" = the whole report).

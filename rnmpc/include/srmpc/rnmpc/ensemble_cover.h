@@ -29,14 +29,14 @@
 namespace srmpc::rnmpc {
 
 struct FrontCoverOptions {
-  int horizon = 8;            // k: steps of each free run (the MPC horizon), >= 1
-  int max_models = 4;         // K: members per output including the nominal, >= 1
-  double target = 0.95;       // coverage wanted overall and near the limits, in (0, 1]
-  double near_limit_m = 15.0; // constraint-relevant: |band margin| <= this [m], > 0
+  int horizon = 8;             // k: steps of each free run (the MPC horizon), >= 1
+  int max_models = 4;          // K: members per output including the nominal, >= 1
+  double target = 0.95;        // coverage wanted overall and near the limits, in (0, 1]
+  double near_limit_m = 15.0;  // constraint-relevant: |band margin| <= this [m], > 0
   // A candidate whose own k-step free-run NRMSE (100 RMSE / measured range) exceeds this [%]
   // is not eligible: a model far off everywhere widens the band without describing the plant.
   double max_member_nrmse = 10.0;
-  int min_complexity = 3;     // smaller members are not eligible (as select-nominal), >= 1
+  int min_complexity = 3;  // smaller members are not eligible (as select-nominal), >= 1
 
   bool IsValid(std::string* error) const;
 };
@@ -46,10 +46,10 @@ struct FrontCoverOptions {
 struct CoverSeries {
   std::string source;  // folder, for messages
   struct Output {
-    std::string name;                         // "H"
-    std::vector<std::string> columns;         // regressor names of the data set
-    std::vector<std::vector<double>> rows;    // physical regressor values per row
-    std::vector<double> measured;             // physical target per row
+    std::string name;                       // "H"
+    std::vector<std::string> columns;       // regressor names of the data set
+    std::vector<std::vector<double>> rows;  // physical regressor values per row
+    std::vector<double> measured;           // physical target per row
   };
   std::vector<Output> outputs;  // in the manifest's output order
   std::vector<char> near;       // per row: constraint-relevant
@@ -58,7 +58,8 @@ struct CoverSeries {
 // Reads a folder holding one data set per output (`srmpc narx` layout DIR/<output>/), all
 // splits in time order (none of the rows was fitted on). Throws srmpc::Error naming the file
 // when a data set is missing, the outputs' rows do not line up, or a split is not chronological.
-CoverSeries ReadCoverSeries(const std::filesystem::path& dir, const std::vector<std::string>& outputs,
+CoverSeries ReadCoverSeries(const std::filesystem::path& dir,
+                            const std::vector<std::string>& outputs,
                             const FrontCoverOptions& options);
 // The folders given to --validation: a folder with one subfolder per output, or a folder of such
 // folders (one level down, in name order).
@@ -78,7 +79,9 @@ struct Coverage {
   long samples = 0, covered = 0, near_samples = 0, near_covered = 0;
   double all() const { return samples ? static_cast<double>(covered) / samples : 0.0; }
   // Near-limit coverage; the overall one when no sample is near a limit.
-  double near() const { return near_samples ? static_cast<double>(near_covered) / near_samples : all(); }
+  double near() const {
+    return near_samples ? static_cast<double>(near_covered) / near_samples : all();
+  }
 };
 // Coverage of the band of `members` (indices into `sides`) over `samples` samples.
 Coverage BandCoverage(const std::vector<MemberSides>& sides, const std::vector<int>& members,
@@ -91,19 +94,20 @@ struct CoverPick {
 // The greedy rule of the file comment over precomputed sides; `eligible[i]` false excludes
 // candidate i (the nominal is always taken). Returns the picks in order, nominal first.
 std::vector<CoverPick> GreedyCover(const std::vector<MemberSides>& sides,
-                                   const std::vector<int>& complexity, const std::vector<char>& eligible,
-                                   int nominal, const Bits& near, long samples,
-                                   const FrontCoverOptions& options);
+                                   const std::vector<int>& complexity,
+                                   const std::vector<char>& eligible, int nominal, const Bits& near,
+                                   long samples, const FrontCoverOptions& options);
 
 // The k-step free-run predictions of one model over one series output, sample order: start row
 // r = 0 .. rows - k, then step j = 0 .. k - 1 (row r + j). Non-finite values stay as they are.
-std::vector<double> KStepFreeRun(const narx::NarxModel& model, const CoverSeries::Output& series, int k);
+std::vector<double> KStepFreeRun(const narx::NarxModel& model, const CoverSeries::Output& series,
+                                 int k);
 
 struct CoverCandidate {
   std::filesystem::path front;  // the front file
   int complexity = 0;
   std::string output;
-  double nrmse = 0;             // k-step free-run NRMSE over all series [%] (inf: not finite)
+  double nrmse = 0;  // k-step free-run NRMSE over all series [%] (inf: not finite)
   bool eligible = false;
   bool nominal = false;
 };
@@ -128,7 +132,8 @@ struct FrontCoverResult {
 // no manifest output, or a model regressor missing from a data set.
 FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base,
                                   const std::vector<std::filesystem::path>& front_files,
-                                  const std::vector<CoverSeries>& series, const FrontCoverOptions& options);
+                                  const std::vector<CoverSeries>& series,
+                                  const FrontCoverOptions& options);
 
 // `base` with the selection added, for a manifest written to `out_file`: pairs "selected_<i>"
 // (i = 1 .. max picks - 1; pair i takes each output's pick i, or its nominal when that output
@@ -137,7 +142,8 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base,
 // controllers.RNMPC_SEL_MZ = {zones: RNMPC_MZ's, constraints: the selected pairs} (RNMPC_MZ's
 // zone-scheduled nominal with the selected pairs as extra constraint models); every front path
 // relative to out_file's folder.
-narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base, const FrontCoverResult& result,
+narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base,
+                                          const FrontCoverResult& result,
                                           const std::filesystem::path& out_file);
 
 // The manifest controllers entry WithSelectedEnsemble writes.

@@ -42,7 +42,8 @@ int NominalMember(const sr::ParetoFront& front, const std::function<double(int)>
 // Indices of the alternates (options.alternates of them), best first. Appends a message to
 // *warnings when the limits had to be dropped; throws srmpc::Error naming `source` when even
 // then there are too few.
-std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal, const std::function<double(int)>& nrmse,
+std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal,
+                                  const std::function<double(int)>& nrmse,
                                   const ManifestBuildOptions& options, const std::string& source,
                                   std::vector<std::string>* warnings);
 
@@ -53,7 +54,9 @@ struct ManifestBuildResult {
 
 // Reads fronts_dir/<campaign>_<output>.json and datasets_dir/<campaign>/<output>/ for the five
 // campaigns and H, q_c; the manifest's front paths are relative to out_file's folder.
-ManifestBuildResult BuildManifest(const std::filesystem::path& fronts_dir, const std::filesystem::path& datasets_dir,
-                                  const std::filesystem::path& out_file, const ManifestBuildOptions& options = {});
+ManifestBuildResult BuildManifest(const std::filesystem::path& fronts_dir,
+                                  const std::filesystem::path& datasets_dir,
+                                  const std::filesystem::path& out_file,
+                                  const ManifestBuildOptions& options = {});
 
 }  // namespace srmpc::rnmpc

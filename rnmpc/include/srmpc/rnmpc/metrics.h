@@ -17,20 +17,20 @@ namespace srmpc::rnmpc {
 struct SampleRecord {
   int k = 0;
   double t_s = 0;
-  double setpoint[2] = {0, 0};       // (H [m], q_c [m3/h]) in force at k
-  esp::Inputs commanded;             // u_k
-  esp::Inputs applied;               // u_k + bias
-  double y_plant[2] = {0, 0};        // noise-free plant outputs y_k
-  double y_measured[2] = {0, 0};     // what the controller saw (with noise)
-  double y_nominal[2] = {0, 0};      // the nominal model's one-step prediction of y_k
+  double setpoint[2] = {0, 0};                // (H [m], q_c [m3/h]) in force at k
+  esp::Inputs commanded;                      // u_k
+  esp::Inputs applied;                        // u_k + bias
+  double y_plant[2] = {0, 0};                 // noise-free plant outputs y_k
+  double y_measured[2] = {0, 0};              // what the controller saw (with noise)
+  double y_nominal[2] = {0, 0};               // the nominal model's one-step prediction of y_k
   double band_lower_m = 0, band_upper_m = 0;  // envelope band at the plant's q_c
-  double margin_m = 0;               // signed distance of H to the band (negative: violation)
-  double solve_time_ms = 0;          // wall time of the controller iteration
+  double margin_m = 0;       // signed distance of H to the band (negative: violation)
+  double solve_time_ms = 0;  // wall time of the controller iteration
   int sqp_iterations = 0;
   int qp_iterations = 0;
-  std::string status;                // the controller's status string
-  bool fallback = false;             // the safe fallback (hold the last input) was applied
-  double stage_cost = 0;             // ||y - r||_Q^2 + ||du||_R^2 on scaled variables
+  std::string status;     // the controller's status string
+  bool fallback = false;  // the safe fallback (hold the last input) was applied
+  double stage_cost = 0;  // ||y - r||_Q^2 + ||du||_R^2 on scaled variables
   // Constraint traces, one entry per constraint model (ClosedLoopResult::trace_models): the
   // output y_k that model's envelope rows assumed at sample k - 1 (its prediction plus its
   // constraint offset); NaN at k = 0 and after a fallback.
@@ -77,16 +77,16 @@ inline constexpr const char* kRunSummarySchema = "srmpc.run_summary";
 inline constexpr int kRunSummaryVersion = 1;
 
 struct RunSummary {
-  std::string scenario;         // "1", "1n", "2", "3", "3t" or a user's id
-  std::string controller;       // "NMPC_MM", ...
-  std::string solver;           // "sqp" or "ipopt"
-  std::vector<int> ensemble;    // RNMPC_MZ's constraint zones (empty otherwise)
-  bool noise = false;           // measurement noise was on
+  std::string scenario;       // "1", "1n", "2", "3", "3t" or a user's id
+  std::string controller;     // "NMPC_MM", ...
+  std::string solver;         // "sqp" or "ipopt"
+  std::vector<int> ensemble;  // RNMPC_MZ's constraint zones (empty otherwise)
+  bool noise = false;         // measurement noise was on
   int samples = 0;
   // The run's constraint form and back-off; "" when read from a summary that predates them.
   std::string constraint_correction;
   double envelope_backoff_m = 0.0;
-  RunMetrics metrics;           // a null number (non-finite when written) reads back as NaN
+  RunMetrics metrics;  // a null number (non-finite when written) reads back as NaN
 };
 
 RunSummary MakeRunSummary(const ScenarioSpec& spec, const std::string& controller,

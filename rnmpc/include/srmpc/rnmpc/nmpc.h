@@ -22,35 +22,35 @@
 namespace srmpc::rnmpc {
 
 struct SqpOptions {
-  int max_iterations = 20;          // SQP iterations per controller iteration, >= 1
+  int max_iterations = 20;  // SQP iterations per controller iteration, >= 1
   // Converged when the scaled step |d / du_scale|_inf falls below this, (0, 1).
   double step_tolerance = 1e-6;
   // ... or when the merit function improves by less than this (relative), (0, 1).
   double merit_tolerance = 1e-10;
-  double armijo = 1e-4;             // sufficient-decrease factor of the line search, (0, 0.5)
-  double backtrack = 0.5;           // step reduction per line-search trial, (0, 1)
-  int max_line_search = 12;         // trials per iteration, >= 1
-  double penalty_initial = 10.0;    // initial l1 penalty on envelope violations [cost / m], > 0
+  double armijo = 1e-4;           // sufficient-decrease factor of the line search, (0, 0.5)
+  double backtrack = 0.5;         // step reduction per line-search trial, (0, 1)
+  int max_line_search = 12;       // trials per iteration, >= 1
+  double penalty_initial = 10.0;  // initial l1 penalty on envelope violations [cost / m], > 0
   // Exact L1 price of a soft envelope row in elastic mode [cost / m], > 0 (the QP is half the
   // cost's quadratic model, so the QP solver sees half of it). Elastic mode is entered only
   // when the linearized constraints are infeasible.
   double elastic_weight = 2e4;
   // Violation of the envelope [m] under which an iterate counts as feasible, > 0.
   double feasibility_tolerance = 1e-6;
-  qp::Settings qp;                  // settings of the QP subproblem solver
+  qp::Settings qp;  // settings of the QP subproblem solver
 
   bool IsValid(std::string* error) const;
 };
 
 enum class SqpStatus {
   kNotRun,
-  kConverged,          // step or merit change below tolerance, iterate feasible
-  kIterationLimit,     // max_iterations reached; the best feasible iterate is returned
-  kTimeLimit,          // the wall-clock budget ran out; the best feasible iterate is returned
-  kInfeasible,         // no feasible iterate found (elastic mode least violation returned)
-  kLineSearchFailed,   // no step decreased the merit; the best iterate is returned
-  kQpFailed,           // the QP subproblem failed; fallback applied
-  kPredictionFailed,   // a model could not be evaluated; fallback applied
+  kConverged,         // step or merit change below tolerance, iterate feasible
+  kIterationLimit,    // max_iterations reached; the best feasible iterate is returned
+  kTimeLimit,         // the wall-clock budget ran out; the best feasible iterate is returned
+  kInfeasible,        // no feasible iterate found (elastic mode least violation returned)
+  kLineSearchFailed,  // no step decreased the merit; the best iterate is returned
+  kQpFailed,          // the QP subproblem failed; fallback applied
+  kPredictionFailed,  // a model could not be evaluated; fallback applied
 };
 
 const char* ToString(SqpStatus status);
@@ -61,8 +61,8 @@ struct SqpIteration {
   double step_norm = 0;      // |d / du_scale|_inf of the QP step
   double alpha = 0;          // accepted step length
   int qp_iterations = 0;
-  bool elastic = false;      // the QP was solved in elastic mode
-  double time_ms = 0;        // wall time of this iteration
+  bool elastic = false;  // the QP was solved in elastic mode
+  double time_ms = 0;    // wall time of this iteration
 };
 
 struct SqpSummary {

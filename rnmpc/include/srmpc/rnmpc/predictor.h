@@ -38,8 +38,7 @@ class Predictor {
   // Predicts Np = U.rows() samples ahead for the input sequence U (Np x 2, absolute inputs),
   // with dY/dU when `with_derivatives` (line-search trials skip them). Returns false (and
   // leaves *out unspecified) if the model cannot be evaluated there.
-  virtual bool Predict(const Eigen::MatrixXd& U, Prediction* out,
-                       bool with_derivatives = true) = 0;
+  virtual bool Predict(const Eigen::MatrixXd& U, Prediction* out, bool with_derivatives = true) = 0;
 };
 
 }  // namespace srmpc::rnmpc

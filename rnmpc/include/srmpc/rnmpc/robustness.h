@@ -25,13 +25,13 @@ namespace srmpc::rnmpc {
 // What an episode draws (docs/robustness.md, "One episode"); every field is a key of the
 // campaign JSON file (--config). Draws are uniform unless stated otherwise.
 struct CampaignConfig {
-  double wear_min = 0.85, wear_max = 1.0;            // pump wear w
-  double mu_scale_min = 0.5, mu_scale_max = 3.0;     // x 0.012 Pa s, log-uniform
-  double rho_scale_min = 0.97, rho_scale_max = 1.03; // x 836.8898 kg/m3
-  double IP_scale_min = 0.7, IP_scale_max = 1.3;     // x 2.7e-8 m3/(s Pa)
-  double kc_scale_min = 0.9, kc_scale_max = 1.1;     // x k_c
-  double pr_offset_bar = 0.3;  // p_r = nominal + U(-a, a)
-  double pr_step_bar = 0.2;    // one unmeasured p_r step of U(-a, a) at a random sample
+  double wear_min = 0.85, wear_max = 1.0;             // pump wear w
+  double mu_scale_min = 0.5, mu_scale_max = 3.0;      // x 0.012 Pa s, log-uniform
+  double rho_scale_min = 0.97, rho_scale_max = 1.03;  // x 836.8898 kg/m3
+  double IP_scale_min = 0.7, IP_scale_max = 1.3;      // x 2.7e-8 m3/(s Pa)
+  double kc_scale_min = 0.9, kc_scale_max = 1.1;      // x k_c
+  double pr_offset_bar = 0.3;                         // p_r = nominal + U(-a, a)
+  double pr_step_bar = 0.2;  // one unmeasured p_r step of U(-a, a) at a random sample
   double pm_offset_bar = 0.5;
   double pm_step_bar = 0.5;
   double bias_probability = 0.5;  // a sustained input bias, on f or on Zc (even odds)
@@ -72,9 +72,9 @@ nlohmann::json CampaignConfigToJson(const CampaignConfig& c);
 // One episode: the perturbed plant and the scenario the controllers run on it.
 struct EpisodeDraw {
   int episode = 0;
-  std::uint64_t seed = 0;         // the episode's generator seed (from the campaign seed and i)
+  std::uint64_t seed = 0;  // the episode's generator seed (from the campaign seed and i)
   esp::Perturbation perturbation;
-  esp::Parameters plant_params;   // perturbation applied to the nominal parameters
+  esp::Parameters plant_params;          // perturbation applied to the nominal parameters
   esp::Disturbances plant_disturbances;  // the perturbed p_m, p_r before the steps
   bool tight = false;
   esp::DisturbanceStep pr_step, pm_step;
@@ -82,8 +82,8 @@ struct EpisodeDraw {
   esp::InputBiasStep bias;
   bool noise = false;
   int near_limit_setpoints = 0;
-  int redraws = 0;                // perturbed plants rejected before this one
-  ScenarioSpec spec;              // set-points, steps, bias, noise, envelope, initial inputs
+  int redraws = 0;    // perturbed plants rejected before this one
+  ScenarioSpec spec;  // set-points, steps, bias, noise, envelope, initial inputs
 };
 
 // The episode seed of episode i: a hash of (seed, i), independent of everything else.
@@ -92,8 +92,8 @@ std::uint64_t EpisodeSeed(std::uint64_t seed, int episode);
 // Draws episode `episode` of a campaign seeded with `seed`, from one generator seeded with
 // EpisodeSeed(seed, episode). Throws srmpc::Error when 20 draws of the set-points in a row
 // each see max_redraws + 1 perturbed plants rejected.
-EpisodeDraw DrawEpisode(const CampaignConfig& config, const esp::Model& nominal,
-                        std::uint64_t seed, int episode);
+EpisodeDraw DrawEpisode(const CampaignConfig& config, const esp::Model& nominal, std::uint64_t seed,
+                        int episode);
 
 // A controller of the campaign: its key in the reports ("NMPC_MM", "NMPC_SRM", "RNMPC_SZ",
 // "RNMPC_MZ_1234" for RNMPC_MZ with the ensemble {1, 2, 3, 4}) and how to build it.

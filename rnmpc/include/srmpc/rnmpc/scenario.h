@@ -18,9 +18,9 @@
 namespace srmpc::rnmpc {
 
 struct SetpointChange {
-  int k = 0;            // first sample of the new set-point
-  double H_m = 0;       // head set-point [m]
-  double qc_m3h = 0;    // flow set-point [m3/h]
+  int k = 0;          // first sample of the new set-point
+  double H_m = 0;     // head set-point [m]
+  double qc_m3h = 0;  // flow set-point [m3/h]
 };
 
 // The scaling of the cost, the same for every controller so that costs compare across them:
@@ -44,18 +44,18 @@ bool Parse(const std::string& text, ConstraintCorrection* out);
 
 // The MPC tuning common to every controller (docs/scenarios.md "Common settings").
 struct ControllerTuning {
-  int Np = 8;                                // prediction horizon [samples], >= 1
-  int Nc = 6;                                // control horizon (moves; blocked after), 1..Np
-  std::array<double, 2> Q = {250.0, 800.0};  // weights on scaled (H, q_c) errors, >= 0
-  std::array<double, 2> R = {1.0, 1.0};      // weights on scaled (f, Zc) moves, > 0
-  std::array<double, 2> du_max = {1.0, 0.03};   // rate limits per sample [Hz, -], > 0
-  std::array<double, 2> u_min = {30.0, 0.10};   // input bounds [Hz, -]
+  int Np = 8;                                  // prediction horizon [samples], >= 1
+  int Nc = 6;                                  // control horizon (moves; blocked after), 1..Np
+  std::array<double, 2> Q = {250.0, 800.0};    // weights on scaled (H, q_c) errors, >= 0
+  std::array<double, 2> R = {1.0, 1.0};        // weights on scaled (f, Zc) moves, > 0
+  std::array<double, 2> du_max = {1.0, 0.03};  // rate limits per sample [Hz, -], > 0
+  std::array<double, 2> u_min = {30.0, 0.10};  // input bounds [Hz, -]
   std::array<double, 2> u_max = {60.0, 0.58};
   // Scales Q and R act on (cost = sum Q_i ((y_i - r_i) / y_scale_i)^2 + R_i (du_i / u_scale_i)^2).
   std::array<double, 2> y_scale = {kCostScaleH, kCostScaleQc};  // [m, m3/h], > 0
   std::array<double, 2> u_scale = {kCostScaleF, kCostScaleZc};  // [Hz, -], > 0
-  OffsetFreeFilterOptions filter;            // omega = 0, K = 1
-  double time_limit_s = 30.0;                // wall-clock budget per controller iteration, > 0
+  OffsetFreeFilterOptions filter;                               // omega = 0, K = 1
+  double time_limit_s = 30.0;  // wall-clock budget per controller iteration, > 0
 
   bool IsValid(std::string* error) const;
 };
@@ -67,11 +67,11 @@ inline constexpr long long kMaxScenarioSamples = 1000000;
 inline constexpr std::size_t kMaxScenarioEvents = 10000;
 
 struct ScenarioSpec {
-  std::string id;                        // "1", "1n", "2", "3", "3t" or a user's name
-  int samples = 0;                       // closed-loop samples of Ts = 30 s
+  std::string id;   // "1", "1n", "2", "3", "3t" or a user's name
+  int samples = 0;  // closed-loop samples of Ts = 30 s
   double sample_time_s = 30.0;
   std::vector<SetpointChange> setpoints;  // sorted by k; the first one has k = 0
-  esp::EnvelopeSpec envelope;            // the envelope in force (violations are counted on it)
+  esp::EnvelopeSpec envelope;             // the envelope in force (violations are counted on it)
   std::vector<esp::DisturbanceStep> disturbance_steps;  // unmeasured p_m / p_r steps
   std::vector<esp::InputBiasStep> bias_steps;           // implementation errors (measured)
   double noise_sigma_H_m = 0.0;

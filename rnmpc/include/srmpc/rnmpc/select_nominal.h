@@ -48,8 +48,9 @@ struct SelectNominalResult {
 
 // Runs every candidate pair through `spec`. Throws srmpc::Error for invalid options or a
 // manifest without the pair; a candidate that fails to load or run is reported in its entry.
-SelectNominalResult SelectNominal(const esp::Model& plant_model, const narx::ModelsManifest& manifest,
-                                  const ScenarioSpec& spec, const SelectNominalOptions& options,
+SelectNominalResult SelectNominal(const esp::Model& plant_model,
+                                  const narx::ModelsManifest& manifest, const ScenarioSpec& spec,
+                                  const SelectNominalOptions& options,
                                   const NmpcOptions& base = NmpcOptions());
 
 // A member's validation loss, or its training loss when the front has no validation split: the
@@ -59,8 +60,8 @@ double MemberLoss(const sr::FrontMember& member);
 // Complexities of the candidate members of a front, lowest loss (validation, else training)
 // first: complexity >= options.min_complexity, loss <= options.max_loss_ratio x the best such
 // loss, at most `count` of them.
-std::vector<int> RankedComplexities(const sr::ParetoFront& front, const SelectNominalOptions& options,
-                                    int count);
+std::vector<int> RankedComplexities(const sr::ParetoFront& front,
+                                    const SelectNominalOptions& options, int count);
 
 // The manifest with `options.pair` selecting the winner's members by complexity.
 narx::ModelsManifest WithNominal(const narx::ModelsManifest& manifest, const std::string& pair,

@@ -16,8 +16,8 @@
 namespace srmpc::sr {
 
 struct ConstantFitOptions {
-  int max_iterations = 8;    // LM iterations per start (PySR optimizer_iterations), >= 1
-  int restarts = 2;          // extra starts from constants * (1 + 0.5 N(0,1)) (optimizer_nrestarts)
+  int max_iterations = 8;  // LM iterations per start (PySR optimizer_iterations), >= 1
+  int restarts = 2;        // extra starts from constants * (1 + 0.5 N(0,1)) (optimizer_nrestarts)
   // Stop when the relative step is below this (TinySolver parameter_tolerance).
   double parameter_tolerance = 1e-12;
 
@@ -25,20 +25,20 @@ struct ConstantFitOptions {
 };
 
 enum class FitStatus {
-  kNotRun,        // the fitter was not called
-  kNoConstants,   // nothing to fit; constants unchanged
-  kImproved,      // constants replaced by better ones
-  kNotImproved,   // no start improved the loss; constants unchanged
-  kFailed,        // the initial constants give a non-finite prediction and no start recovered
+  kNotRun,       // the fitter was not called
+  kNoConstants,  // nothing to fit; constants unchanged
+  kImproved,     // constants replaced by better ones
+  kNotImproved,  // no start improved the loss; constants unchanged
+  kFailed,       // the initial constants give a non-finite prediction and no start recovered
 };
 
 struct FitSummary {
   FitStatus status = FitStatus::kNotRun;
   std::string message = "FitConstants was not called.";
-  int iterations = 0;            // LM iterations over all starts
-  int evaluations = 0;           // residual/Jacobian evaluations over all starts
-  double initial_loss = -1;      // mean squared error before
-  double final_loss = -1;        // mean squared error after (of the returned constants)
+  int iterations = 0;        // LM iterations over all starts
+  int evaluations = 0;       // residual/Jacobian evaluations over all starts
+  double initial_loss = -1;  // mean squared error before
+  double final_loss = -1;    // mean squared error after (of the returned constants)
 };
 
 // Fits e->constants on (x, y). `rng` drives the restarts (may be null when restarts == 0).

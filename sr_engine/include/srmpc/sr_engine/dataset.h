@@ -24,11 +24,11 @@
 namespace srmpc::sr {
 
 struct Dataset {
-  std::string source;                       // file name, for messages
+  std::string source;  // file name, for messages
   std::vector<std::string> feature_names;
   std::string target_name;
   std::int64_t rows = 0;
-  std::vector<double> x;                    // feature-major: x[f * rows + i]
+  std::vector<double> x;  // feature-major: x[f * rows + i]
   std::vector<double> y;
 
   int features() const { return static_cast<int>(feature_names.size()); }

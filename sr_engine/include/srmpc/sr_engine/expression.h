@@ -26,8 +26,8 @@ struct Node {
 };
 
 struct Expression {
-  std::vector<Node> nodes;         // postfix order; nodes.back() is the root
-  std::vector<double> constants;   // constants[node.index] for kConstant nodes
+  std::vector<Node> nodes;        // postfix order; nodes.back() is the root
+  std::vector<double> constants;  // constants[node.index] for kConstant nodes
 
   int size() const { return static_cast<int>(nodes.size()); }
   bool empty() const { return nodes.empty(); }

@@ -20,19 +20,21 @@ namespace srmpc::sr {
 // Feature indices of the lagged target: for the target "<y>_t0", result[j] = index of the feature
 // "<y>_t<j+1>", for j = 0, 1, ... up to the first lag that is missing. Empty when the target does
 // not end in "_t0" or there is no "<y>_t1".
-std::vector<int> NarxFeedbackFeatures(const std::vector<std::string>& features, const std::string& target);
+std::vector<int> NarxFeedbackFeatures(const std::vector<std::string>& features,
+                                      const std::string& target);
 
 struct FreeRunScratch {
   BatchScratch<double> batch;
-  std::vector<double> xs;      // features x runs, the inputs of one step
-  std::vector<double> preds;   // horizon x runs
+  std::vector<double> xs;     // features x runs, the inputs of one step
+  std::vector<double> preds;  // horizon x runs
 };
 
 // Mean over runs and steps of (prediction - y)^2 for `horizon`-step free runs started at the rows
 // `starts[0..nstarts)` (each start r needs r + horizon <= x.rows), or at every row r in
 // [0, x.rows - horizon] when starts is null. lags[j] = the feature holding y(t-1-j). +infinity
 // when a prediction is non-finite. horizon = 1 is the one-step MSE (MeanSquaredError).
-double FreeRunMse(const Expression& e, const DataView& x, const double* y, const std::vector<int>& lags,
-                  int horizon, const std::int64_t* starts, std::int64_t nstarts, FreeRunScratch* s);
+double FreeRunMse(const Expression& e, const DataView& x, const double* y,
+                  const std::vector<int>& lags, int horizon, const std::int64_t* starts,
+                  std::int64_t nstarts, FreeRunScratch* s);
 
 }  // namespace srmpc::sr

@@ -111,33 +111,65 @@ inline void UnaryLoop(Op op, T* a, int m) {
     if (op == Op::kExp) return fast::ExpInPlace(a, m);
     if (op == Op::kLog) return fast::LogInPlace(a, m);
   } else if constexpr (IsJet<T>::value) {
-    if (op == Op::kSin || op == Op::kCos || op == Op::kExp || op == Op::kLog) return JetTranscendentalLoop(op, a, m);
+    if (op == Op::kSin || op == Op::kCos || op == Op::kExp || op == Op::kLog)
+      return JetTranscendentalLoop(op, a, m);
   }
-  using std::abs, std::cos, std::cosh, std::exp, std::log, std::sin, std::sinh, std::sqrt,
-      std::tan, std::tanh;
+  using std::abs, std::cos, std::cosh, std::exp, std::log, std::sin, std::sinh, std::sqrt, std::tan,
+      std::tanh;
   switch (op) {
-    case Op::kNeg: for (int i = 0; i < m; ++i) a[i] = -a[i]; break;
-    case Op::kSin: for (int i = 0; i < m; ++i) a[i] = sin(a[i]); break;
-    case Op::kCos: for (int i = 0; i < m; ++i) a[i] = cos(a[i]); break;
-    case Op::kTan: for (int i = 0; i < m; ++i) a[i] = tan(a[i]); break;
-    case Op::kSinh: for (int i = 0; i < m; ++i) a[i] = sinh(a[i]); break;
-    case Op::kCosh: for (int i = 0; i < m; ++i) a[i] = cosh(a[i]); break;
-    case Op::kTanh: for (int i = 0; i < m; ++i) a[i] = tanh(a[i]); break;
-    case Op::kExp: for (int i = 0; i < m; ++i) a[i] = exp(a[i]); break;
-    case Op::kLog: for (int i = 0; i < m; ++i) a[i] = log(a[i]); break;
-    case Op::kSqrt: for (int i = 0; i < m; ++i) a[i] = sqrt(a[i]); break;
-    case Op::kAbs: for (int i = 0; i < m; ++i) a[i] = abs(a[i]); break;
-    case Op::kInv: for (int i = 0; i < m; ++i) a[i] = T(1.0) / a[i]; break;
-    case Op::kSquare: for (int i = 0; i < m; ++i) a[i] = a[i] * a[i]; break;
-    case Op::kCube: for (int i = 0; i < m; ++i) a[i] = a[i] * a[i] * a[i]; break;
+    case Op::kNeg:
+      for (int i = 0; i < m; ++i) a[i] = -a[i];
+      break;
+    case Op::kSin:
+      for (int i = 0; i < m; ++i) a[i] = sin(a[i]);
+      break;
+    case Op::kCos:
+      for (int i = 0; i < m; ++i) a[i] = cos(a[i]);
+      break;
+    case Op::kTan:
+      for (int i = 0; i < m; ++i) a[i] = tan(a[i]);
+      break;
+    case Op::kSinh:
+      for (int i = 0; i < m; ++i) a[i] = sinh(a[i]);
+      break;
+    case Op::kCosh:
+      for (int i = 0; i < m; ++i) a[i] = cosh(a[i]);
+      break;
+    case Op::kTanh:
+      for (int i = 0; i < m; ++i) a[i] = tanh(a[i]);
+      break;
+    case Op::kExp:
+      for (int i = 0; i < m; ++i) a[i] = exp(a[i]);
+      break;
+    case Op::kLog:
+      for (int i = 0; i < m; ++i) a[i] = log(a[i]);
+      break;
+    case Op::kSqrt:
+      for (int i = 0; i < m; ++i) a[i] = sqrt(a[i]);
+      break;
+    case Op::kAbs:
+      for (int i = 0; i < m; ++i) a[i] = abs(a[i]);
+      break;
+    case Op::kInv:
+      for (int i = 0; i < m; ++i) a[i] = T(1.0) / a[i];
+      break;
+    case Op::kSquare:
+      for (int i = 0; i < m; ++i) a[i] = a[i] * a[i];
+      break;
+    case Op::kCube:
+      for (int i = 0; i < m; ++i) a[i] = a[i] * a[i] * a[i];
+      break;
     case Op::kQuart:
       for (int i = 0; i < m; ++i) {
         T s = a[i] * a[i];
         a[i] = s * s;
       }
       break;
-    case Op::kSign: for (int i = 0; i < m; ++i) a[i] = ops::SignOf(a[i]); break;
-    default: break;
+    case Op::kSign:
+      for (int i = 0; i < m; ++i) a[i] = ops::SignOf(a[i]);
+      break;
+    default:
+      break;
   }
 }
 
@@ -145,12 +177,23 @@ template <typename T>
 inline void BinaryLoop(Op op, T* a, const T* b, int m) {
   using std::pow;
   switch (op) {
-    case Op::kAdd: for (int i = 0; i < m; ++i) a[i] = a[i] + b[i]; break;
-    case Op::kSub: for (int i = 0; i < m; ++i) a[i] = a[i] - b[i]; break;
-    case Op::kMul: for (int i = 0; i < m; ++i) a[i] = a[i] * b[i]; break;
-    case Op::kDiv: for (int i = 0; i < m; ++i) a[i] = a[i] / b[i]; break;
-    case Op::kPow: for (int i = 0; i < m; ++i) a[i] = pow(a[i], b[i]); break;
-    default: break;
+    case Op::kAdd:
+      for (int i = 0; i < m; ++i) a[i] = a[i] + b[i];
+      break;
+    case Op::kSub:
+      for (int i = 0; i < m; ++i) a[i] = a[i] - b[i];
+      break;
+    case Op::kMul:
+      for (int i = 0; i < m; ++i) a[i] = a[i] * b[i];
+      break;
+    case Op::kDiv:
+      for (int i = 0; i < m; ++i) a[i] = a[i] / b[i];
+      break;
+    case Op::kPow:
+      for (int i = 0; i < m; ++i) a[i] = pow(a[i], b[i]);
+      break;
+    default:
+      break;
   }
 }
 
@@ -159,12 +202,23 @@ template <typename T>
 inline void BinaryColumnLoop(Op op, T* a, const double* col, int m) {
   using std::pow;
   switch (op) {
-    case Op::kAdd: for (int i = 0; i < m; ++i) a[i] = a[i] + col[i]; break;
-    case Op::kSub: for (int i = 0; i < m; ++i) a[i] = a[i] - col[i]; break;
-    case Op::kMul: for (int i = 0; i < m; ++i) a[i] = a[i] * col[i]; break;
-    case Op::kDiv: for (int i = 0; i < m; ++i) a[i] = a[i] / col[i]; break;
-    case Op::kPow: for (int i = 0; i < m; ++i) a[i] = pow(a[i], T(col[i])); break;
-    default: break;
+    case Op::kAdd:
+      for (int i = 0; i < m; ++i) a[i] = a[i] + col[i];
+      break;
+    case Op::kSub:
+      for (int i = 0; i < m; ++i) a[i] = a[i] - col[i];
+      break;
+    case Op::kMul:
+      for (int i = 0; i < m; ++i) a[i] = a[i] * col[i];
+      break;
+    case Op::kDiv:
+      for (int i = 0; i < m; ++i) a[i] = a[i] / col[i];
+      break;
+    case Op::kPow:
+      for (int i = 0; i < m; ++i) a[i] = pow(a[i], T(col[i]));
+      break;
+    default:
+      break;
   }
 }
 
@@ -173,12 +227,23 @@ template <typename T>
 inline void BinaryScalarLoop(Op op, T* a, const T c, int m) {
   using std::pow;
   switch (op) {
-    case Op::kAdd: for (int i = 0; i < m; ++i) a[i] = a[i] + c; break;
-    case Op::kSub: for (int i = 0; i < m; ++i) a[i] = a[i] - c; break;
-    case Op::kMul: for (int i = 0; i < m; ++i) a[i] = a[i] * c; break;
-    case Op::kDiv: for (int i = 0; i < m; ++i) a[i] = a[i] / c; break;
-    case Op::kPow: for (int i = 0; i < m; ++i) a[i] = pow(a[i], c); break;
-    default: break;
+    case Op::kAdd:
+      for (int i = 0; i < m; ++i) a[i] = a[i] + c;
+      break;
+    case Op::kSub:
+      for (int i = 0; i < m; ++i) a[i] = a[i] - c;
+      break;
+    case Op::kMul:
+      for (int i = 0; i < m; ++i) a[i] = a[i] * c;
+      break;
+    case Op::kDiv:
+      for (int i = 0; i < m; ++i) a[i] = a[i] / c;
+      break;
+    case Op::kPow:
+      for (int i = 0; i < m; ++i) a[i] = pow(a[i], c);
+      break;
+    default:
+      break;
   }
 }
 
@@ -189,8 +254,8 @@ inline void BinaryScalarLoop(Op op, T* a, const T c, int m) {
 // propagates NaN/Inf, so the interpreter checks only the arguments of these operators and the
 // final values, and still never lets a non-finite intermediate value pass unnoticed.
 inline bool MayHideNonFinite(Op op) {
-  return op == Op::kDiv || op == Op::kInv || op == Op::kExp || op == Op::kTanh ||
-         op == Op::kSign || op == Op::kPow;
+  return op == Op::kDiv || op == Op::kInv || op == Op::kExp || op == Op::kTanh || op == Op::kSign ||
+         op == Op::kPow;
 }
 
 // Evaluates `e` on rows [0, x.rows) into out[0 .. x.rows). `constants` overrides e.constants
@@ -283,8 +348,8 @@ bool EvaluateBatch(const Expression& e, const DataView& x, const T* constants, T
 // The fitness path: compiled out of line once per instruction-set level (interpreter.cpp),
 // so that the element loops use AVX2/AVX-512 where the CPU has them.
 template <>
-bool EvaluateBatch<double>(const Expression& e, const DataView& x, const double* constants, double* out,
-                           BatchScratch<double>* scratch);
+bool EvaluateBatch<double>(const Expression& e, const DataView& x, const double* constants,
+                           double* out, BatchScratch<double>* scratch);
 
 // One row: x[f] is feature f, c[k] constant k. Non-finite values propagate (check the result).
 #pragma GCC diagnostic push

@@ -31,26 +31,45 @@ bool IsFiniteValue(const ceres::Jet<T, N>& x) {
 // Scalar semantics of the unary operators.
 template <typename T>
 inline T ApplyUnary(Op op, const T& a) {
-  using std::abs, std::cos, std::cosh, std::exp, std::log, std::sin, std::sinh, std::sqrt,
-      std::tan, std::tanh;
+  using std::abs, std::cos, std::cosh, std::exp, std::log, std::sin, std::sinh, std::sqrt, std::tan,
+      std::tanh;
   switch (op) {
-    case Op::kNeg: return -a;
-    case Op::kSin: return sin(a);
-    case Op::kCos: return cos(a);
-    case Op::kTan: return tan(a);
-    case Op::kSinh: return sinh(a);
-    case Op::kCosh: return cosh(a);
-    case Op::kTanh: return tanh(a);
-    case Op::kExp: return exp(a);
-    case Op::kLog: return log(a);
-    case Op::kSqrt: return sqrt(a);
-    case Op::kAbs: return abs(a);
-    case Op::kInv: return T(1.0) / a;
-    case Op::kSquare: return a * a;
-    case Op::kCube: return a * a * a;
-    case Op::kQuart: { T s = a * a; return s * s; }
-    case Op::kSign: return ops::SignOf(a);
-    default: return a;
+    case Op::kNeg:
+      return -a;
+    case Op::kSin:
+      return sin(a);
+    case Op::kCos:
+      return cos(a);
+    case Op::kTan:
+      return tan(a);
+    case Op::kSinh:
+      return sinh(a);
+    case Op::kCosh:
+      return cosh(a);
+    case Op::kTanh:
+      return tanh(a);
+    case Op::kExp:
+      return exp(a);
+    case Op::kLog:
+      return log(a);
+    case Op::kSqrt:
+      return sqrt(a);
+    case Op::kAbs:
+      return abs(a);
+    case Op::kInv:
+      return T(1.0) / a;
+    case Op::kSquare:
+      return a * a;
+    case Op::kCube:
+      return a * a * a;
+    case Op::kQuart: {
+      T s = a * a;
+      return s * s;
+    }
+    case Op::kSign:
+      return ops::SignOf(a);
+    default:
+      return a;
   }
 }
 
@@ -59,12 +78,18 @@ template <typename T>
 inline T ApplyBinary(Op op, const T& a, const T& b) {
   using std::pow;
   switch (op) {
-    case Op::kAdd: return a + b;
-    case Op::kSub: return a - b;
-    case Op::kMul: return a * b;
-    case Op::kDiv: return a / b;
-    case Op::kPow: return pow(a, b);
-    default: return a;
+    case Op::kAdd:
+      return a + b;
+    case Op::kSub:
+      return a - b;
+    case Op::kMul:
+      return a * b;
+    case Op::kDiv:
+      return a / b;
+    case Op::kPow:
+      return pow(a, b);
+    default:
+      return a;
   }
 }
 

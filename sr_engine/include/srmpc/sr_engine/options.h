@@ -15,27 +15,27 @@ namespace srmpc::sr {
 
 // Relative likelihoods of the mutations (PySR's weight_* options). Only ratios matter.
 struct MutationWeights {
-  double add_node = 2.47;          // grow a leaf into an operator, or wrap the root
-  double insert_node = 0.0112;     // insert an operator above a random node
-  double delete_node = 0.870;      // replace an operator by one of its children
+  double add_node = 2.47;       // grow a leaf into an operator, or wrap the root
+  double insert_node = 0.0112;  // insert an operator above a random node
+  double delete_node = 0.870;   // replace an operator by one of its children
   double do_nothing = 0.273;
-  double mutate_constant = 0.0346; // scale a constant by a random factor (maybe negate it)
-  double mutate_operator = 0.293;  // replace an operator by another of the same arity
-  double mutate_feature = 0.1;     // change which feature a variable leaf reads
-  double swap_operands = 0.198;    // swap the children of a binary operator
-  double rotate_tree = 4.26;       // tree rotation around a random operator
-  double randomize = 0.000502;     // replace by a fresh random tree
-  double simplify = 0.00209;       // algebraic simplification and constant folding
-  double optimize = 0.0;           // constant optimisation as a mutation
+  double mutate_constant = 0.0346;  // scale a constant by a random factor (maybe negate it)
+  double mutate_operator = 0.293;   // replace an operator by another of the same arity
+  double mutate_feature = 0.1;      // change which feature a variable leaf reads
+  double swap_operands = 0.198;     // swap the children of a binary operator
+  double rotate_tree = 4.26;        // tree rotation around a random operator
+  double randomize = 0.000502;      // replace by a fresh random tree
+  double simplify = 0.00209;        // algebraic simplification and constant folding
+  double optimize = 0.0;            // constant optimisation as a mutation
 };
 
 struct SearchOptions {
   // --- operators and expression limits ------------------------------------------------------
   std::vector<std::string> binary_operators = {"+", "-", "*", "/"};
   std::vector<std::string> unary_operators = {};
-  int maxsize = 30;                    // maximum complexity, >= 3 (PySR default 30)
-  int maxdepth = 0;                    // maximum depth; 0 = no limit (PySR: None)
-  double warmup_maxsize_by = 0.0;      // fraction of the run over which maxsize grows from 3; 0 = off
+  int maxsize = 30;                // maximum complexity, >= 3 (PySR default 30)
+  int maxdepth = 0;                // maximum depth; 0 = no limit (PySR: None)
+  double warmup_maxsize_by = 0.0;  // fraction of the run over which maxsize grows from 3; 0 = off
   // Complexity weights: complexity = round(sum of node weights).
   std::map<std::string, double> complexity_of_operators = {};  // default 1 per operator
   double complexity_of_constants = 1.0;
@@ -48,26 +48,26 @@ struct SearchOptions {
   std::map<std::string, std::map<std::string, int>> nested_constraints = {};
 
   // --- search size and budget ---------------------------------------------------------------
-  int niterations = 100;               // synchronisation rounds (PySR default 100)
+  int niterations = 100;  // synchronisation rounds (PySR default 100)
   int populations = 31;
   int population_size = 27;
   int ncycles_per_iteration = 380;
-  double timeout_in_seconds = 0.0;     // wall-clock limit; 0 = none
-  long long max_evals = 0;             // limit on evaluated expressions; 0 = none
+  double timeout_in_seconds = 0.0;  // wall-clock limit; 0 = none
+  long long max_evals = 0;          // limit on evaluated expressions; 0 = none
   // Stop once an expression has loss <= early_stop_condition (and complexity <=
   // early_stop_max_complexity when that is > 0). Negative = off.
   double early_stop_condition = -1.0;
-  int early_stop_max_complexity = 0;   // srmpc (PySR expresses this in a Julia string)
+  int early_stop_max_complexity = 0;  // srmpc (PySR expresses this in a Julia string)
 
   // --- selection -----------------------------------------------------------------------------
   int tournament_selection_n = 15;
   double tournament_selection_p = 0.982;
-  double parsimony = 0.0;              // cost += parsimony * complexity
-  bool use_frequency = true;           // adaptive parsimony in annealing acceptance
+  double parsimony = 0.0;     // cost += parsimony * complexity
+  bool use_frequency = true;  // adaptive parsimony in annealing acceptance
   bool use_frequency_in_tournament = true;
   double adaptive_parsimony_scaling = 1040.0;
   bool annealing = false;
-  double alpha = 3.17;                 // annealing temperature scale
+  double alpha = 3.17;  // annealing temperature scale
 
   // --- variation -------------------------------------------------------------------------------
   MutationWeights mutation_weights;
@@ -92,7 +92,9 @@ struct SearchOptions {
   // transcendental approximations; members still migrate both ways. 0 = off (PySR). 0.1 gives
   // 3 of PySR's 31 islands (measured on the recovery suite: docs/results/sr_engine.md).
   double arithmetic_island_fraction = 0.1;
-  int ArithmeticIslands() const { return static_cast<int>(arithmetic_island_fraction * populations); }
+  int ArithmeticIslands() const {
+    return static_cast<int>(arithmetic_island_fraction * populations);
+  }
 
   // --- migration -------------------------------------------------------------------------------
   bool migration = true;
@@ -122,7 +124,7 @@ struct SearchOptions {
   std::string model_selection = "best";  // "best", "accuracy" or "score"
 
   // --- reproducibility ---------------------------------------------------------------------------
-  unsigned long long seed = 0;           // PySR random_state
+  unsigned long long seed = 0;  // PySR random_state
 
   bool IsValid(std::string* error) const;
 

@@ -1,7 +1,8 @@
 // Pareto fronts: model selection (PySR's score, best / accuracy / score rules) and the
-// versioned JSON file "srmpc.pareto_front" v2 (schema: sr_engine/schema/pareto_front.v2.schema.json;
-// v1 files, sr_engine/schema/pareto_front.v1.schema.json, still load),
-// plus a CSV table like PySR's hall_of_fame.csv.
+// versioned JSON file "srmpc.pareto_front" v2 (schema:
+// sr_engine/schema/pareto_front.v2.schema.json; v1 files,
+// sr_engine/schema/pareto_front.v1.schema.json, still load), plus a CSV table like PySR's
+// hall_of_fame.csv.
 #pragma once
 
 #include <filesystem>
@@ -24,11 +25,11 @@ inline constexpr int kParetoSchemaVersion = 2;
 
 struct FrontMember {
   int complexity = 0;
-  double loss = 0;              // training mean squared error
-  double validation_loss = 0;   // NaN when there is no validation split
-  double score = 0;             // -d log(loss) / d complexity against the previous member
-  Expression expr;              // the plain expression (templated members: the expansion)
-  TemplateParts parts;          // templated members: sub-expressions and parameters
+  double loss = 0;             // training mean squared error
+  double validation_loss = 0;  // NaN when there is no validation split
+  double score = 0;            // -d log(loss) / d complexity against the previous member
+  Expression expr;             // the plain expression (templated members: the expansion)
+  TemplateParts parts;         // templated members: sub-expressions and parameters
 };
 
 struct ParetoFront {
@@ -37,11 +38,11 @@ struct ParetoFront {
   std::vector<std::string> features;
   unsigned long long seed = 0;
   nlohmann::json options = nlohmann::json::object();
-  nlohmann::json dataset = nlohmann::json::object();   // pass-through metadata (incl. scaler)
-  nlohmann::json search = nlohmann::json::object();    // status, iterations, evaluations
+  nlohmann::json dataset = nlohmann::json::object();  // pass-through metadata (incl. scaler)
+  nlohmann::json search = nlohmann::json::object();   // status, iterations, evaluations
   std::string model_selection = "best";
-  std::string template_expression;                     // the search's template, empty = plain
-  std::vector<FrontMember> members;                    // increasing complexity, decreasing loss
+  std::string template_expression;   // the search's template, empty = plain
+  std::vector<FrontMember> members;  // increasing complexity, decreasing loss
 
   // The parsed template (template_expression over `features`); throws when there is none.
   TemplateSpec Template() const;

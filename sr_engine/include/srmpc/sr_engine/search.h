@@ -31,12 +31,12 @@
 namespace srmpc::sr {
 
 struct Member {
-  Expression expr;          // the plain expression (a templated member: its expansion)
-  TemplateParts parts;      // a templated member's sub-expressions and parameters, else empty
-  double loss = 0;          // mean squared error on the training data (or batch)
-  double cost = 0;          // loss / baseline + parsimony * complexity (selection objective)
+  Expression expr;      // the plain expression (a templated member: its expansion)
+  TemplateParts parts;  // a templated member's sub-expressions and parameters, else empty
+  double loss = 0;      // mean squared error on the training data (or batch)
+  double cost = 0;      // loss / baseline + parsimony * complexity (selection objective)
   int complexity = 0;
-  long long birth = 0;      // per-island counter; the oldest member is replaced
+  long long birth = 0;  // per-island counter; the oldest member is replaced
 };
 
 // Best member per complexity. Consider() keeps a member if it is strictly better than the
@@ -81,33 +81,33 @@ RunFingerprint MakeRunFingerprint(const Dataset& train, const SearchOptions& opt
 
 // Everything needed to continue a run (checkpoints).
 struct SearchState {
-  int iteration = 0;                 // completed iterations
+  int iteration = 0;  // completed iterations
   long long evaluations = 0;
-  double elapsed_seconds = 0;        // wall time of all previous sessions
+  double elapsed_seconds = 0;  // wall time of all previous sessions
   std::vector<Island> islands;
   HallOfFame hall_of_fame;
-  std::vector<double> frequencies;   // complexity histogram (adaptive parsimony), index = complexity
-  std::optional<RunFingerprint> run; // absent in checkpoints written before fingerprints existed
+  std::vector<double> frequencies;  // complexity histogram (adaptive parsimony), index = complexity
+  std::optional<RunFingerprint> run;  // absent in checkpoints written before fingerprints existed
 };
 
 enum class SearchStatus {
   kNotRun,
-  kCompleted,     // niterations done
-  kTimeout,       // timeout_in_seconds reached
-  kMaxEvals,      // max_evals reached
-  kEarlyStop,     // early_stop_condition met
-  kInterrupted,   // RunControl::stop was set
+  kCompleted,    // niterations done
+  kTimeout,      // timeout_in_seconds reached
+  kMaxEvals,     // max_evals reached
+  kEarlyStop,    // early_stop_condition met
+  kInterrupted,  // RunControl::stop was set
 };
 const char* ToString(SearchStatus s);
 
 struct SearchSummary {
   SearchStatus status = SearchStatus::kNotRun;
   std::string message = "RunSearch was not called.";
-  int iterations = 0;                // completed iterations (including resumed ones)
-  long long evaluations = 0;         // expression evaluations (search + constant fitting)
-  double seconds = 0;                // wall time of this session
-  double evaluations_per_second = 0; // this session
-  double baseline_loss = 0;          // loss of the best constant (the mean of y)
+  int iterations = 0;                 // completed iterations (including resumed ones)
+  long long evaluations = 0;          // expression evaluations (search + constant fitting)
+  double seconds = 0;                 // wall time of this session
+  double evaluations_per_second = 0;  // this session
+  double baseline_loss = 0;           // loss of the best constant (the mean of y)
   bool resumed = false;
 };
 
@@ -115,7 +115,7 @@ struct ProgressInfo {
   int iteration = 0;
   int niterations = 0;
   long long evaluations = 0;
-  double seconds = 0;                // this session
+  double seconds = 0;  // this session
   double evaluations_per_second = 0;
   std::vector<Member> front;
   const std::vector<std::string>* feature_names = nullptr;
@@ -160,16 +160,16 @@ class IslandExchange {
 };
 
 struct RunControl {
-  int threads = 0;                        // 0 = all hardware threads
-  std::string checkpoint_path;            // empty = no checkpoints
+  int threads = 0;                          // 0 = all hardware threads
+  std::string checkpoint_path;              // empty = no checkpoints
   double checkpoint_interval_seconds = 60;  // at the first synchronisation point after this
-  const SearchState* resume = nullptr;    // continue from this state
+  const SearchState* resume = nullptr;      // continue from this state
   std::function<void(const ProgressInfo&)> progress;  // called at synchronisation points
   double progress_interval_seconds = 1.0;
   // Set to end the run soon: the islands stop within one evolution cycle or constant fit, and
   // the final refit and pruning of an interrupted run get at most kStopGraceSeconds.
   const std::atomic<bool>* stop = nullptr;
-  IslandExchange* exchange = nullptr;     // null: all islands in this process
+  IslandExchange* exchange = nullptr;  // null: all islands in this process
 };
 
 // Wall time the final refit and pruning of an interrupted run may take (RunControl::stop).
@@ -180,7 +180,7 @@ struct SearchResult {
   // on rank 0 only — the other ranks return the hall of fame's front as it is)
   std::vector<Member> front;
   SearchSummary summary;
-  SearchState state;           // final state (for a later resume)
+  SearchState state;  // final state (for a later resume)
 };
 
 // Runs the search. Throws srmpc::Error for invalid options, an empty dataset, or a resume
@@ -200,9 +200,11 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options);
 // and its inverse, which fills the entries it names and throws srmpc::Error for bytes that are
 // not such a string. Used to ship IslandUpdates between processes; `num_features` checks the
 // expressions on decoding.
-std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates, const std::vector<int>& owned);
+std::string EncodeIslandUpdates(const std::vector<IslandUpdate>& updates,
+                                const std::vector<int>& owned);
 // Returns the islands it filled, in the order of the bytes.
-std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features, std::vector<IslandUpdate>* updates);
+std::vector<int> DecodeIslandUpdates(const std::string& bytes, int num_features,
+                                     std::vector<IslandUpdate>* updates);
 
 // Expression (de)serialisation used by checkpoints and the Pareto JSON: nodes as
 // [op, arity, length, index] arrays, constants with non-finite values as null.

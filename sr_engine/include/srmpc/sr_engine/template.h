@@ -38,15 +38,15 @@ struct TemplateSpec {
     int arity = 0;
   };
   struct Call {
-    int sub = 0;                      // index into subs
-    std::vector<Expression> args;     // argument sub-trees over the features
+    int sub = 0;                   // index into subs
+    std::vector<Expression> args;  // argument sub-trees over the features
   };
-  std::string text;                   // as given
-  std::string target;                 // the left-hand side, empty when there is none
+  std::string text;    // as given
+  std::string target;  // the left-hand side, empty when there is none
   std::vector<std::string> feature_names;
-  std::vector<Sub> subs;              // in order of first appearance
-  std::vector<std::string> params;    // p1, p2, ... sorted by number
-  std::vector<Call> calls;            // in order of appearance
+  std::vector<Sub> subs;            // in order of first appearance
+  std::vector<std::string> params;  // p1, p2, ... sorted by number
+  std::vector<Call> calls;          // in order of appearance
   // The combining expression. Its variables are: [0, nf) the features, [nf, nf + calls) the
   // calls, [nf + calls, ...) the parameters. Its constants (numbers typed in the template, and
   // those inside call arguments) are fixed: they are never fitted.
@@ -88,10 +88,10 @@ bool CheckTemplateParts(const TemplateSpec& t, const TemplateParts& p, std::stri
 // Constant fits of a templated member: the shared expansion's free constants (every
 // sub-expression constant is one parameter however many calls copy it, plus p1, p2, ...) are
 // fitted together, and written back into *p when the loss improved.
-FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x, const double* y,
-                                const ConstantFitOptions& options, Rng* rng);
-FitSummary RefitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x, const double* y,
-                                  int max_iterations, double max_seconds = 0);
+FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
+                                const double* y, const ConstantFitOptions& options, Rng* rng);
+FitSummary RefitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
+                                  const double* y, int max_iterations, double max_seconds = 0);
 
 // Text forms. PartsToString: "G(a0, a1) = a0 * a1 + 0.5; p1 = 2" (infix, round-trip numbers).
 std::string PartsToString(const TemplateSpec& t, const TemplateParts& p);
@@ -100,17 +100,21 @@ std::string PartsToString(const TemplateSpec& t, const TemplateParts& p);
 // "p1 = number". Every sub-expression must be defined; parameters not given start at 1.
 TemplateParts ParseParts(const TemplateSpec& t, const std::string& text);
 // A guess as JSON: a string (ParseParts) or an object {"G": "infix", "G(u, v)": "infix", "p1": 2}.
-TemplateParts PartsFromGuess(const TemplateSpec& t, const nlohmann::json& guess, const std::string& where);
+TemplateParts PartsFromGuess(const TemplateSpec& t, const nlohmann::json& guess,
+                             const std::string& where);
 // The front-JSON form: {"subexpressions": [{"name", "arguments", "infix", "nodes",
 // "constants"}], "parameters": [{"name", "value"}]}.
 nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p);
-TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j, const std::string& where);
+TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j,
+                            const std::string& where);
 
 // LaTeX / sympy of a templated member: each sub-expression once, then the template, then the
 // expanded equation. LaTeX lines are separated by " \\ "; the sympy form has the definitions
 // and the template as '#' comment lines and the expanded expression (parse_expr-able) last.
-std::string TemplateToLatex(const TemplateSpec& t, const TemplateParts& p, const std::string& target);
-std::string TemplateToSympy(const TemplateSpec& t, const TemplateParts& p, const std::string& target);
+std::string TemplateToLatex(const TemplateSpec& t, const TemplateParts& p,
+                            const std::string& target);
+std::string TemplateToSympy(const TemplateSpec& t, const TemplateParts& p,
+                            const std::string& target);
 // The combiner printed with the calls written out, in infix ("H_t1 + G(f_t0, zc_t0) - ...").
 std::string CombinerToInfix(const TemplateSpec& t);
 
