@@ -4,7 +4,7 @@
 set -euo pipefail
 
 PACKAGES=(
-  cmake ninja-build g++ pkg-config ccache clang libclang-rt-14-dev
+  cmake ninja-build g++ pkg-config ccache clang libclang-rt-14-dev clang-format clang-tidy
   libeigen3-dev libceres-dev libtbb-dev libboost-program-options-dev nlohmann-json3-dev
   libsundials-dev coinor-libipopt-dev libopenmpi-dev openmpi-bin
   libgtest-dev googletest libbenchmark-dev
