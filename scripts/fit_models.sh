@@ -7,7 +7,7 @@
 #                         [--only LIST]
 #
 #   --out DIR      where fronts/ and manifest.json go (default: models)
-#   --timeout S    wall-clock limit of each fit in seconds (default: 300)
+#   --timeout S    wall-clock limit of each fit in seconds (default: 210, the shipped fits)
 #   --build DIR    folder holding the srmpc binary (default: build/bin)
 #   --work DIR     data sets, logs, checkpoints and CSV tables (default: build-fit_models)
 #   --seed S       seed of every fit (default: 1); the data always use datagen's seed 1
@@ -24,7 +24,7 @@ root="$(cd "$(dirname "$0")/.." && pwd)"
 cd "$root"
 
 out="models"
-timeout=300
+timeout=210
 build="build/bin"
 work="build-fit_models"
 seed=1
@@ -102,7 +102,10 @@ done
 # member is picked on the validation split (the test split is left for validation proper). The
 # nominal of each front: among its members whose validation loss is within 1.5x the lowest, the
 # one whose free run over the validation rows has the lowest NRMSE; ties go to the lower
-# complexity. RNMPC_SZ's two extra constraint pairs: the lowest validation losses among
+# complexity. The zone pairs: the extrapolation rule (members within 3x the lowest in-zone loss
+# and 5 % in-zone free run; the lowest 8-step prediction error over the single-zone validation
+# rows, i.e. the whole envelope, where RNMPC_MZ uses every zone model). RNMPC_SZ's two extra
+# constraint pairs: the lowest validation losses among
 # single-zone members of complexity >= 7 within 5x the nominal's loss and 5 % free-run NRMSE,
 # structurally different from the nominal and each other (limits dropped, with a warning, when
 # too few qualify). `srmpc select-nominal` may rewrite the single-zone nominal later. Written

@@ -11,7 +11,6 @@
 #include "srmpc/narx/dataset_io.h"
 #include "srmpc/narx/extrapolation.h"
 #include "srmpc/narx/model.h"
-#include "srmpc/narx/validation.h"
 #include "srmpc/sr_engine/pareto.h"
 
 namespace srmpc::cli {
@@ -33,19 +32,8 @@ MemberRow Measure(const std::string& front_file, int index, const narx::LoadedDa
                   const narx::LoadedDataset& envelope, int horizon) {
   const narx::NarxModel model =
       narx::NarxModel::FromFile(front_file, narx::MemberSelection::Index(index));
-  narx::ValidationOptions vo;
-  vo.split = "validation";
-  const narx::ValidationSummary in = narx::ValidateModel(model, zone, vo);
-  narx::HorizonErrorOptions ho;
-  ho.horizon = horizon;
-  ho.split = "validation";
-  const narx::HorizonErrorSummary env = narx::HorizonPredictionError(model, envelope, ho);
   MemberRow row;
-  row.figures.complexity = model.complexity();
-  row.figures.in_zone_loss = in.one_step_mse;
-  row.figures.in_zone_free_run_nrmse = in.free_run_nrmse;
-  row.figures.envelope_error = env.mse;
-  row.envelope_nrmse = env.nrmse;
+  row.figures = narx::MeasureZoneMember(model, zone, envelope, horizon, &row.envelope_nrmse);
   row.equation = model.Infix();
   return row;
 }

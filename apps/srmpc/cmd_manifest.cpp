@@ -34,6 +34,9 @@ int Build(int argc, char** argv) {
       "alternates' validation loss at most this x the nominal's (first pass)")(
       "alternate-max-nrmse", po::value<double>()->default_value(d.alternate_max_nrmse),
       "alternates' validation free-run NRMSE at most this [%] (first pass)")(
+      "zone-rule", po::value<std::string>()->default_value(d.zone_rule),
+      "how a zone front's member is picked: extrapolation (the extrapolation rule on the "
+      "single-zone validation split) or free-run (the nominal rule)")(
       "json", po::bool_switch(), "print the chosen complexities as JSON");
   po::variables_map vm;
   int code = kExitOk;
@@ -47,6 +50,7 @@ int Build(int argc, char** argv) {
   o.alternate_min_complexity = vm["alternate-min-complexity"].as<int>();
   o.alternate_loss_ratio = vm["alternate-loss-ratio"].as<double>();
   o.alternate_max_nrmse = vm["alternate-max-nrmse"].as<double>();
+  o.zone_rule = vm["zone-rule"].as<std::string>();
   std::string error;
   if (!o.IsValid(&error)) {
     std::fprintf(stderr, "%s: %s\n", argv[0], error.c_str());

@@ -121,6 +121,25 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
   return s;
 }
 
+ZoneMemberFigures MeasureZoneMember(const NarxModel& model, const LoadedDataset& zone,
+                                    const LoadedDataset& envelope, int horizon,
+                                    double* envelope_nrmse) {
+  ValidationOptions vo;
+  vo.split = "validation";
+  const ValidationSummary in = ValidateModel(model, zone, vo);
+  HorizonErrorOptions ho;
+  ho.horizon = horizon;
+  ho.split = "validation";
+  const HorizonErrorSummary env = HorizonPredictionError(model, envelope, ho);
+  if (envelope_nrmse != nullptr) *envelope_nrmse = env.nrmse;
+  ZoneMemberFigures f;
+  f.complexity = model.complexity();
+  f.in_zone_loss = in.one_step_mse;
+  f.in_zone_free_run_nrmse = in.free_run_nrmse;
+  f.envelope_error = env.mse;
+  return f;
+}
+
 bool ExtrapolationRule::IsValid(std::string* error) const {
   if (!(loss_window >= 1) || !std::isfinite(loss_window)) {
     return Fail(error, "loss_window must be finite and >= 1");

@@ -7,6 +7,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/narx/dataset_io.h"
+#include "srmpc/narx/extrapolation.h"
 #include "srmpc/narx/model.h"
 #include "srmpc/narx/validation.h"
 #include "srmpc/rnmpc/select_nominal.h"
@@ -63,6 +64,14 @@ bool ManifestBuildOptions::IsValid(std::string* error) const {
   if (alternate_min_complexity < 1) return fail("alternate_min_complexity must be >= 1");
   if (!(alternate_loss_ratio >= 1)) return fail("alternate_loss_ratio must be >= 1");
   if (!(alternate_max_nrmse > 0)) return fail("alternate_max_nrmse must be > 0");
+  if (zone_rule != "extrapolation" && zone_rule != "free-run")
+    return fail("zone_rule must be \"extrapolation\" or \"free-run\"");
+  if (zone_horizon < 1) return fail("zone_horizon must be >= 1");
+  std::string rule_error;
+  if (!extrapolation.IsValid(&rule_error)) {
+    if (error) *error = "extrapolation." + rule_error;
+    return false;
+  }
   return true;
 }
 
@@ -156,6 +165,39 @@ std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal,
   return {chosen.begin() + 1, chosen.end()};
 }
 
+int ExtrapolatingZoneMember(const sr::ParetoFront& front, const std::string& front_file,
+                            const narx::LoadedDataset& zone_dataset,
+                            const narx::LoadedDataset& envelope_dataset,
+                            const ManifestBuildOptions& options) {
+  std::vector<narx::ZoneMemberFigures> figures;
+  for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
+    const narx::NarxModel model = narx::NarxModel::FromFront(front, i, front_file);
+    figures.push_back(
+        narx::MeasureZoneMember(model, zone_dataset, envelope_dataset, options.zone_horizon));
+  }
+  return narx::SelectExtrapolatingMember(figures, options.extrapolation);
+}
+
+namespace {
+
+// The member of one front that becomes its pair's model: the nominal rule, or for a zone front
+// under zone_rule "extrapolation" the extrapolation rule (falling back to the nominal rule).
+int PairMember(const sr::ParetoFront& front, const fs::path& file, const fs::path& dataset,
+               const fs::path& envelope_dataset, bool zone, FreeRunCache& nrmse,
+               const ManifestBuildOptions& options, std::vector<std::string>* warnings) {
+  const auto fn = [&](int i) { return nrmse(i); };
+  if (!zone || options.zone_rule != "extrapolation") return NominalMember(front, fn, options);
+  const int pick = ExtrapolatingZoneMember(front, file.string(), narx::ReadDataset(dataset),
+                                           narx::ReadDataset(envelope_dataset), options);
+  if (pick >= 0) return pick;
+  warnings->push_back(file.string() +
+                      ": no member is eligible for the extrapolation rule; the nominal rule "
+                      "picks this zone's member");
+  return NominalMember(front, fn, options);
+}
+
+}  // namespace
+
 ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& datasets_dir,
                                   const fs::path& out_file, const ManifestBuildOptions& options) {
   std::string error;
@@ -177,7 +219,9 @@ ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& da
       const sr::ParetoFront front = sr::ReadFront(file);
       FreeRunCache nrmse(front, file, datasets_dir / campaigns[ci] / out);
       const auto fn = [&](int i) { return nrmse(i); };
-      const int nominal = NominalMember(front, fn, options);
+      const int nominal =
+          PairMember(front, file, datasets_dir / campaigns[ci] / out, datasets_dir / "single" / out,
+                     ci > 0, nrmse, options, &r.warnings);
       const std::string rel =
           fs::weakly_canonical(fs::absolute(file)).lexically_proximate(out_dir).generic_string();
       pair.models[out] = {rel, sr::MemberSelection::Complexity(front.members[nominal].complexity)};

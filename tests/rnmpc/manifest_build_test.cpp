@@ -136,6 +136,70 @@ TEST(ManifestBuild, BuildsTheManifestByTheRules) {
   EXPECT_EQ(nlohmann::json::parse(run.out)["single_alt2"]["H"], 11);
 }
 
+// The zone rule. Law y(t) = 0.5 y(t-1) + f(t); each zone front has two near-laws: B (c13) adds
+// 0.002 f^3, D (c11) adds 0.002 f^2. On the zone's data (f in [0, 1]) B is the closer one (f^3 <=
+// f^2), so the nominal rule (best free run) takes B; on the single-zone data (f in [0, 5], the
+// whole envelope) B errs by up to 0.25 per step and D by 0.05, and D's in-zone loss is within
+// 3x B's (the ratio of the means of f^4 and f^6 over the validation rows is about 1.23; 7/5 for
+// f uniform on [0, 1]), so the extrapolation rule takes D.
+void WriteZoneRuleModels(const fs::path& dir) {
+  WriteTinyModels(dir);
+  const sr::Expression law = Add(Mul(C(0.5), V(0)), V(1));
+  const sr::Expression b = Add(law, Mul(C(0.002), Mul(V(1), Mul(V(1), V(1)))));
+  const sr::Expression d = Add(law, Mul(C(0.002), Mul(V(1), V(1))));
+  for (const char* c : {"single", "zone1", "zone2", "zone3", "zone4"}) {
+    const bool zone = std::string(c) != "single";
+    const double amplitude = zone ? 0.5 : 2.5;  // f in [0, 1] in a zone, [0, 5] in single
+    for (const std::string out : {"H", "qc"}) {
+      if (zone) {
+        sr::WriteFront(dir / "fronts" / (std::string(c) + "_" + out + ".json"),
+                       Front(out, {V(0), d, b}, {1, 11, 13}, {1.0, 0.0012, 0.001}));
+      }
+      std::vector<std::vector<double>> rows;
+      double y = 1.0;
+      for (int t = 0; t < 60; ++t) {
+        const double f = amplitude * (1.0 + std::sin(0.7 * t));
+        const double next = 0.5 * y + f;
+        rows.push_back({next, y, f});
+        y = next;
+      }
+      WriteDataset(dir / "ds" / c / out, out, {out + "_t0", out + "_t1", "f_t0"}, rows, 30, 20);
+    }
+  }
+}
+
+TEST(ManifestBuild, ZoneMembersByTheExtrapolationRule) {
+  srmpc::test::TempDir t;
+  WriteZoneRuleModels(t.path());
+  const auto zone_complexity = [&](const ManifestBuildOptions& o) {
+    const ManifestBuildResult r = BuildManifest(t / "fronts", t / "ds", t / "m.json", o);
+    std::vector<int> c;
+    for (int z = 1; z <= 4; ++z) {
+      for (const std::string out : {"H", "qc"})
+        c.push_back(r.manifest.pairs.at("zone" + std::to_string(z)).models.at(out).select.value);
+    }
+    return c;
+  };
+  ManifestBuildOptions free_run;
+  free_run.zone_rule = "free-run";
+  EXPECT_EQ(zone_complexity(free_run), std::vector<int>(8, 13));
+  EXPECT_EQ(zone_complexity({}), std::vector<int>(8, 11));  // the default rule
+  // A loss window below D's in-zone loss ratio leaves only B (and y_t1, whose free run fails).
+  ManifestBuildOptions narrow;
+  narrow.extrapolation.loss_window = 1.1;
+  EXPECT_EQ(zone_complexity(narrow), std::vector<int>(8, 13));
+  // The CLI's flag: an unknown rule is a usage error; free-run gives the nominal rule's pick.
+  const auto run = [&](const std::string& rule) {
+    return srmpc::test::RunSrmpc({"manifest", "build", "--fronts", (t / "fronts").string(),
+                                  "--datasets", (t / "ds").string(), "--out",
+                                  (t / "cli.json").string(), "--json", "--zone-rule", rule});
+  };
+  EXPECT_EQ(run("closest").exit_code, 2);
+  const auto r = run("free-run");
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["zone2"]["qc"], 13);
+}
+
 TEST(ManifestBuild, CliErrors) {
   srmpc::test::TempDir t;
   WriteTinyModels(t.path());

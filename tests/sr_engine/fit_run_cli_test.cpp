@@ -26,10 +26,14 @@ namespace {
 using test::RunSrmpc;
 using Clock = std::chrono::steady_clock;
 
+// The target is about 1 s on an idle machine; one iteration of the runs below takes minutes, so
+// a bound of a few times that still tells "stopped at the signal" from "ran on". The margin is
+// for a machine with five jobs per core (3 s was exceeded there) and for sanitizer builds, which
+// run several times slower.
 #ifdef SRMPC_SR_SMALL_BUDGET
-constexpr double kStopBoundSeconds = 8;  // sanitizer builds run several times slower
+constexpr double kStopBoundSeconds = 30;
 #else
-constexpr double kStopBoundSeconds = 3;  // the target is 1 s; the margin is for a loaded machine
+constexpr double kStopBoundSeconds = 12;
 #endif
 
 // y = 2.5 x0^2 - x1 + 0.7, with an unused column.

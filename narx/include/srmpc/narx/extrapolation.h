@@ -61,6 +61,13 @@ struct ZoneMemberFigures {
   double envelope_error = 0;          // HorizonPredictionError(...).mse on the whole-envelope data
 };
 
+// The figures of one member: its one-step MSE and free-run NRMSE on the zone data set's
+// validation split (ValidateModel) and its HorizonPredictionError on the envelope data set's
+// validation split. `envelope_nrmse` (optional) receives that error's NRMSE [%].
+ZoneMemberFigures MeasureZoneMember(const NarxModel& model, const LoadedDataset& zone,
+                                    const LoadedDataset& envelope, int horizon,
+                                    double* envelope_nrmse = nullptr);
+
 struct ExtrapolationRule {
   // Members whose in-zone loss is within this factor of the lowest in-zone loss are eligible
   // (wider than the identification's 1.5: a few times the lowest in-zone error is still far

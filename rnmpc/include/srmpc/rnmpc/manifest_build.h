@@ -9,7 +9,13 @@
 //     validation loss is at most alternate_loss_ratio x the nominal's and whose free-run NRMSE
 //     is at most alternate_max_nrmse, with a structure (Skeleton) and a complexity different
 //     from the nominal's and from each other's; without enough such members the two limits are
-//     dropped (a warning).
+//     dropped (a warning);
+//   the pair of each zone (zone_rule "extrapolation", the default): the member
+//     narx::SelectExtrapolatingMember picks from every member's in-zone validation figures and
+//     its zone_horizon-step prediction error on the single-zone campaign's validation split (the
+//     whole envelope, where RNMPC_MZ evaluates every zone model); a front with no eligible
+//     member falls back to the nominal rule above (a warning). zone_rule "free-run" uses the
+//     nominal rule for the zones too.
 #pragma once
 
 #include <filesystem>
@@ -17,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "srmpc/narx/extrapolation.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/sr_engine/pareto.h"
 
@@ -28,6 +35,10 @@ struct ManifestBuildOptions {
   int alternate_min_complexity = 7;   // >= 1
   double alternate_loss_ratio = 5.0;  // x the nominal's validation loss, >= 1
   double alternate_max_nrmse = 5.0;   // validation free-run NRMSE [%], > 0
+  // How a zone front's member is picked: "extrapolation" or "free-run" (see above).
+  std::string zone_rule = "extrapolation";
+  int zone_horizon = 8;  // steps of the envelope predictions (the controllers' Np), >= 1
+  narx::ExtrapolationRule extrapolation;
 
   bool IsValid(std::string* error) const;
 };
@@ -46,6 +57,13 @@ std::vector<int> AlternateMembers(const sr::ParetoFront& front, int nominal,
                                   const std::function<double(int)>& nrmse,
                                   const ManifestBuildOptions& options, const std::string& source,
                                   std::vector<std::string>* warnings);
+
+// Index of the member of a zone front the extrapolation rule picks (figures measured on
+// zone_dataset's and envelope_dataset's validation splits), or -1 when none is eligible.
+int ExtrapolatingZoneMember(const sr::ParetoFront& front, const std::string& front_file,
+                            const narx::LoadedDataset& zone_dataset,
+                            const narx::LoadedDataset& envelope_dataset,
+                            const ManifestBuildOptions& options);
 
 struct ManifestBuildResult {
   narx::ModelsManifest manifest;
