@@ -18,6 +18,8 @@ foreach(module common esp_model qp nlp sr_engine mpi narx rnmpc results apps)
   add_subdirectory(${module})
 endforeach()
 add_subdirectory(docs)
+# Conventions that span the libraries (Options defaults, Summary defaults).
+add_subdirectory(conventions)
 if(SRMPC_BUILD_PYTHON)
   add_subdirectory(python)
 endif()

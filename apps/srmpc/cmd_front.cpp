@@ -239,22 +239,6 @@ int RunExport(int argc, char** argv) {
   });
 }
 
-const char* FitStatusName(sr::FitStatus s) {
-  switch (s) {
-    case sr::FitStatus::kNotRun:
-      return "not_run";
-    case sr::FitStatus::kNoConstants:
-      return "no_constants";
-    case sr::FitStatus::kImproved:
-      return "improved";
-    case sr::FitStatus::kNotImproved:
-      return "not_improved";
-    case sr::FitStatus::kFailed:
-      return "failed";
-  }
-  return "unknown";
-}
-
 int RunImport(int argc, char** argv) {
   po::options_description flags("srmpc front import flags");
   flags.add_options()("equation", po::value<std::string>()->required(),
@@ -319,7 +303,7 @@ int RunImport(int argc, char** argv) {
       } else {
         s = sr::RefitConstants(&expr, data.train.view(), data.train.y.data(), iterations);
       }
-      fit = {{"status", FitStatusName(s.status)},
+      fit = {{"status", sr::ToString(s.status)},
              {"message", s.message},
              {"iterations", s.iterations},
              {"initial_loss", NumOrNull(s.initial_loss)},

@@ -39,7 +39,7 @@ int Qp(int argc, char** argv) {
     if (vm.count("json")) {
       nlohmann::json j;
       j["problem"] = p.name;
-      j["status"] = qp::StatusName(status);
+      j["status"] = qp::ToString(status);
       j["objective"] = objective;
       j["x"] = std::vector<double>(sol.x.data(), sol.x.data() + sol.x.size());
       j["y"] = std::vector<double>(sol.y.data(), sol.y.data() + sol.y.size());
@@ -62,7 +62,7 @@ int Qp(int argc, char** argv) {
     } else {
       std::printf("problem        %s (n = %d, m = %d)\n", p.name.c_str(),
                   static_cast<int>(p.q.size()), static_cast<int>(p.A.rows()));
-      std::printf("status         %s\n", qp::StatusName(status));
+      std::printf("status         %s\n", qp::ToString(status));
       std::printf("objective      %.12g\n", objective);
       if (p.reference_objective) std::printf("reference      %.12g\n", *p.reference_objective);
       std::printf("iterations     %d (proximal %d)\n", info.iterations, info.prox_iterations);

@@ -40,7 +40,7 @@ int Steady(int argc, char** argv) {
     const esp::Inputs u{vm["f"].as<double>(), vm["zc"].as<double>()};
     const esp::Disturbances d{vm["pm"].as<double>(), vm["pr"].as<double>()};
     const esp::SteadyState ss = esp::SolveSteadyState(model, u, d);
-    if (!ss.ok()) {
+    if (!ss.IsSolutionUsable()) {
       std::cerr << argv[0] << ": error: " << ss.message << "\n";
       return kExitError;
     }
@@ -84,7 +84,7 @@ int Inverse(int argc, char** argv) {
     const esp::Disturbances d{vm["pm"].as<double>(), vm["pr"].as<double>()};
     const esp::InverseSolution inv =
         esp::SolveInverse(model, vm["H"].as<double>(), vm["qc"].as<double>(), d);
-    if (!inv.ok()) {
+    if (!inv.IsSolutionUsable()) {
       std::cerr << argv[0] << ": error: " << inv.message << "\n";
       return kExitError;
     }

@@ -45,10 +45,11 @@ int StepResponse(int argc, char** argv) {
     for (const auto& spec : specs) {
       results.push_back(esp::RunStepResponse(model, esp::SimulatorOptions(), spec));
       const auto& r = results.back();
-      if (!r.ok()) {
+      if (!r.IsSolutionUsable()) {
         throw Error(spec.name + ": " +
-                    (r.series.ok ? (r.before.ok() ? r.after.message : r.before.message)
-                                 : r.series.message));
+                    (r.series.ok
+                         ? (r.before.IsSolutionUsable() ? r.after.message : r.before.message)
+                         : r.series.message));
       }
     }
 

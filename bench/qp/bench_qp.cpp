@@ -255,7 +255,7 @@ void RegisterMarosMeszaros() {
             state.SetIterationTime(dt);
             r.ours_s.push_back(dt);
             r.ours_obj = s.info().objective + problem->r;
-            r.ours_status = StatusName(st);
+            r.ours_status = ToString(st);
             r.ours_iters = s.info().iterations;
           }
         })

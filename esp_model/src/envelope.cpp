@@ -5,23 +5,22 @@
 
 #include "brent.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 
 namespace srmpc::esp {
 
 bool EnvelopeSpec::IsValid(std::string* error) const {
-  const auto fail = [&](const std::string& m) {
-    if (error) *error = "envelope '" + name + "': " + m;
-    return false;
-  };
+  const std::string where = "envelope '" + name + "'.";
   if (!(std::isfinite(q0_min_m3h) && q0_min_m3h > 0 && std::isfinite(q0_max_m3h) &&
         q0_min_m3h < q0_max_m3h)) {
-    return fail("need 0 < q0_min_m3h < q0_max_m3h");
+    return Fail(error, where + "q0_min_m3h: must satisfy 0 < q0_min_m3h < q0_max_m3h (finite)");
   }
   if (!(std::isfinite(f_min_Hz) && f_min_Hz > 0 && std::isfinite(f_max_Hz) &&
         f_min_Hz < f_max_Hz)) {
-    return fail("need 0 < f_min_Hz < f_max_Hz");
+    return Fail(error, where + "f_min_Hz: must satisfy 0 < f_min_Hz < f_max_Hz (finite)");
   }
-  if (std::isnan(H_max_m) || H_max_m <= 0) return fail("H_max_m must be > 0 (or +inf)");
+  if (std::isnan(H_max_m) || H_max_m <= 0)
+    return Fail(error, where + "H_max_m: must be > 0 (or +inf)");
   return true;
 }
 

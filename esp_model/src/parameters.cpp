@@ -4,6 +4,8 @@
 #include <numbers>
 #include <sstream>
 
+#include "srmpc/common/validation.h"
+
 namespace srmpc::esp {
 namespace {
 
@@ -12,7 +14,7 @@ bool Positive(const char* name, double v, std::string* error) {
   if (error) {
     std::ostringstream s;
     s.precision(17);
-    s << "parameter '" << name << "' = " << v << " must be finite and > 0";
+    s << "parameters." << name << ": must be finite and > 0 (got " << v << ")";
     *error = s.str();
   }
   return false;
@@ -20,8 +22,7 @@ bool Positive(const char* name, double v, std::string* error) {
 
 bool Finite(const char* name, double v, std::string* error) {
   if (std::isfinite(v)) return true;
-  if (error) *error = std::string("parameter '") + name + "' must be finite";
-  return false;
+  return Fail(error, std::string("parameters.") + name + ": must be finite");
 }
 
 }  // namespace
@@ -41,27 +42,21 @@ bool Parameters::IsValid(std::string* error) const {
       !Finite("a1", a1, error) || !Finite("a0", a0, error)) {
     return false;
   }
-  if (!(h_r > h_p && h_p >= h_c)) {
-    if (error) *error = "depths must satisfy h_r > h_p >= h_c";
-    return false;
-  }
+  if (!(h_r > h_p && h_p >= h_c))
+    return Fail(error, "parameters.h_r, h_p, h_c: must satisfy h_r > h_p >= h_c");
   if (!(wear > 0 && wear <= 1)) {
-    if (error) {
-      std::ostringstream s;
-      s.precision(17);
-      s << "parameter 'wear' = " << wear << " must be in (0, 1] (1: a new pump)";
-      *error = s.str();
-    }
-    return false;
+    std::ostringstream s;
+    s.precision(17);
+    s << "parameters.wear: must be in (0, 1] (1: a new pump; got " << wear << ")";
+    return Fail(error, s.str());
   }
-  if (!(q0_min < q0_max)) {
-    if (error) *error = "q0_min must be smaller than q0_max";
-    return false;
-  }
+  if (!(q0_min < q0_max)) return Fail(error, "parameters.q0_min: must be < q0_max");
   const DerivedConstants d = Derive(*this);
   if (!(d.Cq > 0 && d.CH > 0)) {
-    if (error) *error = "viscosity correction gives Cq or CH <= 0 (mu too large for this pump)";
-    return false;
+    return Fail(
+        error,
+        "parameters.mu: must keep the viscosity correction factors Cq and CH > 0 (too large for "
+        "this pump)");
   }
   return true;
 }

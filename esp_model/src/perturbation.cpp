@@ -3,17 +3,17 @@
 #include <cmath>
 #include <sstream>
 
+#include "srmpc/common/validation.h"
+
 namespace srmpc::esp {
 namespace {
 
-bool Fail(std::string* error, const std::string& field, double v, const char* rule) {
-  if (error) {
-    std::ostringstream s;
-    s.precision(17);
-    s << "perturbation '" << field << "' = " << v << " " << rule;
-    *error = s.str();
-  }
-  return false;
+// "perturbation.<field>: <rule> (got v)", through the one validation helper.
+bool FailField(std::string* error, const std::string& field, double v, const char* rule) {
+  std::ostringstream s;
+  s.precision(17);
+  s << "perturbation." << field << ": " << rule << " (got " << v << ")";
+  return Fail(error, s.str());
 }
 
 }  // namespace
@@ -35,7 +35,7 @@ Disturbances Perturbation::Apply(const Disturbances& nominal) const {
 bool Perturbation::IsValid(const Parameters& nominal, const Disturbances& nominal_d,
                            std::string* error) const {
   if (!(std::isfinite(wear) && wear > 0 && wear <= 1)) {
-    return Fail(error, "wear", wear, "must be in (0, 1] (1: a new pump)");
+    return FailField(error, "wear", wear, "must be in (0, 1] (1: a new pump)");
   }
   const struct {
     const char* name;
@@ -45,24 +45,24 @@ bool Perturbation::IsValid(const Parameters& nominal, const Disturbances& nomina
                  {"IP_scale", IP_scale},
                  {"kc_scale", kc_scale}};
   for (const auto& f : factors) {
-    if (!(std::isfinite(f.v) && f.v > 0)) return Fail(error, f.name, f.v, "must be finite and > 0");
+    if (!(std::isfinite(f.v) && f.v > 0))
+      return FailField(error, f.name, f.v, "must be finite and > 0");
   }
-  if (!std::isfinite(dpr_Pa)) return Fail(error, "dpr_Pa", dpr_Pa, "must be finite");
-  if (!std::isfinite(dpm_Pa)) return Fail(error, "dpm_Pa", dpm_Pa, "must be finite");
+  if (!std::isfinite(dpr_Pa)) return FailField(error, "dpr_Pa", dpr_Pa, "must be finite");
+  if (!std::isfinite(dpm_Pa)) return FailField(error, "dpm_Pa", dpm_Pa, "must be finite");
   std::string inner;
   if (!Apply(nominal).IsValid(&inner)) {
-    if (error) *error = "perturbed parameters are not physical: " + inner;
-    return false;
+    return Fail(error, "perturbation: the perturbed parameters are not physical: " + inner);
   }
   const Disturbances d = Apply(nominal_d);
   if (!(d.pr_Pa > 0)) {
-    return Fail(error, "dpr_Pa", dpr_Pa, "gives a reservoir pressure p_r <= 0 Pa g");
+    return FailField(error, "dpr_Pa", dpr_Pa, "gives a reservoir pressure p_r <= 0 Pa g");
   }
   if (!(d.pm_Pa > -101325.0)) {
-    return Fail(error, "dpm_Pa", dpm_Pa, "gives a manifold pressure below vacuum");
+    return FailField(error, "dpm_Pa", dpm_Pa, "gives a manifold pressure below vacuum");
   }
   if (!(d.pr_Pa > d.pm_Pa)) {
-    return Fail(error, "dpr_Pa", dpr_Pa, "gives p_r <= p_m: the well cannot flow");
+    return FailField(error, "dpr_Pa", dpr_Pa, "gives p_r <= p_m: the well cannot flow");
   }
   return true;
 }

@@ -3,6 +3,7 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
 
@@ -73,27 +74,25 @@ void MeasurementNoise::Apply(Outputs* y) {
 }
 
 bool PlantOptions::IsValid(std::string* error) const {
-  const auto fail = [&](const std::string& m) {
-    if (error) *error = "plant options: " + m;
-    return false;
-  };
   if (!(std::isfinite(sample_time_s) && sample_time_s > 0))
-    return fail("sample_time_s must be > 0");
-  if (!std::isfinite(nominal.pm_Pa) || !std::isfinite(nominal.pr_Pa)) {
-    return fail("nominal disturbances must be finite");
-  }
-  if (!(noise_sigma_H_m >= 0 && noise_sigma_qc_m3h >= 0 && std::isfinite(noise_sigma_H_m) &&
-        std::isfinite(noise_sigma_qc_m3h))) {
-    return fail("noise sigmas must be finite and >= 0");
-  }
+    return Fail(error, "plant.sample_time_s: must be > 0");
+  if (!std::isfinite(nominal.pm_Pa) || !std::isfinite(nominal.pr_Pa))
+    return Fail(error, "plant.nominal: must be finite");
+  if (!(noise_sigma_H_m >= 0 && std::isfinite(noise_sigma_H_m)))
+    return Fail(error, "plant.noise_sigma_H_m: must be finite and >= 0");
+  if (!(noise_sigma_qc_m3h >= 0 && std::isfinite(noise_sigma_qc_m3h)))
+    return Fail(error, "plant.noise_sigma_qc_m3h: must be finite and >= 0");
   for (const auto& s : disturbance_steps) {
     if (s.k < 0 || !std::isfinite(s.dpm_Pa) || !std::isfinite(s.dpr_Pa)) {
-      return fail("disturbance step at k = " + std::to_string(s.k) + " is invalid");
+      return Fail(error,
+                  "plant.disturbance_steps: must have k >= 0 and finite steps (step at k = " +
+                      std::to_string(s.k) + ")");
     }
   }
   for (const auto& s : bias_steps) {
     if (s.k < 0 || !std::isfinite(s.df_Hz) || !std::isfinite(s.dzc)) {
-      return fail("input bias step at k = " + std::to_string(s.k) + " is invalid");
+      return Fail(error, "plant.bias_steps: must have k >= 0 and finite steps (step at k = " +
+                             std::to_string(s.k) + ")");
     }
   }
   if (!StepsInDomain(*this, error)) return false;
@@ -107,7 +106,8 @@ Plant::Plant(const Model& model, const PlantOptions& options, const Inputs& u0)
   std::string error;
   if (!options_.IsValid(&error)) throw Error(error);
   const SteadyState ss = SolveSteadyState(model, u0, DisturbancesAt(0));
-  if (!ss.ok()) throw Error("plant start: no steady state at the initial inputs: " + ss.message);
+  if (!ss.IsSolutionUsable())
+    throw Error("plant start: no steady state at the initial inputs: " + ss.message);
   x_ = ss.x;
   y_ = ss.y;
 }

@@ -34,7 +34,7 @@ SeriesResult SimulateSeries(const Model& model, const SimulatorOptions& options,
     x = *x0;
   } else {
     const SteadyState ss = SolveSteadyState(model, inputs[0].u, inputs[0].d);
-    if (!ss.ok()) {
+    if (!ss.IsSolutionUsable()) {
       r.message = "row 0: no steady state to start from: " + ss.message;
       return r;
     }

@@ -11,25 +11,32 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/summary.h"
+#include "srmpc/common/validation.h"
 
 namespace srmpc::esp {
 
 bool SimulatorOptions::IsValid(std::string* error) const {
-  std::ostringstream s;
   if (!(std::isfinite(rtol) && rtol > 0 && rtol <= 1e-2)) {
-    s << "rtol = " << rtol << " must be in (0, 1e-2]";
-  } else if (!(atol[0] > 0 && atol[1] > 0 && atol[2] > 0 && std::isfinite(atol[0]) &&
-               std::isfinite(atol[1]) && std::isfinite(atol[2]))) {
-    s << "atol must be finite and > 0 for every state";
-  } else if (max_steps <= 0) {
-    s << "max_steps must be > 0";
-  } else if (!(std::isfinite(max_step_s) && max_step_s >= 0)) {
-    s << "max_step_s must be >= 0";
-  } else {
-    return true;
+    std::ostringstream s;
+    s << "simulator.rtol: must be in (0, 1e-2] (got " << rtol << ")";
+    return Fail(error, s.str());
   }
-  if (error) *error = "simulator options: " + s.str();
-  return false;
+  for (const double a : atol) {
+    if (!(a > 0 && std::isfinite(a)))
+      return Fail(error, "simulator.atol: must be finite and > 0 for every state");
+  }
+  if (max_steps <= 0) return Fail(error, "simulator.max_steps: must be > 0");
+  if (!(std::isfinite(max_step_s) && max_step_s >= 0))
+    return Fail(error, "simulator.max_step_s: must be >= 0");
+  return true;
+}
+
+std::string StepSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"steps", double(steps)},
+                          {"rhs_evaluations", double(rhs_evaluations)},
+                          {"jacobian_evaluations", double(jacobian_evaluations)}});
 }
 
 const char* ToString(StepStatus status) {

@@ -4,6 +4,7 @@
 #include <sstream>
 
 #include "brent.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/esp_model/zones.h"
 
 namespace srmpc::esp {
@@ -22,6 +23,16 @@ std::string Fmt(double v) {
 }
 
 }  // namespace
+
+std::string SteadyState::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"iterations", double(iterations)}, {"residual_Pa", residual_Pa}});
+}
+
+std::string InverseSolution::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"zone", double(zone)}, {"reachable", reachable ? 1.0 : 0.0}});
+}
 
 const char* ToString(SteadyStateStatus status) {
   switch (status) {

@@ -39,7 +39,7 @@ StepResponseResult RunStepResponse(const Model& model, const SimulatorOptions& o
     inputs[k] = {k * spec.sample_time_s, k < spec.step_at ? spec.u0 : spec.u1, spec.d};
   }
   r.series = SimulateSeries(model, options, inputs);
-  if (!r.ok()) return r;
+  if (!r.IsSolutionUsable()) return r;
   const int first = spec.step_at;
   r.settling_samples_H = SettlingSamples(r.series, first, r.before.y.H_m, r.after.y.H_m,
                                          spec.settle_band, [](const Outputs& y) { return y.H_m; });

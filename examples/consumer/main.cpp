@@ -80,7 +80,7 @@ int main() {
   const auto& info = solver.info();
   const auto& x = solver.solution().x;
   std::printf("qp status: %s, x = [%.6f, %.6f], objective %.6f, %d iterations\n",
-              srmpc::qp::StatusName(info.status), x[0], x[1], info.objective, info.iterations);
+              srmpc::qp::ToString(info.status), x[0], x[1], info.objective, info.iterations);
   const bool qp_ok =
       info.status == srmpc::qp::Status::kSolved && std::abs(info.objective - 1.88) < 1e-9;
   return (mse < 1e-20 && qp_ok) ? 0 : 1;

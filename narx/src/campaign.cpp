@@ -9,6 +9,8 @@
 #include "format.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/parallel.h"
+#include "srmpc/common/summary.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/common/version.h"
 #include "srmpc/esp_model/plant.h"
 #include "srmpc/esp_model/steady_state.h"
@@ -68,6 +70,13 @@ const char* ToString(DisturbanceMode mode) {
   return "?";
 }
 
+std::string CampaignSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"samples", double(samples)},
+                          {"integrator_steps", double(integrator_steps)},
+                          {"wall_time_s", wall_time_s}});
+}
+
 const char* ToString(CampaignStatus status) {
   switch (status) {
     case CampaignStatus::kNotRun:
@@ -85,44 +94,34 @@ const char* ToString(CampaignStatus status) {
 }
 
 bool DisturbanceOptions::IsValid(std::string* error) const {
-  const auto fail = [&](const std::string& m) {
-    if (error) *error = "disturbance options: " + m;
-    return false;
-  };
-  if (!std::isfinite(nominal.pm_Pa) || !std::isfinite(nominal.pr_Pa)) {
-    return fail("nominal disturbances must be finite");
-  }
-  if (!(std::isfinite(pm_min_Pa) && std::isfinite(pm_max_Pa) && pm_min_Pa <= pm_max_Pa)) {
-    return fail("need finite pm_min_Pa <= pm_max_Pa");
-  }
-  if (!(std::isfinite(pr_min_Pa) && std::isfinite(pr_max_Pa) && pr_min_Pa <= pr_max_Pa)) {
-    return fail("need finite pr_min_Pa <= pr_max_Pa");
-  }
-  if (period_samples < 1) return fail("period_samples must be >= 1");
+  if (!std::isfinite(nominal.pm_Pa) || !std::isfinite(nominal.pr_Pa))
+    return Fail(error, "disturbances.nominal: must be finite");
+  if (!(std::isfinite(pm_min_Pa) && std::isfinite(pm_max_Pa) && pm_min_Pa <= pm_max_Pa))
+    return Fail(error, "disturbances.pm_min_Pa: must be finite and <= pm_max_Pa (finite)");
+  if (!(std::isfinite(pr_min_Pa) && std::isfinite(pr_max_Pa) && pr_min_Pa <= pr_max_Pa))
+    return Fail(error, "disturbances.pr_min_Pa: must be finite and <= pr_max_Pa (finite)");
+  if (period_samples < 1) return Fail(error, "disturbances.period_samples: must be >= 1");
   // Every pressure the campaign can apply must lie in the model's physical domain.
   std::string e;
   for (const esp::Disturbances& d : {nominal, esp::Disturbances{pm_min_Pa, pr_min_Pa},
                                      esp::Disturbances{pm_max_Pa, pr_max_Pa}}) {
-    if (!esp::ValidateInputs(esp::Inputs(), d, &e)) return fail(e);
+    if (!esp::ValidateInputs(esp::Inputs(), d, &e)) return Fail(error, "disturbances: " + e);
   }
   return true;
 }
 
 bool CampaignOptions::IsValid(std::string* error) const {
   if (!ValidName(name)) {
-    if (error) *error = "campaign name '" + name + "' must be non-empty and use [A-Za-z0-9_-]";
-    return false;
+    return Fail(error,
+                "campaign.name: must be non-empty and use [A-Za-z0-9_-] (got '" + name + "')");
   }
   if (!excitation.IsValid(error)) return false;
-  if (!(std::isfinite(sample_time_s) && sample_time_s > 0)) {
-    if (error) *error = "campaign options: sample_time_s must be > 0";
-    return false;
-  }
-  if (!(noise.sigma_H_m >= 0 && noise.sigma_qc_m3h >= 0 && std::isfinite(noise.sigma_H_m) &&
-        std::isfinite(noise.sigma_qc_m3h))) {
-    if (error) *error = "campaign options: noise sigmas must be finite and >= 0";
-    return false;
-  }
+  if (!(std::isfinite(sample_time_s) && sample_time_s > 0))
+    return Fail(error, "campaign.sample_time_s: must be > 0");
+  if (!(noise.sigma_H_m >= 0 && std::isfinite(noise.sigma_H_m)))
+    return Fail(error, "campaign.noise.sigma_H_m: must be finite and >= 0");
+  if (!(noise.sigma_qc_m3h >= 0 && std::isfinite(noise.sigma_qc_m3h)))
+    return Fail(error, "campaign.noise.sigma_qc_m3h: must be finite and >= 0");
   if (!disturbances.IsValid(error)) return false;
   return simulator.IsValid(error);
 }
@@ -171,7 +170,7 @@ Campaign RunCampaign(const esp::Model& model, const CampaignOptions& options,
   const auto& box = options.excitation.box;
   const esp::Inputs u_start{0.5 * (box.f_min_Hz + box.f_max_Hz), 0.5 * (box.zc_min + box.zc_max)};
   const esp::SteadyState ss = esp::SolveSteadyState(model, u_start, d[0]);
-  if (!ss.ok()) {
+  if (!ss.IsSolutionUsable()) {
     finish(CampaignStatus::kNoSteadyState,
            "campaign " + options.name + ": no steady state at the box centre: " + ss.message);
     return c;

@@ -4,29 +4,27 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/narx/lhs.h"
 
 namespace srmpc::narx {
 
 bool ExcitationOptions::IsValid(std::string* error) const {
-  const auto fail = [&](const std::string& m) {
-    if (error) *error = "excitation options: " + m;
-    return false;
-  };
   const auto& b = box;
   if (!(std::isfinite(b.f_min_Hz) && std::isfinite(b.f_max_Hz) && b.f_min_Hz > 0 &&
         b.f_min_Hz < b.f_max_Hz && b.f_max_Hz <= esp::kModelFMaxHz)) {
-    return fail("the frequency range must satisfy 0 < f_min < f_max <= " +
-                std::to_string(static_cast<int>(esp::kModelFMaxHz)) + " Hz (the model's domain)");
+    return Fail(error, "excitation.box: must satisfy 0 < f_min_Hz < f_max_Hz <= " +
+                           std::to_string(static_cast<int>(esp::kModelFMaxHz)) +
+                           " Hz (the model's domain)");
   }
   if (!(std::isfinite(b.zc_min) && std::isfinite(b.zc_max) && b.zc_min > 0 && b.zc_min < b.zc_max &&
         b.zc_max <= 1)) {
-    return fail("the choke range must satisfy 0 < zc_min < zc_max <= 1");
+    return Fail(error, "excitation.box: must satisfy 0 < zc_min < zc_max <= 1");
   }
-  if (num_samples < 1) return fail("num_samples must be >= 1");
-  if (hold_min_samples < 1 || hold_max_samples < hold_min_samples) {
-    return fail("hold durations must satisfy 1 <= hold_min_samples <= hold_max_samples");
-  }
+  if (num_samples < 1) return Fail(error, "excitation.num_samples: must be >= 1");
+  if (hold_min_samples < 1) return Fail(error, "excitation.hold_min_samples: must be >= 1");
+  if (hold_max_samples < hold_min_samples)
+    return Fail(error, "excitation.hold_max_samples: must be >= hold_min_samples");
   return true;
 }
 

@@ -6,6 +6,7 @@
 #include <tuple>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/narx/validation.h"
 #include "srmpc/sr_engine/free_run.h"
@@ -42,9 +43,14 @@ double Physical(const LoadedDataset& data, const CsvTable& table, int r, int c,
 
 bool HorizonErrorOptions::IsValid(std::string* error) const {
   if (horizon < 1) {
-    return Fail(error, "horizon must be >= 1, got " + std::to_string(horizon));
+    return Fail(error, "horizon_error.horizon: must be >= 1, got " + std::to_string(horizon));
   }
   return IsValidSplit(split, error);
+}
+
+std::string HorizonErrorSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"horizon", double(horizon)}, {"starts", double(starts)}, {"mse", mse}});
 }
 
 const char* ToString(HorizonErrorStatus status) {
@@ -123,13 +129,13 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
 
 bool ExtrapolationRule::IsValid(std::string* error) const {
   if (!(loss_window >= 1) || !std::isfinite(loss_window)) {
-    return Fail(error, "loss_window must be finite and >= 1");
+    return Fail(error, "extrapolation_rule.loss_window: must be finite and >= 1");
   }
   if (!(max_free_run_nrmse > 0)) {
-    return Fail(error, "max_free_run_nrmse must be > 0");
+    return Fail(error, "extrapolation_rule.max_free_run_nrmse: must be > 0");
   }
   if (!(envelope_tie_tolerance >= 0) || !std::isfinite(envelope_tie_tolerance)) {
-    return Fail(error, "envelope_tie_tolerance must be finite and >= 0");
+    return Fail(error, "extrapolation_rule.envelope_tie_tolerance: must be finite and >= 0");
   }
   return true;
 }

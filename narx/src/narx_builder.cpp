@@ -3,6 +3,7 @@
 #include <set>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 
 namespace srmpc::narx {
 
@@ -40,21 +41,11 @@ void TimeSeries::Validate() const {
 constexpr int kMaxLag = 1000;
 
 bool NarxOptions::IsValid(std::string* error) const {
-  if (ny < 1) {
-    if (error) *error = "narx options: ny must be >= 1 (got " + std::to_string(ny) + ")";
-    return false;
-  }
-  if (nu < 0) {
-    if (error) *error = "narx options: nu must be >= 0 (got " + std::to_string(nu) + ")";
-    return false;
-  }
-  if (ny > kMaxLag || nu > kMaxLag) {
-    if (error) {
-      *error = "narx options: lags must be <= " + std::to_string(kMaxLag) + " (got ny " +
-               std::to_string(ny) + ", nu " + std::to_string(nu) + ")";
-    }
-    return false;
-  }
+  const std::string max = std::to_string(kMaxLag);
+  if (ny < 1 || ny > kMaxLag)
+    return Fail(error, "narx.ny: must be in [1, " + max + "] (got " + std::to_string(ny) + ")");
+  if (nu < 0 || nu > kMaxLag)
+    return Fail(error, "narx.nu: must be in [0, " + max + "] (got " + std::to_string(nu) + ")");
   return true;
 }
 

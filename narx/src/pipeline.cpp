@@ -47,7 +47,7 @@ nlohmann::json SizesJson(const std::vector<Dataset>& sets) {
 OutputSet CampaignFiles(const std::vector<Campaign>& campaigns) {
   OutputSet out;
   for (const auto& c : campaigns) {
-    if (!c.summary.ok()) throw Error(c.summary.message);
+    if (!c.summary.IsSolutionUsable()) throw Error(c.summary.message);
     out.Add(fs::path(c.options.name) / "campaign.csv", CampaignCsv(c));
     out.Add(fs::path(c.options.name) / "campaign.json", CampaignJson(c).dump(2) + "\n");
   }

@@ -6,6 +6,7 @@
 
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 
 namespace srmpc::narx {
 namespace {
@@ -30,20 +31,14 @@ bool IsIdentifier(const std::string& s) {
 }  // namespace
 
 bool SeriesCsvOptions::IsValid(std::string* error) const {
-  const auto fail = [&](const std::string& m) {
-    if (error) *error = "series options: " + m;
-    return false;
-  };
-  if (inputs.empty()) return fail("at least one input column is needed");
-  if (outputs.empty()) return fail("at least one output column is needed");
+  if (inputs.empty()) return Fail(error, "series.inputs: must name at least one column");
+  if (outputs.empty()) return Fail(error, "series.outputs: must name at least one column");
   if (!(sample_time_s >= 0 && std::isfinite(sample_time_s)))
-    return fail("sample_time_s must be >= 0");
-  if (time_column.empty() && !(sample_time_s > 0)) {
-    return fail("without a time column, sample_time_s must be given (> 0)");
-  }
-  if (!(sampling_tolerance > 0 && sampling_tolerance < 0.5)) {
-    return fail("sampling_tolerance must lie in (0, 0.5)");
-  }
+    return Fail(error, "series.sample_time_s: must be >= 0");
+  if (time_column.empty() && !(sample_time_s > 0))
+    return Fail(error, "series.sample_time_s: must be > 0 without a time column");
+  if (!(sampling_tolerance > 0 && sampling_tolerance < 0.5))
+    return Fail(error, "series.sampling_tolerance: must be in (0, 0.5)");
   return true;
 }
 

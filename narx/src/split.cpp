@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/narx/random.h"
 
 namespace srmpc::narx {
@@ -30,18 +31,18 @@ SplitOptions SplitOptions::Defaults(SplitMethod method) {
 }
 
 bool SplitOptions::IsValid(std::string* error) const {
-  const auto fail = [&](const std::string& m) {
-    if (error) *error = "split options: " + m;
-    return false;
-  };
-  for (const double f : {train, validation, test}) {
-    if (!(f >= 0 && f <= 1)) return fail("fractions must lie in [0, 1]");
+  const std::pair<const char*, double> fractions[] = {
+      {"train", train}, {"validation", validation}, {"test", test}};
+  for (const auto& [name, f] : fractions) {
+    if (!(f >= 0 && f <= 1))
+      return Fail(error, std::string("split.") + name + ": must be in [0, 1]");
   }
-  if (!(train > 0)) return fail("the training fraction must be > 0");
+  if (!(train > 0)) return Fail(error, "split.train: must be > 0");
   if (std::abs(train + validation + test - 1.0) > 1e-9) {
-    return fail("fractions must sum to 1 (got " + std::to_string(train + validation + test) + ")");
+    return Fail(error, "split.train + validation + test: must be 1 (got " +
+                           std::to_string(train + validation + test) + ")");
   }
-  if (bins < 1) return fail("bins must be >= 1");
+  if (bins < 1) return Fail(error, "split.bins: must be >= 1");
   return true;
 }
 

@@ -6,6 +6,7 @@
 
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/narx/predictor.h"
 
@@ -34,12 +35,19 @@ struct ColumnReader {
 
 bool IsValidSplit(const std::string& split, std::string* error) {
   if (split != "test" && split != "validation") {
-    return Fail(error, "split must be \"test\" or \"validation\", got \"" + split + "\"");
+    return Fail(error,
+                "validation.split: must be \"test\" or \"validation\", got \"" + split + "\"");
   }
   return true;
 }
 
 bool ValidationOptions::IsValid(std::string* error) const { return IsValidSplit(split, error); }
+
+std::string ValidationSummary::BriefReport() const {
+  return BriefReportLine(
+      ToString(status), message,
+      {{"rows", double(rows)}, {"test_mse", test_mse}, {"free_run_nrmse", free_run_nrmse}});
+}
 
 const char* ToString(ValidationStatus status) {
   switch (status) {
@@ -55,13 +63,12 @@ const char* ToString(ValidationStatus status) {
   return "?";
 }
 
-ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& data,
-                                const ValidationOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw Error("validation options: " + error);
+namespace {
+
+// The split a validation reads: chronological (the free run needs consecutive rows) and not empty.
+const CsvTable& ChronologicalSplit(const LoadedDataset& data, const std::string& split) {
   const std::string meta_file = (data.dir / "dataset.json").string();
   const nlohmann::json& meta = data.meta;
-  // The free run needs consecutive samples: only a chronological split keeps them.
   const std::string method = meta.contains("split") && meta["split"].is_object()
                                  ? meta["split"].value("method", std::string())
                                  : "";
@@ -74,164 +81,219 @@ ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& dat
   if (meta["split"].contains("rows_in_time_order") && meta["split"]["rows_in_time_order"] != true) {
     throw Error(meta_file + ": split.rows_in_time_order is not true");
   }
-  const CsvTable& table = options.split == "test" ? data.test : data.validation;
-  const std::string csv = (data.dir / (options.split + ".csv")).string();
-  const int n = static_cast<int>(table.rows.size());
-  if (n == 0) throw Error(csv + ": the " + options.split + " split has no rows");
+  const CsvTable& table = split == "test" ? data.test : data.validation;
+  if (table.rows.empty()) {
+    throw Error((data.dir / (split + ".csv")).string() + ": the " + split + " split has no rows");
+  }
+  return table;
+}
 
-  const std::string out = model.output();
-  const int target_col = table.RequireColumn(out + "_t0");
-  std::vector<int> cols;
-  for (const NarxRegressor& r : model.regressors()) cols.push_back(table.RequireColumn(r.name));
+// What the three steps share: the model, the split's columns in physical units, the output's
+// scale and the regressor vector.
+struct ValidationRun {
+  ValidationRun(const NarxModel& m, const CsvTable& t, const ColumnReader& r)
+      : model(m), table(t), reader(r) {}
+  const NarxModel& model;
+  const CsvTable& table;
+  ColumnReader reader;
+  std::string out;        // the model's output
+  int target_col = 0;     // <out>_t0
+  std::vector<int> cols;  // column of each regressor
+  double y_scale = 1;     // the data set's scale of the output (z-scores)
+  int n = 0;              // rows
+  std::vector<double> x;  // regressors of the row being evaluated
+
+  void MeasuredRegressors(int r) {
+    for (int i = 0; i < model.num_regressors(); ++i)
+      x[i] = reader.Physical(r, cols[i], model.regressors()[i].variable);
+  }
+};
+
+ValidationRun MakeRun(const NarxModel& model, const LoadedDataset& data, const CsvTable& table) {
+  ValidationRun run(model, table, ColumnReader{&table, &data.scaler, data.scaled});
+  run.out = model.output();
+  run.target_col = table.RequireColumn(run.out + "_t0");
+  for (const NarxRegressor& r : model.regressors()) run.cols.push_back(table.RequireColumn(r.name));
   for (const NarxRegressor& r : model.regressors()) {
     if (data.scaled) data.scaler.Get(r.variable);  // throws for a variable the scaler lacks
   }
-  const VariableScale& ys = data.scaler.Get(out);
-  const ColumnReader rd{&table, &data.scaler, data.scaled};
+  run.y_scale = data.scaler.Get(run.out).scale;
+  run.n = static_cast<int>(table.rows.size());
+  run.x.assign(std::max(1, model.num_regressors()), 0.0);
+  return run;
+}
 
-  ValidationSummary s;
-  s.split = options.split;
-  s.rows = n;
-  long first = meta.contains("lags") ? meta["lags"].value("first_target_sample", 0L) : 0L;
-  first += static_cast<long>(data.train.rows.size());
-  if (options.split == "test") first += static_cast<long>(data.validation.rows.size());
-  s.first_sample = first;
-  s.series.resize(n);
-
-  const int nr = model.num_regressors();
-  std::vector<double> x(std::max(1, nr));
-  auto measured_regressors = [&](int r) {
-    for (int i = 0; i < nr; ++i) x[i] = rd.Physical(r, cols[i], model.regressors()[i].variable);
-  };
-
-  // (1) the model on the measured rows.
+// Mean squared and absolute z-scored error of `values` against the measurements (+inf both
+// when one is not finite).
+void ZScoredErrors(const ValidationRun& run, const ValidationSummary& s,
+                   const std::vector<double>& values, double* mse, double* mae) {
   double se = 0, ae = 0;
   bool finite = true;
-  for (int r = 0; r < n; ++r) {
-    ValidationRow& row = s.series[r];
-    row.t = first + r;
-    row.measured = rd.Physical(r, target_col, out);
-    measured_regressors(r);
-    const double e = (model.Evaluate(x.data()) - row.measured) / ys.scale;
+  for (int r = 0; r < run.n; ++r) {
+    const double e = (values[r] - s.series[r].measured) / run.y_scale;
     finite = finite && std::isfinite(e);
     se += e * e;
     ae += std::abs(e);
   }
-  s.test_mse = finite ? se / n : kInf;
-  s.test_mae = finite ? ae / n : kInf;
+  *mse = finite ? se / run.n : kInf;
+  *mae = finite ? ae / run.n : kInf;
+}
 
-  // (2) one step ahead through the predictor, realigned with the measurements at each sample.
+// Step (1): the model on the measured rows; also fills the series' times and measurements.
+void MeasuredRowErrors(ValidationRun* run, long first, ValidationSummary* s) {
+  std::vector<double> values(run->n);
+  for (int r = 0; r < run->n; ++r) {
+    ValidationRow& row = s->series[r];
+    row.t = first + r;
+    row.measured = run->reader.Physical(r, run->target_col, run->out);
+    run->MeasuredRegressors(r);
+    values[r] = run->model.Evaluate(run->x.data());
+  }
+  ZScoredErrors(*run, *s, values, &s->test_mse, &s->test_mae);
+}
+
+// Step (2) through NarxPredictor, as the controller runs it: history from row 0
+// (y(k-l) = <out>_t<l+1>, u(k-1-l) = <in>_t<l+1>; a lag the data set does not have is never read
+// by the model), then PredictOneStep and Push of the input and the measurement at every row.
+std::vector<double> PredictorOneStep(const ValidationRun& run, const ValidationSummary& s,
+                                     const std::vector<std::string>& inputs) {
+  const CsvTable& table = run.table;
+  NarxPredictor p({run.model}, {run.out}, inputs);
+  std::vector<int> u0;
+  for (const auto& in : inputs) u0.push_back(table.RequireColumn(in + "_t0"));
+  Eigen::MatrixXd yp = Eigen::MatrixXd::Zero(p.output_history(), 1);
+  Eigen::MatrixXd up = Eigen::MatrixXd::Zero(p.input_history(), static_cast<int>(inputs.size()));
+  for (int l = 0; l < p.output_history(); ++l) {
+    const int c = table.FindColumn(run.out + "_t" + std::to_string(l + 1));
+    if (c >= 0) yp(l, 0) = run.reader.Physical(0, c, run.out);
+  }
+  for (int l = 0; l < p.input_history(); ++l) {
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+      const int c = table.FindColumn(inputs[i] + "_t" + std::to_string(l + 1));
+      if (c >= 0) up(l, static_cast<int>(i)) = run.reader.Physical(0, c, inputs[i]);
+    }
+  }
+  p.SetHistory(yp, up);
+  std::vector<double> one(run.n, kNaN);
+  Eigen::VectorXd u(static_cast<int>(inputs.size())), y(1), meas(1);
+  for (int r = 0; r < run.n; ++r) {
+    for (std::size_t i = 0; i < inputs.size(); ++i)
+      u(static_cast<int>(i)) = run.reader.Physical(r, u0[i], inputs[i]);
+    p.PredictOneStep(u, &y);
+    one[r] = y(0);
+    meas(0) = s.series[r].measured;
+    p.Push(u, meas);
+  }
+  return one;
+}
+
+// Step (2): one step ahead, realigned with the measurements at each sample. A model with lags
+// of another output cannot run in a single-output predictor: it is evaluated on measured rows.
+void OneStepErrors(ValidationRun* run, ValidationSummary* s) {
   bool cross = false;
   std::vector<std::string> inputs;
-  for (const NarxRegressor& r : model.regressors()) {
-    if (r.is_output && r.variable != out) cross = true;
+  for (const NarxRegressor& r : run->model.regressors()) {
+    if (r.is_output && r.variable != run->out) cross = true;
     if (!r.is_output && std::find(inputs.begin(), inputs.end(), r.variable) == inputs.end()) {
       inputs.push_back(r.variable);
     }
   }
-  std::vector<double> one(n, kNaN);
+  std::vector<double> one(run->n, kNaN);
   if (!cross && !inputs.empty()) {
-    s.one_step_method = "predictor";
-    NarxPredictor p({model}, {out}, inputs);
-    std::vector<int> u0;
-    for (const auto& in : inputs) u0.push_back(table.RequireColumn(in + "_t0"));
-    // History from row 0: y(k-l) = <out>_t<l+1>, u(k-1-l) = <in>_t<l+1> (a lag the data set
-    // does not have is never read by the model).
-    Eigen::MatrixXd yp = Eigen::MatrixXd::Zero(p.output_history(), 1);
-    Eigen::MatrixXd up = Eigen::MatrixXd::Zero(p.input_history(), static_cast<int>(inputs.size()));
-    for (int l = 0; l < p.output_history(); ++l) {
-      const int c = table.FindColumn(out + "_t" + std::to_string(l + 1));
-      if (c >= 0) yp(l, 0) = rd.Physical(0, c, out);
-    }
-    for (int l = 0; l < p.input_history(); ++l) {
-      for (std::size_t i = 0; i < inputs.size(); ++i) {
-        const int c = table.FindColumn(inputs[i] + "_t" + std::to_string(l + 1));
-        if (c >= 0) up(l, static_cast<int>(i)) = rd.Physical(0, c, inputs[i]);
-      }
-    }
-    p.SetHistory(yp, up);
-    Eigen::VectorXd u(static_cast<int>(inputs.size())), y(1), meas(1);
-    for (int r = 0; r < n; ++r) {
-      for (std::size_t i = 0; i < inputs.size(); ++i)
-        u(static_cast<int>(i)) = rd.Physical(r, u0[i], inputs[i]);
-      p.PredictOneStep(u, &y);
-      one[r] = y(0);
-      meas(0) = s.series[r].measured;
-      p.Push(u, meas);
-    }
+    s->one_step_method = "predictor";
+    one = PredictorOneStep(*run, *s, inputs);
   } else {
-    s.one_step_method = "model";
-    for (int r = 0; r < n; ++r) {
-      measured_regressors(r);
-      one[r] = model.Evaluate(x.data());
+    s->one_step_method = "model";
+    for (int r = 0; r < run->n; ++r) {
+      run->MeasuredRegressors(r);
+      one[r] = run->model.Evaluate(run->x.data());
     }
   }
-  se = ae = 0;
-  finite = true;
-  for (int r = 0; r < n; ++r) {
-    s.series[r].one_step = one[r];
-    const double e = (one[r] - s.series[r].measured) / ys.scale;
-    finite = finite && std::isfinite(e);
-    se += e * e;
-    ae += std::abs(e);
-  }
-  s.one_step_mse = finite ? se / n : kInf;
-  s.one_step_mae = finite ? ae / n : kInf;
+  for (int r = 0; r < run->n; ++r) s->series[r].one_step = one[r];
+  ZScoredErrors(*run, *s, one, &s->one_step_mse, &s->one_step_mae);
+}
 
-  // (3) free run: own output lags from the simulation once it has produced them (before that,
-  // the measured values of the first rows are the initial condition); other outputs' lags and
-  // the inputs from the data.
-  double se_phys = 0;
-  se = ae = 0;
+// Step (3): free run. Own output lags come from the simulation once it has produced them
+// (before that, the measured values of the first rows are the initial condition); other
+// outputs' lags and the inputs from the data. Stops at the first non-finite prediction.
+void FreeRunErrors(ValidationRun* run, ValidationSummary* s) {
+  const int n = run->n;
+  double se_phys = 0, se = 0, ae = 0;
   double ymin = kInf, ymax = -kInf;
   for (int r = 0; r < n; ++r) {
-    ymin = std::min(ymin, s.series[r].measured);
-    ymax = std::max(ymax, s.series[r].measured);
+    ymin = std::min(ymin, s->series[r].measured);
+    ymax = std::max(ymax, s->series[r].measured);
   }
   for (int r = 0; r < n; ++r) {
-    if (s.diverged_at_row >= 0) {
-      s.series[r].free_run = kNaN;
+    if (s->diverged_at_row >= 0) {
+      s->series[r].free_run = kNaN;
       continue;
     }
-    measured_regressors(r);
-    for (int i = 0; i < nr; ++i) {
-      const NarxRegressor& reg = model.regressors()[i];
-      if (reg.is_output && reg.variable == out && r - reg.lag >= 0)
-        x[i] = s.series[r - reg.lag].free_run;
+    run->MeasuredRegressors(r);
+    for (int i = 0; i < run->model.num_regressors(); ++i) {
+      const NarxRegressor& reg = run->model.regressors()[i];
+      if (reg.is_output && reg.variable == run->out && r - reg.lag >= 0)
+        run->x[i] = s->series[r - reg.lag].free_run;
     }
-    const double v = model.Evaluate(x.data());
-    s.series[r].free_run = v;
+    const double v = run->model.Evaluate(run->x.data());
+    s->series[r].free_run = v;
     if (!std::isfinite(v)) {
-      s.diverged_at_row = r;
-      s.series[r].free_run = kNaN;
+      s->diverged_at_row = r;
+      s->series[r].free_run = kNaN;
       continue;
     }
-    const double d = v - s.series[r].measured;
+    const double d = v - s->series[r].measured;
     se_phys += d * d;
-    se += (d / ys.scale) * (d / ys.scale);
-    ae += std::abs(d) / ys.scale;
+    se += (d / run->y_scale) * (d / run->y_scale);
+    ae += std::abs(d) / run->y_scale;
   }
-  s.measured_range = ymax - ymin;
-  if (s.diverged_at_row >= 0) {
-    s.free_run_mse = s.free_run_mae = s.free_run_rmse = s.free_run_nrmse = kInf;
+  s->measured_range = ymax - ymin;
+  if (s->diverged_at_row >= 0) {
+    s->free_run_mse = s->free_run_mae = s->free_run_rmse = s->free_run_nrmse = kInf;
   } else {
-    s.free_run_mse = se / n;
-    s.free_run_mae = ae / n;
-    s.free_run_rmse = std::sqrt(se_phys / n);
-    s.free_run_nrmse = s.measured_range > 0 ? 100.0 * s.free_run_rmse / s.measured_range : kNaN;
+    s->free_run_mse = se / n;
+    s->free_run_mae = ae / n;
+    s->free_run_rmse = std::sqrt(se_phys / n);
+    s->free_run_nrmse = s->measured_range > 0 ? 100.0 * s->free_run_rmse / s->measured_range : kNaN;
   }
+}
 
-  if (!std::isfinite(s.test_mse) || !std::isfinite(s.one_step_mse)) {
-    s.status = ValidationStatus::kNonFinite;
-    s.message = "the model is not finite on some measured " + options.split + " rows";
-  } else if (s.diverged_at_row >= 0) {
-    s.status = ValidationStatus::kDiverged;
-    s.message = "the free run became non-finite at row " + std::to_string(s.diverged_at_row) +
-                " (t = " + std::to_string(first + s.diverged_at_row) + ")";
+void SetValidationStatus(const std::string& split, ValidationSummary* s) {
+  if (!std::isfinite(s->test_mse) || !std::isfinite(s->one_step_mse)) {
+    s->status = ValidationStatus::kNonFinite;
+    s->message = "the model is not finite on some measured " + split + " rows";
+  } else if (s->diverged_at_row >= 0) {
+    s->status = ValidationStatus::kDiverged;
+    s->message = "the free run became non-finite at row " + std::to_string(s->diverged_at_row) +
+                 " (t = " + std::to_string(s->first_sample + s->diverged_at_row) + ")";
   } else {
-    s.status = ValidationStatus::kSuccess;
-    s.message = s.measured_range > 0 ? "ok" : "the measured output is constant: NRMSE undefined";
+    s->status = ValidationStatus::kSuccess;
+    s->message = s->measured_range > 0 ? "ok" : "the measured output is constant: NRMSE undefined";
   }
+}
+
+}  // namespace
+
+ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& data,
+                                const ValidationOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error("validation options: " + error);
+  const CsvTable& table = ChronologicalSplit(data, options.split);
+  ValidationRun run = MakeRun(model, data, table);
+
+  ValidationSummary s;
+  s.split = options.split;
+  s.rows = run.n;
+  long first = data.meta.contains("lags") ? data.meta["lags"].value("first_target_sample", 0L) : 0L;
+  first += static_cast<long>(data.train.rows.size());
+  if (options.split == "test") first += static_cast<long>(data.validation.rows.size());
+  s.first_sample = first;
+  s.series.resize(run.n);
+
+  MeasuredRowErrors(&run, first, &s);
+  OneStepErrors(&run, &s);
+  FreeRunErrors(&run, &s);
+  SetValidationStatus(options.split, &s);
   return s;
 }
 

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/common/timing.h"
 #include "srmpc/common/validation.h"
 
@@ -191,6 +192,12 @@ class Adapter : public Ipopt::TNLP {
 
 }  // namespace
 
+std::string IpoptBackend::Summary::BriefReport() const {
+  return BriefReportLine(
+      ToString(status), message,
+      {{"iterations", double(iterations)}, {"max_violation", max_violation}, {"time_ms", time_ms}});
+}
+
 const char* ToString(IpoptBackend::Status status) {
   using S = IpoptBackend::Status;
   switch (status) {
@@ -215,13 +222,14 @@ const char* ToString(IpoptBackend::Status status) {
 }
 
 bool IpoptBackend::Options::IsValid(std::string* error) const {
-  if (!(tolerance > 0 && tolerance < 1)) return Fail(error, "ipopt.tolerance must be in (0, 1)");
+  if (!(tolerance > 0 && tolerance < 1)) return Fail(error, "ipopt.tolerance: must be in (0, 1)");
   if (!(constraint_tolerance > 0 && constraint_tolerance < 1)) {
-    return Fail(error, "ipopt.constraint_tolerance must be in (0, 1)");
+    return Fail(error, "ipopt.constraint_tolerance: must be in (0, 1)");
   }
-  if (max_iterations < 1) return Fail(error, "ipopt.max_iterations must be >= 1");
-  if (!(time_limit_s >= 0)) return Fail(error, "ipopt.time_limit_s must be >= 0");
-  if (print_level < 0 || print_level > 12) return Fail(error, "ipopt.print_level must be in 0..12");
+  if (max_iterations < 1) return Fail(error, "ipopt.max_iterations: must be >= 1");
+  if (!(time_limit_s >= 0)) return Fail(error, "ipopt.time_limit_s: must be >= 0");
+  if (print_level < 0 || print_level > 12)
+    return Fail(error, "ipopt.print_level: must be in 0..12");
   return true;
 }
 

@@ -9,6 +9,7 @@
 #include <Eigen/QR>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/common/timing.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/qp/solver.h"
@@ -134,6 +135,14 @@ void DampedBfgsUpdate(const Eigen::VectorXd& step, const Eigen::VectorXd& yv, bo
 
 }  // namespace
 
+std::string SqpSolver::Summary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"iterations", double(iterations)},
+                          {"qp_iterations", double(qp_iterations)},
+                          {"max_violation", max_violation},
+                          {"time_ms", time_ms}});
+}
+
 const char* ToString(SqpSolver::Status status) {
   using S = SqpSolver::Status;
   switch (status) {
@@ -175,34 +184,34 @@ const char* ToString(SqpSolver::HessianMode mode) {
 }
 
 bool SqpSolver::Options::IsValid(std::string* error) const {
-  if (max_iterations < 1) return Fail(error, "sqp_solver.max_iterations must be >= 1");
+  if (max_iterations < 1) return Fail(error, "sqp_solver.max_iterations: must be >= 1");
   const auto in01 = [](double v) { return v > 0 && v < 1; };
   if (!in01(stationarity_tolerance))
-    return Fail(error, "sqp_solver.stationarity_tolerance must be in (0, 1)");
+    return Fail(error, "sqp_solver.stationarity_tolerance: must be in (0, 1)");
   if (!in01(feasibility_tolerance))
-    return Fail(error, "sqp_solver.feasibility_tolerance must be in (0, 1)");
+    return Fail(error, "sqp_solver.feasibility_tolerance: must be in (0, 1)");
   if (!in01(complementarity_tolerance))
-    return Fail(error, "sqp_solver.complementarity_tolerance must be in (0, 1)");
+    return Fail(error, "sqp_solver.complementarity_tolerance: must be in (0, 1)");
   if (!in01(acceptable_tolerance))
-    return Fail(error, "sqp_solver.acceptable_tolerance must be in (0, 1)");
+    return Fail(error, "sqp_solver.acceptable_tolerance: must be in (0, 1)");
   if (!(step_tolerance >= 0 && step_tolerance < 1))
-    return Fail(error, "sqp_solver.step_tolerance must be in [0, 1)");
-  if (!in01(merit_tolerance)) return Fail(error, "sqp_solver.merit_tolerance must be in (0, 1)");
+    return Fail(error, "sqp_solver.step_tolerance: must be in [0, 1)");
+  if (!in01(merit_tolerance)) return Fail(error, "sqp_solver.merit_tolerance: must be in (0, 1)");
   if (step_scale.size() > 0 && !(step_scale.allFinite() && step_scale.minCoeff() > 0)) {
-    return Fail(error, "sqp_solver.step_scale must be empty or finite and > 0");
+    return Fail(error, "sqp_solver.step_scale: must be empty or finite and > 0");
   }
   if (!(objective_scale > 0 && std::isfinite(objective_scale))) {
-    return Fail(error, "sqp_solver.objective_scale must be finite and > 0");
+    return Fail(error, "sqp_solver.objective_scale: must be finite and > 0");
   }
   if (!in01(hessian_regularization))
-    return Fail(error, "sqp_solver.hessian_regularization must be in (0, 1)");
-  if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp_solver.armijo must be in (0, 0.5)");
-  if (!in01(backtrack)) return Fail(error, "sqp_solver.backtrack must be in (0, 1)");
-  if (max_line_search < 1) return Fail(error, "sqp_solver.max_line_search must be >= 1");
-  if (!(penalty_initial > 0)) return Fail(error, "sqp_solver.penalty_initial must be > 0");
-  if (!(penalty_margin > 1)) return Fail(error, "sqp_solver.penalty_margin must be > 1");
-  if (!(elastic_weight > 0)) return Fail(error, "sqp_solver.elastic_weight must be > 0");
-  if (!(time_limit_s >= 0)) return Fail(error, "sqp_solver.time_limit_s must be >= 0");
+    return Fail(error, "sqp_solver.hessian_regularization: must be in (0, 1)");
+  if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp_solver.armijo: must be in (0, 0.5)");
+  if (!in01(backtrack)) return Fail(error, "sqp_solver.backtrack: must be in (0, 1)");
+  if (max_line_search < 1) return Fail(error, "sqp_solver.max_line_search: must be >= 1");
+  if (!(penalty_initial > 0)) return Fail(error, "sqp_solver.penalty_initial: must be > 0");
+  if (!(penalty_margin > 1)) return Fail(error, "sqp_solver.penalty_margin: must be > 1");
+  if (!(elastic_weight > 0)) return Fail(error, "sqp_solver.elastic_weight: must be > 0");
+  if (!(time_limit_s >= 0)) return Fail(error, "sqp_solver.time_limit_s: must be >= 0");
   return qp.IsValid(error);
 }
 
@@ -600,7 +609,7 @@ class SqpRun {
     ++s_.iterations;
     if (!solver) {
       Stop(Status::kQpFailed, std::string("QP subproblem failed at iteration ") +
-                                  std::to_string(it + 1) + ": " + qp::StatusName(last_qp_status_));
+                                  std::to_string(it + 1) + ": " + qp::ToString(last_qp_status_));
       return done(false);
     }
     // Kept in the workspace: a real-time caller solves many small problems, and these

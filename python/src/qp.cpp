@@ -113,7 +113,7 @@ py::dict Solve(const DoubleArray& P, const DoubleArray& q, const DoubleArray& A,
   const qp::Info& info = solver.info();
   const qp::Solution& sol = solver.solution();
   py::dict out;
-  out["status"] = std::string(qp::StatusName(info.status));
+  out["status"] = std::string(qp::ToString(info.status));
   out["message"] = std::string(info.message);
   out["usable"] = qp::IsSolutionUsable(info.status);
   out["x"] = ToArray(sol.x);

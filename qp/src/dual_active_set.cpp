@@ -167,15 +167,11 @@ void DualActiveSet::WorkingSetSolution(const Eigen::VectorXd& q, const Eigen::Ve
   }
 }
 
-KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixXd& At,
-                                  const Eigen::VectorXd& row_norm, const Eigen::VectorXd& l,
-                                  const Eigen::VectorXd& u, const KernelOptions& opt,
-                                  int* iterations) {
-  int& iters = *iterations;
-  const double eps_zero = opt.eps_zero;
-
-  // Equality rows enter the working set first (free multipliers, never dropped). A dependent
-  // equality is left out; if it is inconsistent the main loop finds it violated.
+// Equality rows enter the working set first (free multipliers, never dropped). A dependent
+// equality is left out; if it is inconsistent the main loop finds it violated.
+void DualActiveSet::AddEqualityRows(const Eigen::MatrixXd& At, const Eigen::VectorXd& row_norm,
+                                    const Eigen::VectorXd& l, const Eigen::VectorXd& u,
+                                    double eps_zero) {
   for (int i = 0; i < m_ && k_ < n_; ++i) {
     if (row_state_[i] != kSideNone || !std::isfinite(l[i]) || l[i] != u[i]) continue;
     if (row_norm[i] == 0.0) continue;
@@ -183,74 +179,177 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
     d_.noalias() = J_.transpose() * np_;
     AddFromD(i, kSideEquality, 0.0, row_norm[i], eps_zero);
   }
+}
 
-  // Start from the equality-constrained optimum on the working set; drop inequalities whose
-  // multiplier has the wrong sign until the start is dual feasible.
-  auto fix_dual_signs = [&]() {
-    while (true) {
-      WorkingSetSolution(q, l, u);
-      double worst = 0.0, scale = 1.0;
-      for (int j = 0; j < k_; ++j) scale = std::max(scale, std::abs(mult_[j]));
-      int pos = -1;
-      for (int j = 0; j < k_; ++j) {
-        if (act_side_[j] == kSideEquality) continue;
-        if (mult_[j] < -eps_zero * scale && mult_[j] < worst) {
-          worst = mult_[j];
-          pos = j;
-        }
+// The equality-constrained optimum on the working set; drops inequalities whose multiplier has
+// the wrong sign until it is dual feasible.
+void DualActiveSet::FixDualSigns(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
+                                 const Eigen::VectorXd& u, double eps_zero, int* iterations) {
+  while (true) {
+    WorkingSetSolution(q, l, u);
+    double worst = 0.0, scale = 1.0;
+    for (int j = 0; j < k_; ++j) scale = std::max(scale, std::abs(mult_[j]));
+    int pos = -1;
+    for (int j = 0; j < k_; ++j) {
+      if (act_side_[j] == kSideEquality) continue;
+      if (mult_[j] < -eps_zero * scale && mult_[j] < worst) {
+        worst = mult_[j];
+        pos = j;
       }
-      if (pos < 0) {
-        for (int j = 0; j < k_; ++j) {
-          if (act_side_[j] != kSideEquality && mult_[j] < 0.0) mult_[j] = 0.0;
-        }
-        return;
-      }
-      Drop(pos);
-      ++iters;
     }
-  };
-  fix_dual_signs();
+    if (pos < 0) {
+      for (int j = 0; j < k_; ++j) {
+        if (act_side_[j] != kSideEquality && mult_[j] < 0.0) mult_[j] = 0.0;
+      }
+      return;
+    }
+    Drop(pos);
+    ++*iterations;
+  }
+}
 
-  // Violation thresholds eps_primal * max(1, |finite bounds|) per row.
+// Violation thresholds eps_primal * max(1, |finite bounds|) per row.
+void DualActiveSet::SetViolationThresholds(const Eigen::VectorXd& l, const Eigen::VectorXd& u,
+                                           double eps_primal) {
   for (int i = 0; i < m_; ++i) {
     double b = 1.0;
     if (std::isfinite(l[i])) b = std::max(b, std::abs(l[i]));
     if (std::isfinite(u[i])) b = std::max(b, std::abs(u[i]));
-    threshold_[i] = opt.eps_primal * b;
+    threshold_[i] = eps_primal * b;
   }
+}
 
+// Most violated constraint outside the working set (-1: none), and the side it violates. The
+// rows are scaled to unit norm (see solver.cpp), so the violation is the distance to the
+// constraint's hyperplane; ties go to the lowest row index, which keeps the choice
+// deterministic.
+int DualActiveSet::MostViolatedRow(const Eigen::MatrixXd& At, const Eigen::VectorXd& l,
+                                   const Eigen::VectorXd& u, std::int8_t* side) {
+  s_.noalias() = At.transpose() * x_;
+  int p = -1;
+  *side = kSideNone;
+  const double* sp = s_.data();
+  const double* lp = l.data();
+  const double* upp = u.data();
+  const double* thr = threshold_.data();
+  const std::int8_t* st = row_state_.data();
+  double best = 0.0;
+  for (int i = 0; i < m_; ++i) {
+    const double v = std::max(lp[i] - sp[i], sp[i] - upp[i]);
+    if (v > best && v > thr[i] && st[i] == kSideNone) {
+      best = v;
+      p = i;
+    }
+  }
+  if (p >= 0) *side = lp[p] - sp[p] > sp[p] - upp[p] ? kSideLower : kSideUpper;
+  return p;
+}
+
+// n_p is a nonpositive combination of the working set: p can never be satisfied. Farkas
+// multipliers: 1 on p, -r_j on the working set.
+void DualActiveSet::FarkasCertificate(int p, std::int8_t p_side) {
+  certificate_.setZero();
+  auto put = [&](int row, std::int8_t side, double lambda) {
+    certificate_[row] += side == kSideUpper ? lambda : -lambda;
+  };
+  put(p, p_side, 1.0);
+  for (int j = 0; j < k_; ++j) put(act_row_[j], act_side_[j], -r_[j]);
+}
+
+bool DualActiveSet::AddViolatedRow(int p, std::int8_t p_side, const Eigen::MatrixXd& At,
+                                   const Eigen::VectorXd& row_norm, const Eigen::VectorXd& l,
+                                   const Eigen::VectorXd& u, const KernelOptions& opt,
+                                   int* iterations, KernelStatus* status) {
+  int& iters = *iterations;
+  const double eps_zero = opt.eps_zero;
+  Normal(At, p, p_side, &np_);
+  const double b = Rhs(l, u, p, p_side);
+  const double nn = row_norm[p] * row_norm[p];
+  double up = 0.0;
+  while (true) {
+    if (iters >= opt.max_iter) {
+      *status = KernelStatus::kIterationLimit;
+      return false;
+    }
+    d_.noalias() = J_.transpose() * np_;
+    if (k_ < n_) {
+      z_.noalias() = J_.rightCols(n_ - k_) * d_.tail(n_ - k_);
+    } else {
+      z_.setZero();  // a full working set leaves no primal direction
+    }
+    if (k_ > 0) {
+      r_.head(k_) = d_.head(k_);
+      R_.topLeftCorner(k_, k_).triangularView<Eigen::Upper>().solveInPlace(r_.head(k_));
+    }
+    // Dual step length: largest t keeping the inequality multipliers nonnegative.
+    double rmax = 0.0;
+    for (int j = 0; j < k_; ++j) rmax = std::max(rmax, std::abs(r_[j]));
+    const double r_tol = eps_zero * std::max(1.0, rmax);
+    double t1 = kInf;
+    int block = -1;
+    for (int j = 0; j < k_; ++j) {
+      if (act_side_[j] == kSideEquality || r_[j] <= r_tol) continue;
+      const double ratio = std::max(0.0, mult_[j]) / r_[j];
+      if (ratio < t1 || (ratio == t1 && act_row_[j] < act_row_[block])) {
+        t1 = ratio;
+        block = j;
+      }
+    }
+    // Primal step length: the full step that makes constraint p active.
+    const double zn = z_.dot(np_);
+    const double slack = np_.dot(x_) - b;
+    double t2 = kInf;
+    const bool z_zero = zn <= eps_zero * std::max(1.0, nn) || z_.lpNorm<Eigen::Infinity>() == 0.0;
+    if (!z_zero) t2 = std::max(0.0, -slack) / zn;
+
+    if (block < 0 && z_zero) {
+      FarkasCertificate(p, p_side);
+      *status = KernelStatus::kInfeasible;
+      return false;
+    }
+    if (z_zero) {
+      // Pure dual step: shift weight onto p and drop the blocking constraint.
+      mult_.head(k_) -= t1 * r_.head(k_);
+      up += t1;
+      Drop(block);
+      ++iters;
+      continue;
+    }
+    const double t = std::min(t1, t2);
+    x_ += t * z_;
+    mult_.head(k_) -= t * r_.head(k_);
+    up += t;
+    if (t2 <= t1) {
+      if (!AddFromD(p, p_side, up, row_norm[p], eps_zero)) {
+        *status = KernelStatus::kNumericalError;
+        return false;
+      }
+      ++iters;
+      return true;
+    }
+    Drop(block);
+    ++iters;
+  }
+}
+
+KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixXd& At,
+                                  const Eigen::VectorXd& row_norm, const Eigen::VectorXd& l,
+                                  const Eigen::VectorXd& u, const KernelOptions& opt,
+                                  int* iterations) {
+  AddEqualityRows(At, row_norm, l, u, opt.eps_zero);
+  FixDualSigns(q, l, u, opt.eps_zero, iterations);
+  SetViolationThresholds(l, u, opt.eps_primal);
   // x and the multipliers were just computed from the factorization, so the first "no row
   // violated" needs no refinement pass.
   bool refined = true;
   while (true) {
-    if (iters >= opt.max_iter) return KernelStatus::kIterationLimit;
+    if (*iterations >= opt.max_iter) return KernelStatus::kIterationLimit;
     if (opt.has_deadline && std::chrono::steady_clock::now() >= opt.deadline) {
       return KernelStatus::kTimeLimit;
     }
     if (!x_.allFinite()) return KernelStatus::kNumericalError;
-
-    // Most violated constraint. The rows are scaled to unit norm (see solver.cpp), so the
-    // violation is the distance to the constraint's hyperplane; ties go to the lowest row
-    // index, which keeps the choice deterministic.
-    s_.noalias() = At.transpose() * x_;
-    int p = -1;
     std::int8_t p_side = kSideNone;
-    {
-      const double* sp = s_.data();
-      const double* lp = l.data();
-      const double* upp = u.data();
-      const double* thr = threshold_.data();
-      const std::int8_t* st = row_state_.data();
-      double best = 0.0;
-      for (int i = 0; i < m_; ++i) {
-        const double v = std::max(lp[i] - sp[i], sp[i] - upp[i]);
-        if (v > best && v > thr[i] && st[i] == kSideNone) {
-          best = v;
-          p = i;
-        }
-      }
-      if (p >= 0) p_side = lp[p] - sp[p] > sp[p] - upp[p] ? kSideLower : kSideUpper;
-    }
+    const int p = MostViolatedRow(At, l, u, &p_side);
     if (p >= 0 && row_norm[p] == 0.0) {
       // A zero row that is violated proves infeasibility on its own.
       certificate_.setZero();
@@ -262,81 +361,12 @@ KernelStatus DualActiveSet::Solve(const Eigen::VectorXd& q, const Eigen::MatrixX
       // Iterative refinement: recompute x and the multipliers from the factorization of the
       // final working set (removing the drift of the incremental updates) and check again.
       refined = true;
-      fix_dual_signs();
+      FixDualSigns(q, l, u, opt.eps_zero, iterations);
       continue;
     }
     refined = false;
-
-    Normal(At, p, p_side, &np_);
-    const double b = Rhs(l, u, p, p_side);
-    const double nn = row_norm[p] * row_norm[p];
-    double up = 0.0;
-    while (true) {
-      if (iters >= opt.max_iter) return KernelStatus::kIterationLimit;
-      d_.noalias() = J_.transpose() * np_;
-      if (k_ < n_) {
-        z_.noalias() = J_.rightCols(n_ - k_) * d_.tail(n_ - k_);
-      } else {
-        z_.setZero();  // a full working set leaves no primal direction
-      }
-      if (k_ > 0) {
-        r_.head(k_) = d_.head(k_);
-        R_.topLeftCorner(k_, k_).triangularView<Eigen::Upper>().solveInPlace(r_.head(k_));
-      }
-      // Dual step length: largest t keeping the inequality multipliers nonnegative.
-      double rmax = 0.0;
-      for (int j = 0; j < k_; ++j) rmax = std::max(rmax, std::abs(r_[j]));
-      const double r_tol = eps_zero * std::max(1.0, rmax);
-      double t1 = kInf;
-      int block = -1;
-      for (int j = 0; j < k_; ++j) {
-        if (act_side_[j] == kSideEquality || r_[j] <= r_tol) continue;
-        const double ratio = std::max(0.0, mult_[j]) / r_[j];
-        if (ratio < t1 || (ratio == t1 && act_row_[j] < act_row_[block])) {
-          t1 = ratio;
-          block = j;
-        }
-      }
-      // Primal step length: the full step that makes constraint p active.
-      const double zn = z_.dot(np_);
-      const double slack = np_.dot(x_) - b;
-      double t2 = kInf;
-      const bool z_zero = zn <= eps_zero * std::max(1.0, nn) || z_.lpNorm<Eigen::Infinity>() == 0.0;
-      if (!z_zero) t2 = std::max(0.0, -slack) / zn;
-
-      if (block < 0 && z_zero) {
-        // n_p is a nonpositive combination of the working set: p can never be satisfied.
-        // Farkas multipliers: 1 on p, -r_j on the working set.
-        certificate_.setZero();
-        auto put = [&](int row, std::int8_t side, double lambda) {
-          certificate_[row] += side == kSideUpper ? lambda : -lambda;
-        };
-        put(p, p_side, 1.0);
-        for (int j = 0; j < k_; ++j) put(act_row_[j], act_side_[j], -r_[j]);
-        return KernelStatus::kInfeasible;
-      }
-      if (z_zero) {
-        // Pure dual step: shift weight onto p and drop the blocking constraint.
-        mult_.head(k_) -= t1 * r_.head(k_);
-        up += t1;
-        Drop(block);
-        ++iters;
-        continue;
-      }
-      const double t = std::min(t1, t2);
-      x_ += t * z_;
-      mult_.head(k_) -= t * r_.head(k_);
-      up += t;
-      if (t2 <= t1) {
-        if (!AddFromD(p, p_side, up, row_norm[p], eps_zero)) {
-          return KernelStatus::kNumericalError;
-        }
-        ++iters;
-        break;
-      }
-      Drop(block);
-      ++iters;
-    }
+    KernelStatus status = KernelStatus::kOptimal;
+    if (!AddViolatedRow(p, p_side, At, row_norm, l, u, opt, iterations, &status)) return status;
   }
 }
 

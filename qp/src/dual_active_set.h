@@ -95,6 +95,21 @@ class DualActiveSet {
   // x and the multipliers of the equality-constrained QP on the current working set.
   void WorkingSetSolution(const Eigen::VectorXd& q, const Eigen::VectorXd& l,
                           const Eigen::VectorXd& u);
+  // The pieces of Solve (dual_active_set.cpp), in the order it runs them.
+  void AddEqualityRows(const Eigen::MatrixXd& At, const Eigen::VectorXd& row_norm,
+                       const Eigen::VectorXd& l, const Eigen::VectorXd& u, double eps_zero);
+  void FixDualSigns(const Eigen::VectorXd& q, const Eigen::VectorXd& l, const Eigen::VectorXd& u,
+                    double eps_zero, int* iterations);
+  void SetViolationThresholds(const Eigen::VectorXd& l, const Eigen::VectorXd& u,
+                              double eps_primal);
+  int MostViolatedRow(const Eigen::MatrixXd& At, const Eigen::VectorXd& l, const Eigen::VectorXd& u,
+                      std::int8_t* side);
+  void FarkasCertificate(int p, std::int8_t p_side);
+  // Steps until row p enters the working set (true) or the kernel stops (*status).
+  bool AddViolatedRow(int p, std::int8_t p_side, const Eigen::MatrixXd& At,
+                      const Eigen::VectorXd& row_norm, const Eigen::VectorXd& l,
+                      const Eigen::VectorXd& u, const KernelOptions& opt, int* iterations,
+                      KernelStatus* status);
 
   int n_ = 0, m_ = 0, k_ = 0;
   Eigen::LLT<Eigen::MatrixXd> llt_;

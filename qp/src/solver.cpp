@@ -276,6 +276,15 @@ struct Solver::Impl {
   Status Solve();
   Status SolveOnce(Clock::time_point t0);
   void Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in);
+  // The pieces of SolveOnce.
+  Status Finish(Clock::time_point t0, Status st, const char* message);
+  internal::KernelOptions KernelOptionsFor(Clock::time_point t0) const;
+  Status KernelFailure(Clock::time_point t0, KernelStatus ks, const Eigen::VectorXd& xbar,
+                       const Eigen::VectorXd& ybar_in);
+  // The proximal point loop; returns false with *st set when it ended the solve.
+  bool SolveProximal(Clock::time_point t0, const internal::KernelOptions& opt, Status* st);
+  Status FinishUnbounded(Clock::time_point t0);
+  Status AccuracyStatus(Clock::time_point t0);
 };
 
 Status Solver::Impl::Solve() {
@@ -295,26 +304,14 @@ Status Solver::Impl::Solve() {
   return st;
 }
 
-Status Solver::Impl::SolveOnce(Clock::time_point t0) {
-  info.iterations = 0;
-  info.prox_iterations = 0;
-  info.proximal = prox;
-  info.primal_certificate.setZero();
-  info.dual_certificate.setZero();
-  auto finish = [&](Status st, const char* message) {
-    info.status = st;
-    info.message = message;
-    info.solve_time_s = Seconds(t0, Clock::now());
-    return st;
-  };
-  if (!is_setup) return finish(Status::kNotRun, "Setup() was not called");
-  if (nonconvex) {
-    sol.x.setZero();
-    sol.y.setZero();
-    return finish(Status::kNonConvex, "P has a negative eigenvalue");
-  }
-  if (!factor_ok) return finish(Status::kNumericalError, "factorization of P failed");
+Status Solver::Impl::Finish(Clock::time_point t0, Status st, const char* message) {
+  info.status = st;
+  info.message = message;
+  info.solve_time_s = Seconds(t0, Clock::now());
+  return st;
+}
 
+internal::KernelOptions Solver::Impl::KernelOptionsFor(Clock::time_point t0) const {
   internal::KernelOptions opt;
   opt.eps_primal = settings.eps_primal;
   opt.eps_zero = settings.eps_zero;
@@ -324,139 +321,181 @@ Status Solver::Impl::SolveOnce(Clock::time_point t0) {
     opt.deadline = t0 + std::chrono::duration_cast<Clock::duration>(
                             std::chrono::duration<double>(settings.time_limit_s));
   }
+  return opt;
+}
+
+// A kernel stop other than kOptimal, reported with (xbar, ybar_in) as the returned iterate. An
+// infeasibility certificate is reported only when it verifies in the original units.
+Status Solver::Impl::KernelFailure(Clock::time_point t0, KernelStatus ks,
+                                   const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in) {
+  switch (ks) {
+    case KernelStatus::kInfeasible: {
+      tm = (sc.E.array() * kernel.certificate().array()).matrix();
+      const double norm = tm.lpNorm<Eigen::Infinity>();
+      if (norm > 0) tm /= norm;
+      if (!(norm > 0) || !tm.allFinite() || !PrimalCertificateHolds(tm)) {
+        Finalize(xbar, ybar_in);
+        return Finish(t0, Status::kIllConditioned,
+                      "the kernel found no feasible point, but its infeasibility certificate "
+                      "does not verify in the original units (ill-conditioned data)");
+      }
+      for (int i = 0; i < m; ++i) {
+        const int k = soft_of_row[i];
+        info.primal_certificate[i] = tm[i] + (k >= 0 ? tm[m + 2 * k] : 0.0);
+      }
+      Finalize(xbar, ybar_in);
+      return Finish(t0, Status::kPrimalInfeasible, "primal infeasible (certificate in Info)");
+    }
+    case KernelStatus::kIterationLimit:
+      Finalize(xbar, ybar_in);
+      return Finish(t0, Status::kIterationLimit, "iteration limit reached");
+    case KernelStatus::kTimeLimit:
+      Finalize(xbar, ybar_in);
+      return Finish(t0, Status::kTimeLimit, "time limit reached");
+    default:
+      Finalize(xbar, ybar_in);
+      return Finish(t0, Status::kNumericalError, "numerical error in the active-set kernel");
+  }
+}
+
+// The objective looked unbounded along dx: report the descent ray if it verifies in the
+// original units.
+Status Solver::Impl::FinishUnbounded(Clock::time_point t0) {
+  tn.head(ni) = (sc.D.array() * dx.array()).matrix();
+  const double norm = tn.head(ni).lpNorm<Eigen::Infinity>();
+  if (norm > 0) tn.head(ni) /= norm;
+  // Checked before Finalize, which uses tn as its workspace.
+  const bool verified = norm > 0 && tn.head(ni).allFinite() && DualCertificateHolds(tn.head(ni));
+  const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
+  if (verified) info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
+  Finalize(kernel.x(), ybar_best);
+  if (!verified) {
+    return Finish(t0, Status::kIllConditioned,
+                  "the objective looked unbounded, but the descent ray does not verify in "
+                  "the original units (ill-conditioned data)");
+  }
+  return Finish(t0, Status::kDualInfeasible, "dual infeasible: unbounded (certificate in Info)");
+}
+
+// Proximal point loop: each inner QP min f(x) + rho/2 |x - xc|^2 is strictly convex and hot
+// starts from the previous working set and factorization (H does not change).
+bool Solver::Impl::SolveProximal(Clock::time_point t0, const internal::KernelOptions& opt,
+                                 Status* st) {
+  if (!has_center || !settings.warm_start) xc.setZero();
+  const double qs_norm = qs.lpNorm<Eigen::Infinity>();
+  bool converged = false, unbounded = false, have_best = false;
+  KernelStatus ks = KernelStatus::kOptimal;
+  for (int outer = 0; outer < settings.max_prox_iter; ++outer) {
+    qlin = qs - rho * xc;
+    const int iters_before = info.iterations;
+    ks = kernel.Solve(qlin, Ats, row_norm, ls, us, opt, &info.iterations);
+    ++info.prox_iterations;
+    if (ks != KernelStatus::kOptimal) break;
+    kernel.Duals(&ybar_best);
+    have_best = true;
+    dx = kernel.x() - xc;
+    const double dxn = dx.lpNorm<Eigen::Infinity>();
+    const double xn = kernel.x().lpNorm<Eigen::Infinity>();
+    if (!std::isfinite(dxn) || !std::isfinite(xn)) {
+      ks = KernelStatus::kNumericalError;
+      break;
+    }
+    if (dxn > 0 && IsUnboundedRay(dx, dxn)) {
+      unbounded = true;
+      break;
+    }
+    xc = kernel.x();
+    if (dxn <= settings.eps_prox * std::max(1.0, xn)) {
+      converged = true;
+      break;
+    }
+    if (outer > 0 && info.iterations == iters_before) {
+      // The working set survived a proximal step: finish on its face with projected CG and
+      // stop if that is a KKT point of the unregularized problem.
+      const bool cg_ok = kernel.PolishOnWorkingSet(Ps, qs, 2 * ni + 10);
+      if (cg_ok && kernel.IsKktPoint(Ps, qs, Ats, ls, us, settings.eps_primal, settings.eps_zero)) {
+        kernel.Duals(&ybar_best);
+        xc = kernel.x();
+        converged = true;
+        break;
+      }
+    }
+    // Dual residual of the original scaled problem is rho * dx.
+    tn.noalias() = Ps * xc;
+    const double scale = std::max({1.0, qs_norm, tn.lpNorm<Eigen::Infinity>()});
+    if (rho * dxn <= 1e-3 * settings.eps_dual * scale) {
+      converged = true;
+      break;
+    }
+  }
+  has_center = true;
+  if (unbounded) {
+    *st = FinishUnbounded(t0);
+    return false;
+  }
+  if (ks != KernelStatus::kOptimal) {
+    // Best iterate: the last completed proximal step (feasible) if there is one.
+    if (have_best && ks != KernelStatus::kInfeasible) {
+      *st = KernelFailure(t0, ks, xc, ybar_best);
+      return false;
+    }
+    kernel.Duals(&ybar);
+    *st = KernelFailure(t0, ks, kernel.x(), ybar);
+    return false;
+  }
+  Finalize(xc, ybar_best);
+  if (!converged) {
+    *st = Finish(t0, Status::kIterationLimit, "proximal iteration limit reached");
+    return false;
+  }
+  return true;
+}
+
+// Accuracy check in user units: the active-set solution is exact up to rounding, so a residual
+// above 1e-6 relative to |Ax| signals trouble rather than a loose tolerance.
+Status Solver::Impl::AccuracyStatus(Clock::time_point t0) {
+  if (!std::isfinite(info.primal_residual) || !std::isfinite(info.dual_residual)) {
+    return Finish(t0, Status::kNumericalError, "non-finite residual");
+  }
+  if (info.primal_residual > 1e-6 * std::max(1.0, ax_norm)) {
+    return Finish(t0, Status::kSolvedInaccurate, "solved, primal residual above tolerance");
+  }
+  return Finish(t0, Status::kSolved, "solved");
+}
+
+Status Solver::Impl::SolveOnce(Clock::time_point t0) {
+  info.iterations = 0;
+  info.prox_iterations = 0;
+  info.proximal = prox;
+  info.primal_certificate.setZero();
+  info.dual_certificate.setZero();
+  if (!is_setup) return Finish(t0, Status::kNotRun, "Setup() was not called");
+  if (nonconvex) {
+    sol.x.setZero();
+    sol.y.setZero();
+    return Finish(t0, Status::kNonConvex, "P has a negative eigenvalue");
+  }
+  if (!factor_ok) return Finish(t0, Status::kNumericalError, "factorization of P failed");
+
+  const internal::KernelOptions opt = KernelOptionsFor(t0);
   if (pending_ws) {
     kernel.LoadWorkingSet(pending_states.data(), Ats, row_norm, ls, us, settings.eps_zero);
     pending_ws = false;
   } else if (!settings.warm_start) {
     kernel.ClearActiveSet();
   }
-
-  auto kernel_failure = [&](KernelStatus ks, const Eigen::VectorXd& xbar,
-                            const Eigen::VectorXd& ybar_in) -> Status {
-    switch (ks) {
-      case KernelStatus::kInfeasible: {
-        tm = (sc.E.array() * kernel.certificate().array()).matrix();
-        const double norm = tm.lpNorm<Eigen::Infinity>();
-        if (norm > 0) tm /= norm;
-        if (!(norm > 0) || !tm.allFinite() || !PrimalCertificateHolds(tm)) {
-          Finalize(xbar, ybar_in);
-          return finish(Status::kIllConditioned,
-                        "the kernel found no feasible point, but its infeasibility certificate "
-                        "does not verify in the original units (ill-conditioned data)");
-        }
-        for (int i = 0; i < m; ++i) {
-          const int k = soft_of_row[i];
-          info.primal_certificate[i] = tm[i] + (k >= 0 ? tm[m + 2 * k] : 0.0);
-        }
-        Finalize(xbar, ybar_in);
-        return finish(Status::kPrimalInfeasible, "primal infeasible (certificate in Info)");
-      }
-      case KernelStatus::kIterationLimit:
-        Finalize(xbar, ybar_in);
-        return finish(Status::kIterationLimit, "iteration limit reached");
-      case KernelStatus::kTimeLimit:
-        Finalize(xbar, ybar_in);
-        return finish(Status::kTimeLimit, "time limit reached");
-      default:
-        Finalize(xbar, ybar_in);
-        return finish(Status::kNumericalError, "numerical error in the active-set kernel");
-    }
-  };
-
   if (!prox) {
     const KernelStatus ks = kernel.Solve(qs, Ats, row_norm, ls, us, opt, &info.iterations);
     kernel.Duals(&ybar);
-    if (ks != KernelStatus::kOptimal) return kernel_failure(ks, kernel.x(), ybar);
+    if (ks != KernelStatus::kOptimal) return KernelFailure(t0, ks, kernel.x(), ybar);
     Finalize(kernel.x(), ybar);
     has_center = true;
     xc = kernel.x();
   } else {
-    // Proximal point loop: each inner QP min f(x) + rho/2 |x - xc|^2 is strictly convex and
-    // hot starts from the previous working set and factorization (H does not change).
-    if (!has_center || !settings.warm_start) xc.setZero();
-    const double qs_norm = qs.lpNorm<Eigen::Infinity>();
-    bool converged = false, unbounded = false, have_best = false;
-    KernelStatus ks = KernelStatus::kOptimal;
-    for (int outer = 0; outer < settings.max_prox_iter; ++outer) {
-      qlin = qs - rho * xc;
-      const int iters_before = info.iterations;
-      ks = kernel.Solve(qlin, Ats, row_norm, ls, us, opt, &info.iterations);
-      ++info.prox_iterations;
-      if (ks != KernelStatus::kOptimal) break;
-      kernel.Duals(&ybar_best);
-      have_best = true;
-      dx = kernel.x() - xc;
-      const double dxn = dx.lpNorm<Eigen::Infinity>();
-      const double xn = kernel.x().lpNorm<Eigen::Infinity>();
-      if (!std::isfinite(dxn) || !std::isfinite(xn)) {
-        ks = KernelStatus::kNumericalError;
-        break;
-      }
-      if (dxn > 0 && IsUnboundedRay(dx, dxn)) {
-        unbounded = true;
-        break;
-      }
-      xc = kernel.x();
-      if (dxn <= settings.eps_prox * std::max(1.0, xn)) {
-        converged = true;
-        break;
-      }
-      if (outer > 0 && info.iterations == iters_before) {
-        // The working set survived a proximal step: finish on its face with projected CG and
-        // stop if that is a KKT point of the unregularized problem.
-        const bool cg_ok = kernel.PolishOnWorkingSet(Ps, qs, 2 * ni + 10);
-        if (cg_ok &&
-            kernel.IsKktPoint(Ps, qs, Ats, ls, us, settings.eps_primal, settings.eps_zero)) {
-          kernel.Duals(&ybar_best);
-          xc = kernel.x();
-          converged = true;
-          break;
-        }
-      }
-      // Dual residual of the original scaled problem is rho * dx.
-      tn.noalias() = Ps * xc;
-      const double scale = std::max({1.0, qs_norm, tn.lpNorm<Eigen::Infinity>()});
-      if (rho * dxn <= 1e-3 * settings.eps_dual * scale) {
-        converged = true;
-        break;
-      }
-    }
-    has_center = true;
-    if (unbounded) {
-      tn.head(ni) = (sc.D.array() * dx.array()).matrix();
-      const double norm = tn.head(ni).lpNorm<Eigen::Infinity>();
-      if (norm > 0) tn.head(ni) /= norm;
-      // Checked before Finalize, which uses tn as its workspace.
-      const bool verified =
-          norm > 0 && tn.head(ni).allFinite() && DualCertificateHolds(tn.head(ni));
-      const double user_norm = tn.head(n).lpNorm<Eigen::Infinity>();
-      if (verified) info.dual_certificate = tn.head(n) / (user_norm > 0 ? user_norm : 1.0);
-      Finalize(kernel.x(), ybar_best);
-      if (!verified) {
-        return finish(Status::kIllConditioned,
-                      "the objective looked unbounded, but the descent ray does not verify in "
-                      "the original units (ill-conditioned data)");
-      }
-      return finish(Status::kDualInfeasible, "dual infeasible: unbounded (certificate in Info)");
-    }
-    if (ks != KernelStatus::kOptimal) {
-      // Best iterate: the last completed proximal step (feasible) if there is one.
-      if (have_best && ks != KernelStatus::kInfeasible) return kernel_failure(ks, xc, ybar_best);
-      kernel.Duals(&ybar);
-      return kernel_failure(ks, kernel.x(), ybar);
-    }
-    Finalize(xc, ybar_best);
-    if (!converged) return finish(Status::kIterationLimit, "proximal iteration limit reached");
+    Status st = Status::kNotRun;
+    if (!SolveProximal(t0, opt, &st)) return st;
   }
-  // Accuracy check in user units: the active-set solution is exact up to rounding, so a
-  // residual above 1e-6 relative to |Ax| signals trouble rather than a loose tolerance.
-  if (!std::isfinite(info.primal_residual) || !std::isfinite(info.dual_residual)) {
-    return finish(Status::kNumericalError, "non-finite residual");
-  }
-  if (info.primal_residual > 1e-6 * std::max(1.0, ax_norm)) {
-    return finish(Status::kSolvedInaccurate, "solved, primal residual above tolerance");
-  }
-  return finish(Status::kSolved, "solved");
+  return AccuracyStatus(t0);
 }
 
 void Solver::Impl::Finalize(const Eigen::VectorXd& xbar, const Eigen::VectorXd& ybar_in) {

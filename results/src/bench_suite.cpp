@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/common/version.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/run_files.h"
@@ -185,55 +186,62 @@ nlohmann::json RunJson(const BenchRun& r) {
 }  // namespace
 
 bool BenchSuiteOptions::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
   for (const auto& s : scenarios) {
-    if (!IsBuiltin(s)) return fail("bench: unknown scenario '" + s + "'");
+    if (!IsBuiltin(s))
+      return Fail(error, "bench.scenarios: must be built-in scenarios (got '" + s + "')");
   }
   for (const auto& s : comparison_scenarios) {
-    if (!IsBuiltin(s)) return fail("bench: unknown comparison scenario '" + s + "'");
+    if (!IsBuiltin(s))
+      return Fail(error,
+                  "bench.comparison_scenarios: must be built-in scenarios (got '" + s + "')");
   }
   if (!IsBuiltin(ensemble_scenario)) {
-    return fail("bench: unknown ensemble scenario '" + ensemble_scenario + "'");
+    return Fail(error, "bench.ensemble_scenario: must be a built-in scenario (got '" +
+                           ensemble_scenario + "')");
   }
   for (const auto& e : comparison_ensembles) {
-    if (e.empty()) return fail("bench: an RNMPC_MZ comparison ensemble is empty");
+    if (e.empty())
+      return Fail(error, "bench.comparison_ensembles: must not hold an empty ensemble");
     for (int z : e) {
-      if (z < 1 || z > 4) return fail("bench: ensemble zone " + std::to_string(z) + " is not 1..4");
+      if (z < 1 || z > 4)
+        return Fail(error, "bench.comparison_ensembles: zones must be 1..4 (got " +
+                               std::to_string(z) + ")");
     }
   }
   if (!comparison_scenarios.empty() && constraint_forms.empty()) {
-    return fail("bench: the comparison needs at least one constraint form");
+    return Fail(error,
+                "bench.constraint_forms: must not be empty when comparison_scenarios is not");
   }
   for (int n : ensemble_sizes) {
     if (!(n >= 1 && (n <= 4 || n % 4 == 0))) {
-      return fail("bench: ensemble size " + std::to_string(n) + " must be 1..4 or a multiple of 4");
+      return Fail(error, "bench.ensemble_sizes: must be 1..4 or a multiple of 4 (got " +
+                             std::to_string(n) + ")");
     }
   }
   return true;
 }
 
-BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& manifest,
-                          const BenchSuiteOptions& o) {
-  std::string error;
-  if (!o.IsValid(&error)) throw Error(error);
-  const auto t0 = std::chrono::steady_clock::now();
-  BenchReport report;
-  report.load_average_start = LoadAverage();
+namespace {
 
+// The timing table: every scenario x controller x solver.
+void RunTimingTable(const esp::Model& plant, const narx::ModelsManifest& manifest,
+                    const BenchSuiteOptions& o, BenchReport* report) {
   for (const auto& s : o.scenarios) {
     for (ControllerKind kind : o.controllers) {
       for (NlpSolver solver : o.solvers) {
         ControllerConfig cfg;
         cfg.kind = kind;
         const std::string name = "s" + s + "_" + ToString(kind) + "_" + ToString(solver);
-        report.timing.push_back(RunOne(plant, manifest, name, s, cfg, solver, o));
+        report->timing.push_back(RunOne(plant, manifest, name, s, cfg, solver, o));
       }
     }
   }
+}
 
+// The paper's comparison: every comparison scenario x controller x constraint form (our SQP),
+// RNMPC_MZ once per comparison ensemble in the sweep scenarios (the full ensemble elsewhere).
+void RunComparison(const esp::Model& plant, const narx::ModelsManifest& manifest,
+                   const BenchSuiteOptions& o, BenchReport* report) {
   for (const auto& s : o.comparison_scenarios) {
     const bool sweep =
         std::find(o.ensemble_sweep_scenarios.begin(), o.ensemble_sweep_scenarios.end(), s) !=
@@ -252,13 +260,18 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
             for (int z : ensemble) name += std::to_string(z);
           }
           name += std::string("_") + ToString(form);
-          report.comparison.push_back(
+          report->comparison.push_back(
               RunOne(plant, manifest, name, s, cfg, NlpSolver::kSqp, o, nullptr, form));
         }
       }
     }
   }
+}
 
+// RNMPC_MZ against the ensemble size; sizes above 4 add alternative members of the zone fronts
+// (a size that cannot be made is reported with its error, not dropped).
+void RunEnsembleSweep(const esp::Model& plant, const narx::ModelsManifest& manifest,
+                      const BenchSuiteOptions& o, BenchReport* report) {
   for (int n : o.ensemble_sizes) {
     ControllerConfig cfg;
     cfg.kind = ControllerKind::kRnmpcMz;
@@ -266,14 +279,14 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
     for (int z = 1; z <= std::min(n, 4); ++z) cfg.ensemble.push_back(z);
     const std::string name = "ens" + std::to_string(n) + "_RNMPC_MZ_sqp";
     if (n <= 4) {
-      report.ensemble.push_back(
+      report->ensemble.push_back(
           RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o));
       continue;
     }
     try {
       const narx::ModelsManifest extended =
           WithAlternatives(manifest, n / 4, &cfg.constraint_pairs);
-      report.ensemble.push_back(
+      report->ensemble.push_back(
           RunOne(plant, manifest, name, o.ensemble_scenario, cfg, NlpSolver::kSqp, o, &extended));
     } catch (const std::exception& e) {
       BenchRun r;
@@ -282,10 +295,13 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
       r.controller = "RNMPC_MZ";
       r.solver = "sqp";
       r.error = e.what();
-      report.ensemble.push_back(r);
+      report->ensemble.push_back(r);
     }
   }
+}
 
+// One row per manifest model: the selected member of its front and how the search ended.
+void CollectFits(const narx::ModelsManifest& manifest, BenchReport* report) {
   for (const auto& [pair_name, pair] : manifest.pairs) {
     for (const auto& [out, model] : pair.models) {
       FitRow row;
@@ -306,9 +322,24 @@ BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& m
           front.options["timeout_in_seconds"].is_number()) {
         row.time_budget_s = front.options["timeout_in_seconds"].get<double>();
       }
-      report.fits.push_back(row);
+      report->fits.push_back(row);
     }
   }
+}
+
+}  // namespace
+
+BenchReport RunBenchSuite(const esp::Model& plant, const narx::ModelsManifest& manifest,
+                          const BenchSuiteOptions& o) {
+  std::string error;
+  if (!o.IsValid(&error)) throw Error(error);
+  const auto t0 = std::chrono::steady_clock::now();
+  BenchReport report;
+  report.load_average_start = LoadAverage();
+  RunTimingTable(plant, manifest, o, &report);
+  RunComparison(plant, manifest, o, &report);
+  RunEnsembleSweep(plant, manifest, o, &report);
+  CollectFits(manifest, &report);
   report.load_average_end = LoadAverage();
   report.wall_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return report;
@@ -345,8 +376,9 @@ nlohmann::json BenchJson(const BenchReport& r) {
   return j;
 }
 
-std::string BenchMarkdown(const BenchReport& r) {
-  std::ostringstream md;
+namespace {
+
+void TimingTable(const BenchReport& r, std::ostream& md) {
   md << "## Solve time per controller iteration\n\n"
      << "Scenario, controller and solver as in docs/scenarios.md; times are wall-clock per "
         "controller "
@@ -377,42 +409,46 @@ std::string BenchMarkdown(const BenchReport& r) {
        << Fmt("%.2f", m.sqp_iterations_mean) << " | " << Fmt("%.1f", m.qp_iterations_mean) << " | "
        << m.violation_samples << " | " << m.fallbacks << " |\n";
   }
-  if (!r.comparison.empty()) {
-    md << "\n## The paper's comparison: scenario x controller x constraint form\n\n"
-       << "Our SQP. Constraint form `none`: each constraint model's own prediction (the paper's); "
-          "`own`: each model corrected by its own offset filter. Violations, worst violation and "
-          "min margin are the plant's (in H, against the envelope in force). IAE summed over the "
-          "run's segments [m x samples, m3/h x samples]; settling: worst 2 % settling over the "
-          "set-point segments (n.s. = one never settled); offset: largest |final offset| over "
-          "segments. Total cost on the one cost scaling every controller shares.\n\n"
-       << "| scenario | controller | ensemble | form | violations | worst m | min margin m | IAE H "
-          "| "
-          "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms "
-          "| fallbacks |\n"
-       << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
-    const auto settle = [](int n) { return n < 0 ? std::string("n.s.") : std::to_string(n); };
-    // A violation far below a millimetre (an exact model riding the limit) must not print as 0.
-    const auto small = [](double v) {
-      return v == 0 || std::abs(v) >= 1e-3 ? Fmt("%.3f", v) : Fmt("%.1e", v);
-    };
-    for (const auto& run : r.comparison) {
-      const std::string ens = run.controller == "RNMPC_MZ" ? EnsembleName(run.ensemble) : "-";
-      md << "| " << run.scenario << " | " << run.controller << " | " << ens << " | "
-         << run.constraint_correction << " | ";
-      if (!run.error.empty()) {
-        md << "error: " << run.error.substr(0, 120) << " | | | | | | | | | | | |\n";
-        continue;
-      }
-      const auto& m = run.metrics;
-      const Tracking t = TrackingOf(m);
-      md << m.violation_samples << " | " << small(m.worst_violation_m) << " | "
-         << small(m.min_margin_m) << " | " << Fmt("%.1f", t.iae[0]) << " | "
-         << Fmt("%.2f", t.iae[1]) << " | " << settle(t.settling[0]) << "/" << settle(t.settling[1])
-         << " | " << Fmt("%.3f", t.offset[0]) << " | " << Fmt("%.4f", t.offset[1]) << " | "
-         << Fmt("%.1f", m.total_cost) << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
-         << Fmt("%.3f", m.solve_time_p99_ms) << " | " << m.fallbacks << " |\n";
+}
+
+void ComparisonTable(const BenchReport& r, std::ostream& md) {
+  md << "\n## The paper's comparison: scenario x controller x constraint form\n\n"
+     << "Our SQP. Constraint form `none`: each constraint model's own prediction (the paper's); "
+        "`own`: each model corrected by its own offset filter. Violations, worst violation and "
+        "min margin are the plant's (in H, against the envelope in force). IAE summed over the "
+        "run's segments [m x samples, m3/h x samples]; settling: worst 2 % settling over the "
+        "set-point segments (n.s. = one never settled); offset: largest |final offset| over "
+        "segments. Total cost on the one cost scaling every controller shares.\n\n"
+     << "| scenario | controller | ensemble | form | violations | worst m | min margin m | IAE H "
+        "| "
+        "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms "
+        "| fallbacks |\n"
+     << "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+  const auto settle = [](int n) { return n < 0 ? std::string("n.s.") : std::to_string(n); };
+  // A violation far below a millimetre (an exact model riding the limit) must not print as 0.
+  const auto small = [](double v) {
+    return v == 0 || std::abs(v) >= 1e-3 ? Fmt("%.3f", v) : Fmt("%.1e", v);
+  };
+  for (const auto& run : r.comparison) {
+    const std::string ens = run.controller == "RNMPC_MZ" ? EnsembleName(run.ensemble) : "-";
+    md << "| " << run.scenario << " | " << run.controller << " | " << ens << " | "
+       << run.constraint_correction << " | ";
+    if (!run.error.empty()) {
+      md << "error: " << run.error.substr(0, 120) << " | | | | | | | | | | | |\n";
+      continue;
     }
+    const auto& m = run.metrics;
+    const Tracking t = TrackingOf(m);
+    md << m.violation_samples << " | " << small(m.worst_violation_m) << " | "
+       << small(m.min_margin_m) << " | " << Fmt("%.1f", t.iae[0]) << " | " << Fmt("%.2f", t.iae[1])
+       << " | " << settle(t.settling[0]) << "/" << settle(t.settling[1]) << " | "
+       << Fmt("%.3f", t.offset[0]) << " | " << Fmt("%.4f", t.offset[1]) << " | "
+       << Fmt("%.1f", m.total_cost) << " | " << Fmt("%.3f", m.solve_time_mean_ms) << " | "
+       << Fmt("%.3f", m.solve_time_p99_ms) << " | " << m.fallbacks << " |\n";
   }
+}
+
+void EnsembleTable(const BenchReport& r, std::ostream& md) {
   md << "\n## RNMPC_MZ solve time against ensemble size\n\n"
      << "| models | zones | mean ms | p99 ms | max ms | violations | min margin m |\n"
      << "|---|---|---|---|---|---|---|\n";
@@ -429,6 +465,9 @@ std::string BenchMarkdown(const BenchReport& r) {
        << " | " << Fmt("%.3f", m.solve_time_p99_ms) << " | " << Fmt("%.3f", m.solve_time_max_ms)
        << " | " << m.violation_samples << " | " << Fmt("%.3f", m.min_margin_m) << " |\n";
   }
+}
+
+void FitsTable(const BenchReport& r, std::ostream& md) {
   md << "\n## SR models (selected members of the shipped fronts)\n\n"
      << "| pair | output | zone | complexity | train MSE | validation MSE | search | budget s | "
         "equation |\n"
@@ -438,6 +477,16 @@ std::string BenchMarkdown(const BenchReport& r) {
        << Fmt("%.3g", f.loss) << " | " << Fmt("%.3g", f.validation_loss) << " | " << f.status
        << " | " << Fmt("%.0f", f.time_budget_s) << " | `" << f.equation << "` |\n";
   }
+}
+
+}  // namespace
+
+std::string BenchMarkdown(const BenchReport& r) {
+  std::ostringstream md;
+  TimingTable(r, md);
+  if (!r.comparison.empty()) ComparisonTable(r, md);
+  EnsembleTable(r, md);
+  FitsTable(r, md);
   md << "\nWall time " << Fmt("%.1f", r.wall_s) << " s; 1-minute load average "
      << Fmt("%.2f", r.load_average_start) << " at the start, " << Fmt("%.2f", r.load_average_end)
      << " at the end.\n";

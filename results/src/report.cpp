@@ -16,6 +16,8 @@
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/process.h"
+#include "srmpc/common/summary.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/common/version.h"
 
 namespace srmpc::results {
@@ -351,15 +353,16 @@ void Figures(std::ostringstream& h, const std::vector<ReportFigure>& figures,
 }  // namespace
 
 bool ReportOptions::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (title.empty()) return fail("title must not be empty");
+  if (title.empty()) return Fail(error, "report.title: must not be empty");
   if (plots && !plot_script.empty() && plot_script.filename().empty()) {
-    return fail("plot_script must name a file");
+    return Fail(error, "report.plot_script: must name a file");
   }
   return true;
+}
+
+std::string ReportSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"runs", double(runs)}, {"figures", double(figures)}});
 }
 
 const char* ToString(ReportSummary::Status status) {

@@ -12,7 +12,8 @@ esp::Inputs InitialInputs(const esp::Model& plant_model, const ScenarioSpec& spe
   if (spec.initial_inputs) return *spec.initial_inputs;
   const auto& sp = spec.setpoints.front();
   const auto inv = esp::SolveInverse(plant_model, sp.H_m, sp.qc_m3h);
-  if (!inv.ok()) throw Error("scenario '" + spec.id + "': first set-point: " + inv.message);
+  if (!inv.IsSolutionUsable())
+    throw Error("scenario '" + spec.id + "': first set-point: " + inv.message);
   return inv.u;
 }
 

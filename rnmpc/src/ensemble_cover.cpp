@@ -9,6 +9,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/parallel.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/narx/dataset_io.h"
 #include "srmpc/sr_engine/pareto.h"
@@ -118,17 +119,13 @@ CoverSeries::Output ReadOutput(const fs::path& dir, const std::string& output, l
 }  // namespace
 
 bool FrontCoverOptions::IsValid(std::string* error) const {
-  auto fail = [&](const char* m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (horizon < 1) return fail("horizon must be >= 1");
-  if (max_models < 1) return fail("max_models must be >= 1");
-  if (!(target > 0 && target <= 1)) return fail("target must be in (0, 1]");
+  if (horizon < 1) return Fail(error, "cover.horizon: must be >= 1");
+  if (max_models < 1) return Fail(error, "cover.max_models: must be >= 1");
+  if (!(target > 0 && target <= 1)) return Fail(error, "cover.target: must be in (0, 1]");
   if (!(near_limit_m > 0) || !std::isfinite(near_limit_m))
-    return fail("near_limit_m must be a finite number > 0");
-  if (!(max_member_nrmse > 0)) return fail("max_member_nrmse must be > 0");
-  if (min_complexity < 1) return fail("min_complexity must be >= 1");
+    return Fail(error, "cover.near_limit_m: must be a finite number > 0");
+  if (!(max_member_nrmse > 0)) return Fail(error, "cover.max_member_nrmse: must be > 0");
+  if (min_complexity < 1) return Fail(error, "cover.min_complexity: must be >= 1");
   return true;
 }
 

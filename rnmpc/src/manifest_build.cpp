@@ -6,6 +6,7 @@
 #include <map>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/narx/dataset_io.h"
 #include "srmpc/narx/model.h"
 #include "srmpc/narx/validation.h"
@@ -54,15 +55,15 @@ int IndexOfComplexity(const sr::ParetoFront& front, int complexity) {
 }  // namespace
 
 bool ManifestBuildOptions::IsValid(std::string* error) const {
-  auto fail = [&](const char* m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (!(nominal_loss_ratio >= 1)) return fail("nominal_loss_ratio must be >= 1");
-  if (alternates < 0) return fail("alternates must be >= 0");
-  if (alternate_min_complexity < 1) return fail("alternate_min_complexity must be >= 1");
-  if (!(alternate_loss_ratio >= 1)) return fail("alternate_loss_ratio must be >= 1");
-  if (!(alternate_max_nrmse > 0)) return fail("alternate_max_nrmse must be > 0");
+  if (!(nominal_loss_ratio >= 1))
+    return Fail(error, "manifest_build.nominal_loss_ratio: must be >= 1");
+  if (alternates < 0) return Fail(error, "manifest_build.alternates: must be >= 0");
+  if (alternate_min_complexity < 1)
+    return Fail(error, "manifest_build.alternate_min_complexity: must be >= 1");
+  if (!(alternate_loss_ratio >= 1))
+    return Fail(error, "manifest_build.alternate_loss_ratio: must be >= 1");
+  if (!(alternate_max_nrmse > 0))
+    return Fail(error, "manifest_build.alternate_max_nrmse: must be > 0");
   return true;
 }
 

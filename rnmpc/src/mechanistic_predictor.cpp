@@ -12,7 +12,8 @@ MechanisticPredictor::MechanisticPredictor(const esp::Model& model,
 
 void MechanisticPredictor::Reset(const esp::Inputs& u, const Eigen::Vector2d&) {
   const esp::SteadyState ss = esp::SolveSteadyState(model_, u, d_);
-  if (!ss.ok()) throw Error("mechanistic predictor: no steady state at the start: " + ss.message);
+  if (!ss.IsSolutionUsable())
+    throw Error("mechanistic predictor: no steady state at the start: " + ss.message);
   x_ = ss.x;
 }
 

@@ -7,6 +7,7 @@
 #include <limits>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/common/timing.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/nlp/ipopt_backend.h"
@@ -54,6 +55,14 @@ bool Parse(const std::string& text, NlpSolver* out) {
   return true;
 }
 
+std::string SqpSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"iterations", double(iterations)},
+                          {"qp_iterations", double(qp_iterations)},
+                          {"max_violation_m", max_violation},
+                          {"time_ms", time_ms}});
+}
+
 const char* ToString(SqpStatus status) {
   switch (status) {
     case SqpStatus::kNotRun:
@@ -77,30 +86,30 @@ const char* ToString(SqpStatus status) {
 }
 
 bool SqpOptions::IsValid(std::string* error) const {
-  if (max_iterations < 1) return Fail(error, "sqp.max_iterations must be >= 1");
+  if (max_iterations < 1) return Fail(error, "sqp.max_iterations: must be >= 1");
   if (!(step_tolerance > 0 && step_tolerance < 1))
-    return Fail(error, "sqp.step_tolerance must be in (0, 1)");
+    return Fail(error, "sqp.step_tolerance: must be in (0, 1)");
   if (!(merit_tolerance > 0 && merit_tolerance < 1))
-    return Fail(error, "sqp.merit_tolerance must be in (0, 1)");
-  if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp.armijo must be in (0, 0.5)");
-  if (!(backtrack > 0 && backtrack < 1)) return Fail(error, "sqp.backtrack must be in (0, 1)");
-  if (max_line_search < 1) return Fail(error, "sqp.max_line_search must be >= 1");
-  if (!(penalty_initial > 0)) return Fail(error, "sqp.penalty_initial must be > 0");
-  if (!(elastic_weight > 0)) return Fail(error, "sqp.elastic_weight must be > 0");
-  if (!(feasibility_tolerance > 0)) return Fail(error, "sqp.feasibility_tolerance must be > 0");
+    return Fail(error, "sqp.merit_tolerance: must be in (0, 1)");
+  if (!(armijo > 0 && armijo < 0.5)) return Fail(error, "sqp.armijo: must be in (0, 0.5)");
+  if (!(backtrack > 0 && backtrack < 1)) return Fail(error, "sqp.backtrack: must be in (0, 1)");
+  if (max_line_search < 1) return Fail(error, "sqp.max_line_search: must be >= 1");
+  if (!(penalty_initial > 0)) return Fail(error, "sqp.penalty_initial: must be > 0");
+  if (!(elastic_weight > 0)) return Fail(error, "sqp.elastic_weight: must be > 0");
+  if (!(feasibility_tolerance > 0)) return Fail(error, "sqp.feasibility_tolerance: must be > 0");
   return qp.IsValid(error);
 }
 
 bool NmpcOptions::IsValid(std::string* error) const {
   if (!(envelope_backoff_m >= 0 && std::isfinite(envelope_backoff_m))) {
-    return Fail(error, "nmpc: envelope_backoff_m must be finite and >= 0");
+    return Fail(error, "nmpc.envelope_backoff_m: must be finite and >= 0");
   }
   if (!(y_scale.minCoeff() > 0 && u_scale.minCoeff() > 0 && y_scale.allFinite() &&
         u_scale.allFinite())) {
-    return Fail(error, "nmpc: y_scale and u_scale must be finite and > 0");
+    return Fail(error, "nmpc.y_scale, u_scale: must be finite and > 0");
   }
   if (!(ipopt_tolerance > 0 && ipopt_tolerance < 1)) {
-    return Fail(error, "nmpc: ipopt_tolerance must be in (0, 1)");
+    return Fail(error, "nmpc.ipopt_tolerance: must be in (0, 1)");
   }
   return tuning.IsValid(error) && envelope.IsValid(error) && sqp.IsValid(error);
 }

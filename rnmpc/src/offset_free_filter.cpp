@@ -4,20 +4,21 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 
 namespace srmpc::rnmpc {
 
 bool OffsetFreeFilterOptions::IsValid(std::string* error) const {
   std::ostringstream s;
   if (!(std::isfinite(omega) && omega >= 0 && omega < 1)) {
-    s << "offset-free filter: omega = " << omega << " must be in [0, 1)";
-  } else if (!(std::isfinite(K) && K > 0 && K * (1 - omega) < 2 * (1 + omega))) {
-    s << "offset-free filter: K = " << K << " must be in (0, 2 (1 + omega) / (1 - omega))";
-  } else {
-    return true;
+    s << "filter.omega: must be in [0, 1) (got " << omega << ")";
+    return Fail(error, s.str());
   }
-  if (error) *error = s.str();
-  return false;
+  if (!(std::isfinite(K) && K > 0 && K * (1 - omega) < 2 * (1 + omega))) {
+    s << "filter.K: must be in (0, 2 (1 + omega) / (1 - omega)) (got " << K << ")";
+    return Fail(error, s.str());
+  }
+  return true;
 }
 
 OffsetFreeFilter::OffsetFreeFilter(int num_outputs, const OffsetFreeFilterOptions& options)

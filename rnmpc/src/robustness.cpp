@@ -313,7 +313,7 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
       for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
         const esp::Inputs u{U(cfg.sp_f_min_Hz, cfg.sp_f_max_Hz), U(cfg.sp_zc_min, cfg.sp_zc_max)};
         const esp::SteadyState ss = esp::SolveSteadyState(nominal, u);
-        if (!ss.ok()) continue;
+        if (!ss.IsSolutionUsable()) continue;
         const double margin = envelope->BandMargin(ss.y.qc_m3h, ss.y.H_m);
         if (margin < cfg.near_limit_min_m) continue;
         if (near[j] && margin > cfg.near_limit_max_m) continue;
@@ -351,7 +351,8 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
         const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
         const esp::SteadyState start = esp::SolveSteadyState(plant, u_first, dp);
         // ... and starts inside the band in force: a violation at k = 0 is no controller's doing.
-        ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 && start.ok() &&
+        ok = inv.IsSolutionUsable() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 &&
+             start.IsSolutionUsable() &&
              envelope->BandMargin(start.y.qc_m3h, start.y.H_m) >= cfg.start_margin_min_m;
       }
       if (ok) break;

@@ -87,7 +87,7 @@ bool CheckPhysics(const ScenarioSpec& s, std::string* error) {
     const std::string field = where + "setpoints[" + std::to_string(i) + "] (H_m = " + Num(sp.H_m) +
                               ", qc_m3h = " + Num(sp.qc_m3h) + ")";
     const esp::InverseSolution inv = esp::SolveInverse(model, sp.H_m, sp.qc_m3h);
-    if (!inv.ok()) return Fail(error, field + " is unreachable: " + inv.message);
+    if (!inv.IsSolutionUsable()) return Fail(error, field + " is unreachable: " + inv.message);
     // The inverse lands on a bound only to within rounding.
     if (!box.Contains(inv.u, 1e-9)) {
       return Fail(error, field + " is unreachable: it needs f = " + Num(inv.u.f_Hz) +
@@ -156,20 +156,20 @@ const std::vector<std::string>& BuiltinScenarioIds() {
 }
 
 bool ControllerTuning::IsValid(std::string* error) const {
-  if (Np < 1) return Fail(error, "tuning.Np must be >= 1");
-  if (Nc < 1 || Nc > Np) return Fail(error, "tuning.Nc must be in 1..Np");
+  if (Np < 1) return Fail(error, "tuning.Np: must be >= 1");
+  if (Nc < 1 || Nc > Np) return Fail(error, "tuning.Nc: must be in 1..Np");
   for (int i = 0; i < 2; ++i) {
-    if (!(Q[i] >= 0) || !std::isfinite(Q[i])) return Fail(error, "tuning.Q must be >= 0");
-    if (!(R[i] > 0) || !std::isfinite(R[i])) return Fail(error, "tuning.R must be > 0");
+    if (!(Q[i] >= 0) || !std::isfinite(Q[i])) return Fail(error, "tuning.Q: must be >= 0");
+    if (!(R[i] > 0) || !std::isfinite(R[i])) return Fail(error, "tuning.R: must be > 0");
     if (!(du_max[i] > 0) || !std::isfinite(du_max[i])) {
-      return Fail(error, "tuning.du_max must be > 0");
+      return Fail(error, "tuning.du_max: must be > 0");
     }
     if (!(y_scale[i] > 0) || !std::isfinite(y_scale[i]) || !(u_scale[i] > 0) ||
         !std::isfinite(u_scale[i])) {
       return Fail(error, "tuning.y_scale and tuning.u_scale must be finite and > 0");
     }
     if (!(u_min[i] < u_max[i]) || !std::isfinite(u_min[i]) || !std::isfinite(u_max[i])) {
-      return Fail(error, "tuning.u_min must be below tuning.u_max");
+      return Fail(error, "tuning.u_min: must be below tuning.u_max");
     }
   }
   if (!(u_min[0] > 0) || !(u_max[0] <= esp::kModelFMaxHz) || !(u_min[1] > 0) || !(u_max[1] <= 1)) {
@@ -177,7 +177,7 @@ bool ControllerTuning::IsValid(std::string* error) const {
                            " Hz and 0 < Zc <= 1");
   }
   if (!(time_limit_s > 0) || !std::isfinite(time_limit_s)) {
-    return Fail(error, "tuning.time_limit_s must be > 0");
+    return Fail(error, "tuning.time_limit_s: must be > 0");
   }
   return filter.IsValid(error);
 }

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/controllers.h"
 #include "srmpc/sr_engine/pareto.h"
@@ -29,14 +30,10 @@ double Tracking(const RunMetrics& m) {
 }  // namespace
 
 bool SelectNominalOptions::IsValid(std::string* error) const {
-  auto fail = [&](const char* m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (pair.empty()) return fail("select-nominal: pair must not be empty");
-  if (per_output < 1) return fail("select-nominal: per_output must be >= 1");
-  if (!(max_loss_ratio >= 1)) return fail("select-nominal: max_loss_ratio must be >= 1");
-  if (min_complexity < 1) return fail("select-nominal: min_complexity must be >= 1");
+  if (pair.empty()) return Fail(error, "select_nominal.pair: must not be empty");
+  if (per_output < 1) return Fail(error, "select_nominal.per_output: must be >= 1");
+  if (!(max_loss_ratio >= 1)) return Fail(error, "select_nominal.max_loss_ratio: must be >= 1");
+  if (min_complexity < 1) return Fail(error, "select_nominal.min_complexity: must be >= 1");
   return true;
 }
 

@@ -8,21 +8,40 @@
 #include <ceres/ceres.h>
 #include <ceres/tiny_solver.h>
 
+#include "srmpc/common/summary.h"
+#include "srmpc/common/validation.h"
+
 namespace srmpc::sr {
 
+const char* ToString(FitStatus status) {
+  switch (status) {
+    case FitStatus::kNotRun:
+      return "not_run";
+    case FitStatus::kNoConstants:
+      return "no_constants";
+    case FitStatus::kImproved:
+      return "improved";
+    case FitStatus::kNotImproved:
+      return "not_improved";
+    case FitStatus::kFailed:
+      return "failed";
+  }
+  return "unknown";
+}
+
+std::string FitSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"iterations", double(iterations)},
+                          {"evaluations", double(evaluations)},
+                          {"initial_loss", initial_loss},
+                          {"final_loss", final_loss}});
+}
+
 bool ConstantFitOptions::IsValid(std::string* error) const {
-  if (max_iterations < 1) {
-    if (error) *error = "max_iterations must be >= 1";
-    return false;
-  }
-  if (restarts < 0) {
-    if (error) *error = "restarts must be >= 0";
-    return false;
-  }
-  if (!(parameter_tolerance >= 0)) {
-    if (error) *error = "parameter_tolerance must be >= 0";
-    return false;
-  }
+  if (max_iterations < 1) return Fail(error, "constant_fit.max_iterations: must be >= 1");
+  if (restarts < 0) return Fail(error, "constant_fit.restarts: must be >= 0");
+  if (!(parameter_tolerance >= 0))
+    return Fail(error, "constant_fit.parameter_tolerance: must be >= 0");
   return true;
 }
 

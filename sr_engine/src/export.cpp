@@ -134,6 +134,137 @@ void EmitValue(std::ostream& o, const Expression& e, const std::string& fn) {
 
 // Gradient code: forward mode with ceres::Jet's formulas (ValueAndGradient): slot k holds the
 // value sk and the derivatives dk[0..nf).
+// Writes one C statement "for (j = 0; j < N; ++j) body" of the gradient code.
+struct GradientLoop {
+  std::ostream& o;
+  std::string n;  // number of fitted variables
+  void operator()(const std::string& body) const {
+    o << "  for (j = 0; j < " << n << "; ++j) " << body << "\n";
+  }
+};
+
+// The value s and derivatives d[] of a unary node, in place, as ceres::Jet computes them.
+void EmitUnaryGradient(std::ostream& o, const Node& n, const std::string& s, const std::string& d,
+                       const std::string& fn, const GradientLoop& loop) {
+  switch (n.op) {
+    case Op::kNeg:
+      o << "  " << s << " = -" << s << ";\n";
+      loop(d + "[j] = -" + d + "[j];");
+      break;
+    case Op::kSin:
+      o << "  const double t = cos(" << s << ");\n  " << s << " = sin(" << s << ");\n";
+      loop(d + "[j] = t * " + d + "[j];");
+      break;
+    case Op::kCos:
+      o << "  const double t = -sin(" << s << ");\n  " << s << " = cos(" << s << ");\n";
+      loop(d + "[j] = t * " + d + "[j];");
+      break;
+    case Op::kTan:
+      o << "  const double t = tan(" << s << ");\n  const double u = 1.0 + t * t;\n  " << s
+        << " = t;\n";
+      loop(d + "[j] = u * " + d + "[j];");
+      break;
+    case Op::kSinh:
+      o << "  const double t = cosh(" << s << ");\n  " << s << " = sinh(" << s << ");\n";
+      loop(d + "[j] = t * " + d + "[j];");
+      break;
+    case Op::kCosh:
+      o << "  const double t = sinh(" << s << ");\n  " << s << " = cosh(" << s << ");\n";
+      loop(d + "[j] = t * " + d + "[j];");
+      break;
+    case Op::kTanh:
+      o << "  const double t = tanh(" << s << ");\n  const double u = 1.0 - t * t;\n  " << s
+        << " = t;\n";
+      loop(d + "[j] = u * " + d + "[j];");
+      break;
+    case Op::kExp:
+      o << "  const double t = exp(" << s << ");\n  " << s << " = t;\n";
+      loop(d + "[j] = t * " + d + "[j];");
+      break;
+    case Op::kLog:
+      o << "  const double t = 1.0 / " << s << ";\n  " << s << " = log(" << s << ");\n";
+      loop(d + "[j] = " + d + "[j] * t;");
+      break;
+    case Op::kSqrt:
+      o << "  const double t = sqrt(" << s << ");\n  const double u = 1.0 / (2.0 * t);\n  " << s
+        << " = t;\n";
+      loop(d + "[j] = " + d + "[j] * u;");
+      break;
+    case Op::kAbs:
+      o << "  const double t = copysign(1.0, " << s << ");\n  " << s << " = fabs(" << s << ");\n";
+      loop(d + "[j] = t * " + d + "[j];");
+      break;
+    case Op::kInv:  // Jet(1) / a
+      o << "  const double t = 1.0 / " << s << ";\n  const double q = 1.0 * t;\n  " << s
+        << " = q;\n";
+      loop(d + "[j] = (0.0 - q * " + d + "[j]) * t;");
+      break;
+    case Op::kSquare:
+      o << "  const double a = " << s << ";\n  " << s << " = a * a;\n";
+      loop(d + "[j] = a * " + d + "[j] + " + d + "[j] * a;");
+      break;
+    case Op::kCube:  // (a * a) * a
+      o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s << " = p * a;\n";
+      loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d + "[j] = p * " + d +
+           "[j] + dp * a; }");
+      break;
+    case Op::kQuart:  // (a * a) * (a * a)
+      o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s << " = p * p;\n";
+      loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d +
+           "[j] = p * dp + dp * p; }");
+      break;
+    case Op::kSign:
+      o << "  " << s << " = " << fn << "_sign(" << s << ");\n";
+      loop(d + "[j] = 0.0;");
+      break;
+    default:
+      throw Error(std::string("export: no C code for operator ") + Name(n.op));
+  }
+}
+
+// The binary node (a, b) -> a, with its derivatives da[] (db[] is popped), as ceres::Jet does.
+void EmitBinaryGradient(std::ostream& o, const Node& n, const std::string& sa,
+                        const std::string& da, const std::string& sb, const std::string& db,
+                        const GradientLoop& loop) {
+  switch (n.op) {
+    case Op::kAdd:
+      o << "  " << sa << " = " << sa << " + " << sb << ";\n";
+      loop(da + "[j] = " + da + "[j] + " + db + "[j];");
+      break;
+    case Op::kSub:
+      o << "  " << sa << " = " << sa << " - " << sb << ";\n";
+      loop(da + "[j] = " + da + "[j] - " + db + "[j];");
+      break;
+    case Op::kMul:
+      loop(da + "[j] = " + sa + " * " + db + "[j] + " + da + "[j] * " + sb + ";");
+      o << "  " << sa << " = " << sa << " * " << sb << ";\n";
+      break;
+    case Op::kDiv:  // ceres: q = a * (1 / b), dq = (da - q db) / b
+      o << "  const double t = 1.0 / " << sb << ";\n  const double q = " << sa << " * t;\n";
+      loop(da + "[j] = (" + da + "[j] - q * " + db + "[j]) * t;");
+      o << "  " << sa << " = q;\n";
+      break;
+    case Op::kPow:  // ceres::pow(Jet, Jet) and its special cases
+      o << "  if (fpclassify(" << sa << ") == FP_ZERO && " << sb << " >= 1) {\n";
+      o << "    if (" << sb << " > 1) {\n      " << sa << " = 0.0;\n  ";
+      loop(da + "[j] = 0.0;");
+      o << "    } /* else: 0^1, the value and derivative of the base */\n";
+      o << "  } else if (" << sa << " < 0 && " << sb << " == floor(" << sb << ")) {\n";
+      o << "    const double t = " << sb << " * pow(" << sa << ", " << sb << " - 1.0);\n";
+      o << "    " << sa << " = pow(" << sa << ", " << sb << ");\n  ";
+      loop("{ " + da + "[j] = t * " + da + "[j]; if (" + db + "[j] != 0.0) " + da + "[j] = NAN; }");
+      o << "  } else {\n";
+      o << "    const double p = pow(" << sa << ", " << sb << ");\n";
+      o << "    const double t = " << sb << " * pow(" << sa << ", " << sb << " - 1.0);\n";
+      o << "    const double u = p * log(" << sa << ");\n  ";
+      loop(da + "[j] = t * " + da + "[j] + u * " + db + "[j];");
+      o << "    " << sa << " = p;\n  }\n";
+      break;
+    default:
+      throw Error(std::string("export: no C code for operator ") + Name(n.op));
+  }
+}
+
 void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, int nf) {
   o << "double " << fn << "_grad(const double* x, double* g) {\n";
   if (nf == 0) {
@@ -148,9 +279,7 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
   o << ";\n  double d0[" << N << "]";
   for (int k = 1; k < depth; ++k) o << ", d" << k << "[" << N << "]";
   o << ";\n  int j;\n  (void)x;\n";
-  auto loop = [&](const std::string& body) {
-    o << "  for (j = 0; j < " << N << "; ++j) " << body << "\n";
-  };
+  const GradientLoop loop{o, N};
   int sp = 0;
   for (const Node& n : e.nodes) {
     const std::string k = std::to_string(n.arity == 0 ? sp : sp - 1);
@@ -167,131 +296,15 @@ void EmitGradient(std::ostream& o, const Expression& e, const std::string& fn, i
       ++sp;
       continue;
     }
-    if (n.arity == 1) {
-      o << "  { /* " << Name(n.op) << " */\n";
-      switch (n.op) {
-        case Op::kNeg:
-          o << "  " << s << " = -" << s << ";\n";
-          loop(d + "[j] = -" + d + "[j];");
-          break;
-        case Op::kSin:
-          o << "  const double t = cos(" << s << ");\n  " << s << " = sin(" << s << ");\n";
-          loop(d + "[j] = t * " + d + "[j];");
-          break;
-        case Op::kCos:
-          o << "  const double t = -sin(" << s << ");\n  " << s << " = cos(" << s << ");\n";
-          loop(d + "[j] = t * " + d + "[j];");
-          break;
-        case Op::kTan:
-          o << "  const double t = tan(" << s << ");\n  const double u = 1.0 + t * t;\n  " << s
-            << " = t;\n";
-          loop(d + "[j] = u * " + d + "[j];");
-          break;
-        case Op::kSinh:
-          o << "  const double t = cosh(" << s << ");\n  " << s << " = sinh(" << s << ");\n";
-          loop(d + "[j] = t * " + d + "[j];");
-          break;
-        case Op::kCosh:
-          o << "  const double t = sinh(" << s << ");\n  " << s << " = cosh(" << s << ");\n";
-          loop(d + "[j] = t * " + d + "[j];");
-          break;
-        case Op::kTanh:
-          o << "  const double t = tanh(" << s << ");\n  const double u = 1.0 - t * t;\n  " << s
-            << " = t;\n";
-          loop(d + "[j] = u * " + d + "[j];");
-          break;
-        case Op::kExp:
-          o << "  const double t = exp(" << s << ");\n  " << s << " = t;\n";
-          loop(d + "[j] = t * " + d + "[j];");
-          break;
-        case Op::kLog:
-          o << "  const double t = 1.0 / " << s << ";\n  " << s << " = log(" << s << ");\n";
-          loop(d + "[j] = " + d + "[j] * t;");
-          break;
-        case Op::kSqrt:
-          o << "  const double t = sqrt(" << s << ");\n  const double u = 1.0 / (2.0 * t);\n  " << s
-            << " = t;\n";
-          loop(d + "[j] = " + d + "[j] * u;");
-          break;
-        case Op::kAbs:
-          o << "  const double t = copysign(1.0, " << s << ");\n  " << s << " = fabs(" << s
-            << ");\n";
-          loop(d + "[j] = t * " + d + "[j];");
-          break;
-        case Op::kInv:  // Jet(1) / a
-          o << "  const double t = 1.0 / " << s << ";\n  const double q = 1.0 * t;\n  " << s
-            << " = q;\n";
-          loop(d + "[j] = (0.0 - q * " + d + "[j]) * t;");
-          break;
-        case Op::kSquare:
-          o << "  const double a = " << s << ";\n  " << s << " = a * a;\n";
-          loop(d + "[j] = a * " + d + "[j] + " + d + "[j] * a;");
-          break;
-        case Op::kCube:  // (a * a) * a
-          o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s
-            << " = p * a;\n";
-          loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d + "[j] = p * " + d +
-               "[j] + dp * a; }");
-          break;
-        case Op::kQuart:  // (a * a) * (a * a)
-          o << "  const double a = " << s << ";\n  const double p = a * a;\n  " << s
-            << " = p * p;\n";
-          loop("{ const double dp = a * " + d + "[j] + " + d + "[j] * a; " + d +
-               "[j] = p * dp + dp * p; }");
-          break;
-        case Op::kSign:
-          o << "  " << s << " = " << fn << "_sign(" << s << ");\n";
-          loop(d + "[j] = 0.0;");
-          break;
-        default:
-          throw Error(std::string("export: no C code for operator ") + Name(n.op));
-      }
-      o << "  }\n";
-      continue;
-    }
-    const std::string ka = std::to_string(sp - 2), kb = std::to_string(sp - 1);
-    const std::string sa = "s" + ka, da = "d" + ka, sb = "s" + kb, db = "d" + kb;
     o << "  { /* " << Name(n.op) << " */\n";
-    switch (n.op) {
-      case Op::kAdd:
-        o << "  " << sa << " = " << sa << " + " << sb << ";\n";
-        loop(da + "[j] = " + da + "[j] + " + db + "[j];");
-        break;
-      case Op::kSub:
-        o << "  " << sa << " = " << sa << " - " << sb << ";\n";
-        loop(da + "[j] = " + da + "[j] - " + db + "[j];");
-        break;
-      case Op::kMul:
-        loop(da + "[j] = " + sa + " * " + db + "[j] + " + da + "[j] * " + sb + ";");
-        o << "  " << sa << " = " << sa << " * " << sb << ";\n";
-        break;
-      case Op::kDiv:  // ceres: q = a * (1 / b), dq = (da - q db) / b
-        o << "  const double t = 1.0 / " << sb << ";\n  const double q = " << sa << " * t;\n";
-        loop(da + "[j] = (" + da + "[j] - q * " + db + "[j]) * t;");
-        o << "  " << sa << " = q;\n";
-        break;
-      case Op::kPow:  // ceres::pow(Jet, Jet) and its special cases
-        o << "  if (fpclassify(" << sa << ") == FP_ZERO && " << sb << " >= 1) {\n";
-        o << "    if (" << sb << " > 1) {\n      " << sa << " = 0.0;\n  ";
-        loop(da + "[j] = 0.0;");
-        o << "    } /* else: 0^1, the value and derivative of the base */\n";
-        o << "  } else if (" << sa << " < 0 && " << sb << " == floor(" << sb << ")) {\n";
-        o << "    const double t = " << sb << " * pow(" << sa << ", " << sb << " - 1.0);\n";
-        o << "    " << sa << " = pow(" << sa << ", " << sb << ");\n  ";
-        loop("{ " + da + "[j] = t * " + da + "[j]; if (" + db + "[j] != 0.0) " + da +
-             "[j] = NAN; }");
-        o << "  } else {\n";
-        o << "    const double p = pow(" << sa << ", " << sb << ");\n";
-        o << "    const double t = " << sb << " * pow(" << sa << ", " << sb << " - 1.0);\n";
-        o << "    const double u = p * log(" << sa << ");\n  ";
-        loop(da + "[j] = t * " + da + "[j] + u * " + db + "[j];");
-        o << "    " << sa << " = p;\n  }\n";
-        break;
-      default:
-        throw Error(std::string("export: no C code for operator ") + Name(n.op));
+    if (n.arity == 1) {
+      EmitUnaryGradient(o, n, s, d, fn, loop);
+    } else {
+      const std::string ka = std::to_string(sp - 2), kb = std::to_string(sp - 1);
+      EmitBinaryGradient(o, n, "s" + ka, "d" + ka, "s" + kb, "d" + kb, loop);
+      --sp;
     }
     o << "  }\n";
-    --sp;
   }
   o << "  for (j = 0; j < " << N << "; ++j) g[j] = d0[j];\n  return s0;\n}\n";
 }

@@ -1,9 +1,13 @@
 #include "srmpc/sr_engine/options.h"
 
 #include <cmath>
+#include <limits>
 #include <set>
+#include <sstream>
+#include <utility>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 
 namespace srmpc::sr {
 
@@ -135,120 +139,177 @@ ComplexityWeights SearchOptions::Weights() const {
   return w;
 }
 
-bool SearchOptions::IsValid(std::string* error) const {
-  auto fail = [&](const std::string& m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (binary_operators.empty() && unary_operators.empty()) return fail("no operators given");
-  std::set<std::string> used;
-  for (const auto& s : binary_operators) {
-    auto op = ParseOperator(s);
-    if (!op) return fail("unknown binary operator '" + s + "'");
-    if (Arity(*op) != 2) return fail("'" + s + "' is not a binary operator");
-    if (!used.insert(Name(*op)).second) return fail("operator '" + s + "' given twice");
+namespace {
+
+// One row of the numeric checks of SearchOptions::IsValid: the field must lie in [lo, hi]
+// (the bound excluded where `open_lo` / `open_hi`); NaN always fails. `note` explains a special
+// value, e.g. "0 = none".
+struct RangeRule {
+  const char* field;
+  double value;
+  double lo, hi;
+  bool open_lo = false, open_hi = false;
+  const char* note = nullptr;
+};
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string FormatBound(double v) {
+  std::ostringstream out;
+  out << v;
+  return out.str();
+}
+
+// "search.alpha: must be > 0", "search.maxsize: must be in [3, 1000]", ...
+bool CheckRange(const RangeRule& r, std::string* error) {
+  const bool above = r.open_lo ? r.value > r.lo : r.value >= r.lo;
+  const bool below = r.open_hi ? r.value < r.hi : r.value <= r.hi;
+  if (above && below) return true;
+  std::string range;
+  if (r.hi == kInf) {
+    range = (r.open_lo ? "> " : ">= ") + FormatBound(r.lo);
+  } else {
+    range = std::string("in ") + (r.open_lo ? "(" : "[") + FormatBound(r.lo) + ", " +
+            FormatBound(r.hi) + (r.open_hi ? ")" : "]");
   }
-  for (const auto& s : unary_operators) {
-    auto op = ParseOperator(s);
-    if (!op) return fail("unknown unary operator '" + s + "'");
-    if (Arity(*op) != 1) return fail("'" + s + "' is not a unary operator");
-    if (!used.insert(Name(*op)).second) return fail("operator '" + s + "' given twice");
+  if (r.note) range += std::string(" (") + r.note + ")";
+  return Fail(error, std::string("search.") + r.field + ": must be " + range);
+}
+
+// Every operator name is known, of the right arity and given once; the names go to *used.
+bool CheckOperators(const SearchOptions& o, std::set<std::string>* used, std::string* error) {
+  if (o.binary_operators.empty() && o.unary_operators.empty())
+    return Fail(error, "search.binary_operators: no operators given");
+  const std::pair<const std::vector<std::string>*, int> lists[] = {{&o.binary_operators, 2},
+                                                                   {&o.unary_operators, 1}};
+  for (const auto& [names, arity] : lists) {
+    const std::string kind = arity == 2 ? "binary" : "unary";
+    for (const auto& s : *names) {
+      auto op = ParseOperator(s);
+      if (!op)
+        return Fail(error,
+                    "search." + kind + "_operators: unknown " + kind + " operator '" + s + "'");
+      if (Arity(*op) != arity)
+        return Fail(error,
+                    "search." + kind + "_operators: '" + s + "' is not a " + kind + " operator");
+      if (!used->insert(Name(*op)).second)
+        return Fail(error, "search." + kind + "_operators: operator '" + s + "' given twice");
+    }
   }
-  if (binary_operators.empty()) return fail("at least one binary operator is required");
+  if (o.binary_operators.empty())
+    return Fail(error, "search.binary_operators: at least one binary operator is required");
+  return true;
+}
+
+// complexity_of_operators, constraints and nested_constraints name selected operators only.
+bool CheckOperatorTables(const SearchOptions& o, const std::set<std::string>& used,
+                         std::string* error) {
   auto known = [&](const std::string& s) {
     auto op = ParseOperator(s);
     return op && used.count(Name(*op));
   };
-  if (maxsize < 3 || maxsize > 1000) return fail("maxsize must be in [3, 1000]");
-  if (maxdepth < 0) return fail("maxdepth must be >= 0 (0 = no limit)");
-  if (!(warmup_maxsize_by >= 0 && warmup_maxsize_by <= 1))
-    return fail("warmup_maxsize_by must be in [0, 1]");
-  for (const auto& [name, v] : complexity_of_operators) {
+  for (const auto& [name, v] : o.complexity_of_operators) {
     if (!known(name))
-      return fail("complexity_of_operators: '" + name + "' is not a selected operator");
+      return Fail(error,
+                  "search.complexity_of_operators: '" + name + "' is not a selected operator");
     if (!(v >= 0 && std::isfinite(v)))
-      return fail("complexity_of_operators['" + name + "'] must be >= 0");
+      return Fail(error, "search.complexity_of_operators['" + name + "']: must be >= 0");
   }
-  if (!(complexity_of_constants >= 0) || !(complexity_of_variables >= 0)) {
-    return fail("complexity_of_constants and complexity_of_variables must be >= 0");
-  }
-  for (const auto& [name, lim] : constraints) {
-    if (!known(name)) return fail("constraints: '" + name + "' is not a selected operator");
+  for (const auto& [name, lim] : o.constraints) {
+    if (!known(name))
+      return Fail(error, "search.constraints: '" + name + "' is not a selected operator");
     const int arity = Arity(*ParseOperator(name));
     if (static_cast<int>(lim.size()) != arity) {
-      return fail("constraints['" + name + "'] needs " + std::to_string(arity) + " value(s)");
+      return Fail(error, "search.constraints['" + name + "']: must have " + std::to_string(arity) +
+                             " value(s)");
     }
   }
-  for (const auto& [outer, inner] : nested_constraints) {
+  for (const auto& [outer, inner] : o.nested_constraints) {
     if (!known(outer))
-      return fail("nested_constraints: '" + outer + "' is not a selected operator");
-    if (Arity(*ParseOperator(outer)) == 0) return fail("nested_constraints: bad operator");
+      return Fail(error, "search.nested_constraints: '" + outer + "' is not a selected operator");
+    if (Arity(*ParseOperator(outer)) == 0)
+      return Fail(error, "search.nested_constraints: '" + outer + "' is not an operator");
     for (const auto& [name, n] : inner) {
       if (!known(name))
-        return fail("nested_constraints['" + outer + "']: '" + name +
-                    "' is not a selected operator");
-      if (n < 0) return fail("nested_constraints values must be >= 0");
+        return Fail(error, "search.nested_constraints['" + outer + "']: '" + name +
+                               "' is not a selected operator");
+      if (n < 0) return Fail(error, "search.nested_constraints['" + outer + "']: must be >= 0");
     }
   }
-  if (niterations < 1) return fail("niterations must be >= 1");
-  if (populations < 1) return fail("populations must be >= 1");
-  if (population_size < 2) return fail("population_size must be >= 2");
-  if (ncycles_per_iteration < 1) return fail("ncycles_per_iteration must be >= 1");
-  if (!(timeout_in_seconds >= 0)) return fail("timeout_in_seconds must be >= 0 (0 = none)");
-  if (max_evals < 0) return fail("max_evals must be >= 0 (0 = none)");
-  if (tournament_selection_n < 1 || tournament_selection_n > population_size) {
-    return fail("tournament_selection_n must be in [1, population_size]");
-  }
-  if (!(tournament_selection_p > 0 && tournament_selection_p <= 1)) {
-    return fail("tournament_selection_p must be in (0, 1]");
-  }
-  if (!(parsimony >= 0)) return fail("parsimony must be >= 0");
-  if (!(adaptive_parsimony_scaling >= 0)) return fail("adaptive_parsimony_scaling must be >= 0");
-  if (!(alpha > 0)) return fail("alpha must be > 0");
-  const MutationWeights& w = mutation_weights;
+  return true;
+}
+
+// The mutation weights are >= 0 and not all zero; the guesses are strings (or, with a template,
+// objects); model_selection is a known rule.
+bool CheckWeightsGuessesAndSelection(const SearchOptions& o, std::string* error) {
   double total = 0;
   bool negative = false;
-  VisitWeights(w, [&](const char*, double v) {
+  VisitWeights(o.mutation_weights, [&](const char*, double v) {
     total += v;
     negative |= !(v >= 0);
   });
-  if (negative) return fail("mutation weights must be >= 0");
-  if (!(total > 0)) return fail("at least one mutation weight must be positive");
-  if (!(crossover_probability >= 0 && crossover_probability <= 1))
-    return fail("crossover_probability must be in [0, 1]");
-  if (!(perturbation_factor >= 0)) return fail("perturbation_factor must be >= 0");
-  if (!(probability_negate_constant >= 0 && probability_negate_constant <= 1))
-    return fail("probability_negate_constant must be in [0, 1]");
-  if (!(optimize_probability >= 0 && optimize_probability <= 1))
-    return fail("optimize_probability must be in [0, 1]");
-  if (optimizer_iterations < 1) return fail("optimizer_iterations must be >= 1");
-  if (optimizer_nrestarts < 0) return fail("optimizer_nrestarts must be >= 0");
-  if (final_refit_iterations < 0) return fail("final_refit_iterations must be >= 0");
-  if (optimizer_max_rows < 1) return fail("optimizer_max_rows must be >= 1");
-  if (!(fraction_replaced >= 0 && fraction_replaced <= 1))
-    return fail("fraction_replaced must be in [0, 1]");
-  if (!(fraction_replaced_hof >= 0 && fraction_replaced_hof <= 1))
-    return fail("fraction_replaced_hof must be in [0, 1]");
-  if (topn < 1) return fail("topn must be >= 1");
-  if (!(arithmetic_island_fraction >= 0 && arithmetic_island_fraction <= 1)) {
-    return fail("arithmetic_island_fraction must be in [0, 1]");
-  }
-  if (batch_size < 1) return fail("batch_size must be >= 1");
-  if (!guesses.is_null() && !guesses.is_array()) return fail("guesses must be an array");
-  if (loss_horizon < 1) return fail("loss_horizon must be >= 1");
-  if (guesses.is_array()) {
-    for (const auto& g : guesses) {
-      if (!g.is_string() && !(g.is_object() && !template_expression.empty())) {
-        return fail(template_expression.empty() ? "guesses must be infix strings"
-                                                : "guesses must be strings (\"G = a0 * a1; ...\") "
-                                                  "or objects ({\"G\": \"a0 * a1\"})");
-      }
+  if (negative) return Fail(error, "search.mutation_weights: must be >= 0");
+  if (!(total > 0)) return Fail(error, "search.mutation_weights: at least one must be > 0");
+  if (!o.guesses.is_null() && !o.guesses.is_array())
+    return Fail(error, "search.guesses: must be an array");
+  for (size_t i = 0; o.guesses.is_array() && i < o.guesses.size(); ++i) {
+    const nlohmann::json& g = o.guesses[i];
+    if (!g.is_string() && !(g.is_object() && !o.template_expression.empty())) {
+      return Fail(error, o.template_expression.empty()
+                             ? "search.guesses: must be infix strings"
+                             : "search.guesses: must be strings (\"G = a0 * a1; ...\") or "
+                               "objects ({\"G\": \"a0 * a1\"})");
     }
   }
-  if (model_selection != "best" && model_selection != "accuracy" && model_selection != "score") {
-    return fail("model_selection must be \"best\", \"accuracy\" or \"score\"");
+  if (o.model_selection != "best" && o.model_selection != "accuracy" &&
+      o.model_selection != "score") {
+    return Fail(error, "search.model_selection: must be \"best\", \"accuracy\" or \"score\"");
   }
   return true;
+}
+
+}  // namespace
+
+bool SearchOptions::IsValid(std::string* error) const {
+  std::set<std::string> used;
+  if (!CheckOperators(*this, &used, error)) return false;
+  const RangeRule ranges[] = {
+      {"maxsize", double(maxsize), 3, 1000},
+      {"maxdepth", double(maxdepth), 0, kInf, false, false, "0 = no limit"},
+      {"warmup_maxsize_by", warmup_maxsize_by, 0, 1},
+      {"complexity_of_constants", complexity_of_constants, 0, kInf},
+      {"complexity_of_variables", complexity_of_variables, 0, kInf},
+      {"niterations", double(niterations), 1, kInf},
+      {"populations", double(populations), 1, kInf},
+      {"population_size", double(population_size), 2, kInf},
+      {"ncycles_per_iteration", double(ncycles_per_iteration), 1, kInf},
+      {"timeout_in_seconds", timeout_in_seconds, 0, kInf, false, false, "0 = none"},
+      {"max_evals", double(max_evals), 0, kInf, false, false, "0 = none"},
+      {"tournament_selection_n", double(tournament_selection_n), 1, double(population_size), false,
+       false, "at most population_size"},
+      {"tournament_selection_p", tournament_selection_p, 0, 1, true},
+      {"parsimony", parsimony, 0, kInf},
+      {"adaptive_parsimony_scaling", adaptive_parsimony_scaling, 0, kInf},
+      {"alpha", alpha, 0, kInf, true},
+      {"crossover_probability", crossover_probability, 0, 1},
+      {"perturbation_factor", perturbation_factor, 0, kInf},
+      {"probability_negate_constant", probability_negate_constant, 0, 1},
+      {"optimize_probability", optimize_probability, 0, 1},
+      {"optimizer_iterations", double(optimizer_iterations), 1, kInf},
+      {"optimizer_nrestarts", double(optimizer_nrestarts), 0, kInf},
+      {"final_refit_iterations", double(final_refit_iterations), 0, kInf},
+      {"optimizer_max_rows", double(optimizer_max_rows), 1, kInf},
+      {"fraction_replaced", fraction_replaced, 0, 1},
+      {"fraction_replaced_hof", fraction_replaced_hof, 0, 1},
+      {"topn", double(topn), 1, kInf},
+      {"arithmetic_island_fraction", arithmetic_island_fraction, 0, 1},
+      {"batch_size", double(batch_size), 1, kInf},
+      {"loss_horizon", double(loss_horizon), 1, kInf},
+  };
+  for (const RangeRule& r : ranges) {
+    if (!CheckRange(r, error)) return false;
+  }
+  return CheckOperatorTables(*this, used, error) && CheckWeightsGuessesAndSelection(*this, error);
 }
 
 nlohmann::json ToJson(const SearchOptions& o) {

@@ -245,6 +245,7 @@ ParetoFront MakeFront(const SearchResult& result, const SearchOptions& options,
   f.search = {{"status", ToString(result.summary.status)},
               {"message", result.summary.message},
               {"iterations", result.summary.iterations},
+              {"resumed", result.summary.resumed},
               {"evaluations", result.summary.evaluations},
               {"baseline_loss", Num(result.summary.baseline_loss)},
               {"loss", options.loss_horizon > 1 ? "free_run_mse" : "mse"}};

@@ -52,6 +52,99 @@ bool IdentStart(char c) { return std::isalpha(static_cast<unsigned char>(c)) || 
 bool IdentChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) || c == '_'; }
 bool Digit(char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; }
 
+// A number at s[i] (digits, optional fraction and exponent) into *t; returns the end offset.
+std::size_t ScanNumber(const std::string& s, std::size_t i, Token* t) {
+  const std::size_t n = s.size();
+  std::size_t j = i;
+  while (j < n && Digit(s[j])) ++j;
+  if (j < n && s[j] == '.') {
+    ++j;
+    while (j < n && Digit(s[j])) ++j;
+  }
+  if (j < n && (s[j] == 'e' || s[j] == 'E')) {
+    std::size_t k = j + 1;
+    if (k < n && (s[k] == '+' || s[k] == '-')) ++k;
+    if (k >= n || !Digit(s[k]))
+      Fail(s, i, "malformed number '" + s.substr(i, k - i) + "' (exponent without digits)");
+    while (k < n && Digit(s[k])) ++k;
+    j = k;
+  }
+  t->kind = Tok::kNumber;
+  t->text = s.substr(i, j - i);
+  const auto res = std::from_chars(t->text.data(), t->text.data() + t->text.size(), t->value);
+  if (res.ec == std::errc::result_out_of_range) {
+    Fail(s, i, "number '" + t->text + "' is out of the range of a double");
+  }
+  if (res.ec != std::errc() || res.ptr != t->text.data() + t->text.size()) {
+    Fail(s, i, "malformed number '" + t->text + "'");
+  }
+  return j;
+}
+
+// An identifier at s[i] into *t; name[digits] is one token (x[0]): whether it is a known
+// variable is decided later. Returns the end offset.
+std::size_t ScanIdent(const std::string& s, std::size_t i, Token* t) {
+  const std::size_t n = s.size();
+  std::size_t j = i + 1;
+  while (j < n && IdentChar(s[j])) ++j;
+  if (j < n && s[j] == '[') {
+    std::size_t k = j + 1;
+    while (k < n && Digit(s[k])) ++k;
+    if (k > j + 1 && k < n && s[k] == ']') j = k + 1;
+  }
+  t->kind = Tok::kIdent;
+  t->text = s.substr(i, j - i);
+  return j;
+}
+
+// An operator or punctuation at s[i] into *t ("**" is the power, like '^'); returns the end
+// offset.
+std::size_t ScanSymbol(const std::string& s, std::size_t i, Token* t) {
+  const std::size_t n = s.size();
+  const char c = s[i];
+  switch (c) {
+    case '+':
+      t->kind = Tok::kPlus;
+      break;
+    case '-':
+      t->kind = Tok::kMinus;
+      break;
+    case '*':
+      if (i + 1 < n && s[i + 1] == '*') {
+        t->kind = Tok::kCaret;
+        ++i;
+      } else {
+        t->kind = Tok::kStar;
+      }
+      break;
+    case '/':
+      t->kind = Tok::kSlash;
+      break;
+    case '^':
+      t->kind = Tok::kCaret;
+      break;
+    case '(':
+      t->kind = Tok::kLParen;
+      break;
+    case ')':
+      t->kind = Tok::kRParen;
+      break;
+    case ',':
+      t->kind = Tok::kComma;
+      break;
+    case '|':
+      t->kind = Tok::kBar;
+      break;
+    default: {
+      const unsigned char u = static_cast<unsigned char>(c);
+      std::string shown =
+          (u >= 0x20 && u < 0x7f) ? std::string("'") + c + "'" : "byte " + std::to_string(u);
+      Fail(s, i, "unexpected character " + shown);
+    }
+  }
+  return i + 1;
+}
+
 std::vector<Token> Tokenize(const std::string& s) {
   std::vector<Token> out;
   std::size_t i = 0;
@@ -65,84 +158,11 @@ std::vector<Token> Tokenize(const std::string& s) {
     Token t;
     t.pos = i;
     if (Digit(c) || (c == '.' && i + 1 < n && Digit(s[i + 1]))) {
-      std::size_t j = i;
-      while (j < n && Digit(s[j])) ++j;
-      if (j < n && s[j] == '.') {
-        ++j;
-        while (j < n && Digit(s[j])) ++j;
-      }
-      if (j < n && (s[j] == 'e' || s[j] == 'E')) {
-        std::size_t k = j + 1;
-        if (k < n && (s[k] == '+' || s[k] == '-')) ++k;
-        if (k >= n || !Digit(s[k]))
-          Fail(s, i, "malformed number '" + s.substr(i, k - i) + "' (exponent without digits)");
-        while (k < n && Digit(s[k])) ++k;
-        j = k;
-      }
-      t.kind = Tok::kNumber;
-      t.text = s.substr(i, j - i);
-      const auto res = std::from_chars(t.text.data(), t.text.data() + t.text.size(), t.value);
-      if (res.ec == std::errc::result_out_of_range) {
-        Fail(s, i, "number '" + t.text + "' is out of the range of a double");
-      }
-      if (res.ec != std::errc() || res.ptr != t.text.data() + t.text.size()) {
-        Fail(s, i, "malformed number '" + t.text + "'");
-      }
-      i = j;
+      i = ScanNumber(s, i, &t);
     } else if (IdentStart(c)) {
-      std::size_t j = i + 1;
-      while (j < n && IdentChar(s[j])) ++j;
-      // name[digits] is one token (x[0]); whether it is a known variable is decided later.
-      if (j < n && s[j] == '[') {
-        std::size_t k = j + 1;
-        while (k < n && Digit(s[k])) ++k;
-        if (k > j + 1 && k < n && s[k] == ']') j = k + 1;
-      }
-      t.kind = Tok::kIdent;
-      t.text = s.substr(i, j - i);
-      i = j;
+      i = ScanIdent(s, i, &t);
     } else {
-      switch (c) {
-        case '+':
-          t.kind = Tok::kPlus;
-          break;
-        case '-':
-          t.kind = Tok::kMinus;
-          break;
-        case '*':
-          if (i + 1 < n && s[i + 1] == '*') {
-            t.kind = Tok::kCaret;
-            ++i;
-          } else {
-            t.kind = Tok::kStar;
-          }
-          break;
-        case '/':
-          t.kind = Tok::kSlash;
-          break;
-        case '^':
-          t.kind = Tok::kCaret;
-          break;
-        case '(':
-          t.kind = Tok::kLParen;
-          break;
-        case ')':
-          t.kind = Tok::kRParen;
-          break;
-        case ',':
-          t.kind = Tok::kComma;
-          break;
-        case '|':
-          t.kind = Tok::kBar;
-          break;
-        default: {
-          const unsigned char u = static_cast<unsigned char>(c);
-          std::string shown =
-              (u >= 0x20 && u < 0x7f) ? std::string("'") + c + "'" : "byte " + std::to_string(u);
-          Fail(s, i, "unexpected character " + shown);
-        }
-      }
-      ++i;
+      i = ScanSymbol(s, i, &t);
     }
     out.push_back(std::move(t));
   }

@@ -15,6 +15,7 @@
 #include "prune.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/parallel.h"
+#include "srmpc/common/summary.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/free_run.h"
 #include "srmpc/sr_engine/interpreter.h"
@@ -27,6 +28,13 @@ namespace srmpc::sr {
 
 using Clock = std::chrono::steady_clock;
 constexpr double kInf = std::numeric_limits<double>::infinity();
+
+std::string SearchSummary::BriefReport() const {
+  return BriefReportLine(ToString(status), message,
+                         {{"iterations", double(iterations)},
+                          {"evaluations", double(evaluations)},
+                          {"seconds", seconds}});
+}
 
 const char* ToString(SearchStatus s) {
   switch (s) {

@@ -130,24 +130,68 @@ std::vector<std::string> TemplateSpec::ArgNames(int sub) const {
   return out;
 }
 
-TemplateSpec ParseTemplate(const std::string& text, const std::vector<std::string>& feature_names) {
-  const std::string where = "template '" + text + "'";
-  TemplateSpec t;
-  t.text = text;
-  t.feature_names = feature_names;
-  const std::set<std::string> features(feature_names.begin(), feature_names.end());
-  std::string rhs = text;
-  const auto eq = text.find('=');
-  if (eq != std::string::npos) {
-    t.target = Trim(text.substr(0, eq));
-    rhs = text.substr(eq + 1);
-    Require(!t.target.empty() && IsIdentStart(t.target[0]) &&
-                std::all_of(t.target.begin(), t.target.end(), IsIdentChar),
-            where + ": the left-hand side of '=' must be the target's name");
-    Require(rhs.find('=') == std::string::npos, where + ": more than one '='");
+namespace {
+
+// The arguments of the call whose '(' is at rhs[open], split at top-level commas; *close is set
+// to the offset of the matching ')'.
+std::vector<std::string> CallArguments(const std::string& rhs, std::size_t open,
+                                       const std::string& where, const std::string& id,
+                                       std::size_t* close) {
+  std::vector<std::string> args;
+  int depth = 0;
+  std::size_t start = open + 1, m = open;
+  for (; m < rhs.size(); ++m) {
+    const char ch = rhs[m];
+    if (ch == '(') {
+      ++depth;
+    } else if (ch == ')') {
+      if (--depth == 0) break;
+    } else if (ch == ',' && depth == 1) {
+      args.push_back(rhs.substr(start, m - start));
+      start = m + 1;
+    }
   }
+  Require(m < rhs.size(), where + ": unbalanced parenthesis after '" + id + "'");
+  args.push_back(rhs.substr(start, m - start));
+  Require(!(args.size() == 1 && Trim(args[0]).empty()),
+          where + ": sub-expression " + id + " needs at least one argument");
+  *close = m;
+  return args;
+}
+
+// Records the call id(args...) in t (declaring the sub-expression at its first call, checking
+// the arity at later ones) and returns the placeholder variable that stands for it.
+std::string AddCall(TemplateSpec* t, const std::string& id, const std::vector<std::string>& args,
+                    const std::string& where, const std::vector<std::string>& feature_names) {
+  TemplateSpec::Call call;
+  int s = t->SubIndex(id);
+  if (s < 0) {
+    Require(!IsParamName(id), where + ": '" + id + "' is a parameter name, not a sub-expression");
+    t->subs.push_back({id, static_cast<int>(args.size())});
+    s = static_cast<int>(t->subs.size()) - 1;
+  }
+  Require(t->subs[s].arity == static_cast<int>(args.size()),
+          where + ": sub-expression " + id + " is called with " + std::to_string(args.size()) +
+              " arguments here and " + std::to_string(t->subs[s].arity) + " before");
+  call.sub = s;
+  for (const std::string& a : args) {
+    try {
+      call.args.push_back(ParseInfix(Trim(a), feature_names));
+    } catch (const srmpc::Error& e) {
+      throw srmpc::Error(where + ": argument '" + Trim(a) + "' of " + id + ": " + e.what());
+    }
+  }
+  const std::string placeholder = CallPlaceholder(static_cast<int>(t->calls.size()));
+  t->calls.push_back(std::move(call));
+  return placeholder;
+}
+
+// The right-hand side with every sub-expression call replaced by its placeholder; parameter
+// names (p1, p2, ...) go to *params.
+std::string RewriteCalls(TemplateSpec* t, const std::string& rhs, const std::string& where,
+                         std::set<std::string>* params) {
+  const std::set<std::string> features(t->feature_names.begin(), t->feature_names.end());
   std::string rewritten;
-  std::set<std::string> params;
   std::size_t i = 0;
   while (i < rhs.size()) {
     if (!IsIdentStart(rhs[i]) || (i > 0 && (IsIdentChar(rhs[i - 1]) || rhs[i - 1] == '.'))) {
@@ -161,53 +205,38 @@ TemplateSpec ParseTemplate(const std::string& text, const std::vector<std::strin
     while (k < rhs.size() && std::isspace(static_cast<unsigned char>(rhs[k]))) ++k;
     const bool called = k < rhs.size() && rhs[k] == '(';
     if (called && !IsFunctionName(id) && !features.count(id)) {
-      // A sub-expression call: split the arguments at top-level commas.
-      std::vector<std::string> args;
-      int depth = 0;
-      std::size_t start = k + 1, m = k;
-      for (; m < rhs.size(); ++m) {
-        const char ch = rhs[m];
-        if (ch == '(') {
-          ++depth;
-        } else if (ch == ')') {
-          if (--depth == 0) break;
-        } else if (ch == ',' && depth == 1) {
-          args.push_back(rhs.substr(start, m - start));
-          start = m + 1;
-        }
-      }
-      Require(m < rhs.size(), where + ": unbalanced parenthesis after '" + id + "'");
-      args.push_back(rhs.substr(start, m - start));
-      Require(!(args.size() == 1 && Trim(args[0]).empty()),
-              where + ": sub-expression " + id + " needs at least one argument");
-      TemplateSpec::Call call;
-      int s = t.SubIndex(id);
-      if (s < 0) {
-        Require(!IsParamName(id),
-                where + ": '" + id + "' is a parameter name, not a sub-expression");
-        t.subs.push_back({id, static_cast<int>(args.size())});
-        s = static_cast<int>(t.subs.size()) - 1;
-      }
-      Require(t.subs[s].arity == static_cast<int>(args.size()),
-              where + ": sub-expression " + id + " is called with " + std::to_string(args.size()) +
-                  " arguments here and " + std::to_string(t.subs[s].arity) + " before");
-      call.sub = s;
-      for (const std::string& a : args) {
-        try {
-          call.args.push_back(ParseInfix(Trim(a), feature_names));
-        } catch (const srmpc::Error& e) {
-          throw srmpc::Error(where + ": argument '" + Trim(a) + "' of " + id + ": " + e.what());
-        }
-      }
-      rewritten += CallPlaceholder(static_cast<int>(t.calls.size()));
-      t.calls.push_back(std::move(call));
-      i = m + 1;
+      std::size_t close = k;
+      const std::vector<std::string> args = CallArguments(rhs, k, where, id, &close);
+      rewritten += AddCall(t, id, args, where, t->feature_names);
+      i = close + 1;
       continue;
     }
-    if (!called && IsParamName(id) && !features.count(id)) params.insert(id);
+    if (!called && IsParamName(id) && !features.count(id)) params->insert(id);
     rewritten += id;
     i = j;
   }
+  return rewritten;
+}
+
+}  // namespace
+
+TemplateSpec ParseTemplate(const std::string& text, const std::vector<std::string>& feature_names) {
+  const std::string where = "template '" + text + "'";
+  TemplateSpec t;
+  t.text = text;
+  t.feature_names = feature_names;
+  std::string rhs = text;
+  const auto eq = text.find('=');
+  if (eq != std::string::npos) {
+    t.target = Trim(text.substr(0, eq));
+    rhs = text.substr(eq + 1);
+    Require(!t.target.empty() && IsIdentStart(t.target[0]) &&
+                std::all_of(t.target.begin(), t.target.end(), IsIdentChar),
+            where + ": the left-hand side of '=' must be the target's name");
+    Require(rhs.find('=') == std::string::npos, where + ": more than one '='");
+  }
+  std::set<std::string> params;
+  const std::string rewritten = RewriteCalls(&t, rhs, where, &params);
   Require(!t.calls.empty(), where + ": no sub-expression call (write e.g. y = F(x0, x1))");
   t.params.assign(params.begin(), params.end());
   std::sort(t.params.begin(), t.params.end(), [](const std::string& a, const std::string& b) {

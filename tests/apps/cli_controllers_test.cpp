@@ -42,6 +42,34 @@ void ExpectOffsetFree(const json& s, double tolerance) {
   }
 }
 
+// The segments of each built-in scenario as docs/scenarios.md defines them: one per event
+// (set-point, bias and disturbance steps), with the sample it starts at and the set-point
+// (H [m], q_c [m3/h]) in force over it. SP1 = (38.0, 1.2), SP2 = (67.19, 2.27).
+struct ExpectedSegment {
+  int start_k;
+  double H_m, qc_m3h;
+};
+
+std::vector<ExpectedSegment> SegmentsOf(const std::string& id) {
+  if (id == "1" || id == "1n")
+    return {{0, 38.0, 1.2},     {10, 67.19, 2.27},  {70, 67.19, 2.27},
+            {130, 67.19, 2.27}, {190, 67.19, 2.27}, {250, 67.19, 2.27}};
+  if (id == "2") return {{0, 38.0, 1.2}, {10, 49.4, 2.3}, {120, 108.0, 3.5}};
+  if (id == "3") return {{0, 38.0, 1.2}, {10, 48.3, 2.3}, {80, 97.6, 3.3}, {160, 121.7, 1.4}};
+  return {{0, 38.0, 1.2}, {10, 48.3, 2.3}, {80, 97.6, 3.3}, {160, 108.0, 2.0}};  // 3t
+}
+
+void ExpectSegmentsOf(const json& s, const std::string& id) {
+  const std::vector<ExpectedSegment> expected = SegmentsOf(id);
+  ASSERT_EQ(s["segments"].size(), expected.size()) << s["controller"] << " scenario " << id;
+  for (size_t i = 0; i < expected.size(); ++i) {
+    const json& seg = s["segments"][i];
+    EXPECT_EQ(seg["start_k"], expected[i].start_k) << "scenario " << id << " segment " << i;
+    EXPECT_NEAR(seg["setpoint"][0].get<double>(), expected[i].H_m, 1e-9) << id << " " << i;
+    EXPECT_NEAR(seg["setpoint"][1].get<double>(), expected[i].qc_m3h, 1e-9) << id << " " << i;
+  }
+}
+
 TEST(CliControllers, Scenario1EndsEverySegmentOffsetFree) {
   test::TempDir dir;
   for (const char* c : {"NMPC_SRM", "RNMPC_SZ", "RNMPC_MZ"}) {
@@ -50,16 +78,9 @@ TEST(CliControllers, Scenario1EndsEverySegmentOffsetFree) {
     EXPECT_EQ(s["violation_samples"], 0) << c;
     EXPECT_EQ(s["fallbacks"], 0) << c;
     // Segments start at k = 0, 10 (set-point), 70, 130 (bias), 190, 250 (disturbances).
-    ASSERT_EQ(s["segments"].size(), 6u) << c;
+    ExpectSegmentsOf(s, "1");
     ExpectOffsetFree(s, 0.005);
   }
-}
-
-// Segments per built-in scenario: one per event (set-point, bias and disturbance steps).
-size_t SegmentsOf(const std::string& id) {
-  if (id == "1" || id == "1n") return 6;  // k = 0, 10, 70, 130, 190, 250
-  if (id == "2") return 3;                // k = 0, 10, 120
-  return 4;                               // 3 and 3t: k = 0, 10, 80, 160
 }
 
 // The robust controllers in the paper's constraint form (each model's own prediction) with no
@@ -75,7 +96,7 @@ TEST(CliControllers, RobustControllersRespectTheEnvelopeInEveryScenarioWithThePa
           << c << " scenario " << id << ", worst " << s["worst_violation_m"];
       EXPECT_GE(s["min_margin_m"].get<double>(), 0.0) << c << " " << id;
       EXPECT_EQ(s["fallbacks"], 0) << c << " " << id;
-      ASSERT_EQ(s["segments"].size(), SegmentsOf(id)) << c << " " << id;
+      ExpectSegmentsOf(s, id);
       if (std::string(c) == "RNMPC_MZ") {
         EXPECT_EQ(s["ensemble"], json({1, 2, 3, 4}));
         // Its zone models reach every set-point without offset (noise-free scenarios).
@@ -94,13 +115,12 @@ TEST(CliControllers, Scenario3tRunsForEveryControllerAndTheFormIsRecorded) {
     const json s = RunScenario(dir, "3t", c);
     EXPECT_EQ(s["scenario"], "3t");
     EXPECT_EQ(s["samples"], 260);
-    ASSERT_EQ(s["segments"].size(), 4u) << c;
-    EXPECT_EQ(s["segments"][3]["setpoint"], json({108.0, 2.0}));
+    ExpectSegmentsOf(s, "3t");
   }
   for (const char* e : {"1", "1,2", "1,2,3"}) {
     const json s = RunScenario(dir, "3t", "RNMPC_MZ", {"--ensemble", e});
     EXPECT_EQ(s["ensemble"].size(), std::string(e).size() / 2 + 1) << e;
-    ASSERT_EQ(s["segments"].size(), 4u) << e;
+    ExpectSegmentsOf(s, "3t");
   }
   const json own = RunScenario(dir, "2", "RNMPC_MZ",
                                {"--constraint-correction", "own", "--envelope-backoff", "0.2"});

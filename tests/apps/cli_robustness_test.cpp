@@ -245,7 +245,7 @@ TEST(CliRobustness, DatagenRecordsOnAPerturbedPlant) {
   EXPECT_NE(c.dump().find("33394"), std::string::npos);  // the shifted manifold pressure
   const auto bad = gen("bad", {"--perturb", write("bad.json", R"({"wear": 1.5})")});
   EXPECT_EQ(bad.exit_code, 1);
-  EXPECT_NE(bad.err.find("'wear'"), std::string::npos) << bad.err;
+  EXPECT_NE(bad.err.find("perturbation.wear"), std::string::npos) << bad.err;
   const auto unknown = gen("bad2", {"--perturb", write("bad2.json", R"({"wearr": 0.9})")});
   EXPECT_EQ(unknown.exit_code, 1);
   EXPECT_NE(unknown.err.find("unknown key 'wearr'"), std::string::npos) << unknown.err;

@@ -55,7 +55,7 @@ TEST(EspEnvelope, RegionEqualsFrequencyAndFlowLimitsAtSteadyState) {
   for (double f = 26; f <= 64; f += 1.7) {
     for (double zc = 0.08; zc <= 0.9; zc += 0.037) {
       const SteadyState ss = SolveSteadyState(model, {f, zc});
-      if (!ss.ok()) continue;
+      if (!ss.IsSolutionUsable()) continue;
       const double q = ss.y.qc_m3h, q0 = 60 * q / f;
       const bool by_inputs = f >= 30 && f <= 60 && q0 >= 0.5 && q0 <= 4.0;
       const double margin = env.RegionMargin(q, ss.y.H_m);

@@ -118,7 +118,7 @@ TEST(EspModel, FrictionIsLaminarAndSmallOverTheBox) {
 // Eigenvalues of the linearization at a steady state.
 Eigen::Vector3cd EigenvaluesAt(const Model& model, const Inputs& u) {
   const SteadyState ss = SolveSteadyState(model, u);
-  EXPECT_TRUE(ss.ok()) << ss.message;
+  EXPECT_TRUE(ss.IsSolutionUsable()) << ss.message;
   return model.Jacobian(ss.x, u, {}).eigenvalues();
 }
 

@@ -43,7 +43,7 @@ TEST(EspPerturbation, IdentityReproducesTheNominalPlantExactly) {
     for (double zc : {0.1, 0.3, 0.58}) {
       const SteadyState a = SolveSteadyState(nominal, {f, zc});
       const SteadyState b = SolveSteadyState(same, {f, zc}, d);
-      ASSERT_TRUE(a.ok() && b.ok());
+      ASSERT_TRUE(a.IsSolutionUsable() && b.IsSolutionUsable());
       EXPECT_EQ(a.x, b.x);
       EXPECT_EQ(a.y.H_m, b.y.H_m);
       EXPECT_EQ(nominal.Rhs(a.x, {f, zc}, {}), same.Rhs(a.x, {f, zc}, d));
@@ -108,14 +108,14 @@ TEST(EspPerturbation, SteadyStatesHaveZeroDerivativesAndInvertExactly) {
     for (double f = 30; f <= 60; f += 5) {
       for (double zc = 0.10; zc <= 0.58 + 1e-9; zc += 0.08) {
         const SteadyState ss = SolveSteadyState(model, {f, zc}, d);
-        ASSERT_TRUE(ss.ok()) << f << " " << zc << ": " << ss.message;
+        ASSERT_TRUE(ss.IsSolutionUsable()) << f << " " << zc << ": " << ss.message;
         const State dx = model.Rhs(ss.x, {f, zc}, d);
         const double q = ss.x[2];
         EXPECT_LE(std::abs(dx[0]) * model.params().A_ann, 1e-9 * q);
         EXPECT_LE(std::abs(dx[1]) * model.derived().V2 / model.params().beta, 1e-9 * q);
         EXPECT_LE(std::abs(dx[2]) * model.derived().M, 1e-9 * ss.x[1]);
         const InverseSolution inv = SolveInverse(model, ss.y.H_m, ss.y.qc_m3h, d);
-        ASSERT_TRUE(inv.ok()) << inv.message;
+        ASSERT_TRUE(inv.IsSolutionUsable()) << inv.message;
         EXPECT_NEAR(inv.u.f_Hz, f, 1e-9 * f);
         EXPECT_NEAR(inv.u.zc, zc, 1e-9 * zc);
         EXPECT_NEAR((inv.x - ss.x).norm(), 0.0, 1e-6 * ss.x.norm());
@@ -170,7 +170,7 @@ TEST(EspPerturbation, MassBalancesHoldOverATransient) {
     const Model model(p.Apply(Parameters()));
     const Disturbances d = p.Apply(Disturbances());
     const SteadyState ss = SolveSteadyState(model, {30.0, 0.22}, d);
-    ASSERT_TRUE(ss.ok());
+    ASSERT_TRUE(ss.IsSolutionUsable());
     const Inputs u{40.0, 0.32};
     SimulatorOptions o;
     o.rtol = 1e-10;
@@ -225,21 +225,21 @@ TEST(EspPerturbation, UnphysicalPerturbationsNameTheField) {
   };
   Perturbation p;
   p.wear = 0;
-  EXPECT_NE(err(p).find("'wear'"), std::string::npos);
+  EXPECT_NE(err(p).find("perturbation.wear"), std::string::npos);
   p.wear = 1.2;
-  EXPECT_NE(err(p).find("'wear'"), std::string::npos);
+  EXPECT_NE(err(p).find("perturbation.wear"), std::string::npos);
   p = {};
   p.mu_scale = std::nan("");
-  EXPECT_NE(err(p).find("'mu_scale'"), std::string::npos);
+  EXPECT_NE(err(p).find("perturbation.mu_scale"), std::string::npos);
   p = {};
   p.rho_scale = -1;
-  EXPECT_NE(err(p).find("'rho_scale'"), std::string::npos);
+  EXPECT_NE(err(p).find("perturbation.rho_scale"), std::string::npos);
   p = {};
   p.mu_scale = 1e4;  // so viscous that the correlation gives Cq <= 0
   EXPECT_NE(err(p).find("viscosity correction"), std::string::npos);
   p = {};
   p.dpr_Pa = -3e5;
-  EXPECT_NE(err(p).find("'dpr_Pa'"), std::string::npos);
+  EXPECT_NE(err(p).find("perturbation.dpr_Pa"), std::string::npos);
   p = {};
   p.dpm_Pa = 2.1e5;
   EXPECT_NE(err(p).find("p_r <= p_m"), std::string::npos);
@@ -248,7 +248,7 @@ TEST(EspPerturbation, UnphysicalPerturbationsNameTheField) {
   bad.wear = 1.5;
   std::string e;
   EXPECT_FALSE(bad.IsValid(&e));
-  EXPECT_NE(e.find("'wear'"), std::string::npos);
+  EXPECT_NE(e.find("parameters.wear"), std::string::npos);
 }
 
 }  // namespace

@@ -26,7 +26,7 @@ TEST(EspPlant, BiasAndDisturbanceStepsActFromTheirSample) {
     EXPECT_DOUBLE_EQ(s.applied.zc, 0.3 - (k >= 5 ? 0.02 : 0));
     EXPECT_DOUBLE_EQ(s.disturbances.pm_Pa, kNominalPm + (k >= 4 ? 0.5e5 : 0));
     EXPECT_DOUBLE_EQ(s.disturbances.pr_Pa, kNominalPr - (k >= 6 ? 0.2e5 : 0));
-    EXPECT_TRUE(s.integration.ok());
+    EXPECT_TRUE(s.integration.IsSolutionUsable());
     // noise-free: measured equals true, and H is the pump curve at the applied frequency
     EXPECT_EQ(s.measured.H_m, s.true_outputs.H_m);
     EXPECT_DOUBLE_EQ(s.true_outputs.H_m, model.Head(s.applied.f_Hz, plant.state()[2]));

@@ -18,7 +18,7 @@ TEST(EspSteadyState, DerivativesVanishOverTheBox) {
       for (double zc = 0.10; zc <= 0.58 + 1e-9; zc += 0.04) {
         const Disturbances d{pm, kNominalPr};
         const SteadyState ss = SolveSteadyState(model, {f, zc}, d);
-        ASSERT_TRUE(ss.ok()) << f << " " << zc << ": " << ss.message;
+        ASSERT_TRUE(ss.IsSolutionUsable()) << f << " " << zc << ": " << ss.message;
         const State dx = model.Rhs(ss.x, {f, zc}, d);
         // Each derivative relative to the size of the terms that cancel in it.
         const double q = ss.x[2];
@@ -35,7 +35,7 @@ TEST(EspSteadyState, DerivativesVanishOverTheBox) {
 TEST(EspSteadyState, NominalPointOfSpecSection6) {
   const Model model;
   const SteadyState ss = SolveSteadyState(model, {30.0, 0.220934});
-  ASSERT_TRUE(ss.ok());
+  ASSERT_TRUE(ss.IsSolutionUsable());
   EXPECT_NEAR(ss.x[0], 15.734970, 2e-6);
   EXPECT_NEAR(ss.x[1], 2.5018759e5, 1.0);
   // Zc is quoted to 6 digits, so the flow matches to about 1e-6 relative.
@@ -67,9 +67,9 @@ TEST(EspSteadyState, InverseOfSteadyIsIdentity) {
     for (double zc = 0.10; zc <= 0.58 + 1e-9; zc += 0.06) {
       const Disturbances d{1.0e4 + 100 * f, 2.0e5 + 1e4 * zc};
       const SteadyState ss = SolveSteadyState(model, {f, zc}, d);
-      ASSERT_TRUE(ss.ok());
+      ASSERT_TRUE(ss.IsSolutionUsable());
       const InverseSolution inv = SolveInverse(model, ss.y.H_m, ss.y.qc_m3h, d);
-      ASSERT_TRUE(inv.ok()) << inv.message;
+      ASSERT_TRUE(inv.IsSolutionUsable()) << inv.message;
       EXPECT_NEAR(inv.u.f_Hz, f, 1e-9 * f);
       EXPECT_NEAR(inv.u.zc, zc, 1e-9 * zc);
       EXPECT_TRUE(inv.reachable);
@@ -99,7 +99,7 @@ TEST(EspSteadyState, SetPointsOfSpecSection9) {
   };
   for (const auto& c : cases) {
     const InverseSolution inv = SolveInverse(model, c.H, c.qc);
-    ASSERT_TRUE(inv.ok()) << inv.message;
+    ASSERT_TRUE(inv.IsSolutionUsable()) << inv.message;
     EXPECT_NEAR(inv.u.f_Hz, c.f, 6e-4 + 5e-3 * (c.H == 38.0)) << c.H << " m";
     EXPECT_NEAR(inv.u.zc, c.zc, 6e-5) << c.H << " m";
     EXPECT_EQ(inv.zone, c.zone) << c.H << " m";
@@ -112,7 +112,7 @@ TEST(EspSteadyState, DisturbancesShiftOnlyTheChoke) {
   const InverseSolution a = SolveInverse(model, 97.6, 3.3);
   const InverseSolution b =
       SolveInverse(model, 97.6, 3.3, {kNominalPm + 0.5e5, kNominalPr - 0.2e5});
-  ASSERT_TRUE(a.ok() && b.ok());
+  ASSERT_TRUE(a.IsSolutionUsable() && b.IsSolutionUsable());
   EXPECT_DOUBLE_EQ(a.u.f_Hz, b.u.f_Hz);
   EXPECT_GT(b.u.zc, a.u.zc);  // more back-pressure, less drive: open the choke further
 }

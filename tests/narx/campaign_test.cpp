@@ -46,7 +46,7 @@ TEST(NarxCampaign, RecordsTimeInputsAndStartsAtTheSteadyStateOfTheBoxCentre) {
   const esp::Model model;
   const CampaignOptions o = Small("zone3");
   const Campaign c = RunCampaign(model, o);
-  ASSERT_TRUE(c.summary.ok()) << c.summary.message;
+  ASSERT_TRUE(c.summary.IsSolutionUsable()) << c.summary.message;
   ASSERT_EQ(c.samples.size(), 600u);
   EXPECT_EQ(c.summary.samples, 600);
   EXPECT_GT(c.summary.integrator_steps, 0);
@@ -58,7 +58,7 @@ TEST(NarxCampaign, RecordsTimeInputsAndStartsAtTheSteadyStateOfTheBoxCentre) {
     EXPECT_EQ(c.samples[k].y.H_m, c.samples[k].y_true.H_m);  // no noise by default
   }
   const auto ss = esp::SolveSteadyState(model, {37.5, 0.44});
-  ASSERT_TRUE(ss.ok());
+  ASSERT_TRUE(ss.IsSolutionUsable());
   EXPECT_NEAR(c.samples[0].y.H_m, ss.y.H_m, 1e-9);
   EXPECT_NEAR(c.samples[0].y.qc_m3h, ss.y.qc_m3h, 1e-9);
 }
@@ -69,14 +69,14 @@ TEST(NarxCampaign, OutputsAfterALongHoldAreTheSteadyStateOfThatHoldsInput) {
   // of the next segment must equal the steady state of the held level, not of the new one.
   const esp::Model model;
   const Campaign c = RunCampaign(model, Small("single", 3000, 4));
-  ASSERT_TRUE(c.summary.ok()) << c.summary.message;
+  ASSERT_TRUE(c.summary.IsSolutionUsable()) << c.summary.message;
   int checked = 0;
   const auto& segs = c.excitation.segments;
   for (size_t i = 0; i + 1 < segs.size(); ++i) {
     if (segs[i].length < 120) continue;
     const int k = segs[i + 1].start;
     const auto ss = esp::SolveSteadyState(model, segs[i].u);
-    ASSERT_TRUE(ss.ok());
+    ASSERT_TRUE(ss.IsSolutionUsable());
     EXPECT_NEAR(c.samples[k].y.H_m, ss.y.H_m, 1e-3 * ss.y.H_m) << "segment " << i;
     EXPECT_NEAR(c.samples[k].y.qc_m3h, ss.y.qc_m3h, 1e-3 * ss.y.qc_m3h) << "segment " << i;
     EXPECT_EQ(c.samples[k].u.f_Hz, segs[i + 1].u.f_Hz);
@@ -107,7 +107,7 @@ TEST(NarxCampaign, ParallelRunsMatchSerialRunsForAnyThreadCount) {
   const auto two = RunCampaigns(model, all, 2);
   ASSERT_EQ(one.size(), 5u);
   for (size_t i = 0; i < all.size(); ++i) {
-    ASSERT_TRUE(one[i].summary.ok());
+    ASSERT_TRUE(one[i].summary.IsSolutionUsable());
     EXPECT_EQ(CampaignCsv(one[i]), CampaignCsv(two[i]));
     EXPECT_EQ(CampaignJson(one[i]), CampaignJson(two[i]));
   }
@@ -124,7 +124,7 @@ TEST(NarxCampaign, NoiseHasTheRequestedSpreadAndKeepsTheTrueOutputs) {
   const Campaign noisy = RunCampaign(model, o);
   o.noise.enabled = false;
   const Campaign clean = RunCampaign(model, o);
-  ASSERT_TRUE(noisy.summary.ok());
+  ASSERT_TRUE(noisy.summary.IsSolutionUsable());
   double s2H = 0, s2q = 0;
   for (size_t k = 0; k < noisy.samples.size(); ++k) {
     const auto& r = noisy.samples[k];
@@ -147,7 +147,7 @@ TEST(NarxCampaign, SlowDisturbancesStayInRangeAndMoveSlowly) {
   o.disturbances.mode = DisturbanceMode::kSlowRandom;
   o.disturbances.period_samples = 100;
   const Campaign c = RunCampaign(model, o);
-  ASSERT_TRUE(c.summary.ok()) << c.summary.message;
+  ASSERT_TRUE(c.summary.IsSolutionUsable()) << c.summary.message;
   const auto& dc = o.disturbances;
   double lo = 1e300, hi = -1e300;
   for (size_t k = 0; k < c.samples.size(); ++k) {

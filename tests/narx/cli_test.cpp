@@ -147,7 +147,7 @@ TEST(NarxCli, BadInputIsAClearErrorWithNothingWritten) {
       {{"datagen", "--campaign", "zone9", "--out", out}, "unknown campaign 'zone9'"},
       {{"datagen", "--campaign", "zone1", "--hold-max", "0", "--out", out}, "hold"},
       {{"datagen", "--campaign", "zone1", "--box", "30,20,0.1,0.3", "--out", out},
-       "frequency range"},
+       "f_min_Hz < f_max_Hz"},
       {{"datagen", "--campaign", "zone1", "--samples", "10", "--out",
         (dir / "file" / "x").string()},
        "cannot create output directory"},

@@ -113,6 +113,7 @@ TEST(NarxSeriesCsv, MissingColumnsAreAllNamed) {
 TEST(NarxSeriesCsv, WithoutATimeColumnTheGivenSampleTimeIsUsed) {
   TempDir dir;
   SeriesCsvOptions o;
+  o.time_column.clear();
   EXPECT_FALSE(o.IsValid(nullptr));  // neither a time column nor a sample time
   o.sample_time_s = 10;
   const TimeSeries ts = ReadSeriesCsv(Write(dir, "n.csv", Good(3)), o);

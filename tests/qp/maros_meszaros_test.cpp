@@ -36,7 +36,7 @@ TEST_P(MarosMeszaros, QpSolvesToReference) {
   solver.Setup(p.P, p.q, p.A, p.l, p.u);
   const Status status = solver.Solve();
   const Solution& s = solver.solution();
-  ASSERT_EQ(status, Status::kSolved) << StatusName(status) << ": " << solver.info().message;
+  ASSERT_EQ(status, Status::kSolved) << ToString(status) << ": " << solver.info().message;
   // Objective computed here, not taken from Info.
   const double obj = 0.5 * s.x.dot(p.P * s.x) + p.q.dot(s.x) + p.r;
   const double ref = *p.reference_objective;

@@ -617,7 +617,7 @@ TEST(QpBadScaling, InfeasibilityOfBadlyScaledDataIsCertifiedOrNotClaimed) {
       // Never a solution; an infeasibility claim only with a certificate that verifies.
       ASSERT_TRUE(st == Status::kPrimalInfeasible || st == Status::kIllConditioned ||
                   st == Status::kNumericalError)
-          << "a = " << a << ", c = " << c << ": " << StatusName(st);
+          << "a = " << a << ", c = " << c << ": " << ToString(st);
       if (st == Status::kPrimalInfeasible) {
         EXPECT_EQ(RelativePrimalCertificateViolation(d, s.info().primal_certificate), "")
             << "a = " << a << ", c = " << c;

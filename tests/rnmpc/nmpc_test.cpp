@@ -82,7 +82,7 @@ TEST(RnmpcNmpc, CommandsStayInTheInputBoxForUnreachableTargetsAndStarts) {
   auto nmpc = MechanisticController(model, spec);
   const esp::Inputs start{70.0, 0.7};
   const esp::SteadyState ss = esp::SolveSteadyState(model, start);
-  ASSERT_TRUE(ss.ok()) << ss.message;
+  ASSERT_TRUE(ss.IsSolutionUsable()) << ss.message;
   nmpc->Reset(start, Eigen::Vector2d(ss.y.H_m, ss.y.qc_m3h));
   esp::Inputs applied = start;
   for (int k = 0; k < 6; ++k) {

@@ -147,7 +147,7 @@ TEST(RobustnessDraw, EpisodesFollowTheDesign) {
     int near = 0;
     for (const auto& sp : s.setpoints) {
       const esp::InverseSolution inv = esp::SolveInverse(nominal, sp.H_m, sp.qc_m3h);
-      ASSERT_TRUE(inv.ok());
+      ASSERT_TRUE(inv.IsSolutionUsable());
       EXPECT_TRUE(inv.reachable);
       const double m = env.BandMargin(sp.qc_m3h, sp.H_m);
       EXPECT_GE(m, 2.0 - 1e-9);
@@ -164,12 +164,12 @@ TEST(RobustnessDraw, EpisodesFollowTheDesign) {
     const esp::Model plant(d.plant_params);
     const auto inv =
         esp::SolveInverse(plant, s.setpoints[0].H_m, s.setpoints[0].qc_m3h, d.plant_disturbances);
-    ASSERT_TRUE(inv.ok());
+    ASSERT_TRUE(inv.IsSolutionUsable());
     EXPECT_GE(inv.u.f_Hz, 30.0);
     EXPECT_LE(inv.u.f_Hz, 60.0);
     // and starts inside the band in force
     const auto start = esp::SolveSteadyState(plant, *s.initial_inputs, d.plant_disturbances);
-    ASSERT_TRUE(start.ok());
+    ASSERT_TRUE(start.IsSolutionUsable());
     EXPECT_GE(env.BandMargin(start.y.qc_m3h, start.y.H_m), 0.0);
     tight += d.tight;
     biased += d.bias_input != "none";

@@ -32,7 +32,7 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
     EXPECT_TRUE(s.IsValid(&error)) << id << ": " << error;
     for (const auto& sp : s.setpoints) {
       const auto inv = esp::SolveInverse(model, sp.H_m, sp.qc_m3h);
-      EXPECT_TRUE(inv.ok() && inv.reachable) << id << " set-point " << sp.H_m;
+      EXPECT_TRUE(inv.IsSolutionUsable() && inv.reachable) << id << " set-point " << sp.H_m;
       // every set-point lies inside the envelope in force
       const esp::Envelope env(model, s.envelope);
       EXPECT_GT(env.BandMargin(sp.qc_m3h, sp.H_m), 0) << id << " " << sp.H_m;

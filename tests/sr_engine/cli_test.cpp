@@ -8,6 +8,7 @@
 #include "srmpc/common/json_io.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/pareto.h"
+#include "srmpc/sr_engine/search.h"
 
 namespace srmpc::sr {
 namespace {
@@ -64,8 +65,8 @@ TEST(SrCli, FitCsvWritesFrontAndTable) {
   EXPECT_NE(show.out.find("complexity"), std::string::npos);
 }
 
-TEST(SrCli, FitDatasetFolderAndResume) {
-  test::TempDir dir;
+// A NARX data-set folder as --dataset: H_t0 from its own lag and one input lag.
+void WriteDatasetFolder(const test::TempDir& dir) {
   std::ofstream(dir / "dataset.json") << R"({"schema": "srmpc.dataset", "outputs": ["H"],
       "splits": {"train": "train.csv", "validation": "validation.csv"}, "scaler": {"kind": "none"}})";
   for (const char* name : {"train.csv", "validation.csv"}) {
@@ -76,23 +77,53 @@ TEST(SrCli, FitDatasetFolderAndResume) {
       out << 0.9 * h1 + 0.1 * f0 << "," << h1 << "," << f0 << "\n";
     }
   }
+}
+
+// The run is interrupted by an iteration budget (2 of 4), continued from its checkpoint, and
+// must then equal one uninterrupted 4-iteration run with the same seed (on another thread
+// count): a second run that started afresh would not say "resumed" and, from another random
+// state, would not reproduce the uninterrupted front.
+TEST(SrCli, FitDatasetFolderAndResume) {
+  test::TempDir dir;
+  WriteDatasetFolder(dir);
   WriteOptions(dir / "opts.json");
-  const std::string out = (dir / "front.json").string();
-  auto r = RunSrmpc({"fit", "--dataset", dir.path().string(), "--target", "H_t0", "--options",
-                     (dir / "opts.json").string(), "--niterations", "2", "--out", out, "--quiet",
-                     "--checkpoint-interval", "0"});
+  const std::string out = (dir / "front.json").string(), ck = out + ".checkpoint.json";
+  const std::vector<std::string> common = {
+      "fit", "--dataset", dir.path().string(), "--target", "H_t0", "--seed", "11", "--quiet"};
+  auto fit = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = common;
+    args.insert(args.end(), extra.begin(), extra.end());
+    return RunSrmpc(args);
+  };
+  auto r = fit({"--options", (dir / "opts.json").string(), "--niterations", "2", "--out", out,
+                "--threads", "2", "--checkpoint-interval", "0"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const nlohmann::json j = ReadJsonFile(out);
-  EXPECT_EQ(j["features"], nlohmann::json({"H_t1", "f_t0"}));
-  EXPECT_EQ(j["dataset"]["scaler"]["kind"], "none");
-  EXPECT_EQ(j["search"]["iterations"], 2);
-  ASSERT_TRUE(std::filesystem::exists(out + ".checkpoint.json"));
-  r = RunSrmpc({"fit", "--dataset", dir.path().string(), "--target", "H_t0", "--niterations", "4",
-                "--out", out, "--quiet", "--resume"});
+  const nlohmann::json first = ReadJsonFile(out);
+  EXPECT_EQ(first["features"], nlohmann::json({"H_t1", "f_t0"}));
+  EXPECT_EQ(first["dataset"]["scaler"]["kind"], "none");
+  EXPECT_EQ(first["search"]["iterations"], 2);
+  EXPECT_EQ(first["search"]["resumed"], false);
+  ASSERT_TRUE(std::filesystem::exists(ck));
+  SearchOptions stored;
+  EXPECT_EQ(ReadCheckpoint(ck, &stored).iteration, 2);  // where the second run must start
+  EXPECT_EQ(stored.seed, 11u);
+
+  r = fit({"--niterations", "4", "--out", out, "--threads", "2", "--resume"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
-  const ParetoFront f = ReadFront(out);
-  EXPECT_EQ(f.search["iterations"], 4);
-  EXPECT_FALSE(f.members.empty());
+  const nlohmann::json resumed = ReadJsonFile(out);
+  EXPECT_EQ(resumed["search"]["iterations"], 4);
+  EXPECT_EQ(resumed["search"]["resumed"], true);
+  EXPECT_EQ(ReadCheckpoint(ck, nullptr).iteration, 4);
+
+  const std::string whole_out = (dir / "whole.json").string();
+  r = fit({"--options", (dir / "opts.json").string(), "--niterations", "4", "--out", whole_out,
+           "--threads", "1", "--no-checkpoint"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const nlohmann::json whole = ReadJsonFile(whole_out);
+  EXPECT_EQ(whole["search"]["resumed"], false);
+  ASSERT_FALSE(resumed["front"].empty());
+  EXPECT_EQ(resumed["front"], whole["front"]);
+  EXPECT_EQ(resumed["search"]["evaluations"], whole["search"]["evaluations"]);
 }
 
 TEST(SrCli, BadInputGivesClearErrorsAndNoOutput) {

@@ -43,7 +43,9 @@ struct StepSummary {
   long steps = 0;  // internal BDF steps
   long rhs_evaluations = 0;
   long jacobian_evaluations = 0;
-  bool ok() const { return status == StepStatus::kSuccess; }
+  bool IsSolutionUsable() const { return status == StepStatus::kSuccess; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // Sensitivities of the state at the end of one interval: x(T) with respect to the state at its

@@ -25,7 +25,9 @@ struct SteadyState {
   Outputs y;                // outputs at x with the same inputs
   double residual_Pa = 0;   // R(q) at the solution [Pa]
   int iterations = 0;       // Brent iterations
-  bool ok() const { return status == SteadyStateStatus::kSolved; }
+  bool IsSolutionUsable() const { return status == SteadyStateStatus::kSolved; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // The steady state for constant inputs and disturbances.
@@ -43,7 +45,9 @@ struct InverseSolution {
   Outputs y;
   int zone = 0;            // ClassifyZone(u): nearest zone when outside the input box
   bool reachable = false;  // u lies inside the admissible input box (30-60 Hz, Zc 0.10-0.58)
-  bool ok() const { return status == SteadyStateStatus::kSolved; }
+  bool IsSolutionUsable() const { return status == SteadyStateStatus::kSolved; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // Inputs for a set-point (H [m], q_c [m3/h]). f depends on the pump curve only; the

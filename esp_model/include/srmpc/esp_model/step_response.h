@@ -31,7 +31,9 @@ struct StepResponseResult {
   int settling_samples_qc = -1;
   // Relative gap between the last sample and the analytic steady state of u1.
   double final_error_H = 0, final_error_qc = 0;
-  bool ok() const { return series.ok && before.ok() && after.ok(); }
+  bool IsSolutionUsable() const {
+    return series.ok && before.IsSolutionUsable() && after.IsSolutionUsable();
+  }
 };
 
 StepResponseResult RunStepResponse(const Model& model, const SimulatorOptions& options,

@@ -97,7 +97,9 @@ struct CampaignSummary {
   long rhs_evaluations = 0;
   long jacobian_evaluations = 0;
   double wall_time_s = 0;
-  bool ok() const { return status == CampaignStatus::kSuccess; }
+  bool IsSolutionUsable() const { return status == CampaignStatus::kSuccess; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 struct Campaign {

@@ -38,13 +38,17 @@ const char* ToString(HorizonErrorStatus status);
 
 struct HorizonErrorSummary {
   HorizonErrorStatus status = HorizonErrorStatus::kNotRun;
-  std::string message;
+  std::string message = "HorizonPredictionError was not called";
   int horizon = 0;
   long starts = 0;   // predictions started (rows - horizon + 1)
   double mse = 0;    // mean over starts and steps of ((yhat - y) / s_y)^2, s_y the data set's scale
   double rmse = 0;   // the same in physical units of the output
   double nrmse = 0;  // 100 * rmse / (max y - min y) over the split [%]
   double range = 0;  // max y - min y, physical
+
+  bool IsSolutionUsable() const { return status == HorizonErrorStatus::kSuccess; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // Throws srmpc::Error (naming the data set's files) for a split that is not chronological or

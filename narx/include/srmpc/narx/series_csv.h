@@ -15,8 +15,9 @@ namespace srmpc::narx {
 struct SeriesCsvOptions {
   std::vector<std::string> inputs = {"f_Hz", "zc"};      // exogenous input columns, >= 1
   std::vector<std::string> outputs = {"H_m", "qc_m3h"};  // output columns, >= 1
-  // Time column [s]; empty = none (rows are taken as regularly sampled at sample_time_s).
-  std::string time_column;
+  // Time column [s] (the column every campaign.csv has); empty = none (rows are taken as
+  // regularly sampled at sample_time_s).
+  std::string time_column = "t_s";
   // Sampling interval [s]. 0 = take it from the time column (the median step); > 0 and a time
   // column = check the steps against it. Required (> 0) without a time column.
   double sample_time_s = 0.0;

@@ -48,7 +48,7 @@ struct ValidationRow {
 
 struct ValidationSummary {
   ValidationStatus status = ValidationStatus::kNotRun;
-  std::string message;
+  std::string message = "ValidateModel was not called";
   std::string split;
   int rows = 0;
   long first_sample = 0;
@@ -63,6 +63,11 @@ struct ValidationSummary {
   double measured_range = 0;                  // max - min of the measured output, physical
   int diverged_at_row = -1;
   std::vector<ValidationRow> series;
+
+  // All three steps are finite (kDiverged keeps steps (1)-(2) but is not usable as a whole).
+  bool IsSolutionUsable() const { return status == ValidationStatus::kSuccess; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // Runs the protocol. Throws srmpc::Error (naming the data set's files) when the split is not

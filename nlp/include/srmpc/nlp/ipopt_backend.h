@@ -59,6 +59,8 @@ class IpoptBackend {
     bool IsSolutionUsable() const {
       return status == Status::kSolved || status == Status::kAcceptable;
     }
+    // One line for logs: status, message and the main counts.
+    std::string BriefReport() const;
   };
 
   static bool Available();

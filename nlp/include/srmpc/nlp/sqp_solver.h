@@ -167,6 +167,8 @@ class SqpSolver {
       return feasible && (status == Status::kConverged || status == Status::kIterationLimit ||
                           status == Status::kTimeLimit || status == Status::kLineSearchFailed);
     }
+    // One line for logs: status, message and the main counts.
+    std::string BriefReport() const;
   };
 
   SqpSolver();  // default Options

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <cstdint>
+#include <string>
 #include <vector>
 
 #include <Eigen/Core>
@@ -25,7 +26,7 @@ enum class Status {
 };
 
 // Short lower-case name, e.g. "solved", "primal_infeasible".
-const char* StatusName(Status status);
+const char* ToString(Status status);
 
 // True for kSolved (and kSolvedInaccurate, whose x is feasible within eps_primal).
 inline bool IsSolutionUsable(Status s) {
@@ -66,6 +67,10 @@ struct Info {
   // kDualInfeasible: d with P d = 0, q'd < 0 and A d in the recession cone of [l, u]
   // (size n, |d|_inf = 1).
   Eigen::VectorXd dual_certificate;
+
+  bool IsSolutionUsable() const { return qp::IsSolutionUsable(status); }
+  // One line: status, message, iterations, residuals and time.
+  std::string BriefReport() const;
 };
 
 }  // namespace srmpc::qp

@@ -55,6 +55,12 @@ struct ReportSummary {
   int runs = 0;
   int figures = 0;
   std::filesystem::path html;  // the report written
+
+  bool IsSolutionUsable() const {
+    return status == Status::kSuccess || status == Status::kPlotsSkipped;
+  }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 const char* ToString(ReportSummary::Status status);

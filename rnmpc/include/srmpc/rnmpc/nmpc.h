@@ -81,6 +81,8 @@ struct SqpSummary {
     return !fallback && (status == SqpStatus::kConverged || status == SqpStatus::kIterationLimit ||
                          status == SqpStatus::kTimeLimit || status == SqpStatus::kLineSearchFailed);
   }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // Which solver MultiModelNmpc runs on the problem of each controller iteration (nmpc_problem.h).

@@ -32,6 +32,9 @@ enum class FitStatus {
   kFailed,       // the initial constants give a non-finite prediction and no start recovered
 };
 
+// "not_run", "no_constants", "improved", "not_improved", "failed".
+const char* ToString(FitStatus status);
+
 struct FitSummary {
   FitStatus status = FitStatus::kNotRun;
   std::string message = "FitConstants was not called.";
@@ -39,6 +42,14 @@ struct FitSummary {
   int evaluations = 0;       // residual/Jacobian evaluations over all starts
   double initial_loss = -1;  // mean squared error before
   double final_loss = -1;    // mean squared error after (of the returned constants)
+
+  // The expression holds finite-loss constants (fitted or kept).
+  bool IsSolutionUsable() const {
+    return status == FitStatus::kNoConstants || status == FitStatus::kImproved ||
+           status == FitStatus::kNotImproved;
+  }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 // Fits e->constants on (x, y). `rng` drives the restarts (may be null when restarts == 0).

@@ -109,6 +109,12 @@ struct SearchSummary {
   double evaluations_per_second = 0;  // this session
   double baseline_loss = 0;           // loss of the best constant (the mean of y)
   bool resumed = false;
+
+  // The front comes from completed iterations (every status but kNotRun: a time-out, an early
+  // stop or an interruption still returns the front found so far).
+  bool IsSolutionUsable() const { return status != SearchStatus::kNotRun; }
+  // One line for logs: status, message and the main counts.
+  std::string BriefReport() const;
 };
 
 struct ProgressInfo {
