@@ -121,6 +121,7 @@ def case_resume(srmpc, d):
     full, resumed = load(os.path.join(d, "full.json")), load(os.path.join(d, "part.json"))
     assert full["front"] == resumed["front"], "the resumed front differs from the uninterrupted one"
     assert resumed["search"]["iterations"] == 6
+    assert resumed["search"]["resumed"] is True and full["search"]["resumed"] is False
 
 
 def pid_of_rank(marker, rank):

@@ -100,7 +100,7 @@ TEST(NarxExcitation, InvalidOptionsAreRejectedWithTheField) {
   o = ExcitationOptions();
   o.box.zc_max = 1.5;
   EXPECT_FALSE(o.IsValid(&error));
-  EXPECT_NE(error.find("choke"), std::string::npos);
+  EXPECT_NE(error.find("zc_max"), std::string::npos);
   o = ExcitationOptions();
   o.box.f_min_Hz = 70;
   EXPECT_FALSE(o.IsValid(&error));

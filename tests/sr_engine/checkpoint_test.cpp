@@ -35,7 +35,8 @@ std::string Dump(const SearchResult& r, const SearchOptions& o, const Dataset& d
   DatasetBundle b;
   b.train = d;
   nlohmann::json j = FrontToJson(MakeFront(r, o, b));
-  j.erase("options");  // niterations differs between the runs compared below
+  j.erase("options");            // niterations differs between the runs compared below
+  j["search"].erase("resumed");  // says which run continued (checked on its own)
   return j.dump();
 }
 
