@@ -182,7 +182,9 @@ TEST(RnmpcScenario, BadFilesNameTheKey) {
   EXPECT_NE(load(R"({"samples": 10)").find("s.json:1:"), std::string::npos);
   EXPECT_NE(load(R"({"schema": "srmpc.pareto_front", "schema_version": 1})").find("schema"),
             std::string::npos);
-  EXPECT_NE(load(R"({"tuning": {"K": 3}})").find("K = 3"), std::string::npos);
+  EXPECT_NE(load(R"({"tuning": {"K": 3}})")
+                .find("filter.K: must be in (0, 2 (1 + omega) / (1 - omega)) (got 3)"),
+            std::string::npos);
 }
 
 }  // namespace
