@@ -238,6 +238,17 @@ void RunTimingTable(const esp::Model& plant, const narx::ModelsManifest& manifes
   }
 }
 
+// "cmp_s<scenario>_<controller>[_z<zones>]_<form>", the run's folder name.
+std::string ComparisonRunName(const std::string& scenario, ControllerKind kind,
+                              const std::vector<int>& ensemble, ConstraintCorrection form) {
+  std::string name = "cmp_s" + scenario + "_" + ToString(kind);
+  if (kind == ControllerKind::kRnmpcMz) {
+    name += "_z";
+    for (int z : ensemble) name += std::to_string(z);
+  }
+  return name + "_" + ToString(form);
+}
+
 // The paper's comparison: every comparison scenario x controller x constraint form (our SQP),
 // RNMPC_MZ once per comparison ensemble in the sweep scenarios (the full ensemble elsewhere).
 void RunComparison(const esp::Model& plant, const narx::ModelsManifest& manifest,
@@ -254,14 +265,9 @@ void RunComparison(const esp::Model& plant, const narx::ModelsManifest& manifest
           ControllerConfig cfg;
           cfg.kind = kind;
           cfg.ensemble = ensemble;
-          std::string name = "cmp_s" + s + "_" + ToString(kind);
-          if (kind == ControllerKind::kRnmpcMz) {
-            name += "_z";
-            for (int z : ensemble) name += std::to_string(z);
-          }
-          name += std::string("_") + ToString(form);
-          report->comparison.push_back(
-              RunOne(plant, manifest, name, s, cfg, NlpSolver::kSqp, o, nullptr, form));
+          report->comparison.push_back(RunOne(plant, manifest,
+                                              ComparisonRunName(s, kind, ensemble, form), s, cfg,
+                                              NlpSolver::kSqp, o, nullptr, form));
         }
       }
     }

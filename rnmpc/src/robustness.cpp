@@ -11,6 +11,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
@@ -73,9 +74,9 @@ const std::vector<Key>& Keys() {
   return keys;
 }
 
-bool Fail(std::string* error, const std::string& m) {
-  if (error) *error = "campaign config: " + m;
-  return false;
+// "campaign_config.<field>: <rule>", through the one validation helper.
+bool FailField(std::string* error, const std::string& field, const std::string& rule) {
+  return srmpc::Fail(error, "campaign_config." + field + ": " + rule);
 }
 
 std::string Num(double v) {
@@ -134,14 +135,14 @@ std::string JoinList(const std::vector<T>& v, F fmt) {
 
 bool CampaignConfig::IsValid(std::string* error) const {
   for (const Key& k : Keys()) {
-    if (k.d && !std::isfinite(this->*k.d))
-      return Fail(error, std::string(k.name) + " must be finite");
+    if (k.d && !std::isfinite(this->*k.d)) return FailField(error, k.name, "must be finite");
   }
   const auto range = [&](const char* name, double lo, double hi, double min_allowed,
                          double max_allowed) {
     if (!(lo <= hi && lo >= min_allowed && hi <= max_allowed)) {
-      return Fail(error, std::string(name) + ": need " + Num(min_allowed) + " <= min <= max <= " +
-                             Num(max_allowed) + " (got " + Num(lo) + ", " + Num(hi) + ")");
+      return FailField(error, std::string(name) + "_min, " + name + "_max",
+                       "must satisfy " + Num(min_allowed) + " <= min <= max <= " +
+                           Num(max_allowed) + " (got " + Num(lo) + ", " + Num(hi) + ")");
     }
     return true;
   };
@@ -165,44 +166,47 @@ bool CampaignConfig::IsValid(std::string* error) const {
                                 {"noise_sigma_qc_m3h", noise_sigma_qc_m3h},
                                 {"envelope_backoff_m", envelope_backoff_m},
                                 {"start_margin_min_m", start_margin_min_m}}) {
-    if (!(v >= 0)) return Fail(error, std::string(name) + " must be >= 0");
+    if (!(v >= 0)) return FailField(error, name, "must be >= 0");
   }
   // Offsets, steps and biases that would leave the model's physical domain (p_r <= 0, f <= 0,
   // Zc <= 0 at the box's corners; docs/plant.md section 6) are refused here rather than failing
   // episode by episode. The p_r offset and step may add up: together below the nominal p_r.
   const double pr_nominal_bar = esp::kNominalPr / kBar;
   if (!(pr_offset_bar + pr_step_bar < pr_nominal_bar)) {
-    return Fail(error, "pr_offset_bar + pr_step_bar must be below the nominal p_r of " +
-                           Num(pr_nominal_bar) + " bar (got " + Num(pr_offset_bar + pr_step_bar) +
-                           ")");
+    return FailField(error, "pr_offset_bar + pr_step_bar",
+                     "must be below the nominal p_r of " + Num(pr_nominal_bar) + " bar (got " +
+                         Num(pr_offset_bar + pr_step_bar) + ")");
   }
   if (!(pm_offset_bar + pm_step_bar <= 1.0)) {
-    return Fail(error,
-                "pm_offset_bar + pm_step_bar must be <= 1 bar (p_m stays above vacuum; got " +
-                    Num(pm_offset_bar + pm_step_bar) + ")");
+    return FailField(
+        error, "pm_offset_bar + pm_step_bar",
+        "must be <= 1 bar (p_m stays above vacuum; got " + Num(pm_offset_bar + pm_step_bar) + ")");
   }
   if (!(bias_f_Hz < esp::kFMin))
-    return Fail(error, "bias_f_Hz must be below " + Num(esp::kFMin) + " Hz");
-  if (!(bias_zc < esp::kZcMin)) return Fail(error, "bias_zc must be below " + Num(esp::kZcMin));
+    return FailField(error, "bias_f_Hz", "must be below " + Num(esp::kFMin) + " Hz");
+  if (!(bias_zc < esp::kZcMin))
+    return FailField(error, "bias_zc", "must be below " + Num(esp::kZcMin));
   if (!(noise_sigma_H_m <= 1000 && noise_sigma_qc_m3h <= 1000)) {
-    return Fail(error, "noise_sigma_H_m and noise_sigma_qc_m3h must be <= 1000");
+    return FailField(error, "noise_sigma_H_m, noise_sigma_qc_m3h", "must be <= 1000");
   }
   for (const auto& [name, v] : {std::pair{"bias_probability", bias_probability},
                                 {"noise_probability", noise_probability},
                                 {"near_limit_share", near_limit_share},
                                 {"tight_probability", tight_probability}}) {
-    if (!(v >= 0 && v <= 1)) return Fail(error, std::string(name) + " must be in [0, 1]");
+    if (!(v >= 0 && v <= 1)) return FailField(error, name, "must be in [0, 1]");
   }
   if (!(setpoints_min >= 1 && setpoints_min <= setpoints_max && setpoints_max <= 100)) {
-    return Fail(error, "need 1 <= setpoints_min <= setpoints_max <= 100");
+    return FailField(error, "setpoints_min, setpoints_max", "must satisfy 1 <= min <= max <= 100");
   }
   if (!(hold_min >= 1 && hold_min <= hold_max && hold_max <= 100000)) {
-    return Fail(error, "need 1 <= hold_min <= hold_max");
+    return FailField(error, "hold_min, hold_max",
+                     "must satisfy 1 <= hold_min <= hold_max <= 100000");
   }
   if (!(event_margin >= 1 && 2 * event_margin < setpoints_min * hold_min)) {
-    return Fail(error, "need 1 <= event_margin < (setpoints_min hold_min) / 2");
+    return FailField(error, "event_margin",
+                     "must satisfy 1 <= event_margin < (setpoints_min hold_min) / 2");
   }
-  if (!(max_redraws >= 0)) return Fail(error, "max_redraws must be >= 0");
+  if (!(max_redraws >= 0)) return FailField(error, "max_redraws", "must be >= 0");
   return true;
 }
 
