@@ -6,6 +6,7 @@
 #include <map>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/validation.h"
 #include "srmpc/narx/dataset_io.h"
 #include "srmpc/narx/extrapolation.h"
 #include "srmpc/narx/model.h"
@@ -55,23 +56,20 @@ int IndexOfComplexity(const sr::ParetoFront& front, int complexity) {
 }  // namespace
 
 bool ManifestBuildOptions::IsValid(std::string* error) const {
-  auto fail = [&](const char* m) {
-    if (error) *error = m;
-    return false;
-  };
-  if (!(nominal_loss_ratio >= 1)) return fail("nominal_loss_ratio must be >= 1");
-  if (alternates < 0) return fail("alternates must be >= 0");
-  if (alternate_min_complexity < 1) return fail("alternate_min_complexity must be >= 1");
-  if (!(alternate_loss_ratio >= 1)) return fail("alternate_loss_ratio must be >= 1");
-  if (!(alternate_max_nrmse > 0)) return fail("alternate_max_nrmse must be > 0");
+  if (!(nominal_loss_ratio >= 1))
+    return Fail(error, "manifest_build.nominal_loss_ratio: must be >= 1");
+  if (alternates < 0) return Fail(error, "manifest_build.alternates: must be >= 0");
+  if (alternate_min_complexity < 1)
+    return Fail(error, "manifest_build.alternate_min_complexity: must be >= 1");
+  if (!(alternate_loss_ratio >= 1))
+    return Fail(error, "manifest_build.alternate_loss_ratio: must be >= 1");
+  if (!(alternate_max_nrmse > 0))
+    return Fail(error, "manifest_build.alternate_max_nrmse: must be > 0");
   if (zone_rule != "extrapolation" && zone_rule != "free-run")
-    return fail("zone_rule must be \"extrapolation\" or \"free-run\"");
-  if (zone_horizon < 1) return fail("zone_horizon must be >= 1");
-  std::string rule_error;
-  if (!extrapolation.IsValid(&rule_error)) {
-    if (error) *error = "extrapolation." + rule_error;
-    return false;
-  }
+    return Fail(error, "manifest_build.zone_rule: must be \"extrapolation\" or \"free-run\"");
+  if (zone_horizon < 1) return Fail(error, "manifest_build.zone_horizon: must be >= 1");
+  // The rule's own message names its field (extrapolation_rule.<field>).
+  if (!extrapolation.IsValid(error)) return false;
   return true;
 }
 

@@ -32,7 +32,7 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
     EXPECT_TRUE(s.IsValid(&error)) << id << ": " << error;
     for (const auto& sp : s.setpoints) {
       const auto inv = esp::SolveInverse(model, sp.H_m, sp.qc_m3h);
-      EXPECT_TRUE(inv.ok() && inv.reachable) << id << " set-point " << sp.H_m;
+      EXPECT_TRUE(inv.IsSolutionUsable() && inv.reachable) << id << " set-point " << sp.H_m;
       // every set-point lies inside the envelope in force
       const esp::Envelope env(model, s.envelope);
       EXPECT_GT(env.BandMargin(sp.qc_m3h, sp.H_m), 0) << id << " " << sp.H_m;
@@ -182,7 +182,9 @@ TEST(RnmpcScenario, BadFilesNameTheKey) {
   EXPECT_NE(load(R"({"samples": 10)").find("s.json:1:"), std::string::npos);
   EXPECT_NE(load(R"({"schema": "srmpc.pareto_front", "schema_version": 1})").find("schema"),
             std::string::npos);
-  EXPECT_NE(load(R"({"tuning": {"K": 3}})").find("K = 3"), std::string::npos);
+  EXPECT_NE(load(R"({"tuning": {"K": 3}})")
+                .find("filter.K: must be in (0, 2 (1 + omega) / (1 - omega)) (got 3)"),
+            std::string::npos);
 }
 
 }  // namespace
