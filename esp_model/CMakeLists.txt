@@ -9,6 +9,7 @@ srmpc_add_library(esp_model
     src/zones.cpp
     src/simulator.cpp
     src/plant.cpp
+    src/sampled.cpp
     src/series.cpp
     src/step_response.cpp
     src/perturbation.cpp

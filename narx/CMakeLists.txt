@@ -4,7 +4,6 @@
 # predictors with derivatives for the controllers.
 srmpc_add_library(narx
   SOURCES
-    src/random.cpp
     src/lhs.cpp
     src/excitation.cpp
     src/campaign.cpp

@@ -19,6 +19,7 @@
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/narx/dataset_io.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/parser.h"
@@ -150,7 +151,7 @@ int RunBaseline(int argc, char** argv) {
     const std::string target =
         vm.count("target") ? vm["target"].as<std::string>() : meta.value("target", std::string());
     if (target.empty()) throw srmpc::Error(dir.string() + ": no target (give --target)");
-    const sr::DatasetBundle data = sr::LoadDatasetDir(dir, target);
+    const sr::DatasetBundle data = narx::LoadDatasetDir(dir, target);
     std::optional<sr::Dataset> test;
     if (meta.contains("splits") && meta["splits"].contains("test")) {
       const fs::path p = dir / meta["splits"]["test"].get<std::string>();

@@ -28,7 +28,7 @@ int SelectFromCampaign(const po::variables_map& vm) {
   const std::filesystem::path path =
       std::filesystem::path(vm["campaign"].as<std::string>()) / "robustness.json";
   const nlohmann::json report = ReadJsonFile(path);
-  CheckSchema(report, "srmpc.robustness", 1, path.string());
+  CheckSchema(report, "srmpc.robustness", rnmpc::kRobustnessSchemaVersion, path.string());
   const rnmpc::EnsembleChoice c = rnmpc::SelectEnsemble(report, vm["alpha"].as<double>());
   if (vm["json"].as<bool>()) {
     nlohmann::json j = {

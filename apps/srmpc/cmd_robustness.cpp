@@ -22,6 +22,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/parallel.h"
+#include "srmpc/common/random.h"
 #include "srmpc/mpi/mpi.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/robustness.h"
@@ -166,8 +167,9 @@ int Robustness(int argc, char** argv) {
     if (root) {
       fs::create_directories(out);
       nlohmann::json campaign = {{"schema", "srmpc.robustness_campaign"},
-                                 {"schema_version", 1},
+                                 {"schema_version", rnmpc::kRobustnessSchemaVersion},
                                  {"seed", seed},
+                                 {"rng", kRngName},
                                  {"controllers", info.controllers},
                                  {"config", CampaignConfigToJson(config)}};
       std::set<std::string> done;
@@ -178,11 +180,12 @@ int Robustness(int argc, char** argv) {
                       " holds no campaign (campaign.json, episodes.csv)");
         }
         const nlohmann::json old = ReadJsonFile(campaign_path);
-        for (const char* k : {"seed", "controllers", "config"}) {
+        for (const char* k : {"rng", "seed", "controllers", "config"}) {
           if (!old.contains(k) || old[k] != campaign[k]) {
             throw Error("--resume: '" + std::string(k) + "' differs from " +
                         campaign_path.string() +
-                        " (resume with the same --seed, --controllers, --ensembles and --config)");
+                        " (resume with the same --seed, --controllers, --ensembles and --config, "
+                        "and a folder written by this version: 'rng' names the generator)");
           }
         }
         bool cut = false;

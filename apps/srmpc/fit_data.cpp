@@ -6,6 +6,7 @@
 
 #include "command.h"
 #include "srmpc/common/error.h"
+#include "srmpc/narx/dataset_io.h"
 
 namespace srmpc::cli {
 
@@ -20,7 +21,7 @@ void CheckFitDataFlags(const boost::program_options::variables_map& vm) {
 
 sr::DatasetBundle LoadFitData(const boost::program_options::variables_map& vm,
                               const std::string& target) {
-  if (vm.count("dataset")) return sr::LoadDatasetDir(vm["dataset"].as<std::string>(), target);
+  if (vm.count("dataset")) return narx::LoadDatasetDir(vm["dataset"].as<std::string>(), target);
   const std::optional<std::filesystem::path> valid =
       vm.count("valid") ? std::optional<std::filesystem::path>(vm["valid"].as<std::string>())
                         : std::nullopt;

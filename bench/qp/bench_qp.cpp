@@ -13,7 +13,6 @@
 #include <cstdio>
 #include <filesystem>
 #include <map>
-#include <random>
 #include <string>
 #include <vector>
 
@@ -71,7 +70,7 @@ const MpcSet& Instances() {
   static const MpcSet set = [] {
     MpcSet s;
     s.mpc = MakeMpcQp(2026);
-    std::mt19937 rng(7);
+    Rng rng(7);
     Solver solver;
     Eigen::VectorXd q, l, u;
     s.mpc.Vectors(Eigen::VectorXd::Zero(2 * s.mpc.nx), &q, &l, &u);
@@ -132,8 +131,7 @@ void BM_MpcWarm(benchmark::State& state) {
   mpc.Vectors(x, &q, &l, &u);
   solver.Setup(mpc.P, q, mpc.A, l, u);
   solver.Solve();
-  std::mt19937 rng(11);
-  std::normal_distribution<double> g;
+  Rng rng(11);
   std::vector<double> us, cpu_us;
   us.reserve(1 << 16);
   cpu_us.reserve(1 << 16);
@@ -147,7 +145,7 @@ void BM_MpcWarm(benchmark::State& state) {
     } else {
       const Eigen::VectorXd u0 = solver.solution().x.head(mpc.nu);
       x.head(mpc.nx) = mpc.Ad * x.head(mpc.nx) + mpc.Bd * u0;
-      for (int i = 0; i < mpc.nx; ++i) x[i] += 0.002 * g(rng);
+      for (int i = 0; i < mpc.nx; ++i) x[i] += 0.002 * rng.Normal();
       mpc.Vectors(x, &q, &l, &u);
       probe.Setup(mpc.P, q, mpc.A, l, u);
       if (probe.Solve() != Status::kSolved) {

@@ -22,19 +22,18 @@ void MpcQp::Vectors(const Eigen::VectorXd& x0, Eigen::VectorXd* q, Eigen::Vector
 }
 
 MpcQp MakeMpcQp(unsigned seed, int m) {
-  std::mt19937 rng(seed);
-  std::normal_distribution<double> g;
+  Rng rng(seed);
   MpcQp mpc;
   const int nx = mpc.nx, nu = mpc.nu, N = mpc.horizon;
   mpc.Ad.resize(nx, nx);
   for (int i = 0; i < nx; ++i)
-    for (int j = 0; j < nx; ++j) mpc.Ad(i, j) = g(rng);
+    for (int j = 0; j < nx; ++j) mpc.Ad(i, j) = rng.Normal();
   // Scale to spectral radius 0.98 (a lightly damped plant).
   const double radius = mpc.Ad.eigenvalues().cwiseAbs().maxCoeff();
   mpc.Ad *= 0.98 / radius;
   mpc.Bd.resize(nx, nu);
   for (int i = 0; i < nx; ++i)
-    for (int j = 0; j < nu; ++j) mpc.Bd(i, j) = g(rng);
+    for (int j = 0; j < nu; ++j) mpc.Bd(i, j) = rng.Normal();
   mpc.Phi.setZero(nx * N, nx);
   mpc.Gamma.setZero(nx * N, nu * N);
   Eigen::MatrixXd Ak = Eigen::MatrixXd::Identity(nx, nx);
@@ -56,14 +55,13 @@ MpcQp MakeMpcQp(unsigned seed, int m) {
   const int nout = m - nbox;
   mpc.F.setZero(nout, nx * N);
   mpc.fbound.resize(nout);
-  std::uniform_real_distribution<double> uni(0.3, 1.0);
   for (int r = 0; r < nout; ++r) {
     const int k = r % N;
     Eigen::VectorXd dir(nx);
-    for (int i = 0; i < nx; ++i) dir[i] = g(rng);
+    for (int i = 0; i < nx; ++i) dir[i] = rng.Normal();
     dir.normalize();
     mpc.F.block(r, k * nx, 1, nx) = dir.transpose();
-    mpc.fbound[r] = uni(rng);
+    mpc.fbound[r] = 0.3 + 0.7 * rng.Uniform();
   }
   mpc.A.resize(m, nbox);
   mpc.A.topRows(nbox).setIdentity();
@@ -71,13 +69,12 @@ MpcQp MakeMpcQp(unsigned seed, int m) {
   return mpc;
 }
 
-Eigen::VectorXd RandomState(const MpcQp& mpc, std::mt19937* rng) {
-  std::normal_distribution<double> g;
+Eigen::VectorXd RandomState(const MpcQp& mpc, Rng* rng) {
   // A small initial state and a set-point well outside the output constraints, so that the
   // optimum presses against several of them.
   Eigen::VectorXd x0(2 * mpc.nx);
-  for (int i = 0; i < mpc.nx; ++i) x0[i] = 0.2 * g(*rng);
-  for (int i = 0; i < mpc.nx; ++i) x0[mpc.nx + i] = 2.0 * g(*rng);
+  for (int i = 0; i < mpc.nx; ++i) x0[i] = 0.2 * rng->Normal();
+  for (int i = 0; i < mpc.nx; ++i) x0[mpc.nx + i] = 2.0 * rng->Normal();
   return x0;
 }
 

@@ -3,9 +3,9 @@
 // constraints |G x_k| <= g on the predicted states, 200 rows in all.
 #pragma once
 
-#include <random>
-
 #include <Eigen/Core>
+
+#include "srmpc/common/random.h"
 
 namespace srmpc::qp::bench {
 
@@ -27,6 +27,6 @@ struct MpcQp {
 MpcQp MakeMpcQp(unsigned seed, int m = 200);
 
 // A random [initial state; set-point] that makes a good number of constraints active.
-Eigen::VectorXd RandomState(const MpcQp& mpc, std::mt19937* rng);
+Eigen::VectorXd RandomState(const MpcQp& mpc, Rng* rng);
 
 }  // namespace srmpc::qp::bench

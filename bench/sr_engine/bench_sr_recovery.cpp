@@ -29,13 +29,13 @@
 
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/options.h"
 #include "srmpc/sr_engine/pareto.h"
 #include "srmpc/sr_engine/parser.h"
-#include "srmpc/sr_engine/random.h"
 #include "srmpc/sr_engine/search.h"
 
 namespace srmpc::sr {

@@ -48,23 +48,7 @@ bool StepsInDomain(const PlantOptions& o, std::string* error) {
 MeasurementNoise::MeasurementNoise(double sigma_H_m, double sigma_qc_m3h, std::uint64_t seed)
     : sigma_H_(sigma_H_m), sigma_qc_(sigma_qc_m3h), rng_(seed) {}
 
-double MeasurementNoise::Normal() {
-  if (have_spare_) {
-    have_spare_ = false;
-    return spare_;
-  }
-  // Marsaglia's polar method on uniforms built from the top 53 bits of the generator.
-  double u, v, s;
-  do {
-    u = 2.0 * (static_cast<double>(rng_() >> 11) * 0x1.0p-53) - 1.0;
-    v = 2.0 * (static_cast<double>(rng_() >> 11) * 0x1.0p-53) - 1.0;
-    s = u * u + v * v;
-  } while (s >= 1.0 || s == 0.0);
-  const double m = std::sqrt(-2.0 * std::log(s) / s);
-  spare_ = v * m;
-  have_spare_ = true;
-  return u * m;
-}
+double MeasurementNoise::Normal() { return rng_.Normal(); }
 
 void MeasurementNoise::Apply(Outputs* y) {
   if (sigma_H_ == 0 && sigma_qc_ == 0) return;

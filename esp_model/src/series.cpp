@@ -2,6 +2,7 @@
 
 #include <cmath>
 
+#include "srmpc/esp_model/sampled.h"
 #include "srmpc/esp_model/steady_state.h"
 
 namespace srmpc::esp {
@@ -41,19 +42,21 @@ SeriesResult SimulateSeries(const Model& model, const SimulatorOptions& options,
     x = ss.x;
   }
   Simulator sim(model, options);
+  const int n = static_cast<int>(inputs.size());
   r.rows.reserve(inputs.size());
-  r.rows.push_back(
-      {inputs[0].t_s, inputs[0].u, inputs[0].d, model.Evaluate(x, inputs[0].u, inputs[0].d)});
-  StepSummary step;
-  for (size_t k = 1; k < inputs.size(); ++k) {
-    const SeriesInput& prev = inputs[k - 1];
-    if (!sim.Advance(&x, prev.u, prev.d, inputs[k].t_s - prev.t_s, &step)) {
-      r.message = "row " + std::to_string(k) + ": integration over [" + std::to_string(prev.t_s) +
-                  ", " + std::to_string(inputs[k].t_s) + "] s failed: " + step.message;
-      return r;
-    }
-    r.integrator_steps += step.steps;
-    r.rows.push_back({inputs[k].t_s, inputs[k].u, inputs[k].d, model.Evaluate(x, prev.u, prev.d)});
+  const SampledRunSummary run = SimulateSampled(
+      &sim, &x, model.Evaluate(x, inputs[0].u, inputs[0].d), n, [&](int k, const Outputs& y) {
+        const SeriesInput& in = inputs[k];
+        r.rows.push_back({in.t_s, in.u, in.d, y});
+        return SampleInterval{in.u, in.d, k + 1 < n ? inputs[k + 1].t_s - in.t_s : 0.0};
+      });
+  r.integrator_steps = run.integrator_steps;
+  if (!run.ok) {
+    const int k = run.failed_sample;
+    r.message = "row " + std::to_string(k) + ": integration over [" +
+                std::to_string(inputs[k - 1].t_s) + ", " + std::to_string(inputs[k].t_s) +
+                "] s failed: " + run.failed_step.message;
+    return r;
   }
   r.ok = true;
   r.message = "ok";

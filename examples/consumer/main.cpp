@@ -2,11 +2,11 @@
 // symbolic regression and solves a small QP, using only the installed headers and libraries.
 #include <cmath>
 #include <cstdio>
-#include <random>
 #include <vector>
 
 #include <Eigen/Core>
 
+#include "srmpc/common/random.h"
 #include "srmpc/qp/solver.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
@@ -18,12 +18,11 @@ namespace {
 
 // Rows of (x0, x1, x2) uniform in [-2, 2] and y = x0*x1 + x2.
 srmpc::sr::Dataset MakeData(int rows, unsigned seed) {
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> u(-2.0, 2.0);
+  srmpc::Rng rng(seed);
   std::vector<std::vector<double>> x(3, std::vector<double>(rows));
   std::vector<double> y(rows);
   for (int i = 0; i < rows; ++i) {
-    for (auto& column : x) column[i] = u(rng);
+    for (auto& column : x) column[i] = -2.0 + 4.0 * rng.Uniform();
     y[i] = x[0][i] * x[1][i] + x[2][i];
   }
   return srmpc::sr::MakeDataset(x, y);

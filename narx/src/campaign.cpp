@@ -9,11 +9,12 @@
 #include "format.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/parallel.h"
+#include "srmpc/common/random.h"
 #include "srmpc/common/version.h"
 #include "srmpc/esp_model/plant.h"
+#include "srmpc/esp_model/sampled.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
-#include "srmpc/narx/random.h"
 
 namespace srmpc::narx {
 namespace {
@@ -181,35 +182,31 @@ Campaign RunCampaign(const esp::Model& model, const CampaignOptions& options,
                               DeriveSeed(options.seed, "noise/" + options.name));
   esp::Simulator sim(model, options.simulator);
   esp::State x = ss.x;
-  esp::Outputs y = ss.y;
   c.samples.reserve(n);
   constexpr int kProgressChunk = 1000;
-  for (int k = 0; k < n; ++k) {
-    if (k > 0) {
-      // Interval k-1: the previous row's input and disturbances, held for Ts.
-      const CampaignSample& prev = c.samples.back();
-      esp::StepSummary step;
-      if (!sim.Advance(&x, prev.u, prev.d, options.sample_time_s, &step)) {
-        finish(CampaignStatus::kIntegratorFailure,
-               "campaign " + options.name +
-                   ": integration failed on the interval ending at sample " + std::to_string(k) +
-                   ": " + step.message);
-        return c;
-      }
-      s.integrator_steps += step.steps;
-      s.rhs_evaluations += step.rhs_evaluations;
-      s.jacobian_evaluations += step.jacobian_evaluations;
-      y = model.Evaluate(x, prev.u, prev.d);
-    }
-    CampaignSample row;
-    row.t_s = k * options.sample_time_s;
-    row.u = c.excitation.inputs[k];
-    row.d = d[k];
-    row.y_true = y;
-    row.y = y;
-    noise.Apply(&row.y);
-    c.samples.push_back(row);
-    if (progress && (k + 1) % kProgressChunk == 0) progress(kProgressChunk);
+  // Row k: the outputs at t_k (produced by row k-1's input and disturbances, held for Ts), then
+  // row k's own input and disturbances.
+  const esp::SampledRunSummary run =
+      esp::SimulateSampled(&sim, &x, ss.y, n, [&](int k, const esp::Outputs& y) {
+        CampaignSample row;
+        row.t_s = k * options.sample_time_s;
+        row.u = c.excitation.inputs[k];
+        row.d = d[k];
+        row.y_true = y;
+        row.y = y;
+        noise.Apply(&row.y);
+        c.samples.push_back(row);
+        if (progress && (k + 1) % kProgressChunk == 0) progress(kProgressChunk);
+        return esp::SampleInterval{row.u, row.d, options.sample_time_s};
+      });
+  s.integrator_steps = run.integrator_steps;
+  s.rhs_evaluations = run.rhs_evaluations;
+  s.jacobian_evaluations = run.jacobian_evaluations;
+  if (!run.ok) {
+    finish(CampaignStatus::kIntegratorFailure,
+           "campaign " + options.name + ": integration failed on the interval ending at sample " +
+               std::to_string(run.failed_sample) + ": " + run.failed_step.message);
+    return c;
   }
   if (progress && n % kProgressChunk != 0) progress(n % kProgressChunk);
   finish(CampaignStatus::kSuccess,
@@ -295,6 +292,7 @@ nlohmann::json CampaignJson(const Campaign& c) {
       {"producer", kProducer},
       {"campaign", o.name},
       {"seed", o.seed},
+      {"rng", kRngName},
       {"stream_seeds",
        {{"lhs", DeriveSeed(o.seed, "lhs/" + o.name)},
         {"noise", DeriveSeed(o.seed, "noise/" + o.name)},

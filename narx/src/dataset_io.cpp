@@ -1,10 +1,12 @@
 #include "srmpc/narx/dataset_io.h"
 
 #include <algorithm>
+#include <set>
 
 #include "format.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/random.h"
 #include "srmpc/common/version.h"
 
 namespace srmpc::narx {
@@ -113,6 +115,7 @@ nlohmann::json DatasetJson(const Dataset& d) {
       {"schema", kDatasetSchema},
       {"schema_version", kDatasetSchemaVersion},
       {"producer", kProducer},
+      {"rng", kRngName},
       {"target", t.target + "_t0"},
       {"target_output", t.target},
       {"outputs", outputs},
@@ -170,6 +173,76 @@ LoadedDataset ReadDataset(const fs::path& dir) {
   ld.validation = read("validation");
   ld.test = read("test");
   return ld;
+}
+
+namespace {
+
+CsvTable ReadFitTable(const fs::path& p) {
+  CsvReadOptions o;
+  o.allow_non_finite = true;  // sr::DatasetFromTable reports NaN with the column name
+  return ReadCsv(p, o);
+}
+
+}  // namespace
+
+sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target) {
+  const auto meta_path = dir / "dataset.json";
+  if (!std::filesystem::exists(meta_path)) {
+    throw Error(dir.string() + ": not a dataset folder (no dataset.json)");
+  }
+  const nlohmann::json meta = ReadJsonFile(meta_path);
+  const std::string where = meta_path.string();
+  if (!meta.is_object()) throw Error(where + ": expected a JSON object");
+  if (meta.contains("schema") && meta["schema"] != "srmpc.dataset") {
+    throw Error(where + ": schema is " + meta["schema"].dump() + ", expected \"srmpc.dataset\"");
+  }
+  if (!meta.contains("splits") || !meta["splits"].is_object()) {
+    throw Error(where + ": missing object 'splits'");
+  }
+  const auto& splits = meta["splits"];
+  if (!splits.contains("train") || !splits["train"].is_string()) {
+    throw Error(where + ": 'splits.train' must name the training CSV");
+  }
+  const auto train_path = dir / splits["train"].get<std::string>();
+  const CsvTable train_table = ReadFitTable(train_path);
+  // Exclude every current-time target column "<output>_t0"; without "outputs", exclude columns
+  // ending in "_t0" other than the target.
+  std::set<std::string> excluded;
+  if (meta.contains("outputs") && meta["outputs"].is_array()) {
+    for (const auto& o : meta["outputs"]) {
+      if (o.is_string()) excluded.insert(o.get<std::string>() + "_t0");
+    }
+  } else {
+    for (const auto& c : train_table.columns) {
+      if (c.size() > 3 && c.compare(c.size() - 3, 3, "_t0") == 0) excluded.insert(c);
+    }
+  }
+  if (train_table.FindColumn(target) < 0) {
+    throw Error(train_path.string() + ": unknown target column '" + target + "'");
+  }
+  std::vector<std::string> features;
+  for (const auto& c : train_table.columns) {
+    if (c != target && !excluded.count(c)) features.push_back(c);
+  }
+  sr::DatasetBundle b;
+  b.train = sr::DatasetFromTable(train_table, target, features);
+  if (splits.contains("validation") && splits["validation"].is_string()) {
+    const auto vp = dir / splits["validation"].get<std::string>();
+    if (std::filesystem::exists(vp)) {
+      const CsvTable vt = ReadFitTable(vp);
+      // A split may be header-only (e.g. stratified splits with a zero fraction): no validation.
+      if (!vt.rows.empty()) b.validation = sr::DatasetFromTable(vt, target, features);
+    }
+  }
+  b.metadata = {{"source", "dataset_dir"},
+                {"dir", dir.string()},
+                {"target", target},
+                {"features", features},
+                {"n_train", b.train.rows},
+                {"n_validation", b.validation ? b.validation->rows : 0},
+                {"scaler", meta.contains("scaler") ? meta["scaler"] : nlohmann::json()},
+                {"dataset_json", meta}};
+  return b;
 }
 
 }  // namespace srmpc::narx

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "srmpc/common/error.h"
-#include "srmpc/narx/random.h"
+#include "srmpc/common/random.h"
 
 namespace srmpc::narx {
 

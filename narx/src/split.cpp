@@ -4,7 +4,7 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
-#include "srmpc/narx/random.h"
+#include "srmpc/common/random.h"
 
 namespace srmpc::narx {
 

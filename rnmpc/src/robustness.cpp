@@ -11,10 +11,10 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/random.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
-#include "srmpc/narx/random.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/metrics.h"
 
@@ -256,8 +256,134 @@ nlohmann::json CampaignConfigToJson(const CampaignConfig& c) {
 }
 
 std::uint64_t EpisodeSeed(std::uint64_t seed, int episode) {
-  return narx::DeriveSeed(seed, "robustness/episode/" + std::to_string(episode));
+  return DeriveSeed(seed, "robustness/episode/" + std::to_string(episode));
 }
+
+namespace {
+
+// Uniform draws from one of an episode's streams.
+struct Draw {
+  Rng rng;
+  double U(double lo, double hi) { return lo + (hi - lo) * rng.Uniform(); }
+  int Int(int lo, int hi) {
+    return lo + static_cast<int>(rng.Below(static_cast<std::uint64_t>(hi - lo + 1)));
+  }
+};
+
+// The envelope in force and the set-points, on the nominal plant (stream "setpoints"). Returns
+// the first set-point's nominal inputs.
+esp::Inputs DrawSetpoints(const CampaignConfig& cfg, const esp::Model& nominal, int episode,
+                          Draw* sp, EpisodeDraw* d, std::optional<esp::Envelope>* envelope) {
+  ScenarioSpec& s = d->spec;
+  d->tight = sp->rng.Uniform() < cfg.tight_probability;
+  const esp::EnvelopeSpec env_spec =
+      d->tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
+  envelope->emplace(nominal, env_spec);
+  const int n_sp = sp->Int(cfg.setpoints_min, cfg.setpoints_max);
+  const double want = cfg.near_limit_share * n_sp;
+  int n_near = static_cast<int>(std::floor(want));
+  if (sp->rng.Uniform() < want - n_near) ++n_near;
+  std::vector<int> near(n_sp, 0);
+  for (int j = 0; j < n_near; ++j) near[j] = 1;
+  sp->rng.Shuffle(&near);
+  d->near_limit_setpoints = n_near;
+  d->spec = ScenarioSpec();
+  s.id = "robustness-" + std::to_string(episode);
+  s.envelope = env_spec;
+  s.constraint_correction = cfg.constraint_correction;
+  s.envelope_backoff_m = cfg.envelope_backoff_m;
+  esp::Inputs u_first;
+  int k = 0;
+  for (int j = 0; j < n_sp; ++j) {
+    const int hold = sp->Int(cfg.hold_min, cfg.hold_max);
+    bool found = false;
+    for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
+      const esp::Inputs u{sp->U(cfg.sp_f_min_Hz, cfg.sp_f_max_Hz),
+                          sp->U(cfg.sp_zc_min, cfg.sp_zc_max)};
+      const esp::SteadyState ss = esp::SolveSteadyState(nominal, u);
+      if (!ss.ok()) continue;
+      const double margin = (*envelope)->BandMargin(ss.y.qc_m3h, ss.y.H_m);
+      if (margin < cfg.near_limit_min_m) continue;
+      if (near[j] && margin > cfg.near_limit_max_m) continue;
+      s.setpoints.push_back({k, ss.y.H_m, ss.y.qc_m3h});
+      if (j == 0) u_first = u;
+      found = true;
+    }
+    if (!found) {
+      throw Error("episode " + std::to_string(episode) +
+                  ": no set-point found in the input box with the margin asked for");
+    }
+    k += hold;
+  }
+  s.samples = k;
+  s.initial_inputs = u_first;  // the first set-point's NOMINAL inputs
+  return u_first;
+}
+
+// The perturbed plant (stream "plant"), drawn again until it can hold the first set-point within
+// 30-60 Hz and its start lies inside the band; false when max_redraws draws in a row failed.
+bool DrawPlant(const CampaignConfig& cfg, const esp::Model& nominal, const esp::Inputs& u_first,
+               const esp::Envelope& envelope, Draw* pl, EpisodeDraw* d) {
+  const esp::Parameters p0 = nominal.params();
+  const esp::Disturbances d0;
+  for (int plant_draws = 0;;) {
+    esp::Perturbation& p = d->perturbation;
+    p.wear = pl->U(cfg.wear_min, cfg.wear_max);
+    p.mu_scale = std::exp(pl->U(std::log(cfg.mu_scale_min), std::log(cfg.mu_scale_max)));
+    p.rho_scale = pl->U(cfg.rho_scale_min, cfg.rho_scale_max);
+    p.IP_scale = pl->U(cfg.IP_scale_min, cfg.IP_scale_max);
+    p.kc_scale = pl->U(cfg.kc_scale_min, cfg.kc_scale_max);
+    p.dpr_Pa = pl->U(-cfg.pr_offset_bar, cfg.pr_offset_bar) * kBar;
+    p.dpm_Pa = pl->U(-cfg.pm_offset_bar, cfg.pm_offset_bar) * kBar;
+    bool ok = p.IsValid(p0, d0, nullptr);
+    if (ok) {
+      const esp::Model plant(p.Apply(p0));
+      const esp::Disturbances dp = p.Apply(d0);
+      const auto& sp = d->spec.setpoints.front();
+      const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
+      const esp::SteadyState start = esp::SolveSteadyState(plant, u_first, dp);
+      // ... and starts inside the band in force: a violation at k = 0 is no controller's doing.
+      ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 && start.ok() &&
+           envelope.BandMargin(start.y.qc_m3h, start.y.H_m) >= cfg.start_margin_min_m;
+    }
+    if (ok) return true;
+    ++d->redraws;
+    if (++plant_draws > cfg.max_redraws) return false;  // this first set-point is too hard
+  }
+}
+
+// Unmeasured steps, implementation bias, noise (stream "events").
+void DrawEvents(const CampaignConfig& cfg, Draw* ev, EpisodeDraw* d) {
+  ScenarioSpec& s = d->spec;
+  const auto EventK = [&] { return ev->Int(cfg.event_margin, s.samples - cfg.event_margin - 1); };
+  d->pr_step.k = EventK();
+  d->pr_step.dpr_Pa = ev->U(-cfg.pr_step_bar, cfg.pr_step_bar) * kBar;
+  d->pm_step.k = EventK();
+  d->pm_step.dpm_Pa = ev->U(-cfg.pm_step_bar, cfg.pm_step_bar) * kBar;
+  s.disturbance_steps = {d->pr_step, d->pm_step};
+  std::stable_sort(s.disturbance_steps.begin(), s.disturbance_steps.end(),
+                   [](const auto& a, const auto& b) { return a.k < b.k; });
+  if (ev->rng.Uniform() < cfg.bias_probability) {
+    const bool on_f = ev->rng.Uniform() < 0.5;
+    d->bias.k = EventK();
+    if (on_f) {
+      d->bias_input = "f";
+      d->bias.df_Hz = ev->U(-cfg.bias_f_Hz, cfg.bias_f_Hz);
+    } else {
+      d->bias_input = "zc";
+      d->bias.dzc = ev->U(-cfg.bias_zc, cfg.bias_zc);
+    }
+    s.bias_steps = {d->bias};
+  }
+  d->noise = ev->rng.Uniform() < cfg.noise_probability;
+  if (d->noise) {
+    s.noise_sigma_H_m = cfg.noise_sigma_H_m;
+    s.noise_sigma_qc_m3h = cfg.noise_sigma_qc_m3h;
+  }
+  s.noise_seed = DeriveSeed(d->seed, "noise");
+}
+
+}  // namespace
 
 EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, std::uint64_t seed,
                         int episode) {
@@ -270,133 +396,26 @@ EpisodeDraw DrawEpisode(const CampaignConfig& cfg, const esp::Model& nominal, st
   // perturbed plant, and the events (steps, bias, noise). A campaign that changes only the
   // plant's ranges (e.g. no mismatch at all) therefore meets the same set-points and events,
   // episode by episode.
-  narx::Rng rng_sp(narx::DeriveSeed(d.seed, "setpoints"));
-  narx::Rng rng_plant(narx::DeriveSeed(d.seed, "plant"));
-  narx::Rng rng_ev(narx::DeriveSeed(d.seed, "events"));
-  narx::Rng* rng = &rng_sp;
-  const auto U = [&](double lo, double hi) { return lo + (hi - lo) * rng->Uniform(); };
-  const auto Int = [&](int lo, int hi) {
-    return lo + static_cast<int>(rng->Below(static_cast<std::uint64_t>(hi - lo + 1)));
-  };
-
-  ScenarioSpec& s = d.spec;
-  const esp::Parameters p0 = nominal.params();
-  const esp::Disturbances d0;
+  Draw sp{Rng(DeriveSeed(d.seed, "setpoints"))};
+  Draw pl{Rng(DeriveSeed(d.seed, "plant"))};
+  Draw ev{Rng(DeriveSeed(d.seed, "events"))};
   std::optional<esp::Envelope> envelope;
-  esp::Inputs u_first;
   // When max_redraws perturbed plants in a row cannot hold the first set-point, the set-points
   // (and the envelope) are drawn again too; the plant redraws are counted in d.redraws.
   for (int restarts = 0;;) {
-    // The envelope in force and the set-points, on the nominal plant.
-    rng = &rng_sp;
-    d.tight = rng->Uniform() < cfg.tight_probability;
-    const esp::EnvelopeSpec env_spec =
-        d.tight ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec::Standard();
-    envelope.emplace(nominal, env_spec);
-    const int n_sp = Int(cfg.setpoints_min, cfg.setpoints_max);
-    const double want = cfg.near_limit_share * n_sp;
-    int n_near = static_cast<int>(std::floor(want));
-    if (rng->Uniform() < want - n_near) ++n_near;
-    std::vector<int> near(n_sp, 0);
-    for (int j = 0; j < n_near; ++j) near[j] = 1;
-    rng->Shuffle(&near);
-    d.near_limit_setpoints = n_near;
-    d.spec = ScenarioSpec();
-    s.id = "robustness-" + std::to_string(episode);
-    s.envelope = env_spec;
-    s.constraint_correction = cfg.constraint_correction;
-    s.envelope_backoff_m = cfg.envelope_backoff_m;
-    int k = 0;
-    for (int j = 0; j < n_sp; ++j) {
-      const int hold = Int(cfg.hold_min, cfg.hold_max);
-      bool found = false;
-      for (int attempt = 0; attempt < 100000 && !found; ++attempt) {
-        const esp::Inputs u{U(cfg.sp_f_min_Hz, cfg.sp_f_max_Hz), U(cfg.sp_zc_min, cfg.sp_zc_max)};
-        const esp::SteadyState ss = esp::SolveSteadyState(nominal, u);
-        if (!ss.ok()) continue;
-        const double margin = envelope->BandMargin(ss.y.qc_m3h, ss.y.H_m);
-        if (margin < cfg.near_limit_min_m) continue;
-        if (near[j] && margin > cfg.near_limit_max_m) continue;
-        s.setpoints.push_back({k, ss.y.H_m, ss.y.qc_m3h});
-        if (j == 0) u_first = u;
-        found = true;
-      }
-      if (!found) {
-        throw Error("episode " + std::to_string(episode) +
-                    ": no set-point found in the input box with the margin asked for");
-      }
-      k += hold;
-    }
-    s.samples = k;
-    s.initial_inputs = u_first;  // the first set-point's NOMINAL inputs
-
-    // The perturbed plant; drawn again until it can hold the first set-point within 30-60 Hz and
-    // its start lies inside the band.
-    int plant_draws = 0;
-    rng = &rng_plant;
-    for (;;) {
-      esp::Perturbation& p = d.perturbation;
-      p.wear = U(cfg.wear_min, cfg.wear_max);
-      p.mu_scale = std::exp(U(std::log(cfg.mu_scale_min), std::log(cfg.mu_scale_max)));
-      p.rho_scale = U(cfg.rho_scale_min, cfg.rho_scale_max);
-      p.IP_scale = U(cfg.IP_scale_min, cfg.IP_scale_max);
-      p.kc_scale = U(cfg.kc_scale_min, cfg.kc_scale_max);
-      p.dpr_Pa = U(-cfg.pr_offset_bar, cfg.pr_offset_bar) * kBar;
-      p.dpm_Pa = U(-cfg.pm_offset_bar, cfg.pm_offset_bar) * kBar;
-      bool ok = p.IsValid(p0, d0, nullptr);
-      if (ok) {
-        const esp::Model plant(p.Apply(p0));
-        const esp::Disturbances dp = p.Apply(d0);
-        const auto& sp = s.setpoints.front();
-        const esp::InverseSolution inv = esp::SolveInverse(plant, sp.H_m, sp.qc_m3h, dp);
-        const esp::SteadyState start = esp::SolveSteadyState(plant, u_first, dp);
-        // ... and starts inside the band in force: a violation at k = 0 is no controller's doing.
-        ok = inv.ok() && inv.u.f_Hz >= 30.0 && inv.u.f_Hz <= 60.0 && start.ok() &&
-             envelope->BandMargin(start.y.qc_m3h, start.y.H_m) >= cfg.start_margin_min_m;
-      }
-      if (ok) break;
-      ++d.redraws;
-      if (++plant_draws > cfg.max_redraws) break;  // this first set-point is too hard: start again
-    }
-    if (plant_draws <= cfg.max_redraws) break;
+    const esp::Inputs u_first = DrawSetpoints(cfg, nominal, episode, &sp, &d, &envelope);
+    if (DrawPlant(cfg, nominal, u_first, *envelope, &pl, &d)) break;
     if (++restarts > 20) {
       throw Error("episode " + std::to_string(episode) +
                   ": no perturbed plant holds the first "
                   "set-point of 20 set-point draws in a row");
     }
   }
+  const esp::Parameters p0 = nominal.params();
   d.plant_params = d.perturbation.Apply(p0);
-  d.plant_disturbances = d.perturbation.Apply(d0);
-
-  // Unmeasured steps, implementation bias, noise.
-  rng = &rng_ev;
-  const auto EventK = [&] { return Int(cfg.event_margin, s.samples - cfg.event_margin - 1); };
-  d.pr_step.k = EventK();
-  d.pr_step.dpr_Pa = U(-cfg.pr_step_bar, cfg.pr_step_bar) * kBar;
-  d.pm_step.k = EventK();
-  d.pm_step.dpm_Pa = U(-cfg.pm_step_bar, cfg.pm_step_bar) * kBar;
-  s.disturbance_steps = {d.pr_step, d.pm_step};
-  std::stable_sort(s.disturbance_steps.begin(), s.disturbance_steps.end(),
-                   [](const auto& a, const auto& b) { return a.k < b.k; });
-  if (rng->Uniform() < cfg.bias_probability) {
-    const bool on_f = rng->Uniform() < 0.5;
-    d.bias.k = EventK();
-    if (on_f) {
-      d.bias_input = "f";
-      d.bias.df_Hz = U(-cfg.bias_f_Hz, cfg.bias_f_Hz);
-    } else {
-      d.bias_input = "zc";
-      d.bias.dzc = U(-cfg.bias_zc, cfg.bias_zc);
-    }
-    s.bias_steps = {d.bias};
-  }
-  d.noise = rng->Uniform() < cfg.noise_probability;
-  if (d.noise) {
-    s.noise_sigma_H_m = cfg.noise_sigma_H_m;
-    s.noise_sigma_qc_m3h = cfg.noise_sigma_qc_m3h;
-  }
-  s.noise_seed = narx::DeriveSeed(d.seed, "noise");
-  if (!s.IsValid(&error)) throw Error("episode " + std::to_string(episode) + ": " + error);
+  d.plant_disturbances = d.perturbation.Apply(esp::Disturbances());
+  DrawEvents(cfg, &ev, &d);
+  if (!d.spec.IsValid(&error)) throw Error("episode " + std::to_string(episode) + ": " + error);
   return d;
 }
 
@@ -760,8 +779,9 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
                                          std::vector<int>(info.episodes, -1));
   json report;
   report["schema"] = "srmpc.robustness";
-  report["schema_version"] = 1;
+  report["schema_version"] = kRobustnessSchemaVersion;
   report["seed"] = info.seed;
+  report["rng"] = kRngName;
   report["episodes"] = info.episodes;
   report["controllers"] = info.controllers;
   report["models"] = info.models;

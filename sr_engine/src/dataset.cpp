@@ -2,10 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <set>
 
 #include "srmpc/common/error.h"
-#include "srmpc/common/json_io.h"
 
 namespace srmpc::sr {
 
@@ -117,67 +115,6 @@ DatasetBundle LoadCsvSplits(const std::filesystem::path& train,
       {"features", b.train.feature_names},
       {"n_train", b.train.rows},
       {"n_validation", b.validation ? b.validation->rows : 0}};
-  return b;
-}
-
-DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target) {
-  const auto meta_path = dir / "dataset.json";
-  if (!std::filesystem::exists(meta_path)) {
-    throw srmpc::Error(dir.string() + ": not a dataset folder (no dataset.json)");
-  }
-  const nlohmann::json meta = ReadJsonFile(meta_path);
-  const std::string where = meta_path.string();
-  if (!meta.is_object()) throw srmpc::Error(where + ": expected a JSON object");
-  if (meta.contains("schema") && meta["schema"] != "srmpc.dataset") {
-    throw srmpc::Error(where + ": schema is " + meta["schema"].dump() +
-                       ", expected \"srmpc.dataset\"");
-  }
-  if (!meta.contains("splits") || !meta["splits"].is_object()) {
-    throw srmpc::Error(where + ": missing object 'splits'");
-  }
-  const auto& splits = meta["splits"];
-  if (!splits.contains("train") || !splits["train"].is_string()) {
-    throw srmpc::Error(where + ": 'splits.train' must name the training CSV");
-  }
-  const auto train_path = dir / splits["train"].get<std::string>();
-  const CsvTable train_table = ReadTable(train_path);
-  // Exclude every current-time target column "<output>_t0"; without "outputs", exclude columns
-  // ending in "_t0" other than the target.
-  std::set<std::string> excluded;
-  if (meta.contains("outputs") && meta["outputs"].is_array()) {
-    for (const auto& o : meta["outputs"]) {
-      if (o.is_string()) excluded.insert(o.get<std::string>() + "_t0");
-    }
-  } else {
-    for (const auto& c : train_table.columns) {
-      if (c.size() > 3 && c.compare(c.size() - 3, 3, "_t0") == 0) excluded.insert(c);
-    }
-  }
-  if (train_table.FindColumn(target) < 0) {
-    throw srmpc::Error(train_path.string() + ": unknown target column '" + target + "'");
-  }
-  std::vector<std::string> features;
-  for (const auto& c : train_table.columns) {
-    if (c != target && !excluded.count(c)) features.push_back(c);
-  }
-  DatasetBundle b;
-  b.train = DatasetFromTable(train_table, target, features);
-  if (splits.contains("validation") && splits["validation"].is_string()) {
-    const auto vp = dir / splits["validation"].get<std::string>();
-    if (std::filesystem::exists(vp)) {
-      const CsvTable vt = ReadTable(vp);
-      // A split may be header-only (e.g. stratified splits with a zero fraction): no validation.
-      if (!vt.rows.empty()) b.validation = DatasetFromTable(vt, target, features);
-    }
-  }
-  b.metadata = {{"source", "dataset_dir"},
-                {"dir", dir.string()},
-                {"target", target},
-                {"features", features},
-                {"n_train", b.train.rows},
-                {"n_validation", b.validation ? b.validation->rows : 0},
-                {"scaler", meta.contains("scaler") ? meta["scaler"] : nlohmann::json()},
-                {"dataset_json", meta}};
   return b;
 }
 

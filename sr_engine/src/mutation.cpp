@@ -185,126 +185,162 @@ MutationKind SampleMutation(const MutationWeights& mw, const Expression& e, int 
   return MutationKind::kDoNothing;
 }
 
+namespace {
+
+// Scales one constant by max_change^U (up or down with even odds), negating it sometimes.
+bool MutateConstant(const Expression& e, const SearchOptions& o, double temperature, Rng& rng,
+                    Expression* out) {
+  const int i = RandomNodeWhere(e, rng, IsConstantNode);
+  if (i < 0) return false;
+  *out = e;
+  double& v = out->constants[out->nodes[i].index];
+  const double max_change = o.perturbation_factor * temperature + 1.0 + 0.1;
+  const double factor = std::pow(max_change, rng.Uniform());
+  if (rng.Uniform() < 0.5)
+    v *= factor;
+  else
+    v /= factor;
+  if (rng.Uniform() < o.probability_negate_constant) v = -v;
+  return true;
+}
+
+// Replaces one operator by a random one of the same arity.
+bool MutateOperator(const Expression& e, const Grammar& g, Rng& rng, Expression* out) {
+  const int i = RandomNodeWhere(e, rng, IsOperator);
+  if (i < 0) return false;
+  const auto& pool = e.nodes[i].arity == 1 ? g.unary : g.binary;
+  if (pool.empty()) return false;
+  *out = e;
+  out->nodes[i].op = pool[rng.Int(static_cast<int>(pool.size()))];
+  return true;
+}
+
+// Points one variable at a different feature.
+bool MutateFeature(const Expression& e, const Grammar& g, Rng& rng, Expression* out) {
+  const int i = RandomNodeWhere(e, rng, IsVariableNode);
+  if (i < 0 || g.num_features <= 1) return false;
+  *out = e;
+  int f = rng.Int(g.num_features - 1);
+  if (f >= e.nodes[i].index) ++f;  // a different feature
+  out->nodes[i].index = f;
+  return true;
+}
+
+// Grows the tree by one operator: at a random leaf (append) or above the root (prepend).
+bool AddNode(const Expression& e, const Grammar& g, Rng& rng, Expression* out) {
+  const Op op = g.RandomOp(rng);
+  if (rng.Uniform() < 0.5) {
+    // Append: a random leaf becomes op(random leaves).
+    const int leaf = RandomNodeWhere(e, rng, IsLeaf);
+    *out = Rebuild(e, leaf, [&](ExpressionBuilder& b) {
+      for (int a = 0; a < Arity(op); ++a) g.RandomLeaf(rng, &b);
+      b.Operator(op);
+    });
+  } else {
+    // Prepend: the whole tree becomes an argument of a new root.
+    const bool left = rng.Uniform() < 0.5;
+    ExpressionBuilder b;
+    if (Arity(op) == 2 && !left) g.RandomLeaf(rng, &b);
+    b.CopySubtree(e, e.size() - 1);
+    if (Arity(op) == 2 && left) g.RandomLeaf(rng, &b);
+    b.Operator(op);
+    *out = b.Build();
+  }
+  return true;
+}
+
+// Inserts a random operator above a random node.
+bool InsertNode(const Expression& e, const Grammar& g, Rng& rng, Expression* out) {
+  const int i = rng.Int(e.size());
+  const Op op = g.RandomOp(rng);
+  const bool left = rng.Uniform() < 0.5;
+  *out = Rebuild(e, i, [&](ExpressionBuilder& b) {
+    if (Arity(op) == 2 && !left) g.RandomLeaf(rng, &b);
+    b.CopySubtree(e, i);
+    if (Arity(op) == 2 && left) g.RandomLeaf(rng, &b);
+    b.Operator(op);
+  });
+  return true;
+}
+
+// Replaces a random node by one of its children (a leaf by a random leaf).
+bool DeleteNode(const Expression& e, const Grammar& g, Rng& rng, Expression* out) {
+  const int i = rng.Int(e.size());
+  const Node& n = e.nodes[i];
+  if (n.arity == 0) {
+    *out = Rebuild(e, i, [&](ExpressionBuilder& b) { g.RandomLeaf(rng, &b); });
+  } else {
+    const int keep = e.Child(i, n.arity == 1 ? 0 : rng.Int(2));
+    *out = Rebuild(e, i, [&](ExpressionBuilder& b) { b.CopySubtree(e, keep); });
+  }
+  return true;
+}
+
+// Swaps the operands of a random binary node.
+bool SwapOperands(const Expression& e, Rng& rng, Expression* out) {
+  const int i = RandomNodeWhere(e, rng, IsBinary);
+  if (i < 0) return false;
+  const int l = e.Child(i, 0), r = e.Child(i, 1);
+  *out = Rebuild(e, i, [&](ExpressionBuilder& b) {
+    b.CopySubtree(e, r);
+    b.CopySubtree(e, l);
+    b.Operator(e.nodes[i].op);
+  });
+  return true;
+}
+
+// Rotation at root R with operator child P at slot k: P's child at slot j takes P's place
+// under R, and R (so modified) takes that child's place under P, so P becomes the root.
+bool RotateTree(const Expression& e, Rng& rng, Expression* out) {
+  const int r = RandomNodeWhere(e, rng, IsRotatable);
+  if (r < 0) return false;
+  const Node& rn = e.nodes[r];
+  std::vector<int> slots;
+  for (int k = 0; k < rn.arity; ++k) {
+    if (e.nodes[e.Child(r, k)].arity > 0) slots.push_back(k);
+  }
+  const int k = slots[rng.Int(static_cast<int>(slots.size()))];
+  const int p = e.Child(r, k);
+  const Node& pn = e.nodes[p];
+  const int j = rng.Int(pn.arity);
+  const int g_child = e.Child(p, j);
+  *out = Rebuild(e, r, [&](ExpressionBuilder& b) {
+    for (int pj = 0; pj < pn.arity; ++pj) {
+      if (pj != j) {
+        b.CopySubtree(e, e.Child(p, pj));
+        continue;
+      }
+      for (int rk = 0; rk < rn.arity; ++rk) {
+        b.CopySubtree(e, rk == k ? g_child : e.Child(r, rk));
+      }
+      b.Operator(rn.op);
+    }
+    b.Operator(pn.op);
+  });
+  return true;
+}
+
+}  // namespace
+
 bool Mutate(MutationKind kind, const Expression& e, const Grammar& g, const SearchOptions& o,
             double temperature, int maxsize, Rng& rng, Expression* out) {
   switch (kind) {
-    case MutationKind::kMutateConstant: {
-      const int i = RandomNodeWhere(e, rng, IsConstantNode);
-      if (i < 0) return false;
-      *out = e;
-      double& v = out->constants[out->nodes[i].index];
-      const double max_change = o.perturbation_factor * temperature + 1.0 + 0.1;
-      const double factor = std::pow(max_change, rng.Uniform());
-      if (rng.Uniform() < 0.5)
-        v *= factor;
-      else
-        v /= factor;
-      if (rng.Uniform() < o.probability_negate_constant) v = -v;
-      return true;
-    }
-    case MutationKind::kMutateOperator: {
-      const int i = RandomNodeWhere(e, rng, IsOperator);
-      if (i < 0) return false;
-      const auto& pool = e.nodes[i].arity == 1 ? g.unary : g.binary;
-      if (pool.empty()) return false;
-      *out = e;
-      out->nodes[i].op = pool[rng.Int(static_cast<int>(pool.size()))];
-      return true;
-    }
-    case MutationKind::kMutateFeature: {
-      const int i = RandomNodeWhere(e, rng, IsVariableNode);
-      if (i < 0 || g.num_features <= 1) return false;
-      *out = e;
-      int f = rng.Int(g.num_features - 1);
-      if (f >= e.nodes[i].index) ++f;  // a different feature
-      out->nodes[i].index = f;
-      return true;
-    }
-    case MutationKind::kAddNode: {
-      const Op op = g.RandomOp(rng);
-      if (rng.Uniform() < 0.5) {
-        // Append: a random leaf becomes op(random leaves).
-        const int leaf = RandomNodeWhere(e, rng, IsLeaf);
-        *out = Rebuild(e, leaf, [&](ExpressionBuilder& b) {
-          for (int a = 0; a < Arity(op); ++a) g.RandomLeaf(rng, &b);
-          b.Operator(op);
-        });
-      } else {
-        // Prepend: the whole tree becomes an argument of a new root.
-        const bool left = rng.Uniform() < 0.5;
-        ExpressionBuilder b;
-        if (Arity(op) == 2 && !left) g.RandomLeaf(rng, &b);
-        b.CopySubtree(e, e.size() - 1);
-        if (Arity(op) == 2 && left) g.RandomLeaf(rng, &b);
-        b.Operator(op);
-        *out = b.Build();
-      }
-      return true;
-    }
-    case MutationKind::kInsertNode: {
-      const int i = rng.Int(e.size());
-      const Op op = g.RandomOp(rng);
-      const bool left = rng.Uniform() < 0.5;
-      *out = Rebuild(e, i, [&](ExpressionBuilder& b) {
-        if (Arity(op) == 2 && !left) g.RandomLeaf(rng, &b);
-        b.CopySubtree(e, i);
-        if (Arity(op) == 2 && left) g.RandomLeaf(rng, &b);
-        b.Operator(op);
-      });
-      return true;
-    }
-    case MutationKind::kDeleteNode: {
-      const int i = rng.Int(e.size());
-      const Node& n = e.nodes[i];
-      if (n.arity == 0) {
-        *out = Rebuild(e, i, [&](ExpressionBuilder& b) { g.RandomLeaf(rng, &b); });
-      } else {
-        const int keep = e.Child(i, n.arity == 1 ? 0 : rng.Int(2));
-        *out = Rebuild(e, i, [&](ExpressionBuilder& b) { b.CopySubtree(e, keep); });
-      }
-      return true;
-    }
-    case MutationKind::kSwapOperands: {
-      const int i = RandomNodeWhere(e, rng, IsBinary);
-      if (i < 0) return false;
-      const int l = e.Child(i, 0), r = e.Child(i, 1);
-      *out = Rebuild(e, i, [&](ExpressionBuilder& b) {
-        b.CopySubtree(e, r);
-        b.CopySubtree(e, l);
-        b.Operator(e.nodes[i].op);
-      });
-      return true;
-    }
-    case MutationKind::kRotateTree: {
-      // Rotation at root R with operator child P at slot k: P's child at slot j takes P's place
-      // under R, and R (so modified) takes that child's place under P, so P becomes the root.
-      const int r = RandomNodeWhere(e, rng, IsRotatable);
-      if (r < 0) return false;
-      const Node& rn = e.nodes[r];
-      std::vector<int> slots;
-      for (int k = 0; k < rn.arity; ++k) {
-        if (e.nodes[e.Child(r, k)].arity > 0) slots.push_back(k);
-      }
-      const int k = slots[rng.Int(static_cast<int>(slots.size()))];
-      const int p = e.Child(r, k);
-      const Node& pn = e.nodes[p];
-      const int j = rng.Int(pn.arity);
-      const int g_child = e.Child(p, j);
-      *out = Rebuild(e, r, [&](ExpressionBuilder& b) {
-        for (int pj = 0; pj < pn.arity; ++pj) {
-          if (pj != j) {
-            b.CopySubtree(e, e.Child(p, pj));
-            continue;
-          }
-          for (int rk = 0; rk < rn.arity; ++rk) {
-            b.CopySubtree(e, rk == k ? g_child : e.Child(r, rk));
-          }
-          b.Operator(rn.op);
-        }
-        b.Operator(pn.op);
-      });
-      return true;
-    }
+    case MutationKind::kMutateConstant:
+      return MutateConstant(e, o, temperature, rng, out);
+    case MutationKind::kMutateOperator:
+      return MutateOperator(e, g, rng, out);
+    case MutationKind::kMutateFeature:
+      return MutateFeature(e, g, rng, out);
+    case MutationKind::kAddNode:
+      return AddNode(e, g, rng, out);
+    case MutationKind::kInsertNode:
+      return InsertNode(e, g, rng, out);
+    case MutationKind::kDeleteNode:
+      return DeleteNode(e, g, rng, out);
+    case MutationKind::kSwapOperands:
+      return SwapOperands(e, rng, out);
+    case MutationKind::kRotateTree:
+      return RotateTree(e, rng, out);
     case MutationKind::kRandomize:
       *out = g.RandomTreeOfSize(rng, 1 + rng.Int(std::max(1, maxsize)));
       return true;

@@ -3,9 +3,9 @@
 
 #include <vector>
 
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/options.h"
-#include "srmpc/sr_engine/random.h"
 #include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr::internal {

@@ -15,9 +15,9 @@
 #include <chrono>
 #include <vector>
 
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/interpreter.h"
-#include "srmpc/sr_engine/random.h"
 #include "srmpc/sr_engine/search.h"
 
 #include "mutation.h"

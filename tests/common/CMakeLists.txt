@@ -1,3 +1,3 @@
 srmpc_add_test(common_tests
-  SOURCES csv_test.cpp atomic_file_test.cpp json_io_test.cpp
+  SOURCES csv_test.cpp atomic_file_test.cpp json_io_test.cpp random_test.cpp
   DEPS srmpc::common)

@@ -2,8 +2,11 @@
 // by the input of row k-1.
 #include "srmpc/esp_model/series.h"
 
+#include <vector>
+
 #include <gtest/gtest.h>
 
+#include "srmpc/esp_model/sampled.h"
 #include "srmpc/esp_model/steady_state.h"
 
 namespace srmpc::esp {
@@ -58,6 +61,59 @@ TEST(EspSeries, BadRowsAreNamed) {
   EXPECT_FALSE(r.ok);
   EXPECT_NE(r.message.find("increasing"), std::string::npos);
   EXPECT_FALSE(SimulateSeries(model, SimulatorOptions(), {}).ok);
+}
+
+// The shared loop: the callback sees samples 0..n-1 in order, sample 0 gets the given start
+// outputs, and sample k the outputs of an independent Advance over the interval it returned for
+// sample k-1 (evaluated with that interval's input).
+TEST(EspSampled, CallsBackInOrderWithTheIntervalsItWasGiven) {
+  const Model model;
+  const Inputs u0{40.0, 0.3};
+  const SteadyState ss = SolveSteadyState(model, u0);
+  ASSERT_TRUE(ss.ok());
+  Simulator sim(model);
+  State x = ss.x;
+  std::vector<int> seen;
+  std::vector<Outputs> ys;
+  const auto input_of = [](int k) { return Inputs{40.0 + 2.0 * (k % 3), 0.3 - 0.02 * (k % 2)}; };
+  const SampledRunSummary r = SimulateSampled(&sim, &x, ss.y, 6, [&](int k, const Outputs& y) {
+    seen.push_back(k);
+    ys.push_back(y);
+    return SampleInterval{input_of(k), Disturbances(), 10.0 + k};
+  });
+  ASSERT_TRUE(r.ok);
+  EXPECT_EQ(seen, (std::vector<int>{0, 1, 2, 3, 4, 5}));
+  EXPECT_EQ(ys[0].H_m, ss.y.H_m);
+  EXPECT_GT(r.integrator_steps, 0);
+  EXPECT_GT(r.rhs_evaluations, 0);
+  Simulator check(model);
+  State xc = ss.x;
+  for (int k = 1; k < 6; ++k) {
+    ASSERT_TRUE(check.Advance(&xc, input_of(k - 1), Disturbances(), 10.0 + (k - 1)));
+    EXPECT_EQ(ys[k].q_m_m3s, xc[2]) << k;
+    EXPECT_EQ(ys[k].H_m, model.Head(input_of(k - 1).f_Hz, xc[2])) << k;
+  }
+  EXPECT_TRUE(x == xc);
+}
+
+TEST(EspSampled, StopsAtTheFirstFailedIntervalAndNamesIt) {
+  const Model model;
+  const SteadyState ss = SolveSteadyState(model, Inputs{40.0, 0.3});
+  ASSERT_TRUE(ss.ok());
+  SimulatorOptions o;
+  o.max_steps = 1;  // too few internal steps for a long interval after a large input move
+  Simulator sim(model, o);
+  State x = ss.x;
+  int calls = 0;
+  const SampledRunSummary r = SimulateSampled(&sim, &x, ss.y, 4, [&](int, const Outputs&) {
+    ++calls;
+    return SampleInterval{Inputs{55.0, 0.6}, Disturbances(), 3000.0};
+  });
+  EXPECT_FALSE(r.ok);
+  EXPECT_EQ(r.failed_sample, 1);
+  EXPECT_FALSE(r.failed_step.ok());
+  EXPECT_EQ(calls, 1);
+  EXPECT_TRUE(x == ss.x);  // the state at the start of the failed interval
 }
 
 }  // namespace

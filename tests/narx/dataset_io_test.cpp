@@ -1,6 +1,8 @@
 #include "srmpc/narx/dataset_io.h"
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 
 #include <gtest/gtest.h>
 
@@ -111,6 +113,44 @@ TEST(NarxDatasetIo, WrongSchemaOrMissingFilesAreClearErrors) {
   WriteJsonFile(dir / "ds/H/dataset.json", j);
   EXPECT_THROW(ReadDataset(dir / "ds/H"), Error);
   EXPECT_THROW(ReadDataset(dir / "nothing"), Error);
+}
+
+void WriteText(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
+
+std::string FolderErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const srmpc::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
+  TempDir dir;
+  WriteText(dir / "dataset.json", R"({"schema": "srmpc.dataset", "schema_version": 1,
+    "outputs": ["H", "qc"], "variables": {"H": "head"}, "scaler": {"H": {"mean": 1, "std": 2}},
+    "splits": {"train": "train.csv", "validation": "validation.csv", "test": "test.csv"},
+    "extra_key": 42})");
+  const std::string header = "H_t0,qc_t0,H_t1,qc_t1,f_t0,f_t1\n";
+  WriteText(dir / "train.csv", header + "1,2,3,4,5,6\n7,8,9,10,11,12\n");
+  WriteText(dir / "validation.csv", header + "1,1,1,1,1,1\n");
+  const sr::DatasetBundle d = LoadDatasetDir(dir.path(), "H_t0");
+  EXPECT_EQ(d.train.feature_names, (std::vector<std::string>{"H_t1", "qc_t1", "f_t0", "f_t1"}));
+  EXPECT_EQ(d.train.y, (std::vector<double>{1, 7}));
+  ASSERT_TRUE(d.validation.has_value());
+  EXPECT_EQ(d.validation->rows, 1);
+  EXPECT_EQ(d.metadata["scaler"]["H"]["std"], 2);
+  EXPECT_EQ(d.metadata["dataset_json"]["extra_key"], 42);
+  const sr::DatasetBundle q = LoadDatasetDir(dir.path(), "qc_t0");
+  EXPECT_EQ(q.train.y, (std::vector<double>{2, 8}));
+  EXPECT_EQ(q.train.features(), 4);
+  WriteText(dir / "validation.csv", header);  // header-only split: no validation data
+  EXPECT_FALSE(LoadDatasetDir(dir.path(), "H_t0").validation.has_value());
+  const std::string e = FolderErrorOf([&] { LoadDatasetDir(dir / "missing", "H_t0"); });
+  EXPECT_NE(e.find("dataset.json"), std::string::npos) << e;
 }
 
 }  // namespace

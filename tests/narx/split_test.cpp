@@ -7,7 +7,7 @@
 #include <gtest/gtest.h>
 
 #include "srmpc/common/error.h"
-#include "srmpc/narx/random.h"
+#include "srmpc/common/random.h"
 
 namespace srmpc::narx {
 namespace {

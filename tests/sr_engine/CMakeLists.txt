@@ -37,7 +37,7 @@ srmpc_add_test(sr_parser_test SOURCES parser_test.cpp DEPS srmpc::sr_engine)
 target_include_directories(sr_parser_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
 srmpc_add_test(sr_export_test SOURCES export_test.cpp DEPS srmpc::sr_engine ${CMAKE_DL_LIBS})
 target_include_directories(sr_export_test PRIVATE ${PROJECT_SOURCE_DIR}/sr_engine/src)
-srmpc_add_test(sr_front_cli_test SOURCES front_cli_test.cpp DEPS srmpc::sr_engine LABELS cli)
+srmpc_add_test(sr_front_cli_test SOURCES front_cli_test.cpp DEPS srmpc::sr_engine srmpc::narx LABELS cli)
 target_compile_definitions(sr_front_cli_test PRIVATE ${SR_TEST_DEFS})
 add_dependencies(sr_front_cli_test srmpc)
 # Template / guess flags of fit, templated members in front actions, srmpc baseline.

@@ -52,30 +52,5 @@ TEST(SrDataset, ClearErrorsForUnknownColumnsAndNaN) {
   EXPECT_EQ(LoadCsvSplits(dir / "c.csv", std::nullopt, "y", {"a"}).train.rows, 2);
 }
 
-TEST(SrDataset, DatasetFolderExcludesCurrentTimeTargets) {
-  test::TempDir dir;
-  Write(dir / "dataset.json", R"({"schema": "srmpc.dataset", "schema_version": 1,
-    "outputs": ["H", "qc"], "variables": {"H": "head"}, "scaler": {"H": {"mean": 1, "std": 2}},
-    "splits": {"train": "train.csv", "validation": "validation.csv", "test": "test.csv"},
-    "extra_key": 42})");
-  const std::string header = "H_t0,qc_t0,H_t1,qc_t1,f_t0,f_t1\n";
-  Write(dir / "train.csv", header + "1,2,3,4,5,6\n7,8,9,10,11,12\n");
-  Write(dir / "validation.csv", header + "1,1,1,1,1,1\n");
-  const DatasetBundle d = LoadDatasetDir(dir.path(), "H_t0");
-  EXPECT_EQ(d.train.feature_names, (std::vector<std::string>{"H_t1", "qc_t1", "f_t0", "f_t1"}));
-  EXPECT_EQ(d.train.y, (std::vector<double>{1, 7}));
-  ASSERT_TRUE(d.validation.has_value());
-  EXPECT_EQ(d.validation->rows, 1);
-  EXPECT_EQ(d.metadata["scaler"]["H"]["std"], 2);
-  EXPECT_EQ(d.metadata["dataset_json"]["extra_key"], 42);
-  const DatasetBundle q = LoadDatasetDir(dir.path(), "qc_t0");
-  EXPECT_EQ(q.train.y, (std::vector<double>{2, 8}));
-  EXPECT_EQ(q.train.features(), 4);
-  Write(dir / "validation.csv", header);  // header-only split: no validation data
-  EXPECT_FALSE(LoadDatasetDir(dir.path(), "H_t0").validation.has_value());
-  const std::string e = ErrorOf([&] { LoadDatasetDir(dir / "missing", "H_t0"); });
-  EXPECT_NE(e.find("dataset.json"), std::string::npos) << e;
-}
-
 }  // namespace
 }  // namespace srmpc::sr

@@ -19,9 +19,9 @@
 #include "common/test_util.h"
 #include "mutation.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
-#include "srmpc/sr_engine/random.h"
 
 namespace srmpc::sr {
 namespace {

@@ -9,6 +9,7 @@
 
 #include "common/test_util.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/narx/dataset_io.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/pareto.h"
@@ -196,7 +197,7 @@ TEST(SrFrontCli, ImportFromDatasetFolder) {
   EXPECT_NEAR(f.members[0].loss, train, 1e-12 * train);
   EXPECT_NEAR(f.members[0].validation_loss, valid, 1e-12 * valid);
   // The metadata (scaler included) is what `srmpc fit --dataset` records: the same loader's.
-  EXPECT_EQ(f.dataset, LoadDatasetDir(dir.path(), "H_t0").metadata);
+  EXPECT_EQ(f.dataset, narx::LoadDatasetDir(dir.path(), "H_t0").metadata);
   EXPECT_EQ(f.dataset["scaler"]["H"]["scale"], 2.5);
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["complexity"], 7);

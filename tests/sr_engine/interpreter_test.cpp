@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/dataset.h"
-#include "srmpc/sr_engine/random.h"
 
 namespace srmpc::sr {
 namespace {

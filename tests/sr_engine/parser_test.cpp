@@ -12,8 +12,8 @@
 
 #include "mutation.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/interpreter.h"
-#include "srmpc/sr_engine/random.h"
 
 namespace srmpc::sr {
 namespace {

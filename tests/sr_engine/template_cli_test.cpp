@@ -9,8 +9,8 @@
 
 #include "common/test_util.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/pareto.h"
-#include "srmpc/sr_engine/random.h"
 #include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr {

@@ -4,10 +4,10 @@
 #pragma once
 
 #include <cstdint>
-#include <random>
 #include <string>
 #include <vector>
 
+#include "srmpc/common/random.h"
 #include "srmpc/esp_model/simulator.h"
 
 namespace srmpc::esp {
@@ -25,9 +25,9 @@ struct InputBiasStep {
   double dzc = 0;    // applied Zc = commanded Zc + dzc
 };
 
-// Seeded white Gaussian noise on the measured outputs. The generator is std::mt19937_64 (its
-// sequence is fixed by the C++ standard) with our own polar-method transform, so the same seed
-// gives the same noise with any standard library.
+// Seeded white Gaussian noise on the measured outputs, drawn from srmpc::Rng (xoshiro256** with
+// our own Box-Muller transform), so the same seed gives the same noise with any standard library.
+// Per sample: one draw for H, then one for q_c.
 class MeasurementNoise {
  public:
   MeasurementNoise(double sigma_H_m = 0, double sigma_qc_m3h = 0, std::uint64_t seed = 1);
@@ -38,9 +38,7 @@ class MeasurementNoise {
 
  private:
   double sigma_H_, sigma_qc_;
-  std::mt19937_64 rng_;
-  bool have_spare_ = false;
-  double spare_ = 0;
+  Rng rng_;
 };
 
 struct PlantOptions {

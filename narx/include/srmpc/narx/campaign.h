@@ -129,6 +129,8 @@ std::string CampaignCsv(const Campaign& campaign);
 nlohmann::json CampaignJson(const Campaign& campaign);
 
 inline constexpr const char* kCampaignSchema = "srmpc.campaign";
-inline constexpr int kCampaignSchemaVersion = 1;
+// Version 2: the LHS, noise and disturbance streams come from srmpc::Rng (xoshiro256**; version
+// 1 used std::mt19937_64), recorded as "rng". Version 1 files still load.
+inline constexpr int kCampaignSchemaVersion = 2;
 
 }  // namespace srmpc::narx

@@ -2,9 +2,9 @@
 //   train.csv, validation.csv, test.csv  header = column names (target first), one row per
 //                                        target sample, values scaled (or raw, see "values")
 //   dataset.json                         schema "srmpc.dataset" v1, see docs/narx.md
-// The SR engine reads dataset.json: "splits" (file names relative to the folder), "target"
-// ("H_t0"), "outputs" (short names; every "<output>_t0" column is a target, never a feature),
-// "features", "scaler" and "values".
+// `LoadDatasetDir` (srmpc fit --dataset) reads dataset.json: "splits" (file names relative to
+// the folder), "target" ("H_t0"), "outputs" (short names; every "<output>_t0" column is a target,
+// never a feature), "features", "scaler" and "values".
 #pragma once
 
 #include <filesystem>
@@ -17,11 +17,14 @@
 #include "srmpc/narx/dataset.h"
 #include "srmpc/narx/output_set.h"
 #include "srmpc/narx/scaler.h"
+#include "srmpc/sr_engine/dataset.h"
 
 namespace srmpc::narx {
 
 inline constexpr const char* kDatasetSchema = "srmpc.dataset";
-inline constexpr int kDatasetSchemaVersion = 1;
+// Version 2: the stratified split draws from srmpc::Rng (xoshiro256**; version 1 used
+// std::mt19937_64), recorded as "rng". Version 1 folders still load.
+inline constexpr int kDatasetSchemaVersion = 2;
 
 // The CSV text of the rows `rows` of the data set (scaled or raw as options.store_scaled says).
 std::string SplitCsv(const Dataset& dataset, const std::vector<int>& rows);
@@ -42,5 +45,12 @@ struct LoadedDataset {
 
 // Throws srmpc::Error (file and field) for a missing or malformed data set.
 LoadedDataset ReadDataset(const std::filesystem::path& dir);
+
+// The training data of target `target` (e.g. "H_t0") of a data-set folder, for the SR engine:
+// the features are every column except the "<output>_t0" columns of all outputs (without
+// "outputs", every "_t0" column); the validation split is used when listed, present and not
+// empty. The bundle's metadata (source "dataset_dir") carries the folder's dataset.json. Throws
+// srmpc::Error naming the file for a missing folder, a malformed dataset.json or an unknown target.
+sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target);
 
 }  // namespace srmpc::narx

@@ -1,6 +1,6 @@
 // Latin hypercube sampling (McKay, Beckman and Conover 1979): n points in the unit cube
 // [0, 1)^d such that, on every dimension, each of the n equal strata [i/n, (i+1)/n) holds exactly
-// one point. Seeded and deterministic (see random.h).
+// one point. Seeded and deterministic (see srmpc/common/random.h).
 #pragma once
 
 #include <cstdint>

@@ -22,6 +22,12 @@
 
 namespace srmpc::rnmpc {
 
+// Schema version of a campaign folder's campaign.json (srmpc.robustness_campaign) and of its
+// report.json (srmpc.robustness). Version 2: episodes draw from srmpc::Rng (xoshiro256**, named in
+// their "rng" field); version 1 drew from std::mt19937_64. Version 1 reports still load; a
+// version 1 folder cannot be resumed (its episodes came from the other streams).
+inline constexpr int kRobustnessSchemaVersion = 2;
+
 // What an episode draws (docs/robustness.md, "One episode"); every field is a key of the
 // campaign JSON file (--config). Draws are uniform unless stated otherwise.
 struct CampaignConfig {

@@ -9,9 +9,9 @@
 
 #include <string>
 
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/interpreter.h"
-#include "srmpc/sr_engine/random.h"
 
 namespace srmpc::sr {
 

@@ -1,13 +1,8 @@
 // Training data for the search: a feature-major matrix X, a target y and the names.
 //
-// Two sources: any CSV file with a header row (`LoadCsvSplits`), and a dataset folder written
-// by srmpc's narx module (`LoadDatasetDir`, layout documented in docs/sr_engine.md):
-//   DIR/dataset.json  {"schema": "srmpc.dataset", "splits": {"train": "train.csv",
-//                      "validation": "validation.csv", "test": "test.csv"},
-//                      "outputs": ["H", "qc"], "scaler": {...}, "variables": ...}
-//   DIR/train.csv ... with regressor columns (H_t1, f_t0, ...) and target columns (H_t0, ...).
-// When fitting target T from a folder, the features are every column except the "<output>_t0"
-// columns of all outputs (the current-time targets).
+// Sources: any CSV file with a header row (`LoadCsvSplits`), or columns in memory
+// (`MakeDataset`). Readers of richer data-set formats (folders with metadata, as other srmpc
+// libraries write) build a DatasetBundle from their tables with `DatasetFromTable`.
 #pragma once
 
 #include <cstdint>
@@ -56,7 +51,5 @@ struct DatasetBundle {
 DatasetBundle LoadCsvSplits(const std::filesystem::path& train,
                             const std::optional<std::filesystem::path>& validation,
                             const std::string& target, const std::vector<std::string>& features);
-// Reads a dataset folder (see above); the validation split is used when listed and present.
-DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target);
 
 }  // namespace srmpc::sr

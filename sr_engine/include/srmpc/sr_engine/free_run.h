@@ -5,7 +5,7 @@
 // runs it k steps on consecutive rows r, r+1, ..., r+k-1, feeding back its own predictions as the
 // lagged outputs (the inputs, and lags that reach back before r, come from the data), and
 // averages the squared errors of all steps. Rows must be consecutive samples of one series (the
-// narx module's chronological split).
+// chronological split of a time series).
 #pragma once
 
 #include <cstdint>

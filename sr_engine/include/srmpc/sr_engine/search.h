@@ -22,10 +22,10 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/random.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/options.h"
-#include "srmpc/sr_engine/random.h"
 #include "srmpc/sr_engine/template.h"
 
 namespace srmpc::sr {
