@@ -49,12 +49,13 @@ TEST(Rng, Mix64IsTheReferenceSplitMix64) {
 // (0xe220a8397b1dcdaf, ...; also the first draws of Java's SplittableRandom(0)).
 TEST(Rng, SeedingIsSplitMix64FromTheMixedSeed) {
   const Rng rng(0x9E3779B97F4A7C15ULL, 0);
-  const Rng::State expected = {0xE220A8397B1DCDAFULL, 0x6E789E6AA1B965F4ULL,
-                               0x06C45D188009454FULL, 0xF88BB8A8724C81ECULL};
+  const Rng::State expected = {0xE220A8397B1DCDAFULL, 0x6E789E6AA1B965F4ULL, 0x06C45D188009454FULL,
+                               0xF88BB8A8724C81ECULL};
   EXPECT_EQ(rng.state(), expected);
   // The same through Mix64, an independent path to the same numbers.
   Rng::State via_mix{};
-  for (int i = 0; i < 4; ++i) via_mix[i] = Mix64(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL);
+  for (int i = 0; i < 4; ++i)
+    via_mix[i] = Mix64(static_cast<std::uint64_t>(i) * 0x9E3779B97F4A7C15ULL);
   EXPECT_EQ(rng.state(), via_mix);
 }
 

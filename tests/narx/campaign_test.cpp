@@ -6,6 +6,7 @@
 #include <gtest/gtest.h>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/random.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
 
@@ -187,6 +188,7 @@ TEST(NarxCampaign, MetadataDescribesTheRun) {
   const auto j = CampaignJson(RunCampaign(model, o));
   EXPECT_EQ(j["schema"], kCampaignSchema);
   EXPECT_EQ(j["schema_version"], kCampaignSchemaVersion);
+  EXPECT_EQ(j["rng"], kRngName);
   EXPECT_EQ(j["campaign"], "zone2");
   EXPECT_EQ(j["seed"], 17);
   EXPECT_EQ(j["num_samples"], 100);

@@ -36,7 +36,8 @@ TEST(NarxDatasetIo, MetadataFollowsTheSchemaTheSrEngineReads) {
   ASSERT_EQ(sets.size(), 2u);
   const nlohmann::json j = DatasetJson(sets[0]);
   EXPECT_EQ(j["schema"], "srmpc.dataset");
-  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["schema_version"], 2);
+  EXPECT_EQ(j["rng"], "xoshiro256**");
   EXPECT_EQ(j["producer"], kProducer);
   EXPECT_EQ(j["target"], "H_t0");
   EXPECT_EQ(j["outputs"], nlohmann::json::array({"H"}));
@@ -109,6 +110,12 @@ TEST(NarxDatasetIo, WrongSchemaOrMissingFilesAreClearErrors) {
   AddDatasetFiles(sets[0], "", &out);
   out.Commit(dir / "ds");
   nlohmann::json j = ReadJsonFile(dir / "ds/H/dataset.json");
+  // A version 1 folder (no "rng": its split came from the former generator) still loads.
+  nlohmann::json v1 = j;
+  v1["schema_version"] = 1;
+  v1.erase("rng");
+  WriteJsonFile(dir / "ds/H/dataset.json", v1);
+  EXPECT_EQ(ReadDataset(dir / "ds/H").train.rows.size(), sets[0].split.train.size());
   j["schema_version"] = 99;
   WriteJsonFile(dir / "ds/H/dataset.json", j);
   EXPECT_THROW(ReadDataset(dir / "ds/H"), Error);
