@@ -4,8 +4,8 @@
 #include <cmath>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/random.h"
 #include "srmpc/common/validation.h"
-#include "srmpc/narx/random.h"
 
 namespace srmpc::narx {
 

@@ -1,6 +1,8 @@
 #include "srmpc/narx/dataset_io.h"
 
 #include <cmath>
+#include <fstream>
+#include <functional>
 
 #include <gtest/gtest.h>
 
@@ -34,7 +36,8 @@ TEST(NarxDatasetIo, MetadataFollowsTheSchemaTheSrEngineReads) {
   ASSERT_EQ(sets.size(), 2u);
   const nlohmann::json j = DatasetJson(sets[0]);
   EXPECT_EQ(j["schema"], "srmpc.dataset");
-  EXPECT_EQ(j["schema_version"], 1);
+  EXPECT_EQ(j["schema_version"], 2);
+  EXPECT_EQ(j["rng"], "xoshiro256**");
   EXPECT_EQ(j["producer"], kProducer);
   EXPECT_EQ(j["target"], "H_t0");
   EXPECT_EQ(j["outputs"], nlohmann::json::array({"H"}));
@@ -107,10 +110,54 @@ TEST(NarxDatasetIo, WrongSchemaOrMissingFilesAreClearErrors) {
   AddDatasetFiles(sets[0], "", &out);
   out.Commit(dir / "ds");
   nlohmann::json j = ReadJsonFile(dir / "ds/H/dataset.json");
+  // A version 1 folder (no "rng": its split came from the former generator) still loads.
+  nlohmann::json v1 = j;
+  v1["schema_version"] = 1;
+  v1.erase("rng");
+  WriteJsonFile(dir / "ds/H/dataset.json", v1);
+  EXPECT_EQ(ReadDataset(dir / "ds/H").train.rows.size(), sets[0].split.train.size());
   j["schema_version"] = 99;
   WriteJsonFile(dir / "ds/H/dataset.json", j);
   EXPECT_THROW(ReadDataset(dir / "ds/H"), Error);
   EXPECT_THROW(ReadDataset(dir / "nothing"), Error);
+}
+
+void WriteText(const std::filesystem::path& p, const std::string& text) {
+  std::ofstream(p) << text;
+}
+
+std::string FolderErrorOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const srmpc::Error& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
+  TempDir dir;
+  WriteText(dir / "dataset.json", R"({"schema": "srmpc.dataset", "schema_version": 1,
+    "outputs": ["H", "qc"], "variables": {"H": "head"}, "scaler": {"H": {"mean": 1, "std": 2}},
+    "splits": {"train": "train.csv", "validation": "validation.csv", "test": "test.csv"},
+    "extra_key": 42})");
+  const std::string header = "H_t0,qc_t0,H_t1,qc_t1,f_t0,f_t1\n";
+  WriteText(dir / "train.csv", header + "1,2,3,4,5,6\n7,8,9,10,11,12\n");
+  WriteText(dir / "validation.csv", header + "1,1,1,1,1,1\n");
+  const sr::DatasetBundle d = LoadDatasetDir(dir.path(), "H_t0");
+  EXPECT_EQ(d.train.feature_names, (std::vector<std::string>{"H_t1", "qc_t1", "f_t0", "f_t1"}));
+  EXPECT_EQ(d.train.y, (std::vector<double>{1, 7}));
+  ASSERT_TRUE(d.validation.has_value());
+  EXPECT_EQ(d.validation->rows, 1);
+  EXPECT_EQ(d.metadata["scaler"]["H"]["std"], 2);
+  EXPECT_EQ(d.metadata["dataset_json"]["extra_key"], 42);
+  const sr::DatasetBundle q = LoadDatasetDir(dir.path(), "qc_t0");
+  EXPECT_EQ(q.train.y, (std::vector<double>{2, 8}));
+  EXPECT_EQ(q.train.features(), 4);
+  WriteText(dir / "validation.csv", header);  // header-only split: no validation data
+  EXPECT_FALSE(LoadDatasetDir(dir.path(), "H_t0").validation.has_value());
+  const std::string e = FolderErrorOf([&] { LoadDatasetDir(dir / "missing", "H_t0"); });
+  EXPECT_NE(e.find("dataset.json"), std::string::npos) << e;
 }
 
 }  // namespace
