@@ -49,42 +49,35 @@ int Bench(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&] {
     BenchSuiteOptions o;
-    o.scenarios = SplitList(vm["scenarios"].as<std::string>());
+    o.scenarios = ParseNameList("scenarios", vm["scenarios"].as<std::string>());
     const std::string comparison = vm["comparison-scenarios"].as<std::string>();
-    o.comparison_scenarios =
-        comparison == "none" ? std::vector<std::string>() : SplitList(comparison);
+    o.comparison_scenarios = comparison == "none"
+                                 ? std::vector<std::string>()
+                                 : ParseNameList("comparison-scenarios", comparison);
     o.constraint_forms.clear();
-    for (const auto& f : SplitList(vm["constraint-forms"].as<std::string>())) {
+    for (const auto& f :
+         ParseNameList("constraint-forms", vm["constraint-forms"].as<std::string>())) {
       ConstraintCorrection form;
       if (!Parse(f, &form))
-        throw Error("--constraint-forms: unknown form '" + f + "' (use none, own or nominal)");
+        throw FlagError("--constraint-forms: unknown form '" + f + "' (use none, own or nominal)");
       o.constraint_forms.push_back(form);
     }
     o.controllers.clear();
-    for (const auto& c : SplitList(vm["controllers"].as<std::string>())) {
+    for (const auto& c : ParseNameList("controllers", vm["controllers"].as<std::string>())) {
       try {
         o.controllers.push_back(ParseControllerKind(c));
       } catch (const Error& e) {
-        throw Error(std::string("--controllers: ") + e.what());
+        throw FlagError(std::string("--controllers: ") + e.what());
       }
     }
     o.solvers.clear();
-    for (const auto& s : SplitList(vm["solvers"].as<std::string>())) {
+    for (const auto& s : ParseNameList("solvers", vm["solvers"].as<std::string>())) {
       NlpSolver solver;
       if (!Parse(s, &solver))
-        throw Error("--solvers: unknown solver '" + s + "' (use sqp or ipopt)");
+        throw FlagError("--solvers: unknown solver '" + s + "' (use sqp or ipopt)");
       o.solvers.push_back(solver);
     }
-    o.ensemble_sizes.clear();
-    for (const auto& n : SplitList(vm["ensemble-sizes"].as<std::string>())) {
-      try {
-        size_t used = 0;
-        o.ensemble_sizes.push_back(std::stoi(n, &used));
-        if (used != n.size()) throw std::invalid_argument(n);
-      } catch (const std::exception&) {
-        throw Error("--ensemble-sizes: '" + n + "' is not an integer");
-      }
-    }
+    o.ensemble_sizes = ParseIntList("ensemble-sizes", vm["ensemble-sizes"].as<std::string>());
     o.ensemble_scenario = vm["ensemble-scenario"].as<std::string>();
     std::string error;
     if (!o.IsValid(&error)) throw Error(error);

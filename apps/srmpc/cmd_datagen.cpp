@@ -19,22 +19,6 @@ namespace {
 namespace po = boost::program_options;
 using srmpc::Error;
 
-std::vector<double> ParseNumbers(const std::string& text, const std::string& flag) {
-  std::vector<double> v;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    try {
-      size_t used = 0;
-      v.push_back(std::stod(item, &used));
-      if (used != item.size()) throw std::invalid_argument(item);
-    } catch (const std::exception&) {
-      throw Error("--" + flag + ": '" + item + "' is not a number");
-    }
-  }
-  return v;
-}
-
 int Run(int argc, char** argv) {
   const std::string cmd = "srmpc datagen";
   std::string campaign, out, box, disturbances;
@@ -133,8 +117,8 @@ int Run(int argc, char** argv) {
       o.disturbances.pr_min_Pa += perturbation.dpr_Pa;
       o.disturbances.pr_max_Pa += perturbation.dpr_Pa;
       if (vm.count("box")) {
-        const auto b = ParseNumbers(box, "box");
-        if (b.size() != 4) throw Error("--box: expected f_min,f_max,zc_min,zc_max");
+        const auto b = srmpc::cli::ParseNumberList("box", box);
+        if (b.size() != 4) throw srmpc::cli::FlagError("--box: expected f_min,f_max,zc_min,zc_max");
         o.excitation.box = {b[0], b[1], b[2], b[3]};
       }
       std::string error;

@@ -11,7 +11,8 @@ namespace {
 
 namespace po = boost::program_options;
 using srmpc::Error;
-using srmpc::cli::SplitList;
+using srmpc::cli::FlagError;
+using srmpc::cli::ParseNumberList;
 
 int Run(int argc, char** argv) {
   const std::string cmd = "srmpc narx";
@@ -80,15 +81,11 @@ int Run(int argc, char** argv) {
     d.scaling = srmpc::narx::ParseScalingMethod(scaling);
     d.split = srmpc::narx::SplitOptions::Defaults(srmpc::narx::ParseSplitMethod(split));
     if (vm.count("fractions")) {
-      const auto f = SplitList(fractions);
-      if (f.size() != 3) throw Error("--fractions: expected train,validation,test");
-      try {
-        d.split.train = std::stod(f[0]);
-        d.split.validation = std::stod(f[1]);
-        d.split.test = std::stod(f[2]);
-      } catch (const std::exception&) {
-        throw Error("--fractions: '" + fractions + "' is not three numbers");
-      }
+      const auto f = ParseNumberList("fractions", fractions, 0.0, 1.0);
+      if (f.size() != 3) throw FlagError("--fractions: expected train,validation,test");
+      d.split.train = f[0];
+      d.split.validation = f[1];
+      d.split.test = f[2];
     }
     d.split.bins = bins;
     d.split.seed = split_seed;

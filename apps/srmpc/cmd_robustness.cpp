@@ -20,6 +20,7 @@
 #include "command.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/parallel.h"
 #include "srmpc/mpi/mpi.h"
@@ -275,11 +276,11 @@ int Robustness(int argc, char** argv) {
       }
       std::string block;
       if (trajectories) {
-        char buf[256];
+        // 9 significant digits: the trajectories are for plotting, not read back exactly.
+        const auto d9 = [](double v) { return "," + FormatNumberDigits(v, 9); };
         for (const auto& p : points) {
-          std::snprintf(buf, sizeof buf, "%d,%s,%d,%.9g,%.9g,%.9g,%.9g,%.9g\n", t.episode,
-                        ctrl.key.c_str(), p.k, p.H_m, p.qc_m3h, p.margin_m, p.f_Hz, p.zc);
-          block += buf;
+          block += std::to_string(t.episode) + "," + ctrl.key + "," + std::to_string(p.k) +
+                   d9(p.H_m) + d9(p.qc_m3h) + d9(p.margin_m) + d9(p.f_Hz) + d9(p.zc) + "\n";
         }
       }
       return TaskOutput{block, FormatEpisodeRow(row) + "\n"};

@@ -20,20 +20,6 @@ namespace po = boost::program_options;
 namespace esp = srmpc::esp;
 using namespace srmpc::rnmpc;
 
-std::vector<int> ParseEnsemble(const std::string& text) {
-  std::vector<int> zones;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (item != "1" && item != "2" && item != "3" && item != "4") {
-      throw Error("--ensemble: '" + item + "' is not a zone (use a list of 1, 2, 3, 4)");
-    }
-    zones.push_back(std::stoi(item));
-  }
-  if (zones.empty()) throw Error("--ensemble is empty");
-  return zones;
-}
-
 int Scenario(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2, 3 or 3t")(
@@ -93,7 +79,7 @@ int Scenario(int argc, char** argv) {
     } catch (const Error& e) {
       throw Error(std::string("--controller: ") + e.what());
     }
-    config.ensemble = ParseEnsemble(vm["ensemble"].as<std::string>());
+    config.ensemble = ParseIntList("ensemble", vm["ensemble"].as<std::string>(), 1, 4);
     NmpcOptions base;
     if (!Parse(solver, &base.solver))
       throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");

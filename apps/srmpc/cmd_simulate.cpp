@@ -18,18 +18,8 @@ namespace po = boost::program_options;
 namespace esp = srmpc::esp;
 
 esp::State ParseX0(const std::string& text) {
-  std::stringstream in(text);
-  std::string item;
-  std::vector<double> v;
-  while (std::getline(in, item, ',')) {
-    char* end = nullptr;
-    const double x = std::strtod(item.c_str(), &end);
-    if (item.empty() || end != item.c_str() + item.size() || !std::isfinite(x)) {
-      throw Error("--x0: '" + item + "' is not a finite number (expected h,pc,qm)");
-    }
-    v.push_back(x);
-  }
-  if (v.size() != 3) throw Error("--x0 needs three values h[m],p_c[Pa],q_m[m3/s]");
+  const std::vector<double> v = ParseNumberList("x0", text);
+  if (v.size() != 3) throw FlagError("--x0 needs three values h[m],p_c[Pa],q_m[m3/s]");
   return esp::State(v[0], v[1], v[2]);
 }
 

@@ -120,6 +120,9 @@ bool ParseFlags(const std::string& command, const std::string& usage,
 int RunGuarded(const std::string& command, const std::function<int()>& body) {
   try {
     return body();
+  } catch (const FlagError& e) {
+    std::cerr << command << ": error: " << e.what() << "\n";
+    return kExitUsage;
   } catch (const srmpc::Error& e) {
     std::cerr << command << ": error: " << e.what() << "\n";
   } catch (const std::bad_alloc&) {
@@ -210,16 +213,6 @@ int RunAction(int argc, char** argv, const char* usage, const std::string& actio
   std::string name = std::string(argv[0]) + " " + action;
   argv[1] = name.data();
   return run(argc - 1, argv + 1);
-}
-
-std::vector<std::string> SplitList(const std::string& text) {
-  std::vector<std::string> out;
-  std::stringstream in(text);
-  std::string item;
-  while (std::getline(in, item, ',')) {
-    if (!item.empty()) out.push_back(item);
-  }
-  return out;
 }
 
 std::filesystem::path FindManifest(const std::string& flag) {

@@ -12,6 +12,8 @@
 #include <boost/program_options.hpp>
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/flag_list.h"
+
 namespace srmpc::cli {
 
 // Exit codes shared by every subcommand.
@@ -99,8 +101,12 @@ class OutputGuard {
 // tree the program was built from. Throws srmpc::Error naming the places when none exists.
 std::filesystem::path FindManifest(const std::string& flag);
 
-// "a,b,,c" -> {"a", "b", "c"}: a comma-separated flag value, empty items dropped.
-std::vector<std::string> SplitList(const std::string& text);
+// Comma-list flags: ParseNameList, ParseNumberList, ParseIntList and FlagError
+// (srmpc/common/flag_list.h).
+using srmpc::FlagError;
+using srmpc::ParseIntList;
+using srmpc::ParseNameList;
+using srmpc::ParseNumberList;
 
 // A command with one action word (`srmpc manifest build ...`, `srmpc ensemble select ...`):
 // checks argv[1] == action (usage on stdout for -h/--help, usage and kExitUsage on stderr for

@@ -127,14 +127,6 @@ CsvTable ParseCsv(const std::string& text, const std::string& source,
   return table;
 }
 
-std::string FormatNumber(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, res.ptr);
-}
-
 CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& options) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) {

@@ -71,12 +71,4 @@ void CheckSchema(const nlohmann::json& j, const std::string& schema, int max_ver
   }
 }
 
-double RequireNumber(const nlohmann::json& j, const std::string& key, const std::string& where) {
-  if (!j.contains(key)) throw Error(where + ": field '" + key + "' is missing");
-  if (!j[key].is_number()) throw Error(where + ": field '" + key + "' is not a number");
-  const double v = j[key].get<double>();
-  if (!std::isfinite(v)) throw Error(where + ": field '" + key + "' is not finite");
-  return v;
-}
-
 }  // namespace srmpc

@@ -19,38 +19,37 @@ std::string SplitCsv(const Dataset& d, const std::vector<int>& rows) {
     s += cols[j].name;
   }
   s += '\n';
-  // Per column affine map (identity when raw values are stored).
-  std::vector<double> offset(cols.size(), 0.0), scale(cols.size(), 1.0);
+  // Per column scale of the column's variable (the identity when raw values are stored).
+  static const VariableScale kIdentity;
+  std::vector<const VariableScale*> scales(cols.size(), &kIdentity);
   if (d.options.store_scaled) {
-    for (size_t j = 0; j < cols.size(); ++j) {
-      const auto& v = d.scaler.Get(cols[j].variable);
-      offset[j] = v.offset;
-      scale[j] = v.scale;
-    }
+    for (size_t j = 0; j < cols.size(); ++j) scales[j] = &d.scaler.Get(cols[j].variable);
   }
   for (std::size_t i = 0; i < rows.size(); ++i) {
     const int r = rows[i];
     for (size_t j = 0; j < cols.size(); ++j) {
       if (j) s += ',';
-      internal::AppendNumber(
-          &s, (d.table.values(r, static_cast<Eigen::Index>(j)) - offset[j]) / scale[j],
-          "a data-set split", cols[j].name, i);
+      internal::AppendNumber(&s, scales[j]->Scale(d.table.values(r, static_cast<Eigen::Index>(j))),
+                             "a data-set split", cols[j].name, i);
     }
     s += '\n';
   }
   return s;
 }
 
-nlohmann::json DatasetJson(const Dataset& d) {
-  const auto& t = d.table;
-  nlohmann::json columns = nlohmann::json::array(), features = nlohmann::json::array();
+namespace {
+
+// "columns" (name, variable, lag, role, unit, meaning of each table column); fills *features
+// with the names of the non-target columns.
+nlohmann::json ColumnsJson(const Dataset& d, nlohmann::json* features) {
   const auto unit_of = [&](const std::string& var) {
     for (const auto& v : d.variables) {
       if (v.name == var) return v.unit;
     }
     return std::string();
   };
-  for (const auto& c : t.columns) {
+  nlohmann::json columns = nlohmann::json::array();
+  for (const auto& c : d.table.columns) {
     std::string role = c.is_target ? "target" : "feature";
     // "t" or "t-2" (built by appending: GCC 12 warns falsely on "-" + std::string).
     std::string at = "t";
@@ -66,24 +65,29 @@ nlohmann::json DatasetJson(const Dataset& d) {
                        {"role", role},
                        {"unit", unit_of(c.variable)},
                        {"meaning", meaning}});
-    if (!c.is_target) features.push_back(c.name);
+    if (!c.is_target) features->push_back(c.name);
   }
-  // The outputs whose lags appear in this file (target first).
-  nlohmann::json outputs = nlohmann::json::array({t.target});
-  if (d.options.narx.cross_output_lags) {
-    for (const auto& o : d.output_names) {
-      if (o != t.target) outputs.push_back(o);
-    }
-  }
+  return columns;
+}
+
+bool IsOutput(const Dataset& d, const std::string& name) {
+  return std::find(d.output_names.begin(), d.output_names.end(), name) != d.output_names.end();
+}
+
+// "variables": each source variable with its kind, source column and unit.
+nlohmann::json VariablesJson(const Dataset& d) {
   nlohmann::json variables = nlohmann::json::array();
   for (const auto& v : d.variables) {
-    const bool is_output =
-        std::find(d.output_names.begin(), d.output_names.end(), v.name) != d.output_names.end();
     variables.push_back({{"name", v.name},
-                         {"kind", is_output ? "output" : "input"},
+                         {"kind", IsOutput(d, v.name) ? "output" : "input"},
                          {"source_column", v.source_column},
                          {"unit", v.unit}});
   }
+  return variables;
+}
+
+// "split": method, fractions, sizes and, for a stratified split, its strata.
+nlohmann::json SplitJson(const Dataset& d) {
   const auto& so = d.options.split;
   nlohmann::json split = {
       {"method", ToString(so.method)},
@@ -97,10 +101,7 @@ nlohmann::json DatasetJson(const Dataset& d) {
     std::vector<std::string> strata = d.options.strata_columns;
     if (strata.empty()) {
       for (const auto& v : d.variables) {
-        if (std::find(d.output_names.begin(), d.output_names.end(), v.name) ==
-            d.output_names.end()) {
-          strata.push_back(v.name + "_t0");
-        }
+        if (!IsOutput(d, v.name)) strata.push_back(v.name + "_t0");
       }
     }
     split["seed"] = so.seed;
@@ -108,7 +109,36 @@ nlohmann::json DatasetJson(const Dataset& d) {
     split["strata_columns"] = strata;
     split["strata"] = d.split.num_strata;
   }
+  return split;
+}
+
+nlohmann::json LagsJson(const Dataset& d) {
+  const auto& t = d.table;
   const int first_index = t.sample_index.empty() ? 0 : t.sample_index.front();
+  return {{"ny", d.options.narx.ny},
+          {"nu", d.options.narx.nu},
+          {"cross_output_lags", d.options.narx.cross_output_lags},
+          {"input_timing", ToString(d.input_timing)},
+          {"first_target_sample", first_index},
+          {"definition",
+           "<y>_t<j> = y(t-j); <u>_t<j> = the input in force over the interval ending at t-j "
+           "(u_t0 produced y(t)). Row r of the table predicts series sample first_target_sample + "
+           "r (chronological split: train rows first)."}};
+}
+
+}  // namespace
+
+nlohmann::json DatasetJson(const Dataset& d) {
+  const auto& t = d.table;
+  nlohmann::json features = nlohmann::json::array();
+  nlohmann::json columns = ColumnsJson(d, &features);
+  // The outputs whose lags appear in this file (target first).
+  nlohmann::json outputs = nlohmann::json::array({t.target});
+  if (d.options.narx.cross_output_lags) {
+    for (const auto& o : d.output_names) {
+      if (o != t.target) outputs.push_back(o);
+    }
+  }
   return {
       {"schema", kDatasetSchema},
       {"schema_version", kDatasetSchemaVersion},
@@ -120,19 +150,10 @@ nlohmann::json DatasetJson(const Dataset& d) {
       {"columns", columns},
       {"values", d.options.store_scaled ? "scaled" : "raw"},
       {"splits", {{"train", "train.csv"}, {"validation", "validation.csv"}, {"test", "test.csv"}}},
-      {"split", split},
+      {"split", SplitJson(d)},
       {"scaler", d.scaler.ToJson()},
-      {"variables", variables},
-      {"lags",
-       {{"ny", d.options.narx.ny},
-        {"nu", d.options.narx.nu},
-        {"cross_output_lags", d.options.narx.cross_output_lags},
-        {"input_timing", ToString(d.input_timing)},
-        {"first_target_sample", first_index},
-        {"definition",
-         "<y>_t<j> = y(t-j); <u>_t<j> = the input in force over the interval ending at t-j "
-         "(u_t0 produced y(t)). Row r of the table predicts series sample first_target_sample + r "
-         "(chronological split: train rows first)."}}},
+      {"variables", VariablesJson(d)},
+      {"lags", LagsJson(d)},
       {"sample_time_s", d.sample_time_s},
       {"rows", t.values.rows()},
       {"source", d.source},
@@ -153,19 +174,11 @@ LoadedDataset ReadDataset(const fs::path& dir) {
   const fs::path meta_path = dir / "dataset.json";
   ld.meta = ReadJsonFile(meta_path);
   CheckSchema(ld.meta, kDatasetSchema, kDatasetSchemaVersion, meta_path.string());
-  if (!ld.meta.contains("scaler")) throw Error(meta_path.string() + ": field 'scaler' is missing");
-  ld.scaler = Scaler::FromJson(ld.meta["scaler"], meta_path.string());
-  ld.scaled = ld.meta.value("values", "scaled") == "scaled";
-  if (!ld.meta.contains("splits") || !ld.meta["splits"].is_object()) {
-    throw Error(meta_path.string() + ": field 'splits' is missing");
-  }
-  const auto read = [&](const char* key) {
-    const auto& s = ld.meta["splits"];
-    if (!s.contains(key) || !s[key].is_string()) {
-      throw Error(meta_path.string() + ": field 'splits." + key + "' is missing");
-    }
-    return ReadCsv(dir / s[key].get<std::string>());
-  };
+  const JsonReader meta(ld.meta, meta_path.string());
+  ld.scaler = Scaler::FromJson(meta.Object("scaler"));
+  ld.scaled = meta.String("values", "scaled") == "scaled";
+  const JsonReader splits = meta.Object("splits");
+  const auto read = [&](const char* key) { return ReadCsv(dir / splits.String(key)); };
   ld.train = read("train");
   ld.validation = read("validation");
   ld.test = read("test");

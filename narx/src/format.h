@@ -1,12 +1,12 @@
-// Number formatting shared by the CSV writers of this module: shortest round-trip decimal
-// (std::to_chars), so written files read back bit-exactly and are identical across runs.
+// The finite-only number check of this module's CSV writers, on top of the one formatter
+// (srmpc/common/format.h: shortest round-trip decimal).
 #pragma once
 
-#include <charconv>
 #include <cmath>
 #include <string>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 
 namespace srmpc::narx::internal {
 
@@ -17,12 +17,10 @@ inline void AppendNumber(std::string* out, double v, const std::string& file,
                          const std::string& column, std::size_t row) {
   if (!std::isfinite(v)) {
     throw Error("not writing " + file + ": data row " + std::to_string(row + 1) + ", column '" +
-                column + "' would be " + (std::isnan(v) ? "nan" : (v > 0 ? "inf" : "-inf")) +
+                column + "' would be " + FormatNumber(v) +
                 " (the format holds finite numbers only)");
   }
-  char buf[32];
-  const auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  out->append(buf, res.ptr);
+  srmpc::AppendNumber(out, v);
 }
 
 }  // namespace srmpc::narx::internal

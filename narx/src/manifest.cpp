@@ -11,43 +11,95 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::vector<std::string> StringList(const nlohmann::json& j, const char* key,
-                                    const std::string& source) {
-  const std::string at = source + ": " + key;
-  if (!j.contains(key) || !j[key].is_array() || j[key].empty()) {
-    throw Error(at + ": expected a non-empty array of names");
-  }
+// A non-empty array of distinct non-empty names.
+std::vector<std::string> NameList(const JsonReader& j, const std::string& key) {
+  const JsonReader list = j.Array(key);
+  if (list.size() == 0) list.Fail("expected a non-empty array of names");
   std::vector<std::string> out;
   std::set<std::string> seen;
-  for (std::size_t i = 0; i < j[key].size(); ++i) {
-    const auto& v = j[key][i];
-    if (!v.is_string() || v.get<std::string>().empty()) {
-      throw Error(at + "[" + std::to_string(i) + "]: expected a non-empty string");
-    }
-    if (!seen.insert(v.get<std::string>()).second) {
-      throw Error(at + "[" + std::to_string(i) + "]: '" + v.get<std::string>() + "' appears twice");
-    }
-    out.push_back(v.get<std::string>());
+  for (const JsonReader& e : list.Elements()) {
+    const std::string name = e.AsString();
+    if (name.empty()) e.Fail("expected a non-empty string");
+    if (!seen.insert(name).second) e.Fail("'" + name + "' appears twice");
+    out.push_back(name);
   }
   return out;
 }
 
-void RejectUnknownKeys(const nlohmann::json& j, const std::set<std::string>& allowed,
-                       const std::string& at) {
-  for (const auto& [key, value] : j.items()) {
-    if (!allowed.count(key)) throw Error(at + ": unknown key '" + key + "'");
+void RejectUnknownKeys(const JsonReader& j, const std::set<std::string>& allowed) {
+  for (const auto& [key, value] : j.Members()) {
+    if (!allowed.count(key)) j.Fail("unknown key '" + key + "'");
   }
 }
 
-const std::string& RequirePair(const ModelsManifest& m, const nlohmann::json& v,
-                               const std::string& at) {
-  if (!v.is_string()) throw Error(at + ": expected a pair name (string)");
-  const auto it = m.pairs.find(v.get<std::string>());
-  if (it == m.pairs.end()) {
-    throw Error(at + ": names pair '" + v.get<std::string>() +
-                "', which \"pairs\" does not define");
-  }
+const std::string& RequirePair(const ModelsManifest& m, const JsonReader& v) {
+  const std::string name = v.AsString();
+  const auto it = m.pairs.find(name);
+  if (it == m.pairs.end()) v.Fail("names pair '" + name + "', which \"pairs\" does not define");
   return it->first;
+}
+
+// pairs.<name>.<output>: the front file and member selection of one output's model. The front
+// is read in full now (a malformed front, a selection it cannot satisfy, is an error of this
+// manifest, not of a later run) and must predict the output it is listed under.
+ManifestModel ReadPairModel(const ModelsManifest& m, const JsonReader& v,
+                            const std::string& output) {
+  if (!v.IsObject()) v.Fail("expected {\"front\": FILE, \"select\": {...}}");
+  RejectUnknownKeys(v, {"front", "select"});
+  ManifestModel model;
+  model.front = v.String("front");
+  if (model.front.empty()) v.Fail("front", "expected a file name");
+  if (v.Has("select"))
+    model.select = MemberSelection::FromJson(v.At("select").json(), v.Where("select"));
+  const fs::path file = m.ResolveFront(model.front);
+  std::error_code ec;
+  if (!fs::is_regular_file(file, ec)) v.Fail("front", "file " + file.string() + " does not exist");
+  const std::string predicts = NarxModel::FromFile(file, model.select).output();
+  if (predicts != output) {
+    v.Fail("front", file.string() + " predicts '" + predicts + "', not '" + output + "'");
+  }
+  return model;
+}
+
+ManifestPair ReadPair(const ModelsManifest& m, const JsonReader& pj) {
+  pj.RequireObject();
+  ManifestPair pair;
+  for (const auto& [key, v] : pj.Members()) {
+    if (key == "zone") {
+      pair.zone = static_cast<int>(v.AsInteger(0, 4));  // 0 = single-zone
+    } else if (std::find(m.outputs.begin(), m.outputs.end(), key) == m.outputs.end()) {
+      pj.Fail("unknown key '" + key + "' (not an output of \"outputs\" nor \"zone\")");
+    } else {
+      pair.models[key] = ReadPairModel(m, v, key);
+    }
+  }
+  for (const std::string& out : m.outputs) {
+    if (!pair.models.count(out)) pj.Fail("no model for output '" + out + "'");
+  }
+  return pair;
+}
+
+ManifestController ReadController(const ModelsManifest& m, const JsonReader& cj) {
+  cj.RequireObject();
+  RejectUnknownKeys(cj, {"nominal", "constraints", "zones"});
+  ManifestController c;
+  if (cj.Has("nominal")) c.nominal = RequirePair(m, cj.At("nominal"));
+  if (const auto constraints = cj.OptionalArray("constraints")) {
+    for (const JsonReader& e : constraints->Elements()) c.constraints.push_back(RequirePair(m, e));
+  }
+  if (const auto zones = cj.OptionalObject("zones")) {
+    if (zones->size() == 0) zones->Fail("expected an object {\"1\": pair, ...}");
+    for (const auto& [zone, zv] : zones->Members()) {
+      if (zone.size() != 1 || zone[0] < '1' || zone[0] > '4') {
+        zones->Fail("key '" + zone + "' is not a zone 1..4");
+      }
+      c.zones[zone[0] - '0'] = RequirePair(m, zv);
+    }
+  }
+  if (c.nominal.empty() && c.zones.empty()) {
+    cj.Fail("needs \"nominal\" (and \"constraints\") or \"zones\"");
+  }
+  return c;
 }
 
 }  // namespace
@@ -61,94 +113,20 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
                                 const std::string& source) {
   if (!j.is_object()) throw Error(source + ": expected a JSON object");
   CheckSchema(j, kManifestSchema, kManifestSchemaVersion, source);
-  RejectUnknownKeys(j,
-                    {"schema", "schema_version", "producer", "description", "inputs", "outputs",
-                     "pairs", "controllers", "regenerate"},
-                    source);
+  const JsonReader r(j, source);
+  RejectUnknownKeys(r, {"schema", "schema_version", "producer", "description", "inputs", "outputs",
+                        "pairs", "controllers", "regenerate"});
   ModelsManifest m;
   m.base_dir = base_dir;
   m.source = source;
-  m.inputs = StringList(j, "inputs", source);
-  m.outputs = StringList(j, "outputs", source);
-  if (!j.contains("pairs") || !j["pairs"].is_object() || j["pairs"].empty()) {
-    throw Error(source + ": pairs: expected a non-empty object");
-  }
-  for (const auto& [name, pj] : j["pairs"].items()) {
-    const std::string at = source + ": pairs." + name;
-    if (!pj.is_object()) throw Error(at + ": expected an object");
-    ManifestPair pair;
-    for (const auto& [key, v] : pj.items()) {
-      if (key == "zone") {
-        if (!v.is_number_integer() || v.get<int>() < 0 || v.get<int>() > 4) {
-          throw Error(at + ".zone: expected an integer 0..4 (0 = single-zone)");
-        }
-        pair.zone = v.get<int>();
-        continue;
-      }
-      if (std::find(m.outputs.begin(), m.outputs.end(), key) == m.outputs.end()) {
-        throw Error(at + ": unknown key '" + key + "' (not an output of \"outputs\" nor \"zone\")");
-      }
-      const std::string mat = at + "." + key;
-      if (!v.is_object()) throw Error(mat + ": expected {\"front\": FILE, \"select\": {...}}");
-      RejectUnknownKeys(v, {"front", "select"}, mat);
-      if (!v.contains("front") || !v["front"].is_string() ||
-          v["front"].get<std::string>().empty()) {
-        throw Error(mat + ".front: expected a file name");
-      }
-      ManifestModel model;
-      model.front = v["front"].get<std::string>();
-      if (v.contains("select"))
-        model.select = MemberSelection::FromJson(v["select"], mat + ".select");
-      const fs::path file = m.ResolveFront(model.front);
-      std::error_code ec;
-      if (!fs::is_regular_file(file, ec)) {
-        throw Error(mat + ".front: file " + file.string() + " does not exist");
-      }
-      // The front (read in full: a malformed front, a selection it cannot satisfy, is an error
-      // of this manifest now, not of a later run) must predict the output it is listed under.
-      const std::string predicts = NarxModel::FromFile(file, model.select).output();
-      if (predicts != key) {
-        throw Error(mat + ".front: " + file.string() + " predicts '" + predicts + "', not '" + key +
-                    "'");
-      }
-      pair.models[key] = model;
-    }
-    for (const std::string& out : m.outputs) {
-      if (!pair.models.count(out)) throw Error(at + ": no model for output '" + out + "'");
-    }
-    m.pairs[name] = pair;
-  }
-  if (j.contains("controllers")) {
-    if (!j["controllers"].is_object()) throw Error(source + ": controllers: expected an object");
-    for (const auto& [name, cj] : j["controllers"].items()) {
-      const std::string at = source + ": controllers." + name;
-      if (!cj.is_object()) throw Error(at + ": expected an object");
-      RejectUnknownKeys(cj, {"nominal", "constraints", "zones"}, at);
-      ManifestController c;
-      if (cj.contains("nominal")) c.nominal = RequirePair(m, cj["nominal"], at + ".nominal");
-      if (cj.contains("constraints")) {
-        if (!cj["constraints"].is_array())
-          throw Error(at + ".constraints: expected an array of pair names");
-        for (std::size_t i = 0; i < cj["constraints"].size(); ++i) {
-          c.constraints.push_back(
-              RequirePair(m, cj["constraints"][i], at + ".constraints[" + std::to_string(i) + "]"));
-        }
-      }
-      if (cj.contains("zones")) {
-        if (!cj["zones"].is_object() || cj["zones"].empty()) {
-          throw Error(at + ".zones: expected an object {\"1\": pair, ...}");
-        }
-        for (const auto& [zone, zv] : cj["zones"].items()) {
-          if (zone.size() != 1 || zone[0] < '1' || zone[0] > '4') {
-            throw Error(at + ".zones: key '" + zone + "' is not a zone 1..4");
-          }
-          c.zones[zone[0] - '0'] = RequirePair(m, zv, at + ".zones." + zone);
-        }
-      }
-      if (c.nominal.empty() && c.zones.empty()) {
-        throw Error(at + ": needs \"nominal\" (and \"constraints\") or \"zones\"");
-      }
-      m.controllers[name] = c;
+  m.inputs = NameList(r, "inputs");
+  m.outputs = NameList(r, "outputs");
+  const JsonReader pairs = r.Object("pairs");
+  if (pairs.size() == 0) pairs.Fail("expected a non-empty object");
+  for (const auto& [name, pj] : pairs.Members()) m.pairs[name] = ReadPair(m, pj);
+  if (const auto controllers = r.OptionalObject("controllers")) {
+    for (const auto& [name, cj] : controllers->Members()) {
+      m.controllers[name] = ReadController(m, cj);
     }
   }
   return m;

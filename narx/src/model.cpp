@@ -16,6 +16,8 @@
 #include <ceres/jet.h>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_reader.h"
+#include "srmpc/narx/scaler.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
 
@@ -59,7 +61,7 @@ std::set<std::string> OutputVariables(const nlohmann::json& ds,
 
 // Every variable the dataset knows about (variables[].name, the scaler's variables, outputs);
 // empty when the metadata lists none, in which case only the scaler decides.
-std::set<std::string> KnownVariables(const nlohmann::json& ds, const nlohmann::json* scaler_vars) {
+std::set<std::string> KnownVariables(const nlohmann::json& ds, const nlohmann::json* scaler) {
   std::set<std::string> known;
   if (ds.contains("variables") && ds["variables"].is_array()) {
     for (const auto& v : ds["variables"]) {
@@ -67,29 +69,34 @@ std::set<std::string> KnownVariables(const nlohmann::json& ds, const nlohmann::j
         known.insert(v["name"].get<std::string>());
     }
   }
-  if (scaler_vars) {
-    for (const auto& [name, v] : scaler_vars->items()) known.insert(name);
+  if (scaler && scaler->contains("variables") && (*scaler)["variables"].is_object()) {
+    for (const auto& [name, v] : (*scaler)["variables"].items()) known.insert(name);
   }
   return known;
 }
 
-// (offset, scale) of `variable`; errors name the file and the JSON path.
-std::pair<double, double> ScaleOf(const nlohmann::json& vars, const std::string& variable,
-                                  const std::string& where) {
-  if (!vars.contains(variable)) {
+// The scaler object of a front's dataset metadata and its JSON path: the dataset.json's own
+// ("dataset.dataset_json.scaler"), else the copy beside it ("dataset.scaler"); null when none.
+std::pair<const nlohmann::json*, std::string> ScalerJsonOf(const nlohmann::json& front_dataset,
+                                                           const nlohmann::json& ds) {
+  const bool nested = &ds != &front_dataset;
+  if (ds.contains("scaler") && ds["scaler"].is_object()) {
+    return {&ds["scaler"], nested ? "dataset.dataset_json.scaler" : "dataset.scaler"};
+  }
+  if (front_dataset.contains("scaler") && front_dataset["scaler"].is_object()) {
+    return {&front_dataset["scaler"], "dataset.scaler"};
+  }
+  return {nullptr, ""};
+}
+
+// The (offset, scale) of `variable`, read through the one Scaler.
+const VariableScale& ScaleOf(const Scaler& scaler, const std::string& variable,
+                             const std::string& where) {
+  const VariableScale* v = scaler.Find(variable);
+  if (!v) {
     throw Error(where + ": dataset.scaler.variables has no entry for variable '" + variable + "'");
   }
-  const auto& v = vars[variable];
-  const std::string at = where + ": dataset.scaler.variables." + variable;
-  if (!v.is_object() || !v.contains("offset") || !v["offset"].is_number() || !v.contains("scale") ||
-      !v["scale"].is_number()) {
-    throw Error(at + ": needs numeric 'offset' and 'scale'");
-  }
-  const double offset = v["offset"].get<double>(), scale = v["scale"].get<double>();
-  if (!std::isfinite(offset) || !std::isfinite(scale) || !(scale > 0)) {
-    throw Error(at + ": offset must be finite and scale > 0");
-  }
-  return {offset, scale};
+  return *v;
 }
 
 }  // namespace
@@ -130,23 +137,16 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
 
   // Raw-valued datasets were fitted on physical values: the model needs no scaler.
   const bool scaled = ds.value("values", std::string("scaled")) != "raw";
-  const nlohmann::json* scaler = nullptr;
-  if (ds.contains("scaler") && ds["scaler"].is_object()) {
-    scaler = &ds["scaler"];
-  } else if (front_dataset.contains("scaler") && front_dataset["scaler"].is_object()) {
-    scaler = &front_dataset["scaler"];
-  }
-  const nlohmann::json* scaler_vars = nullptr;
-  if (scaler && scaler->contains("variables") && (*scaler)["variables"].is_object()) {
-    scaler_vars = &(*scaler)["variables"];
-  }
-  if (scaled && !scaler_vars) {
+  const auto [scaler_json, scaler_path] = ScalerJsonOf(front_dataset, ds);
+  if (scaled && !(scaler_json && scaler_json->contains("variables"))) {
     throw Error(where +
                 ": dataset.scaler.variables is missing (the front's values are scaled, so "
                 "the runtime needs the dataset's scaler)");
   }
+  const Scaler scaler =
+      scaled ? Scaler::FromJson(JsonReader(*scaler_json, where, scaler_path)) : Scaler();
   const std::set<std::string> outputs = OutputVariables(ds, target_var);
-  const std::set<std::string> known = KnownVariables(ds, scaler_vars);
+  const std::set<std::string> known = KnownVariables(ds, scaler_json);
 
   if (features.size() > static_cast<std::size_t>(kMaxRegressors)) {
     throw Error(where + ": " + std::to_string(features.size()) +
@@ -170,10 +170,18 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
       throw Error(where + ": feature '" + name +
                   "' is a current output value; a NARX regressor needs lag >= 1");
     }
-    if (scaled) std::tie(r.offset, r.scale) = ScaleOf(*scaler_vars, r.variable, where);
+    if (scaled) {
+      const VariableScale& v = ScaleOf(scaler, r.variable, where);
+      r.offset = v.offset;
+      r.scale = v.scale;
+    }
     m.regressors_.push_back(r);
   }
-  if (scaled) std::tie(m.y_offset_, m.y_scale_) = ScaleOf(*scaler_vars, target_var, where);
+  if (scaled) {
+    const VariableScale& y = ScaleOf(scaler, target_var, where);
+    m.y_offset_ = y.offset;
+    m.y_scale_ = y.scale;
+  }
 
   std::string error;
   if (!sr::IsWellFormed(expr, static_cast<int>(features.size()), &error)) {

@@ -108,7 +108,7 @@ OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& op
         csv.inputs = options.inputs;
         csv.outputs = options.outputs;
         csv.time_column = meta.value("time_column", "t_s");
-        csv.sample_time_s = RequireNumber(meta, "sample_time_s", meta_path.string());
+        csv.sample_time_s = JsonReader(meta, meta_path.string()).FiniteNumber("sample_time_s");
         csv.input_timing = meta.value("input_timing", "from_sample") == "until_sample"
                                ? InputTiming::kUntilSample
                                : InputTiming::kFromSample;

@@ -4,6 +4,7 @@
 #include <limits>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
 
 namespace srmpc::narx {
@@ -75,21 +76,25 @@ Scaler Scaler::Fit(ScalingMethod method, const NarxTable& table,
   return s;
 }
 
-const VariableScale& Scaler::Get(const std::string& variable) const {
+const VariableScale* Scaler::Find(const std::string& variable) const {
   for (const auto& v : vars_) {
-    if (v.variable == variable) return v;
+    if (v.variable == variable) return &v;
   }
-  throw Error("scaler: no variable '" + variable + "'");
+  return nullptr;
+}
+
+const VariableScale& Scaler::Get(const std::string& variable) const {
+  const VariableScale* v = Find(variable);
+  if (!v) throw Error("scaler: no variable '" + variable + "'");
+  return *v;
 }
 
 double Scaler::Scale(const std::string& variable, double raw) const {
-  const auto& v = Get(variable);
-  return (raw - v.offset) / v.scale;
+  return Get(variable).Scale(raw);
 }
 
 double Scaler::Unscale(const std::string& variable, double scaled) const {
-  const auto& v = Get(variable);
-  return v.offset + v.scale * scaled;
+  return Get(variable).Unscale(scaled);
 }
 
 nlohmann::json Scaler::ToJson() const {
@@ -106,27 +111,30 @@ nlohmann::json Scaler::ToJson() const {
 }
 
 Scaler Scaler::FromJson(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object() || !j.contains("method") || !j["method"].is_string()) {
-    throw Error(where + ": scaler.method is missing");
-  }
+  return FromJson(JsonReader(j, where, "scaler"));
+}
+
+Scaler Scaler::FromJson(const JsonReader& j) {
+  j.RequireObject();
   Scaler s;
-  s.method_ = ParseScalingMethod(j["method"].get<std::string>());
-  if (!j.contains("variables") || !j["variables"].is_object()) {
-    throw Error(where + ": scaler.variables is missing");
+  try {
+    s.method_ = ParseScalingMethod(j.String("method"));
+  } catch (const Error& e) {
+    j.Fail("method", e.what());
   }
-  for (const auto& [name, v] : j["variables"].items()) {
-    const std::string at = where + ": scaler.variables." + name;
+  for (const auto& [name, v] : j.Object("variables").Members()) {
     VariableScale vs;
     vs.variable = name;
-    vs.offset = RequireNumber(v, "offset", at);
-    vs.scale = RequireNumber(v, "scale", at);
-    if (!(vs.scale > 0)) throw Error(at + ".scale must be > 0");
-    vs.constant = v.value("constant", false);
-    vs.mean = v.value("mean", 0.0);
-    vs.stddev = v.value("std", 0.0);
-    vs.min = v.value("min", 0.0);
-    vs.max = v.value("max", 0.0);
-    vs.count = v.value("count", 0L);
+    vs.offset = v.FiniteNumber("offset");
+    vs.scale = v.FiniteNumber("scale");
+    if (!(vs.scale > 0)) v.Fail("scale", "must be > 0 (got " + FormatNumber(vs.scale) + ")");
+    // The statistics are informational (docs/formats.md); older files may lack them.
+    vs.constant = v.Bool("constant", false);
+    vs.mean = v.FiniteNumber("mean", 0.0);
+    vs.stddev = v.FiniteNumber("std", 0.0);
+    vs.min = v.FiniteNumber("min", 0.0);
+    vs.max = v.FiniteNumber("max", 0.0);
+    vs.count = static_cast<long>(v.Integer("count", 0, 0, std::numeric_limits<long>::max()));
     s.vars_.push_back(vs);
   }
   return s;

@@ -73,32 +73,24 @@ std::pair<std::string, std::string> ShortNameAndUnit(const std::string& column) 
   return {name, unit};
 }
 
-TimeSeries ReadSeriesCsv(const std::filesystem::path& path, const SeriesCsvOptions& options) {
-  std::string error;
-  if (!options.IsValid(&error)) throw Error(error);
-  CsvReadOptions read;
-  read.allow_non_finite = true;  // we report every bad row ourselves
-  const CsvTable csv = ReadCsv(path, read);
-  const std::string& src = csv.source;
+namespace {
 
-  // Columns (all missing ones in one message).
-  std::vector<std::string> wanted = options.outputs;
-  wanted.insert(wanted.end(), options.inputs.begin(), options.inputs.end());
-  if (!options.time_column.empty()) wanted.push_back(options.time_column);
+// Throws naming every column of `wanted` the header lacks (all in one message).
+void RequireColumns(const CsvTable& csv, const std::vector<std::string>& wanted) {
   std::vector<std::string> missing;
   for (const auto& c : wanted) {
     if (csv.FindColumn(c) < 0) missing.push_back(c);
   }
-  if (!missing.empty()) {
-    std::string m, have;
-    for (const auto& c : missing) m += (m.empty() ? "'" : ", '") + c + "'";
-    for (const auto& c : csv.columns) have += (have.empty() ? "" : ",") + c;
-    throw Error(src + ": missing column" + (missing.size() > 1 ? "s " : " ") + m +
-                " (the header has: " + have + ")");
-  }
-  if (csv.rows.empty()) throw Error(src + ": no data rows");
+  if (missing.empty()) return;
+  std::string m, have;
+  for (const auto& c : missing) m += (m.empty() ? "'" : ", '") + c + "'";
+  for (const auto& c : csv.columns) have += (have.empty() ? "" : ",") + c;
+  throw Error(csv.source + ": missing column" + (missing.size() > 1 ? "s " : " ") + m +
+              " (the header has: " + have + ")");
+}
 
-  // Non-finite values in any used column.
+// Throws naming the lines and columns of every non-finite value in a used column.
+void RequireFiniteRows(const CsvTable& csv, const std::vector<std::string>& wanted) {
   std::vector<int> bad_lines;
   std::vector<std::string> bad_columns;
   for (size_t i = 0; i < csv.rows.size(); ++i) {
@@ -113,77 +105,98 @@ TimeSeries ReadSeriesCsv(const std::filesystem::path& path, const SeriesCsvOptio
     }
     if (bad) bad_lines.push_back(csv.line_numbers[i]);
   }
-  if (!bad_lines.empty()) {
-    std::string cols;
-    for (const auto& c : bad_columns) cols += (cols.empty() ? "" : ", ") + c;
-    throw Error(src + ": " + std::to_string(bad_lines.size()) +
-                " row(s) with NaN, Inf or empty values (columns " + cols + ") at " +
-                LineList(bad_lines) + "; remove or repair them (a removed row is a gap)");
+  if (bad_lines.empty()) return;
+  std::string cols;
+  for (const auto& c : bad_columns) cols += (cols.empty() ? "" : ", ") + c;
+  throw Error(csv.source + ": " + std::to_string(bad_lines.size()) +
+              " row(s) with NaN, Inf or empty values (columns " + cols + ") at " +
+              LineList(bad_lines) + "; remove or repair them (a removed row is a gap)");
+}
+
+// The sampling interval of the time column: options.sample_time_s, or when that is <= 0 the
+// median step. Throws when the time does not increase or a step leaves the tolerance.
+double SampleTime(const CsvTable& csv, const SeriesCsvOptions& options) {
+  const std::string& src = csv.source;
+  const int tj = csv.FindColumn(options.time_column);
+  std::vector<int> decreasing;
+  std::vector<double> steps;
+  for (size_t i = 1; i < csv.rows.size(); ++i) {
+    const double dt = csv.rows[i][tj] - csv.rows[i - 1][tj];
+    if (!(dt > 0)) decreasing.push_back(csv.line_numbers[i]);
+    steps.push_back(dt);
   }
+  if (!decreasing.empty()) {
+    throw Error(src + ": column '" + options.time_column + "' does not increase at " +
+                LineList(decreasing));
+  }
+  double ts_s = options.sample_time_s;
+  if (ts_s <= 0) {
+    if (steps.empty()) throw Error(src + ": one row only; cannot infer the sampling interval");
+    std::vector<double> sorted = steps;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    ts_s = sorted[sorted.size() / 2];
+  }
+  std::vector<int> gaps, irregular;
+  const double tol = options.sampling_tolerance;
+  for (size_t i = 0; i < steps.size(); ++i) {
+    if (steps[i] > ts_s * (1 + tol))
+      gaps.push_back(csv.line_numbers[i + 1]);
+    else if (steps[i] < ts_s * (1 - tol))
+      irregular.push_back(csv.line_numbers[i + 1]);
+  }
+  if (!gaps.empty() || !irregular.empty()) {
+    std::ostringstream m;
+    m << src << ": irregular sampling in column '" << options.time_column
+      << "' (expected a step of " << ts_s << " s within " << 100 * tol << " %):";
+    if (!gaps.empty()) m << " gaps (step too long) before " << LineList(gaps) << ";";
+    if (!irregular.empty()) m << " steps too short before " << LineList(irregular) << ";";
+    m << " a NARX data set needs a regular series; split the file at the gaps or resample it";
+    throw Error(m.str());
+  }
+  return ts_s;
+}
+
+// One column as a series variable (name and unit from the header, e.g. "H_m").
+SeriesVariable LoadColumn(const CsvTable& csv, const std::string& column) {
+  SeriesVariable v;
+  v.source_column = column;
+  try {
+    std::tie(v.name, v.unit) = ShortNameAndUnit(column);
+  } catch (const Error& e) {
+    throw Error(csv.source + ": " + e.what());
+  }
+  const int j = csv.FindColumn(column);
+  v.values.reserve(csv.rows.size());
+  for (const auto& row : csv.rows) v.values.push_back(row[j]);
+  return v;
+}
+
+}  // namespace
+
+TimeSeries ReadSeriesCsv(const std::filesystem::path& path, const SeriesCsvOptions& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+  CsvReadOptions read;
+  read.allow_non_finite = true;  // we report every bad row ourselves
+  const CsvTable csv = ReadCsv(path, read);
+
+  std::vector<std::string> wanted = options.outputs;
+  wanted.insert(wanted.end(), options.inputs.begin(), options.inputs.end());
+  if (!options.time_column.empty()) wanted.push_back(options.time_column);
+  RequireColumns(csv, wanted);
+  if (csv.rows.empty()) throw Error(csv.source + ": no data rows");
+  RequireFiniteRows(csv, wanted);
 
   TimeSeries ts;
   ts.input_timing = options.input_timing;
   ts.sample_time_s = options.sample_time_s;
-  if (!options.time_column.empty()) {
-    const int tj = csv.FindColumn(options.time_column);
-    const size_t n = csv.rows.size();
-    std::vector<int> decreasing;
-    std::vector<double> steps;
-    for (size_t i = 1; i < n; ++i) {
-      const double dt = csv.rows[i][tj] - csv.rows[i - 1][tj];
-      if (!(dt > 0)) decreasing.push_back(csv.line_numbers[i]);
-      steps.push_back(dt);
-    }
-    if (!decreasing.empty()) {
-      throw Error(src + ": column '" + options.time_column + "' does not increase at " +
-                  LineList(decreasing));
-    }
-    double ts_s = options.sample_time_s;
-    if (ts_s <= 0) {
-      if (steps.empty()) throw Error(src + ": one row only; cannot infer the sampling interval");
-      std::vector<double> sorted = steps;
-      std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-      ts_s = sorted[sorted.size() / 2];
-    }
-    std::vector<int> gaps, irregular;
-    const double tol = options.sampling_tolerance;
-    for (size_t i = 0; i < steps.size(); ++i) {
-      if (steps[i] > ts_s * (1 + tol))
-        gaps.push_back(csv.line_numbers[i + 1]);
-      else if (steps[i] < ts_s * (1 - tol))
-        irregular.push_back(csv.line_numbers[i + 1]);
-    }
-    if (!gaps.empty() || !irregular.empty()) {
-      std::ostringstream m;
-      m << src << ": irregular sampling in column '" << options.time_column
-        << "' (expected a step of " << ts_s << " s within " << 100 * tol << " %):";
-      if (!gaps.empty()) m << " gaps (step too long) before " << LineList(gaps) << ";";
-      if (!irregular.empty()) m << " steps too short before " << LineList(irregular) << ";";
-      m << " a NARX data set needs a regular series; split the file at the gaps or resample it";
-      throw Error(m.str());
-    }
-    ts.sample_time_s = ts_s;
-  }
-
-  const auto load = [&](const std::string& column) {
-    SeriesVariable v;
-    v.source_column = column;
-    try {
-      std::tie(v.name, v.unit) = ShortNameAndUnit(column);
-    } catch (const Error& e) {
-      throw Error(src + ": " + e.what());
-    }
-    const int j = csv.FindColumn(column);
-    v.values.reserve(csv.rows.size());
-    for (const auto& row : csv.rows) v.values.push_back(row[j]);
-    return v;
-  };
-  for (const auto& c : options.outputs) ts.outputs.push_back(load(c));
-  for (const auto& c : options.inputs) ts.inputs.push_back(load(c));
+  if (!options.time_column.empty()) ts.sample_time_s = SampleTime(csv, options);
+  for (const auto& c : options.outputs) ts.outputs.push_back(LoadColumn(csv, c));
+  for (const auto& c : options.inputs) ts.inputs.push_back(LoadColumn(csv, c));
   try {
     ts.Validate();
   } catch (const Error& e) {
-    throw Error(src + ": " + e.what());
+    throw Error(csv.source + ": " + e.what());
   }
   return ts;
 }

@@ -119,7 +119,7 @@ Problem ProblemFromJson(const nlohmann::json& j, const std::string& where) {
   }
   p.P = ReadTriplets(j, "P", n, n, /*symmetric=*/true, where);
   p.q = ReadVector(j, "q", n, std::nan(""), where);
-  p.r = j.contains("r") ? RequireNumber(j, "r", where) : 0.0;
+  p.r = JsonReader(j, where).FiniteNumber("r", 0.0);
   p.A = ReadTriplets(j, "A", m, n, /*symmetric=*/false, where);
   p.l = ReadVector(j, "l", m, -kInf, where);
   p.u = ReadVector(j, "u", m, kInf, where);
@@ -130,7 +130,7 @@ Problem ProblemFromJson(const nlohmann::json& j, const std::string& where) {
     }
   }
   if (j.contains("reference_objective") && !j["reference_objective"].is_null()) {
-    p.reference_objective = RequireNumber(j, "reference_objective", where);
+    p.reference_objective = JsonReader(j, where).FiniteNumber("reference_objective");
   }
   return p;
 }

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_reader.h"
 
 namespace srmpc::rnmpc {
 
@@ -149,145 +150,86 @@ nlohmann::json SummaryJson(const ScenarioSpec& spec, const std::string& controll
 
 namespace {
 
-// Typed access with the field's path in every error.
-class SummaryReader {
- public:
-  explicit SummaryReader(std::string source) : source_(std::move(source)) {}
+// A number where nlohmann::json wrote a non-finite double as null: null reads as NaN.
+double NumberOrNull(const JsonReader& v) {
+  return v.json().is_null() ? std::numeric_limits<double>::quiet_NaN() : v.AsNumber();
+}
 
-  const nlohmann::json& Field(const nlohmann::json& j, const std::string& key,
-                              const std::string& path) const {
-    if (!j.is_object() || !j.contains(key)) Fail(path, "is missing");
-    return j.at(key);
-  }
-  // A number; null reads as NaN because nlohmann::json writes non-finite doubles as null.
-  double Number(const nlohmann::json& v, const std::string& path) const {
-    if (v.is_null()) return std::numeric_limits<double>::quiet_NaN();
-    if (!v.is_number()) Fail(path, "is not a number");
-    return v.get<double>();
-  }
-  double NumberField(const nlohmann::json& j, const std::string& key,
-                     const std::string& prefix = "") const {
-    return Number(Field(j, key, prefix + key), prefix + key);
-  }
-  int Int(const nlohmann::json& v, const std::string& path) const {
-    if (!v.is_number_integer() || v.get<long long>() < std::numeric_limits<int>::min() ||
-        v.get<long long>() > std::numeric_limits<int>::max()) {
-      Fail(path, "is not an integer");
-    }
-    return v.get<int>();
-  }
-  int IntField(const nlohmann::json& j, const std::string& key,
-               const std::string& prefix = "") const {
-    return Int(Field(j, key, prefix + key), prefix + key);
-  }
-  std::string StringField(const nlohmann::json& j, const std::string& key) const {
-    const nlohmann::json& v = Field(j, key, key);
-    if (!v.is_string()) Fail(key, "is not a string");
-    return v.get<std::string>();
-  }
-  // [H, q_c]
-  void Pair(const nlohmann::json& seg, const std::string& key, const std::string& prefix,
-            double out[2]) const {
-    const nlohmann::json& v = Field(seg, key, prefix + key);
-    if (!v.is_array() || v.size() != 2) Fail(prefix + key, "is not a pair [H, q_c]");
-    for (int i = 0; i < 2; ++i) out[i] = Number(v[i], prefix + key + "[" + std::to_string(i) + "]");
-  }
-  [[noreturn]] void Fail(const std::string& path, const std::string& what) const {
-    throw Error(source_ + ": field '" + path + "' " + what);
-  }
-  const std::string& source() const { return source_; }
+// [H, q_c]
+void ReadPair(const JsonReader& j, const std::string& key, double out[2]) {
+  const JsonReader a = j.Array(key);
+  if (a.size() != 2) a.Fail("is not a pair [H, q_c]");
+  for (int i = 0; i < 2; ++i) out[i] = NumberOrNull(a[i]);
+}
 
- private:
-  std::string source_;
-};
-
-SegmentMetrics ReadSegment(const SummaryReader& in, const nlohmann::json& s,
-                           const std::string& prefix) {
+SegmentMetrics ReadSegment(const JsonReader& s) {
   SegmentMetrics seg;
-  seg.start_k = in.IntField(s, "start_k", prefix);
-  seg.end_k = in.IntField(s, "end_k", prefix);
+  seg.start_k = s.Int("start_k");
+  seg.end_k = s.Int("end_k");
   // "event" came with the disturbance and bias segments; older summaries lack it.
-  seg.event.clear();
-  if (s.contains("event")) {
-    if (!s["event"].is_string()) in.Fail(prefix + "event", "is not a string");
-    seg.event = s["event"].get<std::string>();
-  }
-  in.Pair(s, "setpoint", prefix, seg.setpoint);
-  in.Pair(s, "iae", prefix, seg.iae);
-  const nlohmann::json& settling = in.Field(s, "settling_samples", prefix + "settling_samples");
-  if (!settling.is_array() || settling.size() != 2) {
-    in.Fail(prefix + "settling_samples", "is not a pair [H, q_c]");
-  }
+  seg.event = s.String("event", "");
+  ReadPair(s, "setpoint", seg.setpoint);
+  ReadPair(s, "iae", seg.iae);
+  const JsonReader settling = s.Array("settling_samples");
+  if (settling.size() != 2) settling.Fail("is not a pair [H, q_c]");
   for (int o = 0; o < 2; ++o) {
-    seg.settling_samples[o] =
-        in.Int(settling[o], prefix + "settling_samples[" + std::to_string(o) + "]");
+    seg.settling_samples[o] = static_cast<int>(
+        settling[o].AsInteger(std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
   }
-  in.Pair(s, "final_offset", prefix, seg.final_offset);
+  ReadPair(s, "final_offset", seg.final_offset);
   return seg;
 }
 
-RunMetrics ReadMetrics(const SummaryReader& in, const nlohmann::json& j) {
+RunMetrics ReadMetrics(const JsonReader& j) {
   RunMetrics m;
-  const nlohmann::json& t = in.Field(j, "solve_time_ms", "solve_time_ms");
-  m.solve_time_mean_ms = in.NumberField(t, "mean", "solve_time_ms.");
-  m.solve_time_median_ms = in.NumberField(t, "median", "solve_time_ms.");
-  m.solve_time_p99_ms = in.NumberField(t, "p99", "solve_time_ms.");
-  m.solve_time_max_ms = in.NumberField(t, "max", "solve_time_ms.");
-  m.sqp_iterations_mean = in.NumberField(j, "sqp_iterations_mean");
-  m.qp_iterations_mean = in.NumberField(j, "qp_iterations_mean");
-  m.fallbacks = in.IntField(j, "fallbacks");
-  m.violation_samples = in.IntField(j, "violation_samples");
-  m.worst_violation_m = in.NumberField(j, "worst_violation_m");
-  m.min_margin_m = in.NumberField(j, "min_margin_m");
-  m.total_cost = in.NumberField(j, "total_cost");
-  const nlohmann::json& segments = in.Field(j, "segments", "segments");
-  if (!segments.is_array()) in.Fail("segments", "is not an array");
-  for (size_t i = 0; i < segments.size(); ++i) {
-    m.segments.push_back(ReadSegment(in, segments[i], "segments[" + std::to_string(i) + "]."));
-  }
+  const JsonReader t = j.Object("solve_time_ms");
+  m.solve_time_mean_ms = t.NumberOrNull("mean");
+  m.solve_time_median_ms = t.NumberOrNull("median");
+  m.solve_time_p99_ms = t.NumberOrNull("p99");
+  m.solve_time_max_ms = t.NumberOrNull("max");
+  m.sqp_iterations_mean = j.NumberOrNull("sqp_iterations_mean");
+  m.qp_iterations_mean = j.NumberOrNull("qp_iterations_mean");
+  m.fallbacks = j.Int("fallbacks");
+  m.violation_samples = j.Int("violation_samples");
+  m.worst_violation_m = j.NumberOrNull("worst_violation_m");
+  m.min_margin_m = j.NumberOrNull("min_margin_m");
+  m.total_cost = j.NumberOrNull("total_cost");
+  for (const JsonReader& s : j.Array("segments").Elements()) m.segments.push_back(ReadSegment(s));
   return m;
+}
+
+// The header fields of a run summary: who ran which scenario how.
+void ReadRunHeader(const JsonReader& j, RunSummary* s) {
+  // The scenario id is a string ("1n"); accept a bare number too.
+  const JsonReader scenario = j.At("scenario");
+  s->scenario = scenario.json().is_number_integer() ? std::to_string(scenario.AsInteger())
+                                                    : scenario.AsString();
+  s->controller = j.String("controller");
+  s->solver = j.String("solver");
+  for (const JsonReader& e : j.Array("ensemble").Elements()) {
+    s->ensemble.push_back(static_cast<int>(
+        e.AsInteger(std::numeric_limits<int>::min(), std::numeric_limits<int>::max())));
+  }
+  s->noise = j.Bool("noise");
+  s->samples = j.Int("samples");
+  s->constraint_correction = j.String("constraint_correction", s->constraint_correction);
+  if (j.Has("envelope_backoff_m")) s->envelope_backoff_m = j.NumberOrNull("envelope_backoff_m");
 }
 
 }  // namespace
 
 RunSummary RunSummaryFromJson(const nlohmann::json& j, const std::string& source) {
-  const SummaryReader in(source);
   if (!j.is_object()) throw Error(source + ": not a JSON object");
-  if (j.contains("schema")) {
-    if (j["schema"] != kRunSummarySchema)
+  const JsonReader in(j, source);
+  if (in.Has("schema")) {
+    if (j["schema"] != kRunSummarySchema) {
       in.Fail("schema", std::string("is not \"") + kRunSummarySchema + "\"");
-    const int version = in.IntField(j, "version");
-    if (version < 1 || version > kRunSummaryVersion) {
-      in.Fail("version", "is " + std::to_string(version) + "; this program reads 1.." +
-                             std::to_string(kRunSummaryVersion));
     }
+    in.Int("version", 1, kRunSummaryVersion);
   }
   RunSummary s;
-  // The scenario id is a string ("1n"); accept a bare number too.
-  const nlohmann::json& scenario = in.Field(j, "scenario", "scenario");
-  if (scenario.is_string()) {
-    s.scenario = scenario.get<std::string>();
-  } else if (scenario.is_number_integer()) {
-    s.scenario = std::to_string(scenario.get<long long>());
-  } else {
-    in.Fail("scenario", "is not a string");
-  }
-  s.controller = in.StringField(j, "controller");
-  s.solver = in.StringField(j, "solver");
-  const nlohmann::json& ensemble = in.Field(j, "ensemble", "ensemble");
-  if (!ensemble.is_array()) in.Fail("ensemble", "is not an array");
-  for (size_t i = 0; i < ensemble.size(); ++i) {
-    s.ensemble.push_back(in.Int(ensemble[i], "ensemble[" + std::to_string(i) + "]"));
-  }
-  const nlohmann::json& noise = in.Field(j, "noise", "noise");
-  if (!noise.is_boolean()) in.Fail("noise", "is not true or false");
-  s.noise = noise.get<bool>();
-  s.samples = in.IntField(j, "samples");
-  if (j.contains("constraint_correction"))
-    s.constraint_correction = in.StringField(j, "constraint_correction");
-  if (j.contains("envelope_backoff_m"))
-    s.envelope_backoff_m = in.NumberField(j, "envelope_backoff_m");
-  s.metrics = ReadMetrics(in, j);
+  ReadRunHeader(in, &s);
+  s.metrics = ReadMetrics(in);
   return s;
 }
 

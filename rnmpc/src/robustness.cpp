@@ -10,7 +10,9 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/esp_model/zones.h"
@@ -78,12 +80,6 @@ bool Fail(std::string* error, const std::string& m) {
   return false;
 }
 
-std::string Num(double v) {
-  char buf[40];
-  std::snprintf(buf, sizeof buf, "%.17g", v);
-  return buf;
-}
-
 double ParseDouble(const std::string& s, const std::string& where) {
   if (s == "nan") return std::nan("");
   if (s == "inf") return INFINITY;
@@ -140,8 +136,9 @@ bool CampaignConfig::IsValid(std::string* error) const {
   const auto range = [&](const char* name, double lo, double hi, double min_allowed,
                          double max_allowed) {
     if (!(lo <= hi && lo >= min_allowed && hi <= max_allowed)) {
-      return Fail(error, std::string(name) + ": need " + Num(min_allowed) + " <= min <= max <= " +
-                             Num(max_allowed) + " (got " + Num(lo) + ", " + Num(hi) + ")");
+      return Fail(error, std::string(name) + ": need " + FormatNumber(min_allowed) +
+                             " <= min <= max <= " + FormatNumber(max_allowed) + " (got " +
+                             FormatNumber(lo) + ", " + FormatNumber(hi) + ")");
     }
     return true;
   };
@@ -173,17 +170,18 @@ bool CampaignConfig::IsValid(std::string* error) const {
   const double pr_nominal_bar = esp::kNominalPr / kBar;
   if (!(pr_offset_bar + pr_step_bar < pr_nominal_bar)) {
     return Fail(error, "pr_offset_bar + pr_step_bar must be below the nominal p_r of " +
-                           Num(pr_nominal_bar) + " bar (got " + Num(pr_offset_bar + pr_step_bar) +
-                           ")");
+                           FormatNumber(pr_nominal_bar) + " bar (got " +
+                           FormatNumber(pr_offset_bar + pr_step_bar) + ")");
   }
   if (!(pm_offset_bar + pm_step_bar <= 1.0)) {
     return Fail(error,
                 "pm_offset_bar + pm_step_bar must be <= 1 bar (p_m stays above vacuum; got " +
-                    Num(pm_offset_bar + pm_step_bar) + ")");
+                    FormatNumber(pm_offset_bar + pm_step_bar) + ")");
   }
   if (!(bias_f_Hz < esp::kFMin))
-    return Fail(error, "bias_f_Hz must be below " + Num(esp::kFMin) + " Hz");
-  if (!(bias_zc < esp::kZcMin)) return Fail(error, "bias_zc must be below " + Num(esp::kZcMin));
+    return Fail(error, "bias_f_Hz must be below " + FormatNumber(esp::kFMin) + " Hz");
+  if (!(bias_zc < esp::kZcMin))
+    return Fail(error, "bias_zc must be below " + FormatNumber(esp::kZcMin));
   if (!(noise_sigma_H_m <= 1000 && noise_sigma_qc_m3h <= 1000)) {
     return Fail(error, "noise_sigma_H_m and noise_sigma_qc_m3h must be <= 1000");
   }
@@ -212,10 +210,11 @@ CampaignConfig LoadCampaignConfig(const std::filesystem::path& path) {
   const nlohmann::json j = ReadJsonFile(path);
   const std::string src = path.string();
   if (!j.is_object()) throw Error(src + ": a campaign config must be a JSON object");
-  for (const auto& [name, value] : j.items()) {
+  const JsonReader r(j, src);
+  for (const auto& [name, value] : r.Members()) {
     if (name == "constraint_correction") {
-      if (!value.is_string() || !Parse(value.get<std::string>(), &c.constraint_correction)) {
-        throw Error(src + ": key 'constraint_correction' must be \"none\", \"own\" or \"nominal\"");
+      if (!Parse(value.AsString(), &c.constraint_correction)) {
+        value.Fail("must be \"none\", \"own\" or \"nominal\"");
       }
       continue;
     }
@@ -223,18 +222,11 @@ CampaignConfig LoadCampaignConfig(const std::filesystem::path& path) {
     const std::string key = name;
     const auto it =
         std::find_if(Keys().begin(), Keys().end(), [&key](const Key& k) { return key == k.name; });
-    if (it == Keys().end()) throw Error(src + ": unknown key '" + name + "'");
+    if (it == Keys().end()) r.Fail("unknown key '" + name + "'");
     if (it->d) {
-      if (!value.is_number()) throw Error(src + ": key '" + name + "' must be a number");
-      c.*(it->d) = value.get<double>();
+      c.*(it->d) = value.AsNumber();
     } else {
-      if (!value.is_number_integer()) throw Error(src + ": key '" + name + "' must be an integer");
-      // get<int>() would wrap a larger value silently.
-      if (value.is_number_unsigned() ? value.get<std::uint64_t>() > 1000000000ULL
-                                     : value.get<std::int64_t>() < -1000000000LL) {
-        throw Error(src + ": key '" + name + "' = " + value.dump() + " is out of range");
-      }
-      c.*(it->i) = value.get<int>();
+      c.*(it->i) = static_cast<int>(value.AsInteger(-1000000000LL, 1000000000LL));
     }
   }
   std::string error;
@@ -581,46 +573,47 @@ std::string EpisodeCsvHeader() {
 
 std::string FormatEpisodeRow(const EpisodeRow& r) {
   const auto I = [](int v) { return std::to_string(v); };
-  const std::vector<std::string> f = {
-      I(r.episode),
-      r.controller,
-      I(r.finished ? 1 : 0),
-      I(r.samples),
-      I(r.violation_samples),
-      Num(r.worst_violation_m),
-      Num(r.min_margin_m),
-      Num(r.iae_H),
-      Num(r.iae_qc),
-      JoinList(r.final_offset_H, Num),
-      JoinList(r.final_offset_qc, Num),
-      JoinList(r.settling_H, I),
-      JoinList(r.settling_qc, I),
-      I(r.fallbacks),
-      Num(r.solve_mean_ms),
-      Num(r.solve_p99_ms),
-      Num(r.solve_max_ms),
-      r.envelope,
-      Num(r.wear),
-      Num(r.mu_Pa_s),
-      Num(r.rho_kg_m3),
-      Num(r.IP),
-      Num(r.k_c),
-      Num(r.pr_Pa),
-      Num(r.pm_Pa),
-      I(r.pr_step_k),
-      Num(r.pr_step_Pa),
-      I(r.pm_step_k),
-      Num(r.pm_step_Pa),
-      r.bias_input,
-      I(r.bias_k),
-      Num(r.bias_value),
-      I(r.noise ? 1 : 0),
-      JoinList(
-          r.setpoints,
-          [&](const SetpointChange& s) { return I(s.k) + ":" + Num(s.H_m) + ":" + Num(s.qc_m3h); }),
-      I(r.near_limit_setpoints),
-      I(r.redraws),
-      r.error};
+  const std::vector<std::string> f = {I(r.episode),
+                                      r.controller,
+                                      I(r.finished ? 1 : 0),
+                                      I(r.samples),
+                                      I(r.violation_samples),
+                                      FormatNumber(r.worst_violation_m),
+                                      FormatNumber(r.min_margin_m),
+                                      FormatNumber(r.iae_H),
+                                      FormatNumber(r.iae_qc),
+                                      JoinList(r.final_offset_H, FormatNumber),
+                                      JoinList(r.final_offset_qc, FormatNumber),
+                                      JoinList(r.settling_H, I),
+                                      JoinList(r.settling_qc, I),
+                                      I(r.fallbacks),
+                                      FormatNumber(r.solve_mean_ms),
+                                      FormatNumber(r.solve_p99_ms),
+                                      FormatNumber(r.solve_max_ms),
+                                      r.envelope,
+                                      FormatNumber(r.wear),
+                                      FormatNumber(r.mu_Pa_s),
+                                      FormatNumber(r.rho_kg_m3),
+                                      FormatNumber(r.IP),
+                                      FormatNumber(r.k_c),
+                                      FormatNumber(r.pr_Pa),
+                                      FormatNumber(r.pm_Pa),
+                                      I(r.pr_step_k),
+                                      FormatNumber(r.pr_step_Pa),
+                                      I(r.pm_step_k),
+                                      FormatNumber(r.pm_step_Pa),
+                                      r.bias_input,
+                                      I(r.bias_k),
+                                      FormatNumber(r.bias_value),
+                                      I(r.noise ? 1 : 0),
+                                      JoinList(r.setpoints,
+                                               [&](const SetpointChange& s) {
+                                                 return I(s.k) + ":" + FormatNumber(s.H_m) + ":" +
+                                                        FormatNumber(s.qc_m3h);
+                                               }),
+                                      I(r.near_limit_setpoints),
+                                      I(r.redraws),
+                                      r.error};
   std::string s;
   for (size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
   return s;
@@ -733,13 +726,14 @@ double McNemarExactP(int b, int c) {
   return std::min(1.0, 2 * sum);
 }
 
-nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRow> rows) {
-  using nlohmann::json;
+namespace {
+
+// Episode order, then controller order; rows of other episodes / controllers and duplicates
+// (the first one wins) are dropped.
+std::vector<EpisodeRow> CampaignRows(const CampaignInfo& info, std::vector<EpisodeRow> rows) {
   std::map<std::string, int> order;
   for (size_t i = 0; i < info.controllers.size(); ++i)
     order[info.controllers[i]] = static_cast<int>(i);
-  // Episode order, then controller order; drop rows of other episodes / controllers and
-  // duplicates (the first one wins).
   rows.erase(std::remove_if(rows.begin(), rows.end(),
                             [&](const EpisodeRow& r) {
                               return r.episode < 0 || r.episode >= info.episodes ||
@@ -755,30 +749,27 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
                            return a.episode == b.episode && a.controller == b.controller;
                          }),
              rows.end());
-  // violated[c][episode]: -1 missing / unfinished, 0 / 1
-  std::vector<std::vector<int>> violated(info.controllers.size(),
-                                         std::vector<int>(info.episodes, -1));
-  json report;
-  report["schema"] = "srmpc.robustness";
-  report["schema_version"] = 1;
-  report["seed"] = info.seed;
-  report["episodes"] = info.episodes;
-  report["controllers"] = info.controllers;
-  report["models"] = info.models;
-  report["config"] = CampaignConfigToJson(info.config);
-  {
-    const esp::Model nominal;
-    json envs = json::object();
-    for (const auto& spec : {esp::EnvelopeSpec::Standard(), esp::EnvelopeSpec::Tight()}) {
-      const esp::Envelope e(nominal, spec);
-      envs[spec.name] = {
-          {"k_dt", e.k_dt()},
-          {"k_ut", e.k_ut()},
-          {"H_max_m", std::isfinite(spec.H_max_m) ? json(spec.H_max_m) : json(nullptr)}};
-    }
-    report["envelopes"] = envs;
+  return rows;
+}
+
+// The two envelopes' constants on the nominal plant.
+nlohmann::json EnvelopesJson() {
+  using nlohmann::json;
+  const esp::Model nominal;
+  json envs = json::object();
+  for (const auto& spec : {esp::EnvelopeSpec::Standard(), esp::EnvelopeSpec::Tight()}) {
+    const esp::Envelope e(nominal, spec);
+    envs[spec.name] = {
+        {"k_dt", e.k_dt()},
+        {"k_ut", e.k_ut()},
+        {"H_max_m", std::isfinite(spec.H_max_m) ? json(spec.H_max_m) : json(nullptr)}};
   }
-  std::map<int, const EpisodeRow*> first_row;  // per episode, for the draw statistics
+  return envs;
+}
+
+// How often the draws perturbed the episodes (one row per episode counts).
+nlohmann::json DrawsJson(const std::vector<EpisodeRow>& rows) {
+  std::map<int, const EpisodeRow*> first_row;
   for (const EpisodeRow& r : rows) first_row.emplace(r.episode, &r);
   int redraws = 0, tight = 0, biased = 0, noisy = 0;
   for (const auto& [e, r] : first_row) {
@@ -787,80 +778,93 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
     biased += r->bias_input != "none";
     noisy += r->noise;
   }
-  report["draws"] = {{"episodes_present", first_row.size()},
-                     {"redraws", redraws},
-                     {"tight_envelope", tight},
-                     {"input_bias", biased},
-                     {"noise", noisy}};
+  return {{"episodes_present", first_row.size()},
+          {"redraws", redraws},
+          {"tight_envelope", tight},
+          {"input_bias", biased},
+          {"noise", noisy}};
+}
 
-  json per = json::object();
-  for (size_t ci = 0; ci < info.controllers.size(); ++ci) {
-    const std::string& key = info.controllers[ci];
-    int n = 0, unfinished = 0, viol_eps = 0, viol_samples = 0, samples = 0, fallbacks = 0;
-    double worst = 0, iae_H = 0, iae_qc = 0, time_sum = 0, p99 = 0, tmax = 0;
-    std::vector<double> margins;
-    std::map<std::string, std::pair<int, int>> by_env;  // envelope -> (violating, episodes)
-    for (const EpisodeRow& r : rows) {
-      if (r.controller != key) continue;
-      if (!r.finished) {
-        ++unfinished;
-        continue;
-      }
-      ++n;
-      const bool v = r.violation_samples > 0;
-      violated[ci][r.episode] = v ? 1 : 0;
-      viol_eps += v;
-      viol_samples += r.violation_samples;
-      samples += r.samples;
-      worst = std::max(worst, r.worst_violation_m);
-      margins.push_back(r.min_margin_m);
-      iae_H += r.iae_H;
-      iae_qc += r.iae_qc;
-      time_sum += r.solve_mean_ms * r.samples;
-      p99 = std::max(p99, r.solve_p99_ms);
-      tmax = std::max(tmax, r.solve_max_ms);
-      fallbacks += r.fallbacks;
-      auto& e = by_env[r.envelope];
-      e.first += v;
-      e.second += 1;
+// Sums over one controller's finished episodes.
+struct ControllerTally {
+  int n = 0, unfinished = 0, viol_eps = 0, viol_samples = 0, samples = 0, fallbacks = 0;
+  double worst = 0, iae_H = 0, iae_qc = 0, time_sum = 0, p99 = 0, tmax = 0;
+  std::vector<double> margins;
+  std::map<std::string, std::pair<int, int>> by_env;  // envelope -> (violating, episodes)
+};
+
+// Tallies controller `key`; violated[episode] becomes 0 / 1 for each finished episode.
+ControllerTally Tally(const std::string& key, const std::vector<EpisodeRow>& rows,
+                      std::vector<int>* violated) {
+  ControllerTally t;
+  for (const EpisodeRow& r : rows) {
+    if (r.controller != key) continue;
+    if (!r.finished) {
+      ++t.unfinished;
+      continue;
     }
-    const auto ci95 = WilsonInterval(viol_eps, n);
-    json c;
-    c["episodes"] = n;
-    c["unfinished"] = unfinished;
-    c["missing"] = info.episodes - n - unfinished;
-    c["violation_episodes"] = viol_eps;
-    c["violation_episode_rate"] = n ? static_cast<double>(viol_eps) / n : 0.0;
-    c["violation_episode_rate_ci95"] = {ci95.first, ci95.second};
-    c["violation_samples"] = viol_samples;
-    c["samples"] = samples;
-    c["violation_samples_per_1000"] = samples ? 1000.0 * viol_samples / samples : 0.0;
-    c["worst_violation_m"] = worst;
-    c["min_margin_m_quantiles"] = {{"p5", Percentile(margins, 5)},
-                                   {"p50", Percentile(margins, 50)},
-                                   {"p95", Percentile(margins, 95)}};
-    c["iae_mean"] = {{"H_m", n ? iae_H / n : 0.0}, {"qc_m3h", n ? iae_qc / n : 0.0}};
-    c["solve_time_ms"] = {
-        {"mean", samples ? time_sum / samples : 0.0}, {"p99", p99}, {"max", tmax}};
-    c["fallbacks"] = fallbacks;
-    json env = json::object();
-    for (const auto& [name, vn] : by_env) {
-      const auto ci_e = WilsonInterval(vn.first, vn.second);
-      env[name] = {{"episodes", vn.second},
-                   {"violation_episode_rate", static_cast<double>(vn.first) / vn.second},
-                   {"violation_episode_rate_ci95", {ci_e.first, ci_e.second}}};
-    }
-    c["by_envelope"] = env;
-    if (key.rfind("RNMPC_MZ_", 0) == 0) {
-      std::vector<int> zones;
-      for (size_t i = 9; i < key.size(); ++i) zones.push_back(key[i] - '0');
-      c["ensemble"] = zones;
-    }
-    per[key] = c;
+    ++t.n;
+    const bool v = r.violation_samples > 0;
+    (*violated)[r.episode] = v ? 1 : 0;
+    t.viol_eps += v;
+    t.viol_samples += r.violation_samples;
+    t.samples += r.samples;
+    t.worst = std::max(t.worst, r.worst_violation_m);
+    t.margins.push_back(r.min_margin_m);
+    t.iae_H += r.iae_H;
+    t.iae_qc += r.iae_qc;
+    t.time_sum += r.solve_mean_ms * r.samples;
+    t.p99 = std::max(t.p99, r.solve_p99_ms);
+    t.tmax = std::max(t.tmax, r.solve_max_ms);
+    t.fallbacks += r.fallbacks;
+    auto& e = t.by_env[r.envelope];
+    e.first += v;
+    e.second += 1;
   }
-  report["per_controller"] = per;
+  return t;
+}
 
-  json paired = json::array();
+nlohmann::json ControllerJson(const std::string& key, const ControllerTally& t, int episodes) {
+  using nlohmann::json;
+  const int n = t.n, samples = t.samples;
+  const auto ci95 = WilsonInterval(t.viol_eps, n);
+  json c;
+  c["episodes"] = n;
+  c["unfinished"] = t.unfinished;
+  c["missing"] = episodes - n - t.unfinished;
+  c["violation_episodes"] = t.viol_eps;
+  c["violation_episode_rate"] = n ? static_cast<double>(t.viol_eps) / n : 0.0;
+  c["violation_episode_rate_ci95"] = {ci95.first, ci95.second};
+  c["violation_samples"] = t.viol_samples;
+  c["samples"] = samples;
+  c["violation_samples_per_1000"] = samples ? 1000.0 * t.viol_samples / samples : 0.0;
+  c["worst_violation_m"] = t.worst;
+  c["min_margin_m_quantiles"] = {{"p5", Percentile(t.margins, 5)},
+                                 {"p50", Percentile(t.margins, 50)},
+                                 {"p95", Percentile(t.margins, 95)}};
+  c["iae_mean"] = {{"H_m", n ? t.iae_H / n : 0.0}, {"qc_m3h", n ? t.iae_qc / n : 0.0}};
+  c["solve_time_ms"] = {
+      {"mean", samples ? t.time_sum / samples : 0.0}, {"p99", t.p99}, {"max", t.tmax}};
+  c["fallbacks"] = t.fallbacks;
+  json env = json::object();
+  for (const auto& [name, vn] : t.by_env) {
+    const auto ci_e = WilsonInterval(vn.first, vn.second);
+    env[name] = {{"episodes", vn.second},
+                 {"violation_episode_rate", static_cast<double>(vn.first) / vn.second},
+                 {"violation_episode_rate_ci95", {ci_e.first, ci_e.second}}};
+  }
+  c["by_envelope"] = env;
+  if (key.rfind("RNMPC_MZ_", 0) == 0) {
+    std::vector<int> zones;
+    for (size_t i = 9; i < key.size(); ++i) zones.push_back(key[i] - '0');
+    c["ensemble"] = zones;
+  }
+  return c;
+}
+
+// McNemar comparison of every pair of controllers on the episodes both finished.
+nlohmann::json PairedJson(const CampaignInfo& info, const std::vector<std::vector<int>>& violated) {
+  nlohmann::json paired = nlohmann::json::array();
   for (size_t a = 0; a < info.controllers.size(); ++a) {
     for (size_t b = a + 1; b < info.controllers.size(); ++b) {
       int both = 0, only_a = 0, only_b = 0, neither = 0;
@@ -882,7 +886,34 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
                         {"mcnemar_p", McNemarExactP(only_a, only_b)}});
     }
   }
-  report["paired"] = paired;
+  return paired;
+}
+
+}  // namespace
+
+nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRow> rows) {
+  using nlohmann::json;
+  rows = CampaignRows(info, std::move(rows));
+  // violated[c][episode]: -1 missing / unfinished, 0 / 1
+  std::vector<std::vector<int>> violated(info.controllers.size(),
+                                         std::vector<int>(info.episodes, -1));
+  json report;
+  report["schema"] = "srmpc.robustness";
+  report["schema_version"] = 1;
+  report["seed"] = info.seed;
+  report["episodes"] = info.episodes;
+  report["controllers"] = info.controllers;
+  report["models"] = info.models;
+  report["config"] = CampaignConfigToJson(info.config);
+  report["envelopes"] = EnvelopesJson();
+  report["draws"] = DrawsJson(rows);
+  json per = json::object();
+  for (size_t ci = 0; ci < info.controllers.size(); ++ci) {
+    const std::string& key = info.controllers[ci];
+    per[key] = ControllerJson(key, Tally(key, rows, &violated[ci]), info.episodes);
+  }
+  report["per_controller"] = per;
+  report["paired"] = PairedJson(info, violated);
   return report;
 }
 

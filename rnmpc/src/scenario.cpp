@@ -7,7 +7,9 @@
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/common/timing.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/esp_model/steady_state.h"
@@ -19,45 +21,23 @@ namespace {
 constexpr const char* kSchema = "srmpc.scenario";
 constexpr int kSchemaVersion = 1;
 
-// Reads a number, naming the field path in the error.
-double Number(const nlohmann::json& j, const std::string& path, const std::string& source) {
-  if (!j.is_number()) throw Error(source + ": field '" + path + "' must be a number");
-  const double v = j.get<double>();
-  if (!std::isfinite(v)) throw Error(source + ": field '" + path + "' is not finite");
-  return v;
-}
-
-int Integer(const nlohmann::json& j, const std::string& path, const std::string& source) {
-  if (!j.is_number_integer()) throw Error(source + ": field '" + path + "' must be an integer");
-  // get<int>() would wrap a larger value silently.
-  const bool too_big = j.is_number_unsigned() ? j.get<std::uint64_t>() >
-                                                    static_cast<std::uint64_t>(kMaxScenarioSamples)
-                                              : (j.get<std::int64_t>() > kMaxScenarioSamples ||
-                                                 j.get<std::int64_t>() < -kMaxScenarioSamples);
-  if (too_big) {
-    throw Error(source + ": field '" + path + "' = " + j.dump() + " is outside -" +
-                std::to_string(kMaxScenarioSamples) + ".." + std::to_string(kMaxScenarioSamples));
-  }
-  return j.get<int>();
-}
-
 // An array of at most kMaxScenarioEvents entries (checked before anything is stored).
-const nlohmann::json& Array(const nlohmann::json& j, const std::string& path,
-                            const std::string& source) {
-  if (!j.is_array()) throw Error(source + ": field '" + path + "' must be an array");
-  if (j.size() > kMaxScenarioEvents) {
-    throw Error(source + ": field '" + path + "' has " + std::to_string(j.size()) +
-                " entries (at most " + std::to_string(kMaxScenarioEvents) + ")");
+std::vector<JsonReader> Events(const JsonReader& j, const std::string& key) {
+  const JsonReader a = j.Array(key);
+  if (a.size() > kMaxScenarioEvents) {
+    a.Fail("has " + std::to_string(a.size()) + " entries (at most " +
+           std::to_string(kMaxScenarioEvents) + ")");
   }
-  return j;
+  return a.Elements();
 }
 
-std::string Num(double v) {
-  std::ostringstream s;
-  s.precision(10);
-  s << v;
-  return s.str();
+// A sample index or count: an integer within +-kMaxScenarioSamples (get<int>() would wrap).
+int SampleIndex(const JsonReader& j, const std::string& key) {
+  return j.Int(key, -kMaxScenarioSamples, kMaxScenarioSamples);
 }
+
+// Scenario messages print numbers with 10 significant digits.
+std::string Num(double v) { return FormatNumberDigits(v, 10); }
 
 // The physics rule of docs/scenarios.md ("What a run file may ask for"): the plant must start
 // inside the controller's input box, and every set-point must be a steady state of the nominal
@@ -103,26 +83,128 @@ bool CheckPhysics(const ScenarioSpec& s, std::string* error) {
   return true;
 }
 
-std::array<double, 2> Pair(const nlohmann::json& j, const std::string& path,
-                           const std::string& source) {
-  if (!j.is_array() || j.size() != 2) {
-    throw Error(source + ": field '" + path + "' must be an array of two numbers");
-  }
-  return {Number(j[0], path + "[0]", source), Number(j[1], path + "[1]", source)};
+std::array<double, 2> Pair(const JsonReader& j, const std::string& key) {
+  const JsonReader a = j.Array(key);
+  if (a.size() != 2) a.Fail("must be an array of two numbers");
+  return {a[0].AsFiniteNumber(), a[1].AsFiniteNumber()};
 }
 
 // Fails on keys that are not in `allowed`, so that a typo does not silently keep a default.
-void CheckKeys(const nlohmann::json& j, const std::set<std::string>& allowed,
-               const std::string& path, const std::string& source) {
-  if (!j.is_object()) throw Error(source + ": field '" + path + "' must be an object");
-  for (const auto& [key, value] : j.items()) {
+void CheckKeys(const JsonReader& j, const std::set<std::string>& allowed) {
+  for (const auto& [key, value] : j.Members()) {
     if (!allowed.count(key)) {
       std::string list;
       for (const auto& a : allowed) list += (list.empty() ? "" : ", ") + a;
-      throw Error(source + ": unknown key '" + (path.empty() ? key : path + "." + key) +
-                  "' (allowed: " + list + ")");
+      j.Fail("unknown key '" + key + "' (allowed: " + list + ")");
     }
   }
+}
+
+void ReadSetpoints(const JsonReader& j, ScenarioSpec* s) {
+  s->setpoints.clear();
+  for (const JsonReader& e : Events(j, "setpoints")) {
+    CheckKeys(e, {"k", "H_m", "qc_m3h"});
+    s->setpoints.push_back({SampleIndex(e, "k"), e.FiniteNumber("H_m"), e.FiniteNumber("qc_m3h")});
+  }
+}
+
+// "standard", "tight", or an object overriding fields of the current envelope.
+void ReadEnvelope(const JsonReader& e, esp::EnvelopeSpec* env) {
+  if (e.json().is_string()) {
+    const std::string name = e.AsString();
+    if (name == "standard") {
+      *env = esp::EnvelopeSpec::Standard();
+    } else if (name == "tight") {
+      *env = esp::EnvelopeSpec::Tight();
+    } else {
+      e.Fail("must be \"standard\", \"tight\" or an object");
+    }
+    return;
+  }
+  CheckKeys(e, {"name", "q0_min_m3h", "q0_max_m3h", "f_min_Hz", "f_max_Hz", "H_max_m"});
+  env->name = e.String("name", env->name);
+  env->q0_min_m3h = e.FiniteNumber("q0_min_m3h", env->q0_min_m3h);
+  env->q0_max_m3h = e.FiniteNumber("q0_max_m3h", env->q0_max_m3h);
+  env->f_min_Hz = e.FiniteNumber("f_min_Hz", env->f_min_Hz);
+  env->f_max_Hz = e.FiniteNumber("f_max_Hz", env->f_max_Hz);
+  if (e.Has("H_max_m")) {  // null: no head cap
+    env->H_max_m = e.At("H_max_m").json().is_null() ? std::numeric_limits<double>::infinity()
+                                                    : e.FiniteNumber("H_max_m");
+  }
+}
+
+void ReadSteps(const JsonReader& j, ScenarioSpec* s) {
+  if (j.Has("disturbance_steps")) {
+    s->disturbance_steps.clear();
+    for (const JsonReader& e : Events(j, "disturbance_steps")) {
+      CheckKeys(e, {"k", "dpm_Pa", "dpr_Pa"});
+      esp::DisturbanceStep d;
+      d.k = SampleIndex(e, "k");
+      d.dpm_Pa = e.FiniteNumber("dpm_Pa", d.dpm_Pa);
+      d.dpr_Pa = e.FiniteNumber("dpr_Pa", d.dpr_Pa);
+      s->disturbance_steps.push_back(d);
+    }
+  }
+  if (j.Has("bias_steps")) {
+    s->bias_steps.clear();
+    for (const JsonReader& e : Events(j, "bias_steps")) {
+      CheckKeys(e, {"k", "df_Hz", "dzc"});
+      esp::InputBiasStep b;
+      b.k = SampleIndex(e, "k");
+      b.df_Hz = e.FiniteNumber("df_Hz", b.df_Hz);
+      b.dzc = e.FiniteNumber("dzc", b.dzc);
+      s->bias_steps.push_back(b);
+    }
+  }
+}
+
+void ReadNoise(const JsonReader& n, ScenarioSpec* s) {
+  n.RequireObject();
+  CheckKeys(n, {"sigma_H_m", "sigma_qc_m3h", "seed"});
+  s->noise_sigma_H_m = n.FiniteNumber("sigma_H_m", s->noise_sigma_H_m);
+  s->noise_sigma_qc_m3h = n.FiniteNumber("sigma_qc_m3h", s->noise_sigma_qc_m3h);
+  s->noise_seed = n.Unsigned("seed", s->noise_seed);
+}
+
+void ReadTuning(const JsonReader& t, ControllerTuning* c) {
+  t.RequireObject();
+  CheckKeys(t, {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "y_scale", "u_scale", "omega",
+                "K", "time_limit_s"});
+  if (t.Has("Np")) c->Np = SampleIndex(t, "Np");
+  if (t.Has("Nc")) c->Nc = SampleIndex(t, "Nc");
+  for (const auto& [key, field] :
+       std::initializer_list<std::pair<const char*, std::array<double, 2> ControllerTuning::*>>{
+           {"Q", &ControllerTuning::Q},
+           {"R", &ControllerTuning::R},
+           {"du_max", &ControllerTuning::du_max},
+           {"u_min", &ControllerTuning::u_min},
+           {"u_max", &ControllerTuning::u_max},
+           {"y_scale", &ControllerTuning::y_scale},
+           {"u_scale", &ControllerTuning::u_scale}}) {
+    if (t.Has(key)) c->*field = Pair(t, key);
+  }
+  c->filter.omega = t.FiniteNumber("omega", c->filter.omega);
+  c->filter.K = t.FiniteNumber("K", c->filter.K);
+  c->time_limit_s = t.FiniteNumber("time_limit_s", c->time_limit_s);
+}
+
+// initial_inputs (null: the steady state of the first set-point), constraint_correction and
+// envelope_backoff_m.
+void ReadStart(const JsonReader& j, ScenarioSpec* s) {
+  if (const auto u = j.Find("initial_inputs")) {
+    if (u->json().is_null()) {
+      s->initial_inputs.reset();
+    } else {
+      u->RequireObject();
+      CheckKeys(*u, {"f_Hz", "zc"});
+      s->initial_inputs = esp::Inputs{u->FiniteNumber("f_Hz"), u->FiniteNumber("zc")};
+    }
+  }
+  if (j.Has("constraint_correction") &&
+      !Parse(j.String("constraint_correction"), &s->constraint_correction)) {
+    j.Fail("constraint_correction", "must be \"none\", \"own\" or \"nominal\"");
+  }
+  s->envelope_backoff_m = j.FiniteNumber("envelope_backoff_m", s->envelope_backoff_m);
 }
 
 }  // namespace
@@ -265,145 +347,21 @@ ScenarioSpec ScenarioSpec::Builtin(const std::string& id) {
 }
 
 void ApplyScenarioJson(const nlohmann::json& j, const std::string& source, ScenarioSpec* s) {
-  CheckKeys(j,
-            {"schema", "schema_version", "id", "samples", "sample_time_s", "setpoints", "envelope",
-             "disturbance_steps", "bias_steps", "noise", "initial_inputs", "tuning",
-             "constraint_correction", "envelope_backoff_m"},
-            "", source);
-  if (j.contains("schema")) CheckSchema(j, kSchema, kSchemaVersion, source);
-  if (j.contains("id")) {
-    if (!j["id"].is_string()) throw Error(source + ": field 'id' must be a string");
-    s->id = j["id"].get<std::string>();
-  }
-  if (j.contains("samples")) s->samples = Integer(j["samples"], "samples", source);
-  if (j.contains("sample_time_s")) {
-    s->sample_time_s = Number(j["sample_time_s"], "sample_time_s", source);
-  }
-  if (j.contains("setpoints")) {
-    Array(j["setpoints"], "setpoints", source);
-    s->setpoints.clear();
-    for (size_t i = 0; i < j["setpoints"].size(); ++i) {
-      const auto& e = j["setpoints"][i];
-      const std::string p = "setpoints[" + std::to_string(i) + "]";
-      CheckKeys(e, {"k", "H_m", "qc_m3h"}, p, source);
-      if (!e.contains("k") || !e.contains("H_m") || !e.contains("qc_m3h")) {
-        throw Error(source + ": " + p + " needs k, H_m and qc_m3h");
-      }
-      s->setpoints.push_back({Integer(e["k"], p + ".k", source),
-                              Number(e["H_m"], p + ".H_m", source),
-                              Number(e["qc_m3h"], p + ".qc_m3h", source)});
-    }
-  }
-  if (j.contains("envelope")) {
-    const auto& e = j["envelope"];
-    if (e.is_string()) {
-      const std::string name = e.get<std::string>();
-      if (name == "standard") {
-        s->envelope = esp::EnvelopeSpec::Standard();
-      } else if (name == "tight") {
-        s->envelope = esp::EnvelopeSpec::Tight();
-      } else {
-        throw Error(source + ": field 'envelope' must be \"standard\", \"tight\" or an object");
-      }
-    } else {
-      CheckKeys(e, {"name", "q0_min_m3h", "q0_max_m3h", "f_min_Hz", "f_max_Hz", "H_max_m"},
-                "envelope", source);
-      auto& env = s->envelope;
-      if (e.contains("name")) env.name = e["name"].get<std::string>();
-      if (e.contains("q0_min_m3h"))
-        env.q0_min_m3h = Number(e["q0_min_m3h"], "envelope.q0_min_m3h", source);
-      if (e.contains("q0_max_m3h"))
-        env.q0_max_m3h = Number(e["q0_max_m3h"], "envelope.q0_max_m3h", source);
-      if (e.contains("f_min_Hz")) env.f_min_Hz = Number(e["f_min_Hz"], "envelope.f_min_Hz", source);
-      if (e.contains("f_max_Hz")) env.f_max_Hz = Number(e["f_max_Hz"], "envelope.f_max_Hz", source);
-      if (e.contains("H_max_m")) {
-        env.H_max_m = e["H_max_m"].is_null() ? std::numeric_limits<double>::infinity()
-                                             : Number(e["H_max_m"], "envelope.H_max_m", source);
-      }
-    }
-  }
-  if (j.contains("disturbance_steps")) {
-    s->disturbance_steps.clear();
-    const auto& a = Array(j["disturbance_steps"], "disturbance_steps", source);
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string p = "disturbance_steps[" + std::to_string(i) + "]";
-      CheckKeys(a[i], {"k", "dpm_Pa", "dpr_Pa"}, p, source);
-      esp::DisturbanceStep d;
-      d.k = Integer(a[i].value("k", nlohmann::json()), p + ".k", source);
-      if (a[i].contains("dpm_Pa")) d.dpm_Pa = Number(a[i]["dpm_Pa"], p + ".dpm_Pa", source);
-      if (a[i].contains("dpr_Pa")) d.dpr_Pa = Number(a[i]["dpr_Pa"], p + ".dpr_Pa", source);
-      s->disturbance_steps.push_back(d);
-    }
-  }
-  if (j.contains("bias_steps")) {
-    s->bias_steps.clear();
-    const auto& a = Array(j["bias_steps"], "bias_steps", source);
-    for (size_t i = 0; i < a.size(); ++i) {
-      const std::string p = "bias_steps[" + std::to_string(i) + "]";
-      CheckKeys(a[i], {"k", "df_Hz", "dzc"}, p, source);
-      esp::InputBiasStep b;
-      b.k = Integer(a[i].value("k", nlohmann::json()), p + ".k", source);
-      if (a[i].contains("df_Hz")) b.df_Hz = Number(a[i]["df_Hz"], p + ".df_Hz", source);
-      if (a[i].contains("dzc")) b.dzc = Number(a[i]["dzc"], p + ".dzc", source);
-      s->bias_steps.push_back(b);
-    }
-  }
-  if (j.contains("noise")) {
-    const auto& n = j["noise"];
-    CheckKeys(n, {"sigma_H_m", "sigma_qc_m3h", "seed"}, "noise", source);
-    if (n.contains("sigma_H_m"))
-      s->noise_sigma_H_m = Number(n["sigma_H_m"], "noise.sigma_H_m", source);
-    if (n.contains("sigma_qc_m3h")) {
-      s->noise_sigma_qc_m3h = Number(n["sigma_qc_m3h"], "noise.sigma_qc_m3h", source);
-    }
-    if (n.contains("seed")) {
-      if (!n["seed"].is_number_unsigned())
-        throw Error(source + ": field 'noise.seed' must be a non-negative integer");
-      s->noise_seed = n["seed"].get<std::uint64_t>();
-    }
-  }
-  if (j.contains("initial_inputs")) {
-    const auto& u = j["initial_inputs"];
-    if (u.is_null()) {
-      s->initial_inputs.reset();
-    } else {
-      CheckKeys(u, {"f_Hz", "zc"}, "initial_inputs", source);
-      s->initial_inputs =
-          esp::Inputs{Number(u.value("f_Hz", nlohmann::json()), "initial_inputs.f_Hz", source),
-                      Number(u.value("zc", nlohmann::json()), "initial_inputs.zc", source)};
-    }
-  }
-  if (j.contains("constraint_correction")) {
-    const auto& c = j["constraint_correction"];
-    if (!c.is_string() || !Parse(c.get<std::string>(), &s->constraint_correction)) {
-      throw Error(source +
-                  ": field 'constraint_correction' must be \"none\", \"own\" or \"nominal\"");
-    }
-  }
-  if (j.contains("envelope_backoff_m")) {
-    s->envelope_backoff_m = Number(j["envelope_backoff_m"], "envelope_backoff_m", source);
-  }
-  if (j.contains("tuning")) {
-    const auto& t = j["tuning"];
-    CheckKeys(t,
-              {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "y_scale", "u_scale", "omega", "K",
-               "time_limit_s"},
-              "tuning", source);
-    auto& c = s->tuning;
-    if (t.contains("Np")) c.Np = Integer(t["Np"], "tuning.Np", source);
-    if (t.contains("Nc")) c.Nc = Integer(t["Nc"], "tuning.Nc", source);
-    if (t.contains("Q")) c.Q = Pair(t["Q"], "tuning.Q", source);
-    if (t.contains("R")) c.R = Pair(t["R"], "tuning.R", source);
-    if (t.contains("du_max")) c.du_max = Pair(t["du_max"], "tuning.du_max", source);
-    if (t.contains("u_min")) c.u_min = Pair(t["u_min"], "tuning.u_min", source);
-    if (t.contains("u_max")) c.u_max = Pair(t["u_max"], "tuning.u_max", source);
-    if (t.contains("y_scale")) c.y_scale = Pair(t["y_scale"], "tuning.y_scale", source);
-    if (t.contains("u_scale")) c.u_scale = Pair(t["u_scale"], "tuning.u_scale", source);
-    if (t.contains("omega")) c.filter.omega = Number(t["omega"], "tuning.omega", source);
-    if (t.contains("K")) c.filter.K = Number(t["K"], "tuning.K", source);
-    if (t.contains("time_limit_s"))
-      c.time_limit_s = Number(t["time_limit_s"], "tuning.time_limit_s", source);
-  }
+  const JsonReader r(j, source);
+  r.RequireObject();
+  CheckKeys(r, {"schema", "schema_version", "id", "samples", "sample_time_s", "setpoints",
+                "envelope", "disturbance_steps", "bias_steps", "noise", "initial_inputs", "tuning",
+                "constraint_correction", "envelope_backoff_m"});
+  if (r.Has("schema")) CheckSchema(j, kSchema, kSchemaVersion, source);
+  s->id = r.String("id", s->id);
+  if (r.Has("samples")) s->samples = SampleIndex(r, "samples");
+  s->sample_time_s = r.FiniteNumber("sample_time_s", s->sample_time_s);
+  if (r.Has("setpoints")) ReadSetpoints(r, s);
+  if (r.Has("envelope")) ReadEnvelope(r.At("envelope"), &s->envelope);
+  ReadSteps(r, s);
+  if (r.Has("noise")) ReadNoise(r.At("noise"), s);
+  ReadStart(r, s);
+  if (r.Has("tuning")) ReadTuning(r.At("tuning"), &s->tuning);
   std::string error;
   if (!s->IsValid(&error)) throw Error(source + ": " + error);
 }

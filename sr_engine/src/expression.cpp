@@ -1,5 +1,7 @@
 #include "srmpc/sr_engine/expression.h"
 
+#include "srmpc/common/format.h"
+
 #include <algorithm>
 #include <cctype>
 #include <charconv>
@@ -182,13 +184,8 @@ int StackDepth(const Expression& e) {
 // ---------------------------------------------------------------------------------------------
 // Printing
 
-std::string FormatNumber(double v) {
-  if (std::isnan(v)) return "nan";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  char buf[64];
-  auto res = std::to_chars(buf, buf + sizeof(buf), v);
-  return std::string(buf, res.ptr);
-}
+// The one formatter (srmpc/common/format.h), under the name the expression API has always had.
+std::string FormatNumber(double v) { return srmpc::FormatNumber(v); }
 
 namespace {
 

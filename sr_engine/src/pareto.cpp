@@ -9,6 +9,7 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/common/version.h"
 #include "srmpc/sr_engine/free_run.h"
 #include "srmpc/sr_engine/interpreter.h"
@@ -21,14 +22,6 @@ namespace {
 
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
-double NumOrNan(const nlohmann::json& j, const std::string& key, const std::string& where) {
-  if (!j.contains(key)) throw srmpc::Error(where + ": missing field '" + key + "'");
-  const auto& v = j.at(key);
-  if (v.is_null()) return std::numeric_limits<double>::quiet_NaN();
-  if (!v.is_number()) throw srmpc::Error(where + "." + key + ": expected a number or null");
-  return v.get<double>();
-}
-
 // Size limits of a front file (docs/formats.md), checked before any member is built: a node's
 // subtree length is 16 bits, so no expression can have more nodes than that.
 constexpr std::size_t kMaxFrontMembers = 100000;
@@ -38,44 +31,106 @@ constexpr std::size_t kMaxFeatures = 100000;
 // The complexity weights the front's labels were computed with: the complexity_of_* keys of its
 // "options" (the defaults where absent). Only those keys are read, so a front written with other
 // options (or by an older version) still loads.
-ComplexityWeights FrontWeights(const nlohmann::json& options, const std::string& source) {
+ComplexityWeights FrontWeights(const JsonReader& options) {
   SearchOptions o;
-  const auto weight = [&](const nlohmann::json& v, const std::string& key) {
-    if (!v.is_number() || !std::isfinite(v.get<double>()) || v.get<double>() < 0) {
-      throw srmpc::Error(source + ": options." + key + ": expected a finite number >= 0, got " +
-                         v.dump());
-    }
-    return v.get<double>();
+  const auto weight = [](const JsonReader& v) {
+    const double w = v.AsFiniteNumber();
+    if (w < 0) v.Fail("must be >= 0 (got " + FormatNumber(w) + ")");
+    return w;
   };
-  if (!options.is_object()) throw srmpc::Error(source + ": 'options' must be an object");
-  if (options.contains("complexity_of_constants")) {
-    o.complexity_of_constants =
-        weight(options["complexity_of_constants"], "complexity_of_constants");
-  }
-  if (options.contains("complexity_of_variables")) {
-    o.complexity_of_variables =
-        weight(options["complexity_of_variables"], "complexity_of_variables");
-  }
-  if (options.contains("complexity_of_operators")) {
-    const auto& ops = options["complexity_of_operators"];
-    if (!ops.is_object())
-      throw srmpc::Error(source + ": options.complexity_of_operators must be an object");
-    for (const auto& [name, v] : ops.items()) {
-      const std::string key = "complexity_of_operators." + name;
-      if (!ParseOperator(name))
-        throw srmpc::Error(source + ": options." + key + ": unknown operator");
-      o.complexity_of_operators[name] = weight(v, key);
+  options.RequireObject();
+  if (const auto c = options.Find("complexity_of_constants"))
+    o.complexity_of_constants = weight(*c);
+  if (const auto v = options.Find("complexity_of_variables"))
+    o.complexity_of_variables = weight(*v);
+  if (const auto ops = options.OptionalObject("complexity_of_operators")) {
+    for (const auto& [name, v] : ops->Members()) {
+      if (!ParseOperator(name)) v.Fail("unknown operator");
+      o.complexity_of_operators[name] = weight(v);
     }
   }
   return o.Weights();
 }
 
 // A stored loss is a mean squared error: >= 0, or null for "not measured".
-double LossOrNan(const nlohmann::json& m, const std::string& key, const std::string& where) {
-  const double v = NumOrNan(m, key, where);
-  if (v < 0)
-    throw srmpc::Error(where + "." + key + ": a loss must be >= 0 (got " + FormatNumber(v) + ")");
+double LossOrNan(const JsonReader& m, const std::string& key) {
+  const double v = m.NumberOrNull(key);
+  if (v < 0) m.Fail(key, "a loss must be >= 0 (got " + FormatNumber(v) + ")");
   return v;
+}
+
+// The fields above the member list; the optional objects default to empty ones.
+void ReadFrontHeader(const JsonReader& r, ParetoFront* f) {
+  f->producer = r.String("producer", "");
+  f->target = r.String("target");
+  f->features = r.StringArray("features");
+  f->seed = r.Unsigned("seed", 0);
+  f->options = r.OptionalObject("options") ? r.At("options").json() : nlohmann::json::object();
+  f->dataset = r.OptionalObject("dataset") ? r.At("dataset").json() : nlohmann::json::object();
+  f->search = r.OptionalObject("search") ? r.At("search").json() : nlohmann::json::object();
+  f->model_selection = r.String("model_selection", "best");
+  if (r.Has("template") && !r.At("template").json().is_null()) {
+    f->template_expression = r.String("template");
+  }
+  if (f->features.empty() || f->features.size() > kMaxFeatures) {
+    r.Fail("features", std::to_string(f->features.size()) + " names (need 1.." +
+                           std::to_string(kMaxFeatures) + ")");
+  }
+  if (f->target.empty()) r.Fail("target", "empty name");
+}
+
+// A templated member's stored expansion must be the expansion of its stored parts.
+void CheckTemplateExpansion(const TemplateSpec& spec, const FrontMember& fm, const JsonReader& m) {
+  const Expression expanded = ExpandTemplate(spec, fm.parts);
+  bool same =
+      expanded.nodes == fm.expr.nodes && expanded.constants.size() == fm.expr.constants.size();
+  for (std::size_t k = 0; same && k < expanded.constants.size(); ++k) {
+    const double a = expanded.constants[k], b = fm.expr.constants[k];
+    same = a == b || (std::isnan(a) && std::isnan(b));
+  }
+  if (!same) m.Fail("'nodes'/'constants' are not the expansion of the template's sub-expressions");
+}
+
+// The expression of member `m`: its nodes and constants, within the size limits.
+Expression MemberExpression(const JsonReader& m, int num_features) {
+  const JsonReader nodes = m.At("nodes"), constants = m.At("constants");
+  if (nodes.IsArray() && nodes.size() > kMaxExpressionNodes) {
+    nodes.Fail(std::to_string(nodes.size()) + " nodes (at most " +
+               std::to_string(kMaxExpressionNodes) + ")");
+  }
+  if (constants.IsArray() && constants.size() > kMaxExpressionNodes) {
+    constants.Fail(std::to_string(constants.size()) + " constants (at most " +
+                   std::to_string(kMaxExpressionNodes) + ")");
+  }
+  return ExpressionFromJson(nodes.json(), constants.json(), num_features, m.Where());
+}
+
+FrontMember MemberFromJson(const JsonReader& m, const ParetoFront& f,
+                           const ComplexityWeights& weights,
+                           const std::optional<TemplateSpec>& spec) {
+  m.RequireObject();
+  FrontMember fm;
+  fm.complexity = m.Int("complexity", 0, static_cast<int>(kMaxExpressionNodes) * 1000);
+  fm.loss = LossOrNan(m, "loss");
+  fm.validation_loss = LossOrNan(m, "validation_loss");
+  fm.score = m.NumberOrNull("score");
+  fm.expr = MemberExpression(m, static_cast<int>(f.features.size()));
+  if (m.Has("template") && !m.At("template").json().is_null()) {
+    if (!spec) m.Fail("a member with a 'template' object in a front without a template");
+    fm.parts = PartsFromJson(*spec, m.At("template").json(), m.Where("template"));
+    CheckTemplateExpansion(*spec, fm, m);
+  }
+  // The label must be what the search would compute (the sum of the sub-expressions' for a
+  // templated member), or a selection by complexity would pick a different model.
+  const int computed =
+      fm.parts.empty() ? Complexity(fm.expr, weights) : TemplateComplexity(fm.parts, weights);
+  if (computed != fm.complexity) {
+    m.Fail("complexity",
+           "label " + std::to_string(fm.complexity) + " but the " +
+               (fm.parts.empty() ? "nodes give " : "template's sub-expressions give ") +
+               std::to_string(computed) + " (with the front's complexity weights)");
+  }
+  return fm;
 }
 
 }  // namespace
@@ -319,34 +374,15 @@ nlohmann::json FrontToJson(const ParetoFront& front) {
 
 ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
   CheckSchema(j, kParetoSchema, kParetoSchemaVersion, source);
+  const JsonReader r(j, source);
   ParetoFront f;
-  try {
-    f.producer = j.value("producer", "");
-    f.target = j.at("target").get<std::string>();
-    f.features = j.at("features").get<std::vector<std::string>>();
-    f.seed = j.value("seed", 0ULL);
-    f.options = j.value("options", nlohmann::json::object());
-    f.dataset = j.value("dataset", nlohmann::json::object());
-    f.search = j.value("search", nlohmann::json::object());
-    f.model_selection = j.value("model_selection", std::string("best"));
-    if (j.contains("template") && !j["template"].is_null())
-      f.template_expression = j["template"].get<std::string>();
-  } catch (const nlohmann::json::exception& e) {
-    throw srmpc::Error(source + ": malformed header field: " + e.what());
+  ReadFrontHeader(r, &f);
+  const JsonReader members = r.Array("front");
+  if (members.size() > kMaxFrontMembers) {
+    members.Fail(std::to_string(members.size()) + " members (at most " +
+                 std::to_string(kMaxFrontMembers) + ")");
   }
-  if (!j.contains("front") || !j["front"].is_array())
-    throw srmpc::Error(source + ": missing array 'front'");
-  const auto& arr = j["front"];
-  if (arr.size() > kMaxFrontMembers) {
-    throw srmpc::Error(source + ": front: " + std::to_string(arr.size()) + " members (at most " +
-                       std::to_string(kMaxFrontMembers) + ")");
-  }
-  if (f.features.empty() || f.features.size() > kMaxFeatures) {
-    throw srmpc::Error(source + ": features: " + std::to_string(f.features.size()) +
-                       " names (need 1.." + std::to_string(kMaxFeatures) + ")");
-  }
-  if (f.target.empty()) throw srmpc::Error(source + ": target: empty name");
-  const ComplexityWeights weights = FrontWeights(f.options, source);
+  const ComplexityWeights weights = FrontWeights(JsonReader(f.options, source, "options"));
   std::optional<TemplateSpec> spec;
   if (!f.template_expression.empty()) {
     try {
@@ -355,67 +391,8 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
       throw srmpc::Error(source + ": " + e.what());
     }
   }
-  for (std::size_t i = 0; i < arr.size(); ++i) {
-    const std::string where = source + ": front[" + std::to_string(i) + "]";
-    const auto& m = arr[i];
-    if (!m.is_object()) throw srmpc::Error(where + ": expected an object");
-    FrontMember fm;
-    if (!m.contains("complexity") || !m["complexity"].is_number_integer()) {
-      throw srmpc::Error(where + ": 'complexity' must be an integer");
-    }
-    // is_number_integer: JSON built in memory holds signed integers, parsed JSON unsigned ones.
-    if (m["complexity"].get<std::int64_t>() < 0 ||
-        m["complexity"].get<std::int64_t>() >
-            static_cast<std::int64_t>(kMaxExpressionNodes) * 1000) {
-      throw srmpc::Error(where + ".complexity: " + m["complexity"].dump() + " is out of range");
-    }
-    fm.complexity = m["complexity"].get<int>();
-    fm.loss = LossOrNan(m, "loss", where);
-    fm.validation_loss = LossOrNan(m, "validation_loss", where);
-    fm.score = NumOrNan(m, "score", where);
-    if (!m.contains("nodes") || !m.contains("constants")) {
-      throw srmpc::Error(where + ": missing 'nodes' or 'constants'");
-    }
-    if (m["nodes"].is_array() && m["nodes"].size() > kMaxExpressionNodes) {
-      throw srmpc::Error(where + ".nodes: " + std::to_string(m["nodes"].size()) +
-                         " nodes (at most " + std::to_string(kMaxExpressionNodes) + ")");
-    }
-    if (m["constants"].is_array() && m["constants"].size() > kMaxExpressionNodes) {
-      throw srmpc::Error(where + ".constants: " + std::to_string(m["constants"].size()) +
-                         " constants (at most " + std::to_string(kMaxExpressionNodes) + ")");
-    }
-    fm.expr =
-        ExpressionFromJson(m["nodes"], m["constants"], static_cast<int>(f.features.size()), where);
-    if (m.contains("template") && !m["template"].is_null()) {
-      if (!spec)
-        throw srmpc::Error(where +
-                           ": a member with a 'template' object in a front without a template");
-      fm.parts = PartsFromJson(*spec, m["template"], where + ".template");
-      // The stored expansion must be the expansion of the stored parts.
-      const Expression expanded = ExpandTemplate(*spec, fm.parts);
-      bool same =
-          expanded.nodes == fm.expr.nodes && expanded.constants.size() == fm.expr.constants.size();
-      for (std::size_t k = 0; same && k < expanded.constants.size(); ++k) {
-        const double a = expanded.constants[k], b = fm.expr.constants[k];
-        same = a == b || (std::isnan(a) && std::isnan(b));
-      }
-      if (!same) {
-        throw srmpc::Error(
-            where +
-            ": 'nodes'/'constants' are not the expansion of the template's sub-expressions");
-      }
-    }
-    // The label must be what the search would compute (the sum of the sub-expressions' for a
-    // templated member), or a selection by complexity would pick a different model.
-    const int computed =
-        fm.parts.empty() ? Complexity(fm.expr, weights) : TemplateComplexity(fm.parts, weights);
-    if (computed != fm.complexity) {
-      throw srmpc::Error(where + ".complexity: label " + std::to_string(fm.complexity) +
-                         " but the " +
-                         (fm.parts.empty() ? "nodes give " : "template's sub-expressions give ") +
-                         std::to_string(computed) + " (with the front's complexity weights)");
-    }
-    f.members.push_back(std::move(fm));
+  for (const JsonReader& m : members.Elements()) {
+    f.members.push_back(MemberFromJson(m, f, weights, spec));
   }
   return f;
 }

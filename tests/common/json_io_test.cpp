@@ -39,8 +39,6 @@ TEST(CommonJsonIo, RoundTripAndSchemaChecks) {
   j["schema_version"] = 7;
   EXPECT_NE(Message([&] { CheckSchema(j, "srmpc.test", 1, "a.json"); }).find("schema_version 7"),
             std::string::npos);
-  EXPECT_NE(Message([&] { RequireNumber(j, "y", "a.json"); }).find("'y' is missing"),
-            std::string::npos);
   EXPECT_NE(Message([&] { ReadJsonFile(dir / "none.json"); }).find("none.json"), std::string::npos);
 }
 

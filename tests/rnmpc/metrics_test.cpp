@@ -161,10 +161,10 @@ TEST(RnmpcMetrics, SummaryReadsBackWhatItWrote) {
   };
   nlohmann::json bad = good;
   bad["schema"] = "srmpc.bench";
-  EXPECT_NE(error_of(bad).find("s.json: field 'schema'"), std::string::npos);
+  EXPECT_NE(error_of(bad).find("s.json: schema: is not"), std::string::npos);
   bad = good;
   bad["version"] = 2;
-  EXPECT_NE(error_of(bad).find("field 'version'"), std::string::npos);
+  EXPECT_NE(error_of(bad).find("s.json: version: must be an integer in 1.."), std::string::npos);
   bad = good;
   bad["segments"][1]["settling_samples"][0] = "soon";
   EXPECT_NE(error_of(bad).find("segments[1].settling_samples[0]"), std::string::npos);

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"  // FormatNumber, used by every CSV writer
 
 namespace srmpc {
 
@@ -37,21 +38,5 @@ CsvTable ReadCsv(const std::filesystem::path& path, const CsvReadOptions& option
 // Same, from text already in memory; `source` names it in messages.
 CsvTable ParseCsv(const std::string& text, const std::string& source,
                   const CsvReadOptions& options = {});
-
-// The shortest decimal text that reads back as exactly `v` ("nan"/"inf"/"-inf" for
-// non-finite values). Used by every CSV writer so that files round-trip without noise digits.
-std::string FormatNumber(double v);
-
-// FormatNumber for the formats that hold finite numbers only (docs/formats.md): a non-finite
-// value throws srmpc::Error("<where()>: would be nan (...)") instead of writing a file that the
-// strict reader refuses. `where` is called only on failure.
-template <typename Where>
-std::string FormatFiniteNumber(double v, const Where& where) {
-  if (!std::isfinite(v)) {
-    throw Error(std::string(where()) + ": would be " + FormatNumber(v) +
-                " (the format holds finite numbers only; nothing written)");
-  }
-  return FormatNumber(v);
-}
 
 }  // namespace srmpc

@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/json_reader.h"
+
 namespace srmpc {
 
 // Parses a JSON file; throws srmpc::Error with the file name, line and column on a syntax error.
@@ -19,7 +21,6 @@ void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& valu
 void CheckSchema(const nlohmann::json& j, const std::string& schema, int max_version,
                  const std::string& source);
 
-// Typed field access with errors that name the file and the field path.
-double RequireNumber(const nlohmann::json& j, const std::string& key, const std::string& where);
+// Typed field access: srmpc/common/json_reader.h (JsonReader).
 
 }  // namespace srmpc

@@ -12,6 +12,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/json_reader.h"
 #include "srmpc/narx/narx_builder.h"
 
 namespace srmpc::narx {
@@ -30,6 +31,10 @@ struct VariableScale {
   // Statistics of the training rows: mean, standard deviation, min and max.
   double mean = 0, stddev = 0, min = 0, max = 0;
   long count = 0;  // training values used
+
+  // The one place the affine map is written out; everything that scales goes through these.
+  double Scale(double raw) const { return (raw - offset) / scale; }
+  double Unscale(double scaled) const { return offset + scale * scaled; }
 };
 
 class Scaler {
@@ -45,13 +50,18 @@ class Scaler {
   const std::vector<VariableScale>& variables() const { return vars_; }
   // Throws srmpc::Error for an unknown variable.
   const VariableScale& Get(const std::string& variable) const;
+  // nullptr for an unknown variable.
+  const VariableScale* Find(const std::string& variable) const;
   double Scale(const std::string& variable, double raw) const;
   double Unscale(const std::string& variable, double scaled) const;
 
   // {"method", "formula", "fitted_on", "variables": {name: {offset, scale, ...}}}.
   nlohmann::json ToJson() const;
-  // Reads what ToJson wrote; errors name `where` and the field.
+  // Reads what ToJson wrote; errors name `where` and the field ("<where>: scaler.variables.H.scale:
+  // must be a finite number ...").
   static Scaler FromJson(const nlohmann::json& j, const std::string& where);
+  // The same from a reader that knows the file and the JSON path of the scaler object.
+  static Scaler FromJson(const JsonReader& j);
 
  private:
   ScalingMethod method_ = ScalingMethod::kZScore;
