@@ -83,6 +83,11 @@ std::int64_t JsonReader::AsInteger(std::int64_t lo, std::int64_t hi) const {
 }
 
 std::uint64_t JsonReader::AsUnsigned() const {
+  // JSON built in memory holds non-negative integers as signed ones.
+  if (value_->is_number_integer() && !value_->is_number_unsigned() &&
+      value_->get<std::int64_t>() >= 0) {
+    return static_cast<std::uint64_t>(value_->get<std::int64_t>());
+  }
   if (!value_->is_number_unsigned()) {
     Fail("must be a non-negative integer (got " + Shown(*value_) + ")");
   }

@@ -80,6 +80,9 @@ bool Fail(std::string* error, const std::string& m) {
   return false;
 }
 
+// Round-trip numbers in the episode rows and the messages (the one formatter).
+std::string Num(double v) { return FormatNumber(v); }
+
 double ParseDouble(const std::string& s, const std::string& where) {
   if (s == "nan") return std::nan("");
   if (s == "inf") return INFINITY;
@@ -136,9 +139,8 @@ bool CampaignConfig::IsValid(std::string* error) const {
   const auto range = [&](const char* name, double lo, double hi, double min_allowed,
                          double max_allowed) {
     if (!(lo <= hi && lo >= min_allowed && hi <= max_allowed)) {
-      return Fail(error, std::string(name) + ": need " + FormatNumber(min_allowed) +
-                             " <= min <= max <= " + FormatNumber(max_allowed) + " (got " +
-                             FormatNumber(lo) + ", " + FormatNumber(hi) + ")");
+      return Fail(error, std::string(name) + ": need " + Num(min_allowed) + " <= min <= max <= " +
+                             Num(max_allowed) + " (got " + Num(lo) + ", " + Num(hi) + ")");
     }
     return true;
   };
@@ -170,18 +172,17 @@ bool CampaignConfig::IsValid(std::string* error) const {
   const double pr_nominal_bar = esp::kNominalPr / kBar;
   if (!(pr_offset_bar + pr_step_bar < pr_nominal_bar)) {
     return Fail(error, "pr_offset_bar + pr_step_bar must be below the nominal p_r of " +
-                           FormatNumber(pr_nominal_bar) + " bar (got " +
-                           FormatNumber(pr_offset_bar + pr_step_bar) + ")");
+                           Num(pr_nominal_bar) + " bar (got " + Num(pr_offset_bar + pr_step_bar) +
+                           ")");
   }
   if (!(pm_offset_bar + pm_step_bar <= 1.0)) {
     return Fail(error,
                 "pm_offset_bar + pm_step_bar must be <= 1 bar (p_m stays above vacuum; got " +
-                    FormatNumber(pm_offset_bar + pm_step_bar) + ")");
+                    Num(pm_offset_bar + pm_step_bar) + ")");
   }
   if (!(bias_f_Hz < esp::kFMin))
-    return Fail(error, "bias_f_Hz must be below " + FormatNumber(esp::kFMin) + " Hz");
-  if (!(bias_zc < esp::kZcMin))
-    return Fail(error, "bias_zc must be below " + FormatNumber(esp::kZcMin));
+    return Fail(error, "bias_f_Hz must be below " + Num(esp::kFMin) + " Hz");
+  if (!(bias_zc < esp::kZcMin)) return Fail(error, "bias_zc must be below " + Num(esp::kZcMin));
   if (!(noise_sigma_H_m <= 1000 && noise_sigma_qc_m3h <= 1000)) {
     return Fail(error, "noise_sigma_H_m and noise_sigma_qc_m3h must be <= 1000");
   }
@@ -573,47 +574,46 @@ std::string EpisodeCsvHeader() {
 
 std::string FormatEpisodeRow(const EpisodeRow& r) {
   const auto I = [](int v) { return std::to_string(v); };
-  const std::vector<std::string> f = {I(r.episode),
-                                      r.controller,
-                                      I(r.finished ? 1 : 0),
-                                      I(r.samples),
-                                      I(r.violation_samples),
-                                      FormatNumber(r.worst_violation_m),
-                                      FormatNumber(r.min_margin_m),
-                                      FormatNumber(r.iae_H),
-                                      FormatNumber(r.iae_qc),
-                                      JoinList(r.final_offset_H, FormatNumber),
-                                      JoinList(r.final_offset_qc, FormatNumber),
-                                      JoinList(r.settling_H, I),
-                                      JoinList(r.settling_qc, I),
-                                      I(r.fallbacks),
-                                      FormatNumber(r.solve_mean_ms),
-                                      FormatNumber(r.solve_p99_ms),
-                                      FormatNumber(r.solve_max_ms),
-                                      r.envelope,
-                                      FormatNumber(r.wear),
-                                      FormatNumber(r.mu_Pa_s),
-                                      FormatNumber(r.rho_kg_m3),
-                                      FormatNumber(r.IP),
-                                      FormatNumber(r.k_c),
-                                      FormatNumber(r.pr_Pa),
-                                      FormatNumber(r.pm_Pa),
-                                      I(r.pr_step_k),
-                                      FormatNumber(r.pr_step_Pa),
-                                      I(r.pm_step_k),
-                                      FormatNumber(r.pm_step_Pa),
-                                      r.bias_input,
-                                      I(r.bias_k),
-                                      FormatNumber(r.bias_value),
-                                      I(r.noise ? 1 : 0),
-                                      JoinList(r.setpoints,
-                                               [&](const SetpointChange& s) {
-                                                 return I(s.k) + ":" + FormatNumber(s.H_m) + ":" +
-                                                        FormatNumber(s.qc_m3h);
-                                               }),
-                                      I(r.near_limit_setpoints),
-                                      I(r.redraws),
-                                      r.error};
+  const std::vector<std::string> f = {
+      I(r.episode),
+      r.controller,
+      I(r.finished ? 1 : 0),
+      I(r.samples),
+      I(r.violation_samples),
+      Num(r.worst_violation_m),
+      Num(r.min_margin_m),
+      Num(r.iae_H),
+      Num(r.iae_qc),
+      JoinList(r.final_offset_H, Num),
+      JoinList(r.final_offset_qc, Num),
+      JoinList(r.settling_H, I),
+      JoinList(r.settling_qc, I),
+      I(r.fallbacks),
+      Num(r.solve_mean_ms),
+      Num(r.solve_p99_ms),
+      Num(r.solve_max_ms),
+      r.envelope,
+      Num(r.wear),
+      Num(r.mu_Pa_s),
+      Num(r.rho_kg_m3),
+      Num(r.IP),
+      Num(r.k_c),
+      Num(r.pr_Pa),
+      Num(r.pm_Pa),
+      I(r.pr_step_k),
+      Num(r.pr_step_Pa),
+      I(r.pm_step_k),
+      Num(r.pm_step_Pa),
+      r.bias_input,
+      I(r.bias_k),
+      Num(r.bias_value),
+      I(r.noise ? 1 : 0),
+      JoinList(
+          r.setpoints,
+          [&](const SetpointChange& s) { return I(s.k) + ":" + Num(s.H_m) + ":" + Num(s.qc_m3h); }),
+      I(r.near_limit_setpoints),
+      I(r.redraws),
+      r.error};
   std::string s;
   for (size_t i = 0; i < f.size(); ++i) s += (i ? "," : "") + f[i];
   return s;

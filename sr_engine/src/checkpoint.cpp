@@ -9,6 +9,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/common/version.h"
 #include "srmpc/sr_engine/search.h"
 
@@ -17,11 +18,6 @@ namespace srmpc::sr {
 namespace {
 
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
-double NumFrom(const nlohmann::json& j, const std::string& where) {
-  if (j.is_null()) return std::numeric_limits<double>::quiet_NaN();
-  if (!j.is_number()) throw srmpc::Error(where + ": expected a number or null, got " + j.dump());
-  return j.get<double>();
-}
 
 constexpr const char* kCheckpointSchema = "srmpc.sr_checkpoint";
 
@@ -41,23 +37,31 @@ nlohmann::json MemberToJson(const Member& m) {
   return j;
 }
 
-Member MemberFromJson(const nlohmann::json& j, const std::string& where) {
+// A stored loss or cost; null ("not measured") reads as +inf, the search's worst value.
+double CostOrInf(const JsonReader& j, const std::string& key) {
+  const double v = j.NumberOrNull(key);
+  return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
+}
+
+// `where` names the member ("FILE: hall_of_fame[3]") in errors.
+Member MemberFromJson(const nlohmann::json& json, const std::string& where) {
+  const JsonReader j(json, where);
+  j.RequireObject();
   Member m;
-  m.expr = ExpressionFromJson(j.at("nodes"), j.at("constants"), -1, where);
-  m.loss = NumFrom(j.at("loss"), where + ".loss");
-  if (std::isnan(m.loss)) m.loss = std::numeric_limits<double>::infinity();
-  m.cost = NumFrom(j.at("cost"), where + ".cost");
-  if (std::isnan(m.cost)) m.cost = std::numeric_limits<double>::infinity();
-  m.complexity = j.at("complexity").get<int>();
-  m.birth = j.at("birth").get<long long>();
-  if (j.contains("template")) {
-    const auto& t = j.at("template");
-    for (const auto& e : t.at("subexpressions")) {
+  m.expr = ExpressionFromJson(j.At("nodes").json(), j.At("constants").json(), -1, where);
+  m.loss = CostOrInf(j, "loss");
+  m.cost = CostOrInf(j, "cost");
+  m.complexity = j.Int("complexity", 0, std::numeric_limits<int>::max());
+  m.birth = j.Integer("birth");
+  if (const auto t = j.OptionalObject("template")) {
+    for (const JsonReader& e : t->Array("subexpressions").Elements()) {
       m.parts.subs.push_back(
-          ExpressionFromJson(e.at("nodes"), e.at("constants"), -1, where + ".template"));
+          ExpressionFromJson(e.At("nodes").json(), e.At("constants").json(), -1, e.Where()));
     }
-    for (const auto& v : t.at("parameters"))
-      m.parts.params.push_back(NumFrom(v, where + ".template.parameters"));
+    for (const JsonReader& v : t->Array("parameters").Elements()) {
+      m.parts.params.push_back(v.json().is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                                  : v.AsNumber());
+    }
   }
   return m;
 }
@@ -113,7 +117,10 @@ Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json&
     e.nodes.push_back(node);
   }
   for (std::size_t i = 0; i < constants.size(); ++i) {
-    e.constants.push_back(NumFrom(constants[i], where + ".constants[" + std::to_string(i) + "]"));
+    // null is a NaN constant (nlohmann::json writes non-finite doubles as null).
+    const JsonReader c(constants[i], where + ".constants[" + std::to_string(i) + "]");
+    e.constants.push_back(c.json().is_null() ? std::numeric_limits<double>::quiet_NaN()
+                                             : c.AsNumber());
   }
   std::string err;
   if (!IsWellFormed(e, num_features, &err)) throw srmpc::Error(where + ": " + err);
@@ -369,16 +376,17 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
     const SearchOptions stored = OptionsFromJson(j.at("options"), path + ": options");
     if (options) *options = stored;
     const auto& st = j.at("state");
+    const JsonReader in(j, path), state = in.Object("state");
     SearchState s;
-    if (j.contains("run")) {  // absent in checkpoints written before fingerprints existed
-      const auto& r = j.at("run");
-      s.run = RunFingerprint{r.at("data_hash").get<std::string>(),
-                             r.at("options_hash").get<std::string>(), ResultShapingOptions(stored)};
+    // "run" is absent in checkpoints written before fingerprints existed.
+    if (const auto r = in.OptionalObject("run")) {
+      s.run = RunFingerprint{r->String("data_hash"), r->String("options_hash"),
+                             ResultShapingOptions(stored)};
     }
-    s.iteration = st.at("iteration").get<int>();
-    s.evaluations = st.at("evaluations").get<long long>();
-    s.elapsed_seconds = st.at("elapsed_seconds").get<double>();
-    s.frequencies = st.at("frequencies").get<std::vector<double>>();
+    s.iteration = state.Int("iteration", 0, std::numeric_limits<int>::max());
+    s.evaluations = state.Integer("evaluations");
+    s.elapsed_seconds = state.FiniteNumber("elapsed_seconds");
+    s.frequencies = state.FiniteNumberArray("frequencies");
     const auto& hof = st.at("hall_of_fame");
     s.hall_of_fame = HallOfFame(static_cast<int>(hof.size()) - 1);
     for (std::size_t k = 0; k < hof.size(); ++k) {

@@ -1,9 +1,11 @@
 #include "srmpc/sr_engine/options.h"
 
 #include <cmath>
+#include <limits>
 #include <set>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_reader.h"
 
 namespace srmpc::sr {
 
@@ -81,29 +83,29 @@ void VisitWeights(W& w, F&& f) {
   f("weight_optimize", w.optimize);
 }
 
+// One option's value, typed by the field it goes into; errors name the file and the key.
 template <typename T>
-void ReadField(const nlohmann::json& j, const std::string& key, const std::string& source, T* out) {
-  try {
-    if constexpr (std::is_same_v<T, int> || std::is_same_v<T, long long> ||
-                  std::is_same_v<T, unsigned long long>) {
-      if (!j.is_number_integer() && !j.is_number_unsigned())
-        throw std::runtime_error("not an integer");
-      if constexpr (std::is_same_v<T, unsigned long long>) {
-        if (j.is_number_integer() && j.get<long long>() < 0) throw std::runtime_error("negative");
-      }
-    } else if constexpr (std::is_same_v<T, double>) {
-      if (j.is_null()) {
-        *out = -1.0;  // null = off for early_stop_condition-like fields
-        return;
-      }
-      if (!j.is_number()) throw std::runtime_error("not a number");
-    } else if constexpr (std::is_same_v<T, bool>) {
-      if (!j.is_boolean()) throw std::runtime_error("not a boolean");
+void ReadField(const JsonReader& v, T* out) {
+  if constexpr (std::is_same_v<T, int>) {
+    *out = static_cast<int>(
+        v.AsInteger(std::numeric_limits<int>::min(), std::numeric_limits<int>::max()));
+  } else if constexpr (std::is_same_v<T, long long>) {
+    *out = v.AsInteger();
+  } else if constexpr (std::is_same_v<T, unsigned long long>) {
+    *out = v.AsUnsigned();
+  } else if constexpr (std::is_same_v<T, double>) {
+    *out = v.json().is_null() ? -1.0 : v.AsNumber();  // null = off (early_stop_condition-like)
+  } else if constexpr (std::is_same_v<T, bool>) {
+    *out = v.AsBool();
+  } else if constexpr (std::is_same_v<T, std::string>) {
+    *out = v.AsString();
+  } else {
+    // Lists and maps (operators, constraints): nlohmann's conversion, its reason kept.
+    try {
+      *out = v.json().get<T>();
+    } catch (const nlohmann::json::exception& e) {
+      v.Fail(std::string("has the wrong type (") + e.what() + "): " + v.json().dump());
     }
-    *out = j.get<T>();
-  } catch (const std::exception& e) {
-    throw srmpc::Error(source + ": option '" + key + "' has the wrong type (" + e.what() +
-                       "): " + j.dump());
   }
 }
 
@@ -262,27 +264,24 @@ nlohmann::json ToJson(const SearchOptions& o) {
 
 void MergeOptionsJson(const nlohmann::json& j, const std::string& source, SearchOptions* o) {
   if (!j.is_object()) throw srmpc::Error(source + ": options must be a JSON object");
+  const JsonReader r(j, source);
   std::set<std::string> keys;
   VisitFields(*o, [&](const char* key, auto& v) {
     keys.insert(key);
-    if (j.contains(key)) ReadField(j.at(key), key, source, &v);
+    if (const auto field = r.Find(key)) ReadField(*field, &v);
   });
   std::set<std::string> wkeys;
-  auto read_weights = [&](const nlohmann::json& src, bool all_known) {
+  const auto read_weights = [&](const JsonReader& src) {
     VisitWeights(o->mutation_weights, [&](const char* key, double& v) {
       wkeys.insert(key);
-      if (src.contains(key)) ReadField(src.at(key), key, source, &v);
+      if (const auto field = src.Find(key)) ReadField(*field, &v);
     });
-    (void)all_known;
   };
-  read_weights(j, false);  // PySR style: weight_* at top level
-  if (j.contains("mutation_weights")) {
-    const auto& w = j.at("mutation_weights");
-    if (!w.is_object()) throw srmpc::Error(source + ": 'mutation_weights' must be an object");
-    read_weights(w, true);
-    for (const auto& [k, v] : w.items()) {
-      if (!wkeys.count(k))
-        throw srmpc::Error(source + ": unknown key 'mutation_weights." + k + "'");
+  read_weights(r);  // PySR style: weight_* at top level
+  if (const auto w = r.OptionalObject("mutation_weights")) {
+    read_weights(*w);
+    for (const auto& [k, v] : w->Members()) {
+      if (!wkeys.count(k)) w->Fail("unknown key '" + k + "'");
     }
   }
   for (const auto& [k, v] : j.items()) {
