@@ -103,16 +103,17 @@ OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& op
         const fs::path meta_path = dirs[i] / "campaign.json";
         const nlohmann::json meta = ReadJsonFile(meta_path);
         CheckSchema(meta, kCampaignSchema, kCampaignSchemaVersion, meta_path.string());
-        names[i] = meta.value("campaign", dirs[i].filename().string());
+        const JsonReader in(meta, meta_path.string());
+        names[i] = in.String("campaign", dirs[i].filename().string());
         SeriesCsvOptions csv;
         csv.inputs = options.inputs;
         csv.outputs = options.outputs;
-        csv.time_column = meta.value("time_column", "t_s");
-        csv.sample_time_s = JsonReader(meta, meta_path.string()).FiniteNumber("sample_time_s");
-        csv.input_timing = meta.value("input_timing", "from_sample") == "until_sample"
+        csv.time_column = in.String("time_column", "t_s");
+        csv.sample_time_s = in.FiniteNumber("sample_time_s");
+        csv.input_timing = in.String("input_timing", "from_sample") == "until_sample"
                                ? InputTiming::kUntilSample
                                : InputTiming::kFromSample;
-        const TimeSeries ts = ReadSeriesCsv(dirs[i] / meta.value("file", "campaign.csv"), csv);
+        const TimeSeries ts = ReadSeriesCsv(dirs[i] / in.String("file", "campaign.csv"), csv);
         nlohmann::json source = {{"kind", "campaign"},
                                  {"campaign", names[i]},
                                  {"campaign_dir", dirs[i].filename().string()},

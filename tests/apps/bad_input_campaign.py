@@ -127,8 +127,11 @@ def main():
             ("empty", ""),
         ]:
             case("simulate " + label, sim(csv), root, (1,), "bad.csv")
-        for x0 in ["-1,2.5e5,3e-4", "1e9,2.5e5,3e-4", "15,nan,3e-4", "15,2.5e5", "a,b,c"]:
-            case("simulate --x0 " + x0, sim("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", "--x0", x0), root, (1,), "--x0")
+        # A state outside the physical domain is bad input (1); a malformed list a flag error (2).
+        for x0, code in [("-1,2.5e5,3e-4", 1), ("1e9,2.5e5,3e-4", 1), ("15,nan,3e-4", 2),
+                         ("15,2.5e5", 2), ("a,b,c", 2), ("15,,3e-4", 2)]:
+            case("simulate --x0 " + x0, sim("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", "--x0", x0), root, (code,),
+                 "--x0")
         for flag, value in [("--rtol", "nan"), ("--rtol", "-1"), ("--pr", "-1e8"), ("--pm", "inf")]:
             case("simulate %s %s" % (flag, value), ["simulate", "--inputs", good_in, "--out", j("o.csv"), flag, value], root)
         for target in [good_in, j("adir"), j("link.csv"), j("fifo"), "/dev/null", j("nodir", "o.csv")]:
@@ -199,7 +202,8 @@ def main():
                                               "--out", j("dg")], root, (2,))
         case("datagen --box f huge", ["datagen", "--campaign", "zone1", "--samples", "50", "--box", "30,1e9,0.1,0.5",
                                      "--out", j("dg")], root, (1,))
-        case("datagen --box text", ["datagen", "--campaign", "zone1", "--box", "a,b,c,d", "--out", j("dg")], root, (1,))
+        case("datagen --box text", ["datagen", "--campaign", "zone1", "--box", "a,b,c,d", "--out", j("dg")], root, (2,),
+             "--box")
         case("datagen --perturb bad", ["datagen", "--campaign", "zone1", "--samples", "50", "--perturb",
                                       write(j("p.json"), '{"wear": 7}'), "--out", j("dg")], root, (1,), "p.json")
         case("datagen --perturb pr", ["datagen", "--campaign", "zone1", "--samples", "50", "--perturb",

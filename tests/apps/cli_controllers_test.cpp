@@ -144,10 +144,11 @@ TEST(CliControllers, BadModelsAreNamed) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("gone_H.json"), std::string::npos) << r.err;
   EXPECT_FALSE(std::filesystem::exists(dir / "x" / "summary.json"));
+  // A zone outside 1..4 is a flag error (2) naming the flag and the element.
   r = RunSrmpc({"scenario", "--id", "3", "--controller", "RNMPC_MZ", "--ensemble", "1,5",
                 "--models", kManifest, "--out", (dir / "x").string()});
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("--ensemble"), std::string::npos) << r.err;
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--ensemble: element 2 ('5') is outside 1..4"), std::string::npos) << r.err;
 }
 
 }  // namespace

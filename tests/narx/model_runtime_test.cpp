@@ -245,6 +245,11 @@ TEST(NarxModelRuntime, BadFrontsNameTheFile) {
   no_scaler.erase("scaler");
   ScaleMap no_zc = kScales;
   no_zc.erase("zc");
+  // The scaler is read by narx::Scaler, whose errors carry the JSON path inside the front.
+  nlohmann::json text_scale = DatasetJson("H", {"H"}, {"f", "zc"}, kScales);
+  text_scale["scaler"]["variables"]["H"]["scale"] = "x";
+  nlohmann::json zero_scale = DatasetJson("H", {"H"}, {"f", "zc"}, kScales);
+  zero_scale["scaler"]["variables"]["f"]["scale"] = 0.0;
   const std::vector<Case> cases = {
       {"no_scaler", kFeatures, no_scaler, "scaler"},
       {"unknown_var",
@@ -261,6 +266,10 @@ TEST(NarxModelRuntime, BadFrontsNameTheFile) {
        DatasetJson("H", {"H"}, {"f", "zc"}, kScales),
        "lag >= 1"},
       {"no_metadata", kFeatures, nlohmann::json::object(), "dataset metadata"},
+      {"text_scale", kFeatures, text_scale,
+       ": dataset.dataset_json.scaler.variables.H.scale: must be a finite number"},
+      {"zero_scale", kFeatures, zero_scale,
+       ": dataset.dataset_json.scaler.variables.f.scale: must be > 0"},
   };
   for (const Case& c : cases) {
     auto front = MakeFront(c.features, "H_t0", c.dataset, {Expr()});
