@@ -12,6 +12,7 @@ namespace {
 namespace po = boost::program_options;
 using srmpc::Error;
 using srmpc::cli::FlagError;
+using srmpc::cli::ParseNameList;
 using srmpc::cli::ParseNumberList;
 
 int Run(int argc, char** argv) {
@@ -98,14 +99,14 @@ int Run(int argc, char** argv) {
     if (!campaign_dir.empty()) {
       srmpc::narx::NarxRunOptions run;
       run.dataset = d;
-      run.inputs = SplitList(inputs);
-      run.outputs = SplitList(outputs);
+      run.inputs = ParseNameList("inputs", inputs);
+      run.outputs = ParseNameList("outputs", outputs);
       run.threads = threads;
       files = srmpc::narx::DatasetsFromCampaignDirs(campaign_dir, run, &sizes);
     } else {
       srmpc::narx::SeriesCsvOptions csv;
-      csv.inputs = SplitList(inputs);
-      csv.outputs = SplitList(outputs);
+      csv.inputs = ParseNameList("inputs", inputs);
+      csv.outputs = ParseNameList("outputs", outputs);
       csv.time_column = time_column;
       csv.sample_time_s = (time_column.empty() && sample_time == 0) ? 30.0 : sample_time;
       csv.sampling_tolerance = tolerance;

@@ -24,9 +24,9 @@ sr::DatasetBundle LoadFitData(const boost::program_options::variables_map& vm,
   const std::optional<std::filesystem::path> valid =
       vm.count("valid") ? std::optional<std::filesystem::path>(vm["valid"].as<std::string>())
                         : std::nullopt;
-  const std::vector<std::string> features = vm.count("features")
-                                                ? SplitList(vm["features"].as<std::string>())
-                                                : std::vector<std::string>{};
+  const std::vector<std::string> features =
+      vm.count("features") ? ParseNameList("features", vm["features"].as<std::string>())
+                           : std::vector<std::string>{};
   return sr::LoadCsvSplits(vm["train"].as<std::string>(), valid, target, features);
 }
 
