@@ -121,7 +121,7 @@ int RunGuarded(const std::string& command, const std::function<int()>& body) {
   try {
     return body();
   } catch (const FlagError& e) {
-    std::cerr << command << ": error: " << e.what() << "\n";
+    std::cerr << command << ": error: " << e.what() << " (see " << command << " --help)\n";
     return kExitUsage;
   } catch (const srmpc::Error& e) {
     std::cerr << command << ": error: " << e.what() << "\n";

@@ -115,7 +115,8 @@ TEST(CliBadInput, RobustnessConfigRefusesOutOfBoxSetpointRanges) {
   };
   ExpectErrorNaming(run(R"({"sp_f_min_Hz": 20})"), {"c.json", "sp_f"});
   ExpectErrorNaming(run(R"({"pr_offset_bar": 5})"), {"pr_offset_bar"});
-  ExpectErrorNaming(run(R"({"hold_min": 99999999999})"), {"hold_min", "out of range"});
+  ExpectErrorNaming(run(R"({"hold_min": 99999999999})"),
+                    {"c.json: hold_min: must be an integer in", "(got 99999999999)"});
   EXPECT_FALSE(fs::exists(dir / "out" / "episodes.csv"));
 }
 

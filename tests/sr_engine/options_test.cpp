@@ -62,7 +62,9 @@ TEST(SrOptions, UnknownKeysAndWrongTypesAreClearErrors) {
     OptionsFromJson(nlohmann::json::parse(R"({"maxsize": "big"})"), "opts.json");
     FAIL() << "no error";
   } catch (const srmpc::Error& e) {
-    EXPECT_NE(std::string(e.what()).find("'maxsize'"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("opts.json: maxsize: must be an integer"),
+              std::string::npos)
+        << e.what();
   }
   EXPECT_THROW(OptionsFromJson(nlohmann::json::parse(R"({"maxsize": 2.5})"), "o"), srmpc::Error);
 }
