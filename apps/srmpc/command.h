@@ -60,7 +60,8 @@ bool ParseFlags(const std::string& command, const std::string& usage,
                 const boost::program_options::positional_options_description* positional = nullptr);
 
 // Runs `body`, turning srmpc::Error and other exceptions into "srmpc <command>: error: ..." on
-// stderr and kExitError; std::bad_alloc becomes "out of memory while running <command>".
+// stderr and kExitError; a FlagError (a malformed comma list) gives kExitUsage and points at
+// --help; std::bad_alloc becomes "out of memory while running <command>".
 int RunGuarded(const std::string& command, const std::function<int()>& body);
 
 // The inputs and outputs of one command, checked before any work starts: outputs never destroy
