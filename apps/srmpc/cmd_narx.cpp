@@ -11,7 +11,9 @@ namespace {
 
 namespace po = boost::program_options;
 using srmpc::Error;
-using srmpc::cli::SplitList;
+using srmpc::cli::FlagError;
+using srmpc::cli::ParseNameList;
+using srmpc::cli::ParseNumberList;
 
 int Run(int argc, char** argv) {
   const std::string cmd = "srmpc narx";
@@ -80,15 +82,11 @@ int Run(int argc, char** argv) {
     d.scaling = srmpc::narx::ParseScalingMethod(scaling);
     d.split = srmpc::narx::SplitOptions::Defaults(srmpc::narx::ParseSplitMethod(split));
     if (vm.count("fractions")) {
-      const auto f = SplitList(fractions);
-      if (f.size() != 3) throw Error("--fractions: expected train,validation,test");
-      try {
-        d.split.train = std::stod(f[0]);
-        d.split.validation = std::stod(f[1]);
-        d.split.test = std::stod(f[2]);
-      } catch (const std::exception&) {
-        throw Error("--fractions: '" + fractions + "' is not three numbers");
-      }
+      const auto f = ParseNumberList("fractions", fractions, 0.0, 1.0);
+      if (f.size() != 3) throw FlagError("--fractions: expected train,validation,test");
+      d.split.train = f[0];
+      d.split.validation = f[1];
+      d.split.test = f[2];
     }
     d.split.bins = bins;
     d.split.seed = split_seed;
@@ -101,14 +99,14 @@ int Run(int argc, char** argv) {
     if (!campaign_dir.empty()) {
       srmpc::narx::NarxRunOptions run;
       run.dataset = d;
-      run.inputs = SplitList(inputs);
-      run.outputs = SplitList(outputs);
+      run.inputs = ParseNameList("inputs", inputs);
+      run.outputs = ParseNameList("outputs", outputs);
       run.threads = threads;
       files = srmpc::narx::DatasetsFromCampaignDirs(campaign_dir, run, &sizes);
     } else {
       srmpc::narx::SeriesCsvOptions csv;
-      csv.inputs = SplitList(inputs);
-      csv.outputs = SplitList(outputs);
+      csv.inputs = ParseNameList("inputs", inputs);
+      csv.outputs = ParseNameList("outputs", outputs);
       csv.time_column = time_column;
       csv.sample_time_s = (time_column.empty() && sample_time == 0) ? 30.0 : sample_time;
       csv.sampling_tolerance = tolerance;

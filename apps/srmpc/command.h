@@ -12,6 +12,8 @@
 #include <boost/program_options.hpp>
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/flag_list.h"
+
 namespace srmpc::cli {
 
 // Exit codes shared by every subcommand.
@@ -58,7 +60,8 @@ bool ParseFlags(const std::string& command, const std::string& usage,
                 const boost::program_options::positional_options_description* positional = nullptr);
 
 // Runs `body`, turning srmpc::Error and other exceptions into "srmpc <command>: error: ..." on
-// stderr and kExitError; std::bad_alloc becomes "out of memory while running <command>".
+// stderr and kExitError; a FlagError (a malformed comma list) gives kExitUsage and points at
+// --help; std::bad_alloc becomes "out of memory while running <command>".
 int RunGuarded(const std::string& command, const std::function<int()>& body);
 
 // The inputs and outputs of one command, checked before any work starts: outputs never destroy
@@ -99,8 +102,12 @@ class OutputGuard {
 // tree the program was built from. Throws srmpc::Error naming the places when none exists.
 std::filesystem::path FindManifest(const std::string& flag);
 
-// "a,b,,c" -> {"a", "b", "c"}: a comma-separated flag value, empty items dropped.
-std::vector<std::string> SplitList(const std::string& text);
+// Comma-list flags: ParseNameList, ParseNumberList, ParseIntList and FlagError
+// (srmpc/common/flag_list.h).
+using srmpc::FlagError;
+using srmpc::ParseIntList;
+using srmpc::ParseNameList;
+using srmpc::ParseNumberList;
 
 // A command with one action word (`srmpc manifest build ...`, `srmpc ensemble select ...`):
 // checks argv[1] == action (usage on stdout for -h/--help, usage and kExitUsage on stderr for
