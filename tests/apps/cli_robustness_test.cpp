@@ -212,6 +212,24 @@ TEST(CliRobustness, ResumeAfterAKillGivesTheSameReport) {
             test::ReadFile(dir / "full" / "trajectories.csv"));
 }
 
+TEST(CliRobustness, ResumeRefusesAFolderOfTheOlderGenerator) {
+  // campaign.json v1 (before srmpc::Rng) has no "rng": its episodes were drawn from other
+  // streams, so continuing it with this version would mix two campaigns.
+  test::TempDir dir;
+  const auto full = Campaign(dir / "c", {"--threads", "1"});
+  ASSERT_EQ(full.exit_code, 0) << full.err;
+  json meta = json::parse(test::ReadFile(dir / "c" / "campaign.json"));
+  ASSERT_TRUE(meta.contains("rng"));
+  meta.erase("rng");
+  meta["schema_version"] = 1;
+  std::ofstream(dir / "c" / "campaign.json") << meta.dump(2);
+  const std::string rows_before = test::ReadFile(dir / "c" / "episodes.csv");
+  const auto resumed = Campaign(dir / "c", {"--threads", "1", "--resume"});
+  EXPECT_EQ(resumed.exit_code, 1);
+  EXPECT_NE(resumed.err.find("'rng' differs"), std::string::npos) << resumed.err;
+  EXPECT_EQ(test::ReadFile(dir / "c" / "episodes.csv"), rows_before);  // nothing lost
+}
+
 // srmpc datagen --perturb: the data come from the perturbed plant; the identity perturbation
 // reproduces the nominal campaign byte for byte; bad perturbations are refused by name.
 TEST(CliRobustness, DatagenRecordsOnAPerturbedPlant) {
