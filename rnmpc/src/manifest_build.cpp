@@ -38,6 +38,7 @@ class FreeRunCache {
     }
     return nrmse_[i];
   }
+  const narx::LoadedDataset& data() const { return data_; }
 
  private:
   const sr::ParetoFront& front_;
@@ -180,13 +181,13 @@ namespace {
 
 // The member of one front that becomes its pair's model: the nominal rule, or for a zone front
 // under zone_rule "extrapolation" the extrapolation rule (falling back to the nominal rule).
-int PairMember(const sr::ParetoFront& front, const fs::path& file, const fs::path& dataset,
-               const fs::path& envelope_dataset, bool zone, FreeRunCache& nrmse,
+// `envelope` is the single-zone data set of the front's output (null for the nominal rule).
+int PairMember(const sr::ParetoFront& front, const fs::path& file,
+               const narx::LoadedDataset* envelope, FreeRunCache& nrmse,
                const ManifestBuildOptions& options, std::vector<std::string>* warnings) {
   const auto fn = [&](int i) { return nrmse(i); };
-  if (!zone || options.zone_rule != "extrapolation") return NominalMember(front, fn, options);
-  const int pick = ExtrapolatingZoneMember(front, file.string(), narx::ReadDataset(dataset),
-                                           narx::ReadDataset(envelope_dataset), options);
+  if (envelope == nullptr) return NominalMember(front, fn, options);
+  const int pick = ExtrapolatingZoneMember(front, file.string(), nrmse.data(), *envelope, options);
   if (pick >= 0) return pick;
   warnings->push_back(file.string() +
                       ": no member is eligible for the extrapolation rule; the nominal rule "
@@ -208,7 +209,8 @@ ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& da
   m.inputs = {"f", "zc"};
   m.outputs = {"H", "qc"};
   const std::vector<std::string> campaigns = {"single", "zone1", "zone2", "zone3", "zone4"};
-  std::map<std::string, std::vector<int>> alternates;  // output -> complexities
+  std::map<std::string, std::vector<int>> alternates;    // output -> complexities
+  std::map<std::string, narx::LoadedDataset> envelopes;  // output -> single-zone data set
   for (std::size_t ci = 0; ci < campaigns.size(); ++ci) {
     narx::ManifestPair pair;
     pair.zone = static_cast<int>(ci);
@@ -217,9 +219,13 @@ ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& da
       const sr::ParetoFront front = sr::ReadFront(file);
       FreeRunCache nrmse(front, file, datasets_dir / campaigns[ci] / out);
       const auto fn = [&](int i) { return nrmse(i); };
-      const int nominal =
-          PairMember(front, file, datasets_dir / campaigns[ci] / out, datasets_dir / "single" / out,
-                     ci > 0, nrmse, options, &r.warnings);
+      // The extrapolation rule judges a zone member on the single-zone data, the one campaign
+      // that spans the envelope: read once per output, on the first zone that needs it.
+      const bool by_extrapolation = ci > 0 && options.zone_rule == "extrapolation";
+      if (by_extrapolation && !envelopes.count(out))
+        envelopes.emplace(out, narx::ReadDataset(datasets_dir / "single" / out));
+      const int nominal = PairMember(front, file, by_extrapolation ? &envelopes.at(out) : nullptr,
+                                     nrmse, options, &r.warnings);
       const std::string rel =
           fs::weakly_canonical(fs::absolute(file)).lexically_proximate(out_dir).generic_string();
       pair.models[out] = {rel, sr::MemberSelection::Complexity(front.members[nominal].complexity)};
