@@ -34,79 +34,115 @@ double PowerOfTwoInverse(double norm, int root) {
   return std::ldexp(1.0, -static_cast<int>(std::lround(std::log2(norm) / root)));
 }
 
-void PreScaleColumns(Scaling* s, Eigen::MatrixXd* Ps, Eigen::MatrixXd* As) {
-  const int n = static_cast<int>(Ps->rows());
-  const int m = static_cast<int>(As->rows());
-  Eigen::VectorXd dcol(n), erow(m);
+// Infinity norms of the columns of the symmetric P and of the columns and rows of A. Every
+// sweep needs them after it scaled, so they are taken in the same pass as the scaling, in
+// storage (column) order: for the small dense MPC QPs this set-up is a third of a controller
+// sample, and a second pass (or rows read with a stride) would be most of it.
+using Norms = ScalingWorkspace;
+
+void MeasureColumn(const Eigen::MatrixXd& Ps, const Eigen::MatrixXd& As, Eigen::Index j,
+                   Norms* norms) {
+  norms->p_col[j] = Ps.col(j).lpNorm<Eigen::Infinity>();
+  if (As.rows() == 0) return;
+  const auto column = As.col(j).cwiseAbs();
+  norms->a_col[j] = column.maxCoeff();
+  norms->a_row = norms->a_row.cwiseMax(column);
+}
+
+void ResetNorms(Eigen::Index n, Eigen::Index m, Norms* norms) {
+  norms->p_col.setZero(n);
+  norms->a_col.setZero(n);
+  norms->a_row.setZero(m);
+}
+
+void Measure(const Eigen::MatrixXd& Ps, const Eigen::MatrixXd& As, Norms* norms) {
+  ResetNorms(Ps.cols(), As.rows(), norms);
+  for (Eigen::Index j = 0; j < Ps.cols(); ++j) MeasureColumn(Ps, As, j, norms);
+}
+
+// Ps <- diag(d) Ps diag(d), As <- diag(e) As diag(d) (every entry (d_i x_ij) d_j, the rounding
+// of Eigen's diagonal-product expression), then the norms of the result; D and E take the
+// factors.
+void ScaleAndMeasure(const Eigen::VectorXd& d, const Eigen::VectorXd& e, Scaling* s,
+                     Eigen::MatrixXd* Ps, Eigen::MatrixXd* As, Norms* norms) {
+  const Eigen::Index n = Ps->cols(), m = As->rows();
+  ResetNorms(n, m, norms);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    Ps->col(j) = (d.array() * Ps->col(j).array()) * d[j];
+    if (m > 0) As->col(j) = (e.array() * As->col(j).array()) * d[j];
+    MeasureColumn(*Ps, *As, j, norms);
+  }
+  s->D.array() *= d.array();
+  s->E.array() *= e.array();
+}
+
+// Brings columns and rows whose norms are outside [kTinyNorm, kHugeNorm] near 1 by powers of
+// two, sweep by sweep, until none is.
+void PreScaleColumns(Scaling* s, Eigen::MatrixXd* Ps, Eigen::MatrixXd* As, Norms* norms) {
+  const Eigen::Index n = Ps->rows();
+  const Eigen::Index m = As->rows();
+  Eigen::VectorXd& dcol = norms->d;
+  Eigen::VectorXd& erow = norms->e;
   for (int sweep = 0; sweep < kMaxPreSweeps; ++sweep) {
     bool changed = false;
-    for (int j = 0; j < n; ++j) {
-      double norm = Ps->col(j).lpNorm<Eigen::Infinity>();
-      if (m > 0) norm = std::max(norm, As->col(j).lpNorm<Eigen::Infinity>());
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const double norm = norms->Column(j);
       dcol[j] = OutOfRange(norm) ? PowerOfTwoInverse(norm, 2) : 1.0;
       changed = changed || dcol[j] != 1.0;
     }
-    for (int i = 0; i < m; ++i) {
-      const double norm = As->row(i).lpNorm<Eigen::Infinity>();
-      erow[i] = OutOfRange(norm) ? PowerOfTwoInverse(norm, 2) : 1.0;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      erow[i] = OutOfRange(norms->a_row[i]) ? PowerOfTwoInverse(norms->a_row[i], 2) : 1.0;
       changed = changed || erow[i] != 1.0;
     }
     if (!changed) return;
-    *Ps = dcol.asDiagonal() * (*Ps) * dcol.asDiagonal();
-    *As = erow.asDiagonal() * (*As) * dcol.asDiagonal();
-    s->D.array() *= dcol.array();
-    s->E.array() *= erow.array();
+    ScaleAndMeasure(dcol, erow, s, Ps, As, norms);
   }
+}
+
+// Cost scaling: brings the larger of the mean column norm of P and |D q| to about 1.
+void ScaleCost(const Eigen::VectorXd& q, const Norms& norms, Scaling* s, Eigen::MatrixXd* Ps) {
+  const Eigen::Index n = Ps->cols();
+  double mean_col = 0.0;
+  for (Eigen::Index j = 0; j < n; ++j) mean_col += norms.p_col[j];
+  mean_col = n > 0 ? mean_col / static_cast<double>(n) : 0.0;
+  const double qn = s->c * (s->D.array() * q.array()).matrix().lpNorm<Eigen::Infinity>();
+  const double cost_norm = std::max(mean_col, qn);
+  // Column scaling of extreme data can leave the cost far from 1 again: exact powers of two.
+  const double c = OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
+  s->c *= c;
+  *Ps *= c;
 }
 
 }  // namespace
 
 void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Eigen::VectorXd& q,
                     int iterations, Scaling* s, Eigen::MatrixXd* Ps, Eigen::MatrixXd* As) {
-  const int n = static_cast<int>(P.rows());
-  const int m = static_cast<int>(A.rows());
+  const Eigen::Index n = P.rows();
+  const Eigen::Index m = A.rows();
   s->D.setOnes(n);
   s->E.setOnes(m);
   s->c = 1.0;
   *Ps = P;
   *As = A;
-  if (iterations > 0) {
-    const double cost_norm =
-        std::max(n > 0 ? Ps->lpNorm<Eigen::Infinity>() : 0.0, q.lpNorm<Eigen::Infinity>());
-    if (OutOfRange(cost_norm)) {
-      s->c = PowerOfTwoInverse(cost_norm, 1);
-      *Ps *= s->c;
-    }
-    PreScaleColumns(s, Ps, As);
+  if (iterations <= 0) return;
+  Norms& norms = s->workspace;
+  norms.d.resize(n);
+  norms.e.resize(m);
+  Measure(*Ps, *As, &norms);
+  const double p_norm = n > 0 ? norms.p_col.maxCoeff() : 0.0;
+  const double cost_norm = std::max(p_norm, q.lpNorm<Eigen::Infinity>());
+  if (OutOfRange(cost_norm)) {
+    s->c = PowerOfTwoInverse(cost_norm, 1);
+    *Ps *= s->c;
+    Measure(*Ps, *As, &norms);
   }
-  Eigen::VectorXd dcol(n), erow(m);
+  PreScaleColumns(s, Ps, As, &norms);
   for (int it = 0; it < iterations; ++it) {
-    for (int j = 0; j < n; ++j) {
-      double norm = n > 0 ? Ps->col(j).lpNorm<Eigen::Infinity>() : 0.0;
-      if (m > 0) norm = std::max(norm, As->col(j).lpNorm<Eigen::Infinity>());
-      dcol[j] = 1.0 / std::sqrt(Clamp(norm));
-    }
-    for (int i = 0; i < m; ++i) {
-      erow[i] = 1.0 / std::sqrt(Clamp(As->row(i).lpNorm<Eigen::Infinity>()));
-    }
-    *Ps = dcol.asDiagonal() * (*Ps) * dcol.asDiagonal();
-    *As = erow.asDiagonal() * (*As) * dcol.asDiagonal();
-    s->D.array() *= dcol.array();
-    s->E.array() *= erow.array();
+    for (Eigen::Index j = 0; j < n; ++j) norms.d[j] = 1.0 / std::sqrt(Clamp(norms.Column(j)));
+    for (Eigen::Index i = 0; i < m; ++i) norms.e[i] = 1.0 / std::sqrt(Clamp(norms.a_row[i]));
+    ScaleAndMeasure(norms.d, norms.e, s, Ps, As, &norms);
   }
-  if (iterations > 0) {
-    // Cost scaling: bring the larger of the mean column norm of P and |D q| to about 1.
-    double mean_col = 0.0;
-    for (int j = 0; j < n; ++j) mean_col += Ps->col(j).lpNorm<Eigen::Infinity>();
-    mean_col = n > 0 ? mean_col / n : 0.0;
-    const double qn = s->c * (s->D.array() * q.array()).matrix().lpNorm<Eigen::Infinity>();
-    const double cost_norm = std::max(mean_col, qn);
-    // Column scaling of extreme data can leave the cost far from 1 again: exact powers of two.
-    const double c =
-        OutOfRange(cost_norm) ? PowerOfTwoInverse(cost_norm, 1) : 1.0 / Clamp(cost_norm);
-    s->c *= c;
-    *Ps *= c;
-  }
+  ScaleCost(q, norms, s, Ps);
 }
 
 }  // namespace srmpc::qp::internal

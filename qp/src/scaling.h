@@ -4,18 +4,33 @@
 // has rows and columns of [P A'; A 0] with infinity norms near 1. Duals map back as y = E ȳ / c.
 #pragma once
 
+#include <algorithm>
+
 #include <Eigen/Core>
 
 namespace srmpc::qp::internal {
+
+// The norms and factors of the sweeps, kept between calls so that a solver re-scaling the same
+// dimensions (the SQP's QP at every iteration) does not allocate.
+struct ScalingWorkspace {
+  Eigen::VectorXd p_col;  // |P(:, j)|
+  Eigen::VectorXd a_col;  // |A(:, j)|
+  Eigen::VectorXd a_row;  // |A(i, :)|
+  Eigen::VectorXd d, e;   // one sweep's column and row factors
+
+  double Column(Eigen::Index j) const { return std::max(p_col[j], a_col[j]); }
+};
 
 struct Scaling {
   Eigen::VectorXd D;  // variables
   Eigen::VectorXd E;  // rows
   double c = 1.0;     // cost
+  ScalingWorkspace workspace;
 };
 
 // Computes the scaling of (P, A, q) with `iterations` Ruiz sweeps (0 gives the identity) and
-// writes the scaled matrices Ps = c D P D and As = E A D. Intended for Setup (it may allocate).
+// writes the scaled matrices Ps = c D P D and As = E A D. Allocates only when the dimensions
+// grow.
 void ComputeScaling(const Eigen::MatrixXd& P, const Eigen::MatrixXd& A, const Eigen::VectorXd& q,
                     int iterations, Scaling* scaling, Eigen::MatrixXd* Ps, Eigen::MatrixXd* As);
 

@@ -7,6 +7,7 @@
 #include <string>
 #include <type_traits>
 
+#include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 
 #include "dual_active_set.h"
@@ -61,6 +62,9 @@ struct Solver::Impl {
   bool nonconvex = false, factor_ok = false, prox = false;
   double rho = 0.0;
   internal::DualActiveSet kernel;
+  // DecideConvexity's factorisations, kept so that an Update does not allocate.
+  Eigen::LLT<Eigen::MatrixXd> convexity_llt;
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> convexity_eig;
 
   // Warm-start state.
   std::vector<std::int8_t> pending_states;
@@ -129,21 +133,38 @@ struct Solver::Impl {
       }
     }
     Ats = As.transpose();
-    // Convexity: the spectrum of the scaled P decides between a direct solve, the proximal
-    // loop and kNonConvex.
-    double lmin = 0.0, lmax = 0.0;
-    if (ni > 0) {
-      Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(Ps, Eigen::EigenvaluesOnly);
-      lmin = eig.eigenvalues().minCoeff();
-      lmax = eig.eigenvalues().maxCoeff();
+    DecideConvexity();
+    H = Ps;
+    if (prox) H.diagonal().array() += rho;
+    factor_ok = nonconvex ? false : kernel.Factorize(H);
+  }
+
+  // Convexity: the spectrum of the scaled P decides between a direct solve (smallest
+  // eigenvalue above strict_convexity_tol * max(1, largest)), the proximal loop and
+  // kNonConvex. Most MPC QPs are clearly positive definite, which a Cholesky factorisation of
+  // Ps - strict_convexity_tol * max(1, |Ps|_inf) I proves (|Ps|_inf bounds the largest
+  // eigenvalue) at a tenth of the eigenvalues' cost; only when it fails are they computed.
+  void DecideConvexity() {
+    nonconvex = false;
+    prox = false;
+    rho = 0.0;
+    if (ni == 0) {
+      prox = !(0.0 > settings.strict_convexity_tol);
+      rho = prox ? settings.proximal_rho : 0.0;
+      return;
     }
+    const double bound = std::max(1.0, Ps.cwiseAbs().rowwise().sum().maxCoeff());
+    H = Ps;
+    H.diagonal().array() -= settings.strict_convexity_tol * bound;
+    convexity_llt.compute(H);
+    if (convexity_llt.info() == Eigen::Success) return;
+    convexity_eig.compute(Ps, Eigen::EigenvaluesOnly);
+    const double lmin = convexity_eig.eigenvalues().minCoeff();
+    const double lmax = convexity_eig.eigenvalues().maxCoeff();
     const double ref = std::max(1.0, std::abs(lmax));
     nonconvex = lmin < -settings.nonconvex_tol * ref;
     prox = !(lmin > settings.strict_convexity_tol * ref);
     rho = prox ? std::max(settings.proximal_rho, -2.0 * lmin) : 0.0;
-    H = Ps;
-    if (prox) H.diagonal().array() += rho;
-    factor_ok = nonconvex ? false : kernel.Factorize(H);
   }
 
   void PrepareVectors() {
