@@ -389,6 +389,55 @@ TEST(QpSolver, ColdStartAndWarmStartGiveTheSameSolution) {
   EXPECT_NEAR(Objective(d, s.solution().x), f1, 1e-8 * std::max(1.0, std::abs(f1)));
 }
 
+// The documented rule (settings.h): with scaling off, P counts as positive definite when its
+// smallest eigenvalue exceeds strict_convexity_tol * max(1, largest), is non-convex below
+// -nonconvex_tol * max(1, largest), and takes the proximal loop in between. P = Q diag(lambda) Q'
+// with a random rotation Q, so no entry shows the spectrum; the largest eigenvalue is 4 (the
+// thresholds are 4e-7 and -4e-9) and the row sums of |P| are larger than 4, which is where a
+// Cholesky certificate with a looser shift could decide differently.
+TEST(QpSolver, ConvexityIsDecidedByTheSmallestEigenvalue) {
+  struct Case {
+    double lambda_min;
+    Status status;
+    bool proximal;
+  };
+  const std::vector<Case> cases = {
+      {1e-3, Status::kSolved, false},    {1e-6, Status::kSolved, false},
+      {5e-7, Status::kSolved, false},    {3e-7, Status::kSolved, true},
+      {1e-9, Status::kSolved, true},     {0.0, Status::kSolved, true},
+      {-3e-9, Status::kSolved, true},    {-1e-8, Status::kNonConvex, false},
+      {-1e-2, Status::kNonConvex, false}};
+  const int n = 6;
+  std::mt19937 gen(5);
+  std::normal_distribution<double> normal;
+  Eigen::MatrixXd G(n, n);
+  for (int i = 0; i < G.size(); ++i) G.data()[i] = normal(gen);
+  const Eigen::MatrixXd Q = Eigen::HouseholderQR<Eigen::MatrixXd>(G).householderQ();
+  Eigen::VectorXd q(n);
+  for (int i = 0; i < n; ++i) q[i] = normal(gen);
+  Settings settings;
+  settings.scaling_iters = 0;
+  for (const Case& c : cases) {
+    SCOPED_TRACE("lambda_min = " + std::to_string(c.lambda_min));
+    Eigen::VectorXd lambda = Eigen::VectorXd::LinSpaced(n, 1.0, 4.0);
+    lambda[0] = c.lambda_min;
+    QpData d;
+    d.P = Q * lambda.asDiagonal() * Q.transpose();
+    d.P = 0.5 * (d.P + d.P.transpose()).eval();
+    ASSERT_GT(d.P.cwiseAbs().rowwise().sum().maxCoeff(), 4.0);
+    d.q = q;
+    d.A = Eigen::MatrixXd::Identity(n, n);
+    d.l = Eigen::VectorXd::Constant(n, -10.0);
+    d.u = Eigen::VectorXd::Constant(n, 10.0);
+    Solver s;
+    EXPECT_EQ(SolveData(d, &s, settings), c.status);
+    if (c.status == Status::kSolved) {
+      EXPECT_EQ(s.info().proximal, c.proximal);
+      EXPECT_EQ(test::KktViolation(d, s.solution().x, s.solution().y, 1e-6), "");
+    }
+  }
+}
+
 // ---------------------------------------------------------------- limits
 
 TEST(QpSolver, IterationLimitIsReported) {
