@@ -84,16 +84,14 @@ bool PlantOptions::IsValid(std::string* error) const {
 }
 
 Plant::Plant(const Model& model, const PlantOptions& options, const Inputs& u0)
-    : sim_(model, options.simulator),
-      options_(options),
-      noise_(options.noise_sigma_H_m, options.noise_sigma_qc_m3h, options.noise_seed) {
+    : sim_(model, options.simulator), options_(options) {
   std::string error;
   if (!options_.IsValid(&error)) throw Error(error);
   const SteadyState ss = SolveSteadyState(model, u0, DisturbancesAt(0));
   if (!ss.IsSolutionUsable())
     throw Error("plant start: no steady state at the initial inputs: " + ss.message);
-  x_ = ss.x;
-  y_ = ss.y;
+  x0_ = ss.x;
+  y0_ = ss.y;
 }
 
 Disturbances Plant::DisturbancesAt(int k) const {
@@ -118,22 +116,21 @@ Inputs Plant::Applied(const Inputs& commanded, int k) const {
   return u;
 }
 
-PlantSample Plant::Step(const Inputs& commanded) {
-  PlantSample s;
-  s.k = k_;
-  s.commanded = commanded;
-  s.applied = Applied(commanded, k_);
-  s.disturbances = DisturbancesAt(k_);
-  State x = x_;
-  if (sim_.Advance(&x, s.applied, s.disturbances, options_.sample_time_s, &s.integration)) {
-    x_ = x;
-  }
-  y_ = sim_.model().Evaluate(x_, s.applied, s.disturbances);
-  s.true_outputs = y_;
-  s.measured = y_;
-  noise_.Apply(&s.measured);
-  ++k_;
-  return s;
+SampledRunSummary Plant::Run(int n, const PlantController& decide) {
+  MeasurementNoise noise(options_.noise_sigma_H_m, options_.noise_sigma_qc_m3h,
+                         options_.noise_seed);
+  SampledRunOptions run_options;
+  run_options.continue_after_failure = options_.continue_after_failure;
+  State x = x0_;
+  const auto on_sample = [&](int k, const Outputs& y) {
+    PlantMeasurement m{k, y, y};
+    // The start is the steady state the experiment was set up at, known exactly; every later
+    // sample is a measurement (one H draw, then one q_c draw, per sample from k = 1 on).
+    if (k > 0) noise.Apply(&m.measured);
+    const Inputs commanded = decide(m);
+    return SampleInterval{Applied(commanded, k), DisturbancesAt(k), options_.sample_time_s};
+  };
+  return SimulateSampled(&sim_, &x, y0_, n, on_sample, run_options);
 }
 
 }  // namespace srmpc::esp

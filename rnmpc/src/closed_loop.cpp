@@ -73,6 +73,59 @@ SampleRecord MakeRecord(int k, const ScenarioSpec& spec, const Eigen::Vector2d& 
   return rec;
 }
 
+// The controller's constraint models, whose one-step predictions the records keep, in the order
+// of the records' traces.
+void InitTraces(const MultiModelNmpc& controller, LoopState* st, ClosedLoopResult* result) {
+  for (int p = 0; p < controller.num_models(); ++p) {
+    if (!controller.constrained(p)) continue;
+    st->traced.push_back(p);
+    result->trace_models.push_back(controller.model_name(p));
+  }
+  // No prediction was made before sample 0.
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  st->next_H.assign(st->traced.size(), nan);
+  st->next_qc.assign(st->traced.size(), nan);
+}
+
+// What the closed loop needs at every sample besides the measurement.
+struct LoopContext {
+  const ScenarioSpec& spec;
+  const ClosedLoopCallbacks& cb;
+  const esp::Plant& plant;
+  const esp::Envelope& envelope;
+  MultiModelNmpc* controller;
+  ClosedLoopResult* result;
+};
+
+// Sample k of the loop: the controller decides u from the measurement (after a change of
+// set-point, RNMPC_MZ first picks its nominal model), the record of sample k is kept, and u is
+// what the plant gets over [t_k, t_{k+1}).
+esp::Inputs ControlSample(const esp::PlantMeasurement& m, const LoopContext& c,
+                          const SetpointChange** current, LoopState* st) {
+  const int k = m.k;
+  st->y_true = {m.true_outputs.H_m, m.true_outputs.qc_m3h};
+  st->y_meas = {m.measured.H_m, m.measured.qc_m3h};
+  const SetpointChange& sp = c.spec.SetpointAt(k);
+  if (&sp != *current) {
+    *current = &sp;
+    if (c.cb.schedule_nominal) c.controller->SetNominal(c.cb.schedule_nominal(sp));
+  }
+  const Eigen::Vector2d r(sp.H_m, sp.qc_m3h);
+  SqpSummary summary;
+  const esp::Inputs u = c.controller->Step(st->applied_prev, st->y_meas, r, &summary);
+  c.result->records.push_back(
+      MakeRecord(k, c.spec, r, u, summary, c.plant, c.envelope, *c.controller, *st));
+  for (size_t i = 0; i < st->traced.size(); ++i) {
+    const Eigen::Vector2d y_next = c.controller->constraint_next(st->traced[i]);
+    st->next_H[i] = y_next[0];
+    st->next_qc[i] = y_next[1];
+  }
+  if (c.cb.on_sample) c.cb.on_sample(c.result->records.back());
+  st->applied_prev = c.plant.Applied(u, k);
+  st->commanded_prev = u;
+  return u;
+}
+
 }  // namespace
 
 ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec& spec,
@@ -86,45 +139,19 @@ ClosedLoopResult RunClosedLoop(const esp::Model& plant_model, const ScenarioSpec
                                spec.envelope);
 
   LoopState st;
-  st.y_true = {plant.outputs().H_m, plant.outputs().qc_m3h};
-  st.y_meas = st.y_true;
-  controller->Reset(u0, st.y_meas);
+  const esp::Outputs& y0 = plant.initial_outputs();
+  controller->Reset(u0, {y0.H_m, y0.qc_m3h});
   st.applied_prev = st.commanded_prev = u0;
-  const SetpointChange* current = nullptr;
-
   ClosedLoopResult result;
   result.records.reserve(spec.samples);
-  for (int p = 0; p < controller->num_models(); ++p) {
-    if (!controller->constrained(p)) continue;
-    st.traced.push_back(p);
-    result.trace_models.push_back(controller->model_name(p));
-  }
-  const double nan = std::numeric_limits<double>::quiet_NaN();
-  st.next_H.assign(st.traced.size(), nan);
-  st.next_qc.assign(st.traced.size(), nan);
-  for (int k = 0; k < spec.samples; ++k) {
-    const SetpointChange& sp = spec.SetpointAt(k);
-    if (&sp != current) {
-      current = &sp;
-      if (cb.schedule_nominal) controller->SetNominal(cb.schedule_nominal(sp));
-    }
-    const Eigen::Vector2d r(sp.H_m, sp.qc_m3h);
-    SqpSummary summary;
-    const esp::Inputs u = controller->Step(st.applied_prev, st.y_meas, r, &summary);
-    result.records.push_back(MakeRecord(k, spec, r, u, summary, plant, envelope, *controller, st));
-    for (size_t i = 0; i < st.traced.size(); ++i) {
-      const Eigen::Vector2d y_next = controller->constraint_next(st.traced[i]);
-      st.next_H[i] = y_next[0];
-      st.next_qc[i] = y_next[1];
-    }
-    if (cb.on_sample) cb.on_sample(result.records.back());
-
-    const esp::PlantSample s = plant.Step(u);
-    st.applied_prev = s.applied;
-    st.commanded_prev = u;
-    st.y_true = {s.true_outputs.H_m, s.true_outputs.qc_m3h};
-    st.y_meas = {s.measured.H_m, s.measured.qc_m3h};
-  }
+  InitTraces(*controller, &st, &result);
+  const LoopContext context{spec, cb, plant, envelope, controller, &result};
+  const SetpointChange* current = nullptr;
+  // The plant runs the one sampled-simulation loop; it keeps going past an interval that fails
+  // to integrate (PlantOptions::continue_after_failure), which plant_run reports.
+  result.plant_run = plant.Run(spec.samples, [&](const esp::PlantMeasurement& m) {
+    return ControlSample(m, context, &current, &st);
+  });
   result.metrics = ComputeMetrics(spec, result.records);
   return result;
 }

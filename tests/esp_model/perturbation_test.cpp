@@ -209,10 +209,17 @@ TEST(EspPerturbation, PlantStartsSteadyAtThePerturbedDisturbances) {
   PlantOptions o;
   o.nominal = p.Apply(Disturbances());
   Plant plant(model, o, {45.0, 0.3});
-  const Outputs y0 = plant.outputs();
-  for (int k = 0; k < 3; ++k) plant.Step({45.0, 0.3});
-  EXPECT_NEAR(plant.outputs().H_m, y0.H_m, 1e-6 * y0.H_m);
-  EXPECT_NEAR(plant.outputs().qc_m3h, y0.qc_m3h, 1e-6 * y0.qc_m3h);
+  const Outputs y0 = plant.initial_outputs();
+  Outputs y3;
+  ASSERT_TRUE(plant
+                  .Run(4,
+                       [&](const PlantMeasurement& m) {
+                         y3 = m.true_outputs;
+                         return Inputs{45.0, 0.3};
+                       })
+                  .ok);
+  EXPECT_NEAR(y3.H_m, y0.H_m, 1e-6 * y0.H_m);
+  EXPECT_NEAR(y3.qc_m3h, y0.qc_m3h, 1e-6 * y0.qc_m3h);
   // and it is not the nominal plant's steady state
   EXPECT_GT(std::abs(y0.H_m - SolveSteadyState(Model(), {45.0, 0.3}).y.H_m), 1.0);
 }

@@ -116,5 +116,53 @@ TEST(EspSampled, StopsAtTheFirstFailedIntervalAndNamesIt) {
   EXPECT_TRUE(x == ss.x);  // the state at the start of the failed interval
 }
 
+// A failure in the middle of a run (the interval returned at sample 2 cannot be integrated: a
+// zero duration, which Advance refuses) is reported as sample 3 in both modes; by default the
+// run stops before calling back for sample 3, with continue_after_failure it calls back for every
+// sample, sample 3 getting the kept state evaluated with the failed interval's input, and the
+// intervals after it are integrated from that state.
+TEST(EspSampled, AMidRunFailureStopsOrIsSteppedOverAsAsked) {
+  const Model model;
+  const Inputs u0{40.0, 0.3}, u1{44.0, 0.35};
+  const SteadyState ss = SolveSteadyState(model, u0);
+  ASSERT_TRUE(ss.IsSolutionUsable());
+  const auto interval = [&](int k) {
+    return SampleInterval{k == 2 ? u1 : u0, Disturbances(), k == 2 ? 0.0 : 20.0};
+  };
+  for (bool go_on : {false, true}) {
+    Simulator sim(model);
+    State x = ss.x;
+    std::vector<int> seen;
+    std::vector<Outputs> ys;
+    SampledRunOptions o;
+    o.continue_after_failure = go_on;
+    const SampledRunSummary r = SimulateSampled(
+        &sim, &x, ss.y, 6,
+        [&](int k, const Outputs& y) {
+          seen.push_back(k);
+          ys.push_back(y);
+          return interval(k);
+        },
+        o);
+    EXPECT_FALSE(r.ok);
+    EXPECT_EQ(r.failed_sample, 3);
+    EXPECT_EQ(r.failed_intervals, 1);
+    EXPECT_EQ(r.failed_step.status, StepStatus::kInvalidInput);
+    EXPECT_EQ(r.samples, go_on ? 6 : 3);
+    EXPECT_EQ(seen, go_on ? (std::vector<int>{0, 1, 2, 3, 4, 5}) : (std::vector<int>{0, 1, 2}));
+    // the independent check: samples 1, 2 and (continuing) 4, 5 are Advances of 20 s at u0
+    Simulator check(model);
+    State xc = ss.x;
+    for (int k = 1; k < static_cast<int>(seen.size()); ++k) {
+      if (k != 3) {
+        ASSERT_TRUE(check.Advance(&xc, u0, Disturbances(), 20.0));
+      }
+      EXPECT_EQ(ys[k].q_m_m3s, xc[2]) << k;
+      EXPECT_EQ(ys[k].H_m, model.Head(k == 3 ? u1.f_Hz : u0.f_Hz, xc[2])) << k;
+    }
+    EXPECT_TRUE(x == xc);
+  }
+}
+
 }  // namespace
 }  // namespace srmpc::esp

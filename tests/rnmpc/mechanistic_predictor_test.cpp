@@ -66,22 +66,38 @@ TEST(RnmpcMechanisticPredictor, TracksTheNominalPlant) {
   esp::Plant plant(model, esp::PlantOptions(), u0);
   MechanisticPredictor p(model);
   p.Reset(u0, {});
+  // Samples 1-5 follow a frequency ramp of 0.7 Hz per sample, each checked against the
+  // predictor's one-step advance; at sample 5 the predictor predicts a 4-sample horizon, which
+  // samples 6-9 then check.
   esp::Inputs u = u0;
-  for (int k = 0; k < 5; ++k) {
-    u.f_Hz += 0.7;
-    const auto s = plant.Step(u);
-    const Eigen::Vector2d y_model = p.Advance(u, {s.measured.H_m, s.measured.qc_m3h});
-    EXPECT_NEAR(y_model[0], s.true_outputs.H_m, 1e-9 * s.true_outputs.H_m);
-    EXPECT_NEAR(y_model[1], s.true_outputs.qc_m3h, 1e-9 * s.true_outputs.qc_m3h);
-  }
-  const Eigen::MatrixXd U = Ramp(4, u);
+  Eigen::MatrixXd U;
   Prediction pred;
-  ASSERT_TRUE(p.Predict(U, &pred));
-  for (int j = 0; j < 4; ++j) {
-    const auto s = plant.Step({U(j, 0), U(j, 1)});
-    EXPECT_NEAR(pred.Y(j, 0), s.true_outputs.H_m, 1e-6 * s.true_outputs.H_m);
-    EXPECT_NEAR(pred.Y(j, 1), s.true_outputs.qc_m3h, 1e-6 * s.true_outputs.qc_m3h);
-  }
+  int predicted = 0;
+  const esp::SampledRunSummary r = plant.Run(10, [&](const esp::PlantMeasurement& m) {
+    const esp::Outputs& y = m.true_outputs;
+    if (m.k >= 1 && m.k <= 5) {
+      const Eigen::Vector2d y_model = p.Advance(u, {m.measured.H_m, m.measured.qc_m3h});
+      EXPECT_NEAR(y_model[0], y.H_m, 1e-9 * y.H_m) << m.k;
+      EXPECT_NEAR(y_model[1], y.qc_m3h, 1e-9 * y.qc_m3h) << m.k;
+    }
+    if (m.k < 5) {
+      u.f_Hz += 0.7;
+      return u;
+    }
+    if (m.k == 5) {
+      U = Ramp(4, u);
+      EXPECT_TRUE(p.Predict(U, &pred));
+    } else {
+      const int j = m.k - 6;
+      EXPECT_NEAR(pred.Y(j, 0), y.H_m, 1e-6 * y.H_m) << j;
+      EXPECT_NEAR(pred.Y(j, 1), y.qc_m3h, 1e-6 * y.qc_m3h) << j;
+      ++predicted;
+    }
+    const int row = std::min(m.k - 5, 3);
+    return esp::Inputs{U(row, 0), U(row, 1)};
+  });
+  EXPECT_TRUE(r.ok);
+  EXPECT_EQ(predicted, 4);
 }
 
 }  // namespace

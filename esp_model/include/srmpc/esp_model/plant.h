@@ -1,13 +1,18 @@
 // The plant as a controller sees it: sampled every Ts, with disturbance steps in p_m and p_r,
 // input implementation errors (bias between commanded and applied inputs) and seeded Gaussian
-// measurement noise on H and q_c. Built on Simulator; used by the scenario runner and datagen.
+// measurement noise on H and q_c. It is a thin layer over the one sampled-simulation loop
+// (SimulateSampled, sampled.h): Run's per-sample callback asks the controller for its input from
+// the measurement and hands the loop the interval with the bias, the disturbance steps and Ts
+// applied. Used by the closed loop (scenario runner, robustness episodes).
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <string>
 #include <vector>
 
 #include "srmpc/common/random.h"
+#include "srmpc/esp_model/sampled.h"
 #include "srmpc/esp_model/simulator.h"
 
 namespace srmpc::esp {
@@ -50,19 +55,23 @@ struct PlantOptions {
   double noise_sigma_qc_m3h = 0.0;  // measurement noise on q_c [m3/h], >= 0
   std::uint64_t noise_seed = 1;
   SimulatorOptions simulator;
+  // true (default): a sample interval that fails to integrate keeps the state it started from
+  // and the run goes on (the controller still gets a measurement, as from a real plant); false:
+  // the run stops there. See SampledRunOptions.
+  bool continue_after_failure = true;
 
   bool IsValid(std::string* error) const;
 };
 
-struct PlantSample {
-  int k = 0;         // sample index; t = k Ts
-  Inputs commanded;  // what the controller asked for over [t_k, t_k+1)
-  Inputs applied;    // commanded + bias (what the pump actually got)
-  Disturbances disturbances;
-  Outputs true_outputs;  // y_{k+1} without noise
-  Outputs measured;      // y_{k+1} with noise
-  StepSummary integration;
+// What the plant reports at sample k (t = k Ts), before the input of [t_k, t_{k+1}) is applied.
+struct PlantMeasurement {
+  int k = 0;
+  Outputs true_outputs;  // y_k without noise
+  Outputs measured;      // y_k with noise; sample 0 (the steady start) has none
 };
+
+// Decides the commanded input over [t_k, t_{k+1}) from sample k's measurement.
+using PlantController = std::function<Inputs(const PlantMeasurement&)>;
 
 class Plant {
  public:
@@ -70,25 +79,23 @@ class Plant {
   // if the options are invalid or that steady state does not exist.
   Plant(const Model& model, const PlantOptions& options, const Inputs& u0);
 
-  int k() const { return k_; }
-  double time_s() const { return k_ * options_.sample_time_s; }
-  const State& state() const { return x_; }
-  // Outputs at the current sample with the input of the previous interval (noise-free).
-  const Outputs& outputs() const { return y_; }
+  const State& initial_state() const { return x0_; }
+  // Outputs at sample 0 (the steady state of u0, noise-free).
+  const Outputs& initial_outputs() const { return y0_; }
   Disturbances DisturbancesAt(int k) const;
   Inputs Applied(const Inputs& commanded, int k) const;
 
-  // Applies `commanded` (plus bias) over one sample and advances to k + 1. On an integrator
-  // failure the state is kept and the sample's integration summary says so.
-  PlantSample Step(const Inputs& commanded);
+  // Runs samples 0..n-1 from the start through SimulateSampled: decide(k) is called in order,
+  // and its input, plus the bias in force at k, is held over [t_k, t_{k+1}) with the
+  // disturbances in force at k. Every call starts again from the steady start with the noise
+  // generator at its seed, so a run is a function of the options and of `decide` alone.
+  SampledRunSummary Run(int n, const PlantController& decide);
 
  private:
   Simulator sim_;
   PlantOptions options_;
-  MeasurementNoise noise_;
-  State x_;
-  Outputs y_;
-  int k_ = 0;
+  State x0_;
+  Outputs y0_;
 };
 
 }  // namespace srmpc::esp

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "srmpc/esp_model/model.h"
+#include "srmpc/esp_model/sampled.h"
 #include "srmpc/rnmpc/metrics.h"
 #include "srmpc/rnmpc/nmpc.h"
 #include "srmpc/rnmpc/scenario.h"
@@ -18,6 +19,9 @@ struct ClosedLoopResult {
   // Names of the controller's constraint models, in the order of the records' traces.
   std::vector<std::string> trace_models;
   RunMetrics metrics;
+  // The plant's run of the sampled-simulation loop: an interval that failed to integrate kept
+  // the state it started from and the loop went on (failed_intervals, failed_sample say which).
+  esp::SampledRunSummary plant_run;
 };
 
 struct ClosedLoopCallbacks {
