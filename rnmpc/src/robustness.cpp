@@ -464,9 +464,11 @@ std::vector<CampaignController> ParseCampaignControllers(const std::string& cont
   return out;
 }
 
-EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
-                      const CampaignController& controller, const narx::ModelsManifest* manifest,
-                      std::vector<TrajectoryPoint>* trajectory) {
+namespace {
+
+// The columns of an episode's row that its draw fixes (the plant, the events, the set-points):
+// they are written whatever the run does, so a failed run still says what it was given.
+EpisodeRow DrawnColumns(const EpisodeDraw& draw, const CampaignController& controller) {
   EpisodeRow row;
   row.episode = draw.episode;
   row.controller = controller.key;
@@ -491,8 +493,68 @@ EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
   row.setpoints = draw.spec.setpoints;
   row.near_limit_setpoints = draw.near_limit_setpoints;
   row.redraws = draw.redraws;
+  return row;
+}
+
+// The run's metrics and integrated absolute errors; the trajectory points when asked for.
+void RecordRun(const ClosedLoopResult& r, int planned_samples, EpisodeRow* row,
+               std::vector<TrajectoryPoint>* trajectory) {
+  const RunMetrics& m = r.metrics;
+  row->samples = static_cast<int>(r.records.size());
+  row->finished = row->samples == planned_samples;
+  row->violation_samples = m.violation_samples;
+  row->worst_violation_m = m.worst_violation_m;
+  row->min_margin_m = m.min_margin_m;
+  row->fallbacks = m.fallbacks;
+  row->solve_mean_ms = m.solve_time_mean_ms;
+  row->solve_p99_ms = m.solve_time_p99_ms;
+  row->solve_max_ms = m.solve_time_max_ms;
+  for (const SampleRecord& rec : r.records) {
+    row->iae_H += std::abs(rec.setpoint[0] - rec.y_plant[0]);
+    row->iae_qc += std::abs(rec.setpoint[1] - rec.y_plant[1]);
+    if (trajectory) {
+      trajectory->push_back(
+          {rec.k, rec.y_plant[0], rec.y_plant[1], rec.margin_m, rec.applied.f_Hz, rec.applied.zc});
+    }
+  }
+}
+
+// Per set-point segment and output: the offset at the segment's last recorded sample, and the
+// 2 % settling time (samples from the segment's start until the output stays within 2 % of the
+// set-point to the segment's end; -1 when it ends outside).
+void RecordSettling(const ScenarioSpec& spec, const std::vector<SampleRecord>& records,
+                    EpisodeRow* row) {
+  const auto& sps = spec.setpoints;
+  for (size_t j = 0; j < sps.size(); ++j) {
+    const int a = sps[j].k;
+    const int b = std::min<int>(j + 1 < sps.size() ? sps[j + 1].k : spec.samples, row->samples) - 1;
+    if (b < a) break;
+    for (int o = 0; o < 2; ++o) {
+      const double ref = o == 0 ? sps[j].H_m : sps[j].qc_m3h;
+      const auto y = [&](int kk) { return records[kk].y_plant[o]; };
+      const double offset = ref - y(b);
+      int settle = -1;
+      if (std::abs(offset) <= 0.02 * std::abs(ref)) {
+        int kk = b;
+        while (kk > a && std::abs(ref - y(kk - 1)) <= 0.02 * std::abs(ref)) --kk;
+        settle = kk - a;
+      }
+      (o == 0 ? row->final_offset_H : row->final_offset_qc).push_back(offset);
+      (o == 0 ? row->settling_H : row->settling_qc).push_back(settle);
+    }
+  }
+}
+
+}  // namespace
+
+EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
+                      const CampaignController& controller, const narx::ModelsManifest* manifest,
+                      std::vector<TrajectoryPoint>* trajectory) {
+  EpisodeRow row = DrawnColumns(draw, controller);
   if (trajectory) trajectory->clear();
   try {
+    // The episode is one closed-loop run (RunClosedLoop, on the one sampled-simulation loop)
+    // on the perturbed plant, its band measured on the nominal model the controllers enforce.
     const esp::Model plant(draw.plant_params);
     Controller c = MakeController(nominal, draw.spec, controller.config, manifest);
     ClosedLoopCallbacks cb;
@@ -501,47 +563,12 @@ EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
     setup.envelope_model = &nominal;
     setup.disturbances = draw.plant_disturbances;
     const ClosedLoopResult r = RunClosedLoop(plant, draw.spec, c.nmpc.get(), cb, setup);
-    const RunMetrics& m = r.metrics;
-    row.samples = static_cast<int>(r.records.size());
-    row.finished = row.samples == draw.spec.samples;
-    row.violation_samples = m.violation_samples;
-    row.worst_violation_m = m.worst_violation_m;
-    row.min_margin_m = m.min_margin_m;
-    row.fallbacks = m.fallbacks;
-    row.solve_mean_ms = m.solve_time_mean_ms;
-    row.solve_p99_ms = m.solve_time_p99_ms;
-    row.solve_max_ms = m.solve_time_max_ms;
-    for (const SampleRecord& rec : r.records) {
-      row.iae_H += std::abs(rec.setpoint[0] - rec.y_plant[0]);
-      row.iae_qc += std::abs(rec.setpoint[1] - rec.y_plant[1]);
-      if (trajectory) {
-        trajectory->push_back({rec.k, rec.y_plant[0], rec.y_plant[1], rec.margin_m,
-                               rec.applied.f_Hz, rec.applied.zc});
-      }
-    }
-    const auto& sps = draw.spec.setpoints;
-    for (size_t j = 0; j < sps.size(); ++j) {
-      const int a = sps[j].k;
-      const int b =
-          std::min<int>(j + 1 < sps.size() ? sps[j + 1].k : draw.spec.samples, row.samples) - 1;
-      if (b < a) break;
-      for (int o = 0; o < 2; ++o) {
-        const double ref = o == 0 ? sps[j].H_m : sps[j].qc_m3h;
-        const auto y = [&](int kk) { return r.records[kk].y_plant[o]; };
-        const double offset = ref - y(b);
-        int settle = -1;
-        if (std::abs(offset) <= 0.02 * std::abs(ref)) {
-          int kk = b;
-          while (kk > a && std::abs(ref - y(kk - 1)) <= 0.02 * std::abs(ref)) --kk;
-          settle = kk - a;
-        }
-        (o == 0 ? row.final_offset_H : row.final_offset_qc).push_back(offset);
-        (o == 0 ? row.settling_H : row.settling_qc).push_back(settle);
-      }
-    }
+    RecordRun(r, draw.spec.samples, &row, trajectory);
+    RecordSettling(draw.spec, r.records, &row);
   } catch (const std::exception& e) {
     row.finished = false;
     row.error = e.what();
+    // The message is one field of episodes.csv: no separators, quotes or line breaks in it.
     for (char& ch : row.error) {
       if (ch == ',' || ch == '\n' || ch == '\r' || ch == '"') ch = ';';
     }
@@ -643,6 +670,112 @@ std::string FormatEpisodeRow(const EpisodeRow& r) {
   return s;
 }
 
+namespace {
+
+// Reads the fields of one episodes.csv row in column order; a bad field names the source and
+// the column.
+class EpisodeFields {
+ public:
+  EpisodeFields(const std::vector<std::string>& fields, const std::string& source)
+      : f_(fields), source_(source) {}
+
+  std::string Where() const { return source_ + ": column '" + EpisodeCsvColumns()[i_] + "'"; }
+  double Double() {
+    const std::string where = Where();
+    return ParseDouble(f_[i_++], where);
+  }
+  int Int() {
+    const std::string where = Where();
+    return ParseInt(f_[i_++], where);
+  }
+  bool Flag() { return Int() != 0; }
+  std::string Text() { return f_[i_++]; }
+  // A space-separated list (empty fields allowed).
+  std::vector<double> Doubles() {
+    std::vector<double> v;
+    const std::string where = Where();
+    for (const auto& t : Items()) v.push_back(ParseDouble(t, where));
+    return v;
+  }
+  std::vector<int> Ints() {
+    std::vector<int> v;
+    const std::string where = Where();
+    for (const auto& t : Items()) v.push_back(ParseInt(t, where));
+    return v;
+  }
+  // The set-points column: space-separated k:H:q_c triples.
+  std::vector<SetpointChange> Setpoints() {
+    std::vector<SetpointChange> v;
+    const std::string where = Where();
+    for (const auto& t : Items()) {
+      const auto p = SplitOn(t, ':');
+      if (p.size() != 3) throw Error(where + ": '" + t + "' is not k:H:q_c");
+      v.push_back({ParseInt(p[0], where), ParseDouble(p[1], where), ParseDouble(p[2], where)});
+    }
+    return v;
+  }
+
+ private:
+  std::vector<std::string> Items() {
+    std::vector<std::string> items;
+    for (const auto& t : SplitOn(f_[i_], ' '))
+      if (!t.empty()) items.push_back(t);
+    ++i_;
+    return items;
+  }
+
+  const std::vector<std::string>& f_;
+  const std::string& source_;
+  size_t i_ = 0;
+};
+
+// The run's columns: episode .. solve_max_ms.
+void ReadRunColumns(EpisodeFields* in, EpisodeRow* r) {
+  r->episode = in->Int();
+  r->controller = in->Text();
+  r->finished = in->Flag();
+  r->samples = in->Int();
+  r->violation_samples = in->Int();
+  r->worst_violation_m = in->Double();
+  r->min_margin_m = in->Double();
+  r->iae_H = in->Double();
+  r->iae_qc = in->Double();
+  r->final_offset_H = in->Doubles();
+  r->final_offset_qc = in->Doubles();
+  r->settling_H = in->Ints();
+  r->settling_qc = in->Ints();
+  r->fallbacks = in->Int();
+  r->solve_mean_ms = in->Double();
+  r->solve_p99_ms = in->Double();
+  r->solve_max_ms = in->Double();
+}
+
+// The draw's columns: envelope .. error.
+void ReadDrawColumns(EpisodeFields* in, EpisodeRow* r) {
+  r->envelope = in->Text();
+  r->wear = in->Double();
+  r->mu_Pa_s = in->Double();
+  r->rho_kg_m3 = in->Double();
+  r->IP = in->Double();
+  r->k_c = in->Double();
+  r->pr_Pa = in->Double();
+  r->pm_Pa = in->Double();
+  r->pr_step_k = in->Int();
+  r->pr_step_Pa = in->Double();
+  r->pm_step_k = in->Int();
+  r->pm_step_Pa = in->Double();
+  r->bias_input = in->Text();
+  r->bias_k = in->Int();
+  r->bias_value = in->Double();
+  r->noise = in->Flag();
+  r->setpoints = in->Setpoints();
+  r->near_limit_setpoints = in->Int();
+  r->redraws = in->Int();
+  r->error = in->Text();
+}
+
+}  // namespace
+
 EpisodeRow ParseEpisodeRow(const std::string& line, const std::string& source) {
   const std::vector<std::string> f = SplitOn(line, ',');
   const auto& cols = EpisodeCsvColumns();
@@ -650,78 +783,10 @@ EpisodeRow ParseEpisodeRow(const std::string& line, const std::string& source) {
     throw Error(source + ": a row has " + std::to_string(f.size()) + " fields, expected " +
                 std::to_string(cols.size()));
   }
-  size_t i = 0;
-  const auto where = [&] { return source + ": column '" + cols[i] + "'"; };
-  const auto D = [&] {
-    const double v = ParseDouble(f[i], where());
-    ++i;
-    return v;
-  };
-  const auto N = [&] {
-    const int v = ParseInt(f[i], where());
-    ++i;
-    return v;
-  };
-  const auto S = [&] { return f[i++]; };
-  const auto DL = [&] {
-    std::vector<double> v;
-    for (const auto& t : SplitOn(f[i], ' '))
-      if (!t.empty()) v.push_back(ParseDouble(t, where()));
-    ++i;
-    return v;
-  };
-  const auto IL = [&] {
-    std::vector<int> v;
-    for (const auto& t : SplitOn(f[i], ' '))
-      if (!t.empty()) v.push_back(ParseInt(t, where()));
-    ++i;
-    return v;
-  };
+  EpisodeFields in(f, source);
   EpisodeRow r;
-  r.episode = N();
-  r.controller = S();
-  r.finished = N() != 0;
-  r.samples = N();
-  r.violation_samples = N();
-  r.worst_violation_m = D();
-  r.min_margin_m = D();
-  r.iae_H = D();
-  r.iae_qc = D();
-  r.final_offset_H = DL();
-  r.final_offset_qc = DL();
-  r.settling_H = IL();
-  r.settling_qc = IL();
-  r.fallbacks = N();
-  r.solve_mean_ms = D();
-  r.solve_p99_ms = D();
-  r.solve_max_ms = D();
-  r.envelope = S();
-  r.wear = D();
-  r.mu_Pa_s = D();
-  r.rho_kg_m3 = D();
-  r.IP = D();
-  r.k_c = D();
-  r.pr_Pa = D();
-  r.pm_Pa = D();
-  r.pr_step_k = N();
-  r.pr_step_Pa = D();
-  r.pm_step_k = N();
-  r.pm_step_Pa = D();
-  r.bias_input = S();
-  r.bias_k = N();
-  r.bias_value = D();
-  r.noise = N() != 0;
-  for (const auto& t : SplitOn(f[i], ' ')) {
-    if (t.empty()) continue;
-    const auto p = SplitOn(t, ':');
-    if (p.size() != 3) throw Error(where() + ": '" + t + "' is not k:H:q_c");
-    r.setpoints.push_back(
-        {ParseInt(p[0], where()), ParseDouble(p[1], where()), ParseDouble(p[2], where())});
-  }
-  ++i;
-  r.near_limit_setpoints = N();
-  r.redraws = N();
-  r.error = S();
+  ReadRunColumns(&in, &r);
+  ReadDrawColumns(&in, &r);
   if (r.controller.empty()) throw Error(source + ": empty controller key");
   return r;
 }
