@@ -32,6 +32,11 @@ TEST(RnmpcNmpc, MechanisticTracksThroughBiasAndDisturbances) {
   auto nmpc = MechanisticController(model, spec);
   const ClosedLoopResult run = RunClosedLoop(model, spec, nmpc.get());
   ASSERT_EQ(run.records.size(), 90u);
+  // One record per sample of the plant's run of the sampled-simulation loop, none failed.
+  EXPECT_TRUE(run.plant_run.ok);
+  EXPECT_EQ(run.plant_run.samples, 90);
+  EXPECT_EQ(run.plant_run.failed_intervals, 0);
+  EXPECT_GT(run.plant_run.integrator_steps, 89);  // at least one BDF step per interval
   EXPECT_EQ(run.metrics.fallbacks, 0);
   EXPECT_EQ(run.metrics.violation_samples, 0);
   // Each disturbance is rejected before the next one: offset below 0.5 % of the set-point
