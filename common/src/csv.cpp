@@ -59,6 +59,70 @@ void CsvTable::RequireFinite() const {
   }
 }
 
+namespace {
+
+// "<source>:<line>" for the messages of one line.
+std::string Where(const std::string& source, int line_no) {
+  return source + ":" + std::to_string(line_no);
+}
+
+// The header's column names; every name non-empty and unique (a repeated name would make
+// FindColumn pick one of two columns silently).
+std::vector<std::string> ParseHeader(const std::string& line, const std::string& where) {
+  std::vector<std::string> columns = SplitFields(line);
+  for (size_t j = 0; j < columns.size(); ++j) {
+    if (columns[j].empty()) {
+      throw Error(where + ": header column " + std::to_string(j + 1) + " has no name");
+    }
+    for (size_t k = 0; k < j; ++k) {
+      if (columns[k] != columns[j]) continue;
+      throw Error(where + ": header columns " + std::to_string(k + 1) + " and " +
+                  std::to_string(j + 1) + " are both named '" + columns[j] + "'");
+    }
+  }
+  return columns;
+}
+
+// One field of `column` as a number; `where` ("<source>:<line>") and the column name the field
+// in the messages (built only on an error: this runs for every field of large files). An empty
+// field is NaN when non-finite values are allowed.
+double ParseField(const std::string& f, const std::string& where, const std::string& column,
+                  const CsvReadOptions& options) {
+  const auto field_name = [&] { return where + ": column '" + column + "'"; };
+  if (f.empty()) {
+    if (!options.allow_non_finite) throw Error(field_name() + " is empty");
+    return std::nan("");
+  }
+  // strtod accepts nan/inf spellings; from_chars for doubles is not in GCC 12's libstdc++
+  // for every locale-free path we need, so strtod with an end-pointer check it is.
+  errno = 0;
+  char* end = nullptr;
+  const double v = std::strtod(f.c_str(), &end);
+  if (end != f.c_str() + f.size()) throw Error(field_name() + ": '" + f + "' is not a number");
+  if (!std::isfinite(v) && !options.allow_non_finite) {
+    throw Error(field_name() + " is not a finite number ('" + f + "')");
+  }
+  return v;
+}
+
+// One data line as a row of columns.size() numbers.
+std::vector<double> ParseRow(const std::string& line, const std::string& where,
+                             const std::vector<std::string>& columns,
+                             const CsvReadOptions& options) {
+  const auto fields = SplitFields(line);
+  if (fields.size() != columns.size()) {
+    throw Error(where + ": expected " + std::to_string(columns.size()) + " fields, found " +
+                std::to_string(fields.size()));
+  }
+  std::vector<double> row(fields.size());
+  for (size_t j = 0; j < fields.size(); ++j) {
+    row[j] = ParseField(fields[j], where, columns[j], options);
+  }
+  return row;
+}
+
+}  // namespace
+
 CsvTable ParseCsv(const std::string& text, const std::string& source,
                   const CsvReadOptions& options) {
   CsvTable table;
@@ -72,55 +136,11 @@ CsvTable ParseCsv(const std::string& text, const std::string& source,
     if (Trim(line).empty()) continue;
     if (!have_header) {
       if (!line.empty() && line.front() == '#') continue;  // leading comment lines
-      table.columns = SplitFields(line);
-      for (size_t j = 0; j < table.columns.size(); ++j) {
-        if (table.columns[j].empty()) {
-          throw Error(source + ":" + std::to_string(line_no) + ": header column " +
-                      std::to_string(j + 1) + " has no name");
-        }
-        // A repeated name would make FindColumn pick one of two columns silently.
-        for (size_t k = 0; k < j; ++k) {
-          if (table.columns[k] == table.columns[j]) {
-            throw Error(source + ":" + std::to_string(line_no) + ": header columns " +
-                        std::to_string(k + 1) + " and " + std::to_string(j + 1) +
-                        " are both named '" + table.columns[j] + "'");
-          }
-        }
-      }
+      table.columns = ParseHeader(line, Where(source, line_no));
       have_header = true;
       continue;
     }
-    const auto fields = SplitFields(line);
-    if (fields.size() != table.columns.size()) {
-      throw Error(source + ":" + std::to_string(line_no) + ": expected " +
-                  std::to_string(table.columns.size()) + " fields, found " +
-                  std::to_string(fields.size()));
-    }
-    std::vector<double> row(fields.size());
-    for (size_t j = 0; j < fields.size(); ++j) {
-      const std::string& f = fields[j];
-      const auto where = [&] {
-        return source + ":" + std::to_string(line_no) + ": column '" + table.columns[j] + "'";
-      };
-      if (f.empty()) {
-        if (!options.allow_non_finite) throw Error(where() + " is empty");
-        row[j] = std::nan("");
-        continue;
-      }
-      // strtod accepts nan/inf spellings; from_chars for doubles is not in GCC 12's libstdc++
-      // for every locale-free path we need, so strtod with an end-pointer check it is.
-      errno = 0;
-      char* end = nullptr;
-      const double v = std::strtod(f.c_str(), &end);
-      if (end != f.c_str() + f.size()) {
-        throw Error(where() + ": '" + f + "' is not a number");
-      }
-      if (!std::isfinite(v) && !options.allow_non_finite) {
-        throw Error(where() + " is not a finite number ('" + f + "')");
-      }
-      row[j] = v;
-    }
-    table.rows.push_back(std::move(row));
+    table.rows.push_back(ParseRow(line, Where(source, line_no), table.columns, options));
     table.line_numbers.push_back(line_no);
   }
   if (!have_header) throw Error(source + ": empty file (no header row)");

@@ -344,6 +344,91 @@ void Measure(OutputWork* w, const std::vector<CoverSeries>& series, int out_inde
 
 fs::path Canonical(const fs::path& p) { return fs::weakly_canonical(fs::absolute(p)); }
 
+// The manifest's RNMPC_SZ nominal pair, where the selection starts.
+const narx::ManifestPair& NominalPair(const narx::ModelsManifest& base) {
+  const auto entry = base.controllers.find("RNMPC_SZ");
+  if (entry == base.controllers.end() || entry->second.nominal.empty()) {
+    throw Error(base.source +
+                ": controllers.RNMPC_SZ.nominal is missing (the selection starts from it)");
+  }
+  return base.pairs.at(entry->second.nominal);
+}
+
+// Every member of a front file read for the first time (`seen` holds the canonical paths read so
+// far) becomes a candidate of the output it predicts.
+void AddFrontCandidates(const narx::ModelsManifest& base, const fs::path& file,
+                        std::set<fs::path>* seen, std::vector<OutputWork>* work) {
+  if (!seen->insert(Canonical(file)).second) return;
+  const sr::ParetoFront front = sr::ReadFront(file);
+  for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
+    narx::NarxModel model = narx::NarxModel::FromFront(front, i, file.string());
+    const auto it = std::find(base.outputs.begin(), base.outputs.end(), model.output());
+    if (it == base.outputs.end()) {
+      throw Error(file.string() + ": predicts '" + model.output() + "', not an output of " +
+                  base.source);
+    }
+    OutputWork& w = (*work)[it - base.outputs.begin()];
+    CoverCandidate c;
+    c.front = file;
+    c.complexity = front.members[i].complexity;
+    c.output = model.output();
+    w.candidates.push_back(c);
+    w.models.push_back(std::move(model));
+  }
+}
+
+// The candidates per output: the nominal pair's fronts first, then the given front files.
+std::vector<OutputWork> CollectCandidates(const narx::ModelsManifest& base,
+                                          const narx::ManifestPair& nominal_pair,
+                                          const std::vector<fs::path>& front_files) {
+  std::vector<OutputWork> work(base.outputs.size());
+  for (std::size_t o = 0; o < base.outputs.size(); ++o) work[o].output = base.outputs[o];
+  std::set<fs::path> seen;
+  for (const std::string& out : base.outputs)
+    AddFrontCandidates(base, base.ResolveFront(nominal_pair.models.at(out).front), &seen, &work);
+  for (const fs::path& f : front_files) AddFrontCandidates(base, f, &seen, &work);
+  return work;
+}
+
+// The index in w->candidates of the member the manifest's nominal pair selects (-1 if none).
+int NominalCandidate(const narx::ModelsManifest& base, const narx::ManifestPair& nominal_pair,
+                     const OutputWork& w) {
+  const narx::ManifestModel& nm = nominal_pair.models.at(w.output);
+  const fs::path nominal_file = Canonical(base.ResolveFront(nm.front));
+  const sr::ParetoFront nf = sr::ReadFront(nominal_file);
+  const int nominal_complexity = nf.members[sr::SelectMember(nf, nm.select, nm.front)].complexity;
+  for (std::size_t c = 0; c < w.candidates.size(); ++c) {
+    if (Canonical(w.candidates[c].front) == nominal_file &&
+        w.candidates[c].complexity == nominal_complexity) {
+      return static_cast<int>(c);
+    }
+  }
+  return -1;
+}
+
+// Measures the candidates of one output and picks its cover, starting from the nominal member.
+OutputCover CoverOutput(const narx::ModelsManifest& base, const narx::ManifestPair& nominal_pair,
+                        const std::vector<CoverSeries>& series, int out_index,
+                        const FrontCoverOptions& options, OutputWork* w) {
+  Measure(w, series, out_index, options);
+  const int nominal = NominalCandidate(base, nominal_pair, *w);
+  std::vector<int> complexity;
+  std::vector<char> eligible;
+  for (const CoverCandidate& c : w->candidates) {
+    complexity.push_back(c.complexity);
+    eligible.push_back(c.eligible);
+  }
+  w->candidates[nominal].nominal = true;
+  OutputCover oc;
+  oc.output = w->output;
+  oc.picks = GreedyCover(w->sides, complexity, eligible, nominal, w->near,
+                         static_cast<long>(w->measured.size()), options);
+  const Coverage& last = oc.picks.back().coverage;
+  oc.target_met = last.all() >= options.target && last.near() >= options.target;
+  oc.candidates = std::move(w->candidates);
+  return oc;
+}
+
 }  // namespace
 
 FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base,
@@ -353,67 +438,14 @@ FrontCoverResult SelectFromFronts(const narx::ModelsManifest& base,
   std::string error;
   if (!options.IsValid(&error)) throw Error("ensemble select: " + error);
   if (series.empty()) throw Error("ensemble select: no validation data");
-  const auto entry = base.controllers.find("RNMPC_SZ");
-  if (entry == base.controllers.end() || entry->second.nominal.empty()) {
-    throw Error(base.source +
-                ": controllers.RNMPC_SZ.nominal is missing (the selection starts from it)");
-  }
-  const narx::ManifestPair& nominal_pair = base.pairs.at(entry->second.nominal);
-  std::vector<OutputWork> work(base.outputs.size());
-  std::set<fs::path> seen;
-  for (std::size_t o = 0; o < base.outputs.size(); ++o) work[o].output = base.outputs[o];
-  const auto add_front = [&](const fs::path& file) {
-    if (!seen.insert(Canonical(file)).second) return;
-    const sr::ParetoFront front = sr::ReadFront(file);
-    for (int i = 0; i < static_cast<int>(front.members.size()); ++i) {
-      narx::NarxModel model = narx::NarxModel::FromFront(front, i, file.string());
-      const auto it = std::find(base.outputs.begin(), base.outputs.end(), model.output());
-      if (it == base.outputs.end()) {
-        throw Error(file.string() + ": predicts '" + model.output() + "', not an output of " +
-                    base.source);
-      }
-      OutputWork& w = work[it - base.outputs.begin()];
-      CoverCandidate c;
-      c.front = file;
-      c.complexity = front.members[i].complexity;
-      c.output = model.output();
-      w.candidates.push_back(c);
-      w.models.push_back(std::move(model));
-    }
-  };
-  for (const std::string& out : base.outputs)
-    add_front(base.ResolveFront(nominal_pair.models.at(out).front));
-  for (const fs::path& f : front_files) add_front(f);
-
+  const narx::ManifestPair& nominal_pair = NominalPair(base);
+  std::vector<OutputWork> work = CollectCandidates(base, nominal_pair, front_files);
   FrontCoverResult result;
   result.series = static_cast<int>(series.size());
   for (std::size_t o = 0; o < work.size(); ++o) {
-    OutputWork& w = work[o];
-    Measure(&w, series, static_cast<int>(o), options);
-    // The nominal member: the one the manifest's nominal pair selects.
-    const narx::ManifestModel& nm = nominal_pair.models.at(w.output);
-    const fs::path nominal_file = Canonical(base.ResolveFront(nm.front));
-    const sr::ParetoFront nf = sr::ReadFront(nominal_file);
-    const int nominal_complexity = nf.members[sr::SelectMember(nf, nm.select, nm.front)].complexity;
-    int nominal = -1;
-    std::vector<int> complexity;
-    std::vector<char> eligible;
-    for (std::size_t c = 0; c < w.candidates.size(); ++c) {
-      if (nominal < 0 && Canonical(w.candidates[c].front) == nominal_file &&
-          w.candidates[c].complexity == nominal_complexity) {
-        nominal = static_cast<int>(c);
-      }
-      complexity.push_back(w.candidates[c].complexity);
-      eligible.push_back(w.candidates[c].eligible);
-    }
-    w.candidates[nominal].nominal = true;
-    OutputCover oc;
-    oc.output = w.output;
-    oc.picks = GreedyCover(w.sides, complexity, eligible, nominal, w.near,
-                           static_cast<long>(w.measured.size()), options);
+    OutputCover oc =
+        CoverOutput(base, nominal_pair, series, static_cast<int>(o), options, &work[o]);
     const Coverage& last = oc.picks.back().coverage;
-    oc.target_met = last.all() >= options.target && last.near() >= options.target;
-    oc.candidates = std::move(w.candidates);
     result.samples = last.samples;
     result.near_samples = last.near_samples;
     result.outputs.push_back(std::move(oc));
