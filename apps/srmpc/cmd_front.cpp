@@ -295,13 +295,15 @@ int RunImport(int argc, char** argv) {
         sr::MeanSquaredError(expr, data.train.view(), data.train.y.data(), &scratch, &buf);
     nlohmann::json fit = nullptr;
     if (vm.count("fit-constants")) {
+      sr::ConstantRefitOptions refit;
+      refit.max_iterations = iterations;
       sr::FitSummary s;
       if (spec) {
-        s = sr::RefitTemplateConstants(*spec, &parts, data.train.view(), data.train.y.data(),
-                                       iterations);
+        s = sr::RefitTemplateConstants(*spec, data.train.view(), data.train.y.data(), refit,
+                                       &parts);
         expr = sr::ExpandTemplate(*spec, parts);
       } else {
-        s = sr::RefitConstants(&expr, data.train.view(), data.train.y.data(), iterations);
+        s = sr::RefitConstants(data.train.view(), data.train.y.data(), refit, &expr);
       }
       fit = {{"status", sr::ToString(s.status)},
              {"message", s.message},

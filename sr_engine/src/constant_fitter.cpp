@@ -8,6 +8,7 @@
 #include <ceres/ceres.h>
 #include <ceres/tiny_solver.h>
 
+#include "srmpc/common/error.h"
 #include "srmpc/common/summary.h"
 #include "srmpc/common/validation.h"
 
@@ -42,6 +43,14 @@ bool ConstantFitOptions::IsValid(std::string* error) const {
   if (restarts < 0) return Fail(error, "constant_fit.restarts: must be >= 0");
   if (!(parameter_tolerance >= 0))
     return Fail(error, "constant_fit.parameter_tolerance: must be >= 0");
+  if (num_fitted < -1) return Fail(error, "constant_fit.num_fitted: must be >= -1");
+  return true;
+}
+
+bool ConstantRefitOptions::IsValid(std::string* error) const {
+  if (max_iterations < 1) return Fail(error, "constant_refit.max_iterations: must be >= 1");
+  if (!(max_seconds >= 0)) return Fail(error, "constant_refit.max_seconds: must be >= 0");
+  if (num_fitted < -1) return Fail(error, "constant_refit.num_fitted: must be >= -1");
   return true;
 }
 
@@ -181,13 +190,25 @@ double Mse(const Expression& e, const double* c, const DataView& x, const double
   return std::isfinite(m) ? m : std::numeric_limits<double>::infinity();
 }
 
+// The number of constants a fit changes: the first num_fitted, or all of them when it is -1.
+int FittedCount(const Expression& e, int num_fitted) {
+  const int all = static_cast<int>(e.constants.size());
+  return num_fitted < 0 ? all : std::min(num_fitted, all);
+}
+
+template <typename Options>
+void RequireValid(const Options& options) {
+  std::string error;
+  if (!options.IsValid(&error)) throw Error(error);
+}
+
 }  // namespace
 
-FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
-                        const ConstantFitOptions& options, Rng* rng, int num_fitted) {
+FitSummary FitConstants(const DataView& x, const double* y, const ConstantFitOptions& options,
+                        Rng* rng, Expression* e) {
+  RequireValid(options);
   FitSummary s;
-  const int k = num_fitted < 0 ? static_cast<int>(e->constants.size())
-                               : std::min(num_fitted, static_cast<int>(e->constants.size()));
+  const int k = FittedCount(*e, options.num_fitted);
   std::vector<double> buf;
   s.initial_loss = Mse(*e, e->constants.data(), x, y, &buf);
   s.final_loss = s.initial_loss;
@@ -282,12 +303,12 @@ class BatchedCost : public ceres::CostFunction {
 
 }  // namespace
 
-FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations,
-                          double max_seconds, int num_fitted) {
+FitSummary RefitConstants(const DataView& x, const double* y, const ConstantRefitOptions& options,
+                          Expression* e) {
+  RequireValid(options);
   FitSummary s;
   std::vector<double> buf;
-  const int k = num_fitted < 0 ? static_cast<int>(e->constants.size())
-                               : std::min(num_fitted, static_cast<int>(e->constants.size()));
+  const int k = FittedCount(*e, options.num_fitted);
   s.initial_loss = Mse(*e, e->constants.data(), x, y, &buf);
   s.final_loss = s.initial_loss;
   if (k == 0) {
@@ -306,14 +327,14 @@ FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int
   problem.AddResidualBlock(cost, nullptr, c.data());
   ceres::Solver::Options o;
   o.linear_solver_type = ceres::DENSE_QR;
-  o.max_num_iterations = max_iterations;
+  o.max_num_iterations = options.max_iterations;
   o.function_tolerance = 1e-16;
   o.gradient_tolerance = 1e-16;
   o.parameter_tolerance = 1e-14;
   o.logging_type = ceres::SILENT;
   o.minimizer_progress_to_stdout = false;
   o.num_threads = 1;
-  if (max_seconds > 0) o.max_solver_time_in_seconds = max_seconds;
+  if (options.max_seconds > 0) o.max_solver_time_in_seconds = options.max_seconds;
   ceres::Solver::Summary summary;
   ceres::Solve(o, &problem, &summary);
   s.iterations = static_cast<int>(summary.iterations.size());

@@ -295,8 +295,7 @@ bool NextGeneration(const Context& c, Worker& w, Island& isl, const Member& pare
       break;
     case MutationKind::kOptimize: {
       e = parent.expr;
-      ConstantFitOptions fo = c.fit_options;
-      const FitSummary s = FitConstants(&e, c.fit_x, c.fit_y, fo, &isl.rng);
+      const FitSummary s = FitConstants(c.fit_x, c.fit_y, c.fit_options, &isl.rng, &e);
       w.evaluations += s.evaluations;
       ok = true;
       break;
@@ -367,7 +366,7 @@ bool NextGenerationTemplate(const Context& c, Worker& w, Island& isl, const Memb
     case MutationKind::kOptimize: {
       parts = parent.parts;
       const FitSummary s =
-          FitTemplateConstants(*c.tmpl, &parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+          FitTemplateConstants(*c.tmpl, c.fit_x, c.fit_y, c.fit_options, &isl.rng, &parts);
       w.evaluations += s.evaluations;
       cx = parent.complexity;
       ok = true;
@@ -415,6 +414,51 @@ bool CrossoverTemplate(const Context& c, Worker& w, Island& isl, const Member& a
   return true;
 }
 
+// Crossover of two plain members: up to 10 attempts at a pair of children that both fit the
+// grammar and the current maxsize.
+bool CrossoverPlain(const Context& c, Worker& w, Island& isl, const Member& a, const Member& b,
+                    Member* ma, Member* mb) {
+  Expression ea, eb;
+  bool ok = false;
+  int ca = -1, cb = -1;
+  for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
+    internal::Crossover(a.expr, b.expr, isl.rng, &ea, &eb);
+    ok = w.grammar->Valid(ea, c.curmaxsize, &ca) && w.grammar->Valid(eb, c.curmaxsize, &cb);
+  }
+  if (!ok) return false;
+  *ma = MakeMember(c, w, isl, std::move(ea), false, ca);
+  *mb = MakeMember(c, w, isl, std::move(eb), false, cb);
+  return true;
+}
+
+// One mutation step: a tournament winner's child replaces the oldest member.
+void MutationStep(const Context& c, Worker& w, Island& isl, double temperature) {
+  const int pi = Tournament(c, w, isl);
+  const Member& parent = isl.members[pi];
+  Member baby;
+  const bool made = c.tmpl ? NextGenerationTemplate(c, w, isl, parent, temperature, &baby)
+                           : NextGeneration(c, w, isl, parent, temperature, &baby);
+  if (made) isl.members[Oldest(isl)] = std::move(baby);
+}
+
+// One crossover step: the children of two tournament winners replace the two oldest members.
+void CrossoverStep(const Context& c, Worker& w, Island& isl) {
+  const int a = Tournament(c, w, isl);
+  const int b = Tournament(c, w, isl);
+  Member ma, mb;
+  const bool made = c.tmpl ? CrossoverTemplate(c, w, isl, isl.members[a], isl.members[b], &ma, &mb)
+                           : CrossoverPlain(c, w, isl, isl.members[a], isl.members[b], &ma, &mb);
+  if (!made) return;
+  if (!c.o.batching) {
+    Seen(w, ma);
+    Seen(w, mb);
+  }
+  const int o1 = Oldest(isl);
+  isl.members[o1] = std::move(ma);
+  const int o2 = Oldest(isl, o1);
+  isl.members[o2] = std::move(mb);
+}
+
 // ncycles_per_iteration cycles of regularized evolution on one island.
 void EvolveIsland(const Context& c, Worker& w, Island& isl) {
   const int ncycles = c.o.ncycles_per_iteration;
@@ -428,46 +472,9 @@ void EvolveIsland(const Context& c, Worker& w, Island& isl) {
     const double t = std::max(temperature, 1e-12);
     for (int s = 0; s < steps; ++s) {
       if (isl.rng.Uniform() >= c.o.crossover_probability) {
-        const int pi = Tournament(c, w, isl);
-        const Member& parent = isl.members[pi];
-        Member baby;
-        const bool made = c.tmpl ? NextGenerationTemplate(c, w, isl, parent, t, &baby)
-                                 : NextGeneration(c, w, isl, parent, t, &baby);
-        if (!made) continue;
-        isl.members[Oldest(isl)] = std::move(baby);
+        MutationStep(c, w, isl, t);
       } else {
-        const int a = Tournament(c, w, isl), b = Tournament(c, w, isl);
-        if (c.tmpl) {
-          Member ma, mb;
-          if (!CrossoverTemplate(c, w, isl, isl.members[a], isl.members[b], &ma, &mb)) continue;
-          if (!c.o.batching) {
-            Seen(w, ma);
-            Seen(w, mb);
-          }
-          const int o1 = Oldest(isl);
-          isl.members[o1] = std::move(ma);
-          const int o2 = Oldest(isl, o1);
-          isl.members[o2] = std::move(mb);
-          continue;
-        }
-        Expression ea, eb;
-        bool ok = false;
-        int ca = -1, cb = -1;
-        for (int attempt = 0; attempt < 10 && !ok; ++attempt) {
-          internal::Crossover(isl.members[a].expr, isl.members[b].expr, isl.rng, &ea, &eb);
-          ok = w.grammar->Valid(ea, c.curmaxsize, &ca) && w.grammar->Valid(eb, c.curmaxsize, &cb);
-        }
-        if (!ok) continue;
-        Member ma = MakeMember(c, w, isl, std::move(ea), false, ca);
-        Member mb = MakeMember(c, w, isl, std::move(eb), false, cb);
-        if (!c.o.batching) {
-          Seen(w, ma);
-          Seen(w, mb);
-        }
-        const int o1 = Oldest(isl);
-        isl.members[o1] = std::move(ma);
-        const int o2 = Oldest(isl, o1);
-        isl.members[o2] = std::move(mb);
+        CrossoverStep(c, w, isl);
       }
     }
   }
@@ -490,7 +497,7 @@ void OptimizeAndSimplifyTemplate(const Context& c, Worker& w, Island& isl) {
     if (c.o.should_optimize_constants && isl.rng.Uniform() < c.o.optimize_probability &&
         NumFreeConstants(m.parts) > 0) {
       const FitSummary s =
-          FitTemplateConstants(*c.tmpl, &m.parts, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+          FitTemplateConstants(*c.tmpl, c.fit_x, c.fit_y, c.fit_options, &isl.rng, &m.parts);
       w.evaluations += s.evaluations;
       changed |= s.status == FitStatus::kImproved;
     }
@@ -521,7 +528,7 @@ void OptimizeAndSimplify(const Context& c, Worker& w, Island& isl) {
     }
     if (c.o.should_optimize_constants && isl.rng.Uniform() < c.o.optimize_probability &&
         !m.expr.constants.empty()) {
-      const FitSummary s = FitConstants(&m.expr, c.fit_x, c.fit_y, c.fit_options, &isl.rng);
+      const FitSummary s = FitConstants(c.fit_x, c.fit_y, c.fit_options, &isl.rng, &m.expr);
       w.evaluations += s.evaluations;
       changed |= s.status == FitStatus::kImproved;
     }
@@ -845,15 +852,15 @@ Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where,
                    Island& scratch) {
   const Context& c = run.ctx;
   const SearchOptions& o = run.o;
-  const int refit_iterations = std::max({1, o.final_refit_iterations, o.optimizer_iterations});
+  ConstantRefitOptions refit;
+  refit.max_iterations = std::max({1, o.final_refit_iterations, o.optimizer_iterations});
   if (c.tmpl) {
     TemplateParts parts = PartsFromGuess(*c.tmpl, gj, where);
     int cx = 0;
     if (!internal::ValidTemplate(c.sub_grammars, parts, o.maxsize, &cx)) {
       throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
     }
-    if (o.should_optimize_constants)
-      RefitTemplateConstants(*c.tmpl, &parts, c.x, c.y, refit_iterations);
+    if (o.should_optimize_constants) RefitTemplateConstants(*c.tmpl, c.x, c.y, refit, &parts);
     return MakeTemplateMember(c, gw, scratch, std::move(parts), true, cx);
   }
   if (!gj.is_string()) throw srmpc::Error(where + ": expected an infix string");
@@ -862,8 +869,7 @@ Member GuessMember(Run& run, const nlohmann::json& gj, const std::string& where,
   if (!c.grammar.Valid(e, o.maxsize, &cx)) {
     throw srmpc::Error(where + ": the guess exceeds maxsize or breaks a constraint");
   }
-  if (o.should_optimize_constants && !e.constants.empty())
-    RefitConstants(&e, c.x, c.y, refit_iterations);
+  if (o.should_optimize_constants && !e.constants.empty()) RefitConstants(c.x, c.y, refit, &e);
   return MakeMember(c, gw, scratch, std::move(e), true, cx);
 }
 
@@ -1222,12 +1228,15 @@ void RefitMember(const Run& run, const FinalDeadlines& d, Member* m) {
     budget = std::chrono::duration<double>(d.refit - Clock::now()).count();
     if (budget <= 0.001) return;  // out of time: keep the search's constants
   }
+  ConstantRefitOptions refit;
+  refit.max_iterations = run.o.final_refit_iterations;
+  refit.max_seconds = budget;
   FitSummary s;
   if (c.tmpl) {
-    s = RefitTemplateConstants(*c.tmpl, &m->parts, c.x, c.y, run.o.final_refit_iterations, budget);
+    s = RefitTemplateConstants(*c.tmpl, c.x, c.y, refit, &m->parts);
     if (s.status == FitStatus::kImproved) m->expr = ExpandTemplate(*c.tmpl, m->parts);
   } else {
-    s = RefitConstants(&m->expr, c.x, c.y, run.o.final_refit_iterations, budget);
+    s = RefitConstants(c.x, c.y, refit, &m->expr);
   }
   if (s.status != FitStatus::kImproved) return;
   m->loss = s.final_loss;

@@ -75,33 +75,47 @@ class Simplifier {
            Same(x.kid[1], y.kid[0]);
   }
 
+  // Simplifies the subtree at i bottom-up (children first) and returns the index of the
+  // simplified subtree (i itself when no rule applies).
   int Simp(int i) {
     const int arity = Arity(nodes_[i].op);
     if (arity == 0) return i;
-    int a = Simp(nodes_[i].kid[0]);
-    int b = arity == 2 ? Simp(nodes_[i].kid[1]) : -1;
+    const int a = Simp(nodes_[i].kid[0]);
+    const int b = arity == 2 ? Simp(nodes_[i].kid[1]) : -1;
     nodes_[i].kid[0] = a;
     nodes_[i].kid[1] = b;
     const Op op = nodes_[i].op;
-    // Constant folding.
-    if (IsConst(a) && (arity == 1 || IsConst(b))) {
-      const double v = arity == 1 ? ApplyUnary(op, nodes_[a].value)
-                                  : ApplyBinary(op, nodes_[a].value, nodes_[b].value);
-      if (std::isfinite(v)) return NewConst(v);
-      return i;
-    }
-    if (arity == 1) {
-      if (op == Op::kNeg && nodes_[a].op == Op::kNeg) return nodes_[a].kid[0];
-      // log(exp(x)) = x wherever the left side is finite (no such identity for exp(log(x)),
-      // which is undefined for x <= 0).
-      if (op == Op::kLog && nodes_[a].op == Op::kExp) return nodes_[a].kid[0];
-      return i;
-    }
+    if (IsConst(a) && (arity == 1 || IsConst(b))) return FoldConstants(i, a, b);
+    if (arity == 1) return SimpUnary(i, a);
     if (op == Op::kAdd || op == Op::kSub || op == Op::kMul || op == Op::kDiv) {
       const int folded = FoldChain(i);
       if (folded != i) return folded;
     }
-    switch (op) {
+    return SimpBinary(i, a, b);
+  }
+
+  // Constant folding of an operator whose operands (a, and b when binary) are constants; a
+  // non-finite value is kept as the expression, not folded into a number.
+  int FoldConstants(int i, int a, int b) {
+    const Op op = nodes_[i].op;
+    const double v = Arity(op) == 1 ? ApplyUnary(op, nodes_[a].value)
+                                    : ApplyBinary(op, nodes_[a].value, nodes_[b].value);
+    if (std::isfinite(v)) return NewConst(v);
+    return i;
+  }
+
+  int SimpUnary(int i, int a) const {
+    const Op op = nodes_[i].op;
+    if (op == Op::kNeg && nodes_[a].op == Op::kNeg) return nodes_[a].kid[0];
+    // log(exp(x)) = x wherever the left side is finite (no such identity for exp(log(x)),
+    // which is undefined for x <= 0).
+    if (op == Op::kLog && nodes_[a].op == Op::kExp) return nodes_[a].kid[0];
+    return i;
+  }
+
+  // The identities of a binary operator with simplified operands a and b.
+  int SimpBinary(int i, int a, int b) {
+    switch (nodes_[i].op) {
       case Op::kAdd:
         if (IsConstValue(a, 0)) return b;
         if (IsConstValue(b, 0)) return a;
@@ -109,20 +123,7 @@ class Simplifier {
       case Op::kSub:
         if (IsConstValue(b, 0)) return a;
         if (Same(a, b)) return NewConst(0.0);
-        // (x + c1) - c2 -> x + (c1 - c2); (x - c1) - c2 -> x - (c1 + c2)
-        if (IsConst(b) && (nodes_[a].op == Op::kAdd || nodes_[a].op == Op::kSub)) {
-          const TNode& in = nodes_[a];
-          const int ci =
-              IsConst(in.kid[1]) ? 1 : (in.op == Op::kAdd && IsConst(in.kid[0]) ? 0 : -1);
-          if (ci >= 0) {
-            const double c1 = nodes_[in.kid[ci]].value, c2 = nodes_[b].value;
-            const int x = in.kid[1 - ci];
-            const Op inner = in.op;
-            const int cv = NewConst(inner == Op::kAdd ? c1 - c2 : c1 + c2);
-            return NewOp(inner, x, cv);
-          }
-        }
-        return i;
+        return ShiftConstantOfSum(i, a, b);
       case Op::kMul:
         if (IsConstValue(a, 1)) return b;
         if (IsConstValue(b, 1)) return a;
@@ -131,26 +132,40 @@ class Simplifier {
       case Op::kDiv:
         if (IsConstValue(b, 1)) return a;
         if (Same(a, b)) return NewConst(1.0);
-        // (c1 * x) / c2 -> (c1 / c2) * x
-        if (IsConst(b) && nodes_[a].op == Op::kMul) {
-          const TNode& in = nodes_[a];
-          const int ci = IsConst(in.kid[0]) ? 0 : (IsConst(in.kid[1]) ? 1 : -1);
-          if (ci >= 0) {
-            const double v = nodes_[in.kid[ci]].value / nodes_[b].value;
-            const int x = in.kid[1 - ci];
-            if (std::isfinite(v)) {
-              const int cv = NewConst(v);
-              return NewOp(Op::kMul, cv, x);
-            }
-          }
-        }
-        return i;
+        return ScaleConstantOfProduct(i, a, b);
       case Op::kPow:
         if (IsConstValue(b, 1)) return a;
         return i;
       default:
         return i;
     }
+  }
+
+  // sum - c2 for sum = a: (x + c1) - c2 -> x + (c1 - c2); (x - c1) - c2 -> x - (c1 + c2).
+  int ShiftConstantOfSum(int i, int sum, int c2_node) {
+    if (!IsConst(c2_node) || (nodes_[sum].op != Op::kAdd && nodes_[sum].op != Op::kSub)) return i;
+    // Copied, not referenced: NewConst grows nodes_ and would invalidate a reference.
+    const TNode inner = nodes_[sum];
+    const int ci =
+        IsConst(inner.kid[1]) ? 1 : (inner.op == Op::kAdd && IsConst(inner.kid[0]) ? 0 : -1);
+    if (ci < 0) return i;
+    const double c1 = nodes_[inner.kid[ci]].value, c2 = nodes_[c2_node].value;
+    const int x = inner.kid[1 - ci];
+    const int cv = NewConst(inner.op == Op::kAdd ? c1 - c2 : c1 + c2);
+    return NewOp(inner.op, x, cv);
+  }
+
+  // product / c2: (c1 * x) / c2 -> (c1 / c2) * x when c1 / c2 is finite.
+  int ScaleConstantOfProduct(int i, int product, int c2_node) {
+    if (!IsConst(c2_node) || nodes_[product].op != Op::kMul) return i;
+    const TNode inner = nodes_[product];
+    const int ci = IsConst(inner.kid[0]) ? 0 : (IsConst(inner.kid[1]) ? 1 : -1);
+    if (ci < 0) return i;
+    const double v = nodes_[inner.kid[ci]].value / nodes_[c2_node].value;
+    if (!std::isfinite(v)) return i;
+    const int x = inner.kid[1 - ci];
+    const int cv = NewConst(v);
+    return NewOp(Op::kMul, cv, x);
   }
 
   // Flattens a chain of + and - (or * and /) into signed terms; when it holds two or more

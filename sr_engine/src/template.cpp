@@ -274,20 +274,20 @@ Expression ExpandTemplateShared(const TemplateSpec& t, const TemplateParts& p, i
   return e;
 }
 
-FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
-                                const double* y, const ConstantFitOptions& options, Rng* rng) {
-  int nfree = 0;
-  Expression e = ExpandTemplateShared(t, *p, &nfree);
-  const FitSummary s = FitConstants(&e, x, y, options, rng, nfree);
+FitSummary FitTemplateConstants(const TemplateSpec& t, const DataView& x, const double* y,
+                                const ConstantFitOptions& options, Rng* rng, TemplateParts* p) {
+  ConstantFitOptions shared = options;
+  Expression e = ExpandTemplateShared(t, *p, &shared.num_fitted);
+  const FitSummary s = FitConstants(x, y, shared, rng, &e);
   if (s.status == FitStatus::kImproved) SetFreeConstants(e.constants, p);
   return s;
 }
 
-FitSummary RefitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
-                                  const double* y, int max_iterations, double max_seconds) {
-  int nfree = 0;
-  Expression e = ExpandTemplateShared(t, *p, &nfree);
-  const FitSummary s = RefitConstants(&e, x, y, max_iterations, max_seconds, nfree);
+FitSummary RefitTemplateConstants(const TemplateSpec& t, const DataView& x, const double* y,
+                                  const ConstantRefitOptions& options, TemplateParts* p) {
+  ConstantRefitOptions shared = options;
+  Expression e = ExpandTemplateShared(t, *p, &shared.num_fitted);
+  const FitSummary s = RefitConstants(x, y, shared, &e);
   if (s.status == FitStatus::kImproved) SetFreeConstants(e.constants, p);
   return s;
 }

@@ -45,10 +45,10 @@ class DefaultOptions : public ::testing::Test {};
 
 using OptionsTypes = ::testing::Types<
     esp::SimulatorOptions, esp::PlantOptions, esp::EnvelopeSpec, esp::Parameters, qp::Settings,
-    sr::SearchOptions, sr::ConstantFitOptions, nlp::SqpSolver::Options, nlp::IpoptBackend::Options,
-    narx::DatasetOptions, narx::SplitOptions, narx::NarxOptions, narx::HorizonErrorOptions,
-    narx::ExtrapolationRule, narx::DisturbanceOptions, narx::CampaignOptions,
-    narx::ExcitationOptions, narx::SeriesCsvOptions, narx::ValidationOptions,
+    sr::SearchOptions, sr::ConstantFitOptions, sr::ConstantRefitOptions, nlp::SqpSolver::Options,
+    nlp::IpoptBackend::Options, narx::DatasetOptions, narx::SplitOptions, narx::NarxOptions,
+    narx::HorizonErrorOptions, narx::ExtrapolationRule, narx::DisturbanceOptions,
+    narx::CampaignOptions, narx::ExcitationOptions, narx::SeriesCsvOptions, narx::ValidationOptions,
     rnmpc::OffsetFreeFilterOptions, rnmpc::ManifestBuildOptions, rnmpc::CampaignConfig,
     rnmpc::FrontCoverOptions, rnmpc::SelectNominalOptions, rnmpc::ControllerTuning,
     rnmpc::SqpOptions, rnmpc::NmpcOptions, results::ReportOptions, results::BenchSuiteOptions>;

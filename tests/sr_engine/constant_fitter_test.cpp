@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include "srmpc/common/error.h"
 #include "srmpc/sr_engine/dataset.h"
 
 namespace srmpc::sr {
@@ -39,7 +40,7 @@ TEST(SrConstantFitter, TinySolverRecoversConstantsTo1e8) {
   ConstantFitOptions o;
   o.max_iterations = 100;
   o.restarts = 0;
-  const FitSummary s = FitConstants(&e, p.data.view(), p.data.y.data(), o, nullptr);
+  const FitSummary s = FitConstants(p.data.view(), p.data.y.data(), o, nullptr, &e);
   EXPECT_EQ(s.status, FitStatus::kImproved) << s.message;
   ASSERT_EQ(e.constants.size(), 4u);
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(e.constants[k], p.truth[k], 1e-8) << "constant " << k;
@@ -50,7 +51,9 @@ TEST(SrConstantFitter, TinySolverRecoversConstantsTo1e8) {
 TEST(SrConstantFitter, CeresProblemRefitRecoversConstantsTo1e8) {
   Problem p(300);  // two interpreter blocks plus a partial one
   Expression e = p.structure;
-  const FitSummary s = RefitConstants(&e, p.data.view(), p.data.y.data(), 200);
+  ConstantRefitOptions o;
+  o.max_iterations = 200;
+  const FitSummary s = RefitConstants(p.data.view(), p.data.y.data(), o, &e);
   EXPECT_EQ(s.status, FitStatus::kImproved) << s.message;
   for (int k = 0; k < 4; ++k) EXPECT_NEAR(e.constants[k], p.truth[k], 1e-8) << "constant " << k;
 }
@@ -77,7 +80,7 @@ TEST(SrConstantFitter, ManyConstantsUseSeveralJetPasses) {
   ConstantFitOptions o;
   o.max_iterations = 50;
   o.restarts = 0;
-  FitConstants(&e, d.view(), d.y.data(), o, nullptr);
+  FitConstants(d.view(), d.y.data(), o, nullptr, &e);
   for (int k = 0; k < 10; ++k) EXPECT_NEAR(e.constants[k], c[k], 1e-7) << k;
 }
 
@@ -85,18 +88,62 @@ TEST(SrConstantFitter, NoConstantsAndInvalidStart) {
   Problem p(50);
   Expression none = B(Op::kAdd, V(0), V(1));
   ConstantFitOptions o;
-  EXPECT_EQ(FitConstants(&none, p.data.view(), p.data.y.data(), o, nullptr).status,
+  EXPECT_EQ(FitConstants(p.data.view(), p.data.y.data(), o, nullptr, &none).status,
             FitStatus::kNoConstants);
   // log(c * x0) with c = 1 is NaN for x0 < 0; every start stays invalid.
   Expression bad = U(Op::kLog, B(Op::kMul, C(1.0), V(0)));
   Rng rng(1);
-  const FitSummary s = FitConstants(&bad, p.data.view(), p.data.y.data(), o, &rng);
+  const FitSummary s = FitConstants(p.data.view(), p.data.y.data(), o, &rng, &bad);
   EXPECT_EQ(s.status, FitStatus::kFailed);
   EXPECT_EQ(bad.constants[0], 1.0);  // unchanged
   std::string err;
   ConstantFitOptions wrong;
   wrong.max_iterations = 0;
   EXPECT_FALSE(wrong.IsValid(&err));
+}
+
+TEST(SrConstantFitter, NumFittedLeavesTheLaterConstantsAlone) {
+  // Only the first constant (a) is free; b, c, d stay where they are, for both fitters.
+  Problem p(200);
+  for (bool refit : {false, true}) {
+    Expression e = p.structure;
+    const std::vector<double> before = e.constants;
+    FitSummary s;
+    if (refit) {
+      ConstantRefitOptions o;
+      o.num_fitted = 1;
+      s = RefitConstants(p.data.view(), p.data.y.data(), o, &e);
+    } else {
+      ConstantFitOptions o;
+      o.restarts = 0;
+      o.num_fitted = 1;
+      s = FitConstants(p.data.view(), p.data.y.data(), o, nullptr, &e);
+    }
+    EXPECT_EQ(s.status, FitStatus::kImproved) << (refit ? "refit: " : "fit: ") << s.message;
+    EXPECT_NE(e.constants[0], before[0]);
+    for (std::size_t k = 1; k < before.size(); ++k) EXPECT_EQ(e.constants[k], before[k]) << k;
+  }
+}
+
+TEST(SrConstantFitter, InvalidOptionsThrowAndLeaveTheExpression) {
+  Problem p(20);
+  Expression e = p.structure;
+  const std::vector<double> before = e.constants;
+  ConstantRefitOptions refit;
+  refit.max_iterations = 0;
+  std::string err;
+  EXPECT_FALSE(refit.IsValid(&err));
+  EXPECT_NE(err.find("constant_refit.max_iterations"), std::string::npos) << err;
+  EXPECT_THROW(RefitConstants(p.data.view(), p.data.y.data(), refit, &e), srmpc::Error);
+  refit = ConstantRefitOptions();
+  refit.max_seconds = -1;
+  EXPECT_THROW(RefitConstants(p.data.view(), p.data.y.data(), refit, &e), srmpc::Error);
+  ConstantFitOptions fit;
+  fit.num_fitted = -2;
+  EXPECT_FALSE(fit.IsValid(&err));
+  EXPECT_NE(err.find("constant_fit.num_fitted"), std::string::npos) << err;
+  EXPECT_THROW(FitConstants(p.data.view(), p.data.y.data(), fit, nullptr, &e), srmpc::Error);
+  EXPECT_EQ(e.constants, before);
 }
 
 }  // namespace

@@ -1,6 +1,8 @@
 #include "srmpc/sr_engine/interpreter.h"
 
 #include <cmath>
+#include <cstring>
+#include <iterator>
 
 #include <gtest/gtest.h>
 
@@ -187,6 +189,62 @@ TEST(SrInterpreter, BatchTranscendentalsAgreeWithRowPath) {
   }
   EXPECT_GT(finite_rows, 300);
   EXPECT_LT(finite_rows, 1000);
+}
+
+}  // namespace
+}  // namespace srmpc::sr
+
+namespace srmpc::sr {
+namespace {
+
+// A random tree of depth <= `depth` over the operators that do not use the vectorised kernels
+// (those agree with libm to rounding only, BatchTranscendentalsAgreeWithRowPath).
+Expression RandomExactExpression(Rng* rng, int depth, int features) {
+  static const Op kUnary[] = {Op::kNeg, Op::kTan, Op::kSinh,   Op::kCosh, Op::kTanh,  Op::kSqrt,
+                              Op::kAbs, Op::kInv, Op::kSquare, Op::kCube, Op::kQuart, Op::kSign};
+  static const Op kBinary[] = {Op::kAdd, Op::kSub, Op::kMul, Op::kDiv, Op::kPow};
+  const double u = rng->Uniform();
+  if (depth == 0 || u < 0.2) {
+    return rng->Uniform() < 0.6 ? V(rng->Int(features)) : C(4 * rng->Uniform() - 2);
+  }
+  if (u < 0.5) {
+    return U(kUnary[rng->Int(static_cast<int>(std::size(kUnary)))],
+             RandomExactExpression(rng, depth - 1, features));
+  }
+  const Op op = kBinary[rng->Int(static_cast<int>(std::size(kBinary)))];
+  Expression a = RandomExactExpression(rng, depth - 1, features);
+  return B(op, a, RandomExactExpression(rng, depth - 1, features));
+}
+
+// The batched interpreter (blocks, leaves consumed by the next operator, the finiteness checks)
+// and the one-row interpreter are two implementations of the same IEEE operations: where the
+// batch succeeds, every row is bit for bit the row path's value; where the row path gives a
+// non-finite value, the batch fails.
+TEST(SrInterpreter, BatchIsBitIdenticalToRowPathOnRandomExpressions) {
+  const Dataset d = RandomData(600, 3, 7);  // two full blocks and a partial one
+  Rng rng(11);
+  int compared = 0, failed = 0;
+  for (int trial = 0; trial < 400; ++trial) {
+    const Expression e = RandomExactExpression(&rng, 5, 3);
+    std::vector<double> out;
+    const bool ok = Evaluate(e, d.view(), &out);
+    bool all_rows_finite = true;
+    for (int i = 0; i < d.rows; ++i) {
+      const double row = EvaluateRow(e, d.Row(i).data());
+      all_rows_finite &= std::isfinite(row);
+      if (ok) {
+        ASSERT_EQ(std::memcmp(&row, &out[i], sizeof row), 0)
+            << ToInfix(e) << " row " << i << ": " << row << " vs " << out[i];
+      }
+    }
+    if (!all_rows_finite) {
+      EXPECT_FALSE(ok) << ToInfix(e);
+    }
+    ok ? ++compared : ++failed;
+  }
+  // Both outcomes are exercised.
+  EXPECT_GT(compared, 100);
+  EXPECT_GT(failed, 10);
 }
 
 }  // namespace

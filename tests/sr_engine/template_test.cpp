@@ -122,7 +122,8 @@ TEST(SrTemplate, SharedConstantsAreFittedTogether) {
   }
   const Dataset d = MakeDataset(cols, y, kNames);
   TemplateParts p = ParseParts(t, "G = a0 * 1.5; p1 = 1");
-  const FitSummary s = RefitTemplateConstants(t, &p, d.view(), d.y.data(), 100);
+  ConstantRefitOptions refit;  // the defaults: 100 iterations, no time bound
+  const FitSummary s = RefitTemplateConstants(t, d.view(), d.y.data(), refit, &p);
   EXPECT_EQ(s.status, FitStatus::kImproved);
   EXPECT_NEAR(p.subs[0].constants[0], 0.7, 1e-9);
   EXPECT_NEAR(p.params[0], -2, 1e-9);

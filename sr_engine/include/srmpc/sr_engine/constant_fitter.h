@@ -15,11 +15,24 @@
 
 namespace srmpc::sr {
 
+// Options of FitConstants (the search's quick fits).
 struct ConstantFitOptions {
   int max_iterations = 8;  // LM iterations per start (PySR optimizer_iterations), >= 1
   int restarts = 2;        // extra starts from constants * (1 + 0.5 N(0,1)) (optimizer_nrestarts)
-  // Stop when the relative step is below this (TinySolver parameter_tolerance).
+  // Stop when the relative step is below this (TinySolver parameter_tolerance), >= 0.
   double parameter_tolerance = 1e-12;
+  // >= 0: only constants [0, num_fitted) are fitted, the others stay fixed (template expansions
+  // with shared constants, template.h); -1 (the default): all of them. >= -1.
+  int num_fitted = -1;
+
+  bool IsValid(std::string* error) const;
+};
+
+// Options of RefitConstants (the full ceres::Problem refit of the final front).
+struct ConstantRefitOptions {
+  int max_iterations = 100;  // LM iterations (ceres max_num_iterations), >= 1
+  double max_seconds = 0;    // > 0 bounds the solver's wall time; 0 (the default) = no bound
+  int num_fitted = -1;       // as ConstantFitOptions::num_fitted, >= -1
 
   bool IsValid(std::string* error) const;
 };
@@ -52,15 +65,16 @@ struct FitSummary {
   std::string BriefReport() const;
 };
 
-// Fits e->constants on (x, y). `rng` drives the restarts (may be null when restarts == 0).
-// num_fitted >= 0: only constants [0, num_fitted) are fitted, the others stay fixed (template
-// expansions with shared constants, template.h).
-FitSummary FitConstants(Expression* e, const DataView& x, const double* y,
-                        const ConstantFitOptions& options, Rng* rng, int num_fitted = -1);
+// Both entry points take the problem (the rows x and the targets y, x.rows of them), then the
+// options, then what they update: e, whose constants are the start and, when the loss improved,
+// the result (the status says which). They throw srmpc::Error for invalid options only.
 
-// Full ceres::Problem refit (LM, dense QR) of e->constants on (x, y). `max_seconds` > 0 bounds
-// the solver's wall time.
-FitSummary RefitConstants(Expression* e, const DataView& x, const double* y, int max_iterations,
-                          double max_seconds = 0, int num_fitted = -1);
+// Fits e->constants on (x, y). `rng` drives the restarts (may be null when restarts == 0).
+FitSummary FitConstants(const DataView& x, const double* y, const ConstantFitOptions& options,
+                        Rng* rng, Expression* e);
+
+// Full ceres::Problem refit (LM, dense QR) of e->constants on (x, y).
+FitSummary RefitConstants(const DataView& x, const double* y, const ConstantRefitOptions& options,
+                          Expression* e);
 
 }  // namespace srmpc::sr

@@ -104,22 +104,11 @@ inline void JetTranscendentalLoop(Op op, ceres::Jet<double, N>* a, int m) {
   }
 }
 
+// The trigonometric and hyperbolic operators, element by element (std:: or Jet overloads).
 template <typename T>
-inline void UnaryLoop(Op op, T* a, int m) {
-  if constexpr (std::is_same_v<T, double>) {
-    if (op == Op::kSin || op == Op::kCos) return fast::SinCosInPlace(a, m, op == Op::kCos);
-    if (op == Op::kExp) return fast::ExpInPlace(a, m);
-    if (op == Op::kLog) return fast::LogInPlace(a, m);
-  } else if constexpr (IsJet<T>::value) {
-    if (op == Op::kSin || op == Op::kCos || op == Op::kExp || op == Op::kLog)
-      return JetTranscendentalLoop(op, a, m);
-  }
-  using std::abs, std::cos, std::cosh, std::exp, std::log, std::sin, std::sinh, std::sqrt, std::tan,
-      std::tanh;
+inline void TrigonometricLoop(Op op, T* a, int m) {
+  using std::cos, std::cosh, std::sin, std::sinh, std::tan, std::tanh;
   switch (op) {
-    case Op::kNeg:
-      for (int i = 0; i < m; ++i) a[i] = -a[i];
-      break;
     case Op::kSin:
       for (int i = 0; i < m; ++i) a[i] = sin(a[i]);
       break;
@@ -137,6 +126,19 @@ inline void UnaryLoop(Op op, T* a, int m) {
       break;
     case Op::kTanh:
       for (int i = 0; i < m; ++i) a[i] = tanh(a[i]);
+      break;
+    default:
+      break;
+  }
+}
+
+// The algebraic unary operators (powers, roots, sign) and exp/log, element by element.
+template <typename T>
+inline void AlgebraicLoop(Op op, T* a, int m) {
+  using std::abs, std::exp, std::log, std::sqrt;
+  switch (op) {
+    case Op::kNeg:
+      for (int i = 0; i < m; ++i) a[i] = -a[i];
       break;
     case Op::kExp:
       for (int i = 0; i < m; ++i) a[i] = exp(a[i]);
@@ -171,6 +173,27 @@ inline void UnaryLoop(Op op, T* a, int m) {
     default:
       break;
   }
+}
+
+inline bool IsTrigonometric(Op op) {
+  return op == Op::kSin || op == Op::kCos || op == Op::kTan || op == Op::kSinh || op == Op::kCosh ||
+         op == Op::kTanh;
+}
+
+// a[i] = op(a[i]). sin, cos, exp and log of doubles and Jets go through the vectorised kernels
+// (fast_math.h); the others element by element.
+template <typename T>
+inline void UnaryLoop(Op op, T* a, int m) {
+  if constexpr (std::is_same_v<T, double>) {
+    if (op == Op::kSin || op == Op::kCos) return fast::SinCosInPlace(a, m, op == Op::kCos);
+    if (op == Op::kExp) return fast::ExpInPlace(a, m);
+    if (op == Op::kLog) return fast::LogInPlace(a, m);
+  } else if constexpr (IsJet<T>::value) {
+    if (op == Op::kSin || op == Op::kCos || op == Op::kExp || op == Op::kLog)
+      return JetTranscendentalLoop(op, a, m);
+  }
+  if (IsTrigonometric(op)) return TrigonometricLoop(op, a, m);
+  AlgebraicLoop(op, a, m);
 }
 
 template <typename T>
@@ -258,11 +281,94 @@ inline bool MayHideNonFinite(Op op) {
          op == Op::kPow;
 }
 
+namespace internal {
+
+// Copies the constants (the override, or e's own) into cv; false when one is not finite.
+template <typename T>
+bool LoadConstants(const Expression& e, const T* constants, T* cv) {
+  for (std::size_t k = 0; k < e.constants.size(); ++k) {
+    cv[k] = constants ? constants[k] : T(e.constants[k]);
+    if (!ops::IsFiniteValue(cv[k])) return false;
+  }
+  return true;
+}
+
+// The rows of one block on the evaluation stack: slot s holds kBlockRows values from
+// slots + s * kBlockRows; `size` slots are in use; `rows` of each slot are valid.
+template <typename T>
+struct BlockStack {
+  T* slots;
+  int rows;
+  int size = 0;
+
+  T* Slot(int s) const { return slots + static_cast<std::size_t>(s) * kBlockRows; }
+};
+
+// The leaf e.nodes[*k] (a feature column of block `row0`, or a constant). A leaf followed by an
+// operator is consumed by it directly (no copy to the stack): for a binary operator the leaf is
+// its right operand, for a unary one its argument; *k then moves on to that operator. False on
+// a non-finite value the check before pow finds.
+template <typename T>
+bool EvaluateLeaf(const Expression& e, const DataView& x, const T* cv, std::int64_t row0, int* k,
+                  BlockStack<T>* stack) {
+  const int n = static_cast<int>(e.nodes.size());
+  const int m = stack->rows;
+  const Node& node = e.nodes[*k];
+  const bool is_var = node.op == Op::kVariable;
+  const double* col = is_var ? x.column(node.index) + row0 : nullptr;
+  const T c = is_var ? T(0.0) : cv[node.index];
+  const Node* next = *k + 1 < n ? &e.nodes[*k + 1] : nullptr;
+  if (next && next->arity == 2) {
+    T* a = stack->Slot(stack->size - 1);
+    if (next->op == Op::kPow && !AllFinite(a, m)) return false;
+    if (is_var) {
+      BinaryColumnLoop(next->op, a, col, m);
+    } else {
+      BinaryScalarLoop(next->op, a, c, m);
+    }
+    ++*k;
+    return true;
+  }
+  T* dst = stack->Slot(stack->size);
+  if (is_var) {
+    for (int i = 0; i < m; ++i) dst[i] = T(col[i]);
+  } else {
+    std::fill(dst, dst + m, c);
+  }
+  ++stack->size;
+  if (next && next->arity == 1) {
+    UnaryLoop(next->op, dst, m);
+    ++*k;
+  }
+  return true;
+}
+
+// An operator node on the top one or two slots; false when an argument of an operator that
+// may hide a non-finite value (MayHideNonFinite) is not finite.
+template <typename T>
+bool EvaluateOperator(const Node& node, BlockStack<T>* stack) {
+  const int m = stack->rows;
+  if (node.arity == 1) {
+    T* a = stack->Slot(stack->size - 1);
+    if (MayHideNonFinite(node.op) && !AllFinite(a, m)) return false;
+    UnaryLoop(node.op, a, m);
+    return true;
+  }
+  T* a = stack->Slot(stack->size - 2);
+  T* r = a + kBlockRows;
+  if (MayHideNonFinite(node.op)) {
+    if (!AllFinite(r, m)) return false;
+    if (node.op == Op::kPow && !AllFinite(a, m)) return false;
+  }
+  BinaryLoop(node.op, a, r, m);
+  --stack->size;
+  return true;
+}
+
 // Evaluates `e` on rows [0, x.rows) into out[0 .. x.rows). `constants` overrides e.constants
 // (size e.constants.size()); pass nullptr to use e.constants. The feature values must be
 // finite (Dataset guarantees it). Returns false when a non-finite value appears anywhere in
 // the evaluation (out is then partially written).
-namespace internal {
 template <typename T>
 bool EvaluateBatchGeneric(const Expression& e, const DataView& x, const T* constants, T* out,
                           BatchScratch<T>* scratch) {
@@ -274,70 +380,23 @@ bool EvaluateBatchGeneric(const Expression& e, const DataView& x, const T* const
     cbig.resize(e.constants.size());
     cv = cbig.data();
   }
-  for (std::size_t k = 0; k < e.constants.size(); ++k) {
-    cv[k] = constants ? constants[k] : T(e.constants[k]);
-    if (!ops::IsFiniteValue(cv[k])) return false;
-  }
-  const int depth = StackDepth(e);
-  const std::size_t need = static_cast<std::size_t>(depth) * kBlockRows;
+  if (!LoadConstants(e, constants, cv)) return false;
+  const std::size_t need = static_cast<std::size_t>(StackDepth(e)) * kBlockRows;
   if (scratch->stack.size() < need) scratch->stack.resize(need);
-  T* stack = scratch->stack.data();
-  for (std::int64_t b = 0; b < x.rows; b += kBlockRows) {
-    const int m = static_cast<int>(std::min<std::int64_t>(kBlockRows, x.rows - b));
-    int sp = 0;
+  for (std::int64_t row0 = 0; row0 < x.rows; row0 += kBlockRows) {
+    BlockStack<T> stack{scratch->stack.data(),
+                        static_cast<int>(std::min<std::int64_t>(kBlockRows, x.rows - row0))};
     for (int k = 0; k < n; ++k) {
-      const Node& node = e.nodes[k];
-      if (node.arity == 0) {
-        // A leaf followed by an operator is consumed by it directly (no copy to the stack):
-        // for a binary operator the leaf is its right operand, for a unary one its argument.
-        const bool is_var = node.op == Op::kVariable;
-        const double* col = is_var ? x.column(node.index) + b : nullptr;
-        const T c = is_var ? T(0.0) : cv[node.index];
-        const Node* next = k + 1 < n ? &e.nodes[k + 1] : nullptr;
-        if (next && next->arity == 2) {
-          T* a = stack + static_cast<std::size_t>(sp - 1) * kBlockRows;
-          if (next->op == Op::kPow && !internal::AllFinite(a, m)) return false;
-          if (is_var) {
-            internal::BinaryColumnLoop(next->op, a, col, m);
-          } else {
-            internal::BinaryScalarLoop(next->op, a, c, m);
-          }
-          ++k;
-          continue;
-        }
-        T* dst = stack + static_cast<std::size_t>(sp) * kBlockRows;
-        if (is_var) {
-          for (int i = 0; i < m; ++i) dst[i] = T(col[i]);
-        } else {
-          std::fill(dst, dst + m, c);
-        }
-        ++sp;
-        if (next && next->arity == 1) {
-          internal::UnaryLoop(next->op, dst, m);
-          ++k;
-        }
-        continue;
-      }
-      if (node.arity == 1) {
-        T* a = stack + static_cast<std::size_t>(sp - 1) * kBlockRows;
-        if (MayHideNonFinite(node.op) && !internal::AllFinite(a, m)) return false;
-        internal::UnaryLoop(node.op, a, m);
-      } else {
-        T* a = stack + static_cast<std::size_t>(sp - 2) * kBlockRows;
-        T* r = a + kBlockRows;
-        if (MayHideNonFinite(node.op)) {
-          if (!internal::AllFinite(r, m)) return false;
-          if (node.op == Op::kPow && !internal::AllFinite(a, m)) return false;
-        }
-        internal::BinaryLoop(node.op, a, r, m);
-        --sp;
-      }
+      const bool ok = e.nodes[k].arity == 0 ? EvaluateLeaf(e, x, cv, row0, &k, &stack)
+                                            : EvaluateOperator(e.nodes[k], &stack);
+      if (!ok) return false;
     }
-    if (!internal::AllFinite(stack, m)) return false;
-    std::copy(stack, stack + m, out + b);
+    if (!AllFinite(stack.slots, stack.rows)) return false;
+    std::copy(stack.slots, stack.slots + stack.rows, out + row0);
   }
   return true;
 }
+
 }  // namespace internal
 
 template <typename T>

@@ -70,8 +70,8 @@ Expression ExpandTemplate(const TemplateSpec& t, const TemplateParts& p);
 // The same tree with shared constants: constants = [sub 0's, sub 1's, ..., parameters, fixed
 // numbers], each copy of a sub-expression's constant node refers to the one entry, and
 // *num_free (if not null) = the number of sub-expression constants and parameters, the prefix a
-// constant fit may change (FitConstants / RefitConstants with num_fitted). Evaluates exactly as
-// ExpandTemplate's tree.
+// constant fit may change (FitConstants / RefitConstants with options.num_fitted). Evaluates
+// exactly as ExpandTemplate's tree.
 Expression ExpandTemplateShared(const TemplateSpec& t, const TemplateParts& p, int* num_free);
 // The free constants (sub-expressions' constants in order, then the parameters) and their count.
 std::vector<double> FreeConstants(const TemplateParts& p);
@@ -87,11 +87,12 @@ bool CheckTemplateParts(const TemplateSpec& t, const TemplateParts& p, std::stri
 
 // Constant fits of a templated member: the shared expansion's free constants (every
 // sub-expression constant is one parameter however many calls copy it, plus p1, p2, ...) are
-// fitted together, and written back into *p when the loss improved.
-FitSummary FitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
-                                const double* y, const ConstantFitOptions& options, Rng* rng);
-FitSummary RefitTemplateConstants(const TemplateSpec& t, TemplateParts* p, const DataView& x,
-                                  const double* y, int max_iterations, double max_seconds = 0);
+// fitted together, and written back into *p when the loss improved. The options' num_fitted is
+// ignored (the template decides which constants are free).
+FitSummary FitTemplateConstants(const TemplateSpec& t, const DataView& x, const double* y,
+                                const ConstantFitOptions& options, Rng* rng, TemplateParts* p);
+FitSummary RefitTemplateConstants(const TemplateSpec& t, const DataView& x, const double* y,
+                                  const ConstantRefitOptions& options, TemplateParts* p);
 
 // Text forms. PartsToString: "G(a0, a1) = a0 * a1 + 0.5; p1 = 2" (infix, round-trip numbers).
 std::string PartsToString(const TemplateSpec& t, const TemplateParts& p);
