@@ -59,43 +59,57 @@ Grammar::Grammar(const SearchOptions& o, int nf)
   }
 }
 
+namespace {
+
+// The constraints on the complexity of each operator's arguments (PySR `constraints`).
+bool ArgumentsWithinLimits(const Grammar& g, const Expression& e) {
+  for (int i = 0; i < e.size(); ++i) {
+    const Node& n = e.nodes[i];
+    const int op = static_cast<int>(n.op);
+    if (n.arity == 1 && g.unary_limit[op] >= 0 &&
+        Complexity(e, i - 1, g.weights) > g.unary_limit[op]) {
+      return false;
+    }
+    if (n.arity != 2) continue;
+    for (int k = 0; k < 2; ++k) {
+      if (g.binary_limit[op][k] >= 0 &&
+          Complexity(e, e.Child(i, k), g.weights) > g.binary_limit[op][k]) {
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+// One nesting rule (PySR `nested_constraints`): below each `outer` node, at most `max` `inner`
+// nodes on any path. count (e.size() entries, scratch) gets, per node, the most `inner` nodes
+// on a path from it down to a leaf.
+bool NestingWithinLimit(const Grammar::Nested& rule, const Expression& e, std::vector<int>* count) {
+  for (int i = 0; i < e.size(); ++i) {
+    const Node& n = e.nodes[i];
+    int best = 0;
+    for (int k = 0; k < n.arity; ++k) best = std::max(best, (*count)[e.Child(i, k)]);
+    (*count)[i] = best + (n.op == rule.inner);
+    if (n.op != rule.outer) continue;
+    for (int k = 0; k < n.arity; ++k) {
+      if ((*count)[e.Child(i, k)] > rule.max) return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
 bool Grammar::Valid(const Expression& e, int maxsize, int* complexity) const {
   const int cx = Complexity(e, weights);
   if (complexity) *complexity = cx;
   if (cx > maxsize) return false;
   if (maxdepth > 0 && Depth(e) > maxdepth) return false;
-  if (has_arg_limits) {
-    for (int i = 0; i < e.size(); ++i) {
-      const Node& n = e.nodes[i];
-      const int op = static_cast<int>(n.op);
-      if (n.arity == 1 && unary_limit[op] >= 0 && Complexity(e, i - 1, weights) > unary_limit[op]) {
-        return false;
-      }
-      if (n.arity == 2) {
-        for (int k = 0; k < 2; ++k) {
-          if (binary_limit[op][k] >= 0 &&
-              Complexity(e, e.Child(i, k), weights) > binary_limit[op][k]) {
-            return false;
-          }
-        }
-      }
-    }
-  }
+  if (has_arg_limits && !ArgumentsWithinLimits(*this, e)) return false;
   if (!nested.empty()) {
     std::vector<int> count(e.size());
     for (const Nested& rule : nested) {
-      // count[i] = max number of `inner` nodes on a path from i down to a leaf.
-      for (int i = 0; i < e.size(); ++i) {
-        const Node& n = e.nodes[i];
-        int best = 0;
-        for (int k = 0; k < n.arity; ++k) best = std::max(best, count[e.Child(i, k)]);
-        count[i] = best + (n.op == rule.inner);
-        if (n.op == rule.outer) {
-          for (int k = 0; k < n.arity; ++k) {
-            if (count[e.Child(i, k)] > rule.max) return false;
-          }
-        }
-      }
+      if (!NestingWithinLimit(rule, e, &count)) return false;
     }
   }
   return true;
