@@ -15,6 +15,7 @@ srmpc_add_library(narx
     src/output_set.cpp
     src/series_csv.cpp
     src/pipeline.cpp
+    src/front_dataset.cpp
     src/model.cpp
     src/predictor.cpp
     src/manifest.cpp

@@ -6,7 +6,7 @@ include(GoogleTest)
 add_library(srmpc_test_util STATIC common/test_util.cpp)
 add_library(srmpc::test_util ALIAS srmpc_test_util)
 target_include_directories(srmpc_test_util PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
-target_link_libraries(srmpc_test_util PUBLIC GTest::gtest)
+target_link_libraries(srmpc_test_util PUBLIC GTest::gtest srmpc::common)
 target_compile_definitions(srmpc_test_util PUBLIC
   SRMPC_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   SRMPC_TEST_DATA_DIR="${PROJECT_SOURCE_DIR}/tests/data"

@@ -19,6 +19,7 @@
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/narx/dataset_io.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
@@ -147,14 +148,18 @@ int RunBaseline(int argc, char** argv) {
   }
   return RunGuarded(argv[0], [&]() -> int {
     const fs::path dir = vm["dataset"].as<std::string>();
-    const nlohmann::json meta = ReadJsonFile(dir / "dataset.json");
+    const nlohmann::json meta_json = ReadJsonFile(dir / "dataset.json");
+    const JsonReader meta(meta_json, (dir / "dataset.json").string());
+    meta.RequireObject();
     const std::string target =
-        vm.count("target") ? vm["target"].as<std::string>() : meta.value("target", std::string());
+        vm.count("target") ? vm["target"].as<std::string>() : meta.String("target", "");
     if (target.empty()) throw srmpc::Error(dir.string() + ": no target (give --target)");
     const sr::DatasetBundle data = narx::LoadDatasetDir(dir, target);
+    const std::string values = meta.String("values", "scaled");
     std::optional<sr::Dataset> test;
-    if (meta.contains("splits") && meta["splits"].contains("test")) {
-      const fs::path p = dir / meta["splits"]["test"].get<std::string>();
+    const std::string test_file = meta.Object("splits").String("test", "");
+    if (!test_file.empty()) {
+      const fs::path p = dir / test_file;
       if (fs::exists(p)) {
         CsvReadOptions o;
         o.allow_non_finite = true;
@@ -219,7 +224,7 @@ int RunBaseline(int argc, char** argv) {
     }
     const nlohmann::json out = {{"dataset", dir.string()},
                                 {"target", target},
-                                {"values", meta.value("values", std::string("scaled"))},
+                                {"values", values},
                                 {"model",
                                  "y_t0 = y_t1 + G(u_t0) - G(u_t1), G polynomial of degree d (no "
                                  "constant), least squares on train"},
@@ -229,7 +234,7 @@ int RunBaseline(int argc, char** argv) {
       return kExitOk;
     }
     std::cout << "increment-polynomial baselines for " << target << " (" << dir.string() << ", "
-              << out["values"].get<std::string>() << " values)\n"
+              << values << " values)\n"
               << "template: " << tmpl << "\n";
     for (const auto& r : results) {
       auto f = [](const nlohmann::json& v) {

@@ -9,6 +9,7 @@
 #include "command.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/esp_model/model.h"
 #include "srmpc/esp_model/perturbation.h"
 #include "srmpc/narx/campaign.h"
@@ -73,9 +74,9 @@ int Run(int argc, char** argv) {
     if (vm.count("perturb")) {
       const std::string path = vm["perturb"].as<std::string>();
       perturbation_json = srmpc::ReadJsonFile(path);
-      if (!perturbation_json.is_object())
-        throw Error(path + ": a perturbation must be a JSON object");
-      for (const auto& [key, value] : perturbation_json.items()) {
+      const srmpc::JsonReader in(perturbation_json, path);
+      in.RequireObject();
+      for (const auto& [key, value] : in.Members()) {
         double* field = key == "wear"        ? &perturbation.wear
                         : key == "mu_scale"  ? &perturbation.mu_scale
                         : key == "rho_scale" ? &perturbation.rho_scale
@@ -84,9 +85,12 @@ int Run(int argc, char** argv) {
                         : key == "dpr_Pa"    ? &perturbation.dpr_Pa
                         : key == "dpm_Pa"    ? &perturbation.dpm_Pa
                                              : nullptr;
-        if (!field) throw Error(path + ": unknown key '" + key + "'");
-        if (!value.is_number()) throw Error(path + ": key '" + key + "' must be a number");
-        *field = value.get<double>();
+        if (!field) {
+          in.Fail(key, "unknown key '" + key +
+                           "' (a perturbation has wear, mu_scale, rho_scale, IP_scale, kc_scale, "
+                           "dpr_Pa, dpm_Pa)");
+        }
+        *field = value.AsNumber();
       }
       std::string error;
       if (!perturbation.IsValid(srmpc::esp::Parameters(), srmpc::esp::Disturbances(), &error)) {

@@ -15,6 +15,7 @@
 #include "command.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/ensemble_cover.h"
 #include "srmpc/rnmpc/robustness.h"
@@ -29,7 +30,8 @@ int SelectFromCampaign(const po::variables_map& vm) {
       std::filesystem::path(vm["campaign"].as<std::string>()) / "robustness.json";
   const nlohmann::json report = ReadJsonFile(path);
   CheckSchema(report, "srmpc.robustness", rnmpc::kRobustnessSchemaVersion, path.string());
-  const rnmpc::EnsembleChoice c = rnmpc::SelectEnsemble(report, vm["alpha"].as<double>());
+  const rnmpc::EnsembleChoice c =
+      rnmpc::SelectEnsemble(report, vm["alpha"].as<double>(), path.string());
   if (vm["json"].as<bool>()) {
     nlohmann::json j = {
         {"best", c.best}, {"chosen", c.chosen}, {"alpha", vm["alpha"].as<double>()}};
@@ -71,7 +73,9 @@ std::vector<std::filesystem::path> FrontFiles(const std::vector<std::string>& di
     for (const auto& e : std::filesystem::directory_iterator(d, ec)) {
       if (!e.is_regular_file() || e.path().extension() != ".json") continue;
       const nlohmann::json j = ReadJsonFile(e.path());
-      if (j.is_object() && j.value("schema", std::string()) == "srmpc.pareto_front")
+      // Other JSON files (manifests, options) are skipped, whatever their shape.
+      const JsonReader r(j, e.path().string());
+      if (r.IsObject() && r.Has("schema") && r.String("schema") == "srmpc.pareto_front")
         here.push_back(e.path());
     }
     if (ec) throw Error("--fronts: cannot list " + d + ": " + ec.message());

@@ -18,6 +18,7 @@
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/mpi/mpi.h"
+#include "srmpc/narx/dataset_io.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/pareto.h"
 #include "srmpc/sr_engine/progress.h"
@@ -181,16 +182,11 @@ int RunFit(int argc, char** argv) {
 
     const std::string target = vm["target"].as<std::string>();
     sr::DatasetBundle data = LoadFitData(vm, target);
-    if (options.loss_horizon > 1 && data.metadata.contains("dataset_json")) {
+    if (options.loss_horizon > 1 && vm.count("dataset")) {
       // Free runs need consecutive rows: the narx module's chronological split keeps them.
-      const auto& dj = data.metadata["dataset_json"];
-      const std::string method =
-          dj.contains("split") && dj["split"].is_object() ? dj["split"].value("method", "") : "";
-      if (method != "chrono") {
-        throw srmpc::Error(
-            "loss_horizon > 1 needs a data set with a chronological split (this one: '" + method +
-            "')");
-      }
+      const fs::path meta = fs::path(vm["dataset"].as<std::string>()) / "dataset.json";
+      narx::RequireChronologicalSplit(JsonReader(data.metadata["dataset_json"], meta.string()),
+                                      "loss_horizon > 1 (free-run losses)");
     }
 
     sr::RunControl control;

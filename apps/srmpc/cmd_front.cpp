@@ -1,6 +1,7 @@
 // `srmpc front <action>`: work with Pareto-front JSON files. Actions are sub-subcommands in
 // the table below: show, select (one member, optionally as a one-member front), export (C,
-// LaTeX, sympy or infix) and import (a hand-typed equation becomes a one-member front).
+// LaTeX, sympy or infix), import (a hand-typed equation becomes a one-member front) and upgrade
+// (a front rewritten in the current schema version).
 #include <cctype>
 #include <cmath>
 #include <iostream>
@@ -13,6 +14,7 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/version.h"
+#include "srmpc/narx/front_dataset.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/export.h"
@@ -94,6 +96,7 @@ std::string Fmt(double v) { return std::isfinite(v) ? sr::FormatNumber(v) : "n/a
 sr::ParetoFront OneMemberFront(const sr::ParetoFront& front, int index,
                                const sr::MemberSelection& sel, const std::string& source) {
   sr::ParetoFront one = front;
+  one.dataset = narx::WithScalerOnce(front.dataset, source);  // written in the current form
   one.members = {front.members[index]};
   one.search["selected_from"] = {{"file", source},
                                  {"selection", sel.ToJson()},
@@ -370,6 +373,37 @@ int RunImport(int argc, char** argv) {
   });
 }
 
+// Rewrites a front file in the current schema version through the library (sr::ReadFront,
+// sr::WriteFront): the dataset's scaler stored once (narx::WithScalerOnce); members, options
+// and metadata are kept as read.
+int RunUpgrade(int argc, char** argv) {
+  po::options_description flags("srmpc front upgrade flags");
+  flags.add_options()("front", po::value<std::string>()->required(), "Pareto-front JSON file")(
+      "out", po::value<std::string>()->required(), "the upgraded front (not the input file)");
+  po::positional_options_description positional;
+  positional.add("front", 1);
+  po::variables_map vm;
+  int exit_code = kExitOk;
+  if (!ParseFlags(argv[0], "FRONT.json --out NEW.json", flags, argc, argv, &vm, &exit_code,
+                  &positional)) {
+    return exit_code;
+  }
+  return RunGuarded(argv[0], [&]() -> int {
+    const std::string source = vm["front"].as<std::string>();
+    const std::string out = vm["out"].as<std::string>();
+    OutputGuard guard;
+    guard.Input("--front", source);
+    guard.Output("--out", out);
+    guard.Check();
+    sr::ParetoFront front = sr::ReadFront(source);
+    front.dataset = narx::WithScalerOnce(front.dataset, source);
+    sr::WriteFront(out, front);
+    std::cerr << argv[0] << ": wrote " << out << " (schema version " << sr::kParetoSchemaVersion
+              << ")\n";
+    return kExitOk;
+  });
+}
+
 using Action = int (*)(int, char**);
 const std::map<std::string, std::pair<Action, const char*>>& Actions() {
   static const std::map<std::string, std::pair<Action, const char*>> table = {
@@ -381,6 +415,7 @@ const std::map<std::string, std::pair<Action, const char*>>& Actions() {
       {"import",
        {RunImport,
         "a hand-typed equation becomes a one-member front, losses computed on the data"}},
+      {"upgrade", {RunUpgrade, "rewrite a front in the current schema version (--out)"}},
   };
   return table;
 }

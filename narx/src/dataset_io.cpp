@@ -1,6 +1,8 @@
 #include "srmpc/narx/dataset_io.h"
 
 #include <algorithm>
+#include <limits>
+#include <optional>
 #include <set>
 
 #include "format.h"
@@ -198,38 +200,40 @@ CsvTable ReadFitTable(const fs::path& p) {
 
 }  // namespace
 
+namespace {
+
+// The columns LoadDatasetDir never uses as features: every current-time target "<output>_t0"
+// of "outputs"; without "outputs", every column ending in "_t0".
+std::set<std::string> ExcludedColumns(const JsonReader& meta, const CsvTable& train) {
+  std::set<std::string> excluded;
+  if (meta.Has("outputs")) {
+    for (const std::string& o : meta.StringArray("outputs")) excluded.insert(o + "_t0");
+    return excluded;
+  }
+  for (const auto& c : train.columns) {
+    if (c.size() > 3 && c.compare(c.size() - 3, 3, "_t0") == 0) excluded.insert(c);
+  }
+  return excluded;
+}
+
+}  // namespace
+
 sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target) {
   const auto meta_path = dir / "dataset.json";
   if (!std::filesystem::exists(meta_path)) {
     throw Error(dir.string() + ": not a dataset folder (no dataset.json)");
   }
-  const nlohmann::json meta = ReadJsonFile(meta_path);
-  const std::string where = meta_path.string();
-  if (!meta.is_object()) throw Error(where + ": expected a JSON object");
-  if (meta.contains("schema") && meta["schema"] != "srmpc.dataset") {
-    throw Error(where + ": schema is " + meta["schema"].dump() + ", expected \"srmpc.dataset\"");
+  const nlohmann::json meta_json = ReadJsonFile(meta_path);
+  const JsonReader meta(meta_json, meta_path.string());
+  meta.RequireObject();
+  if (meta.Has("schema") && meta.String("schema") != kDatasetSchema) {
+    meta.Fail("schema", "must be \"" + std::string(kDatasetSchema) + "\" (got " +
+                            meta_json["schema"].dump() + ")");
   }
-  if (!meta.contains("splits") || !meta["splits"].is_object()) {
-    throw Error(where + ": missing object 'splits'");
-  }
-  const auto& splits = meta["splits"];
-  if (!splits.contains("train") || !splits["train"].is_string()) {
-    throw Error(where + ": 'splits.train' must name the training CSV");
-  }
-  const auto train_path = dir / splits["train"].get<std::string>();
+  const JsonReader splits = meta.Object("splits");
+  const auto train_path = dir / splits.String("train");
   const CsvTable train_table = ReadFitTable(train_path);
-  // Exclude every current-time target column "<output>_t0"; without "outputs", exclude columns
-  // ending in "_t0" other than the target.
-  std::set<std::string> excluded;
-  if (meta.contains("outputs") && meta["outputs"].is_array()) {
-    for (const auto& o : meta["outputs"]) {
-      if (o.is_string()) excluded.insert(o.get<std::string>() + "_t0");
-    }
-  } else {
-    for (const auto& c : train_table.columns) {
-      if (c.size() > 3 && c.compare(c.size() - 3, 3, "_t0") == 0) excluded.insert(c);
-    }
-  }
+  const std::set<std::string> excluded = ExcludedColumns(meta, train_table);
   if (train_table.FindColumn(target) < 0) {
     throw Error(train_path.string() + ": unknown target column '" + target + "'");
   }
@@ -239,23 +243,44 @@ sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::st
   }
   sr::DatasetBundle b;
   b.train = sr::DatasetFromTable(train_table, target, features);
-  if (splits.contains("validation") && splits["validation"].is_string()) {
-    const auto vp = dir / splits["validation"].get<std::string>();
-    if (std::filesystem::exists(vp)) {
-      const CsvTable vt = ReadFitTable(vp);
-      // A split may be header-only (e.g. stratified splits with a zero fraction): no validation.
-      if (!vt.rows.empty()) b.validation = sr::DatasetFromTable(vt, target, features);
-    }
+  const std::string validation = splits.String("validation", "");
+  if (!validation.empty() && std::filesystem::exists(dir / validation)) {
+    const CsvTable vt = ReadFitTable(dir / validation);
+    // A split may be header-only (e.g. stratified splits with a zero fraction): no validation.
+    if (!vt.rows.empty()) b.validation = sr::DatasetFromTable(vt, target, features);
   }
-  b.metadata = {{"source", "dataset_dir"},
-                {"dir", dir.string()},
-                {"target", target},
-                {"features", features},
-                {"n_train", b.train.rows},
-                {"n_validation", b.validation ? b.validation->rows : 0},
-                {"scaler", meta.contains("scaler") ? meta["scaler"] : nlohmann::json()},
-                {"dataset_json", meta}};
+  // The data set's scaler is stored once, inside the verbatim copy of dataset.json (front
+  // schema v3; docs/formats.md, "Pareto-front JSON").
+  b.metadata = {{"source", "dataset_dir"},  {"dir", dir.string()},
+                {"target", target},         {"features", features},
+                {"n_train", b.train.rows},  {"n_validation", b.validation ? b.validation->rows : 0},
+                {"dataset_json", meta_json}};
   return b;
+}
+
+void RequireChronologicalSplit(const JsonReader& meta, const std::string& purpose) {
+  const std::optional<JsonReader> split = meta.OptionalObject("split");
+  const std::string method = split ? split->String("method", "") : "";
+  if (method != "chrono") {
+    meta.Fail("split.method", "must be \"chrono\" (got \"" + method + "\"); " + purpose +
+                                  " needs a chronological split (srmpc narx --split chrono), "
+                                  "whose rows are consecutive in time");
+  }
+  if (!split->Bool("rows_in_time_order", true)) {
+    split->Fail("rows_in_time_order", "must be true (" + purpose + " needs rows in time order)");
+  }
+}
+
+void RequireChronologicalSplit(const LoadedDataset& data, const std::string& purpose) {
+  RequireChronologicalSplit(JsonReader(data.meta, (data.dir / "dataset.json").string()), purpose);
+}
+
+long FirstTargetSample(const LoadedDataset& data) {
+  const JsonReader meta(data.meta, (data.dir / "dataset.json").string());
+  const std::optional<JsonReader> lags = meta.OptionalObject("lags");
+  return lags ? static_cast<long>(
+                    lags->Integer("first_target_sample", 0, 0, std::numeric_limits<long>::max()))
+              : 0L;
 }
 
 }  // namespace srmpc::narx

@@ -16,22 +16,6 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-// The multi-step prediction needs consecutive samples: only a chronological split keeps them.
-void RequireChronological(const LoadedDataset& data) {
-  const std::string meta_file = (data.dir / "dataset.json").string();
-  const nlohmann::json& meta = data.meta;
-  const std::string method = meta.contains("split") && meta["split"].is_object()
-                                 ? meta["split"].value("method", std::string())
-                                 : "";
-  if (method != "chrono") {
-    throw Error(meta_file + ": split.method is '" + method +
-                "'; multi-step predictions need a chronological split (srmpc narx --split chrono)");
-  }
-  if (meta["split"].contains("rows_in_time_order") && meta["split"]["rows_in_time_order"] != true) {
-    throw Error(meta_file + ": split.rows_in_time_order is not true");
-  }
-}
-
 // Physical value of `table` row r, column c, of `variable`.
 double Physical(const LoadedDataset& data, const CsvTable& table, int r, int c,
                 const std::string& variable) {
@@ -69,7 +53,7 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
                                            const HorizonErrorOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error("horizon error options: " + error);
-  RequireChronological(data);
+  RequireChronologicalSplit(data, "a multi-step prediction");
   const CsvTable& table = options.split == "test" ? data.test : data.validation;
   const std::string csv = (data.dir / (options.split + ".csv")).string();
   const int n = static_cast<int>(table.rows.size());
@@ -91,7 +75,7 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
     const int c = table.RequireColumn(reg.name);
     for (int r = 0; r < n; ++r) {
       x[static_cast<std::size_t>(i) * n + r] =
-          (Physical(data, table, r, c, reg.variable) - reg.offset) / reg.scale;
+          reg.scaling.Scale(Physical(data, table, r, c, reg.variable));
     }
   }
   double ymin = kInf, ymax = -kInf;
@@ -99,7 +83,7 @@ HorizonErrorSummary HorizonPredictionError(const NarxModel& model, const LoadedD
     const double phys = Physical(data, table, r, target_col, out);
     ymin = std::min(ymin, phys);
     ymax = std::max(ymax, phys);
-    y[r] = (phys - model.output_offset()) / model.output_scale();
+    y[r] = model.output_scaling().Scale(phys);
   }
 
   HorizonErrorSummary s;

@@ -17,6 +17,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_reader.h"
+#include "srmpc/narx/front_dataset.h"
 #include "srmpc/narx/scaler.h"
 #include "srmpc/sr_engine/interpreter.h"
 #include "srmpc/sr_engine/parser.h"
@@ -26,33 +27,16 @@ namespace {
 
 using Jet = ceres::Jet<double, kJetWidth>;
 
-// The dataset.json a front was fitted on. `srmpc fit --dataset` stores it under
-// "dataset_json" next to a copy of the scaler; a front whose "dataset" object is the
-// dataset.json itself (hand-made, older files) is accepted too.
-const nlohmann::json& DatasetJsonOf(const nlohmann::json& front_dataset) {
-  if (front_dataset.is_object() && front_dataset.contains("dataset_json") &&
-      front_dataset["dataset_json"].is_object()) {
-    return front_dataset["dataset_json"];
-  }
-  return front_dataset;
-}
-
 // Output variables of a dataset: "outputs", every variables[] entry of kind "output", and the
 // variable of the target ("H" of "H_t0").
-std::set<std::string> OutputVariables(const nlohmann::json& ds,
-                                      const std::string& target_variable) {
+std::set<std::string> OutputVariables(const JsonReader& ds, const std::string& target_variable) {
   std::set<std::string> out;
-  if (ds.contains("outputs") && ds["outputs"].is_array()) {
-    for (const auto& o : ds["outputs"]) {
-      if (o.is_string()) out.insert(o.get<std::string>());
-    }
+  if (ds.Has("outputs")) {
+    for (const std::string& o : ds.StringArray("outputs")) out.insert(o);
   }
-  if (ds.contains("variables") && ds["variables"].is_array()) {
-    for (const auto& v : ds["variables"]) {
-      if (v.is_object() && v.value("kind", "") == "output" && v.contains("name") &&
-          v["name"].is_string()) {
-        out.insert(v["name"].get<std::string>());
-      }
+  if (ds.Has("variables")) {
+    for (const JsonReader& v : ds.Array("variables").Elements()) {
+      if (v.RequireObject().String("kind", "") == "output") out.insert(v.String("name"));
     }
   }
   if (!target_variable.empty()) out.insert(target_variable);
@@ -61,32 +45,22 @@ std::set<std::string> OutputVariables(const nlohmann::json& ds,
 
 // Every variable the dataset knows about (variables[].name, the scaler's variables, outputs);
 // empty when the metadata lists none, in which case only the scaler decides.
-std::set<std::string> KnownVariables(const nlohmann::json& ds, const nlohmann::json* scaler) {
+std::set<std::string> KnownVariables(const JsonReader& ds, const FrontScalerJson& scaler,
+                                     const std::string& where) {
   std::set<std::string> known;
-  if (ds.contains("variables") && ds["variables"].is_array()) {
-    for (const auto& v : ds["variables"]) {
-      if (v.is_object() && v.contains("name") && v["name"].is_string())
-        known.insert(v["name"].get<std::string>());
+  if (ds.Has("variables")) {
+    for (const JsonReader& v : ds.Array("variables").Elements()) {
+      known.insert(v.RequireObject().String("name"));
     }
   }
-  if (scaler && scaler->contains("variables") && (*scaler)["variables"].is_object()) {
-    for (const auto& [name, v] : (*scaler)["variables"].items()) known.insert(name);
+  // The scaler's names count even for a raw data set, whose scaler is not applied.
+  if (scaler.json) {
+    const JsonReader s(*scaler.json, where, scaler.path);
+    if (const auto vars = s.RequireObject().OptionalObject("variables")) {
+      for (const auto& [name, v] : vars->Members()) known.insert(name);
+    }
   }
   return known;
-}
-
-// The scaler object of a front's dataset metadata and its JSON path: the dataset.json's own
-// ("dataset.dataset_json.scaler"), else the copy beside it ("dataset.scaler"); null when none.
-std::pair<const nlohmann::json*, std::string> ScalerJsonOf(const nlohmann::json& front_dataset,
-                                                           const nlohmann::json& ds) {
-  const bool nested = &ds != &front_dataset;
-  if (ds.contains("scaler") && ds["scaler"].is_object()) {
-    return {&ds["scaler"], nested ? "dataset.dataset_json.scaler" : "dataset.scaler"};
-  }
-  if (front_dataset.contains("scaler") && front_dataset["scaler"].is_object()) {
-    return {&front_dataset["scaler"], "dataset.scaler"};
-  }
-  return {nullptr, ""};
 }
 
 // The (offset, scale) of `variable`, read through the one Scaler.
@@ -120,33 +94,33 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
                            const std::string& source) {
   NarxModel m;
   m.source_ = source;
-  const nlohmann::json& ds = DatasetJsonOf(front_dataset);
-  if (!ds.is_object() || ds.empty()) {
+  const JsonReader ds = FrontDatasetReader(front_dataset, where);
+  if (!ds.IsObject() || ds.size() == 0) {
     throw Error(where +
                 ": the front has no dataset metadata (scaler, outputs); fit it with "
                 "`srmpc fit --dataset DIR` or add a \"dataset\" object");
   }
   std::string target_var;
   int target_lag = 0;
-  if (ds.contains("target_output") && ds["target_output"].is_string()) {
-    target_var = ds["target_output"].get<std::string>();
+  if (ds.Has("target_output")) {
+    target_var = ds.String("target_output");
   } else if (!ParseRegressorName(target, &target_var, &target_lag) || target_lag != 0) {
     throw Error(where + ": target '" + target + "' is not of the form <output>_t0");
   }
   m.output_ = target_var;
 
   // Raw-valued datasets were fitted on physical values: the model needs no scaler.
-  const bool scaled = ds.value("values", std::string("scaled")) != "raw";
-  const auto [scaler_json, scaler_path] = ScalerJsonOf(front_dataset, ds);
-  if (scaled && !(scaler_json && scaler_json->contains("variables"))) {
+  const bool scaled = ds.String("values", "scaled") != "raw";
+  const FrontScalerJson scaler_json = FindFrontScaler(front_dataset, where);
+  if (scaled && !(scaler_json.json && scaler_json.json->contains("variables"))) {
     throw Error(where +
                 ": dataset.scaler.variables is missing (the front's values are scaled, so "
                 "the runtime needs the dataset's scaler)");
   }
   const Scaler scaler =
-      scaled ? Scaler::FromJson(JsonReader(*scaler_json, where, scaler_path)) : Scaler();
+      scaled ? Scaler::FromJson(JsonReader(*scaler_json.json, where, scaler_json.path)) : Scaler();
   const std::set<std::string> outputs = OutputVariables(ds, target_var);
-  const std::set<std::string> known = KnownVariables(ds, scaler_json);
+  const std::set<std::string> known = KnownVariables(ds, scaler_json, where);
 
   if (features.size() > static_cast<std::size_t>(kMaxRegressors)) {
     throw Error(where + ": " + std::to_string(features.size()) +
@@ -170,18 +144,11 @@ NarxModel NarxModel::Build(const sr::Expression& expr, int complexity,
       throw Error(where + ": feature '" + name +
                   "' is a current output value; a NARX regressor needs lag >= 1");
     }
-    if (scaled) {
-      const VariableScale& v = ScaleOf(scaler, r.variable, where);
-      r.offset = v.offset;
-      r.scale = v.scale;
-    }
+    // The runtime's per-regressor copy of the Scaler's entry (identity for raw data sets).
+    if (scaled) r.scaling = ScaleOf(scaler, r.variable, where);
     m.regressors_.push_back(r);
   }
-  if (scaled) {
-    const VariableScale& y = ScaleOf(scaler, target_var, where);
-    m.y_offset_ = y.offset;
-    m.y_scale_ = y.scale;
-  }
+  if (scaled) m.y_scaling_ = ScaleOf(scaler, target_var, where);
 
   std::string error;
   if (!sr::IsWellFormed(expr, static_cast<int>(features.size()), &error)) {
@@ -223,16 +190,10 @@ NarxModel NarxModel::FromFile(const std::filesystem::path& front_file,
 
 NarxModel NarxModel::FromInfix(const std::string& equation, const nlohmann::json& dataset_meta,
                                bool scaled, const std::string& source) {
-  if (!dataset_meta.is_object() || !dataset_meta.contains("features") ||
-      !dataset_meta["features"].is_array()) {
-    throw Error(source + ": the dataset metadata needs a 'features' array (the regressor names)");
-  }
-  std::vector<std::string> features;
-  for (const auto& f : dataset_meta["features"]) {
-    if (!f.is_string()) throw Error(source + ": 'features' must hold strings");
-    features.push_back(f.get<std::string>());
-  }
-  const std::string target = dataset_meta.value("target", std::string());
+  const JsonReader in(dataset_meta, source);
+  in.RequireObject();
+  const std::vector<std::string> features = in.StringArray("features");
+  const std::string target = in.String("target", "");
   sr::Expression expr;
   try {
     expr = sr::ParseInfix(equation, features);
@@ -276,9 +237,9 @@ int NarxModel::max_input_lag() const {
 double NarxModel::Evaluate(const double* x) const {
   std::array<double, kMaxRegressors> xs;
   const int n = num_regressors();
-  for (int i = 0; i < n; ++i) xs[i] = (x[i] - regressors_[i].offset) / regressors_[i].scale;
+  for (int i = 0; i < n; ++i) xs[i] = regressors_[i].scaling.Scale(x[i]);
   const double v = sr::EvaluateRow<double>(expr_, xs.data(), expr_.constants.data());
-  return y_offset_ + y_scale_ * v;
+  return y_scaling_.Unscale(v);
 }
 
 double NarxModel::ValueAndGradient(const double* x, double* grad) const {
@@ -296,16 +257,18 @@ double NarxModel::ValueAndGradient(const double* x, double* grad) const {
   double value = std::numeric_limits<double>::quiet_NaN();
   for (int start = 0; start < n; start += kJetWidth) {
     for (int i = 0; i < n; ++i) {
-      new (xj + i) Jet((x[i] - regressors_[i].offset) / regressors_[i].scale);
+      new (xj + i) Jet(regressors_[i].scaling.Scale(x[i]));
       if (i >= start && i < start + kJetWidth) xj[i].v[i - start] = 1.0;
     }
     const Jet r = sr::EvaluateRow<Jet>(expr_, xj, cj);
     value = r.a;
     const int end = std::min(n, start + kJetWidth);
     // Chain rule through the affine scalers: dy/dx_i = y_scale * dF/dxs_i / scale_i.
-    for (int i = start; i < end; ++i) grad[i] = y_scale_ * r.v[i - start] / regressors_[i].scale;
+    for (int i = start; i < end; ++i) {
+      grad[i] = y_scaling_.scale * r.v[i - start] / regressors_[i].scaling.scale;
+    }
   }
-  return y_offset_ + y_scale_ * value;
+  return y_scaling_.Unscale(value);
 }
 
 #pragma GCC diagnostic pop

@@ -1,6 +1,8 @@
 #include "srmpc/narx/pipeline.h"
 
 #include <algorithm>
+#include <limits>
+#include <optional>
 
 #include <tbb/task_arena.h>
 
@@ -12,6 +14,15 @@
 namespace srmpc::narx {
 namespace fs = std::filesystem;
 namespace {
+
+// Provenance copied from campaign.json into each data set's "source": an object member, {} when
+// absent.
+nlohmann::json ObjectOrEmpty(const JsonReader& in, const std::string& key) {
+  const std::optional<JsonReader> o = in.OptionalObject(key);
+  return o ? o->json() : nlohmann::json::object();
+}
+
+constexpr std::int64_t kMaxSamples = std::numeric_limits<std::int64_t>::max();
 
 double CampaignColumn(const CampaignSample& s, const std::string& column) {
   if (column == "t_s") return s.t_s;
@@ -117,11 +128,11 @@ OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& op
         nlohmann::json source = {{"kind", "campaign"},
                                  {"campaign", names[i]},
                                  {"campaign_dir", dirs[i].filename().string()},
-                                 {"seed", meta.value("seed", 0ull)},
-                                 {"box", meta.value("box", nlohmann::json::object())},
-                                 {"num_samples", meta.value("num_samples", 0)},
-                                 {"generator", meta.value("generator", nlohmann::json::object())},
-                                 {"campaign_producer", meta.value("producer", "")}};
+                                 {"seed", in.Unsigned("seed", 0)},
+                                 {"box", ObjectOrEmpty(in, "box")},
+                                 {"num_samples", in.Integer("num_samples", 0, 0, kMaxSamples)},
+                                 {"generator", ObjectOrEmpty(in, "generator")},
+                                 {"campaign_producer", in.String("producer", "")}};
         sets[i] = BuildDatasets(ts, options.dataset, source);
       } catch (const std::exception& e) {
         errors[i] = e.what();

@@ -67,20 +67,7 @@ namespace {
 
 // The split a validation reads: chronological (the free run needs consecutive rows) and not empty.
 const CsvTable& ChronologicalSplit(const LoadedDataset& data, const std::string& split) {
-  const std::string meta_file = (data.dir / "dataset.json").string();
-  const nlohmann::json& meta = data.meta;
-  const std::string method = meta.contains("split") && meta["split"].is_object()
-                                 ? meta["split"].value("method", std::string())
-                                 : "";
-  if (method != "chrono") {
-    throw Error(
-        meta_file + ": split.method is '" + method +
-        "'; the free-run validation needs a chronological split (srmpc narx --split chrono), "
-        "whose rows are consecutive in time");
-  }
-  if (meta["split"].contains("rows_in_time_order") && meta["split"]["rows_in_time_order"] != true) {
-    throw Error(meta_file + ": split.rows_in_time_order is not true");
-  }
+  RequireChronologicalSplit(data, "the free-run validation");
   const CsvTable& table = split == "test" ? data.test : data.validation;
   if (table.rows.empty()) {
     throw Error((data.dir / (split + ".csv")).string() + ": the " + split + " split has no rows");
@@ -284,7 +271,7 @@ ValidationSummary ValidateModel(const NarxModel& model, const LoadedDataset& dat
   ValidationSummary s;
   s.split = options.split;
   s.rows = run.n;
-  long first = data.meta.contains("lags") ? data.meta["lags"].value("first_target_sample", 0L) : 0L;
+  long first = FirstTargetSample(data);
   first += static_cast<long>(data.train.rows.size());
   if (options.split == "test") first += static_cast<long>(data.validation.rows.size());
   s.first_sample = first;

@@ -36,7 +36,7 @@ def test_model_matches_front_member_in_physical_units(models):
     names = model.regressors
     assert names == front.features
     rng = np.random.default_rng(0)
-    variables = doc["dataset"]["scaler"]["variables"]
+    variables = doc["dataset"]["dataset_json"]["scaler"]["variables"]  # front schema v3
     var = [n.rsplit("_t", 1)[0] for n in names]
     offs = np.array([variables[v]["offset"] for v in var])
     scales = np.array([variables[v]["scale"] for v in var])

@@ -5,11 +5,13 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <limits>
 #include <map>
 #include <set>
 #include <sstream>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/common/version.h"
 #include "srmpc/rnmpc/closed_loop.h"
@@ -321,13 +323,13 @@ void CollectFits(const narx::ModelsManifest& manifest, BenchReport* report) {
       row.loss = m.loss;
       row.validation_loss = m.validation_loss;
       row.equation = sr::ToInfix(m.expr, front.features);
-      row.status = front.search.value("status", std::string());
-      row.evaluations = front.search.value("evaluations", 0LL);
-      row.iterations = front.search.value("iterations", 0);
-      if (front.options.contains("timeout_in_seconds") &&
-          front.options["timeout_in_seconds"].is_number()) {
-        row.time_budget_s = front.options["timeout_in_seconds"].get<double>();
-      }
+      const std::string file = manifest.ResolveFront(model.front).string();
+      const JsonReader search(front.search, file, "search");
+      row.status = search.String("status", "");
+      row.evaluations = search.Integer("evaluations", 0, 0, std::numeric_limits<long long>::max());
+      row.iterations = search.Int("iterations", 0, 0, std::numeric_limits<int>::max());
+      row.time_budget_s = JsonReader(front.options, file, "options")
+                              .Number("timeout_in_seconds", row.time_budget_s);
       report->fits.push_back(row);
     }
   }

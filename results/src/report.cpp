@@ -15,6 +15,7 @@
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/common/process.h"
 #include "srmpc/common/summary.h"
 #include "srmpc/common/validation.h"
@@ -32,22 +33,6 @@ namespace {
 
 // The plot script's exit code for "matplotlib is missing" (scripts/plots/srmpc_plots.py).
 constexpr int kPlotExitNoMatplotlib = 3;
-
-// --- plots.json fields -------------------------------------------------------------------
-
-const json& Field(const json& j, const std::string& key, const std::string& file,
-                  const std::string& path) {
-  if (!j.is_object() || !j.contains(key)) {
-    throw Error(file + ": field '" + path + "' is missing");
-  }
-  return j.at(key);
-}
-
-std::string StringField(const json& j, const std::string& key, const std::string& file) {
-  const json& v = Field(j, key, file, key);
-  if (!v.is_string()) throw Error(file + ": field '" + key + "' is not a string");
-  return v.get<std::string>();
-}
 
 // --- formatting ------------------------------------------------------------------------
 
@@ -199,13 +184,12 @@ PlotResult DrawFigures(const std::vector<RunReport>& runs, const ReportOptions& 
   const fs::path manifest_path = scratch.path() / "plots.json";
   const json manifest = ReadJsonFile(manifest_path);
   CheckSchema(manifest, "srmpc.plots", 1, manifest_path.string());
-  const json& list = Field(manifest, "figures", manifest_path.string(), "figures");
-  if (!list.is_array()) throw Error(manifest_path.string() + ": field 'figures' is not an array");
-  for (const auto& f : list) {
+  for (const JsonReader& f :
+       JsonReader(manifest, manifest_path.string()).Array("figures").Elements()) {
     ReportFigure figure;
-    figure.group = StringField(f, "group", manifest_path.string());
-    figure.title = StringField(f, "title", manifest_path.string());
-    figure.png = ReadBytes(scratch.path() / StringField(f, "file", manifest_path.string()));
+    figure.group = f.String("group");
+    figure.title = f.String("title");
+    figure.png = ReadBytes(scratch.path() / f.String("file"));
     result.figures.push_back(std::move(figure));
   }
   return result;

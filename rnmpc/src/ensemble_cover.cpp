@@ -8,6 +8,7 @@
 #include <set>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/common/parallel.h"
 #include "srmpc/common/validation.h"
 #include "srmpc/esp_model/envelope.h"
@@ -48,39 +49,27 @@ long PopCount(const Bits& bits) {
   return n;
 }
 
-std::string TargetColumn(const narx::LoadedDataset& data) {
-  for (const auto& c : data.meta.at("columns")) {
-    if (c.value("role", std::string()) == "target") return c.at("name").get<std::string>();
+// The column whose "role" is "target" (columns[i].name of dataset.json).
+std::string TargetColumn(const JsonReader& meta) {
+  for (const JsonReader& c : meta.Array("columns").Elements()) {
+    if (c.String("role", "") == "target") return c.String("name");
   }
-  throw Error((data.dir / "dataset.json").string() + ": no column with role \"target\"");
-}
-
-void RequireChronological(const narx::LoadedDataset& data) {
-  const std::string file = (data.dir / "dataset.json").string();
-  const nlohmann::json& split = data.meta.contains("split") ? data.meta["split"] : nlohmann::json();
-  if (!split.is_object() || split.value("method", std::string()) != "chrono") {
-    throw Error(file +
-                ": split.method is not 'chrono'; free runs need rows in time order (srmpc narx "
-                "--split chrono)");
-  }
-  if (split.contains("rows_in_time_order") && split["rows_in_time_order"] != true) {
-    throw Error(file + ": split.rows_in_time_order is not true");
-  }
+  meta.Fail("columns", "has no entry with role \"target\"");
 }
 
 // The physical rows of one output's data set, all splits in time order.
 CoverSeries::Output ReadOutput(const fs::path& dir, const std::string& output, long* first_sample) {
   const narx::LoadedDataset data = narx::ReadDataset(dir);
-  RequireChronological(data);
+  narx::RequireChronologicalSplit(data, "the free runs of the ensemble cover");
+  const JsonReader meta(data.meta, (dir / "dataset.json").string());
   CoverSeries::Output o;
   o.name = output;
-  const std::string target = TargetColumn(data);
-  const std::string file = (dir / "dataset.json").string();
-  if (data.meta.value("target_output", std::string()) != output) {
-    throw Error(file + ": target_output is '" + data.meta.value("target_output", std::string()) +
-                "', expected '" + output + "'");
+  const std::string target = TargetColumn(meta);
+  if (meta.String("target_output") != output) {
+    meta.Fail("target_output",
+              "must be \"" + output + "\" (got \"" + meta.String("target_output") + "\")");
   }
-  *first_sample = data.meta.at("lags").value("first_target_sample", 0L);
+  *first_sample = narx::FirstTargetSample(data);
   const CsvTable* tables[] = {&data.train, &data.validation, &data.test};
   const CsvTable& first = *tables[0];
   std::vector<std::string> variables;

@@ -1015,20 +1015,25 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
   return s.str();
 }
 
-EnsembleChoice SelectEnsemble(const nlohmann::json& report, double alpha) {
+EnsembleChoice SelectEnsemble(const nlohmann::json& report_json, double alpha,
+                              const std::string& source) {
   if (!(alpha > 0 && alpha < 1)) throw Error("ensemble selection: alpha must be in (0, 1)");
+  const JsonReader report(report_json, source);
+  const JsonReader per_controller = report.RequireObject().Object("per_controller");
   EnsembleChoice choice;
-  for (const auto& key_json : report.at("controllers")) {
-    const std::string key = key_json.get<std::string>();
-    const auto& c = report.at("per_controller").at(key);
-    if (!c.contains("ensemble")) continue;
+  for (const std::string& key : report.StringArray("controllers")) {
+    const JsonReader c = per_controller.Object(key);
+    if (!c.Has("ensemble")) continue;
     EnsembleCandidate e;
     e.key = key;
-    e.ensemble = c["ensemble"].get<std::vector<int>>();
-    e.rate = c["violation_episode_rate"].get<double>();
-    e.ci95 = {c["violation_episode_rate_ci95"][0].get<double>(),
-              c["violation_episode_rate_ci95"][1].get<double>()};
-    e.solve_mean_ms = c["solve_time_ms"]["mean"].get<double>();
+    for (const JsonReader& z : c.Array("ensemble").Elements()) {
+      e.ensemble.push_back(static_cast<int>(z.AsInteger(1, 64)));
+    }
+    e.rate = c.Number("violation_episode_rate");
+    const JsonReader ci = c.Array("violation_episode_rate_ci95");
+    if (ci.size() != 2) ci.Fail("must be [low, high]");
+    e.ci95 = {ci[0].AsNumber(), ci[1].AsNumber()};
+    e.solve_mean_ms = c.Object("solve_time_ms").Number("mean");
     choice.candidates.push_back(e);
   }
   if (choice.candidates.empty()) {
@@ -1048,10 +1053,10 @@ EnsembleChoice SelectEnsemble(const nlohmann::json& report, double alpha) {
   for (auto& e : choice.candidates) {
     e.p_vs_best = 1.0;
     if (e.key != choice.best) {
-      for (const auto& p : report.at("paired")) {
-        const std::string a = p["a"], b = p["b"];
+      for (const JsonReader& p : report.Array("paired").Elements()) {
+        const std::string a = p.String("a"), b = p.String("b");
         if ((a == e.key && b == choice.best) || (a == choice.best && b == e.key)) {
-          e.p_vs_best = p["mcnemar_p"].get<double>();
+          e.p_vs_best = p.Number("mcnemar_p");
         }
       }
     }

@@ -117,7 +117,7 @@ FrontMember MemberFromJson(const JsonReader& m, const ParetoFront& f,
   fm.expr = MemberExpression(m, static_cast<int>(f.features.size()));
   if (m.Has("template") && !m.At("template").json().is_null()) {
     if (!spec) m.Fail("a member with a 'template' object in a front without a template");
-    fm.parts = PartsFromJson(*spec, m.At("template").json(), m.Where("template"));
+    fm.parts = PartsFromJson(*spec, m.At("template"));
     CheckTemplateExpansion(*spec, fm, m);
   }
   // The label must be what the search would compute (the sum of the sub-expressions' for a

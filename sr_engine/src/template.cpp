@@ -492,40 +492,37 @@ nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p) {
   return {{"subexpressions", subs}, {"parameters", params}};
 }
 
-TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j,
-                            const std::string& where) {
-  Require(j.is_object() && j.contains("subexpressions") && j["subexpressions"].is_array(),
-          where + ": template parts need an array 'subexpressions'");
-  const auto& subs = j["subexpressions"];
-  Require(subs.size() == t.subs.size(), where + ": " + std::to_string(subs.size()) +
-                                            " sub-expressions, the template has " +
-                                            std::to_string(t.subs.size()));
+TemplateParts PartsFromJson(const TemplateSpec& t, const JsonReader& j) {
+  const std::vector<JsonReader> subs = j.RequireObject().Array("subexpressions").Elements();
+  if (subs.size() != t.subs.size()) {
+    j.Fail("subexpressions", "must have " + std::to_string(t.subs.size()) +
+                                 " entries, one per sub-expression of the template (got " +
+                                 std::to_string(subs.size()) + ")");
+  }
   TemplateParts p;
   p.subs.resize(t.subs.size());
   for (std::size_t k = 0; k < subs.size(); ++k) {
-    const auto& s = subs[k];
-    const std::string w = where + ".subexpressions[" + std::to_string(k) + "]";
-    Require(s.is_object() && s.contains("nodes") && s.contains("constants"),
-            w + ": missing 'nodes' or 'constants'");
-    if (s.contains("name")) {
-      Require(s["name"].is_string() && s["name"].get<std::string>() == t.subs[k].name,
-              w + ": name does not match the template's " + t.subs[k].name);
+    const JsonReader& s = subs[k].RequireObject();
+    if (s.Has("name") && s.String("name") != t.subs[k].name) {
+      s.Fail("name", "must be the template's " + t.subs[k].name);
     }
-    p.subs[k] = ExpressionFromJson(s["nodes"], s["constants"], t.subs[k].arity, w);
+    p.subs[k] = ExpressionFromJson(s.Array("nodes").json(), s.Array("constants").json(),
+                                   t.subs[k].arity, s.Where());
   }
   p.params.assign(t.params.size(), 1.0);
-  if (j.contains("parameters")) {
-    const auto& ps = j["parameters"];
-    Require(ps.is_array() && ps.size() == t.params.size(),
-            where + ": 'parameters' must be an array of " + std::to_string(t.params.size()) +
-                " entries");
-    for (std::size_t q = 0; q < ps.size(); ++q) {
-      const auto& v = ps[q].is_object() ? ps[q].value("value", nlohmann::json()) : ps[q];
-      Require(v.is_number() || v.is_null(), where + ".parameters: expected numbers");
-      p.params[q] = v.is_null() ? std::nan("") : v.get<double>();
-    }
-  } else {
-    Require(t.params.empty(), where + ": missing 'parameters'");
+  if (!j.Has("parameters")) {
+    if (!t.params.empty()) j.Fail("parameters", "is missing (the template has parameters)");
+    return p;
+  }
+  const std::vector<JsonReader> ps = j.Array("parameters").Elements();
+  if (ps.size() != t.params.size()) {
+    j.Fail("parameters", "must have " + std::to_string(t.params.size()) + " entries (got " +
+                             std::to_string(ps.size()) + ")");
+  }
+  for (std::size_t q = 0; q < ps.size(); ++q) {
+    // {"name", "value"} objects (what PartsToJson writes) or bare numbers; null = not finite.
+    const JsonReader v = ps[q].IsObject() ? ps[q].At("value") : ps[q];
+    p.params[q] = v.json().is_null() ? std::nan("") : v.AsNumber();
   }
   return p;
 }

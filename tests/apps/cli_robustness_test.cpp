@@ -267,6 +267,10 @@ TEST(CliRobustness, DatagenRecordsOnAPerturbedPlant) {
   const auto unknown = gen("bad2", {"--perturb", write("bad2.json", R"({"wearr": 0.9})")});
   EXPECT_EQ(unknown.exit_code, 1);
   EXPECT_NE(unknown.err.find("unknown key 'wearr'"), std::string::npos) << unknown.err;
+  const auto text = gen("bad3", {"--perturb", write("bad3.json", R"({"wear": "0.9"})")});
+  EXPECT_EQ(text.exit_code, 1);
+  EXPECT_NE(text.err.find("bad3.json: wear: must be a number"), std::string::npos) << text.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad3")) << "nothing is written for a bad file";
 }
 
 }  // namespace

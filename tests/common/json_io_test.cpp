@@ -11,19 +11,10 @@
 namespace srmpc {
 namespace {
 
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(CommonJsonIo, SyntaxErrorsGiveLineAndColumn) {
   test::TempDir dir;
   WriteFileAtomically(dir / "bad.json", "{\n  \"a\": 1,\n  \"b\": ]\n}\n");
-  const std::string m = Message([&] { ReadJsonFile(dir / "bad.json"); });
+  const std::string m = test::ErrorMessage([&] { ReadJsonFile(dir / "bad.json"); });
   EXPECT_NE(m.find("bad.json:3:"), std::string::npos) << m;
 }
 
@@ -34,12 +25,17 @@ TEST(CommonJsonIo, RoundTripAndSchemaChecks) {
   const auto back = ReadJsonFile(dir / "a.json");
   EXPECT_EQ(back["x"].get<double>(), 0.1);
   EXPECT_NO_THROW(CheckSchema(back, "srmpc.test", 1, "a.json"));
-  EXPECT_NE(Message([&] { CheckSchema(back, "srmpc.other", 1, "a.json"); }).find("srmpc.other"),
+  EXPECT_NE(test::ErrorMessage([&] {
+              CheckSchema(back, "srmpc.other", 1, "a.json");
+            }).find("srmpc.other"),
             std::string::npos);
   j["schema_version"] = 7;
-  EXPECT_NE(Message([&] { CheckSchema(j, "srmpc.test", 1, "a.json"); }).find("schema_version 7"),
+  EXPECT_NE(test::ErrorMessage([&] {
+              CheckSchema(j, "srmpc.test", 1, "a.json");
+            }).find("schema_version 7"),
             std::string::npos);
-  EXPECT_NE(Message([&] { ReadJsonFile(dir / "none.json"); }).find("none.json"), std::string::npos);
+  EXPECT_NE(test::ErrorMessage([&] { ReadJsonFile(dir / "none.json"); }).find("none.json"),
+            std::string::npos);
 }
 
 }  // namespace

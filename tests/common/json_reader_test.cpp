@@ -7,19 +7,12 @@
 
 #include <gtest/gtest.h>
 
+#include "common/test_util.h"
+
 #include "srmpc/common/error.h"
 
 namespace srmpc {
 namespace {
-
-std::string Message(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
 
 const nlohmann::json kDoc = nlohmann::json::parse(R"({
   "models": [{}, {}, {"scaler": {"variables": {"H": {"offset": 1.5, "scale": "x"}}}}],
@@ -29,7 +22,7 @@ const nlohmann::json kDoc = nlohmann::json::parse(R"({
 
 // `f` must throw a message starting "<file>: <path>: " and containing `what`.
 void ExpectError(const std::function<void()>& f, const std::string& path, const std::string& what) {
-  const std::string m = Message(f);
+  const std::string m = test::ErrorMessage(f);
   EXPECT_EQ(m.rfind("doc.json: " + path + ": ", 0), 0u) << m;
   EXPECT_NE(m.find(what), std::string::npos) << m;
 }

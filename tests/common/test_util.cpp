@@ -10,6 +10,8 @@
 #include <random>
 #include <sstream>
 
+#include "srmpc/common/error.h"
+
 namespace srmpc::test {
 
 std::filesystem::path TestDataDir() { return SRMPC_TEST_DATA_DIR; }
@@ -76,6 +78,15 @@ CommandResult RunSrmpc(const std::vector<std::string>& args) {
   r.out = ReadFile(capture / "out");
   r.err = ReadFile(capture / "err");
   return r;
+}
+
+std::string ErrorMessage(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const Error& e) {
+    return e.what();
+  }
+  return "";
 }
 
 }  // namespace srmpc::test

@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -47,6 +48,10 @@ class TempDir {
 
 // Reads a whole file; returns "" if it does not exist.
 std::string ReadFile(const std::filesystem::path& path);
+
+// The message of the srmpc::Error that `f` throws, "" when it returns normally (any other
+// exception propagates and fails the test). For tests that check what an error names.
+std::string ErrorMessage(const std::function<void()>& f);
 
 // Files in `dir` (names only), sorted; used to check that nothing half-written is left.
 std::vector<std::string> ListDir(const std::filesystem::path& dir);

@@ -8,7 +8,7 @@ srmpc_add_test(narx_cli_test SOURCES cli_test.cpp DEPS srmpc::narx nlohmann_json
 add_dependencies(narx_cli_test srmpc)
 # The model runtime (NarxModel, NarxPredictor, the models manifest). The no-allocation test
 # replaces malloc, so it is a binary of its own.
-foreach(unit model_runtime predictor runtime_no_alloc manifest extrapolation)
+foreach(unit model_runtime front_dataset predictor runtime_no_alloc manifest extrapolation)
   srmpc_add_test(narx_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::narx srmpc::sr_engine)
 endforeach()
 srmpc_add_test(narx_validate_cli_test SOURCES validate_cli_test.cpp DEPS srmpc::narx srmpc::sr_engine)

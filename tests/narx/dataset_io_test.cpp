@@ -149,7 +149,9 @@ TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
   EXPECT_EQ(d.train.y, (std::vector<double>{1, 7}));
   ASSERT_TRUE(d.validation.has_value());
   EXPECT_EQ(d.validation->rows, 1);
-  EXPECT_EQ(d.metadata["scaler"]["H"]["std"], 2);
+  // The scaler is kept once, inside the verbatim copy of dataset.json (front schema v3).
+  EXPECT_FALSE(d.metadata.contains("scaler"));
+  EXPECT_EQ(d.metadata["dataset_json"]["scaler"]["H"]["std"], 2);
   EXPECT_EQ(d.metadata["dataset_json"]["extra_key"], 42);
   const sr::DatasetBundle q = LoadDatasetDir(dir.path(), "qc_t0");
   EXPECT_EQ(q.train.y, (std::vector<double>{2, 8}));

@@ -66,8 +66,8 @@ TEST(NarxModelRuntime, RegressorsFromFeatureNames) {
   EXPECT_EQ(m.regressors()[2].lag, 1);
   EXPECT_FALSE(m.regressors()[2].is_output);
   EXPECT_EQ(m.regressors()[3].lag, 0);
-  EXPECT_DOUBLE_EQ(m.regressors()[3].offset, 0.34);
-  EXPECT_DOUBLE_EQ(m.regressors()[3].scale, 0.14);
+  EXPECT_DOUBLE_EQ(m.regressors()[3].scaling.offset, 0.34);
+  EXPECT_DOUBLE_EQ(m.regressors()[3].scaling.scale, 0.14);
   EXPECT_DOUBLE_EQ(m.output_offset(), 30.0);
   EXPECT_DOUBLE_EQ(m.output_scale(), 12.0);
   EXPECT_EQ(m.RegressorIndex("zc_t1"), 4);

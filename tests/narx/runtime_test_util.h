@@ -54,9 +54,10 @@ inline nlohmann::json DatasetJson(const std::string& target_output,
 }
 
 // A front with one member per expression, the dataset metadata in the layout `srmpc fit
-// --dataset` writes. Each label is the complexity the nodes give (default weights), as the front
-// reader demands; a front's complexities increase strictly, so a member that is not more complex
-// than the one before is padded with "+ 0" (same values and gradients) until it is.
+// --dataset` writes (front schema v3: the scaler once, inside dataset_json). Each label is the
+// complexity the nodes give (default weights), as the front reader demands; a front's complexities
+// increase strictly, so a member that is not more complex than the one before is padded with "+ 0"
+// (same values and gradients) until it is.
 inline sx::ParetoFront MakeFront(const std::vector<std::string>& features,
                                  const std::string& target, const nlohmann::json& dataset_json,
                                  const std::vector<sx::Expression>& exprs) {
@@ -64,12 +65,10 @@ inline sx::ParetoFront MakeFront(const std::vector<std::string>& features,
   f.producer = "test";
   f.target = target;
   f.features = features;
-  f.dataset = {
-      {"source", "dataset_dir"},
-      {"target", target},
-      {"features", features},
-      {"scaler", dataset_json.contains("scaler") ? dataset_json["scaler"] : nlohmann::json()},
-      {"dataset_json", dataset_json}};
+  f.dataset = {{"source", "dataset_dir"},
+               {"target", target},
+               {"features", features},
+               {"dataset_json", dataset_json}};
   int previous = 0, c = 1;
   for (const auto& e : exprs) {
     sx::FrontMember m;

@@ -489,6 +489,25 @@ TEST(RnmpcReport, FailingPlotScriptIsAnErrorAndWritesNothing) {
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
+// plots.json, the plot script's list of figures, is read through JsonReader: a bad field is an
+// error naming the file and the field's path, and no report is written.
+TEST(RnmpcReport, BadPlotsJsonFailsNamingTheFieldAndWritesNothing) {
+  if (!HavePython()) GTEST_SKIP() << "no Python interpreter";
+  TempDir dir;
+  WriteTwoRuns(dir / "runs");
+  WriteText(dir / "fake_plot.py",
+            "import json, sys\nout = sys.argv[sys.argv.index('--out') + 1]\n"
+            "json.dump({'schema': 'srmpc.plots', 'schema_version': 1, 'figures': "
+            "[{'group': 'g', 'title': 7, 'file': 'a.png'}]}, open(out + '/plots.json', 'w'))\n");
+  const fs::path out = dir / "out" / "r.html";
+  const auto r = RunSrmpc({"report", "--runs", (dir / "runs").string(), "--out", out.string(),
+                           "--plot-script", (dir / "fake_plot.py").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("plots.json: figures[0].title: must be a string"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
 TEST(RnmpcReport, BadSummaryFailsNamingTheFileAndWritesNothing) {
   struct Case {
     std::string summary;

@@ -397,5 +397,24 @@ TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {
   EXPECT_THROW(results::RunBenchSuite(model, fx.manifest, o), Error);
 }
 
+// The fit table reads each front's "search" and "options" through JsonReader: an ill-typed field
+// fails naming the front file and the field's path.
+TEST(RnmpcBenchSuite, IllTypedFrontSearchFieldIsNamedWithItsPath) {
+  ManifestFixture fx(kPairs, {1.0, 0.9, 1.1});
+  const std::filesystem::path front = fx.dir / "a_H.json";
+  nlohmann::json j = nlohmann::json::parse(test::ReadFile(front));
+  j["search"]["evaluations"] = "many";
+  WriteFileAtomically(front, j.dump());
+  const narx::ModelsManifest manifest = narx::ReadManifest(fx.file);
+  results::BenchSuiteOptions o;
+  o.scenarios = {};
+  o.controllers = {};
+  o.ensemble_sizes = {};
+  o.comparison_scenarios = {};
+  const std::string m =
+      test::ErrorMessage([&] { results::RunBenchSuite(esp::Model(), manifest, o); });
+  EXPECT_EQ(m.rfind(front.string() + ": search.evaluations: must be", 0), 0u) << m;
+}
+
 }  // namespace
 }  // namespace srmpc::rnmpc

@@ -4,6 +4,8 @@
 // controllers, and the CLI on tiny files.
 #include <cmath>
 #include <fstream>
+#include <functional>
+#include <utility>
 
 #include <gtest/gtest.h>
 
@@ -178,6 +180,31 @@ struct TinyCase {
     WriteDataset(dir / "val/plant0/qc", "qc", {"qc_t0", "qc_t1", "f_t0"}, q, 10, 5);
   }
 };
+
+// The validation series' dataset.json is read through JsonReader: one bad field fails naming
+// the file and the field's path.
+TEST(EnsembleCover, BadDatasetJsonFieldIsNamedWithItsPath) {
+  TinyCase t;
+  const fs::path meta_path = t.dir / "val/plant0/H/dataset.json";
+  const std::string text = srmpc::test::ReadFile(meta_path);
+  const std::vector<std::pair<std::function<void(nlohmann::json*)>, std::string>> cases = {
+      {[](nlohmann::json* m) { (*m)["target_output"] = "qc"; }, "target_output: must be \"H\""},
+      {[](nlohmann::json* m) { (*m)["columns"][0]["role"] = 1; }, "columns[0].role: must be"},
+      {[](nlohmann::json* m) { (*m)["lags"]["first_target_sample"] = -1; },
+       "lags.first_target_sample: must be"},
+      {[](nlohmann::json* m) { (*m)["split"]["method"] = "stratified"; },
+       "split.method: must be \"chrono\""},
+  };
+  for (const auto& [spoil, expected] : cases) {
+    nlohmann::json meta = nlohmann::json::parse(text);
+    spoil(&meta);
+    std::ofstream(meta_path) << meta.dump();
+    const std::string m = srmpc::test::ErrorMessage([&] {
+      ReadCoverSeries(t.dir / "val/plant0", {"H", "qc"}, FrontCoverOptions{});
+    });
+    EXPECT_EQ(m.rfind(meta_path.string() + ": " + expected, 0), 0u) << m;
+  }
+}
 
 TEST(EnsembleCover, SelectionFromFrontsAndTheManifestItWrites) {
   TinyCase t;

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "common/test_util.h"
+
 #include "srmpc/common/error.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
@@ -344,6 +346,15 @@ TEST(RobustnessEnsemble, SelectsTheSmallestEnsembleNotSignificantlyWorse) {
   // a tiny alpha accepts even MZ_1
   c = SelectEnsemble(report, 0.001);
   EXPECT_EQ(c.chosen, "RNMPC_MZ_1");
+  // a report file with one ill-typed field: the error names the file and the field's path
+  nlohmann::json bad = report;
+  bad["per_controller"]["RNMPC_MZ_12"]["solve_time_ms"]["mean"] = "fast";
+  const std::string m =
+      srmpc::test::ErrorMessage([&] { SelectEnsemble(bad, 0.05, "camp/robustness.json"); });
+  EXPECT_EQ(
+      m.rfind("camp/robustness.json: per_controller.RNMPC_MZ_12.solve_time_ms.mean: must be", 0),
+      0u)
+      << m;
   // no ensemble in the report
   info.controllers = {"NMPC_SRM"};
   EXPECT_THROW(SelectEnsemble(AggregateCampaign(info, rows)), Error);

@@ -88,7 +88,8 @@ TEST(RnmpcScenario, CostScalingIsTheSingleZoneDataSetsScaler) {
   const std::filesystem::path fronts =
       std::filesystem::path(SRMPC_SOURCE_DIR) / "models" / "fronts";
   const auto scaler_of = [&](const std::string& front) {
-    return nlohmann::json::parse(test::ReadFile(fronts / front))["dataset"]["scaler"]["variables"];
+    return nlohmann::json::parse(
+        test::ReadFile(fronts / front))["dataset"]["dataset_json"]["scaler"]["variables"];
   };
   const auto h = scaler_of("single_H.json"), q = scaler_of("single_qc.json");
   EXPECT_NEAR(t.y_scale[0], h["H"]["std"].get<double>(), 5e-5 * t.y_scale[0]);

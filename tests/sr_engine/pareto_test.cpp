@@ -103,7 +103,7 @@ TEST(SrPareto, JsonRoundTripIsExact) {
   f.members[2].loss = std::numeric_limits<double>::infinity();  // written as null
   const nlohmann::json j = FrontToJson(f);
   EXPECT_TRUE(j["front"][2]["loss"].is_null());
-  EXPECT_EQ(j["schema_version"], 2);  // written as v2 (templates); the v1 golden file loads
+  EXPECT_EQ(j["schema_version"], 3);  // written as v3; the v1 golden file loads
   EXPECT_TRUE(j["template"].is_null());
   test::TempDir dir;
   WriteFront(dir / "f.json", f);

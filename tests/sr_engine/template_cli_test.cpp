@@ -2,7 +2,11 @@
 // templated members in `srmpc front select | export | import`, and `srmpc baseline`.
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -50,7 +54,7 @@ TEST(SrTemplateCli, FitSelectExportImportAndGuesses) {
   EXPECT_NE(r.out.find("template: " + std::string(kTemplate)), std::string::npos) << r.out;
   const ParetoFront f = ReadFront(front);
   EXPECT_EQ(f.template_expression, kTemplate);
-  EXPECT_EQ(ReadJsonFile(front)["schema_version"], 2);
+  EXPECT_EQ(ReadJsonFile(front)["schema_version"], 3);
   ASSERT_FALSE(f.members.empty());
   EXPECT_LT(f.members.back().loss, 1e-20);
 
@@ -171,6 +175,38 @@ TEST(SrTemplateCli, BaselineRecoversAQuadraticIncrementLaw) {
     EXPECT_LT(j["baselines"][0][split].get<double>(), 1e-20) << split;
   }
   EXPECT_EQ(j["baselines"][0]["template"], "H_t0 = H_t1 + G(f_t0, zc_t0) - G(f_t1, zc_t1)");
+
+  // dataset.json is read through JsonReader: a bad field fails (exit 1) naming file and path.
+  const auto meta_path = dir / "ds" / "H" / "dataset.json";
+  const std::string meta_text = test::ReadFile(meta_path);
+  for (const auto& [key, path] : std::vector<std::pair<std::string, std::string>>{
+           {"values", "values"}, {"splits", "splits.test"}}) {
+    nlohmann::json meta = nlohmann::json::parse(meta_text);
+    if (key == "values") meta["values"] = 3;
+    if (key == "splits") meta["splits"]["test"] = 5;
+    std::ofstream(meta_path) << meta.dump();
+    r = RunSrmpc({"baseline", "--dataset", (dir / "ds" / "H").string(), "--json"});
+    EXPECT_EQ(r.exit_code, 1) << key;
+    EXPECT_NE(r.err.find(meta_path.string() + ": " + path + ": must be a string"),
+              std::string::npos)
+        << r.err;
+  }
+  std::ofstream(meta_path) << meta_text;
+
+  // A multi-step loss needs a chronological split: a stratified set is refused, naming the field.
+  r = RunSrmpc({"narx", "--from-csv", (dir / "series.csv").string(), "--input-timing", "until",
+                "--split", "stratified", "--out", (dir / "strat").string()});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  std::ofstream(dir / "h2.json") << R"({"loss_horizon": 2, "niterations": 1})";
+  r = RunSrmpc({"fit", "--dataset", (dir / "strat" / "H").string(), "--target", "H_t0", "--options",
+                (dir / "h2.json").string(), "--quiet", "--no-checkpoint", "--out",
+                (dir / "h2_front.json").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find((dir / "strat" / "H" / "dataset.json").string() +
+                       ": split.method: must be \"chrono\""),
+            std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "h2_front.json"));
 }
 
 }  // namespace

@@ -9,6 +9,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <sstream>
 
 #include <gtest/gtest.h>
@@ -219,11 +220,29 @@ ParetoFront TemplatedFront() {
   return MakeFront(RunSearch(d, o, c), o, b);
 }
 
+// A member's "template" object is read through JsonReader: an ill-typed field fails with the
+// front's name and the field's whole path.
+TEST(SrTemplate, BadTemplatePartsNameTheFieldPath) {
+  const nlohmann::json j = FrontToJson(TemplatedFront());
+  const auto expect = [&](const std::function<void(nlohmann::json*)>& spoil,
+                          const std::string& path) {
+    nlohmann::json bad = j;
+    spoil(&bad["front"][0]["template"]);
+    const std::string m = srmpc::test::ErrorMessage([&] { FrontFromJson(bad, "f.json"); });
+    EXPECT_EQ(m.rfind("f.json: front[0].template." + path + ": must be", 0), 0u) << m;
+  };
+  expect([](nlohmann::json* t) { (*t)["parameters"][0]["value"] = "two"; }, "parameters[0].value");
+  expect([](nlohmann::json* t) { (*t)["subexpressions"][1]["name"] = "Q"; },
+         "subexpressions[1].name");
+  expect([](nlohmann::json* t) { (*t)["subexpressions"] = 3; }, "subexpressions");
+  expect([](nlohmann::json* t) { (*t)["subexpressions"].erase(1); }, "subexpressions");
+}
+
 TEST(SrTemplate, FrontJsonRoundTripAndV1Files) {
   const ParetoFront f = TemplatedFront();
   ASSERT_FALSE(f.members.empty());
   const nlohmann::json j = FrontToJson(f);
-  EXPECT_EQ(j["schema_version"], 2);
+  EXPECT_EQ(j["schema_version"], 3);
   EXPECT_EQ(j["template"], f.template_expression);
   const ParetoFront back = FrontFromJson(j, "test");
   ASSERT_EQ(back.members.size(), f.members.size());
@@ -242,7 +261,7 @@ TEST(SrTemplate, FrontJsonRoundTripAndV1Files) {
   bad["front"][0]["template"]["subexpressions"][0]["nodes"] =
       nlohmann::json::array({{"var", 0, 1, 0}});
   bad["front"][0]["template"]["subexpressions"][0]["constants"] = nlohmann::json::array();
-  if (!(ExpandTemplate(spec, PartsFromJson(spec, bad["front"][0]["template"], "t")) ==
+  if (!(ExpandTemplate(spec, PartsFromJson(spec, JsonReader(bad["front"][0]["template"], "t"))) ==
         f.members[0].expr)) {
     EXPECT_THROW(FrontFromJson(bad, "test"), srmpc::Error);
   }

@@ -4,7 +4,8 @@
 //   dataset.json                         schema "srmpc.dataset" v1, see docs/narx.md
 // `LoadDatasetDir` (srmpc fit --dataset) reads dataset.json: "splits" (file names relative to
 // the folder), "target" ("H_t0"), "outputs" (short names; every "<output>_t0" column is a target,
-// never a feature), "features", "scaler" and "values".
+// never a feature), "features", "scaler" and "values". Every field is read through
+// srmpc::JsonReader, so an error names the file and the JSON path.
 #pragma once
 
 #include <filesystem>
@@ -14,6 +15,7 @@
 #include <nlohmann/json.hpp>
 
 #include "srmpc/common/csv.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/narx/dataset.h"
 #include "srmpc/narx/output_set.h"
 #include "srmpc/narx/scaler.h"
@@ -46,10 +48,19 @@ struct LoadedDataset {
 // Throws srmpc::Error (file and field) for a missing or malformed data set.
 LoadedDataset ReadDataset(const std::filesystem::path& dir);
 
+// Throws srmpc::Error ("<file>: split.method: must be \"chrono\" ...") unless the data set's
+// split is chronological with its rows in time order: what free runs, multi-step losses and
+// extrapolation checks need. `purpose` says who needs it ("the free-run validation").
+void RequireChronologicalSplit(const JsonReader& dataset_json, const std::string& purpose);
+void RequireChronologicalSplit(const LoadedDataset& data, const std::string& purpose);
+// lags.first_target_sample of dataset.json: the sample index of the first row (0 when absent).
+long FirstTargetSample(const LoadedDataset& data);
+
 // The training data of target `target` (e.g. "H_t0") of a data-set folder, for the SR engine:
 // the features are every column except the "<output>_t0" columns of all outputs (without
 // "outputs", every "_t0" column); the validation split is used when listed, present and not
-// empty. The bundle's metadata (source "dataset_dir") carries the folder's dataset.json. Throws
+// empty. The bundle's metadata (source "dataset_dir") carries the folder's dataset.json under
+// "dataset_json" (its scaler included: the one copy a front stores). Throws
 // srmpc::Error naming the file for a missing folder, a malformed dataset.json or an unknown target.
 sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target);
 

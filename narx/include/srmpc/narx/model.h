@@ -14,6 +14,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/narx/scaler.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/pareto.h"
 
@@ -36,8 +37,10 @@ struct NarxRegressor {
   std::string variable;  // "H"
   int lag = 0;           // 0 only for inputs (the input in force over the target's interval)
   bool is_output = false;
-  double offset = 0;  // scaler: scaled = (raw - offset) / scale
-  double scale = 1;
+  // A cache of the data set's narx::Scaler entry for `variable` (identity for raw data sets),
+  // copied when the model is built so that Evaluate needs no look-up by name; the map itself is
+  // VariableScale::Scale / Unscale, the one place it is written out.
+  VariableScale scaling;
 };
 
 class NarxModel {
@@ -66,8 +69,10 @@ class NarxModel {
   int max_input_lag() const;                          // largest lag over input regressors
   int complexity() const { return complexity_; }
   const sr::Expression& expression() const { return expr_; }  // on scaled regressors
-  double output_offset() const { return y_offset_; }
-  double output_scale() const { return y_scale_; }
+  // The Scaler's entry of the output (a cache, like NarxRegressor::scaling).
+  const VariableScale& output_scaling() const { return y_scaling_; }
+  double output_offset() const { return y_scaling_.offset; }
+  double output_scale() const { return y_scaling_.scale; }
 
   // y(t) [physical] for physical regressors x[num_regressors()]. Non-finite when the
   // expression cannot be evaluated there. No allocation.
@@ -90,7 +95,7 @@ class NarxModel {
   std::vector<NarxRegressor> regressors_;  // one per expression feature, in feature order
   sr::Expression expr_;
   int complexity_ = 0;
-  double y_offset_ = 0, y_scale_ = 1;
+  VariableScale y_scaling_;  // identity for raw data sets
   int stack_depth_ = 0;
 };
 

@@ -202,7 +202,9 @@ struct EnsembleChoice {
   std::string chosen;  // the selected key
   std::vector<EnsembleCandidate> candidates;  // in the report's controller order
 };
-// Throws srmpc::Error when the report holds no RNMPC_MZ ensemble.
-EnsembleChoice SelectEnsemble(const nlohmann::json& report, double alpha = 0.05);
+// Throws srmpc::Error when the report holds no RNMPC_MZ ensemble, or for a missing or ill-typed
+// field (the message names `source`, e.g. the robustness.json file, and the JSON path).
+EnsembleChoice SelectEnsemble(const nlohmann::json& report, double alpha = 0.05,
+                              const std::string& source = "robustness report");
 
 }  // namespace srmpc::rnmpc

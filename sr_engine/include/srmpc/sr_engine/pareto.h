@@ -1,7 +1,7 @@
 // Pareto fronts: model selection (PySR's score, best / accuracy / score rules) and the
-// versioned JSON file "srmpc.pareto_front" v2 (schema:
-// sr_engine/schema/pareto_front.v2.schema.json; v1 files,
-// sr_engine/schema/pareto_front.v1.schema.json, still load), plus a CSV table like PySR's
+// versioned JSON file "srmpc.pareto_front" v3 (schema:
+// sr_engine/schema/pareto_front.v3.schema.json; v1 and v2 files,
+// sr_engine/schema/pareto_front.v{1,2}.schema.json, still load), plus a CSV table like PySR's
 // hall_of_fame.csv.
 #pragma once
 
@@ -19,9 +19,10 @@
 namespace srmpc::sr {
 
 inline constexpr const char* kParetoSchema = "srmpc.pareto_front";
-// Version 2 adds templates (the top-level "template" and each member's "template" object); the
-// reader loads versions 1 and 2.
-inline constexpr int kParetoSchemaVersion = 2;
+// Version 2 added templates (the top-level "template" and each member's "template" object).
+// Version 3: the "dataset" metadata of a data-set fit holds the scaler once (inside its copy of
+// dataset.json; narx/front_dataset.h). The reader loads versions 1 to 3.
+inline constexpr int kParetoSchemaVersion = 3;
 
 struct FrontMember {
   int complexity = 0;

@@ -16,6 +16,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/json_reader.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/expression.h"
 
@@ -105,8 +106,9 @@ TemplateParts PartsFromGuess(const TemplateSpec& t, const nlohmann::json& guess,
 // The front-JSON form: {"subexpressions": [{"name", "arguments", "infix", "nodes",
 // "constants"}], "parameters": [{"name", "value"}]}.
 nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p);
-TemplateParts PartsFromJson(const TemplateSpec& t, const nlohmann::json& j,
-                            const std::string& where);
+// Reads what PartsToJson wrote; errors name the reader's file and JSON path
+// ("f.json: front[3].template.parameters[0].value: must be a number ...").
+TemplateParts PartsFromJson(const TemplateSpec& t, const JsonReader& j);
 
 // LaTeX / sympy of a templated member: each sub-expression once, then the template, then the
 // expanded equation. LaTeX lines are separated by " \\ "; the sympy form has the definitions
