@@ -29,6 +29,7 @@
 
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
 #include "srmpc/common/random.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
@@ -806,15 +807,8 @@ int Main(int argc, char** argv) {
     return 0;
   }
   nlohmann::json extra;
-  if (!flags.options_file.empty()) {
-    std::ifstream in(flags.options_file);
-    if (!in) throw Error(flags.options_file + ": cannot open");
-    try {
-      extra = nlohmann::json::parse(in);
-    } catch (const nlohmann::json::parse_error& e) {
-      throw Error(flags.options_file + ": invalid JSON: " + e.what());
-    }
-  }
+  // The fields are read by MergeOptionsJson (JsonReader: errors name the file and the path).
+  if (!flags.options_file.empty()) extra = ReadJsonFile(flags.options_file);
 
   std::vector<Result> results;
   for (const Problem& p : problems) {

@@ -49,8 +49,7 @@ ManifestModel ReadPairModel(const ModelsManifest& m, const JsonReader& v,
   ManifestModel model;
   model.front = v.String("front");
   if (model.front.empty()) v.Fail("front", "expected a file name");
-  if (v.Has("select"))
-    model.select = MemberSelection::FromJson(v.At("select").json(), v.Where("select"));
+  if (v.Has("select")) model.select = MemberSelection::FromJson(v.At("select"));
   const fs::path file = m.ResolveFront(model.front);
   std::error_code ec;
   if (!fs::is_regular_file(file, ec)) v.Fail("front", "file " + file.string() + " does not exist");

@@ -43,12 +43,11 @@ double CostOrInf(const JsonReader& j, const std::string& key) {
   return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
 }
 
-// `where` names the member ("FILE: hall_of_fame[3]") in errors.
-Member MemberFromJson(const nlohmann::json& json, const std::string& where) {
-  const JsonReader j(json, where);
+// Errors name the member by its path ("FILE: state.hall_of_fame[3].loss: ...").
+Member MemberFromJson(const JsonReader& j) {
   j.RequireObject();
   Member m;
-  m.expr = ExpressionFromJson(j.At("nodes").json(), j.At("constants").json(), -1, where);
+  m.expr = ExpressionFromJson(j.At("nodes").json(), j.At("constants").json(), -1, j.Where());
   m.loss = CostOrInf(j, "loss");
   m.cost = CostOrInf(j, "cost");
   m.complexity = j.Int("complexity", 0, std::numeric_limits<int>::max());
@@ -375,7 +374,6 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
   try {
     const SearchOptions stored = OptionsFromJson(j.at("options"), path + ": options");
     if (options) *options = stored;
-    const auto& st = j.at("state");
     const JsonReader in(j, path), state = in.Object("state");
     SearchState s;
     // "run" is absent in checkpoints written before fingerprints existed.
@@ -387,22 +385,22 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
     s.evaluations = state.Integer("evaluations");
     s.elapsed_seconds = state.FiniteNumber("elapsed_seconds");
     s.frequencies = state.FiniteNumberArray("frequencies");
-    const auto& hof = st.at("hall_of_fame");
+    const JsonReader hof = state.Array("hall_of_fame");
+    if (hof.size() == 0) hof.Fail("must hold at least one slot");
     s.hall_of_fame = HallOfFame(static_cast<int>(hof.size()) - 1);
     for (std::size_t k = 0; k < hof.size(); ++k) {
-      if (!hof[k].is_null()) {
-        s.hall_of_fame.mutable_slots()[k] =
-            MemberFromJson(hof[k], path + ": hall_of_fame[" + std::to_string(k) + "]");
-      }
+      if (!hof[k].json().is_null()) s.hall_of_fame.mutable_slots()[k] = MemberFromJson(hof[k]);
     }
-    for (const auto& isl : st.at("islands")) {
+    for (const JsonReader& isl : state.Array("islands").Elements()) {
       Island island;
-      const auto r = isl.at("rng").get<std::vector<std::uint64_t>>();
-      if (r.size() != 4) throw srmpc::Error(path + ": bad rng state");
-      island.rng.set_state({r[0], r[1], r[2], r[3]});
-      island.next_birth = isl.at("next_birth").get<long long>();
-      for (const auto& m : isl.at("members"))
-        island.members.push_back(MemberFromJson(m, path + ": member"));
+      const JsonReader rng = isl.Array("rng");
+      if (rng.size() != 4) rng.Fail("must hold the 4 words of the generator's state");
+      island.rng.set_state(
+          {rng[0].AsUnsigned(), rng[1].AsUnsigned(), rng[2].AsUnsigned(), rng[3].AsUnsigned()});
+      island.next_birth = isl.Integer("next_birth");
+      for (const JsonReader& m : isl.Array("members").Elements()) {
+        island.members.push_back(MemberFromJson(m));
+      }
       s.islands.push_back(std::move(island));
     }
     return s;

@@ -68,6 +68,11 @@ void ReadFrontHeader(const JsonReader& r, ParetoFront* f) {
   f->options = r.OptionalObject("options") ? r.At("options").json() : nlohmann::json::object();
   f->dataset = r.OptionalObject("dataset") ? r.At("dataset").json() : nlohmann::json::object();
   f->search = r.OptionalObject("search") ? r.At("search").json() : nlohmann::json::object();
+  // The one search field a reader uses (SelectMember's round-off floor): checked here, so that
+  // a bad value is an error naming the file, not a silent "unknown".
+  if (const auto search = r.OptionalObject("search"); search && search->Has("baseline_loss")) {
+    search->NumberOrNull("baseline_loss");
+  }
   f->model_selection = r.String("model_selection", "best");
   if (r.Has("template") && !r.At("template").json().is_null()) {
     f->template_expression = r.String("template");
@@ -168,11 +173,13 @@ int SelectMember(const ParetoFront& front, const std::string& rule) {
   if (rule == "accuracy") return best_loss;
   // Below the round-off floor losses are all "exact": without it, a larger member whose loss
   // is 1e-33 instead of the exact law's 1e-31 would push the law out of the 1.5x window.
-  double floor = 0;
-  if (front.search.is_object() && front.search.contains("baseline_loss") &&
-      front.search["baseline_loss"].is_number()) {
-    floor = kLossFloorRelative * front.search["baseline_loss"].get<double>();
-  }
+  // search.baseline_loss is optional (hand-made and imported fronts lack it; null = unknown);
+  // ReadFront checked its type, an in-memory front is the caller's.
+  const JsonReader search(front.search, "front", "search");
+  const double baseline = search.IsObject() && search.Has("baseline_loss")
+                              ? search.NumberOrNull("baseline_loss")
+                              : std::numeric_limits<double>::quiet_NaN();
+  const double floor = std::isfinite(baseline) ? kLossFloorRelative * baseline : 0.0;
   const double limit = 1.5 * std::max(ms[best_loss].loss, floor);
   int pick = -1;
   for (int i = 0; i < static_cast<int>(ms.size()); ++i) {
@@ -227,31 +234,20 @@ nlohmann::json MemberSelection::ToJson() const {
   return nlohmann::json::object();
 }
 
-MemberSelection MemberSelection::FromJson(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object() || j.size() != 1) {
-    throw srmpc::Error(where +
-                       ": a member selection is an object with exactly one of "
-                       "\"rule\", \"complexity\" or \"index\"");
+MemberSelection MemberSelection::FromJson(const JsonReader& j) {
+  if (!j.IsObject() || j.size() != 1) {
+    j.Fail("must be an object with exactly one of \"rule\", \"complexity\" or \"index\"");
   }
-  // Copy the key and bind the value to the object's own element: a structured binding to
-  // *j.items().begin() refers into a temporary iteration proxy (ASan: stack-use-after-scope).
-  const std::string key = j.begin().key();
-  const nlohmann::json& value = j.begin().value();
-  if (key == "rule") {
-    if (!value.is_string()) throw srmpc::Error(where + ".rule: expected a string");
-    const std::string r = value.get<std::string>();
+  if (j.Has("rule")) {
+    const std::string r = j.String("rule");
     if (r != "best" && r != "accuracy" && r != "score") {
-      throw srmpc::Error(where + ".rule: unknown selection rule '" + r +
-                         "' (use best, accuracy or score)");
+      j.Fail("rule", "unknown selection rule '" + r + "' (use best, accuracy or score)");
     }
     return Rule(r);
   }
-  if (key == "complexity" || key == "index") {
-    if (!value.is_number_integer()) throw srmpc::Error(where + "." + key + ": expected an integer");
-    const int v = value.get<int>();
-    return key == "index" ? Index(v) : Complexity(v);
-  }
-  throw srmpc::Error(where + ": unknown key '" + key + "' (use rule, complexity or index)");
+  if (j.Has("complexity")) return Complexity(j.Int("complexity"));
+  if (j.Has("index")) return Index(j.Int("index"));
+  j.Fail("unknown key '" + j.Members().front().first + "' (use rule, complexity or index)");
 }
 
 int SelectMember(const ParetoFront& front, const MemberSelection& selection,

@@ -495,7 +495,7 @@ nlohmann::json PartsToJson(const TemplateSpec& t, const TemplateParts& p) {
 TemplateParts PartsFromJson(const TemplateSpec& t, const JsonReader& j) {
   const std::vector<JsonReader> subs = j.RequireObject().Array("subexpressions").Elements();
   if (subs.size() != t.subs.size()) {
-    j.Fail("subexpressions", "must have " + std::to_string(t.subs.size()) +
+    j.Fail("subexpressions", "must be an array of " + std::to_string(t.subs.size()) +
                                  " entries, one per sub-expression of the template (got " +
                                  std::to_string(subs.size()) + ")");
   }
@@ -516,8 +516,8 @@ TemplateParts PartsFromJson(const TemplateSpec& t, const JsonReader& j) {
   }
   const std::vector<JsonReader> ps = j.Array("parameters").Elements();
   if (ps.size() != t.params.size()) {
-    j.Fail("parameters", "must have " + std::to_string(t.params.size()) + " entries (got " +
-                             std::to_string(ps.size()) + ")");
+    j.Fail("parameters", "must be an array of " + std::to_string(t.params.size()) +
+                             " entries, one per parameter (got " + std::to_string(ps.size()) + ")");
   }
   for (std::size_t q = 0; q < ps.size(); ++q) {
     // {"name", "value"} objects (what PartsToJson writes) or bare numbers; null = not finite.

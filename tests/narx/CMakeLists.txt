@@ -11,5 +11,6 @@ add_dependencies(narx_cli_test srmpc)
 foreach(unit model_runtime front_dataset predictor runtime_no_alloc manifest extrapolation)
   srmpc_add_test(narx_${unit}_test SOURCES ${unit}_test.cpp DEPS srmpc::narx srmpc::sr_engine)
 endforeach()
+add_dependencies(narx_front_dataset_test srmpc)  # runs `srmpc front upgrade`
 srmpc_add_test(narx_validate_cli_test SOURCES validate_cli_test.cpp DEPS srmpc::narx srmpc::sr_engine)
 add_dependencies(narx_validate_cli_test srmpc)

@@ -60,9 +60,9 @@ TEST(NarxFrontDataset, CopiesThatDifferAreRefusedNamingBothPaths) {
   sr::ParetoFront f = V3Front();
   f.dataset["scaler"] = f.dataset["dataset_json"]["scaler"];
   f.dataset["scaler"]["variables"]["H"]["scale"] = 13.0;
-  for (const auto& call : std::vector<std::function<void()>>{
-           [&] { NarxModel::FromFront(f, 0, "two.json"); },
-           [&] { WithScalerOnce(f.dataset, "two.json"); }}) {
+  for (const auto& call :
+       std::vector<std::function<void()>>{[&] { NarxModel::FromFront(f, 0, "two.json"); },
+                                          [&] { WithScalerOnce(f.dataset, "two.json"); }}) {
     const std::string m = srmpc::test::ErrorMessage(call);
     EXPECT_EQ(m.rfind("two.json: ", 0), 0u) << m;
     EXPECT_NE(m.find("dataset.scaler"), std::string::npos) << m;
@@ -119,6 +119,43 @@ TEST(NarxFrontDataset, InfixMetadataNeedsAFeatureArray) {
   EXPECT_EQ(m.rfind("ds.json: features[1]: must be a string", 0), 0u) << m;
 }
 
+// `srmpc front upgrade` reads a v2 front (the scaler twice) and writes v3 (once); it refuses an
+// output over its input and a front whose copies differ, writing nothing.
+TEST(NarxFrontDataset, UpgradeCommandWritesTheScalerOnce) {
+  srmpc::test::TempDir dir;
+  nlohmann::json v2 = sr::FrontToJson(V3Front());
+  v2["schema_version"] = 2;
+  v2["dataset"]["scaler"] = v2["dataset"]["dataset_json"]["scaler"];
+  std::ofstream(dir / "v2.json") << v2.dump(2);
+  const std::string in = (dir / "v2.json").string(), out = (dir / "v3.json").string();
+  auto r = srmpc::test::RunSrmpc({"front", "upgrade", in, "--out", out});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  nlohmann::json v3 = nlohmann::json::parse(srmpc::test::ReadFile(out));
+  EXPECT_EQ(v3["schema_version"], 3);
+  EXPECT_FALSE(v3["dataset"].contains("scaler"));
+  EXPECT_EQ(v3["dataset"]["dataset_json"]["scaler"], v2["dataset"]["scaler"]);
+  // Everything else as it was.
+  v2["dataset"].erase("scaler");
+  v2.erase("schema_version");
+  v3.erase("schema_version");
+  EXPECT_EQ(v3, v2);
+
+  const std::string before = srmpc::test::ReadFile(in);
+  r = srmpc::test::RunSrmpc({"front", "upgrade", in, "--out", in});
+  EXPECT_EQ(r.exit_code, 1) << r.err;
+  EXPECT_EQ(srmpc::test::ReadFile(in), before);
+  nlohmann::json differ = nlohmann::json::parse(before);
+  differ["dataset"]["scaler"]["variables"]["f"]["offset"] = 44.0;
+  std::ofstream(dir / "differ.json") << differ.dump();
+  r = srmpc::test::RunSrmpc(
+      {"front", "upgrade", (dir / "differ.json").string(), "--out", (dir / "d3.json").string()});
+  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_NE(r.err.find("dataset.scaler and dataset.dataset_json.scaler differ"), std::string::npos)
+      << r.err;
+  EXPECT_FALSE(std::filesystem::exists(dir / "d3.json"));
+  EXPECT_EQ(srmpc::test::RunSrmpc({"front", "upgrade", in}).exit_code, 2);  // --out is required
+}
+
 LoadedDataset MetaOnly(const nlohmann::json& meta) {
   LoadedDataset d;
   d.dir = "set";
@@ -146,8 +183,9 @@ TEST(NarxDatasetMeta, ChronologicalSplitAndFirstSampleNameTheField) {
   EXPECT_EQ(m.rfind(file + ": split.method: must be a string", 0), 0u) << m;
   EXPECT_EQ(FirstTargetSample(MetaOnly({{"lags", {{"first_target_sample", 3}}}})), 3);
   EXPECT_EQ(FirstTargetSample(MetaOnly(nlohmann::json::object())), 0);
-  m = srmpc::test::ErrorMessage(
-      [&] { FirstTargetSample(MetaOnly({{"lags", {{"first_target_sample", "3"}}}})); });
+  m = srmpc::test::ErrorMessage([&] {
+    FirstTargetSample(MetaOnly({{"lags", {{"first_target_sample", "3"}}}}));
+  });
   EXPECT_EQ(m.rfind(file + ": lags.first_target_sample: must be an integer", 0), 0u) << m;
 }
 

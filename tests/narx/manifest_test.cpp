@@ -133,6 +133,11 @@ TEST(NarxManifest, ErrorsNameTheFileAndTheJsonPath) {
          (*j)["pairs"]["zone1"]["H"]["select"] = {{"rule", "fastest"}};
        },
        "pairs.zone1.H.select"},
+      {"text_complexity",
+       [](nlohmann::json* j) {
+         (*j)["pairs"]["zone1"]["H"]["select"] = {{"complexity", "5"}};
+       },
+       "pairs.zone1.H.select.complexity: must be an integer"},
       {"unknown_key", [](nlohmann::json* j) { (*j)["pairs"]["zone1"]["Q"] = 1; }, "'Q'"},
       {"unknown_nominal",
        [](nlohmann::json* j) { (*j)["controllers"]["NMPC_SRM"]["nominal"] = "single_x"; },

@@ -1,5 +1,6 @@
 #include <cmath>
 #include <fstream>
+#include <functional>
 
 #include <gtest/gtest.h>
 
@@ -92,6 +93,36 @@ TEST(SrCheckpoint, MismatchedResumeAndBadFilesAreErrors) {
   } catch (const srmpc::Error& e) {
     EXPECT_NE(std::string(e.what()).find("junk.json"), std::string::npos) << e.what();
   }
+}
+
+// Every field of a checkpoint is read through JsonReader: one ill-typed field fails naming the
+// file and the field's path.
+TEST(SrCheckpoint, IllTypedFieldsNameTheirPath) {
+  const Dataset d = Data();
+  test::TempDir dir;
+  const std::string ck = (dir / "c.json").string();
+  RunControl c;
+  c.checkpoint_path = ck;
+  RunSearch(d, Opts(1), c);
+  const nlohmann::json good = nlohmann::json::parse(test::ReadFile(ck));
+  const auto expect = [&](const std::function<void(nlohmann::json*)>& spoil,
+                          const std::string& path) {
+    nlohmann::json bad = good;
+    spoil(&bad);
+    const std::string file = (dir / "bad.json").string();
+    std::ofstream(file) << bad.dump();
+    const std::string m = test::ErrorMessage([&] { ReadCheckpoint(file, nullptr); });
+    EXPECT_EQ(m.rfind(file + ": " + path + ": must", 0), 0u) << m;
+  };
+  expect([](nlohmann::json* j) { (*j)["state"]["islands"][1]["rng"][2] = -3; },
+         "state.islands[1].rng[2]");
+  expect([](nlohmann::json* j) { (*j)["state"]["islands"][0]["rng"].erase(0); },
+         "state.islands[0].rng");
+  expect([](nlohmann::json* j) { (*j)["state"]["islands"][0]["next_birth"] = "soon"; },
+         "state.islands[0].next_birth");
+  expect([](nlohmann::json* j) { (*j)["state"]["islands"][2]["members"][0]["birth"] = 1.5; },
+         "state.islands[2].members[0].birth");
+  expect([](nlohmann::json* j) { (*j)["state"]["hall_of_fame"] = "none"; }, "state.hall_of_fame");
 }
 
 }  // namespace

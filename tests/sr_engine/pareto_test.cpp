@@ -132,8 +132,13 @@ TEST(SrPareto, MalformedFilesAreClearErrors) {
     return std::string();
   };
   nlohmann::json newer = j;
-  newer["schema_version"] = 3;
-  EXPECT_NE(error_of(newer).find("schema_version 3"), std::string::npos);
+  newer["schema_version"] = 4;
+  EXPECT_NE(error_of(newer).find("schema_version 4"), std::string::npos);
+  nlohmann::json baseline = j;
+  baseline["search"]["baseline_loss"] = "small";
+  EXPECT_EQ(error_of(baseline).rfind("f.json: search.baseline_loss: must be a number or null", 0),
+            0u)
+      << error_of(baseline);
   nlohmann::json op = j;
   op["front"][1]["nodes"][3][0] = "frobnicate";
   EXPECT_NE(error_of(op).find("front[1].nodes[3]: unknown operator 'frobnicate'"),

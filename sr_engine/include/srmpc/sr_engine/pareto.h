@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/json_reader.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/options.h"
@@ -80,9 +81,10 @@ struct MemberSelection {
   static MemberSelection Complexity(int complexity);
   static MemberSelection Index(int index);
   std::string ToString() const;  // "rule=best", "complexity=9", "index=3"
-  // {"rule": "best"} | {"complexity": 9} | {"index": 3}; errors name `where`.
+  // {"rule": "best"} | {"complexity": 9} | {"index": 3}; errors name the reader's file and
+  // JSON path ("manifest.json: pairs.P.H.select.complexity: must be an integer ...").
   nlohmann::json ToJson() const;
-  static MemberSelection FromJson(const nlohmann::json& j, const std::string& where);
+  static MemberSelection FromJson(const JsonReader& j);
 };
 
 // Index of the selected member. Throws srmpc::Error naming `source` when the front is empty,
