@@ -1,6 +1,11 @@
 #include "srmpc/narx/pipeline.h"
 
+#include <fstream>
+#include <utility>
+#include <vector>
+
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "common/test_util.h"
 #include "srmpc/common/error.h"
@@ -85,6 +90,24 @@ TEST(NarxPipeline, CampaignFolderAndCsvPathsGiveTheSameDatasets) {
   for (const char* f : {"H/train.csv", "H/validation.csv", "H/test.csv", "qc/train.csv"}) {
     EXPECT_EQ(ReadFile(dir / "a/zone2" / f), ReadFile(dir / "b" / f)) << f;
     EXPECT_FALSE(ReadFile(dir / "b" / f).empty());
+  }
+}
+
+// campaign.json is read through JsonReader, the provenance fields copied into the data sets
+// too: an ill-typed one fails naming the file and the field.
+TEST(NarxPipeline, IllTypedCampaignMetaFieldIsNamed) {
+  TempDir dir;
+  CampaignFiles(SmallCampaigns({"zone2"}, 200)).Commit(dir / "dg");
+  const auto meta_path = dir / "dg/zone2/campaign.json";
+  const std::string text = ReadFile(meta_path);
+  for (const auto& [key, bad] : std::vector<std::pair<std::string, nlohmann::json>>{
+           {"seed", "one"}, {"box", 3}, {"num_samples", -5}, {"producer", 1}}) {
+    nlohmann::json meta = nlohmann::json::parse(text);
+    meta[key] = bad;
+    std::ofstream(meta_path) << meta.dump();
+    const std::string m =
+        srmpc::test::ErrorMessage([&] { DatasetsFromCampaignDirs(dir / "dg", NarxRunOptions{}); });
+    EXPECT_NE(m.find(meta_path.string() + ": " + key + ": must be"), std::string::npos) << m;
   }
 }
 

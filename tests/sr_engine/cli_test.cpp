@@ -100,7 +100,9 @@ TEST(SrCli, FitDatasetFolderAndResume) {
   ASSERT_EQ(r.exit_code, 0) << r.err;
   const nlohmann::json first = ReadJsonFile(out);
   EXPECT_EQ(first["features"], nlohmann::json({"H_t1", "f_t0"}));
-  EXPECT_EQ(first["dataset"]["scaler"]["kind"], "none");
+  // The data set's scaler, stored once inside the copy of dataset.json (front schema v3).
+  EXPECT_EQ(first["dataset"]["dataset_json"]["scaler"]["kind"], "none");
+  EXPECT_FALSE(first["dataset"].contains("scaler"));
   EXPECT_EQ(first["search"]["iterations"], 2);
   EXPECT_EQ(first["search"]["resumed"], false);
   ASSERT_TRUE(std::filesystem::exists(ck));

@@ -198,7 +198,8 @@ TEST(SrFrontCli, ImportFromDatasetFolder) {
   EXPECT_NEAR(f.members[0].validation_loss, valid, 1e-12 * valid);
   // The metadata (scaler included) is what `srmpc fit --dataset` records: the same loader's.
   EXPECT_EQ(f.dataset, narx::LoadDatasetDir(dir.path(), "H_t0").metadata);
-  EXPECT_EQ(f.dataset["scaler"]["H"]["scale"], 2.5);
+  EXPECT_EQ(f.dataset["dataset_json"]["scaler"]["H"]["scale"], 2.5);  // stored once (v3)
+  EXPECT_FALSE(f.dataset.contains("scaler"));
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["complexity"], 7);
 
