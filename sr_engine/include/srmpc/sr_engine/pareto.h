@@ -1,7 +1,7 @@
 // Pareto fronts: model selection (PySR's score, best / accuracy / score rules) and the
-// versioned JSON file "srmpc.pareto_front" v2 (schema:
-// sr_engine/schema/pareto_front.v2.schema.json; v1 files,
-// sr_engine/schema/pareto_front.v1.schema.json, still load), plus a CSV table like PySR's
+// versioned JSON file "srmpc.pareto_front" v3 (schema:
+// sr_engine/schema/pareto_front.v3.schema.json; v1 and v2 files,
+// sr_engine/schema/pareto_front.v{1,2}.schema.json, still load), plus a CSV table like PySR's
 // hall_of_fame.csv.
 #pragma once
 
@@ -11,6 +11,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "srmpc/common/json_reader.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/options.h"
@@ -19,9 +20,10 @@
 namespace srmpc::sr {
 
 inline constexpr const char* kParetoSchema = "srmpc.pareto_front";
-// Version 2 adds templates (the top-level "template" and each member's "template" object); the
-// reader loads versions 1 and 2.
-inline constexpr int kParetoSchemaVersion = 2;
+// Version 2 added templates (the top-level "template" and each member's "template" object).
+// Version 3: the "dataset" metadata of a data-set fit holds the scaler once (inside its copy of
+// dataset.json; narx/front_dataset.h). The reader loads versions 1 to 3.
+inline constexpr int kParetoSchemaVersion = 3;
 
 struct FrontMember {
   int complexity = 0;
@@ -79,9 +81,10 @@ struct MemberSelection {
   static MemberSelection Complexity(int complexity);
   static MemberSelection Index(int index);
   std::string ToString() const;  // "rule=best", "complexity=9", "index=3"
-  // {"rule": "best"} | {"complexity": 9} | {"index": 3}; errors name `where`.
+  // {"rule": "best"} | {"complexity": 9} | {"index": 3}; errors name the reader's file and
+  // JSON path ("manifest.json: pairs.P.H.select.complexity: must be an integer ...").
   nlohmann::json ToJson() const;
-  static MemberSelection FromJson(const nlohmann::json& j, const std::string& where);
+  static MemberSelection FromJson(const JsonReader& j);
 };
 
 // Index of the selected member. Throws srmpc::Error naming `source` when the front is empty,
