@@ -246,7 +246,7 @@ struct SnapTrial {
 bool SnapTemplateConstants(const PruneContext& c, Member* m) {
   const std::vector<double> free = FreeConstants(m->parts);
   if (free.empty()) return false;
-  SnapTrial trial{c, m->loss};
+  SnapTrial trial{c, m->loss, {}, {}};
   auto try_values = [&](const std::vector<double>& values) {
     TemplateParts p = m->parts;
     SetFreeConstants(values, &p);
@@ -274,7 +274,7 @@ bool SnapTemplateConstants(const PruneContext& c, Member* m) {
 
 bool SnapExpressionConstants(const PruneContext& c, Member* m) {
   if (m->expr.constants.empty()) return false;
-  SnapTrial trial{c, m->loss};
+  SnapTrial trial{c, m->loss, {}, {}};
   Expression all = m->expr;
   if (!SnapAll(&all.constants)) return false;
   double loss = 0;
