@@ -18,6 +18,7 @@
 #include "command.h"
 #include "srmpc/common/csv.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/flag_list.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/json_reader.h"
 #include "srmpc/narx/dataset_io.h"
@@ -147,6 +148,8 @@ int RunBaseline(int argc, char** argv) {
     return exit_code;
   }
   return RunGuarded(argv[0], [&]() -> int {
+    const std::vector<int> degrees =
+        ParseIntList("--degrees", vm["degrees"].as<std::string>(), 1, 6);
     const fs::path dir = vm["dataset"].as<std::string>();
     const nlohmann::json meta_json = ReadJsonFile(dir / "dataset.json");
     const JsonReader meta(meta_json, (dir / "dataset.json").string());
@@ -169,19 +172,6 @@ int RunBaseline(int argc, char** argv) {
       }
     }
     const Layout l = FindLayout(data.train);
-    std::vector<int> degrees;
-    {
-      const std::string s = vm["degrees"].as<std::string>();
-      std::size_t start = 0;
-      for (std::size_t i = 0; i <= s.size(); ++i) {
-        if (i == s.size() || s[i] == ',') {
-          const int d = std::stoi(s.substr(start, i - start));
-          if (d < 1 || d > 6) throw srmpc::Error("--degrees: each degree must be in 1..6");
-          degrees.push_back(d);
-          start = i + 1;
-        }
-      }
-    }
     std::vector<std::string> args;
     std::string call_now, call_before;
     for (std::size_t i = 0; i < l.inputs.size(); ++i) {

@@ -1,51 +1,36 @@
 #include "srmpc/qp/problem_io.h"
 
 #include <cmath>
+#include <cstddef>
 #include <cstdint>
 #include <limits>
 #include <string>
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/json_reader.h"
 
 namespace srmpc::qp {
 namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-int RequireInt(const nlohmann::json& j, const std::string& key, const std::string& where) {
-  if (!j.contains(key)) throw Error(where + ": field '" + key + "' is missing");
-  // Unsigned: a negative integer is is_number_integer but not unsigned; the range check keeps a
-  // value like 2^32 from wrapping to a small int.
-  if (!j[key].is_number_unsigned() ||
-      j[key].get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<int>::max())) {
-    throw Error(where + ": field '" + key + "' is not a nonnegative integer (at most " +
-                std::to_string(std::numeric_limits<int>::max()) + ")");
-  }
-  return static_cast<int>(j[key].get<std::uint64_t>());
-}
-
-// A vector of `size` numbers; null entries become `null_value` (NaN: nulls not allowed).
-Eigen::VectorXd ReadVector(const nlohmann::json& j, const std::string& key, int size,
-                           double null_value, const std::string& where) {
-  if (!j.contains(key)) throw Error(where + ": field '" + key + "' is missing");
-  const auto& a = j[key];
-  if (!a.is_array()) throw Error(where + ": field '" + key + "' is not an array");
+// A vector of `size` finite numbers; null entries become `null_value` (NaN: nulls not allowed).
+Eigen::VectorXd ReadVector(const JsonReader& problem, const std::string& key, int size,
+                           double null_value) {
+  const JsonReader a = problem.Array(key);
   if (static_cast<int>(a.size()) != size) {
-    throw Error(where + ": field '" + key + "' has " + std::to_string(a.size()) +
-                " entries, expected " + std::to_string(size));
+    a.Fail("has " + std::to_string(a.size()) + " entries, expected " + std::to_string(size));
   }
   Eigen::VectorXd v(size);
   for (int i = 0; i < size; ++i) {
-    const std::string item = key + "[" + std::to_string(i) + "]";
-    if (a[i].is_null()) {
-      if (std::isnan(null_value)) throw Error(where + ": field '" + item + "' is null");
-      v[i] = null_value;
-    } else if (a[i].is_number()) {
-      v[i] = a[i].get<double>();
-      if (!std::isfinite(v[i])) throw Error(where + ": field '" + item + "' is not finite");
+    const JsonReader entry = a[static_cast<std::size_t>(i)];
+    if (!entry.json().is_null()) {
+      v[i] = entry.AsFiniteNumber();
+    } else if (std::isnan(null_value)) {
+      entry.Fail("must be a finite number (got null)");
     } else {
-      throw Error(where + ": field '" + item + "' is not a number");
+      v[i] = null_value;
     }
   }
   return v;
@@ -53,44 +38,36 @@ Eigen::VectorXd ReadVector(const nlohmann::json& j, const std::string& key, int 
 
 // Triplets {i, j, x} into a dense rows x cols matrix; `symmetric` mirrors entries and rejects
 // entries below the diagonal (the format stores the upper triangle).
-Eigen::MatrixXd ReadTriplets(const nlohmann::json& j, const std::string& key, int rows, int cols,
-                             bool symmetric, const std::string& where) {
-  if (!j.contains(key)) throw Error(where + ": field '" + key + "' is missing");
-  const auto& t = j[key];
-  if (!t.is_object()) throw Error(where + ": field '" + key + "' is not an object");
-  for (const char* f : {"i", "j", "x"}) {
-    if (!t.contains(f) || !t[f].is_array()) {
-      throw Error(where + ": field '" + key + "." + f + "' is missing or not an array");
-    }
-  }
-  const auto &ti = t["i"], &tj = t["j"], &tx = t["x"];
+Eigen::MatrixXd ReadTriplets(const JsonReader& problem, const std::string& key, int rows, int cols,
+                             bool symmetric) {
+  const JsonReader t = problem.Object(key);
+  const JsonReader ti = t.Array("i"), tj = t.Array("j"), tx = t.Array("x");
   if (ti.size() != tj.size() || ti.size() != tx.size()) {
-    throw Error(where + ": fields '" + key + ".i', '" + key + ".j' and '" + key +
-                ".x' have different lengths");
+    t.Fail("i, j and x have different lengths");
   }
   Eigen::MatrixXd M = Eigen::MatrixXd::Zero(rows, cols);
-  for (size_t k = 0; k < ti.size(); ++k) {
-    const std::string at = key + "[" + std::to_string(k) + "]";
-    if (!ti[k].is_number_integer() || !tj[k].is_number_integer() || !tx[k].is_number()) {
-      throw Error(where + ": field '" + at + "' is not an (integer, integer, number) triplet");
+  for (std::size_t k = 0; k < ti.size(); ++k) {
+    const auto r = static_cast<Eigen::Index>(ti[k].AsInteger(0, rows - 1));
+    const auto c = static_cast<Eigen::Index>(tj[k].AsInteger(0, cols - 1));
+    const double x = tx[k].AsFiniteNumber();
+    if (symmetric && r > c) {
+      ti[k].Fail("is below the diagonal (j = " + std::to_string(c) +
+                 "): the format stores the upper triangle");
     }
-    const long long r = ti[k].get<long long>(), c = tj[k].get<long long>();
-    const double x = tx[k].get<double>();
-    if (r < 0 || r >= rows || c < 0 || c >= cols) {
-      throw Error(where + ": field '" + at + "' has index (" + std::to_string(r) + ", " +
-                  std::to_string(c) + ") outside " + std::to_string(rows) + "x" +
-                  std::to_string(cols));
-    }
-    if (!std::isfinite(x)) throw Error(where + ": field '" + at + "' is not finite");
-    if (symmetric) {
-      if (r > c) throw Error(where + ": field '" + at + "' is below the diagonal");
-      M(r, c) += x;
-      if (r != c) M(c, r) += x;
-    } else {
-      M(r, c) += x;
-    }
+    M(r, c) += x;
+    if (symmetric && r != c) M(c, r) += x;
   }
   return M;
+}
+
+void CheckDimensions(const JsonReader& problem, int n, int m) {
+  if (n > kMaxProblemVariables || m > kMaxProblemConstraints ||
+      static_cast<long long>(n) * (n + m) > kMaxProblemMatrixEntries) {
+    problem.Fail("n = " + std::to_string(n) + " and m = " + std::to_string(m) +
+                 " are outside the limits (n <= " + std::to_string(kMaxProblemVariables) +
+                 ", m <= " + std::to_string(kMaxProblemConstraints) +
+                 ", n (n + m) <= " + std::to_string(kMaxProblemMatrixEntries) + ")");
+  }
 }
 
 }  // namespace
@@ -102,35 +79,31 @@ Problem ReadProblemJson(const std::filesystem::path& path) {
 }
 
 Problem ProblemFromJson(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) throw Error(where + ": the top level is not an object");
+  const JsonReader problem(j, where);
+  problem.RequireObject();
   Problem p;
-  if (j.contains("name") && j["name"].is_string()) p.name = j["name"].get<std::string>();
-  const int n = RequireInt(j, "n", where);
-  const int m = RequireInt(j, "m", where);
-  if (n < 0 || n > kMaxProblemVariables || m < 0 || m > kMaxProblemConstraints ||
-      static_cast<long long>(n) * (n + m) > kMaxProblemMatrixEntries) {
-    throw Error(where + ": fields 'n' = " + std::to_string(n) + " and 'm' = " + std::to_string(m) +
-                " are outside the limits (0 <= n <= " + std::to_string(kMaxProblemVariables) +
-                ", 0 <= m <= " + std::to_string(kMaxProblemConstraints) +
-                ", n (n + m) <= " + std::to_string(kMaxProblemMatrixEntries) + ")");
+  p.name = problem.String("name", "");
+  const int n = problem.Int("n", 0, std::numeric_limits<int>::max());
+  const int m = problem.Int("m", 0, std::numeric_limits<int>::max());
+  CheckDimensions(problem, n, m);
+  if (problem.Int("index_base", 0, 0, std::numeric_limits<int>::max()) != 0) {
+    problem.Fail("index_base", "must be 0");
   }
-  if (j.contains("index_base") && j["index_base"] != 0) {
-    throw Error(where + ": field 'index_base' must be 0");
-  }
-  p.P = ReadTriplets(j, "P", n, n, /*symmetric=*/true, where);
-  p.q = ReadVector(j, "q", n, std::nan(""), where);
-  p.r = JsonReader(j, where).FiniteNumber("r", 0.0);
-  p.A = ReadTriplets(j, "A", m, n, /*symmetric=*/false, where);
-  p.l = ReadVector(j, "l", m, -kInf, where);
-  p.u = ReadVector(j, "u", m, kInf, where);
+  p.P = ReadTriplets(problem, "P", n, n, /*symmetric=*/true);
+  p.q = ReadVector(problem, "q", n, std::nan(""));
+  p.r = problem.FiniteNumber("r", 0.0);
+  p.A = ReadTriplets(problem, "A", m, n, /*symmetric=*/false);
+  p.l = ReadVector(problem, "l", m, -kInf);
+  p.u = ReadVector(problem, "u", m, kInf);
   for (int i = 0; i < m; ++i) {
     if (p.l[i] > p.u[i]) {
-      throw Error(where + ": fields 'l[" + std::to_string(i) + "]' > 'u[" + std::to_string(i) +
-                  "]'");
+      problem.Fail("l[" + std::to_string(i) + "]", "must be <= u[" + std::to_string(i) + "] (" +
+                                                       std::to_string(p.l[i]) + " > " +
+                                                       std::to_string(p.u[i]) + ")");
     }
   }
-  if (j.contains("reference_objective") && !j["reference_objective"].is_null()) {
-    p.reference_objective = JsonReader(j, where).FiniteNumber("reference_objective");
+  if (const auto ref = problem.Find("reference_objective"); ref && !ref->json().is_null()) {
+    p.reference_objective = ref->AsFiniteNumber();
   }
   return p;
 }

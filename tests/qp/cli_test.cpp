@@ -55,7 +55,7 @@ TEST(QpCli, BadInputFailsWithFileAndField) {
   test::CommandResult r = test::RunSrmpc({"qp", "--problem", bad.string()});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find(bad.string()), std::string::npos) << r.err;
-  EXPECT_NE(r.err.find("'l'"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find(": l: has 2 entries, expected 1"), std::string::npos) << r.err;
   EXPECT_TRUE(r.out.empty()) << r.out;
 
   const auto syntax = dir / "syntax.json";

@@ -193,6 +193,18 @@ TEST(SrTemplateCli, BaselineRecoversAQuadraticIncrementLaw) {
   }
   std::ofstream(meta_path) << meta_text;
 
+  // --degrees is a flag: a degree outside 1..6 or a bad element is a usage error (exit 2) that
+  // names the flag and the element.
+  for (const std::string degrees : {"2,7", "2,,3", "x"}) {
+    r = RunSrmpc({"baseline", "--dataset", (dir / "ds" / "H").string(), "--degrees", degrees});
+    EXPECT_EQ(r.exit_code, 2) << degrees;
+    EXPECT_NE(r.err.find("--degrees"), std::string::npos) << r.err;
+    EXPECT_TRUE(r.out.empty()) << r.out;
+  }
+  r = RunSrmpc({"baseline", "--dataset", (dir / "ds" / "H").string(), "--degrees", "3", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(nlohmann::json::parse(r.out)["baselines"].size(), 1u);
+
   // A multi-step loss needs a chronological split: a stratified set is refused, naming the field.
   r = RunSrmpc({"narx", "--from-csv", (dir / "series.csv").string(), "--input-timing", "until",
                 "--split", "stratified", "--out", (dir / "strat").string()});
