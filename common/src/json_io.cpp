@@ -25,7 +25,10 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
   }
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  const std::string text = buffer.str();
+  return ParseJsonText(buffer.str(), path.string());
+}
+
+nlohmann::json ParseJsonText(const std::string& text, const std::string& source) {
   try {
     return nlohmann::json::parse(text);
   } catch (const nlohmann::json::parse_error& e) {
@@ -40,11 +43,11 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& path) {
         ++col;
       }
     }
-    throw Error(path.string() + ":" + std::to_string(line) + ":" + std::to_string(col) +
+    throw Error(source + ":" + std::to_string(line) + ":" + std::to_string(col) +
                 ": invalid JSON (" + e.what() + ")");
   } catch (const nlohmann::json::exception& e) {
     // E.g. out_of_range 406 for a number like 1e400 that does not fit a double.
-    throw Error(path.string() + ": invalid JSON (" + e.what() + ")");
+    throw Error(source + ": invalid JSON (" + e.what() + ")");
   }
 }
 

@@ -21,6 +21,7 @@
 
 #include "bindings.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_io.h"
 #include "srmpc/sr_engine/dataset.h"
 #include "srmpc/sr_engine/export.h"
 #include "srmpc/sr_engine/expression.h"
@@ -79,7 +80,8 @@ py::tuple Fit(const DoubleArray& X, const DoubleArray& y, const std::vector<std:
     throw py::value_error("y must be 1-D with one value per row of X");
   if (n < 1) throw py::value_error("fit needs at least one row");
   const std::string source = "srmpc.SymbolicRegressor options";
-  sr::SearchOptions options = sr::OptionsFromJson(nlohmann::json::parse(options_json), source);
+  sr::SearchOptions options =
+      sr::OptionsFromJson(srmpc::ParseJsonText(options_json, source), source);
   std::string error;
   if (!options.IsValid(&error)) throw srmpc::Error(source + ": " + error);
 
@@ -147,7 +149,7 @@ py::tuple Fit(const DoubleArray& X, const DoubleArray& y, const std::vector<std:
 
 std::string ToJsonString(const sr::ParetoFront& f) { return sr::FrontToJson(f).dump(); }
 sr::ParetoFront FromJsonString(const std::string& text, const std::string& source) {
-  return sr::FrontFromJson(nlohmann::json::parse(text), source);
+  return sr::FrontFromJson(srmpc::ParseJsonText(text, source), source);
 }
 
 }  // namespace

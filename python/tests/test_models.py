@@ -74,3 +74,12 @@ def test_front_member_selection():
         front.model(rule="best", index=0)
     with pytest.raises(ValueError, match="front"):
         srmpc.load_front(os.path.join(SOURCE_DIR, "models", "manifest.json"))
+
+
+def test_front_from_malformed_json_text_is_an_srmpc_error():
+    # Text that is not JSON reaches Python as srmpc.SrmpcError (a ValueError) naming the source
+    # and the line:column, like a file read, not as a parser exception of the C++ library.
+    with pytest.raises(srmpc.SrmpcError, match=r"^<text>:2:1: invalid JSON"):
+        srmpc._core.Front.from_json_string('{"schema": "srmpc.pareto_front",\n', "<text>")
+    good = open(os.path.join(SOURCE_DIR, "models", "fronts", "zone1_H.json")).read()
+    assert len(srmpc._core.Front.from_json_string(good, "zone1_H.json")) > 1

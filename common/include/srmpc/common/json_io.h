@@ -14,6 +14,10 @@ namespace srmpc {
 // Parses a JSON file; throws srmpc::Error with the file name, line and column on a syntax error.
 nlohmann::json ReadJsonFile(const std::filesystem::path& path);
 
+// Parses JSON text the same way; `source` names it in messages ("source:line:col: invalid
+// JSON (...)"), e.g. "<pickle>" or an option string's origin.
+nlohmann::json ParseJsonText(const std::string& text, const std::string& source);
+
 // Writes JSON atomically (2-space indent, doubles with round-trip precision).
 void WriteJsonFile(const std::filesystem::path& path, const nlohmann::json& value);
 
