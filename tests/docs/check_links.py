@@ -10,7 +10,9 @@ Fails (exit 1, one line per problem, as FILE:LINE: message) when
      docs/<something>.md file that does not exist;
   3. any tracked file names a folder that lies beside the project ("../<name>" for a <name>
      found next to PROJECT_ROOT when the check runs): the project must not depend on anything
-     outside its own repository.
+     outside its own repository;
+  4. any tracked file holds a machine path: PROJECT_ROOT's absolute path, or the absolute path
+     of an entry beside it (a data file written on one machine must not carry its folders).
 Exit 0 when everything resolves; 2 on usage errors.
 """
 import os
@@ -226,17 +228,47 @@ def outside_pattern(root):
     return re.compile(r"\.\./(%s)(?![\w.-])" % "|".join(re.escape(n) for n in sorted(names)))
 
 
-def check_forbidden(root, rel, pattern, problems):
+# Folders that many unrelated paths share: when the project lies directly in one of them, only
+# the project's own path and its neighbours' paths are machine paths (docs may show /tmp/prefix).
+SHARED_PARENTS = ("/tmp", "/var/tmp", "/home", "/root", "/opt", "/srv", "/mnt", "/usr", "/usr/local")
+
+
+def machine_path_pattern(root):
+    """A regex matching the machine's paths around the project: its absolute path, the absolute
+    path of every entry beside it (hidden ones included) and, unless the parent folder is one of
+    SHARED_PARENTS, anything under the parent folder (a neighbour that has since been removed).
+    None when the project lies at the file-system root."""
+    real = os.path.realpath(root)
+    parent = os.path.dirname(real)
+    if parent in ("", os.sep):
+        return None
+    try:
+        names = os.listdir(parent)
+    except OSError:
+        names = []
+    paths = [re.escape(p) + r"(?![\w.-])" for p in
+             sorted(set([real] + [os.path.join(parent, n) for n in names]), key=len, reverse=True)]
+    if parent not in SHARED_PARENTS:
+        paths.append(re.escape(parent + os.sep) + r"[\w.-]")
+    return re.compile(r"(?<![\w.-])(?:%s)" % "|".join(paths))
+
+
+def check_forbidden(root, rel, patterns, problems):
     path = os.path.join(root, rel)
-    if os.path.realpath(path) == SELF or pattern is None:
+    if os.path.realpath(path) == SELF:
         return
     text = read_text(path)
     if text is None:
         return
+    outside, machine = patterns
     for number, line in enumerate(text.splitlines(), 1):
-        m = pattern.search(line)
+        m = outside.search(line) if outside is not None else None
         if m:
             problems.append("%s:%d: names '%s', outside the project (it must stand alone): %s" %
+                            (rel, number, m.group(0), line.strip()[:120]))
+        m = machine.search(line) if machine is not None else None
+        if m:
+            problems.append("%s:%d: holds the machine path '%s': %s" %
                             (rel, number, m.group(0), line.strip()[:120]))
 
 
@@ -254,9 +286,9 @@ def main(argv):
     problems = []
     links = sum(check_markdown(root, f, problems) for f in markdown)
     refs = sum(check_source_comments(root, f, problems) for f in files)
-    outside = outside_pattern(root)
+    patterns = (outside_pattern(root), machine_path_pattern(root))
     for f in files:
-        check_forbidden(root, f, outside, problems)
+        check_forbidden(root, f, patterns, problems)
     for p in problems:
         print(p)
     print("check_links.py: %d Markdown files, %d links, %d docs/ references in comments, %d problem(s)" %
