@@ -249,7 +249,7 @@ def machine_path_pattern(root):
     paths = [re.escape(p) + r"(?![\w.-])" for p in
              sorted(set([real] + [os.path.join(parent, n) for n in names]), key=len, reverse=True)]
     if parent not in SHARED_PARENTS:
-        paths.append(re.escape(parent + os.sep) + r"[\w.-]")
+        paths.append(re.escape(parent + os.sep) + r"[\w.-][\w./-]*")
     return re.compile(r"(?<![\w.-])(?:%s)" % "|".join(paths))
 
 
