@@ -38,7 +38,7 @@ void BM_PlantStep30s(benchmark::State& state) {
   long steps = 0;
   for (auto _ : state) {
     StepSummary s;
-    sim.Advance(&x, moves[k], {}, 30.0, &s);
+    sim.Advance(moves[k], {}, 30.0, &x, &s);
     steps += s.steps;
     benchmark::DoNotOptimize(x);
     if (++k == moves.size()) k = 0;
@@ -55,7 +55,7 @@ void BM_Plant24h(benchmark::State& state) {
   const auto moves = MoveSequence(2880);  // 24 h of 30 s samples
   for (auto _ : state) {
     State x = SolveSteadyState(model, moves[0]).x;
-    for (const auto& u : moves) sim.Advance(&x, u, {}, 30.0);
+    for (const auto& u : moves) sim.Advance(u, {}, 30.0, &x);
     benchmark::DoNotOptimize(x);
   }
   state.SetLabel("2880 samples, rtol 1e-8");

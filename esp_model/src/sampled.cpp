@@ -15,7 +15,7 @@ SampledRunSummary SimulateSampled(Simulator* sim, State* x, const Outputs& y0, i
   for (int k = 1; k < n; ++k) {
     StepSummary step;
     // Advance leaves *x unchanged on failure, which is the state a continuing run goes on from.
-    if (!sim->Advance(x, held.u, held.d, held.duration_s, &step)) {
+    if (!sim->Advance(held.u, held.d, held.duration_s, x, &step)) {
       if (r.failed_intervals++ == 0) {
         r.failed_sample = k;
         r.failed_step = step;

@@ -273,21 +273,20 @@ Simulator& Simulator::operator=(Simulator&&) noexcept = default;
 const Model& Simulator::model() const { return impl_->model; }
 const SimulatorOptions& Simulator::options() const { return impl_->options; }
 
-bool Simulator::Advance(State* x, const Inputs& u, const Disturbances& d, double dt_s,
+bool Simulator::Advance(const Inputs& u, const Disturbances& d, double dt_s, State* x,
                         StepSummary* summary) {
   return impl_->Run(x, u, d, dt_s, 1, nullptr, summary);
 }
 
-bool Simulator::AdvanceWithSensitivities(State* x, const Inputs& u, const Disturbances& d,
-                                         double dt_s, StepSensitivity* sensitivity,
+bool Simulator::AdvanceWithSensitivities(const Inputs& u, const Disturbances& d, double dt_s,
+                                         State* x, StepSensitivity* sensitivity,
                                          StepSummary* summary) {
   StepSensitivity local;
   return impl_->Run(x, u, d, dt_s, 1, nullptr, summary, sensitivity ? sensitivity : &local);
 }
 
-bool Simulator::AdvanceObserved(State* x, const Inputs& u, const Disturbances& d, double dt_s,
-                                int n_points,
-                                const std::function<void(double, const State&)>& observer,
+bool Simulator::AdvanceObserved(const Inputs& u, const Disturbances& d, double dt_s, int n_points,
+                                const std::function<void(double, const State&)>& observer, State* x,
                                 StepSummary* summary) {
   return impl_->Run(x, u, d, dt_s, n_points, &observer, summary);
 }

@@ -19,7 +19,7 @@ void MechanisticPredictor::Reset(const esp::Inputs& u, const Eigen::Vector2d&) {
 
 Eigen::Vector2d MechanisticPredictor::Advance(const esp::Inputs& applied, const Eigen::Vector2d&) {
   esp::State x = x_;
-  if (sim_.Advance(&x, applied, d_, ts_)) x_ = x;  // on failure keep the last good state
+  if (sim_.Advance(applied, d_, ts_, &x)) x_ = x;  // on failure keep the last good state
   const esp::Outputs y = model_.Evaluate(x_, applied, d_);
   return Eigen::Vector2d(y.H_m, y.qc_m3h);
 }
@@ -36,8 +36,8 @@ bool MechanisticPredictor::Predict(const Eigen::MatrixXd& U, Prediction* out,
     const esp::Inputs u{U(j, 0), U(j, 1)};
     states_[j + 1] = states_[j];
     const bool ok = with_derivatives
-                        ? sim_.AdvanceWithSensitivities(&states_[j + 1], u, d_, ts_, &steps_[j])
-                        : sim_.Advance(&states_[j + 1], u, d_, ts_);
+                        ? sim_.AdvanceWithSensitivities(u, d_, ts_, &states_[j + 1], &steps_[j])
+                        : sim_.Advance(u, d_, ts_, &states_[j + 1]);
     if (!ok) return false;
     const esp::Outputs y = model_.Evaluate(states_[j + 1], u, d_);
     out->Y(j, 0) = y.H_m;

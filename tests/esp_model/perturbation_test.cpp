@@ -58,8 +58,8 @@ TEST(EspPerturbation, IdentityReproducesTheNominalPlantExactly) {
   Simulator s0(nominal), s1(same);
   State x0 = ss.x, x1 = ss.x;
   StepSummary sum;
-  ASSERT_TRUE(s0.Advance(&x0, {45.0, 0.35}, {}, 30.0, &sum));
-  ASSERT_TRUE(s1.Advance(&x1, {45.0, 0.35}, d, 30.0, &sum));
+  ASSERT_TRUE(s0.Advance({45.0, 0.35}, {}, 30.0, &x0, &sum));
+  ASSERT_TRUE(s1.Advance({45.0, 0.35}, d, 30.0, &x1, &sum));
   EXPECT_EQ(x0, x1);
 }
 
@@ -182,11 +182,11 @@ TEST(EspPerturbation, MassBalancesHoldOverATransient) {
     State x = ss.x;
     StepSummary sum;
     ASSERT_TRUE(sim.AdvanceObserved(
-        &x, u, d, 300.0, 600000,
+        u, d, 300.0, 600000,
         [&](double t, const State& xt) {
           s.push_back({t, xt});
         },
-        &sum))
+        &x, &sum))
         << sum.message;
     const auto& pp = model.params();
     const double in_out =

@@ -42,7 +42,7 @@ TEST(EspPlant, BiasAndDisturbanceStepsActFromTheirSample) {
   for (int k = 0; k < 9; ++k) {
     EXPECT_EQ(seen[k].k, k);
     if (k > 0) {
-      ASSERT_TRUE(check.Advance(&x, plant.Applied(u, k - 1), plant.DisturbancesAt(k - 1), 30.0));
+      ASSERT_TRUE(check.Advance(plant.Applied(u, k - 1), plant.DisturbancesAt(k - 1), 30.0, &x));
     }
     EXPECT_EQ(seen[k].true_outputs.q_m_m3s, x[2]) << k;
     // noise-free: measured equals true, and H is the pump curve at the applied frequency

@@ -31,7 +31,7 @@ TEST(EspSeries, RowsFollowTheReportingConvention) {
   Simulator sim(model);
   State x = ss.x;
   for (size_t k = 1; k < in.size(); ++k) {
-    ASSERT_TRUE(sim.Advance(&x, in[k - 1].u, in[k - 1].d, 30.0));
+    ASSERT_TRUE(sim.Advance(in[k - 1].u, in[k - 1].d, 30.0, &x));
     EXPECT_DOUBLE_EQ(r.rows[k].y.q_m_m3s, x[2]);
     EXPECT_DOUBLE_EQ(r.rows[k].y.H_m, model.Head(in[k - 1].u.f_Hz, x[2]));
     EXPECT_EQ(r.rows[k].u.f_Hz, in[k].u.f_Hz);
@@ -89,7 +89,7 @@ TEST(EspSampled, CallsBackInOrderWithTheIntervalsItWasGiven) {
   Simulator check(model);
   State xc = ss.x;
   for (int k = 1; k < 6; ++k) {
-    ASSERT_TRUE(check.Advance(&xc, input_of(k - 1), Disturbances(), 10.0 + (k - 1)));
+    ASSERT_TRUE(check.Advance(input_of(k - 1), Disturbances(), 10.0 + (k - 1), &xc));
     EXPECT_EQ(ys[k].q_m_m3s, xc[2]) << k;
     EXPECT_EQ(ys[k].H_m, model.Head(input_of(k - 1).f_Hz, xc[2])) << k;
   }
@@ -155,7 +155,7 @@ TEST(EspSampled, AMidRunFailureStopsOrIsSteppedOverAsAsked) {
     State xc = ss.x;
     for (int k = 1; k < static_cast<int>(seen.size()); ++k) {
       if (k != 3) {
-        ASSERT_TRUE(check.Advance(&xc, u0, Disturbances(), 20.0));
+        ASSERT_TRUE(check.Advance(u0, Disturbances(), 20.0, &xc));
       }
       EXPECT_EQ(ys[k].q_m_m3s, xc[2]) << k;
       EXPECT_EQ(ys[k].H_m, model.Head(k == 3 ? u1.f_Hz : u0.f_Hz, xc[2])) << k;

@@ -28,11 +28,11 @@ std::vector<Sample> Dense(const Model& model, const State& x0, const Inputs& u, 
   State x = x0;
   StepSummary s;
   EXPECT_TRUE(sim.AdvanceObserved(
-      &x, u, {}, T, n,
+      u, {}, T, n,
       [&](double t, const State& xt) {
         out.push_back({t, xt});
       },
-      &s))
+      &x, &s))
       << s.message;
   return out;
 }
@@ -83,7 +83,7 @@ TEST(EspSimulator, ConvergesAsToleranceTightens) {
     State x = ss.x;
     std::vector<Outputs> ys;
     for (const auto& u : moves) {
-      EXPECT_TRUE(sim.Advance(&x, u, {}, 30.0));
+      EXPECT_TRUE(sim.Advance(u, {}, 30.0, &x));
       ys.push_back(model.Evaluate(x, u, {}));
     }
     return ys;
@@ -116,8 +116,8 @@ TEST(EspSimulator, DefaultToleranceIsWithinReferenceAccuracy) {
   State xa = ss.x, xb = ss.x;
   for (int k = 0; k < 20; ++k) {
     const Inputs u{35.0 + k, 0.4 - 0.01 * k};
-    ASSERT_TRUE(a.Advance(&xa, u, {}, 30.0));
-    ASSERT_TRUE(b.Advance(&xb, u, {}, 30.0));
+    ASSERT_TRUE(a.Advance(u, {}, 30.0, &xa));
+    ASSERT_TRUE(b.Advance(u, {}, 30.0, &xb));
     const Outputs ya = model.Evaluate(xa, u, {}), yb = model.Evaluate(xb, u, {});
     EXPECT_NEAR(ya.H_m, yb.H_m, 1e-6 * yb.H_m);
     EXPECT_NEAR(ya.qc_m3h, yb.qc_m3h, 1e-6 * yb.qc_m3h);
@@ -132,7 +132,7 @@ TEST(EspSimulator, SteadyStateStaysAndTransientsReachTheNewOne) {
     for (double zc : {0.1, 0.3, 0.58}) {
       const SteadyState ss = SolveSteadyState(model, {f, zc});
       State x = ss.x;
-      ASSERT_TRUE(sim.Advance(&x, {f, zc}, {}, 30.0));
+      ASSERT_TRUE(sim.Advance({f, zc}, {}, 30.0, &x));
       for (int i = 0; i < 3; ++i) EXPECT_NEAR(x[i], ss.x[i], 1e-7 * std::abs(ss.x[i]));
     }
   }
@@ -141,7 +141,7 @@ TEST(EspSimulator, SteadyStateStaysAndTransientsReachTheNewOne) {
   const Inputs u{55, 0.45};
   const SteadyState target = SolveSteadyState(model, u);
   State x = SolveSteadyState(model, {30, 0.22}).x;
-  for (int k = 0; k < 60; ++k) ASSERT_TRUE(sim.Advance(&x, u, {}, 30.0));
+  for (int k = 0; k < 60; ++k) ASSERT_TRUE(sim.Advance(u, {}, 30.0, &x));
   for (int i = 0; i < 3; ++i) EXPECT_NEAR(x[i], target.x[i], 2e-5 * std::abs(target.x[i]));
 }
 
@@ -179,26 +179,26 @@ TEST(EspSimulator, FailuresLeaveTheStateAlone) {
   const State x0 = SolveSteadyState(model, {40, 0.3}).x;
   State x = x0;
   StepSummary s;
-  EXPECT_FALSE(sim.Advance(&x, {-1, 0.3}, {}, 30, &s));
+  EXPECT_FALSE(sim.Advance({-1, 0.3}, {}, 30, &x, &s));
   EXPECT_EQ(s.status, StepStatus::kInvalidInput);
   EXPECT_NE(s.message.find("frequency"), std::string::npos);
   EXPECT_EQ(x, x0);
-  EXPECT_FALSE(sim.Advance(&x, {40, 0.3}, {}, -30, &s));
+  EXPECT_FALSE(sim.Advance({40, 0.3}, {}, -30, &x, &s));
   EXPECT_EQ(s.status, StepStatus::kInvalidInput);
   State bad = x0;
   bad[1] = std::nan("");
-  EXPECT_FALSE(sim.Advance(&bad, {40, 0.3}, {}, 30, &s));
+  EXPECT_FALSE(sim.Advance({40, 0.3}, {}, 30, &bad, &s));
   // A tiny step budget makes CVODES give up: reported, not thrown.
   SimulatorOptions o;
   o.max_steps = 3;
   Simulator starved(model, o);
   x = SolveSteadyState(model, {30, 0.2}).x;
-  EXPECT_FALSE(starved.Advance(&x, {60, 0.5}, {}, 30, &s));
+  EXPECT_FALSE(starved.Advance({60, 0.5}, {}, 30, &x, &s));
   EXPECT_EQ(s.status, StepStatus::kIntegratorFailure);
   EXPECT_NE(s.message.find("CV_TOO_MUCH_WORK"), std::string::npos) << s.message;
   // and the simulator still works afterwards
   x = x0;
-  EXPECT_TRUE(sim.Advance(&x, {40, 0.3}, {}, 30, &s)) << s.message;
+  EXPECT_TRUE(sim.Advance({40, 0.3}, {}, 30, &x, &s)) << s.message;
 }
 
 TEST(EspSimulator, InvalidOptionsAreRejected) {
@@ -240,10 +240,10 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
     State x = x0;
     StepSensitivity sens;
     StepSummary summary;
-    ASSERT_TRUE(sim.AdvanceWithSensitivities(&x, u, {}, 30.0, &sens, &summary)) << summary.message;
+    ASSERT_TRUE(sim.AdvanceWithSensitivities(u, {}, 30.0, &x, &sens, &summary)) << summary.message;
     // the state itself equals a plain step
     State plain = x0;
-    ASSERT_TRUE(fd_sim.Advance(&plain, u, {}, 30.0));
+    ASSERT_TRUE(fd_sim.Advance(u, {}, 30.0, &plain));
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(x[i], plain[i], 1e-9 * std::abs(plain[i]));
     // Steps large enough that the effect after 30 s stands well above the integration error of
     // the large state values (rtol 1e-13 of p_c is 2.5e-8 Pa), small enough for O(h^2) terms.
@@ -252,8 +252,8 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
       State xp = x0, xm = x0;
       xp[j] += hx[j];
       xm[j] -= hx[j];
-      ASSERT_TRUE(fd_sim.Advance(&xp, u, {}, 30.0));
-      ASSERT_TRUE(fd_sim.Advance(&xm, u, {}, 30.0));
+      ASSERT_TRUE(fd_sim.Advance(u, {}, 30.0, &xp));
+      ASSERT_TRUE(fd_sim.Advance(u, {}, 30.0, &xm));
       const State fd = (xp - xm) / (2 * hx[j]);
       for (int i = 0; i < 3; ++i) {
         EXPECT_NEAR(sens.dx_dx0(i, j), fd[i],
@@ -267,8 +267,8 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
       (j == 0 ? up.f_Hz : up.zc) += hu[j];
       (j == 0 ? um.f_Hz : um.zc) -= hu[j];
       State xp = x0, xm = x0;
-      ASSERT_TRUE(fd_sim.Advance(&xp, up, {}, 30.0));
-      ASSERT_TRUE(fd_sim.Advance(&xm, um, {}, 30.0));
+      ASSERT_TRUE(fd_sim.Advance(up, {}, 30.0, &xp));
+      ASSERT_TRUE(fd_sim.Advance(um, {}, 30.0, &xm));
       const State fd = (xp - xm) / (2 * hu[j]);
       for (int i = 0; i < 3; ++i) {
         EXPECT_NEAR(sens.dx_du(i, j), fd[i],
@@ -278,7 +278,7 @@ TEST(EspSimulatorSensitivity, MatchesFiniteDifferencesOfTheFlow) {
     }
     // a plain step after a sensitivity step still works (sensitivities toggled off)
     State again = x0;
-    EXPECT_TRUE(sim.Advance(&again, u, {}, 30.0));
+    EXPECT_TRUE(sim.Advance(u, {}, 30.0, &again));
     EXPECT_NEAR(again[2], plain[2], 1e-9 * plain[2]);
   }
 }

@@ -68,21 +68,22 @@ class Simulator {
   const Model& model() const;
   const SimulatorOptions& options() const;
 
-  // Integrates *x over [0, dt_s] with u and d held. On failure *x is left unchanged and the
-  // summary says why; it never throws.
-  bool Advance(State* x, const Inputs& u, const Disturbances& d, double dt_s,
+  // Integrates *x over [0, dt_s] with u and d held (the problem first, then the state it
+  // updates and the summary: the solver convention of CONTRIBUTING.md). On failure *x is left
+  // unchanged and the summary says why; it never throws.
+  bool Advance(const Inputs& u, const Disturbances& d, double dt_s, State* x,
                StepSummary* summary = nullptr);
 
   // As Advance, and also integrates the forward sensitivity equations
   // s' = J s (+ B e_j) for the 3 initial states and the 2 inputs, with the sensitivities in
   // the error test. Used by the mechanistic NMPC for exact discrete-time derivatives.
-  bool AdvanceWithSensitivities(State* x, const Inputs& u, const Disturbances& d, double dt_s,
+  bool AdvanceWithSensitivities(const Inputs& u, const Disturbances& d, double dt_s, State* x,
                                 StepSensitivity* sensitivity, StepSummary* summary = nullptr);
 
   // As Advance, and calls observer(t, x) at t = dt_s k / n_points for k = 1..n_points using
   // the integrator's dense output (no restart in between). For checks and plots.
-  bool AdvanceObserved(State* x, const Inputs& u, const Disturbances& d, double dt_s, int n_points,
-                       const std::function<void(double, const State&)>& observer,
+  bool AdvanceObserved(const Inputs& u, const Disturbances& d, double dt_s, int n_points,
+                       const std::function<void(double, const State&)>& observer, State* x,
                        StepSummary* summary = nullptr);
 
  private:
