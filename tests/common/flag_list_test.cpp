@@ -5,18 +5,10 @@
 
 #include <gtest/gtest.h>
 
+#include "common/test_util.h"
+
 namespace srmpc {
 namespace {
-
-// The FlagError message of `f`; "" when it does not throw one.
-std::string FlagMessage(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const FlagError& e) {
-    return e.what();
-  }
-  return "";
-}
 
 TEST(CommonFlagList, ParsesWellFormedLists) {
   EXPECT_EQ(ParseNameList("scenarios", "1,1n,3t"), (std::vector<std::string>{"1", "1n", "3t"}));
@@ -45,7 +37,7 @@ TEST(CommonFlagList, BadListsNameTheFlag) {
        "--sizes: element 1 ('99999999999') is outside"},
   };
   for (const Case& c : cases) {
-    const std::string m = FlagMessage(c.parse);
+    const std::string m = srmpc::test::ErrorMessageOf<FlagError>(c.parse);
     EXPECT_NE(m.find(c.expect), std::string::npos) << "got '" << m << "', want " << c.expect;
   }
 }

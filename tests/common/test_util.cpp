@@ -80,13 +80,6 @@ CommandResult RunSrmpc(const std::vector<std::string>& args) {
   return r;
 }
 
-std::string ErrorMessage(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
+std::string ErrorMessage(const std::function<void()>& f) { return ErrorMessageOf<Error>(f); }
 
 }  // namespace srmpc::test

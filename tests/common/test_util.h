@@ -53,6 +53,18 @@ std::string ReadFile(const std::filesystem::path& path);
 // exception propagates and fails the test). For tests that check what an error names.
 std::string ErrorMessage(const std::function<void()>& f);
 
+// As ErrorMessage for one kind of error E (e.g. FlagError): "" when `f` returns normally; any
+// other exception, another srmpc::Error included, propagates and fails the test.
+template <class E>
+std::string ErrorMessageOf(const std::function<void()>& f) {
+  try {
+    f();
+  } catch (const E& e) {
+    return e.what();
+  }
+  return "";
+}
+
 // Files in `dir` (names only), sorted; used to check that nothing half-written is left.
 std::vector<std::string> ListDir(const std::filesystem::path& dir);
 

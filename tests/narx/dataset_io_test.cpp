@@ -126,15 +126,6 @@ void WriteText(const std::filesystem::path& p, const std::string& text) {
   std::ofstream(p) << text;
 }
 
-std::string FolderErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const srmpc::Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
   TempDir dir;
   WriteText(dir / "dataset.json", R"({"schema": "srmpc.dataset", "schema_version": 1,
@@ -158,7 +149,7 @@ TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
   EXPECT_EQ(q.train.features(), 4);
   WriteText(dir / "validation.csv", header);  // header-only split: no validation data
   EXPECT_FALSE(LoadDatasetDir(dir.path(), "H_t0").validation.has_value());
-  const std::string e = FolderErrorOf([&] { LoadDatasetDir(dir / "missing", "H_t0"); });
+  const std::string e = srmpc::test::ErrorMessage([&] { LoadDatasetDir(dir / "missing", "H_t0"); });
   EXPECT_NE(e.find("dataset.json"), std::string::npos) << e;
 }
 

@@ -51,15 +51,6 @@ nlohmann::json ValidManifest() {
 
 void WriteJson(const fs::path& path, const nlohmann::json& j) { std::ofstream(path) << j.dump(2); }
 
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const srmpc::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(NarxManifest, ReadsValidatesAndRoundTrips) {
   srmpc::test::TempDir dir;
   WriteFronts(dir.path());
@@ -106,7 +97,7 @@ TEST(NarxManifest, LoadPairBuildsThePredictor) {
                sz = (0.4 - 0.34) / 0.14;
   EXPECT_NEAR(next(0), 30 + 12 * (sH + 0.1 * sf), 1e-12);
   EXPECT_NEAR(next(1), 2 + 0.7 * (sq + 0.2 * sz), 1e-12);
-  const std::string err = ErrorOf([&] { LoadPair(m, "nope"); });
+  const std::string err = srmpc::test::ErrorMessage([&] { LoadPair(m, "nope"); });
   EXPECT_NE(err.find("'nope'"), std::string::npos) << err;
 }
 
@@ -160,12 +151,12 @@ TEST(NarxManifest, ErrorsNameTheFileAndTheJsonPath) {
     c.edit(&j);
     const fs::path path = dir / (c.name + ".json");
     WriteJson(path, j);
-    const std::string err = ErrorOf([&] { ReadManifest(path); });
+    const std::string err = srmpc::test::ErrorMessage([&] { ReadManifest(path); });
     EXPECT_NE(err.find(path.string()), std::string::npos) << c.name << ": " << err;
     EXPECT_NE(err.find(c.expect), std::string::npos) << c.name << ": " << err;
   }
   // An unreadable manifest names itself.
-  const std::string err = ErrorOf([&] { ReadManifest(dir / "absent.json"); });
+  const std::string err = srmpc::test::ErrorMessage([&] { ReadManifest(dir / "absent.json"); });
   EXPECT_NE(err.find("absent.json"), std::string::npos) << err;
 }
 
@@ -177,13 +168,13 @@ TEST(NarxManifest, LoadingChecksTheOutputOfEachFront) {
   nlohmann::json j = ValidManifest();
   j["pairs"]["single_nominal"]["H"]["front"] = "fronts/single_qc.json";
   WriteJson(dir / "manifest.json", j);
-  std::string err = ErrorOf([&] { ReadManifest(dir / "manifest.json"); });
+  std::string err = srmpc::test::ErrorMessage([&] { ReadManifest(dir / "manifest.json"); });
   EXPECT_NE(err.find("pairs.single_nominal.H.front"), std::string::npos) << err;
   EXPECT_NE(err.find("predicts 'qc', not 'H'"), std::string::npos) << err;
   WriteJson(dir / "good.json", ValidManifest());
   ModelsManifest m = ReadManifest(dir / "good.json");
   m.pairs.at("single_nominal").models.at("H").front = "fronts/single_qc.json";
-  err = ErrorOf([&] { LoadPair(m, "single_nominal"); });
+  err = srmpc::test::ErrorMessage([&] { LoadPair(m, "single_nominal"); });
   EXPECT_NE(err.find("pairs.single_nominal.H"), std::string::npos) << err;
 }
 
@@ -196,7 +187,7 @@ TEST(NarxManifest, AFrontWithAWrongLabelIsAnErrorOfTheManifest) {
   front["front"][1]["complexity"] = 2;
   WriteJson(dir / "fronts/single_qc.json", front);
   WriteJson(dir / "manifest.json", ValidManifest());
-  const std::string err = ErrorOf([&] { ReadManifest(dir / "manifest.json"); });
+  const std::string err = srmpc::test::ErrorMessage([&] { ReadManifest(dir / "manifest.json"); });
   EXPECT_NE(err.find("front[1].complexity: label 2 but the nodes give 5"), std::string::npos)
       << err;
 }

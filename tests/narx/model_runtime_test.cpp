@@ -46,15 +46,6 @@ std::vector<double> RandomPoint(std::mt19937_64* rng) {
   return {H(*rng), f(*rng), f(*rng), zc(*rng), zc(*rng)};
 }
 
-std::string ErrorOf(const std::function<void()>& fn) {
-  try {
-    fn();
-  } catch (const srmpc::Error& e) {
-    return e.what();
-  }
-  return "(no error)";
-}
-
 TEST(NarxModelRuntime, RegressorsFromFeatureNames) {
   const NarxModel m = Model();
   EXPECT_EQ(m.output(), "H");
@@ -193,7 +184,7 @@ TEST(NarxModelRuntime, FromFileSelectsMember) {
   EXPECT_NEAR(i2.Evaluate(x), 30 + 12 * (s0 * s1 + s3), 1e-12);
   EXPECT_EQ(i2.complexity(), 5);
   const std::string err =
-      ErrorOf([&] { NarxModel::FromFile(path, MemberSelection::Complexity(9)); });
+      srmpc::test::ErrorMessage([&] { NarxModel::FromFile(path, MemberSelection::Complexity(9)); });
   EXPECT_NE(err.find(path.string()), std::string::npos) << err;
 }
 
@@ -276,7 +267,7 @@ TEST(NarxModelRuntime, BadFrontsNameTheFile) {
     if (c.dataset.empty()) front.dataset = nlohmann::json::object();
     const auto path = dir / (c.name + ".json");
     sr::WriteFront(path, front);
-    const std::string err = ErrorOf([&] { NarxModel::FromFile(path); });
+    const std::string err = srmpc::test::ErrorMessage([&] { NarxModel::FromFile(path); });
     EXPECT_NE(err.find(path.string()), std::string::npos) << c.name << ": " << err;
     EXPECT_NE(err.find(c.expect), std::string::npos) << c.name << ": " << err;
   }
@@ -312,8 +303,8 @@ TEST(NarxModelRuntime, FromInfixScaledAndPhysical) {
   EXPECT_NEAR(g[3], -2.0, 1e-15);
   EXPECT_EQ(g[4], 0.0);
   // A typo points at its column and names the source.
-  const std::string err =
-      ErrorOf([&] { NarxModel::FromInfix("H_t1 + Hq_t1", meta, true, "typed.txt"); });
+  const std::string err = srmpc::test::ErrorMessage(
+      [&] { NarxModel::FromInfix("H_t1 + Hq_t1", meta, true, "typed.txt"); });
   EXPECT_NE(err.find("typed.txt"), std::string::npos) << err;
   EXPECT_NE(err.find("column 8"), std::string::npos) << err;
 }

@@ -10,6 +10,7 @@
 #include <ceres/jet.h>
 #include <gtest/gtest.h>
 
+#include "common/test_util.h"
 #include "runtime_test_util.h"
 #include "srmpc/common/error.h"
 #include "srmpc/narx/predictor.h"
@@ -253,14 +254,7 @@ TEST(NarxPredictor, SteadyStateIsKeptAtConstantInput) {
 }
 
 TEST(NarxPredictor, ConstructorErrorsNameModelAndRegressor) {
-  auto message = [](const std::function<void()>& fn) -> std::string {
-    try {
-      fn();
-    } catch (const srmpc::Error& e) {
-      return e.what();
-    }
-    return "(no error)";
-  };
+  const auto& message = srmpc::test::ErrorMessage;
   const std::string wrong_output = message([] {
     NarxPredictor({MakeModel(kHFeatures, "H", HExpr())}, {"qc"}, {"f", "zc"});
   });

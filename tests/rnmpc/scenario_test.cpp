@@ -14,15 +14,6 @@
 namespace srmpc::rnmpc {
 namespace {
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
   const esp::Model model;
   EXPECT_EQ(BuiltinScenarioIds(), (std::vector<std::string>{"1", "1n", "2", "3", "3t"}));
@@ -76,7 +67,7 @@ TEST(RnmpcScenario, BuiltinsAreValidAndReachable) {
   EXPECT_EQ(ScenarioSpec::Builtin("2").envelope.H_max_m, 115.0);
   EXPECT_EQ(ScenarioSpec::Builtin("1n").noise_sigma_H_m, 0.3);
   EXPECT_EQ(ScenarioSpec::Builtin("1").noise_sigma_H_m, 0.0);
-  EXPECT_NE(ErrorOf([] { ScenarioSpec::Builtin("9"); }).find("unknown scenario"),
+  EXPECT_NE(srmpc::test::ErrorMessage([] { ScenarioSpec::Builtin("9"); }).find("unknown scenario"),
             std::string::npos);
 }
 
@@ -125,7 +116,7 @@ TEST(RnmpcScenario, ConstraintFormAndBackoffAreRunSettings) {
   EXPECT_EQ(j["envelope_backoff_m"], 0.25);
   const auto error_of = [&](const std::string& text) {
     WriteFileAtomically(dir / "b.json", text);
-    return ErrorOf([&] { LoadScenario("2", dir / "b.json"); });
+    return srmpc::test::ErrorMessage([&] { LoadScenario("2", dir / "b.json"); });
   };
   EXPECT_NE(error_of(R"({"constraint_correction": "both"})").find("constraint_correction"),
             std::string::npos);
@@ -170,7 +161,7 @@ TEST(RnmpcScenario, BadFilesNameTheKey) {
   test::TempDir dir;
   const auto load = [&](const std::string& text) {
     WriteFileAtomically(dir / "s.json", text);
-    return ErrorOf([&] { LoadScenario("2", dir / "s.json"); });
+    return srmpc::test::ErrorMessage([&] { LoadScenario("2", dir / "s.json"); });
   };
   EXPECT_NE(load(R"({"sampels": 3})").find("unknown key 'sampels'"), std::string::npos);
   EXPECT_NE(load(R"({"tuning": {"Np": 0}})").find("tuning.Np"), std::string::npos);

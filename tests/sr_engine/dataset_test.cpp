@@ -12,15 +12,6 @@ namespace {
 
 void Write(const std::filesystem::path& p, const std::string& text) { std::ofstream(p) << text; }
 
-std::string ErrorOf(const std::function<void()>& f) {
-  try {
-    f();
-  } catch (const srmpc::Error& e) {
-    return e.what();
-  }
-  return "";
-}
-
 TEST(SrDataset, CsvColumnsBecomeFeatureMajorData) {
   test::TempDir dir;
   Write(dir / "a.csv", "a,y,b\n1,10,4\n2,20,5\n3,30,6\n");
@@ -39,13 +30,16 @@ TEST(SrDataset, CsvColumnsBecomeFeatureMajorData) {
 TEST(SrDataset, ClearErrorsForUnknownColumnsAndNaN) {
   test::TempDir dir;
   Write(dir / "a.csv", "a,y\n1,10\n2,nan\n");
-  const std::string nan_err = ErrorOf([&] { LoadCsvSplits(dir / "a.csv", std::nullopt, "y", {}); });
+  const std::string nan_err =
+      srmpc::test::ErrorMessage([&] { LoadCsvSplits(dir / "a.csv", std::nullopt, "y", {}); });
   EXPECT_NE(nan_err.find("a.csv:3:2"), std::string::npos) << nan_err;
   EXPECT_NE(nan_err.find("'y'"), std::string::npos) << nan_err;
   Write(dir / "b.csv", "a,y\n1,10\n2,20\n");
-  const std::string t = ErrorOf([&] { LoadCsvSplits(dir / "b.csv", std::nullopt, "z", {}); });
+  const std::string t =
+      srmpc::test::ErrorMessage([&] { LoadCsvSplits(dir / "b.csv", std::nullopt, "z", {}); });
   EXPECT_NE(t.find("unknown target column 'z'"), std::string::npos) << t;
-  const std::string f = ErrorOf([&] { LoadCsvSplits(dir / "b.csv", std::nullopt, "y", {"q"}); });
+  const std::string f =
+      srmpc::test::ErrorMessage([&] { LoadCsvSplits(dir / "b.csv", std::nullopt, "y", {"q"}); });
   EXPECT_NE(f.find("unknown feature column 'q'"), std::string::npos) << f;
   // A NaN in a column that is not used is fine.
   Write(dir / "c.csv", "a,y,junk\n1,10,nan\n2,20,1\n");
