@@ -234,7 +234,7 @@ bool IpoptBackend::Options::IsValid(std::string* error) const {
 }
 
 struct IpoptBackend::Impl {
-  Options o;
+  Options options;
 #ifdef SRMPC_HAVE_IPOPT
   Ipopt::SmartPtr<Ipopt::IpoptApplication> app;
   bool initialized = false;
@@ -254,96 +254,116 @@ IpoptBackend::IpoptBackend() : IpoptBackend(Options()) {}
 IpoptBackend::IpoptBackend(const Options& options) : impl_(std::make_unique<Impl>()) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
-  impl_->o = options;
+  impl_->options = options;
 }
 IpoptBackend::~IpoptBackend() = default;
 IpoptBackend::IpoptBackend(IpoptBackend&&) noexcept = default;
 IpoptBackend& IpoptBackend::operator=(IpoptBackend&&) noexcept = default;
 
+#ifdef SRMPC_HAVE_IPOPT
+namespace {
+
+// A fresh IPOPT application with the backend's options; false when IPOPT cannot initialise.
+bool CreateApplication(const IpoptBackend::Options& options, bool exact_hessian,
+                       Ipopt::SmartPtr<Ipopt::IpoptApplication>* app) {
+  *app = IpoptApplicationFactory();
+  auto ipopt_options = (*app)->Options();
+  ipopt_options->SetIntegerValue("print_level", options.print_level);
+  ipopt_options->SetStringValue("sb", "yes");
+  ipopt_options->SetNumericValue("tol", options.tolerance);
+  ipopt_options->SetNumericValue("constr_viol_tol", options.constraint_tolerance);
+  ipopt_options->SetIntegerValue("max_iter", options.max_iterations);
+  if (options.time_limit_s > 0)
+    ipopt_options->SetNumericValue("max_cpu_time", options.time_limit_s);
+  ipopt_options->SetStringValue("hessian_approximation",
+                                exact_hessian ? "exact" : "limited-memory");
+  if (options.warm_start_point) {
+    ipopt_options->SetNumericValue("bound_push", 1e-9);
+    ipopt_options->SetNumericValue("bound_frac", 1e-9);
+  }
+  return (*app)->Initialize() == Ipopt::Solve_Succeeded;
+}
+
+IpoptBackend::Status StatusOf(Ipopt::ApplicationReturnStatus status) {
+  using S = IpoptBackend::Status;
+  switch (status) {
+    case Ipopt::Solve_Succeeded:
+      return S::kSolved;
+    case Ipopt::Solved_To_Acceptable_Level:
+      return S::kAcceptable;
+    case Ipopt::Maximum_Iterations_Exceeded:
+      return S::kIterationLimit;
+    case Ipopt::Maximum_CpuTime_Exceeded:
+      return S::kTimeLimit;
+    case Ipopt::Infeasible_Problem_Detected:
+      return S::kInfeasible;
+    default:
+      return S::kFailed;
+  }
+}
+
+// The solution, multipliers and the violation at it, when IPOPT reached finalize_solution.
+void CollectSolution(const Adapter& adapter, NlpProblem* problem, Eigen::VectorXd* x,
+                     IpoptBackend::Summary* summary) {
+  if (!adapter.finalized()) return;
+  *x = adapter.x_final();
+  summary->f = adapter.f();
+  summary->y_constraints = adapter.y_constraints();
+  summary->y_bounds = adapter.y_bounds();
+  NlpEvaluation at_solution;
+  if (problem->Evaluate(*x, false, &at_solution)) {
+    summary->max_violation = std::max(Violation(at_solution.c, adapter.cl(), adapter.cu()),
+                                      Violation(*x, adapter.xl(), adapter.xu()));
+  }
+}
+
+}  // namespace
+#endif
+
 void IpoptBackend::Solve(NlpProblem* problem, Eigen::VectorXd* x, Summary* summary) {
   const auto t0 = Clock::now();
   Summary local;
-  Summary& s = summary ? *summary : local;
-  s = Summary();
+  Summary& result = summary ? *summary : local;
+  result = Summary();
 #ifndef SRMPC_HAVE_IPOPT
   (void)problem;
   (void)x;
-  s.status = Status::kUnavailable;
-  s.message = "srmpc was built without IPOPT (pkg-config ipopt not found)";
-  s.time_ms = MsSince(t0);
+  result.status = Status::kUnavailable;
+  result.message = "srmpc was built without IPOPT (pkg-config ipopt not found)";
 #else
-  Impl& w = *impl_;
-  const Options& o = w.o;
+  Impl& state = *impl_;
   const int n = problem->num_variables();
   if (n < 1 || x->size() != n) {
-    s.status = Status::kFailed;
-    s.message = "the start point does not match the problem's n";
+    result.status = Status::kFailed;
+    result.message = "the start point does not match the problem's n";
     return;
   }
-  const bool exact = o.use_problem_hessian && problem->hessian_kind() != NlpHessian::kNone;
-  if (!w.initialized || exact != w.hessian_exact) {
-    w.app = IpoptApplicationFactory();
-    auto opts = w.app->Options();
-    opts->SetIntegerValue("print_level", o.print_level);
-    opts->SetStringValue("sb", "yes");
-    opts->SetNumericValue("tol", o.tolerance);
-    opts->SetNumericValue("constr_viol_tol", o.constraint_tolerance);
-    opts->SetIntegerValue("max_iter", o.max_iterations);
-    if (o.time_limit_s > 0) opts->SetNumericValue("max_cpu_time", o.time_limit_s);
-    opts->SetStringValue("hessian_approximation", exact ? "exact" : "limited-memory");
-    if (o.warm_start_point) {
-      opts->SetNumericValue("bound_push", 1e-9);
-      opts->SetNumericValue("bound_frac", 1e-9);
-    }
-    if (w.app->Initialize() != Ipopt::Solve_Succeeded) {
-      s.status = Status::kFailed;
-      s.message = "IPOPT could not be initialized";
-      s.time_ms = MsSince(t0);
+  // The application is created once and kept (IPOPT's set-up is most of a small solve's time);
+  // only a change of Hessian mode needs a new one.
+  const bool exact =
+      state.options.use_problem_hessian && problem->hessian_kind() != NlpHessian::kNone;
+  if (!state.initialized || exact != state.hessian_exact) {
+    state.initialized = CreateApplication(state.options, exact, &state.app);
+    if (!state.initialized) {
+      result.status = Status::kFailed;
+      result.message = "IPOPT could not be initialized";
+      result.time_ms = MsSince(t0);
       return;
     }
-    w.initialized = true;
-    w.hessian_exact = exact;
+    state.hessian_exact = exact;
   }
-  Ipopt::SmartPtr<Adapter> nlp = new Adapter(problem, *x, exact);
-  const Ipopt::ApplicationReturnStatus st = w.app->OptimizeTNLP(nlp);
-  s.ipopt_status = static_cast<int>(st);
-  switch (st) {
-    case Ipopt::Solve_Succeeded:
-      s.status = Status::kSolved;
-      break;
-    case Ipopt::Solved_To_Acceptable_Level:
-      s.status = Status::kAcceptable;
-      break;
-    case Ipopt::Maximum_Iterations_Exceeded:
-      s.status = Status::kIterationLimit;
-      break;
-    case Ipopt::Maximum_CpuTime_Exceeded:
-      s.status = Status::kTimeLimit;
-      break;
-    case Ipopt::Infeasible_Problem_Detected:
-      s.status = Status::kInfeasible;
-      break;
-    default:
-      s.status = Status::kFailed;
-      break;
-  }
-  s.message = std::string("IPOPT returned status ") + std::to_string(s.ipopt_status) + " (" +
-              ToString(s.status) + ")";
-  if (Ipopt::IsValid(w.app->Statistics())) s.iterations = w.app->Statistics()->IterationCount();
-  s.evaluations = nlp->evaluations();
-  if (nlp->finalized()) {
-    *x = nlp->x_final();
-    s.f = nlp->f();
-    s.y_constraints = nlp->y_constraints();
-    s.y_bounds = nlp->y_bounds();
-    NlpEvaluation e;
-    if (problem->Evaluate(*x, false, &e)) {
-      s.max_violation =
-          std::max(Violation(e.c, nlp->cl(), nlp->cu()), Violation(*x, nlp->xl(), nlp->xu()));
-    }
-  }
-  s.time_ms = MsSince(t0);
+  Ipopt::SmartPtr<Adapter> adapter = new Adapter(problem, *x, exact);
+  const Ipopt::ApplicationReturnStatus ipopt_status = state.app->OptimizeTNLP(adapter);
+  result.ipopt_status = static_cast<int>(ipopt_status);
+  result.status = StatusOf(ipopt_status);
+  result.message = std::string("IPOPT returned status ") + std::to_string(result.ipopt_status) +
+                   " (" + ToString(result.status) + ")";
+  if (Ipopt::IsValid(state.app->Statistics()))
+    result.iterations = state.app->Statistics()->IterationCount();
+  result.evaluations = adapter->evaluations();
+  CollectSolution(*adapter, problem, x, &result);
 #endif
+  result.time_ms = MsSince(t0);
 }
 
 }  // namespace srmpc::nlp
