@@ -152,12 +152,11 @@ sr::ParetoFront FromJsonString(const std::string& text, const std::string& sourc
   return sr::FrontFromJson(srmpc::ParseJsonText(text, source), source);
 }
 
-}  // namespace
+using FrontClass = py::class_<sr::ParetoFront>;
 
-void BindSr(py::module_& m) {
-  py::register_exception<srmpc::Error>(m, "SrmpcError", PyExc_ValueError);
-
-  py::class_<sr::ParetoFront>(m, "Front", "A Pareto front (sr::ParetoFront)")
+// The front's file I/O and its read-only fields.
+void BindFrontFields(FrontClass* front) {
+  (*front)
       .def_static(
           "read", [](const std::string& path) { return sr::ReadFront(path); }, py::arg("path"),
           "Reads a front JSON file (sr::ReadFront).")
@@ -178,7 +177,12 @@ void BindSr(py::module_& m) {
       .def_property_readonly("dataset_json",
                              [](const sr::ParetoFront& f) { return f.dataset.dump(); })
       .def_property_readonly("search_json",
-                             [](const sr::ParetoFront& f) { return f.search.dump(); })
+                             [](const sr::ParetoFront& f) { return f.search.dump(); });
+}
+
+// The members as Python values.
+void BindFrontMembers(FrontClass* front) {
+  (*front)
       .def("__len__", [](const sr::ParetoFront& f) { return f.members.size(); })
       .def(
           "members",
@@ -196,7 +200,12 @@ void BindSr(py::module_& m) {
             return out;
           },
           "One dict per member (complexity, loss, validation_loss, score, equation), simplest "
-          "first.")
+          "first.");
+}
+
+// Member selection by rule or complexity (sr::SelectMember).
+void BindFrontSelection(FrontClass* front) {
+  (*front)
       .def(
           "select",
           [](const sr::ParetoFront& f, const std::string& rule) {
@@ -208,7 +217,12 @@ void BindSr(py::module_& m) {
           [](const sr::ParetoFront& f, int c) {
             return sr::SelectMember(f, sr::MemberSelection::Complexity(c), "front");
           },
-          py::arg("complexity"))
+          py::arg("complexity"));
+}
+
+// Predictions and the exporters, and pickling through the JSON form.
+void BindFrontExports(FrontClass* front) {
+  (*front)
       .def("predict", &Predict, py::arg("X"), py::arg("index"),
            "Values of member `index` on the rows of X (n x len(features)).")
       .def(
@@ -241,6 +255,18 @@ void BindSr(py::module_& m) {
           py::arg("rule"))
       .def(py::pickle([](const sr::ParetoFront& f) { return ToJsonString(f); },
                       [](const std::string& s) { return FromJsonString(s, "<pickle>"); }));
+}
+
+}  // namespace
+
+void BindSr(py::module_& m) {
+  py::register_exception<srmpc::Error>(m, "SrmpcError", PyExc_ValueError);
+
+  FrontClass front(m, "Front", "A Pareto front (sr::ParetoFront)");
+  BindFrontFields(&front);
+  BindFrontMembers(&front);
+  BindFrontSelection(&front);
+  BindFrontExports(&front);
 
   m.def("fit", &Fit, py::arg("X"), py::arg("y"), py::arg("feature_names"), py::arg("target_name"),
         py::arg("options_json"), py::arg("verbosity") = 1, py::arg("threads") = 0,
