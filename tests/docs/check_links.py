@@ -11,8 +11,9 @@ Fails (exit 1, one line per problem, as FILE:LINE: message) when
   3. any tracked file names a folder that lies beside the project ("../<name>" for a <name>
      found next to PROJECT_ROOT when the check runs): the project must not depend on anything
      outside its own repository;
-  4. any tracked file holds a machine path: PROJECT_ROOT's absolute path, or the absolute path
-     of an entry beside it (a data file written on one machine must not carry its folders).
+  4. any tracked file holds a machine path: PROJECT_ROOT's absolute path, or any path under the
+     folder that holds it unless that is a shared folder such as /tmp (a data file written on one
+     machine must not carry its folders).
 Exit 0 when everything resolves; 2 on usage errors.
 """
 import os
@@ -229,25 +230,21 @@ def outside_pattern(root):
 
 
 # Folders that many unrelated paths share: when the project lies directly in one of them, only
-# the project's own path and its neighbours' paths are machine paths (docs may show /tmp/prefix).
+# the project's own path counts as a machine path (the docs may show /tmp/srmpc-prefix, and a
+# folder of that name may exist beside a clone in /tmp).
 SHARED_PARENTS = ("/tmp", "/var/tmp", "/home", "/root", "/opt", "/srv", "/mnt", "/usr", "/usr/local")
 
 
 def machine_path_pattern(root):
-    """A regex matching the machine's paths around the project: its absolute path, the absolute
-    path of every entry beside it (hidden ones included) and, unless the parent folder is one of
-    SHARED_PARENTS, anything under the parent folder (a neighbour that has since been removed).
-    None when the project lies at the file-system root."""
+    """A regex matching the machine's paths around the project: its absolute path and, unless the
+    parent folder is one of SHARED_PARENTS, anything under the parent folder (a neighbouring
+    folder, or one that has since been removed). None when the project lies at the file-system
+    root."""
     real = os.path.realpath(root)
     parent = os.path.dirname(real)
     if parent in ("", os.sep):
         return None
-    try:
-        names = os.listdir(parent)
-    except OSError:
-        names = []
-    paths = [re.escape(p) + r"(?![\w.-])" for p in
-             sorted(set([real] + [os.path.join(parent, n) for n in names]), key=len, reverse=True)]
+    paths = [re.escape(real) + r"(?![\w.-])"]
     if parent not in SHARED_PARENTS:
         paths.append(re.escape(parent + os.sep) + r"[\w.-][\w./-]*")
     return re.compile(r"(?<![\w.-])(?:%s)" % "|".join(paths))
