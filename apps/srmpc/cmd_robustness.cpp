@@ -95,6 +95,142 @@ std::vector<std::pair<int, size_t>> TodoFromText(const std::string& text) {
   return todo;
 }
 
+// campaign.json: what the rows of a campaign folder mean (--resume refuses a folder whose
+// campaign.json differs in any of these).
+nlohmann::json CampaignJson(const CampaignInfo& info) {
+  return {{"schema", "srmpc.robustness_campaign"},
+          {"schema_version", rnmpc::kRobustnessSchemaVersion},
+          {"seed", info.seed},
+          {"rng", kRngName},
+          {"controllers", info.controllers},
+          {"config", CampaignConfigToJson(info.config)}};
+}
+
+// Writes campaign.json and the kept rows of episodes.csv (and trajectories.csv) into `out`:
+// none on a fresh campaign, on --resume the complete rows of the folder's earlier run (and
+// their trajectories). Returns the finished runs' keys (Key(episode, controller)).
+std::set<std::string> PrepareCampaignFolder(const fs::path& out, const nlohmann::json& campaign,
+                                            bool resume, bool trajectories) {
+  const fs::path campaign_path = out / "campaign.json";
+  const fs::path csv_path = out / "episodes.csv";
+  const fs::path traj_path = out / "trajectories.csv";
+  std::set<std::string> done;
+  std::vector<std::string> kept_rows, kept_traj;
+  if (resume) {
+    if (!fs::exists(campaign_path) || !fs::exists(csv_path)) {
+      throw Error("--resume: " + out.string() + " holds no campaign (campaign.json, episodes.csv)");
+    }
+    const nlohmann::json old = ReadJsonFile(campaign_path);
+    for (const char* k : {"rng", "seed", "controllers", "config"}) {
+      if (!old.contains(k) || old[k] != campaign[k]) {
+        throw Error("--resume: '" + std::string(k) + "' differs from " + campaign_path.string() +
+                    " (resume with the same --seed, --controllers, --ensembles and --config, "
+                    "and a folder written by this version: 'rng' names the generator)");
+      }
+    }
+    bool cut = false;
+    const std::vector<std::string> lines = ReadLines(csv_path, &cut);
+    if (lines.empty() || lines.front() != EpisodeCsvHeader()) {
+      throw Error(csv_path.string() + ": not an episodes.csv of this version (header differs)");
+    }
+    for (size_t i = 1; i < lines.size(); ++i) {
+      if (lines[i].empty()) continue;
+      const EpisodeRow r =
+          ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1));
+      if (done.insert(Key(r.episode, r.controller)).second) kept_rows.push_back(lines[i]);
+    }
+    if (trajectories && fs::exists(traj_path)) {
+      const std::vector<std::string> tl = ReadLines(traj_path, &cut);
+      for (size_t i = 1; i < tl.size(); ++i) {
+        const size_t c1 = tl[i].find(','), c2 = tl[i].find(',', c1 + 1);
+        if (c1 == std::string::npos || c2 == std::string::npos) continue;
+        if (done.count(tl[i].substr(0, c2))) kept_traj.push_back(tl[i]);
+      }
+    }
+  } else if (fs::exists(csv_path)) {
+    throw Error(csv_path.string() + " exists: continue it with --resume, or use another --out");
+  }
+  WriteJsonFile(campaign_path, campaign);
+  {
+    std::string text = EpisodeCsvHeader() + "\n";
+    for (const auto& l : kept_rows) text += l + "\n";
+    WriteFileAtomically(csv_path, text);
+    if (trajectories) {
+      std::string t = std::string(kTrajectoryHeader) + "\n";
+      for (const auto& l : kept_traj) t += l + "\n";
+      WriteFileAtomically(traj_path, t);
+    }
+  }
+  return done;
+}
+
+// All rows are in: sorts episodes.csv (and trajectories.csv) into (episode, controller) order
+// and returns the rows read back from the file, so that a resumed campaign reports exactly what
+// an uninterrupted one does.
+std::vector<EpisodeRow> SortCampaignFiles(const fs::path& out,
+                                          const std::vector<std::string>& controllers,
+                                          bool trajectories) {
+  const fs::path csv_path = out / "episodes.csv";
+  const fs::path traj_path = out / "trajectories.csv";
+  std::map<std::string, int> order;
+  for (size_t i = 0; i < controllers.size(); ++i) order[controllers[i]] = static_cast<int>(i);
+  bool cut = false;
+  const std::vector<std::string> lines = ReadLines(csv_path, &cut);
+  std::vector<std::pair<EpisodeRow, std::string>> rows;
+  for (size_t i = 1; i < lines.size(); ++i) {
+    if (lines[i].empty()) continue;
+    rows.emplace_back(
+        ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1)), lines[i]);
+  }
+  std::stable_sort(rows.begin(), rows.end(), [&](const auto& a, const auto& b) {
+    if (a.first.episode != b.first.episode) return a.first.episode < b.first.episode;
+    return order[a.first.controller] < order[b.first.controller];
+  });
+  {
+    std::string text = EpisodeCsvHeader() + "\n";
+    for (const auto& r : rows) text += r.second + "\n";
+    WriteFileAtomically(csv_path, text);
+  }
+  if (trajectories) {
+    const std::vector<std::string> tl = ReadLines(traj_path, &cut);
+    std::map<std::pair<int, int>, std::string> blocks;
+    for (size_t i = 1; i < tl.size(); ++i) {
+      const size_t c1 = tl[i].find(','), c2 = tl[i].find(',', c1 + 1);
+      if (c1 == std::string::npos || c2 == std::string::npos) continue;
+      const int e = std::stoi(tl[i].substr(0, c1));
+      const auto it = order.find(tl[i].substr(c1 + 1, c2 - c1 - 1));
+      if (it == order.end()) continue;
+      blocks[{e, it->second}] += tl[i] + "\n";
+    }
+    std::string t = std::string(kTrajectoryHeader) + "\n";
+    for (const auto& [k, b] : blocks) t += b;
+    WriteFileAtomically(traj_path, t);
+  }
+  std::vector<EpisodeRow> parsed;
+  for (auto& r : rows) parsed.push_back(std::move(r.first));
+  return parsed;
+}
+
+// The campaign's one-line result per controller on stdout.
+void PrintCampaignSummary(const nlohmann::json& report, const CampaignInfo& info,
+                          const fs::path& json_path) {
+  std::printf("robustness: %d episodes, seed %llu, wall time %.1f s -> %s\n", info.episodes,
+              static_cast<unsigned long long>(info.seed), report["wall_time_s"].get<double>(),
+              json_path.c_str());
+  for (const auto& key : info.controllers) {
+    const auto& c = report["per_controller"][key];
+    std::printf(
+        "  %-14s violating episodes %d/%d (%.3f, 95%% CI [%.3f, %.3f]), worst %.3f m, "
+        "min margin p5 %.2f m, solve %.3f ms mean, unfinished %d\n",
+        key.c_str(), c["violation_episodes"].get<int>(), c["episodes"].get<int>(),
+        c["violation_episode_rate"].get<double>(),
+        c["violation_episode_rate_ci95"][0].get<double>(),
+        c["violation_episode_rate_ci95"][1].get<double>(), c["worst_violation_m"].get<double>(),
+        c["min_margin_m_quantiles"]["p5"].get<double>(), c["solve_time_ms"]["mean"].get<double>(),
+        c["unfinished"].get<int>());
+  }
+}
+
 int Robustness(int argc, char** argv) {
   po::options_description flags("flags");
   flags.add_options()("episodes", po::value<int>()->required(), "number of episodes N (>= 1)")(
@@ -162,67 +298,12 @@ int Robustness(int argc, char** argv) {
     };
     std::vector<Task> todo;
     // The campaign folder (rank 0 only): campaign.json fixes what the rows mean.
-    const fs::path campaign_path = out / "campaign.json";
     const fs::path csv_path = out / "episodes.csv";
     const fs::path traj_path = out / "trajectories.csv";
     if (root) {
       fs::create_directories(out);
-      nlohmann::json campaign = {{"schema", "srmpc.robustness_campaign"},
-                                 {"schema_version", rnmpc::kRobustnessSchemaVersion},
-                                 {"seed", seed},
-                                 {"rng", kRngName},
-                                 {"controllers", info.controllers},
-                                 {"config", CampaignConfigToJson(config)}};
-      std::set<std::string> done;
-      std::vector<std::string> kept_rows, kept_traj;
-      if (resume) {
-        if (!fs::exists(campaign_path) || !fs::exists(csv_path)) {
-          throw Error("--resume: " + out.string() +
-                      " holds no campaign (campaign.json, episodes.csv)");
-        }
-        const nlohmann::json old = ReadJsonFile(campaign_path);
-        for (const char* k : {"rng", "seed", "controllers", "config"}) {
-          if (!old.contains(k) || old[k] != campaign[k]) {
-            throw Error("--resume: '" + std::string(k) + "' differs from " +
-                        campaign_path.string() +
-                        " (resume with the same --seed, --controllers, --ensembles and --config, "
-                        "and a folder written by this version: 'rng' names the generator)");
-          }
-        }
-        bool cut = false;
-        const std::vector<std::string> lines = ReadLines(csv_path, &cut);
-        if (lines.empty() || lines.front() != EpisodeCsvHeader()) {
-          throw Error(csv_path.string() + ": not an episodes.csv of this version (header differs)");
-        }
-        for (size_t i = 1; i < lines.size(); ++i) {
-          if (lines[i].empty()) continue;
-          const EpisodeRow r =
-              ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1));
-          if (done.insert(Key(r.episode, r.controller)).second) kept_rows.push_back(lines[i]);
-        }
-        if (trajectories && fs::exists(traj_path)) {
-          const std::vector<std::string> tl = ReadLines(traj_path, &cut);
-          for (size_t i = 1; i < tl.size(); ++i) {
-            const size_t c1 = tl[i].find(','), c2 = tl[i].find(',', c1 + 1);
-            if (c1 == std::string::npos || c2 == std::string::npos) continue;
-            if (done.count(tl[i].substr(0, c2))) kept_traj.push_back(tl[i]);
-          }
-        }
-      } else if (fs::exists(csv_path)) {
-        throw Error(csv_path.string() + " exists: continue it with --resume, or use another --out");
-      }
-      WriteJsonFile(campaign_path, campaign);
-      {
-        std::string text = EpisodeCsvHeader() + "\n";
-        for (const auto& l : kept_rows) text += l + "\n";
-        WriteFileAtomically(csv_path, text);
-        if (trajectories) {
-          std::string t = std::string(kTrajectoryHeader) + "\n";
-          for (const auto& l : kept_traj) t += l + "\n";
-          WriteFileAtomically(traj_path, t);
-        }
-      }
-
+      const std::set<std::string> done =
+          PrepareCampaignFolder(out, CampaignJson(info), resume, trajectories);
       for (int e = 0; e < episodes; ++e) {
         for (size_t c = 0; c < controllers.size(); ++c) {
           if (!done.count(Key(e, controllers[c].key))) todo.push_back({e, c});
@@ -362,67 +443,14 @@ int Robustness(int argc, char** argv) {
       return kExitOk;
     }
 
-    // All rows are in: sort both files into (episode, controller) order and aggregate from the
-    // file, so that a resumed campaign reports exactly what an uninterrupted one does.
-    std::map<std::string, int> order;
-    for (size_t i = 0; i < info.controllers.size(); ++i)
-      order[info.controllers[i]] = static_cast<int>(i);
-    bool cut = false;
-    const std::vector<std::string> lines = ReadLines(csv_path, &cut);
-    std::vector<std::pair<EpisodeRow, std::string>> rows;
-    for (size_t i = 1; i < lines.size(); ++i) {
-      if (lines[i].empty()) continue;
-      rows.emplace_back(
-          ParseEpisodeRow(lines[i], csv_path.string() + " line " + std::to_string(i + 1)),
-          lines[i]);
-    }
-    std::stable_sort(rows.begin(), rows.end(), [&](const auto& a, const auto& b) {
-      if (a.first.episode != b.first.episode) return a.first.episode < b.first.episode;
-      return order[a.first.controller] < order[b.first.controller];
-    });
-    {
-      std::string text = EpisodeCsvHeader() + "\n";
-      for (const auto& r : rows) text += r.second + "\n";
-      WriteFileAtomically(csv_path, text);
-    }
-    if (trajectories) {
-      const std::vector<std::string> tl = ReadLines(traj_path, &cut);
-      std::map<std::pair<int, int>, std::string> blocks;
-      for (size_t i = 1; i < tl.size(); ++i) {
-        const size_t c1 = tl[i].find(','), c2 = tl[i].find(',', c1 + 1);
-        if (c1 == std::string::npos || c2 == std::string::npos) continue;
-        const int e = std::stoi(tl[i].substr(0, c1));
-        const auto it = order.find(tl[i].substr(c1 + 1, c2 - c1 - 1));
-        if (it == order.end()) continue;
-        blocks[{e, it->second}] += tl[i] + "\n";
-      }
-      std::string t = std::string(kTrajectoryHeader) + "\n";
-      for (const auto& [k, b] : blocks) t += b;
-      WriteFileAtomically(traj_path, t);
-    }
-    std::vector<EpisodeRow> parsed;
-    for (auto& r : rows) parsed.push_back(std::move(r.first));
+    std::vector<EpisodeRow> parsed = SortCampaignFiles(out, info.controllers, trajectories);
     nlohmann::json report = AggregateCampaign(info, std::move(parsed));
     report["wall_time_s"] =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
     WriteJsonFile(out / "robustness.json", report);
     WriteFileAtomically(out / "robustness.md", CampaignMarkdown(report));
 
-    std::printf("robustness: %d episodes, seed %llu, wall time %.1f s -> %s\n", episodes,
-                static_cast<unsigned long long>(seed), report["wall_time_s"].get<double>(),
-                (out / "robustness.json").c_str());
-    for (const auto& key : info.controllers) {
-      const auto& c = report["per_controller"][key];
-      std::printf(
-          "  %-14s violating episodes %d/%d (%.3f, 95%% CI [%.3f, %.3f]), worst %.3f m, "
-          "min margin p5 %.2f m, solve %.3f ms mean, unfinished %d\n",
-          key.c_str(), c["violation_episodes"].get<int>(), c["episodes"].get<int>(),
-          c["violation_episode_rate"].get<double>(),
-          c["violation_episode_rate_ci95"][0].get<double>(),
-          c["violation_episode_rate_ci95"][1].get<double>(), c["worst_violation_m"].get<double>(),
-          c["min_margin_m_quantiles"]["p5"].get<double>(), c["solve_time_ms"]["mean"].get<double>(),
-          c["unfinished"].get<int>());
-    }
+    PrintCampaignSummary(report, info, out / "robustness.json");
     return kExitOk;
   });
   if (session) session->Finish(exit_code);
