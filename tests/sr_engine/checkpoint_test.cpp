@@ -73,13 +73,19 @@ TEST(SrCheckpoint, ResumeContinuesExactlyLikeAnUninterruptedRun) {
   EXPECT_EQ(resumed.summary.evaluations, whole.summary.evaluations);
 }
 
-TEST(SrCheckpoint, MismatchedResumeAndBadFilesAreErrors) {
-  const Dataset d = Data();
-  test::TempDir dir;
+// Runs one iteration on `d` writing its checkpoint to dir/c.json; returns that path.
+std::string WriteOneIterationCheckpoint(const Dataset& d, const test::TempDir& dir) {
   const std::string ck = (dir / "c.json").string();
   RunControl c;
   c.checkpoint_path = ck;
   RunSearch(d, Opts(1), c);
+  return ck;
+}
+
+TEST(SrCheckpoint, MismatchedResumeAndBadFilesAreErrors) {
+  const Dataset d = Data();
+  test::TempDir dir;
+  const std::string ck = WriteOneIterationCheckpoint(d, dir);
   const SearchState state = ReadCheckpoint(ck, nullptr);
   SearchOptions more_pops = Opts(2);
   more_pops.populations = 5;
@@ -100,10 +106,7 @@ TEST(SrCheckpoint, MismatchedResumeAndBadFilesAreErrors) {
 TEST(SrCheckpoint, IllTypedFieldsNameTheirPath) {
   const Dataset d = Data();
   test::TempDir dir;
-  const std::string ck = (dir / "c.json").string();
-  RunControl c;
-  c.checkpoint_path = ck;
-  RunSearch(d, Opts(1), c);
+  const std::string ck = WriteOneIterationCheckpoint(d, dir);
   const nlohmann::json good = nlohmann::json::parse(test::ReadFile(ck));
   const auto expect = [&](const std::function<void(nlohmann::json*)>& spoil,
                           const std::string& path) {
