@@ -3,7 +3,7 @@
 # the scenarios of docs/scenarios.md, the closed-loop runner, its metrics and run files, and the
 # robustness campaigns.
 srmpc_add_library(rnmpc
-  SOURCES src/offset_free_filter.cpp src/scenario.cpp src/metrics.cpp
+  SOURCES src/offset_free_filter.cpp src/backoff.cpp src/scenario.cpp src/metrics.cpp
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
           src/run_files.cpp src/nmpc_problem.cpp
           src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp

@@ -114,7 +114,7 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
   CheckSchema(j, kManifestSchema, kManifestSchemaVersion, source);
   const JsonReader r(j, source);
   RejectUnknownKeys(r, {"schema", "schema_version", "producer", "description", "inputs", "outputs",
-                        "pairs", "controllers", "regenerate"});
+                        "pairs", "controllers", "regenerate", "controller_options"});
   ModelsManifest m;
   m.base_dir = base_dir;
   m.source = source;
@@ -128,6 +128,8 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
       m.controllers[name] = ReadController(m, cj);
     }
   }
+  if (const auto options = r.OptionalObject("controller_options"))
+    m.controller_options = options->json();
   return m;
 }
 
@@ -157,12 +159,14 @@ nlohmann::json ManifestToJson(const ModelsManifest& m) {
     }
     controllers[name] = cj;
   }
-  return {{"schema", kManifestSchema},
-          {"schema_version", kManifestSchemaVersion},
-          {"inputs", m.inputs},
-          {"outputs", m.outputs},
-          {"pairs", pairs},
-          {"controllers", controllers}};
+  nlohmann::json j = {{"schema", kManifestSchema},
+                      {"schema_version", kManifestSchemaVersion},
+                      {"inputs", m.inputs},
+                      {"outputs", m.outputs},
+                      {"pairs", pairs},
+                      {"controllers", controllers}};
+  if (!m.controller_options.is_null()) j["controller_options"] = m.controller_options;
+  return j;
 }
 
 void WriteManifest(const fs::path& path, const ModelsManifest& manifest) {

@@ -109,6 +109,14 @@ void NarxPredictor::Push(const Eigen::VectorXd& applied, const Eigen::VectorXd& 
   u_hist_.row(0) = applied.transpose();
 }
 
+void NarxPredictor::ReplaceLatestOutput(const Eigen::VectorXd& y) {
+  if (y.size() != num_outputs()) {
+    throw Error("NarxPredictor::ReplaceLatestOutput: expected " + std::to_string(num_outputs()) +
+                " outputs");
+  }
+  if (output_history_ > 0) y_hist_.row(0) = y.transpose();
+}
+
 bool NarxPredictor::PredictOneStep(const Eigen::VectorXd& u, Eigen::VectorXd* y) const {
   if (y->size() != num_outputs()) y->resize(num_outputs());
   bool ok = true;

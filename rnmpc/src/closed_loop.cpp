@@ -113,6 +113,7 @@ esp::Inputs ControlSample(const esp::PlantMeasurement& m, const LoopContext& c,
   const Eigen::Vector2d r(sp.H_m, sp.qc_m3h);
   SqpSummary summary;
   const esp::Inputs u = c.controller->Step(st->applied_prev, st->y_meas, r, &summary);
+  if (c.cb.on_step) c.cb.on_step(k, *c.controller);
   c.result->records.push_back(
       MakeRecord(k, c.spec, r, u, summary, c.plant, c.envelope, *c.controller, *st));
   for (size_t i = 0; i < st->traced.size(); ++i) {

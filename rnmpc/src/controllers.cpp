@@ -5,6 +5,7 @@
 #include <set>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/json_reader.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/rnmpc/mechanistic_predictor.h"
 #include "srmpc/rnmpc/sr_predictor.h"
@@ -69,9 +70,51 @@ ControllerConfig ParseControllerSpec(const std::string& spec) {
   if (colon != std::string::npos) {
     c.entry = spec.substr(colon + 1);
     if (c.entry.empty()) throw Error("'" + spec + "': empty manifest entry after ':'");
-    if (!NeedsModels(c.kind)) throw Error("'" + spec + "': NMPC_MM reads no manifest entry");
+    if (!NeedsModels(c.kind)) {
+      if (c.entry != "oracle") {
+        throw Error("'" + spec + "': NMPC_MM reads no manifest entry (only NMPC_MM:oracle)");
+      }
+      c.oracle = true;
+    }
   }
   return c;
+}
+
+namespace {
+
+std::array<double, 2> PairOfFinite(const JsonReader& r, const std::string& key) {
+  const JsonReader a = r.Array(key);
+  if (a.size() != 2) a.Fail("must hold two numbers (H, qc)");
+  return {a[0].AsFiniteNumber(), a[1].AsFiniteNumber()};
+}
+
+}  // namespace
+
+void ApplyManifestControllerOptions(const narx::ModelsManifest& manifest, NmpcOptions* options) {
+  if (manifest.controller_options.is_null()) return;
+  const JsonReader r(manifest.controller_options, manifest.source, "controller_options");
+  r.RequireObject();
+  for (const auto& [key, value] : r.Members()) {
+    if (key != "offset_filter" && key != "kalman" && key != "backoff_m" && key != "calibration") {
+      r.Fail("unknown key '" + key + "'");
+    }
+  }
+  if (r.Has("offset_filter") && !Parse(r.String("offset_filter"), &options->tuning.offset_filter)) {
+    r.Fail("offset_filter", "must be \"paper\" or \"kalman\"");
+  }
+  if (const auto k = r.OptionalObject("kalman")) {
+    for (const auto& [key, value] : k->Members()) {
+      if (key != "sigma_v" && key != "sigma_w") k->Fail("unknown key '" + key + "'");
+    }
+    if (k->Has("sigma_v")) options->tuning.kalman.sigma_v = PairOfFinite(*k, "sigma_v");
+    if (k->Has("sigma_w")) options->tuning.kalman.sigma_w = PairOfFinite(*k, "sigma_w");
+  }
+  if (r.Has("backoff_m")) {
+    options->backoff_table = BackoffTableFromJson(r.Object("backoff_m").json(),
+                                                  manifest.source + ": controller_options");
+  }
+  std::string error;
+  if (!options->IsValid(&error)) throw Error(manifest.source + ": controller_options: " + error);
 }
 
 namespace {
@@ -198,15 +241,24 @@ Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spe
                           const NmpcOptions& base) {
   Controller c;
   c.kind = config.kind;
-  const NmpcOptions options = ScenarioOptions(spec, base);
+  NmpcOptions options = ScenarioOptions(spec, base);
+  if (manifest != nullptr) ApplyManifestControllerOptions(*manifest, &options);
   if (NeedsModels(config.kind) && manifest == nullptr) {
     throw Error(std::string(ToString(config.kind)) + " needs the models manifest (--models)");
   }
   ModelSet set;
   switch (config.kind) {
     case ControllerKind::kNmpcMm:
-      set.models.push_back(std::make_unique<MechanisticPredictor>(plant_model));
-      c.model_names.push_back("mechanistic");
+      if (config.oracle) {
+        if (config.oracle_model == nullptr) throw Error("NMPC_MM:oracle needs the plant's model");
+        set.models.push_back(
+            std::make_unique<MechanisticPredictor>(*config.oracle_model, esp::SimulatorOptions(),
+                                                   spec.sample_time_s, config.oracle_disturbances));
+        c.model_names.push_back("mechanistic_oracle");
+      } else {
+        set.models.push_back(std::make_unique<MechanisticPredictor>(plant_model));
+        c.model_names.push_back("mechanistic");
+      }
       break;
     case ControllerKind::kNmpcSrm:
     case ControllerKind::kRnmpcSz:

@@ -111,7 +111,8 @@ bool NmpcOptions::IsValid(std::string* error) const {
   if (!(ipopt_tolerance > 0 && ipopt_tolerance < 1)) {
     return Fail(error, "nmpc.ipopt_tolerance: must be in (0, 1)");
   }
-  return tuning.IsValid(error) && envelope.IsValid(error) && sqp.IsValid(error);
+  return tuning.IsValid(error) && envelope.IsValid(error) && backoff_table.IsValid(error) &&
+         sqp.IsValid(error);
 }
 
 // Everything sized by the horizons lives here, allocated once in the constructor. The problem
@@ -179,7 +180,13 @@ struct MultiModelNmpc::Impl {
         sqp(SqpSolverOptions(options, problem.num_moves())),
         ipopt(IpoptOptions(options)) {
     const int num_models = static_cast<int>(models.size());
-    for (int p = 0; p < num_models; ++p) filters.emplace_back(kNumOutputs, o.tuning.filter);
+    for (int p = 0; p < num_models; ++p) {
+      if (o.tuning.offset_filter == OffsetFilterKind::kKalman) {
+        filters.emplace_back(o.tuning.kalman);
+      } else {
+        filters.emplace_back(kNumOutputs, o.tuning.filter);
+      }
+    }
     corrections.assign(num_models, Eigen::Vector2d::Zero());
     z_prev.setZero(problem.num_moves());
     z0.setZero(problem.num_moves());
@@ -218,6 +225,7 @@ void MultiModelNmpc::SetNominal(int index) {
 const Eigen::Vector2d& MultiModelNmpc::nominal_one_step() const { return impl_->one_step; }
 const Eigen::Vector2d& MultiModelNmpc::nominal_next() const { return impl_->next; }
 NmpcProblem& MultiModelNmpc::problem() { return impl_->problem; }
+const NmpcProblem& MultiModelNmpc::problem() const { return impl_->problem; }
 
 const NmpcOptions& MultiModelNmpc::options() const { return impl_->o; }
 
@@ -305,6 +313,10 @@ esp::Inputs MultiModelNmpc::Step(const esp::Inputs& applied, const Eigen::Vector
     if (p == nominal_) w.one_step = y_model;
     w.filters[p].Update(y, y_model);
     w.corrections[p] = w.filters[p].correction();
+    // The Kalman form keeps the filtered output, not the noisy measurement, in the history.
+    if (w.filters[p].history_estimate()) {
+      models_[p]->ReplaceLatestOutput(w.filters[p].output_estimate());
+    }
   }
   // The implementation error (applied - commanded) is measured; future inputs carry it too.
   const Eigen::Vector2d bias(applied.f_Hz - w.u_prev.f_Hz, applied.zc - w.u_prev.zc);

@@ -25,6 +25,12 @@ NmpcProblem::NmpcProblem(const esp::Model& plant_model, const NmpcOptions& optio
       M_.block<kNumInputs, kNumInputs>(kNumInputs * j, kNumInputs * i).setIdentity();
     }
   }
+  backoff_.resize(rows_per_step_, np_);
+  for (int c = 0; c < rows_per_step_; ++c) {
+    for (int j = 0; j < np_; ++j) {
+      backoff_(c, j) = o_.envelope_backoff_m + o_.backoff_table.At(EnvelopeLimit(c), j);
+    }
+  }
   wy_.resize(kNumOutputs * np_);
   for (int j = 0; j < np_; ++j) {
     for (int i = 0; i < kNumOutputs; ++i) {
@@ -127,7 +133,6 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives,
                            nlp::NlpEvaluation* out) {
   ++evaluations_;
   const double k_ut = envelope_.k_ut(), k_dt = envelope_.k_dt(), H_max = o_.envelope.H_max_m;
-  const double b = o_.envelope_backoff_m;
   const Eigen::VectorXd flat = M_ * z;
   for (int j = 0; j < np_; ++j) {
     for (int i = 0; i < kNumInputs; ++i) {
@@ -157,7 +162,8 @@ bool NmpcProblem::Evaluate(const Eigen::VectorXd& z, bool with_derivatives,
     if (with_derivatives) G_[p].noalias() = pr.dYdU * M_;
     for (int j = 0; j < np_; ++j) {
       const double H = pr.Y(j, 0) + e[0], qc = pr.Y(j, 1) + e[1];
-      const double g[3] = {H - k_ut * qc * qc - b, k_dt * qc * qc - H - b, H_max - H - b};
+      const double g[3] = {H - k_ut * qc * qc - backoff_(0, j), k_dt * qc * qc - H - backoff_(1, j),
+                           H_max - H - (rows_per_step_ == 3 ? backoff_(2, j) : 0.0)};
       for (int c = 0; c < rows_per_step_; ++c) {
         out->c[envelope_row(p, j, c)] = g[c];
         if (!constrained(p)) continue;

@@ -455,8 +455,11 @@ std::vector<CampaignController> ParseCampaignControllers(const std::string& cont
         if (seen.insert(c.key).second) out.push_back(c);
       }
     } else {
-      // "RNMPC_SZ:RNMPC_SEL" is reported as RNMPC_SEL (the manifest entry it runs).
-      c.key = c.config.entry.empty() ? ToString(c.config.kind) : c.config.entry;
+      // "RNMPC_SZ:RNMPC_SEL" is reported as RNMPC_SEL (the manifest entry it runs);
+      // "NMPC_MM:oracle" as NMPC_MM_oracle.
+      c.key = c.config.entry.empty() ? ToString(c.config.kind)
+              : c.config.oracle      ? std::string("NMPC_MM_oracle")
+                                     : c.config.entry;
       if (seen.insert(c.key).second) out.push_back(c);
     }
   }
@@ -547,22 +550,33 @@ void RecordSettling(const ScenarioSpec& spec, const std::vector<SampleRecord>& r
 
 }  // namespace
 
+ClosedLoopResult RunEpisodeLoop(const EpisodeDraw& draw, const esp::Model& nominal,
+                                const CampaignController& controller,
+                                const narx::ModelsManifest* manifest,
+                                ClosedLoopCallbacks callbacks) {
+  // The episode is one closed-loop run (RunClosedLoop, on the one sampled-simulation loop)
+  // on the perturbed plant, its band measured on the nominal model the controllers enforce.
+  const esp::Model plant(draw.plant_params);
+  ControllerConfig config = controller.config;
+  if (config.oracle) {
+    config.oracle_model = &plant;
+    config.oracle_disturbances = draw.plant_disturbances;
+  }
+  Controller c = MakeController(nominal, draw.spec, config, manifest);
+  callbacks.schedule_nominal = c.schedule_nominal;
+  PlantSetup setup;
+  setup.envelope_model = &nominal;
+  setup.disturbances = draw.plant_disturbances;
+  return RunClosedLoop(plant, draw.spec, c.nmpc.get(), callbacks, setup);
+}
+
 EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
                       const CampaignController& controller, const narx::ModelsManifest* manifest,
                       std::vector<TrajectoryPoint>* trajectory) {
   EpisodeRow row = DrawnColumns(draw, controller);
   if (trajectory) trajectory->clear();
   try {
-    // The episode is one closed-loop run (RunClosedLoop, on the one sampled-simulation loop)
-    // on the perturbed plant, its band measured on the nominal model the controllers enforce.
-    const esp::Model plant(draw.plant_params);
-    Controller c = MakeController(nominal, draw.spec, controller.config, manifest);
-    ClosedLoopCallbacks cb;
-    cb.schedule_nominal = c.schedule_nominal;
-    PlantSetup setup;
-    setup.envelope_model = &nominal;
-    setup.disturbances = draw.plant_disturbances;
-    const ClosedLoopResult r = RunClosedLoop(plant, draw.spec, c.nmpc.get(), cb, setup);
+    const ClosedLoopResult r = RunEpisodeLoop(draw, nominal, controller, manifest);
     RecordRun(r, draw.spec.samples, &row, trajectory);
     RecordSettling(draw.spec, r.records, &row);
   } catch (const std::exception& e) {
@@ -880,11 +894,48 @@ struct ControllerTally {
   double worst = 0, iae_H = 0, iae_qc = 0, time_sum = 0, p99 = 0, tmax = 0;
   std::vector<double> margins;
   std::map<std::string, std::pair<int, int>> by_env;  // envelope -> (violating, episodes)
+  // factor -> level -> (violating, episodes): where the violations come from (CauseLevels)
+  std::map<std::string, std::map<std::string, std::pair<int, int>>> by_cause;
 };
+
+// The level of a step size |x| against its draw's half-range a: "small" below a / 3, "large"
+// from 2 a / 3, "medium" between ("none" when a = 0).
+std::string ThirdOf(double x, double a) {
+  if (!(a > 0)) return "none";
+  const double r = std::abs(x) / a;
+  return r < 1.0 / 3 ? "small" : r < 2.0 / 3 ? "medium" : "large";
+}
+
+// The size of the parameter mismatch of a draw: the largest of its parameters' distances from
+// nominal, each as a share of the default draw's half-range (docs/robustness.md): wear from 1
+// over 0.15, mu's log-ratio over log 3, rho over 3 %, IP over 30 %, k_c over 10 %.
+double MismatchIndex(const EpisodeRow& r, const esp::Parameters& nominal) {
+  const double w = (1 - r.wear) / 0.15;
+  const double mu = std::abs(std::log(r.mu_Pa_s / nominal.mu)) / std::log(3.0);
+  const double rho = std::abs(r.rho_kg_m3 / nominal.rho - 1) / 0.03;
+  const double ip = std::abs(r.IP / nominal.IP - 1) / 0.3;
+  const double kc = std::abs(r.k_c / nominal.k_c - 1) / 0.1;
+  return std::max({w, mu, rho, ip, kc});
+}
+
+// The factor levels of one row (noise, input bias, the unmeasured steps, envelope, mismatch).
+std::vector<std::pair<std::string, std::string>> CauseLevels(const EpisodeRow& r,
+                                                             const CampaignConfig& config) {
+  static const esp::Parameters nominal;
+  const double m = MismatchIndex(r, nominal);
+  return {{"noise", r.noise ? "on" : "off"},
+          {"input_bias", r.bias_input},
+          {"pm_step", ThirdOf(r.pm_step_Pa, config.pm_step_bar * 1e5)},
+          {"pr_step", ThirdOf(r.pr_step_Pa, config.pr_step_bar * 1e5)},
+          {"envelope", r.envelope},
+          {"mismatch", m < 1.0 / 3   ? "small"
+                       : m < 2.0 / 3 ? "medium"
+                                     : "large"}};
+}
 
 // Tallies controller `key`; violated[episode] becomes 0 / 1 for each finished episode.
 ControllerTally Tally(const std::string& key, const std::vector<EpisodeRow>& rows,
-                      std::vector<int>* violated) {
+                      const CampaignConfig& config, std::vector<int>* violated) {
   ControllerTally t;
   for (const EpisodeRow& r : rows) {
     if (r.controller != key) continue;
@@ -909,6 +960,11 @@ ControllerTally Tally(const std::string& key, const std::vector<EpisodeRow>& row
     auto& e = t.by_env[r.envelope];
     e.first += v;
     e.second += 1;
+    for (const auto& [factor, level] : CauseLevels(r, config)) {
+      auto& f = t.by_cause[factor][level];
+      f.first += v;
+      f.second += 1;
+    }
   }
   return t;
 }
@@ -943,6 +999,19 @@ nlohmann::json ControllerJson(const std::string& key, const ControllerTally& t, 
                  {"violation_episode_rate_ci95", {ci_e.first, ci_e.second}}};
   }
   c["by_envelope"] = env;
+  json causes = json::object();
+  for (const auto& [factor, levels] : t.by_cause) {
+    json f = json::object();
+    for (const auto& [level, vn] : levels) {
+      const auto ci_l = WilsonInterval(vn.first, vn.second);
+      f[level] = {{"episodes", vn.second},
+                  {"violation_episodes", vn.first},
+                  {"violation_episode_rate", static_cast<double>(vn.first) / vn.second},
+                  {"violation_episode_rate_ci95", {ci_l.first, ci_l.second}}};
+    }
+    causes[factor] = f;
+  }
+  c["by_cause"] = causes;
   if (key.rfind("RNMPC_MZ_", 0) == 0) {
     std::vector<int> zones;
     for (size_t i = 9; i < key.size(); ++i) zones.push_back(key[i] - '0');
@@ -1000,11 +1069,54 @@ nlohmann::json AggregateCampaign(const CampaignInfo& info, std::vector<EpisodeRo
   json per = json::object();
   for (size_t ci = 0; ci < info.controllers.size(); ++ci) {
     const std::string& key = info.controllers[ci];
-    per[key] = ControllerJson(key, Tally(key, rows, &violated[ci]), info.episodes);
+    per[key] = ControllerJson(key, Tally(key, rows, info.config, &violated[ci]), info.episodes);
   }
   report["per_controller"] = per;
   report["paired"] = PairedJson(info, violated);
   return report;
+}
+
+// The by_cause split: one table per factor, a column per level (rate [Wilson 95 %] (n)).
+std::string CauseMarkdown(const nlohmann::json& r) {
+  std::ostringstream s;
+  if (r["controllers"].empty()) return "";
+  const auto& first = r["per_controller"][r["controllers"][0].get<std::string>()];
+  if (!first.contains("by_cause")) return "";
+  s << "\nWhere the violations come from (violating-episode rate [95 % Wilson] (episodes)):\n";
+  for (const auto& item : first["by_cause"].items()) {
+    const std::string factor = item.key();
+    std::vector<std::string> levels;
+    for (const auto& key : r["controllers"]) {
+      for (const auto& level :
+           r["per_controller"][key.get<std::string>()]["by_cause"][factor].items()) {
+        if (std::find(levels.begin(), levels.end(), level.key()) == levels.end()) {
+          levels.push_back(level.key());
+        }
+      }
+    }
+    s << "\n| " << factor << " |";
+    for (const auto& l : levels) s << " " << l << " |";
+    s << "\n|---|";
+    for (std::size_t i = 0; i < levels.size(); ++i) s << "---|";
+    s << "\n";
+    for (const auto& key : r["controllers"]) {
+      const auto& f = r["per_controller"][key.get<std::string>()]["by_cause"][factor];
+      s << "| " << key.get<std::string>();
+      for (const auto& l : levels) {
+        if (!f.contains(l)) {
+          s << " | –";
+          continue;
+        }
+        const auto& e = f[l];
+        s << " | " << FormatNumberDigits(e["violation_episode_rate"].get<double>(), 3) << " ["
+          << FormatNumberDigits(e["violation_episode_rate_ci95"][0].get<double>(), 3) << ", "
+          << FormatNumberDigits(e["violation_episode_rate_ci95"][1].get<double>(), 3) << "] ("
+          << e["episodes"].get<int>() << ")";
+      }
+      s << " |\n";
+    }
+  }
+  return s.str();
 }
 
 std::string CampaignMarkdown(const nlohmann::json& r) {
@@ -1068,6 +1180,7 @@ std::string CampaignMarkdown(const nlohmann::json& r) {
     }
     s << " |\n";
   }
+  s << CauseMarkdown(r);
   s << "\nPaired comparisons over the same episodes (exact two-sided McNemar test):\n\n";
   s << "| A | B | episodes | both violate | only A | only B | neither | McNemar p |\n";
   s << "|---|---|---|---|---|---|---|---|\n";

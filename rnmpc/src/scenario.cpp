@@ -169,7 +169,7 @@ void ReadNoise(const JsonReader& n, ScenarioSpec* s) {
 void ReadTuning(const JsonReader& t, ControllerTuning* c) {
   t.RequireObject();
   CheckKeys(t, {"Np", "Nc", "Q", "R", "du_max", "u_min", "u_max", "y_scale", "u_scale", "omega",
-                "K", "time_limit_s"});
+                "K", "time_limit_s", "offset_filter", "kalman_sigma_v", "kalman_sigma_w"});
   if (t.Has("Np")) c->Np = SampleIndex(t, "Np");
   if (t.Has("Nc")) c->Nc = SampleIndex(t, "Nc");
   for (const auto& [key, field] :
@@ -186,6 +186,11 @@ void ReadTuning(const JsonReader& t, ControllerTuning* c) {
   c->filter.omega = t.FiniteNumber("omega", c->filter.omega);
   c->filter.K = t.FiniteNumber("K", c->filter.K);
   c->time_limit_s = t.FiniteNumber("time_limit_s", c->time_limit_s);
+  if (t.Has("offset_filter") && !Parse(t.String("offset_filter"), &c->offset_filter)) {
+    t.Fail("offset_filter", "must be \"paper\" or \"kalman\"");
+  }
+  if (t.Has("kalman_sigma_v")) c->kalman.sigma_v = Pair(t, "kalman_sigma_v");
+  if (t.Has("kalman_sigma_w")) c->kalman.sigma_w = Pair(t, "kalman_sigma_w");
 }
 
 // initial_inputs (null: the steady state of the first set-point), constraint_correction and
@@ -261,7 +266,7 @@ bool ControllerTuning::IsValid(std::string* error) const {
   if (!(time_limit_s > 0) || !std::isfinite(time_limit_s)) {
     return Fail(error, "tuning.time_limit_s: must be > 0");
   }
-  return filter.IsValid(error);
+  return filter.IsValid(error) && kalman.IsValid(error);
 }
 
 bool ScenarioSpec::IsValid(std::string* error) const {
@@ -416,7 +421,10 @@ nlohmann::json ScenarioToJson(const ScenarioSpec& s) {
                  {"u_scale", t.u_scale},
                  {"omega", t.filter.omega},
                  {"K", t.filter.K},
-                 {"time_limit_s", t.time_limit_s}};
+                 {"time_limit_s", t.time_limit_s},
+                 {"offset_filter", ToString(t.offset_filter)},
+                 {"kalman_sigma_v", t.kalman.sigma_v},
+                 {"kalman_sigma_w", t.kalman.sigma_w}};
   j["constraint_correction"] = ToString(s.constraint_correction);
   j["envelope_backoff_m"] = s.envelope_backoff_m;
   return j;

@@ -35,6 +35,11 @@ Eigen::Vector2d SrPredictor::Advance(const esp::Inputs& applied, const Eigen::Ve
   return prediction;
 }
 
+void SrPredictor::ReplaceLatestOutput(const Eigen::Vector2d& estimate) {
+  y_ = estimate;
+  pair_.ReplaceLatestOutput(y_);
+}
+
 bool SrPredictor::Predict(const Eigen::MatrixXd& U, Prediction* out, bool with_derivatives) {
   return pair_.Predict(U, &out->Y, with_derivatives ? &out->dYdU : nullptr);
 }

@@ -398,5 +398,51 @@ TEST(RnmpcNmpcProblem, SolverNamesRoundTrip) {
   EXPECT_EQ(s, NlpSolver::kSqp);
 }
 
+// A back-off table shifts exactly the rows of its limit and step by exactly b[c][j] (plus the
+// scalar back-off, on every row), for every model, and nothing else: the input rows, the cost
+// and every Jacobian row stay as they are.
+TEST(RnmpcNmpcProblem, BackoffTableShiftsExactlyItsRowsByItsValues) {
+  const esp::Model model;
+  const std::vector<Eigen::Vector2d> corr(3, Eigen::Vector2d::Zero());
+  Eigen::VectorXd z(12);
+  z << 0.5, -0.01, 0.25, 0.02, -0.75, 0.005, 1, 0.03, -0.2, -0.02, 0.1, 0.01;
+  const auto evaluate = [&](const NmpcOptions& o) {
+    Ensemble ens({1.0, 1.1, 0.9});
+    NmpcProblem p(model, o, ens.raw);
+    for (auto& m : ens.owned) m->Reset({45, 0.35}, Eigen::Vector2d::Zero());
+    p.SetSample(Eigen::Vector2d(45, 0.35), Eigen::Vector2d::Zero(), Eigen::Vector2d(60, 2), 0,
+                corr);
+    nlp::NlpEvaluation e;
+    EXPECT_TRUE(p.Evaluate(z, true, &e));
+    return std::make_pair(e, p.envelope_row(0, 0, 0));
+  };
+  NmpcOptions plain = Options(esp::EnvelopeSpec::Tight());
+  NmpcOptions shifted = plain;
+  shifted.envelope_backoff_m = 0.25;
+  // upthrust: 8 steps; downthrust: 3 values (steps 3.. reuse the last); H_max: none.
+  shifted.backoff_table.meters[0] = {1.0, 1.5, 2.0, 2.5, 3.0, 3.5, 4.0, 4.5};
+  shifted.backoff_table.meters[1] = {0.1, 0.2, 0.7};
+  const auto [a, first] = evaluate(plain);
+  const auto [b, first_b] = evaluate(shifted);
+  ASSERT_EQ(first, first_b);
+  EXPECT_DOUBLE_EQ(a.f, b.f);
+  EXPECT_TRUE(a.c.head(first).isApprox(b.c.head(first)));
+  EXPECT_TRUE(a.jac.isApprox(b.jac));
+  const double down[8] = {0.1, 0.2, 0.7, 0.7, 0.7, 0.7, 0.7, 0.7};
+  for (int m = 0; m < 3; ++m) {
+    for (int j = 0; j < 8; ++j) {
+      const int row = first + (m * 8 + j) * 3;
+      EXPECT_NEAR(a.c[row] - b.c[row], 0.25 + shifted.backoff_table.meters[0][j], 1e-12);
+      EXPECT_NEAR(a.c[row + 1] - b.c[row + 1], 0.25 + down[j], 1e-12);
+      EXPECT_NEAR(a.c[row + 2] - b.c[row + 2], 0.25, 1e-12);
+    }
+  }
+  NmpcOptions bad = plain;
+  bad.backoff_table.meters[2] = {0.1, -0.1};
+  std::string error;
+  EXPECT_FALSE(bad.IsValid(&error));
+  EXPECT_NE(error.find("backoff_m.H_max[1]"), std::string::npos) << error;
+}
+
 }  // namespace
 }  // namespace srmpc::rnmpc

@@ -3,6 +3,7 @@
 // and integral action on a constant bias.
 #include "srmpc/rnmpc/offset_free_filter.h"
 
+#include <cmath>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -77,6 +78,63 @@ TEST(RnmpcOffsetFreeFilter, UnstableTuningsAreRejected) {
   o.omega = 1.0;
   EXPECT_FALSE(o.IsValid(&error));
   EXPECT_THROW(OffsetFreeFilter(2, o), srmpc::Error);
+}
+
+// The stationary Kalman gain of the random walk plus noise, by hand: Q = R = 1 gives the a
+// priori variance P = (1 + sqrt 5) / 2 (the root of P^2 - P - 1 = 0) and L = P / (P + 1) =
+// 1 / P = 0.618...; R = 0 gives L = 1.
+TEST(RnmpcKalmanFilter, StationaryGainSolvesTheRiccatiEquationByHand) {
+  const double phi = 0.5 * (1 + std::sqrt(5.0));
+  EXPECT_NEAR(StationaryKalmanGain(1.0, 1.0), 1 / phi, 1e-15);
+  EXPECT_DOUBLE_EQ(StationaryKalmanGain(0.3, 0.0), 1.0);
+  // Q = 0.25, R = 1: P^2 - 0.25 P - 0.25 = 0, P = (0.25 + sqrt(0.0625 + 1)) / 2.
+  const double p = 0.5 * (0.25 + std::sqrt(0.0625 + 1.0));
+  EXPECT_NEAR(StationaryKalmanGain(0.5, 1.0), p / (p + 1), 1e-15);
+}
+
+// The same gain as the limit of the time-varying filter's covariance recursion (an
+// independent computation): P- = P+ + Q, L = P- / (P- + R), P+ = (1 - L) P-.
+TEST(RnmpcKalmanFilter, StationaryGainIsTheLimitOfTheCovarianceRecursion) {
+  for (const auto& [sw, sv] : {std::pair{0.35, 0.3}, {0.03, 0.02}, {1e-3, 2.0}, {2.0, 1e-3}}) {
+    double p_post = 100.0, gain = 0;
+    for (int k = 0; k < 200000; ++k) {
+      const double p_prior = p_post + sw * sw;
+      gain = p_prior / (p_prior + sv * sv);
+      p_post = (1 - gain) * p_prior;
+    }
+    EXPECT_NEAR(StationaryKalmanGain(sw, sv), gain, 1e-9) << sw << " " << sv;
+  }
+}
+
+// With a noise-free sensor the Kalman form is the paper's dead-beat filter (eta = y_m - y_model,
+// the history gets the measurement itself); with noise its gain is below 1 and the output
+// estimate lies between the model's prior and the measurement.
+TEST(RnmpcKalmanFilter, NoiseFreeSensorGivesThePapersFilter) {
+  KalmanFilterOptions o;
+  o.sigma_v = {0.0, 0.0};
+  OffsetFreeFilter kalman(o);
+  OffsetFreeFilter paper(2);
+  EXPECT_TRUE(kalman.history_estimate());
+  EXPECT_FALSE(paper.history_estimate());
+  std::mt19937_64 rng(11);
+  std::normal_distribution<double> n;
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Vector2d y_m(n(rng), n(rng)), y_model(n(rng), n(rng));
+    kalman.Update(y_m, y_model);
+    paper.Update(y_m, y_model);
+    EXPECT_NEAR((kalman.correction() - paper.correction()).norm(), 0.0, 1e-14);
+    EXPECT_NEAR((kalman.output_estimate() - y_m).norm(), 0.0, 1e-14);
+  }
+  KalmanFilterOptions noisy;  // the defaults: the sensors' noise
+  OffsetFreeFilter f(noisy);
+  EXPECT_GT(f.gain()[0], 0.0);
+  EXPECT_LT(f.gain()[0], 1.0);
+  f.Update(Eigen::Vector2d(10, 1), Eigen::Vector2d(9, 0.9));
+  EXPECT_GT(f.output_estimate()[0], 9.0);
+  EXPECT_LT(f.output_estimate()[0], 10.0);
+  KalmanFilterOptions bad;
+  bad.sigma_w = {0.0, 0.1};
+  EXPECT_THROW(OffsetFreeFilter{bad}, Error);
 }
 
 }  // namespace

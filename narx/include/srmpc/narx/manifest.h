@@ -55,6 +55,11 @@ struct ModelsManifest {
   std::vector<std::string> inputs, outputs;
   std::map<std::string, ManifestPair> pairs;
   std::map<std::string, ManifestController> controllers;
+  // "controller_options" (optional object): settings every controller built from this manifest
+  // applies (the disturbance estimator and the calibrated back-off table of `srmpc calibrate`,
+  // with their provenance). Kept as JSON here; the controllers read it strictly
+  // (rnmpc::ApplyManifestControllerOptions). Null when absent.
+  nlohmann::json controller_options;
 
   // Absolute (or base-relative) path of a front named in the manifest.
   std::filesystem::path ResolveFront(const std::string& front) const;

@@ -49,6 +49,9 @@ class NarxPredictor {
   void SetHistory(const Eigen::MatrixXd& y_past, const Eigen::MatrixXd& u_past);
   // Shifts the history by one sample: `applied` acted over [t_k, t_{k+1}), `measured` = y(k+1).
   void Push(const Eigen::VectorXd& applied, const Eigen::VectorXd& measured);
+  // Overwrites the newest output of the history (y(k+1) of the last Push), e.g. by a filtered
+  // estimate of it.
+  void ReplaceLatestOutput(const Eigen::VectorXd& y);
 
   // One-step prediction of the next output for the input `u` (no state change).
   // Returns false when a model evaluates to a non-finite value.

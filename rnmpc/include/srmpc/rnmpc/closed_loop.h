@@ -30,6 +30,9 @@ struct ClosedLoopCallbacks {
   std::function<int(const SetpointChange&)> schedule_nominal;
   // Called after each sample, e.g. for a progress line.
   std::function<void(const SampleRecord&)> on_sample;
+  // Called right after the controller's Step at sample k, while its problem still holds that
+  // Step's predictions (calibration reads the predicted margins over the horizon).
+  std::function<void(int k, const MultiModelNmpc& controller)> on_step;
 };
 
 // How the plant of a run differs from the model the controller was built on (robustness

@@ -44,11 +44,18 @@ struct ControllerConfig {
   // one manifest hold several variants of a controller, e.g. "RNMPC_SEL" (the constraint
   // ensemble `srmpc ensemble select --fronts` writes) run with RNMPC_SZ's machinery.
   std::string entry;
+  // NMPC_MM only ("NMPC_MM:oracle"): the mechanistic model the predictor runs is the plant's
+  // own (its perturbed parameters and base disturbances, not its unmeasured steps), set by the
+  // caller in `oracle_model` / `oracle_disturbances`; the floor no identified model can beat.
+  bool oracle = false;
+  const esp::Model* oracle_model = nullptr;
+  esp::Disturbances oracle_disturbances;
 };
 
 // "KIND" or "KIND:ENTRY" (a --controller / --controllers item): the kind, and for an SR
-// controller the manifest entry to read (ControllerConfig::entry), e.g. "RNMPC_SZ:RNMPC_SEL".
-// Throws srmpc::Error for an unknown kind, an empty entry, or an entry for NMPC_MM.
+// controller the manifest entry to read (ControllerConfig::entry), e.g. "RNMPC_SZ:RNMPC_SEL";
+// "NMPC_MM:oracle" is the mechanistic controller on the true plant (ControllerConfig::oracle).
+// Throws srmpc::Error for an unknown kind, an empty entry, or another entry for NMPC_MM.
 ControllerConfig ParseControllerSpec(const std::string& spec);
 
 struct Controller {
@@ -66,6 +73,12 @@ struct Controller {
 // NmpcOptions; `base` gives every other option, e.g. the solver. No controller has settings of
 // its own. `manifest` may be null for NMPC_MM.
 // Throws srmpc::Error for a missing manifest, unknown pairs or zones, or models that do not load.
+// Applies a manifest's "controller_options" (narx::ModelsManifest::controller_options) to
+// `options`: {"offset_filter": "paper"|"kalman", "kalman": {"sigma_v": [H, qc], "sigma_w":
+// [H, qc]}, "backoff_m": {...} (backoff.h), "calibration": {...} (provenance, not read)}. Every
+// key is optional; unknown keys and bad values are errors naming the manifest and the key.
+void ApplyManifestControllerOptions(const narx::ModelsManifest& manifest, NmpcOptions* options);
+
 Controller MakeController(const esp::Model& plant_model, const ScenarioSpec& spec,
                           const ControllerConfig& config, const narx::ModelsManifest* manifest,
                           const NmpcOptions& base = NmpcOptions());

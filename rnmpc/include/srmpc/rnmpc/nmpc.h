@@ -15,6 +15,7 @@
 
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/qp/settings.h"
+#include "srmpc/rnmpc/backoff.h"
 #include "srmpc/rnmpc/offset_free_filter.h"
 #include "srmpc/rnmpc/predictor.h"
 #include "srmpc/rnmpc/scenario.h"
@@ -108,6 +109,9 @@ struct NmpcOptions {
   // The predicted envelope band is tightened by this much [m] on each side. The same for every
   // controller (ScenarioSpec::envelope_backoff_m); finite, >= 0.
   double envelope_backoff_m = 0.0;
+  // Back-offs per limit and predicted step, added to envelope_backoff_m (backoff.h; e.g. the
+  // calibrated table of a models manifest). Empty: none.
+  BackoffTable backoff_table;
   SqpOptions sqp;
   NlpSolver solver = NlpSolver::kSqp;
   // IPOPT's `tol` when solver == kIpopt (its constraint tolerance is
@@ -165,6 +169,7 @@ class MultiModelNmpc {
   // point that Step used (the shifted previous solution): together an NLP instance any solver
   // can be run on, e.g. to compare backends on identical problems.
   NmpcProblem& problem();
+  const NmpcProblem& problem() const;
   const Eigen::VectorXd& initial_guess() const;
 
  private:

@@ -13,7 +13,7 @@
 //   envelope band on the model's prediction plus its constraint offset (the paper's form: no
 //   offset; see ConstraintCorrection), each row g >= 0 with
 //     c = 0: H - k_ut q^2 - b,  c = 1: k_dt q^2 - H - b,  c = 2 (only with a finite H_max):
-//     H_max - H - b,  b = envelope_backoff_m.
+//     H_max - H - b,  b = envelope_backoff_m + backoff_table.At(c, j) (backoff.h).
 // Objective: sum_j |(y_nom,j + e_nom - r)|^2_Wy + |z|^2_Wu with Wy = Q / y_scale^2 and
 // Wu = R / u_scale^2 (the paper's robust_cost_narx on the nominal model). Its Gauss-Newton
 // Hessian 2 (G'Wy G + Wu), G = dY_nom/dz, is offered as NlpHessian::kGaussNewton.
@@ -69,6 +69,8 @@ class NmpcProblem : public nlp::NlpProblem {
   // Row of model p, step j, kind c in c(x).
   int envelope_row(int p, int j, int c) const { return n_ + (p * np_ + j) * rows_per_step_ + c; }
   const Eigen::MatrixXd& blocking() const { return M_; }  // M (2 Np x n)
+  // The back-off of limit c at predicted step j [m] (the b above).
+  double backoff(int c, int j) const { return backoff_(c, j); }
   int nominal() const { return nominal_; }
 
   // NlpProblem.
@@ -103,6 +105,7 @@ class NmpcProblem : public nlp::NlpProblem {
   std::vector<Predictor*> models_;
   int np_, nc_, n_, rows_per_step_, m_env_;
   Eigen::MatrixXd M_;
+  Eigen::MatrixXd backoff_;  // rows_per_step x Np
   Eigen::VectorXd wy_, wu_;
   Eigen::Vector2d u_base_ = Eigen::Vector2d::Zero(), bias_ = Eigen::Vector2d::Zero(),
                   r_ = Eigen::Vector2d::Zero();

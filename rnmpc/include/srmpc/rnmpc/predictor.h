@@ -35,6 +35,10 @@ class Predictor {
   // measurement. Returns the model's own prediction of that measurement made before seeing it
   // (y_model[k|k-1], without any offset correction), for the offset-free filter.
   virtual Eigen::Vector2d Advance(const esp::Inputs& applied, const Eigen::Vector2d& measured) = 0;
+  // Replaces the output the last Advance stored in the model's history by an estimate (the
+  // Kalman disturbance estimator's filtered output). A model without an output history (the
+  // mechanistic one) ignores it.
+  virtual void ReplaceLatestOutput(const Eigen::Vector2d& /*estimate*/) {}
   // Predicts Np = U.rows() samples ahead for the input sequence U (Np x 2, absolute inputs),
   // with dY/dU when `with_derivatives` (line-search trials skip them). Returns false (and
   // leaves *out unspecified) if the model cannot be evaluated there.

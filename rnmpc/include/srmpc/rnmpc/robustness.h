@@ -17,6 +17,7 @@
 #include "srmpc/esp_model/model.h"
 #include "srmpc/esp_model/perturbation.h"
 #include "srmpc/narx/manifest.h"
+#include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/controllers.h"
 #include "srmpc/rnmpc/scenario.h"
 
@@ -154,6 +155,15 @@ struct TrajectoryPoint {
 EpisodeRow RunEpisode(const EpisodeDraw& draw, const esp::Model& nominal,
                       const CampaignController& controller, const narx::ModelsManifest* manifest,
                       std::vector<TrajectoryPoint>* trajectory = nullptr);
+
+// The closed-loop run of RunEpisode itself (the same plant, controller and band), with the
+// caller's callbacks (schedule_nominal is the controller's own); throws srmpc::Error where
+// RunEpisode reports an unfinished row. For NMPC_MM:oracle the predictor gets the episode's
+// perturbed parameters and base disturbances.
+ClosedLoopResult RunEpisodeLoop(const EpisodeDraw& draw, const esp::Model& nominal,
+                                const CampaignController& controller,
+                                const narx::ModelsManifest* manifest,
+                                ClosedLoopCallbacks callbacks = {});
 
 // episodes.csv: the header line, one row per line (round-trip precision), and the reader.
 const std::vector<std::string>& EpisodeCsvColumns();

@@ -55,6 +55,10 @@ struct ControllerTuning {
   std::array<double, 2> y_scale = {kCostScaleH, kCostScaleQc};  // [m, m3/h], > 0
   std::array<double, 2> u_scale = {kCostScaleF, kCostScaleZc};  // [Hz, -], > 0
   OffsetFreeFilterOptions filter;                               // omega = 0, K = 1
+  // The correction every controller uses: the paper's filter (above) or the Kalman
+  // disturbance estimator (offset_free_filter.h) with `kalman`'s variances.
+  OffsetFilterKind offset_filter = OffsetFilterKind::kPaper;
+  KalmanFilterOptions kalman;
   double time_limit_s = 30.0;  // wall-clock budget per controller iteration, > 0
 
   bool IsValid(std::string* error) const;

@@ -23,6 +23,7 @@ class SrPredictor : public Predictor {
   std::string name() const override { return name_; }
   void Reset(const esp::Inputs& u, const Eigen::Vector2d& y) override;
   Eigen::Vector2d Advance(const esp::Inputs& applied, const Eigen::Vector2d& measured) override;
+  void ReplaceLatestOutput(const Eigen::Vector2d& estimate) override;
   bool Predict(const Eigen::MatrixXd& U, Prediction* out, bool with_derivatives = true) override;
 
   const narx::NarxPredictor& pair() const { return pair_; }
