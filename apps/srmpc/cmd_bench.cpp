@@ -37,7 +37,10 @@ int Bench(int argc, char** argv) {
       "ensemble-sizes", po::value<std::string>()->default_value("1,2,3,4,8,16"),
       "RNMPC_MZ ensemble sizes (1..4 zones, then multiples of 4 models)")(
       "ensemble-scenario", po::value<std::string>()->default_value("3"),
-      "scenario of the ensemble sweep");
+      "scenario of the ensemble sweep")(
+      "calibrated-models", po::value<std::string>(),
+      "a calibrated manifest whose RNMPC_MZ joins the comparison as RNMPC_MZ_CAL (default: "
+      "manifest_calibrated.json beside the models manifest, if present; 'none': skip)");
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
@@ -86,8 +89,17 @@ int Bench(int argc, char** argv) {
     o.progress = [](const std::string& line) {
       std::fprintf(stderr, "[bench] %s\n", line.c_str());
     };
-    const narx::ModelsManifest manifest =
-        narx::ReadManifest(FindManifest(vm.count("models") ? vm["models"].as<std::string>() : ""));
+    const std::filesystem::path manifest_file =
+        FindManifest(vm.count("models") ? vm["models"].as<std::string>() : "");
+    const narx::ModelsManifest manifest = narx::ReadManifest(manifest_file);
+    const std::string calibrated =
+        vm.count("calibrated-models") ? vm["calibrated-models"].as<std::string>() : "";
+    if (calibrated.empty()) {
+      const auto beside = manifest_file.parent_path() / "manifest_calibrated.json";
+      if (std::filesystem::is_regular_file(beside)) o.calibrated_models = beside;
+    } else if (calibrated != "none") {
+      o.calibrated_models = calibrated;
+    }
     const esp::Model model;
     const BenchReport report = RunBenchSuite(model, manifest, o);
     const std::string md = BenchMarkdown(report);

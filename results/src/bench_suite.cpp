@@ -7,6 +7,7 @@
 #include <fstream>
 #include <limits>
 #include <map>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -39,11 +40,12 @@ BenchRun RunOne(const esp::Model& plant, const narx::ModelsManifest& manifest,
                 const std::string& name, const std::string& scenario,
                 const ControllerConfig& config, NlpSolver solver, const BenchSuiteOptions& o,
                 const narx::ModelsManifest* extended = nullptr,
-                ConstraintCorrection form = ConstraintCorrection::kNone) {
+                ConstraintCorrection form = ConstraintCorrection::kNone,
+                const std::string& label = "") {
   BenchRun r;
   r.name = name;
   r.scenario = scenario;
-  r.controller = ToString(config.kind);
+  r.controller = label.empty() ? ToString(config.kind) : label;
   r.solver = ToString(solver);
   r.constraint_correction = ToString(form);
   try {
@@ -255,7 +257,17 @@ std::string ComparisonRunName(const std::string& scenario, ControllerKind kind,
 // RNMPC_MZ once per comparison ensemble in the sweep scenarios (the full ensemble elsewhere).
 void RunComparison(const esp::Model& plant, const narx::ModelsManifest& manifest,
                    const BenchSuiteOptions& o, BenchReport* report) {
+  std::optional<narx::ModelsManifest> calibrated;
+  if (!o.calibrated_models.empty()) calibrated = narx::ReadManifest(o.calibrated_models);
   for (const auto& s : o.comparison_scenarios) {
+    if (calibrated) {
+      // The calibrated RNMPC_MZ (its manifest's back-offs and estimator) beside the paper's four.
+      ControllerConfig cfg;
+      cfg.kind = ControllerKind::kRnmpcMz;
+      report->comparison.push_back(RunOne(plant, manifest, "s" + s + "_RNMPC_MZ_CAL", s, cfg,
+                                          NlpSolver::kSqp, o, &*calibrated,
+                                          ConstraintCorrection::kNone, "RNMPC_MZ_CAL"));
+    }
     const bool sweep =
         std::find(o.ensemble_sweep_scenarios.begin(), o.ensemble_sweep_scenarios.end(), s) !=
         o.ensemble_sweep_scenarios.end();
@@ -426,7 +438,9 @@ void ComparisonTable(const BenchReport& r, std::ostream& md) {
         "min margin are the plant's (in H, against the envelope in force). IAE summed over the "
         "run's segments [m x samples, m3/h x samples]; settling: worst 2 % settling over the "
         "set-point segments (n.s. = one never settled); offset: largest |final offset| over "
-        "segments. Total cost on the one cost scaling every controller shares.\n\n"
+        "segments. Total cost on the one cost scaling every controller shares. RNMPC_MZ_CAL: "
+        "RNMPC_MZ {1,2,3,4} with a calibrated manifest's back-offs and disturbance estimator "
+        "(`srmpc calibrate`).\n\n"
      << "| scenario | controller | ensemble | form | violations | worst m | min margin m | IAE H "
         "| "
         "IAE q_c | settling H/q_c | offset H m | offset q_c m3/h | total cost | mean ms | p99 ms "

@@ -396,5 +396,88 @@ TEST(RobustnessConfig, RejectsBadValues) {
   EXPECT_EQ(j["constraint_correction"], "none");
 }
 
+// Where the violations come from: the cause split counts each level's episodes and violating
+// episodes (hand-made rows: noise on in the even episodes, which are the violating ones except
+// episode 0; a large p_m step in episodes 0..2 of 8, a mismatch from the wear alone).
+TEST(RobustnessAggregate, SplitsTheViolationsByCause) {
+  CampaignInfo info;
+  info.seed = 1;
+  info.episodes = 8;
+  info.controllers = {"A"};
+  const esp::Parameters nominal;
+  std::vector<EpisodeRow> rows;
+  for (int e = 0; e < 8; ++e) {
+    EpisodeRow r;
+    r.episode = e;
+    r.controller = "A";
+    r.finished = true;
+    r.samples = 10;
+    r.noise = e % 2 == 0;
+    r.violation_samples = (r.noise && e != 0) ? 2 : 0;
+    r.envelope = e < 4 ? "tight" : "standard";
+    r.pm_step_Pa =
+        e < 3 ? 0.9 * info.config.pm_step_bar * 1e5 : 0.1 * info.config.pm_step_bar * 1e5;
+    r.pr_step_Pa = 0.5 * info.config.pr_step_bar * 1e5;
+    r.wear = e < 2 ? 0.86 : 1.0;  // (1 - 0.86) / 0.15 = 0.93: large
+    r.mu_Pa_s = nominal.mu;
+    r.rho_kg_m3 = nominal.rho;
+    r.IP = nominal.IP;
+    r.k_c = nominal.k_c;
+    rows.push_back(r);
+  }
+  const auto c = AggregateCampaign(info, rows)["per_controller"]["A"]["by_cause"];
+  EXPECT_EQ(c["noise"]["on"]["episodes"], 4);
+  EXPECT_EQ(c["noise"]["on"]["violation_episodes"], 3);
+  EXPECT_EQ(c["noise"]["off"]["violation_episodes"], 0);
+  EXPECT_DOUBLE_EQ(c["noise"]["on"]["violation_episode_rate"].get<double>(), 0.75);
+  EXPECT_EQ(c["pm_step"]["large"]["episodes"], 3);
+  EXPECT_EQ(c["pm_step"]["large"]["violation_episodes"], 1);  // episode 2
+  EXPECT_EQ(c["pm_step"]["small"]["episodes"], 5);
+  EXPECT_EQ(c["pr_step"]["medium"]["episodes"], 8);
+  EXPECT_EQ(c["mismatch"]["large"]["episodes"], 2);
+  EXPECT_EQ(c["mismatch"]["small"]["episodes"], 6);
+  EXPECT_EQ(c["envelope"]["tight"]["violation_episodes"], 1);  // episode 2
+  EXPECT_EQ(c["input_bias"]["none"]["episodes"], 8);
+  const auto ci = c["noise"]["on"]["violation_episode_rate_ci95"];
+  const auto w = WilsonInterval(3, 4);
+  EXPECT_DOUBLE_EQ(ci[0].get<double>(), w.first);
+  EXPECT_NE(CampaignMarkdown(AggregateCampaign(info, rows)).find("| noise |"), std::string::npos);
+}
+
+// NMPC_MM:oracle is the mechanistic controller on the plant's own parameters, under its own key;
+// other NMPC_MM entries stay errors.
+TEST(RobustnessControllers, OracleIsTheMechanisticControllerOnTheTruePlant) {
+  const auto c = ParseCampaignControllers("NMPC_MM,NMPC_MM:oracle", "1,2,3,4");
+  ASSERT_EQ(c.size(), 2u);
+  EXPECT_EQ(c[1].key, "NMPC_MM_oracle");
+  EXPECT_TRUE(c[1].config.oracle);
+  EXPECT_FALSE(c[0].config.oracle);
+  EXPECT_THROW(ParseCampaignControllers("NMPC_MM:other", "1"), Error);
+  // Without the plant's model the oracle cannot be built.
+  const esp::Model nominal;
+  ScenarioSpec spec = ScenarioSpec::Builtin("1");
+  EXPECT_THROW(MakeController(nominal, spec, c[1].config, nullptr), Error);
+  // With it, its model at rest predicts the perturbed plant's outputs, NMPC_MM the nominal's.
+  esp::Perturbation pert;
+  pert.wear = 0.9;
+  const esp::Model plant(pert.Apply(esp::Parameters()));
+  ControllerConfig oracle = c[1].config;
+  oracle.oracle_model = &plant;
+  Controller mm = MakeController(nominal, spec, c[0].config, nullptr);
+  Controller om = MakeController(nominal, spec, oracle, nullptr);
+  EXPECT_EQ(om.model_names, std::vector<std::string>{"mechanistic_oracle"});
+  const esp::Inputs u{45, 0.4};
+  const auto y_plant = esp::SolveSteadyState(plant, u, esp::Disturbances());
+  const auto y_nom = esp::SolveSteadyState(nominal, u, esp::Disturbances());
+  ASSERT_TRUE(y_plant.IsSolutionUsable() && y_nom.IsSolutionUsable());
+  for (Controller* ctl : {&mm, &om}) {
+    ctl->nmpc->Reset(u, Eigen::Vector2d::Zero());
+    SqpSummary s;
+    ctl->nmpc->Step(u, Eigen::Vector2d(40, 1.2), Eigen::Vector2d(40, 1.2), &s);
+  }
+  EXPECT_NEAR(om.nmpc->nominal_one_step()[0], y_plant.y.H_m, 1e-6);
+  EXPECT_NEAR(mm.nmpc->nominal_one_step()[0], y_nom.y.H_m, 1e-6);
+  EXPECT_GT(std::abs(y_plant.y.H_m - y_nom.y.H_m), 1.0);
+}
 }  // namespace
 }  // namespace srmpc::rnmpc

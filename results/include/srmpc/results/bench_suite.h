@@ -41,6 +41,9 @@ struct BenchSuiteOptions {
   std::vector<std::string> ensemble_sweep_scenarios = {"3", "3t"};
   std::vector<std::vector<int>> comparison_ensembles = {{1}, {1, 2}, {1, 2, 3}, {1, 2, 3, 4}};
   std::filesystem::path runs_dir;  // each run's files go to runs_dir/<name>/ (empty: not written)
+  // A calibrated manifest (srmpc calibrate) whose RNMPC_MZ runs in every comparison scenario
+  // as RNMPC_MZ_CAL, beside the paper's controllers (empty: none).
+  std::filesystem::path calibrated_models;
   std::function<void(const std::string&)> progress;  // one line per finished run
 
   bool IsValid(std::string* error) const;
