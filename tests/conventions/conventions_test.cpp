@@ -33,6 +33,8 @@
 #include "srmpc/rnmpc/robustness.h"
 #include "srmpc/rnmpc/scenario.h"
 #include "srmpc/rnmpc/select_nominal.h"
+#include "srmpc/selection/calibration.h"
+#include "srmpc/selection/risk_curve.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/options.h"
 #include "srmpc/sr_engine/search.h"
@@ -51,7 +53,9 @@ using OptionsTypes = ::testing::Types<
     narx::CampaignOptions, narx::ExcitationOptions, narx::SeriesCsvOptions, narx::ValidationOptions,
     rnmpc::OffsetFreeFilterOptions, rnmpc::ManifestBuildOptions, rnmpc::CampaignConfig,
     rnmpc::FrontCoverOptions, rnmpc::SelectNominalOptions, rnmpc::ControllerTuning,
-    rnmpc::SqpOptions, rnmpc::NmpcOptions, results::ReportOptions, results::BenchSuiteOptions>;
+    rnmpc::SqpOptions, rnmpc::NmpcOptions, rnmpc::KalmanFilterOptions, rnmpc::BackoffTable,
+    selection::CalibrationOptions, selection::RiskCurveOptions, results::ReportOptions,
+    results::BenchSuiteOptions>;
 TYPED_TEST_SUITE(DefaultOptions, OptionsTypes);
 
 TYPED_TEST(DefaultOptions, AreValid) {
