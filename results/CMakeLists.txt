@@ -3,4 +3,4 @@
 # Depends on rnmpc; nothing below it depends on this.
 srmpc_add_library(results
   SOURCES src/report.cpp src/bench_suite.cpp
-  DEPS srmpc::rnmpc srmpc::narx srmpc::sr_engine srmpc::common nlohmann_json::nlohmann_json)
+  DEPS srmpc::selection srmpc::rnmpc srmpc::narx srmpc::sr_engine srmpc::common nlohmann_json::nlohmann_json)

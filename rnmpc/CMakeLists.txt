@@ -6,6 +6,6 @@ srmpc_add_library(rnmpc
   SOURCES src/offset_free_filter.cpp src/backoff.cpp src/scenario.cpp src/metrics.cpp
           src/mechanistic_predictor.cpp src/nmpc.cpp src/closed_loop.cpp
           src/run_files.cpp src/nmpc_problem.cpp
-          src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp
-          src/ensemble_cover.cpp src/manifest_build.cpp src/robustness.cpp
+          src/sr_predictor.cpp src/controllers.cpp
+          src/robustness.cpp
   DEPS srmpc::nlp srmpc::esp_model srmpc::narx srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -17,8 +17,8 @@
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/json_reader.h"
 #include "srmpc/narx/manifest.h"
-#include "srmpc/rnmpc/ensemble_cover.h"
 #include "srmpc/rnmpc/robustness.h"
+#include "srmpc/selection/ensemble_cover.h"
 
 namespace srmpc::cli {
 namespace {
@@ -87,7 +87,8 @@ std::vector<std::filesystem::path> FrontFiles(const std::vector<std::string>& di
   return files;
 }
 
-nlohmann::json CoverJson(const rnmpc::FrontCoverResult& r, const rnmpc::FrontCoverOptions& o) {
+nlohmann::json CoverJson(const selection::FrontCoverResult& r,
+                         const selection::FrontCoverOptions& o) {
   nlohmann::json j = {{"horizon", o.horizon},
                       {"max_models", o.max_models},
                       {"target", o.target},
@@ -107,8 +108,9 @@ nlohmann::json CoverJson(const rnmpc::FrontCoverResult& r, const rnmpc::FrontCov
                        {"coverage", p.coverage.all()},
                        {"coverage_near", p.coverage.near()}});
     }
-    const long eligible = std::count_if(oc.candidates.begin(), oc.candidates.end(),
-                                        [](const rnmpc::CoverCandidate& c) { return c.eligible; });
+    const long eligible =
+        std::count_if(oc.candidates.begin(), oc.candidates.end(),
+                      [](const selection::CoverCandidate& c) { return c.eligible; });
     j["outputs"].push_back({{"output", oc.output},
                             {"candidates", oc.candidates.size()},
                             {"eligible", eligible},
@@ -119,13 +121,14 @@ nlohmann::json CoverJson(const rnmpc::FrontCoverResult& r, const rnmpc::FrontCov
 }
 
 int SelectFromFronts(const po::variables_map& vm) {
-  rnmpc::FrontCoverOptions o;
+  selection::FrontCoverOptions o;
   o.horizon = vm["horizon"].as<int>();
   o.max_models = vm["max-models"].as<int>();
   o.target = vm["target"].as<double>();
   o.near_limit_m = vm["near-limit"].as<double>();
   o.max_member_nrmse = vm["max-member-nrmse"].as<double>();
   o.min_complexity = vm["min-complexity"].as<int>();
+  o.require_inputs = !vm["allow-input-free"].as<bool>();
   std::string error;
   if (!o.IsValid(&error)) {
     std::fprintf(stderr, "srmpc ensemble select: %s\n", error.c_str());
@@ -145,23 +148,24 @@ int SelectFromFronts(const po::variables_map& vm) {
   for (const auto& f : front_files) guard.Input("--fronts", f);
   std::vector<std::filesystem::path> series_dirs;
   for (const std::string& d : vm["validation"].as<std::vector<std::string>>()) {
-    for (const auto& s : rnmpc::FindCoverSeries(d, base.outputs)) {
+    for (const auto& s : selection::FindCoverSeries(d, base.outputs)) {
       series_dirs.push_back(s);
       for (const auto& out_name : base.outputs) guard.InputDataset("--validation", s / out_name);
     }
   }
   guard.Check();
-  std::vector<rnmpc::CoverSeries> series;
-  for (const auto& d : series_dirs) series.push_back(rnmpc::ReadCoverSeries(d, base.outputs, o));
+  std::vector<selection::CoverSeries> series;
+  for (const auto& d : series_dirs)
+    series.push_back(selection::ReadCoverSeries(d, base.outputs, o));
   const int threads = vm["threads"].as<int>();
   std::optional<tbb::task_arena> arena;
   if (threads > 0)
     arena.emplace(threads);
   else
     arena.emplace();
-  rnmpc::FrontCoverResult r;
-  arena->execute([&] { r = rnmpc::SelectFromFronts(base, front_files, series, o); });
-  narx::WriteManifest(out, rnmpc::WithSelectedEnsemble(base, r, out));
+  selection::FrontCoverResult r;
+  arena->execute([&] { r = selection::SelectFromFronts(base, front_files, series, o); });
+  narx::WriteManifest(out, selection::WithSelectedEnsemble(base, r, out));
   if (vm["json"].as<bool>()) {
     PrintJson(CoverJson(r, o));
   } else {
@@ -179,12 +183,12 @@ int SelectFromFronts(const po::variables_map& vm) {
   }
   std::fflush(stdout);
   std::fprintf(stderr, "srmpc ensemble select: wrote %s (controllers.%s; run it as RNMPC_SZ:%s)\n",
-               out.string().c_str(), rnmpc::kSelectedEntry, rnmpc::kSelectedEntry);
+               out.string().c_str(), selection::kSelectedEntry, selection::kSelectedEntry);
   return kExitOk;
 }
 
 int Select(int argc, char** argv) {
-  const rnmpc::FrontCoverOptions d;
+  const selection::FrontCoverOptions d;
   po::options_description flags("flags");
   flags.add_options()("fronts", po::value<std::vector<std::string>>()->multitoken(),
                       "folders of Pareto fronts whose members are the candidates (mode 1)")(
@@ -207,8 +211,10 @@ int Select(int argc, char** argv) {
       "candidates with a larger k-step free-run NRMSE [%] are not eligible")(
       "min-complexity", po::value<int>()->default_value(d.min_complexity),
       "smallest eligible complexity")(
-      "threads", po::value<int>()->default_value(0),
-      "TBB worker threads (0 = all cores); results do not depend on it")(
+      "allow-input-free", po::bool_switch(),
+      "admit members that read no input (by default they are not eligible: their rows constrain "
+      "no move)")("threads", po::value<int>()->default_value(0),
+                  "TBB worker threads (0 = all cores); results do not depend on it")(
       "campaign", po::value<std::string>(),
       "mode 2: a finished `srmpc robustness --ensembles ...` folder")(
       "alpha", po::value<double>()->default_value(0.05),

@@ -1,5 +1,5 @@
 // srmpc manifest build — the models manifest from the shipped Pareto fronts and their data sets,
-// by the rules of docs/rnmpc.md ("Building the manifest"; rnmpc/manifest_build.h). Written
+// by the rules of docs/rnmpc.md ("Building the manifest"; selection/manifest_build.h). Written
 // atomically; scripts/fit_models.sh calls it after the fits.
 #include <cstdio>
 #include <filesystem>
@@ -8,7 +8,7 @@
 #include "command.h"
 #include "srmpc/common/error.h"
 #include "srmpc/narx/manifest.h"
-#include "srmpc/rnmpc/manifest_build.h"
+#include "srmpc/selection/manifest_build.h"
 
 namespace srmpc::cli {
 namespace {
@@ -16,7 +16,7 @@ namespace {
 namespace po = boost::program_options;
 
 int Build(int argc, char** argv) {
-  const rnmpc::ManifestBuildOptions d;
+  const selection::ManifestBuildOptions d;
   po::options_description flags("flags");
   flags.add_options()("fronts", po::value<std::string>()->required(),
                       "folder holding <campaign>_<output>.json for single, zone1..zone4 and H, qc")(
@@ -44,7 +44,7 @@ int Build(int argc, char** argv) {
                   argv, &vm, &code)) {
     return code;
   }
-  rnmpc::ManifestBuildOptions o;
+  selection::ManifestBuildOptions o;
   o.nominal_loss_ratio = vm["nominal-loss-ratio"].as<double>();
   o.alternates = vm["alternates"].as<int>();
   o.alternate_min_complexity = vm["alternate-min-complexity"].as<int>();
@@ -68,7 +68,7 @@ int Build(int argc, char** argv) {
       }
     }
     guard.Output("--out", out).Check();
-    const rnmpc::ManifestBuildResult r = rnmpc::BuildManifest(fronts, datasets, out, o);
+    const selection::ManifestBuildResult r = selection::BuildManifest(fronts, datasets, out, o);
     for (const auto& w : r.warnings) std::fprintf(stderr, "%s: warning: %s\n", argv[0], w.c_str());
     narx::WriteManifest(out, r.manifest);
     nlohmann::json j = nlohmann::json::object();

@@ -8,13 +8,14 @@
 #include "command.h"
 #include "srmpc/common/error.h"
 #include "srmpc/narx/manifest.h"
-#include "srmpc/rnmpc/select_nominal.h"
+#include "srmpc/selection/select_nominal.h"
 
 namespace srmpc::cli {
 namespace {
 
 namespace po = boost::program_options;
 using namespace srmpc::rnmpc;
+using namespace srmpc::selection;
 
 int SelectNominalCommand(int argc, char** argv) {
   SelectNominalOptions o;

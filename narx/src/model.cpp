@@ -230,6 +230,16 @@ int NarxModel::max_input_lag() const {
   return lag;
 }
 
+bool NarxModel::DependsOnInputs() const {
+  for (const sr::Node& n : expr_.nodes) {
+    if (n.op == sr::Op::kVariable && n.index >= 0 && n.index < num_regressors() &&
+        !regressors_[n.index].is_output) {
+      return true;
+    }
+  }
+  return false;
+}
+
 // The stack arrays are filled only up to num_regressors(); the expression reads no other slot
 // (IsWellFormed checked every variable index), so GCC's warning about the tail is spurious.
 #pragma GCC diagnostic push

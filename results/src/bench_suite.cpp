@@ -17,7 +17,7 @@
 #include "srmpc/common/version.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/run_files.h"
-#include "srmpc/rnmpc/select_nominal.h"
+#include "srmpc/selection/select_nominal.h"
 #include "srmpc/sr_engine/expression.h"
 #include "srmpc/sr_engine/pareto.h"
 
@@ -88,7 +88,7 @@ narx::ModelsManifest WithAlternatives(const narx::ModelsManifest& manifest, int 
                                       std::vector<std::string>* extra) {
   narx::ModelsManifest m = manifest;
   const auto& zones = manifest.controllers.at("RNMPC_MZ").zones;
-  SelectNominalOptions rank;
+  selection::SelectNominalOptions rank;
   rank.min_complexity = 3;
   rank.max_loss_ratio = 1e6;  // rank by loss only; the ensemble wants different structures
   for (const auto& [zone, pair_name] : zones) {
@@ -98,7 +98,8 @@ narx::ModelsManifest WithAlternatives(const narx::ModelsManifest& manifest, int 
       const sr::ParetoFront front = sr::ReadFront(manifest.ResolveFront(model.front));
       const int chosen =
           front.members[sr::SelectMember(front, model.select, model.front)].complexity;
-      for (int c : RankedComplexities(front, rank, static_cast<int>(front.members.size()))) {
+      for (int c :
+           selection::RankedComplexities(front, rank, static_cast<int>(front.members.size()))) {
         if (c != chosen) options[out].push_back(c);
       }
       if (static_cast<int>(options[out].size()) < per_zone - 1) {

@@ -26,15 +26,15 @@
 #include "srmpc/qp/types.h"
 #include "srmpc/results/bench_suite.h"
 #include "srmpc/results/report.h"
-#include "srmpc/rnmpc/ensemble_cover.h"
-#include "srmpc/rnmpc/manifest_build.h"
 #include "srmpc/rnmpc/nmpc.h"
 #include "srmpc/rnmpc/offset_free_filter.h"
 #include "srmpc/rnmpc/robustness.h"
 #include "srmpc/rnmpc/scenario.h"
-#include "srmpc/rnmpc/select_nominal.h"
 #include "srmpc/selection/calibration.h"
+#include "srmpc/selection/ensemble_cover.h"
+#include "srmpc/selection/manifest_build.h"
 #include "srmpc/selection/risk_curve.h"
+#include "srmpc/selection/select_nominal.h"
 #include "srmpc/sr_engine/constant_fitter.h"
 #include "srmpc/sr_engine/options.h"
 #include "srmpc/sr_engine/search.h"
@@ -51,8 +51,8 @@ using OptionsTypes = ::testing::Types<
     nlp::IpoptBackend::Options, narx::DatasetOptions, narx::SplitOptions, narx::NarxOptions,
     narx::HorizonErrorOptions, narx::ExtrapolationRule, narx::DisturbanceOptions,
     narx::CampaignOptions, narx::ExcitationOptions, narx::SeriesCsvOptions, narx::ValidationOptions,
-    rnmpc::OffsetFreeFilterOptions, rnmpc::ManifestBuildOptions, rnmpc::CampaignConfig,
-    rnmpc::FrontCoverOptions, rnmpc::SelectNominalOptions, rnmpc::ControllerTuning,
+    rnmpc::OffsetFreeFilterOptions, selection::ManifestBuildOptions, rnmpc::CampaignConfig,
+    selection::FrontCoverOptions, selection::SelectNominalOptions, rnmpc::ControllerTuning,
     rnmpc::SqpOptions, rnmpc::NmpcOptions, rnmpc::KalmanFilterOptions, rnmpc::BackoffTable,
     selection::CalibrationOptions, selection::RiskCurveOptions, results::ReportOptions,
     results::BenchSuiteOptions>;

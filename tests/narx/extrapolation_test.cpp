@@ -188,4 +188,15 @@ TEST(NarxExtrapolation, RuleTiesFreeRunAndNonFiniteFigures) {
 }
 
 }  // namespace
+// A model reads the inputs when its expression has an input regressor; "H_t1" alone does not
+// (ensemble selection refuses such a member: its rows constrain no move).
+TEST(NarxModelInputs, DependsOnInputsOnlyWithAnInputRegressor) {
+  nlohmann::json meta =
+      test::DatasetJson("H", {"H"}, {"f"}, {{"H", {30.0, 2.0}}, {"f", {50.0, 5.0}}});
+  meta["features"] = {"H_t1", "f_t0"};
+  EXPECT_TRUE(MakeModel().DependsOnInputs());
+  EXPECT_FALSE(NarxModel::FromInfix("0.9 * H_t1 + 0.1", meta, true, "typed").DependsOnInputs());
+  EXPECT_TRUE(NarxModel::FromInfix("H_t1 + 0.0001 * f_t0", meta, true, "typed").DependsOnInputs());
+}
+
 }  // namespace srmpc::narx

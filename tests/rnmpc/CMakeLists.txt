@@ -6,8 +6,3 @@ srmpc_add_test(rnmpc_tests
 srmpc_add_test(rnmpc_controllers_tests SOURCES controllers_test.cpp DEPS srmpc::results)
 # Robustness campaigns: draws, statistics (Wilson, McNemar), episodes.csv, aggregates.
 srmpc_add_test(rnmpc_robustness_tests SOURCES robustness_test.cpp DEPS srmpc::rnmpc)
-# Constraint members from the fronts by band coverage (ensemble select --fronts) and the
-# manifest rules (manifest build); both run the CLI on tiny files too.
-srmpc_add_test(rnmpc_front_selection_tests SOURCES ensemble_cover_test.cpp manifest_build_test.cpp
-               DEPS srmpc::rnmpc srmpc::sr_engine)
-add_dependencies(rnmpc_front_selection_tests srmpc)

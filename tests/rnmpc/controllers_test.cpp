@@ -16,8 +16,8 @@
 #include "srmpc/results/bench_suite.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
-#include "srmpc/rnmpc/select_nominal.h"
 #include "srmpc/rnmpc/sr_predictor.h"
+#include "srmpc/selection/select_nominal.h"
 
 namespace srmpc::rnmpc {
 namespace {
@@ -295,11 +295,11 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
   spec.setpoints = {kSetpoint1, {3, 42.0, 1.35}};
   spec.bias_steps = {{25, -0.5, 0.0}};
   spec.disturbance_steps = {};
-  SelectNominalOptions o;
+  selection::SelectNominalOptions o;
   o.pair = "a";
   o.min_complexity = 1;
   o.max_loss_ratio = 100;
-  const SelectNominalResult r = SelectNominal(model, fx.manifest, spec, o);
+  const selection::SelectNominalResult r = selection::SelectNominal(model, fx.manifest, spec, o);
   ASSERT_EQ(r.candidates.size(), 9u);  // 3 x 3 pairs (the current member is one of them)
   ASSERT_GE(r.best, 0);
   // the labels of the first members (what their nodes give)
@@ -316,12 +316,12 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
   // per_output limits the candidates to the lowest losses (the last member here), plus the
   // pair's current member (rule "best" here), which always competes.
   o.per_output = 1;
-  const SelectNominalResult one = SelectNominal(model, fx.manifest, spec, o);
+  const selection::SelectNominalResult one = selection::SelectNominal(model, fx.manifest, spec, o);
   const int current = sr::SelectMember(sr::ReadFront(fx.dir / "a_H.json"), "best");
   const size_t expected = current == 2 ? 1u : 4u;  // index 2: the lowest loss
   EXPECT_EQ(one.candidates.size(), expected);
   // The winner goes into the manifest by complexity, and the pair then loads those members.
-  const narx::ModelsManifest m = WithNominal(fx.manifest, "a", r.candidates[r.best]);
+  const narx::ModelsManifest m = selection::WithNominal(fx.manifest, "a", r.candidates[r.best]);
   narx::WriteManifest(fx.dir / "chosen.json", m);
   const narx::ModelsManifest back = narx::ReadManifest(fx.dir / "chosen.json");
   EXPECT_EQ(back.pairs.at("a").models.at("H").select.kind, sr::MemberSelection::Kind::kComplexity);
@@ -329,10 +329,10 @@ TEST(RnmpcSelectNominal, TheClosedLoopPicksTheRightGainAndWritesItIntoTheManifes
   EXPECT_EQ(narx::LoadPair(back, "a").models()[0].complexity(), c_H);
   // Bad options and pairs are errors.
   o.per_output = 0;
-  EXPECT_THROW(SelectNominal(model, fx.manifest, spec, o), Error);
+  EXPECT_THROW(selection::SelectNominal(model, fx.manifest, spec, o), Error);
   o.per_output = 4;
   o.pair = "missing";
-  EXPECT_THROW(SelectNominal(model, fx.manifest, spec, o), Error);
+  EXPECT_THROW(selection::SelectNominal(model, fx.manifest, spec, o), Error);
 }
 
 TEST(RnmpcBenchSuite, TablesAndRunFoldersAgreeWithTheRuns) {

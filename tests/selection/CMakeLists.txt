@@ -2,3 +2,8 @@
 # calibration whose controller violates less than the uncalibrated one on fresh episodes).
 srmpc_add_test(selection_tests SOURCES conformal_test.cpp calibration_test.cpp
                DEPS srmpc::selection srmpc::rnmpc)
+# Constraint members from the fronts by band coverage (ensemble select --fronts) and the
+# manifest rules (manifest build); both run the CLI on tiny files too.
+srmpc_add_test(selection_front_tests SOURCES ensemble_cover_test.cpp manifest_build_test.cpp
+               DEPS srmpc::selection srmpc::rnmpc srmpc::sr_engine)
+add_dependencies(selection_front_tests srmpc)

@@ -67,6 +67,9 @@ class NarxModel {
   int RegressorIndex(const std::string& name) const;  // -1 if absent
   int max_output_lag() const;                         // largest lag over output regressors
   int max_input_lag() const;                          // largest lag over input regressors
+  // True when the expression reads at least one input regressor: a model without one predicts
+  // the same whatever the inputs do, so a constraint row on it constrains no move.
+  bool DependsOnInputs() const;
   int complexity() const { return complexity_; }
   const sr::Expression& expression() const { return expr_; }  // on scaled regressors
   // The Scaler's entry of the output (a cache, like NarxRegressor::scaling).

@@ -1,4 +1,4 @@
-#include "srmpc/rnmpc/ensemble_cover.h"
+#include "srmpc/selection/ensemble_cover.h"
 
 #include <algorithm>
 #include <bit>
@@ -15,7 +15,7 @@
 #include "srmpc/narx/dataset_io.h"
 #include "srmpc/sr_engine/pareto.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
 namespace fs = std::filesystem;
 
 namespace {
@@ -326,7 +326,8 @@ void Measure(OutputWork* w, const std::vector<CoverSeries>& series, int out_inde
     for (long i = 0; i < n; ++i) se += (pred[i] - w->measured[i]) * (pred[i] - w->measured[i]);
     CoverCandidate& cand = w->candidates[c];
     cand.nrmse = std::isfinite(se) && w->range > 0 ? 100.0 * std::sqrt(se / n) / w->range : kInf;
-    cand.eligible = cand.nrmse <= o.max_member_nrmse && cand.complexity >= o.min_complexity;
+    cand.eligible = cand.nrmse <= o.max_member_nrmse && cand.complexity >= o.min_complexity &&
+                    (cand.depends_on_inputs || !o.require_inputs);
     w->sides[c] = Sides(pred, w->measured);
   });
 }
@@ -361,6 +362,7 @@ void AddFrontCandidates(const narx::ModelsManifest& base, const fs::path& file,
     c.front = file;
     c.complexity = front.members[i].complexity;
     c.output = model.output();
+    c.depends_on_inputs = model.DependsOnInputs();
     w.candidates.push_back(c);
     w.models.push_back(std::move(model));
   }
@@ -498,4 +500,4 @@ narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base,
   return m;
 }
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

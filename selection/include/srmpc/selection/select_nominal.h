@@ -14,7 +14,7 @@
 #include "srmpc/rnmpc/scenario.h"
 #include "srmpc/sr_engine/pareto.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
 
 struct SelectNominalOptions {
   // The manifest pair whose fronts supply the candidates (and that --write updates).
@@ -33,7 +33,7 @@ struct SelectNominalOptions {
 
 struct NominalCandidate {
   int H_complexity = 0, qc_complexity = 0;
-  RunMetrics metrics;
+  rnmpc::RunMetrics metrics;
   // Tracking score: the IAE of each output over the run divided by the mean set-point
   // magnitude of that output, summed over both outputs [samples]; lower is better.
   double tracking = 0;
@@ -49,9 +49,10 @@ struct SelectNominalResult {
 // Runs every candidate pair through `spec`. Throws srmpc::Error for invalid options or a
 // manifest without the pair; a candidate that fails to load or run is reported in its entry.
 SelectNominalResult SelectNominal(const esp::Model& plant_model,
-                                  const narx::ModelsManifest& manifest, const ScenarioSpec& spec,
+                                  const narx::ModelsManifest& manifest,
+                                  const rnmpc::ScenarioSpec& spec,
                                   const SelectNominalOptions& options,
-                                  const NmpcOptions& base = NmpcOptions());
+                                  const rnmpc::NmpcOptions& base = rnmpc::NmpcOptions());
 
 // A member's validation loss, or its training loss when the front has no validation split: the
 // loss every ranking of front members uses (select-nominal, manifest build, the bench).
@@ -67,4 +68,4 @@ std::vector<int> RankedComplexities(const sr::ParetoFront& front,
 narx::ModelsManifest WithNominal(const narx::ModelsManifest& manifest, const std::string& pair,
                                  const NominalCandidate& winner);
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

@@ -15,7 +15,8 @@
 // member; add, one at a time, the eligible candidate that raises coverage + near-limit coverage
 // the most (ties: the lower complexity, then the earlier candidate), until both reach `target`,
 // the set holds max_models members, or no candidate raises them. Eligible: complexity >=
-// min_complexity, finite on every free run, and k-step free-run NRMSE <= max_member_nrmse.
+// min_complexity, finite on every free run, k-step free-run NRMSE <= max_member_nrmse, and the
+// member's prediction depends on the inputs (a row the moves cannot change constrains nothing).
 #pragma once
 
 #include <cstdint>
@@ -26,7 +27,7 @@
 #include "srmpc/narx/manifest.h"
 #include "srmpc/narx/model.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
 
 struct FrontCoverOptions {
   int horizon = 8;             // k: steps of each free run (the MPC horizon), >= 1
@@ -37,6 +38,9 @@ struct FrontCoverOptions {
   // is not eligible: a model far off everywhere widens the band without describing the plant.
   double max_member_nrmse = 10.0;
   int min_complexity = 3;  // smaller members are not eligible (as select-nominal), >= 1
+  // Members whose expression reads no input regressor are not eligible: their rows constrain no
+  // move (NarxModel::DependsOnInputs). false admits them (for tests on constant fixtures).
+  bool require_inputs = true;
 
   bool IsValid(std::string* error) const;
 };
@@ -110,6 +114,9 @@ struct CoverCandidate {
   double nrmse = 0;  // k-step free-run NRMSE over all series [%] (inf: not finite)
   bool eligible = false;
   bool nominal = false;
+  // The member reads an input regressor; with FrontCoverOptions::require_inputs one that does
+  // not is never eligible (its rows would constrain no move: NarxModel::DependsOnInputs).
+  bool depends_on_inputs = true;
 };
 
 struct OutputCover {
@@ -150,4 +157,4 @@ narx::ModelsManifest WithSelectedEnsemble(const narx::ModelsManifest& base,
 inline constexpr const char* kSelectedEntry = "RNMPC_SEL";
 inline constexpr const char* kSelectedZonesEntry = "RNMPC_SEL_MZ";
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

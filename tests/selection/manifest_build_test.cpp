@@ -1,4 +1,4 @@
-// The manifest rules (rnmpc/manifest_build.h): the skeleton, the nominal and alternate rules on
+// The manifest rules (selection/manifest_build.h): the skeleton, the nominal and alternate rules on
 // fronts built so that the documented choice is known, and `srmpc manifest build` on ten tiny
 // fronts and data sets whose exact law is known.
 #include <cmath>
@@ -9,9 +9,10 @@
 #include "front_fixtures.h"
 #include "srmpc/common/error.h"
 #include "srmpc/narx/manifest.h"
-#include "srmpc/rnmpc/manifest_build.h"
+#include "srmpc/selection/manifest_build.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
+using namespace srmpc::rnmpc;  // NOLINT: the tests build controllers and scenarios
 namespace {
 
 using namespace srmpc::narx::test;
@@ -221,4 +222,4 @@ TEST(ManifestBuild, CliErrors) {
 }
 
 }  // namespace
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

@@ -1,4 +1,4 @@
-#include "srmpc/rnmpc/select_nominal.h"
+#include "srmpc/selection/select_nominal.h"
 
 #include <algorithm>
 #include <cmath>
@@ -9,7 +9,16 @@
 #include "srmpc/rnmpc/controllers.h"
 #include "srmpc/sr_engine/pareto.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
+
+using rnmpc::ClosedLoopCallbacks;
+using rnmpc::ClosedLoopResult;
+using rnmpc::Controller;
+using rnmpc::ControllerConfig;
+using rnmpc::ControllerKind;
+using rnmpc::NmpcOptions;
+using rnmpc::RunMetrics;
+using rnmpc::ScenarioSpec;
 namespace {
 
 double Tracking(const RunMetrics& m) {
@@ -131,4 +140,4 @@ SelectNominalResult SelectNominal(const esp::Model& plant_model,
   return result;
 }
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

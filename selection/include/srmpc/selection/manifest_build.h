@@ -27,7 +27,7 @@
 #include "srmpc/narx/manifest.h"
 #include "srmpc/sr_engine/pareto.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
 
 struct ManifestBuildOptions {
   double nominal_loss_ratio = 1.5;    // >= 1
@@ -77,4 +77,4 @@ ManifestBuildResult BuildManifest(const std::filesystem::path& fronts_dir,
                                   const std::filesystem::path& out_file,
                                   const ManifestBuildOptions& options = {});
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

@@ -1,4 +1,4 @@
-// Choosing constraint members from the fronts by band coverage (rnmpc/ensemble_cover.h): the
+// Choosing constraint members from the fronts by band coverage (selection/ensemble_cover.h): the
 // coverage count on hand-built cases, the k-step free run's feedback, the greedy rule's picks on
 // a synthetic case built so the documented choice is known, the written manifest loading in the
 // controllers, and the CLI on tiny files.
@@ -14,11 +14,12 @@
 #include "srmpc/common/error.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/controllers.h"
-#include "srmpc/rnmpc/ensemble_cover.h"
 #include "srmpc/rnmpc/robustness.h"
 #include "srmpc/rnmpc/scenario.h"
+#include "srmpc/selection/ensemble_cover.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
+using namespace srmpc::rnmpc;  // NOLINT: the tests build controllers and scenarios
 namespace {
 
 using namespace srmpc::narx::test;
@@ -215,6 +216,14 @@ TEST(EnsembleCover, SelectionFromFrontsAndTheManifestItWrites) {
   o.min_complexity = 1;
   o.max_member_nrmse = 500;  // 40 is about 10.5 m off a 1 m range: not eligible
   const std::vector<CoverSeries> series = {ReadCoverSeries(t.dir / "val/plant0", base.outputs, o)};
+  // The fixture's members are constants: by default none is eligible (its rows would constrain
+  // no move) and the selection keeps the nominal alone.
+  const FrontCoverResult refused =
+      SelectFromFronts(base, {t.dir / "models/fronts/single_H.json"}, series, o);
+  ASSERT_EQ(refused.outputs[0].picks.size(), 1u);
+  for (const auto& c : refused.outputs[0].candidates) EXPECT_FALSE(c.depends_on_inputs);
+  for (const auto& c : refused.outputs[0].candidates) EXPECT_FALSE(c.eligible);
+  o.require_inputs = false;
   const FrontCoverResult r =
       SelectFromFronts(base, {t.dir / "models/fronts/single_H.json"}, series, o);
   ASSERT_EQ(r.outputs.size(), 2u);
@@ -315,7 +324,8 @@ TEST(EnsembleCoverCli, SelectsWritesAndRejectsBadInput) {
       "--models",           (t.dir / "models/manifest.json").string(),
       "--horizon",          "2",
       "--min-complexity",   "1",
-      "--max-member-nrmse", "500"};
+      "--max-member-nrmse", "500",
+      "--allow-input-free"};
   auto args = common;
   for (const char* a : {"--validation", "", "--max-models", "3", "--json", "--out", ""})
     args.push_back(a);
@@ -354,4 +364,4 @@ TEST(EnsembleCoverCli, SelectsWritesAndRejectsBadInput) {
 }
 
 }  // namespace
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection

@@ -1,4 +1,4 @@
-#include "srmpc/rnmpc/manifest_build.h"
+#include "srmpc/selection/manifest_build.h"
 
 #include <algorithm>
 #include <cmath>
@@ -11,9 +11,9 @@
 #include "srmpc/narx/extrapolation.h"
 #include "srmpc/narx/model.h"
 #include "srmpc/narx/validation.h"
-#include "srmpc/rnmpc/select_nominal.h"
+#include "srmpc/selection/select_nominal.h"
 
-namespace srmpc::rnmpc {
+namespace srmpc::selection {
 namespace fs = std::filesystem;
 
 namespace {
@@ -253,4 +253,4 @@ ManifestBuildResult BuildManifest(const fs::path& fronts_dir, const fs::path& da
   return r;
 }
 
-}  // namespace srmpc::rnmpc
+}  // namespace srmpc::selection
