@@ -2,10 +2,8 @@
 // back-offs"): runs calibration episodes, records the controller's constraint prediction errors
 // over the horizon, and writes a copy of the manifest whose controller_options hold the back-off
 // table at the risk asked, the estimator and the calibration's provenance.
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
-#include <thread>
 
 #include "command.h"
 #include "srmpc/common/error.h"
@@ -75,9 +73,7 @@ int CalibrateCommand(int argc, char** argv) {
     if (!rnmpc::Parse(vm["offset-filter"].as<std::string>(), &o.offset_filter)) {
       throw FlagError("--offset-filter: must be kalman or paper");
     }
-    const int threads = vm["threads"].as<int>();
-    o.threads =
-        threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    o.threads = vm["threads"].as<int>();
     std::string error;
     if (!o.IsValid(&error)) throw FlagError(error);
     const fs::path manifest_file =

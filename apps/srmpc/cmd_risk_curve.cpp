@@ -2,11 +2,9 @@
 // (docs/robustness.md): the paper form, the estimator alone and the calibrated controller at each
 // risk, paired on the same episodes. Writes DIR/risk_curve.json, risk_curve.md and episodes.csv
 // as one set.
-#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
-#include <thread>
 
 #include "command.h"
 #include "srmpc/common/atomic_file.h"
@@ -46,9 +44,7 @@ int RiskCurveCommand(int argc, char** argv) {
     o.risks = ParseNumberList("risks", vm["risks"].as<std::string>(), 1e-9, 1 - 1e-9);
     o.episodes = vm["episodes"].as<int>();
     o.seed = vm["seed"].as<std::uint64_t>();
-    const int threads = vm["threads"].as<int>();
-    o.threads =
-        threads > 0 ? threads : static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+    o.threads = vm["threads"].as<int>();
     std::string error;
     if (!o.IsValid(&error)) throw FlagError(error);
     const fs::path manifest_file = vm["models"].as<std::string>();

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <tbb/global_control.h>
 
@@ -258,7 +259,7 @@ bool CalibrationOptions::IsValid(std::string* error) const {
   if (!(std::isfinite(scale_floor_m) && scale_floor_m > 0)) {
     return Fail(error, "calibration.scale_floor_m: must be finite and > 0");
   }
-  if (threads < 1) return Fail(error, "calibration.threads: must be >= 1");
+  if (threads < 0) return Fail(error, "calibration.threads: must be >= 0");
   if (scored_steps < 1) return Fail(error, "calibration.scored_steps: must be >= 1");
   if (!(std::isfinite(relevant_margin_m) && relevant_margin_m > 0)) {
     return Fail(error, "calibration.relevant_margin_m: must be finite and > 0");
@@ -296,7 +297,10 @@ Calibration Calibrate(const esp::Model& nominal, const narx::ModelsManifest& man
     draws[i] = rnmpc::DrawEpisode(options.config, nominal, options.seed, i);
     cal.horizon = draws[i].spec.tuning.Np;
   }
-  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, options.threads);
+  std::optional<tbb::global_control> threads;  // 0: TBB's default, all cores
+  if (options.threads > 0) {
+    threads.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
+  }
   if (options.offset_filter == rnmpc::OffsetFilterKind::kKalman) {
     cal.kalman = EstimateFromFirstPass(nominal, manifest, controller, draws);
   }

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <map>
 #include <numeric>
+#include <optional>
 #include <sstream>
 
 #include <tbb/global_control.h>
@@ -129,7 +130,7 @@ bool RiskCurveOptions::IsValid(std::string* error) const {
     if (!(r > 0 && r < 1)) return Fail(error, "risk_curve.risks: each must be in (0, 1)");
   }
   if (episodes < 1) return Fail(error, "risk_curve.episodes: must be >= 1");
-  if (threads < 1) return Fail(error, "risk_curve.threads: must be >= 1");
+  if (threads < 0) return Fail(error, "risk_curve.threads: must be >= 0");
   return config.IsValid(error);
 }
 
@@ -150,7 +151,10 @@ RiskCurveResult RunRiskCurve(const esp::Model& nominal, const narx::ModelsManife
   const int nv = static_cast<int>(variants.size());
   RiskCurveResult result;
   result.rows.resize(static_cast<std::size_t>(options.episodes) * nv);
-  tbb::global_control threads(tbb::global_control::max_allowed_parallelism, options.threads);
+  std::optional<tbb::global_control> threads;  // 0: TBB's default, all cores
+  if (options.threads > 0) {
+    threads.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
+  }
   ParallelFor(0, options.episodes * nv, [&](int task) {
     const int e = task / nv, v = task % nv;
     const rnmpc::EpisodeDraw draw = rnmpc::DrawEpisode(options.config, nominal, options.seed, e);

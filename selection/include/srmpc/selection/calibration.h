@@ -67,7 +67,7 @@ struct CalibrationOptions {
   // steps get the back-off of the last scored step (they keep the first row feasible as the
   // horizon recedes) instead of the open-loop plan's much larger errors.
   int scored_steps = 1;
-  int threads = 1;  // worker threads (the result does not depend on it), >= 1
+  int threads = 1;  // worker threads, 0: all cores (the result does not depend on it), >= 0
 
   bool IsValid(std::string* error) const;
 };

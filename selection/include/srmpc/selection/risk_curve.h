@@ -32,7 +32,7 @@ struct RiskCurveOptions {
   int episodes = 200;                                        // evaluation episodes, >= 1
   std::uint64_t seed = 9001;  // evaluation seed; must differ from the calibration's
   rnmpc::CampaignConfig config;
-  int threads = 1;  // the result does not depend on it
+  int threads = 1;  // worker threads, 0: all cores (the result does not depend on it)
   bool IsValid(std::string* error) const;
 };
 
