@@ -56,6 +56,7 @@ add_subdirectory(sr_engine)
 add_subdirectory(mpi)
 add_subdirectory(narx)
 add_subdirectory(rnmpc)
+add_subdirectory(codegen)
 add_subdirectory(results)
 
 add_subdirectory(apps)

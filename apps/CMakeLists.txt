@@ -5,7 +5,8 @@ file(GLOB SRMPC_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/srmpc/
 add_executable(srmpc ${SRMPC_CLI_SOURCES})
 target_link_libraries(srmpc PRIVATE Boost::program_options nlohmann_json::nlohmann_json TBB::tbb)
 target_link_libraries(srmpc PRIVATE srmpc::common srmpc::esp_model srmpc::qp srmpc::nlp
-                                    srmpc::sr_engine srmpc::mpi srmpc::narx srmpc::rnmpc srmpc::results)
+                                    srmpc::sr_engine srmpc::mpi srmpc::narx srmpc::rnmpc srmpc::codegen
+                                    srmpc::results)
 srmpc_target_defaults(srmpc)
 # Where the program finds shipped files (models/manifest.json, scripts/plots/) when it is not run
 # from the source tree: the source tree it was built from.

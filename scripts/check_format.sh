@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Fails when a tracked C++ file differs from what clang-format makes of it with .clang-format.
+# Fails when a tracked C or C++ file (the C runtime templates of codegen/ included) differs from
+# what clang-format makes of it with .clang-format.
 # Usage: scripts/check_format.sh          (check; exit 1 and the first differences on failure)
 #        scripts/check_format.sh --fix    (rewrite the files in place)
 # The project is formatted with Debian's clang-format (version 14); another major version may
@@ -7,7 +8,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 command -v clang-format >/dev/null || scripts/install_deps.sh
-mapfile -t files < <(git ls-files '*.cpp' '*.h' '*.cc' '*.hpp')
+mapfile -t files < <(git ls-files '*.cpp' '*.h' '*.cc' '*.hpp' '*.c')
 if [ "${1:-}" = "--fix" ]; then
   clang-format -i "${files[@]}"
   echo "[format] formatted ${#files[@]} files"

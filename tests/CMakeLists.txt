@@ -14,7 +14,7 @@ target_compile_definitions(srmpc_test_util PUBLIC
 srmpc_target_defaults(srmpc_test_util)
 
 # One folder per module, mirroring the sources.
-foreach(module common esp_model qp nlp sr_engine mpi narx rnmpc results apps)
+foreach(module common esp_model qp nlp sr_engine mpi narx rnmpc codegen results apps)
   add_subdirectory(${module})
 endforeach()
 add_subdirectory(docs)

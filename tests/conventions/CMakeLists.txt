@@ -1,3 +1,3 @@
 # The Options/Summary convention (CONTRIBUTING.md) over every library: defaults are valid, a
 # default Summary says "not called".
-srmpc_add_test(conventions_tests SOURCES conventions_test.cpp DEPS srmpc::results LABELS conventions)
+srmpc_add_test(conventions_tests SOURCES conventions_test.cpp DEPS srmpc::results srmpc::codegen LABELS conventions)

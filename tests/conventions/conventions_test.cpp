@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "srmpc/codegen/codegen.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/parameters.h"
 #include "srmpc/esp_model/plant.h"
@@ -51,7 +52,8 @@ using OptionsTypes = ::testing::Types<
     narx::CampaignOptions, narx::ExcitationOptions, narx::SeriesCsvOptions, narx::ValidationOptions,
     rnmpc::OffsetFreeFilterOptions, rnmpc::ManifestBuildOptions, rnmpc::CampaignConfig,
     rnmpc::FrontCoverOptions, rnmpc::SelectNominalOptions, rnmpc::ControllerTuning,
-    rnmpc::SqpOptions, rnmpc::NmpcOptions, results::ReportOptions, results::BenchSuiteOptions>;
+    rnmpc::SqpOptions, rnmpc::NmpcOptions, codegen::CodegenOptions, results::ReportOptions,
+    results::BenchSuiteOptions>;
 TYPED_TEST_SUITE(DefaultOptions, OptionsTypes);
 
 TYPED_TEST(DefaultOptions, AreValid) {
