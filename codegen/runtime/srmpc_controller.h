@@ -92,7 +92,10 @@ typedef struct srmpc_ctrl {
   double applied[2];       /* input applied over the last interval (default: u_prev) */
   double z_prev[SRMPC_NZ]; /* last solution, shifted for the warm start */
   double last_sp[2];
-  int have_sp, nominal, fallback, iterations, qp_iterations;
+  int have_sp, nominal, fallback;
+  /* the last step's counts: SQP iterations, QP iterations (active-set changes), QPs solved in
+   * elastic mode (linearized envelope infeasible) and line-search backtracks */
+  int iterations, qp_iterations, elastic_qps, backtracks;
   /* the sample's NLP data */
   double u_base[2], bias[2], r[2];
   int rows_per_step, m_env;

@@ -385,6 +385,7 @@ static srmpc_qp* solve_subproblem(srmpc_ctrl* c, sqp_run* run) {
   st = srmpc_qp_solve(&c->elastic);
   run->qp_iterations += c->elastic.iterations;
   run->elastic = 1;
+  ++c->elastic_qps;
   return SRMPC_QP_USABLE(st) ? &c->elastic : 0;
 }
 
@@ -426,6 +427,7 @@ static int line_search(srmpc_ctrl* c, sqp_run* run, double* alpha_out, double* m
       *with_derivs = want;
       return 1;
     }
+    ++c->backtracks;
   }
   return 0;
 }
@@ -552,7 +554,7 @@ void srmpc_ctrl_init(srmpc_ctrl* c, const double u0[2], const double y0[2]) {
   c->have_sp = 0;
   c->nominal = 0;
   c->fallback = 0;
-  c->iterations = c->qp_iterations = 0;
+  c->iterations = c->qp_iterations = c->elastic_qps = c->backtracks = 0;
   c->ev_cur = 0;
   c->hard_m = c->elastic_m = -1;
   c->hard.is_setup = c->elastic.is_setup = 0;
@@ -615,6 +617,7 @@ int srmpc_ctrl_step(srmpc_ctrl* c, const double y_meas[2], const double y_sp[2],
                     const srmpc_envelope* env, double u_out[2]) {
   sqp_run run;
   int i, fallback;
+  c->elastic_qps = c->backtracks = 0;
   if (srmpc_cfg.zone_model[1] >= 0 || srmpc_cfg.zone_model[4] >= 0) schedule(c, y_sp);
   filter_update(c, y_meas);
   for (i = 0; i < 2; ++i) {

@@ -18,10 +18,12 @@
 #include "common/test_util.h"
 #include "srmpc/codegen/codegen.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/steady_state.h"
 #include "srmpc/rnmpc/closed_loop.h"
 #include "srmpc/rnmpc/controllers.h"
+#include "srmpc/rnmpc/robustness.h"
 
 namespace srmpc {
 namespace {
@@ -56,7 +58,8 @@ int main(int argc, char** argv) {
     int code;
     srmpc_ctrl_set_applied(&c, ua);
     code = srmpc_ctrl_step(&c, y, sp, env, u);
-    printf("%d %.17g %.17g %d %d\n", k, u[0], u[1], code, c.fallback);
+    printf("%d %.17g %.17g %d %d %d %d %d\n", k, u[0], u[1], code, c.fallback, c.iterations,
+           c.elastic_qps, c.backtracks);
   }
   return 0;
 }
@@ -76,18 +79,18 @@ int StatusCode(const std::string& s) {
   return it == codes.end() ? -1 : it->second;
 }
 
-LibraryRun RunLibrary(const std::string& scenario, const rnmpc::ControllerConfig& config,
-                      const rnmpc::NmpcOptions& options) {
-  const esp::Model model;
-  rnmpc::ScenarioSpec spec = rnmpc::ScenarioSpec::Builtin(scenario);
-  spec.constraint_correction = options.constraint_correction;
-  spec.envelope_backoff_m = options.envelope_backoff_m;
+// The library's closed loop of `spec` with the controller built on the nominal model, on
+// `plant` (the nominal plant, or a robustness episode's perturbed one with its setup).
+LibraryRun RunLibrary(const rnmpc::ScenarioSpec& spec, const esp::Model& plant,
+                      const rnmpc::ControllerConfig& config, const rnmpc::NmpcOptions& options,
+                      const rnmpc::PlantSetup& setup = {}) {
+  const esp::Model nominal;
   const narx::ModelsManifest manifest = narx::ReadManifest(kManifest);
-  rnmpc::Controller c = rnmpc::MakeController(model, spec, config, &manifest, options);
+  rnmpc::Controller c = rnmpc::MakeController(nominal, spec, config, &manifest, options);
   rnmpc::ClosedLoopCallbacks cb;
   cb.schedule_nominal = c.schedule_nominal;
-  const rnmpc::ClosedLoopResult result = rnmpc::RunClosedLoop(model, spec, c.nmpc.get(), cb);
-  const esp::Inputs u0 = rnmpc::InitialInputs(model, spec);
+  const rnmpc::ClosedLoopResult result = rnmpc::RunClosedLoop(plant, spec, c.nmpc.get(), cb, setup);
+  const esp::Inputs u0 = rnmpc::InitialInputs(plant, spec);
   LibraryRun run;
   std::ostringstream in;
   in.precision(17);
@@ -104,6 +107,14 @@ LibraryRun RunLibrary(const std::string& scenario, const rnmpc::ControllerConfig
   }
   run.input = in.str();
   return run;
+}
+
+LibraryRun RunLibrary(const std::string& scenario, const rnmpc::ControllerConfig& config,
+                      const rnmpc::NmpcOptions& options) {
+  rnmpc::ScenarioSpec spec = rnmpc::ScenarioSpec::Builtin(scenario);
+  spec.constraint_correction = options.constraint_correction;
+  spec.envelope_backoff_m = options.envelope_backoff_m;
+  return RunLibrary(spec, esp::Model(), config, options);
 }
 
 // Generates the package into dir/pkg and builds the driver with `cc`; returns the binary.
@@ -127,6 +138,7 @@ fs::path BuildReplay(const codegen::CodegenOptions& options, const fs::path& dir
 struct ReplayResult {
   double max_df = 0, max_dzc = 0;
   int status_mismatches = 0, steps = 0, nonzero_codes = 0;
+  int sqp_iterations = 0, elastic_qps = 0, backtracks = 0;  // paths the replay went through
 };
 
 ReplayResult Replay(const fs::path& bin, const std::string& envelope, const LibraryRun& run,
@@ -137,9 +149,12 @@ ReplayResult Replay(const fs::path& bin, const std::string& envelope, const Libr
   EXPECT_EQ(std::system(cmd.c_str()), 0) << cmd;
   std::istringstream out(test::ReadFile(dir / "out.txt"));
   ReplayResult r;
-  int k, code, fallback;
+  int k, code, fallback, iterations, elastic, backtracks;
   double f, zc;
-  while (out >> k >> f >> zc >> code >> fallback) {
+  while (out >> k >> f >> zc >> code >> fallback >> iterations >> elastic >> backtracks) {
+    r.sqp_iterations += iterations;
+    r.elastic_qps += elastic;
+    r.backtracks += backtracks;
     if (k < 0 || k >= static_cast<int>(run.moves.size())) break;
     r.max_df = std::max(r.max_df, std::abs(f - run.moves[k][0]));
     r.max_dzc = std::max(r.max_dzc, std::abs(zc - run.moves[k][1]));
@@ -148,6 +163,19 @@ ReplayResult Replay(const fs::path& bin, const std::string& envelope, const Libr
     ++r.steps;
   }
   return r;
+}
+
+// Checks one replay against its library run (moves within 1e-6 Hz / 1e-8, same statuses).
+void ExpectMatches(const ReplayResult& r, const LibraryRun& run, const std::string& what) {
+  std::printf(
+      "[codegen] %s: %d steps, max |df| %.3g Hz, max |dZc| %.3g, %d non-converged steps, "
+      "%d status mismatches; %d SQP iterations, %d elastic QPs, %d backtracks\n",
+      what.c_str(), r.steps, r.max_df, r.max_dzc, r.nonzero_codes, r.status_mismatches,
+      r.sqp_iterations, r.elastic_qps, r.backtracks);
+  EXPECT_EQ(r.steps, static_cast<int>(run.moves.size())) << what;
+  EXPECT_LE(r.max_df, 1e-6) << what;
+  EXPECT_LE(r.max_dzc, 1e-8) << what;
+  EXPECT_EQ(r.status_mismatches, 0) << what;
 }
 
 std::string EnvelopeOf(const std::string& scenario) {
@@ -169,15 +197,8 @@ void ExpectEquivalent(const rnmpc::ControllerConfig& config, const rnmpc::NmpcOp
   for (const std::string& s : scenarios) {
     const LibraryRun run = RunLibrary(s, config, nmpc);
     const ReplayResult r = Replay(bin, EnvelopeOf(s), run, dir.path());
-    std::printf(
-        "[codegen] %s scenario %s (%s): %d steps, max |df| %.3g Hz, max |dZc| %.3g, "
-        "%d non-converged steps, %d status mismatches\n",
-        rnmpc::ToString(config.kind), s.c_str(), cc.c_str(), r.steps, r.max_df, r.max_dzc,
-        r.nonzero_codes, r.status_mismatches);
-    EXPECT_EQ(r.steps, static_cast<int>(run.moves.size())) << s;
-    EXPECT_LE(r.max_df, 1e-6) << s;
-    EXPECT_LE(r.max_dzc, 1e-8) << s;
-    EXPECT_EQ(r.status_mismatches, 0) << s;
+    ExpectMatches(r, run,
+                  std::string(rnmpc::ToString(config.kind)) + " scenario " + s + " (" + cc + ")");
   }
 }
 
@@ -217,8 +238,70 @@ TEST(CodegenEquivalence, CorrectedConstraintFormsReplay) {
   }
 }
 
+// Starts outside the tight band (60 Hz with the choke nearly shut: H above k_dt q^2 and H_max):
+// the rate limits keep the first predictions outside, the linearized envelope is infeasible
+// and the SQP runs elastic QPs (the QP's proximal loop). (No run of these tests backtracks: every
+// accepted step is the full one.)
+TEST(CodegenEquivalence, StartsOutsideTheBandReplayElasticMode) {
+  if (!Have("cc")) GTEST_SKIP() << "no C compiler (cc) on PATH";
+  int elastic = 0, backtracks = 0;
+  for (const auto kind :
+       {ControllerKind::kNmpcSrm, ControllerKind::kRnmpcSz, ControllerKind::kRnmpcMz}) {
+    test::TempDir dir;
+    codegen::CodegenOptions options;
+    options.controller = Config(kind);
+    const fs::path bin = BuildReplay(options, dir.path(), "cc");
+    for (const esp::Inputs u0 :
+         {esp::Inputs{60.0, 0.12}, esp::Inputs{58.0, 0.10}, esp::Inputs{31.0, 0.58}}) {
+      rnmpc::ScenarioSpec spec = rnmpc::ScenarioSpec::Builtin("2");
+      spec.initial_inputs = u0;
+      spec.samples = 130;  // past the second set-point change (k = 120)
+      const LibraryRun run = RunLibrary(spec, esp::Model(), options.controller, {});
+      const ReplayResult r = Replay(bin, "tight", run, dir.path());
+      ExpectMatches(r, run,
+                    std::string(rnmpc::ToString(kind)) + " from (" + FormatNumber(u0.f_Hz) +
+                        " Hz, " + FormatNumber(u0.zc) + ")");
+      elastic += r.elastic_qps;
+      backtracks += r.backtracks;
+    }
+  }
+  EXPECT_GT(elastic, 0) << "no elastic QP: the test no longer covers elastic mode";
+  std::printf("[codegen] outside starts: %d elastic QPs, %d line-search backtracks\n", elastic,
+              backtracks);
+}
+
 TEST(CodegenEquivalence, ClangBuildsAndReplaysToo) {
   ExpectEquivalent(Config(ControllerKind::kRnmpcMz), rnmpc::NmpcOptions(), {"2", "3t"}, "clang");
+}
+
+// Robustness episodes (perturbed plants, biases, noise, both envelopes; campaign seed 2026):
+// they drive the controllers into elastic QPs and line-search backtracks, the paths the
+// scenarios do not reach, and the replay must still command the library's moves.
+TEST(CodegenEquivalence, RnmpcMzReplaysRobustnessEpisodes) {
+  if (!Have("cc")) GTEST_SKIP() << "no C compiler (cc) on PATH";
+  test::TempDir dir;
+  codegen::CodegenOptions options;
+  options.controller = Config(ControllerKind::kRnmpcMz);
+  const fs::path bin = BuildReplay(options, dir.path(), "cc");
+  const esp::Model nominal;
+  const rnmpc::CampaignConfig campaign;
+  int elastic = 0, backtracks = 0, non_converged = 0;
+  for (int i = 0; i < 12; ++i) {
+    const rnmpc::EpisodeDraw draw = rnmpc::DrawEpisode(campaign, nominal, 2026, i);
+    rnmpc::PlantSetup setup;
+    setup.envelope_model = &nominal;
+    setup.disturbances = draw.plant_disturbances;
+    const LibraryRun run = RunLibrary(draw.spec, esp::Model(draw.plant_params), options.controller,
+                                      rnmpc::NmpcOptions(), setup);
+    const ReplayResult r = Replay(
+        bin, std::isfinite(draw.spec.envelope.H_max_m) ? "tight" : "standard", run, dir.path());
+    ExpectMatches(r, run, "RNMPC_MZ episode " + std::to_string(i));
+    elastic += r.elastic_qps;
+    backtracks += r.backtracks;
+    non_converged += r.nonzero_codes;
+  }
+  std::printf("[codegen] episodes: %d elastic QPs, %d backtracks, %d non-converged steps\n",
+              elastic, backtracks, non_converged);
 }
 
 // The generated objects reference only libm (and the compiler's memset/memcpy): no allocation,
