@@ -50,6 +50,7 @@ typedef struct {
   double sd[SRMPC_QP_N_MAX], se[SRMPC_QP_M_MAX];
   double Ps[SRMPC_QP_N_MAX * SRMPC_QP_N_MAX], As[SRMPC_QP_M_MAX * SRMPC_QP_N_MAX];
   double qs[SRMPC_QP_N_MAX], ls[SRMPC_QP_M_MAX], us[SRMPC_QP_M_MAX], row_norm[SRMPC_QP_M_MAX];
+  int row_lo[SRMPC_QP_M_MAX], row_hi[SRMPC_QP_M_MAX]; /* nonzero span of each row of Ai */
   int nonconvex, factor_ok, prox;
   double rho;
   /* kernel: H = L L', J = L^-T Q (column-major), R upper triangular (column-major) */

@@ -157,7 +157,8 @@ static int k_factorize(srmpc_qp* s) {
 static void k_normal(const srmpc_qp* s, int row, int side, double* np) {
   const double* a = s->As + row * s->ni;
   int i;
-  for (i = 0; i < s->ni; ++i) np[i] = side == SIDE_UPPER ? -a[i] : a[i];
+  for (i = 0; i < s->ni; ++i) np[i] = 0.0;
+  for (i = s->row_lo[row]; i < s->row_hi[row]; ++i) np[i] = side == SIDE_UPPER ? -a[i] : a[i];
 }
 
 static double k_rhs(const srmpc_qp* s, int row, int side) {
@@ -328,14 +329,18 @@ static void k_set_thresholds(srmpc_qp* s) {
   }
 }
 
+/* A row times v over the row's nonzero span (see measure). */
+static double row_dot(const srmpc_qp* s, const double* A, int i, const double* v) {
+  const double* a = A + i * s->ni;
+  double acc = 0.0;
+  int j;
+  for (j = s->row_lo[i]; j < s->row_hi[i]; ++j) acc += a[j] * v[j];
+  return acc;
+}
+
 static void k_row_values(srmpc_qp* s) {
-  int i, j;
-  for (i = 0; i < s->mi; ++i) {
-    const double* a = s->As + i * s->ni;
-    double acc = 0.0;
-    for (j = 0; j < s->ni; ++j) acc += a[j] * s->x[j];
-    s->s[i] = acc;
-  }
+  int i;
+  for (i = 0; i < s->mi; ++i) s->s[i] = row_dot(s, s->As, i, s->x);
 }
 
 static int k_most_violated(srmpc_qp* s, int* side) {
@@ -587,35 +592,64 @@ static double pow2_inverse(double norm, int root) {
 }
 static double column_norm(const srmpc_qp* s, int j) { return dmax(s->p_col[j], s->a_col[j]); }
 
-static void measure(srmpc_qp* s) {
-  const int n = s->ni, m = s->mi;
-  int i, j;
-  for (j = 0; j < n; ++j) s->p_col[j] = s->a_col[j] = 0.0;
-  for (i = 0; i < m; ++i) s->a_row[i] = 0.0;
-  for (i = 0; i < n; ++i) {
-    for (j = 0; j < n; ++j) s->p_col[j] = dmax(s->p_col[j], fabs(s->Ps[i * n + j]));
-  }
-  for (i = 0; i < m; ++i) {
-    for (j = 0; j < n; ++j) {
-      const double v = fabs(s->As[i * n + j]);
-      s->a_col[j] = dmax(s->a_col[j], v);
-      s->a_row[i] = dmax(s->a_row[i], v);
+/* Row i of A scaled by se[i] and sd (when `scale`), and its norms taken in the same pass. Only
+ * the row's nonzero span is read: the entries outside it are exact zeros, which neither raise a
+ * maximum nor change under scaling, so the result is the dense computation's. Two running
+ * maxima break the dependency chain (a maximum is exact in any order). */
+static void measure_row(srmpc_qp* s, int i, int scale) {
+  double* a = s->As + i * s->ni;
+  double* col = s->a_col;
+  const double* d = s->sd;
+  const double e = scale ? s->se[i] : 1.0;
+  double r0 = 0.0, r1 = 0.0;
+  int j = s->row_lo[i];
+  const int hi = s->row_hi[i];
+  for (; j + 1 < hi; j += 2) {
+    double v0, v1;
+    if (scale) {
+      a[j] = (e * a[j]) * d[j];
+      a[j + 1] = (e * a[j + 1]) * d[j + 1];
     }
+    v0 = fabs(a[j]);
+    v1 = fabs(a[j + 1]);
+    col[j] = dmax(col[j], v0);
+    col[j + 1] = dmax(col[j + 1], v1);
+    r0 = dmax(r0, v0);
+    r1 = dmax(r1, v1);
   }
+  if (j < hi) {
+    double v;
+    if (scale) a[j] = (e * a[j]) * d[j];
+    v = fabs(a[j]);
+    col[j] = dmax(col[j], v);
+    r0 = dmax(r0, v);
+  }
+  s->a_row[i] = dmax(r0, r1);
 }
 
-static void scale_and_measure(srmpc_qp* s) {
+/* P's column norms (the scaled P is symmetric only up to rounding: columns, as the library),
+ * then A's rows, scaled first when asked. */
+static void measure_all(srmpc_qp* s, int scale) {
   const int n = s->ni, m = s->mi;
   int i, j;
+  for (j = 0; j < n; ++j) s->a_col[j] = s->p_col[j] = 0.0;
   for (i = 0; i < n; ++i) {
-    for (j = 0; j < n; ++j) s->Ps[i * n + j] = (s->sd[i] * s->Ps[i * n + j]) * s->sd[j];
+    double* p = s->Ps + i * n;
+    if (scale) {
+      for (j = 0; j < n; ++j) p[j] = (s->sd[i] * p[j]) * s->sd[j];
+    }
+    for (j = 0; j < n; ++j) s->p_col[j] = dmax(s->p_col[j], fabs(p[j]));
   }
-  for (i = 0; i < m; ++i) {
-    for (j = 0; j < n; ++j) s->As[i * n + j] = (s->se[i] * s->As[i * n + j]) * s->sd[j];
-  }
-  for (j = 0; j < n; ++j) s->D[j] *= s->sd[j];
-  for (i = 0; i < m; ++i) s->E[i] *= s->se[i];
-  measure(s);
+  for (i = 0; i < m; ++i) measure_row(s, i, scale);
+}
+
+static void measure(srmpc_qp* s) { measure_all(s, 0); }
+
+static void scale_and_measure(srmpc_qp* s) {
+  int i, j;
+  measure_all(s, 1);
+  for (j = 0; j < s->ni; ++j) s->D[j] *= s->sd[j];
+  for (i = 0; i < s->mi; ++i) s->E[i] *= s->se[i];
 }
 
 static void pre_scale_columns(srmpc_qp* s) {
@@ -700,6 +734,14 @@ static void build_matrices(srmpc_qp* s, const double* P, const double* A) {
     s->Ai[(m + 2 * k) * ni + n + k] = -1.0;
     s->Ai[(m + 2 * k + 1) * ni + n + k] = 1.0;
   }
+  for (i = 0; i < s->mi; ++i) { /* each row's nonzero span [row_lo, row_hi) */
+    const double* a = s->Ai + i * ni;
+    int lo = 0, hi = ni;
+    while (lo < ni && a[lo] == 0.0) ++lo;
+    while (hi > lo && a[hi - 1] == 0.0) --hi;
+    s->row_lo[i] = lo < hi ? lo : 0;
+    s->row_hi[i] = lo < hi ? hi : 0;
+  }
 }
 
 static double clean_bound(double v) {
@@ -756,10 +798,10 @@ static void prepare_matrices(srmpc_qp* s) {
   compute_scaling(s);
   for (i = 0; i < s->mi; ++i) {
     double* a = s->As + i * n;
-    const double norm = sqrt(dot(a, a, n));
+    const double norm = sqrt(row_dot(s, s->As, i, a));
     s->row_norm[i] = norm > 0 ? 1.0 : 0.0;
     if (norm > 0) {
-      for (j = 0; j < n; ++j) a[j] /= norm;
+      for (j = s->row_lo[i]; j < s->row_hi[i]; ++j) a[j] /= norm;
       s->E[i] /= norm;
     }
   }
@@ -838,7 +880,7 @@ static void finalize(srmpc_qp* s, const double* xbar, const double* ybar_in) {
   for (j = 0; j < ni; ++j) s->xi[j] = s->D[j] * xbar[j];
   for (i = 0; i < mi; ++i) s->yi[i] = s->E[i] * ybar_in[i] / s->c;
   for (i = 0; i < mi; ++i) {
-    s->tm[i] = dot(s->Ai + i * ni, s->xi, ni);
+    s->tm[i] = row_dot(s, s->Ai, i, s->xi);
     pres = dmax(pres, dmax(s->li[i] - s->tm[i], s->tm[i] - s->ui[i]));
   }
   s->primal_residual = pres;
@@ -910,7 +952,7 @@ static int is_unbounded_ray(srmpc_qp* s, const double* d, double norm) {
   if (norm_inf(s->tn2, s->ni) > eps * norm) return 0;
   if (dot(s->qs, d, s->ni) > -eps * norm) return 0;
   for (i = 0; i < s->mi; ++i) {
-    const double t = dot(s->As + i * s->ni, d, s->ni);
+    const double t = row_dot(s, s->As, i, d);
     const double tol = eps * norm * dmax(1.0, s->row_norm[i]);
     if (isfinite(s->us[i]) && t > tol) return 0;
     if (isfinite(s->ls[i]) && t < -tol) return 0;
