@@ -7,6 +7,13 @@
 
 #include "srmpc_qp.h"
 
+/* SSE2 (every x86-64 target) takes the equilibration sweeps two entries at a time; the result
+ * is the scalar code's bit for bit (elementwise products and maxima of absolute values). */
+#if defined(__SSE2__) && !defined(SRMPC_NO_SIMD)
+#include <emmintrin.h>
+#define SRMPC_SSE2 1
+#endif
+
 #define N_MAX SRMPC_QP_N_MAX
 #define M_MAX SRMPC_QP_M_MAX
 
@@ -604,6 +611,26 @@ static void measure_row(srmpc_qp* s, int i, int scale) {
   double r0 = 0.0, r1 = 0.0;
   int j = s->row_lo[i];
   const int hi = s->row_hi[i];
+#ifdef SRMPC_SSE2
+  {
+    const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(e);
+    __m128d r = _mm_setzero_pd();
+    double rr[2];
+    for (; j + 1 < hi; j += 2) {
+      __m128d x = _mm_loadu_pd(a + j);
+      if (scale) {
+        x = _mm_mul_pd(_mm_mul_pd(ev, x), _mm_loadu_pd(d + j));
+        _mm_storeu_pd(a + j, x);
+      }
+      x = _mm_andnot_pd(sign, x);
+      _mm_storeu_pd(col + j, _mm_max_pd(_mm_loadu_pd(col + j), x));
+      r = _mm_max_pd(r, x);
+    }
+    _mm_storeu_pd(rr, r);
+    r0 = rr[0];
+    r1 = rr[1];
+  }
+#endif
   for (; j + 1 < hi; j += 2) {
     double v0, v1;
     if (scale) {
@@ -716,14 +743,17 @@ static void compute_scaling(srmpc_qp* s) {
 static void build_matrices(srmpc_qp* s, const double* P, const double* A) {
   const int n = s->n, m = s->m, ni = s->ni;
   int i, j, k;
-  for (i = 0; i < ni * ni; ++i) s->Pi[i] = 0.0;
+  /* Without soft rows (the hard QP) every entry is written below: no zeroing needed. */
+  if (s->ns > 0) {
+    for (i = 0; i < ni * ni; ++i) s->Pi[i] = 0.0;
+    for (i = 0; i < s->mi * ni; ++i) s->Ai[i] = 0.0;
+  }
   for (j = 0; j < n; ++j) {
     for (i = 0; i <= j; ++i) {
       s->Pi[i * ni + j] = P[i * n + j];
       s->Pi[j * ni + i] = P[i * n + j];
     }
   }
-  for (i = 0; i < s->mi * ni; ++i) s->Ai[i] = 0.0;
   for (i = 0; i < m; ++i) {
     for (j = 0; j < n; ++j) s->Ai[i * ni + j] = A[i * n + j];
   }
