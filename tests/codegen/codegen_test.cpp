@@ -117,7 +117,8 @@ LibraryRun RunLibrary(const std::string& scenario, const rnmpc::ControllerConfig
   return RunLibrary(spec, esp::Model(), config, options);
 }
 
-// Generates the package into dir/pkg and builds the driver with `cc`; returns the binary.
+// Generates the package into dir/pkg and builds the driver with `cc` (a compiler, possibly with
+// extra flags); returns the binary.
 fs::path BuildReplay(const codegen::CodegenOptions& options, const fs::path& dir,
                      const std::string& cc) {
   const narx::ModelsManifest manifest = narx::ReadManifest(kManifest);
@@ -125,7 +126,7 @@ fs::path BuildReplay(const codegen::CodegenOptions& options, const fs::path& dir
   const fs::path pkg = dir / "pkg";
   codegen::WritePackage(p, pkg);
   std::ofstream(dir / "driver.c") << kDriver;
-  const fs::path bin = dir / ("replay_" + cc);
+  const fs::path bin = dir / "replay";
   const std::string cmd =
       cc + " " + kStrictFlags + " -I'" + pkg.string() + "' -o '" + bin.string() + "' '" +
       (dir / "driver.c").string() + "' '" + (pkg / "srmpc_models.c").string() + "' '" +
@@ -272,6 +273,12 @@ TEST(CodegenEquivalence, StartsOutsideTheBandReplayElasticMode) {
 
 TEST(CodegenEquivalence, ClangBuildsAndReplaysToo) {
   ExpectEquivalent(Config(ControllerKind::kRnmpcMz), rnmpc::NmpcOptions(), {"2", "3t"}, "clang");
+}
+
+// The portable scalar sweeps (what a target without SSE2 compiles) replay as the SSE2 ones.
+TEST(CodegenEquivalence, ScalarBuildWithoutSimdReplaysToo) {
+  ExpectEquivalent(Config(ControllerKind::kRnmpcMz), rnmpc::NmpcOptions(), {"2", "3t"},
+                   "cc -DSRMPC_NO_SIMD");
 }
 
 // Robustness episodes (perturbed plants, biases, noise, both envelopes; campaign seed 2026):
