@@ -175,9 +175,20 @@ void ReplayGenerated(Generated* g, const Recording& rec, Timings* t, double* max
   }
 }
 
+// A built-in scenario, or "2-outside": scenario 2's first 130 samples from 60 Hz with the choke
+// at 0.12, outside the tight band, where the linearized envelope is infeasible for a while and
+// the SQP solves elastic QPs (the largest QPs of the controller: a slack per envelope row).
+ScenarioSpec SpecFor(const std::string& id) {
+  if (id != "2-outside") return ScenarioSpec::Builtin(id);
+  ScenarioSpec spec = ScenarioSpec::Builtin("2");
+  spec.initial_inputs = esp::Inputs{60.0, 0.12};
+  spec.samples = 130;
+  return spec;
+}
+
 void BM_GeneratedAgainstLibrary(benchmark::State& state, ControllerKind kind, const char* id) {
   const narx::ModelsManifest manifest = narx::ReadManifest(kManifest);
-  const ScenarioSpec spec = ScenarioSpec::Builtin(id);
+  const ScenarioSpec spec = SpecFor(id);
   ControllerConfig config;
   config.kind = kind;
   const Recording rec = Record(spec, config, manifest);
@@ -226,6 +237,12 @@ BENCHMARK_CAPTURE(BM_GeneratedAgainstLibrary, RNMPC_SZ_scenario_2, ControllerKin
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
 BENCHMARK_CAPTURE(BM_GeneratedAgainstLibrary, RNMPC_MZ_scenario_3t, ControllerKind::kRnmpcMz, "3t")
+    ->Arg(20)
+    ->Iterations(1)
+    ->Unit(benchmark::kSecond);
+
+BENCHMARK_CAPTURE(BM_GeneratedAgainstLibrary, RNMPC_MZ_outside_band, ControllerKind::kRnmpcMz,
+                  "2-outside")
     ->Arg(20)
     ->Iterations(1)
     ->Unit(benchmark::kSecond);

@@ -50,8 +50,11 @@ typedef struct {
   double sd[SRMPC_QP_N_MAX], se[SRMPC_QP_M_MAX];
   double Ps[SRMPC_QP_N_MAX * SRMPC_QP_N_MAX], As[SRMPC_QP_M_MAX * SRMPC_QP_N_MAX];
   double qs[SRMPC_QP_N_MAX], ls[SRMPC_QP_M_MAX], us[SRMPC_QP_M_MAX], row_norm[SRMPC_QP_M_MAX];
-  int row_lo[SRMPC_QP_M_MAX], row_hi[SRMPC_QP_M_MAX]; /* nonzero span of each row of Ai */
-  int nonconvex, factor_ok, prox;
+  /* nonzero spans of each row of Ai: user columns [row_lo, row_hi), slack ones [row_lo2, row_hi2)
+   */
+  int row_lo[SRMPC_QP_M_MAX], row_hi[SRMPC_QP_M_MAX], row_lo2[SRMPC_QP_M_MAX],
+      row_hi2[SRMPC_QP_M_MAX];
+  int nonconvex, factor_ok, prox, p_active; /* p_active: P's nonzeros lie in its leading block */
   double rho;
   /* kernel: H = L L', J = L^-T Q (column-major), R upper triangular (column-major) */
   double H[SRMPC_QP_N_MAX * SRMPC_QP_N_MAX], L[SRMPC_QP_N_MAX * SRMPC_QP_N_MAX];

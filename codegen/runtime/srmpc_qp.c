@@ -40,24 +40,45 @@ static int all_finite(const double* v, int n) {
   return 1;
 }
 
-/* Cholesky H = L L' (L row-major lower, n x n); 0 when H is not positive definite. */
-static int cholesky(const double* H, int n, double* L) {
+/* The first row t from which every row of H is zero left of its diagonal (the elastic QP's slack
+ * block: H is block diagonal with a diagonal tail). */
+static int diagonal_tail(const double* H, int n) {
+  int t = n, j;
+  while (t > 0) {
+    const double* row = H + (t - 1) * n;
+    for (j = 0; j < t - 1 && row[j] == 0.0; ++j) {
+    }
+    if (j < t - 1) break;
+    --t;
+  }
+  return t;
+}
+
+/* Cholesky H = L L' (L row-major lower, n x n); 0 when H is not positive definite. Rows from
+ * `tail` on hold only their diagonal (diagonal_tail): their L is the square root of it, which
+ * is what the dense algorithm computes there (every product it would subtract is an exact 0). */
+static int cholesky(const double* H, int n, int tail, double* L) {
   int i, j, k;
   for (i = 0; i < n * n; ++i) L[i] = 0.0;
-  for (i = 0; i < n; ++i) {
+  for (i = 0; i < tail; ++i) {
     for (j = 0; j <= i; ++j) L[i * n + j] = H[i * n + j];
   }
-  for (k = 0; k < n; ++k) {
+  for (k = 0; k < tail; ++k) {
     double x = L[k * n + k];
     for (j = 0; j < k; ++j) x -= L[k * n + j] * L[k * n + j];
     if (!(x > 0.0)) return 0;
     x = sqrt(x);
     L[k * n + k] = x;
-    for (i = k + 1; i < n; ++i) {
+    for (i = k + 1; i < tail; ++i) {
       double v = L[i * n + k];
       for (j = 0; j < k; ++j) v -= L[i * n + j] * L[k * n + j];
       L[i * n + k] = v / x;
     }
+  }
+  for (k = tail; k < n; ++k) {
+    const double x = H[k * n + k];
+    if (!(x > 0.0)) return 0;
+    L[k * n + k] = sqrt(x);
   }
   return 1;
 }
@@ -146,16 +167,20 @@ static void k_clear(srmpc_qp* s) {
 static int k_factorize(srmpc_qp* s) {
   const int n = s->ni;
   int i, j, col;
-  if (!cholesky(s->H, n, s->L)) return 0;
-  /* L' J0 = I: back substitution column by column (J0 upper triangular). */
-  for (col = 0; col < n; ++col) {
+  const int tail = diagonal_tail(s->H, n);
+  if (!cholesky(s->H, n, tail, s->L)) return 0;
+  /* L' J0 = I: back substitution column by column (J0 upper triangular); with L block diagonal
+   * (leading block, diagonal tail) the other entries are exact zeros in the dense algorithm too. */
+  for (i = 0; i < n * n; ++i) s->J0[i] = 0.0;
+  for (col = 0; col < tail; ++col) {
     double* x = s->J0 + col * n;
-    for (i = n - 1; i >= 0; --i) {
+    for (i = tail - 1; i >= 0; --i) {
       double v = i == col ? 1.0 : 0.0;
-      for (j = i + 1; j < n; ++j) v -= s->L[j * n + i] * x[j];
+      for (j = i + 1; j < tail; ++j) v -= s->L[j * n + i] * x[j];
       x[i] = v / s->L[i * n + i];
     }
   }
+  for (col = tail; col < n; ++col) s->J0[col * n + col] = 1.0 / s->L[col * n + col];
   if (!all_finite(s->J0, n * n)) return 0;
   k_clear(s);
   return 1;
@@ -166,6 +191,7 @@ static void k_normal(const srmpc_qp* s, int row, int side, double* np) {
   int i;
   for (i = 0; i < s->ni; ++i) np[i] = 0.0;
   for (i = s->row_lo[row]; i < s->row_hi[row]; ++i) np[i] = side == SIDE_UPPER ? -a[i] : a[i];
+  for (i = s->row_lo2[row]; i < s->row_hi2[row]; ++i) np[i] = side == SIDE_UPPER ? -a[i] : a[i];
 }
 
 static double k_rhs(const srmpc_qp* s, int row, int side) {
@@ -179,6 +205,20 @@ static void k_jt(srmpc_qp* s, const double* v, double* out) {
     const double* col = JCOL(s, j);
     double acc = 0.0;
     for (i = 0; i < s->ni; ++i) acc += col[i] * v[i];
+    out[j] = acc;
+  }
+}
+
+/* d = J' np for the normal of `row`: only the row's spans of np are nonzero, and leaving out
+ * exact zero terms changes no sum. */
+static void k_jt_normal(srmpc_qp* s, int row, const double* np, double* out) {
+  const int lo = s->row_lo[row], hi = s->row_hi[row], lo2 = s->row_lo2[row], hi2 = s->row_hi2[row];
+  int i, j;
+  for (j = 0; j < s->ni; ++j) {
+    const double* col = JCOL(s, j);
+    double acc = 0.0;
+    for (i = lo; i < hi; ++i) acc += col[i] * np[i];
+    for (i = lo2; i < hi2; ++i) acc += col[i] * np[i];
     out[j] = acc;
   }
 }
@@ -256,7 +296,7 @@ static void k_load_working_set(srmpc_qp* s) {
       if (st == SIDE_UPPER && !isfinite(s->us[i])) continue;
       if (st == SIDE_EQ && !is_eq) continue;
       k_normal(s, i, st, s->np);
-      k_jt(s, s->np, s->d);
+      k_jt_normal(s, i, s->np, s->d);
       k_add_from_d(s, i, st, 0.0, s->row_norm[i]);
     }
   }
@@ -296,7 +336,7 @@ static void k_add_equality_rows(srmpc_qp* s) {
     if (s->row_state[i] != SIDE_NONE || !isfinite(s->ls[i]) || s->ls[i] != s->us[i]) continue;
     if (s->row_norm[i] == 0.0) continue;
     k_normal(s, i, SIDE_EQ, s->np);
-    k_jt(s, s->np, s->d);
+    k_jt_normal(s, i, s->np, s->d);
     k_add_from_d(s, i, SIDE_EQ, 0.0, s->row_norm[i]);
   }
 }
@@ -342,6 +382,7 @@ static double row_dot(const srmpc_qp* s, const double* A, int i, const double* v
   double acc = 0.0;
   int j;
   for (j = s->row_lo[i]; j < s->row_hi[i]; ++j) acc += a[j] * v[j];
+  for (j = s->row_lo2[i]; j < s->row_hi2[i]; ++j) acc += a[j] * v[j];
   return acc;
 }
 
@@ -401,6 +442,15 @@ static double dot(const double* a, const double* b, int n) {
   return acc;
 }
 
+/* a . b over the spans of `row` (where its normal is nonzero). */
+static double normal_dot(const srmpc_qp* s, int row, const double* a, const double* b) {
+  double acc = 0.0;
+  int i;
+  for (i = s->row_lo[row]; i < s->row_hi[row]; ++i) acc += a[i] * b[i];
+  for (i = s->row_lo2[row]; i < s->row_hi2[row]; ++i) acc += a[i] * b[i];
+  return acc;
+}
+
 /* Steps until row p enters the working set (1) or the kernel stops (*status, 0). */
 static int k_add_violated(srmpc_qp* s, int p, int p_side, int* status) {
   const double eps_zero = srmpc_cfg.qp_eps_zero;
@@ -415,7 +465,7 @@ static int k_add_violated(srmpc_qp* s, int p, int p_side, int* status) {
       *status = K_ITERATION_LIMIT;
       return 0;
     }
-    k_jt(s, s->np, s->d);
+    k_jt_normal(s, p, s->np, s->d);
     k_directions(s);
     for (j = 0; j < s->k; ++j) rmax = dmax(rmax, fabs(s->r[j]));
     r_tol = eps_zero * dmax(1.0, rmax);
@@ -428,8 +478,8 @@ static int k_add_violated(srmpc_qp* s, int p, int p_side, int* status) {
         block = j;
       }
     }
-    zn = dot(s->z, s->np, s->ni);
-    slack = dot(s->np, s->x, s->ni) - b;
+    zn = normal_dot(s, p, s->z, s->np);
+    slack = normal_dot(s, p, s->np, s->x) - b;
     z_zero = zn <= eps_zero * dmax(1.0, nn) || norm_inf(s->z, s->ni) == 0.0;
     if (!z_zero) t2 = dmax(0.0, -slack) / zn;
     if (block < 0 && z_zero) {
@@ -497,13 +547,16 @@ static void k_duals(const srmpc_qp* s, double* y) {
   }
 }
 
-static void sym_matvec(const double* P, int n, const double* x, double* out) {
+/* out = P x for P (n x n) whose nonzeros all lie in its leading `active` rows and columns (the
+ * elastic QP's slack block of P is zero); the zero terms are left out of the sums. */
+static void sym_matvec(const double* P, int n, int active, const double* x, double* out) {
   int i, j;
-  for (i = 0; i < n; ++i) {
+  for (i = 0; i < active; ++i) {
     double acc = 0.0;
-    for (j = 0; j < n; ++j) acc += P[i * n + j] * x[j];
+    for (j = 0; j < active; ++j) acc += P[i * n + j] * x[j];
     out[i] = acc;
   }
+  for (i = active; i < n; ++i) out[i] = 0.0;
 }
 
 /* z = J2 J2' r over the face of the working set */
@@ -523,7 +576,7 @@ static int k_polish(srmpc_qp* s, int max_steps) {
   int i, it;
   double rz, stop;
   if (n - s->k == 0) return 1;
-  sym_matvec(s->Ps, n, s->x, s->cg_r);
+  sym_matvec(s->Ps, n, s->p_active, s->x, s->cg_r);
   for (i = 0; i < n; ++i) s->cg_r[i] += s->qs[i];
   k_project(s, s->cg_r, s->cg_z);
   rz = dot(s->cg_r, s->cg_z, n);
@@ -532,7 +585,7 @@ static int k_polish(srmpc_qp* s, int max_steps) {
   for (i = 0; i < n; ++i) s->cg_d[i] = -s->cg_z[i];
   for (it = 0; it < max_steps; ++it) {
     double curvature, alpha, rz_new;
-    sym_matvec(s->Ps, n, s->cg_d, s->cg_pd);
+    sym_matvec(s->Ps, n, s->p_active, s->cg_d, s->cg_pd);
     curvature = dot(s->cg_d, s->cg_pd, n);
     if (!(curvature > 1e-14 * dot(s->cg_d, s->cg_d, n))) return 0;
     alpha = rz / curvature;
@@ -562,7 +615,7 @@ static int k_is_kkt(srmpc_qp* s) {
     tol = srmpc_cfg.qp_eps_primal * b;
     if (s->s[i] < s->ls[i] - tol || s->s[i] > s->us[i] + tol) return 0;
   }
-  sym_matvec(s->Ps, n, s->x, s->cg_r);
+  sym_matvec(s->Ps, n, s->p_active, s->x, s->cg_r);
   for (i = 0; i < n; ++i) s->cg_r[i] += s->qs[i];
   k_jt(s, s->cg_r, s->tq);
   qn = dmax(1.0, norm_inf(s->qs, n));
@@ -603,18 +656,13 @@ static double column_norm(const srmpc_qp* s, int j) { return dmax(s->p_col[j], s
  * the row's nonzero span is read: the entries outside it are exact zeros, which neither raise a
  * maximum nor change under scaling, so the result is the dense computation's. Two running
  * maxima break the dependency chain (a maximum is exact in any order). */
-static void measure_row(srmpc_qp* s, int i, int scale) {
-  double* a = s->As + i * s->ni;
-  double* col = s->a_col;
-  const double* d = s->sd;
-  const double e = scale ? s->se[i] : 1.0;
-  double r0 = 0.0, r1 = 0.0;
-  int j = s->row_lo[i];
-  const int hi = s->row_hi[i];
+static void measure_span(double* a, double* col, const double* d, double e, int j, int hi,
+                         int scale, double* r0_io, double* r1_io) {
+  double r0 = *r0_io, r1 = *r1_io;
 #ifdef SRMPC_SSE2
   {
     const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(e);
-    __m128d r = _mm_setzero_pd();
+    __m128d r = _mm_set_pd(r1, r0);
     double rr[2];
     for (; j + 1 < hi; j += 2) {
       __m128d x = _mm_loadu_pd(a + j);
@@ -651,6 +699,16 @@ static void measure_row(srmpc_qp* s, int i, int scale) {
     col[j] = dmax(col[j], v);
     r0 = dmax(r0, v);
   }
+  *r0_io = r0;
+  *r1_io = r1;
+}
+
+static void measure_row(srmpc_qp* s, int i, int scale) {
+  double* a = s->As + i * s->ni;
+  const double e = scale ? s->se[i] : 1.0;
+  double r0 = 0.0, r1 = 0.0;
+  measure_span(a, s->a_col, s->sd, e, s->row_lo[i], s->row_hi[i], scale, &r0, &r1);
+  measure_span(a, s->a_col, s->sd, e, s->row_lo2[i], s->row_hi2[i], scale, &r0, &r1);
   s->a_row[i] = dmax(r0, r1);
 }
 
@@ -659,13 +717,14 @@ static void measure_row(srmpc_qp* s, int i, int scale) {
 static void measure_all(srmpc_qp* s, int scale) {
   const int n = s->ni, m = s->mi;
   int i, j;
+  const int pa = s->p_active; /* P is zero outside its leading pa x pa block */
   for (j = 0; j < n; ++j) s->a_col[j] = s->p_col[j] = 0.0;
-  for (i = 0; i < n; ++i) {
+  for (i = 0; i < pa; ++i) {
     double* p = s->Ps + i * n;
     if (scale) {
-      for (j = 0; j < n; ++j) p[j] = (s->sd[i] * p[j]) * s->sd[j];
+      for (j = 0; j < pa; ++j) p[j] = (s->sd[i] * p[j]) * s->sd[j];
     }
-    for (j = 0; j < n; ++j) s->p_col[j] = dmax(s->p_col[j], fabs(p[j]));
+    for (j = 0; j < pa; ++j) s->p_col[j] = dmax(s->p_col[j], fabs(p[j]));
   }
   for (i = 0; i < m; ++i) measure_row(s, i, scale);
 }
@@ -764,13 +823,26 @@ static void build_matrices(srmpc_qp* s, const double* P, const double* A) {
     s->Ai[(m + 2 * k) * ni + n + k] = -1.0;
     s->Ai[(m + 2 * k + 1) * ni + n + k] = 1.0;
   }
-  for (i = 0; i < s->mi; ++i) { /* each row's nonzero span [row_lo, row_hi) */
+  s->p_active = 0; /* the leading block of Pi that holds its nonzeros */
+  for (i = 0; i < ni; ++i) {
+    for (j = 0; j < ni; ++j) {
+      if (s->Pi[i * ni + j] != 0.0) s->p_active = i + 1 > s->p_active ? i + 1 : s->p_active;
+      if (s->Pi[i * ni + j] != 0.0) s->p_active = j + 1 > s->p_active ? j + 1 : s->p_active;
+    }
+  }
+  for (i = 0; i < s->mi; ++i) { /* each row's nonzero spans, user columns and slack columns */
     const double* a = s->Ai + i * ni;
-    int lo = 0, hi = ni;
-    while (lo < ni && a[lo] == 0.0) ++lo;
+    int lo = 0, hi = n;
+    while (lo < n && a[lo] == 0.0) ++lo;
     while (hi > lo && a[hi - 1] == 0.0) --hi;
     s->row_lo[i] = lo < hi ? lo : 0;
     s->row_hi[i] = lo < hi ? hi : 0;
+    lo = n;
+    hi = ni;
+    while (lo < ni && a[lo] == 0.0) ++lo;
+    while (hi > lo && a[hi - 1] == 0.0) --hi;
+    s->row_lo2[i] = lo < hi ? lo : n;
+    s->row_hi2[i] = lo < hi ? hi : n;
   }
 }
 
@@ -814,7 +886,7 @@ static void decide_convexity(srmpc_qp* s) {
   }
   for (i = 0; i < n * n; ++i) s->H[i] = s->Ps[i];
   for (i = 0; i < n; ++i) s->H[i * n + i] -= srmpc_cfg.qp_strict_convexity_tol * bound;
-  if (cholesky(s->H, n, s->L)) return;
+  if (cholesky(s->H, n, diagonal_tail(s->H, n), s->L)) return;
   eigen_range(s->Ps, n, s->J, s->act_row, &lmin, &lmax);
   ref = dmax(1.0, fabs(lmax));
   s->nonconvex = lmin < -srmpc_cfg.qp_nonconvex_tol * ref;
@@ -832,6 +904,7 @@ static void prepare_matrices(srmpc_qp* s) {
     s->row_norm[i] = norm > 0 ? 1.0 : 0.0;
     if (norm > 0) {
       for (j = s->row_lo[i]; j < s->row_hi[i]; ++j) a[j] /= norm;
+      for (j = s->row_lo2[i]; j < s->row_hi2[i]; ++j) a[j] /= norm;
       s->E[i] /= norm;
     }
   }
@@ -915,7 +988,7 @@ static void finalize(srmpc_qp* s, const double* xbar, const double* ybar_in) {
   }
   s->primal_residual = pres;
   s->ax_norm = norm_inf(s->tm, mi);
-  sym_matvec(s->Pi, ni, s->xi, s->tn);
+  sym_matvec(s->Pi, ni, s->p_active, s->xi, s->tn);
   for (j = 0; j < ni; ++j) s->tn[j] += s->qi[j];
   for (i = 0; i < mi; ++i) {
     if (s->yi[i] == 0.0) continue;
@@ -978,7 +1051,7 @@ static int kernel_failure(srmpc_qp* s, int ks, const double* xbar, const double*
 static int is_unbounded_ray(srmpc_qp* s, const double* d, double norm) {
   const double eps = srmpc_cfg.qp_eps_unbounded;
   int i;
-  sym_matvec(s->Ps, s->ni, d, s->tn2);
+  sym_matvec(s->Ps, s->ni, s->p_active, d, s->tn2);
   if (norm_inf(s->tn2, s->ni) > eps * norm) return 0;
   if (dot(s->qs, d, s->ni) > -eps * norm) return 0;
   for (i = 0; i < s->mi; ++i) {
@@ -1032,7 +1105,7 @@ static int solve_proximal(srmpc_qp* s, int* st) {
         break;
       }
     }
-    sym_matvec(s->Ps, ni, s->xc, s->tn);
+    sym_matvec(s->Ps, ni, s->p_active, s->xc, s->tn);
     scale = dmax(1.0, dmax(qs_norm, norm_inf(s->tn, ni)));
     if (s->rho * dxn <= 1e-3 * srmpc_cfg.qp_eps_dual * scale) {
       converged = 1;
