@@ -65,6 +65,8 @@ struct Solver::Impl {
   // DecideConvexity's factorisations, kept so that an Update does not allocate.
   Eigen::LLT<Eigen::MatrixXd> convexity_llt;
   Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> convexity_eig;
+  std::vector<int> convexity_nonzero;  // SpectrumRange's rows and columns of Ps that are not 0
+  Eigen::MatrixXd convexity_block;
 
   // Warm-start state.
   std::vector<std::int8_t> pending_states;
@@ -158,13 +160,39 @@ struct Solver::Impl {
     H.diagonal().array() -= settings.strict_convexity_tol * bound;
     convexity_llt.compute(H);
     if (convexity_llt.info() == Eigen::Success) return;
-    convexity_eig.compute(Ps, Eigen::EigenvaluesOnly);
-    const double lmin = convexity_eig.eigenvalues().minCoeff();
-    const double lmax = convexity_eig.eigenvalues().maxCoeff();
+    double lmin = 0.0, lmax = 0.0;
+    SpectrumRange(&lmin, &lmax);
     const double ref = std::max(1.0, std::abs(lmax));
     nonconvex = lmin < -settings.nonconvex_tol * ref;
     prox = !(lmin > settings.strict_convexity_tol * ref);
     rho = prox ? std::max(settings.proximal_rho, -2.0 * lmin) : 0.0;
+  }
+
+  // Smallest and largest eigenvalue of Ps. A row and column of Ps that are identically zero
+  // split off an eigenvalue 0, so the spectrum is that of the block of the other rows and
+  // columns plus 0: the elastic QP's slack columns (one per soft row, 96 for a controller with
+  // four models on the tight envelope) are such zeros, and the eigenvalues of its 12 x 12 block
+  // replace those of the whole 108 x 108 matrix (about a millisecond per elastic QP).
+  void SpectrumRange(double* lmin, double* lmax) {
+    convexity_nonzero.clear();
+    for (int j = 0; j < ni; ++j) {
+      if ((Ps.col(j).array() != 0.0).any() || (Ps.row(j).array() != 0.0).any()) {
+        convexity_nonzero.push_back(j);
+      }
+    }
+    const int nz = static_cast<int>(convexity_nonzero.size());
+    if (nz == ni) {
+      convexity_eig.compute(Ps, Eigen::EigenvaluesOnly);
+    } else if (nz > 0) {
+      convexity_block = Ps(convexity_nonzero, convexity_nonzero);
+      convexity_eig.compute(convexity_block, Eigen::EigenvaluesOnly);
+    }
+    *lmin = nz > 0 ? convexity_eig.eigenvalues().minCoeff() : 0.0;
+    *lmax = nz > 0 ? convexity_eig.eigenvalues().maxCoeff() : 0.0;
+    if (nz < ni) {
+      *lmin = std::min(*lmin, 0.0);
+      *lmax = std::max(*lmax, 0.0);
+    }
   }
 
   void PrepareVectors() {
