@@ -25,6 +25,7 @@
 #include "srmpc/codegen/codegen.h"
 #include "srmpc/common/timing.h"
 #include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/robustness.h"
 
 namespace {
 
@@ -44,11 +45,15 @@ struct Sample {
 struct Recording {
   esp::Inputs u0;
   Eigen::Vector2d y0;
+  bool tight = false;  // the envelope of the run
   std::vector<Sample> samples;
 };
 
+// The closed loop of `spec` on `plant` (default the nominal model; a robustness episode's
+// perturbed plant with its setup), the controller built on the nominal model.
 Recording Record(const ScenarioSpec& spec, const ControllerConfig& config,
-                 const narx::ModelsManifest& manifest) {
+                 const narx::ModelsManifest& manifest, const esp::Model& plant = esp::Model(),
+                 const PlantSetup& setup = {}) {
   const esp::Model model;
   Controller c = MakeController(model, spec, config, &manifest);
   Recording rec;
@@ -61,8 +66,9 @@ Recording Record(const ScenarioSpec& spec, const ControllerConfig& config,
                            c.nmpc->nominal(),
                            r.commanded});
   };
-  const ClosedLoopResult result = RunClosedLoop(model, spec, c.nmpc.get(), cb);
-  rec.u0 = InitialInputs(model, spec);
+  const ClosedLoopResult result = RunClosedLoop(plant, spec, c.nmpc.get(), cb, setup);
+  rec.u0 = InitialInputs(plant, spec);
+  rec.tight = std::isfinite(spec.envelope.H_max_m);
   rec.y0 = {result.records[0].y_plant[0], result.records[0].y_plant[1]};
   for (std::size_t k = 0; k < rec.samples.size(); ++k) {
     rec.samples[k].applied = k == 0 ? rec.u0 : result.records[k - 1].applied;
@@ -76,12 +82,12 @@ struct Generated {
   void (*init)(void*, const double*, const double*) = nullptr;
   int (*step)(void*, const double*, const double*, const void*, double*) = nullptr;
   void (*set_applied)(void*, const double*) = nullptr;
-  const void* envelope = nullptr;
+  const void* tight = nullptr;  // SRMPC_ENVELOPE_TIGHT and _STANDARD
+  const void* standard = nullptr;
   std::vector<unsigned char> state;
 };
 
-bool Load(const ControllerConfig& config, const narx::ModelsManifest& manifest, bool tight,
-          Generated* g) {
+bool Load(const ControllerConfig& config, const narx::ModelsManifest& manifest, Generated* g) {
   const fs::path dir =
       fs::temp_directory_path() / ("srmpc_bench_codegen_" + std::to_string(::getpid()));
   codegen::CodegenOptions options;
@@ -104,8 +110,9 @@ bool Load(const ControllerConfig& config, const narx::ModelsManifest& manifest, 
   g->step = reinterpret_cast<decltype(g->step)>(dlsym(g->handle, "srmpc_ctrl_step"));
   g->set_applied =
       reinterpret_cast<decltype(g->set_applied)>(dlsym(g->handle, "srmpc_ctrl_set_applied"));
-  g->envelope = dlsym(g->handle, tight ? "SRMPC_ENVELOPE_TIGHT" : "SRMPC_ENVELOPE_STANDARD");
-  if (!size || !g->init || !g->step || !g->set_applied || !g->envelope) return false;
+  g->tight = dlsym(g->handle, "SRMPC_ENVELOPE_TIGHT");
+  g->standard = dlsym(g->handle, "SRMPC_ENVELOPE_STANDARD");
+  if (!size || !g->init || !g->step || !g->set_applied || !g->tight || !g->standard) return false;
   g->state.assign(size(), 0);
   return true;
 }
@@ -168,7 +175,7 @@ void ReplayGenerated(Generated* g, const Recording& rec, Timings* t, double* max
     g->set_applied(c, ua);
     const double c0 = ThreadCpuUs();
     const auto t0 = Clock::now();
-    g->step(c, y, r, g->envelope, u);
+    g->step(c, y, r, rec.tight ? g->tight : g->standard, u);
     t->wall.Add(1e3 * MsSince(t0));
     t->cpu.Add(ThreadCpuUs() - c0);
     *max_df = std::max(*max_df, std::abs(u[0] - s.commanded.f_Hz));
@@ -193,7 +200,7 @@ void BM_GeneratedAgainstLibrary(benchmark::State& state, ControllerKind kind, co
   config.kind = kind;
   const Recording rec = Record(spec, config, manifest);
   Generated g;
-  if (!Load(config, manifest, std::isfinite(spec.envelope.H_max_m), &g)) {
+  if (!Load(config, manifest, &g)) {
     state.SkipWithError("cannot generate or compile the package (cc on PATH?)");
     return;
   }
@@ -246,6 +253,52 @@ BENCHMARK_CAPTURE(BM_GeneratedAgainstLibrary, RNMPC_MZ_outside_band, ControllerK
     ->Arg(20)
     ->Iterations(1)
     ->Unit(benchmark::kSecond);
+
+// The first `episodes` robustness episodes of campaign seed 2026 (perturbed plants, set-points
+// near the limits, both envelopes), RNMPC_MZ on every zone: the campaign's steps, replayed by
+// both controllers. The CPU-time maximum is the steps' own worst case; the wall-clock one adds
+// whatever the scheduler gave other processes.
+void BM_GeneratedAgainstLibraryEpisodes(benchmark::State& state) {
+  const narx::ModelsManifest manifest = narx::ReadManifest(kManifest);
+  const esp::Model nominal;
+  const CampaignConfig campaign;
+  ControllerConfig config;
+  config.kind = ControllerKind::kRnmpcMz;
+  std::vector<std::pair<ScenarioSpec, Recording>> runs;
+  for (int i = 0; i < state.range(0); ++i) {
+    const EpisodeDraw draw = DrawEpisode(campaign, nominal, 2026, i);
+    PlantSetup setup;
+    setup.envelope_model = &nominal;
+    setup.disturbances = draw.plant_disturbances;
+    runs.emplace_back(draw.spec,
+                      Record(draw.spec, config, manifest, esp::Model(draw.plant_params), setup));
+  }
+  Generated g;
+  if (!Load(config, manifest, &g)) {
+    state.SkipWithError("cannot generate or compile the package (cc on PATH?)");
+    return;
+  }
+  Timings lib, gen;
+  double lib_df = 0, gen_df = 0;
+  for (auto _ : state) {
+    for (const auto& [spec, rec] : runs) {
+      ReplayLibrary(spec, config, manifest, rec, &lib, &lib_df);
+      ReplayGenerated(&g, rec, &gen, &gen_df);
+    }
+  }
+  state.counters["lib_cpu_mean_us"] = lib.cpu.Mean();
+  state.counters["lib_cpu_p99_us"] = lib.cpu.Quantile(0.99);
+  state.counters["lib_cpu_max_us"] = lib.cpu.Max();
+  state.counters["lib_wall_max_us"] = lib.wall.Max();
+  state.counters["gen_cpu_mean_us"] = gen.cpu.Mean();
+  state.counters["gen_cpu_p99_us"] = gen.cpu.Quantile(0.99);
+  state.counters["gen_cpu_max_us"] = gen.cpu.Max();
+  state.counters["gen_wall_max_us"] = gen.wall.Max();
+  state.counters["steps"] = static_cast<double>(gen.cpu.us.size());
+  state.counters["max_df_gen_Hz"] = gen_df;
+  dlclose(g.handle);
+}
+BENCHMARK(BM_GeneratedAgainstLibraryEpisodes)->Arg(60)->Iterations(1)->Unit(benchmark::kSecond);
 
 }  // namespace
 
