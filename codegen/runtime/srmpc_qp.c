@@ -656,59 +656,58 @@ static double column_norm(const srmpc_qp* s, int j) { return dmax(s->p_col[j], s
  * the row's nonzero span is read: the entries outside it are exact zeros, which neither raise a
  * maximum nor change under scaling, so the result is the dense computation's. Two running
  * maxima break the dependency chain (a maximum is exact in any order). */
-static void measure_span(double* a, double* col, const double* d, double e, int j, int hi,
-                         int scale, double* r0_io, double* r1_io) {
-  double r0 = *r0_io, r1 = *r1_io;
-#ifdef SRMPC_SSE2
-  {
-    const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(e);
-    __m128d r = _mm_set_pd(r1, r0);
-    double rr[2];
-    for (; j + 1 < hi; j += 2) {
-      __m128d x = _mm_loadu_pd(a + j);
-      if (scale) {
-        x = _mm_mul_pd(_mm_mul_pd(ev, x), _mm_loadu_pd(d + j));
-        _mm_storeu_pd(a + j, x);
-      }
-      x = _mm_andnot_pd(sign, x);
-      _mm_storeu_pd(col + j, _mm_max_pd(_mm_loadu_pd(col + j), x));
-      r = _mm_max_pd(r, x);
-    }
-    _mm_storeu_pd(rr, r);
-    r0 = rr[0];
-    r1 = rr[1];
-  }
-#endif
-  for (; j + 1 < hi; j += 2) {
-    double v0, v1;
-    if (scale) {
-      a[j] = (e * a[j]) * d[j];
-      a[j + 1] = (e * a[j + 1]) * d[j + 1];
-    }
-    v0 = fabs(a[j]);
-    v1 = fabs(a[j + 1]);
-    col[j] = dmax(col[j], v0);
-    col[j + 1] = dmax(col[j + 1], v1);
-    r0 = dmax(r0, v0);
-    r1 = dmax(r1, v1);
-  }
-  if (j < hi) {
-    double v;
-    if (scale) a[j] = (e * a[j]) * d[j];
-    v = fabs(a[j]);
-    col[j] = dmax(col[j], v);
-    r0 = dmax(r0, v);
-  }
-  *r0_io = r0;
-  *r1_io = r1;
-}
-
 static void measure_row(srmpc_qp* s, int i, int scale) {
   double* a = s->As + i * s->ni;
+  double* col = s->a_col;
+  const double* d = s->sd;
   const double e = scale ? s->se[i] : 1.0;
   double r0 = 0.0, r1 = 0.0;
-  measure_span(a, s->a_col, s->sd, e, s->row_lo[i], s->row_hi[i], scale, &r0, &r1);
-  measure_span(a, s->a_col, s->sd, e, s->row_lo2[i], s->row_hi2[i], scale, &r0, &r1);
+  const int spans = s->ns > 0 ? 2 : 1; /* the hard QP has no slack columns */
+  int span;
+  for (span = 0; span < spans; ++span) { /* the user columns' span, then the slack columns' */
+    int j = span == 0 ? s->row_lo[i] : s->row_lo2[i];
+    const int hi = span == 0 ? s->row_hi[i] : s->row_hi2[i];
+#ifdef SRMPC_SSE2
+    if (j + 1 < hi) {
+      const __m128d sign = _mm_set1_pd(-0.0), ev = _mm_set1_pd(e);
+      __m128d r = _mm_set_pd(r1, r0);
+      double rr[2];
+      for (; j + 1 < hi; j += 2) {
+        __m128d x = _mm_loadu_pd(a + j);
+        if (scale) {
+          x = _mm_mul_pd(_mm_mul_pd(ev, x), _mm_loadu_pd(d + j));
+          _mm_storeu_pd(a + j, x);
+        }
+        x = _mm_andnot_pd(sign, x);
+        _mm_storeu_pd(col + j, _mm_max_pd(_mm_loadu_pd(col + j), x));
+        r = _mm_max_pd(r, x);
+      }
+      _mm_storeu_pd(rr, r);
+      r0 = rr[0];
+      r1 = rr[1];
+    }
+#endif
+    for (; j + 1 < hi; j += 2) {
+      double v0, v1;
+      if (scale) {
+        a[j] = (e * a[j]) * d[j];
+        a[j + 1] = (e * a[j + 1]) * d[j + 1];
+      }
+      v0 = fabs(a[j]);
+      v1 = fabs(a[j + 1]);
+      col[j] = dmax(col[j], v0);
+      col[j + 1] = dmax(col[j + 1], v1);
+      r0 = dmax(r0, v0);
+      r1 = dmax(r1, v1);
+    }
+    if (j < hi) {
+      double v;
+      if (scale) a[j] = (e * a[j]) * d[j];
+      v = fabs(a[j]);
+      col[j] = dmax(col[j], v);
+      r0 = dmax(r0, v);
+    }
+  }
   s->a_row[i] = dmax(r0, r1);
 }
 
@@ -823,8 +822,10 @@ static void build_matrices(srmpc_qp* s, const double* P, const double* A) {
     s->Ai[(m + 2 * k) * ni + n + k] = -1.0;
     s->Ai[(m + 2 * k + 1) * ni + n + k] = 1.0;
   }
-  s->p_active = 0; /* the leading block of Pi that holds its nonzeros */
-  for (i = 0; i < ni; ++i) {
+  /* The leading block of Pi that holds its nonzeros: the user's P, the slack block being zero
+   * (with no slacks the whole matrix, whatever zeros the user's P has). */
+  s->p_active = s->ns > 0 ? 0 : ni;
+  for (i = 0; i < ni && s->ns > 0; ++i) {
     for (j = 0; j < ni; ++j) {
       if (s->Pi[i * ni + j] != 0.0) s->p_active = i + 1 > s->p_active ? i + 1 : s->p_active;
       if (s->Pi[i * ni + j] != 0.0) s->p_active = j + 1 > s->p_active ? j + 1 : s->p_active;
