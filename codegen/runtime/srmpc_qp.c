@@ -711,6 +711,41 @@ static void measure_row(srmpc_qp* s, int i, int scale) {
   s->a_row[i] = dmax(r0, r1);
 }
 
+#ifdef SRMPC_SSE2
+/* The rows of the hard QP (as many columns as moves, a compile-time width) scaled and measured
+ * densely, the column maxima kept in registers across the rows: the zeros outside a row's span
+ * change nothing (see measure_row), so the result is measure_row's. */
+static void measure_rows_dense(srmpc_qp* s, int scale) {
+  enum { kPairs = SRMPC_NZ / 2 };
+  const __m128d sign = _mm_set1_pd(-0.0);
+  __m128d cm[SRMPC_NZ / 2], dd[SRMPC_NZ / 2];
+  int i, w;
+  for (w = 0; w < kPairs; ++w) {
+    cm[w] = _mm_setzero_pd();
+    dd[w] = _mm_loadu_pd(s->sd + 2 * w);
+  }
+  for (i = 0; i < s->mi; ++i) {
+    double* a = s->As + i * SRMPC_NZ;
+    const __m128d ev = _mm_set1_pd(s->se[i]);
+    __m128d r = _mm_setzero_pd();
+    double rr[2];
+    for (w = 0; w < kPairs; ++w) {
+      __m128d x = _mm_loadu_pd(a + 2 * w);
+      if (scale) {
+        x = _mm_mul_pd(_mm_mul_pd(ev, x), dd[w]);
+        _mm_storeu_pd(a + 2 * w, x);
+      }
+      x = _mm_andnot_pd(sign, x);
+      cm[w] = _mm_max_pd(cm[w], x);
+      r = _mm_max_pd(r, x);
+    }
+    _mm_storeu_pd(rr, r);
+    s->a_row[i] = dmax(rr[0], rr[1]);
+  }
+  for (w = 0; w < kPairs; ++w) _mm_storeu_pd(s->a_col + 2 * w, cm[w]);
+}
+#endif
+
 /* P's column norms (the scaled P is symmetric only up to rounding: columns, as the library),
  * then A's rows, scaled first when asked. */
 static void measure_all(srmpc_qp* s, int scale) {
@@ -725,6 +760,12 @@ static void measure_all(srmpc_qp* s, int scale) {
     }
     for (j = 0; j < pa; ++j) s->p_col[j] = dmax(s->p_col[j], fabs(p[j]));
   }
+#ifdef SRMPC_SSE2
+  if (s->ns == 0 && n == SRMPC_NZ) { /* the hard QP: every row dense at the fixed width */
+    measure_rows_dense(s, scale);
+    return;
+  }
+#endif
   for (i = 0; i < m; ++i) measure_row(s, i, scale);
 }
 
