@@ -32,9 +32,21 @@ static double norm_inf(const double* v, int n) {
   return m;
 }
 
+/* Every entry finite. With SSE2 two at a time: x - x == 0 holds exactly for a finite x (inf and
+ * NaN give NaN), the same answer as isfinite. */
 static int all_finite(const double* v, int n) {
-  int i;
-  for (i = 0; i < n; ++i) {
+  int i = 0;
+#ifdef SRMPC_SSE2
+  {
+    __m128d ok = _mm_castsi128_pd(_mm_set1_epi32(-1));
+    for (; i + 1 < n; i += 2) {
+      const __m128d x = _mm_loadu_pd(v + i);
+      ok = _mm_and_pd(ok, _mm_cmpeq_pd(_mm_sub_pd(x, x), _mm_setzero_pd()));
+    }
+    if (_mm_movemask_pd(ok) != 3) return 0;
+  }
+#endif
+  for (; i < n; ++i) {
     if (!isfinite(v[i])) return 0;
   }
   return 1;
@@ -712,21 +724,23 @@ static void measure_row(srmpc_qp* s, int i, int scale) {
 }
 
 #ifdef SRMPC_SSE2
-/* The rows of the hard QP (as many columns as moves, a compile-time width) scaled and measured
- * densely, the column maxima kept in registers across the rows: the zeros outside a row's span
- * change nothing (see measure_row), so the result is measure_row's. */
-static void measure_rows_dense(srmpc_qp* s, int scale) {
+/* Rows of the fixed width SRMPC_NZ (the hard QP's A, and its P) scaled by e[i] on the left and
+ * sd on the right and measured densely, the column maxima kept in registers across the rows
+ * (into col), the row maxima into row (when not null): the zeros outside a row's span change
+ * nothing (see measure_row), so the result is the span-wise scalar code's. */
+static void measure_rows_dense(double* rows, int count, const double* e, const double* sd,
+                               int scale, double* col, double* row) {
   enum { kPairs = SRMPC_NZ / 2 };
   const __m128d sign = _mm_set1_pd(-0.0);
   __m128d cm[SRMPC_NZ / 2], dd[SRMPC_NZ / 2];
   int i, w;
   for (w = 0; w < kPairs; ++w) {
     cm[w] = _mm_setzero_pd();
-    dd[w] = _mm_loadu_pd(s->sd + 2 * w);
+    dd[w] = _mm_loadu_pd(sd + 2 * w);
   }
-  for (i = 0; i < s->mi; ++i) {
-    double* a = s->As + i * SRMPC_NZ;
-    const __m128d ev = _mm_set1_pd(s->se[i]);
+  for (i = 0; i < count; ++i) {
+    double* a = rows + i * SRMPC_NZ;
+    const __m128d ev = _mm_set1_pd(e[i]);
     __m128d r = _mm_setzero_pd();
     double rr[2];
     for (w = 0; w < kPairs; ++w) {
@@ -739,10 +753,12 @@ static void measure_rows_dense(srmpc_qp* s, int scale) {
       cm[w] = _mm_max_pd(cm[w], x);
       r = _mm_max_pd(r, x);
     }
-    _mm_storeu_pd(rr, r);
-    s->a_row[i] = dmax(rr[0], rr[1]);
+    if (row) {
+      _mm_storeu_pd(rr, r);
+      row[i] = dmax(rr[0], rr[1]);
+    }
   }
-  for (w = 0; w < kPairs; ++w) _mm_storeu_pd(s->a_col + 2 * w, cm[w]);
+  for (w = 0; w < kPairs; ++w) _mm_storeu_pd(col + 2 * w, cm[w]);
 }
 #endif
 
@@ -752,6 +768,13 @@ static void measure_all(srmpc_qp* s, int scale) {
   const int n = s->ni, m = s->mi;
   int i, j;
   const int pa = s->p_active; /* P is zero outside its leading pa x pa block */
+#ifdef SRMPC_SSE2
+  if (s->ns == 0 && n == SRMPC_NZ && pa == n) { /* the hard QP: dense at the fixed width */
+    measure_rows_dense(s->Ps, n, s->sd, s->sd, scale, s->p_col, 0);
+    measure_rows_dense(s->As, m, s->se, s->sd, scale, s->a_col, s->a_row);
+    return;
+  }
+#endif
   for (j = 0; j < n; ++j) s->a_col[j] = s->p_col[j] = 0.0;
   for (i = 0; i < pa; ++i) {
     double* p = s->Ps + i * n;
@@ -760,12 +783,7 @@ static void measure_all(srmpc_qp* s, int scale) {
     }
     for (j = 0; j < pa; ++j) s->p_col[j] = dmax(s->p_col[j], fabs(p[j]));
   }
-#ifdef SRMPC_SSE2
-  if (s->ns == 0 && n == SRMPC_NZ) { /* the hard QP: every row dense at the fixed width */
-    measure_rows_dense(s, scale);
-    return;
-  }
-#endif
+
   for (i = 0; i < m; ++i) measure_row(s, i, scale);
 }
 

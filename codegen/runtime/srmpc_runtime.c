@@ -8,6 +8,11 @@
 
 #include "srmpc_qp.h"
 
+#if defined(__SSE2__) && !defined(SRMPC_NO_SIMD)
+#include <emmintrin.h>
+#define SRMPC_SSE2 1
+#endif
+
 #define NM SRMPC_NUM_MODELS
 #define NP SRMPC_NP
 #define NC SRMPC_NC
@@ -191,9 +196,21 @@ static void envelope_rows(srmpc_ctrl* c, int p, int with_derivatives, srmpc_eval
   }
 }
 
+/* Every entry finite. With SSE2 two at a time: x - x == 0 holds exactly for a finite x (inf and
+ * NaN give NaN), the same answer as isfinite. */
 static int all_finite(const double* v, int n) {
-  int i;
-  for (i = 0; i < n; ++i) {
+  int i = 0;
+#ifdef SRMPC_SSE2
+  {
+    __m128d ok = _mm_castsi128_pd(_mm_set1_epi32(-1));
+    for (; i + 1 < n; i += 2) {
+      const __m128d x = _mm_loadu_pd(v + i);
+      ok = _mm_and_pd(ok, _mm_cmpeq_pd(_mm_sub_pd(x, x), _mm_setzero_pd()));
+    }
+    if (_mm_movemask_pd(ok) != 3) return 0;
+  }
+#endif
+  for (; i < n; ++i) {
     if (!isfinite(v[i])) return 0;
   }
   return 1;
