@@ -16,7 +16,9 @@
 #include <sstream>
 
 #include "common/test_util.h"
+#include "narx/runtime_test_util.h"
 #include "srmpc/codegen/codegen.h"
+#include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
 #include "srmpc/common/format.h"
 #include "srmpc/esp_model/envelope.h"
@@ -83,9 +85,10 @@ int StatusCode(const std::string& s) {
 // `plant` (the nominal plant, or a robustness episode's perturbed one with its setup).
 LibraryRun RunLibrary(const rnmpc::ScenarioSpec& spec, const esp::Model& plant,
                       const rnmpc::ControllerConfig& config, const rnmpc::NmpcOptions& options,
-                      const rnmpc::PlantSetup& setup = {}) {
+                      const rnmpc::PlantSetup& setup = {},
+                      const fs::path& manifest_path = kManifest) {
   const esp::Model nominal;
-  const narx::ModelsManifest manifest = narx::ReadManifest(kManifest);
+  const narx::ModelsManifest manifest = narx::ReadManifest(manifest_path);
   rnmpc::Controller c = rnmpc::MakeController(nominal, spec, config, &manifest, options);
   rnmpc::ClosedLoopCallbacks cb;
   cb.schedule_nominal = c.schedule_nominal;
@@ -120,8 +123,8 @@ LibraryRun RunLibrary(const std::string& scenario, const rnmpc::ControllerConfig
 // Generates the package into dir/pkg and builds the driver with `cc` (a compiler, possibly with
 // extra flags); returns the binary.
 fs::path BuildReplay(const codegen::CodegenOptions& options, const fs::path& dir,
-                     const std::string& cc) {
-  const narx::ModelsManifest manifest = narx::ReadManifest(kManifest);
+                     const std::string& cc, const fs::path& manifest_path = kManifest) {
+  const narx::ModelsManifest manifest = narx::ReadManifest(manifest_path);
   const codegen::GeneratedPackage p = codegen::GenerateController(esp::Model(), manifest, options);
   const fs::path pkg = dir / "pkg";
   codegen::WritePackage(p, pkg);
@@ -309,6 +312,81 @@ TEST(CodegenEquivalence, RnmpcMzReplaysRobustnessEpisodes) {
   }
   std::printf("[codegen] episodes: %d elastic QPs, %d backtracks, %d non-converged steps\n",
               elastic, backtracks, non_converged);
+}
+
+// A pair whose H model cannot be evaluated once Zc exceeds 0.30 (an exact 0 times the square
+// root of 0.30 - Zc, in scaled units, added to an incremental model with the plant's gains at
+// SP1): scenario 2 asks for Zc 0.36, so the controller meets failed evaluations, rejected
+// trial steps and the safe fallback. The generated controller must take the same paths.
+TEST(CodegenEquivalence, FailedEvaluationsAndFallbacksReplay) {
+  if (!Have("cc")) GTEST_SKIP() << "no C compiler (cc) on PATH";
+  namespace nt = srmpc::narx::test;
+  test::TempDir dir;
+  const nt::ScaleMap scales = {
+      {"H", {69.1, 32.2}}, {"qc", {2.2, 0.7}}, {"f", {45.6, 9.2}}, {"zc", {0.35, 0.144}}};
+  const esp::Model model;
+  const esp::Inputs u1 = esp::SolveInverse(model, 38.0, 1.2).u;
+  nlohmann::json pairs = nlohmann::json::object();
+  for (int o = 0; o < 2; ++o) {
+    const std::string y = o == 0 ? "H" : "qc";
+    double g[2];
+    for (int j = 0; j < 2; ++j) {  // the plant's steady-state gains (central differences)
+      const double h = j == 0 ? 0.05 : 0.001;
+      esp::Inputs up = u1, um = u1;
+      (j == 0 ? up.f_Hz : up.zc) += h;
+      (j == 0 ? um.f_Hz : um.zc) -= h;
+      const auto sp = esp::SolveSteadyState(model, up), sm = esp::SolveSteadyState(model, um);
+      g[j] = ((o == 0 ? sp.y.H_m : sp.y.qc_m3h) - (o == 0 ? sm.y.H_m : sm.y.qc_m3h)) / (2 * h);
+    }
+    const double sy = scales.at(y).second, sf = 9.2, sz = 0.144;
+    sr::Expression e =
+        nt::Add(nt::Add(nt::V(0), nt::Mul(nt::C(g[0] * sf / sy), nt::Sub(nt::V(1), nt::V(2)))),
+                nt::Mul(nt::C(g[1] * sz / sy), nt::Sub(nt::V(3), nt::V(4))));
+    if (o == 0) {
+      const double zc_limit = (0.30 - 0.35) / 0.144;
+      e = nt::Add(
+          e, nt::Mul(nt::C(0.0), sr::MakeUnary(sr::Op::kSqrt, nt::Sub(nt::C(zc_limit), nt::V(3)))));
+    }
+    const std::vector<std::string> features = {y + "_t1", "f_t0", "f_t1", "zc_t0", "zc_t1"};
+    sr::WriteFront(
+        dir / ("a_" + y + ".json"),
+        nt::MakeFront(features, y + "_t0", nt::DatasetJson(y, {y}, {"f", "zc"}, scales), {e}));
+  }
+  pairs["a"] = {{"H", {{"front", "a_H.json"}}}, {"qc", {{"front", "a_qc.json"}}}};
+  const nlohmann::json manifest = {{"schema", "srmpc.models_manifest"},
+                                   {"schema_version", 1},
+                                   {"inputs", {"f", "zc"}},
+                                   {"outputs", {"H", "qc"}},
+                                   {"pairs", pairs},
+                                   {"controllers", {{"NMPC_SRM", {{"nominal", "a"}}}}}};
+  WriteFileAtomically(dir / "manifest.json", manifest.dump(2));
+  codegen::CodegenOptions options;
+  options.controller = Config(ControllerKind::kNmpcSrm);
+  const fs::path bin = BuildReplay(options, dir.path(), "cc", dir / "manifest.json");
+  // Scenario 2 from SP1, and from Zc 0.32 where not even the zero move can be predicted.
+  int fallbacks = 0, failed = 0, backtracks = 0;
+  for (const bool start_above : {false, true}) {
+    rnmpc::ScenarioSpec spec = rnmpc::ScenarioSpec::Builtin("2");
+    if (start_above) {
+      spec.initial_inputs = esp::Inputs{40.0, 0.32};
+      spec.samples = 130;
+    }
+    const LibraryRun run = RunLibrary(spec, model, options.controller, rnmpc::NmpcOptions(), {},
+                                      dir / "manifest.json");
+    const ReplayResult r = Replay(bin, "tight", run, dir.path());
+    ExpectMatches(r, run,
+                  std::string("NMPC_SRM with a model undefined above Zc 0.30, scenario 2") +
+                      (start_above ? " from Zc 0.32" : ""));
+    for (std::size_t k = 0; k < run.codes.size(); ++k) {
+      fallbacks += run.fallbacks[k];
+      failed += run.codes[k] == 6 ? 1 : 0;
+    }
+    backtracks += r.backtracks;
+  }
+  std::printf("[codegen] library: %d fallbacks, %d prediction_failed steps; %d backtracks\n",
+              fallbacks, failed, backtracks);
+  EXPECT_GT(fallbacks, 0) << "the runs no longer reach the safe fallback";
+  EXPECT_GT(backtracks, 0) << "the runs no longer reach the line search's backtracking";
 }
 
 // The generated objects reference only libm (and the compiler's memset/memcpy): no allocation,
