@@ -244,8 +244,8 @@ TEST(CodegenEquivalence, CorrectedConstraintFormsReplay) {
 
 // Starts outside the tight band (60 Hz with the choke nearly shut: H above k_dt q^2 and H_max):
 // the rate limits keep the first predictions outside, the linearized envelope is infeasible
-// and the SQP runs elastic QPs (the QP's proximal loop). (No run of these tests backtracks: every
-// accepted step is the full one.)
+// and the SQP runs elastic QPs (the QP's proximal loop). (Their accepted steps are all full
+// ones; FailedEvaluationsAndFallbacksReplay covers the backtracking.)
 TEST(CodegenEquivalence, StartsOutsideTheBandReplayElasticMode) {
   if (!Have("cc")) GTEST_SKIP() << "no C compiler (cc) on PATH";
   int elastic = 0, backtracks = 0;
