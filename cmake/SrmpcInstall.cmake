@@ -3,8 +3,8 @@
 # results::FindPlotScript looks for them (P/share/srmpc/plots/), the shipped models
 # (P/share/srmpc/models/, found by the program through FindManifest), the Python package
 # (python/CMakeLists.txt) and the CMake package: find_package(srmpc CONFIG) gives srmpc::common,
-# srmpc::esp_model, srmpc::qp, srmpc::nlp, srmpc::sr_engine, srmpc::mpi, srmpc::narx, srmpc::rnmpc and
-# srmpc::results.
+# srmpc::esp_model, srmpc::qp, srmpc::nlp, srmpc::sr_engine, srmpc::mpi, srmpc::narx, srmpc::rnmpc,
+# srmpc::codegen and srmpc::results.
 include(CMakePackageConfigHelpers)
 
 set(SRMPC_INSTALL_CMAKEDIR ${CMAKE_INSTALL_LIBDIR}/cmake/srmpc CACHE STRING
