@@ -83,7 +83,8 @@ typedef struct {
   double f;
   double c[SRMPC_NLP_ROWS_MAX];
   double grad[SRMPC_NZ];
-  double jac[SRMPC_NLP_ROWS_MAX * SRMPC_NZ]; /* row-major */
+  /* the QP's rows, row-major: the moves' bounds (identity), then the NLP's Jacobian */
+  double A[(SRMPC_NZ + SRMPC_NLP_ROWS_MAX) * SRMPC_NZ];
 } srmpc_eval;
 
 typedef struct srmpc_ctrl {
@@ -115,7 +116,6 @@ typedef struct srmpc_ctrl {
   double x[SRMPC_NZ], x_try[SRMPC_NZ], best_x[SRMPC_NZ], d[SRMPC_NZ];
   double xl[SRMPC_NZ], xu[SRMPC_NZ], cl[SRMPC_NLP_ROWS_MAX], cu[SRMPC_NLP_ROWS_MAX];
   double qP[SRMPC_NZ * SRMPC_NZ], qq[SRMPC_NZ];
-  double qA[(SRMPC_NZ + SRMPC_NLP_ROWS_MAX) * SRMPC_NZ];
   double ql[SRMPC_NZ + SRMPC_NLP_ROWS_MAX], qu[SRMPC_NZ + SRMPC_NLP_ROWS_MAX];
   int hard_m, elastic_m;
   srmpc_qp hard, elastic;

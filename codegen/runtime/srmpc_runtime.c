@@ -177,6 +177,7 @@ static void blocked_sensitivity(srmpc_ctrl* c, int p) {
 
 /* The envelope rows of model p (values, and Jacobian rows when asked). */
 static void envelope_rows(srmpc_ctrl* c, int p, int with_derivatives, srmpc_eval* ev) {
+  double* jac = ev->A + NZ * NZ;
   double e[2];
   int j, k, i;
   const int constrained = srmpc_cfg.constrained[p];
@@ -189,9 +190,9 @@ static void envelope_rows(srmpc_ctrl* c, int p, int with_derivatives, srmpc_eval
     if (!with_derivatives || !constrained) continue;
     for (i = 0; i < NZ; ++i) {
       const double gH = c->G[p][2 * j][i], gq = c->G[p][2 * j + 1][i];
-      ev->jac[env_row(c, p, j, 0) * NZ + i] = gH - 2 * c->k_ut * qc * gq;
-      ev->jac[env_row(c, p, j, 1) * NZ + i] = 2 * c->k_dt * qc * gq - gH;
-      if (c->rows_per_step == 3) ev->jac[env_row(c, p, j, 2) * NZ + i] = -gH;
+      jac[env_row(c, p, j, 0) * NZ + i] = gH - 2 * c->k_ut * qc * gq;
+      jac[env_row(c, p, j, 1) * NZ + i] = 2 * c->k_dt * qc * gq - gH;
+      if (c->rows_per_step == 3) jac[env_row(c, p, j, 2) * NZ + i] = -gH;
     }
   }
 }
@@ -223,10 +224,12 @@ static int evaluate(srmpc_ctrl* c, const double* z, int with_derivatives, srmpc_
   int p, j, i;
   inputs_of(c, z, flat);
   for (i = 0; i < NZ; ++i) ev->c[i] = flat[i];
-  if (with_derivatives) {
-    for (i = 0; i < m * NZ; ++i) ev->jac[i] = 0.0;
+  if (with_derivatives) { /* the QP's bound rows (identity), then the Jacobian */
+    double* jac = ev->A + NZ * NZ;
+    for (i = 0; i < NZ * NZ; ++i) ev->A[i] = (i / NZ) == (i % NZ) ? 1.0 : 0.0;
+    for (i = 0; i < m * NZ; ++i) jac[i] = 0.0;
     for (j = 0; j < NZ; ++j) {
-      for (i = 0; i <= j; ++i) ev->jac[j * NZ + i] = (i % 2) == (j % 2) ? 1.0 : 0.0;
+      for (i = 0; i <= j; ++i) jac[j * NZ + i] = (i % 2) == (j % 2) ? 1.0 : 0.0;
     }
   }
   for (p = 0; p < NM; ++p) {
@@ -260,7 +263,7 @@ static int evaluate(srmpc_ctrl* c, const double* z, int with_derivatives, srmpc_
     }
   }
   if (!isfinite(ev->f) || !all_finite(ev->c, m)) return 0;
-  return !with_derivatives || (all_finite(ev->grad, NZ) && all_finite(ev->jac, m * NZ));
+  return !with_derivatives || (all_finite(ev->grad, NZ) && all_finite(ev->A + NZ * NZ, m * NZ));
 }
 
 /* The Gauss-Newton Hessian 2 (G'Wy G + Wu) of the nominal, times the QP's objective scale. */
@@ -368,7 +371,6 @@ static srmpc_qp* solve_subproblem(srmpc_ctrl* c, sqp_run* run) {
   int i, st, soft[SRMPC_ENV_ROWS_MAX];
   qp_hessian(c);
   for (i = 0; i < NZ; ++i) c->qq[i] = sc * ev->grad[i];
-  for (i = 0; i < m * NZ; ++i) c->qA[NZ * NZ + i] = ev->jac[i];
   for (i = 0; i < NZ; ++i) {
     c->ql[i] = c->xl[i] - c->x[i];
     c->qu[i] = c->xu[i] - c->x[i];
@@ -379,10 +381,10 @@ static srmpc_qp* solve_subproblem(srmpc_ctrl* c, sqp_run* run) {
   }
   run->elastic = 0;
   if (c->hard_m != m) {
-    srmpc_qp_setup(&c->hard, NZ, rows, c->qP, c->qq, c->qA, c->ql, c->qu, 1e5, 0, 0);
+    srmpc_qp_setup(&c->hard, NZ, rows, c->qP, c->qq, ev->A, c->ql, c->qu, 1e5, 0, 0);
     c->hard_m = m;
   } else {
-    srmpc_qp_update_matrices(&c->hard, c->qP, c->qA);
+    srmpc_qp_update_matrices(&c->hard, c->qP, ev->A);
     srmpc_qp_update_vectors(&c->hard, c->qq, c->ql, c->qu);
   }
   st = srmpc_qp_solve(&c->hard);
@@ -392,11 +394,11 @@ static srmpc_qp* solve_subproblem(srmpc_ctrl* c, sqp_run* run) {
   }
   for (i = 0; i < c->m_env; ++i) soft[i] = 2 * NZ + i;
   if (c->elastic_m != m) {
-    srmpc_qp_setup(&c->elastic, NZ, rows, c->qP, c->qq, c->qA, c->ql, c->qu,
+    srmpc_qp_setup(&c->elastic, NZ, rows, c->qP, c->qq, ev->A, c->ql, c->qu,
                    srmpc_cfg.elastic_weight * sc, soft, c->m_env);
     c->elastic_m = m;
   } else {
-    srmpc_qp_update_matrices(&c->elastic, c->qP, c->qA);
+    srmpc_qp_update_matrices(&c->elastic, c->qP, ev->A);
     srmpc_qp_update_vectors(&c->elastic, c->qq, c->ql, c->qu);
   }
   st = srmpc_qp_solve(&c->elastic);
@@ -504,7 +506,6 @@ static void sqp_solve(srmpc_ctrl* c, sqp_run* run) {
   run->status = SQP_ITERATION_LIMIT;
   run->iterations = run->qp_iterations = run->have_best = 0;
   set_bounds(c);
-  for (i = 0; i < NZ * NZ; ++i) c->qA[i] = (i / NZ) == (i % NZ) ? 1.0 : 0.0;
   if (!evaluate(c, c->x, 1, &c->ev[c->ev_cur])) {
     run->status = SQP_EVALUATION_FAILED;
     return;
