@@ -57,6 +57,7 @@ add_subdirectory(mpi)
 add_subdirectory(narx)
 add_subdirectory(rnmpc)
 add_subdirectory(selection)
+add_subdirectory(codegen)
 add_subdirectory(results)
 
 add_subdirectory(apps)

@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "srmpc/codegen/codegen.h"
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/parameters.h"
 #include "srmpc/esp_model/plant.h"
@@ -54,7 +55,7 @@ using OptionsTypes = ::testing::Types<
     rnmpc::OffsetFreeFilterOptions, selection::ManifestBuildOptions, rnmpc::CampaignConfig,
     selection::FrontCoverOptions, selection::SelectNominalOptions, rnmpc::ControllerTuning,
     rnmpc::SqpOptions, rnmpc::NmpcOptions, rnmpc::KalmanFilterOptions, rnmpc::BackoffTable,
-    selection::CalibrationOptions, selection::RiskCurveOptions, results::ReportOptions,
+    selection::CalibrationOptions, codegen::CodegenOptions, selection::RiskCurveOptions, results::ReportOptions,
     results::BenchSuiteOptions>;
 TYPED_TEST_SUITE(DefaultOptions, OptionsTypes);
 
