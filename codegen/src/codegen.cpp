@@ -105,6 +105,15 @@ bool CodegenOptions::IsValid(std::string* error) const {
   if (nmpc.solver != rnmpc::NlpSolver::kSqp) {
     return Fail(error, "codegen.solver: only the SQP is generated (not ipopt)");
   }
+  if (nmpc.tuning.offset_filter != rnmpc::OffsetFilterKind::kPaper) {
+    return Fail(error,
+                "codegen.tuning.offset_filter: only the paper's filter is generated (not kalman)");
+  }
+  if (!nmpc.backoff_table.empty()) {
+    return Fail(error,
+                "codegen.backoff_table: per-step back-off tables are not generated (only the "
+                "scalar envelope_backoff_m)");
+  }
   if (!nmpc.sqp.qp.warm_start) {
     return Fail(error, "codegen.sqp.qp.warm_start: must be true (the generated QP warm-starts)");
   }
@@ -136,6 +145,11 @@ GeneratedPackage GenerateController(const esp::Model& plant_model,
                                     const CodegenOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw Error(error);
+  if (!manifest.controller_options.is_null()) {
+    throw Error(manifest.source +
+                ": controller_options (the estimator and back-off table of srmpc calibrate) is "
+                "not implemented by srmpc codegen; refusing rather than dropping it");
+  }
   std::vector<ModelChoice> choices;
   if (options.controller.kind == ControllerKind::kRnmpcMz) {
     MultiZoneModels(manifest, options, &choices);

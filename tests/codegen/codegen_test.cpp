@@ -524,6 +524,27 @@ TEST(CodegenRefusals, NmpcMmAndUnimplementedOptionsAreNamed) {
               codegen::CheckManifestEntryKeys(j, "RNMPC_MZ", "m.json");
             }).find("controllers.RNMPC_MZ.offset_filter"),
             std::string::npos);
+  // A calibrated manifest (its estimator and back-off table) is refused, not dropped; so are
+  // the same options set directly.
+  narx::ModelsManifest calibrated = manifest;
+  calibrated.controller_options = {{"offset_filter", "kalman"}};
+  o = codegen::CodegenOptions();
+  o.controller = Config(ControllerKind::kRnmpcMz);
+  EXPECT_NE(test::ErrorMessage([&] {
+              codegen::GenerateController(esp::Model(), calibrated, o);
+            }).find("controller_options"),
+            std::string::npos);
+  o.nmpc.tuning.offset_filter = rnmpc::OffsetFilterKind::kKalman;
+  EXPECT_NE(test::ErrorMessage([&] {
+              codegen::GenerateController(esp::Model(), manifest, o);
+            }).find("offset_filter"),
+            std::string::npos);
+  o.nmpc.tuning.offset_filter = rnmpc::OffsetFilterKind::kPaper;
+  o.nmpc.backoff_table.meters[0] = {1.0};
+  EXPECT_NE(test::ErrorMessage([&] {
+              codegen::GenerateController(esp::Model(), manifest, o);
+            }).find("backoff_table"),
+            std::string::npos);
 }
 
 TEST(CodegenCli, WritesThePackageAndRefusesNmpcMmWithExitOne) {
