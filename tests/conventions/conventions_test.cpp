@@ -55,8 +55,8 @@ using OptionsTypes = ::testing::Types<
     rnmpc::OffsetFreeFilterOptions, selection::ManifestBuildOptions, rnmpc::CampaignConfig,
     selection::FrontCoverOptions, selection::SelectNominalOptions, rnmpc::ControllerTuning,
     rnmpc::SqpOptions, rnmpc::NmpcOptions, rnmpc::KalmanFilterOptions, rnmpc::BackoffTable,
-    selection::CalibrationOptions, codegen::CodegenOptions, selection::RiskCurveOptions, results::ReportOptions,
-    results::BenchSuiteOptions>;
+    selection::CalibrationOptions, codegen::CodegenOptions, selection::RiskCurveOptions,
+    results::ReportOptions, results::BenchSuiteOptions>;
 TYPED_TEST_SUITE(DefaultOptions, OptionsTypes);
 
 TYPED_TEST(DefaultOptions, AreValid) {
