@@ -87,6 +87,8 @@ th { background: #eef1f5; text-align: left; font-weight: 600; }
 td { text-align: right; font-variant-numeric: tabular-nums; }
 td.text { text-align: left; }
 tr.bad td { background: #fde2e2; }
+table.verdict td.bad { background: #f8c9c9; font-weight: 600; }
+table.verdict td.ok { background: #e3f4e3; }
 figure { margin: 1em 0; }
 figure img { max-width: 100%; border: 1px solid #ddd; }
 figcaption { color: #555; font-size: 0.9em; }
@@ -282,6 +284,28 @@ void ComparisonTable(std::ostringstream& h, const std::vector<const RunReport*>&
   h << "</table>\n";
 }
 
+// The verdict, first on the page: one row per run (scenario x controller) with what decides
+// it — violations, worst violation, least margin, IAE, mean and p99 solve time — and the
+// violation cells coloured where the controller left the envelope.
+void VerdictTable(std::ostringstream& h, const std::vector<RunReport>& runs) {
+  h << "<table class=\"verdict\">\n<tr><th>scenario</th><th>controller</th><th>form</th>"
+       "<th>violation samples</th><th>worst violation [m]</th><th>min margin [m]</th>"
+       "<th>IAE H</th><th>IAE q_c</th><th>mean [ms]</th><th>p99 [ms]</th></tr>\n";
+  for (const auto& r : runs) {
+    const bool bad = r.metrics.violation_samples > 0;
+    const char* cls = bad ? " class=\"bad\"" : " class=\"ok\"";
+    h << "<tr><td class=\"text\"><a href=\"#scenario-" << HtmlEscape(r.scenario) << "\">"
+      << HtmlEscape(r.scenario) << "</a></td><td class=\"text\">" << HtmlEscape(RunLabel(r))
+      << "</td><td class=\"text\">" << HtmlEscape(r.constraint_correction) << "</td><td" << cls
+      << ">" << r.metrics.violation_samples << "</td><td" << cls << ">"
+      << Metres(r.metrics.worst_violation_m) << "</td><td>" << Metres(r.metrics.min_margin_m)
+      << "</td><td>" << Iae(SumIae(r, 0)) << "</td><td>" << Iae(SumIae(r, 1)) << "</td><td>"
+      << Ms(r.metrics.solve_time_mean_ms) << "</td><td>" << Ms(r.metrics.solve_time_p99_ms)
+      << "</td></tr>\n";
+  }
+  h << "</table>\n";
+}
+
 void SegmentTable(std::ostringstream& h, const std::vector<const RunReport*>& runs) {
   // Two runs of one controller (e.g. two tunings) are told apart by their folder.
   auto label = [&](const RunReport& r) {
@@ -471,6 +495,8 @@ std::string RenderReportHtml(const std::vector<RunReport>& runs,
     << HtmlEscape(title) << "</h1>\n<p class=\"meta\">" << runs.size() << " run(s) under <code>"
     << HtmlEscape(root_label) << "</code> in " << groups.size() << " scenario(s); written by "
     << HtmlEscape(kProducer) << ".</p>\n";
+  h << "<h2 id=\"verdict\">Verdict</h2>\n";
+  VerdictTable(h, runs);
   for (const auto& n : notes) h << "<div class=\"note\">" << HtmlEscape(n) << "</div>\n";
   for (const auto& g : groups) {
     std::vector<const RunReport*> members;

@@ -408,6 +408,19 @@ TEST(RnmpcReport, EmbedsTheFiguresWhenMatplotlibIsAvailable) {
             (json{"NMPC_MM", "RNMPC_MZ [1,2]"}));  // the report's order, both runs overlaid
   ExpectSelfContained(html);
   EXPECT_NE(r.out.find("4 figure(s)"), std::string::npos) << r.out;
+  // The verdict table opens the page: before every figure and every other table, one row per
+  // run (three folders) after its header row.
+  const auto verdict = html.find("<table class=\"verdict\">");
+  ASSERT_NE(verdict, std::string::npos);
+  EXPECT_LT(verdict, html.find("<figure"));
+  EXPECT_LT(verdict, html.find("<table class=\"comparison\">"));
+  EXPECT_EQ(html.find("<table"), verdict);
+  const std::string table = html.substr(verdict, html.find("</table>", verdict) - verdict);
+  std::size_t rows = 0;
+  for (auto at = table.find("<tr>"); at != std::string::npos; at = table.find("<tr>", at + 1)) {
+    ++rows;
+  }
+  EXPECT_EQ(rows, 4u);
 }
 
 // A run whose samples.csv carries constraint traces (H_pred_<model>, qc_pred_<model>, empty at
