@@ -8,4 +8,5 @@ srmpc_add_library(rnmpc
           src/run_files.cpp src/nmpc_problem.cpp
           src/sr_predictor.cpp src/controllers.cpp src/select_nominal.cpp
           src/ensemble_cover.cpp src/manifest_build.cpp src/robustness.cpp
+          src/study_folder.cpp
   DEPS srmpc::nlp srmpc::esp_model srmpc::narx srmpc::qp srmpc::common Eigen3::Eigen nlohmann_json::nlohmann_json)

@@ -10,7 +10,8 @@ seconds="${1:-30}"
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(fuzz_csv fuzz_infix fuzz_front_json fuzz_manifest_json fuzz_qp_json fuzz_scenario_json)
+  targets=(fuzz_csv fuzz_infix fuzz_front_json fuzz_manifest_json fuzz_qp_json fuzz_scenario_json
+           fuzz_dataset_json fuzz_campaign_json fuzz_checkpoint_json fuzz_study_json)
 fi
 scripts/install_deps.sh
 scripts/build.sh fuzz "${targets[@]}"

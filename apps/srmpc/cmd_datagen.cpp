@@ -1,5 +1,6 @@
 // srmpc datagen: simulate Latin-hypercube excitation campaigns on the ESP plant and write their
 // time series (DIR/<campaign>/campaign.csv + campaign.json). See docs/narx.md.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -63,8 +64,12 @@ int Run(int argc, char** argv) {
       names = srmpc::narx::DefaultCampaignNames();
     } else {
       names = {campaign};
+      const auto known = srmpc::narx::DefaultCampaignNames();
+      if (std::find(known.begin(), known.end(), campaign) == known.end()) {
+        srmpc::cli::UsageError("--campaign: unknown campaign '" + campaign +
+                               "' (single, zone1..zone4 or all)");
+      }
     }
-    if (threads < 0) throw Error("--threads must be >= 0");
     srmpc::cli::OutputGuard guard;
     guard.OutputFolder("--out", out);
     // --perturb: the plant the data come from, and its pressures (the offsets shift the nominal
@@ -112,7 +117,8 @@ int Run(int argc, char** argv) {
       if (disturbances == "slow") {
         o.disturbances.mode = srmpc::narx::DisturbanceMode::kSlowRandom;
       } else if (disturbances != "nominal") {
-        throw Error("--disturbances: expected nominal or slow, got '" + disturbances + "'");
+        srmpc::cli::UsageError("--disturbances: expected nominal or slow, got '" + disturbances +
+                               "'");
       }
       o.disturbances.period_samples = period;
       o.disturbances.nominal = perturbation.Apply(o.disturbances.nominal);

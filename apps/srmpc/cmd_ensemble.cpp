@@ -128,11 +128,14 @@ int SelectFromFronts(const po::variables_map& vm) {
   o.min_complexity = vm["min-complexity"].as<int>();
   std::string error;
   if (!o.IsValid(&error)) {
-    std::fprintf(stderr, "srmpc ensemble select: %s\n", error.c_str());
+    std::fprintf(stderr, "srmpc ensemble select: %s (see srmpc ensemble select --help)\n",
+                 error.c_str());
     return kExitUsage;
   }
   if (!vm.count("validation") || !vm.count("out")) {
-    std::fprintf(stderr, "srmpc ensemble select: --fronts needs --validation and --out\n");
+    std::fprintf(stderr,
+                 "srmpc ensemble select: --fronts needs --validation and --out (see srmpc ensemble "
+                 "select --help)\n");
     return kExitUsage;
   }
   const std::filesystem::path base_file =
@@ -226,7 +229,8 @@ int Select(int argc, char** argv) {
   if (vm.count("fronts") == vm.count("campaign")) {
     std::fprintf(
         stderr,
-        "srmpc ensemble select: give either --fronts (with --validation, --out) or --campaign\n");
+        "srmpc ensemble select: give either --fronts (with --validation, --out) or --campaign "
+        "(see srmpc ensemble select --help)\n");
     return kExitUsage;
   }
   return RunGuarded(

@@ -41,10 +41,10 @@ int Envelope(int argc, char** argv) {
                             vm.count("tight") ? esp::EnvelopeSpec::Tight() : esp::EnvelopeSpec());
     const auto& s = env.spec();
     const int points = vm["points"].as<int>();
-    if (points < 2) throw Error("--points must be >= 2");
-    if (points > 100000) throw Error("--points must be <= 100000");
+    if (points < 2) UsageError("--points must be >= 2");
+    if (points > 100000) UsageError("--points must be <= 100000");
     if (vm.count("f") && !(vm["f"].as<double>() > 0 && vm["f"].as<double>() <= esp::kModelFMaxHz)) {
-      throw Error("--f must be in (0, 120] Hz (the model's domain, docs/plant.md section 6)");
+      UsageError("--f must be in (0, 120] Hz (the model's domain, docs/plant.md section 6)");
     }
     nlohmann::json corners = nlohmann::json::array();
     for (const auto& c : env.Corners()) {

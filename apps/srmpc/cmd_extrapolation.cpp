@@ -75,7 +75,8 @@ int RunExtrapolation(int argc, char** argv) {
   if (!(rule.envelope_tie_tolerance >= 0)) bad = "--tie-tolerance must be >= 0";
   std::string error;
   if (bad != nullptr || !rule.IsValid(&error)) {
-    std::cerr << argv[0] << ": " << (bad != nullptr ? bad : error) << "\n";
+    std::cerr << argv[0] << ": " << (bad != nullptr ? bad : error) << " (see " << argv[0]
+              << " --help)\n";
     return kExitUsage;
   }
   return RunGuarded(argv[0], [&]() -> int {

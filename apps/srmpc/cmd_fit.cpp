@@ -5,6 +5,9 @@
 
 #include <atomic>
 #include <csignal>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
 #include <filesystem>
 #include <iostream>
 #include <optional>
@@ -16,6 +19,8 @@
 #include "fit_data.h"
 #include "srmpc/common/atomic_file.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
+#include "srmpc/common/interrupt.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/mpi/mpi.h"
 #include "srmpc/narx/dataset_io.h"
@@ -31,7 +36,35 @@ namespace po = boost::program_options;
 namespace fs = std::filesystem;
 
 std::atomic<bool> g_stop{false};
-extern "C" void OnSignal(int) { g_stop.store(true); }
+std::atomic<int> g_signal{0};  // the first stop signal received
+timespec g_signal_time{};      // when it arrived (CLOCK_MONOTONIC)
+extern "C" void OnSignal(int signal) {
+  int none = 0;
+  // clock_gettime is async-signal-safe; the time is read by the main thread after the search.
+  if (g_signal.compare_exchange_strong(none, signal))
+    clock_gettime(CLOCK_MONOTONIC, &g_signal_time);
+  g_stop.store(true);
+}
+
+// After a stop signal, with every output committed: prints how long the fit took from the
+// signal, and ends the process with 128 + the signal (docs/cli.md). Without MPI it ends at once
+// (std::_Exit): the search state may hold millions of members, whose destructors alone would
+// take longer than the one second a stop may take. With MPI it returns the code, for Finish.
+int InterruptedExit(const char* command, bool mpi) {
+  timespec now{};
+  clock_gettime(CLOCK_MONOTONIC, &now);
+  const double seconds = static_cast<double>(now.tv_sec - g_signal_time.tv_sec) +
+                         1e-9 * static_cast<double>(now.tv_nsec - g_signal_time.tv_nsec);
+  const int signal = g_signal.load();
+  std::cerr << command << ": interrupted by " << SignalName(signal) << ": stopped "
+            << FormatNumberDigits(seconds, 3) << " s after the signal\n";
+  if (!mpi) {
+    std::cout.flush();
+    std::cerr.flush();
+    std::_Exit(128 + signal);
+  }
+  return 128 + signal;
+}
 
 // The search options: those of the checkpoint with --resume (its state into *resume_state),
 // then --options, then the flags that override options, then --guesses-from.
@@ -166,7 +199,7 @@ int RunFit(int argc, char** argv) {
                                   : (vm.count("checkpoint") ? vm["checkpoint"].as<std::string>()
                                                             : out + ".checkpoint.json");
     if (vm.count("resume") && checkpoint.empty())
-      throw srmpc::Error("--resume needs a checkpoint file");
+      UsageError("--resume needs a checkpoint file (not --no-checkpoint)");
     // Outputs never destroy an input (docs/reliability.md). The checkpoint is an output; with
     // --resume it is also read, and rewritten on purpose.
     OutputGuard guard;
@@ -215,6 +248,10 @@ int RunFit(int argc, char** argv) {
     const sr::ParetoFront front = sr::MakeFront(result, options, data);
     const auto& s = result.summary;
     if (front.members.empty()) {
+      if (g_signal.load()) {
+        std::cerr << argv[0] << ": no member yet; nothing written\n";
+        return InterruptedExit(argv[0], session.has_value());
+      }
       throw srmpc::Error(
           std::string("the search ended with no member (") + sr::ToString(s.status) + ": " +
           s.message + ", " + std::to_string(s.iterations) + " iterations, " +
@@ -233,7 +270,7 @@ int RunFit(int argc, char** argv) {
     if (async_exchange) PrintExchangeStats(*session, "async", async_exchange->stats(), s.seconds);
     std::cout << sr::FrontTable(front, options.model_selection);
     std::cerr << "srmpc fit: wrote " << out << " and " << csv << "\n";
-    return kExitOk;
+    return g_signal.load() ? InterruptedExit(argv[0], session.has_value()) : kExitOk;
   });
   sync_exchange.reset();  // before MPI ends
   async_exchange.reset();

@@ -78,7 +78,7 @@ void AddSelectionFlags(po::options_description* flags) {
 
 sr::MemberSelection SelectionFromFlags(const po::variables_map& vm, const sr::ParetoFront& front) {
   const int given = static_cast<int>(vm.count("rule") + vm.count("complexity") + vm.count("index"));
-  if (given > 1) throw srmpc::Error("give at most one of --rule, --complexity or --index");
+  if (given > 1) UsageError("give at most one of --rule, --complexity or --index");
   if (vm.count("complexity")) return sr::MemberSelection::Complexity(vm["complexity"].as<int>());
   if (vm.count("index")) return sr::MemberSelection::Index(vm["index"].as<int>());
   return sr::MemberSelection::Rule(vm.count("rule") ? vm["rule"].as<std::string>()
@@ -172,12 +172,13 @@ int RunSelect(int argc, char** argv) {
   });
 }
 
-// A C identifier from the target name (H_t0 -> H_t0_model), else srmpc_model.
+// The target name mangled to a valid function name (H_t0 -> H_t0_model, "q c" -> q_c_model),
+// else srmpc_model (sr::IsValidCFunctionName).
 std::string DefaultFunctionName(const std::string& target) {
   std::string s;
   for (char c : target) s += (std::isalnum(static_cast<unsigned char>(c)) || c == '_') ? c : '_';
-  if (s.empty() || std::isdigit(static_cast<unsigned char>(s[0]))) return "srmpc_model";
-  return s + "_model";
+  s += "_model";
+  return sr::IsValidCFunctionName(s) ? s : "srmpc_model";
 }
 
 int RunExport(int argc, char** argv) {
@@ -203,9 +204,17 @@ int RunExport(int argc, char** argv) {
     guard.Input("--front", source);
     if (vm.count("out")) guard.Output("--out", vm["out"].as<std::string>());
     guard.Check();
-    const sr::ExportFormat format = sr::ParseExportFormat(vm["format"].as<std::string>());
+    sr::ExportFormat format = sr::ExportFormat::kC;
+    try {
+      format = sr::ParseExportFormat(vm["format"].as<std::string>());
+    } catch (const srmpc::Error& e) {
+      UsageError(std::string("--format: ") + e.what());
+    }
     if (vm.count("name") && format != sr::ExportFormat::kC)
-      throw srmpc::Error("--name applies to --format c only");
+      UsageError("--name applies to --format c only");
+    std::string why;
+    if (vm.count("name") && !sr::IsValidCFunctionName(vm["name"].as<std::string>(), &why))
+      UsageError("--name: " + why);
     const sr::ParetoFront front = sr::ReadFront(source);
     const sr::MemberSelection sel = SelectionFromFlags(vm, front);
     const int index = sr::SelectMember(front, sel, source);
@@ -276,7 +285,7 @@ int RunImport(int argc, char** argv) {
     guard.Output("--out", vm["out"].as<std::string>());
     guard.Check();
     const int iterations = vm["iterations"].as<int>();
-    if (iterations < 1) throw srmpc::Error("--iterations must be >= 1");
+    if (iterations < 1) UsageError("--iterations must be >= 1");
     const std::string target = vm["target"].as<std::string>();
     // The same loaders as `srmpc fit`, so features, metadata and scaler are those a fit records.
     const sr::DatasetBundle data = LoadFitData(vm, target);

@@ -53,7 +53,7 @@ int Build(int argc, char** argv) {
   o.zone_rule = vm["zone-rule"].as<std::string>();
   std::string error;
   if (!o.IsValid(&error)) {
-    std::fprintf(stderr, "%s: %s\n", argv[0], error.c_str());
+    std::fprintf(stderr, "%s: %s (see %s --help)\n", argv[0], error.c_str(), argv[0]);
     return kExitUsage;
   }
   return RunGuarded(argv[0], [&] {

@@ -14,6 +14,7 @@ using srmpc::Error;
 using srmpc::cli::FlagError;
 using srmpc::cli::ParseNameList;
 using srmpc::cli::ParseNumberList;
+using srmpc::cli::UsageError;
 
 int Run(int argc, char** argv) {
   const std::string cmd = "srmpc narx";
@@ -59,7 +60,7 @@ int Run(int argc, char** argv) {
   }
   return srmpc::cli::RunGuarded(cmd, [&] {
     if (campaign_dir.empty() == from_csv.empty()) {
-      throw Error("give exactly one of --campaign-dir and --from-csv");
+      UsageError("give exactly one of --campaign-dir and --from-csv");
     }
     // Outputs never destroy an input (docs/reliability.md): every file of the campaign folders
     // (or the CSV) is registered, so no data-set folder may replace one.
@@ -113,7 +114,7 @@ int Run(int argc, char** argv) {
       if (timing == "until") {
         csv.input_timing = srmpc::narx::InputTiming::kUntilSample;
       } else if (timing != "from") {
-        throw Error("--input-timing: expected from or until, got '" + timing + "'");
+        UsageError("--input-timing: expected from or until, got '" + timing + "'");
       }
       files = srmpc::narx::DatasetsFromCsv(from_csv, csv, d, &sizes);
     }

@@ -27,6 +27,7 @@
 #include "srmpc/mpi/mpi.h"
 #include "srmpc/narx/manifest.h"
 #include "srmpc/rnmpc/robustness.h"
+#include "srmpc/rnmpc/study_folder.h"
 
 namespace srmpc::cli {
 namespace {
@@ -120,14 +121,7 @@ std::set<std::string> PrepareCampaignFolder(const fs::path& out, const nlohmann:
     if (!fs::exists(campaign_path) || !fs::exists(csv_path)) {
       throw Error("--resume: " + out.string() + " holds no campaign (campaign.json, episodes.csv)");
     }
-    const nlohmann::json old = ReadJsonFile(campaign_path);
-    for (const char* k : {"rng", "seed", "controllers", "config"}) {
-      if (!old.contains(k) || old[k] != campaign[k]) {
-        throw Error("--resume: '" + std::string(k) + "' differs from " + campaign_path.string() +
-                    " (resume with the same --seed, --controllers, --ensembles and --config, "
-                    "and a folder written by this version: 'rng' names the generator)");
-      }
-    }
+    CheckStudyResume(ReadStudyIdentity(campaign_path), campaign, campaign_path.string());
     bool cut = false;
     const std::vector<std::string> lines = ReadLines(csv_path, &cut);
     if (lines.empty() || lines.front() != EpisodeCsvHeader()) {
@@ -284,12 +278,14 @@ int Robustness(int argc, char** argv) {
     for (const auto& c : controllers) info.controllers.push_back(c.key);
     info.config = config;
     std::optional<narx::ModelsManifest> manifest;
+    nlohmann::json models_identity;  // null: no controller uses models
     bool needs_models = false;
     for (const auto& c : controllers) needs_models |= NeedsModels(c.config.kind);
     if (needs_models) {
       const fs::path m = FindManifest(vm.count("models") ? vm["models"].as<std::string>() : "");
       manifest = narx::ReadManifest(m);
       info.models = m.string();
+      models_identity = narx::ManifestIdentity(*manifest, m);
     }
 
     struct Task {
@@ -302,8 +298,9 @@ int Robustness(int argc, char** argv) {
     const fs::path traj_path = out / "trajectories.csv";
     if (root) {
       fs::create_directories(out);
-      const std::set<std::string> done =
-          PrepareCampaignFolder(out, CampaignJson(info), resume, trajectories);
+      nlohmann::json campaign = CampaignJson(info);
+      campaign["models"] = models_identity;  // rnmpc/study_folder.h: part of the identity
+      const std::set<std::string> done = PrepareCampaignFolder(out, campaign, resume, trajectories);
       for (int e = 0; e < episodes; ++e) {
         for (size_t c = 0; c < controllers.size(); ++c) {
           if (!done.count(Key(e, controllers[c].key))) todo.push_back({e, c});

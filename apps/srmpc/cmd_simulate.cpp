@@ -68,7 +68,7 @@ int Simulate(int argc, char** argv) {
     }
     esp::SimulatorOptions options;
     options.rtol = vm["rtol"].as<double>();
-    if (!options.IsValid(&error)) throw Error("--rtol: " + error);
+    if (!options.IsValid(&error)) UsageError("--rtol: " + error);
     std::optional<esp::State> x0;
     const esp::Model model;
     if (vm.count("x0")) {

@@ -35,7 +35,7 @@ int StepResponse(int argc, char** argv) {
     const esp::Inputs u0{vm["f"].as<double>(), vm["zc"].as<double>()};
     const double df = vm["df"].as<double>(), dzc = vm["dzc"].as<double>();
     const int samples = vm["samples"].as<int>();
-    if (samples < 4) throw Error("--samples must be >= 4");
+    if (samples < 4) UsageError("--samples must be >= 4");
     std::vector<esp::StepResponseSpec> specs = {
         {"frequency step", u0, {u0.f_Hz + df, u0.zc}, {}, samples},
         {"choke step", u0, {u0.f_Hz, u0.zc + dzc}, {}, samples},

@@ -39,7 +39,8 @@ int RunValidate(int argc, char** argv) {
   const int picks =
       static_cast<int>(vm.count("select") + vm.count("complexity") + vm.count("index"));
   if (picks > 1) {
-    std::cerr << argv[0] << ": give at most one of --select, --complexity, --index\n";
+    std::cerr << argv[0] << ": give at most one of --select, --complexity, --index (see " << argv[0]
+              << " --help)\n";
     return kExitUsage;
   }
   return RunGuarded(argv[0], [&]() -> int {
@@ -51,7 +52,7 @@ int RunValidate(int argc, char** argv) {
     narx::ValidationOptions options;
     options.split = vm["split"].as<std::string>();
     std::string error;
-    if (!options.IsValid(&error)) throw Error("--split: " + error);
+    if (!options.IsValid(&error)) UsageError("--split: " + error);
 
     OutputGuard guard;
     guard.Input("--front", vm["front"].as<std::string>())

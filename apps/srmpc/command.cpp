@@ -37,6 +37,11 @@ std::string CheckFlagValues(const po::variables_map& vm) {
       {"threads", 0, kMaxThreads, "worker threads, 0 = all cores"},
       {"ny", 1, kMaxLag, "output lags"},
       {"nu", 0, kMaxLag, "input lags"},
+      {"episodes", 1, kMaxEpisodes, "episodes"},
+      {"points", 2, kMaxCurvePoints, "points per curve"},
+      {"iterations", 1, kMaxIterations, "iterations"},
+      {"niterations", 1, kMaxIterations, "iterations"},
+      {"samples", 1, kMaxSamples, "samples"},
   };
   struct DoubleLimit {
     const char* name;
@@ -47,6 +52,8 @@ std::string CheckFlagValues(const po::variables_map& vm) {
       {"timeout", kMinTimeoutSeconds, kMaxTimeoutSeconds, "seconds"},
       {"noise-sigma-H", 0, kMaxNoiseSigma, "m"},
       {"noise-sigma-qc", 0, kMaxNoiseSigma, "m3/h"},
+      {"checkpoint-interval", 0, kMaxIntervalSeconds, "seconds"},
+      {"progress-interval", 0, kMaxIntervalSeconds, "seconds"},
   };
   for (const auto& [name, value] : vm) {
     if (const double* d = boost::any_cast<double>(&value.value())) {
@@ -72,7 +79,33 @@ std::string CheckFlagValues(const po::variables_map& vm) {
   return "";
 }
 
+// True for the flags whose value is an unsigned integer (seeds): boost::program_options reads
+// "-1" into one as 2^64 - 1 without a word, so the sign is checked on the raw token.
+bool IsUnsignedFlag(const po::value_semantic* s) {
+  return dynamic_cast<const po::typed_value<unsigned long long>*>(s) ||
+         dynamic_cast<const po::typed_value<unsigned long>*>(s) ||
+         dynamic_cast<const po::typed_value<unsigned int>*>(s);
+}
+
+// "" or the complaint about an unsigned flag given a negative value ("--seed -1").
+std::string CheckUnsignedTokens(const po::parsed_options& parsed,
+                                const po::options_description& flags) {
+  for (const po::basic_option<char>& o : parsed.options) {
+    const po::option_description* d = flags.find_nothrow(o.string_key, false);
+    if (!d || !IsUnsignedFlag(d->semantic().get())) continue;
+    for (const std::string& v : o.value) {
+      const std::size_t first = v.find_first_not_of(" \t");
+      if (first != std::string::npos && v[first] == '-') {
+        return "--" + o.string_key + " must be a non-negative integer, got '" + v + "'";
+      }
+    }
+  }
+  return "";
+}
+
 }  // namespace
+
+void UsageError(const std::string& message) { throw FlagError(message); }
 
 bool ParseFlags(const std::string& command, const std::string& usage,
                 const po::options_description& flags, int argc, char** argv, po::variables_map* vm,
@@ -87,10 +120,12 @@ bool ParseFlags(const std::string& command, const std::string& usage,
   po::positional_options_description pos =
       positional ? *positional : po::positional_options_description();
   pos.add(kStray, -1);
+  std::string unsigned_error;
   try {
     auto parser = po::command_line_parser(argc, argv).options(parsed);
     parser.positional(pos);
-    po::store(parser.run(), *vm);
+    const po::parsed_options parsed_options = parser.run();
+    po::store(parsed_options, *vm);
     if (vm->count("help")) {
       std::cout << "usage: " << command << " " << usage << "\n\n" << all << "\n";
       *exit_code = kExitOk;
@@ -102,13 +137,14 @@ bool ParseFlags(const std::string& command, const std::string& usage,
       throw po::error("unexpected argument(s) without a flag:" + list);
     }
     po::notify(*vm);
+    unsigned_error = CheckUnsignedTokens(parsed_options, flags);
   } catch (const po::error& e) {
     std::cerr << command << ": " << e.what() << "\n\nusage: " << command << " " << usage << "\n\n"
               << all << "\n";
     *exit_code = kExitUsage;
     return false;
   }
-  const std::string bad = CheckFlagValues(*vm);
+  const std::string bad = unsigned_error.empty() ? CheckFlagValues(*vm) : unsigned_error;
   if (!bad.empty()) {
     std::cerr << command << ": " << bad << " (see " << command << " --help)\n";
     *exit_code = kExitUsage;

@@ -48,16 +48,26 @@ inline constexpr int kMaxLag = 1000;                // --ny: 1..kMaxLag, --nu: 0
 inline constexpr double kMinTimeoutSeconds = 0.01;  // --timeout: kMinTimeoutSeconds ..
 inline constexpr double kMaxTimeoutSeconds = 1e7;   //   kMaxTimeoutSeconds (about 115 days)
 inline constexpr double kMaxNoiseSigma = 1e3;       // --noise-sigma-H [m], --noise-sigma-qc [m3/h]
+inline constexpr int kMaxEpisodes = 10000000;       // --episodes: 1..kMaxEpisodes
+inline constexpr int kMaxCurvePoints = 100000;      // --points: 2..kMaxCurvePoints
+inline constexpr int kMaxIterations = 100000000;    // --iterations, --niterations: 1..
+inline constexpr int kMaxSamples = 100000000;       // --samples: 1..kMaxSamples
+inline constexpr double kMaxIntervalSeconds = 1e7;  // --checkpoint/progress-interval: 0..
 
 // Parses flags into `vm`. Handles --help (prints usage, returns kExitOk through *exit_code) and
 // parse errors (prints the error and usage to stderr, kExitUsage). Returns true when the caller
 // should go on. Also kExitUsage: a positional argument the command does not take (without
 // `positional`, any), a floating-point flag that is not finite, and a flag outside the limits
-// above.
+// above, and a negative value of an unsigned flag (a seed: "-1" would wrap to 2^64 - 1).
 bool ParseFlags(const std::string& command, const std::string& usage,
                 const boost::program_options::options_description& flags, int argc, char** argv,
                 boost::program_options::variables_map* vm, int* exit_code,
                 const boost::program_options::positional_options_description* positional = nullptr);
+
+// Throws a FlagError: a usage error found after ParseFlags (flags that exclude or need each
+// other, a value outside the flag's limits). RunGuarded prints it with a pointer to --help and
+// returns kExitUsage, so every usage error exits 2 (docs/cli.md).
+[[noreturn]] void UsageError(const std::string& message);
 
 // Runs `body`, turning srmpc::Error and other exceptions into "srmpc <command>: error: ..." on
 // stderr and kExitError; a FlagError (a malformed comma list) gives kExitUsage and points at

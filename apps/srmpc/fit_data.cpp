@@ -12,10 +12,9 @@ namespace srmpc::cli {
 
 void CheckFitDataFlags(const boost::program_options::variables_map& vm) {
   const bool from_dir = vm.count("dataset") > 0;
-  if (from_dir == (vm.count("train") > 0))
-    throw srmpc::Error("give exactly one of --dataset or --train");
+  if (from_dir == (vm.count("train") > 0)) UsageError("give exactly one of --dataset or --train");
   if (from_dir && (vm.count("valid") || vm.count("features"))) {
-    throw srmpc::Error("--valid and --features apply to the --train form only");
+    UsageError("--valid and --features apply to the --train form only");
   }
 }
 

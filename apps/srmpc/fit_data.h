@@ -12,7 +12,7 @@
 
 namespace srmpc::cli {
 
-// Throws srmpc::Error unless exactly one of --dataset / --train is given and --valid /
+// Throws a FlagError (exit 2) unless exactly one of --dataset / --train is given and --valid /
 // --features come only with --train.
 void CheckFitDataFlags(const boost::program_options::variables_map& vm);
 

@@ -37,18 +37,6 @@ State& S() {
   return *s;
 }
 
-const char* SignalName(int sig) {
-  switch (sig) {
-    case SIGINT:
-      return "SIGINT";
-    case SIGTERM:
-      return "SIGTERM";
-    case SIGHUP:
-      return "SIGHUP";
-  }
-  return "a signal";
-}
-
 // Async-signal-safe: a lock-free store and a write to the self-pipe; the watcher does the rest.
 extern "C" void OnStopSignal(int sig) {
   State& s = S();
@@ -129,6 +117,18 @@ void CleanupRegistration::Release() {
 
 std::unique_lock<std::recursive_mutex> LockOutputCommit() {
   return std::unique_lock<std::recursive_mutex>(S().commit_mutex);
+}
+
+const char* SignalName(int sig) {
+  switch (sig) {
+    case SIGINT:
+      return "SIGINT";
+    case SIGTERM:
+      return "SIGTERM";
+    case SIGHUP:
+      return "SIGHUP";
+  }
+  return "a signal";
 }
 
 void InstallInterruptHandling(const std::string& program) {

@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdint>
 #include <cstring>
 #include <fstream>
 #include <sstream>
@@ -67,9 +68,13 @@ void CheckSchema(const nlohmann::json& j, const std::string& schema, int max_ver
   if (!j.contains("schema_version") || !j["schema_version"].is_number_integer()) {
     throw Error(source + ": field 'schema_version' is missing or not an integer");
   }
-  const int v = j["schema_version"].get<int>();
+  // Compared as a 64-bit integer: a huge version must not wrap into the supported range.
+  const nlohmann::json& version = j["schema_version"];
+  const bool huge = version.is_number_unsigned() &&
+                    version.get<std::uint64_t>() > static_cast<std::uint64_t>(max_version);
+  const std::int64_t v = huge ? std::int64_t{max_version} + 1 : version.get<std::int64_t>();
   if (v < 1 || v > max_version) {
-    throw Error(source + ": schema_version " + std::to_string(v) + " is not supported (this is " +
+    throw Error(source + ": schema_version " + version.dump() + " is not supported (this is " +
                 "srmpc reading versions 1.." + std::to_string(max_version) + ")");
   }
 }

@@ -1,18 +1,24 @@
 #include "srmpc/narx/dataset_io.h"
 
 #include <algorithm>
+#include <cmath>
+#include <cstdint>
 #include <limits>
 #include <optional>
 #include <set>
 
 #include "format.h"
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/random.h"
 #include "srmpc/common/version.h"
 
 namespace srmpc::narx {
 namespace fs = std::filesystem;
+
+// The largest row count a data set may declare ("rows", "split.sizes").
+constexpr std::int64_t kMaxDatasetRows = std::int64_t{1} << 40;
 
 std::string SplitCsv(const Dataset& d, const std::vector<int>& rows) {
   const auto& cols = d.table.columns;
@@ -173,20 +179,146 @@ void AddDatasetFiles(const Dataset& d, const fs::path& prefix, OutputSet* out) {
   out->Add(dir / "dataset.json", DatasetJson(d).dump(2) + "\n");
 }
 
+namespace {
+
+// A list of names that are non-empty and unique ("features", "outputs").
+std::vector<std::string> UniqueNames(const JsonReader& meta, const std::string& key) {
+  std::vector<std::string> names = meta.StringArray(key);
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    const std::string where = key + "[" + std::to_string(i) + "]";
+    if (names[i].empty()) meta.Fail(where, "empty name");
+    if (!seen.insert(names[i]).second) meta.Fail(where, "'" + names[i] + "' appears twice");
+  }
+  return names;
+}
+
+// A split file name: a plain file name inside the data-set folder.
+std::string SplitFile(const JsonReader& splits, const std::string& key) {
+  const std::string name = splits.String(key);
+  const fs::path p(name);
+  if (name.empty() || p.is_absolute() || p.filename() != p || name == "." || name == "..") {
+    splits.Fail(key, "must be a file name inside the data-set folder (got \"" + name + "\")");
+  }
+  return name;
+}
+
+// "split": the method and fractions (each in [0, 1], summing to 1) and the sizes (>= 0).
+void CheckSplitObject(const JsonReader& split) {
+  const std::string method = split.String("method");
+  if (method != "chrono" && method != "stratified") {
+    split.Fail("method", "must be \"chrono\" or \"stratified\" (got \"" + method + "\")");
+  }
+  if (const auto f = split.OptionalObject("fractions")) {
+    double sum = 0;
+    for (const char* k : {"train", "validation", "test"}) {
+      const double v = f->FiniteNumber(k);
+      if (v < 0 || v > 1) f->Fail(k, "must be in [0, 1] (got " + FormatNumber(v) + ")");
+      sum += v;
+    }
+    if (std::abs(sum - 1) > 1e-6) f->Fail("the fractions sum to " + FormatNumber(sum) + ", not 1");
+  }
+  if (const auto sizes = split.OptionalObject("sizes")) {
+    for (const char* k : {"train", "validation", "test"}) sizes->Integer(k, 0, kMaxDatasetRows);
+  }
+}
+
+// The optional keys, each checked for its type and range when present.
+void CheckOptionalDatasetKeys(const JsonReader& meta) {
+  if (const auto split = meta.OptionalObject("split")) CheckSplitObject(*split);
+  if (const auto lags = meta.OptionalObject("lags")) {
+    if (lags->Has("ny")) lags->Integer("ny", 1, std::numeric_limits<int>::max());
+    if (lags->Has("nu")) lags->Integer("nu", 0, std::numeric_limits<int>::max());
+    lags->Integer("first_target_sample", 0, 0, std::numeric_limits<std::int64_t>::max());
+  }
+  if (meta.Has("sample_time_s")) {
+    const double ts = meta.FiniteNumber("sample_time_s");
+    if (!(ts > 0)) meta.Fail("sample_time_s", "must be > 0 (got " + FormatNumber(ts) + ")");
+  }
+  if (meta.Has("rows")) meta.Integer("rows", 0, kMaxDatasetRows);
+  if (const auto columns = meta.OptionalArray("columns")) {
+    std::set<std::string> names;
+    for (const JsonReader& c : columns->Elements()) {
+      const std::string name = c.RequireObject().String("name");
+      if (name.empty()) c.Fail("name", "empty name");
+      if (!names.insert(name).second) c.Fail("name", "'" + name + "' appears twice");
+    }
+  }
+}
+
+}  // namespace
+
+DatasetMeta DatasetMetaFromJson(const nlohmann::json& j, const std::string& source) {
+  CheckSchema(j, kDatasetSchema, kDatasetSchemaVersion, source);
+  const JsonReader meta(j, source);
+  DatasetMeta m;
+  m.json = j;
+  m.scaler = Scaler::FromJson(meta.Object("scaler"));
+  const std::string values = meta.String("values", "scaled");
+  if (values != "scaled" && values != "raw") {
+    meta.Fail("values", "must be \"scaled\" or \"raw\" (got \"" + values + "\")");
+  }
+  m.scaled = values == "scaled";
+  const JsonReader splits = meta.Object("splits");
+  m.train = SplitFile(splits, "train");
+  if (splits.Has("validation")) m.validation = SplitFile(splits, "validation");
+  if (splits.Has("test")) m.test = SplitFile(splits, "test");
+  if (meta.Has("target")) {
+    m.target = meta.String("target");
+    if (m.target.empty()) meta.Fail("target", "empty name");
+  }
+  if (meta.Has("outputs")) m.outputs = UniqueNames(meta, "outputs");
+  if (meta.Has("features")) m.features = UniqueNames(meta, "features");
+  if (!m.target.empty() &&
+      std::find(m.features.begin(), m.features.end(), m.target) != m.features.end()) {
+    meta.Fail("features", "holds the target '" + m.target + "'");
+  }
+  CheckOptionalDatasetKeys(meta);
+  return m;
+}
+
+DatasetMeta ReadDatasetMeta(const fs::path& dir) {
+  const fs::path meta_path = dir / "dataset.json";
+  std::error_code ec;
+  if (!fs::exists(meta_path, ec)) {
+    throw Error(dir.string() + ": not a dataset folder (no dataset.json)");
+  }
+  return DatasetMetaFromJson(ReadJsonFile(meta_path), meta_path.string());
+}
+
+namespace {
+
+// Every column dataset.json names ("target", "features") is a column of the train split.
+void CheckColumnsPresent(const DatasetMeta& m, const CsvTable& train, const fs::path& file) {
+  std::vector<std::string> named = m.features;
+  if (!m.target.empty()) named.push_back(m.target);
+  for (const std::string& c : named) {
+    if (train.FindColumn(c) < 0) {
+      throw Error(file.string() + ": no column '" + c + "', which dataset.json names");
+    }
+  }
+}
+
+}  // namespace
+
 LoadedDataset ReadDataset(const fs::path& dir) {
+  const DatasetMeta m = ReadDatasetMeta(dir);
   LoadedDataset ld;
   ld.dir = dir;
-  const fs::path meta_path = dir / "dataset.json";
-  ld.meta = ReadJsonFile(meta_path);
-  CheckSchema(ld.meta, kDatasetSchema, kDatasetSchemaVersion, meta_path.string());
-  const JsonReader meta(ld.meta, meta_path.string());
-  ld.scaler = Scaler::FromJson(meta.Object("scaler"));
-  ld.scaled = meta.String("values", "scaled") == "scaled";
-  const JsonReader splits = meta.Object("splits");
-  const auto read = [&](const char* key) { return ReadCsv(dir / splits.String(key)); };
-  ld.train = read("train");
-  ld.validation = read("validation");
-  ld.test = read("test");
+  ld.meta = m.json;
+  ld.scaler = m.scaler;
+  ld.scaled = m.scaled;
+  const auto read = [&](const std::string& name, const char* key) {
+    if (name.empty()) {
+      JsonReader(m.json, (dir / "dataset.json").string())
+          .Fail("splits." + std::string(key), "is missing");
+    }
+    return ReadCsv(dir / name);
+  };
+  ld.train = read(m.train, "train");
+  ld.validation = read(m.validation, "validation");
+  ld.test = read(m.test, "test");
+  CheckColumnsPresent(m, ld.train, dir / m.train);
   return ld;
 }
 
@@ -219,20 +351,12 @@ std::set<std::string> ExcludedColumns(const JsonReader& meta, const CsvTable& tr
 }  // namespace
 
 sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::string& target) {
-  const auto meta_path = dir / "dataset.json";
-  if (!std::filesystem::exists(meta_path)) {
-    throw Error(dir.string() + ": not a dataset folder (no dataset.json)");
-  }
-  const nlohmann::json meta_json = ReadJsonFile(meta_path);
-  const JsonReader meta(meta_json, meta_path.string());
-  meta.RequireObject();
-  if (meta.Has("schema") && meta.String("schema") != kDatasetSchema) {
-    meta.Fail("schema", "must be \"" + std::string(kDatasetSchema) + "\" (got " +
-                            meta_json["schema"].dump() + ")");
-  }
-  const JsonReader splits = meta.Object("splits");
-  const auto train_path = dir / splits.String("train");
+  const DatasetMeta m = ReadDatasetMeta(dir);
+  const nlohmann::json& meta_json = m.json;
+  const JsonReader meta(meta_json, (dir / "dataset.json").string());
+  const auto train_path = dir / m.train;
   const CsvTable train_table = ReadFitTable(train_path);
+  CheckColumnsPresent(m, train_table, train_path);
   const std::set<std::string> excluded = ExcludedColumns(meta, train_table);
   if (train_table.FindColumn(target) < 0) {
     throw Error(train_path.string() + ": unknown target column '" + target + "'");
@@ -243,7 +367,7 @@ sr::DatasetBundle LoadDatasetDir(const std::filesystem::path& dir, const std::st
   }
   sr::DatasetBundle b;
   b.train = sr::DatasetFromTable(train_table, target, features);
-  const std::string validation = splits.String("validation", "");
+  const std::string& validation = m.validation;
   if (!validation.empty() && std::filesystem::exists(dir / validation)) {
     const CsvTable vt = ReadFitTable(dir / validation);
     // A split may be header-only (e.g. stratified splits with a zero fraction): no validation.

@@ -5,6 +5,7 @@
 
 #include "srmpc/common/error.h"
 #include "srmpc/common/json_io.h"
+#include "srmpc/common/run_identity.h"
 
 namespace srmpc::narx {
 namespace {
@@ -134,6 +135,18 @@ ModelsManifest ManifestFromJson(const nlohmann::json& j, const fs::path& base_di
 ModelsManifest ReadManifest(const fs::path& path) {
   const nlohmann::json j = ReadJsonFile(path);
   return ManifestFromJson(j, path.parent_path(), path.string());
+}
+
+nlohmann::json ManifestIdentity(const ModelsManifest& manifest, const fs::path& path) {
+  nlohmann::json fronts = nlohmann::json::object();
+  for (const auto& [name, pair] : manifest.pairs) {
+    for (const auto& [out, model] : pair.models) {
+      if (!fronts.contains(model.front)) {
+        fronts[model.front] = FileContentHash(manifest.ResolveFront(model.front));
+      }
+    }
+  }
+  return {{"manifest", FileContentHash(path)}, {"fronts", fronts}};
 }
 
 nlohmann::json ManifestToJson(const ModelsManifest& m) {

@@ -7,6 +7,7 @@
 #include <tbb/task_arena.h>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/parallel.h"
 #include "srmpc/narx/dataset_io.h"
@@ -22,7 +23,8 @@ nlohmann::json ObjectOrEmpty(const JsonReader& in, const std::string& key) {
   return o ? o->json() : nlohmann::json::object();
 }
 
-constexpr std::int64_t kMaxSamples = std::numeric_limits<std::int64_t>::max();
+constexpr std::int64_t kMaxSamples =
+    std::numeric_limits<int>::max();  // TimeSeries::size() is an int
 
 double CampaignColumn(const CampaignSample& s, const std::string& column) {
   if (column == "t_s") return s.t_s;
@@ -101,6 +103,76 @@ std::vector<fs::path> FindCampaignDirs(const fs::path& dir) {
   return dirs;
 }
 
+namespace {
+
+// A plain file name inside the campaign folder.
+std::string CampaignFile(const JsonReader& in) {
+  const std::string name = in.String("file", "campaign.csv");
+  const fs::path p(name);
+  if (name.empty() || p.is_absolute() || p.filename() != p || name == "." || name == "..") {
+    in.Fail("file", "must be a file name inside the campaign folder (got \"" + name + "\")");
+  }
+  return name;
+}
+
+InputTiming CampaignInputTiming(const JsonReader& in) {
+  const std::string timing = in.String("input_timing", "from_sample");
+  if (timing == "from_sample") return InputTiming::kFromSample;
+  if (timing == "until_sample") return InputTiming::kUntilSample;
+  in.Fail("input_timing", "must be \"from_sample\" or \"until_sample\" (got \"" + timing + "\")");
+}
+
+}  // namespace
+
+CampaignMeta CampaignMetaFromJson(const nlohmann::json& j, const std::string& source,
+                                  const std::string& default_name) {
+  CheckSchema(j, kCampaignSchema, kCampaignSchemaVersion, source);
+  const JsonReader in(j, source);
+  CampaignMeta m;
+  m.name = in.String("campaign", default_name);
+  if (m.name.empty()) in.Fail("campaign", "empty name");
+  m.num_samples = in.Integer("num_samples", 1, kMaxSamples);
+  m.sample_time_s = in.FiniteNumber("sample_time_s");
+  if (!(m.sample_time_s > 0)) {
+    in.Fail("sample_time_s", "must be > 0 (got " + FormatNumber(m.sample_time_s) + ")");
+  }
+  m.file = CampaignFile(in);
+  m.time_column = in.String("time_column", "t_s");
+  if (m.time_column.empty()) in.Fail("time_column", "empty name");
+  m.input_timing = CampaignInputTiming(in);
+  m.seed = in.Unsigned("seed", 0);
+  m.producer = in.String("producer", "");
+  m.box = ObjectOrEmpty(in, "box");
+  m.generator = ObjectOrEmpty(in, "generator");
+  if (in.Has("samples") && in.Integer("samples") != m.num_samples) {
+    in.Fail("samples", std::to_string(in.Integer("samples")) +
+                           " recorded samples but num_samples " + "is " +
+                           std::to_string(m.num_samples));
+  }
+  if (in.Has("status") && in.String("status") != ToString(CampaignStatus::kSuccess)) {
+    in.Fail("status", "\"" + in.String("status") + "\": only a successful campaign is data");
+  }
+  return m;
+}
+
+TimeSeries ReadCampaignSeries(const fs::path& dir, const CampaignMeta& meta,
+                              const std::vector<std::string>& inputs,
+                              const std::vector<std::string>& outputs) {
+  SeriesCsvOptions csv;
+  csv.inputs = inputs;
+  csv.outputs = outputs;
+  csv.time_column = meta.time_column;
+  csv.sample_time_s = meta.sample_time_s;
+  csv.input_timing = meta.input_timing;
+  const TimeSeries ts = ReadSeriesCsv(dir / meta.file, csv);
+  if (ts.size() != meta.num_samples) {
+    throw Error((dir / meta.file).string() + ": " + std::to_string(ts.size()) + " rows, but " +
+                (dir / "campaign.json").string() + ": num_samples is " +
+                std::to_string(meta.num_samples));
+  }
+  return ts;
+}
+
 OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& options,
                                    nlohmann::json* summary) {
   const std::vector<fs::path> dirs = FindCampaignDirs(dir);
@@ -112,27 +184,18 @@ OutputSet DatasetsFromCampaignDirs(const fs::path& dir, const NarxRunOptions& op
     ParallelFor(size_t{0}, dirs.size(), [&](size_t i) {
       try {
         const fs::path meta_path = dirs[i] / "campaign.json";
-        const nlohmann::json meta = ReadJsonFile(meta_path);
-        CheckSchema(meta, kCampaignSchema, kCampaignSchemaVersion, meta_path.string());
-        const JsonReader in(meta, meta_path.string());
-        names[i] = in.String("campaign", dirs[i].filename().string());
-        SeriesCsvOptions csv;
-        csv.inputs = options.inputs;
-        csv.outputs = options.outputs;
-        csv.time_column = in.String("time_column", "t_s");
-        csv.sample_time_s = in.FiniteNumber("sample_time_s");
-        csv.input_timing = in.String("input_timing", "from_sample") == "until_sample"
-                               ? InputTiming::kUntilSample
-                               : InputTiming::kFromSample;
-        const TimeSeries ts = ReadSeriesCsv(dirs[i] / in.String("file", "campaign.csv"), csv);
+        const CampaignMeta meta = CampaignMetaFromJson(ReadJsonFile(meta_path), meta_path.string(),
+                                                       dirs[i].filename().string());
+        names[i] = meta.name;
+        const TimeSeries ts = ReadCampaignSeries(dirs[i], meta, options.inputs, options.outputs);
         nlohmann::json source = {{"kind", "campaign"},
                                  {"campaign", names[i]},
                                  {"campaign_dir", dirs[i].filename().string()},
-                                 {"seed", in.Unsigned("seed", 0)},
-                                 {"box", ObjectOrEmpty(in, "box")},
-                                 {"num_samples", in.Integer("num_samples", 0, 0, kMaxSamples)},
-                                 {"generator", ObjectOrEmpty(in, "generator")},
-                                 {"campaign_producer", in.String("producer", "")}};
+                                 {"seed", meta.seed},
+                                 {"box", meta.box},
+                                 {"num_samples", meta.num_samples},
+                                 {"generator", meta.generator},
+                                 {"campaign_producer", meta.producer}};
         sets[i] = BuildDatasets(ts, options.dataset, source);
       } catch (const std::exception& e) {
         errors[i] = e.what();

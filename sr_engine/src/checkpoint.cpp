@@ -8,8 +8,10 @@
 #include <type_traits>
 
 #include "srmpc/common/error.h"
+#include "srmpc/common/format.h"
 #include "srmpc/common/json_io.h"
 #include "srmpc/common/json_reader.h"
+#include "srmpc/common/run_identity.h"
 #include "srmpc/common/version.h"
 #include "srmpc/sr_engine/search.h"
 
@@ -20,6 +22,8 @@ namespace {
 nlohmann::json Num(double v) { return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(); }
 
 constexpr const char* kCheckpointSchema = "srmpc.sr_checkpoint";
+// The largest state.elapsed_seconds a checkpoint may record: about 31 years of search.
+constexpr double kMaxCheckpointElapsedSeconds = 1e9;
 
 nlohmann::json MemberToJson(const Member& m) {
   nlohmann::json j = ExpressionToJson(m.expr);
@@ -127,33 +131,7 @@ Expression ExpressionFromJson(const nlohmann::json& nodes, const nlohmann::json&
 }
 
 // ---------------------------------------------------------------------------------------------
-// Run fingerprints
-
-namespace {
-
-// FNV-1a, 64 bits: a stable hash (the same on every platform and version), not a secure one.
-class Fnv1a {
- public:
-  void Add(const void* data, std::size_t n) {
-    const auto* b = static_cast<const unsigned char*>(data);
-    for (std::size_t i = 0; i < n; ++i) h_ = (h_ ^ b[i]) * 0x100000001b3ULL;
-  }
-  void Add(const std::string& s) {
-    const std::uint64_t n = s.size();
-    Add(&n, sizeof n);  // the length first, so that ("ab","c") and ("a","bc") differ
-    Add(s.data(), s.size());
-  }
-  std::string Hex() const {
-    char buf[17];
-    std::snprintf(buf, sizeof buf, "%016llx", static_cast<unsigned long long>(h_));
-    return buf;
-  }
-
- private:
-  std::uint64_t h_ = 0xcbf29ce484222325ULL;
-};
-
-}  // namespace
+// Run fingerprints (srmpc::Fnv1a, srmpc/common/run_identity.h)
 
 std::string DataFingerprint(const Dataset& train) {
   Fnv1a h;
@@ -369,7 +347,11 @@ void WriteCheckpoint(const std::string& path, const SearchOptions& options, cons
 }
 
 SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
-  const nlohmann::json j = ReadJsonFile(path);
+  return CheckpointFromJson(ReadJsonFile(path), path, options);
+}
+
+SearchState CheckpointFromJson(const nlohmann::json& j, const std::string& path,
+                               SearchOptions* options) {
   CheckSchema(j, kCheckpointSchema, 1, path);
   try {
     const SearchOptions stored = OptionsFromJson(j.at("options"), path + ": options");
@@ -382,8 +364,14 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
                              ResultShapingOptions(stored)};
     }
     s.iteration = state.Int("iteration", 0, std::numeric_limits<int>::max());
-    s.evaluations = state.Integer("evaluations");
+    s.evaluations = state.Integer("evaluations", 0, std::numeric_limits<std::int64_t>::max());
+    // The time already spent counts against timeout_in_seconds on resume: a negative or absurd
+    // value would give the continued run a wrong budget (docs/formats.md).
     s.elapsed_seconds = state.FiniteNumber("elapsed_seconds");
+    if (!(s.elapsed_seconds >= 0 && s.elapsed_seconds <= kMaxCheckpointElapsedSeconds)) {
+      state.Fail("elapsed_seconds", "must be in [0, " + FormatNumber(kMaxCheckpointElapsedSeconds) +
+                                        "] s (got " + FormatNumber(s.elapsed_seconds) + ")");
+    }
     s.frequencies = state.FiniteNumberArray("frequencies");
     const JsonReader hof = state.Array("hall_of_fame");
     if (hof.size() == 0) hof.Fail("must hold at least one slot");
@@ -397,7 +385,7 @@ SearchState ReadCheckpoint(const std::string& path, SearchOptions* options) {
       if (rng.size() != 4) rng.Fail("must hold the 4 words of the generator's state");
       island.rng.set_state(
           {rng[0].AsUnsigned(), rng[1].AsUnsigned(), rng[2].AsUnsigned(), rng[3].AsUnsigned()});
-      island.next_birth = isl.Integer("next_birth");
+      island.next_birth = isl.Integer("next_birth", 0, std::numeric_limits<std::int64_t>::max());
       for (const JsonReader& m : isl.Array("members").Elements()) {
         island.members.push_back(MemberFromJson(m));
       }

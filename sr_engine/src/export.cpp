@@ -1,7 +1,9 @@
 #include "srmpc/sr_engine/export.h"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <set>
 #include <sstream>
 
 #include "srmpc/common/error.h"
@@ -17,6 +19,57 @@ bool IsCIdentifier(const std::string& s) {
     if (!(std::isalnum(static_cast<unsigned char>(c)) || c == '_')) return false;
   }
   return true;
+}
+
+// Words a generated function may not be named: the keywords of C (C99 to C23) and C++ (to
+// C++20), the names <math.h> declares or defines (functions, with their f/l variants checked
+// separately, and macros), and the identifiers the generated code itself uses (its parameters
+// and locals), which the function's name would clash with or be shadowed by.
+const std::set<std::string>& ReservedCNames() {
+  static const std::set<std::string> names = {
+      // C keywords
+      "auto", "break", "case", "char", "const", "continue", "default", "do", "double", "else",
+      "enum", "extern", "float", "for", "goto", "if", "inline", "int", "long", "register",
+      "restrict", "return", "short", "signed", "sizeof", "static", "struct", "switch", "typedef",
+      "union", "unsigned", "void", "volatile", "while", "alignas", "alignof", "bool", "false",
+      "true", "nullptr", "static_assert", "thread_local", "typeof", "typeof_unqual", "constexpr",
+      // C++ keywords and alternative tokens
+      "and", "and_eq", "asm", "bitand", "bitor", "catch", "char8_t", "char16_t", "char32_t",
+      "class", "compl", "concept", "consteval", "constinit", "const_cast", "co_await", "co_return",
+      "co_yield", "decltype", "delete", "dynamic_cast", "explicit", "export", "friend", "mutable",
+      "namespace", "new", "noexcept", "not", "not_eq", "operator", "or", "or_eq", "private",
+      "protected", "public", "reinterpret_cast", "requires", "static_cast", "template", "this",
+      "throw", "try", "typeid", "typename", "using", "virtual", "wchar_t", "xor", "xor_eq", "main",
+      // <math.h> functions (double forms; the f and l forms are derived)
+      "acos", "acosh", "asin", "asinh", "atan", "atan2", "atanh", "cbrt", "ceil", "copysign", "cos",
+      "cosh", "erf", "erfc", "exp", "exp2", "expm1", "fabs", "fdim", "floor", "fma", "fmax", "fmin",
+      "fmod", "frexp", "hypot", "ilogb", "ldexp", "lgamma", "llrint", "llround", "log", "log10",
+      "log1p", "log2", "logb", "lrint", "lround", "modf", "nan", "nearbyint", "nextafter",
+      "nexttoward", "pow", "remainder", "remquo", "rint", "round", "scalbln", "scalbn", "sin",
+      "sinh", "sqrt", "tan", "tanh", "tgamma", "trunc", "j0", "j1", "jn", "y0", "y1", "yn", "gamma",
+      "drem", "finite", "significand", "exp10", "pow10", "sincos",
+      // <math.h> macros and types
+      "fpclassify", "isfinite", "isinf", "isnan", "isnormal", "signbit", "isgreater",
+      "isgreaterequal", "isless", "islessequal", "islessgreater", "isunordered", "float_t",
+      "double_t", "NAN", "INFINITY", "HUGE_VAL", "HUGE_VALF", "HUGE_VALL", "FP_NAN", "FP_INFINITE",
+      "FP_ZERO", "FP_SUBNORMAL", "FP_NORMAL", "FP_ILOGB0", "FP_ILOGBNAN", "FP_FAST_FMA",
+      "FP_FAST_FMAF", "FP_FAST_FMAL", "MATH_ERRNO", "MATH_ERREXCEPT", "math_errhandling", "errno",
+      // identifiers of the generated code
+      "x", "g", "j", "t", "q", "p", "u"};
+  return names;
+}
+
+// True when `name` is a <math.h> function's float or long double form (sinf, powl).
+bool IsMathVariant(const std::string& name) {
+  if (name.size() < 2 || (name.back() != 'f' && name.back() != 'l')) return false;
+  return ReservedCNames().count(name.substr(0, name.size() - 1)) > 0;
+}
+
+// True for the generated code's stack slots s0, s1, ... and d0, d1, ...
+bool IsStackSlot(const std::string& name) {
+  return name.size() >= 2 && (name[0] == 's' || name[0] == 'd') &&
+         std::all_of(name.begin() + 1, name.end(),
+                     [](char c) { return std::isdigit(static_cast<unsigned char>(c)); });
 }
 
 // A C double literal that the compiler reads back to exactly v (C compilers round decimal
@@ -365,12 +418,31 @@ std::string Sympy(const Expression& e, int i, const std::vector<std::string>& na
 
 }  // namespace
 
+bool IsValidCFunctionName(const std::string& name, std::string* why) {
+  const auto fail = [&](const std::string& m) {
+    if (why) *why = "'" + name + "' " + m;
+    return false;
+  };
+  if (!IsCIdentifier(name)) return fail("is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
+  if (name.size() > 200) return fail("is longer than 200 characters");
+  // C reserves every identifier that starts with two underscores or an underscore and a
+  // capital letter for the implementation.
+  if (name[0] == '_' && (name[1] == '_' || std::isupper(static_cast<unsigned char>(name[1])))) {
+    return fail("is reserved in C (it starts with __ or _ and a capital letter)");
+  }
+  if (ReservedCNames().count(name) || IsMathVariant(name) || IsStackSlot(name)) {
+    return fail(
+        "is a C or C++ keyword, a <math.h> name or a name the generated code uses; "
+        "choose another, e.g. '" +
+        name + "_model'");
+  }
+  return true;
+}
+
 std::string ToCFunction(const Expression& e, const std::vector<std::string>& names,
                         const std::string& function_name) {
-  if (!IsCIdentifier(function_name)) {
-    throw Error("export: function name '" + function_name +
-                "' is not a C identifier ([A-Za-z_][A-Za-z0-9_]*)");
-  }
+  std::string why;
+  if (!IsValidCFunctionName(function_name, &why)) throw Error("export: function name " + why);
   if (e.empty()) throw Error("export: empty expression");
   CheckFeatures(e, names);
   const std::string& fn = function_name;

@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <limits>
 #include <optional>
+#include <set>
 #include <sstream>
 
 #include "srmpc/common/atomic_file.h"
@@ -82,6 +83,48 @@ void ReadFrontHeader(const JsonReader& r, ParetoFront* f) {
                            std::to_string(kMaxFeatures) + ")");
   }
   if (f->target.empty()) r.Fail("target", "empty name");
+  std::set<std::string> seen;
+  for (std::size_t i = 0; i < f->features.size(); ++i) {
+    const std::string key = "features[" + std::to_string(i) + "]";
+    if (f->features[i].empty()) r.Fail(key, "empty name");
+    if (!seen.insert(f->features[i]).second) {
+      r.Fail(key, "'" + f->features[i] + "' appears twice (feature names must be unique)");
+    }
+  }
+}
+
+// Every constant is used by exactly one constant node: the search numbers them in leaf order,
+// so an unused ("extra") or shared constant means the file was not written by it.
+void CheckConstantsMatchNodes(const Expression& e, const JsonReader& m) {
+  std::vector<int> uses(e.constants.size(), 0);
+  for (const Node& n : e.nodes) {
+    if (n.op == Op::kConstant) ++uses[static_cast<std::size_t>(n.index)];
+  }
+  for (std::size_t k = 0; k < uses.size(); ++k) {
+    if (uses[k] != 1) {
+      m.Fail("constants", "constant " + std::to_string(k) + " is used by " +
+                              std::to_string(uses[k]) +
+                              " nodes (each constant belongs to exactly one node)");
+    }
+  }
+}
+
+// A front is a Pareto front: complexity strictly increasing and loss strictly decreasing from
+// member to member (a member no better than a simpler one is dominated). Unmeasured (null)
+// losses are not compared.
+void CheckParetoOrder(const std::vector<FrontMember>& members, const JsonReader& list) {
+  for (std::size_t i = 1; i < members.size(); ++i) {
+    const FrontMember &a = members[i - 1], &b = members[i];
+    const JsonReader m = list[i];
+    if (b.complexity <= a.complexity) {
+      m.Fail("complexity", std::to_string(b.complexity) + " after " + std::to_string(a.complexity) +
+                               ": members must be in strictly increasing complexity");
+    }
+    if (std::isfinite(a.loss) && std::isfinite(b.loss) && !(b.loss < a.loss)) {
+      m.Fail("loss", FormatNumber(b.loss) + " is not below the simpler member's " +
+                         FormatNumber(a.loss) + ": a dominated member is not on a Pareto front");
+    }
+  }
 }
 
 // A templated member's stored expansion must be the expansion of its stored parts.
@@ -120,6 +163,7 @@ FrontMember MemberFromJson(const JsonReader& m, const ParetoFront& f,
   fm.validation_loss = LossOrNan(m, "validation_loss");
   fm.score = m.NumberOrNull("score");
   fm.expr = MemberExpression(m, static_cast<int>(f.features.size()));
+  CheckConstantsMatchNodes(fm.expr, m);
   if (m.Has("template") && !m.At("template").json().is_null()) {
     if (!spec) m.Fail("a member with a 'template' object in a front without a template");
     fm.parts = PartsFromJson(*spec, m.At("template"));
@@ -391,6 +435,7 @@ ParetoFront FrontFromJson(const nlohmann::json& j, const std::string& source) {
   for (const JsonReader& m : members.Elements()) {
     f.members.push_back(MemberFromJson(m, f, weights, spec));
   }
+  CheckParetoOrder(f.members, members);
   return f;
 }
 

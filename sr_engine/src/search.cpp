@@ -596,10 +596,11 @@ struct Run {
   double baseline = 0;               // loss of the best constant predictor (the mean of y)
   SearchResult result;
   long long evals_at_start = 0;
-  Clock::time_point hard_deadline{};  // timeout_in_seconds: the end of the final refit and pruning
-  std::vector<Worker> workers;        // one per island
-  std::vector<int> owned;             // the islands this process evolves (all without an exchange)
-  std::vector<char> fresh;            // per island: its update of this iteration is here to merge
+  Clock::time_point hard_deadline{};   // timeout_in_seconds: the end of the final refit and pruning
+  std::vector<Worker> workers;         // one per island
+  std::size_t checkpoint_skipped = 0;  // > 0: the final checkpoint of a stopped run (nodes)
+  std::vector<int> owned;              // the islands this process evolves (all without an exchange)
+  std::vector<char> fresh;             // per island: its update of this iteration is here to merge
   std::optional<tbb::task_arena> arena;
   bool initialized = true;  // false: a stop cut the creation of the first populations
   Clock::time_point last_checkpoint = Clock::now(), last_progress = Clock::now();
@@ -1328,10 +1329,39 @@ void FillSummary(Run& run, SearchStatus status) {
       break;
     case SearchStatus::kInterrupted:
       s.message = "interrupted";
+      if (run.checkpoint_skipped > 0) {
+        s.message += "; the checkpoint was not rewritten (" +
+                     std::to_string(run.checkpoint_skipped) + " nodes, more than " +
+                     std::to_string(kMaxCheckpointNodesOnStop) +
+                     " take too long to save after a stop; the last periodic checkpoint stays)";
+      }
       break;
     default:
       break;
   }
+}
+
+// The expression nodes of every member of every island: what a checkpoint's size goes with.
+std::size_t StateNodes(const SearchState& st) {
+  std::size_t n = 0;
+  for (const Island& isl : st.islands) {
+    for (const Member& m : isl.members) n += m.expr.nodes.size();
+  }
+  return n;
+}
+
+// Saves the state at the end. After a stop request a state larger than
+// kMaxCheckpointNodesOnStop is not written (it would take longer than the stop promise of
+// RunControl::stop): the last periodic checkpoint, if any, stays as it is.
+void WriteFinalCheckpoint(Run& run, SearchStatus status) {
+  const SearchState& st = run.state();
+  if (run.control.checkpoint_path.empty() || !run.initialized || !AllIslandsKnown(run)) return;
+  const std::size_t nodes = StateNodes(st);
+  if (status == SearchStatus::kInterrupted && nodes > kMaxCheckpointNodesOnStop) {
+    run.checkpoint_skipped = nodes;
+    return;
+  }
+  WriteCheckpoint(run.control.checkpoint_path, run.o, st);
 }
 
 void Finalize(Run& run, SearchStatus status) {
@@ -1340,9 +1370,7 @@ void Finalize(Run& run, SearchStatus status) {
   // an uninterrupted search would have made. A state whose first populations are incomplete
   // cannot be continued and is not saved.
   st.elapsed_seconds += SecondsSince(run.t0);
-  if (!run.control.checkpoint_path.empty() && run.initialized && AllIslandsKnown(run)) {
-    WriteCheckpoint(run.control.checkpoint_path, run.o, st);
-  }
+  WriteFinalCheckpoint(run, status);
   HallOfFame final_hof = st.hall_of_fame;
   // Spread over processes, only rank 0's front is used (it writes the outputs): the others skip
   // the refit and the pruning, which would only repeat rank 0's work.

@@ -22,6 +22,8 @@ import tempfile
 SRMPC = None
 FAILURES = []
 CASES = 0
+# The number of cases main() runs: checked at the end, so that no case is lost unnoticed.
+EXPECTED_CASES = 235
 
 
 def run(args, timeout=120):
@@ -46,8 +48,9 @@ def snapshot(root):
     return state
 
 
-def case(name, args, root, expect_codes=(1, 2), must_name=None):
-    """Runs one bad invocation and checks the rules; `must_name` must appear in stderr."""
+def case(name, args, root, expect_codes, must_name):
+    """Runs one bad invocation and checks the rules: the exit code is one of `expect_codes` and
+    `must_name` (the flag, field or file at fault) appears in stderr."""
     global CASES
     CASES += 1
     before = snapshot(root)
@@ -65,7 +68,9 @@ def case(name, args, root, expect_codes=(1, 2), must_name=None):
         problems.append("stderr does not say error")
     if code == 2 and "usage" not in err and "--help" not in err:
         problems.append("a flag error without usage or --help")
-    if must_name and must_name not in err:
+    if not must_name:
+        problems.append("the case names no message to check")
+    elif must_name not in err:
         problems.append("stderr does not name %r" % must_name)
     if "Success" in err:
         problems.append("message ends in 'Success'")
@@ -87,6 +92,189 @@ def write(path, text):
         f.write(text)
     return path
 
+
+
+def mutated(path, out_path, mutate):
+    """Writes the JSON file `path` changed by `mutate` to `out_path`."""
+    with open(path) as f:
+        doc = json.load(f)
+    mutate(doc)
+    return write(out_path, json.dumps(doc))
+
+
+def copy_folder(src, dst):
+    os.mkdir(dst)
+    for name in os.listdir(src):
+        with open(os.path.join(src, name), "rb") as f:
+            data = f.read()
+        with open(os.path.join(dst, name), "wb") as f:
+            f.write(data)
+    return dst
+
+
+def strict_format_cases(root, j, front, train):
+    """Every format read strictly: data sets, fronts, campaigns, checkpoints; export names."""
+    # A real campaign and data set to mutate (made before any case, so they are part of the
+    # scratch state every case must leave unchanged).
+    for args in (["datagen", "--campaign", "single", "--samples", "80", "--out", j("dg0"), "--quiet"],
+                 ["narx", "--campaign-dir", j("dg0", "single"), "--out", j("ds0")],
+                 ["front", "import", "--equation", "H_t1", "--dataset", j("ds0", "H"), "--target", "H_t0",
+                  "--out", j("fH.json")],
+                 ["fit", "--train", train, "--target", "y", "--niterations", "1", "--seed", "1",
+                  "--options", write(j("small.json"), '{"populations": 2, "population_size": 20}'),
+                  "--out", j("fit.json"), "--quiet", "--threads", "1"]):
+        code, _, err = run(args)
+        if code != 0:
+            raise SystemExit("setup failed: srmpc %s: %s" % (" ".join(args), err))
+
+    # --- data sets: fit --dataset and validate read dataset.json strictly ---
+    meta = j("ds0", "H", "dataset.json")
+    for label, mutate, field in [
+        ("scale 0", lambda d: d["scaler"]["variables"]["H"].__setitem__("scale", 0), "scale"),
+        ("scale negative", lambda d: d["scaler"]["variables"]["f"].__setitem__("scale", -1), "scale"),
+        ("version unknown", lambda d: d.__setitem__("schema_version", 99), "schema_version"),
+        ("version string", lambda d: d.__setitem__("schema_version", "2"), "schema_version"),
+        ("version missing", lambda d: d.pop("schema_version"), "schema_version"),
+        ("schema missing", lambda d: d.pop("schema"), "schema"),
+        ("values unknown", lambda d: d.__setitem__("values", "cooked"), "values"),
+        ("features duplicate", lambda d: d["features"].append(d["features"][0]), "features"),
+        ("split file outside", lambda d: d["splits"].__setitem__("train", "../train.csv"), "splits.train"),
+        ("fractions", lambda d: d["split"]["fractions"].__setitem__("train", 7), "fractions"),
+        ("lags ny 0", lambda d: d["lags"].__setitem__("ny", 0), "lags.ny"),
+    ]:
+        folder = copy_folder(j("ds0", "H"), j("ds_" + label.replace(" ", "_")))
+        mutated(meta, os.path.join(folder, "dataset.json"), mutate)
+        case("fit --dataset: " + label, ["fit", "--dataset", folder, "--target", "H_t0", "--niterations", "1",
+                                          "--out", j("f4.json")], root, (1,), field)
+        case("validate --dataset: " + label, ["validate", "--front", j("fH.json"), "--dataset", folder], root, (1,),
+             field)
+
+    case("validate no dataset", ["validate", "--front", j("fH.json"), "--dataset", j("adir")], root, (1,),
+         "dataset.json")
+
+    # --- fronts: a front is a Pareto front with well-formed members and features ---
+    fit = json.load(open(j("fit.json")))
+    members = fit["front"]
+    if len(members) < 2:
+        raise SystemExit("setup failed: the small fit gave %d member(s), need 2" % len(members))
+    with_constant = next((k for k, m in enumerate(members) if m["constants"]), None)
+    for label, mutate, field in [
+        ("out of order", lambda f: f.__setitem__("front", [f["front"][1], f["front"][0]] + f["front"][2:]),
+         "complexity"),
+        ("dominated", lambda f: f["front"][1].__setitem__("loss", f["front"][0]["loss"] * 2 + 1), "loss"),
+        ("duplicate feature", lambda f: f["features"].__setitem__(1, f["features"][0]), "features[1]"),
+        ("empty feature", lambda f: f["features"].__setitem__(0, ""), "features[0]"),
+    ] + ([("extra constant", lambda f: f["front"][with_constant]["constants"].append(3.0), "constants")]
+         if with_constant is not None else []):
+        path = mutated(j("fit.json"), j("bad_front.json"), mutate)
+        case("front show: " + label, ["front", "show", path], root, (1,), field)
+        case("front export: " + label, ["front", "export", path, "--format", "infix"], root, (1,), field)
+    extra = json.loads(json.dumps(front))
+    extra["front"][0]["constants"].append(3.0)
+    case("front show: extra constant (import)", ["front", "show", write(j("bad_front.json"), json.dumps(extra))],
+         root, (1,), "constants")
+
+    # --- campaigns: campaign.json agrees with its CSV ---
+    camp = j("dg0", "single", "campaign.json")
+    for label, mutate, field in [
+        ("num_samples", lambda d: d.__setitem__("num_samples", d["num_samples"] - 1), "num_samples"),
+        ("samples", lambda d: d.__setitem__("samples", d["samples"] + 5), "samples"),
+        ("sample time 0", lambda d: d.__setitem__("sample_time_s", 0), "sample_time_s"),
+        ("input timing", lambda d: d.__setitem__("input_timing", "sometimes"), "input_timing"),
+        ("version string", lambda d: d.__setitem__("schema_version", "2"), "schema_version"),
+        ("file outside", lambda d: d.__setitem__("file", "/etc/passwd"), "file"),
+    ]:
+        folder = copy_folder(j("dg0", "single"), j("cg_" + label.replace(" ", "_")))
+        mutated(camp, os.path.join(folder, "campaign.json"), mutate)
+        case("narx --campaign-dir: " + label, ["narx", "--campaign-dir", folder, "--out", j("nx")], root, (1,), field)
+
+    # --- export names: C identifiers that are not keywords or <math.h> names ---
+    for name in ["int", "class", "sin", "sinf", "NAN", "isnan", "main", "x", "s0", "2x", "a-b", "__x", "_Model"]:
+        case("front export --name " + name, ["front", "export", j("front.json"), "--format", "c", "--name", name],
+             root, (2,), "--name")
+
+    # --- numbers without a meaning ---
+    for args, flag in [(["fit", "--train", train, "--target", "y", "--out", j("f4.json"), "--seed", "-1"], "--seed"),
+                       (["fit", "--train", train, "--target", "y", "--out", j("f4.json"), "--checkpoint-interval",
+                         "-1"], "--checkpoint-interval"),
+                       (["fit", "--train", train, "--target", "y", "--out", j("f4.json"), "--progress-interval",
+                         "-5"], "--progress-interval"),
+                       (["fit", "--train", train, "--target", "y", "--out", j("f4.json"), "--niterations", "0"],
+                        "--niterations"),
+                       (["datagen", "--campaign", "zone1", "--seed", "-1", "--out", j("dg")], "--seed"),
+                       (["narx", "--campaign-dir", j("dg0"), "--split-seed", "-3", "--out", j("nx")], "--split-seed"),
+                       (["robustness", "--episodes", "1", "--seed", "-1", "--out", j("rb")], "--seed")]:
+        case(" ".join(args[:1] + args[-2:]), args, root, (2,), flag)
+    checkpoint = j("fit.json.checkpoint.json")
+    for label, value in [("absurd", 1e30), ("negative", -5)]:
+        bad = copy_folder_file(checkpoint, j("ck_" + label + ".json"))
+        mutated(bad, bad, lambda d: d["state"].__setitem__("elapsed_seconds", value))
+        case("fit --resume: elapsed " + label,
+             ["fit", "--train", train, "--target", "y", "--out", j("f5.json"), "--checkpoint", bad, "--resume",
+              "--quiet"], root, (1,), "elapsed_seconds")
+
+
+def copy_folder_file(src, dst):
+    with open(src, "rb") as f:
+        data = f.read()
+    with open(dst, "wb") as f:
+        f.write(data)
+    return dst
+
+
+# Every subcommand (the action word included) with a minimal valid-looking argument list.
+SUBCOMMANDS = [["steady"], ["inverse"], ["simulate"], ["envelope"], ["step-response"], ["datagen"], ["narx"],
+               ["validate"], ["extrapolation"], ["baseline"], ["fit"], ["front", "show"], ["front", "select"],
+               ["front", "export"], ["front", "import"], ["front", "upgrade"], ["qp"], ["scenario"], ["robustness"],
+               ["ensemble", "select"], ["manifest", "build"], ["select-nominal"], ["bench"], ["report"]]
+
+
+def exit_code_cases(root, j, train):
+    """One exit-code convention: usage errors (unknown, missing, exclusive, out-of-range flags)
+    exit 2 on every subcommand."""
+    for cmd in SUBCOMMANDS:
+        case(" ".join(cmd) + " unknown flag", cmd + ["--no-such-flag", "1"], root, (2,), "no-such-flag")
+    # A required flag left out (those with one; the others run on their defaults).
+    for cmd, args, flag in [
+        (["steady"], ["--f", "40"], "--zc"), (["inverse"], ["--H", "40"], "--qc"),
+        (["simulate"], ["--out", j("o.csv")], "--inputs"), (["step-response"], [], "--out"),
+        (["datagen"], ["--out", j("dg")], "--campaign"), (["narx"], ["--campaign-dir", j("dg0")], "--out"),
+        (["validate"], ["--front", j("fH.json")], "--dataset"),
+        (["extrapolation"], ["--front", j("fH.json"), "--dataset", j("ds0", "H")], "--envelope-dataset"),
+        (["baseline"], [], "--dataset"), (["fit"], ["--train", train, "--out", j("f4.json")], "--target"),
+        (["front", "export"], ["--front", j("front.json")], "--format"),
+        (["front", "import"], ["--train", train, "--target", "y", "--out", j("f4.json")], "--equation"),
+        (["qp"], [], "--problem"), (["scenario"], ["--id", "1", "--out", j("run")], "--controller"),
+        (["robustness"], ["--episodes", "1", "--out", j("rb")], "--seed"),
+        (["manifest", "build"], ["--fronts", j("adir"), "--out", j("m.json")], "--datasets"),
+        (["report"], [], "--runs")]:
+        case(" ".join(cmd) + " without " + flag, cmd + args, root, (2,), flag[2:])
+    # Flags that exclude or need each other.
+    for args, what in [
+        (["fit", "--target", "y", "--out", j("f4.json")], "exactly one of --dataset or --train"),
+        (["fit", "--train", train, "--dataset", j("ds0", "H"), "--target", "y", "--out", j("f4.json")],
+         "exactly one of --dataset or --train"),
+        (["fit", "--dataset", j("ds0", "H"), "--features", "a", "--target", "H_t0", "--out", j("f4.json")],
+         "--train form only"),
+        (["fit", "--train", train, "--target", "y", "--out", j("f4.json"), "--resume", "--no-checkpoint"],
+         "--resume needs"),
+        (["front", "import", "--equation", "x0", "--target", "y", "--out", j("f4.json")],
+         "exactly one of --dataset or --train"),
+        (["narx", "--out", j("nx")], "exactly one of --campaign-dir and --from-csv"),
+        (["narx", "--campaign-dir", j("dg0"), "--from-csv", train, "--out", j("nx")],
+         "exactly one of --campaign-dir and --from-csv"),
+        (["narx", "--from-csv", train, "--input-timing", "later", "--out", j("nx")], "--input-timing"),
+        (["validate", "--front", j("fH.json"), "--dataset", j("ds0", "H"), "--index", "0", "--complexity", "1"],
+         "at most one"),
+        (["validate", "--front", j("fH.json"), "--dataset", j("ds0", "H"), "--split", "train"], "--split"),
+        (["front", "select", j("front.json"), "--index", "0", "--complexity", "1", "--out", j("f4.json")],
+         "at most one"),
+        (["front", "export", j("front.json"), "--format", "infix", "--name", "m"], "--name applies"),
+        (["datagen", "--campaign", "zone1", "--disturbances", "gusty", "--out", j("dg")], "--disturbances"),
+        (["ensemble", "select", "--campaign", j("adir"), "--fronts", j("adir")], "--campaign"),
+        (["step-response", "--samples", "2", "--out", j("sr.csv")], "--samples"),
+        (["envelope", "--points", "1"], "--points")]:
+        case(" ".join(args[:2]) + ": " + what, args, root, (2,), what)
 
 def main():
     global SRMPC
@@ -132,21 +320,26 @@ def main():
                          ("15,2.5e5", 2), ("a,b,c", 2), ("15,,3e-4", 2)]:
             case("simulate --x0 " + x0, sim("t_s,f_Hz,zc\n0,40,0.3\n30,40,0.3\n", "--x0", x0), root, (code,),
                  "--x0")
-        for flag, value in [("--rtol", "nan"), ("--rtol", "-1"), ("--pr", "-1e8"), ("--pm", "inf")]:
-            case("simulate %s %s" % (flag, value), ["simulate", "--inputs", good_in, "--out", j("o.csv"), flag, value], root)
+        for flag, value, code in [("--rtol", "nan", 2), ("--rtol", "-1", 2), ("--pr", "-1e8", 1), ("--pm", "inf", 2)]:
+            case("simulate %s %s" % (flag, value), ["simulate", "--inputs", good_in, "--out", j("o.csv"), flag, value],
+                 root, (code,), flag[2:])
         for target in [good_in, j("adir"), j("link.csv"), j("fifo"), "/dev/null", j("nodir", "o.csv")]:
-            case("simulate --out " + target, ["simulate", "--inputs", good_in, "--out", target], root, (1,))
+            case("simulate --out " + target, ["simulate", "--inputs", good_in, "--out", target], root, (1,), "--out")
 
         # --- steady / inverse / envelope / step-response ---
-        for args in [["--f", "1e9", "--zc", "0.3"], ["--f", "40", "--zc", "0"], ["--f", "40", "--zc", "0.3", "--pr", "-1e8"],
-                     ["--f", "nan", "--zc", "0.3"], ["--f", "x", "--zc", "0.3"], ["--zc", "0.3"]]:
-            case("steady " + " ".join(args), ["steady"] + args, root)
-        for args in [["--H", "-1", "--qc", "1"], ["--H", "1e300", "--qc", "1"], ["--H", "40", "--qc", "nan"]]:
-            case("inverse " + " ".join(args), ["inverse"] + args, root)
-        case("envelope --points -5", ["envelope", "--points", "-5", "--json"], root)
-        case("envelope --f 1e9", ["envelope", "--f", "1e9", "--json"], root)
-        for args in [["--f", "1e9"], ["--samples", "-3"], ["--dzc", "5"]]:
-            case("step-response " + " ".join(args), ["step-response"] + args + ["--out", j("sr.csv")], root)
+        for args, code, what in [(["--f", "1e9", "--zc", "0.3"], 1, "f"), (["--f", "40", "--zc", "0"], 1, "Zc"),
+                                 (["--f", "40", "--zc", "0.3", "--pr", "-1e8"], 1, "p_r"),
+                                 (["--f", "nan", "--zc", "0.3"], 2, "--f"), (["--f", "x", "--zc", "0.3"], 2, "--f"),
+                                 (["--zc", "0.3"], 2, "--f")]:
+            case("steady " + " ".join(args), ["steady"] + args, root, (code,), what)
+        for args, code, what in [(["--H", "-1", "--qc", "1"], 1, "H"), (["--H", "1e300", "--qc", "1"], 1, "H"),
+                                 (["--H", "40", "--qc", "nan"], 2, "--qc")]:
+            case("inverse " + " ".join(args), ["inverse"] + args, root, (code,), what)
+        case("envelope --points -5", ["envelope", "--points", "-5", "--json"], root, (2,), "--points")
+        case("envelope --f 1e9", ["envelope", "--f", "1e9", "--json"], root, (2,), "--f")
+        for args, code, what in [(["--f", "1e9"], 1, "f"), (["--samples", "-3"], 2, "--samples"), (["--dzc", "5"], 1, "Zc")]:
+            case("step-response " + " ".join(args), ["step-response"] + args + ["--out", j("sr.csv")], root, (code,),
+                 what)
 
         # --- qp ---
         qp_ok = {"n": 2, "m": 1, "P": {"i": [0, 1], "j": [0, 1], "x": [1, 1]}, "q": [1, 1],
@@ -177,47 +370,54 @@ def main():
             mutate(f)
             path = write(j("bad_front.json"), json.dumps(f))
             case("front show: " + label, ["front", "show", path], root, (1,), "bad_front.json")
-            case("validate: " + label, ["validate", "--front", path, "--dataset", j("adir")], root, (1,))
-        case("front select out=in", ["front", "select", "--front", j("front.json"), "--out", j("front.json")], root, (1,))
-        case("front export unknown format", ["front", "export", "--front", j("front.json"), "--format", "cobol"], root)
+            case("validate: " + label, ["validate", "--front", path, "--dataset", j("adir")], root, (1,),
+                 "bad_front.json")
+        case("front select out=in", ["front", "select", "--front", j("front.json"), "--out", j("front.json")], root,
+             (1,), "--out")
+        case("front export unknown format", ["front", "export", "--front", j("front.json"), "--format", "cobol"], root,
+             (2,), "cobol")
         case("front import bad equation", ["front", "import", "--equation", "x0 +* 1", "--train", train,
-                                           "--target", "y", "--out", j("f2.json")], root, (1,))
+                                           "--target", "y", "--out", j("f2.json")], root, (1,), "x0 +* 1")
         case("front import unknown variable", ["front", "import", "--equation", "x9 + 1", "--train", train,
-                                               "--target", "y", "--out", j("f2.json")], root, (1,))
+                                               "--target", "y", "--out", j("f2.json")], root, (1,), "x9")
 
         # --- fit ---
-        case("fit --out = --train", ["fit", "--train", train, "--target", "y", "--out", train], root, (1,))
+        case("fit --out = --train", ["fit", "--train", train, "--target", "y", "--out", train], root, (1,), "--out")
         case("fit unknown target", ["fit", "--train", train, "--target", "nope", "--out", j("f3.json"),
-                                    "--timeout", "1"], root, (1,))
-        case("fit --timeout nan", ["fit", "--train", train, "--target", "y", "--out", j("f3.json"), "--timeout", "nan"], root, (2,))
+                                    "--timeout", "1"], root, (1,), "nope")
+        case("fit --timeout nan", ["fit", "--train", train, "--target", "y", "--out", j("f3.json"), "--timeout", "nan"],
+             root, (2,), "--timeout")
         case("fit options not an object", ["fit", "--train", train, "--target", "y", "--out", j("f3.json"),
-                                           "--options", write(j("opt.json"), "[1]")], root, (1,))
+                                           "--options", write(j("opt.json"), "[1]")], root, (1,), "opt.json")
         case("fit options huge maxsize", ["fit", "--train", train, "--target", "y", "--out", j("f3.json"),
-                                          "--options", write(j("opt.json"), '{"maxsize": 1e30}')], root, (1,))
+                                          "--options", write(j("opt.json"), '{"maxsize": 1e30}')], root, (1,), "maxsize")
 
         # --- datagen / narx / validate / baseline ---
-        case("datagen unknown campaign", ["datagen", "--campaign", "zone9", "--out", j("dg")], root)
-        case("datagen --samples -1", ["datagen", "--campaign", "zone1", "--samples", "-1", "--out", j("dg")], root)
+        case("datagen unknown campaign", ["datagen", "--campaign", "zone9", "--out", j("dg")], root, (2,), "zone9")
+        case("datagen --samples -1", ["datagen", "--campaign", "zone1", "--samples", "-1", "--out", j("dg")], root,
+             (2,), "--samples")
         case("datagen --noise-sigma-H 1e308", ["datagen", "--campaign", "zone1", "--noise", "--noise-sigma-H", "1e308",
-                                              "--out", j("dg")], root, (2,))
+                                              "--out", j("dg")], root, (2,), "--noise-sigma-H")
         case("datagen --box f huge", ["datagen", "--campaign", "zone1", "--samples", "50", "--box", "30,1e9,0.1,0.5",
-                                     "--out", j("dg")], root, (1,))
+                                     "--out", j("dg")], root, (1,), "f_max")
         case("datagen --box text", ["datagen", "--campaign", "zone1", "--box", "a,b,c,d", "--out", j("dg")], root, (2,),
              "--box")
         case("datagen --perturb bad", ["datagen", "--campaign", "zone1", "--samples", "50", "--perturb",
                                       write(j("p.json"), '{"wear": 7}'), "--out", j("dg")], root, (1,), "p.json")
         case("datagen --perturb pr", ["datagen", "--campaign", "zone1", "--samples", "50", "--perturb",
                                      write(j("p.json"), '{"dpr_Pa": -1e7}'), "--out", j("dg")], root, (1,), "p.json")
-        case("datagen --out file", ["datagen", "--campaign", "zone1", "--samples", "50", "--out", good_in], root, (1,))
-        case("datagen --out symlink", ["datagen", "--campaign", "zone1", "--samples", "50", "--out", j("link.csv")], root, (1,))
-        case("narx no campaign", ["narx", "--campaign-dir", j("adir"), "--out", j("nx")], root, (1,))
-        case("narx --ny huge", ["narx", "--campaign-dir", j("adir"), "--ny", "1e9", "--out", j("nx")], root, (2,))
+        case("datagen --out file", ["datagen", "--campaign", "zone1", "--samples", "50", "--out", good_in], root, (1,),
+             "--out")
+        case("datagen --out symlink", ["datagen", "--campaign", "zone1", "--samples", "50", "--out", j("link.csv")],
+             root, (1,), "--out")
+        case("narx no campaign", ["narx", "--campaign-dir", j("adir"), "--out", j("nx")], root, (1,), "adir")
+        case("narx --ny huge", ["narx", "--campaign-dir", j("adir"), "--ny", "1e9", "--out", j("nx")], root, (2,),
+             "--ny")
         case("narx csv nan", ["narx", "--from-csv", write(j("s.csv"), "f_Hz,zc,H_m,qc_m3h\n40,0.3,nan,1\n"),
-                              "--out", j("nx")], root, (1,))
+                              "--out", j("nx")], root, (1,), "s.csv")
         case("narx csv duplicate", ["narx", "--from-csv", write(j("s.csv"), "f_Hz,zc,H_m,H_m\n40,0.3,1,1\n"),
                                     "--out", j("nx")], root, (1,), "s.csv")
-        case("validate no dataset", ["validate", "--front", j("front.json"), "--dataset", j("adir")], root, (1,))
-        case("baseline no dataset", ["baseline", "--dataset", j("adir")], root, (1,))
+        case("baseline no dataset", ["baseline", "--dataset", j("adir")], root, (1,), "dataset.json")
 
         # --- scenario / robustness / ensemble / report / select-nominal / bench ---
         for label, cfg in [
@@ -237,33 +437,42 @@ def main():
             case("scenario " + label, ["scenario", "--id", "1", "--controller", "NMPC_MM", "--config", path,
                                        "--out", j("run")], root, (1,), "sc.json")
         case("scenario --out = --config", ["scenario", "--id", "1", "--controller", "NMPC_MM", "--config",
-                                           write(j("adir", "scenario.json"), "{}"), "--out", j("adir")], root, (1,))
+                                           write(j("adir", "scenario.json"), "{}"), "--out", j("adir")], root, (1,),
+             "--out")
         os.remove(j("adir", "scenario.json"))
-        case("scenario unknown id", ["scenario", "--id", "9", "--controller", "NMPC_MM", "--out", j("run")], root)
+        case("scenario unknown id", ["scenario", "--id", "9", "--controller", "NMPC_MM", "--out", j("run")], root,
+             (1, 2), "9")
         case("scenario --envelope-backoff nan", ["scenario", "--id", "1", "--controller", "NMPC_MM",
-                                                 "--envelope-backoff", "nan", "--out", j("run")], root, (2,))
+                                                 "--envelope-backoff", "nan", "--out", j("run")], root, (2,),
+             "--envelope-backoff")
         for label, cfg in [("sp_f", '{"sp_f_min_Hz": 10}'), ("pr offset", '{"pr_offset_bar": 3}'),
                            ("hold huge", '{"hold_min": 99999999999}'), ("unknown", '{"wair_min": 1}'),
                            ("type", '{"wear_min": "low"}')]:
             case("robustness " + label, ["robustness", "--episodes", "1", "--seed", "1", "--controllers", "NMPC_MM",
                                          "--config", write(j("rc.json"), cfg), "--out", j("rb")], root, (1,), "rc.json")
-        case("robustness --episodes 0", ["robustness", "--episodes", "0", "--seed", "1", "--out", j("rb")], root)
-        case("ensemble no campaign", ["ensemble", "select", "--campaign", j("adir")], root, (1,))
-        case("report no runs", ["report", "--runs", j("nothing"), "--out", j("r.html")], root, (1,))
-        case("select-nominal --scenario 9", ["select-nominal", "--scenario", "9"], root)
-        case("bench bad solver", ["bench", "--solvers", "cplex", "--out", j("bn")], root)
-        case("bench bad size", ["bench", "--ensemble-sizes", "x", "--out", j("bn")], root)
+        case("robustness --episodes 0", ["robustness", "--episodes", "0", "--seed", "1", "--out", j("rb")], root, (2,),
+             "--episodes")
+        case("ensemble no campaign", ["ensemble", "select", "--campaign", j("adir")], root, (1,), "adir")
+        case("report no runs", ["report", "--runs", j("nothing"), "--out", j("r.html")], root, (1,), "nothing")
+        case("select-nominal --scenario 9", ["select-nominal", "--scenario", "9"], root, (1, 2), "9")
+        case("bench bad solver", ["bench", "--solvers", "cplex", "--out", j("bn")], root, (2,), "cplex")
+        case("bench bad size", ["bench", "--ensemble-sizes", "x", "--out", j("bn")], root, (2,), "--ensemble-sizes")
 
-        # --- flags in general ---
-        for cmd in ["simulate", "steady", "datagen", "narx", "fit", "scenario", "robustness", "qp", "report", "validate"]:
-            case(cmd + " unknown flag", [cmd, "--no-such-flag", "1"], root, (2,))
-        case("unknown subcommand", ["frobnicate"], root, (2,))
+        strict_format_cases(root, j, front, train)
+        exit_code_cases(root, j, train)
+        case("unknown subcommand", ["frobnicate"], root, (2,), "frobnicate")
 
     print("bad-input campaign: %d cases, %d failed" % (CASES, len(FAILURES)))
     for name, args, why, err in FAILURES:
         print("FAIL %s: %s\n  srmpc %s\n  stderr: %s" % (name, why, " ".join(args), err))
     if verbose and not FAILURES:
         print("all cases passed")
+    if CASES != EXPECTED_CASES:
+        # A case that silently stopped running (a loop over an empty list, an early return) is a
+        # test that no longer tests: the count is part of the campaign.
+        print("FAIL: %d cases ran, expected %d (update EXPECTED_CASES when adding cases)"
+              % (CASES, EXPECTED_CASES))
+        return 1
     return 1 if FAILURES else 0
 
 

@@ -385,10 +385,11 @@ TEST(CliReliability, OutOfMemoryIsAClearError) {
   GTEST_SKIP() << "not meaningful under AddressSanitizer";
 #endif
   test::TempDir dir;
-  // 2e9 samples under a 1 GiB address-space limit: the first large allocation fails.
+  // 1e8 samples (the --samples limit) under a 1 GiB address-space limit: the first large
+  // allocation fails.
   const std::string cmd =
       "ulimit -v 1048576; '" + test::SrmpcBinary().string() +
-      "' datagen --campaign zone1 --samples 2000000000 --threads 1 --quiet --out '" +
+      "' datagen --campaign zone1 --samples 100000000 --threads 1 --quiet --out '" +
       (dir / "out").string() + "' >/dev/null 2>'" + (dir / "err").string() + "'";
   const int status = std::system(cmd.c_str());
   ASSERT_TRUE(WIFEXITED(status)) << status;

@@ -226,8 +226,79 @@ TEST(CliRobustness, ResumeRefusesAFolderOfTheOlderGenerator) {
   const std::string rows_before = test::ReadFile(dir / "c" / "episodes.csv");
   const auto resumed = Campaign(dir / "c", {"--threads", "1", "--resume"});
   EXPECT_EQ(resumed.exit_code, 1);
-  EXPECT_NE(resumed.err.find("'rng' differs"), std::string::npos) << resumed.err;
+  EXPECT_NE(resumed.err.find("rng: nothing in the stored run"), std::string::npos) << resumed.err;
   EXPECT_EQ(test::ReadFile(dir / "c" / "episodes.csv"), rows_before);  // nothing lost
+}
+
+// A copy of the shipped models (the manifest and every front, same relative layout) in `dst`.
+fs::path CopyModels(const fs::path& dst) {
+  const fs::path src = fs::path(SRMPC_SOURCE_DIR) / "models";
+  fs::create_directories(dst);
+  fs::copy(src / "manifest.json", dst / "manifest.json");
+  fs::copy(src / "manifest_selected.json", dst / "manifest_selected.json");
+  fs::copy(src / "fronts", dst / "fronts", fs::copy_options::recursive);
+  if (fs::exists(src / "candidates")) {
+    fs::copy(src / "candidates", dst / "candidates", fs::copy_options::recursive);
+  }
+  return dst;
+}
+
+test::CommandResult ShortCampaign(const fs::path& out, const fs::path& manifest,
+                                  const std::vector<std::string>& extra) {
+  std::vector<std::string> args = {
+      "robustness",      "--episodes", "3",         "--seed", "5",
+      "--controllers",   "NMPC_SRM",   "--threads", "1",      "--models",
+      manifest.string(), "--out",      out.string()};
+  args.insert(args.end(), extra.begin(), extra.end());
+  return RunSrmpc(args);
+}
+
+// The study's identity holds the models by content: the same manifest and fronts under another
+// path continue the study; another manifest, or the same manifest with one front edited, is
+// refused, naming what differs, and the folder is left as it was.
+TEST(CliRobustness, ResumeRefusesOtherModelsNamingTheDifference) {
+  test::TempDir dir;
+  const fs::path models = CopyModels(dir / "models");
+  const auto first = ShortCampaign(dir / "c", models / "manifest.json", {"--stop-after", "1"});
+  ASSERT_EQ(first.exit_code, 0) << first.err;
+  const json meta = json::parse(test::ReadFile(dir / "c" / "campaign.json"));
+  ASSERT_TRUE(meta["models"].is_object()) << meta.dump();
+  EXPECT_EQ(meta["models"]["manifest"].get<std::string>().rfind("fnv1a64:", 0), 0u);
+  ASSERT_FALSE(meta["models"]["fronts"].empty());
+  const std::string rows = test::ReadFile(dir / "c" / "episodes.csv");
+
+  // Another manifest naming other fronts: refused, naming a front only one of them has.
+  const auto other = ShortCampaign(dir / "c", models / "manifest_selected.json", {"--resume"});
+  EXPECT_EQ(other.exit_code, 1) << other.err;
+  EXPECT_NE(other.err.find("models.fronts.candidates/"), std::string::npos) << other.err;
+  EXPECT_NE(other.err.find("nothing in the stored run"), std::string::npos) << other.err;
+  EXPECT_EQ(test::ReadFile(dir / "c" / "episodes.csv"), rows);
+  // Another manifest file with the same fronts (a copy with one more byte): refused, naming it.
+  fs::copy(models / "manifest.json", models / "manifest_copy.json");
+  std::ofstream(models / "manifest_copy.json", std::ios::app) << "\n";
+  const auto copy = ShortCampaign(dir / "c", models / "manifest_copy.json", {"--resume"});
+  EXPECT_EQ(copy.exit_code, 1) << copy.err;
+  EXPECT_NE(copy.err.find("models.manifest: \"fnv1a64:"), std::string::npos) << copy.err;
+  EXPECT_EQ(test::ReadFile(dir / "c" / "episodes.csv"), rows);
+
+  // The same manifest with one of its fronts edited (one more byte): refused, naming the front.
+  const std::string front = meta["models"]["fronts"].begin().key();
+  const fs::path front_path = models / front;
+  const std::string original = test::ReadFile(front_path);
+  std::ofstream(front_path, std::ios::app) << "\n";
+  const auto edited = ShortCampaign(dir / "c", models / "manifest.json", {"--resume"});
+  EXPECT_EQ(edited.exit_code, 1) << edited.err;
+  EXPECT_NE(edited.err.find("models.fronts." + front), std::string::npos) << edited.err;
+  EXPECT_EQ(test::ReadFile(dir / "c" / "episodes.csv"), rows);
+
+  // The same content under another path: the study continues.
+  std::ofstream(front_path, std::ios::trunc) << original;
+  const fs::path moved = dir / "moved";
+  fs::rename(models, moved);
+  const auto same =
+      ShortCampaign(dir / "c", moved / "manifest.json", {"--resume", "--stop-after", "1"});
+  EXPECT_EQ(same.exit_code, 0) << same.err;
+  EXPECT_NE(same.err.find("1 done"), std::string::npos) << same.err;
 }
 
 // srmpc datagen --perturb: the data come from the perturbed plant; the identity perturbation

@@ -142,9 +142,6 @@ TEST(NarxCli, BadInputIsAClearErrorWithNothingWritten) {
        "cannot create output directory"},
       {{"narx", "--from-csv", csv, "--scaling", "robust", "--out", out}, "unknown scaling"},
       {{"narx", "--campaign-dir", (dir / "nothing").string(), "--out", out}, "does not exist"},
-      {{"narx", "--from-csv", csv, "--campaign-dir", dir.path().string(), "--out", out},
-       "exactly one"},
-      {{"datagen", "--campaign", "zone9", "--out", out}, "unknown campaign 'zone9'"},
       {{"datagen", "--campaign", "zone1", "--hold-max", "0", "--out", out}, "hold"},
       {{"datagen", "--campaign", "zone1", "--box", "30,20,0.1,0.3", "--out", out},
        "f_min_Hz < f_max_Hz"},
@@ -162,9 +159,17 @@ TEST(NarxCli, BadInputIsAClearErrorWithNothingWritten) {
   }
   EXPECT_EQ(ListDir(dir.path()),
             (std::vector<std::string>{"file", "gap.csv", "good.csv", "nan.csv"}));
-  // A usage error (missing --out) exits 2.
+  // Usage errors exit 2: a missing --out, exclusive flags, an unknown campaign.
   EXPECT_EQ(RunSrmpc({"narx", "--from-csv", csv}).exit_code, 2);
   EXPECT_EQ(RunSrmpc({"datagen", "--campaign", "zone1"}).exit_code, 2);
+  const auto both =
+      RunSrmpc({"narx", "--from-csv", csv, "--campaign-dir", dir.path().string(), "--out", out});
+  EXPECT_EQ(both.exit_code, 2) << both.err;
+  EXPECT_NE(both.err.find("exactly one"), std::string::npos) << both.err;
+  const auto zone9 = RunSrmpc({"datagen", "--campaign", "zone9", "--out", out});
+  EXPECT_EQ(zone9.exit_code, 2) << zone9.err;
+  EXPECT_NE(zone9.err.find("unknown campaign 'zone9'"), std::string::npos) << zone9.err;
+  EXPECT_FALSE(std::filesystem::exists(out));
 }
 
 }  // namespace

@@ -129,7 +129,8 @@ void WriteText(const std::filesystem::path& p, const std::string& text) {
 TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
   TempDir dir;
   WriteText(dir / "dataset.json", R"({"schema": "srmpc.dataset", "schema_version": 1,
-    "outputs": ["H", "qc"], "variables": {"H": "head"}, "scaler": {"H": {"mean": 1, "std": 2}},
+    "outputs": ["H", "qc"], "variables": {"H": "head"},
+    "scaler": {"method": "zscore", "variables": {"H": {"offset": 1, "scale": 2}}},
     "splits": {"train": "train.csv", "validation": "validation.csv", "test": "test.csv"},
     "extra_key": 42})");
   const std::string header = "H_t0,qc_t0,H_t1,qc_t1,f_t0,f_t1\n";
@@ -142,7 +143,7 @@ TEST(NarxDatasetIo, LoadDatasetDirExcludesCurrentTimeTargets) {
   EXPECT_EQ(d.validation->rows, 1);
   // The scaler is kept once, inside the verbatim copy of dataset.json (front schema v3).
   EXPECT_FALSE(d.metadata.contains("scaler"));
-  EXPECT_EQ(d.metadata["dataset_json"]["scaler"]["H"]["std"], 2);
+  EXPECT_EQ(d.metadata["dataset_json"]["scaler"]["variables"]["H"]["scale"], 2);
   EXPECT_EQ(d.metadata["dataset_json"]["extra_key"], 42);
   const sr::DatasetBundle q = LoadDatasetDir(dir.path(), "qc_t0");
   EXPECT_EQ(q.train.y, (std::vector<double>{2, 8}));

@@ -192,16 +192,65 @@ TEST(NarxDatasetMeta, ChronologicalSplitAndFirstSampleNameTheField) {
 TEST(NarxDatasetMeta, LoadDatasetDirNamesTheBadField) {
   srmpc::test::TempDir dir;
   std::ofstream(dir / "train.csv") << "H_t0,H_t1\n1,2\n";
-  const auto expect = [&](const std::string& meta, const std::string& path) {
-    std::ofstream(dir / "dataset.json") << meta;
+  // A valid dataset.json with one key replaced (null: removed).
+  const auto expect = [&](const std::string& key, const nlohmann::json& value,
+                          const std::string& path, const std::string& what = ": must be") {
+    nlohmann::json meta = {
+        {"schema", "srmpc.dataset"},
+        {"schema_version", 2},
+        {"target", "H_t0"},
+        {"splits", {{"train", "train.csv"}}},
+        {"scaler", {{"method", "zscore"}, {"variables", {{"H", {{"offset", 0}, {"scale", 1}}}}}}}};
+    if (value.is_null()) {
+      meta.erase(key);
+    } else {
+      meta[key] = value;
+    }
+    std::ofstream(dir / "dataset.json") << meta.dump();
     const std::string m = srmpc::test::ErrorMessage([&] { LoadDatasetDir(dir.path(), "H_t0"); });
-    EXPECT_EQ(m.rfind((dir / "dataset.json").string() + ": " + path + ": must be", 0), 0u) << m;
+    EXPECT_EQ(m.rfind((dir / "dataset.json").string() + ": " + path + what, 0), 0u)
+        << path << ": " << m;
   };
-  expect(R"({"splits": {"train": 3}})", "splits.train");
-  expect(R"({"splits": []})", "splits");
-  expect(R"({"splits": {"train": "train.csv"}, "outputs": ["H", 1]})", "outputs[1]");
-  expect(R"({"splits": {"train": "train.csv", "validation": false}})", "splits.validation");
-  expect(R"({"schema": "other", "splits": {"train": "train.csv"}})", "schema");
+  expect("splits", {{"train", 3}}, "splits.train");
+  expect("splits", nlohmann::json::array(), "splits");
+  expect("outputs", {"H", 1}, "outputs[1]");
+  expect("splits", {{"train", "train.csv"}, {"validation", false}}, "splits.validation");
+  expect("splits", {{"train", "../train.csv"}}, "splits.train",
+         ": must be a file name inside the data-set folder");
+  expect("features", {"H_t1", "H_t1"}, "features[1]", ": 'H_t1' appears twice");
+  expect("features", {"H_t0"}, "features", ": holds the target");
+  expect("values", "cooked", "values", ": must be \"scaled\" or \"raw\"");
+  expect("scaler", {{"method", "zscore"}, {"variables", {{"H", {{"offset", 0}, {"scale", 0}}}}}},
+         "scaler.variables.H.scale", ": must be > 0");
+  expect("lags", {{"ny", 0}}, "lags.ny", ": must be");
+  expect(
+      "split",
+      {{"method", "chrono"}, {"fractions", {{"train", 0.5}, {"validation", 0.5}, {"test", 0.5}}}},
+      "split.fractions", ": the fractions sum to 1.5");
+  // The schema and an integer version are required: a missing, string or unknown version is
+  // refused, as is another schema.
+  const auto expect_schema = [&](const std::string& key, const nlohmann::json& value,
+                                 const std::string& what) {
+    nlohmann::json meta = {
+        {"schema", "srmpc.dataset"},
+        {"schema_version", 2},
+        {"splits", {{"train", "train.csv"}}},
+        {"scaler", {{"method", "zscore"}, {"variables", nlohmann::json::object()}}}};
+    if (value.is_null()) {
+      meta.erase(key);
+    } else {
+      meta[key] = value;
+    }
+    std::ofstream(dir / "dataset.json") << meta.dump();
+    const std::string m = srmpc::test::ErrorMessage([&] { LoadDatasetDir(dir.path(), "H_t0"); });
+    EXPECT_NE(m.find((dir / "dataset.json").string() + ": " + what), std::string::npos) << m;
+  };
+  expect_schema("schema", "other", "field 'schema' is \"other\"");
+  expect_schema("schema", nullptr, "field 'schema' is missing");
+  expect_schema("schema_version", nullptr, "field 'schema_version' is missing or not an integer");
+  expect_schema("schema_version", "2", "field 'schema_version' is missing or not an integer");
+  expect_schema("schema_version", 3, "schema_version 3 is not supported");
+  expect_schema("schema_version", 4294967297ULL, "schema_version 4294967297 is not supported");
 }
 
 }  // namespace

@@ -1,4 +1,6 @@
+#include <atomic>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <functional>
 
@@ -126,6 +128,68 @@ TEST(SrCheckpoint, IllTypedFieldsNameTheirPath) {
   expect([](nlohmann::json* j) { (*j)["state"]["islands"][2]["members"][0]["birth"] = 1.5; },
          "state.islands[2].members[0].birth");
   expect([](nlohmann::json* j) { (*j)["state"]["hall_of_fame"] = "none"; }, "state.hall_of_fame");
+  // Numbers without a meaning: the time already spent counts against the time-out on resume.
+  expect([](nlohmann::json* j) { (*j)["state"]["elapsed_seconds"] = -5; }, "state.elapsed_seconds");
+  expect([](nlohmann::json* j) { (*j)["state"]["elapsed_seconds"] = 1e30; },
+         "state.elapsed_seconds");
+  expect([](nlohmann::json* j) { (*j)["state"]["evaluations"] = -1; }, "state.evaluations");
+  expect([](nlohmann::json* j) { (*j)["state"]["islands"][0]["next_birth"] = -7; },
+         "state.islands[0].next_birth");
+  // The largest valid elapsed time still loads.
+  nlohmann::json edge = good;
+  edge["state"]["elapsed_seconds"] = 1e9;
+  std::ofstream(dir / "edge.json") << edge.dump();
+  EXPECT_EQ(ReadCheckpoint((dir / "edge.json").string(), nullptr).elapsed_seconds, 1e9);
+}
+
+// A run stopped by RunControl::stop saves its state in the final checkpoint only when it holds
+// at most kMaxCheckpointNodesOnStop nodes (writing more would take longer than a stop may);
+// a larger one keeps the last periodic checkpoint and says so. The stop is requested from the
+// progress report of the first synchronisation point, so the run is initialized and stopped at
+// a known place.
+TEST(SrCheckpoint, AStoppedRunSavesOnlyASmallState) {
+  const Dataset d = Data();
+  const auto stopped_run = [&](int populations, const std::string& ck) {
+    SearchOptions o = Opts(1000);
+    o.populations = populations;
+    o.population_size = 100;
+    o.ncycles_per_iteration = 1;
+    std::atomic<bool> stop{false};
+    RunControl c;
+    c.threads = 2;
+    c.checkpoint_path = ck;
+    c.checkpoint_interval_seconds = 1e6;  // no periodic checkpoint
+    c.progress_interval_seconds = 0;
+    c.progress = [&](const ProgressInfo&) { stop = true; };
+    c.stop = &stop;
+    return RunSearch(d, o, c);
+  };
+  const auto nodes = [](const SearchState& st) {
+    std::size_t n = 0;
+    for (const Island& isl : st.islands) {
+      for (const Member& m : isl.members) n += m.expr.nodes.size();
+    }
+    return n;
+  };
+  test::TempDir dir;
+  // 3 x 100 members of at most maxsize nodes each: below the limit.
+  const SearchResult a = stopped_run(3, (dir / "small.json").string());
+  ASSERT_LE(nodes(a.state), kMaxCheckpointNodesOnStop);
+  EXPECT_EQ(a.summary.status, SearchStatus::kInterrupted);
+  EXPECT_TRUE(std::filesystem::exists(dir / "small.json"));
+  EXPECT_EQ(a.summary.message, "interrupted");
+  // One node per member at least: above the limit.
+  const int many = static_cast<int>(kMaxCheckpointNodesOnStop / 100) + 1;
+  const SearchResult b = stopped_run(many, (dir / "large.json").string());
+  const std::size_t n = nodes(b.state);
+  ASSERT_GT(n, kMaxCheckpointNodesOnStop);
+  EXPECT_EQ(b.summary.status, SearchStatus::kInterrupted);
+  EXPECT_FALSE(std::filesystem::exists(dir / "large.json"));
+  EXPECT_NE(
+      b.summary.message.find("the checkpoint was not rewritten (" + std::to_string(n) + " nodes"),
+      std::string::npos)
+      << b.summary.message;
+  EXPECT_FALSE(b.front.empty());
 }
 
 }  // namespace

@@ -67,8 +67,10 @@ TEST(SrCli, FitCsvWritesFrontAndTable) {
 
 // A NARX data-set folder as --dataset: H_t0 from its own lag and one input lag.
 void WriteDatasetFolder(const test::TempDir& dir) {
-  std::ofstream(dir / "dataset.json") << R"({"schema": "srmpc.dataset", "outputs": ["H"],
-      "splits": {"train": "train.csv", "validation": "validation.csv"}, "scaler": {"kind": "none"}})";
+  std::ofstream(dir / "dataset.json") << R"({"schema": "srmpc.dataset", "schema_version": 2,
+      "outputs": ["H"], "splits": {"train": "train.csv", "validation": "validation.csv"},
+      "scaler": {"method": "zscore", "variables": {"H": {"offset": 0, "scale": 1},
+                                                   "f": {"offset": 0, "scale": 1}}}})";
   for (const char* name : {"train.csv", "validation.csv"}) {
     std::ofstream out(dir / name);
     out << "H_t0,H_t1,f_t0\n";
@@ -101,7 +103,7 @@ TEST(SrCli, FitDatasetFolderAndResume) {
   const nlohmann::json first = ReadJsonFile(out);
   EXPECT_EQ(first["features"], nlohmann::json({"H_t1", "f_t0"}));
   // The data set's scaler, stored once inside the copy of dataset.json (front schema v3).
-  EXPECT_EQ(first["dataset"]["dataset_json"]["scaler"]["kind"], "none");
+  EXPECT_EQ(first["dataset"]["dataset_json"]["scaler"]["method"], "zscore");
   EXPECT_FALSE(first["dataset"].contains("scaler"));
   EXPECT_EQ(first["search"]["iterations"], 2);
   EXPECT_EQ(first["search"]["resumed"], false);
@@ -151,7 +153,7 @@ TEST(SrCli, BadInputGivesClearErrorsAndNoOutput) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("'nope'"), std::string::npos) << r.err;
   r = RunSrmpc({"fit", "--target", "y", "--out", out});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // neither --dataset nor --train: a usage error
   EXPECT_FALSE(std::filesystem::exists(out));
   r = RunSrmpc({"front", "show", (dir / "train.csv").string()});
   EXPECT_EQ(r.exit_code, 1);

@@ -230,6 +230,43 @@ TEST(SrExport, SympyEvaluatesToTheSameValues) {
   EXPECT_GT(compared, 40);  // most cases were compared
 }
 
+// Function names: C identifiers that are not reserved, keywords of C or C++, <math.h> names or
+// the generated code's own identifiers. The accepted names below are close to refused ones
+// (prefixes, suffixes, case); the code written with them compiles as C99 and as C++.
+TEST(SrExport, FunctionNamesAreValidAndNeverBreakTheCode) {
+  for (const char* bad :
+       {"",         "2x",   "my-model", "a b",   "int",        "double",  "class", "template",
+        "restrict", "bool", "sin",      "sinf",  "sinl",       "pow",     "exp",   "log1p",
+        "j0",       "NAN",  "INFINITY", "isnan", "fpclassify", "FP_ZERO", "errno", "main",
+        "x",        "g",    "t",        "s0",    "s12",        "d3",      "__m",   "_Model"}) {
+    std::string why;
+    EXPECT_FALSE(IsValidCFunctionName(bad, &why)) << bad;
+    EXPECT_NE(why.find(std::string("'") + bad + "'"), std::string::npos) << why;
+    EXPECT_THROW(ToCFunction(ParseInfix("x0 + 1", {"x0"}), {"x0"}, bad), Error) << bad;
+  }
+  const std::vector<std::string> good = {
+      "H_t0_model", "_m",      "sin_model", "Sin",  "xx",      "s",         "d",
+      "s0x",        "integer", "classify",  "pow2", "model_2", "sincosf_m", "INT"};
+  std::ostringstream src;
+  for (const std::string& name : good) {
+    EXPECT_TRUE(IsValidCFunctionName(name)) << name;
+    src << ToCFunction(ParseInfix("sign(x0) * pow(x0, 2) / (1 + x0)", {"x0"}), {"x0"}, name);
+  }
+  if (!HaveCompiler()) GTEST_SKIP() << "no C compiler (cc) on PATH; skipping the compile check";
+  test::TempDir dir;
+  std::ofstream(dir / "names.c") << src.str();
+  const std::string log = (dir / "cc.log").string();
+  const std::string c = "cc -std=c99 -Wall -Wextra -pedantic -Werror -c -o '" +
+                        (dir / "names.o").string() + "' '" + (dir / "names.c").string() + "' 2> '" +
+                        log + "'";
+  ASSERT_EQ(std::system(c.c_str()), 0) << test::ReadFile(log);
+  if (std::system("c++ --version > /dev/null 2>&1") == 0) {
+    const std::string cxx = "c++ -x c++ -std=c++20 -Wall -Wextra -Werror -fsyntax-only '" +
+                            (dir / "names.c").string() + "' 2> '" + log + "'";
+    EXPECT_EQ(std::system(cxx.c_str()), 0) << test::ReadFile(log);
+  }
+}
+
 TEST(SrExport, BadInputsAreErrors) {
   const Expression e = ParseInfix("x0 + x1", {"x0", "x1"});
   EXPECT_THROW(ToCFunction(e, {"x0", "x1"}, "2bad"), Error);

@@ -10,6 +10,7 @@
 #include <chrono>
 #include <cmath>
 #include <fstream>
+#include <iostream>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -30,11 +31,26 @@ using Clock = std::chrono::steady_clock;
 // a bound of a few times that still tells "stopped at the signal" from "ran on". The margin is
 // for a machine with five jobs per core (3 s was exceeded there) and for sanitizer builds, which
 // run several times slower.
+// The promise itself is checked on the time the program reports from the signal to its outputs
+// (measured inside the process, so a slow start of the test's wait loop cannot count), with the
+// sanitizers' slowdown allowed for.
 #ifdef SRMPC_SR_SMALL_BUDGET
 constexpr double kStopBoundSeconds = 30;
+constexpr double kPromisedStopSeconds = 10;
 #else
 constexpr double kStopBoundSeconds = 12;
+constexpr double kPromisedStopSeconds = 1;
 #endif
+
+// "stopped 0.146 s after the signal" from stderr; -1 when absent.
+double ReportedStopSeconds(const std::string& err) {
+  const std::string key = "s after the signal";
+  const std::size_t end = err.find(key);
+  if (end == std::string::npos || end < 2) return -1;
+  const std::size_t start = err.rfind("stopped ", end);
+  if (start == std::string::npos) return -1;
+  return std::stod(err.substr(start + 8, end - start - 8));
+}
 
 // y = 2.5 x0^2 - x1 + 0.7, with an unused column.
 void WriteLawCsv(const std::filesystem::path& p, int rows, double shift = 0) {
@@ -104,9 +120,9 @@ bool WaitUntilCatches(pid_t pid, int signal) {
   return false;
 }
 
-// Runs a fit with `options`, waits until it handles `signal` and
-// `running_for` seconds more, sends
-// `signal` and checks that it ends within kStopBoundSeconds with exit 0 and a front written.
+// Runs a fit with `options`, waits until it handles `signal` and `running_for` seconds more,
+// sends `signal` and checks that it ends with exit 128 + signal and a front written, reporting
+// a stop within kPromisedStopSeconds (and within kStopBoundSeconds on the test's clock).
 void ExpectStopsSoon(int signal, const std::string& options, double running_for,
                      bool resumable = true) {
   test::TempDir dir;
@@ -123,10 +139,15 @@ void ExpectStopsSoon(int signal, const std::string& options, double running_for,
   double took = 0;
   const int code = WaitFor(pid, kStopBoundSeconds, &took);
   const std::string err = test::ReadFile(dir / "stderr.txt");
-  ASSERT_EQ(code, 0) << "signal " << signal << ": "
-                     << (code < 0 ? "still running after the bound\n" : "") << err;
+  ASSERT_EQ(code, 128 + signal) << "signal " << signal << ": "
+                                << (code < 0 ? "still running after the bound\n" : "") << err;
   EXPECT_LT(took, kStopBoundSeconds);
   EXPECT_NE(err.find("interrupted"), std::string::npos) << err;
+  const double reported = ReportedStopSeconds(err);
+  std::cerr << "signal " << signal << ": stopped " << reported << " s after the signal (test clock "
+            << took << " s)\n";
+  EXPECT_GE(reported, 0) << err;
+  EXPECT_LT(reported, kPromisedStopSeconds) << err;
   const ParetoFront f = ReadFront(dir / "front.json");
   EXPECT_FALSE(f.members.empty());
   EXPECT_FALSE(test::ReadFile(dir / "front.csv").empty());
@@ -135,23 +156,43 @@ void ExpectStopsSoon(int signal, const std::string& options, double running_for,
   EXPECT_EQ(std::filesystem::exists(dir / "front.json.checkpoint.json"), resumable);
 }
 
-// One iteration of this run takes minutes (2 islands of 3000 members, 5000 cycles).
+// One iteration of this run takes minutes (2 islands of 3000 members, 5000 cycles). Its state
+// (6000 members, some 14 MB) is larger than an interrupted run saves
+// (kMaxCheckpointNodesOnStop), so the stopped run writes its front but no checkpoint.
 constexpr const char* kLongIteration =
     R"({"populations": 2, "population_size": 3000, "ncycles_per_iteration": 5000, "maxsize": 20})";
 
 TEST(SrFitRun, SigtermStopsALongIterationAndKeepsTheFront) {
-  ExpectStopsSoon(SIGTERM, kLongIteration, 1.5);
+  ExpectStopsSoon(SIGTERM, kLongIteration, 1.5, /*resumable=*/false);
 }
 TEST(SrFitRun, SighupStopsALongIterationAndKeepsTheFront) {
-  ExpectStopsSoon(SIGHUP, kLongIteration, 1.5);
+  ExpectStopsSoon(SIGHUP, kLongIteration, 1.5, /*resumable=*/false);
 }
 TEST(SrFitRun, SigintStopsALongIterationAndKeepsTheFront) {
-  ExpectStopsSoon(SIGINT, kLongIteration, 1.5);
+  ExpectStopsSoon(SIGINT, kLongIteration, 1.5, /*resumable=*/false);
+}
+
+// A small state is saved on a stop: the run can be resumed.
+TEST(SrFitRun, SigtermKeepsTheCheckpointOfASmallRun) {
+  ExpectStopsSoon(SIGTERM,
+                  R"({"populations": 2, "population_size": 200, "ncycles_per_iteration": 100000,
+                      "maxsize": 10})",
+                  1.5, /*resumable=*/true);
 }
 
 TEST(SrFitRun, SigtermStopsTheCreationOfManyPopulations) {
   // Creating 100,000 populations of 30 members takes minutes: the signal arrives during it.
   ExpectStopsSoon(SIGTERM, R"({"populations": 100000, "population_size": 30, "maxsize": 20})", 2.0,
+                  /*resumable=*/false);
+}
+
+TEST(SrFitRun, SigtermStopsOneIterationOfManyPopulationsWithinASecond) {
+  // 3000 populations of 100: the first populations are made in about a second, then the signal
+  // arrives inside the first iteration. The islands poll the stop between populations and
+  // cycles; the 300 000 members are more than an interrupted run saves
+  // (kMaxCheckpointNodesOnStop; SrCheckpoint.AStoppedRunSavesOnlyASmallState), so no checkpoint
+  // is written.
+  ExpectStopsSoon(SIGTERM, R"({"populations": 3000, "population_size": 100, "maxsize": 20})", 3.0,
                   /*resumable=*/false);
 }
 

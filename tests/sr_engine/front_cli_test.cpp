@@ -85,7 +85,7 @@ TEST(SrFrontCli, SelectBadInputs) {
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_NE(r.err.find("fastest"), std::string::npos) << r.err;
   r = RunSrmpc({"front", "select", kGolden, "--rule", "best", "--index", "0", "--out", out});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // exclusive flags: a usage error
   EXPECT_NE(r.err.find("at most one"), std::string::npos) << r.err;
   r = RunSrmpc({"front", "select", (dir / "missing.json").string(), "--out", out});
   EXPECT_EQ(r.exit_code, 1);
@@ -137,14 +137,18 @@ TEST(SrFrontCli, ExportEveryFormat) {
 TEST(SrFrontCli, ExportBadInputs) {
   test::TempDir dir;
   const std::string out = (dir / "m.c").string();
+  // Usage errors (exit 2): an unknown format, a name that is not a valid function name, --name
+  // without --format c.
   auto r = RunSrmpc({"front", "export", kGolden, "--format", "matlab", "--out", out});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("matlab"), std::string::npos) << r.err;
-  r = RunSrmpc({"front", "export", kGolden, "--format", "c", "--name", "1fn", "--out", out});
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("1fn"), std::string::npos) << r.err;
+  for (const char* name : {"1fn", "int", "cos", "main"}) {
+    r = RunSrmpc({"front", "export", kGolden, "--format", "c", "--name", name, "--out", out});
+    EXPECT_EQ(r.exit_code, 2) << name;
+    EXPECT_NE(r.err.find(std::string("--name: '") + name + "'"), std::string::npos) << r.err;
+  }
   r = RunSrmpc({"front", "export", kGolden, "--format", "latex", "--name", "fn", "--out", out});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   r = RunSrmpc({"front", "export", kGolden, "--format", "c", "--index", "-1", "--out", out});
   EXPECT_EQ(r.exit_code, 1);
   EXPECT_EQ(RunSrmpc({"front", "export", kGolden}).exit_code, 2);  // --format is required
@@ -153,9 +157,10 @@ TEST(SrFrontCli, ExportBadInputs) {
 
 // A NARX-style dataset folder: H_t0 = 0.9 H_t1 + 0.1 f_t0 exactly.
 void WriteDataset(const std::filesystem::path& dir) {
-  std::ofstream(dir / "dataset.json") << R"({"schema": "srmpc.dataset", "outputs": ["H"],
-      "splits": {"train": "train.csv", "validation": "validation.csv"},
-      "scaler": {"kind": "zscore", "H": {"offset": 36.0, "scale": 2.5}}})";
+  std::ofstream(dir / "dataset.json") << R"({"schema": "srmpc.dataset", "schema_version": 2,
+      "outputs": ["H"], "splits": {"train": "train.csv", "validation": "validation.csv"},
+      "scaler": {"method": "zscore", "variables": {"H": {"offset": 36.0, "scale": 2.5},
+                                                   "f": {"offset": 0, "scale": 1}}}})";
   for (const char* name : {"train.csv", "validation.csv"}) {
     std::ofstream out(dir / name);
     out << "H_t0,H_t1,f_t0\n";
@@ -198,7 +203,8 @@ TEST(SrFrontCli, ImportFromDatasetFolder) {
   EXPECT_NEAR(f.members[0].validation_loss, valid, 1e-12 * valid);
   // The metadata (scaler included) is what `srmpc fit --dataset` records: the same loader's.
   EXPECT_EQ(f.dataset, narx::LoadDatasetDir(dir.path(), "H_t0").metadata);
-  EXPECT_EQ(f.dataset["dataset_json"]["scaler"]["H"]["scale"], 2.5);  // stored once (v3)
+  // stored once (v3)
+  EXPECT_EQ(f.dataset["dataset_json"]["scaler"]["variables"]["H"]["scale"], 2.5);
   EXPECT_FALSE(f.dataset.contains("scaler"));
   const auto j = nlohmann::json::parse(r.out);
   EXPECT_EQ(j["complexity"], 7);
@@ -260,7 +266,7 @@ TEST(SrFrontCli, ImportBadInputs) {
   EXPECT_NE(r.err.find("unknown identifier 'H_t0'"), std::string::npos) << r.err;
   r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", dir.path().string(),
                 "--train", (dir / "train.csv").string(), "--target", "H_t0", "--out", out});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);  // --dataset and --train exclude each other
   r = RunSrmpc({"front", "import", "--equation", "H_t1", "--dataset", (dir / "nowhere").string(),
                 "--target", "H_t0", "--out", out});
   EXPECT_EQ(r.exit_code, 1);

@@ -52,4 +52,7 @@ std::unique_lock<std::recursive_mutex> LockOutputCommit();
 // afterwards for one of these signals (srmpc fit for SIGINT/SIGTERM) replaces this one.
 void InstallInterruptHandling(const std::string& program);
 
+// "SIGINT", "SIGTERM", "SIGHUP", else "a signal".
+const char* SignalName(int sig);
+
 }  // namespace srmpc

@@ -28,6 +28,27 @@ inline constexpr const char* kDatasetSchema = "srmpc.dataset";
 // std::mt19937_64), recorded as "rng". Version 1 folders still load.
 inline constexpr int kDatasetSchemaVersion = 2;
 
+// dataset.json of a data-set folder, read strictly (docs/formats.md, "Data-set folder"): the
+// schema name and an integer version 1..kDatasetSchemaVersion; "splits" (a "train" file name
+// and optional "validation", "test": plain names inside the folder) and a valid "scaler"
+// (finite offsets, finite scales > 0) are required; every other documented key is optional but
+// checked for its type and range when present ("values" scaled|raw, "target" and "outputs" and
+// "features" unique non-empty names with the target not a feature, "split" method and
+// fractions, "lags" ny >= 1 / nu >= 0 / first_target_sample >= 0, "sample_time_s" > 0, "rows"
+// >= 0, "columns" with unique names). Errors name the file and the field.
+struct DatasetMeta {
+  nlohmann::json json;  // the document as read
+  Scaler scaler;
+  bool scaled = true;                   // "values" is "scaled" (the default)
+  std::string target;                   // "target" ("" when absent)
+  std::vector<std::string> outputs;     // "outputs" (empty when absent)
+  std::vector<std::string> features;    // "features" (empty when absent)
+  std::string train, validation, test;  // split file names ("" when absent)
+};
+DatasetMeta DatasetMetaFromJson(const nlohmann::json& j, const std::string& source);
+// DIR/dataset.json; a missing file is "DIR: not a dataset folder (no dataset.json)".
+DatasetMeta ReadDatasetMeta(const std::filesystem::path& dir);
+
 // The CSV text of the rows `rows` of the data set (scaled or raw as options.store_scaled says).
 std::string SplitCsv(const Dataset& dataset, const std::vector<int>& rows);
 // dataset.json.

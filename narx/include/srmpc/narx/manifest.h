@@ -66,6 +66,12 @@ struct ModelsManifest {
 ModelsManifest ManifestFromJson(const nlohmann::json& j, const std::filesystem::path& base_dir,
                                 const std::string& source);
 ModelsManifest ReadManifest(const std::filesystem::path& path);
+
+// What a run on this manifest depends on, by content: {"manifest": FileContentHash(path),
+// "fronts": {front as written in the manifest: FileContentHash of the front file}}. A resumed
+// run compares it with the one it stored (docs/reliability.md), so that one study never holds
+// rows of two model sets. Throws srmpc::Error naming a front that cannot be read.
+nlohmann::json ManifestIdentity(const ModelsManifest& manifest, const std::filesystem::path& path);
 nlohmann::json ManifestToJson(const ModelsManifest& manifest);
 // Writes atomically (temporary file + rename).
 void WriteManifest(const std::filesystem::path& path, const ModelsManifest& manifest);

@@ -5,6 +5,7 @@
 // been computed and checked.
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -30,6 +31,29 @@ TimeSeries CampaignSeries(const Campaign& campaign, const std::vector<std::strin
 // Campaign folders under `dir`: `dir` itself when it holds campaign.json, else its immediate
 // subfolders that do, sorted by name. Throws srmpc::Error when there are none.
 std::vector<std::filesystem::path> FindCampaignDirs(const std::filesystem::path& dir);
+
+// campaign.json of a campaign folder, read strictly (docs/formats.md, "campaign.json"): the
+// schema name and an integer version 1..kCampaignSchemaVersion, "campaign" (a non-empty name;
+// the folder's name when absent), "num_samples" (an integer >= 1), "sample_time_s" (finite,
+// > 0), "file" (a plain file name in the folder, default campaign.csv), "time_column" (non-empty,
+// default t_s), "input_timing" (from_sample | until_sample), "seed" (unsigned), "samples" (when
+// present equal to num_samples), "status" (when present "success"), "box" and "generator"
+// (objects when present). Errors name the file and the field.
+struct CampaignMeta {
+  std::string name, file, time_column, producer;
+  double sample_time_s = 0;
+  InputTiming input_timing = InputTiming::kFromSample;
+  std::uint64_t seed = 0;
+  std::int64_t num_samples = 0;
+  nlohmann::json box, generator;  // {} when absent
+};
+CampaignMeta CampaignMetaFromJson(const nlohmann::json& j, const std::string& source,
+                                  const std::string& default_name);
+// The series of the campaign folder `dir` (campaign.json and its CSV, with the given columns);
+// throws srmpc::Error when the CSV's row count differs from num_samples.
+TimeSeries ReadCampaignSeries(const std::filesystem::path& dir, const CampaignMeta& meta,
+                              const std::vector<std::string>& inputs,
+                              const std::vector<std::string>& outputs);
 
 struct NarxRunOptions {
   DatasetOptions dataset;

@@ -23,8 +23,14 @@ namespace srmpc::sr {
 //    integer exponent: a NaN derivative wherever the exponent depends on x).
 // So the value of NAME_grad can differ from NAME in the last bit (the Jet divides as
 // a * (1 / b)), exactly as ValueAndGradient differs from EvaluateRow.
-// Throws srmpc::Error when `function_name` is not a C identifier or when the expression uses a
-// feature index >= names.size().
+// Throws srmpc::Error when `function_name` is not a valid name (IsValidCFunctionName) or when
+// the expression uses a feature index >= names.size().
+// True when `name` can name the generated function: a C identifier of at most 200 characters
+// that is not reserved to the C implementation (__x, _X), not a C or C++ keyword, not a name of
+// <math.h> (sin, sinf, sinl, NAN, isnan, ...), not `main`, and not one of the identifiers the
+// generated code uses (x, g, j, t, q, p, u, s0, d0, ...). Otherwise *why (when not null) says
+// which rule the name breaks.
+bool IsValidCFunctionName(const std::string& name, std::string* why = nullptr);
 std::string ToCFunction(const Expression& e, const std::vector<std::string>& names,
                         const std::string& function_name);
 

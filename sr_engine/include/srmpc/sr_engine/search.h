@@ -179,7 +179,13 @@ struct RunControl {
 };
 
 // Wall time the final refit and pruning of an interrupted run may take (RunControl::stop).
-inline constexpr double kStopGraceSeconds = 0.4;
+inline constexpr double kStopGraceSeconds = 0.25;
+// The largest state (expression nodes over all members of all islands) an interrupted run still
+// saves in its final checkpoint. Writing one takes about 5 us per node (measured: 6000 members of
+// maxsize 20, 14 MB, 0.5 s; 300 000 members, 10 s), so a larger state would break the promise
+// that a stop ends the run within a second. A larger interrupted run keeps its last periodic
+// checkpoint, and says so in its message.
+inline constexpr std::size_t kMaxCheckpointNodesOnStop = 30000;
 
 struct SearchResult {
   // Pareto front by complexity (after the final constant refit and pruning; with an exchange,
@@ -199,7 +205,12 @@ SearchResult RunSearch(const Dataset& train, const SearchOptions& options,
 void WriteCheckpoint(const std::string& path, const SearchOptions& options, const SearchState& s);
 // SearchState::run (when set) is written as "run": {"data_hash", "options_hash"}.
 // Returns the options stored in the checkpoint in *options (if not null).
+// Every field is checked for its type and range (docs/formats.md, "SR checkpoint"), among them
+// state.elapsed_seconds in [0, 1e9] s and non-negative counts; errors name the file and field.
 SearchState ReadCheckpoint(const std::string& path, SearchOptions* options);
+// The same on a document already parsed; `source` names it in messages.
+SearchState CheckpointFromJson(const nlohmann::json& j, const std::string& source,
+                               SearchOptions* options);
 
 // A byte string holding updates[p] for the islands p in `owned` (all values bit-exact, NaN and
 // infinities included; native byte order, for processes of one program on one architecture),
