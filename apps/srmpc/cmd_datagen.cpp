@@ -1,6 +1,5 @@
 // srmpc datagen: simulate Latin-hypercube excitation campaigns on the ESP plant and write their
 // time series (DIR/<campaign>/campaign.csv + campaign.json). See docs/narx.md.
-#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <iostream>
@@ -64,11 +63,9 @@ int Run(int argc, char** argv) {
       names = srmpc::narx::DefaultCampaignNames();
     } else {
       names = {campaign};
-      const auto known = srmpc::narx::DefaultCampaignNames();
-      if (std::find(known.begin(), known.end(), campaign) == known.end()) {
-        srmpc::cli::UsageError("--campaign: unknown campaign '" + campaign +
-                               "' (single, zone1..zone4 or all)");
-      }
+      std::vector<std::string> known = srmpc::narx::DefaultCampaignNames();
+      known.push_back("all");
+      srmpc::cli::RequireChoice("--campaign", campaign, known);
     }
     srmpc::cli::OutputGuard guard;
     guard.OutputFolder("--out", out);

@@ -267,8 +267,13 @@ int Robustness(int argc, char** argv) {
     const bool trajectories = !vm["no-trajectories"].as<bool>();
     const int stop_after = vm.count("stop-after") ? vm["stop-after"].as<int>() : -1;
     const fs::path out = vm["out"].as<std::string>();
-    const std::vector<CampaignController> controllers = ParseCampaignControllers(
-        vm["controllers"].as<std::string>(), vm["ensembles"].as<std::string>());
+    std::vector<CampaignController> controllers;
+    try {
+      controllers = ParseCampaignControllers(vm["controllers"].as<std::string>(),
+                                             vm["ensembles"].as<std::string>());
+    } catch (const Error& e) {
+      UsageError(e.what());  // an unknown controller or a bad ensemble list: exit 2
+    }
     const CampaignConfig config =
         LoadCampaignConfig(vm.count("config") ? vm["config"].as<std::string>() : "");
 

@@ -59,30 +59,31 @@ int Scenario(int argc, char** argv) {
         .Check();
     const std::string controller = vm["controller"].as<std::string>();
     const std::string solver = vm["solver"].as<std::string>();
+    RequireChoice("--id", vm["id"].as<std::string>(), BuiltinScenarioIds());  // exit 2
     ScenarioSpec spec = LoadScenario(vm["id"].as<std::string>(),
                                      vm.count("config") ? vm["config"].as<std::string>() : "");
     if (vm.count("envelope-backoff")) spec.envelope_backoff_m = vm["envelope-backoff"].as<double>();
     if (vm.count("constraint-correction")) {
       const std::string form = vm["constraint-correction"].as<std::string>();
       if (!Parse(form, &spec.constraint_correction)) {
-        throw Error("--constraint-correction: unknown form '" + form +
-                    "' (use none, own or nominal)");
+        UsageError("--constraint-correction: unknown form '" + form +
+                   "' (use none, own or nominal)");
       }
     }
     {
       std::string error;
-      if (!spec.IsValid(&error)) throw Error("--envelope-backoff: " + error);
+      if (!spec.IsValid(&error)) UsageError("--envelope-backoff: " + error);
     }
     ControllerConfig config;
     try {
       config = ParseControllerSpec(controller);
     } catch (const Error& e) {
-      throw Error(std::string("--controller: ") + e.what());
+      UsageError(std::string("--controller: ") + e.what());
     }
     config.ensemble = ParseIntList("ensemble", vm["ensemble"].as<std::string>(), 1, 4);
     NmpcOptions base;
     if (!Parse(solver, &base.solver))
-      throw Error("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
+      UsageError("--solver: unknown solver '" + solver + "' (use sqp or ipopt)");
     const esp::Model model;
     std::optional<narx::ModelsManifest> manifest;
     if (NeedsModels(config.kind)) {

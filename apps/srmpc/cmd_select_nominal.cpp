@@ -39,6 +39,7 @@ int SelectNominalCommand(int argc, char** argv) {
     return code;
   }
   return RunGuarded(argv[0], [&] {
+    RequireChoice("--scenario", vm["scenario"].as<std::string>(), BuiltinScenarioIds());
     o.pair = vm["pair"].as<std::string>();
     o.per_output = vm["per-output"].as<int>();
     o.max_loss_ratio = vm["max-loss-ratio"].as<double>();

@@ -107,6 +107,16 @@ std::string CheckUnsignedTokens(const po::parsed_options& parsed,
 
 void UsageError(const std::string& message) { throw FlagError(message); }
 
+void RequireChoice(const std::string& flag, const std::string& value,
+                   const std::vector<std::string>& choices) {
+  std::string list;
+  for (const std::string& c : choices) {
+    if (c == value) return;
+    list += (list.empty() ? "" : ", ") + c;
+  }
+  UsageError(flag + ": unknown value '" + value + "' (one of " + list + ")");
+}
+
 bool ParseFlags(const std::string& command, const std::string& usage,
                 const po::options_description& flags, int argc, char** argv, po::variables_map* vm,
                 int* exit_code, const po::positional_options_description* positional) {

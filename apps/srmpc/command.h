@@ -69,6 +69,11 @@ bool ParseFlags(const std::string& command, const std::string& usage,
 // returns kExitUsage, so every usage error exits 2 (docs/cli.md).
 [[noreturn]] void UsageError(const std::string& message);
 
+// A UsageError ("--id: unknown value '9' (one of 1, 1n, 2, 3, 3t)") unless `value` is one of
+// `choices`.
+void RequireChoice(const std::string& flag, const std::string& value,
+                   const std::vector<std::string>& choices);
+
 // Runs `body`, turning srmpc::Error and other exceptions into "srmpc <command>: error: ..." on
 // stderr and kExitError; a FlagError (a malformed comma list) gives kExitUsage and points at
 // --help; std::bad_alloc becomes "out of memory while running <command>".

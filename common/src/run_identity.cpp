@@ -68,7 +68,8 @@ std::string FirstDifference(const nlohmann::json& a, const nlohmann::json& b,
 std::string IdentityDifference(const nlohmann::json& stored, const nlohmann::json& current,
                                const std::vector<std::string>& keys) {
   for (const std::string& k : keys) {
-    const nlohmann::json a = stored.is_object() && stored.contains(k) ? stored[k] : nlohmann::json();
+    const nlohmann::json a =
+        stored.is_object() && stored.contains(k) ? stored[k] : nlohmann::json();
     const nlohmann::json b =
         current.is_object() && current.contains(k) ? current[k] : nlohmann::json();
     if (a != b) return FirstDifference(a, b, k);

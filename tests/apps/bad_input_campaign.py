@@ -23,7 +23,7 @@ SRMPC = None
 FAILURES = []
 CASES = 0
 # The number of cases main() runs: checked at the end, so that no case is lost unnoticed.
-EXPECTED_CASES = 235
+EXPECTED_CASES = 239
 
 
 def run(args, timeout=120):
@@ -273,7 +273,13 @@ def exit_code_cases(root, j, train):
         (["datagen", "--campaign", "zone1", "--disturbances", "gusty", "--out", j("dg")], "--disturbances"),
         (["ensemble", "select", "--campaign", j("adir"), "--fronts", j("adir")], "--campaign"),
         (["step-response", "--samples", "2", "--out", j("sr.csv")], "--samples"),
-        (["envelope", "--points", "1"], "--points")]:
+        (["envelope", "--points", "1"], "--points"),
+        (["scenario", "--id", "1", "--controller", "NMPC_XX", "--out", j("run")], "--controller"),
+        (["scenario", "--id", "1", "--controller", "NMPC_MM", "--solver", "cplex", "--out", j("run")], "--solver"),
+        (["scenario", "--id", "1", "--controller", "NMPC_MM", "--constraint-correction", "some", "--out",
+          j("run")], "--constraint-correction"),
+        (["robustness", "--episodes", "1", "--seed", "1", "--controllers", "NMPC_XX", "--out", j("rb")],
+         "NMPC_XX")]:
         case(" ".join(args[:2]) + ": " + what, args, root, (2,), what)
 
 def main():
@@ -441,7 +447,7 @@ def main():
              "--out")
         os.remove(j("adir", "scenario.json"))
         case("scenario unknown id", ["scenario", "--id", "9", "--controller", "NMPC_MM", "--out", j("run")], root,
-             (1, 2), "9")
+             (2,), "--id")
         case("scenario --envelope-backoff nan", ["scenario", "--id", "1", "--controller", "NMPC_MM",
                                                  "--envelope-backoff", "nan", "--out", j("run")], root, (2,),
              "--envelope-backoff")
@@ -454,7 +460,7 @@ def main():
              "--episodes")
         case("ensemble no campaign", ["ensemble", "select", "--campaign", j("adir")], root, (1,), "adir")
         case("report no runs", ["report", "--runs", j("nothing"), "--out", j("r.html")], root, (1,), "nothing")
-        case("select-nominal --scenario 9", ["select-nominal", "--scenario", "9"], root, (1, 2), "9")
+        case("select-nominal --scenario 9", ["select-nominal", "--scenario", "9"], root, (2,), "--scenario")
         case("bench bad solver", ["bench", "--solvers", "cplex", "--out", j("bn")], root, (2,), "cplex")
         case("bench bad size", ["bench", "--ensemble-sizes", "x", "--out", j("bn")], root, (2,), "--ensemble-sizes")
 

@@ -143,7 +143,7 @@ TEST(CliControllers, Scenario3tRunsForEveryControllerAndTheFormIsRecorded) {
         "scenario", "--id", "2", "--controller", "NMPC_MM", "--out", (dir / "bad").string()};
     args.insert(args.end(), bad.begin(), bad.end());
     const auto r = RunSrmpc(args);
-    EXPECT_EQ(r.exit_code, 1) << bad[0];
+    EXPECT_EQ(r.exit_code, 2) << bad[0];
     EXPECT_NE(r.err.find(bad[0].substr(0, bad[0].find('='))), std::string::npos) << r.err;
     EXPECT_FALSE(std::filesystem::exists(dir / "bad" / "summary.json"));
   }

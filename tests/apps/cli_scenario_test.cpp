@@ -48,10 +48,10 @@ TEST(CliScenario, BadInputIsNamed) {
   test::TempDir dir;
   auto r =
       RunSrmpc({"scenario", "--id", "7", "--controller", "NMPC_MM", "--out", (dir / "x").string()});
-  EXPECT_EQ(r.exit_code, 1);
-  EXPECT_NE(r.err.find("unknown scenario id '7'"), std::string::npos) << r.err;
+  EXPECT_EQ(r.exit_code, 2);  // an unknown choice of a flag: a usage error
+  EXPECT_NE(r.err.find("--id: unknown value '7'"), std::string::npos) << r.err;
   r = RunSrmpc({"scenario", "--id", "2", "--controller", "PID", "--out", (dir / "x").string()});
-  EXPECT_EQ(r.exit_code, 1);
+  EXPECT_EQ(r.exit_code, 2);
   EXPECT_NE(r.err.find("--controller"), std::string::npos) << r.err;
   WriteFileAtomically(dir / "bad.json", R"({"tuning": {"Nc": 9}})");
   r = RunSrmpc({"scenario", "--id", "2", "--controller", "NMPC_MM", "--config",
