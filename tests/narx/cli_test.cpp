@@ -168,7 +168,7 @@ TEST(NarxCli, BadInputIsAClearErrorWithNothingWritten) {
   EXPECT_NE(both.err.find("exactly one"), std::string::npos) << both.err;
   const auto zone9 = RunSrmpc({"datagen", "--campaign", "zone9", "--out", out});
   EXPECT_EQ(zone9.exit_code, 2) << zone9.err;
-  EXPECT_NE(zone9.err.find("unknown campaign 'zone9'"), std::string::npos) << zone9.err;
+  EXPECT_NE(zone9.err.find("--campaign: unknown value 'zone9'"), std::string::npos) << zone9.err;
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
