@@ -149,11 +149,11 @@ TEST(CliRobustness, ThreeEpisodeCampaignWritesItsFiles) {
   EXPECT_EQ(RunSrmpc({"ensemble", "pick", "--campaign", (dir / "c").string()}).exit_code, 2);
   EXPECT_EQ(RunSrmpc({"ensemble", "select", "--campaign", (dir / "nothing").string()}).exit_code,
             1);
-  // bad flags
+  // bad flags (usage errors: exit 2)
   const auto bad =
       RunSrmpc({"robustness", "--episodes", "3", "--seed", "1", "--controllers", "RNMPC_MZ",
                 "--ensembles", "1;5", "--models", kManifest, "--out", (dir / "bad").string()});
-  EXPECT_EQ(bad.exit_code, 1);
+  EXPECT_EQ(bad.exit_code, 2);
   EXPECT_NE(bad.err.find("'5' is not a zone"), std::string::npos) << bad.err;
   EXPECT_EQ(RunSrmpc({"robustness", "--seed", "1", "--out", (dir / "bad1").string()}).exit_code, 2);
   // --threads out of its range is a flag error (the limits every command shares).
