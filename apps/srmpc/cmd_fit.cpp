@@ -244,7 +244,7 @@ int RunFit(int argc, char** argv) {
     std::signal(SIGHUP, OnSignal);  // a closed terminal or session: stop and save like SIGINT
 
     const sr::SearchResult result = sr::RunSearch(data.train, options, control);
-    if (!root) return kExitOk;
+    if (!root) return g_signal.load() ? 128 + g_signal.load() : kExitOk;
     const sr::ParetoFront front = sr::MakeFront(result, options, data);
     const auto& s = result.summary;
     if (front.members.empty()) {
@@ -274,7 +274,10 @@ int RunFit(int argc, char** argv) {
   });
   sync_exchange.reset();  // before MPI ends
   async_exchange.reset();
-  if (session) session->Finish(code);
+  // An interrupted run ends normally on every rank (a non-zero code would make Finish abort the
+  // job) and then exits with 128 + the signal like one process.
+  const bool interrupted = g_signal.load() != 0 && code == 128 + g_signal.load();
+  if (session) session->Finish(interrupted ? kExitOk : code);
   return code;
 }
 

@@ -252,7 +252,7 @@ def case_async_never_waits(srmpc, d):
         if proc.poll() is None:
             proc.kill()
     assert after > before, f"rank 0 waited for the stopped rank 1 (iteration {before} -> {after})"
-    assert proc.returncode == 0, err
+    assert proc.returncode == 128 + signal.SIGINT, (proc.returncode, err)  # docs/cli.md
     assert "interrupted" in err, err
     assert load(os.path.join(d, "front.json"))["front"]
 
