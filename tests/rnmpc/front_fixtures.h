@@ -2,6 +2,7 @@
 // build): raw values, unit scalers, so that a model's physical value is its expression's value.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <string>
@@ -77,8 +78,10 @@ inline sr::Expression PadToComplexity(sr::Expression e, int complexity) {
 }
 
 // A front for `out` over features {<out>_t1, f_t0} with the given members; validation losses
-// (and training losses) set to `losses` and complexities to `complexities` (each member's
-// expression padded to that many nodes, see PadToComplexity).
+// set to `losses` (what the selection rules judge) and complexities to `complexities` (each
+// member's expression padded to that many nodes, see PadToComplexity). The training losses are
+// 1, 1/2, 1/4, ...: a front is strictly decreasing in its training loss (sr::FrontFromJson
+// refuses a dominated member), whatever the validation losses do.
 inline sr::ParetoFront Front(const std::string& out, const std::vector<sr::Expression>& exprs,
                              const std::vector<int>& complexities,
                              const std::vector<double>& losses) {
@@ -88,7 +91,8 @@ inline sr::ParetoFront Front(const std::string& out, const std::vector<sr::Expre
   for (std::size_t i = 0; i < f.members.size(); ++i) {
     f.members[i].expr = PadToComplexity(exprs[i], complexities[i]);
     f.members[i].complexity = complexities[i];
-    f.members[i].loss = f.members[i].validation_loss = losses[i];
+    f.members[i].validation_loss = losses[i];
+    f.members[i].loss = std::ldexp(1.0, -static_cast<int>(i));
   }
   return f;
 }
