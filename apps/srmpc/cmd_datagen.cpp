@@ -63,8 +63,10 @@ int Run(int argc, char** argv) {
       names = srmpc::narx::DefaultCampaignNames();
     } else {
       names = {campaign};
+      std::vector<std::string> known = srmpc::narx::DefaultCampaignNames();
+      known.push_back("all");
+      srmpc::cli::RequireChoice("--campaign", campaign, known);
     }
-    if (threads < 0) throw Error("--threads must be >= 0");
     srmpc::cli::OutputGuard guard;
     guard.OutputFolder("--out", out);
     // --perturb: the plant the data come from, and its pressures (the offsets shift the nominal
@@ -112,7 +114,8 @@ int Run(int argc, char** argv) {
       if (disturbances == "slow") {
         o.disturbances.mode = srmpc::narx::DisturbanceMode::kSlowRandom;
       } else if (disturbances != "nominal") {
-        throw Error("--disturbances: expected nominal or slow, got '" + disturbances + "'");
+        srmpc::cli::UsageError("--disturbances: expected nominal or slow, got '" + disturbances +
+                               "'");
       }
       o.disturbances.period_samples = period;
       o.disturbances.nominal = perturbation.Apply(o.disturbances.nominal);
