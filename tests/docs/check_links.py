@@ -13,7 +13,9 @@ Fails (exit 1, one line per problem, as FILE:LINE: message) when
      outside its own repository;
   4. any tracked file holds a machine path: PROJECT_ROOT's absolute path, or any path under the
      folder that holds it unless that is a shared folder such as /tmp (a data file written on one
-     machine must not carry its folders).
+     machine must not carry its folders);
+  5. a table cell of README.md is longer than 200 characters (the README is a short index; the
+     details belong on the page the row links to).
 Exit 0 when everything resolves; 2 on usage errors.
 """
 import os
@@ -269,6 +271,19 @@ def check_forbidden(root, rel, patterns, problems):
                             (rel, number, m.group(0), line.strip()[:120]))
 
 
+README_CELL_LIMIT = 200
+
+
+def check_readme_cells(root, problems):
+    for number, line in enumerate(read_text(os.path.join(root, "README.md")).splitlines(), 1):
+        if not line.lstrip().startswith("|"):
+            continue
+        for cell in line.strip().strip("|").split("|"):
+            if len(cell.strip()) > README_CELL_LIMIT:
+                problems.append("README.md:%d: a table cell of %d characters (at most %d)" %
+                                (number, len(cell.strip()), README_CELL_LIMIT))
+
+
 def main(argv):
     if len(argv) > 2 or (len(argv) == 2 and argv[1] in ("-h", "--help")):
         print(__doc__.strip(), file=sys.stderr)
@@ -286,6 +301,7 @@ def main(argv):
     patterns = (outside_pattern(root), machine_path_pattern(root))
     for f in files:
         check_forbidden(root, f, patterns, problems)
+    check_readme_cells(root, problems)
     for p in problems:
         print(p)
     print("check_links.py: %d Markdown files, %d links, %d docs/ references in comments, %d problem(s)" %
