@@ -5,7 +5,7 @@
 #include <benchmark/benchmark.h>
 
 #include "srmpc/rnmpc/closed_loop.h"
-#include "srmpc/rnmpc/mechanistic_predictor.h"
+#include "srmpc/rnmpc/controllers.h"
 
 namespace {
 
@@ -17,13 +17,12 @@ void BM_ScenarioNmpcMm(benchmark::State& state, const char* id) {
   const ScenarioSpec spec = ScenarioSpec::Builtin(id);
   RunMetrics m;
   for (auto _ : state) {
-    NmpcOptions o;
-    o.tuning = spec.tuning;
-    o.envelope = spec.envelope;
-    std::vector<std::unique_ptr<Predictor>> models;
-    models.push_back(std::make_unique<MechanisticPredictor>(model));
-    MultiModelNmpc nmpc(model, o, std::move(models));
-    m = RunClosedLoop(model, spec, &nmpc).metrics;
+    // Built as the CLI builds it (MakeController: the scenario's tuning, envelope, constraint
+    // form, back-off and cost scaling), so the benchmark times the controller users run.
+    ControllerConfig config;
+    config.kind = ControllerKind::kNmpcMm;
+    Controller c = MakeController(model, spec, config, nullptr);
+    m = RunClosedLoop(model, spec, c.nmpc.get()).metrics;
   }
   state.counters["iter_mean_ms"] = m.solve_time_mean_ms;
   state.counters["iter_median_ms"] = m.solve_time_median_ms;
