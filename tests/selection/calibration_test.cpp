@@ -124,5 +124,45 @@ TEST(SelectionCalibration, CalibratedControllerViolatesLessOnFreshEpisodes) {
   EXPECT_THROW(RunRiskCurve(nominal, calibrated, r), Error);
 }
 
+// The commands: usage errors exit 2, a risk the scores cannot certify and the calibration's own
+// seed exit 1, and the outputs are the documented set.
+TEST(SelectionCli, CalibrateAndRiskCurveExitCodesAndOutputs) {
+  const test::TempDir dir;
+  const std::string out = (dir / "calibrated.json").string();
+  EXPECT_EQ(test::RunSrmpc({"calibrate", "--seed", "3", "--out", out}).exit_code, 2);  // no --risk
+  EXPECT_EQ(test::RunSrmpc({"calibrate", "--risk", "1.5", "--seed", "3", "--out", out}).exit_code,
+            2);
+  EXPECT_EQ(test::RunSrmpc({"calibrate", "--risk", "0.2", "--seed", "3", "--episodes", "8",
+                            "--offset-filter", "median", "--out", out})
+                .exit_code,
+            2);
+  // 4 scores cannot certify 0.1 (rank 5 > 4): a failed run, nothing written.
+  const auto refused = test::RunSrmpc(
+      {"calibrate", "--risk", "0.1", "--seed", "3", "--episodes", "8", "--out", out});
+  EXPECT_EQ(refused.exit_code, 1) << refused.err;
+  EXPECT_FALSE(fs::exists(out));
+  const auto ok = test::RunSrmpc({"calibrate", "--risk", "0.25", "--seed", "3", "--episodes", "8",
+                                  "--threads", "2", "--out", out});
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  const narx::ModelsManifest m = narx::ReadManifest(out);
+  EXPECT_EQ(CalibrationFromManifest(m).scores.size(), 4u);
+  const std::string curve = (dir / "curve").string();
+  EXPECT_EQ(test::RunSrmpc({"risk-curve", "--models", out, "--seed", "3", "--episodes", "2",
+                            "--risks", "0.25", "--out", curve})
+                .exit_code,
+            1);  // the calibration's own seed
+  const auto run = test::RunSrmpc({"risk-curve", "--models", out, "--seed", "4", "--episodes", "2",
+                                   "--risks", "0.25,0.1", "--out", curve});
+  ASSERT_EQ(run.exit_code, 0) << run.err;
+  for (const char* f : {"risk_curve.json", "risk_curve.md", "episodes.csv"}) {
+    EXPECT_TRUE(fs::is_regular_file(fs::path(curve) / f)) << f;
+  }
+  const auto report = nlohmann::json::parse(test::ReadFile(fs::path(curve) / "risk_curve.json"));
+  EXPECT_EQ(report["schema"], kRiskCurveSchema);
+  ASSERT_EQ(report["not_certified"].size(), 1u);  // 0.1 needs more scores
+  EXPECT_DOUBLE_EQ(report["not_certified"][0]["risk"].get<double>(), 0.1);
+  EXPECT_EQ(report["curve"].size(), 2u);  // estimator, eps_0.25
+}
+
 }  // namespace
 }  // namespace srmpc::selection
