@@ -23,7 +23,7 @@ SRMPC = None
 FAILURES = []
 CASES = 0
 # The number of cases main() runs: checked at the end, so that no case is lost unnoticed.
-EXPECTED_CASES = 239
+EXPECTED_CASES = 246
 
 
 def run(args, timeout=120):
@@ -226,7 +226,8 @@ def copy_folder_file(src, dst):
 SUBCOMMANDS = [["steady"], ["inverse"], ["simulate"], ["envelope"], ["step-response"], ["datagen"], ["narx"],
                ["validate"], ["extrapolation"], ["baseline"], ["fit"], ["front", "show"], ["front", "select"],
                ["front", "export"], ["front", "import"], ["front", "upgrade"], ["qp"], ["scenario"], ["robustness"],
-               ["ensemble", "select"], ["manifest", "build"], ["select-nominal"], ["bench"], ["report"]]
+               ["ensemble", "select"], ["manifest", "build"], ["select-nominal"], ["bench"], ["report"],
+               ["calibrate"], ["risk-curve"], ["codegen"]]
 
 
 def exit_code_cases(root, j, train):
@@ -247,7 +248,11 @@ def exit_code_cases(root, j, train):
         (["qp"], [], "--problem"), (["scenario"], ["--id", "1", "--out", j("run")], "--controller"),
         (["robustness"], ["--episodes", "1", "--out", j("rb")], "--seed"),
         (["manifest", "build"], ["--fronts", j("adir"), "--out", j("m.json")], "--datasets"),
-        (["report"], [], "--runs")]:
+        (["report"], [], "--runs"),
+        (["calibrate"], ["--seed", "1", "--out", j("cal.json")], "--risk"),
+        (["calibrate"], ["--risk", "0.1", "--out", j("cal.json")], "--seed"),
+        (["risk-curve"], ["--seed", "1", "--out", j("rc")], "--models"),
+        (["codegen"], ["--controller", "NMPC_SRM"], "--out")]:
         case(" ".join(cmd) + " without " + flag, cmd + args, root, (2,), flag[2:])
     # Flags that exclude or need each other.
     for args, what in [
