@@ -2,6 +2,10 @@
 // registered subcommands (see command.h).
 #include <cstring>
 #include <iostream>
+#include <set>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "command.h"
 #include "srmpc/common/interrupt.h"
@@ -9,12 +13,44 @@
 
 namespace {
 
+// The subcommands by pipeline stage (README's picture), in the order a user meets them. A
+// registered command missing here is still listed, under "other", so none is ever hidden.
+const std::vector<std::pair<const char*, std::vector<std::string>>>& Stages() {
+  static const std::vector<std::pair<const char*, std::vector<std::string>>> stages = {
+      {"plant", {"steady", "inverse", "envelope", "simulate", "step-response"}},
+      {"data", {"datagen", "narx", "baseline"}},
+      {"symbolic regression", {"fit", "front", "validate", "extrapolation"}},
+      {"models and selection", {"manifest", "select-nominal", "ensemble", "calibrate"}},
+      {"control", {"qp", "scenario", "robustness", "risk-curve", "codegen"}},
+      {"results", {"bench", "report"}},
+  };
+  return stages;
+}
+
+void PrintCommand(std::ostream& out, const std::string& name, const std::string& summary) {
+  out << "  " << name << std::string(name.size() < 16 ? 16 - name.size() : 1, ' ') << summary
+      << "\n";
+}
+
 void PrintUsage(std::ostream& out) {
-  out << "usage: srmpc <subcommand> [flags]    (srmpc <subcommand> --help for its flags)\n\n"
-      << "subcommands:\n";
-  for (const auto& [name, cmd] : srmpc::cli::Commands()) {
-    out << "  " << name << std::string(name.size() < 16 ? 16 - name.size() : 1, ' ') << cmd.summary
-        << "\n";
+  out << "usage: srmpc <subcommand> [flags]    (srmpc <subcommand> --help for its flags)\n";
+  const auto& commands = srmpc::cli::Commands();
+  std::set<std::string> listed;
+  for (const auto& [stage, names] : Stages()) {
+    out << "\n" << stage << ":\n";
+    for (const auto& name : names) {
+      const auto it = commands.find(name);
+      if (it == commands.end()) continue;
+      PrintCommand(out, name, it->second.summary);
+      listed.insert(name);
+    }
+  }
+  bool other = false;
+  for (const auto& [name, cmd] : commands) {
+    if (listed.count(name)) continue;
+    if (!other) out << "\nother:\n";
+    other = true;
+    PrintCommand(out, name, cmd.summary);
   }
 }
 

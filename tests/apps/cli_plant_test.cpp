@@ -25,6 +25,17 @@ TEST(CliPlant, EverySubcommandHasHelp) {
   const auto top = RunSrmpc({"--help"});
   EXPECT_EQ(top.exit_code, 0);
   EXPECT_NE(top.out.find("steady"), std::string::npos);
+  // Grouped by pipeline stage, in order, every command under a stage (none left to "other").
+  std::size_t at = 0;
+  for (const char* stage : {"\nplant:\n", "\ndata:\n", "\nsymbolic regression:\n",
+                            "\nmodels and selection:\n", "\ncontrol:\n", "\nresults:\n"}) {
+    const std::size_t found = top.out.find(stage, at);
+    ASSERT_NE(found, std::string::npos) << stage;
+    at = found;
+  }
+  EXPECT_EQ(top.out.find("\nother:\n"), std::string::npos) << top.out;
+  EXPECT_LT(top.out.find("  calibrate"), top.out.find("\ncontrol:\n"));
+  EXPECT_GT(top.out.find("  codegen"), top.out.find("\ncontrol:\n"));
   EXPECT_EQ(RunSrmpc({"no-such-command"}).exit_code, 2);
   EXPECT_EQ(RunSrmpc({"steady", "--f", "50"}).exit_code, 2);  // --zc is required
 }
