@@ -47,9 +47,9 @@ struct KalmanFilterOptions {
   // defaults are the sensors' noise of docs/scenarios.md (scenario 1n); 0 = a noise-free sensor.
   std::array<double, 2> sigma_v = {0.3, 0.02};
   // Standard deviation of the disturbance's change per sample (H [m], q_c [m3/h]), finite, > 0.
-  // The defaults are the spread of the one-step prediction errors of the shipped models on
-  // perturbed plants without noise (docs/robustness.md, "the disturbance estimator").
-  std::array<double, 2> sigma_w = {0.35, 0.03};
+  // The defaults are what `srmpc calibrate` estimated for the shipped models (400 perturbed-plant
+  // episodes, seed 1001: the dead-beat filter's prior errors without noise; docs/robustness.md).
+  std::array<double, 2> sigma_w = {0.28, 0.0056};
   bool IsValid(std::string* error) const;
 };
 
