@@ -14,6 +14,7 @@
 #include "srmpc/esp_model/envelope.h"
 #include "srmpc/esp_model/plant.h"
 #include "srmpc/rnmpc/closed_loop.h"
+#include "srmpc/rnmpc/controllers.h"
 #include "srmpc/rnmpc/nmpc_problem.h"
 #include "srmpc/selection/conformal.h"
 
@@ -50,10 +51,7 @@ rnmpc::CampaignController CalibratedController(const CalibrationOptions& o) {
 narx::ModelsManifest WithEstimator(const narx::ModelsManifest& m, rnmpc::OffsetFilterKind kind,
                                    const rnmpc::KalmanFilterOptions& kalman) {
   narx::ModelsManifest out = m;
-  out.controller_options = {{"offset_filter", rnmpc::ToString(kind)}};
-  if (kind == rnmpc::OffsetFilterKind::kKalman) {
-    out.controller_options["kalman"] = {{"sigma_v", kalman.sigma_v}, {"sigma_w", kalman.sigma_w}};
-  }
+  out.controller_options = EstimatorOptions(kind, kalman);
   return out;
 }
 
@@ -253,6 +251,15 @@ nlohmann::json TableJson(const std::array<std::vector<double>, kNumEnvelopeLimit
 
 }  // namespace
 
+nlohmann::json EstimatorOptions(rnmpc::OffsetFilterKind kind,
+                                const rnmpc::KalmanFilterOptions& kalman) {
+  nlohmann::json j = {{"offset_filter", rnmpc::ToString(kind)}};
+  if (kind == rnmpc::OffsetFilterKind::kKalman) {
+    j["kalman"] = {{"sigma_v", kalman.sigma_v}, {"sigma_w", kalman.sigma_w}};
+  }
+  return j;
+}
+
 bool CalibrationOptions::IsValid(std::string* error) const {
   if (!(risk > 0 && risk < 1)) return Fail(error, "calibration.risk: must be in (0, 1)");
   if (episodes < 4) return Fail(error, "calibration.episodes: must be >= 4");
@@ -337,10 +344,7 @@ rnmpc::BackoffTable BackoffAtRisk(const Calibration& cal, double risk) {
 
 nlohmann::json CalibratedControllerOptions(const Calibration& cal, double risk) {
   const CalibrationOptions& o = cal.options;
-  nlohmann::json j = {{"offset_filter", rnmpc::ToString(o.offset_filter)}};
-  if (o.offset_filter == rnmpc::OffsetFilterKind::kKalman) {
-    j["kalman"] = {{"sigma_v", cal.kalman.sigma_v}, {"sigma_w", cal.kalman.sigma_w}};
-  }
+  nlohmann::json j = EstimatorOptions(o.offset_filter, cal.kalman);
   j["backoff_m"] = rnmpc::BackoffTableToJson(BackoffAtRisk(cal, risk));
   nlohmann::json scores = nlohmann::json::array();
   for (double s : cal.scores) scores.push_back(std::isfinite(s) ? nlohmann::json(s) : nullptr);
@@ -397,18 +401,11 @@ Calibration CalibrationFromManifest(const narx::ModelsManifest& manifest) {
     cal.scores.push_back(s.json().is_null() ? std::numeric_limits<double>::quiet_NaN()
                                             : s.AsFiniteNumber());
   }
-  if (r.Has("offset_filter") && !Parse(r.String("offset_filter"), &cal.options.offset_filter)) {
-    r.Fail("offset_filter", "must be \"paper\" or \"kalman\"");
-  }
-  if (const auto k = r.OptionalObject("kalman")) {
-    const auto pair = [&](const char* key) {
-      const auto v = k->FiniteNumberArray(key);
-      if (v.size() != 2) k->Fail(key, "must hold two numbers");
-      return std::array<double, 2>{v[0], v[1]};
-    };
-    cal.kalman.sigma_v = pair("sigma_v");
-    cal.kalman.sigma_w = pair("sigma_w");
-  }
+  // The estimator through the controllers' own reader of controller_options (one reader).
+  rnmpc::NmpcOptions applied;
+  rnmpc::ApplyManifestControllerOptions(manifest, &applied);
+  cal.options.offset_filter = applied.tuning.offset_filter;
+  cal.kalman = applied.tuning.kalman;
   return cal;
 }
 

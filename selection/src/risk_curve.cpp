@@ -34,11 +34,7 @@ std::vector<Variant> Variants(const narx::ModelsManifest& calibrated, const Cali
   paper.controller_options = nullptr;
   v.push_back({"paper", 0, paper});
   narx::ModelsManifest estimator = calibrated;
-  estimator.controller_options = {{"offset_filter", rnmpc::ToString(cal.options.offset_filter)}};
-  if (cal.options.offset_filter == rnmpc::OffsetFilterKind::kKalman) {
-    estimator.controller_options["kalman"] = {{"sigma_v", cal.kalman.sigma_v},
-                                              {"sigma_w", cal.kalman.sigma_w}};
-  }
+  estimator.controller_options = EstimatorOptions(cal.options.offset_filter, cal.kalman);
   v.push_back({"estimator", 0, estimator});
   for (double r : risks) {
     narx::ModelsManifest m = calibrated;
@@ -155,12 +151,16 @@ RiskCurveResult RunRiskCurve(const esp::Model& nominal, const narx::ModelsManife
   if (options.threads > 0) {
     threads.emplace(tbb::global_control::max_allowed_parallelism, options.threads);
   }
+  // Each episode is drawn once and run by every variant.
+  std::vector<rnmpc::EpisodeDraw> draws(options.episodes);
+  ParallelFor(0, options.episodes, [&](int e) {
+    draws[e] = rnmpc::DrawEpisode(options.config, nominal, options.seed, e);
+  });
   ParallelFor(0, options.episodes * nv, [&](int task) {
     const int e = task / nv, v = task % nv;
-    const rnmpc::EpisodeDraw draw = rnmpc::DrawEpisode(options.config, nominal, options.seed, e);
     rnmpc::CampaignController c = controllers.at(0);
     c.key = variants[v].key;
-    result.rows[task] = rnmpc::RunEpisode(draw, nominal, c, &variants[v].manifest);
+    result.rows[task] = rnmpc::RunEpisode(draws[e], nominal, c, &variants[v].manifest);
   });
   rnmpc::CampaignInfo info;
   info.seed = options.seed;

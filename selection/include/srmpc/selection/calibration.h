@@ -117,6 +117,11 @@ struct FilterSamples {
 // the noise it sees. Throws srmpc::Error without prior errors.
 rnmpc::KalmanFilterOptions EstimateKalmanVariances(const FilterSamples& samples);
 
+// The estimator part of a manifest's "controller_options": {"offset_filter": ..., "kalman":
+// {"sigma_v", "sigma_w"}} (kalman only for the Kalman form).
+nlohmann::json EstimatorOptions(rnmpc::OffsetFilterKind kind,
+                                const rnmpc::KalmanFilterOptions& kalman);
+
 // The manifest's "controller_options" for a calibration at `risk`: offset_filter, kalman,
 // backoff_m and "calibration" (method, risk, seed, episodes, n, rank, q, the scale profile and
 // the scores, so that another risk can be derived later without re-running).
