@@ -20,7 +20,7 @@ namespace po = boost::program_options;
 using namespace srmpc::rnmpc;
 using namespace srmpc::results;
 
-int Bench(int argc, char** argv) {
+po::options_description BenchFlags() {
   po::options_description flags("flags");
   flags.add_options()("models", po::value<std::string>(),
                       "models manifest (default: models/manifest.json here, else the installed "
@@ -41,6 +41,11 @@ int Bench(int argc, char** argv) {
       "calibrated-models", po::value<std::string>(),
       "a calibrated manifest whose RNMPC_MZ joins the comparison as RNMPC_MZ_CAL (default: "
       "manifest_calibrated.json beside the models manifest, if present; 'none': skip)");
+  return flags;
+}
+
+int Bench(int argc, char** argv) {
+  const po::options_description flags = BenchFlags();
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],

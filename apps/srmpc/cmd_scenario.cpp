@@ -20,7 +20,7 @@ namespace po = boost::program_options;
 namespace esp = srmpc::esp;
 using namespace srmpc::rnmpc;
 
-int Scenario(int argc, char** argv) {
+po::options_description ScenarioFlags() {
   po::options_description flags("flags");
   flags.add_options()("id", po::value<std::string>()->required(), "scenario: 1, 1n, 2, 3 or 3t")(
       "controller", po::value<std::string>()->required(),
@@ -40,6 +40,11 @@ int Scenario(int argc, char** argv) {
                  "models manifest (default: models/manifest.json here, else the installed "
                  "share/srmpc/models, else in the source tree)")(
       "out", po::value<std::string>()->required(), "output folder");
+  return flags;
+}
+
+int Scenario(int argc, char** argv) {
+  const po::options_description flags = ScenarioFlags();
   po::variables_map vm;
   int code = kExitOk;
   if (!ParseFlags(argv[0],
