@@ -34,7 +34,7 @@ static double norm_inf(const double* v, int n) {
 
 /* Every entry finite. With SSE2 two at a time: x - x == 0 holds exactly for a finite x (inf and
  * NaN give NaN), the same answer as isfinite. */
-static int all_finite(const double* v, int n) {
+int srmpc_all_finite(const double* v, int n) {
   int i = 0;
 #ifdef SRMPC_SSE2
   {
@@ -193,7 +193,7 @@ static int k_factorize(srmpc_qp* s) {
     }
   }
   for (col = tail; col < n; ++col) s->J0[col * n + col] = 1.0 / s->L[col * n + col];
-  if (!all_finite(s->J0, n * n)) return 0;
+  if (!srmpc_all_finite(s->J0, n * n)) return 0;
   k_clear(s);
   return 1;
 }
@@ -531,7 +531,7 @@ static int k_solve(srmpc_qp* s, const double* q) {
   for (;;) {
     int p_side = SIDE_NONE, p, status = K_OPTIMAL;
     if (s->iterations >= srmpc_cfg.qp_max_iter) return K_ITERATION_LIMIT;
-    if (!all_finite(s->x, s->ni)) return K_NUMERICAL;
+    if (!srmpc_all_finite(s->x, s->ni)) return K_NUMERICAL;
     p = k_most_violated(s, &p_side);
     if (p >= 0 && s->row_norm[p] == 0.0) {
       int i;
@@ -618,7 +618,7 @@ static int k_is_kkt(srmpc_qp* s) {
   const int n = s->ni, k = s->k;
   double qn, scale = 1.0, acc;
   int i, j;
-  if (!all_finite(s->x, n)) return 0;
+  if (!srmpc_all_finite(s->x, n)) return 0;
   k_row_values(s);
   for (i = 0; i < s->mi; ++i) {
     double b = 1.0, tol;
@@ -1096,7 +1096,7 @@ static int kernel_failure(srmpc_qp* s, int ks, const double* xbar, const double*
     if (norm > 0) {
       for (i = 0; i < s->mi; ++i) s->tm[i] /= norm;
     }
-    if (!(norm > 0) || !all_finite(s->tm, s->mi) || !primal_certificate_holds(s, s->tm)) {
+    if (!(norm > 0) || !srmpc_all_finite(s->tm, s->mi) || !primal_certificate_holds(s, s->tm)) {
       finalize(s, xbar, ybar_in);
       return SRMPC_QP_ILL_CONDITIONED;
     }

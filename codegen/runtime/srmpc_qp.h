@@ -28,6 +28,8 @@ void srmpc_qp_setup(srmpc_qp* s, int n, int m, const double* P, const double* q,
 void srmpc_qp_update_matrices(srmpc_qp* s, const double* P, const double* A);
 void srmpc_qp_update_vectors(srmpc_qp* s, const double* q, const double* l, const double* u);
 int srmpc_qp_solve(srmpc_qp* s);
+/* 1 when every one of v[0..n) is finite (shared by the QP and the controller runtime). */
+int srmpc_all_finite(const double* v, int n);
 /* Solved or solved inaccurately: the solution is usable. */
 #define SRMPC_QP_USABLE(st) ((st) == SRMPC_QP_SOLVED || (st) == SRMPC_QP_SOLVED_INACCURATE)
 

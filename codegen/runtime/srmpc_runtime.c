@@ -197,26 +197,6 @@ static void envelope_rows(srmpc_ctrl* c, int p, int with_derivatives, srmpc_eval
   }
 }
 
-/* Every entry finite. With SSE2 two at a time: x - x == 0 holds exactly for a finite x (inf and
- * NaN give NaN), the same answer as isfinite. */
-static int all_finite(const double* v, int n) {
-  int i = 0;
-#ifdef SRMPC_SSE2
-  {
-    __m128d ok = _mm_castsi128_pd(_mm_set1_epi32(-1));
-    for (; i + 1 < n; i += 2) {
-      const __m128d x = _mm_loadu_pd(v + i);
-      ok = _mm_and_pd(ok, _mm_cmpeq_pd(_mm_sub_pd(x, x), _mm_setzero_pd()));
-    }
-    if (_mm_movemask_pd(ok) != 3) return 0;
-  }
-#endif
-  for (; i < n; ++i) {
-    if (!isfinite(v[i])) return 0;
-  }
-  return 1;
-}
-
 /* NmpcProblem::Evaluate plus the SQP's sanity check of the evaluation. */
 static int evaluate(srmpc_ctrl* c, const double* z, int with_derivatives, srmpc_eval* ev) {
   const int m = NZ + c->m_env;
@@ -237,8 +217,8 @@ static int evaluate(srmpc_ctrl* c, const double* z, int with_derivatives, srmpc_
       for (j = 0; j < NP * c->rows_per_step; ++j) ev->c[env_row(c, p, 0, 0) + j] = 0.0;
       continue;
     }
-    if (!predict(c, p, with_derivatives) || !all_finite(&c->Y[p][0][0], 2 * NP)) return 0;
-    if (with_derivatives && !all_finite(&c->dYdU[p][0][0], 4 * NP * NP)) return 0;
+    if (!predict(c, p, with_derivatives) || !srmpc_all_finite(&c->Y[p][0][0], 2 * NP)) return 0;
+    if (with_derivatives && !srmpc_all_finite(&c->dYdU[p][0][0], 4 * NP * NP)) return 0;
     if (with_derivatives) blocked_sensitivity(c, p);
     envelope_rows(c, p, with_derivatives, ev);
   }
@@ -262,8 +242,9 @@ static int evaluate(srmpc_ctrl* c, const double* z, int with_derivatives, srmpc_
       ev->grad[i] = 2 * (acc + srmpc_cfg.wu[i % 2] * z[i]);
     }
   }
-  if (!isfinite(ev->f) || !all_finite(ev->c, m)) return 0;
-  return !with_derivatives || (all_finite(ev->grad, NZ) && all_finite(ev->A + NZ * NZ, m * NZ));
+  if (!isfinite(ev->f) || !srmpc_all_finite(ev->c, m)) return 0;
+  return !with_derivatives ||
+         (srmpc_all_finite(ev->grad, NZ) && srmpc_all_finite(ev->A + NZ * NZ, m * NZ));
 }
 
 /* The Gauss-Newton Hessian 2 (G'Wy G + Wu) of the nominal, times the QP's objective scale. */
